@@ -1,0 +1,60 @@
+"""Tasks for pendulum-dqn. ``nox`` alone runs the quick ones (lint, tests).
+
+Every session installs from environment.lock, so what runs here is what was tested.
+"""
+
+import os
+import re
+from pathlib import Path
+
+import nox
+
+ROOT = Path(__file__).parent
+LOCK = ROOT / "environment.lock"
+
+nox.options.sessions = ["lint", "tests"]
+nox.options.default_venv_backend = "venv"
+
+
+def locked(name: str) -> str:
+    """The ``name==version`` line of ``name`` in environment.lock."""
+    match = re.search(rf"^({re.escape(name)}==\S+)", LOCK.read_text(), flags=re.MULTILINE | re.IGNORECASE)
+    if match is None:
+        raise RuntimeError(f"{name} is not in {LOCK.name}; add it to requirements.in and run `nox -s lock`")
+    return match.group(1)
+
+
+def install_project(session: nox.Session) -> None:
+    """The locked environment, then the package itself without letting pip re-resolve."""
+    session.install("-r", str(LOCK))
+    session.install("--no-deps", "-e", ".")
+
+
+@nox.session
+def tests(session: nox.Session) -> None:
+    """Run the test suite; extra arguments go to pytest (``nox -s tests -- -k gym``)."""
+    install_project(session)
+    session.run("pytest", *session.posargs)
+
+
+@nox.session
+def lint(session: nox.Session) -> None:
+    """Ruff over the package, tests, notebooks and this file."""
+    session.install(locked("ruff"))
+    session.run("ruff", "check", *(session.posargs or ["."]))
+
+
+@nox.session
+def lab(session: nox.Session) -> None:
+    """JupyterLab on notebooks/; the py:percent files open as notebooks via Jupytext."""
+    install_project(session)
+    session.run("jupyter", "lab", "--notebook-dir", str(ROOT / "notebooks"), *session.posargs)
+
+
+@nox.session
+def lock(session: nox.Session) -> None:
+    """Regenerate environment.lock from requirements.in (pins everything with ==)."""
+    session.install(locked("pip-tools"))
+    session.run("pip-compile", "--quiet", "--strip-extras", "--no-emit-index-url",
+                "--no-emit-find-links", "--upgrade", "--output-file", str(LOCK), "requirements.in",
+                env={"CUSTOM_COMPILE_COMMAND": "nox -s lock", **os.environ})

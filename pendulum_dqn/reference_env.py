@@ -1,0 +1,36 @@
+"""The course's own numerics: each control period integrated by ``solve_ivp``.
+
+Slow (about a millisecond a step) and only as accurate as RK45's default tolerances
+(~5e-5 per step), it is the twin the fast integrator is tested against, and the choice
+for users who want the original behaviour (``integrator="solve_ivp"``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .dynamics import PendulumConfig, angular_acceleration
+
+
+def solve_ivp_step(theta: float, thetadot: float, torque: float, config: PendulumConfig,
+                   **solver_options) -> tuple[float, float]:
+    """(θ, θ̇) after one period dt under constant torque; θ not wrapped.
+
+    ``solver_options`` go to ``solve_ivp`` (method, rtol, atol); none gives the
+    course's RK45 at default tolerances.
+    """
+    def vector_field(_t, y):
+        return [y[1], angular_acceleration(y[0], y[1], torque, config)]
+
+    solution = solve_ivp(vector_field, (0.0, config.dt), [theta, thetadot], **solver_options)
+    if not solution.success:
+        raise RuntimeError(f"solve_ivp failed: {solution.message}")
+    end = solution.y[:, -1]
+    return float(end[0]), float(end[1])
+
+
+def exact_step(theta: float, thetadot: float, torque: float, config: PendulumConfig) -> np.ndarray:
+    """The ODE's solution to near machine precision (DOP853, rtol = atol = 1e-12); shape (2,)."""
+    return np.array(solve_ivp_step(theta, thetadot, torque, config,
+                                   method="DOP853", rtol=1e-12, atol=1e-12))
