@@ -1,0 +1,35 @@
+"""Schedules as pure functions of the global environment step (or update) count."""
+
+from __future__ import annotations
+
+import math
+
+from .config import DQNConfig
+
+
+def epsilon_at(step: int, config: DQNConfig) -> float:
+    """Exploration rate for environment step ``step`` (0-based)."""
+    span = config.epsilon_start - config.epsilon_end
+    if config.epsilon_schedule == "linear":
+        remaining = max(0.0, 1.0 - step / config.epsilon_anneal_steps)
+        return config.epsilon_end + span * remaining
+    return config.epsilon_end + span * math.exp(-step / config.epsilon_decay_steps)
+
+
+def learning_starts(config: DQNConfig) -> int:
+    """Transitions stored before the first gradient step: one minibatch."""
+    return config.batch_size
+
+
+def target_copy_due(update: int, config: DQNConfig) -> bool:
+    """Whether the target is re-copied after gradient step ``update`` (1-based).
+
+    With ``target_period == 1`` this is every step: the next target equals the online
+    network, which is what "no target network" means here (STUDY.md section 4).
+    """
+    return update % config.target_period == 0
+
+
+def evaluation_due(episode: int, config: DQNConfig) -> bool:
+    """Whether a greedy evaluation follows training episode ``episode`` (1-based)."""
+    return episode % config.eval_every_episodes == 0

@@ -1,0 +1,209 @@
+"""DQN for R independent runs in lockstep, as one batched computation.
+
+Runs may mix variants and seeds: they share every hyperparameter except the two that
+define the variants (``replay_capacity`` and ``target_period``). The trainer is a pure
+function of its run specifications: it neither writes files nor plots.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import torch
+
+from .batched_env import step_states
+from .config import DQNConfig
+from .dynamics import PendulumConfig
+from .network import initial_parameters, q_values, stack_parameters
+from .replay import BatchedReplay
+from .schedules import epsilon_at, evaluation_due, learning_starts
+from .streams import RunStreams, evaluation_states
+
+VARIANT_FIELDS = ("replay_capacity", "target_period")
+"""The config fields in which runs of one batch may differ."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """One run: a variant's name, its config and a seed."""
+
+    variant: str
+    seed: int
+    config: DQNConfig
+
+
+@dataclasses.dataclass
+class RunResult:
+    """What one run recorded. E episodes, V evaluations, S evaluation states."""
+
+    spec: RunSpec
+    train_return: np.ndarray
+    """(E,) undiscounted return of each training episode."""
+    train_discounted_return: np.ndarray
+    """(E,) Σ γ^t r_{t+1} of each training episode."""
+    loss: np.ndarray
+    """(E,) mean TD loss over the episode's gradient steps; NaN before learning starts."""
+    epsilon: np.ndarray
+    """(E,) ε at the episode's first step."""
+    eval_episodes: np.ndarray
+    """(V,) training episodes after which the greedy policy was evaluated."""
+    eval_return: np.ndarray
+    """(V, S) undiscounted greedy return from each evaluation state."""
+    eval_discounted_return: np.ndarray
+    """(V, S) discounted greedy return from each evaluation state."""
+    parameters: dict[str, np.ndarray]
+    """Final online weights: w (in, out), b (1, out), float32."""
+    wall_time_s: float
+    """Wall time of the whole batch this run was trained in."""
+    batch_size_runs: int
+    """How many runs shared that batch."""
+
+
+def shared_config(specs: Sequence[RunSpec]) -> DQNConfig:
+    """The config the runs share outside ``VARIANT_FIELDS``, or a ValueError naming a field."""
+    if not specs:
+        raise ValueError("train needs at least one run")
+    first = specs[0].config.to_dict()
+    for spec in specs[1:]:
+        for name, value in spec.config.to_dict().items():
+            if name not in VARIANT_FIELDS and value != first[name]:
+                raise ValueError(f"runs in one batch must share {name}: {first[name]!r} != {value!r}")
+    return specs[0].config
+
+
+def discounted_sum(rewards: torch.Tensor, gamma: float) -> torch.Tensor:
+    """Σ_t γ^t rewards[..., t] over the last axis."""
+    discounts = gamma ** torch.arange(rewards.shape[-1], dtype=rewards.dtype, device=rewards.device)
+    return rewards @ discounts
+
+
+@torch.no_grad()
+def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: torch.Tensor, *,
+                   gamma: float, pendulum: PendulumConfig) -> tuple[torch.Tensor, torch.Tensor]:
+    """Greedy episodes of R networks from S initial states each.
+
+    Args:
+        parameters: stacked weights of R networks.
+        initial_states: (R, S, 2) float64.
+    Returns:
+        undiscounted and discounted returns, each (R, S) float64.
+    """
+    states = initial_states
+    rewards = torch.empty(*states.shape[:2], pendulum.horizon, dtype=torch.float64, device=states.device)
+    for t in range(pendulum.horizon):
+        actions = q_values(parameters, states.to(torch.float32)).argmax(-1)
+        states, rewards[..., t] = step_states(states, actions, pendulum)
+    return rewards.sum(-1), discounted_sum(rewards, gamma)
+
+
+def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
+            batch: tuple[torch.Tensor, ...], gamma: float) -> torch.Tensor:
+    """Mean squared TD error per run; (R,).
+
+    y = r + γ·max_a Q_target(s', a) on every transition, the last of an episode
+    included: the time limit is a truncation, so there is no (1 - done) factor.
+    """
+    observations, actions, rewards, next_observations = batch
+    with torch.no_grad():
+        targets = rewards + gamma * q_values(target, next_observations).amax(-1)  # (R, B)
+    predicted = q_values(online, observations).gather(-1, actions[..., None])[..., 0]  # (R, B)
+    return (predicted - targets).square().mean(-1)
+
+
+def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig(),
+          progress: Callable[[dict], None] | None = None) -> list[RunResult]:
+    """Train every run in ``specs`` at once; returns one result per spec, in order.
+
+    ``progress`` is called after each episode with the episode number, the steps done
+    and the runs' mean undiscounted training return.
+    """
+    config = shared_config(specs)
+    device = torch.device(config.device)
+    n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size
+    started = time.perf_counter()
+
+    streams = [RunStreams(spec.seed) for spec in specs]
+    online = stack_parameters([initial_parameters(s.init, hidden_size=config.hidden_size,
+                                                  n_actions=pendulum.n_actions) for s in streams], device)
+    for tensor in online.values():
+        tensor.requires_grad_(True)
+    target = {name: tensor.detach().clone() for name, tensor in online.items()}
+    optimizer = torch.optim.AdamW(list(online.values()), lr=config.learning_rate,
+                                  weight_decay=config.weight_decay)
+    replay = BatchedReplay([spec.config.replay_capacity for spec in specs], device=device)
+    target_periods = np.array([spec.config.target_period for spec in specs])
+    eval_states = torch.as_tensor(evaluation_states(config.n_eval_states, config.eval_seed, pendulum),
+                                  device=device).expand(n_runs, -1, -1)
+
+    episode_rewards = torch.zeros(config.episodes, n_runs, horizon, dtype=torch.float64, device=device)
+    episode_losses = torch.zeros(config.episodes, n_runs, device=device)
+    updates_per_episode = np.zeros(config.episodes, dtype=np.int64)
+    epsilons = np.zeros(config.episodes)
+    eval_episodes, eval_returns, eval_discounted = [], [], []
+    step = updates = 0
+
+    for episode in range(config.episodes):
+        draws = [s.episode(pendulum=pendulum, batch_size=batch_size) for s in streams]
+        states = torch.as_tensor(np.stack([d.initial_state for d in draws]), device=device)  # (R, 2)
+        explore_uniforms = torch.as_tensor(np.stack([d.explore_uniforms for d in draws]), device=device)
+        random_actions = torch.as_tensor(np.stack([d.random_actions for d in draws]), device=device)
+        replay_uniforms = torch.as_tensor(np.stack([d.replay_uniforms for d in draws]), device=device)
+        epsilons[episode] = epsilon_at(step, config)
+
+        for t in range(horizon):
+            observations = states.to(torch.float32)
+            with torch.no_grad():
+                greedy = q_values(online, observations[:, None])[:, 0].argmax(-1)  # (R,)
+            explore = explore_uniforms[:, t] < epsilon_at(step, config)
+            actions = torch.where(explore, random_actions[:, t], greedy)
+            next_states, rewards = step_states(states, actions, pendulum)
+            replay.add(observations, actions, rewards.to(torch.float32), next_states.to(torch.float32))
+            episode_rewards[episode, :, t] = rewards
+            step += 1
+            states = next_states
+
+            if replay.stored >= learning_starts(config):
+                batch = replay.sample(replay_uniforms[:, t])
+                losses = td_loss(online, target, batch, config.gamma)  # (R,)
+                optimizer.zero_grad(set_to_none=True)
+                losses.sum().backward()  # runs' losses are independent: each gets its own gradient
+                optimizer.step()
+                episode_losses[episode] += losses.detach()
+                updates += 1
+                updates_per_episode[episode] += 1
+                due = np.flatnonzero(updates % target_periods == 0)
+                with torch.no_grad():
+                    for name, tensor in online.items():
+                        if len(due) == n_runs:
+                            target[name].copy_(tensor)
+                        elif len(due):
+                            target[name][due] = tensor[due]
+
+        if evaluation_due(episode + 1, config):
+            undiscounted, discounted = greedy_returns(online, eval_states, gamma=config.gamma, pendulum=pendulum)
+            eval_episodes.append(episode + 1)
+            eval_returns.append(undiscounted.cpu().numpy())
+            eval_discounted.append(discounted.cpu().numpy())
+        if progress is not None:
+            progress({"episode": episode + 1, "steps": step,
+                      "mean_return": float(episode_rewards[episode].sum(-1).mean())})
+
+    wall_time = time.perf_counter() - started
+    returns = episode_rewards.sum(-1).cpu().numpy()  # (E, R)
+    discounted = discounted_sum(episode_rewards, config.gamma).cpu().numpy()
+    with np.errstate(invalid="ignore"):
+        mean_losses = episode_losses.cpu().numpy() / updates_per_episode[:, None]  # NaN where 0/0
+    eval_returns = np.stack(eval_returns, axis=1) if eval_episodes else np.zeros((n_runs, 0, config.n_eval_states))
+    eval_discounted = (np.stack(eval_discounted, axis=1) if eval_episodes
+                       else np.zeros((n_runs, 0, config.n_eval_states)))
+    final = {name: tensor.detach().cpu().numpy() for name, tensor in online.items()}
+    return [RunResult(spec=spec, train_return=returns[:, r], train_discounted_return=discounted[:, r],
+                      loss=mean_losses[:, r], epsilon=epsilons.copy(),
+                      eval_episodes=np.array(eval_episodes, dtype=np.int64),
+                      eval_return=eval_returns[r], eval_discounted_return=eval_discounted[r],
+                      parameters={name: value[r].copy() for name, value in final.items()},
+                      wall_time_s=wall_time, batch_size_runs=n_runs)
+            for r, spec in enumerate(specs)]
