@@ -1,0 +1,163 @@
+"""``python -m pendulum_dqn``: the command line.
+
+Bad input ends with exit status 2 and one line naming the flag, before anything is
+written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import sys
+import time
+from pathlib import Path
+
+from .config import VARIANTS, DQNConfig, variant_config
+
+
+class CommandLineError(Exception):
+    """A bad flag: printed as one line, exit status 2."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but an error is one line without the usage block."""
+
+    def error(self, message):
+        raise CommandLineError(message)
+
+
+def field_docs(cls) -> dict[str, str]:
+    """The docstring under each field of a dataclass, read from its source."""
+    tree = ast.parse(inspect.getsource(cls))
+    body = tree.body[0].body
+    docs = {}
+    for statement, following in zip(body, body[1:]):
+        if (isinstance(statement, ast.AnnAssign) and isinstance(following, ast.Expr)
+                and isinstance(following.value, ast.Constant) and isinstance(following.value.value, str)):
+            docs[statement.target.id] = " ".join(following.value.value.split())
+    return docs
+
+
+def add_config_flags(parser: argparse.ArgumentParser) -> None:
+    """One flag per DQNConfig field (``--learning-rate`` and ``--learning_rate``), help from its docstring."""
+    docs = field_docs(DQNConfig)
+    group = parser.add_argument_group("hyperparameters (defaults: STUDY.md section 3)")
+    for field in dataclasses.fields(DQNConfig):
+        flags = [f"--{field.name.replace('_', '-')}"]
+        if "_" in field.name:
+            flags.append(f"--{field.name}")
+        if field.name == "learning_rate":
+            flags.append("--lr")
+        kind = {"int": int, "float": float, "str": str}[field.type]
+        group.add_argument(*flags, dest=field.name, type=kind, default=None, metavar=kind.__name__.upper(),
+                           help=f"{docs.get(field.name, '')} Default: {field.default}.".replace("%", "%%"))
+
+
+def parse_variants(text: str) -> list[str]:
+    if text == "all":
+        return list(VARIANTS)
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    unknown = [name for name in names if name not in VARIANTS]
+    if unknown or not names:
+        raise CommandLineError(f"argument --variants: unknown variant {', '.join(unknown) or repr(text)}; "
+                               f"choose 'all' or a comma-separated list of {', '.join(VARIANTS)}")
+    return list(dict.fromkeys(names))
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def build_parser() -> OneLineParser:
+    parser = OneLineParser(prog="python -m pendulum_dqn", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    train = commands.add_parser("train", help="train DQN runs of any variants and seeds as one batch",
+                                description="Train every (variant, seed) pair in lockstep; write one "
+                                            "file per run and DIR/manifest.json.")
+    train.add_argument("--variants", default="all",
+                       help=f"'all' or a comma-separated list of: {', '.join(VARIANTS)}. Default: all.")
+    train.add_argument("--seeds", type=positive_int, default=10, metavar="N",
+                       help="train seeds 0..N-1 of each variant. Default: 10.")
+    train.add_argument("--out", type=Path, required=True, metavar="DIR",
+                       help="folder for the run files and manifest.json")
+    train.add_argument("--threads", type=positive_int, default=1, metavar="N",
+                       help="torch intra-op threads; recorded in the manifest. Default: 1.")
+    train.add_argument("--force", action="store_true", help="replace a study already in DIR")
+    train.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config_flags(train)
+    return parser
+
+
+def config_from_args(args: argparse.Namespace) -> DQNConfig:
+    overrides = {f.name: getattr(args, f.name) for f in dataclasses.fields(DQNConfig)
+                 if getattr(args, f.name) is not None}
+    try:
+        return DQNConfig(**overrides)
+    except (TypeError, ValueError) as error:
+        # config errors start with the field's name; name its flag too
+        field = str(error).split(" ", 1)[0]
+        raise CommandLineError(f"argument --{field.replace('_', '-')}: {error}") from None
+
+
+def check_device(device: str) -> None:
+    if device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise CommandLineError("argument --device: cuda was asked for, but torch finds no CUDA device")
+
+
+def run_train(args: argparse.Namespace) -> int:
+    import torch
+    from tqdm import tqdm
+
+    from .store import run_filename, save_run, write_manifest
+    from .trainer import RunSpec, train
+
+    variants = parse_variants(args.variants)
+    standard = config_from_args(args)
+    check_device(standard.device)
+    if (args.out / "manifest.json").exists() and not args.force:
+        raise CommandLineError(f"argument --out: {args.out} already holds a study; "
+                               "pass --force to replace it or choose another folder")
+    if args.out.exists() and not args.out.is_dir():
+        raise CommandLineError(f"argument --out: {args.out} exists and is not a folder")
+
+    torch.set_num_threads(args.threads)
+    specs = [RunSpec(variant, seed, variant_config(variant, standard))
+             for variant in variants for seed in range(args.seeds)]
+    started = time.perf_counter()
+    with tqdm(total=standard.episodes, unit="episode", disable=args.quiet, dynamic_ncols=True,
+              desc=f"training {len(specs)} runs") as bar:
+        def progress(report):
+            bar.update(1)
+            rate = report["steps"] * len(specs) / max(time.perf_counter() - started, 1e-9)
+            bar.set_postfix(run_steps_per_s=f"{rate:,.0f}", mean_return=f"{report['mean_return']:.1f}")
+
+        results = train(specs, progress=progress)
+    for result in results:
+        save_run(args.out / run_filename(result.spec), result)
+    manifest = write_manifest(args.out, results, extra={
+        "standard_config": standard.to_dict(), "command": args.argv, "threads": args.threads,
+        "wall_time_s": time.perf_counter() - started})
+    print(f"wrote {len(results)} runs and {manifest}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        args = build_parser().parse_args(argv)
+        args.argv = ["python", "-m", "pendulum_dqn", *argv]
+        return {"train": run_train}[args.command](args)
+    except CommandLineError as error:
+        print(f"python -m pendulum_dqn: error: {error}", file=sys.stderr)
+        return 2

@@ -1,0 +1,131 @@
+"""Run files and study manifests on disk: written atomically, read without unpickling.
+
+A run is one ``.npz`` of plain arrays (no object arrays, so ``allow_pickle=False``
+reads it), its config as a JSON string inside. A study folder holds one file per run
+and ``manifest.json``, which lists them with the config, package versions and commit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import tempfile
+import zipfile
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import DQNConfig
+from .trainer import RunResult, RunSpec
+
+RUN_FORMAT = 1
+"""Bumped whenever the layout of a run file changes."""
+
+RECORD_FIELDS = ("train_return", "train_discounted_return", "loss", "epsilon", "eval_episodes",
+                 "eval_return", "eval_discounted_return")
+
+
+def write_atomically(path: Path, write) -> None:
+    """Call ``write(file_object)`` on a temporary file beside ``path``, then rename it into place.
+
+    A crash at any moment leaves either the old file or the new one, never half of one.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(descriptor, "wb") as handle:
+            write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def run_filename(spec: RunSpec) -> str:
+    return f"{spec.variant}-seed{spec.seed}.npz"
+
+
+def save_run(path: Path, result: RunResult) -> None:
+    """One run's records, final weights and config as an ``.npz``."""
+    arrays = {name: getattr(result, name) for name in RECORD_FIELDS}
+    arrays.update({f"parameters/{name}": value for name, value in result.parameters.items()})
+    meta = {"format": RUN_FORMAT, "variant": result.spec.variant, "seed": result.spec.seed,
+            "config": result.spec.config.to_dict(), "wall_time_s": result.wall_time_s,
+            "batch_size_runs": result.batch_size_runs}
+    arrays["meta_json"] = np.array(json.dumps(meta, sort_keys=True))
+    write_atomically(path, lambda handle: np.savez(handle, **arrays))
+
+
+def load_run(path: Path) -> RunResult:
+    """A run saved by :func:`save_run`; a ValueError if the file is not one."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in archive.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as error:
+        raise ValueError(f"{path} is not a readable run file: {error}") from error
+    if "meta_json" not in arrays:
+        raise ValueError(f"{path} is not a run file: no meta_json entry")
+    meta = json.loads(str(arrays.pop("meta_json")))
+    if meta.get("format") != RUN_FORMAT:
+        raise ValueError(f"{path} has run format {meta.get('format')}, this code reads {RUN_FORMAT}")
+    parameters = {name.split("/", 1)[1]: value for name, value in arrays.items() if name.startswith("parameters/")}
+    spec = RunSpec(meta["variant"], meta["seed"], DQNConfig(**meta["config"]))
+    return RunResult(spec=spec, **{name: arrays[name] for name in RECORD_FIELDS}, parameters=parameters,
+                     wall_time_s=meta["wall_time_s"], batch_size_runs=meta["batch_size_runs"])
+
+
+def package_versions(names: Iterable[str] = ("torch", "numpy", "scipy", "gymnasium")) -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    versions = {"python": platform.python_version()}
+    for name in names:
+        try:
+            versions[name] = version(name)
+        except PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def current_commit() -> str | None:
+    """The git commit of the package's checkout, with '-dirty' if it has changes; None outside git."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                                check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return commit + ("-dirty" if dirty else "")
+
+
+def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, Any]) -> Path:
+    """``folder/manifest.json``: the runs (variant, seed, relative path) and how they were made."""
+    manifest = {
+        "runs": [{"variant": r.spec.variant, "seed": r.spec.seed, "path": run_filename(r.spec),
+                  "config": r.spec.config.to_dict()} for r in results],
+        "versions": package_versions(),
+        "commit": current_commit(),
+        "machine": {"platform": platform.platform(), "processor": platform.machine(),
+                    "cpu_count": os.cpu_count()},
+        **extra,
+    }
+    path = Path(folder) / "manifest.json"
+    text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+    write_atomically(path, lambda handle: handle.write(text.encode()))
+    return path
+
+
+def load_manifest(folder: Path) -> dict[str, Any]:
+    path = Path(folder) / "manifest.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist: is {folder} a study folder?")
+    return json.loads(path.read_text())

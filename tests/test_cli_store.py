@@ -1,0 +1,118 @@
+"""The command line, run files, the manifest and load_policy."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pendulum_dqn.cli import main
+from pendulum_dqn.config import DQNConfig
+from pendulum_dqn.policy import load_policy
+from pendulum_dqn.store import load_run, save_run
+from pendulum_dqn.trainer import RunSpec, train
+
+TINY = ["--episodes", "2", "--eval-every-episodes", "2", "--n-eval-states", "4", "--quiet"]
+
+
+@pytest.mark.parametrize("flags, named", [
+    (["--variants", "no-such-variant"], "--variants"),
+    (["--seeds", "0"], "--seeds"),
+    (["--seeds", "-3"], "--seeds"),
+    (["--episodes", "0"], "--episodes"),
+    (["--episodes", "ten"], "--episodes"),
+    (["--gamma", "1.5"], "--gamma"),
+    (["--gamma", "0"], "--gamma"),
+    (["--gamma", "nan"], "--gamma"),
+    (["--lr", "-0.001"], "--learning-rate"),
+    (["--learning-rate", "inf"], "--learning-rate"),
+    (["--replay-capacity", "64"], "--replay-capacity"),
+    (["--device", "tpu"], "--device"),
+    (["--no-such-flag", "1"], "--no-such-flag"),
+])
+def test_bad_input_one_line_no_files(tmp_path, capsys, flags, named):
+    out = tmp_path / "study"
+    assert main(["train", "--out", str(out), *flags]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and named in error and "Traceback" not in error
+    assert not out.exists()
+
+
+def test_cuda_refused_where_there_is_none(tmp_path, capsys):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("this machine has CUDA")
+    assert main(["train", "--out", str(tmp_path / "s"), "--device", "cuda"]) == 2
+    assert "--device" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+def test_bad_input_as_a_real_process(tmp_path):
+    completed = subprocess.run([sys.executable, "-m", "pendulum_dqn", "train", "--out", str(tmp_path / "s"),
+                                "--gamma", "2"], capture_output=True, text=True)
+    assert completed.returncode == 2
+    assert completed.stderr.count("\n") == 1 and "--gamma" in completed.stderr
+
+
+def test_help_documents_every_config_field(capsys):
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    text = capsys.readouterr().out
+    for flag in ("--gamma", "--learning-rate", "--lr", "--replay-capacity", "--target-period", "--device",
+                 "--epsilon-schedule", "--seeds", "--variants", "--out"):
+        assert flag in text
+    assert "seed Table I" in text  # the help comes from the field docstrings
+
+
+def test_train_writes_runs_and_manifest(tmp_path):
+    out = tmp_path / "study"
+    assert main(["train", "--variants", "standard,no-target", "--seeds", "2", "--out", str(out),
+                 "--gamma", "0.9", *TINY]) == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert [(r["variant"], r["seed"]) for r in manifest["runs"]] == [
+        ("standard", 0), ("standard", 1), ("no-target", 0), ("no-target", 1)]
+    assert manifest["standard_config"]["gamma"] == 0.9 and manifest["threads"] == 1
+    assert set(manifest["versions"]) >= {"python", "torch", "numpy"}
+    assert "commit" in manifest
+    for entry in manifest["runs"]:
+        run = load_run(out / entry["path"])
+        assert (run.spec.variant, run.spec.seed) == (entry["variant"], entry["seed"])
+        assert run.spec.config.target_period == (1 if entry["variant"] == "no-target" else 100)
+    # a second train into the same folder is refused rather than mixed in
+    assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), *TINY]) == 2
+
+
+def test_save_load_round_trip_and_policy(tmp_path):
+    result = train([RunSpec("standard", 5, DQNConfig(episodes=2, eval_every_episodes=1, n_eval_states=3))])[0]
+    path = tmp_path / "run.npz"
+    save_run(path, result)
+    loaded = load_run(path)
+    assert loaded.spec == result.spec
+    np.testing.assert_array_equal(loaded.eval_return, result.eval_return)
+    np.testing.assert_array_equal(loaded.loss, result.loss)
+    policy = load_policy(path)
+    states = np.array([[0.0, 0.0], [3.0, -2.0], [-1.0, 10.0]])
+    actions = policy(states)
+    assert actions.shape == (3,) and actions.dtype == np.int64
+    assert np.all((actions >= 0) & (actions < 31))
+    with pytest.raises(ValueError, match="shape"):
+        policy(np.zeros(2))
+
+
+def test_run_files_never_unpickle(tmp_path):
+    """An .npz holding an object array (a pickle) is refused, not executed."""
+    path = tmp_path / "evil.npz"
+    np.savez(path, meta_json=np.array([{"format": 1}], dtype=object))
+    with pytest.raises(ValueError, match="not a readable run file"):
+        load_run(path)
+
+
+def test_truncated_file_is_a_clear_error(tmp_path):
+    result = train([RunSpec("standard", 0, DQNConfig(episodes=1, eval_every_episodes=1, n_eval_states=2))])[0]
+    path = tmp_path / "run.npz"
+    save_run(path, result)
+    path.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(ValueError, match="run file"):
+        load_run(path)

@@ -1,0 +1,107 @@
+"""The batched trainer against its plain twin, itself, and hand computations."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from pendulum_dqn.config import DQNConfig, variant_config
+from pendulum_dqn.dynamics import PendulumConfig
+from pendulum_dqn.trainer import RunSpec, greedy_returns, td_loss, train
+from tests.plain_dqn import plain_dqn
+
+SHORT = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=8, target_period=50,
+                  replay_capacity=256)
+
+
+def spec(variant="standard", seed=0, config=SHORT):
+    return RunSpec(variant, seed, variant_config(variant, config))
+
+
+@pytest.mark.parametrize("variant", ["standard", "no-target", "no-replay", "no-replay-no-target"])
+def test_agrees_with_plain_single_run_loop(variant):
+    """Same streams, 400 steps, 273 updates, the ring buffer wrapping for capacity 256."""
+    batched = train([spec(variant, seed=4)])[0]
+    plain = plain_dqn(4, variant_config(variant, SHORT))
+    # rewards are 0, 1 or -100: equal returns mean the same actions were taken
+    np.testing.assert_array_equal(batched.train_return, plain["train_return"])
+    # float32 rounding differs between bmm and addmm; 1e-4 relative is ~1000 ulps of slack
+    np.testing.assert_allclose(batched.loss, plain["loss"], rtol=1e-4)
+    for name, value in plain["parameters"].items():
+        np.testing.assert_allclose(batched.parameters[name], value, rtol=0, atol=1e-5, err_msg=name)
+
+
+def test_batch_invariance():
+    """A run trained alone equals the same run inside a batch of 8 mixed runs."""
+    alone = train([spec("no-replay", seed=3)])[0]
+    batch = [spec(v, s) for v in ["standard", "no-target", "no-replay", "no-replay-no-target"] for s in (2, 3)]
+    together = train(batch)[batch.index(spec("no-replay", seed=3))]
+    np.testing.assert_array_equal(alone.train_return, together.train_return)
+    np.testing.assert_array_equal(alone.eval_return, together.eval_return)
+    # bmm over 1 or 8 matrices may block the float32 sums differently: allow a few ulps
+    np.testing.assert_allclose(alone.loss, together.loss, rtol=1e-5)
+    for name in alone.parameters:
+        np.testing.assert_allclose(alone.parameters[name], together.parameters[name], rtol=0, atol=1e-6)
+
+
+def test_same_seed_bitwise_equal_different_seed_differs():
+    first, second = train([spec(seed=9)])[0], train([spec(seed=9)])[0]
+    other = train([spec(seed=10)])[0]
+    for name in first.parameters:
+        assert np.array_equal(first.parameters[name], second.parameters[name])
+        assert not np.array_equal(first.parameters[name], other.parameters[name])
+    assert np.array_equal(first.loss, second.loss, equal_nan=True)
+    assert not np.array_equal(first.train_return, other.train_return)
+
+
+def test_records_have_documented_shapes():
+    result = train([spec()])[0]
+    assert result.train_return.shape == result.train_discounted_return.shape == (4,)
+    assert result.loss.shape == result.epsilon.shape == (4,)
+    assert np.isnan(result.loss[0]) and np.all(np.isfinite(result.loss[1:]))  # learning starts at 128
+    assert result.epsilon[0] == pytest.approx(0.9)
+    assert result.eval_episodes.tolist() == [2, 4]
+    assert result.eval_return.shape == result.eval_discounted_return.shape == (2, 8)
+    assert result.parameters["w2"].shape == (64, 64)
+
+
+def constant_q(values):
+    """Stacked parameters of one network whose Q(s, ·) = values for every s."""
+    values = torch.as_tensor(values, dtype=torch.float32)
+    hidden = 4
+    return {"w1": torch.zeros(1, 2, hidden), "b1": torch.zeros(1, 1, hidden),
+            "w2": torch.zeros(1, hidden, hidden), "b2": torch.zeros(1, 1, hidden),
+            "w3": torch.zeros(1, hidden, len(values)), "b3": values[None, None]}
+
+
+def test_td_target_bootstraps_through_truncation():
+    """Two transitions, the second the 100th step of an episode (truncated).
+
+    Online Q ≡ (0.5, 1.0, 2.0), target Q ≡ (1.0, 3.0, -1.0), γ = 0.9.
+      t = 42:  a = 0, r = 1    y = 1 + 0.9·3 = 3.7,  δ = 0.5 - 3.7 = -3.2
+      t = 100: a = 2, r = 0    y = 0 + 0.9·3 = 2.7,  δ = 2.0 - 2.7 = -0.7
+    loss = (3.2² + 0.7²) / 2 = (10.24 + 0.49) / 2 = 5.365.
+    Treating the time limit as terminal would give y = 0 at t = 100 and loss 7.12.
+    """
+    online, target = constant_q([0.5, 1.0, 2.0]), constant_q([1.0, 3.0, -1.0])
+    observations = torch.tensor([[[0.3, 1.0], [-2.0, 4.0]]])
+    batch = (observations, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), observations.flip(1))
+    assert td_loss(online, target, batch, gamma=0.9).item() == pytest.approx(5.365)
+
+
+def test_greedy_returns_hand_computed():
+    """Q prefers action 15 (zero torque) everywhere; from upright at rest the pendulum
+    stays upright for all 100 steps: return 100, discounted (1 - γ^100) / (1 - γ)."""
+    values = np.zeros(31)
+    values[15] = 1.0
+    states = torch.zeros(1, 1, 2, dtype=torch.float64)
+    undiscounted, discounted = greedy_returns(constant_q(values), states, gamma=0.95,
+                                              pendulum=PendulumConfig())
+    assert undiscounted.item() == 100.0
+    assert discounted.item() == pytest.approx((1 - 0.95**100) / (1 - 0.95))
+
+
+def test_runs_must_share_non_variant_fields():
+    with pytest.raises(ValueError, match="gamma"):
+        train([spec(), RunSpec("standard", 1, dataclasses.replace(SHORT, gamma=0.9))])
