@@ -10,6 +10,7 @@ import argparse
 import ast
 import dataclasses
 import inspect
+import os
 import sys
 import time
 from pathlib import Path
@@ -88,8 +89,11 @@ def build_parser() -> OneLineParser:
                        help="train seeds 0..N-1 of each variant. Default: 10.")
     train.add_argument("--out", type=Path, required=True, metavar="DIR",
                        help="folder for the run files and manifest.json")
+    train.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
+                       help="processes the runs are shared out over; results do not depend on it. "
+                            "Default: one per core.")
     train.add_argument("--threads", type=positive_int, default=1, metavar="N",
-                       help="torch intra-op threads; recorded in the manifest. Default: 1.")
+                       help="torch intra-op threads per worker; recorded in the manifest. Default: 1.")
     train.add_argument("--force", action="store_true", help="replace a study already in DIR")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(train)
@@ -116,11 +120,11 @@ def check_device(device: str) -> None:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    import torch
     from tqdm import tqdm
 
+    from .parallel import train_in_workers
     from .store import run_filename, save_run, write_manifest
-    from .trainer import RunSpec, train
+    from .trainer import RunSpec
 
     variants = parse_variants(args.variants)
     standard = config_from_args(args)
@@ -131,7 +135,6 @@ def run_train(args: argparse.Namespace) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise CommandLineError(f"argument --out: {args.out} exists and is not a folder")
 
-    torch.set_num_threads(args.threads)
     specs = [RunSpec(variant, seed, variant_config(variant, standard))
              for variant in variants for seed in range(args.seeds)]
     started = time.perf_counter()
@@ -142,11 +145,11 @@ def run_train(args: argparse.Namespace) -> int:
             rate = report["steps"] * len(specs) / max(time.perf_counter() - started, 1e-9)
             bar.set_postfix(run_steps_per_s=f"{rate:,.0f}", mean_return=f"{report['mean_return']:.1f}")
 
-        results = train(specs, progress=progress)
+        results = train_in_workers(specs, workers=args.workers, threads=args.threads, progress=progress)
     for result in results:
         save_run(args.out / run_filename(result.spec), result)
     manifest = write_manifest(args.out, results, extra={
-        "standard_config": standard.to_dict(), "command": args.argv, "threads": args.threads,
+        "standard_config": standard.to_dict(), "command": args.argv, "threads": args.threads, "workers": args.workers,
         "wall_time_s": time.perf_counter() - started})
     print(f"wrote {len(results)} runs and {manifest}")
     return 0

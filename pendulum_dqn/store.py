@@ -11,7 +11,6 @@ import json
 import os
 import platform
 import subprocess
-import tempfile
 import zipfile
 from collections.abc import Iterable
 from pathlib import Path
@@ -19,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from .atomic import write_atomically, write_text_atomically
 from .config import DQNConfig
 from .trainer import RunResult, RunSpec
 
@@ -27,25 +27,6 @@ RUN_FORMAT = 1
 
 RECORD_FIELDS = ("train_return", "train_discounted_return", "loss", "epsilon", "eval_episodes",
                  "eval_return", "eval_discounted_return")
-
-
-def write_atomically(path: Path, write) -> None:
-    """Call ``write(file_object)`` on a temporary file beside ``path``, then rename it into place.
-
-    A crash at any moment leaves either the old file or the new one, never half of one.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(descriptor, "wb") as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def run_filename(spec: RunSpec) -> str:
@@ -120,7 +101,7 @@ def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, A
     }
     path = Path(folder) / "manifest.json"
     text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
-    write_atomically(path, lambda handle: handle.write(text.encode()))
+    write_text_atomically(path, text)
     return path
 
 

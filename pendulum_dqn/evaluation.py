@@ -1,0 +1,130 @@
+"""What a trained policy does: greedy maps over the state space, rollouts, visitation.
+
+Pure functions of saved weights or of any policy callable (states (N, 2) → actions
+(N,)), so the baselines go through the same code as the DQN runs. Nothing here trains.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from .batched_env import step_states
+from .dynamics import PendulumConfig, torque_of_action
+from .network import single_q_values
+
+Policy = Callable[[np.ndarray], np.ndarray]
+SPEED_RANGE = 15.0
+"""The maps cover θ̇ ∈ [-15, 15], the speeds the reward allows (STUDY.md section 5)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class StateGrid:
+    """Cell centres of a regular grid over θ ∈ [-π, π] × θ̇ ∈ [-15, 15]."""
+
+    theta: np.ndarray
+    """(n_theta,) cell centres in rad."""
+    thetadot: np.ndarray
+    """(n_thetadot,) cell centres in rad/s."""
+
+    @classmethod
+    def regular(cls, resolution: int | tuple[int, int] = 101) -> StateGrid:
+        n_theta, n_thetadot = (resolution, resolution) if isinstance(resolution, int) else resolution
+        if n_theta < 2 or n_thetadot < 2:
+            raise ValueError(f"grid resolution must be at least 2 per axis, got {resolution}")
+        return cls(np.linspace(-math.pi, math.pi, n_theta), np.linspace(-SPEED_RANGE, SPEED_RANGE, n_thetadot))
+
+    def states(self) -> np.ndarray:
+        """Every grid state, (n_thetadot · n_theta, 2), θ varying fastest."""
+        theta, thetadot = np.meshgrid(self.theta, self.thetadot)
+        return np.stack([theta.ravel(), thetadot.ravel()], axis=-1)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(n_thetadot, n_theta): rows are speeds, columns angles, as the heat maps draw them."""
+        return len(self.thetadot), len(self.theta)
+
+
+def q_values_on_grid(parameters: dict[str, np.ndarray], grid: StateGrid) -> np.ndarray:
+    """Q(s, ·) of one network at every grid state; (n_thetadot, n_theta, n_actions)."""
+    with torch.no_grad():
+        values = single_q_values(parameters, torch.from_numpy(grid.states()))
+    return values.numpy().reshape(*grid.shape, -1)
+
+
+def greedy_torque_map(parameters: dict[str, np.ndarray], grid: StateGrid,
+                      pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
+    """Torque in N·m of the greedy action at every grid state; (n_thetadot, n_theta)."""
+    return torque_of_action(q_values_on_grid(parameters, grid).argmax(-1), pendulum)
+
+
+def value_map(parameters: dict[str, np.ndarray], grid: StateGrid) -> np.ndarray:
+    """V(s) = max_a Q(s, a) at every grid state; (n_thetadot, n_theta)."""
+    return q_values_on_grid(parameters, grid).max(-1)
+
+
+def policy_torque_map(policy: Policy, grid: StateGrid, pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
+    """Torque in N·m that any policy callable picks at every grid state; (n_thetadot, n_theta)."""
+    return torque_of_action(np.asarray(policy(grid.states())), pendulum).reshape(grid.shape)
+
+
+@dataclasses.dataclass(frozen=True)
+class Rollouts:
+    """N greedy episodes of H steps."""
+
+    states: np.ndarray
+    """(N, H + 1, 2) float64: the initial state, then the state after each step."""
+    actions: np.ndarray
+    """(N, H) int64."""
+    rewards: np.ndarray
+    """(N, H) float64, each from the state the step arrived in."""
+
+    def torques(self, pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
+        """(N, H) torque in N·m."""
+        return torque_of_action(self.actions, pendulum)
+
+    def returns(self, gamma: float | None = None) -> np.ndarray:
+        """(N,) undiscounted, or with ``gamma`` discounted, return of each episode."""
+        if gamma is None:
+            return self.rewards.sum(-1)
+        return self.rewards @ (gamma ** np.arange(self.rewards.shape[-1]))
+
+
+def rollouts(policy: Policy, initial_states: np.ndarray,
+             pendulum: PendulumConfig = PendulumConfig()) -> Rollouts:
+    """Run ``policy`` for one episode from each initial state (N, 2) in the batched simulator."""
+    initial_states = np.asarray(initial_states, dtype=np.float64)
+    if initial_states.ndim != 2 or initial_states.shape[1] != 2:
+        raise ValueError(f"initial states must have shape (N, 2), got {initial_states.shape}")
+    n, horizon = len(initial_states), pendulum.horizon
+    states = np.empty((n, horizon + 1, 2))
+    actions = np.empty((n, horizon), dtype=np.int64)
+    rewards = np.empty((n, horizon))
+    states[:, 0] = initial_states
+    current = torch.from_numpy(initial_states)
+    for t in range(horizon):
+        actions[:, t] = policy(current.numpy())
+        current, reward = step_states(current, torch.from_numpy(actions[:, t]), pendulum)
+        states[:, t + 1], rewards[:, t] = current.numpy(), reward.numpy()
+    return Rollouts(states=states, actions=actions, rewards=rewards)
+
+
+def visitation_density(rollouts: Rollouts, grid: StateGrid) -> np.ndarray:
+    """Fraction of all visited states (initial ones excluded) in each grid cell.
+
+    Cells are centred on the grid points; speeds beyond ±15 are counted in the edge
+    rows. Returns (n_thetadot, n_theta), summing to 1.
+    """
+    visited = rollouts.states[:, 1:].reshape(-1, 2)
+
+    def edges(centres):
+        half = (centres[1] - centres[0]) / 2
+        return np.concatenate([centres - half, [centres[-1] + half]])
+
+    speeds = np.clip(visited[:, 1], grid.thetadot[0], grid.thetadot[-1])
+    counts, _, _ = np.histogram2d(speeds, visited[:, 0], bins=[edges(grid.thetadot), edges(grid.theta)])
+    return counts / counts.sum()

@@ -1,0 +1,92 @@
+"""Train a batch of runs split across worker processes, one per core.
+
+Two intra-op threads on two cores gain nothing for these small tensors and collapse
+when anything else runs, while two single-threaded processes each training half the
+runs nearly double the throughput. Results are those of one batch: a run's numbers do
+not depend on which other runs share its batch (tests/test_trainer.py).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import queue as queue_module
+from collections.abc import Callable, Sequence
+
+from .dynamics import PendulumConfig
+from .trainer import RunResult, RunSpec, train
+
+
+def split_evenly(items: Sequence, parts: int) -> list[list]:
+    """``items`` in ``parts`` contiguous chunks whose sizes differ by at most one."""
+    size, extra = divmod(len(items), parts)
+    chunks, start = [], 0
+    for index in range(parts):
+        stop = start + size + (index < extra)
+        chunks.append(list(items[start:stop]))
+        start = stop
+    return [chunk for chunk in chunks if chunk]
+
+
+def _worker(index: int, specs: list[RunSpec], pendulum: PendulumConfig, threads: int, events) -> None:
+    import torch
+
+    torch.set_num_threads(threads)
+    try:
+        results = train(specs, pendulum=pendulum,
+                        progress=lambda report: events.put(("progress", index, report)))
+        events.put(("done", index, results))
+    except BaseException as error:  # report, so the parent never waits forever
+        events.put(("error", index, f"{type(error).__name__}: {error}"))
+
+
+def train_in_workers(specs: Sequence[RunSpec], *, workers: int, threads: int = 1,
+                     pendulum: PendulumConfig = PendulumConfig(),
+                     progress: Callable[[dict], None] | None = None) -> list[RunResult]:
+    """Like :func:`train`, with the runs shared out over ``workers`` processes.
+
+    ``progress`` gets the slowest worker's episode, the steps all workers have done
+    together divided by the number of runs, and the mean return over the workers' runs.
+    """
+    chunks = split_evenly(list(specs), workers)
+    if len(chunks) == 1:
+        import torch
+
+        torch.set_num_threads(threads)
+        return train(chunks[0], pendulum=pendulum, progress=progress)
+    context = multiprocessing.get_context("spawn")  # no forked torch thread pools
+    events = context.Queue()
+    processes = [context.Process(target=_worker, args=(i, chunk, pendulum, threads, events), daemon=True)
+                 for i, chunk in enumerate(chunks)]
+    for process in processes:
+        process.start()
+    latest: dict[int, dict] = {}
+    results: dict[int, list[RunResult]] = {}
+    reported = 0
+    try:
+        while len(results) < len(chunks):
+            try:
+                kind, index, payload = events.get(timeout=5.0)
+            except queue_module.Empty:
+                dead = [i for i, p in enumerate(processes) if not p.is_alive() and i not in results]
+                if dead:
+                    raise RuntimeError(f"training worker {dead[0]} died without reporting") from None
+                continue
+            if kind == "error":
+                raise RuntimeError(f"training worker {index} failed: {payload}")
+            if kind == "done":
+                results[index] = payload
+            elif progress is not None:
+                latest[index] = payload
+                slowest = min(r["episode"] for r in latest.values()) if len(latest) == len(chunks) else 0
+                if slowest > reported:  # once per episode that every worker has finished
+                    reported = slowest
+                    weights = [len(chunks[i]) for i in latest]
+                    progress({"episode": slowest, "steps": min(r["steps"] for r in latest.values()),
+                              "mean_return": sum(w * r["mean_return"] for w, r in zip(weights, latest.values()))
+                              / sum(weights)})
+    finally:
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+            process.join()
+    return [result for index in range(len(chunks)) for result in results[index]]

@@ -1,0 +1,79 @@
+"""Each figure from a tiny saved study: a non-empty file, the same bytes twice."""
+
+import numpy as np
+import pytest
+
+from pendulum_dqn import figures, views
+from pendulum_dqn.cli import main
+from pendulum_dqn.evaluation import StateGrid
+from pendulum_dqn.study import Study
+from pendulum_dqn.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("study")
+    assert main(["train", "--variants", "all", "--seeds", "2", "--episodes", "3", "--eval-every-episodes", "1",
+                 "--n-eval-states", "5", "--out", str(folder), "--quiet", "--workers", "1"]) == 0
+    return Study.load(folder)
+
+
+GRID = StateGrid.regular(21)
+
+
+def every_figure(study, out):
+    run = views.representative_run(study, "standard")
+    rollout = views.example_rollout(run)
+    figures.learning_curves(study, "standard", out=out / "curves")
+    figures.policy_heatmap(views.policy_map(run, GRID), GRID, title="policy", out=out / "policy")
+    figures.value_heatmap(views.run_value_map(run, GRID), GRID, title="value", out=out / "value")
+    figures.visitation_heatmap(views.visitation(run, GRID, episodes=20), GRID, title="visits", out=out / "visits")
+    figures.trajectory_plot(rollout, title="trajectory", out=out / "trajectory")
+    figures.pendulum_animation(rollout, out / "swing.gif", title="swing")
+    figures.ablation_plot(study, out=out / "ablation")
+    (out / "table.tex").write_text(ablation_table_latex(ablation_summaries(study)))
+
+
+def test_every_figure_written_and_byte_identical(study, tmp_path):
+    first, second = tmp_path / "first", tmp_path / "second"
+    every_figure(study, first)
+    every_figure(study, second)
+    names = sorted(p.name for p in first.iterdir())
+    assert names == sorted(["curves.pdf", "curves.png", "policy.pdf", "policy.png", "value.pdf", "value.png",
+                            "visits.pdf", "visits.png", "trajectory.pdf", "trajectory.png", "swing.gif",
+                            "ablation.pdf", "ablation.png", "table.tex"])
+    for name in names:
+        data = (first / name).read_bytes()
+        assert len(data) > 500, name
+        assert data == (second / name).read_bytes(), f"{name} differs between two runs"
+    assert not list(first.glob(".*")), "a temporary file was left behind"
+
+
+def test_study_loads_with_seed_axis(study):
+    assert study.variants == ["standard", "no-target", "no-replay", "no-replay-no-target"]
+    assert study.eval_curve("standard", discounted=True).shape == (2, 3)
+    assert study.best_scores("no-replay", discounted=False).shape == (2,)
+    assert np.all(study.best_scores("standard", discounted=True) >= study.final_scores("standard", discounted=True))
+
+
+def test_maps_have_grid_shape_and_units(study):
+    run = views.representative_run(study, "no-target")
+    torques = views.policy_map(run, StateGrid.regular((9, 7)))
+    assert torques.shape == (7, 9) and np.all(np.abs(torques) <= 5.0)
+    density = views.visitation(run, GRID, episodes=10)
+    assert density.shape == GRID.shape and density.sum() == pytest.approx(1.0)
+
+
+def test_representative_run_is_the_median_seed(study):
+    scores = study.final_scores("standard", discounted=True)
+    chosen = views.representative_run(study, "standard")
+    assert scores[study.seeds("standard").index(chosen.spec.seed)] == np.sort(scores)[0]  # lower middle of two
+
+
+def test_ablation_table_has_a_column_per_variant(study):
+    summaries = ablation_summaries(study)
+    markdown = ablation_table_markdown(summaries)
+    assert markdown.splitlines()[0] == "| score | standard | no-target | no-replay | no-replay-no-target |"
+    assert "final greedy return, discounted" in markdown and "±" in markdown
+    latex = ablation_table_latex(summaries)
+    assert latex.count(r"\pm") == 4 * 4 and r"\begin{tabular}{lcccc}" in latex

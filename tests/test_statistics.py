@@ -1,0 +1,62 @@
+"""Statistics against hand computations on tiny inputs."""
+
+import numpy as np
+import pytest
+
+from pendulum_dqn.statistics import bootstrap_mean_ci, interquartile_mean, probability_of_improvement, summarize
+
+
+def test_summary_mean_std_by_hand():
+    # mean 2.5, sample variance ((1.5² + 0.5²) · 2) / 3 = 5/3
+    summary = summarize([1.0, 2.0, 3.0, 4.0])
+    assert summary.mean == 2.5
+    assert summary.std == pytest.approx(np.sqrt(5 / 3))
+    assert summary.ci_low <= 2.5 <= summary.ci_high
+    assert 1.0 <= summary.ci_low and summary.ci_high <= 4.0
+
+
+def test_iqm_by_hand():
+    # eight values: drop the lowest two and the highest two, average 3, 4, 5, 6
+    assert interquartile_mean(np.array([100.0, 1, 2, 3, 4, 5, 6, -50])) == pytest.approx(
+        np.mean([2, 3, 4, 5]))
+    assert interquartile_mean(np.array([1.0, 2, 3, 4, 5, 6, 7, 8])) == pytest.approx(4.5)
+
+
+def test_bootstrap_is_reproducible_and_covers_the_mean():
+    scores = np.array([0.0, 1.0, 2.0, 10.0, 3.0])
+    first, second = bootstrap_mean_ci(scores), bootstrap_mean_ci(scores)
+    assert first == second
+    assert first[0] < scores.mean() < first[1]
+    # the mean of a resample lies between the smallest and largest value
+    assert scores.min() <= first[0] and first[1] <= scores.max()
+
+
+def test_bootstrap_degenerate_cases():
+    assert bootstrap_mean_ci(np.array([3.0])) == (3.0, 3.0)
+    low, high = bootstrap_mean_ci(np.array([[2.0, 1.0], [2.0, 5.0], [2.0, 3.0]]), axis=0)
+    assert low[0] == high[0] == 2.0  # a constant column collapses to its value
+    assert low[1] < 3.0 < high[1]
+
+
+def test_bootstrap_agrees_with_a_direct_resampling_estimate():
+    """The percentile CI is close to quantiles of means of explicit resamples."""
+    rng = np.random.default_rng(0)
+    scores = rng.normal(5.0, 2.0, size=10)
+    means = scores[rng.integers(0, 10, size=(20000, 10))].mean(1)
+    low, high = bootstrap_mean_ci(scores)
+    assert low == pytest.approx(np.quantile(means, 0.025), abs=0.1)
+    assert high == pytest.approx(np.quantile(means, 0.975), abs=0.1)
+
+
+def test_probability_of_improvement_by_hand():
+    # pairs (x, y): 3>1, 3>2, 1=1 (half), 1<2  →  (1 + 1 + 0.5 + 0) / 4
+    assert probability_of_improvement([3.0, 1.0], [1.0, 2.0]) == pytest.approx(0.625)
+    assert probability_of_improvement([5.0], [1.0, 2.0, 3.0]) == 1.0
+    assert probability_of_improvement([1.0, 2.0], [1.0, 2.0]) == 0.5
+
+
+def test_summarize_rejects_bad_shapes():
+    with pytest.raises(ValueError, match="1-D"):
+        summarize(np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="non-empty"):
+        summarize([])
