@@ -41,7 +41,8 @@ def save_figure(figure: Figure, out: str | Path | None) -> Figure:
     for fmt in FORMATS:
         buffer = io.BytesIO()
         figure.savefig(buffer, format=fmt, metadata=metadata[fmt], dpi=PNG_DPI if fmt == "png" else None)
-        write_atomically(Path(f"{out}.{fmt}"), lambda handle, data=buffer.getvalue(): handle.write(data))
+        data = buffer.getvalue()
+        write_atomically(Path(f"{out}.{fmt}"), lambda handle, data=data: handle.write(data))
     return figure
 
 

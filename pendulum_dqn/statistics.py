@@ -38,7 +38,8 @@ def interquartile_mean(scores: np.ndarray, axis: int = 0) -> np.ndarray:
 
 
 def bootstrap_mean_ci(scores: np.ndarray, *, confidence: float = 0.95, axis: int = 0,
-                      resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED) -> tuple[np.ndarray, np.ndarray]:
+                      resamples: int = BOOTSTRAP_RESAMPLES,
+                      seed: int = BOOTSTRAP_SEED) -> tuple[np.ndarray, np.ndarray]:
     """Percentile-bootstrap CI of the mean over ``axis`` (the seeds); (low, high) shaped as the mean.
 
     With a single seed, or all seeds equal, the interval collapses to the mean.
