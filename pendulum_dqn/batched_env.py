@@ -11,31 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from .dynamics import (
-    PendulumConfig,
-    reward_of_state,
-    rk4_step,
-    sample_initial_states,
-    torque_of_action,
-    wrap_angle,
-)
-
-
-def step_states(states: torch.Tensor, actions: torch.Tensor,
-                config: PendulumConfig) -> tuple[torch.Tensor, torch.Tensor]:
-    """One control period for a batch, without any bookkeeping.
-
-    Args:
-        states: (..., 2) float64, columns (θ, θ̇), θ in [-π, π).
-        actions: (...) integer actions in [0, n_actions); not range-checked here.
-    Returns:
-        next_states (..., 2) float64 with θ wrapped, and rewards (...) float64
-        computed from the next state.
-    """
-    torque = torque_of_action(actions.to(states.dtype), config)
-    theta, thetadot = rk4_step(states[..., 0], states[..., 1], torque, config)
-    theta = wrap_angle(theta)
-    return torch.stack([theta, thetadot], dim=-1), reward_of_state(theta, thetadot, config)
+from .dynamics import PendulumConfig, sample_initial_states, step_states, wrap_angle
 
 
 class BatchedPendulum:

@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+from .baselines.results import DEFAULT_RESOLUTIONS
 from .config import VARIANTS, DQNConfig, variant_config
 
 
@@ -97,6 +98,20 @@ def build_parser() -> OneLineParser:
     train.add_argument("--force", action="store_true", help="replace a study already in DIR")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(train)
+
+    baselines = commands.add_parser("baselines", help="tabular Q-learning and the optimal controller",
+                                    description="Train tabular Q-learning over seeds and solve the known model by "
+                                                "value iteration; write DIR/q-learning.npz and DIR/optimal.npz.")
+    baselines.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the baseline files")
+    baselines.add_argument("--seeds", type=positive_int, default=10, metavar="N",
+                           help="Q-learning seeds 0..N-1, the DQN runs' seeds. Default: 10.")
+    baselines.add_argument("--step-size", type=float, default=0.1, metavar="ALPHA",
+                           help="Q-learning step size α in (0, 1]. Default: 0.1.")
+    baselines.add_argument("--resolutions", default=",".join(map(str, DEFAULT_RESOLUTIONS)), metavar="N,N,...",
+                           help="value-iteration grid sizes (nodes per axis), coarse to fine. "
+                                f"Default: {','.join(map(str, DEFAULT_RESOLUTIONS))}.")
+    baselines.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config_flags(baselines)
     return parser
 
 
@@ -155,12 +170,52 @@ def run_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_resolutions(text: str) -> list[int]:
+    try:
+        values = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise CommandLineError(f"argument --resolutions: not a comma-separated list of integers: {text!r}") from None
+    if any(v < 4 for v in values) or values != sorted(set(values)):
+        raise CommandLineError(f"argument --resolutions: sizes must be >= 4 and strictly increasing, got {text!r}")
+    return values
+
+
+def run_baselines(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .baselines.q_learning import QLearningConfig, q_learning
+    from .baselines.results import optimal_controller, save_optimal, save_q_learning
+
+    config = config_from_args(args)
+    resolutions = parse_resolutions(args.resolutions)
+    try:
+        q_config = QLearningConfig(step_size=args.step_size)
+    except ValueError as error:
+        raise CommandLineError(f"argument --step-size: {error}") from None
+    if args.out.exists() and not args.out.is_dir():
+        raise CommandLineError(f"argument --out: {args.out} exists and is not a folder")
+
+    with tqdm(total=config.episodes, unit="episode", disable=args.quiet, dynamic_ncols=True,
+              desc=f"Q-learning, {args.seeds} seeds") as bar:
+        def progress(report):
+            bar.update(1)
+            bar.set_postfix(mean_return=f"{report['mean_return']:.1f}")
+
+        tabular = q_learning(list(range(args.seeds)), config=config, q_config=q_config, progress=progress)
+    save_q_learning(args.out / "q-learning.npz", tabular, q_config)
+    optimal = optimal_controller(config=config, resolutions=resolutions,
+                                 progress=None if args.quiet else lambda line: print(line, file=sys.stderr))
+    save_optimal(args.out / "optimal.npz", optimal)
+    print(f"wrote {args.out / 'q-learning.npz'} and {args.out / 'optimal.npz'}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = build_parser().parse_args(argv)
         args.argv = ["python", "-m", "pendulum_dqn", *argv]
-        return {"train": run_train}[args.command](args)
+        return {"train": run_train, "baselines": run_baselines}[args.command](args)
     except CommandLineError as error:
         print(f"python -m pendulum_dqn: error: {error}", file=sys.stderr)
         return 2

@@ -130,6 +130,25 @@ def rk4_step(theta, thetadot, torque, config: PendulumConfig):
     return theta, thetadot
 
 
+def step_states(states, actions, config: PendulumConfig):
+    """One control period for a batch of pendulums (numpy or torch), without bookkeeping.
+
+    Args:
+        states: (..., 2) float64, columns (θ, θ̇), θ in [-π, π).
+        actions: (...) integer actions in [0, n_actions); not range-checked here.
+    Returns:
+        next_states (..., 2) float64 with θ wrapped, and rewards (...) float64
+        computed from the next state.
+    """
+    xp = _xp(states)
+    # the torque in float64: an integer tensor times a Python float would be float32 in torch
+    actions = np.asarray(actions, dtype=states.dtype) if xp is np else actions.to(states.dtype)
+    torque = torque_of_action(actions, config)
+    theta, thetadot = rk4_step(states[..., 0], states[..., 1], torque, config)
+    theta = wrap_angle(theta)
+    return xp.stack([theta, thetadot], -1), reward_of_state(theta, thetadot, config)
+
+
 def sample_initial_states(rng: np.random.Generator, n: int, config: PendulumConfig) -> np.ndarray:
     """n reset states (θ, θ̇) ~ U[-π, π) × U[-reset_speed, reset_speed]; shape (n, 2) float64.
 

@@ -13,8 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from .batched_env import step_states
-from .dynamics import PendulumConfig, torque_of_action
+from .dynamics import PendulumConfig, step_states, torque_of_action
 from .network import single_q_values
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -105,11 +104,9 @@ def rollouts(policy: Policy, initial_states: np.ndarray,
     actions = np.empty((n, horizon), dtype=np.int64)
     rewards = np.empty((n, horizon))
     states[:, 0] = initial_states
-    current = torch.from_numpy(initial_states)
     for t in range(horizon):
-        actions[:, t] = policy(current.numpy())
-        current, reward = step_states(current, torch.from_numpy(actions[:, t]), pendulum)
-        states[:, t + 1], rewards[:, t] = current.numpy(), reward.numpy()
+        actions[:, t] = policy(states[:, t])
+        states[:, t + 1], rewards[:, t] = step_states(states[:, t], actions[:, t], pendulum)
     return Rollouts(states=states, actions=actions, rewards=rewards)
 
 

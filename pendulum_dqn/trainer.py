@@ -14,9 +14,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import torch
 
-from .batched_env import step_states
 from .config import DQNConfig
-from .dynamics import PendulumConfig
+from .dynamics import PendulumConfig, step_states
 from .network import initial_parameters, q_values, stack_parameters
 from .replay import BatchedReplay
 from .schedules import epsilon_at, evaluation_due, learning_starts

@@ -7,13 +7,14 @@ import pytest
 import torch
 from scipy import stats
 
-from pendulum_dqn.batched_env import BatchedPendulum, step_states
+from pendulum_dqn.batched_env import BatchedPendulum
 from pendulum_dqn.dynamics import (
     PendulumConfig,
     make_rng,
     reward_of_state,
     rk4_step,
     sample_initial_states,
+    step_states,
     torque_of_action,
     wrap_angle,
 )

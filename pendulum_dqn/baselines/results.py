@@ -1,0 +1,148 @@
+"""Running, saving and loading the baselines, and their scores in the study's terms.
+
+Files: ``q-learning.npz`` and ``optimal.npz`` in the baselines folder, plain arrays
+with a JSON meta entry, written atomically and read without unpickling.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import write_atomically
+from ..config import DQNConfig
+from ..dynamics import PendulumConfig
+from ..evaluation import rollouts
+from ..statistics import Summary, summarize
+from ..streams import evaluation_states
+from ..tables import ROWS
+from .model import PeriodicGrid
+from .q_learning import QLearningConfig, QLearningResult, TabularGrid, q_learning, tabular_policy
+from .value_iteration import SPEED_LIMIT, ValueIterationResult, value_iteration
+
+FORMAT = 1
+DEFAULT_RESOLUTIONS = (51, 101, 201)
+"""Value-iteration grids (nodes per axis), each refining the last; the finest is the ceiling."""
+
+
+@dataclasses.dataclass
+class OptimalResult:
+    """Value iteration at several resolutions, and the finest one's lookahead policy scored."""
+
+    resolutions: list[int]
+    mean_start_value: list[float]
+    """Mean of V* over the evaluation states, per resolution."""
+    lookahead_discounted: list[float]
+    """Mean discounted return of each resolution's lookahead policy from the evaluation states."""
+    lookahead_undiscounted: list[float]
+    iterations: list[int]
+    eval_return: np.ndarray
+    """(n_states,) undiscounted return of the finest lookahead policy from each evaluation state."""
+    eval_discounted_return: np.ndarray
+    values: np.ndarray
+    """V* at the finest grid's nodes."""
+    gamma: float
+    wall_time_s: float
+
+    def controller(self, pendulum: PendulumConfig = PendulumConfig()) -> ValueIterationResult:
+        """The finest grid's value function, ready to act (``.policy``) and be mapped (``.value``)."""
+        n = self.resolutions[-1]
+        return ValueIterationResult(grid=PeriodicGrid(n, n, SPEED_LIMIT), values=self.values,
+                                    iterations=self.iterations[-1], residual=float("nan"), gamma=self.gamma,
+                                    pendulum=pendulum)
+
+    def refinement_changes(self) -> list[float]:
+        """|Δ mean V*| from each resolution to the next."""
+        return [abs(b - a) for a, b in zip(self.mean_start_value, self.mean_start_value[1:])]
+
+
+def optimal_controller(*, config: DQNConfig = DQNConfig(), resolutions=DEFAULT_RESOLUTIONS,
+                       pendulum: PendulumConfig = PendulumConfig(), progress=print) -> OptimalResult:
+    started = time.perf_counter()
+    starts = evaluation_states(config.n_eval_states, config.eval_seed, pendulum)
+    fields = {"mean_start_value": [], "lookahead_discounted": [], "lookahead_undiscounted": [], "iterations": []}
+    for n in resolutions:
+        solved = value_iteration(n_theta=n, n_thetadot=n, gamma=config.gamma, pendulum=pendulum)
+        episodes = rollouts(solved.policy, starts, pendulum)
+        fields["mean_start_value"].append(float(solved.value(starts).mean()))
+        fields["lookahead_discounted"].append(float(episodes.returns(config.gamma).mean()))
+        fields["lookahead_undiscounted"].append(float(episodes.returns().mean()))
+        fields["iterations"].append(solved.iterations)
+        if progress is not None:
+            progress(f"value iteration {n}×{n}: {solved.iterations} sweeps, "
+                     f"mean V* {fields['mean_start_value'][-1]:.3f}, "
+                     f"lookahead return {fields['lookahead_discounted'][-1]:.3f} (discounted)")
+    return OptimalResult(resolutions=list(resolutions), **fields, eval_return=episodes.returns(),
+                         eval_discounted_return=episodes.returns(config.gamma), values=solved.values,
+                         gamma=config.gamma, wall_time_s=time.perf_counter() - started)
+
+
+def _save(path: Path, arrays: dict, meta: dict) -> None:
+    arrays = dict(arrays, meta_json=np.array(json.dumps({"format": FORMAT, **meta}, sort_keys=True)))
+    write_atomically(path, lambda handle: np.savez(handle, **arrays))
+
+
+def _load(path: Path) -> tuple[dict, dict]:
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in archive.files}
+        meta = json.loads(str(arrays.pop("meta_json")))
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as error:
+        raise ValueError(f"{path} is not a readable baseline file: {error}") from error
+    if meta.get("format") != FORMAT:
+        raise ValueError(f"{path} has format {meta.get('format')}, this code reads {FORMAT}")
+    return arrays, meta
+
+
+def save_q_learning(path: Path, result: QLearningResult, q_config: QLearningConfig) -> None:
+    arrays = {name: getattr(result, name) for name in ("tables", "train_return", "eval_episodes", "eval_return",
+                                                       "eval_discounted_return")}
+    _save(path, arrays, {"seeds": result.seeds, "wall_time_s": result.wall_time_s,
+                         "q_config": {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}})
+
+
+def load_q_learning(path: Path) -> tuple[QLearningResult, QLearningConfig]:
+    arrays, meta = _load(path)
+    q_config = QLearningConfig(step_size=meta["q_config"]["step_size"], grid=TabularGrid(**meta["q_config"]["grid"]))
+    return QLearningResult(seeds=meta["seeds"], wall_time_s=meta["wall_time_s"], **arrays), q_config
+
+
+def save_optimal(path: Path, result: OptimalResult) -> None:
+    arrays = {name: getattr(result, name) for name in ("eval_return", "eval_discounted_return", "values")}
+    meta = {name: getattr(result, name) for name in ("resolutions", "mean_start_value", "lookahead_discounted",
+                                                     "lookahead_undiscounted", "iterations", "gamma", "wall_time_s")}
+    _save(path, arrays, meta)
+
+
+def load_optimal(path: Path) -> OptimalResult:
+    arrays, meta = _load(path)
+    meta.pop("format")
+    return OptimalResult(**arrays, **meta)
+
+
+def q_learning_columns(result: QLearningResult) -> dict[str, Summary]:
+    """The ablation table's rows for Q-learning: scores per seed, as for a DQN variant."""
+    columns = {}
+    for which, discounted, label in ROWS:
+        curve = (result.eval_discounted_return if discounted else result.eval_return).mean(-1)  # (S, V)
+        columns[label] = summarize(curve[:, -1] if which == "final" else curve.max(-1))
+    return columns
+
+
+def optimal_columns(result: OptimalResult) -> dict[str, Summary]:
+    """The optimum's rows: one deterministic controller, so one value and no spread."""
+    discounted, undiscounted = result.eval_discounted_return.mean(), result.eval_return.mean()
+    return {label: summarize([discounted if is_discounted else undiscounted]) for _, is_discounted, label in ROWS}
+
+
+def q_learning_policy(result: QLearningResult, q_config: QLearningConfig, seed_index: int):
+    return tabular_policy(result.tables[seed_index], q_config.grid)
+
+
+__all__ = ["OptimalResult", "optimal_controller", "q_learning", "save_q_learning", "load_q_learning",
+           "save_optimal", "load_optimal", "q_learning_columns", "optimal_columns", "q_learning_policy"]

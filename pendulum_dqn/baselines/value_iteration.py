@@ -1,0 +1,78 @@
+"""The optimal controller: value iteration on the known model, and its lookahead policy.
+
+V*(s) = max_a [r(s') + γ V*(s')] with s' the model's next state, V interpolated
+bilinearly between grid nodes. The 100-step truncation is ignored: γ^100 < 0.006, so
+the infinite-horizon optimum is the ceiling for every 100-step return to within that.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..dynamics import PendulumConfig
+from .model import PeriodicGrid, model_step
+
+SPEED_LIMIT = 20.0
+"""Grid range of θ̇: beyond the ±15 penalty bound, so the value of breaking it is resolved."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ValueIterationResult:
+    grid: PeriodicGrid
+    values: np.ndarray
+    """(n_nodes,) V* at the grid nodes."""
+    iterations: int
+    residual: float
+    """max |V_{k+1} - V_k| at the last sweep."""
+    gamma: float
+    pendulum: PendulumConfig
+
+    def value(self, states: np.ndarray) -> np.ndarray:
+        """V* interpolated at states (..., 2)."""
+        return self.grid.interpolate(self.values, states)
+
+    def action_values(self, states: np.ndarray) -> np.ndarray:
+        """One-step lookahead Q(s, a) = r(s') + γ V*(s') at states (N, 2); (N, A)."""
+        next_states, rewards = model_step(np.asarray(states, dtype=np.float64), self.pendulum)
+        return rewards + self.gamma * self.value(next_states)
+
+    def policy(self, states: np.ndarray) -> np.ndarray:
+        """The greedy lookahead action at states (N, 2); (N,) int64."""
+        return self.action_values(states).argmax(-1)
+
+
+def bellman_iterate(rewards: np.ndarray, successors: np.ndarray, weights: np.ndarray, *, gamma: float,
+                    tolerance: float = 1e-6, max_iterations: int = 5000) -> tuple[np.ndarray, int, float]:
+    """Value iteration on a finite MDP whose successors are weighted sets of states.
+
+    Args:
+        rewards: (N, A) reward of taking a in s.
+        successors: (N, A, K) int indices of the states s' may be (grid nodes around it).
+        weights: (N, A, K) their weights (probabilities, or interpolation weights), summing to 1.
+    Returns:
+        V (N,), the sweeps made, and the last sweep's sup-norm change.
+    """
+    values = np.zeros(len(rewards))
+    residual, iteration = np.inf, 0
+    while iteration < max_iterations and residual >= tolerance:
+        iteration += 1
+        updated = (rewards + gamma * (values[successors] * weights).sum(-1)).max(-1)
+        residual = float(np.abs(updated - values).max())
+        values = updated
+    return values, iteration, residual
+
+
+def value_iteration(*, n_theta: int, n_thetadot: int, gamma: float, pendulum: PendulumConfig = PendulumConfig(),
+                    tolerance: float = 1e-6, max_iterations: int = 5000) -> ValueIterationResult:
+    """Iterate the Bellman optimality operator on the grid until the sup-norm change < tolerance."""
+    if not 0 < gamma < 1:
+        raise ValueError(f"value iteration needs 0 < gamma < 1, got {gamma}")
+    grid = PeriodicGrid(n_theta, n_thetadot, SPEED_LIMIT)
+    next_states, rewards = model_step(grid.nodes(), pendulum)  # (N, A, 2), (N, A)
+    indices, weights = grid.interpolation(next_states)  # (N, A, 4) each
+    values, iterations, residual = bellman_iterate(rewards, indices, weights, gamma=gamma, tolerance=tolerance,
+                                                   max_iterations=max_iterations)
+    return ValueIterationResult(grid=grid, values=values, iterations=iterations, residual=residual, gamma=gamma,
+                                pendulum=pendulum)

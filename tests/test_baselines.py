@@ -1,0 +1,121 @@
+"""Value iteration, the interpolating grid, tabular Q-learning, and the optimum as a ceiling."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pendulum_dqn.baselines.model import PeriodicGrid, model_step
+from pendulum_dqn.baselines.q_learning import TabularGrid, q_learning, tabular_policy
+from pendulum_dqn.baselines.results import (
+    load_optimal,
+    load_q_learning,
+    optimal_columns,
+    optimal_controller,
+    q_learning_columns,
+    save_optimal,
+    save_q_learning,
+)
+from pendulum_dqn.baselines.value_iteration import bellman_iterate, value_iteration
+from pendulum_dqn.config import VARIANTS, DQNConfig, variant_config
+from pendulum_dqn.dynamics import PendulumConfig, step_states
+from pendulum_dqn.evaluation import rollouts
+from pendulum_dqn.streams import evaluation_states
+from pendulum_dqn.trainer import RunSpec, train
+
+
+def test_value_iteration_on_a_two_state_mdp():
+    """State 0: stay for +1, or move to 1 for 0. State 1: stay for +2 (both actions).
+    γ = 0.9: V(1) = 2 / 0.1 = 20; V(0) = max(1 / 0.1, 0 + 0.9 · 20) = max(10, 18) = 18."""
+    rewards = np.array([[1.0, 0.0], [2.0, 2.0]])
+    successors = np.array([[[0], [1]], [[1], [1]]])
+    weights = np.ones((2, 2, 1))
+    values, sweeps, residual = bellman_iterate(rewards, successors, weights, gamma=0.9, tolerance=1e-10)
+    np.testing.assert_allclose(values, [18.0, 20.0], atol=1e-8)
+    assert residual < 1e-10 and sweeps < 400
+
+
+def test_bellman_with_split_successors():
+    """One state, one action, reward 1, next state a 50/50 mix of itself: V = 1 / (1 - γ)."""
+    values, _, _ = bellman_iterate(np.array([[1.0]]), np.array([[[0, 0]]]), np.array([[[0.5, 0.5]]]), gamma=0.5,
+                                   tolerance=1e-12)
+    assert values[0] == pytest.approx(2.0)
+
+
+def test_interpolation_is_exact_for_linear_speed_and_periodic_angle():
+    grid = PeriodicGrid(8, 5, 20.0)
+    nodes = grid.nodes()
+    speed_values = 3.0 * nodes[:, 1] + 1.0
+    states = np.array([[0.3, -7.3], [-3.0, 19.9], [3.1, 0.0]])
+    np.testing.assert_allclose(grid.interpolate(speed_values, states), 3.0 * states[:, 1] + 1.0)
+    # θ is periodic: π + x and -π + x are the same angle
+    angle_values = np.cos(nodes[:, 0])
+    assert grid.interpolate(angle_values, np.array([[math.pi - 0.01, 2.0]])) == pytest.approx(
+        grid.interpolate(angle_values, np.array([[-math.pi - 0.01, 2.0]]))[0])
+    # outside the speed range, the edge values
+    np.testing.assert_allclose(grid.interpolate(speed_values, np.array([[0.0, 50.0]])), [61.0])
+
+
+def test_model_step_matches_the_simulator():
+    states = np.array([[0.5, 1.0], [-2.0, -4.0]])
+    next_states, rewards = model_step(states, PendulumConfig())
+    for action in (0, 15, 30):
+        expected, expected_rewards = step_states(states, np.full(2, action), PendulumConfig())
+        np.testing.assert_array_equal(next_states[:, action], expected)
+        np.testing.assert_array_equal(rewards[:, action], expected_rewards)
+
+
+def test_tabular_grid_clamps_to_edge_cells():
+    grid = TabularGrid()
+    cells = grid.cell(np.array([[-math.pi, -15.0], [math.pi, 15.0], [0.0, 100.0], [0.0, -100.0], [0.0, 0.0]]))
+    assert cells[0] == 0 and cells[1] == grid.n_cells - 1
+    assert cells[2] == 30 * 31 + 15 and cells[3] == 15 and cells[4] == 15 * 31 + 15
+
+
+def random_policy_return(starts, gamma):
+    rng = np.random.default_rng(0)
+    return rollouts(lambda s: rng.integers(0, 31, len(s)), starts).returns(gamma).mean()
+
+
+def test_q_learning_beats_a_random_policy():
+    """300 episodes (30,000 steps) of 3 seeds: the greedy table beats uniform random actions
+    (here about 1.3 against 0.8 discounted; tabular learning on this grid is slow)."""
+    config = DQNConfig(episodes=300, eval_every_episodes=300, n_eval_states=100)
+    result = q_learning([0, 1, 2], config=config)
+    starts = evaluation_states(100, config.eval_seed)
+    learned = result.eval_discounted_return[:, -1].mean()
+    assert learned > random_policy_return(starts, config.gamma) + 0.25
+    # the greedy table policy, rolled out independently, reproduces the recorded score
+    policy = tabular_policy(result.tables[0], TabularGrid())
+    assert rollouts(policy, starts).returns(config.gamma).mean() == pytest.approx(
+        result.eval_discounted_return[0, -1].mean())
+
+
+def test_baseline_files_round_trip(tmp_path):
+    config = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=5)
+    tabular = q_learning([0, 1], config=config)
+    from pendulum_dqn.baselines.q_learning import QLearningConfig
+
+    save_q_learning(tmp_path / "q.npz", tabular, QLearningConfig())
+    loaded, q_config = load_q_learning(tmp_path / "q.npz")
+    np.testing.assert_array_equal(loaded.tables, tabular.tables)
+    assert q_config == QLearningConfig() and loaded.seeds == [0, 1]
+    assert q_learning_columns(loaded)["final greedy return, discounted"].values == tuple(
+        tabular.eval_discounted_return[:, -1].mean(-1))
+
+    optimal = optimal_controller(config=config, resolutions=(11, 21), progress=None)
+    save_optimal(tmp_path / "o.npz", optimal)
+    reloaded = load_optimal(tmp_path / "o.npz")
+    assert reloaded.resolutions == [11, 21] and len(reloaded.refinement_changes()) == 1
+    np.testing.assert_array_equal(reloaded.controller().policy(evaluation_states(5, 598)),
+                                  optimal.controller().policy(evaluation_states(5, 598)))
+    assert optimal_columns(reloaded)["best greedy return, discounted"].std == 0.0
+
+
+def test_lookahead_policy_beats_every_dqn_variant_at_a_reduced_budget():
+    config = DQNConfig(episodes=30, eval_every_episodes=30, n_eval_states=50)
+    runs = train([RunSpec(v, s, variant_config(v, config)) for v in VARIANTS for s in (0, 1)])
+    best_dqn = max(run.eval_discounted_return[-1].mean() for run in runs)
+    controller = value_iteration(n_theta=41, n_thetadot=41, gamma=config.gamma)
+    optimum = rollouts(controller.policy, evaluation_states(50, config.eval_seed)).returns(config.gamma).mean()
+    assert optimum > best_dqn
