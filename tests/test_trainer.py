@@ -105,3 +105,19 @@ def test_greedy_returns_hand_computed():
 def test_runs_must_share_non_variant_fields():
     with pytest.raises(ValueError, match="gamma"):
         train([spec(), RunSpec("standard", 1, dataclasses.replace(SHORT, gamma=0.9))])
+
+
+def test_standard_dqn_clearly_beats_a_random_policy():
+    """Three seeds, 100 episodes (a tenth of the default budget): the greedy policies'
+    mean discounted return from the 100 evaluation states beats uniform random actions
+    (≈ 0.8) by a wide margin (seen here: ≈ 4.6)."""
+    from pendulum_dqn.evaluation import rollouts
+    from pendulum_dqn.streams import evaluation_states
+
+    config = DQNConfig(episodes=100, eval_every_episodes=100)
+    results = train([RunSpec("standard", seed, config) for seed in range(3)])
+    learned = np.mean([result.eval_discounted_return[-1].mean() for result in results])
+    rng = np.random.default_rng(0)
+    random_return = rollouts(lambda states: rng.integers(0, 31, len(states)),
+                             evaluation_states(config.n_eval_states, config.eval_seed)).returns(config.gamma).mean()
+    assert learned > random_return + 2.0
