@@ -7,16 +7,14 @@ written.
 from __future__ import annotations
 
 import argparse
-import ast
 import dataclasses
-import inspect
 import os
 import sys
 import time
 from pathlib import Path
 
 from .baselines.results import DEFAULT_RESOLUTIONS
-from .config import VARIANTS, DQNConfig, variant_config
+from .config import VARIANTS, DQNConfig, field_docs, variant_config
 
 
 class CommandLineError(Exception):
@@ -28,18 +26,6 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message):
         raise CommandLineError(message)
-
-
-def field_docs(cls) -> dict[str, str]:
-    """The docstring under each field of a dataclass, read from its source."""
-    tree = ast.parse(inspect.getsource(cls))
-    body = tree.body[0].body
-    docs = {}
-    for statement, following in zip(body, body[1:]):
-        if (isinstance(statement, ast.AnnAssign) and isinstance(following, ast.Expr)
-                and isinstance(following.value, ast.Constant) and isinstance(following.value.value, str)):
-            docs[statement.target.id] = " ".join(following.value.value.split())
-    return docs
 
 
 def add_config_flags(parser: argparse.ArgumentParser) -> None:
@@ -112,6 +98,17 @@ def build_parser() -> OneLineParser:
                                 f"Default: {','.join(map(str, DEFAULT_RESOLUTIONS))}.")
     baselines.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(baselines)
+
+    reproduce = commands.add_parser("reproduce", help="the whole study: runs, baselines, notebooks, PDF",
+                                    description="Train what is missing (runs are cached by a hash of config, seed "
+                                                "and code), run the baselines, execute every notebook with papermill "
+                                                "and build the PDF.")
+    reproduce.add_argument("--build", type=Path, default=Path("build"), metavar="DIR",
+                           help="build folder. Default: build (build/smoke with --smoke).")
+    reproduce.add_argument("--smoke", action="store_true", help="the same pipeline at a tiny budget, for CI")
+    reproduce.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
+                           help="training processes. Default: one per core.")
+    reproduce.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -210,12 +207,29 @@ def run_baselines(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_reproduce(args: argparse.Namespace) -> int:
+    from .locking import LockedError
+    from .pipeline import PipelineError, reproduce
+
+    build = args.build / "smoke" if args.smoke else args.build
+    started = time.perf_counter()
+    try:
+        pdf = reproduce(build, smoke=args.smoke, workers=args.workers, quiet=args.quiet,
+                        log=lambda line: print(line, flush=True))
+    except (PipelineError, LockedError) as error:
+        print(f"python -m pendulum_dqn reproduce: error: {error}", file=sys.stderr)
+        return 1
+    print(f"reproduced in {time.perf_counter() - started:.1f} s: {pdf}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = build_parser().parse_args(argv)
         args.argv = ["python", "-m", "pendulum_dqn", *argv]
-        return {"train": run_train, "baselines": run_baselines}[args.command](args)
+        commands = {"train": run_train, "baselines": run_baselines, "reproduce": run_reproduce}
+        return commands[args.command](args)
     except CommandLineError as error:
         print(f"python -m pendulum_dqn: error: {error}", file=sys.stderr)
         return 2

@@ -7,7 +7,9 @@ and ``target_period`` derived from the standard config (STUDY.md section 4).
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import inspect
 import math
 from typing import Any
 
@@ -96,6 +98,18 @@ class DQNConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+def field_docs(cls) -> dict[str, str]:
+    """The docstring under each field of a dataclass, read from its source."""
+    tree = ast.parse(inspect.getsource(cls))
+    body = tree.body[0].body
+    docs = {}
+    for statement, following in zip(body, body[1:]):
+        if (isinstance(statement, ast.AnnAssign) and isinstance(following, ast.Expr)
+                and isinstance(following.value, ast.Constant) and isinstance(following.value.value, str)):
+            docs[statement.target.id] = " ".join(following.value.value.split())
+    return docs
 
 
 def no_target(config: DQNConfig) -> DQNConfig:

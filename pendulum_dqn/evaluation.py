@@ -11,10 +11,8 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-import torch
 
 from .dynamics import PendulumConfig, step_states, torque_of_action
-from .network import single_q_values
 
 Policy = Callable[[np.ndarray], np.ndarray]
 SPEED_RANGE = 15.0
@@ -46,29 +44,6 @@ class StateGrid:
     def shape(self) -> tuple[int, int]:
         """(n_thetadot, n_theta): rows are speeds, columns angles, as the heat maps draw them."""
         return len(self.thetadot), len(self.theta)
-
-
-def q_values_on_grid(parameters: dict[str, np.ndarray], grid: StateGrid) -> np.ndarray:
-    """Q(s, ·) of one network at every grid state; (n_thetadot, n_theta, n_actions)."""
-    with torch.no_grad():
-        values = single_q_values(parameters, torch.from_numpy(grid.states()))
-    return values.numpy().reshape(*grid.shape, -1)
-
-
-def greedy_torque_map(parameters: dict[str, np.ndarray], grid: StateGrid,
-                      pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
-    """Torque in N·m of the greedy action at every grid state; (n_thetadot, n_theta)."""
-    return torque_of_action(q_values_on_grid(parameters, grid).argmax(-1), pendulum)
-
-
-def value_map(parameters: dict[str, np.ndarray], grid: StateGrid) -> np.ndarray:
-    """V(s) = max_a Q(s, a) at every grid state; (n_thetadot, n_theta)."""
-    return q_values_on_grid(parameters, grid).max(-1)
-
-
-def policy_torque_map(policy: Policy, grid: StateGrid, pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
-    """Torque in N·m that any policy callable picks at every grid state; (n_thetadot, n_theta)."""
-    return torque_of_action(np.asarray(policy(grid.states())), pendulum).reshape(grid.shape)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,3 +100,14 @@ def visitation_density(rollouts: Rollouts, grid: StateGrid) -> np.ndarray:
     speeds = np.clip(visited[:, 1], grid.thetadot[0], grid.thetadot[-1])
     counts, _, _ = np.histogram2d(speeds, visited[:, 0], bins=[edges(grid.thetadot), edges(grid.theta)])
     return counts / counts.sum()
+
+
+def constant_policy(action: int) -> Policy:
+    """Always ``action`` (15 is zero torque); states (N, 2) → (N,)."""
+    return lambda states: np.full(len(states), action, dtype=np.int64)
+
+
+def random_policy(seed: int, n_actions: int = 31) -> Policy:
+    """Uniformly random actions from a generator of its own; states (N, 2) → (N,)."""
+    rng = np.random.default_rng(seed)
+    return lambda states: rng.integers(0, n_actions, len(states))

@@ -194,18 +194,46 @@ def pendulum_animation(rollout: Rollouts, path: str | Path, index: int = 0, *, t
     return path
 
 
-def ablation_plot(study: Study, *, out=None) -> Figure:
-    """Greedy evaluation return of every variant on one set of axes, discounted and undiscounted."""
-    figure = Figure(figsize=(7.0, 3.2), layout="constrained")
+def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict | None = None,
+                  out=None) -> Figure:
+    """Greedy evaluation return of every variant on one set of axes, discounted and undiscounted.
+
+    ``baselines`` maps a name to (episodes (V,), discounted (S, V), undiscounted (S, V))
+    curves drawn the same way; ``optimum`` maps 'discounted'/'undiscounted' to the
+    optimal controller's return, drawn as a horizontal line.
+    """
+    figure = Figure(figsize=(7.0, 3.4), layout="constrained")
     axes = figure.subplots(1, 2)
     for axis, discounted in zip(axes, (True, False)):
         for variant in study.variants:
             _band(axis, study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted),
                   VARIANT_COLOURS.get(variant, "#555555"), f"{variant} ({len(study.runs[variant])} seeds)")
+        for name, (episodes, discounted_curve, undiscounted_curve) in (baselines or {}).items():
+            _band(axis, episodes, discounted_curve if discounted else undiscounted_curve,
+                  VARIANT_COLOURS.get(name, "#555555"), f"{name} ({len(discounted_curve)} seeds)")
+        if optimum is not None:
+            axis.axhline(optimum["discounted" if discounted else "undiscounted"], color=VARIANT_COLOURS["optimal"],
+                         linestyle="--", linewidth=1.0, label="optimal controller")
         axis.set_title(f"greedy evaluation return, {'discounted' if discounted else 'undiscounted'}", fontsize=9)
         axis.set_xlabel("training episode (100 steps each)")
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)
-    axes[0].legend(fontsize=7, loc="lower right")
+    axes[0].legend(fontsize=6, loc="lower right")
     figure.suptitle("Ablation: mean over seeds, ±1σ (light) and 95% bootstrap CI (dark)", fontsize=10)
+    return save_figure(figure, out)
+
+
+def epsilon_schedule_plot(config, *, steps: int | None = None, out=None) -> Figure:
+    """ε against the environment step for ``config``'s schedule."""
+    from .schedules import epsilon_at
+
+    steps = steps or config.episodes * 100
+    x = np.arange(0, steps + 1, max(1, steps // 500))
+    figure = Figure(figsize=(5.0, 2.6), layout="constrained")
+    axis = figure.subplots()
+    axis.plot(x, [epsilon_at(int(step), config) for step in x], color="#1b6ca8")
+    axis.set_xlabel("environment step")
+    axis.set_ylabel("exploration rate ε")
+    axis.set_title(f"{config.epsilon_schedule} ε schedule", fontsize=10)
+    axis.grid(alpha=0.3)
     return save_figure(figure, out)

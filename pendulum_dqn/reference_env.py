@@ -34,3 +34,20 @@ def exact_step(theta: float, thetadot: float, torque: float, config: PendulumCon
     """The ODE's solution to near machine precision (DOP853, rtol = atol = 1e-12); shape (2,)."""
     return np.array(solve_ivp_step(theta, thetadot, torque, config,
                                    method="DOP853", rtol=1e-12, atol=1e-12))
+
+
+def integrator_errors(n_states: int = 200, seed: int = 0, config: PendulumConfig = PendulumConfig()) -> dict:
+    """Largest one-step error against the exact solution, over random states with |θ̇| <= 15
+    and random actions, of the batched RK4 and of the course's RK45 at default tolerances."""
+    from .dynamics import rk4_step, torque_of_action
+
+    rng = np.random.default_rng(seed)
+    theta = rng.uniform(-np.pi, np.pi, n_states)
+    thetadot = rng.uniform(-15.0, 15.0, n_states)
+    torques = torque_of_action(rng.integers(0, config.n_actions, n_states), config)
+    exact = np.array([exact_step(t, w, u, config) for t, w, u in zip(theta, thetadot, torques)])
+    course = np.array([solve_ivp_step(t, w, u, config) for t, w, u in zip(theta, thetadot, torques)])
+    fast = np.stack(rk4_step(theta, thetadot, torques, config), axis=-1)
+    return {"states": n_states, "rk4_max_error": float(np.abs(fast - exact).max()),
+            "solve_ivp_rk45_max_error": float(np.abs(course - exact).max()),
+            "rk4_substeps": config.integrator_substeps}

@@ -7,6 +7,7 @@ and ``manifest.json``, which lists them with the config, package versions and co
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import platform
@@ -63,6 +64,24 @@ def load_run(path: Path) -> RunResult:
                      wall_time_s=meta["wall_time_s"], batch_size_runs=meta["batch_size_runs"])
 
 
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def verified_run(folder: Path, entry: dict) -> RunResult:
+    """The run a manifest entry names, after checking the file's SHA-256 against the entry's."""
+    path = Path(folder) / entry["path"]
+    if not path.exists():
+        raise ValueError(f"{path} is listed in the manifest but missing")
+    if "sha256" in entry and file_sha256(path) != entry["sha256"]:
+        raise ValueError(f"{path} is damaged: its SHA-256 differs from the manifest's")
+    return load_run(path)
+
+
 def package_versions(names: Iterable[str] = ("torch", "numpy", "scipy", "gymnasium")) -> dict[str, str]:
     from importlib.metadata import PackageNotFoundError, version
 
@@ -88,11 +107,17 @@ def current_commit() -> str | None:
     return commit + ("-dirty" if dirty else "")
 
 
-def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, Any]) -> Path:
-    """``folder/manifest.json``: the runs (variant, seed, relative path) and how they were made."""
+def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, Any],
+                   paths: list[str] | None = None) -> Path:
+    """``folder/manifest.json``: the runs (variant, seed, relative path, SHA-256) and how they were made.
+
+    ``paths`` are the run files relative to ``folder``, default :func:`run_filename`.
+    """
+    paths = paths or [run_filename(r.spec) for r in results]
     manifest = {
-        "runs": [{"variant": r.spec.variant, "seed": r.spec.seed, "path": run_filename(r.spec),
-                  "config": r.spec.config.to_dict()} for r in results],
+        "runs": [{"variant": r.spec.variant, "seed": r.spec.seed, "path": path,
+                  "sha256": file_sha256(Path(folder) / path), "config": r.spec.config.to_dict()}
+                 for r, path in zip(results, paths)],
         "versions": package_versions(),
         "commit": current_commit(),
         "machine": {"platform": platform.platform(), "processor": platform.machine(),

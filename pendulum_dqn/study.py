@@ -9,7 +9,7 @@ import numpy as np
 
 from .config import VARIANTS
 from .statistics import Summary, summarize
-from .store import load_manifest, load_run
+from .store import load_manifest, verified_run
 from .trainer import RunResult
 
 
@@ -28,10 +28,20 @@ class Study:
         manifest = load_manifest(folder)
         grouped: dict[str, list[RunResult]] = {}
         for entry in manifest["runs"]:
-            grouped.setdefault(entry["variant"], []).append(load_run(folder / entry["path"]))
+            grouped.setdefault(entry["variant"], []).append(verified_run(folder, entry))
         order = [v for v in VARIANTS if v in grouped] + sorted(set(grouped) - set(VARIANTS))
         runs = {v: sorted(grouped[v], key=lambda r: r.spec.seed) for v in order}
         return cls(folder=folder, manifest=manifest, runs=runs)
+
+    @classmethod
+    def from_results(cls, results: list[RunResult]) -> Study:
+        """A study of runs held in memory (nothing saved), e.g. a short run in a notebook."""
+        grouped: dict[str, list[RunResult]] = {}
+        for result in results:
+            grouped.setdefault(result.spec.variant, []).append(result)
+        order = [v for v in VARIANTS if v in grouped] + sorted(set(grouped) - set(VARIANTS))
+        return cls(folder=Path("."), manifest={}, runs={v: sorted(grouped[v], key=lambda r: r.spec.seed)
+                                                         for v in order})
 
     @property
     def variants(self) -> list[str]:

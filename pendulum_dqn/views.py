@@ -1,18 +1,24 @@
-"""The per-variant views of a study: which run to show and what it does.
+"""Agents to look at: a policy and a value function, whatever learned them.
 
-Each figure shows one representative run: the seed whose final greedy discounted
-return is the median of its variant (the lower of the two middle ones for an even
-count), so a figure neither flatters nor maligns a variant.
+A DQN run, a Q-learning table and the optimal controller all become an :class:`Agent`,
+so every map, trajectory and animation is drawn by the same code. For a variant the
+figures show one representative run: the seed whose final greedy discounted return is
+the median of its variant (the lower middle one for an even count), so a figure
+neither flatters nor maligns a variant.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
+import torch
 
-from .dynamics import PendulumConfig
-from .evaluation import Rollouts, StateGrid, greedy_torque_map, rollouts, value_map, visitation_density
+from .dynamics import PendulumConfig, torque_of_action
+from .evaluation import Policy, Rollouts, StateGrid, rollouts, visitation_density
+from .network import single_q_values
 from .policy import greedy_policy
 from .streams import evaluation_states
 from .study import Study
@@ -24,26 +30,46 @@ VISITATION_EPISODES = 1000
 VISITATION_SEED = 1000
 
 
+@dataclasses.dataclass(frozen=True)
+class Agent:
+    name: str
+    """What the figures call it, e.g. 'standard (seed 3)'."""
+    policy: Policy
+    """states (N, 2) → actions (N,)."""
+    value: Callable[[np.ndarray], np.ndarray]
+    """states (N, 2) → V(s) (N,) as the agent estimates it."""
+
+    def torque_map(self, grid: StateGrid, pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
+        """(n_thetadot, n_theta) torque in N·m of the chosen action."""
+        return torque_of_action(np.asarray(self.policy(grid.states())), pendulum).reshape(grid.shape)
+
+    def value_map(self, grid: StateGrid) -> np.ndarray:
+        """(n_thetadot, n_theta) V(s)."""
+        return np.asarray(self.value(grid.states())).reshape(grid.shape)
+
+    def example_rollout(self, start=HANGING_DOWN, pendulum: PendulumConfig = PendulumConfig()) -> Rollouts:
+        return rollouts(self.policy, np.array([start]), pendulum)
+
+    def visitation(self, grid: StateGrid, *, episodes: int = VISITATION_EPISODES,
+                   pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
+        """Density of visited states over ``episodes`` episodes from random resets; (n_thetadot, n_theta)."""
+        starts = evaluation_states(episodes, VISITATION_SEED, pendulum)
+        return visitation_density(rollouts(self.policy, starts, pendulum), grid)
+
+
+def representative_index(final_scores: np.ndarray) -> int:
+    """Index of the median score (the lower middle one for an even count)."""
+    return int(np.argsort(final_scores, kind="stable")[(len(final_scores) - 1) // 2])
+
+
 def representative_run(study: Study, variant: str) -> RunResult:
-    scores = study.final_scores(variant, discounted=True)
-    median_index = int(np.argsort(scores, kind="stable")[(len(scores) - 1) // 2])
-    return study.runs[variant][median_index]
+    return study.runs[variant][representative_index(study.final_scores(variant, discounted=True))]
 
 
-def policy_map(run: RunResult, grid: StateGrid, pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
-    return greedy_torque_map(run.parameters, grid, pendulum)
+def dqn_agent(run: RunResult) -> Agent:
+    def value(states):
+        with torch.no_grad():
+            return single_q_values(run.parameters, torch.from_numpy(np.asarray(states))).amax(-1).numpy()
 
-
-def run_value_map(run: RunResult, grid: StateGrid) -> np.ndarray:
-    return value_map(run.parameters, grid)
-
-
-def example_rollout(run: RunResult, start=HANGING_DOWN, pendulum: PendulumConfig = PendulumConfig()) -> Rollouts:
-    return rollouts(greedy_policy(run.parameters), np.array([start]), pendulum)
-
-
-def visitation(run: RunResult, grid: StateGrid, *, episodes: int = VISITATION_EPISODES,
-               pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
-    """Density of states the greedy policy visits from ``episodes`` random resets; (n_thetadot, n_theta)."""
-    starts = evaluation_states(episodes, VISITATION_SEED, pendulum)
-    return visitation_density(rollouts(greedy_policy(run.parameters), starts, pendulum), grid)
+    return Agent(name=f"{run.spec.variant} (seed {run.spec.seed})", policy=greedy_policy(run.parameters),
+                 value=value)

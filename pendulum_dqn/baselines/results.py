@@ -21,8 +21,9 @@ from ..evaluation import rollouts
 from ..statistics import Summary, summarize
 from ..streams import evaluation_states
 from ..tables import ROWS
+from ..views import Agent, representative_index
 from .model import PeriodicGrid
-from .q_learning import QLearningConfig, QLearningResult, TabularGrid, q_learning, tabular_policy
+from .q_learning import QLearningConfig, QLearningResult, TabularGrid, tabular_policy
 from .value_iteration import SPEED_LIMIT, ValueIterationResult, value_iteration
 
 FORMAT = 1
@@ -140,9 +141,20 @@ def optimal_columns(result: OptimalResult) -> dict[str, Summary]:
     return {label: summarize([discounted if is_discounted else undiscounted]) for _, is_discounted, label in ROWS}
 
 
-def q_learning_policy(result: QLearningResult, q_config: QLearningConfig, seed_index: int):
-    return tabular_policy(result.tables[seed_index], q_config.grid)
+def q_learning_agent(result: QLearningResult, q_config: QLearningConfig) -> Agent:
+    """The representative (median final discounted return) seed's greedy table."""
+    index = representative_index(result.eval_discounted_return[:, -1].mean(-1))
+    table = result.tables[index]
+    return Agent(name=f"Q-learning (seed {result.seeds[index]})", policy=tabular_policy(table, q_config.grid),
+                 value=lambda states: table[q_config.grid.cell(np.asarray(states))].max(-1))
 
 
-__all__ = ["OptimalResult", "optimal_controller", "q_learning", "save_q_learning", "load_q_learning",
-           "save_optimal", "load_optimal", "q_learning_columns", "optimal_columns", "q_learning_policy"]
+def optimal_agent(result: OptimalResult, pendulum: PendulumConfig = PendulumConfig()) -> Agent:
+    controller = result.controller(pendulum)
+    n = result.resolutions[-1]
+    return Agent(name=f"optimal (value iteration, {n}×{n})", policy=controller.policy, value=controller.value)
+
+
+def q_learning_curves(result: QLearningResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(episodes (V,), discounted (S, V), undiscounted (S, V)) greedy curves, for the ablation plot."""
+    return (result.eval_episodes, result.eval_discounted_return.mean(-1), result.eval_return.mean(-1))

@@ -1,0 +1,90 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: pendulum-dqn
+#     language: python
+#     name: pendulum-dqn
+# ---
+
+# %% [markdown]
+# # 1 · The discrete-action pendulum
+#
+# A rigid pendulum of mass $m = 1$ kg and length $l = 1$ m, with viscous friction
+# $b = 0.1$, driven by a torque $u$ at its pivot. The angle $\theta$ is measured from the
+# **upright** position and wrapped to $[-\pi, \pi)$:
+#
+# $$\ddot\theta = \frac{u - b\,\dot\theta + m g l \sin\theta}{m l^2}, \qquad g = 9.8.$$
+#
+# The agent picks one of 31 torques $u = -5 + 10a/30$ N·m every $\Delta t = 0.1$ s and
+# holds it for the step. A step earns $+1$ if it ends with $|\theta| < 0.1\pi$, $-100$ if it
+# ends with $|\dot\theta| > 15$, and $0$ otherwise. Episodes start at
+# $\theta \sim U[-\pi, \pi]$, $\dot\theta \sim U[-5, 5]$ and are truncated after 100 steps;
+# the task is discounted with $\gamma = 0.95$ as if it went on forever.
+
+# %% tags=["parameters"]
+n_check_states = 200
+figures_dir = "../build/figures"
+
+# %%
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from IPython.display import Image, display
+
+import pendulum_dqn
+from pendulum_dqn import figures
+from pendulum_dqn.evaluation import constant_policy, random_policy, rollouts
+from pendulum_dqn.reference_env import integrator_errors
+
+figures_dir = Path(figures_dir)
+figures_dir.mkdir(parents=True, exist_ok=True)
+
+# %% [markdown]
+# ## The integrator
+#
+# The course's code integrates each step with `solve_ivp` (RK45, default tolerances).
+# The batched simulator uses classic RK4 with 6 fixed substeps in float64 instead. Against
+# a tight-tolerance solution (DOP853, $10^{-12}$), over random states with $|\dot\theta| \le 15$
+# and random actions, the largest one-step errors are:
+
+# %%
+errors = integrator_errors(n_check_states)
+errors
+
+# %% [markdown]
+# RK4 stays below the $10^{-5}$ that the study asks for, and is closer to the exact
+# solution than the course's own integrator.
+#
+# ## The Gymnasium environment
+#
+# `import pendulum_dqn` registers the environment; a reset can start from a given state.
+
+# %%
+env = gym.make(pendulum_dqn.ENV_ID)
+observation, _ = env.reset(seed=0, options={"state": (0.05, 0.0)})
+observation, reward, terminated, truncated, info = env.step(15)
+env.observation_space, env.action_space, observation, reward, terminated, truncated
+
+# %% [markdown]
+# ## Two trajectories
+#
+# With zero torque from just off upright, the pendulum falls and swings; friction slowly
+# takes its energy. With uniformly random torques it wanders.
+
+# %%
+falling = rollouts(constant_policy(15), np.array([[0.05, 0.0]]))
+figures.trajectory_plot(falling, title="zero torque from θ = 0.05 rad", out=figures_dir / "env-zero-torque")
+
+# %%
+wandering = rollouts(random_policy(seed=0), np.array([[0.05, 0.0]]))
+figures.trajectory_plot(wandering, title="uniformly random torques", out=figures_dir / "env-random")
+
+# %%
+display(Image(filename=figures.pendulum_animation(falling, figures_dir / "env-zero-torque.gif",
+                                                  title="zero torque")))

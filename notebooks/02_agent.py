@@ -1,0 +1,102 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: pendulum-dqn
+#     language: python
+#     name: pendulum-dqn
+# ---
+
+# %% [markdown]
+# # 2 · The agent
+#
+# DQN (Mnih et al., 2015) as the study specifies it: a 2 → 64 → 64 → 31 tanh network,
+# uniform experience replay from a ring buffer, a hard-copied target network, an
+# ε-greedy behaviour policy, AdamW on the mean-squared TD error, one gradient step per
+# environment step once the buffer holds a minibatch.
+
+# %% tags=["parameters"]
+episodes = 30
+seeds = 2
+figures_dir = "../build/figures"
+
+# %%
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from pendulum_dqn import figures
+from pendulum_dqn.config import DQNConfig, variant_config
+from pendulum_dqn.network import initial_parameters
+from pendulum_dqn.replay import BatchedReplay
+from pendulum_dqn.study import Study
+from pendulum_dqn.trainer import RunSpec, td_loss, train
+
+figures_dir = Path(figures_dir)
+figures_dir.mkdir(parents=True, exist_ok=True)
+config = DQNConfig()
+config
+
+# %% [markdown]
+# ## The network
+#
+# Weights are drawn as `nn.Linear` draws them, from the run's own generator. Every run
+# of a batch holds its weights in one stacked tensor with a leading run axis.
+
+# %%
+parameters = initial_parameters(np.random.default_rng(0), hidden_size=config.hidden_size, n_actions=31)
+{name: value.shape for name, value in parameters.items()}
+
+# %% [markdown]
+# ## The replay buffer
+#
+# A ring: with capacity 4, the fifth and sixth transitions overwrite the first two.
+# "No replay" is this buffer with capacity equal to the batch size, so each update
+# sees exactly the latest 128 transitions.
+
+# %%
+buffer = BatchedReplay([4], device=torch.device("cpu"))
+for step in range(6):
+    buffer.add(torch.tensor([[step, 0.0]]), torch.tensor([step]), torch.tensor([float(step)]),
+               torch.tensor([[step + 1.0, 0.0]]))
+buffer.rewards, buffer.sizes()
+
+# %% [markdown]
+# ## Exploration
+#
+# ε falls linearly from 0.9 to 0.05 over the first 10,000 steps, then stays.
+
+# %%
+figures.epsilon_schedule_plot(config, out=figures_dir / "agent-epsilon")
+
+# %% [markdown]
+# ## The TD target through the time limit
+#
+# The 100-step limit truncates an episode; it does not end the task. So the target is
+# $y = r + \gamma \max_a Q_{\text{target}}(s', a)$ on **every** transition, the last one of an
+# episode included. Below, a network that values every state at $(0.5, 1, 2)$ and a target
+# that values it at $(1, 3, -1)$: with $\gamma = 0.9$ the targets are $1 + 0.9 \cdot 3 = 3.7$ and,
+# for the truncated step, $0 + 0.9 \cdot 3 = 2.7$, so the loss is $(3.2^2 + 0.7^2)/2 = 5.365$.
+
+# %%
+hidden = 4
+online = {"w1": torch.zeros(1, 2, hidden), "b1": torch.zeros(1, 1, hidden), "w2": torch.zeros(1, hidden, hidden),
+          "b2": torch.zeros(1, 1, hidden), "w3": torch.zeros(1, hidden, 3), "b3": torch.tensor([[[0.5, 1.0, 2.0]]])}
+target = dict(online, b3=torch.tensor([[[1.0, 3.0, -1.0]]]))
+states = torch.tensor([[[0.3, 1.0], [-2.0, 4.0]]])
+td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), states.flip(1)), gamma=0.9)
+
+# %% [markdown]
+# ## A short training run
+#
+# All four variants and a few seeds, trained together as one batched computation.
+
+# %%
+short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
+results = train([RunSpec(v, s, variant_config(v, short)) for v in ("standard", "no-replay") for s in range(seeds)])
+figures.learning_curves(Study.from_results(results), "standard", out=figures_dir / "agent-short-run")

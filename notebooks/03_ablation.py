@@ -1,0 +1,76 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: pendulum-dqn
+#     language: python
+#     name: pendulum-dqn
+# ---
+
+# %% [markdown]
+# # 3 · One variant of the ablation
+#
+# This notebook is run once per variant (papermill sets `variant`). It reads the saved
+# runs of the study and shows what that variant learned, over all seeds and for one
+# representative seed: the one whose final greedy discounted return is the median.
+
+# %% tags=["parameters"]
+variant = "standard"
+study_dir = "../build/runs"
+figures_dir = "../build/figures"
+grid_resolution = 101
+visitation_episodes = 1000
+
+# %%
+from pathlib import Path
+
+from IPython.display import Image, Markdown, display
+
+from pendulum_dqn import figures, report
+from pendulum_dqn.study import Study
+from pendulum_dqn.tables import ablation_summaries, ablation_table_markdown
+from pendulum_dqn.views import dqn_agent, representative_run
+
+figures_dir = Path(figures_dir)
+figures_dir.mkdir(parents=True, exist_ok=True)
+study = Study.load(study_dir)
+display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
+
+# %% [markdown]
+# ## Learning curves
+#
+# Top: the ε-greedy training return of each episode. Bottom: the greedy policy's return,
+# evaluated every few episodes from the same fixed start states for every run. Light
+# bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean.
+
+# %%
+figures.learning_curves(study, variant, out=figures_dir / f"{variant}-curves")
+
+# %% [markdown]
+# ## What the representative run does
+#
+# The greedy torque over the state space (θ = 0 is upright), the learned state value
+# $V(s) = \max_a Q(s, a)$, where the greedy policy takes the pendulum from random resets,
+# and one episode from hanging down at rest.
+
+# %%
+agent = dqn_agent(representative_run(study, variant))
+outputs = report.agent_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
+                               visitation_episodes=visitation_episodes)
+outputs["policy"]
+
+# %%
+outputs["value"]
+
+# %%
+outputs["visitation"]
+
+# %%
+outputs["trajectory"]
+
+# %%
+display(Image(filename=outputs["animation"]))
