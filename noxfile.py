@@ -25,9 +25,19 @@ def locked(name: str) -> str:
 
 
 def install_project(session: nox.Session) -> None:
-    """The locked environment, then the package itself without letting pip re-resolve."""
+    """The locked environment, the package itself without letting pip re-resolve, and a
+    Jupyter kernel inside the session's venv for papermill and JupyterLab."""
     session.install("-r", str(LOCK))
     session.install("--no-deps", "-e", ".")
+    session.run("python", "-m", "ipykernel", "install", "--sys-prefix", "--name", "pendulum-dqn",
+                "--display-name", "pendulum-dqn", silent=True)
+
+
+@nox.session
+def reproduce(session: nox.Session) -> None:
+    """The whole study: train what is missing, baselines, every notebook, the PDF (``-- --smoke`` for CI)."""
+    install_project(session)
+    session.run("python", "-m", "pendulum_dqn", "reproduce", *session.posargs)
 
 
 @nox.session

@@ -76,7 +76,7 @@ display(Markdown(ablation_table_markdown(columns)))
 # Each claim of the seed report, the measurement that decides it, and the verdict.
 
 # %%
-summary = report.summary(study, tabular, optimal)
+summary = report.summary(study, tabular, optimal, q_config)
 display(Markdown("\n".join(["| claim | measured | verdict | note |", "|---|---|---|---|"] + [
     f"| {c['claim']} | {c['measured']} {c.get('ci95', '')} | {'holds' if c['holds'] else 'does not hold'} "
     f"| {c['note']} |" for c in summary["claims"]])))

@@ -9,6 +9,7 @@ executed notebooks, ``figures/``, ``results/`` (summary.json and the LaTeX input
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import hashlib
 import json
@@ -157,18 +158,26 @@ def ensure_baselines(folder: Path, budget: Budget, *, log) -> bool:
 
 
 def checked_parameters(notebook: Path, parameters: dict) -> None:
-    """Refuse parameters the notebook does not declare, or of another type than its default."""
+    """Refuse parameters the notebook does not declare, or of another type than its default.
+
+    papermill only warns about unknown names, and infers types only from annotations;
+    here the type is that of the default value in the ``parameters`` cell.
+    """
     import papermill
 
     declared = papermill.inspect_notebook(str(notebook))
     for name, value in parameters.items():
         if name not in declared:
             raise PipelineError(f"{notebook.name}: unknown parameter {name!r}; it declares {sorted(declared)}")
-        expected = declared[name]["inferred_type_name"]
-        kinds = {"int": (int,), "float": (float, int), "str": (str,), "bool": (bool,)}
-        if expected in kinds and (not isinstance(value, kinds[expected]) or
-                                  (expected != "bool" and isinstance(value, bool))):
-            raise PipelineError(f"{notebook.name}: parameter {name!r} must be {expected}, got {value!r}")
+        try:
+            default = ast.literal_eval(declared[name]["default"])
+        except (ValueError, SyntaxError):
+            continue  # a computed default: nothing to compare with
+        expected = type(default)
+        acceptable = (float, int) if expected is float else (expected,)
+        if not isinstance(value, acceptable) or (isinstance(value, bool) and expected is not bool):
+            raise PipelineError(f"{notebook.name}: parameter {name!r} must be {expected.__name__} like its "
+                                f"default {default!r}, got {value!r}")
 
 
 def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_name: str = KERNEL_NAME) -> None:
@@ -178,17 +187,30 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
 
     output.parent.mkdir(parents=True, exist_ok=True)
     notebook = output.with_name(f".{output.stem}.input.ipynb")
-    jupytext.write(jupytext.read(source), notebook)
+    document = jupytext.read(source)
+    document.metadata["kernelspec"] = {"name": kernel_name, "display_name": kernel_name, "language": "python"}
+    jupytext.write(document, notebook)
     try:
         checked_parameters(notebook, parameters)
         papermill.execute_notebook(str(notebook), str(output), parameters=parameters, kernel_name=kernel_name,
                                    cwd=str(source.parent), progress_bar=False)
     except papermill.PapermillExecutionError as error:
-        raise PipelineError(f"notebook {source.name} failed in cell {error.exec_count} "
-                            f"(cell index {error.cell_index}): {error.ename}: {error.evalue}; "
-                            f"see {output}") from None
+        first_line = error.source.strip().splitlines()[0] if error.source.strip() else ""
+        raise PipelineError(f"notebook {source.name} failed in code cell {source_cell_number(output, error.cell_index)}"
+                            f" (starting {first_line!r}): {error.ename}: {error.evalue}; see {output}") from None
     finally:
         notebook.unlink(missing_ok=True)
+
+
+def source_cell_number(executed: Path, cell_index: int) -> int:
+    """The 1-based number, among the source's code cells, of cell ``cell_index`` of the executed
+    notebook (which also holds markdown cells and papermill's injected-parameters cell)."""
+    import nbformat
+
+    cells = [cell for cell in nbformat.read(executed, as_version=4).cells
+             if "papermill-error-cell-tag" not in cell.metadata.get("tags", [])]  # added after the failure
+    return sum(cell.cell_type == "code" and "injected-parameters" not in cell.metadata.get("tags", [])
+               for cell in cells[: cell_index + 1])
 
 
 def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import figures
 from .atomic import write_text_atomically
-from .baselines.q_learning import QLearningResult
+from .baselines.q_learning import QLearningConfig, QLearningResult
 from .baselines.results import OptimalResult, optimal_columns, q_learning_columns
 from .config import DQNConfig, field_docs
 from .evaluation import StateGrid
@@ -104,7 +104,8 @@ def claims(study: Study, optimum_discounted: float) -> list[dict]:
     return results
 
 
-def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalResult | None) -> dict:
+def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalResult | None,
+            q_config: QLearningConfig = QLearningConfig()) -> dict:
     """Everything the report states, as plain JSON-able numbers."""
     rows = {(which, discounted): label for which, discounted, label in ROWS}
     keys = {label: f"{which}_{'discounted' if discounted else 'undiscounted'}" for (which, discounted), label in
@@ -120,7 +121,10 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
         entry["seeds"] = len(next(iter(column.values())).values)
         agents[name] = entry
     n_states = study.runs[study.variants[0]][0].eval_return.shape[-1]
-    result = {"agents": agents, "eval_states": int(n_states), "variants": study.variants}
+    result = {"agents": agents, "eval_states": int(n_states), "variants": study.variants,
+              "thresholds": {"roughly": ROUGHLY, "similar": list(SIMILAR)}}
+    if q_learning is not None:
+        result["q_learning"] = {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}
     if optimal is not None:
         ceiling = _mean_of(agents["optimal"]["final_discounted"])
         for entry in agents.values():
@@ -179,13 +183,16 @@ def latex_macros(data: dict) -> str:
             else:
                 macros[macro_name(agent, score)] = format_number(value)
     macros["EvalStates"] = format_number(data["eval_states"])
+    macros["Roughly"] = f"{data['thresholds']['roughly']:g}"
+    macros["SimilarLow"], macros["SimilarHigh"] = (f"{v:g}" for v in data["thresholds"]["similar"])
+    if "q_learning" in data:
+        macros["QLearningStepSize"] = f"{data['q_learning']['step_size']:g}"
     if "optimal" in data:
         optimal = data["optimal"]
         for n, value, disc in zip(optimal["resolutions"], optimal["mean_start_value"], optimal["lookahead_discounted"]):
             macros[macro_name("optimal value grid", str(n))] = format_number(value, 3)
             macros[macro_name("optimal lookahead grid", str(n))] = format_number(disc, 3)
-        for index, change in enumerate(optimal["refinement_changes"], start=1):
-            macros[macro_name("optimal refinement change", str(index))] = format_number(change, 3)
+        macros["OptimalRefinementChanges"] = ", ".join(format_number(c, 3) for c in optimal["refinement_changes"])
         macros["OptimalResolutions"] = ", ".join(f"{n}\\texttimes{{}}{n}" for n in optimal["resolutions"])
         macros["OptimalFinestGrid"] = str(optimal["resolutions"][-1])
     for claim in data.get("claims", []):

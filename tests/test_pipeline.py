@@ -1,0 +1,96 @@
+"""The literate pipeline: every notebook executed by papermill with smoke parameters,
+the run cache, parameter checking, and a failing notebook reported by name and cell."""
+
+import json
+
+import pytest
+
+from pendulum_dqn import pipeline
+from pendulum_dqn.config import VARIANTS, variant_config
+from pendulum_dqn.trainer import RunSpec
+
+
+@pytest.fixture(scope="module")
+def smoke_build(tmp_path_factory):
+    build = tmp_path_factory.mktemp("build")
+    config = pipeline.SMOKE.config()
+    specs = [RunSpec(v, s, variant_config(v, config)) for v in VARIANTS for s in range(pipeline.SMOKE.seeds)]
+    assert pipeline.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == len(specs)
+    assert pipeline.ensure_baselines(build / "baselines", pipeline.SMOKE, log=print)
+    return build, specs
+
+
+def test_every_notebook_runs_with_smoke_parameters(smoke_build):
+    build, _ = smoke_build
+    for source, name, parameters in pipeline.notebook_runs(build, pipeline.SMOKE):
+        output = build / "notebooks" / f"{name}.ipynb"
+        pipeline.execute_notebook(pipeline.NOTEBOOKS / source, output, parameters)
+        executed = json.loads(output.read_text())
+        assert any(cell.get("outputs") for cell in executed["cells"] if cell["cell_type"] == "code"), name
+    summary = json.loads((build / "results" / "summary.json").read_text())
+    assert set(summary["agents"]) == {*VARIANTS, "q-learning", "optimal"}
+    for variant in VARIANTS:
+        entry = summary["agents"][variant]
+        assert entry["seeds"] == pipeline.SMOKE.seeds
+        assert len(entry["final_discounted"]["values"]) == pipeline.SMOKE.seeds
+        assert {"mean", "std", "ci95", "iqm"} <= set(entry["best_undiscounted"])
+        assert (build / "figures" / f"{variant}-policy.pdf").stat().st_size > 0
+    macros = (build / "results" / "macros.tex").read_text()
+    assert r"\newcommand{\StandardFinalDiscountedMean}" in macros
+    assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"
+
+
+def test_second_call_trains_nothing(smoke_build):
+    build, specs = smoke_build
+    assert pipeline.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 0
+    assert not pipeline.ensure_baselines(build / "baselines", pipeline.SMOKE, log=print)
+
+
+def test_damaged_run_is_recomputed(smoke_build, capsys):
+    build, specs = smoke_build
+    manifest = json.loads((build / "runs" / "manifest.json").read_text())
+    damaged = build / "runs" / manifest["runs"][0]["path"]
+    damaged.write_bytes(damaged.read_bytes()[:-10])
+    assert pipeline.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 1
+    assert "recomputing" in capsys.readouterr().out
+
+
+def test_cache_key_changes_with_config_seed_and_variant():
+    config = pipeline.SMOKE.config()
+    code = pipeline.code_version(pipeline.TRAINING_SOURCES)
+    key = pipeline.run_key(RunSpec("standard", 0, config), pipeline.PendulumConfig(), code)
+    assert key == pipeline.run_key(RunSpec("standard", 0, config), pipeline.PendulumConfig(), code)
+    others = [RunSpec("standard", 1, config), RunSpec("no-target", 0, variant_config("no-target", config)),
+              RunSpec("standard", 0, variant_config("standard", config.__class__(**{**config.to_dict(),
+                                                                                   "gamma": 0.9})))]
+    assert all(pipeline.run_key(spec, pipeline.PendulumConfig(), code) != key for spec in others)
+    assert pipeline.run_key(RunSpec("standard", 0, config), pipeline.PendulumConfig(), code + "x") != key
+
+
+NOTEBOOK = """# %% tags=["parameters"]
+count = 3
+label = "x"
+
+# %%
+print(label * count)
+
+# %%
+raise RuntimeError("this cell fails on purpose")
+"""
+
+
+def test_unknown_or_mistyped_parameter_is_refused(tmp_path):
+    source = tmp_path / "tiny.py"
+    source.write_text(NOTEBOOK)
+    with pytest.raises(pipeline.PipelineError, match="unknown parameter 'cuont'"):
+        pipeline.execute_notebook(source, tmp_path / "out.ipynb", {"cuont": 2})
+    with pytest.raises(pipeline.PipelineError, match="'count' must be int like its default 3"):
+        pipeline.execute_notebook(source, tmp_path / "out.ipynb", {"count": "two"})
+
+
+def test_failing_notebook_names_notebook_and_cell(tmp_path):
+    source = tmp_path / "tiny.py"
+    source.write_text(NOTEBOOK)
+    pattern = r"tiny\.py failed in code cell 3 \(starting .raise RuntimeError.*RuntimeError: this cell fails"
+    with pytest.raises(pipeline.PipelineError, match=pattern):
+        pipeline.execute_notebook(source, tmp_path / "out.ipynb", {"count": 2})
