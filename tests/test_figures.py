@@ -22,12 +22,12 @@ GRID = StateGrid.regular(21)
 
 
 def every_figure(study, out):
-    run = views.representative_run(study, "standard")
-    rollout = views.example_rollout(run)
+    agent = views.dqn_agent(views.representative_run(study, "standard"))
+    rollout = agent.example_rollout()
     figures.learning_curves(study, "standard", out=out / "curves")
-    figures.policy_heatmap(views.policy_map(run, GRID), GRID, title="policy", out=out / "policy")
-    figures.value_heatmap(views.run_value_map(run, GRID), GRID, title="value", out=out / "value")
-    figures.visitation_heatmap(views.visitation(run, GRID, episodes=20), GRID, title="visits", out=out / "visits")
+    figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy", out=out / "policy")
+    figures.value_heatmap(agent.value_map(GRID), GRID, title="value", out=out / "value")
+    figures.visitation_heatmap(agent.visitation(GRID, episodes=20), GRID, title="visits", out=out / "visits")
     figures.trajectory_plot(rollout, title="trajectory", out=out / "trajectory")
     figures.pendulum_animation(rollout, out / "swing.gif", title="swing")
     figures.ablation_plot(study, out=out / "ablation")
@@ -57,10 +57,12 @@ def test_study_loads_with_seed_axis(study):
 
 
 def test_maps_have_grid_shape_and_units(study):
-    run = views.representative_run(study, "no-target")
-    torques = views.policy_map(run, StateGrid.regular((9, 7)))
+    agent = views.dqn_agent(views.representative_run(study, "no-target"))
+    torques = agent.torque_map(StateGrid.regular((9, 7)))
     assert torques.shape == (7, 9) and np.all(np.abs(torques) <= 5.0)
-    density = views.visitation(run, GRID, episodes=10)
+    values = agent.value_map(StateGrid.regular((9, 7)))
+    assert values.shape == (7, 9) and np.all(np.isfinite(values))
+    density = agent.visitation(GRID, episodes=10)
     assert density.shape == GRID.shape and density.sum() == pytest.approx(1.0)
 
 
