@@ -68,3 +68,10 @@ def lock(session: nox.Session) -> None:
     session.run("pip-compile", "--quiet", "--strip-extras", "--no-emit-index-url",
                 "--no-emit-find-links", "--upgrade", "--output-file", str(LOCK), "requirements.in",
                 env={"CUSTOM_COMPILE_COMMAND": "nox -s lock", **os.environ})
+
+
+@nox.session
+def bench(session: nox.Session) -> None:
+    """Training speed: run-steps/s at R = 1, 4, 40, 400 and of the plain loop, with peak memory."""
+    install_project(session)
+    session.run("python", "benchmarks/bench_trainer.py", *session.posargs)

@@ -86,7 +86,7 @@ display(Markdown("\n".join(["| claim | measured | verdict | note |", "|---|---|-
 
 # %%
 report.write_summary(results_dir / "summary.json", summary)
-write_text_atomically(results_dir / "macros.tex", report.latex_macros(summary))
+write_text_atomically(results_dir / "macros.tex", report.latex_macros(summary, report.timing(study)))
 write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(columns))
 write_text_atomically(results_dir / "hyperparameters.tex",
                       report.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])))

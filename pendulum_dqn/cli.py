@@ -134,6 +134,7 @@ def check_device(device: str) -> None:
 def run_train(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from .locking import LockedError, exclusive_lock
     from .parallel import train_in_workers
     from .store import run_filename, save_run, write_manifest
     from .trainer import RunSpec
@@ -149,20 +150,25 @@ def run_train(args: argparse.Namespace) -> int:
 
     specs = [RunSpec(variant, seed, variant_config(variant, standard))
              for variant in variants for seed in range(args.seeds)]
-    started = time.perf_counter()
-    with tqdm(total=standard.episodes, unit="episode", disable=args.quiet, dynamic_ncols=True,
-              desc=f"training {len(specs)} runs") as bar:
-        def progress(report):
-            bar.update(1)
-            rate = report["steps"] * len(specs) / max(time.perf_counter() - started, 1e-9)
-            bar.set_postfix(run_steps_per_s=f"{rate:,.0f}", mean_return=f"{report['mean_return']:.1f}")
+    try:
+        with exclusive_lock(args.out / ".lock", f"--out {args.out}"):
+            started = time.perf_counter()
+            with tqdm(total=standard.episodes, unit="episode", disable=args.quiet, dynamic_ncols=True,
+                      desc=f"training {len(specs)} runs") as bar:
+                def progress(report):
+                    bar.update(report["episode"] - bar.n)
+                    rate = report["steps"] * len(specs) / max(time.perf_counter() - started, 1e-9)
+                    bar.set_postfix(run_steps_per_s=f"{rate:,.0f}", mean_return=f"{report['mean_return']:.1f}")
 
-        results = train_in_workers(specs, workers=args.workers, threads=args.threads, progress=progress)
-    for result in results:
-        save_run(args.out / run_filename(result.spec), result)
-    manifest = write_manifest(args.out, results, extra={
-        "standard_config": standard.to_dict(), "command": args.argv, "threads": args.threads, "workers": args.workers,
-        "wall_time_s": time.perf_counter() - started})
+                results = train_in_workers(specs, workers=args.workers, threads=args.threads, progress=progress)
+            # the manifest goes last: a folder with a manifest holds a complete study
+            for result in results:
+                save_run(args.out / run_filename(result.spec), result)
+            manifest = write_manifest(args.out, results, extra={
+                "standard_config": standard.to_dict(), "command": args.argv, "threads": args.threads,
+                "workers": args.workers, "wall_time_s": time.perf_counter() - started})
+    except LockedError as error:
+        raise CommandLineError(f"argument --out: {error}") from None
     print(f"wrote {len(results)} runs and {manifest}")
     return 0
 

@@ -25,7 +25,7 @@ from .config import VARIANTS, DQNConfig, variant_config
 from .dynamics import PendulumConfig
 from .locking import exclusive_lock
 from .store import file_sha256, load_manifest, save_run, verified_run, write_manifest
-from .trainer import RunSpec
+from .trainer import RunResult, RunSpec
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = Path(__file__).resolve().parent
@@ -92,22 +92,19 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
     paths = [f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in specs]
-    cached_sha = {}
-    if (folder / "manifest.json").exists():
-        cached_sha = {entry["path"]: entry.get("sha256") for entry in load_manifest(folder)["runs"]}
-    missing = []
-    for spec, path in zip(specs, paths):
-        entry = {"path": path, "sha256": cached_sha.get(path)}
+    previous = load_manifest(folder) if (folder / "manifest.json").exists() else {}
+    listed = {entry["path"]: entry for entry in previous.get("runs", [])}
+    results: dict[str, RunResult] = {}
+    for path in paths:
         try:
-            if entry["sha256"] is None:
-                raise ValueError("not listed")
-            verified_run(folder, entry)
+            if path not in listed:
+                raise ValueError("not listed in the manifest")
+            results[path] = verified_run(folder, listed[path])
         except (ValueError, OSError) as reason:
             if (folder / path).exists():
                 log(f"  recomputing {path}: {reason}")
-            missing.append(spec)
+    missing = [spec for spec, path in zip(specs, paths) if path not in results]
     if missing:
-        started = time.perf_counter()
         with tqdm(total=specs[0].config.episodes, unit="episode", disable=quiet, desc=f"training {len(missing)} runs",
                   dynamic_ncols=True, file=sys.stderr) as bar:
             def progress(report):
@@ -116,19 +113,12 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
 
             trained = train_in_workers(missing, workers=workers, progress=progress)
         for result in trained:
-            save_run(folder / paths[specs.index(result.spec)], result)
-        wall_time = time.perf_counter() - started
-    else:
-        wall_time = None
-    from .store import load_run
-
-    results = [load_run(folder / path) for path in paths]
-    previous = load_manifest(folder) if (folder / "manifest.json").exists() else {}
-    write_manifest(folder, results, paths=paths, extra={
+            path = paths[specs.index(result.spec)]
+            save_run(folder / path, result)
+            results[path] = result
+    write_manifest(folder, [results[path] for path in paths], paths=paths, extra={
         "standard_config": variant_config("standard", specs[0].config).to_dict(), "threads": 1, "workers": workers,
-        "code_version": code,
-        "wall_time_s": wall_time if wall_time is not None else previous.get("wall_time_s"),
-        "trained_runs_in_last_call": len(missing)})
+        "code_version": code})
     return len(missing)
 
 
@@ -234,14 +224,16 @@ def build_pdf(build: Path) -> Path:
     if shutil.which("latexmk") is None or shutil.which("pdflatex") is None:
         raise PipelineError(f"latexmk and pdflatex are needed for the PDF; on Debian: apt-get install {TEX_PACKAGES}")
     out = build / "report"
-    out.mkdir(parents=True, exist_ok=True)
+    latex = out / "latex"  # pdflatex writes the PDF as it goes: build aside, then rename into place
+    latex.mkdir(parents=True, exist_ok=True)
     environment = dict(os.environ, TEXINPUTS=f"{build / 'results'}:{build / 'figures'}:",
                        SOURCE_DATE_EPOCH=os.environ.get("SOURCE_DATE_EPOCH", "0"), FORCE_SOURCE_DATE="1")
-    completed = subprocess.run(["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", f"-outdir={out}",
+    completed = subprocess.run(["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", f"-outdir={latex}",
                                 "main.tex"], cwd=REPORT, env=environment, capture_output=True, text=True)
     if completed.returncode != 0:
         tail = "\n".join(completed.stdout.splitlines()[-25:])
-        raise PipelineError(f"latexmk failed (exit {completed.returncode}); log: {out / 'main.log'}\n{tail}")
+        raise PipelineError(f"latexmk failed (exit {completed.returncode}); log: {latex / 'main.log'}\n{tail}")
+    os.replace(latex / "main.pdf", out / "main.pdf")
     return out / "main.pdf"
 
 

@@ -138,10 +138,17 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
     result["probability_of_improvement"] = {f"{a} > {b}": probability_of_improvement(finals[a], finals[b])
                                             for a in study.variants for b in study.variants if a != b}
     manifest = study.manifest
+    # no wall times here: summary.json holds only what the inputs decide (see timing())
     result["study"] = {"commit": manifest.get("commit"), "versions": manifest.get("versions"),
                        "machine": manifest.get("machine"), "threads": manifest.get("threads"),
-                       "wall_time_s": manifest.get("wall_time_s"), "config": manifest.get("standard_config")}
+                       "config": manifest.get("standard_config")}
     return result
+
+
+def timing(study: Study) -> dict:
+    """How long training took: the slowest batch's wall time (batches run side by side)."""
+    times = [run.wall_time_s for runs in study.runs.values() for run in runs if math.isfinite(run.wall_time_s)]
+    return {"training_wall_time_s": max(times) if times else float("nan")}
 
 
 def write_summary(path: str | Path, data: dict) -> None:
@@ -167,8 +174,8 @@ def format_number(value, digits: int = 2) -> str:
     return f"{value:.{digits}f}"
 
 
-def latex_macros(data: dict) -> str:
-    """``\\newcommand`` for every number of ``summary.json`` the report quotes."""
+def latex_macros(data: dict, timings: dict | None = None) -> str:
+    """``\\newcommand`` for every number of ``summary.json`` the report quotes, and the timings."""
     macros: dict[str, str] = {}
     for agent, entry in data["agents"].items():
         for score, value in entry.items():
@@ -211,7 +218,7 @@ def latex_macros(data: dict) -> str:
         macros[macro_name("p improvement", pair.replace(" > ", " over "))] = format_number(value)
     study = data["study"]
     macros["StudyCommit"] = (study.get("commit") or "unknown")[:12]
-    macros["StudyWallTimeMinutes"] = format_number((study.get("wall_time_s") or float("nan")) / 60, 1)
+    macros["StudyWallTimeMinutes"] = format_number((timings or {}).get("training_wall_time_s", float("nan")) / 60, 1)
     macros["StudyThreads"] = format_number(study.get("threads") or 0)
     for name, version in (study.get("versions") or {}).items():
         macros[macro_name("version", name)] = str(version).replace("+", "{+}")

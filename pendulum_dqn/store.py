@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .atomic import write_atomically, write_text_atomically
+from .atomic import write_atomically, write_npz, write_text_atomically
 from .config import DQNConfig
 from .trainer import RunResult, RunSpec
 
@@ -38,15 +38,19 @@ def save_run(path: Path, result: RunResult) -> None:
     """One run's records, final weights and config as an ``.npz``."""
     arrays = {name: getattr(result, name) for name in RECORD_FIELDS}
     arrays.update({f"parameters/{name}": value for name, value in result.parameters.items()})
+    # wall time is left to the manifest: the run file holds only what the seed decides,
+    # so the same run gives the same bytes
     meta = {"format": RUN_FORMAT, "variant": result.spec.variant, "seed": result.spec.seed,
-            "config": result.spec.config.to_dict(), "wall_time_s": result.wall_time_s,
-            "batch_size_runs": result.batch_size_runs}
+            "config": result.spec.config.to_dict()}
     arrays["meta_json"] = np.array(json.dumps(meta, sort_keys=True))
-    write_atomically(path, lambda handle: np.savez(handle, **arrays))
+    write_atomically(path, lambda handle: write_npz(handle, arrays))
 
 
-def load_run(path: Path) -> RunResult:
-    """A run saved by :func:`save_run`; a ValueError if the file is not one."""
+def load_run(path: Path, *, wall_time_s: float = float("nan"), batch_size_runs: int = 0) -> RunResult:
+    """A run saved by :func:`save_run`; a ValueError if the file is not one.
+
+    The timing is not in the file; pass it from the manifest entry where it matters.
+    """
     path = Path(path)
     try:
         with np.load(path, allow_pickle=False) as archive:
@@ -61,7 +65,7 @@ def load_run(path: Path) -> RunResult:
     parameters = {name.split("/", 1)[1]: value for name, value in arrays.items() if name.startswith("parameters/")}
     spec = RunSpec(meta["variant"], meta["seed"], DQNConfig(**meta["config"]))
     return RunResult(spec=spec, **{name: arrays[name] for name in RECORD_FIELDS}, parameters=parameters,
-                     wall_time_s=meta["wall_time_s"], batch_size_runs=meta["batch_size_runs"])
+                     wall_time_s=wall_time_s, batch_size_runs=batch_size_runs)
 
 
 def file_sha256(path: Path) -> str:
@@ -79,7 +83,8 @@ def verified_run(folder: Path, entry: dict) -> RunResult:
         raise ValueError(f"{path} is listed in the manifest but missing")
     if "sha256" in entry and file_sha256(path) != entry["sha256"]:
         raise ValueError(f"{path} is damaged: its SHA-256 differs from the manifest's")
-    return load_run(path)
+    return load_run(path, wall_time_s=entry.get("wall_time_s", float("nan")),
+                    batch_size_runs=entry.get("batch_size_runs", 0))
 
 
 def package_versions(names: Iterable[str] = ("torch", "numpy", "scipy", "gymnasium")) -> dict[str, str]:
@@ -116,7 +121,8 @@ def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, A
     paths = paths or [run_filename(r.spec) for r in results]
     manifest = {
         "runs": [{"variant": r.spec.variant, "seed": r.spec.seed, "path": path,
-                  "sha256": file_sha256(Path(folder) / path), "config": r.spec.config.to_dict()}
+                  "sha256": file_sha256(Path(folder) / path), "config": r.spec.config.to_dict(),
+                  "wall_time_s": r.wall_time_s, "batch_size_runs": r.batch_size_runs}
                  for r, path in zip(results, paths)],
         "versions": package_versions(),
         "commit": current_commit(),

@@ -16,6 +16,7 @@ import torch
 
 from .config import DQNConfig
 from .dynamics import PendulumConfig, step_states
+from .gradients import td_loss_and_gradients
 from .network import initial_parameters, q_values, stack_parameters
 from .replay import BatchedReplay
 from .schedules import epsilon_at, evaluation_due, learning_starts
@@ -112,6 +113,7 @@ def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
     return (predicted - targets).square().mean(-1)
 
 
+@torch.no_grad()  # gradients are written out by hand (gradients.py)
 def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig(),
           progress: Callable[[dict], None] | None = None) -> list[RunResult]:
     """Train every run in ``specs`` at once; returns one result per spec, in order.
@@ -127,11 +129,10 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     streams = [RunStreams(spec.seed) for spec in specs]
     online = stack_parameters([initial_parameters(s.init, hidden_size=config.hidden_size,
                                                   n_actions=pendulum.n_actions) for s in streams], device)
-    for tensor in online.values():
-        tensor.requires_grad_(True)
-    target = {name: tensor.detach().clone() for name, tensor in online.items()}
+    target = {name: tensor.clone() for name, tensor in online.items()}
+    # one fused kernel per tensor; AdamW is elementwise, so stacking runs changes nothing
     optimizer = torch.optim.AdamW(list(online.values()), lr=config.learning_rate,
-                                  weight_decay=config.weight_decay)
+                                  weight_decay=config.weight_decay, fused=True)
     replay = BatchedReplay([spec.config.replay_capacity for spec in specs], device=device)
     target_periods = np.array([spec.config.target_period for spec in specs])
     eval_states = torch.as_tensor(evaluation_states(config.n_eval_states, config.eval_seed, pendulum),
@@ -154,8 +155,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
 
         for t in range(horizon):
             observations = states.to(torch.float32)
-            with torch.no_grad():
-                greedy = q_values(online, observations[:, None])[:, 0].argmax(-1)  # (R,)
+            greedy = q_values(online, observations[:, None])[:, 0].argmax(-1)  # (R,)
             explore = explore_uniforms[:, t] < epsilon_at(step, config)
             actions = torch.where(explore, random_actions[:, t], greedy)
             next_states, rewards = step_states(states, actions, pendulum)
@@ -166,20 +166,19 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
 
             if replay.stored >= learning_starts(config):
                 batch = replay.sample(replay_uniforms[:, t])
-                losses = td_loss(online, target, batch, config.gamma)  # (R,)
-                optimizer.zero_grad(set_to_none=True)
-                losses.sum().backward()  # runs' losses are independent: each gets its own gradient
+                losses, gradients = td_loss_and_gradients(online, target, batch, config.gamma)  # (R,)
+                for name, tensor in online.items():
+                    tensor.grad = gradients[name]
                 optimizer.step()
-                episode_losses[episode] += losses.detach()
+                episode_losses[episode] += losses
                 updates += 1
                 updates_per_episode[episode] += 1
                 due = np.flatnonzero(updates % target_periods == 0)
-                with torch.no_grad():
-                    for name, tensor in online.items():
-                        if len(due) == n_runs:
-                            target[name].copy_(tensor)
-                        elif len(due):
-                            target[name][due] = tensor[due]
+                for name, tensor in online.items():
+                    if len(due) == n_runs:
+                        target[name].copy_(tensor)
+                    elif len(due):
+                        target[name][due] = tensor[due]
 
         if evaluation_due(episode + 1, config):
             undiscounted, discounted = greedy_returns(online, eval_states, gamma=config.gamma, pendulum=pendulum)
@@ -198,7 +197,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     eval_returns = np.stack(eval_returns, axis=1) if eval_episodes else np.zeros((n_runs, 0, config.n_eval_states))
     eval_discounted = (np.stack(eval_discounted, axis=1) if eval_episodes
                        else np.zeros((n_runs, 0, config.n_eval_states)))
-    final = {name: tensor.detach().cpu().numpy() for name, tensor in online.items()}
+    final = {name: tensor.cpu().numpy() for name, tensor in online.items()}
     return [RunResult(spec=spec, train_return=returns[:, r], train_discounted_return=discounted[:, r],
                       loss=mean_losses[:, r], epsilon=epsilons.copy(),
                       eval_episodes=np.array(eval_episodes, dtype=np.int64),

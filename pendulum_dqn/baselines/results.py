@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_atomically
+from ..atomic import write_atomically, write_npz
 from ..config import DQNConfig
 from ..dynamics import PendulumConfig
 from ..evaluation import rollouts
@@ -84,8 +84,9 @@ def optimal_controller(*, config: DQNConfig = DQNConfig(), resolutions=DEFAULT_R
 
 
 def _save(path: Path, arrays: dict, meta: dict) -> None:
+    """Plain arrays and a JSON meta entry; no timing, so the same inputs give the same bytes."""
     arrays = dict(arrays, meta_json=np.array(json.dumps({"format": FORMAT, **meta}, sort_keys=True)))
-    write_atomically(path, lambda handle: np.savez(handle, **arrays))
+    write_atomically(path, lambda handle: write_npz(handle, arrays))
 
 
 def _load(path: Path) -> tuple[dict, dict]:
@@ -103,27 +104,27 @@ def _load(path: Path) -> tuple[dict, dict]:
 def save_q_learning(path: Path, result: QLearningResult, q_config: QLearningConfig) -> None:
     arrays = {name: getattr(result, name) for name in ("tables", "train_return", "eval_episodes", "eval_return",
                                                        "eval_discounted_return")}
-    _save(path, arrays, {"seeds": result.seeds, "wall_time_s": result.wall_time_s,
+    _save(path, arrays, {"seeds": result.seeds,
                          "q_config": {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}})
 
 
 def load_q_learning(path: Path) -> tuple[QLearningResult, QLearningConfig]:
     arrays, meta = _load(path)
     q_config = QLearningConfig(step_size=meta["q_config"]["step_size"], grid=TabularGrid(**meta["q_config"]["grid"]))
-    return QLearningResult(seeds=meta["seeds"], wall_time_s=meta["wall_time_s"], **arrays), q_config
+    return QLearningResult(seeds=meta["seeds"], wall_time_s=float("nan"), **arrays), q_config
 
 
 def save_optimal(path: Path, result: OptimalResult) -> None:
     arrays = {name: getattr(result, name) for name in ("eval_return", "eval_discounted_return", "values")}
     meta = {name: getattr(result, name) for name in ("resolutions", "mean_start_value", "lookahead_discounted",
-                                                     "lookahead_undiscounted", "iterations", "gamma", "wall_time_s")}
+                                                     "lookahead_undiscounted", "iterations", "gamma")}
     _save(path, arrays, meta)
 
 
 def load_optimal(path: Path) -> OptimalResult:
     arrays, meta = _load(path)
     meta.pop("format")
-    return OptimalResult(**arrays, **meta)
+    return OptimalResult(**arrays, **meta, wall_time_s=float("nan"))
 
 
 def q_learning_columns(result: QLearningResult) -> dict[str, Summary]:

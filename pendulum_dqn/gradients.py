@@ -1,0 +1,57 @@
+"""The TD loss and its gradient for R stacked networks, written out by hand.
+
+Autograd records and replays a graph on every update; for these small networks its
+bookkeeping costs as much as the arithmetic. The backward pass of a two-layer tanh MLP
+is six matrix products and two elementwise factors, written here once. The tests check
+it against autograd on :func:`pendulum_dqn.trainer.td_loss` (tests/test_gradients.py).
+"""
+
+from __future__ import annotations
+
+import torch
+
+from .network import PARAMETER_NAMES
+
+
+def td_loss_and_gradients(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
+                          batch: tuple[torch.Tensor, ...], gamma: float
+                          ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """Per-run mean squared TD error (R,) and its gradient with respect to ``online``.
+
+    Args:
+        online, target: stacked weights, w (R, in, out), b (R, 1, out).
+        batch: observations (R, B, 2), actions (R, B) int64, rewards (R, B), next (R, B, 2).
+    Returns:
+        losses (R,), and gradients shaped like ``online``. Each run's gradient is that of
+        its own loss only: the runs never mix.
+    """
+    observations, actions, rewards, next_observations = batch
+    batch_size = observations.shape[1]
+    with torch.no_grad():
+        next_hidden = torch.tanh(torch.baddbmm(target["b1"], next_observations, target["w1"]))
+        next_hidden = torch.tanh(torch.baddbmm(target["b2"], next_hidden, target["w2"]))
+        next_values = torch.baddbmm(target["b3"], next_hidden, target["w3"]).amax(-1)  # (R, B)
+        targets = torch.addcmul(rewards, next_values, next_values.new_tensor(gamma))  # r + γ max Q'
+
+        hidden1 = torch.tanh(torch.baddbmm(online["b1"], observations, online["w1"]))  # (R, B, H)
+        hidden2 = torch.tanh(torch.baddbmm(online["b2"], hidden1, online["w2"]))  # (R, B, H)
+        q = torch.baddbmm(online["b3"], hidden2, online["w3"])  # (R, B, A)
+        index = actions[..., None]
+        errors = q.gather(-1, index)[..., 0] - targets  # (R, B)
+        losses = errors.square().mean(-1)
+
+        # dL/dq is (2/B)·error at the taken action and zero elsewhere
+        grad_q = torch.zeros_like(q).scatter_(-1, index, errors[..., None] * (2.0 / batch_size))
+        grad_w3 = torch.bmm(hidden2.transpose(1, 2), grad_q)
+        grad_b3 = grad_q.sum(1, keepdim=True)
+        # tanh' = 1 - tanh²: grad_z = grad_h - grad_h·h·h
+        grad_z2 = torch.bmm(grad_q, online["w3"].transpose(1, 2))
+        grad_z2.sub_(grad_z2 * hidden2 * hidden2)
+        grad_w2 = torch.bmm(hidden1.transpose(1, 2), grad_z2)
+        grad_b2 = grad_z2.sum(1, keepdim=True)
+        grad_z1 = torch.bmm(grad_z2, online["w2"].transpose(1, 2))
+        grad_z1.sub_(grad_z1 * hidden1 * hidden1)
+        grad_w1 = torch.bmm(observations.transpose(1, 2), grad_z1)
+        grad_b1 = grad_z1.sum(1, keepdim=True)
+    gradients = dict(zip(PARAMETER_NAMES, (grad_w1, grad_b1, grad_w2, grad_b2, grad_w3, grad_b3)))
+    return losses, gradients

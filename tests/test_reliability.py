@@ -1,0 +1,120 @@
+"""Crashes, resumes, locks, determinism and strict input (the reliability guarantees)."""
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pendulum_dqn.config import DQNConfig
+from pendulum_dqn.locking import LockedError, exclusive_lock
+from pendulum_dqn.store import load_run
+from pendulum_dqn.study import Study
+
+TRAIN = [sys.executable, "-m", "pendulum_dqn", "train", "--variants", "standard,no-replay", "--seeds", "2",
+         "--eval-every-episodes", "5", "--n-eval-states", "5", "--workers", "1", "--threads", "1", "--quiet"]
+
+
+def train(out: Path, episodes: int, **popen):
+    return subprocess.Popen([*TRAIN, "--episodes", str(episodes), "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **popen)
+
+
+def digests(folder: Path) -> dict[str, str]:
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.glob("*.npz"))}
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("uninterrupted")
+    process = train(out, 12)
+    assert process.wait(timeout=300) == 0, process.stderr.read()
+    return out
+
+
+def test_same_inputs_same_bytes(uninterrupted, tmp_path):
+    process = train(tmp_path / "again", 12)
+    assert process.wait(timeout=300) == 0
+    assert digests(tmp_path / "again") == digests(uninterrupted) and len(digests(uninterrupted)) == 4
+
+
+@pytest.mark.parametrize("kill_after_s", [1.0, 4.0])
+def test_kill_9_leaves_nothing_readable_as_valid_and_a_rerun_equals_an_uninterrupted_one(
+        uninterrupted, tmp_path, kill_after_s):
+    out = tmp_path / "killed"
+    process = train(out, 12)
+    time.sleep(kill_after_s)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait(timeout=30)
+    # whatever is left: no manifest unless complete, and any run file present is whole
+    if (out / "manifest.json").exists():
+        Study.load(out)
+    for path in out.glob("*.npz"):
+        load_run(path)
+    assert not [p for p in out.glob("*") if p.name.endswith(".npz.tmp") and not p.name.startswith(".")]
+
+    rerun = train(out, 12)
+    assert rerun.wait(timeout=300) == 0, rerun.stderr.read()
+    assert digests(out) == digests(uninterrupted)
+    Study.load(out)
+
+
+def test_a_second_train_into_the_same_folder_is_refused_while_the_first_runs(tmp_path):
+    out = tmp_path / "busy"
+    first = train(out, 400)
+    try:
+        deadline = time.time() + 60
+        while not (out / ".lock").exists() and time.time() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.5)
+        second = subprocess.run([*TRAIN, "--episodes", "2", "--out", str(out)], capture_output=True, text=True,
+                                timeout=120)
+        assert second.returncode == 2
+        assert "in use" in second.stderr and second.stderr.count("\n") == 1
+    finally:
+        first.kill()
+        first.wait()
+
+
+def test_lock_is_exclusive_and_released_on_exit(tmp_path):
+    with exclusive_lock(tmp_path / ".lock", "the build folder"):
+        with pytest.raises(LockedError, match="the build folder is in use by process"):
+            with exclusive_lock(tmp_path / ".lock", "the build folder"):
+                pass
+    with exclusive_lock(tmp_path / ".lock", "the build folder"):
+        pass
+
+
+def test_a_damaged_run_file_is_detected_on_load(uninterrupted, tmp_path):
+    copy = tmp_path / "copy"
+    copy.mkdir()
+    for path in uninterrupted.glob("*"):
+        (copy / path.name).write_bytes(path.read_bytes())
+    victim = copy / json.loads((copy / "manifest.json").read_text())["runs"][1]["path"]
+    data = bytearray(victim.read_bytes())
+    data[len(data) // 2] ^= 0xFF  # one flipped byte inside an array: still a readable .npz
+    victim.write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="damaged"):
+        Study.load(copy)
+
+
+@pytest.mark.parametrize("field, value, error", [
+    ("gamma", float("nan"), ValueError), ("learning_rate", float("inf"), ValueError),
+    ("gamma", "0.9", TypeError), ("episodes", 1.5, TypeError), ("batch_size", True, TypeError),
+    ("device", 3, TypeError), ("epsilon_start", 1.5, ValueError), ("epsilon_schedule", "cosine", ValueError)])
+def test_config_refuses_bad_values_naming_the_field(field, value, error):
+    with pytest.raises(error, match=field):
+        DQNConfig(**{field: value})
+
+
+def test_manifest_records_thread_count_and_hashes(uninterrupted):
+    manifest = json.loads((uninterrupted / "manifest.json").read_text())
+    assert manifest["threads"] == 1
+    assert all(len(entry["sha256"]) == 64 for entry in manifest["runs"])
+    assert np.isfinite(manifest["runs"][0]["wall_time_s"])
