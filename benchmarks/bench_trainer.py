@@ -49,11 +49,11 @@ def measure_plain(episodes: int) -> float:
     return time.perf_counter() - started
 
 
-def case(kind: str, runs: int, short: int, long: int, device: str) -> dict:
+def case(kind: str, runs: int, short: int, long: int, device: str, threads: int) -> dict:
     """Time one case at two lengths in this process; print JSON."""
     import torch
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(threads)
     measure = (lambda e: measure_plain(e)) if kind == "plain" else (lambda e: measure_batched(runs, e, device))
     measure(1)  # warm-up: imports, allocator, kernels
     short_time, long_time = measure(short), measure(long)
@@ -72,12 +72,13 @@ def main() -> None:
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--episodes", type=int, nargs=2, default=[3, 8], metavar=("SHORT", "LONG"),
                         help="the two episode counts whose time difference is measured. Default: 3 8.")
+    parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads per case. Default: 1.")
     parser.add_argument("--no-plain", action="store_true", help="skip the plain single-run loop")
     parser.add_argument("--case", nargs=2, metavar=("KIND", "RUNS"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     short, long = args.episodes
     if args.case:
-        case(args.case[0], int(args.case[1]), short, long, args.device)
+        case(args.case[0], int(args.case[1]), short, long, args.device, args.threads)
         return
 
     load = os.getloadavg()[0]
@@ -88,8 +89,9 @@ def main() -> None:
     results = {}
     for kind, runs in cases:
         completed = subprocess.run([sys.executable, __file__, "--case", kind, str(runs), "--device", args.device,
-                                    "--episodes", str(short), str(long)], capture_output=True, text=True,
-                                   env=dict(os.environ, OMP_NUM_THREADS="1"))
+                                    "--episodes", str(short), str(long), "--threads", str(args.threads)],
+                                   capture_output=True, text=True,
+                                   env=dict(os.environ, OMP_NUM_THREADS=str(args.threads)))
         if completed.returncode != 0:
             print(f"{kind} R={runs}: failed\n{completed.stderr[-2000:]}")
             continue

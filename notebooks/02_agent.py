@@ -64,7 +64,7 @@ buffer = BatchedReplay([4], device=torch.device("cpu"))
 for step in range(6):
     buffer.add(torch.tensor([[step, 0.0]]), torch.tensor([step]), torch.tensor([float(step)]),
                torch.tensor([[step + 1.0, 0.0]]))
-buffer.rewards, buffer.sizes()
+buffer.transitions(0)[2], buffer.sizes()
 
 # %% [markdown]
 # ## Exploration

@@ -44,13 +44,13 @@ def td_loss_and_gradients(online: dict[str, torch.Tensor], target: dict[str, tor
         grad_q = torch.zeros_like(q).scatter_(-1, index, errors[..., None] * (2.0 / batch_size))
         grad_w3 = torch.bmm(hidden2.transpose(1, 2), grad_q)
         grad_b3 = grad_q.sum(1, keepdim=True)
-        # tanh' = 1 - tanh²: grad_z = grad_h - grad_h·h·h
-        grad_z2 = torch.bmm(grad_q, online["w3"].transpose(1, 2))
-        grad_z2.sub_(grad_z2 * hidden2 * hidden2)
+        # tanh' = 1 - tanh²: grad_z = grad_h - (grad_h·h)·h, two passes over memory instead of three
+        grad_h2 = torch.bmm(grad_q, online["w3"].transpose(1, 2))
+        grad_z2 = torch.addcmul(grad_h2, grad_h2 * hidden2, hidden2, value=-1.0)
         grad_w2 = torch.bmm(hidden1.transpose(1, 2), grad_z2)
         grad_b2 = grad_z2.sum(1, keepdim=True)
-        grad_z1 = torch.bmm(grad_z2, online["w2"].transpose(1, 2))
-        grad_z1.sub_(grad_z1 * hidden1 * hidden1)
+        grad_h1 = torch.bmm(grad_z2, online["w2"].transpose(1, 2))
+        grad_z1 = torch.addcmul(grad_h1, grad_h1 * hidden1, hidden1, value=-1.0)
         grad_w1 = torch.bmm(observations.transpose(1, 2), grad_z1)
         grad_b1 = grad_z1.sum(1, keepdim=True)
     gradients = dict(zip(PARAMETER_NAMES, (grad_w1, grad_b1, grad_w2, grad_b2, grad_w3, grad_b3)))

@@ -1,9 +1,13 @@
-"""R replay ring buffers in preallocated tensors, one per run, all written in lockstep.
+"""R replay ring buffers in one preallocated tensor, one ring per run, written in lockstep.
 
 Every run stores one transition per environment step, so the write position of run r
 after ``step`` stores is ``step % capacity[r]`` and its fill level ``min(step, capacity[r])``:
 both are known on the host without reading the device. No terminal flag is stored: the
 pendulum never terminates, and the 100-step limit is bootstrapped through.
+
+A transition is packed into one float32 row (θ, θ̇, action, reward, θ', θ̇'), so a step
+writes and a minibatch reads with one indexing operation each; actions (< 2^24) and
+rewards (0, 1, -100) are exact in float32.
 """
 
 from __future__ import annotations
@@ -13,19 +17,19 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
+OBSERVATION, ACTION, REWARD, NEXT_OBSERVATION = slice(0, 2), 2, 3, slice(4, 6)
+ROW = 6
+
 
 class BatchedReplay:
     """Transitions (s, a, r, s') of R runs; run r keeps its latest ``capacities[r]``."""
 
-    def __init__(self, capacities: Sequence[int], *, device: torch.device, observation_size: int = 2):
+    def __init__(self, capacities: Sequence[int], *, device: torch.device):
         self.capacities = np.asarray(capacities, dtype=np.int64)  # (R,)
-        n_runs, largest = len(self.capacities), int(self.capacities.max())
-        self.observations = torch.zeros(n_runs, largest, observation_size, device=device)
-        self.actions = torch.zeros(n_runs, largest, dtype=torch.int64, device=device)
-        self.rewards = torch.zeros(n_runs, largest, device=device)
-        self.next_observations = torch.zeros(n_runs, largest, observation_size, device=device)
-        self._runs = torch.arange(n_runs, device=device)
-        self._capacities = torch.as_tensor(self.capacities, device=device)
+        n_runs, self.largest = len(self.capacities), int(self.capacities.max())
+        self.rows = torch.zeros(n_runs * self.largest, ROW, device=device)  # run r owns rows r·largest ...
+        self._offsets = np.arange(n_runs, dtype=np.int64) * self.largest
+        self._offsets_device = torch.as_tensor(self._offsets, device=device)[:, None]  # (R, 1)
         self.stored = 0
 
     def sizes(self) -> np.ndarray:
@@ -35,11 +39,11 @@ class BatchedReplay:
     def add(self, observations: torch.Tensor, actions: torch.Tensor, rewards: torch.Tensor,
             next_observations: torch.Tensor) -> None:
         """One transition per run: observations (R, 2), actions (R,), rewards (R,), next (R, 2)."""
-        positions = torch.remainder(torch.full_like(self._capacities, self.stored), self._capacities)
-        self.observations[self._runs, positions] = observations
-        self.actions[self._runs, positions] = actions
-        self.rewards[self._runs, positions] = rewards
-        self.next_observations[self._runs, positions] = next_observations
+        dtype = observations.dtype
+        rows = torch.cat([observations, actions[:, None].to(dtype), rewards[:, None].to(dtype), next_observations],
+                         dim=1)  # (R, 6)
+        positions = torch.as_tensor(self._offsets + self.stored % self.capacities, device=self.rows.device)
+        self.rows.index_copy_(0, positions, rows)
         self.stored += 1
 
     def sample(self, uniforms: torch.Tensor) -> tuple[torch.Tensor, ...]:
@@ -47,11 +51,19 @@ class BatchedReplay:
 
         Index ``floor(u · size)`` is uniform over the run's stored transitions; drawing
         u from each run's own generator keeps a run's sample independent of the batch.
-        Returns observations (R, B, 2), actions (R, B), rewards (R, B), next (R, B, 2).
+        Returns observations (R, B, 2), actions (R, B) int64, rewards (R, B), next (R, B, 2).
         """
-        sizes = torch.as_tensor(self.sizes(), device=uniforms.device, dtype=uniforms.dtype)
+        sizes = self.sizes()
+        size_tensor = torch.as_tensor(sizes, device=uniforms.device, dtype=uniforms.dtype)[:, None]
         # u < 1, but u·size can round up to size itself in floating point
-        indices = torch.minimum((uniforms * sizes[:, None]).to(torch.int64), sizes[:, None].to(torch.int64) - 1)
-        runs = self._runs[:, None]
-        return (self.observations[runs, indices], self.actions[runs, indices],
-                self.rewards[runs, indices], self.next_observations[runs, indices])
+        indices = torch.minimum((uniforms * size_tensor).to(torch.int64),
+                                torch.as_tensor(sizes - 1, device=uniforms.device)[:, None])
+        rows = self.rows.index_select(0, (indices + self._offsets_device).view(-1)).view(*indices.shape, ROW)
+        return (rows[..., OBSERVATION], rows[..., ACTION].to(torch.int64), rows[..., REWARD],
+                rows[..., NEXT_OBSERVATION])
+
+    def transitions(self, run: int) -> tuple[torch.Tensor, ...]:
+        """Run ``run``'s stored transitions in slot order: observations (n, 2), actions (n,), rewards (n,),
+        next observations (n, 2)."""
+        rows = self.rows[run * self.largest: run * self.largest + int(self.sizes()[run])]
+        return rows[:, OBSERVATION], rows[:, ACTION].to(torch.int64), rows[:, REWARD], rows[:, NEXT_OBSERVATION]

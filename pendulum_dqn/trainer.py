@@ -14,10 +14,12 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import torch
 
+from .allocator import keep_freed_memory
 from .config import DQNConfig
 from .dynamics import PendulumConfig, step_states
 from .gradients import td_loss_and_gradients
 from .network import initial_parameters, q_values, stack_parameters
+from .optimizer import StackedAdamW
 from .replay import BatchedReplay
 from .schedules import epsilon_at, evaluation_due, learning_starts
 from .streams import RunStreams, evaluation_states
@@ -74,31 +76,6 @@ def shared_config(specs: Sequence[RunSpec]) -> DQNConfig:
     return specs[0].config
 
 
-def discounted_sum(rewards: torch.Tensor, gamma: float) -> torch.Tensor:
-    """Σ_t γ^t rewards[..., t] over the last axis."""
-    discounts = gamma ** torch.arange(rewards.shape[-1], dtype=rewards.dtype, device=rewards.device)
-    return rewards @ discounts
-
-
-@torch.no_grad()
-def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: torch.Tensor, *,
-                   gamma: float, pendulum: PendulumConfig) -> tuple[torch.Tensor, torch.Tensor]:
-    """Greedy episodes of R networks from S initial states each.
-
-    Args:
-        parameters: stacked weights of R networks.
-        initial_states: (R, S, 2) float64.
-    Returns:
-        undiscounted and discounted returns, each (R, S) float64.
-    """
-    states = initial_states
-    rewards = torch.empty(*states.shape[:2], pendulum.horizon, dtype=torch.float64, device=states.device)
-    for t in range(pendulum.horizon):
-        actions = q_values(parameters, states.to(torch.float32)).argmax(-1)
-        states, rewards[..., t] = step_states(states, actions, pendulum)
-    return rewards.sum(-1), discounted_sum(rewards, gamma)
-
-
 def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
             batch: tuple[torch.Tensor, ...], gamma: float) -> torch.Tensor:
     """Mean squared TD error per run; (R,).
@@ -113,6 +90,49 @@ def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
     return (predicted - targets).square().mean(-1)
 
 
+class Simulator:
+    """Where the pendulums are stepped: NumPy on the host for CPU runs, torch on the GPU.
+
+    The equations are the same array-generic functions either way (dynamics.py). On the
+    CPU, NumPy steps 40 pendulums in 0.14 ms against torch's 0.59 ms (measured here):
+    the integrator is ~300 operations on tiny arrays, where torch's dispatch dominates.
+    """
+
+    def __init__(self, device: torch.device):
+        self.device = device
+        self.on_host = device.type == "cpu"
+
+    def states(self, array: np.ndarray):
+        return array if self.on_host else torch.as_tensor(array, device=self.device)
+
+    def actions(self, actions: torch.Tensor):
+        return actions.numpy() if self.on_host else actions
+
+    def tensor(self, array) -> torch.Tensor:
+        """A simulator array as a float32 tensor on the device, for the network and the buffer."""
+        return (torch.from_numpy(array) if self.on_host else array).to(torch.float32)
+
+
+@torch.no_grad()
+def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: np.ndarray, *, gamma: float,
+                   pendulum: PendulumConfig, simulator: Simulator) -> tuple[np.ndarray, np.ndarray]:
+    """Greedy episodes of R networks from S initial states each.
+
+    Args:
+        parameters: stacked weights of R networks.
+        initial_states: (R, S, 2) float64.
+    Returns:
+        undiscounted and discounted returns, each (R, S) float64.
+    """
+    states = simulator.states(initial_states)
+    rewards = np.empty((*initial_states.shape[:2], pendulum.horizon))
+    for t in range(pendulum.horizon):
+        actions = q_values(parameters, simulator.tensor(states)).argmax(-1)
+        states, step_rewards = step_states(states, simulator.actions(actions), pendulum)
+        rewards[..., t] = step_rewards if simulator.on_host else step_rewards.cpu().numpy()
+    return rewards.sum(-1), rewards @ gamma ** np.arange(pendulum.horizon)
+
+
 @torch.no_grad()  # gradients are written out by hand (gradients.py)
 def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig(),
           progress: Callable[[dict], None] | None = None) -> list[RunResult]:
@@ -123,6 +143,9 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     """
     config = shared_config(specs)
     device = torch.device(config.device)
+    if device.type == "cpu":
+        keep_freed_memory()
+    simulator = Simulator(device)
     n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size
     started = time.perf_counter()
 
@@ -130,15 +153,12 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     online = stack_parameters([initial_parameters(s.init, hidden_size=config.hidden_size,
                                                   n_actions=pendulum.n_actions) for s in streams], device)
     target = {name: tensor.clone() for name, tensor in online.items()}
-    # one fused kernel per tensor; AdamW is elementwise, so stacking runs changes nothing
-    optimizer = torch.optim.AdamW(list(online.values()), lr=config.learning_rate,
-                                  weight_decay=config.weight_decay, fused=True)
+    optimizer = StackedAdamW(list(online.values()), lr=config.learning_rate, weight_decay=config.weight_decay)
     replay = BatchedReplay([spec.config.replay_capacity for spec in specs], device=device)
     target_periods = np.array([spec.config.target_period for spec in specs])
-    eval_states = torch.as_tensor(evaluation_states(config.n_eval_states, config.eval_seed, pendulum),
-                                  device=device).expand(n_runs, -1, -1)
+    eval_states = np.tile(evaluation_states(config.n_eval_states, config.eval_seed, pendulum), (n_runs, 1, 1))
 
-    episode_rewards = torch.zeros(config.episodes, n_runs, horizon, dtype=torch.float64, device=device)
+    episode_rewards = np.zeros((config.episodes, n_runs, horizon))
     episode_losses = torch.zeros(config.episodes, n_runs, device=device)
     updates_per_episode = np.zeros(config.episodes, dtype=np.int64)
     epsilons = np.zeros(config.episodes)
@@ -147,29 +167,27 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
 
     for episode in range(config.episodes):
         draws = [s.episode(pendulum=pendulum, batch_size=batch_size) for s in streams]
-        states = torch.as_tensor(np.stack([d.initial_state for d in draws]), device=device)  # (R, 2)
-        explore_uniforms = torch.as_tensor(np.stack([d.explore_uniforms for d in draws]), device=device)
+        states = simulator.states(np.stack([d.initial_state for d in draws]))  # (R, 2) float64
+        explore_uniforms = np.stack([d.explore_uniforms for d in draws])  # (R, H), compared on the host
         random_actions = torch.as_tensor(np.stack([d.random_actions for d in draws]), device=device)
         replay_uniforms = torch.as_tensor(np.stack([d.replay_uniforms for d in draws]), device=device)
         epsilons[episode] = epsilon_at(step, config)
 
         for t in range(horizon):
-            observations = states.to(torch.float32)
+            observations = simulator.tensor(states)
             greedy = q_values(online, observations[:, None])[:, 0].argmax(-1)  # (R,)
-            explore = explore_uniforms[:, t] < epsilon_at(step, config)
+            explore = torch.as_tensor(explore_uniforms[:, t] < epsilon_at(step, config), device=device)
             actions = torch.where(explore, random_actions[:, t], greedy)
-            next_states, rewards = step_states(states, actions, pendulum)
-            replay.add(observations, actions, rewards.to(torch.float32), next_states.to(torch.float32))
-            episode_rewards[episode, :, t] = rewards
+            next_states, rewards = step_states(states, simulator.actions(actions), pendulum)
+            replay.add(observations, actions, simulator.tensor(rewards), simulator.tensor(next_states))
+            episode_rewards[episode, :, t] = rewards if simulator.on_host else rewards.cpu().numpy()
             step += 1
             states = next_states
 
             if replay.stored >= learning_starts(config):
                 batch = replay.sample(replay_uniforms[:, t])
                 losses, gradients = td_loss_and_gradients(online, target, batch, config.gamma)  # (R,)
-                for name, tensor in online.items():
-                    tensor.grad = gradients[name]
-                optimizer.step()
+                optimizer.step([gradients[name] for name in online])
                 episode_losses[episode] += losses
                 updates += 1
                 updates_per_episode[episode] += 1
@@ -181,17 +199,18 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
                         target[name][due] = tensor[due]
 
         if evaluation_due(episode + 1, config):
-            undiscounted, discounted = greedy_returns(online, eval_states, gamma=config.gamma, pendulum=pendulum)
+            undiscounted, discounted = greedy_returns(online, eval_states, gamma=config.gamma, pendulum=pendulum,
+                                                      simulator=simulator)
             eval_episodes.append(episode + 1)
-            eval_returns.append(undiscounted.cpu().numpy())
-            eval_discounted.append(discounted.cpu().numpy())
+            eval_returns.append(undiscounted)
+            eval_discounted.append(discounted)
         if progress is not None:
             progress({"episode": episode + 1, "steps": step,
                       "mean_return": float(episode_rewards[episode].sum(-1).mean())})
 
     wall_time = time.perf_counter() - started
-    returns = episode_rewards.sum(-1).cpu().numpy()  # (E, R)
-    discounted = discounted_sum(episode_rewards, config.gamma).cpu().numpy()
+    returns = episode_rewards.sum(-1)  # (E, R)
+    discounted = episode_rewards @ config.gamma ** np.arange(horizon)
     with np.errstate(invalid="ignore"):
         mean_losses = episode_losses.cpu().numpy() / updates_per_episode[:, None]  # NaN where 0/0
     eval_returns = np.stack(eval_returns, axis=1) if eval_episodes else np.zeros((n_runs, 0, config.n_eval_states))

@@ -8,7 +8,7 @@ import torch
 
 from pendulum_dqn.config import DQNConfig, variant_config
 from pendulum_dqn.dynamics import PendulumConfig
-from pendulum_dqn.trainer import RunSpec, greedy_returns, td_loss, train
+from pendulum_dqn.trainer import RunSpec, Simulator, greedy_returns, td_loss, train
 from tests.plain_dqn import plain_dqn
 
 SHORT = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=8, target_period=50,
@@ -95,9 +95,9 @@ def test_greedy_returns_hand_computed():
     stays upright for all 100 steps: return 100, discounted (1 - γ^100) / (1 - γ)."""
     values = np.zeros(31)
     values[15] = 1.0
-    states = torch.zeros(1, 1, 2, dtype=torch.float64)
-    undiscounted, discounted = greedy_returns(constant_q(values), states, gamma=0.95,
-                                              pendulum=PendulumConfig())
+    states = np.zeros((1, 1, 2))
+    undiscounted, discounted = greedy_returns(constant_q(values), states, gamma=0.95, pendulum=PendulumConfig(),
+                                              simulator=Simulator(torch.device("cpu")))
     assert undiscounted.item() == 100.0
     assert discounted.item() == pytest.approx((1 - 0.95**100) / (1 - 0.95))
 
