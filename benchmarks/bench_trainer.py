@@ -1,7 +1,8 @@
 """Training speed: run-steps/s of the batched trainer at several R, and of the plain loop.
 
 A run-step is one environment step, one action selection and one minibatch update of one
-run. Each case runs in its own process (so its peak RSS is its own) with one intra-op
+run. "workers" cases split the runs over one process per core, as ``train`` does. Each
+case runs in its own process (so its peak RSS is its own) with one intra-op
 thread, and is timed twice, at two episode counts; the difference excludes start-up and
 the first 128 steps, which make no update. Run on an otherwise idle machine:
 
@@ -24,16 +25,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def measure_batched(runs: int, episodes: int, device: str) -> float:
+def measure_batched(runs: int, episodes: int, device: str, workers: int = 1) -> float:
     import torch
 
     from pendulum_dqn.config import DQNConfig
-    from pendulum_dqn.trainer import RunSpec, train
+    from pendulum_dqn.parallel import train_in_workers
+    from pendulum_dqn.trainer import RunSpec
 
     config = DQNConfig(episodes=episodes, eval_every_episodes=10**6, device=device)
     specs = [RunSpec("standard", seed, config) for seed in range(runs)]
     started = time.perf_counter()
-    train(specs)
+    train_in_workers(specs, workers=workers)
     if device == "cuda":
         torch.cuda.synchronize()
     return time.perf_counter() - started
@@ -54,11 +56,12 @@ def case(kind: str, runs: int, short: int, long: int, device: str, threads: int)
     import torch
 
     torch.set_num_threads(threads)
-    measure = (lambda e: measure_plain(e)) if kind == "plain" else (lambda e: measure_batched(runs, e, device))
+    workers = os.cpu_count() if kind == "workers" else 1
+    measure = (lambda e: measure_plain(e)) if kind == "plain" else (lambda e: measure_batched(runs, e, device, workers))
     measure(1)  # warm-up: imports, allocator, kernels
     short_time, long_time = measure(short), measure(long)
     steps = (long - short) * 100
-    result = {"kind": kind, "runs": runs, "device": device, "threads": torch.get_num_threads(),
+    result = {"kind": kind, "runs": runs, "workers": workers, "device": device, "threads": torch.get_num_threads(),
               "run_steps_per_s": runs * steps / (long_time - short_time),
               "seconds_per_step_ms": 1e3 * (long_time - short_time) / steps,
               "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -73,6 +76,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, nargs=2, default=[3, 8], metavar=("SHORT", "LONG"),
                         help="the two episode counts whose time difference is measured. Default: 3 8.")
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads per case. Default: 1.")
+    parser.add_argument("--worker-runs", type=int, nargs="*", default=[40],
+                        help="R for cases split over one worker process per core, as `train` runs them. Default: 40.")
     parser.add_argument("--no-plain", action="store_true", help="skip the plain single-run loop")
     parser.add_argument("--case", nargs=2, metavar=("KIND", "RUNS"), help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -85,7 +90,8 @@ def main() -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average {load:.2f}"
           + ("  (not idle: figures will be low)" if load > 0.5 else ""))
     print(f"{'case':>22} {'run-steps/s':>12} {'ms/step':>9} {'peak RSS MiB':>13}")
-    cases = [("batched", r) for r in args.runs] + ([] if args.no_plain else [("plain", 1)])
+    cases = ([("batched", r) for r in args.runs] + [("workers", r) for r in args.worker_runs]
+             + ([] if args.no_plain else [("plain", 1)]))
     results = {}
     for kind, runs in cases:
         completed = subprocess.run([sys.executable, __file__, "--case", kind, str(runs), "--device", args.device,
@@ -97,14 +103,15 @@ def main() -> None:
             continue
         result = json.loads(completed.stdout.strip().splitlines()[-1])
         results[(kind, runs)] = result
-        name = f"{kind} R={runs}" if kind == "batched" else "plain single-run loop"
+        name = {"batched": f"batched R={runs}", "workers": f"R={runs}, {os.cpu_count()} workers",
+                "plain": "plain single-run loop"}[kind]
         print(f"{name:>22} {result['run_steps_per_s']:>12,.0f} {result['seconds_per_step_ms']:>9.2f} "
               f"{result['peak_rss_mib']:>13,.0f}")
     plain = results.get(("plain", 1))
     if plain:
         for (kind, runs), result in results.items():
-            if kind == "batched":
-                print(f"batched R={runs} / plain loop: {result['run_steps_per_s'] / plain['run_steps_per_s']:.1f}x")
+            if kind != "plain":
+                print(f"{kind} R={runs} / plain loop: {result['run_steps_per_s'] / plain['run_steps_per_s']:.1f}x")
 
 
 if __name__ == "__main__":
