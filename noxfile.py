@@ -58,7 +58,8 @@ def lint(session: nox.Session) -> None:
 def lab(session: nox.Session) -> None:
     """JupyterLab on notebooks/; the py:percent files open as notebooks via Jupytext."""
     install_project(session)
-    session.run("jupyter", "lab", "--notebook-dir", str(ROOT / "notebooks"), *session.posargs)
+    as_root = ["--allow-root"] if hasattr(os, "geteuid") and os.geteuid() == 0 else []  # Jupyter refuses root otherwise
+    session.run("jupyter", "lab", "--notebook-dir", str(ROOT / "notebooks"), *as_root, *session.posargs)
 
 
 @nox.session

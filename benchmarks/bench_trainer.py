@@ -4,7 +4,8 @@ A run-step is one environment step, one action selection and one minibatch updat
 run. "workers" cases split the runs over one process per core, as ``train`` does. Each
 case runs in its own process (so its peak RSS is its own) with one intra-op
 thread, and is timed twice, at two episode counts; the difference excludes start-up and
-the first 128 steps, which make no update. Run on an otherwise idle machine:
+the first 128 steps, which make no update; each is the best of two. Run on an otherwise idle
+machine:
 
     nox -s bench                       # R = 1, 4, 40, 400 and the plain loop
     python benchmarks/bench_trainer.py --runs 1 4 40 400 4000 --device cpu
@@ -59,7 +60,8 @@ def case(kind: str, runs: int, short: int, long: int, device: str, threads: int)
     workers = os.cpu_count() if kind == "workers" else 1
     measure = (lambda e: measure_plain(e)) if kind == "plain" else (lambda e: measure_batched(runs, e, device, workers))
     measure(1)  # warm-up: imports, allocator, kernels
-    short_time, long_time = measure(short), measure(long)
+    # the best of two of each: this VM's timings wander by ±20% between runs
+    short_time, long_time = min(measure(short) for _ in range(2)), min(measure(long) for _ in range(2))
     steps = (long - short) * 100
     result = {"kind": kind, "runs": runs, "workers": workers, "device": device, "threads": torch.get_num_threads(),
               "run_steps_per_s": runs * steps / (long_time - short_time),
@@ -73,8 +75,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, nargs="+", default=[1, 4, 40, 400])
     parser.add_argument("--device", default="cpu")
-    parser.add_argument("--episodes", type=int, nargs=2, default=[3, 8], metavar=("SHORT", "LONG"),
-                        help="the two episode counts whose time difference is measured. Default: 3 8.")
+    parser.add_argument("--episodes", type=int, nargs=2, default=[2, 6], metavar=("SHORT", "LONG"),
+                        help="the two episode counts whose time difference is measured. Default: 2 6.")
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads per case. Default: 1.")
     parser.add_argument("--worker-runs", type=int, nargs="*", default=[40],
                         help="R for cases split over one worker process per core, as `train` runs them. Default: 40.")

@@ -205,16 +205,26 @@ def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict 
     figure = Figure(figsize=(7.0, 3.4), layout="constrained")
     axes = figure.subplots(1, 2)
     for axis, discounted in zip(axes, (True, False)):
+        late_means = []  # the y-axis shows the last 90% of training: the first evaluations lie far below
         for variant in study.variants:
-            _band(axis, study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted),
-                  VARIANT_COLOURS.get(variant, "#555555"), f"{variant} ({len(study.runs[variant])} seeds)")
+            episodes, curve = study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted)
+            late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
+            _band(axis, episodes, curve, VARIANT_COLOURS.get(variant, "#555555"),
+                  f"{variant} ({len(study.runs[variant])} seeds)")
         for name, (episodes, discounted_curve, undiscounted_curve) in (baselines or {}).items():
-            _band(axis, episodes, discounted_curve if discounted else undiscounted_curve,
-                  VARIANT_COLOURS.get(name, "#555555"), f"{name} ({len(discounted_curve)} seeds)")
+            curve = discounted_curve if discounted else undiscounted_curve
+            late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
+            _band(axis, episodes, curve, VARIANT_COLOURS.get(name, "#555555"), f"{name} ({len(curve)} seeds)")
+        top = max(float(np.max(np.concatenate(late_means))), 0.0)
         if optimum is not None:
-            axis.axhline(optimum["discounted" if discounted else "undiscounted"], color=VARIANT_COLOURS["optimal"],
-                         linestyle="--", linewidth=1.0, label="optimal controller")
-        axis.set_title(f"greedy evaluation return, {'discounted' if discounted else 'undiscounted'}", fontsize=9)
+            ceiling = optimum["discounted" if discounted else "undiscounted"]
+            axis.axhline(ceiling, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=1.0,
+                         label="optimal controller")
+            top = max(top, ceiling)
+        bottom = min(float(np.min(np.concatenate(late_means))), 0.0)
+        axis.set_ylim(bottom - 0.1 * (top - bottom), top + 0.1 * (top - bottom))
+        axis.set_title(f"greedy evaluation return, {'discounted' if discounted else 'undiscounted'}\n"
+                       "(axis fits the last 90% of training)", fontsize=9)
         axis.set_xlabel("training episode (100 steps each)")
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)

@@ -9,6 +9,7 @@ not depend on which other runs share its batch (tests/test_trainer.py).
 from __future__ import annotations
 
 import multiprocessing
+import os
 import queue as queue_module
 from collections.abc import Callable, Sequence
 
@@ -27,13 +28,19 @@ def split_evenly(items: Sequence, parts: int) -> list[list]:
     return [chunk for chunk in chunks if chunk]
 
 
-def _worker(index: int, specs: list[RunSpec], pendulum: PendulumConfig, threads: int, events) -> None:
+def _worker(index: int, specs: list[RunSpec], pendulum: PendulumConfig, threads: int, events,
+            parent: int) -> None:
     import torch
 
     torch.set_num_threads(threads)
+
+    def progress(report):
+        if os.getppid() != parent:  # the parent was killed (kill -9 skips its clean-up): stop too
+            os._exit(1)
+        events.put(("progress", index, report))
+
     try:
-        results = train(specs, pendulum=pendulum,
-                        progress=lambda report: events.put(("progress", index, report)))
+        results = train(specs, pendulum=pendulum, progress=progress)
         events.put(("done", index, results))
     except BaseException as error:  # report, so the parent never waits forever
         events.put(("error", index, f"{type(error).__name__}: {error}"))
@@ -55,7 +62,7 @@ def train_in_workers(specs: Sequence[RunSpec], *, workers: int, threads: int = 1
         return train(chunks[0], pendulum=pendulum, progress=progress)
     context = multiprocessing.get_context("spawn")  # no forked torch thread pools
     events = context.Queue()
-    processes = [context.Process(target=_worker, args=(i, chunk, pendulum, threads, events), daemon=True)
+    processes = [context.Process(target=_worker, args=(i, chunk, pendulum, threads, events, os.getpid()), daemon=True)
                  for i, chunk in enumerate(chunks)]
     for process in processes:
         process.start()

@@ -2,6 +2,7 @@
 the run cache, parameter checking, and a failing notebook reported by name and cell."""
 
 import json
+import shutil
 
 import pytest
 
@@ -94,3 +95,13 @@ def test_failing_notebook_names_notebook_and_cell(tmp_path):
     pattern = r"tiny\.py failed in code cell 3 \(starting .raise RuntimeError.*RuntimeError: this cell fails"
     with pytest.raises(pipeline.PipelineError, match=pattern):
         pipeline.execute_notebook(source, tmp_path / "out.ipynb", {"count": 2})
+
+
+@pytest.mark.skipif(shutil.which("latexmk") is None, reason="latexmk is not installed (CI installs it)")
+def test_pdf_builds_and_is_byte_identical(smoke_build):
+    build, _ = smoke_build
+    if not (build / "results" / "macros.tex").exists():
+        pytest.skip("needs the notebooks' outputs (test_every_notebook_runs_with_smoke_parameters)")
+    first = pipeline.build_pdf(build).read_bytes()
+    second = pipeline.build_pdf(build).read_bytes()
+    assert first[:5] == b"%PDF-" and first == second

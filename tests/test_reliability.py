@@ -26,6 +26,9 @@ def train(out: Path, episodes: int, **popen):
                             stderr=subprocess.PIPE, text=True, **popen)
 
 
+EPISODES = 60  # long enough (several seconds) for the kills below to land mid-run
+
+
 def digests(folder: Path) -> dict[str, str]:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.glob("*.npz"))}
 
@@ -33,13 +36,13 @@ def digests(folder: Path) -> dict[str, str]:
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
     out = tmp_path_factory.mktemp("uninterrupted")
-    process = train(out, 12)
+    process = train(out, EPISODES)
     assert process.wait(timeout=300) == 0, process.stderr.read()
     return out
 
 
 def test_same_inputs_same_bytes(uninterrupted, tmp_path):
-    process = train(tmp_path / "again", 12)
+    process = train(tmp_path / "again", EPISODES)
     assert process.wait(timeout=300) == 0
     assert digests(tmp_path / "again") == digests(uninterrupted) and len(digests(uninterrupted)) == 4
 
@@ -48,10 +51,10 @@ def test_same_inputs_same_bytes(uninterrupted, tmp_path):
 def test_kill_9_leaves_nothing_readable_as_valid_and_a_rerun_equals_an_uninterrupted_one(
         uninterrupted, tmp_path, kill_after_s):
     out = tmp_path / "killed"
-    process = train(out, 12)
+    process = train(out, EPISODES)
     time.sleep(kill_after_s)
     os.kill(process.pid, signal.SIGKILL)
-    process.wait(timeout=30)
+    assert process.wait(timeout=30) == -signal.SIGKILL, "the run finished before the kill: lengthen it"
     # whatever is left: no manifest unless complete, and any run file present is whole
     if (out / "manifest.json").exists():
         Study.load(out)
@@ -59,7 +62,7 @@ def test_kill_9_leaves_nothing_readable_as_valid_and_a_rerun_equals_an_uninterru
         load_run(path)
     assert not [p for p in out.glob("*") if p.name.endswith(".npz.tmp") and not p.name.startswith(".")]
 
-    rerun = train(out, 12)
+    rerun = train(out, EPISODES)
     assert rerun.wait(timeout=300) == 0, rerun.stderr.read()
     assert digests(out) == digests(uninterrupted)
     Study.load(out)
@@ -118,3 +121,14 @@ def test_manifest_records_thread_count_and_hashes(uninterrupted):
     assert manifest["threads"] == 1
     assert all(len(entry["sha256"]) == 64 for entry in manifest["runs"])
     assert np.isfinite(manifest["runs"][0]["wall_time_s"])
+
+
+def test_summary_json_is_byte_identical_for_identical_studies(uninterrupted, tmp_path):
+    from pendulum_dqn import report
+
+    process = train(tmp_path / "twin", EPISODES)
+    assert process.wait(timeout=300) == 0
+    first, second = tmp_path / "first.json", tmp_path / "second.json"
+    report.write_summary(first, report.summary(Study.load(uninterrupted), None, None))
+    report.write_summary(second, report.summary(Study.load(tmp_path / "twin"), None, None))
+    assert first.read_bytes() == second.read_bytes()
