@@ -105,3 +105,19 @@ def test_pdf_builds_and_is_byte_identical(smoke_build):
     first = pipeline.build_pdf(build).read_bytes()
     second = pipeline.build_pdf(build).read_bytes()
     assert first[:5] == b"%PDF-" and first == second
+
+
+def test_failing_notebook_stops_reproduce_and_leaves_no_stale_report(smoke_build, tmp_path, monkeypatch):
+    build, _ = smoke_build
+    (build / "results").mkdir(exist_ok=True)
+    (build / "results" / "summary.json").write_text("{}")  # an earlier build's output
+    (build / "report").mkdir(exist_ok=True)
+    (build / "report" / "main.pdf").write_bytes(b"%PDF- stale")
+    broken = tmp_path / "broken.py"
+    broken.write_text(NOTEBOOK)
+    monkeypatch.setattr(pipeline, "notebook_runs", lambda build, budget: [(broken.name, "broken", {})])
+    monkeypatch.setattr(pipeline, "NOTEBOOKS", tmp_path)
+    with pytest.raises(pipeline.PipelineError, match="broken.py failed in code cell 3"):
+        pipeline.reproduce(build, smoke=True, workers=1, log=print, quiet=True)
+    assert not (build / "results" / "summary.json").exists()
+    assert not (build / "report" / "main.pdf").exists()
