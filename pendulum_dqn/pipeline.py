@@ -238,6 +238,7 @@ def build_pdf(build: Path) -> Path:
 
 
 def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False) -> Path:
+    """Every stage in order, under a lock on the build folder; returns the PDF's path."""
     budget = SMOKE if smoke else FULL
     build = build.resolve()  # notebooks run in notebooks/, so every path they get is absolute
     build.mkdir(parents=True, exist_ok=True)
