@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .config import DQNConfig
 
 
@@ -21,13 +23,13 @@ def learning_starts(config: DQNConfig) -> int:
     return config.batch_size
 
 
-def target_copy_due(update: int, config: DQNConfig) -> bool:
-    """Whether the target is re-copied after gradient step ``update`` (1-based).
+def target_copy_due(update: int, target_periods: np.ndarray) -> np.ndarray:
+    """Which runs re-copy their target after gradient step ``update`` (1-based); periods (R,) → bool (R,).
 
-    With ``target_period == 1`` this is every step: the next target equals the online
-    network, which is what "no target network" means here (STUDY.md section 4).
+    With a period of 1 this is every step: the next target equals the online network,
+    which is what "no target network" means here (STUDY.md section 4).
     """
-    return update % config.target_period == 0
+    return update % np.asarray(target_periods) == 0
 
 
 def evaluation_due(episode: int, config: DQNConfig) -> bool:

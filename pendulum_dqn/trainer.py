@@ -21,7 +21,7 @@ from .gradients import td_loss_and_gradients
 from .network import initial_parameters, q_values, stack_parameters
 from .optimizer import StackedAdamW
 from .replay import BatchedReplay
-from .schedules import epsilon_at, evaluation_due, learning_starts
+from .schedules import epsilon_at, evaluation_due, learning_starts, target_copy_due
 from .streams import RunStreams, evaluation_states
 
 VARIANT_FIELDS = ("replay_capacity", "target_period")
@@ -191,7 +191,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
                 episode_losses[episode] += losses
                 updates += 1
                 updates_per_episode[episode] += 1
-                due = np.flatnonzero(updates % target_periods == 0)
+                due = np.flatnonzero(target_copy_due(updates, target_periods))
                 for name, tensor in online.items():
                     if len(due) == n_runs:
                         target[name].copy_(tensor)
