@@ -26,7 +26,7 @@ def train(out: Path, episodes: int, **popen):
                             stderr=subprocess.PIPE, text=True, **popen)
 
 
-EPISODES = 60  # long enough (several seconds) for the kills below to land mid-run
+EPISODES = 100  # about ten seconds here: long enough for the kills below to land mid-run
 
 
 def digests(folder: Path) -> dict[str, str]:
@@ -47,7 +47,7 @@ def test_same_inputs_same_bytes(uninterrupted, tmp_path):
     assert digests(tmp_path / "again") == digests(uninterrupted) and len(digests(uninterrupted)) == 4
 
 
-@pytest.mark.parametrize("kill_after_s", [1.0, 4.0])
+@pytest.mark.parametrize("kill_after_s", [1.0, 3.5])
 def test_kill_9_leaves_nothing_readable_as_valid_and_a_rerun_equals_an_uninterrupted_one(
         uninterrupted, tmp_path, kill_after_s):
     out = tmp_path / "killed"
