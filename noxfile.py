@@ -64,11 +64,12 @@ def lab(session: nox.Session) -> None:
 
 @nox.session
 def lock(session: nox.Session) -> None:
-    """Regenerate environment.lock from requirements.in (pins everything with ==)."""
+    """Regenerate environment.lock from requirements.in, keeping current pins that still fit
+    (``nox -s lock -- --upgrade`` moves every pin to the newest release)."""
     session.install(locked("pip-tools"))
-    session.run("pip-compile", "--quiet", "--strip-extras", "--no-emit-index-url",
-                "--no-emit-find-links", "--upgrade", "--output-file", str(LOCK), "requirements.in",
-                env={"CUSTOM_COMPILE_COMMAND": "nox -s lock", **os.environ})
+    session.run("pip-compile", "--quiet", "--strip-extras", "--no-emit-index-url", "--no-emit-find-links",
+                *session.posargs, "--output-file", str(LOCK), "requirements.in",
+                env={"CUSTOM_COMPILE_COMMAND": "nox -s lock"})
 
 
 @nox.session
