@@ -31,6 +31,17 @@ VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "
 UPRIGHT_NOTE = "θ = 0 is upright"
 
 
+class StudyFigure(Figure):
+    """A Figure that shows itself in Jupyter: IPython calls ``_repr_png_``, so no pyplot or
+    backend is needed and the notebooks display what the functions return."""
+
+    def _repr_png_(self) -> bytes:
+        FigureCanvasAgg(self)
+        buffer = io.BytesIO()
+        self.savefig(buffer, format="png", dpi=100)
+        return buffer.getvalue()
+
+
 def save_figure(figure: Figure, out: str | Path | None) -> Figure:
     """Write ``figure`` as out.pdf and out.png (atomically, without varying metadata)."""
     if out is None:
@@ -67,7 +78,7 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
 def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=None) -> Figure:
     """Training and greedy-evaluation return against episode, discounted and undiscounted."""
     n = len(study.runs[variant])
-    figure = Figure(figsize=(7.0, 5.0), layout="constrained")
+    figure = StudyFigure(figsize=(7.0, 5.0), layout="constrained")
     axes = figure.subplots(2, 2, sharex=True)
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
     episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
@@ -93,7 +104,7 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, ou
 
 def _state_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, colour_label: str, cmap: str,
                    norm=None, vmin=None, vmax=None, out=None) -> Figure:
-    figure = Figure(figsize=(5.0, 4.0), layout="constrained")
+    figure = StudyFigure(figsize=(5.0, 4.0), layout="constrained")
     axis = figure.subplots()
     dtheta, dspeed = grid.theta[1] - grid.theta[0], grid.thetadot[1] - grid.thetadot[0]
     extent = (grid.theta[0] - dtheta / 2, grid.theta[-1] + dtheta / 2,
@@ -134,7 +145,7 @@ def visitation_heatmap(density: np.ndarray, grid: StateGrid, *, title: str, out=
 def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
                     pendulum: PendulumConfig = PendulumConfig(), out=None) -> Figure:
     """θ, θ̇, torque and reward against time for episode ``index`` of ``rollout``."""
-    figure = Figure(figsize=(6.0, 6.0), layout="constrained")
+    figure = StudyFigure(figsize=(6.0, 6.0), layout="constrained")
     axes = figure.subplots(4, 1, sharex=True)
     steps = rollout.actions.shape[1]
     time = np.arange(steps + 1) * pendulum.dt
@@ -202,7 +213,7 @@ def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict 
     curves drawn the same way; ``optimum`` maps 'discounted'/'undiscounted' to the
     optimal controller's return, drawn as a horizontal line.
     """
-    figure = Figure(figsize=(7.0, 3.4), layout="constrained")
+    figure = StudyFigure(figsize=(7.0, 3.4), layout="constrained")
     axes = figure.subplots(1, 2)
     for axis, discounted in zip(axes, (True, False)):
         late_means = []  # the y-axis shows the last 90% of training: the first evaluations lie far below
@@ -239,7 +250,7 @@ def epsilon_schedule_plot(config, *, steps: int | None = None, out=None) -> Figu
 
     steps = steps or config.episodes * 100
     x = np.arange(0, steps + 1, max(1, steps // 500))
-    figure = Figure(figsize=(5.0, 2.6), layout="constrained")
+    figure = StudyFigure(figsize=(5.0, 2.6), layout="constrained")
     axis = figure.subplots()
     axis.plot(x, [epsilon_at(int(step), config) for step in x], color="#1b6ca8")
     axis.set_xlabel("environment step")

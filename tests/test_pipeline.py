@@ -27,7 +27,10 @@ def test_every_notebook_runs_with_smoke_parameters(smoke_build):
         output = build / "notebooks" / f"{name}.ipynb"
         pipeline.execute_notebook(pipeline.NOTEBOOKS / source, output, parameters)
         executed = json.loads(output.read_text())
-        assert any(cell.get("outputs") for cell in executed["cells"] if cell["cell_type"] == "code"), name
+        outputs = [o for cell in executed["cells"] if cell["cell_type"] == "code" for o in cell.get("outputs", [])]
+        assert outputs, name
+        if name.startswith(("03", "04")):  # the figures show as pictures, not as "<Figure size ...>"
+            assert sum("image/png" in o.get("data", {}) for o in outputs) >= 3, name
     summary = json.loads((build / "results" / "summary.json").read_text())
     assert set(summary["agents"]) == {*VARIANTS, "q-learning", "optimal"}
     for variant in VARIANTS:
