@@ -32,11 +32,38 @@ PACKAGE = Path(__file__).resolve().parent
 NOTEBOOKS = ROOT / "notebooks"
 REPORT = ROOT / "report"
 KERNEL_NAME = "pendulum-dqn"
-TRAINING_SOURCES = ("dynamics.py", "batched_env.py", "config.py", "network.py", "replay.py", "schedules.py",
-                    "streams.py", "trainer.py", "store.py")
-"""The files whose content decides a run's numbers: the cache key hashes them."""
-BASELINE_SOURCES = TRAINING_SOURCES + ("evaluation.py", "baselines/model.py", "baselines/q_learning.py",
-                                       "baselines/value_iteration.py", "baselines/results.py")
+THREADS = 1
+"""Intra-op threads per training process; results are bitwise reproducible for a fixed count."""
+
+
+def package_imports(*roots: str) -> tuple[str, ...]:
+    """``roots`` (paths inside the package) and every package module they import, transitively.
+
+    Read from the source with ``ast``, so the cache keys follow the code: a module the
+    trainer starts to import is hashed without anyone editing a list.
+    """
+    seen: set[str] = set()
+    pending = list(roots)
+    while pending:
+        name = pending.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        folder = Path(name).parent
+        for node in ast.walk(ast.parse((PACKAGE / name).read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level > 0:
+                base = folder
+                for _ in range(node.level - 1):
+                    base = base.parent
+                stem = base / Path(*(node.module or "").split("."))
+                candidates = [stem.with_suffix(".py")] + [stem / f"{alias.name}.py" for alias in node.names]
+                pending += [str(c) for c in candidates if (PACKAGE / c).is_file()]
+    return tuple(sorted(seen))
+
+
+TRAINING_SOURCES = package_imports("trainer.py", "store.py")
+"""The files whose content decides a run's numbers (and its file format): the cache key hashes them."""
+BASELINE_SOURCES = package_imports("baselines/results.py")
 TEX_PACKAGES = "latexmk texlive-latex-recommended texlive-publishers texlive-fonts-recommended"
 
 
@@ -96,13 +123,14 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
     listed = {entry["path"]: entry for entry in previous.get("runs", [])}
     results: dict[str, RunResult] = {}
     for path in paths:
+        if path not in listed:
+            if (folder / path).exists():  # written, but the run that wrote it never finished the manifest
+                log(f"  recomputing {path}: not listed in the manifest")
+            continue
         try:
-            if path not in listed:
-                raise ValueError("not listed in the manifest")
             results[path] = verified_run(folder, listed[path])
         except (ValueError, OSError) as reason:
-            if (folder / path).exists():
-                log(f"  recomputing {path}: {reason}")
+            log(f"  recomputing {path}: {reason}")
     missing = [spec for spec, path in zip(specs, paths) if path not in results]
     if missing:
         with tqdm(total=specs[0].config.episodes, unit="episode", disable=quiet, desc=f"training {len(missing)} runs",
@@ -111,14 +139,14 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
                 bar.update(report["episode"] - bar.n)
                 bar.set_postfix(mean_return=f"{report['mean_return']:.1f}")
 
-            trained = train_in_workers(missing, workers=workers, progress=progress)
+            trained = train_in_workers(missing, workers=workers, threads=THREADS, progress=progress)
         for result in trained:
             path = paths[specs.index(result.spec)]
             save_run(folder / path, result)
             results[path] = result
     write_manifest(folder, [results[path] for path in paths], paths=paths, extra={
-        "standard_config": variant_config("standard", specs[0].config).to_dict(), "threads": 1, "workers": workers,
-        "code_version": code})
+        "standard_config": variant_config("standard", specs[0].config).to_dict(), "threads": THREADS,
+        "workers": workers, "code_version": code})
     return len(missing)
 
 

@@ -124,3 +124,18 @@ def test_failing_notebook_stops_reproduce_and_leaves_no_stale_report(smoke_build
         pipeline.reproduce(build, smoke=True, workers=1, log=print, quiet=True)
     assert not (build / "results" / "summary.json").exists()
     assert not (build / "report" / "main.pdf").exists()
+
+
+def test_cache_key_hashes_every_module_the_trainer_runs():
+    """The modules a fresh interpreter loads for the trainer and the run files are all hashed
+    (the package's own __init__ also loads the Gymnasium form, which training never calls)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, pendulum_dqn; init = set(sys.modules); import pendulum_dqn.trainer, pendulum_dqn.store; "
+            "print(' '.join(sorted(m.__file__ for n, m in sys.modules.items() if n.startswith('pendulum_dqn.') "
+            "and n not in ('pendulum_dqn.gym_env', 'pendulum_dqn.reference_env'))))")
+    files = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    loaded = {str(pipeline.Path(f).relative_to(pipeline.PACKAGE)) for f in files}
+    assert loaded <= set(pipeline.TRAINING_SOURCES), loaded - set(pipeline.TRAINING_SOURCES)
+    assert {"gradients.py", "optimizer.py", "trainer.py", "replay.py"} <= set(pipeline.TRAINING_SOURCES)
