@@ -149,6 +149,11 @@ def step_states(states, actions, config: PendulumConfig):
     return xp.stack([theta, thetadot], -1), reward_of_state(theta, thetadot, config)
 
 
+def discounted_sum(rewards: np.ndarray, gamma: float) -> np.ndarray:
+    """Σ_t γ^t rewards[..., t] over the last axis (the steps of an episode); shape rewards.shape[:-1]."""
+    return rewards @ gamma ** np.arange(rewards.shape[-1])
+
+
 def sample_initial_states(rng: np.random.Generator, n: int, config: PendulumConfig) -> np.ndarray:
     """n reset states (θ, θ̇) ~ U[-π, π) × U[-reset_speed, reset_speed]; shape (n, 2) float64.
 

@@ -1,7 +1,7 @@
-"""What a trained policy does: greedy maps over the state space, rollouts, visitation.
+"""What a policy does: the state grid the maps are drawn on, rollouts, visitation.
 
-Pure functions of saved weights or of any policy callable (states (N, 2) → actions
-(N,)), so the baselines go through the same code as the DQN runs. Nothing here trains.
+Pure functions of any policy callable (states (..., 2) → actions (...)), so the DQN runs
+and the baselines go through the same code. Nothing here trains.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .dynamics import PendulumConfig, step_states, torque_of_action
+from .dynamics import PendulumConfig, discounted_sum, step_states, torque_of_action
 
 Policy = Callable[[np.ndarray], np.ndarray]
 SPEED_RANGE = 15.0
@@ -48,40 +48,38 @@ class StateGrid:
 
 @dataclasses.dataclass(frozen=True)
 class Rollouts:
-    """N greedy episodes of H steps."""
+    """Episodes of H steps from initial states of shape (..., 2), usually (N, 2)."""
 
     states: np.ndarray
-    """(N, H + 1, 2) float64: the initial state, then the state after each step."""
+    """(..., H + 1, 2) float64: the initial state, then the state after each step."""
     actions: np.ndarray
-    """(N, H) int64."""
+    """(..., H) int64."""
     rewards: np.ndarray
-    """(N, H) float64, each from the state the step arrived in."""
+    """(..., H) float64, each from the state the step arrived in."""
 
     def torques(self, pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
-        """(N, H) torque in N·m."""
+        """(..., H) torque in N·m."""
         return torque_of_action(self.actions, pendulum)
 
     def returns(self, gamma: float | None = None) -> np.ndarray:
-        """(N,) undiscounted, or with ``gamma`` discounted, return of each episode."""
-        if gamma is None:
-            return self.rewards.sum(-1)
-        return self.rewards @ (gamma ** np.arange(self.rewards.shape[-1]))
+        """(...) undiscounted, or with ``gamma`` discounted, return of each episode."""
+        return self.rewards.sum(-1) if gamma is None else discounted_sum(self.rewards, gamma)
 
 
 def rollouts(policy: Policy, initial_states: np.ndarray,
              pendulum: PendulumConfig = PendulumConfig()) -> Rollouts:
-    """Run ``policy`` for one episode from each initial state (N, 2) in the batched simulator."""
+    """Run ``policy`` for one episode from each initial state (..., 2) in the NumPy simulator."""
     initial_states = np.asarray(initial_states, dtype=np.float64)
-    if initial_states.ndim != 2 or initial_states.shape[1] != 2:
-        raise ValueError(f"initial states must have shape (N, 2), got {initial_states.shape}")
-    n, horizon = len(initial_states), pendulum.horizon
-    states = np.empty((n, horizon + 1, 2))
-    actions = np.empty((n, horizon), dtype=np.int64)
-    rewards = np.empty((n, horizon))
-    states[:, 0] = initial_states
+    if initial_states.ndim < 2 or initial_states.shape[-1] != 2:
+        raise ValueError(f"initial states must have shape (N, 2) or (..., N, 2), got {initial_states.shape}")
+    batch, horizon = initial_states.shape[:-1], pendulum.horizon
+    states = np.empty((*batch, horizon + 1, 2))
+    actions = np.empty((*batch, horizon), dtype=np.int64)
+    rewards = np.empty((*batch, horizon))
+    states[..., 0, :] = initial_states
     for t in range(horizon):
-        actions[:, t] = policy(states[:, t])
-        states[:, t + 1], rewards[:, t] = step_states(states[:, t], actions[:, t], pendulum)
+        actions[..., t] = policy(states[..., t, :])
+        states[..., t + 1, :], rewards[..., t] = step_states(states[..., t, :], actions[..., t], pendulum)
     return Rollouts(states=states, actions=actions, rewards=rewards)
 
 
@@ -91,7 +89,7 @@ def visitation_density(rollouts: Rollouts, grid: StateGrid) -> np.ndarray:
     Cells are centred on the grid points; speeds beyond ±15 are counted in the edge
     rows. Returns (n_thetadot, n_theta), summing to 1.
     """
-    visited = rollouts.states[:, 1:].reshape(-1, 2)
+    visited = rollouts.states[..., 1:, :].reshape(-1, 2)
 
     def edges(centres):
         half = (centres[1] - centres[0]) / 2
@@ -103,11 +101,11 @@ def visitation_density(rollouts: Rollouts, grid: StateGrid) -> np.ndarray:
 
 
 def constant_policy(action: int) -> Policy:
-    """Always ``action`` (15 is zero torque); states (N, 2) → (N,)."""
-    return lambda states: np.full(len(states), action, dtype=np.int64)
+    """Always ``action`` (15 is zero torque); states (..., 2) → (...)."""
+    return lambda states: np.full(states.shape[:-1], action, dtype=np.int64)
 
 
 def random_policy(seed: int, n_actions: int = 31) -> Policy:
-    """Uniformly random actions from a generator of its own; states (N, 2) → (N,)."""
+    """Uniformly random actions from a generator of its own; states (..., 2) → (...)."""
     rng = np.random.default_rng(seed)
-    return lambda states: rng.integers(0, n_actions, len(states))
+    return lambda states: rng.integers(0, n_actions, states.shape[:-1])

@@ -1,8 +1,10 @@
 """The TD loss and its gradient for R stacked networks, written out by hand.
 
-Autograd records and replays a graph on every update; for these small networks its
-bookkeeping costs as much as the arithmetic. The backward pass of a two-layer tanh MLP
-is six matrix products and two elementwise factors, written here once. The tests check
+Autograd records and replays a graph on every update; written out, the backward pass of
+a two-layer tanh MLP is five matrix products and two elementwise factors, with no graph
+and no leaf tensors. Measured once here (R = 40, one thread): 6.2 ms for this gradient
+against 6.9 ms for autograd's plus the optimizer, a modest gain; most of the time is the
+matrix products themselves. The tests check
 it against autograd on :func:`pendulum_dqn.trainer.td_loss` (tests/test_gradients.py).
 """
 
@@ -10,7 +12,7 @@ from __future__ import annotations
 
 import torch
 
-from .network import PARAMETER_NAMES
+from .network import PARAMETER_NAMES, forward, q_values
 
 
 def td_loss_and_gradients(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
@@ -28,14 +30,9 @@ def td_loss_and_gradients(online: dict[str, torch.Tensor], target: dict[str, tor
     observations, actions, rewards, next_observations = batch
     batch_size = observations.shape[1]
     with torch.no_grad():
-        next_hidden = torch.tanh(torch.baddbmm(target["b1"], next_observations, target["w1"]))
-        next_hidden = torch.tanh(torch.baddbmm(target["b2"], next_hidden, target["w2"]))
-        next_values = torch.baddbmm(target["b3"], next_hidden, target["w3"]).amax(-1)  # (R, B)
+        next_values = q_values(target, next_observations).amax(-1)  # (R, B)
         targets = torch.addcmul(rewards, next_values, next_values.new_tensor(gamma))  # r + γ max Q'
-
-        hidden1 = torch.tanh(torch.baddbmm(online["b1"], observations, online["w1"]))  # (R, B, H)
-        hidden2 = torch.tanh(torch.baddbmm(online["b2"], hidden1, online["w2"]))  # (R, B, H)
-        q = torch.baddbmm(online["b3"], hidden2, online["w3"])  # (R, B, A)
+        hidden1, hidden2, q = forward(online, observations)  # (R, B, H), (R, B, H), (R, B, A)
         index = actions[..., None]
         errors = q.gather(-1, index)[..., 0] - targets  # (R, B)
         losses = errors.square().mean(-1)

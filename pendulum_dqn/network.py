@@ -41,18 +41,24 @@ def stack_parameters(per_run: Sequence[dict[str, np.ndarray]], device: torch.dev
             for name in PARAMETER_NAMES}
 
 
-def q_values(parameters: dict[str, torch.Tensor], observations: torch.Tensor) -> torch.Tensor:
-    """Q(s, ·) of R networks on R batches of states.
+def forward(parameters: dict[str, torch.Tensor], observations: torch.Tensor
+            ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """R networks on R batches of states, keeping the activations the backward pass needs.
 
     Args:
         parameters: stacked weights, w (R, in, out), b (R, 1, out).
         observations: (R, B, 2) float32.
     Returns:
-        (R, B, n_actions) float32.
+        hidden1 (R, B, H), hidden2 (R, B, H) and Q(s, ·) (R, B, n_actions), float32.
     """
-    hidden = torch.tanh(torch.baddbmm(parameters["b1"], observations, parameters["w1"]))
-    hidden = torch.tanh(torch.baddbmm(parameters["b2"], hidden, parameters["w2"]))
-    return torch.baddbmm(parameters["b3"], hidden, parameters["w3"])
+    hidden1 = torch.tanh(torch.baddbmm(parameters["b1"], observations, parameters["w1"]))
+    hidden2 = torch.tanh(torch.baddbmm(parameters["b2"], hidden1, parameters["w2"]))
+    return hidden1, hidden2, torch.baddbmm(parameters["b3"], hidden2, parameters["w3"])
+
+
+def q_values(parameters: dict[str, torch.Tensor], observations: torch.Tensor) -> torch.Tensor:
+    """Q(s, ·) of R networks on R batches of states: observations (R, B, 2) → (R, B, n_actions)."""
+    return forward(parameters, observations)[2]
 
 
 def single_q_values(parameters: dict[str, np.ndarray | torch.Tensor], observations: torch.Tensor) -> torch.Tensor:

@@ -19,6 +19,7 @@ from .atomic import write_text_atomically
 from .baselines.q_learning import QLearningConfig, QLearningResult
 from .baselines.results import OptimalResult, optimal_columns, q_learning_columns
 from .config import DQNConfig, field_docs
+from .dynamics import PendulumConfig
 from .evaluation import StateGrid
 from .statistics import bootstrap_mean_ci, probability_of_improvement
 from .study import Study
@@ -56,10 +57,6 @@ def agent_figures(agent: Agent, stem: str | Path, *, grid_resolution: int = GRID
     }
 
 
-def _mean_of(summary_dict: dict) -> float:
-    return summary_dict["mean"]
-
-
 def claims(study: Study, optimum_discounted: float) -> list[dict]:
     """Each of the seed's claims (STUDY.md section 6) with the measurement that decides it."""
     final = {v: study.final_scores(v, discounted=True) for v in study.variants}
@@ -68,11 +65,10 @@ def claims(study: Study, optimum_discounted: float) -> list[dict]:
         if variant not in final:
             continue
         low, high = bootstrap_mean_ci(final[variant])
-        results.append({"id": claim_id,
-            "claim": f"{variant}: final discounted return roughly {claimed:g}",
-            "measured": float(final[variant].mean()), "ci95": [float(low), float(high)],
-            "holds": bool(high >= claimed - ROUGHLY and low <= claimed + ROUGHLY),
-            "note": f"the optimum is {optimum_discounted:.2f}" if claimed > optimum_discounted else ""})
+        results.append({"id": claim_id, "claim": f"{variant}: final discounted return roughly {claimed:g}",
+                        "measured": float(final[variant].mean()), "ci95": [float(low), float(high)],
+                        "holds": bool(high >= claimed - ROUGHLY and low <= claimed + ROUGHLY),
+                        "note": f"the optimum is {optimum_discounted:.2f}" if claimed > optimum_discounted else ""})
     if {"standard", "no-target"} <= set(final):
         p = probability_of_improvement(final["standard"], final["no-target"])
         results.append({"id": "NoTargetSimilar", "claim": "no-target is similar to standard", "measured": p,
@@ -107,9 +103,7 @@ def claims(study: Study, optimum_discounted: float) -> list[dict]:
 def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalResult | None,
             q_config: QLearningConfig = QLearningConfig()) -> dict:
     """Everything the report states, as plain JSON-able numbers."""
-    rows = {(which, discounted): label for which, discounted, label in ROWS}
-    keys = {label: f"{which}_{'discounted' if discounted else 'undiscounted'}" for (which, discounted), label in
-            rows.items()}
+    keys = {label: f"{which}_{'discounted' if discounted else 'undiscounted'}" for which, discounted, label in ROWS}
     columns = ablation_summaries(study)
     if q_learning is not None:
         columns["q-learning"] = q_learning_columns(q_learning)
@@ -126,9 +120,9 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
     if q_learning is not None:
         result["q_learning"] = {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}
     if optimal is not None:
-        ceiling = _mean_of(agents["optimal"]["final_discounted"])
+        ceiling = agents["optimal"]["final_discounted"]["mean"]
         for entry in agents.values():
-            entry["fraction_of_optimum"] = _mean_of(entry["final_discounted"]) / ceiling
+            entry["fraction_of_optimum"] = entry["final_discounted"]["mean"] / ceiling
         result["optimal"] = {"resolutions": optimal.resolutions, "mean_start_value": optimal.mean_start_value,
                              "refinement_changes": optimal.refinement_changes(),
                              "lookahead_discounted": optimal.lookahead_discounted,
@@ -225,7 +219,7 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     config = study.get("config") or {}
     if config:
         macros["StudyEpisodes"] = format_number(config["episodes"])
-        macros["StudySteps"] = format_number(config["episodes"] * 100)
+        macros["StudySteps"] = format_number(config["episodes"] * PendulumConfig().horizon)
         macros["StudyEvalEvery"] = format_number(config["eval_every_episodes"])
     seeds = {entry.get("seeds") for name, entry in data["agents"].items() if name in data["variants"]}
     macros["StudySeeds"] = format_number(max(seeds))

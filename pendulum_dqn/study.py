@@ -24,24 +24,22 @@ class Study:
 
     @classmethod
     def load(cls, folder: str | Path) -> Study:
+        """The study in ``folder``, every run file checked against the manifest's SHA-256."""
         folder = Path(folder)
         manifest = load_manifest(folder)
-        grouped: dict[str, list[RunResult]] = {}
-        for entry in manifest["runs"]:
-            grouped.setdefault(entry["variant"], []).append(verified_run(folder, entry))
-        order = [v for v in VARIANTS if v in grouped] + sorted(set(grouped) - set(VARIANTS))
-        runs = {v: sorted(grouped[v], key=lambda r: r.spec.seed) for v in order}
-        return cls(folder=folder, manifest=manifest, runs=runs)
+        return cls.from_results([verified_run(folder, entry) for entry in manifest["runs"]], folder=folder,
+                                manifest=manifest)
 
     @classmethod
-    def from_results(cls, results: list[RunResult]) -> Study:
-        """A study of runs held in memory (nothing saved), e.g. a short run in a notebook."""
+    def from_results(cls, results: list[RunResult], *, folder: Path = Path("."), manifest: dict | None = None
+                     ) -> Study:
+        """A study of runs held in memory, e.g. a short run in a notebook (nothing saved)."""
         grouped: dict[str, list[RunResult]] = {}
         for result in results:
             grouped.setdefault(result.spec.variant, []).append(result)
         order = [v for v in VARIANTS if v in grouped] + sorted(set(grouped) - set(VARIANTS))
-        return cls(folder=Path("."), manifest={}, runs={v: sorted(grouped[v], key=lambda r: r.spec.seed)
-                                                         for v in order})
+        return cls(folder=folder, manifest=manifest or {},
+                   runs={v: sorted(grouped[v], key=lambda r: r.spec.seed) for v in order})
 
     @property
     def variants(self) -> list[str]:

@@ -2,7 +2,8 @@
 
 Runs may mix variants and seeds: they share every hyperparameter except the two that
 define the variants (``replay_capacity`` and ``target_period``). The trainer is a pure
-function of its run specifications: it neither writes files nor plots.
+function of its run specifications: it neither writes files nor plots (on the CPU it
+does tune the process's allocator once, allocator.py).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import torch
 
 from .allocator import keep_freed_memory
 from .config import DQNConfig
-from .dynamics import PendulumConfig, step_states
+from .dynamics import PendulumConfig, discounted_sum, step_states
 from .gradients import td_loss_and_gradients
 from .network import initial_parameters, q_values, stack_parameters
 from .optimizer import StackedAdamW
@@ -78,7 +79,8 @@ def shared_config(specs: Sequence[RunSpec]) -> DQNConfig:
 
 def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
             batch: tuple[torch.Tensor, ...], gamma: float) -> torch.Tensor:
-    """Mean squared TD error per run; (R,).
+    """Mean squared TD error per run; (R,). The readable definition, differentiable by
+    autograd; training uses its hand-written gradient (gradients.py, tested against this).
 
     y = r + γ·max_a Q_target(s', a) on every transition, the last of an episode
     included: the time limit is a truncation, so there is no (1 - done) factor.
@@ -112,6 +114,10 @@ class Simulator:
         """A simulator array as a float32 tensor on the device, for the network and the buffer."""
         return (torch.from_numpy(array) if self.on_host else array).to(torch.float32)
 
+    def to_host(self, array) -> np.ndarray:
+        """A simulator array as a NumPy array, for the records."""
+        return array if self.on_host else array.cpu().numpy()
+
 
 @torch.no_grad()
 def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: np.ndarray, *, gamma: float,
@@ -129,8 +135,8 @@ def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: np.ndarr
     for t in range(pendulum.horizon):
         actions = q_values(parameters, simulator.tensor(states)).argmax(-1)
         states, step_rewards = step_states(states, simulator.actions(actions), pendulum)
-        rewards[..., t] = step_rewards if simulator.on_host else step_rewards.cpu().numpy()
-    return rewards.sum(-1), rewards @ gamma ** np.arange(pendulum.horizon)
+        rewards[..., t] = simulator.to_host(step_rewards)
+    return rewards.sum(-1), discounted_sum(rewards, gamma)
 
 
 @torch.no_grad()  # gradients are written out by hand (gradients.py)
@@ -168,19 +174,21 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     for episode in range(config.episodes):
         draws = [s.episode(pendulum=pendulum, batch_size=batch_size) for s in streams]
         states = simulator.states(np.stack([d.initial_state for d in draws]))  # (R, 2) float64
-        explore_uniforms = np.stack([d.explore_uniforms for d in draws])  # (R, H), compared on the host
+        # ε is a function of the step alone, so the whole episode's exploration is decided here
+        episode_epsilons = np.array([epsilon_at(step + t, config) for t in range(horizon)])  # (H,)
+        explore = torch.as_tensor(np.stack([d.explore_uniforms for d in draws]) < episode_epsilons,
+                                  device=device)  # (R, H)
         random_actions = torch.as_tensor(np.stack([d.random_actions for d in draws]), device=device)
         replay_uniforms = torch.as_tensor(np.stack([d.replay_uniforms for d in draws]), device=device)
-        epsilons[episode] = epsilon_at(step, config)
+        epsilons[episode] = episode_epsilons[0]
 
         for t in range(horizon):
             observations = simulator.tensor(states)
             greedy = q_values(online, observations[:, None])[:, 0].argmax(-1)  # (R,)
-            explore = torch.as_tensor(explore_uniforms[:, t] < epsilon_at(step, config), device=device)
-            actions = torch.where(explore, random_actions[:, t], greedy)
+            actions = torch.where(explore[:, t], random_actions[:, t], greedy)
             next_states, rewards = step_states(states, simulator.actions(actions), pendulum)
             replay.add(observations, actions, simulator.tensor(rewards), simulator.tensor(next_states))
-            episode_rewards[episode, :, t] = rewards if simulator.on_host else rewards.cpu().numpy()
+            episode_rewards[episode, :, t] = simulator.to_host(rewards)
             step += 1
             states = next_states
 
@@ -210,7 +218,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
 
     wall_time = time.perf_counter() - started
     returns = episode_rewards.sum(-1)  # (E, R)
-    discounted = episode_rewards @ config.gamma ** np.arange(horizon)
+    discounted = discounted_sum(episode_rewards, config.gamma)
     with np.errstate(invalid="ignore"):
         mean_losses = episode_losses.cpu().numpy() / updates_per_episode[:, None]  # NaN where 0/0
     eval_returns = np.stack(eval_returns, axis=1) if eval_episodes else np.zeros((n_runs, 0, config.n_eval_states))

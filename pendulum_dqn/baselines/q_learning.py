@@ -16,6 +16,7 @@ import numpy as np
 
 from ..config import DQNConfig
 from ..dynamics import PendulumConfig, step_states
+from ..evaluation import rollouts
 from ..schedules import epsilon_at, evaluation_due
 from ..streams import RunStreams, evaluation_states
 
@@ -75,19 +76,10 @@ def tabular_policy(table: np.ndarray, grid: TabularGrid):
     return lambda states: table[grid.cell(np.asarray(states))].argmax(-1)
 
 
-def _greedy_returns(tables, grid, starts, gamma, pendulum):
-    """(S, n_states) undiscounted and discounted greedy returns of S tables."""
-    n_seeds = len(tables)
-    states = np.broadcast_to(starts, (n_seeds, *starts.shape)).copy()
-    undiscounted = np.zeros(states.shape[:2])
-    discounted = np.zeros(states.shape[:2])
-    seed_index = np.arange(n_seeds)[:, None]
-    for t in range(pendulum.horizon):
-        actions = tables[seed_index, grid.cell(states)].argmax(-1)
-        states, rewards = step_states(states, actions, pendulum)
-        undiscounted += rewards
-        discounted += gamma**t * rewards
-    return undiscounted, discounted
+def greedy_tables_policy(tables: np.ndarray, grid: TabularGrid):
+    """The greedy policies of S tables at once: states (S, N, 2) → actions (S, N)."""
+    seed_index = np.arange(len(tables))[:, None]
+    return lambda states: tables[seed_index, grid.cell(states)].argmax(-1)
 
 
 def q_learning(seeds: list[int], *, config: DQNConfig = DQNConfig(), q_config: QLearningConfig = QLearningConfig(),
@@ -120,10 +112,11 @@ def q_learning(seeds: list[int], *, config: DQNConfig = DQNConfig(), q_config: Q
             states = next_states
             step += 1
         if evaluation_due(episode + 1, config):
-            undiscounted, discounted = _greedy_returns(tables, grid, starts, config.gamma, pendulum)
+            episodes = rollouts(greedy_tables_policy(tables, grid), np.broadcast_to(starts, (n_seeds, *starts.shape)),
+                                pendulum)
             eval_episodes.append(episode + 1)
-            eval_undiscounted.append(undiscounted)
-            eval_discounted.append(discounted)
+            eval_undiscounted.append(episodes.returns())
+            eval_discounted.append(episodes.returns(config.gamma))
         if progress is not None:
             progress({"episode": episode + 1, "steps": step, "mean_return": float(train_return[:, episode].mean())})
     shape = (n_seeds, 0, config.n_eval_states)
