@@ -1,9 +1,10 @@
 """Train a batch of runs split across worker processes, one per core.
 
-Two intra-op threads on two cores gain nothing for these small tensors and collapse
-when anything else runs, while two single-threaded processes each training half the
-runs nearly double the throughput. Results are those of one batch: a run's numbers do
-not depend on which other runs share its batch (tests/test_trainer.py).
+Measured here at R = 40 (benchmarks/bench_trainer.py): one process with two intra-op
+threads 6,700 run-steps/s against 5,500 with one, while two single-threaded processes of
+20 runs each reach 10,300; the smaller batches also stay in each core's cache. Results
+are those of one batch: a run's numbers do not depend on which other runs share its
+batch (tests/test_trainer.py).
 """
 
 from __future__ import annotations
@@ -51,8 +52,8 @@ def train_in_workers(specs: Sequence[RunSpec], *, workers: int, threads: int = 1
                      progress: Callable[[dict], None] | None = None) -> list[RunResult]:
     """Like :func:`train`, with the runs shared out over ``workers`` processes.
 
-    ``progress`` gets the slowest worker's episode, the steps all workers have done
-    together divided by the number of runs, and the mean return over the workers' runs.
+    ``progress`` is called once per episode that every worker has finished, with that
+    episode, the steps per run, and the mean return over the workers' latest reports.
     """
     chunks = split_evenly(list(specs), workers)
     if len(chunks) == 1:
