@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from .baselines.results import DEFAULT_RESOLUTIONS
-from .config import VARIANTS, DQNConfig, field_docs, variant_config
+from .config import ENGINES, VARIANTS, DQNConfig, default_engine, field_docs, variant_config
 
 
 class CommandLineError(Exception):
@@ -81,6 +81,9 @@ def build_parser() -> OneLineParser:
                             "Default: one per core.")
     train.add_argument("--threads", type=positive_int, default=1, metavar="N",
                        help="torch intra-op threads per worker; recorded in the manifest. Default: 1.")
+    train.add_argument("--engine", choices=ENGINES, default=None,
+                       help="'native': the compiled CPU kernel; 'torch': batched tensors, on the CPU or CUDA "
+                            "(their float32 rounding differs). Default: native on the CPU, torch on CUDA.")
     train.add_argument("--force", action="store_true", help="replace a study already in DIR")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(train)
@@ -142,6 +145,9 @@ def run_train(args: argparse.Namespace) -> int:
     variants = parse_variants(args.variants)
     standard = config_from_args(args)
     check_device(standard.device)
+    engine = args.engine or default_engine(standard.device)
+    if engine == "native" and standard.device != "cpu":
+        raise CommandLineError(f"argument --engine: native runs on the CPU only, not --device {standard.device}")
     if (args.out / "manifest.json").exists() and not args.force:
         raise CommandLineError(f"argument --out: {args.out} already holds a study; "
                                "pass --force to replace it or choose another folder")
@@ -160,12 +166,13 @@ def run_train(args: argparse.Namespace) -> int:
                     rate = report["steps"] * len(specs) / max(time.perf_counter() - started, 1e-9)
                     bar.set_postfix(run_steps_per_s=f"{rate:,.0f}", mean_return=f"{report['mean_return']:.1f}")
 
-                results = train_in_workers(specs, workers=args.workers, threads=args.threads, progress=progress)
+                results = train_in_workers(specs, workers=args.workers, threads=args.threads, engine=engine,
+                                           progress=progress)
             # the manifest goes last: a folder with a manifest holds a complete study
             for result in results:
                 save_run(args.out / run_filename(result.spec), result)
             manifest = write_manifest(args.out, results, extra={
-                "standard_config": standard.to_dict(), "command": args.argv, "threads": args.threads,
+                "standard_config": standard.to_dict(), "command": args.argv, "engine": engine, "threads": args.threads,
                 "workers": args.workers, "wall_time_s": time.perf_counter() - started})
     except LockedError as error:
         raise CommandLineError(f"argument --out: {error}") from None

@@ -14,6 +14,8 @@ import math
 from typing import Any
 
 DEVICES = ("cpu", "cuda")
+ENGINES = ("native", "torch")
+"""How the trainer runs (engines.py): the compiled CPU kernel, or batched torch tensors."""
 EPSILON_SCHEDULES = ("linear", "exponential")
 
 
@@ -98,6 +100,11 @@ class DQNConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+def default_engine(device: str) -> str:
+    """The engine the trainer uses on ``device`` unless told otherwise."""
+    return "native" if device == "cpu" else "torch"
 
 
 def field_docs(cls) -> dict[str, str]:

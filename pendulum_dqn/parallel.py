@@ -29,7 +29,7 @@ def split_evenly(items: Sequence, parts: int) -> list[list]:
     return [chunk for chunk in chunks if chunk]
 
 
-def _worker(index: int, specs: list[RunSpec], pendulum: PendulumConfig, threads: int, events,
+def _worker(index: int, specs: list[RunSpec], pendulum: PendulumConfig, engine: str | None, threads: int, events,
             parent: int) -> None:
     import torch
 
@@ -41,14 +41,14 @@ def _worker(index: int, specs: list[RunSpec], pendulum: PendulumConfig, threads:
         events.put(("progress", index, report))
 
     try:
-        results = train(specs, pendulum=pendulum, progress=progress)
+        results = train(specs, pendulum=pendulum, engine=engine, progress=progress)
         events.put(("done", index, results))
     except BaseException as error:  # report, so the parent never waits forever
         events.put(("error", index, f"{type(error).__name__}: {error}"))
 
 
 def train_in_workers(specs: Sequence[RunSpec], *, workers: int, threads: int = 1,
-                     pendulum: PendulumConfig = PendulumConfig(),
+                     pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
                      progress: Callable[[dict], None] | None = None) -> list[RunResult]:
     """Like :func:`train`, with the runs shared out over ``workers`` processes.
 
@@ -60,11 +60,11 @@ def train_in_workers(specs: Sequence[RunSpec], *, workers: int, threads: int = 1
         import torch
 
         torch.set_num_threads(threads)
-        return train(chunks[0], pendulum=pendulum, progress=progress)
+        return train(chunks[0], pendulum=pendulum, engine=engine, progress=progress)
     context = multiprocessing.get_context("spawn")  # no forked torch thread pools
     events = context.Queue()
-    processes = [context.Process(target=_worker, args=(i, chunk, pendulum, threads, events, os.getpid()), daemon=True)
-                 for i, chunk in enumerate(chunks)]
+    processes = [context.Process(target=_worker, args=(i, chunk, pendulum, engine, threads, events, os.getpid()),
+                                 daemon=True) for i, chunk in enumerate(chunks)]
     for process in processes:
         process.start()
     latest: dict[int, dict] = {}

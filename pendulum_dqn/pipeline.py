@@ -21,9 +21,10 @@ import time
 from pathlib import Path
 
 from .atomic import write_text_atomically
-from .config import VARIANTS, DQNConfig, variant_config
+from .config import VARIANTS, DQNConfig, default_engine, variant_config
 from .dynamics import PendulumConfig
 from .locking import exclusive_lock
+from .native import SOURCES as NATIVE_SOURCES
 from .store import file_sha256, load_manifest, save_run, verified_run, write_manifest
 from .trainer import RunResult, RunSpec
 
@@ -61,7 +62,7 @@ def package_imports(*roots: str) -> tuple[str, ...]:
     return tuple(sorted(seen))
 
 
-TRAINING_SOURCES = package_imports("trainer.py", "store.py")
+TRAINING_SOURCES = package_imports("trainer.py", "store.py") + tuple(f"native/{name}" for name in NATIVE_SOURCES)
 """The files whose content decides a run's numbers (and its file format): the cache key hashes them."""
 BASELINE_SOURCES = package_imports("baselines/results.py")
 TEX_PACKAGES = "latexmk texlive-latex-recommended texlive-publishers texlive-fonts-recommended"
@@ -145,7 +146,8 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
             save_run(folder / path, result)
             results[path] = result
     write_manifest(folder, [results[path] for path in paths], paths=paths, extra={
-        "standard_config": variant_config("standard", specs[0].config).to_dict(), "threads": THREADS,
+        "standard_config": variant_config("standard", specs[0].config).to_dict(),
+        "engine": default_engine(specs[0].config.device), "threads": THREADS,
         "workers": workers, "code_version": code})
     return len(missing)
 

@@ -16,13 +16,11 @@ import numpy as np
 import torch
 
 from .allocator import keep_freed_memory
-from .config import DQNConfig
+from .config import DQNConfig, default_engine
 from .dynamics import PendulumConfig, discounted_sum, step_states
-from .gradients import td_loss_and_gradients
-from .network import initial_parameters, q_values, stack_parameters
-from .optimizer import StackedAdamW
-from .replay import BatchedReplay
-from .schedules import epsilon_at, evaluation_due, learning_starts, target_copy_due
+from .engines import Simulator, make_engine
+from .network import initial_parameters, q_values
+from .schedules import epsilon_at, evaluation_due
 from .streams import RunStreams, evaluation_states
 
 VARIANT_FIELDS = ("replay_capacity", "target_period")
@@ -92,33 +90,6 @@ def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
     return (predicted - targets).square().mean(-1)
 
 
-class Simulator:
-    """Where the pendulums are stepped: NumPy on the host for CPU runs, torch on the GPU.
-
-    The equations are the same array-generic functions either way (dynamics.py). On the
-    CPU, NumPy steps 40 pendulums in 0.14 ms against torch's 0.59 ms (measured here):
-    the integrator is ~300 operations on tiny arrays, where torch's dispatch dominates.
-    """
-
-    def __init__(self, device: torch.device):
-        self.device = device
-        self.on_host = device.type == "cpu"
-
-    def states(self, array: np.ndarray):
-        return array if self.on_host else torch.as_tensor(array, device=self.device)
-
-    def actions(self, actions: torch.Tensor):
-        return actions.numpy() if self.on_host else actions
-
-    def tensor(self, array) -> torch.Tensor:
-        """A simulator array as a float32 tensor on the device, for the network and the buffer."""
-        return (torch.from_numpy(array) if self.on_host else array).to(torch.float32)
-
-    def to_host(self, array) -> np.ndarray:
-        """A simulator array as a NumPy array, for the records."""
-        return array if self.on_host else array.cpu().numpy()
-
-
 @torch.no_grad()
 def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: np.ndarray, *, gamma: float,
                    pendulum: PendulumConfig, simulator: Simulator) -> tuple[np.ndarray, np.ndarray]:
@@ -139,76 +110,52 @@ def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: np.ndarr
     return rewards.sum(-1), discounted_sum(rewards, gamma)
 
 
-@torch.no_grad()  # gradients are written out by hand (gradients.py)
-def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig(),
+def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
           progress: Callable[[dict], None] | None = None) -> list[RunResult]:
     """Train every run in ``specs`` at once; returns one result per spec, in order.
 
-    ``progress`` is called after each episode with the episode number, the steps done
-    and the runs' mean undiscounted training return.
+    ``engine`` is 'native' (the compiled CPU kernel, the default on the CPU) or 'torch'
+    (batched tensors, the default on CUDA); engines.py. ``progress`` is called after each
+    episode with the episode number, the steps done and the runs' mean undiscounted
+    training return.
     """
     config = shared_config(specs)
-    device = torch.device(config.device)
-    if device.type == "cpu":
+    engine_name = default_engine(config.device) if engine is None else engine
+    if config.device == "cpu":
         keep_freed_memory()
-    simulator = Simulator(device)
     n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size
     started = time.perf_counter()
 
     streams = [RunStreams(spec.seed) for spec in specs]
-    online = stack_parameters([initial_parameters(s.init, hidden_size=config.hidden_size,
-                                                  n_actions=pendulum.n_actions) for s in streams], device)
-    target = {name: tensor.clone() for name, tensor in online.items()}
-    optimizer = StackedAdamW(list(online.values()), lr=config.learning_rate, weight_decay=config.weight_decay)
-    replay = BatchedReplay([spec.config.replay_capacity for spec in specs], device=device)
-    target_periods = np.array([spec.config.target_period for spec in specs])
+    initial = [initial_parameters(s.init, hidden_size=config.hidden_size, n_actions=pendulum.n_actions)
+               for s in streams]
+    runs = make_engine(engine_name, [spec.config.replay_capacity for spec in specs],
+                       [spec.config.target_period for spec in specs], initial, config, pendulum)
+    simulator = Simulator(torch.device(config.device))
     eval_states = np.tile(evaluation_states(config.n_eval_states, config.eval_seed, pendulum), (n_runs, 1, 1))
 
     episode_rewards = np.zeros((config.episodes, n_runs, horizon))
-    episode_losses = torch.zeros(config.episodes, n_runs, device=device)
+    episode_losses = np.zeros((config.episodes, n_runs), dtype=np.float32)
     updates_per_episode = np.zeros(config.episodes, dtype=np.int64)
     epsilons = np.zeros(config.episodes)
     eval_episodes, eval_returns, eval_discounted = [], [], []
-    step = updates = 0
+    step = 0
 
     for episode in range(config.episodes):
         draws = [s.episode(pendulum=pendulum, batch_size=batch_size) for s in streams]
-        states = simulator.states(np.stack([d.initial_state for d in draws]))  # (R, 2) float64
         # ε is a function of the step alone, so the whole episode's exploration is decided here
         episode_epsilons = np.array([epsilon_at(step + t, config) for t in range(horizon)])  # (H,)
-        explore = torch.as_tensor(np.stack([d.explore_uniforms for d in draws]) < episode_epsilons,
-                                  device=device)  # (R, H)
-        random_actions = torch.as_tensor(np.stack([d.random_actions for d in draws]), device=device)
-        replay_uniforms = torch.as_tensor(np.stack([d.replay_uniforms for d in draws]), device=device)
         epsilons[episode] = episode_epsilons[0]
-
-        for t in range(horizon):
-            observations = simulator.tensor(states)
-            greedy = q_values(online, observations[:, None])[:, 0].argmax(-1)  # (R,)
-            actions = torch.where(explore[:, t], random_actions[:, t], greedy)
-            next_states, rewards = step_states(states, simulator.actions(actions), pendulum)
-            replay.add(observations, actions, simulator.tensor(rewards), simulator.tensor(next_states))
-            episode_rewards[episode, :, t] = simulator.to_host(rewards)
-            step += 1
-            states = next_states
-
-            if replay.stored >= learning_starts(config):
-                batch = replay.sample(replay_uniforms[:, t])
-                losses, gradients = td_loss_and_gradients(online, target, batch, config.gamma)  # (R,)
-                optimizer.step([gradients[name] for name in online])
-                episode_losses[episode] += losses
-                updates += 1
-                updates_per_episode[episode] += 1
-                due = np.flatnonzero(target_copy_due(updates, target_periods))
-                for name, tensor in online.items():
-                    if len(due) == n_runs:
-                        target[name].copy_(tensor)
-                    elif len(due):
-                        target[name][due] = tensor[due]
+        rewards, losses, updates = runs.episode(
+            np.stack([d.initial_state for d in draws]),  # (R, 2)
+            np.stack([d.explore_uniforms for d in draws]) < episode_epsilons,  # (R, H)
+            np.stack([d.random_actions for d in draws]), np.stack([d.replay_uniforms for d in draws]))
+        episode_rewards[episode], episode_losses[episode], updates_per_episode[episode] = rewards, losses, updates
+        step += horizon
 
         if evaluation_due(episode + 1, config):
-            undiscounted, discounted = greedy_returns(online, eval_states, gamma=config.gamma, pendulum=pendulum,
-                                                      simulator=simulator)
+            undiscounted, discounted = greedy_returns(runs.parameters(), eval_states, gamma=config.gamma,
+                                                      pendulum=pendulum, simulator=simulator)
             eval_episodes.append(episode + 1)
             eval_returns.append(undiscounted)
             eval_discounted.append(discounted)
@@ -220,11 +167,11 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     returns = episode_rewards.sum(-1)  # (E, R)
     discounted = discounted_sum(episode_rewards, config.gamma)
     with np.errstate(invalid="ignore"):
-        mean_losses = episode_losses.cpu().numpy() / updates_per_episode[:, None]  # NaN where 0/0
+        mean_losses = episode_losses / updates_per_episode[:, None]  # NaN where 0/0
     eval_returns = np.stack(eval_returns, axis=1) if eval_episodes else np.zeros((n_runs, 0, config.n_eval_states))
     eval_discounted = (np.stack(eval_discounted, axis=1) if eval_episodes
                        else np.zeros((n_runs, 0, config.n_eval_states)))
-    final = {name: tensor.cpu().numpy() for name, tensor in online.items()}
+    final = {name: tensor.cpu().numpy() for name, tensor in runs.parameters().items()}
     return [RunResult(spec=spec, train_return=returns[:, r], train_discounted_return=discounted[:, r],
                       loss=mean_losses[:, r], epsilon=epsilons.copy(),
                       eval_episodes=np.array(eval_episodes, dtype=np.int64),

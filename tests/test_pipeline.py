@@ -138,4 +138,5 @@ def test_cache_key_hashes_every_module_the_trainer_runs():
     files = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     loaded = {str(pipeline.Path(f).relative_to(pipeline.PACKAGE)) for f in files}
     assert loaded <= set(pipeline.TRAINING_SOURCES), loaded - set(pipeline.TRAINING_SOURCES)
-    assert {"gradients.py", "optimizer.py", "trainer.py", "replay.py"} <= set(pipeline.TRAINING_SOURCES)
+    assert {"gradients.py", "optimizer.py", "trainer.py", "replay.py", "engines.py", "native.py",
+            "native/dqn.c", "native/pendulum.c", "native/pendulum.h"} <= set(pipeline.TRAINING_SOURCES)

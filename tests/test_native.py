@@ -1,0 +1,174 @@
+"""The compiled CPU kernel (native/*.c) against its slow twins, piece by piece and whole."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from pendulum_dqn import native
+from pendulum_dqn.config import DQNConfig, variant_config
+from pendulum_dqn.dynamics import PendulumConfig, step_states
+from pendulum_dqn.network import initial_parameters, q_values, stack_parameters
+from pendulum_dqn.optimizer import StackedAdamW
+from pendulum_dqn.trainer import RunSpec, td_loss, train
+
+PENDULUM = PendulumConfig()
+
+
+@pytest.fixture(scope="module")
+def kernel():
+    return native.kernel(64, PENDULUM.n_actions, 128)
+
+
+def networks(seed, count=1):
+    rng = np.random.default_rng(seed)
+    return [initial_parameters(rng, hidden_size=64, n_actions=PENDULUM.n_actions) for _ in range(count)]
+
+
+def test_layout_round_trips(kernel):
+    parameters = networks(0, 3)
+    flat = kernel.flatten(parameters)
+    assert flat.shape == (3, kernel.parameter_count)
+    back = kernel.unflatten(flat)
+    for name in parameters[0]:
+        np.testing.assert_array_equal(back[name], np.stack([p[name] for p in parameters]))
+
+
+def test_pendulum_step_is_numpy_bit_for_bit(kernel):
+    """Every action from 2,000 states, the |θ̇| = 15 edges and θ = ±π included."""
+    rng = np.random.default_rng(1)
+    states = np.stack([rng.uniform(-math.pi, math.pi, 2000), rng.uniform(-16, 16, 2000)], -1)
+    states[:4] = [[-math.pi, 15.0], [math.pi - 1e-12, -15.0], [0.0, 0.0], [0.1 * math.pi, 14.999]]
+    actions = rng.integers(0, PENDULUM.n_actions, len(states))
+    actions[:PENDULUM.n_actions] = np.arange(PENDULUM.n_actions)
+    expected_states, expected_rewards = step_states(states, actions, PENDULUM)
+    stepped = states.copy()
+    rewards = kernel.pendulum_steps(stepped, actions, PENDULUM)
+    assert np.array_equal(stepped, expected_states)
+    assert np.array_equal(rewards, expected_rewards)
+
+
+def test_pendulum_step_follows_the_config(kernel):
+    other = dataclasses.replace(PENDULUM, friction=0.0, gravity=3.7, integrator_substeps=2, max_torque=2.0)
+    states = np.array([[0.5, 1.0], [-3.0, 14.0]])
+    expected_states, expected_rewards = step_states(states, np.array([0, 30]), other)
+    rewards = kernel.pendulum_steps(states, np.array([0, 30]), other)
+    assert np.array_equal(states, expected_states) and np.array_equal(rewards, expected_rewards)
+
+
+def test_tanh_within_3e7_of_torch(kernel):
+    x = np.concatenate([np.linspace(-12, 12, 200_000, dtype=np.float32),
+                        np.array([0.0, -0.0, 3e-4, -3e-4, 4e-4, 1e-30], dtype=np.float32),
+                        np.zeros(10, dtype=np.float32)])
+    got = kernel.tanh(x)
+    np.testing.assert_allclose(got, torch.tanh(torch.from_numpy(x)).numpy(), rtol=0, atol=3e-7)
+    assert np.all(np.abs(got) <= 1.0)
+
+
+def minibatch(seed, size=128):
+    rng = np.random.default_rng(seed)
+    rows = np.empty((size, 6), dtype=np.float32)
+    rows[:, 0], rows[:, 4] = rng.uniform(-math.pi, math.pi, (2, size))
+    rows[:, 1], rows[:, 5] = rng.uniform(-8, 8, (2, size))
+    rows[:, 2] = rng.integers(0, PENDULUM.n_actions, size)
+    rows[:, 3] = rng.choice([0.0, 1.0, -100.0], size)
+    return rows
+
+
+def test_loss_and_gradient_match_autograd(kernel):
+    """The hand-written C gradient against autograd on the readable td_loss."""
+    online_np, target_np = networks(2, 2)
+    rows = minibatch(3)
+    loss, gradient = kernel.loss_and_gradient(kernel.flatten([online_np])[0], kernel.flatten([target_np])[0], rows,
+                                              gamma=0.95)
+    stacked = stack_parameters([online_np], torch.device("cpu"))
+    online = {name: value.requires_grad_() for name, value in stacked.items()}
+    target = stack_parameters([target_np], torch.device("cpu"))
+    batch = (torch.from_numpy(rows[None, :, 0:2]), torch.from_numpy(rows[None, :, 2]).long(),
+             torch.from_numpy(rows[None, :, 3]), torch.from_numpy(rows[None, :, 4:6]))
+    expected_loss = td_loss(online, target, batch, 0.95)[0]
+    expected_loss.backward()
+    assert loss == pytest.approx(expected_loss.item(), rel=2e-6)
+    got = kernel.unflatten(gradient[None])
+    for name, tensor in online.items():
+        scale = tensor.grad.abs().max().item()
+        np.testing.assert_allclose(got[name], tensor.grad.numpy(), rtol=0, atol=2e-5 * scale, err_msg=name)
+
+
+def test_adamw_matches_torch(kernel):
+    """Ten steps from the same gradients as StackedAdamW (torch's fused AdamW kernel)."""
+    parameters = kernel.flatten(networks(4))[0]
+    rng = np.random.default_rng(5)
+    gradients = rng.normal(0, 1e-2, (10, kernel.parameter_count)).astype(np.float32)
+    exp_avg, exp_avg_sq = np.zeros_like(parameters), np.zeros_like(parameters)
+    expected = torch.from_numpy(parameters.copy())
+    optimizer = StackedAdamW([expected], lr=1e-3, weight_decay=0.01)
+    hyperparameters = native.Hyperparameters(gamma=0.95, learning_rate=1e-3, weight_decay=0.01, beta1=0.9,
+                                             beta2=0.999, eps=1e-8)
+    for step, gradient in enumerate(gradients, start=1):
+        kernel.adamw(parameters, exp_avg, exp_avg_sq, gradient, hyperparameters, step)
+        optimizer.step([torch.from_numpy(gradient)])
+    # the C loop contracts a·b + c into fused multiply-adds where torch's kernel rounds twice:
+    # a few float32 ulps (6e-8 at 0.6) apart after ten steps of 1e-3
+    np.testing.assert_allclose(parameters, expected.numpy(), rtol=0, atol=1e-6)
+
+
+def test_greedy_actions_match_torch(kernel):
+    parameters = networks(6)[0]
+    states = np.random.default_rng(7).uniform(-3, 3, (500, 2))
+    expected = q_values(stack_parameters([parameters], torch.device("cpu")),
+                        torch.from_numpy(states[None]).float())[0].argmax(-1).numpy()
+    got = kernel.greedy_actions(kernel.flatten([parameters])[0], states)
+    assert np.mean(got == expected) >= 0.998  # a near-tie may round either way
+
+
+SHORT = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=8, target_period=50, replay_capacity=256)
+
+
+@pytest.mark.parametrize("variant", ["standard", "no-target", "no-replay", "no-replay-no-target"])
+def test_native_engine_agrees_with_torch_engine(variant):
+    config = variant_config(variant, SHORT)
+    fast, readable = (train([RunSpec(variant, 11, config)], engine=engine)[0] for engine in ("native", "torch"))
+    np.testing.assert_array_equal(fast.train_return, readable.train_return)
+    np.testing.assert_array_equal(fast.eval_return, readable.eval_return)
+    np.testing.assert_allclose(fast.loss, readable.loss, rtol=1e-4)
+    for name in fast.parameters:
+        np.testing.assert_allclose(fast.parameters[name], readable.parameters[name], rtol=0, atol=1e-5)
+
+
+def test_native_runs_are_independent_of_their_batch_bit_for_bit():
+    alone = train([RunSpec("no-replay", 3, variant_config("no-replay", SHORT))])[0]
+    batch = [RunSpec(v, s, variant_config(v, SHORT)) for v in ("standard", "no-replay") for s in (2, 3)]
+    together = train(batch)[batch.index(RunSpec("no-replay", 3, variant_config("no-replay", SHORT)))]
+    for name in alone.parameters:
+        assert np.array_equal(alone.parameters[name], together.parameters[name])
+    assert np.array_equal(alone.loss, together.loss, equal_nan=True)
+
+
+def test_hidden_size_not_a_multiple_of_16_is_refused_clearly():
+    with pytest.raises(native.NativeBuildError, match="multiple of 16.*engine='torch'"):
+        native.build(60, 31, 128)
+    result = train([RunSpec("standard", 0, DQNConfig(hidden_size=12, episodes=2, eval_every_episodes=2,
+                                                      n_eval_states=2))], engine="torch")[0]
+    assert result.parameters["w2"].shape == (12, 12)
+
+
+def test_missing_compiler_is_named(monkeypatch):
+    monkeypatch.setenv("CC", "no-such-compiler-here")
+    with pytest.raises(native.NativeBuildError, match="no-such-compiler-here.*not found"):
+        native.build(64, 31, 64)
+
+
+def test_failed_build_leaves_nothing_and_a_build_is_reused(monkeypatch, tmp_path):
+    monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", "false")  # runs, prints nothing, fails every compile
+    with pytest.raises(native.NativeBuildError, match="building the CPU kernel failed"):
+        native.build(64, 31, 32)
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.delenv("CC")
+    first = native.build(64, 31, 32)
+    assert first.parent == tmp_path and first.stat().st_size > 0
+    assert native.build(64, 31, 32) == first
+    assert [p.name for p in tmp_path.iterdir()] == [first.name]
