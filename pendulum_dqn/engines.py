@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from .config import ENGINES, DQNConfig
-from .dynamics import PendulumConfig, step_states
+from .dynamics import PendulumConfig, discounted_sum, step_states
 from .gradients import td_loss_and_gradients
 from .native import Hyperparameters, kernel
 from .network import q_values, stack_parameters
@@ -51,6 +51,26 @@ class Simulator:
     def to_host(self, array) -> np.ndarray:
         """A simulator array as a NumPy array, for the records."""
         return array if self.on_host else array.cpu().numpy()
+
+
+@torch.no_grad()
+def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: np.ndarray, *, gamma: float,
+                   pendulum: PendulumConfig, simulator: Simulator) -> tuple[np.ndarray, np.ndarray]:
+    """Greedy episodes of R networks from S initial states each, as batched tensors.
+
+    Args:
+        parameters: stacked weights of R networks.
+        initial_states: (R, S, 2) float64.
+    Returns:
+        undiscounted and discounted returns, each (R, S) float64.
+    """
+    states = simulator.states(initial_states)
+    rewards = np.empty((*initial_states.shape[:2], pendulum.horizon))
+    for t in range(pendulum.horizon):
+        actions = q_values(parameters, simulator.tensor(states)).argmax(-1)
+        states, step_rewards = step_states(states, simulator.actions(actions), pendulum)
+        rewards[..., t] = simulator.to_host(step_rewards)
+    return rewards.sum(-1), discounted_sum(rewards, gamma)
 
 
 class TorchEngine:
@@ -110,12 +130,21 @@ class TorchEngine:
         """The online weights, stacked on the device: w (R, in, out), b (R, 1, out)."""
         return self.online
 
+    def greedy_returns(self, initial_states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Undiscounted and discounted returns (R, S) of the online networks' greedy episodes from (R, S, 2)."""
+        return greedy_returns(self.online, initial_states, gamma=self.config.gamma, pendulum=self.pendulum,
+                              simulator=self.simulator)
+
 
 class NativeEngine:
-    """R runs on the CPU through the compiled kernel, one call per episode; NumPy state on the host."""
+    """R runs on the CPU through the compiled kernel, one call per episode; NumPy state on the host.
+
+    ``memoize_targets`` reuses max_a Q_target(s', a) per replay slot between target copies
+    (native/dqn.c td_targets); off, every target is computed afresh, to the same bits.
+    """
 
     def __init__(self, capacities: Sequence[int], target_periods: Sequence[int], initial: list[dict[str, np.ndarray]],
-                 config: DQNConfig, pendulum: PendulumConfig):
+                 config: DQNConfig, pendulum: PendulumConfig, *, memoize_targets: bool = True):
         if config.device != "cpu":
             raise ValueError(f"the native engine runs on the CPU, not {config.device!r}; use engine='torch'")
         self.kernel = kernel(config.hidden_size, pendulum.n_actions, config.batch_size)
@@ -126,6 +155,8 @@ class NativeEngine:
         self.capacities = np.asarray(capacities, dtype=np.int64)
         self.replay = np.zeros((len(self.capacities), int(self.capacities.max()), ROW), dtype=np.float32)
         self.target_periods = np.asarray(target_periods, dtype=np.int64)
+        self.target_cache = np.zeros(self.replay.shape[:2], dtype=np.float32) if memoize_targets else None
+        self.target_stamps = np.full(self.replay.shape[:2], -1, dtype=np.int64) if memoize_targets else None
         self.hyperparameters = Hyperparameters(gamma=config.gamma, learning_rate=config.learning_rate,
                                                weight_decay=config.weight_decay, beta1=0.9, beta2=0.999, eps=1e-8)
         self.stored = self.updates = 0
@@ -149,7 +180,8 @@ class NativeEngine:
             exp_avg=self.exp_avg, exp_avg_sq=self.exp_avg_sq, replay=self.replay, capacities=self.capacities,
             target_periods=self.target_periods, explore=np.ascontiguousarray(explore, dtype=bool),
             random_actions=np.ascontiguousarray(random_actions, dtype=np.int64),
-            replay_uniforms=np.ascontiguousarray(replay_uniforms, dtype=np.float64))
+            replay_uniforms=np.ascontiguousarray(replay_uniforms, dtype=np.float64),
+            target_cache=self.target_cache, target_stamps=self.target_stamps)
         self.stored += explore.shape[1]
         self.updates += made
         return rewards, loss_sums, made
@@ -157,6 +189,11 @@ class NativeEngine:
     def parameters(self) -> dict[str, torch.Tensor]:
         """A copy of the online weights as stacked CPU tensors: w (R, in, out), b (R, 1, out)."""
         return {name: torch.from_numpy(value) for name, value in self.kernel.unflatten(self.online).items()}
+
+    def greedy_returns(self, initial_states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Undiscounted and discounted returns (R, S) of the online networks' greedy episodes from (R, S, 2)."""
+        rewards = self.kernel.greedy_rewards(self.online, initial_states, self.pendulum)
+        return rewards.sum(-1), discounted_sum(rewards, self.config.gamma)
 
 
 def make_engine(name: str, capacities: Sequence[int], target_periods: Sequence[int],

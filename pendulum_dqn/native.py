@@ -31,6 +31,10 @@ FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-fno-math-errno",
          "-Werror")
 
 
+TRANSPOSED = ("w3",)
+"""Weights the kernel stores as (out, in)."""
+
+
 class NativeBuildError(RuntimeError):
     """The kernel could not be compiled or loaded; the message says why."""
 
@@ -142,13 +146,19 @@ class Kernel:
         flat = np.zeros((len(parameters), self.parameter_count), dtype=np.float32)
         for row, network in zip(flat, parameters):
             for name, (offset, shape) in self.layout.items():
-                row[offset:offset + shape[0] * shape[1]] = np.asarray(network[name], dtype=np.float32).ravel()
+                value = np.asarray(network[name], dtype=np.float32).reshape(shape)
+                # the kernel keeps the output weights as (out, in) rows (native/dqn.c)
+                row[offset:offset + value.size] = (value.T if name in TRANSPOSED else value).ravel()
         return flat
 
     def unflatten(self, flat: np.ndarray) -> dict[str, np.ndarray]:
         """Rows (R, parameter_count) back to stacked copies w (R, in, out), b (R, 1, out)."""
-        return {name: flat[:, offset:offset + shape[0] * shape[1]].reshape(len(flat), *shape).copy()
-                for name, (offset, shape) in self.layout.items()}
+        stacked = {}
+        for name, (offset, (rows, columns)) in self.layout.items():
+            block = flat[:, offset:offset + rows * columns]
+            stacked[name] = (block.reshape(len(flat), columns, rows).transpose(0, 2, 1) if name in TRANSPOSED
+                             else block.reshape(len(flat), rows, columns)).copy()
+        return stacked
 
     def pendulum_steps(self, states: np.ndarray, actions: np.ndarray, pendulum: PendulumConfig) -> np.ndarray:
         """Step (n, 2) float64 states in place under (n,) int64 actions; returns the (n,) rewards."""
@@ -191,17 +201,34 @@ class Kernel:
                                         _pointer(states, np.float64), _pointer(actions, np.int64))
         return actions
 
+    def greedy_rewards(self, online: np.ndarray, initial_states: np.ndarray, pendulum: PendulumConfig) -> np.ndarray:
+        """Rewards (R, S, horizon) float64 of R networks' (R, P) greedy episodes from (R, S, 2) states."""
+        if online.shape != (len(initial_states), self.parameter_count) or initial_states.shape[2:] != (2,):
+            raise ValueError(f"need online (R, {self.parameter_count}) and states (R, S, 2), "
+                             f"got {online.shape} and {initial_states.shape}")
+        states = np.array(initial_states, dtype=np.float64)  # stepped in place
+        rewards = np.empty((*states.shape[:2], pendulum.horizon))
+        self.library.dqn_greedy_rewards(ctypes.c_int64(states.shape[0]), ctypes.c_int64(states.shape[1]),
+                                        ctypes.c_int64(pendulum.horizon), ctypes.byref(PendulumConstants.of(pendulum)),
+                                        _pointer(online, np.float32), _pointer(states, np.float64),
+                                        _pointer(rewards, np.float64))
+        return rewards
+
     def episode(self, *, pendulum: PendulumConfig, hyperparameters: Hyperparameters, learning_starts: int,
                 stored: int, updates: int, states: np.ndarray, online: np.ndarray, target: np.ndarray,
                 exp_avg: np.ndarray, exp_avg_sq: np.ndarray, replay: np.ndarray, capacities: np.ndarray,
                 target_periods: np.ndarray, explore: np.ndarray, random_actions: np.ndarray,
-                replay_uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+                replay_uniforms: np.ndarray, target_cache: np.ndarray | None = None,
+                target_stamps: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
         """One training episode of every run (native/dqn.c ``dqn_episode``), updating the arrays in place.
 
         Shapes, R runs, H steps, B = batch_size, P = parameter_count: states (R, 2) float64;
         online, target, exp_avg, exp_avg_sq (R, P) float32; replay (R, C, 6) float32 with
         C ≥ capacities (R,) int64; target_periods (R,) int64; explore (R, H) bool;
-        random_actions (R, H) int64; replay_uniforms (R, H, B) float64.
+        random_actions (R, H) int64; replay_uniforms (R, H, B) float64. ``target_cache``
+        (R, C) float32 and ``target_stamps`` (R, C) int64, kept from episode to episode
+        (stamps -1 at first), let runs with a target network reuse max_a Q_target(s', a)
+        between copies; None computes every target afresh, to the same bits.
         Returns rewards (R, H) float64, each run's summed TD loss (R,) float32 and the
         number of gradient steps each run made.
         """
@@ -214,6 +241,9 @@ class Kernel:
                 raise ValueError(f"{name} must be {(n_runs, self.parameter_count)}, got {array.shape}")
         if replay.shape[0] != n_runs or replay.shape[1] < capacities.max() or replay.shape[2] != 6:
             raise ValueError(f"replay must be (R, ≥{capacities.max()}, 6), got {replay.shape}")
+        memoized = target_cache is not None
+        if memoized and (target_cache.shape != replay.shape[:2] or target_stamps.shape != replay.shape[:2]):
+            raise ValueError(f"target_cache and target_stamps must be {replay.shape[:2]}")
         rewards = np.empty((n_runs, horizon))
         loss_sums = np.zeros(n_runs, dtype=np.float32)
         made = self.library.dqn_episode(
@@ -222,7 +252,9 @@ class Kernel:
             ctypes.c_int64(updates), _pointer(states, np.float64), _pointer(online, np.float32),
             _pointer(target, np.float32), _pointer(exp_avg, np.float32), _pointer(exp_avg_sq, np.float32),
             _pointer(replay, np.float32), _pointer(capacities, np.int64), ctypes.c_int64(replay.shape[1]),
-            _pointer(target_periods, np.int64), _pointer(explore.view(np.uint8), np.uint8),
+            _pointer(target_periods, np.int64),
+            _pointer(target_cache, np.float32) if memoized else None,
+            _pointer(target_stamps, np.int64) if memoized else None, _pointer(explore.view(np.uint8), np.uint8),
             _pointer(random_actions, np.int64), _pointer(replay_uniforms, np.float64),
             _pointer(rewards, np.float64), _pointer(loss_sums, np.float32))
         return rewards, loss_sums, int(made)

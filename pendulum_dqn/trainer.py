@@ -17,8 +17,8 @@ import torch
 
 from .allocator import keep_freed_memory
 from .config import DQNConfig, default_engine
-from .dynamics import PendulumConfig, discounted_sum, step_states
-from .engines import Simulator, make_engine
+from .dynamics import PendulumConfig, discounted_sum
+from .engines import make_engine
 from .network import initial_parameters, q_values
 from .schedules import epsilon_at, evaluation_due
 from .streams import RunStreams, evaluation_states
@@ -90,26 +90,6 @@ def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
     return (predicted - targets).square().mean(-1)
 
 
-@torch.no_grad()
-def greedy_returns(parameters: dict[str, torch.Tensor], initial_states: np.ndarray, *, gamma: float,
-                   pendulum: PendulumConfig, simulator: Simulator) -> tuple[np.ndarray, np.ndarray]:
-    """Greedy episodes of R networks from S initial states each.
-
-    Args:
-        parameters: stacked weights of R networks.
-        initial_states: (R, S, 2) float64.
-    Returns:
-        undiscounted and discounted returns, each (R, S) float64.
-    """
-    states = simulator.states(initial_states)
-    rewards = np.empty((*initial_states.shape[:2], pendulum.horizon))
-    for t in range(pendulum.horizon):
-        actions = q_values(parameters, simulator.tensor(states)).argmax(-1)
-        states, step_rewards = step_states(states, simulator.actions(actions), pendulum)
-        rewards[..., t] = simulator.to_host(step_rewards)
-    return rewards.sum(-1), discounted_sum(rewards, gamma)
-
-
 def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
           progress: Callable[[dict], None] | None = None) -> list[RunResult]:
     """Train every run in ``specs`` at once; returns one result per spec, in order.
@@ -131,7 +111,6 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
                for s in streams]
     runs = make_engine(engine_name, [spec.config.replay_capacity for spec in specs],
                        [spec.config.target_period for spec in specs], initial, config, pendulum)
-    simulator = Simulator(torch.device(config.device))
     eval_states = np.tile(evaluation_states(config.n_eval_states, config.eval_seed, pendulum), (n_runs, 1, 1))
 
     episode_rewards = np.zeros((config.episodes, n_runs, horizon))
@@ -154,8 +133,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
         step += horizon
 
         if evaluation_due(episode + 1, config):
-            undiscounted, discounted = greedy_returns(runs.parameters(), eval_states, gamma=config.gamma,
-                                                      pendulum=pendulum, simulator=simulator)
+            undiscounted, discounted = runs.greedy_returns(eval_states)
             eval_episodes.append(episode + 1)
             eval_returns.append(undiscounted)
             eval_discounted.append(discounted)

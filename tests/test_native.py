@@ -124,6 +124,19 @@ def test_greedy_actions_match_torch(kernel):
     assert np.mean(got == expected) >= 0.998  # a near-tie may round either way
 
 
+def test_greedy_rewards_match_torch(kernel):
+    """Greedy episodes of two networks from 150 states (two blocks of 128), against the torch path."""
+    from pendulum_dqn.engines import Simulator, greedy_returns
+
+    parameters = networks(8, 2)
+    states = np.random.default_rng(9).uniform(-3, 3, (2, 150, 2))
+    rewards = kernel.greedy_rewards(kernel.flatten(parameters), states, PENDULUM)
+    undiscounted, _ = greedy_returns(stack_parameters(parameters, torch.device("cpu")), states, gamma=0.95,
+                                     pendulum=PENDULUM, simulator=Simulator(torch.device("cpu")))
+    assert rewards.shape == (2, 150, PENDULUM.horizon)
+    assert np.mean(rewards.sum(-1) == undiscounted) >= 0.99  # a near-tie may round either way
+
+
 SHORT = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=8, target_period=50, replay_capacity=256)
 
 
@@ -145,6 +158,31 @@ def test_native_runs_are_independent_of_their_batch_bit_for_bit():
     for name in alone.parameters:
         assert np.array_equal(alone.parameters[name], together.parameters[name])
     assert np.array_equal(alone.loss, together.loss, equal_nan=True)
+
+
+@pytest.mark.parametrize("variant", ["standard", "no-replay"])
+def test_memoized_targets_are_the_same_bits(variant):
+    """Reusing max_a Q_target(s', a) between target copies changes no bit (4 copies in 400 steps)."""
+    from pendulum_dqn.engines import NativeEngine
+    from pendulum_dqn.streams import RunStreams
+
+    config = variant_config(variant, SHORT)
+    results = []
+    for memoize in (True, False):
+        streams = RunStreams(5)
+        initial = [initial_parameters(streams.init, hidden_size=64, n_actions=PENDULUM.n_actions)]
+        engine = NativeEngine([config.replay_capacity], [config.target_period], initial, config, PENDULUM,
+                              memoize_targets=memoize)
+        outputs = []
+        for _ in range(config.episodes):
+            draws = streams.episode(pendulum=PENDULUM, batch_size=config.batch_size)
+            outputs.append(engine.episode(draws.initial_state[None], draws.explore_uniforms[None] < 0.5,
+                                          draws.random_actions[None], draws.replay_uniforms[None]))
+        results.append((outputs, engine.online.copy()))
+    (memoized, memoized_weights), (fresh, fresh_weights) = results
+    assert np.array_equal(memoized_weights, fresh_weights)
+    for (rewards_a, losses_a, _), (rewards_b, losses_b, _) in zip(memoized, fresh):
+        assert np.array_equal(rewards_a, rewards_b) and np.array_equal(losses_a, losses_b)
 
 
 def test_hidden_size_not_a_multiple_of_16_is_refused_clearly():

@@ -8,7 +8,8 @@ import torch
 
 from pendulum_dqn.config import DQNConfig, variant_config
 from pendulum_dqn.dynamics import PendulumConfig
-from pendulum_dqn.trainer import RunSpec, Simulator, greedy_returns, td_loss, train
+from pendulum_dqn.engines import Simulator, greedy_returns
+from pendulum_dqn.trainer import RunSpec, td_loss, train
 from tests.plain_dqn import plain_dqn
 
 SHORT = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=8, target_period=50,

@@ -29,7 +29,7 @@
 #define AV (AP / NV)
 #define ROW 6                                   /* replay row: θ, θ̇, a, r, θ', θ̇' */
 #define ROWS 4                                  /* rows per register block of a hidden layer */
-#define MAX_Q_ROWS (16 / AV)                    /* rows per register block of the output layer */
+#define OUTPUT_ROWS (16 / AV)                   /* rows per register block of the output layer */
 
 #if H % NV != 0
 #error "HIDDEN must be a multiple of 16"
@@ -43,7 +43,9 @@ typedef int32_t vi __attribute__((vector_size(64)));
 #define STORE(p, v) (*(vfu *)(p) = (v))
 
 /* One run's parameters as one row of floats; each block starts on a whole vector.
- * Blocks keep PyTorch-free (in, out) order: w1 (2, H), b1 (H), w2 (H, H), b2 (H), w3 (H, A), b3 (A). */
+ * Blocks: w1 (2, H), b1 (H), w2 (H, H), b2 (H), w3ᵀ (A, H), b3 (A). The output weights are
+ * stored transposed, as nn.Linear does, so that Q at one action and its gradient are rows;
+ * pendulum_dqn/native.py turns them back to the package's (in, out) layout. */
 #define WHOLE(n) ((((n) + NV - 1) / NV) * NV)
 #define OFF_W1 0
 #define OFF_B1 (OFF_W1 + WHOLE(2 * H))
@@ -146,11 +148,13 @@ static void hidden_layer(const float *in, const float *w, const float *bias, con
         hidden_rows(in + i * H, w, bias, derivative_of ? derivative_of + i * H : 0, tanh_of, out + i * H, 1);
 }
 
-/* `rows` rows of max_a Q(s, a) from h2 (·, H); w3 padded (H, AP) with zero columns and
- * b3 padded (AP) with −∞, so the padding never wins. */
-static inline __attribute__((always_inline)) void max_q_rows(const float *h2, const float *w3_padded,
-                                                             const float *b3_padded, float *out, const int rows) {
-    vf acc[MAX_Q_ROWS][AV];
+/* `rows` rows of the output layer from h2 (·, H): max_a Q(s, a) into `max_out`, or the
+ * first action attaining it into `argmax_out`. w3 padded (H, AP) with zero columns and b3
+ * padded (AP) with −∞, so the padding never wins. */
+static inline __attribute__((always_inline)) void output_rows(const float *h2, const float *w3_padded,
+                                                              const float *b3_padded, float *max_out,
+                                                              int64_t *argmax_out, const int rows) {
+    vf acc[OUTPUT_ROWS][AV];
     for (int r = 0; r < rows; r++)
         for (int v = 0; v < AV; v++) acc[r][v] = LOAD(b3_padded + v * NV);
     for (int k = 0; k < H; k++) {
@@ -162,19 +166,28 @@ static inline __attribute__((always_inline)) void max_q_rows(const float *h2, co
         }
     }
     for (int r = 0; r < rows; r++) {
-        vf best = acc[r][0];
-        for (int v = 1; v < AV; v++) best = max_v(best, acc[r][v]);
-        float value = best[0];
-        for (int l = 1; l < NV; l++) value = best[l] > value ? best[l] : value;
-        out[r] = value;
+        if (argmax_out) {
+            int64_t best = 0;
+            for (int a = 1; a < A; a++) best = acc[r][a / NV][a % NV] > acc[r][best / NV][best % NV] ? a : best;
+            argmax_out[r] = best;  /* the first of equal maxima, as torch.argmax */
+        } else {
+            vf best = acc[r][0];
+            for (int v = 1; v < AV; v++) best = max_v(best, acc[r][v]);
+            float value = best[0];
+            for (int l = 1; l < NV; l++) value = best[l] > value ? best[l] : value;
+            max_out[r] = value;
+        }
     }
 }
 
-static void max_q(const float *h2, const float *w3_padded, const float *b3_padded, int64_t n, float *out) {
-    const int64_t blocked = n - n % MAX_Q_ROWS;
-    for (int64_t i = 0; i < blocked; i += MAX_Q_ROWS)
-        max_q_rows(h2 + i * H, w3_padded, b3_padded, out + i, MAX_Q_ROWS);
-    for (int64_t i = blocked; i < n; i++) max_q_rows(h2 + i * H, w3_padded, b3_padded, out + i, 1);
+static void output_layer(const float *h2, const float *w3_padded, const float *b3_padded, int64_t n,
+                         float *max_out, int64_t *argmax_out) {
+    const int64_t blocked = n - n % OUTPUT_ROWS;
+    for (int64_t i = 0; i < blocked; i += OUTPUT_ROWS)
+        output_rows(h2 + i * H, w3_padded, b3_padded, max_out ? max_out + i : 0, argmax_out ? argmax_out + i : 0,
+                    OUTPUT_ROWS);
+    for (int64_t i = blocked; i < n; i++)
+        output_rows(h2 + i * H, w3_padded, b3_padded, max_out ? max_out + i : 0, argmax_out ? argmax_out + i : 0, 1);
 }
 
 /* ---- one run ---- */
@@ -186,11 +199,13 @@ typedef struct {
     float hidden2[B * H] __attribute__((aligned(64)));
     float grad_z2[B * H] __attribute__((aligned(64)));
     float grad_z1[B * H] __attribute__((aligned(64)));
+    int64_t slots[B];                                  /* the replay slot of each minibatch row */
+    int64_t pending[B];                                /* rows whose target max is computed afresh */
+    float pending_observations[B * 2], pending_max[B];
     float w2_transposed[H * H] __attribute__((aligned(64)));
-    float w3_transposed[A * H] __attribute__((aligned(64)));      /* online w3ᵀ, (A, H) */
-    float grad_w3_transposed[A * H] __attribute__((aligned(64)));
-    float w3_padded[H * AP] __attribute__((aligned(64)));         /* target w3, (H, AP) */
+    float w3_padded[H * AP] __attribute__((aligned(64)));  /* the target's w3 as (H, AP) */
     float b3_padded[AP] __attribute__((aligned(64)));
+    int64_t padded_version;                            /* the target version w3_padded holds; -1: none */
     float gradient[N_PARAMETERS] __attribute__((aligned(64)));
 } Workspace;
 
@@ -206,25 +221,61 @@ static int64_t greedy_action(const float *p, const double state[2]) {
     float h1[H] __attribute__((aligned(64))), h2[H] __attribute__((aligned(64))), q[A];
     input_layer(p, x, 2, 1, h1);
     hidden_layer(h1, p + OFF_W2, p + OFF_B2, 0, 1, h2, 1);
-    for (int a = 0; a < A; a++) q[a] = p[OFF_B3 + a];
-    for (int k = 0; k < H; k++)
-        for (int a = 0; a < A; a++) q[a] = p[OFF_W3 + k * A + a] * h2[k] + q[a];
+    for (int a = 0; a < A; a++) {
+        vf acc = (vf){};
+        for (int v = 0; v < HV; v++) acc = LOAD(h2 + v * NV) * LOAD(p + OFF_W3 + a * H + v * NV) + acc;
+        q[a] = sum_lanes(acc) + p[OFF_B3 + a];
+    }
     int64_t best = 0;
     for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;  /* the first of equal maxima */
     return best;
 }
 
-/* The minibatch's TD targets r + γ·max_a Q_target(s', a) into ws.targets. */
-static void td_targets(const float *target, double gamma) {
+/* A network's output layer into ws.w3_padded (H, AP) and ws.b3_padded (AP), for output_layer. */
+static void pad_output_layer(const float *p) {
     for (int k = 0; k < H; k++) {
-        for (int a = 0; a < A; a++) ws.w3_padded[k * AP + a] = target[OFF_W3 + k * A + a];
+        for (int a = 0; a < A; a++) ws.w3_padded[k * AP + a] = p[OFF_W3 + a * H + k];
         for (int a = A; a < AP; a++) ws.w3_padded[k * AP + a] = 0.0f;
     }
-    for (int a = 0; a < A; a++) ws.b3_padded[a] = target[OFF_B3 + a];
+    for (int a = 0; a < A; a++) ws.b3_padded[a] = p[OFF_B3 + a];
     for (int a = A; a < AP; a++) ws.b3_padded[a] = -INFINITY;
-    input_layer(target, ws.next_observations, 2, B, ws.hidden1);
-    hidden_layer(ws.hidden1, target + OFF_W2, target + OFF_B2, 0, 1, ws.hidden2, B);
-    max_q(ws.hidden2, ws.w3_padded, ws.b3_padded, B, ws.targets);
+}
+
+/* The minibatch's TD targets r + γ·max_a Q_target(s', a) into ws.targets.
+ *
+ * With `cache` (one float per replay slot) and `stamps` (the target version each was
+ * computed with; -1 for none), a row whose slot was computed with this `version` of the
+ * target reuses it: between two copies of the target, a standard run draws each of its
+ * 10,000 transitions about 1.3 times, a run without replay each of its 128 about 100
+ * times. A row is computed by the same operations whichever rows share its block, so the
+ * reused values are the same bits (tests/test_native.py). */
+static void td_targets(const float *target, double gamma, float *cache, int64_t *stamps, int64_t version) {
+    if (ws.padded_version != version || version < 0) {
+        pad_output_layer(target);
+        ws.padded_version = version;
+    }
+    int n = 0;
+    for (int i = 0; i < B; i++) {
+        if (cache && stamps[ws.slots[i]] == version) {
+            ws.targets[i] = cache[ws.slots[i]];
+        } else {
+            ws.pending[n] = i;
+            ws.pending_observations[2 * n] = ws.next_observations[2 * i];
+            ws.pending_observations[2 * n + 1] = ws.next_observations[2 * i + 1];
+            n++;
+        }
+    }
+    input_layer(target, ws.pending_observations, 2, n, ws.hidden1);
+    hidden_layer(ws.hidden1, target + OFF_W2, target + OFF_B2, 0, 1, ws.hidden2, n);
+    output_layer(ws.hidden2, ws.w3_padded, ws.b3_padded, n, ws.pending_max, 0);
+    for (int j = 0; j < n; j++) {
+        const int64_t i = ws.pending[j];
+        ws.targets[i] = ws.pending_max[j];
+        if (cache) {
+            cache[ws.slots[i]] = ws.pending_max[j];
+            stamps[ws.slots[i]] = version;
+        }
+    }
     const float g = (float)gamma;
     for (int i = 0; i < B; i++) ws.targets[i] = g * ws.targets[i] + ws.rewards[i];
 }
@@ -232,15 +283,13 @@ static void td_targets(const float *target, double gamma) {
 /* The mean squared TD error of the minibatch in ws, and its gradient into ws.gradient. */
 static float td_loss_and_gradient(const float *p) {
     float *grad = ws.gradient;
-    for (int a = 0; a < A; a++)
-        for (int k = 0; k < H; k++) ws.w3_transposed[a * H + k] = p[OFF_W3 + k * A + a];
     input_layer(p, ws.observations, 2, B, ws.hidden1);
     hidden_layer(ws.hidden1, p + OFF_W2, p + OFF_B2, 0, 1, ws.hidden2, B);
 
     /* Q at the taken action only: dL/dQ is zero at every other action */
     float loss = 0.0f;
     for (int i = 0; i < B; i++) {
-        const float *h2 = ws.hidden2 + i * H, *w = ws.w3_transposed + ws.actions[i] * H;
+        const float *h2 = ws.hidden2 + i * H, *w = p + OFF_W3 + ws.actions[i] * H;
         vf acc = (vf){};
         for (int v = 0; v < HV; v++) acc = LOAD(h2 + v * NV) * LOAD(w + v * NV) + acc;
         const float error = sum_lanes(acc) + p[OFF_B3 + ws.actions[i]] - ws.targets[i];
@@ -249,21 +298,19 @@ static float td_loss_and_gradient(const float *p) {
     }
 
     /* output layer: grad_w3ᵀ[a] = Σ_i grad_q·h2 over the rows that took a; grad_z2 = grad_q·w3ᵀ[a]·(1 − h2²) */
-    memset(ws.grad_w3_transposed, 0, sizeof ws.grad_w3_transposed);
+    memset(grad + OFF_W3, 0, A * H * sizeof(float));
     memset(grad + OFF_B3, 0, A * sizeof(float));
     for (int i = 0; i < B; i++) {
         const int64_t a = ws.actions[i];
         const float g = ws.grad_q[i];
         for (int v = 0; v < HV; v++) {
             vf h = LOAD(ws.hidden2 + i * H + v * NV);
-            vf dh = LOAD(ws.w3_transposed + a * H + v * NV) * g;
+            vf dh = LOAD(p + OFF_W3 + a * H + v * NV) * g;
             STORE(ws.grad_z2 + i * H + v * NV, dh - (dh * h) * h);
-            STORE(ws.grad_w3_transposed + a * H + v * NV, h * g + LOAD(ws.grad_w3_transposed + a * H + v * NV));
+            STORE(grad + OFF_W3 + a * H + v * NV, h * g + LOAD(grad + OFF_W3 + a * H + v * NV));
         }
         grad[OFF_B3 + a] += g;
     }
-    for (int k = 0; k < H; k++)
-        for (int a = 0; a < A; a++) grad[OFF_W3 + k * A + a] = ws.grad_w3_transposed[a * H + k];
 
     /* second layer: grad_w2 = h1ᵀ · grad_z2, in blocks of ROWS rows of grad_w2 */
     for (int k0 = 0; k0 < H; k0 += ROWS) {
@@ -372,7 +419,8 @@ float dqn_loss_and_gradient(const float *online, const float *target, const floa
                             float *gradient) {
     for (int i = 0; i < B; i++) load_transition(i, rows + i * ROW);
     const unsigned int csr = flush_denormals();
-    td_targets(target, gamma);
+    ws.padded_version = -1;
+    td_targets(target, gamma, 0, 0, -1);
     const float loss = td_loss_and_gradient(online);
     restore_denormals(csr);
     memcpy(gradient, ws.gradient, sizeof ws.gradient);
@@ -397,33 +445,66 @@ void dqn_greedy_actions(const float *online, int64_t n, const double *states, in
     for (int64_t i = 0; i < n; i++) actions[i] = greedy_action(online, states + 2 * i);
 }
 
+/* Greedy episodes of n_runs networks (R, N_PARAMETERS), each from its n_states states
+ * (R, S, 2), stepped in place, for `horizon` steps; rewards (R, S, horizon) out. The
+ * states go through the network B at a time, as a minibatch does. */
+void dqn_greedy_rewards(int64_t n_runs, int64_t n_states, int64_t horizon, const PendulumConstants *pendulum,
+                        const float *online, double *states, double *rewards) {
+    for (int64_t r = 0; r < n_runs; r++) {
+        const float *p = online + r * N_PARAMETERS;
+        pad_output_layer(p);
+        ws.padded_version = -1;  /* the padding now holds an online network, not a target */
+        for (int64_t first = 0; first < n_states; first += B) {
+            const int64_t n = n_states - first < B ? n_states - first : B;
+            double *chunk = states + (r * n_states + first) * 2;
+            for (int64_t t = 0; t < horizon; t++) {
+                for (int64_t i = 0; i < 2 * n; i++) ws.observations[i] = (float)chunk[i];
+                input_layer(p, ws.observations, 2, n, ws.hidden1);
+                hidden_layer(ws.hidden1, p + OFF_W2, p + OFF_B2, 0, 1, ws.hidden2, n);
+                output_layer(ws.hidden2, ws.w3_padded, ws.b3_padded, n, 0, ws.actions);
+                for (int64_t i = 0; i < n; i++)
+                    rewards[((r * n_states + first + i) * horizon) + t] = pendulum_step(pendulum, chunk + 2 * i,
+                                                                                        ws.actions[i]);
+            }
+        }
+    }
+}
+
 /* One training episode of `horizon` steps for each of n_runs runs; returns the number
  * of gradient steps each run made (the same for all).
  *
  * Per run r: states (2) in/out; online, target, exp_avg, exp_avg_sq (N_PARAMETERS);
  * replay (capacity_max, ROW) of which the first capacities[r] rows are its ring;
- * explore and random_actions (horizon); replay_uniforms (horizon, B); rewards
- * (horizon) and loss_sums (1) out. `stored` transitions are in every ring and
- * `updates` gradient steps were made before this episode.
+ * target_cache (capacity_max) float and target_stamps (capacity_max) int64 for
+ * td_targets, or NULL to compute every target afresh; explore and random_actions
+ * (horizon); replay_uniforms (horizon, B); rewards (horizon) and loss_sums (1) out.
+ * `stored` transitions are in every ring and `updates` gradient steps were made before
+ * this episode.
  */
 int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pendulum,
                     const Hyperparameters *hp, int64_t learning_starts, int64_t stored, int64_t updates,
                     double *states, float *online, float *target, float *exp_avg, float *exp_avg_sq,
                     float *replay, const int64_t *capacities, int64_t capacity_max, const int64_t *target_periods,
-                    const uint8_t *explore, const int64_t *random_actions, const double *replay_uniforms,
+                    float *target_cache, int64_t *target_stamps, const uint8_t *explore, const int64_t *random_actions, const double *replay_uniforms,
                     double *rewards, float *loss_sums) {
     int64_t made = 0;
     for (int64_t r = 0; r < n_runs; r++) {
         float *p = online + r * N_PARAMETERS, *pt = target + r * N_PARAMETERS;
         float *ring = replay + r * capacity_max * ROW;
         double *state = states + 2 * r;
-        const int64_t capacity = capacities[r];
+        const int64_t capacity = capacities[r], period = target_periods[r];
+        /* a target re-copied after every step is never reused */
+        float *cache = target_cache && period > 1 ? target_cache + r * capacity_max : 0;
+        int64_t *stamps = cache ? target_stamps + r * capacity_max : 0;
         float loss_sum = 0.0f;
+        ws.padded_version = -1;  /* this run's target is not the one padded last */
         made = 0;
         for (int64_t t = 0; t < horizon; t++) {
             const int64_t action = explore[r * horizon + t] ? random_actions[r * horizon + t]
                                                              : greedy_action(p, state);
-            float *row = ring + ((stored + t) % capacity) * ROW;
+            const int64_t slot = (stored + t) % capacity;
+            float *row = ring + slot * ROW;
+            if (stamps) stamps[slot] = -1;
             row[0] = (float)state[0];
             row[1] = (float)state[1];
             const double reward = pendulum_step(pendulum, state, action);
@@ -438,15 +519,17 @@ int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pe
             const double *u = replay_uniforms + (r * horizon + t) * B;
             for (int i = 0; i < B; i++) {
                 int64_t index = (int64_t)(u[i] * (double)size);  /* u < 1, but u·size can round up to size */
-                load_transition(i, ring + (index < size ? index : size - 1) * ROW);
+                ws.slots[i] = index < size ? index : size - 1;
+                load_transition(i, ring + ws.slots[i] * ROW);
             }
             const unsigned int csr = flush_denormals();
-            td_targets(pt, hp->gamma);
+            /* the target in use was copied after update ⌊(u − 1)/period⌋·period, u this update's number */
+            td_targets(pt, hp->gamma, cache, stamps, (updates + made) / period);
             loss_sum += td_loss_and_gradient(p);
             made++;
             adamw(p, exp_avg + r * N_PARAMETERS, exp_avg_sq + r * N_PARAMETERS, ws.gradient, hp, updates + made);
             restore_denormals(csr);
-            if ((updates + made) % target_periods[r] == 0) memcpy(pt, p, N_PARAMETERS * sizeof(float));
+            if ((updates + made) % period == 0) memcpy(pt, p, N_PARAMETERS * sizeof(float));
         }
         loss_sums[r] = loss_sum;
     }
