@@ -167,8 +167,10 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
     }
     for (int r = 0; r < rows; r++) {
         if (argmax_out) {
+            float q[AP] __attribute__((aligned(64)));  /* through memory: indexing acc by a variable would spill it */
+            for (int v = 0; v < AV; v++) STORE(q + v * NV, acc[r][v]);
             int64_t best = 0;
-            for (int a = 1; a < A; a++) best = acc[r][a / NV][a % NV] > acc[r][best / NV][best % NV] ? a : best;
+            for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;
             argmax_out[r] = best;  /* the first of equal maxima, as torch.argmax */
         } else {
             vf best = acc[r][0];
