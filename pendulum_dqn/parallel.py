@@ -9,6 +9,7 @@ batch (tests/test_trainer.py).
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import queue as queue_module
@@ -47,6 +48,21 @@ def _worker(index: int, specs: list[RunSpec], pendulum: PendulumConfig, engine: 
         events.put(("error", index, f"{type(error).__name__}: {error}"))
 
 
+@contextlib.contextmanager
+def _environment(**variables: str):
+    """Set environment variables for the duration (the children started inside inherit them)."""
+    saved = {name: os.environ.get(name) for name in variables}
+    os.environ.update(variables)
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
 def train_in_workers(specs: Sequence[RunSpec], *, workers: int, threads: int = 1,
                      pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
                      progress: Callable[[dict], None] | None = None) -> list[RunResult]:
@@ -65,8 +81,12 @@ def train_in_workers(specs: Sequence[RunSpec], *, workers: int, threads: int = 1
     events = context.Queue()
     processes = [context.Process(target=_worker, args=(i, chunk, pendulum, engine, threads, events, os.getpid()),
                                  daemon=True) for i, chunk in enumerate(chunks)]
-    for process in processes:
-        process.start()
+    # NumPy's and SciPy's OpenBLAS would each start a thread per core in every worker, which
+    # spin after a BLAS call (perf showed them at 4% of a worker's samples) on the core the
+    # other worker needs; a spawned child reads its environment before importing them
+    with _environment(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS="1"):
+        for process in processes:
+            process.start()
     latest: dict[int, dict] = {}
     results: dict[int, list[RunResult]] = {}
     reported = 0

@@ -92,6 +92,48 @@ static inline vf tanh_v(vf x) {
     return select_v(absolute < 0.0004f, x, p * reciprocal_v(q));
 }
 
+/* out (columns × rows, row stride out_stride) = inᵀ for in (rows × columns, row stride
+ * in_stride), both counts multiples of 16: 16 × 16 tiles, each transposed in registers by
+ * four rounds of swapping its off-diagonal blocks (8 × 8, then 4 × 4, 2 × 2, 1 × 1). A
+ * scalar loop stores one float per cycle, and took 1.9 µs of each update for w2. */
+#define SWAP_MASKS(d, lo, hi) \
+    const vi lo = {0 & d ? 16 + 0 - d : 0, 1 & d ? 16 + 1 - d : 1, 2 & d ? 16 + 2 - d : 2, 3 & d ? 16 + 3 - d : 3, \
+                   4 & d ? 16 + 4 - d : 4, 5 & d ? 16 + 5 - d : 5, 6 & d ? 16 + 6 - d : 6, 7 & d ? 16 + 7 - d : 7, \
+                   8 & d ? 16 + 8 - d : 8, 9 & d ? 16 + 9 - d : 9, 10 & d ? 16 + 10 - d : 10, \
+                   11 & d ? 16 + 11 - d : 11, 12 & d ? 16 + 12 - d : 12, 13 & d ? 16 + 13 - d : 13, \
+                   14 & d ? 16 + 14 - d : 14, 15 & d ? 16 + 15 - d : 15}; \
+    const vi hi = {0 & d ? 16 + 0 : 0 + d, 1 & d ? 16 + 1 : 1 + d, 2 & d ? 16 + 2 : 2 + d, 3 & d ? 16 + 3 : 3 + d, \
+                   4 & d ? 16 + 4 : 4 + d, 5 & d ? 16 + 5 : 5 + d, 6 & d ? 16 + 6 : 6 + d, 7 & d ? 16 + 7 : 7 + d, \
+                   8 & d ? 16 + 8 : 8 + d, 9 & d ? 16 + 9 : 9 + d, 10 & d ? 16 + 10 : 10 + d, \
+                   11 & d ? 16 + 11 : 11 + d, 12 & d ? 16 + 12 : 12 + d, 13 & d ? 16 + 13 : 13 + d, \
+                   14 & d ? 16 + 14 : 14 + d, 15 & d ? 16 + 15 : 15 + d}
+
+static inline void swap_blocks(vf r[NV], int d, vi lo, vi hi) {
+    for (int i = 0; i < NV; i++)
+        if (!(i & d)) {
+            vf a = r[i], b = r[i + d];
+            r[i] = __builtin_shuffle(a, b, lo);
+            r[i + d] = __builtin_shuffle(a, b, hi);
+        }
+}
+
+static void transpose(const float *in, int64_t in_stride, float *out, int64_t out_stride, int rows, int columns) {
+    SWAP_MASKS(8, lo8, hi8);
+    SWAP_MASKS(4, lo4, hi4);
+    SWAP_MASKS(2, lo2, hi2);
+    SWAP_MASKS(1, lo1, hi1);
+    for (int i0 = 0; i0 < rows; i0 += NV)
+        for (int j0 = 0; j0 < columns; j0 += NV) {
+            vf r[NV];
+            for (int i = 0; i < NV; i++) r[i] = LOAD(in + (i0 + i) * in_stride + j0);
+            swap_blocks(r, 8, lo8, hi8);
+            swap_blocks(r, 4, lo4, hi4);
+            swap_blocks(r, 2, lo2, hi2);
+            swap_blocks(r, 1, lo1, hi1);
+            for (int j = 0; j < NV; j++) STORE(out + (j0 + j) * out_stride + i0, r[j]);
+        }
+}
+
 static inline float sum_lanes(vf v) {
     float s = 0.0f;
     for (int l = 0; l < NV; l++) s += v[l];
@@ -235,10 +277,10 @@ static int64_t greedy_action(const float *p, const double state[2]) {
 
 /* A network's output layer into ws.w3_padded (H, AP) and ws.b3_padded (AP), for output_layer. */
 static void pad_output_layer(const float *p) {
-    for (int k = 0; k < H; k++) {
-        for (int a = 0; a < A; a++) ws.w3_padded[k * AP + a] = p[OFF_W3 + a * H + k];
-        for (int a = A; a < AP; a++) ws.w3_padded[k * AP + a] = 0.0f;
-    }
+    float rows[AP * H] __attribute__((aligned(64)));  /* w3ᵀ with zero rows for the padding actions */
+    memcpy(rows, p + OFF_W3, A * H * sizeof(float));
+    memset(rows + A * H, 0, (AP - A) * H * sizeof(float));
+    transpose(rows, H, ws.w3_padded, AP, AP, H);
     for (int a = 0; a < A; a++) ws.b3_padded[a] = p[OFF_B3 + a];
     for (int a = A; a < AP; a++) ws.b3_padded[a] = -INFINITY;
 }
@@ -337,8 +379,7 @@ static float td_loss_and_gradient(const float *p) {
     }
 
     /* first layer: grad_z1 = grad_z2 · w2ᵀ · (1 − h1²); grad_w1 = xᵀ · grad_z1 */
-    for (int j = 0; j < H; j++)
-        for (int k = 0; k < H; k++) ws.w2_transposed[j * H + k] = p[OFF_W2 + k * H + j];
+    transpose(p + OFF_W2, H, ws.w2_transposed, H, H, H);
     hidden_layer(ws.grad_z2, ws.w2_transposed, 0, ws.hidden1, 0, ws.grad_z1, B);
     for (int v = 0; v < HV; v++) {
         vf w0 = (vf){}, w1 = (vf){}, b = (vf){};
