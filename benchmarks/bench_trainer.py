@@ -5,7 +5,7 @@ run. Each case runs in its own process (so its peak RSS is its own) with one int
 thread, and is timed at two episode counts (``--episodes``, 2 and 22): the difference
 excludes start-up (imports, the kernel's load, worker spawning) and the first 128 steps,
 which make no update, and every case covers the same stretch of training. Each count is
-timed twice and the faster kept, since this VM's timings wander. "workers" cases split
+timed twice (the plain loop three times) and the fastest kept, since this VM's timings wander. "workers" cases split
 the runs over one process per core, as ``train`` and ``reproduce`` do. The "steps" case
 trains R = 4 standard runs for the full 1,000 episodes and reports the rate per 100
 episodes: how the cost of a step changes as the buffer fills and ε anneals.
@@ -88,8 +88,9 @@ def case(kind: str, runs: int, episodes: tuple[int, int], device: str, engine: s
             return measure_trainer(runs, episodes, device, engine, workers)
     short, long = episodes
     measure(1)  # warm-up: imports, the kernel's build or load, the allocator
-    short_time = min(measure(short) for _ in range(2))
-    long_time = min(measure(long) for _ in range(2))
+    repeats = 3 if kind == "plain" else 2  # the plain loop is the ratios' denominator, and quick
+    short_time = min(measure(short) for _ in range(repeats))
+    long_time = min(measure(long) for _ in range(repeats))
     steps = (long - short) * 100
     result = {"kind": kind, "runs": runs, "workers": workers, "device": device,
               "engine": "plain" if kind == "plain" else engine, "threads": torch.get_num_threads(),

@@ -94,7 +94,8 @@ td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0
 # %% [markdown]
 # ## A short training run
 #
-# Two variants and a few seeds, trained together as one batched computation.
+# Two variants and a few seeds, trained together in one call to `train` (on the CPU, the compiled
+# kernel of `pendulum_dqn/native/`; see the README's Speed section).
 
 # %%
 short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))

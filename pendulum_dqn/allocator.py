@@ -1,7 +1,7 @@
 """Keep freed memory in the process instead of handing it back to the OS on every free.
 
 glibc serves every allocation above 128 KiB with a fresh mmap and returns it with munmap
-on free. An update allocates dozens of (R, 128, 64) float32 temporaries (1.3 MB at
+on free. An update of the torch engine allocates dozens of (R, 128, 64) float32 temporaries (1.3 MB at
 R = 40), so each one costs hundreds of page faults when it is first touched. Raising the
 mmap and trim thresholds lets glibc reuse the same pages from update to update.
 Measured once on this project's machine (R = 40, one thread; the VM's timings are noisy):

@@ -1,4 +1,4 @@
-"""The TD loss and its gradient for R stacked networks, written out by hand.
+"""The TD loss and its gradient for R stacked networks, written out by hand (the torch engine's).
 
 Autograd records and replays a graph on every update; written out, the backward pass of
 a two-layer tanh MLP is five matrix products and two elementwise factors, with no graph

@@ -1,10 +1,9 @@
 """Train a batch of runs split across worker processes, one per core.
 
-Measured here at R = 40 (benchmarks/bench_trainer.py): one process with two intra-op
-threads 6,700 run-steps/s against 5,500 with one, while two single-threaded processes of
-20 runs each reach 10,300; the smaller batches also stay in each core's cache. Results
-are those of one batch: a run's numbers do not depend on which other runs share its
-batch (tests/test_trainer.py).
+The native engine is single-threaded, so a second core only helps as a second process:
+at R = 40 two workers of 20 runs each measured 1.7x one process of 40 here (README,
+Speed). Results are those of one batch: a run's numbers do not depend on which other
+runs share its batch (tests/test_trainer.py, tests/test_native.py).
 """
 
 from __future__ import annotations

@@ -134,8 +134,8 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
     manifest = study.manifest
     # no wall times here: summary.json holds only what the inputs decide (see timing())
     result["study"] = {"commit": manifest.get("commit"), "versions": manifest.get("versions"),
-                       "machine": manifest.get("machine"), "threads": manifest.get("threads"),
-                       "config": manifest.get("standard_config")}
+                       "machine": manifest.get("machine"), "engine": manifest.get("engine"),
+                       "threads": manifest.get("threads"), "config": manifest.get("standard_config")}
     return result
 
 
@@ -214,6 +214,7 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros["StudyCommit"] = (study.get("commit") or "unknown")[:12]
     macros["StudyWallTimeMinutes"] = format_number((timings or {}).get("training_wall_time_s", float("nan")) / 60, 1)
     macros["StudyThreads"] = format_number(study.get("threads") or 0)
+    macros["StudyEngine"] = study.get("engine") or "unrecorded"
     for name, version in (study.get("versions") or {}).items():
         macros[macro_name("version", name)] = str(version).replace("+", "{+}")
     config = study.get("config") or {}

@@ -1,9 +1,11 @@
-"""DQN for R independent runs in lockstep, as one batched computation.
+"""DQN for R independent runs at once: the records, the episode loop, the evaluations.
 
 Runs may mix variants and seeds: they share every hyperparameter except the two that
-define the variants (``replay_capacity`` and ``target_period``). The trainer is a pure
-function of its run specifications: it neither writes files nor plots (on the CPU it
-does tune the process's allocator once, allocator.py).
+define the variants (``replay_capacity`` and ``target_period``). Each episode's random
+draws are made here, per run, on the host; an engine (engines.py) then plays the episode
+of every run: the compiled CPU kernel by default, batched torch tensors on CUDA. The
+trainer is a pure function of its run specifications: it neither writes files nor plots
+(for the torch engine on the CPU it tunes the process's allocator once, allocator.py).
 """
 
 from __future__ import annotations
@@ -101,7 +103,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     """
     config = shared_config(specs)
     engine_name = default_engine(config.device) if engine is None else engine
-    if config.device == "cpu":
+    if config.device == "cpu" and engine_name == "torch":
         keep_freed_memory()
     n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size
     started = time.perf_counter()
