@@ -68,8 +68,8 @@ def build_parser() -> OneLineParser:
     parser = OneLineParser(prog="python -m pendulum_dqn", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     train = commands.add_parser("train", help="train DQN runs of any variants and seeds as one batch",
-                                description="Train every (variant, seed) pair in lockstep; write one "
-                                            "file per run and DIR/manifest.json.")
+                                description="Train every (variant, seed) pair, shared out over worker "
+                                            "processes; write one file per run and DIR/manifest.json.")
     train.add_argument("--variants", default="all",
                        help=f"'all' or a comma-separated list of: {', '.join(VARIANTS)}. Default: all.")
     train.add_argument("--seeds", type=positive_int, default=10, metavar="N",
@@ -80,7 +80,8 @@ def build_parser() -> OneLineParser:
                        help="processes the runs are shared out over; results do not depend on it. "
                             "Default: one per core.")
     train.add_argument("--threads", type=positive_int, default=1, metavar="N",
-                       help="torch intra-op threads per worker; recorded in the manifest. Default: 1.")
+                       help="torch intra-op threads per worker, for the torch engine (the native kernel is "
+                            "single-threaded); recorded in the manifest. Default: 1.")
     train.add_argument("--engine", choices=ENGINES, default=None,
                        help="'native': the compiled CPU kernel; 'torch': batched tensors, on the CPU or CUDA "
                             "(their float32 rounding differs). Default: native on the CPU, torch on CUDA.")

@@ -1,14 +1,15 @@
 /* DQN episodes for R independent runs, each run's whole step in one place.
  *
- * What pendulum_dqn/trainer.py's torch path does with batched tensors, written per run
- * so that one run's weights, optimizer state and activations (~250 KB) stay in the
- * core's cache through its episode. The network is 2 → H → H → A (tanh, tanh, linear);
- * sizes are compile-time constants (-DHIDDEN, -DN_ACTIONS, -DBATCH), so every loop has
- * a fixed trip count that the compiler unrolls and vectorises. Vectors are GCC vector
- * extensions of 16 floats: AVX-512 registers here, split into narrower ones elsewhere;
- * each output element's sum runs over k in order, so the bits do not depend on the width.
+ * What pendulum_dqn/engines.py's torch engine does with batched tensors, written per run
+ * so that one run's weights, optimizer state, activations and replay ring (~650 KB) stay
+ * in the core's L2 cache through its episode. The network is 2 → H → H → A (tanh, tanh,
+ * linear); sizes are compile-time constants (-DHIDDEN, -DN_ACTIONS, -DBATCH), so every
+ * loop has a fixed trip count that the compiler unrolls and vectorises. Vectors are GCC
+ * vector extensions of 16 floats: AVX-512 registers here, split into narrower ones
+ * elsewhere; each output element's sum runs over k in order, so the bits do not depend on
+ * the width (except through reciprocal_v, which uses an AVX-512 instruction where it can).
  *
- * The slow twins: trainer.py's torch path and tests/plain_dqn.py (tests/test_native.py).
+ * The slow twins: the torch engine and tests/plain_dqn.py (tests/test_native.py).
  */
 #include <math.h>
 #include <stdint.h>
