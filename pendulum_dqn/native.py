@@ -106,7 +106,11 @@ def build(hidden_size: int, n_actions: int, batch_size: int) -> Path:
     library = cache_dir() / f"dqn-{digest.hexdigest()[:20]}.so"
     if library.exists():
         return library
-    library.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        library.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise NativeBuildError(f"cannot create the kernel cache {library.parent} ({error.strerror}); "
+                               "set PENDULUM_DQN_NATIVE_CACHE to a writable folder") from None
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
         objects = []
         for source, extra in (("pendulum.c", ["-ffp-contract=off"]), ("dqn.c", defines)):

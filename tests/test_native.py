@@ -199,6 +199,14 @@ def test_missing_compiler_is_named(monkeypatch):
         native.build(64, 31, 64)
 
 
+def test_unwritable_cache_is_named(monkeypatch, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(blocker / "native"))
+    with pytest.raises(native.NativeBuildError, match="PENDULUM_DQN_NATIVE_CACHE"):
+        native.build(64, 31, 16)
+
+
 def test_failed_build_leaves_nothing_and_a_build_is_reused(monkeypatch, tmp_path):
     monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path))
     monkeypatch.setenv("CC", "false")  # runs, prints nothing, fails every compile
