@@ -1,7 +1,7 @@
 """Train a batch of runs split across worker processes, one per core.
 
 The native engine is single-threaded, so a second core only helps as a second process:
-at R = 40 two workers of 20 runs each measured 1.7x one process of 40 here (README,
+at R = 40 two workers of 20 runs each measured 1.5-1.8x one process of 40 here (README,
 Speed). Results are those of one batch: a run's numbers do not depend on which other
 runs share its batch (tests/test_trainer.py, tests/test_native.py).
 """
