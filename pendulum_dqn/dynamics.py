@@ -61,12 +61,32 @@ class PendulumConfig:
             raise ValueError(f"PendulumConfig.n_actions must be at least 2, got {self.n_actions}")
 
     @property
+    def torque_step(self) -> float:
+        """N·m between neighbouring actions."""
+        return 2.0 * self.max_torque / (self.n_actions - 1)
+
+    @property
+    def inertia(self) -> float:
+        """m·l² in kg·m²."""
+        return self.mass * self.length**2
+
+    @property
+    def gravity_torque(self) -> float:
+        """m·g·l in N·m: gravity's torque with the pendulum horizontal."""
+        return self.mass * self.gravity * self.length
+
+    @property
+    def substep(self) -> float:
+        """The RK4 substep dt / integrator_substeps in s."""
+        return self.dt / self.integrator_substeps
+
+    @property
     def speed_bound(self) -> float:
         """|θ̇| no trajectory from a state inside it leaves: where friction outweighs the
         largest torque plus gravity, θ̈ points back inwards. Infinite without friction."""
         if self.friction == 0:
             return math.inf
-        return (self.max_torque + self.mass * self.gravity * self.length) / self.friction
+        return (self.max_torque + self.gravity_torque) / self.friction
 
 
 def _xp(array):
@@ -80,8 +100,7 @@ def _xp(array):
 
 def torque_of_action(action, config: PendulumConfig):
     """Torque in N·m of integer actions, any shape; a = (n_actions-1)/2 is zero torque."""
-    step = 2.0 * config.max_torque / (config.n_actions - 1)
-    return -config.max_torque + step * action
+    return -config.max_torque + config.torque_step * action
 
 
 def wrap_angle(theta):
@@ -104,9 +123,7 @@ def reward_of_state(theta, thetadot, config: PendulumConfig):
 def angular_acceleration(theta, thetadot, torque, config: PendulumConfig):
     """θ̈ = (u - b·θ̇ + m·g·l·sin θ) / (m·l²), with θ = 0 upright (STUDY.md section 1)."""
     xp = _xp(theta)
-    inertia = config.mass * config.length**2
-    gravity_torque = config.mass * config.gravity * config.length
-    return (torque - config.friction * thetadot + gravity_torque * xp.sin(theta)) / inertia
+    return (torque - config.friction * thetadot + config.gravity_torque * xp.sin(theta)) / config.inertia
 
 
 def rk4_step(theta, thetadot, torque, config: PendulumConfig):
@@ -115,7 +132,7 @@ def rk4_step(theta, thetadot, torque, config: PendulumConfig):
     Works elementwise on numpy arrays or torch tensors of any common shape; float64 is
     expected (float32 cannot hold the 1e-5 agreement over a step). θ is not wrapped.
     """
-    h = config.dt / config.integrator_substeps
+    h = config.substep
     for _ in range(config.integrator_substeps):
         k1_theta = thetadot
         k1_speed = angular_acceleration(theta, thetadot, torque, config)

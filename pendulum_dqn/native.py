@@ -40,7 +40,7 @@ class NativeBuildError(RuntimeError):
 
 
 class PendulumConstants(ctypes.Structure):
-    """native/pendulum.h's struct, filled from a PendulumConfig as dynamics.py computes each term."""
+    """native/pendulum.h's struct, filled from the PendulumConfig terms dynamics.py uses."""
 
     _fields_ = [(name, ctypes.c_double) for name in ("max_torque", "torque_step", "friction", "gravity_torque",
                                                      "inertia", "substep", "upright_angle", "max_speed")] + [
@@ -48,9 +48,8 @@ class PendulumConstants(ctypes.Structure):
 
     @classmethod
     def of(cls, config: PendulumConfig) -> PendulumConstants:
-        return cls(max_torque=config.max_torque, torque_step=2.0 * config.max_torque / (config.n_actions - 1),
-                   friction=config.friction, gravity_torque=config.mass * config.gravity * config.length,
-                   inertia=config.mass * config.length**2, substep=config.dt / config.integrator_substeps,
+        return cls(max_torque=config.max_torque, torque_step=config.torque_step, friction=config.friction,
+                   gravity_torque=config.gravity_torque, inertia=config.inertia, substep=config.substep,
                    upright_angle=config.upright_angle, max_speed=config.max_speed,
                    substeps=config.integrator_substeps)
 
