@@ -21,7 +21,7 @@ from .dynamics import PendulumConfig, discounted_sum, step_states
 from .gradients import td_loss_and_gradients
 from .native import Hyperparameters, kernel
 from .network import q_values, stack_parameters
-from .optimizer import StackedAdamW
+from .optimizer import BETAS, EPS, StackedAdamW
 from .replay import ROW, BatchedReplay
 from .schedules import learning_starts, target_copy_due
 
@@ -158,7 +158,8 @@ class NativeEngine:
         self.target_cache = np.zeros(self.replay.shape[:2], dtype=np.float32) if memoize_targets else None
         self.target_stamps = np.full(self.replay.shape[:2], -1, dtype=np.int64) if memoize_targets else None
         self.hyperparameters = Hyperparameters(gamma=config.gamma, learning_rate=config.learning_rate,
-                                               weight_decay=config.weight_decay, beta1=0.9, beta2=0.999, eps=1e-8)
+                                               weight_decay=config.weight_decay, beta1=BETAS[0], beta2=BETAS[1],
+                                               eps=EPS)
         self.stored = self.updates = 0
 
     def episode(self, initial_states: np.ndarray, explore: np.ndarray, random_actions: np.ndarray,

@@ -12,10 +12,14 @@ from __future__ import annotations
 
 import torch
 
+BETAS = (0.9, 0.999)
+EPS = 1e-8
+"""torch.optim.AdamW's defaults, which the study uses; the native kernel takes the same."""
+
 
 class StackedAdamW:
     def __init__(self, parameters: list[torch.Tensor], *, lr: float, weight_decay: float,
-                 betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8):
+                 betas: tuple[float, float] = BETAS, eps: float = EPS):
         self.parameters = parameters
         self.lr, self.weight_decay, self.betas, self.eps = lr, weight_decay, betas, eps
         self.exp_avgs = [torch.zeros_like(p) for p in parameters]
