@@ -126,9 +126,9 @@ class TorchEngine:
                     self.target[name][due] = tensor[due]
         return rewards, losses.cpu().numpy(), made
 
-    def parameters(self) -> dict[str, torch.Tensor]:
-        """The online weights, stacked on the device: w (R, in, out), b (R, 1, out)."""
-        return self.online
+    def parameters(self) -> dict[str, np.ndarray]:
+        """A copy of the online weights on the host: w (R, in, out), b (R, 1, out) float32."""
+        return {name: tensor.cpu().numpy().copy() for name, tensor in self.online.items()}
 
     def greedy_returns(self, initial_states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Undiscounted and discounted returns (R, S) of the online networks' greedy episodes from (R, S, 2)."""
@@ -187,9 +187,9 @@ class NativeEngine:
         self.updates += made
         return rewards, loss_sums, made
 
-    def parameters(self) -> dict[str, torch.Tensor]:
-        """A copy of the online weights as stacked CPU tensors: w (R, in, out), b (R, 1, out)."""
-        return {name: torch.from_numpy(value) for name, value in self.kernel.unflatten(self.online).items()}
+    def parameters(self) -> dict[str, np.ndarray]:
+        """A copy of the online weights: w (R, in, out), b (R, 1, out) float32."""
+        return self.kernel.unflatten(self.online)
 
     def greedy_returns(self, initial_states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Undiscounted and discounted returns (R, S) of the online networks' greedy episodes from (R, S, 2)."""

@@ -151,7 +151,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     eval_returns = np.stack(eval_returns, axis=1) if eval_episodes else np.zeros((n_runs, 0, config.n_eval_states))
     eval_discounted = (np.stack(eval_discounted, axis=1) if eval_episodes
                        else np.zeros((n_runs, 0, config.n_eval_states)))
-    final = {name: tensor.cpu().numpy() for name, tensor in runs.parameters().items()}
+    final = runs.parameters()
     return [RunResult(spec=spec, train_return=returns[:, r], train_discounted_return=discounted[:, r],
                       loss=mean_losses[:, r], epsilon=epsilons.copy(),
                       eval_episodes=np.array(eval_episodes, dtype=np.int64),
