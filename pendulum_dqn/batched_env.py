@@ -1,8 +1,9 @@
 """N pendulums stepped at once in torch, with episodes: resets, a step counter, truncation.
 
-The physics is :func:`pendulum_dqn.dynamics.step_states`, which the trainer calls
-directly (on NumPy arrays for CPU runs, torch tensors on a GPU); this class adds the
-episode bookkeeping for users who want the batched form of the Gymnasium environment.
+The physics is :func:`pendulum_dqn.dynamics.step_states`, which the torch engine calls
+directly (on NumPy arrays for CPU runs, torch tensors on a GPU; the CPU kernel steps its C
+twin); this class adds the episode bookkeeping for users who want the batched form of the
+Gymnasium environment.
 The state lives in float64: float32 cannot hold the 1e-5-per-step agreement with the
 exact ODE solution that STUDY.md asks for.
 """

@@ -143,12 +143,12 @@ static inline float sum_lanes(vf v) {
 
 /* ---- layers ---- */
 
-/* out = tanh(x · w1 + b1) for n rows: x (n, 2) with row stride `stride`, out (n, H). */
-static void input_layer(const float *p, const float *x, int stride, int n, float *out) {
+/* out = tanh(x · w1 + b1) for n rows: x (n, 2), out (n, H). */
+static void input_layer(const float *p, const float *x, int n, float *out) {
     for (int i = 0; i < n; i++)
         for (int v = 0; v < HV; v++) {
-            vf z = LOAD(p + OFF_W1 + v * NV) * x[i * stride] + LOAD(p + OFF_B1 + v * NV);
-            z = LOAD(p + OFF_W1 + H + v * NV) * x[i * stride + 1] + z;
+            vf z = LOAD(p + OFF_W1 + v * NV) * x[2 * i] + LOAD(p + OFF_B1 + v * NV);
+            z = LOAD(p + OFF_W1 + H + v * NV) * x[2 * i + 1] + z;
             STORE(out + i * H + v * NV, tanh_v(z));
         }
 }
@@ -264,7 +264,7 @@ typedef struct {
 static int64_t greedy_action(const float *p, const double state[2]) {
     float x[2] = {(float)state[0], (float)state[1]};
     float h1[H] __attribute__((aligned(64))), h2[H] __attribute__((aligned(64))), q[A];
-    input_layer(p, x, 2, 1, h1);
+    input_layer(p, x, 1, h1);
     hidden_layer(h1, p + OFF_W2, p + OFF_B2, 0, 1, h2, 1);
     for (int a = 0; a < A; a++) {
         vf acc = (vf){};
@@ -310,7 +310,7 @@ static void td_targets(const float *target, double gamma, float *cache, int64_t 
             n++;
         }
     }
-    input_layer(target, ws.pending_observations, 2, n, ws.hidden1);
+    input_layer(target, ws.pending_observations, n, ws.hidden1);
     hidden_layer(ws.hidden1, target + OFF_W2, target + OFF_B2, 0, 1, ws.hidden2, n);
     output_layer(ws.hidden2, ws.w3_padded, ws.b3_padded, n, ws.pending_max, 0);
     for (int j = 0; j < n; j++) {
@@ -328,7 +328,7 @@ static void td_targets(const float *target, double gamma, float *cache, int64_t 
 /* The mean squared TD error of the minibatch in ws, and its gradient into ws.gradient. */
 static float td_loss_and_gradient(const float *p) {
     float *grad = ws.gradient;
-    input_layer(p, ws.observations, 2, B, ws.hidden1);
+    input_layer(p, ws.observations, B, ws.hidden1);
     hidden_layer(ws.hidden1, p + OFF_W2, p + OFF_B2, 0, 1, ws.hidden2, B);
 
     /* Q at the taken action only: dL/dQ is zero at every other action */
@@ -503,7 +503,7 @@ void dqn_greedy_rewards(int64_t n_runs, int64_t n_states, int64_t horizon, const
             double *chunk = states + (r * n_states + first) * 2;
             for (int64_t t = 0; t < horizon; t++) {
                 for (int64_t i = 0; i < 2 * n; i++) ws.observations[i] = (float)chunk[i];
-                input_layer(p, ws.observations, 2, n, ws.hidden1);
+                input_layer(p, ws.observations, n, ws.hidden1);
                 hidden_layer(ws.hidden1, p + OFF_W2, p + OFF_B2, 0, 1, ws.hidden2, n);
                 output_layer(ws.hidden2, ws.w3_padded, ws.b3_padded, n, 0, ws.actions);
                 for (int64_t i = 0; i < n; i++)
