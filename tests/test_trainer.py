@@ -20,27 +20,33 @@ def spec(variant="standard", seed=0, config=SHORT):
     return RunSpec(variant, seed, variant_config(variant, config))
 
 
+ENGINES = ["native", "torch"]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("variant", ["standard", "no-target", "no-replay", "no-replay-no-target"])
-def test_agrees_with_plain_single_run_loop(variant):
+def test_agrees_with_plain_single_run_loop(variant, engine):
     """Same streams, 400 steps, 273 updates, the ring buffer wrapping for capacity 256."""
-    batched = train([spec(variant, seed=4)])[0]
+    batched = train([spec(variant, seed=4)], engine=engine)[0]
     plain = plain_dqn(4, variant_config(variant, SHORT))
     # rewards are 0, 1 or -100: equal returns mean the same actions were taken
     np.testing.assert_array_equal(batched.train_return, plain["train_return"])
-    # float32 rounding differs between bmm and addmm; 1e-4 relative is ~1000 ulps of slack
+    # float32 rounding differs between bmm (or the C kernel) and addmm; 1e-4 relative is ~1000 ulps of slack
     np.testing.assert_allclose(batched.loss, plain["loss"], rtol=1e-4)
     for name, value in plain["parameters"].items():
         np.testing.assert_allclose(batched.parameters[name], value, rtol=0, atol=1e-5, err_msg=name)
 
 
-def test_batch_invariance():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_batch_invariance(engine):
     """A run trained alone equals the same run inside a batch of 8 mixed runs."""
-    alone = train([spec("no-replay", seed=3)])[0]
+    alone = train([spec("no-replay", seed=3)], engine=engine)[0]
     batch = [spec(v, s) for v in ["standard", "no-target", "no-replay", "no-replay-no-target"] for s in (2, 3)]
-    together = train(batch)[batch.index(spec("no-replay", seed=3))]
+    together = train(batch, engine=engine)[batch.index(spec("no-replay", seed=3))]
     np.testing.assert_array_equal(alone.train_return, together.train_return)
     np.testing.assert_array_equal(alone.eval_return, together.eval_return)
     # bmm over 1 or 8 matrices may block the float32 sums differently: allow a few ulps
+    # (the native engine's runs are bit-identical; tests/test_native.py checks that)
     np.testing.assert_allclose(alone.loss, together.loss, rtol=1e-5)
     for name in alone.parameters:
         np.testing.assert_allclose(alone.parameters[name], together.parameters[name], rtol=0, atol=1e-6)
