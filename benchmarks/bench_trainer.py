@@ -34,9 +34,9 @@ ROOT = Path(__file__).resolve().parent.parent
 def measure_trainer(runs: int, episodes: int, device: str, engine: str, workers: int) -> float:
     import torch
 
-    from pendulum_dqn.config import DQNConfig
-    from pendulum_dqn.parallel import train_in_workers
-    from pendulum_dqn.trainer import RunSpec
+    from pendulum_dqn.agent.config import DQNConfig
+    from pendulum_dqn.training.parallel import train_in_workers
+    from pendulum_dqn.training.trainer import RunSpec
 
     config = DQNConfig(episodes=episodes, eval_every_episodes=10**6, device=device)
     specs = [RunSpec("standard", seed, config) for seed in range(runs)]
@@ -49,7 +49,7 @@ def measure_trainer(runs: int, episodes: int, device: str, engine: str, workers:
 
 def measure_plain(episodes: int) -> float:
     sys.path.insert(0, str(ROOT))
-    from pendulum_dqn.config import DQNConfig
+    from pendulum_dqn.agent.config import DQNConfig
     from tests.plain_dqn import plain_dqn
 
     started = time.perf_counter()
@@ -59,8 +59,8 @@ def measure_plain(episodes: int) -> float:
 
 def steps_profile(runs: int, device: str, engine: str) -> list[float]:
     """Run-steps/s of each block of 100 episodes over a full-length training of ``runs`` runs."""
-    from pendulum_dqn.config import DQNConfig
-    from pendulum_dqn.trainer import RunSpec, train
+    from pendulum_dqn.agent.config import DQNConfig
+    from pendulum_dqn.training.trainer import RunSpec, train
 
     config = DQNConfig(eval_every_episodes=10**6, device=device)
     stamps = []

@@ -38,9 +38,9 @@ import numpy as np
 from IPython.display import Image, display
 
 import pendulum_dqn
-from pendulum_dqn import figures
-from pendulum_dqn.evaluation import constant_policy, random_policy, rollouts
-from pendulum_dqn.reference_env import integrator_errors
+from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis.evaluation import constant_policy, random_policy, rollouts
+from pendulum_dqn.env.reference_env import integrator_errors
 
 figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)

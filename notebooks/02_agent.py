@@ -30,12 +30,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from pendulum_dqn import figures
-from pendulum_dqn.config import DQNConfig, variant_config
-from pendulum_dqn.network import initial_parameters
-from pendulum_dqn.replay import BatchedReplay
-from pendulum_dqn.study import Study
-from pendulum_dqn.trainer import RunSpec, td_loss, train
+from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.agent.network import initial_parameters
+from pendulum_dqn.agent.replay import BatchedReplay
+from pendulum_dqn.analysis import figures
+from pendulum_dqn.storage.study import Study
+from pendulum_dqn.training.trainer import RunSpec, td_loss, train
 
 figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)
@@ -95,7 +95,7 @@ td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0
 # ## A short training run
 #
 # Two variants and a few seeds, trained together in one call to `train` (on the CPU, the compiled
-# kernel of `pendulum_dqn/native/`; see the README's Speed section).
+# kernel of `pendulum_dqn/training/native/`; see the README's Speed section).
 
 # %%
 short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))

@@ -30,10 +30,11 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn import figures, report
-from pendulum_dqn.study import Study
-from pendulum_dqn.tables import ablation_summaries, ablation_table_markdown
-from pendulum_dqn.views import dqn_agent, representative_run
+from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
+from pendulum_dqn.analysis.views import dqn_agent, representative_run
+from pendulum_dqn.pipeline import report
+from pendulum_dqn.storage.study import Study
 
 figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)

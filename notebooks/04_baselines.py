@@ -32,7 +32,7 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn import report
+from pendulum_dqn.analysis.tables import ablation_table_markdown
 from pendulum_dqn.baselines.results import (
                                             load_optimal,
                                             load_q_learning,
@@ -41,7 +41,7 @@ from pendulum_dqn.baselines.results import (
                                             q_learning_agent,
                                             q_learning_columns,
 )
-from pendulum_dqn.tables import ablation_table_markdown
+from pendulum_dqn.pipeline import report
 
 figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)

@@ -29,8 +29,9 @@ from pathlib import Path
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn import figures, report
-from pendulum_dqn.atomic import write_text_atomically
+from pendulum_dqn.agent.config import DQNConfig
+from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
 from pendulum_dqn.baselines.results import (
                                             load_optimal,
                                             load_q_learning,
@@ -38,9 +39,9 @@ from pendulum_dqn.baselines.results import (
                                             q_learning_columns,
                                             q_learning_curves,
 )
-from pendulum_dqn.config import DQNConfig
-from pendulum_dqn.study import Study
-from pendulum_dqn.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
+from pendulum_dqn.pipeline import report
+from pendulum_dqn.storage.atomic import write_text_atomically
+from pendulum_dqn.storage.study import Study
 
 figures_dir, results_dir = Path(figures_dir), Path(results_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)

@@ -1,15 +1,22 @@
 """pendulum-dqn: DQN and its ablations on the course's discrete-action pendulum.
 
-Importing the package registers the Gymnasium environment
-``pendulum_dqn/DiscreteActionPendulum-v0``.
+The parts, each a subpackage, import only the parts before them:
+``env`` → ``agent`` → ``training`` → ``storage`` → ``analysis`` → ``baselines`` → ``pipeline``.
+The names below are the public face; importing the package also registers the Gymnasium
+environment ``pendulum_dqn/DiscreteActionPendulum-v0``.
 """
 
 import gymnasium as gym
 
-from .dynamics import PendulumConfig
-from .gym_env import ENV_ID, DiscreteActionPendulumEnv
+from .agent.config import DQNConfig, variant_config
+from .env.dynamics import PendulumConfig
+from .env.gym_env import ENV_ID, DiscreteActionPendulumEnv
+from .storage.policy import load_policy
+from .storage.study import Study
+from .training.trainer import RunResult, RunSpec, train
 
 if ENV_ID not in gym.registry:
-    gym.register(id=ENV_ID, entry_point="pendulum_dqn.gym_env:DiscreteActionPendulumEnv")
+    gym.register(id=ENV_ID, entry_point="pendulum_dqn.env.gym_env:DiscreteActionPendulumEnv")
 
-__all__ = ["ENV_ID", "DiscreteActionPendulumEnv", "PendulumConfig"]
+__all__ = ["ENV_ID", "DQNConfig", "DiscreteActionPendulumEnv", "PendulumConfig", "RunResult", "RunSpec", "Study",
+           "load_policy", "train", "variant_config"]

@@ -12,12 +12,12 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from pendulum_dqn.config import DQNConfig
-from pendulum_dqn.dynamics import PendulumConfig
-from pendulum_dqn.gym_env import DiscreteActionPendulumEnv
-from pendulum_dqn.network import initial_parameters
-from pendulum_dqn.schedules import epsilon_at
-from pendulum_dqn.streams import RunStreams
+from pendulum_dqn.agent.config import DQNConfig
+from pendulum_dqn.agent.network import initial_parameters
+from pendulum_dqn.agent.schedules import epsilon_at
+from pendulum_dqn.agent.streams import RunStreams
+from pendulum_dqn.env.dynamics import PendulumConfig
+from pendulum_dqn.env.gym_env import DiscreteActionPendulumEnv
 
 
 def q_network(parameters: dict[str, np.ndarray]) -> nn.Sequential:

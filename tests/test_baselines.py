@@ -5,6 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from pendulum_dqn.agent.config import VARIANTS, DQNConfig, variant_config
+from pendulum_dqn.agent.streams import evaluation_states
+from pendulum_dqn.analysis.evaluation import rollouts
 from pendulum_dqn.baselines.model import PeriodicGrid, model_step
 from pendulum_dqn.baselines.q_learning import TabularGrid, q_learning, tabular_policy
 from pendulum_dqn.baselines.results import (
@@ -17,11 +20,8 @@ from pendulum_dqn.baselines.results import (
     save_q_learning,
 )
 from pendulum_dqn.baselines.value_iteration import bellman_iterate, value_iteration
-from pendulum_dqn.config import VARIANTS, DQNConfig, variant_config
-from pendulum_dqn.dynamics import PendulumConfig, step_states
-from pendulum_dqn.evaluation import rollouts
-from pendulum_dqn.streams import evaluation_states
-from pendulum_dqn.trainer import RunSpec, train
+from pendulum_dqn.env.dynamics import PendulumConfig, step_states
+from pendulum_dqn.training.trainer import RunSpec, train
 
 
 def test_value_iteration_on_a_two_state_mdp():

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import torch
 
-from pendulum_dqn.batched_env import BatchedPendulum
-from pendulum_dqn.config import DQNConfig
-from pendulum_dqn.dynamics import make_rng
-from pendulum_dqn.trainer import RunSpec, train
+from pendulum_dqn.agent.config import DQNConfig
+from pendulum_dqn.env.batched_env import BatchedPendulum
+from pendulum_dqn.env.dynamics import make_rng
+from pendulum_dqn.training.trainer import RunSpec, train
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device on this machine")
 

@@ -7,8 +7,8 @@ import pytest
 import torch
 from scipy import stats
 
-from pendulum_dqn.batched_env import BatchedPendulum
-from pendulum_dqn.dynamics import (
+from pendulum_dqn.env.batched_env import BatchedPendulum
+from pendulum_dqn.env.dynamics import (
     PendulumConfig,
     make_rng,
     reward_of_state,
@@ -18,7 +18,7 @@ from pendulum_dqn.dynamics import (
     torque_of_action,
     wrap_angle,
 )
-from pendulum_dqn.reference_env import exact_step, solve_ivp_step
+from pendulum_dqn.env.reference_env import exact_step, solve_ivp_step
 
 CONFIG = PendulumConfig()
 

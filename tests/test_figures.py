@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from pendulum_dqn import figures, views
-from pendulum_dqn.cli import main
-from pendulum_dqn.evaluation import StateGrid
-from pendulum_dqn.study import Study
-from pendulum_dqn.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
+from pendulum_dqn.analysis import figures, views
+from pendulum_dqn.analysis.evaluation import StateGrid
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
+from pendulum_dqn.pipeline.cli import main
+from pendulum_dqn.storage.study import Study
 
 
 @pytest.fixture(scope="module")

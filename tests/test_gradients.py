@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from pendulum_dqn.gradients import td_loss_and_gradients
-from pendulum_dqn.network import initial_parameters, stack_parameters
-from pendulum_dqn.trainer import td_loss
+from pendulum_dqn.agent.network import initial_parameters, stack_parameters
+from pendulum_dqn.training.torch_engine.gradients import td_loss_and_gradients
+from pendulum_dqn.training.trainer import td_loss
 
 
 @pytest.mark.parametrize("n_runs, batch_size", [(1, 1), (3, 16), (5, 128)])

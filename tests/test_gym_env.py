@@ -9,9 +9,9 @@ import torch
 from gymnasium.utils.env_checker import check_env
 
 import pendulum_dqn
-from pendulum_dqn.batched_env import BatchedPendulum
-from pendulum_dqn.dynamics import make_rng
-from pendulum_dqn.reference_env import exact_step
+from pendulum_dqn.env.batched_env import BatchedPendulum
+from pendulum_dqn.env.dynamics import make_rng
+from pendulum_dqn.env.reference_env import exact_step
 
 
 def make_env(**kwargs):

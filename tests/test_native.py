@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 import torch
 
-from pendulum_dqn import native
-from pendulum_dqn.config import DQNConfig, variant_config
-from pendulum_dqn.dynamics import PendulumConfig, step_states
-from pendulum_dqn.network import initial_parameters, q_values, stack_parameters
-from pendulum_dqn.optimizer import StackedAdamW
-from pendulum_dqn.trainer import RunSpec, td_loss, train
+from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.agent.network import initial_parameters, q_values, stack_parameters
+from pendulum_dqn.env.dynamics import PendulumConfig, step_states
+from pendulum_dqn.training.native import kernel as native
+from pendulum_dqn.training.torch_engine.optimizer import StackedAdamW
+from pendulum_dqn.training.trainer import RunSpec, td_loss, train
 
 PENDULUM = PendulumConfig()
 
@@ -126,7 +126,7 @@ def test_greedy_actions_match_torch(kernel):
 
 def test_greedy_rewards_match_torch(kernel):
     """Greedy episodes of two networks from 150 states (two blocks of 128), against the torch path."""
-    from pendulum_dqn.engines import Simulator, greedy_returns
+    from pendulum_dqn.training.engines import Simulator, greedy_returns
 
     parameters = networks(8, 2)
     states = np.random.default_rng(9).uniform(-3, 3, (2, 150, 2))
@@ -163,8 +163,8 @@ def test_native_runs_are_independent_of_their_batch_bit_for_bit():
 @pytest.mark.parametrize("variant", ["standard", "no-replay"])
 def test_memoized_targets_are_the_same_bits(variant):
     """Reusing max_a Q_target(s', a) between target copies changes no bit (4 copies in 400 steps)."""
-    from pendulum_dqn.engines import NativeEngine
-    from pendulum_dqn.streams import RunStreams
+    from pendulum_dqn.agent.streams import RunStreams
+    from pendulum_dqn.training.engines import NativeEngine
 
     config = variant_config(variant, SHORT)
     results = []

@@ -2,7 +2,7 @@
 
 import torch
 
-from pendulum_dqn.optimizer import StackedAdamW
+from pendulum_dqn.training.torch_engine.optimizer import StackedAdamW
 
 
 def test_matches_torch_adamw_bitwise():

@@ -6,26 +6,26 @@ import shutil
 
 import pytest
 
-from pendulum_dqn import pipeline
-from pendulum_dqn.config import VARIANTS, variant_config
-from pendulum_dqn.trainer import RunSpec
+from pendulum_dqn.agent.config import VARIANTS, variant_config
+from pendulum_dqn.pipeline import reproduce
+from pendulum_dqn.training.trainer import RunSpec
 
 
 @pytest.fixture(scope="module")
 def smoke_build(tmp_path_factory):
     build = tmp_path_factory.mktemp("build")
-    config = pipeline.SMOKE.config()
-    specs = [RunSpec(v, s, variant_config(v, config)) for v in VARIANTS for s in range(pipeline.SMOKE.seeds)]
-    assert pipeline.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == len(specs)
-    assert pipeline.ensure_baselines(build / "baselines", pipeline.SMOKE, log=print)
+    config = reproduce.SMOKE.config()
+    specs = [RunSpec(v, s, variant_config(v, config)) for v in VARIANTS for s in range(reproduce.SMOKE.seeds)]
+    assert reproduce.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == len(specs)
+    assert reproduce.ensure_baselines(build / "baselines", reproduce.SMOKE, log=print)
     return build, specs
 
 
 def test_every_notebook_runs_with_smoke_parameters(smoke_build):
     build, _ = smoke_build
-    for source, name, parameters in pipeline.notebook_runs(build, pipeline.SMOKE):
+    for source, name, parameters in reproduce.notebook_runs(build, reproduce.SMOKE):
         output = build / "notebooks" / f"{name}.ipynb"
-        pipeline.execute_notebook(pipeline.NOTEBOOKS / source, output, parameters)
+        reproduce.execute_notebook(reproduce.NOTEBOOKS / source, output, parameters)
         executed = json.loads(output.read_text())
         outputs = [o for cell in executed["cells"] if cell["cell_type"] == "code" for o in cell.get("outputs", [])]
         assert outputs, name
@@ -35,8 +35,8 @@ def test_every_notebook_runs_with_smoke_parameters(smoke_build):
     assert set(summary["agents"]) == {*VARIANTS, "q-learning", "optimal"}
     for variant in VARIANTS:
         entry = summary["agents"][variant]
-        assert entry["seeds"] == pipeline.SMOKE.seeds
-        assert len(entry["final_discounted"]["values"]) == pipeline.SMOKE.seeds
+        assert entry["seeds"] == reproduce.SMOKE.seeds
+        assert len(entry["final_discounted"]["values"]) == reproduce.SMOKE.seeds
         assert {"mean", "std", "ci95", "iqm"} <= set(entry["best_undiscounted"])
         assert (build / "figures" / f"{variant}-policy.pdf").stat().st_size > 0
     macros = (build / "results" / "macros.tex").read_text()
@@ -46,8 +46,8 @@ def test_every_notebook_runs_with_smoke_parameters(smoke_build):
 
 def test_second_call_trains_nothing(smoke_build):
     build, specs = smoke_build
-    assert pipeline.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 0
-    assert not pipeline.ensure_baselines(build / "baselines", pipeline.SMOKE, log=print)
+    assert reproduce.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 0
+    assert not reproduce.ensure_baselines(build / "baselines", reproduce.SMOKE, log=print)
 
 
 def test_damaged_run_is_recomputed(smoke_build, capsys):
@@ -55,20 +55,20 @@ def test_damaged_run_is_recomputed(smoke_build, capsys):
     manifest = json.loads((build / "runs" / "manifest.json").read_text())
     damaged = build / "runs" / manifest["runs"][0]["path"]
     damaged.write_bytes(damaged.read_bytes()[:-10])
-    assert pipeline.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 1
+    assert reproduce.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 1
     assert "recomputing" in capsys.readouterr().out
 
 
 def test_cache_key_changes_with_config_seed_and_variant():
-    config = pipeline.SMOKE.config()
-    code = pipeline.code_version(pipeline.TRAINING_SOURCES)
-    key = pipeline.run_key(RunSpec("standard", 0, config), pipeline.PendulumConfig(), code)
-    assert key == pipeline.run_key(RunSpec("standard", 0, config), pipeline.PendulumConfig(), code)
+    config = reproduce.SMOKE.config()
+    code = reproduce.code_version(reproduce.TRAINING_SOURCES)
+    key = reproduce.run_key(RunSpec("standard", 0, config), reproduce.PendulumConfig(), code)
+    assert key == reproduce.run_key(RunSpec("standard", 0, config), reproduce.PendulumConfig(), code)
     others = [RunSpec("standard", 1, config), RunSpec("no-target", 0, variant_config("no-target", config)),
               RunSpec("standard", 0, variant_config("standard", config.__class__(**{**config.to_dict(),
                                                                                    "gamma": 0.9})))]
-    assert all(pipeline.run_key(spec, pipeline.PendulumConfig(), code) != key for spec in others)
-    assert pipeline.run_key(RunSpec("standard", 0, config), pipeline.PendulumConfig(), code + "x") != key
+    assert all(reproduce.run_key(spec, reproduce.PendulumConfig(), code) != key for spec in others)
+    assert reproduce.run_key(RunSpec("standard", 0, config), reproduce.PendulumConfig(), code + "x") != key
 
 
 NOTEBOOK = """# %% tags=["parameters"]
@@ -86,18 +86,18 @@ raise RuntimeError("this cell fails on purpose")
 def test_unknown_or_mistyped_parameter_is_refused(tmp_path):
     source = tmp_path / "tiny.py"
     source.write_text(NOTEBOOK)
-    with pytest.raises(pipeline.PipelineError, match="unknown parameter 'cuont'"):
-        pipeline.execute_notebook(source, tmp_path / "out.ipynb", {"cuont": 2})
-    with pytest.raises(pipeline.PipelineError, match="'count' must be int like its default 3"):
-        pipeline.execute_notebook(source, tmp_path / "out.ipynb", {"count": "two"})
+    with pytest.raises(reproduce.PipelineError, match="unknown parameter 'cuont'"):
+        reproduce.execute_notebook(source, tmp_path / "out.ipynb", {"cuont": 2})
+    with pytest.raises(reproduce.PipelineError, match="'count' must be int like its default 3"):
+        reproduce.execute_notebook(source, tmp_path / "out.ipynb", {"count": "two"})
 
 
 def test_failing_notebook_names_notebook_and_cell(tmp_path):
     source = tmp_path / "tiny.py"
     source.write_text(NOTEBOOK)
     pattern = r"tiny\.py failed in code cell 3 \(starting .raise RuntimeError.*RuntimeError: this cell fails"
-    with pytest.raises(pipeline.PipelineError, match=pattern):
-        pipeline.execute_notebook(source, tmp_path / "out.ipynb", {"count": 2})
+    with pytest.raises(reproduce.PipelineError, match=pattern):
+        reproduce.execute_notebook(source, tmp_path / "out.ipynb", {"count": 2})
 
 
 @pytest.mark.skipif(shutil.which("latexmk") is None, reason="latexmk is not installed (CI installs it)")
@@ -105,8 +105,8 @@ def test_pdf_builds_and_is_byte_identical(smoke_build):
     build, _ = smoke_build
     if not (build / "results" / "macros.tex").exists():
         pytest.skip("needs the notebooks' outputs (test_every_notebook_runs_with_smoke_parameters)")
-    first = pipeline.build_pdf(build).read_bytes()
-    second = pipeline.build_pdf(build).read_bytes()
+    first = reproduce.build_pdf(build).read_bytes()
+    second = reproduce.build_pdf(build).read_bytes()
     assert first[:5] == b"%PDF-" and first == second
 
 
@@ -118,25 +118,36 @@ def test_failing_notebook_stops_reproduce_and_leaves_no_stale_report(smoke_build
     (build / "report" / "main.pdf").write_bytes(b"%PDF- stale")
     broken = tmp_path / "broken.py"
     broken.write_text(NOTEBOOK)
-    monkeypatch.setattr(pipeline, "notebook_runs", lambda build, budget: [(broken.name, "broken", {})])
-    monkeypatch.setattr(pipeline, "NOTEBOOKS", tmp_path)
-    with pytest.raises(pipeline.PipelineError, match="broken.py failed in code cell 3"):
-        pipeline.reproduce(build, smoke=True, workers=1, log=print, quiet=True)
+    monkeypatch.setattr(reproduce, "notebook_runs", lambda build, budget: [(broken.name, "broken", {})])
+    monkeypatch.setattr(reproduce, "NOTEBOOKS", tmp_path)
+    with pytest.raises(reproduce.PipelineError, match="broken.py failed in code cell 3"):
+        reproduce.reproduce(build, smoke=True, workers=1, log=print, quiet=True)
     assert not (build / "results" / "summary.json").exists()
     assert not (build / "report" / "main.pdf").exists()
 
 
 def test_cache_key_hashes_every_module_the_trainer_runs():
-    """The modules a fresh interpreter loads for the trainer and the run files are all hashed
-    (the package's own __init__ also loads the Gymnasium form, which training never calls)."""
+    """The modules a fresh interpreter loads for the trainer and the run files are all hashed.
+
+    The package's own ``__init__`` (the public face, which also loads the Gymnasium form) is
+    kept out by a bare stand-in for the top-level package; the subpackages' ``__init__`` files
+    that do load hold only a docstring, so they cannot change a number.
+    """
+    import ast
     import subprocess
     import sys
 
-    code = ("import sys, pendulum_dqn; init = set(sys.modules); import pendulum_dqn.trainer, pendulum_dqn.store; "
-            "print(' '.join(sorted(m.__file__ for n, m in sys.modules.items() if n.startswith('pendulum_dqn.') "
-            "and n not in ('pendulum_dqn.gym_env', 'pendulum_dqn.reference_env'))))")
+    code = ("import pathlib, sys, types; bare = types.ModuleType('pendulum_dqn'); "
+            f"bare.__path__ = [{str(reproduce.PACKAGE)!r}]; sys.modules['pendulum_dqn'] = bare; "
+            "import pendulum_dqn.training.trainer, pendulum_dqn.storage.store; "
+            "print(' '.join(sorted(m.__file__ for n, m in sys.modules.items() if n.startswith('pendulum_dqn.'))))")
     files = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    loaded = {str(pipeline.Path(f).relative_to(pipeline.PACKAGE)) for f in files}
-    assert loaded <= set(pipeline.TRAINING_SOURCES), loaded - set(pipeline.TRAINING_SOURCES)
-    assert {"gradients.py", "optimizer.py", "trainer.py", "replay.py", "engines.py", "native.py",
-            "native/dqn.c", "native/pendulum.c", "native/pendulum.h"} <= set(pipeline.TRAINING_SOURCES)
+    loaded = {str(reproduce.Path(f).relative_to(reproduce.PACKAGE)) for f in files}
+    inits = {name for name in loaded if name.endswith("__init__.py")}
+    for name in inits:
+        body = ast.parse((reproduce.PACKAGE / name).read_text()).body
+        assert len(body) == 1 and isinstance(body[0], ast.Expr), f"{name} holds code the cache key does not hash"
+    assert loaded - inits <= set(reproduce.TRAINING_SOURCES), loaded - inits - set(reproduce.TRAINING_SOURCES)
+    assert {"training/torch_engine/gradients.py", "training/torch_engine/optimizer.py", "training/trainer.py",
+            "agent/replay.py", "training/engines.py", "training/native/kernel.py", "training/native/dqn.c",
+            "training/native/pendulum.c", "training/native/pendulum.h"} <= set(reproduce.TRAINING_SOURCES)

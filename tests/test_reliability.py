@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pendulum_dqn.config import DQNConfig
-from pendulum_dqn.locking import LockedError, exclusive_lock
-from pendulum_dqn.store import load_run
-from pendulum_dqn.study import Study
+from pendulum_dqn.agent.config import DQNConfig
+from pendulum_dqn.storage.locking import LockedError, exclusive_lock
+from pendulum_dqn.storage.store import load_run
+from pendulum_dqn.storage.study import Study
 
 TRAIN = [sys.executable, "-m", "pendulum_dqn", "train", "--variants", "standard,no-replay", "--seeds", "2",
          "--eval-every-episodes", "5", "--n-eval-states", "5", "--workers", "1", "--threads", "1", "--quiet"]
@@ -124,7 +124,7 @@ def test_manifest_records_thread_count_and_hashes(uninterrupted):
 
 
 def test_summary_json_is_byte_identical_for_identical_studies(uninterrupted, tmp_path):
-    from pendulum_dqn import report
+    from pendulum_dqn.pipeline import report
 
     process = train(tmp_path / "twin", EPISODES)
     assert process.wait(timeout=300) == 0

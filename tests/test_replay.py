@@ -2,7 +2,7 @@
 
 import torch
 
-from pendulum_dqn.replay import BatchedReplay
+from pendulum_dqn.agent.replay import BatchedReplay
 
 
 def fill(buffer, steps):

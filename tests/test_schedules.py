@@ -5,8 +5,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pendulum_dqn.config import DQNConfig, variant_config
-from pendulum_dqn.schedules import epsilon_at, evaluation_due, learning_starts, target_copy_due
+from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.agent.schedules import epsilon_at, evaluation_due, learning_starts, target_copy_due
 
 CONFIG = DQNConfig()
 

@@ -3,7 +3,12 @@
 import numpy as np
 import pytest
 
-from pendulum_dqn.statistics import bootstrap_mean_ci, interquartile_mean, probability_of_improvement, summarize
+from pendulum_dqn.analysis.statistics import (
+    bootstrap_mean_ci,
+    interquartile_mean,
+    probability_of_improvement,
+    summarize,
+)
 
 
 def test_summary_mean_std_by_hand():

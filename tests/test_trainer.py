@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from pendulum_dqn.config import DQNConfig, variant_config
-from pendulum_dqn.dynamics import PendulumConfig
-from pendulum_dqn.engines import Simulator, greedy_returns
-from pendulum_dqn.trainer import RunSpec, td_loss, train
+from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.env.dynamics import PendulumConfig
+from pendulum_dqn.training.engines import Simulator, greedy_returns
+from pendulum_dqn.training.trainer import RunSpec, td_loss, train
 from tests.plain_dqn import plain_dqn
 
 SHORT = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=8, target_period=50,
@@ -118,8 +118,8 @@ def test_standard_dqn_clearly_beats_a_random_policy():
     """Three seeds, 100 episodes (a tenth of the default budget): the greedy policies'
     mean discounted return from the 100 evaluation states beats uniform random actions
     (≈ 0.8) by a wide margin (seen here: ≈ 4.6)."""
-    from pendulum_dqn.evaluation import rollouts
-    from pendulum_dqn.streams import evaluation_states
+    from pendulum_dqn.agent.streams import evaluation_states
+    from pendulum_dqn.analysis.evaluation import rollouts
 
     config = DQNConfig(episodes=100, eval_every_episodes=100)
     results = train([RunSpec("standard", seed, config) for seed in range(3)])

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..dynamics import PendulumConfig, reward_of_state, rk4_step, torque_of_action, wrap_angle
+from ..env.dynamics import PendulumConfig, reward_of_state, rk4_step, torque_of_action, wrap_angle
 
 
 def model_step(states: np.ndarray, pendulum: PendulumConfig) -> tuple[np.ndarray, np.ndarray]:

@@ -14,11 +14,11 @@ import time
 
 import numpy as np
 
-from ..config import DQNConfig
-from ..dynamics import PendulumConfig, step_states
-from ..evaluation import rollouts
-from ..schedules import epsilon_at, evaluation_due
-from ..streams import RunStreams, evaluation_states
+from ..agent.config import DQNConfig
+from ..agent.schedules import epsilon_at, evaluation_due
+from ..agent.streams import RunStreams, evaluation_states
+from ..analysis.evaluation import rollouts
+from ..env.dynamics import PendulumConfig, step_states
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,7 +46,7 @@ class TabularGrid:
 @dataclasses.dataclass(frozen=True)
 class QLearningConfig:
     step_size: float = 0.1
-    """α of the tabular update; not in the seed or STUDY.md, a common choice for this
+    """α of the tabular update; not fixed by the course report, a common choice for this
     homework's table (a constant, so late transitions count as much as early ones)."""
     grid: TabularGrid = TabularGrid()
 

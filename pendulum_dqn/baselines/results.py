@@ -14,14 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_atomically, write_npz
-from ..config import DQNConfig
-from ..dynamics import PendulumConfig
-from ..evaluation import rollouts
-from ..statistics import Summary, summarize
-from ..streams import evaluation_states
-from ..tables import ROWS
-from ..views import Agent, representative_index
+from ..agent.config import DQNConfig
+from ..agent.streams import evaluation_states
+from ..analysis.evaluation import rollouts
+from ..analysis.statistics import Summary, summarize
+from ..analysis.tables import ROWS
+from ..analysis.views import Agent, representative_index
+from ..env.dynamics import PendulumConfig
+from ..storage.atomic import write_atomically, write_npz
 from .model import PeriodicGrid
 from .q_learning import QLearningConfig, QLearningResult, TabularGrid, tabular_policy
 from .value_iteration import SPEED_LIMIT, ValueIterationResult, value_iteration

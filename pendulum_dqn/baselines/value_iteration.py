@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from ..dynamics import PendulumConfig
+from ..env.dynamics import PendulumConfig
 from .model import PeriodicGrid, model_step
 
 SPEED_LIMIT = 20.0

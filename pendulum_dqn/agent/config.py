@@ -1,0 +1,152 @@
+"""The agent's and the study's hyperparameters, and the four ablation variants.
+
+Defaults are Table I of the course report this study reproduces ("AE 598 Reinforcement
+Learning: DQN Homework", "the seed" below); where its prose contradicts its table
+(learning rate 1e-3, batch 32) the table wins. Every field says where its value comes
+from, and the report's Table "Hyperparameters" is generated from these docstrings.
+Variants are explicit settings of ``replay_capacity`` and ``target_period`` derived from
+the standard config, as the course defines its four ablations (:data:`VARIANTS`).
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import math
+from typing import Any
+
+DEVICES = ("cpu", "cuda")
+ENGINES = ("native", "torch")
+"""How the trainer runs (engines.py): the compiled CPU kernel, or batched torch tensors."""
+EPSILON_SCHEDULES = ("linear", "exponential")
+
+
+@dataclasses.dataclass(frozen=True)
+class DQNConfig:
+    """Everything one DQN run needs besides its seed and the pendulum's constants."""
+
+    hidden_size: int = 64
+    """Units in each of the two tanh hidden layers (seed Table I: a 2 → 64 → 64 → 31 MLP)."""
+    gamma: float = 0.95
+    """Discount factor of the infinite-horizon MDP (seed Table I; the 100-step limit is a truncation, so
+    TD targets bootstrap through it)."""
+    learning_rate: float = 1e-4
+    """AdamW step size (seed Table I; its prose's 1e-3 is overruled by the table)."""
+    weight_decay: float = 0.01
+    """AdamW decoupled weight decay: PyTorch's default (the seed uses AdamW with defaults)."""
+    epsilon_start: float = 0.9
+    """Exploration rate at step 0 (seed Table I)."""
+    epsilon_end: float = 0.05
+    """Exploration rate after annealing (seed Table I)."""
+    epsilon_schedule: str = "linear"
+    """'linear' over ``epsilon_anneal_steps`` (seed Table I "Ann steps", the default), or
+    'exponential' with time constant ``epsilon_decay_steps`` (its "epsilon decay")."""
+    epsilon_anneal_steps: int = 10_000
+    """Steps of the linear annealing from start to end (seed Table I "Ann steps")."""
+    epsilon_decay_steps: int = 1_000
+    """Time constant of the exponential schedule (seed Table I "Epsilon decay")."""
+    target_period: int = 100
+    """Gradient steps between hard copies (τ = 1) into the target network (seed prose,
+    C = 100). 1 means re-copied after every step: no target network (the course's
+    "reset after each step")."""
+    batch_size: int = 128
+    """Minibatch size of each gradient step (seed Table I; its prose's 32 is overruled)."""
+    replay_capacity: int = 10_000
+    """Ring-buffer size in transitions (seed Table I). Equal to ``batch_size`` means no
+    experience replay: only the latest transitions (the course's no-replay variants)."""
+    episodes: int = 1_000
+    """Training episodes of 100 steps each: 100,000 steps (seed Table I)."""
+    eval_every_episodes: int = 10
+    """Episodes between greedy evaluations (not in the seed; a fixed schedule so curves
+    of every run share their x-axis)."""
+    n_eval_states: int = 100
+    """Initial states of each greedy evaluation, shared by every run (not in the seed)."""
+    eval_seed: int = 598
+    """Seed of the evaluation states, fixed so that every run and baseline is scored on
+    the same ones (598 after the course, AE 598)."""
+    device: str = "cpu"
+    """Where tensors live: 'cpu' (seed Table I) or 'cuda'."""
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            expected = int if field.type in ("int", int) else float if field.type in ("float", float) else str
+            if expected is float and isinstance(value, int) and not isinstance(value, bool):
+                object.__setattr__(self, field.name, float(value))
+                value = float(value)
+            if isinstance(value, bool) or not isinstance(value, expected):
+                raise TypeError(f"{field.name} must be of type {expected.__name__}, got {value!r}")
+            if expected is float and not math.isfinite(value):
+                raise ValueError(f"{field.name} must be finite, got {value!r}")
+        positive_ints = ("hidden_size", "epsilon_anneal_steps", "epsilon_decay_steps", "target_period",
+                         "batch_size", "replay_capacity", "episodes", "eval_every_episodes", "n_eval_states")
+        for name in positive_ints:
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)}")
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must lie in (0, 1], got {self.gamma}")
+        if self.learning_rate <= 0.0:
+            raise ValueError(f"learning_rate must be > 0, got {self.learning_rate}")
+        if self.weight_decay < 0.0:
+            raise ValueError(f"weight_decay must be >= 0, got {self.weight_decay}")
+        for name in ("epsilon_start", "epsilon_end"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must lie in [0, 1], got {getattr(self, name)}")
+        if self.epsilon_schedule not in EPSILON_SCHEDULES:
+            raise ValueError(f"epsilon_schedule must be one of {EPSILON_SCHEDULES}, got {self.epsilon_schedule!r}")
+        if self.replay_capacity < self.batch_size:
+            raise ValueError(f"replay_capacity ({self.replay_capacity}) must be >= batch_size "
+                             f"({self.batch_size}): a minibatch is drawn from the buffer")
+        if self.eval_seed < 0:
+            raise ValueError(f"eval_seed must be >= 0, got {self.eval_seed}")
+        if self.device not in DEVICES:
+            raise ValueError(f"device must be one of {DEVICES}, got {self.device!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def default_engine(device: str) -> str:
+    """The engine the trainer uses on ``device`` unless told otherwise."""
+    return "native" if device == "cpu" else "torch"
+
+
+def field_docs(cls) -> dict[str, str]:
+    """The docstring under each field of a dataclass, read from its source."""
+    tree = ast.parse(inspect.getsource(cls))
+    body = tree.body[0].body
+    docs = {}
+    for statement, following in zip(body, body[1:]):
+        if (isinstance(statement, ast.AnnAssign) and isinstance(following, ast.Expr)
+                and isinstance(following.value, ast.Constant) and isinstance(following.value.value, str)):
+            docs[statement.target.id] = " ".join(following.value.value.split())
+    return docs
+
+
+def no_target(config: DQNConfig) -> DQNConfig:
+    """Targets from the current online weights: the copy is redone after every step."""
+    return dataclasses.replace(config, target_period=1)
+
+
+def no_replay(config: DQNConfig) -> DQNConfig:
+    """A buffer of one minibatch: each update sees the latest ``batch_size`` transitions."""
+    return dataclasses.replace(config, replay_capacity=config.batch_size)
+
+
+VARIANTS = {
+    "standard": lambda config: config,
+    "no-target": no_target,
+    "no-replay": no_replay,
+    "no-replay-no-target": lambda config: no_target(no_replay(config)),
+}
+"""The course's four ablation variants, each a function of the standard config:
+standard; no-target (target re-copied after every gradient step, so targets come from the
+current online weights); no-replay (a buffer of one minibatch); and both at once."""
+
+
+def variant_config(variant: str, standard: DQNConfig = DQNConfig()) -> DQNConfig:
+    """The config of ``variant``, derived from ``standard``."""
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown variant {variant!r}; choose from {', '.join(VARIANTS)}")
+    return VARIANTS[variant](standard)

@@ -1,0 +1,260 @@
+"""Every figure of the study, one function each, written byte-for-byte reproducibly.
+
+Each function returns a matplotlib ``Figure`` (no pyplot, so no global state and no
+display needed) and, given ``out`` (a path without suffix), writes ``out.pdf`` for the
+report and ``out.png`` for notebooks and README. Metadata that would change between
+runs (dates, versions) is left out, so two runs write identical bytes.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib import animation
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+
+from ..env.dynamics import PendulumConfig
+from ..storage.atomic import write_atomically
+from ..storage.study import Study
+from .evaluation import Rollouts, StateGrid
+from .statistics import bootstrap_mean_ci
+
+FORMATS = ("pdf", "png")
+PNG_DPI = 150
+VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "#2a9d4b",
+                   "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222"}
+UPRIGHT_NOTE = "θ = 0 is upright"
+
+
+class StudyFigure(Figure):
+    """A Figure that shows itself in Jupyter: IPython calls ``_repr_png_``, so no pyplot or
+    backend is needed and the notebooks display what the functions return."""
+
+    def _repr_png_(self) -> bytes:
+        FigureCanvasAgg(self)
+        buffer = io.BytesIO()
+        self.savefig(buffer, format="png", dpi=100)
+        return buffer.getvalue()
+
+
+def save_figure(figure: Figure, out: str | Path | None) -> Figure:
+    """Write ``figure`` as out.pdf and out.png (atomically, without varying metadata)."""
+    if out is None:
+        return figure
+    FigureCanvasAgg(figure)
+    metadata = {"pdf": {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None},
+                "png": {"Software": None}}
+    for fmt in FORMATS:
+        buffer = io.BytesIO()
+        figure.savefig(buffer, format=fmt, metadata=metadata[fmt], dpi=PNG_DPI if fmt == "png" else None)
+        data = buffer.getvalue()
+        write_atomically(Path(f"{out}.{fmt}"), lambda handle, data=data: handle.write(data))
+    return figure
+
+
+def _band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> None:
+    """Mean line, ±1σ band (light) and 95% bootstrap CI band (dark) of (S, T) scores."""
+    mean = per_seed.mean(0)
+    std = per_seed.std(0, ddof=1) if len(per_seed) > 1 else np.zeros_like(mean)
+    low, high = bootstrap_mean_ci(per_seed, axis=0)
+    axis.fill_between(x, mean - std, mean + std, color=colour, alpha=0.15, linewidth=0)
+    axis.fill_between(x, low, high, color=colour, alpha=0.35, linewidth=0)
+    axis.plot(x, mean, color=colour, linewidth=1.2, label=label)
+
+
+def moving_average(values: np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean over ``window`` entries along the last axis; the first ones average what exists."""
+    cumulative = np.cumsum(values, axis=-1)
+    shifted = np.concatenate([np.zeros_like(cumulative[..., :window]), cumulative[..., :-window]], axis=-1)
+    counts = np.minimum(np.arange(1, values.shape[-1] + 1), window)
+    return (cumulative - shifted[..., : values.shape[-1]]) / counts
+
+
+def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=None) -> Figure:
+    """Training and greedy-evaluation return against episode, discounted and undiscounted."""
+    n = len(study.runs[variant])
+    figure = StudyFigure(figsize=(7.0, 5.0), layout="constrained")
+    axes = figure.subplots(2, 2, sharex=True)
+    colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
+    episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
+    for column, discounted in enumerate((True, False)):
+        kind = "discounted" if discounted else "undiscounted"
+        train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
+        _band(axes[0, column], episodes, moving_average(train, smooth_episodes), colour, variant)
+        axes[0, column].set_title(f"training return, {kind}\n(ε-greedy, mean of last {smooth_episodes} episodes)",
+                                  fontsize=9)
+        _band(axes[1, column], study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted),
+              colour, variant)
+        axes[1, column].set_title(f"greedy evaluation return, {kind}\n"
+                                  f"(mean over {study.runs[variant][0].eval_return.shape[-1]} fixed start states)",
+                                  fontsize=9)
+        axes[1, column].set_xlabel("training episode (100 steps each)")
+    for axis in axes.flat:
+        axis.set_ylabel("return")
+        axis.grid(alpha=0.3)
+    figure.suptitle(f"{variant}: mean over {n} seeds, ±1σ (light) and 95% bootstrap CI of the mean (dark)",
+                    fontsize=10)
+    return save_figure(figure, out)
+
+
+def _state_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, colour_label: str, cmap: str,
+                   norm=None, vmin=None, vmax=None, out=None) -> Figure:
+    figure = StudyFigure(figsize=(5.0, 4.0), layout="constrained")
+    axis = figure.subplots()
+    dtheta, dspeed = grid.theta[1] - grid.theta[0], grid.thetadot[1] - grid.thetadot[0]
+    extent = (grid.theta[0] - dtheta / 2, grid.theta[-1] + dtheta / 2,
+              grid.thetadot[0] - dspeed / 2, grid.thetadot[-1] + dspeed / 2)
+    image = axis.imshow(values, origin="lower", extent=extent, aspect="auto", cmap=cmap, norm=norm,
+                        vmin=vmin, vmax=vmax, interpolation="nearest")
+    figure.colorbar(image, ax=axis, label=colour_label)
+    axis.axvline(0.0, color="white", linewidth=0.8, linestyle="--")
+    axis.annotate("upright", xy=(0.0, grid.thetadot[-1]), xytext=(4, -12), textcoords="offset points",
+                  color="white", fontsize=8)
+    axis.set_xticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
+    axis.set_xlabel(f"angle θ (rad), {UPRIGHT_NOTE}")
+    axis.set_ylabel("angular velocity θ̇ (rad/s)")
+    axis.set_title(title, fontsize=10)
+    return save_figure(figure, out)
+
+
+def policy_heatmap(torques: np.ndarray, grid: StateGrid, *, title: str, max_torque: float = 5.0,
+                   out=None) -> Figure:
+    """The greedy action's torque (N·m) over the state grid; torques (n_thetadot, n_theta)."""
+    return _state_heatmap(torques, grid, title=title, colour_label="torque u (N·m)", cmap="coolwarm",
+                          vmin=-max_torque, vmax=max_torque, out=out)
+
+
+def value_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, out=None) -> Figure:
+    """V(s) = max_a Q(s, a) over the state grid; values (n_thetadot, n_theta)."""
+    return _state_heatmap(values, grid, title=title, colour_label="V(s) = max_a Q(s, a)", cmap="viridis", out=out)
+
+
+def visitation_heatmap(density: np.ndarray, grid: StateGrid, *, title: str, out=None) -> Figure:
+    """Fraction of visited states per cell, on a log scale; density (n_thetadot, n_theta)."""
+    positive = density[density > 0]
+    norm = LogNorm(vmin=positive.min(), vmax=positive.max()) if positive.size else None
+    return _state_heatmap(np.where(density > 0, density, np.nan), grid, title=title,
+                          colour_label="fraction of visited states", cmap="magma", norm=norm, out=out)
+
+
+def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
+                    pendulum: PendulumConfig = PendulumConfig(), out=None) -> Figure:
+    """θ, θ̇, torque and reward against time for episode ``index`` of ``rollout``."""
+    figure = StudyFigure(figsize=(6.0, 6.0), layout="constrained")
+    axes = figure.subplots(4, 1, sharex=True)
+    steps = rollout.actions.shape[1]
+    time = np.arange(steps + 1) * pendulum.dt
+    axes[0].plot(time, rollout.states[index, :, 0], color="#1b6ca8")
+    axes[0].axhspan(-pendulum.upright_angle, pendulum.upright_angle, color="#2a9d4b", alpha=0.15,
+                    label="upright zone (+1 reward)")
+    axes[0].set_ylabel("θ (rad)")
+    axes[0].legend(loc="upper right", fontsize=7)
+    axes[1].plot(time, rollout.states[index, :, 1], color="#1b6ca8")
+    axes[1].axhline(pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
+    axes[1].axhline(-pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
+    axes[1].set_ylabel("θ̇ (rad/s)")
+    axes[2].step(time[:-1], rollout.torques(pendulum)[index], where="post", color="#e07b00")
+    axes[2].set_ylabel("torque u (N·m)")
+    axes[3].step(time[1:], rollout.rewards[index], where="pre", color="#7d3c98")
+    axes[3].set_ylabel("reward")
+    axes[3].set_xlabel("time (s)")
+    for axis in axes:
+        axis.grid(alpha=0.3)
+    axes[0].set_title(title, fontsize=10)
+    return save_figure(figure, out)
+
+
+def pendulum_animation(rollout: Rollouts, path: str | Path, index: int = 0, *, title: str = "",
+                       pendulum: PendulumConfig = PendulumConfig()) -> Path:
+    """An animated GIF of episode ``index``: the rod drawn with θ = 0 pointing up, real-time speed."""
+    figure = Figure(figsize=(3.0, 3.0), dpi=80)
+    FigureCanvasAgg(figure)
+    axis = figure.subplots()
+    axis.set_xlim(-1.2, 1.2)
+    axis.set_ylim(-1.2, 1.2)
+    axis.set_aspect("equal")
+    axis.axis("off")
+    axis.plot([0.0], [0.0], "o", color="#222222")
+    (rod,) = axis.plot([], [], "-", color="#1b6ca8", linewidth=3)
+    (bob,) = axis.plot([], [], "o", color="#c0392b", markersize=10)
+    label = axis.text(-1.15, 1.05, "", fontsize=8)
+    axis.set_title(title, fontsize=8)
+    states, torques = rollout.states[index], rollout.torques(pendulum)[index]
+
+    def draw(frame):
+        theta = states[frame, 0]
+        x, y = math.sin(theta), math.cos(theta)
+        rod.set_data([0.0, x], [0.0, y])
+        bob.set_data([x], [y])
+        torque = torques[min(frame, len(torques) - 1)]
+        label.set_text(f"t = {frame * pendulum.dt:4.1f} s   u = {torque:+.2f} N·m")
+        return rod, bob, label
+
+    movie = animation.FuncAnimation(figure, draw, frames=len(states), blit=False)
+    path = Path(path)
+    buffer_path = path.with_name(f".{path.name}.partial.gif")
+    movie.save(buffer_path, writer=animation.PillowWriter(fps=round(1 / pendulum.dt)))
+    data = buffer_path.read_bytes()
+    buffer_path.unlink()
+    write_atomically(path, lambda handle: handle.write(data))
+    return path
+
+
+def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict | None = None,
+                  out=None) -> Figure:
+    """Greedy evaluation return of every variant on one set of axes, discounted and undiscounted.
+
+    ``baselines`` maps a name to (episodes (V,), discounted (S, V), undiscounted (S, V))
+    curves drawn the same way; ``optimum`` maps 'discounted'/'undiscounted' to the
+    optimal controller's return, drawn as a horizontal line.
+    """
+    figure = StudyFigure(figsize=(7.0, 3.4), layout="constrained")
+    axes = figure.subplots(1, 2)
+    for axis, discounted in zip(axes, (True, False)):
+        late_means = []  # the y-axis shows the last 90% of training: the first evaluations lie far below
+        for variant in study.variants:
+            episodes, curve = study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted)
+            late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
+            _band(axis, episodes, curve, VARIANT_COLOURS.get(variant, "#555555"),
+                  f"{variant} ({len(study.runs[variant])} seeds)")
+        for name, (episodes, discounted_curve, undiscounted_curve) in (baselines or {}).items():
+            curve = discounted_curve if discounted else undiscounted_curve
+            late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
+            _band(axis, episodes, curve, VARIANT_COLOURS.get(name, "#555555"), f"{name} ({len(curve)} seeds)")
+        top = max(float(np.max(np.concatenate(late_means))), 0.0)
+        if optimum is not None:
+            ceiling = optimum["discounted" if discounted else "undiscounted"]
+            axis.axhline(ceiling, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=1.0,
+                         label="optimal controller")
+            top = max(top, ceiling)
+        bottom = min(float(np.min(np.concatenate(late_means))), 0.0)
+        axis.set_ylim(bottom - 0.1 * (top - bottom), top + 0.1 * (top - bottom))
+        axis.set_title(f"greedy evaluation return, {'discounted' if discounted else 'undiscounted'}\n"
+                       "(axis fits the last 90% of training)", fontsize=9)
+        axis.set_xlabel("training episode (100 steps each)")
+        axis.set_ylabel("return")
+        axis.grid(alpha=0.3)
+    axes[0].legend(fontsize=6, loc="lower right")
+    figure.suptitle("Ablation: mean over seeds, ±1σ (light) and 95% bootstrap CI (dark)", fontsize=10)
+    return save_figure(figure, out)
+
+
+def epsilon_schedule_plot(config, *, steps: int | None = None, out=None) -> Figure:
+    """ε against the environment step for ``config``'s schedule."""
+    from ..agent.schedules import epsilon_at
+
+    steps = steps or config.episodes * 100
+    x = np.arange(0, steps + 1, max(1, steps // 500))
+    figure = StudyFigure(figsize=(5.0, 2.6), layout="constrained")
+    axis = figure.subplots()
+    axis.plot(x, [epsilon_at(int(step), config) for step in x], color="#1b6ca8")
+    axis.set_xlabel("environment step")
+    axis.set_ylabel("exploration rate ε")
+    axis.set_title(f"{config.epsilon_schedule} ε schedule", fontsize=10)
+    axis.grid(alpha=0.3)
+    return save_figure(figure, out)

@@ -1,0 +1,98 @@
+"""The pendulum as a Gymnasium environment: ``pendulum_dqn/DiscreteActionPendulum-v0``."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from .dynamics import (
+    PendulumConfig,
+    reward_of_state,
+    rk4_step,
+    sample_initial_states,
+    torque_of_action,
+    wrap_angle,
+)
+from .reference_env import solve_ivp_step
+
+ENV_ID = "pendulum_dqn/DiscreteActionPendulum-v0"
+INTEGRATORS = ("rk4", "solve_ivp")
+
+
+def checked_action(action: Any, n_actions: int) -> int:
+    """``action`` as a Python int, or a TypeError/ValueError saying what is wrong with it.
+
+    Integers (Python, NumPy, or 0-d integer arrays) in [0, n_actions) pass; floats,
+    booleans, strings and out-of-range values are refused, never rounded or clipped.
+    """
+    if isinstance(action, np.ndarray) and action.shape == ():
+        action = action[()]
+    if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
+        raise TypeError(f"action must be an integer in [0, {n_actions - 1}], "
+                        f"got {action!r} of type {type(action).__name__}")
+    if not 0 <= action < n_actions:
+        raise ValueError(f"action must be an integer in [0, {n_actions - 1}], got {action}")
+    return int(action)
+
+
+class DiscreteActionPendulumEnv(gym.Env):
+    """The course pendulum, one episode of ``config.horizon`` steps (the report's section
+    "The environment and the MDP").
+
+    Observation: float64 array (θ, θ̇), θ in [-π, π) with 0 upright. Action: Discrete(31),
+    torque -5 + 10·a/30 N·m. The episode never terminates; it is truncated after exactly
+    ``horizon`` steps. ``reset(options={"state": (θ, θ̇)})`` starts from a given state.
+    ``integrator`` picks RK4 (default, the batched simulator's numerics) or the course's
+    per-step ``solve_ivp``.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, config: PendulumConfig = PendulumConfig(), integrator: str = "rk4"):
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
+        self.config = config
+        self.integrator = integrator
+        self.action_space = gym.spaces.Discrete(config.n_actions)
+        self.observation_space = gym.spaces.Box(
+            low=np.array([-math.pi, -config.speed_bound]), high=np.array([math.pi, config.speed_bound]),
+            dtype=np.float64)
+        self._state = np.zeros(2)
+        self._elapsed_steps: int | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        unknown = set(options) - {"state"}
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)}; the only option is 'state'")
+        if "state" in options:
+            state = np.asarray(options["state"], dtype=np.float64)
+            if (state.shape != (2,) or not np.all(np.isfinite(state))
+                    or abs(state[1]) > self.config.speed_bound):
+                raise ValueError("options['state'] must be two finite numbers (θ, θ̇) with "
+                                 f"|θ̇| <= {self.config.speed_bound:g}, got {options['state']!r}")
+            self._state = np.array([wrap_angle(state[0]), state[1]])
+        else:
+            self._state = sample_initial_states(self.np_random, 1, self.config)[0]
+        self._elapsed_steps = 0
+        return self._state.copy(), {}
+
+    def step(self, action):
+        if self._elapsed_steps is None or self._elapsed_steps >= self.config.horizon:
+            raise RuntimeError("call reset() before step(): the episode has not started or is over")
+        torque = float(torque_of_action(checked_action(action, self.config.n_actions), self.config))
+        theta, thetadot = self._state
+        if self.integrator == "rk4":
+            theta, thetadot = rk4_step(theta, thetadot, torque, self.config)
+        else:
+            theta, thetadot = solve_ivp_step(theta, thetadot, torque, self.config)
+        theta = float(wrap_angle(theta))
+        self._state = np.array([theta, thetadot])
+        reward = float(reward_of_state(theta, thetadot, self.config))
+        self._elapsed_steps += 1
+        truncated = self._elapsed_steps == self.config.horizon
+        return self._state.copy(), reward, False, truncated, {"torque": torque}

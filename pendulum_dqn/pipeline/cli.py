@@ -1,0 +1,249 @@
+"""``python -m pendulum_dqn``: the command line.
+
+Bad input ends with exit status 2 and one line naming the flag, before anything is
+written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import time
+from pathlib import Path
+
+from ..agent.config import ENGINES, VARIANTS, DQNConfig, default_engine, field_docs, variant_config
+from ..baselines.results import DEFAULT_RESOLUTIONS
+
+
+class CommandLineError(Exception):
+    """A bad flag: printed as one line, exit status 2."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but an error is one line without the usage block."""
+
+    def error(self, message):
+        raise CommandLineError(message)
+
+
+def add_config_flags(parser: argparse.ArgumentParser) -> None:
+    """One flag per DQNConfig field (``--learning-rate`` and ``--learning_rate``), help from its docstring."""
+    docs = field_docs(DQNConfig)
+    group = parser.add_argument_group("hyperparameters (defaults: the course report's Table I; see agent/config.py)")
+    for field in dataclasses.fields(DQNConfig):
+        flags = [f"--{field.name.replace('_', '-')}"]
+        if "_" in field.name:
+            flags.append(f"--{field.name}")
+        if field.name == "learning_rate":
+            flags.append("--lr")
+        kind = {"int": int, "float": float, "str": str}[field.type]
+        group.add_argument(*flags, dest=field.name, type=kind, default=None, metavar=kind.__name__.upper(),
+                           help=f"{docs.get(field.name, '')} Default: {field.default}.".replace("%", "%%"))
+
+
+def parse_variants(text: str) -> list[str]:
+    if text == "all":
+        return list(VARIANTS)
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    unknown = [name for name in names if name not in VARIANTS]
+    if unknown or not names:
+        raise CommandLineError(f"argument --variants: unknown variant {', '.join(unknown) or repr(text)}; "
+                               f"choose 'all' or a comma-separated list of {', '.join(VARIANTS)}")
+    return list(dict.fromkeys(names))
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def build_parser() -> OneLineParser:
+    parser = OneLineParser(prog="python -m pendulum_dqn", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    train = commands.add_parser("train", help="train DQN runs of any variants and seeds as one batch",
+                                description="Train every (variant, seed) pair, shared out over worker "
+                                            "processes; write one file per run and DIR/manifest.json.")
+    train.add_argument("--variants", default="all",
+                       help=f"'all' or a comma-separated list of: {', '.join(VARIANTS)}. Default: all.")
+    train.add_argument("--seeds", type=positive_int, default=10, metavar="N",
+                       help="train seeds 0..N-1 of each variant. Default: 10.")
+    train.add_argument("--out", type=Path, required=True, metavar="DIR",
+                       help="folder for the run files and manifest.json")
+    train.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
+                       help="processes the runs are shared out over; results do not depend on it. "
+                            "Default: one per core.")
+    train.add_argument("--threads", type=positive_int, default=1, metavar="N",
+                       help="torch intra-op threads per worker, for the torch engine (the native kernel is "
+                            "single-threaded); recorded in the manifest. Default: 1.")
+    train.add_argument("--engine", choices=ENGINES, default=None,
+                       help="'native': the compiled CPU kernel; 'torch': batched tensors, on the CPU or CUDA "
+                            "(their float32 rounding differs). Default: native on the CPU, torch on CUDA.")
+    train.add_argument("--force", action="store_true", help="replace a study already in DIR")
+    train.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config_flags(train)
+
+    baselines = commands.add_parser("baselines", help="tabular Q-learning and the optimal controller",
+                                    description="Train tabular Q-learning over seeds and solve the known model by "
+                                                "value iteration; write DIR/q-learning.npz and DIR/optimal.npz.")
+    baselines.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the baseline files")
+    baselines.add_argument("--seeds", type=positive_int, default=10, metavar="N",
+                           help="Q-learning seeds 0..N-1, the DQN runs' seeds. Default: 10.")
+    baselines.add_argument("--step-size", type=float, default=0.1, metavar="ALPHA",
+                           help="Q-learning step size α in (0, 1]. Default: 0.1.")
+    baselines.add_argument("--resolutions", default=",".join(map(str, DEFAULT_RESOLUTIONS)), metavar="N,N,...",
+                           help="value-iteration grid sizes (nodes per axis), coarse to fine. "
+                                f"Default: {','.join(map(str, DEFAULT_RESOLUTIONS))}.")
+    baselines.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config_flags(baselines)
+
+    reproduce = commands.add_parser("reproduce", help="the whole study: runs, baselines, notebooks, PDF",
+                                    description="Train what is missing (runs are cached by a hash of config, seed "
+                                                "and code), run the baselines, execute every notebook with papermill "
+                                                "and build the PDF.")
+    reproduce.add_argument("--build", type=Path, default=Path("build"), metavar="DIR",
+                           help="build folder. Default: build (build/smoke with --smoke).")
+    reproduce.add_argument("--smoke", action="store_true", help="the same pipeline at a tiny budget, for CI")
+    reproduce.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
+                           help="training processes. Default: one per core.")
+    reproduce.add_argument("--quiet", action="store_true", help="no progress bar")
+    return parser
+
+
+def config_from_args(args: argparse.Namespace) -> DQNConfig:
+    overrides = {f.name: getattr(args, f.name) for f in dataclasses.fields(DQNConfig)
+                 if getattr(args, f.name) is not None}
+    try:
+        return DQNConfig(**overrides)
+    except (TypeError, ValueError) as error:
+        # config errors start with the field's name; name its flag too
+        field = str(error).split(" ", 1)[0]
+        raise CommandLineError(f"argument --{field.replace('_', '-')}: {error}") from None
+
+
+def check_device(device: str) -> None:
+    if device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise CommandLineError("argument --device: cuda was asked for, but torch finds no CUDA device")
+
+
+def run_train(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from ..storage.locking import LockedError, exclusive_lock
+    from ..storage.store import run_filename, save_run, write_manifest
+    from ..training.parallel import train_in_workers
+    from ..training.trainer import RunSpec
+
+    variants = parse_variants(args.variants)
+    standard = config_from_args(args)
+    check_device(standard.device)
+    engine = args.engine or default_engine(standard.device)
+    if engine == "native" and standard.device != "cpu":
+        raise CommandLineError(f"argument --engine: native runs on the CPU only, not --device {standard.device}")
+    if (args.out / "manifest.json").exists() and not args.force:
+        raise CommandLineError(f"argument --out: {args.out} already holds a study; "
+                               "pass --force to replace it or choose another folder")
+    if args.out.exists() and not args.out.is_dir():
+        raise CommandLineError(f"argument --out: {args.out} exists and is not a folder")
+
+    specs = [RunSpec(variant, seed, variant_config(variant, standard))
+             for variant in variants for seed in range(args.seeds)]
+    try:
+        with exclusive_lock(args.out / ".lock", f"--out {args.out}"):
+            started = time.perf_counter()
+            with tqdm(total=standard.episodes, unit="episode", disable=args.quiet, dynamic_ncols=True,
+                      desc=f"training {len(specs)} runs") as bar:
+                def progress(report):
+                    bar.update(report["episode"] - bar.n)
+                    rate = report["steps"] * len(specs) / max(time.perf_counter() - started, 1e-9)
+                    bar.set_postfix(run_steps_per_s=f"{rate:,.0f}", mean_return=f"{report['mean_return']:.1f}")
+
+                results = train_in_workers(specs, workers=args.workers, threads=args.threads, engine=engine,
+                                           progress=progress)
+            # the manifest goes last: a folder with a manifest holds a complete study
+            for result in results:
+                save_run(args.out / run_filename(result.spec), result)
+            manifest = write_manifest(args.out, results, extra={
+                "standard_config": standard.to_dict(), "command": args.argv, "engine": engine, "threads": args.threads,
+                "workers": args.workers, "wall_time_s": time.perf_counter() - started})
+    except LockedError as error:
+        raise CommandLineError(f"argument --out: {error}") from None
+    print(f"wrote {len(results)} runs and {manifest}")
+    return 0
+
+
+def parse_resolutions(text: str) -> list[int]:
+    try:
+        values = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise CommandLineError(f"argument --resolutions: not a comma-separated list of integers: {text!r}") from None
+    if any(v < 4 for v in values) or values != sorted(set(values)):
+        raise CommandLineError(f"argument --resolutions: sizes must be >= 4 and strictly increasing, got {text!r}")
+    return values
+
+
+def run_baselines(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from ..baselines.q_learning import QLearningConfig, q_learning
+    from ..baselines.results import optimal_controller, save_optimal, save_q_learning
+
+    config = config_from_args(args)
+    resolutions = parse_resolutions(args.resolutions)
+    try:
+        q_config = QLearningConfig(step_size=args.step_size)
+    except ValueError as error:
+        raise CommandLineError(f"argument --step-size: {error}") from None
+    if args.out.exists() and not args.out.is_dir():
+        raise CommandLineError(f"argument --out: {args.out} exists and is not a folder")
+
+    with tqdm(total=config.episodes, unit="episode", disable=args.quiet, dynamic_ncols=True,
+              desc=f"Q-learning, {args.seeds} seeds") as bar:
+        def progress(report):
+            bar.update(1)
+            bar.set_postfix(mean_return=f"{report['mean_return']:.1f}")
+
+        tabular = q_learning(list(range(args.seeds)), config=config, q_config=q_config, progress=progress)
+    save_q_learning(args.out / "q-learning.npz", tabular, q_config)
+    optimal = optimal_controller(config=config, resolutions=resolutions,
+                                 progress=None if args.quiet else lambda line: print(line, file=sys.stderr))
+    save_optimal(args.out / "optimal.npz", optimal)
+    print(f"wrote {args.out / 'q-learning.npz'} and {args.out / 'optimal.npz'}")
+    return 0
+
+
+def run_reproduce(args: argparse.Namespace) -> int:
+    from ..storage.locking import LockedError
+    from .reproduce import PipelineError, reproduce
+
+    build = args.build / "smoke" if args.smoke else args.build
+    started = time.perf_counter()
+    try:
+        pdf = reproduce(build, smoke=args.smoke, workers=args.workers, quiet=args.quiet,
+                        log=lambda line: print(line, flush=True))
+    except (PipelineError, LockedError) as error:
+        print(f"python -m pendulum_dqn reproduce: error: {error}", file=sys.stderr)
+        return 1
+    print(f"reproduced in {time.perf_counter() - started:.1f} s: {pdf}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        args = build_parser().parse_args(argv)
+        args.argv = ["python", "-m", "pendulum_dqn", *argv]
+        commands = {"train": run_train, "baselines": run_baselines, "reproduce": run_reproduce}
+        return commands[args.command](args)
+    except CommandLineError as error:
+        print(f"python -m pendulum_dqn: error: {error}", file=sys.stderr)
+        return 2

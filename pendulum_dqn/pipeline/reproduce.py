@@ -1,0 +1,301 @@
+"""``nox -s reproduce``: train what is missing, run the baselines, execute every notebook,
+build the PDF. Each stage prints a line with its time; nothing stale reaches the report.
+
+Layout under the build folder (``build/``, or ``build/smoke/`` with ``--smoke``):
+``runs/`` the DQN run cache and the study manifest, ``baselines/``, ``notebooks/`` the
+executed notebooks, ``figures/``, ``results/`` (summary.json and the LaTeX inputs),
+``report/`` the PDF.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from ..agent.config import VARIANTS, DQNConfig, default_engine, variant_config
+from ..env.dynamics import PendulumConfig
+from ..storage.atomic import write_text_atomically
+from ..storage.locking import exclusive_lock
+from ..storage.store import file_sha256, load_manifest, save_run, verified_run, write_manifest
+from ..training.native.kernel import SOURCES as NATIVE_SOURCES
+from ..training.trainer import RunResult, RunSpec
+
+PACKAGE = Path(__file__).resolve().parents[1]
+ROOT = PACKAGE.parent
+NOTEBOOKS = ROOT / "notebooks"
+REPORT = ROOT / "report"
+KERNEL_NAME = "pendulum-dqn"
+THREADS = 1
+"""Intra-op threads per training process; results are bitwise reproducible for a fixed count."""
+
+
+def package_imports(*roots: str) -> tuple[str, ...]:
+    """``roots`` (paths inside the package) and every package module they import, transitively.
+
+    Read from the source with ``ast``, so the cache keys follow the code: a module the
+    trainer starts to import is hashed without anyone editing a list.
+    """
+    seen: set[str] = set()
+    pending = list(roots)
+    while pending:
+        name = pending.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        folder = Path(name).parent
+        for node in ast.walk(ast.parse((PACKAGE / name).read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level > 0:
+                base = folder
+                for _ in range(node.level - 1):
+                    base = base.parent
+                stem = base / Path(*(node.module or "").split("."))
+                candidates = [stem.with_suffix(".py")] + [stem / f"{alias.name}.py" for alias in node.names]
+                pending += [str(c) for c in candidates if (PACKAGE / c).is_file()]
+    return tuple(sorted(seen))
+
+
+TRAINING_SOURCES = (package_imports("training/trainer.py", "storage/store.py")
+                    + tuple(f"training/native/{name}" for name in NATIVE_SOURCES))
+"""The files whose content decides a run's numbers (and its file format): the cache key hashes them."""
+BASELINE_SOURCES = package_imports("baselines/results.py")
+TEX_PACKAGES = "latexmk texlive-latex-recommended texlive-publishers texlive-fonts-recommended"
+
+
+class PipelineError(RuntimeError):
+    """A stage failed; the message says which and why."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Budget:
+    """How much of the study a reproduce computes."""
+
+    seeds: int = 10
+    episodes: int = 1000
+    eval_every_episodes: int = 10
+    n_eval_states: int = 100
+    resolutions: tuple[int, ...] = (51, 101, 201)
+    grid_resolution: int = 101
+    visitation_episodes: int = 1000
+    agent_notebook: dict = dataclasses.field(default_factory=lambda: {"episodes": 30, "seeds": 2})
+    environment_notebook: dict = dataclasses.field(default_factory=lambda: {"n_check_states": 200})
+
+    def config(self) -> DQNConfig:
+        return DQNConfig(episodes=self.episodes, eval_every_episodes=self.eval_every_episodes,
+                         n_eval_states=self.n_eval_states)
+
+
+FULL = Budget()
+SMOKE = Budget(seeds=2, episodes=6, eval_every_episodes=2, n_eval_states=10, resolutions=(11, 21),
+               grid_resolution=21, visitation_episodes=20, agent_notebook={"episodes": 3, "seeds": 1},
+               environment_notebook={"n_check_states": 10})
+
+
+def code_version(sources) -> str:
+    digest = hashlib.sha256()
+    for name in sources:
+        digest.update(name.encode())
+        digest.update((PACKAGE / name).read_bytes())
+    return digest.hexdigest()
+
+
+def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str) -> str:
+    """Hash of everything that decides a run's numbers: config, seed, variant, constants, code."""
+    text = json.dumps({"variant": spec.variant, "seed": spec.seed, "config": spec.config.to_dict(),
+                       "pendulum": dataclasses.asdict(pendulum), "code": code}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False) -> int:
+    """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained."""
+    from tqdm import tqdm
+
+    from ..training.parallel import train_in_workers
+
+    pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
+    paths = [f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in specs]
+    previous = load_manifest(folder) if (folder / "manifest.json").exists() else {}
+    listed = {entry["path"]: entry for entry in previous.get("runs", [])}
+    results: dict[str, RunResult] = {}
+    for path in paths:
+        if path not in listed:
+            if (folder / path).exists():  # written, but the run that wrote it never finished the manifest
+                log(f"  recomputing {path}: not listed in the manifest")
+            continue
+        try:
+            results[path] = verified_run(folder, listed[path])
+        except (ValueError, OSError) as reason:
+            log(f"  recomputing {path}: {reason}")
+    missing = [spec for spec, path in zip(specs, paths) if path not in results]
+    if missing:
+        with tqdm(total=specs[0].config.episodes, unit="episode", disable=quiet, desc=f"training {len(missing)} runs",
+                  dynamic_ncols=True, file=sys.stderr) as bar:
+            def progress(report):
+                bar.update(report["episode"] - bar.n)
+                bar.set_postfix(mean_return=f"{report['mean_return']:.1f}")
+
+            trained = train_in_workers(missing, workers=workers, threads=THREADS, progress=progress)
+        for result in trained:
+            path = paths[specs.index(result.spec)]
+            save_run(folder / path, result)
+            results[path] = result
+    write_manifest(folder, [results[path] for path in paths], paths=paths, extra={
+        "standard_config": variant_config("standard", specs[0].config).to_dict(),
+        "engine": default_engine(specs[0].config.device), "threads": THREADS,
+        "workers": workers, "code_version": code})
+    return len(missing)
+
+
+def ensure_baselines(folder: Path, budget: Budget, *, log) -> bool:
+    """Q-learning and value iteration, unless cached with the same key. Returns whether it computed."""
+    from ..baselines.q_learning import QLearningConfig, q_learning
+    from ..baselines.results import optimal_controller, save_optimal, save_q_learning
+
+    config = budget.config()
+    inputs = {"config": config.to_dict(), "seeds": budget.seeds, "resolutions": list(budget.resolutions),
+              "q": dataclasses.asdict(QLearningConfig()), "code": code_version(BASELINE_SOURCES)}
+    key = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
+    index = folder / "manifest.json"
+    names = ("q-learning.npz", "optimal.npz")
+    if index.exists():
+        recorded = json.loads(index.read_text())
+        if recorded.get("key") == key and all(
+                (folder / n).exists() and file_sha256(folder / n) == recorded["sha256"].get(n) for n in names):
+            return False
+    tabular = q_learning(list(range(budget.seeds)), config=config)
+    save_q_learning(folder / "q-learning.npz", tabular, QLearningConfig())
+    save_optimal(folder / "optimal.npz", optimal_controller(config=config, resolutions=budget.resolutions,
+                                                            progress=lambda line: log(f"  {line}")))
+    write_text_atomically(index, json.dumps({"key": key, "sha256": {n: file_sha256(folder / n) for n in names}},
+                                            indent=2) + "\n")
+    return True
+
+
+def checked_parameters(notebook: Path, parameters: dict) -> None:
+    """Refuse parameters the notebook does not declare, or of another type than its default.
+
+    papermill only warns about unknown names, and infers types only from annotations;
+    here the type is that of the default value in the ``parameters`` cell.
+    """
+    import papermill
+
+    declared = papermill.inspect_notebook(str(notebook))
+    for name, value in parameters.items():
+        if name not in declared:
+            raise PipelineError(f"{notebook.name}: unknown parameter {name!r}; it declares {sorted(declared)}")
+        try:
+            default = ast.literal_eval(declared[name]["default"])
+        except (ValueError, SyntaxError):
+            continue  # a computed default: nothing to compare with
+        expected = type(default)
+        acceptable = (float, int) if expected is float else (expected,)
+        if not isinstance(value, acceptable) or (isinstance(value, bool) and expected is not bool):
+            raise PipelineError(f"{notebook.name}: parameter {name!r} must be {expected.__name__} like its "
+                                f"default {default!r}, got {value!r}")
+
+
+def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_name: str = KERNEL_NAME) -> None:
+    """Run a py:percent notebook with papermill, in the notebook's folder, into ``output`` (.ipynb)."""
+    import jupytext
+    import papermill
+
+    output.parent.mkdir(parents=True, exist_ok=True)
+    notebook = output.with_name(f".{output.stem}.input.ipynb")
+    document = jupytext.read(source)
+    document.metadata["kernelspec"] = {"name": kernel_name, "display_name": kernel_name, "language": "python"}
+    jupytext.write(document, notebook)
+    try:
+        checked_parameters(notebook, parameters)
+        papermill.execute_notebook(str(notebook), str(output), parameters=parameters, kernel_name=kernel_name,
+                                   cwd=str(source.parent), progress_bar=False)
+    except papermill.PapermillExecutionError as error:
+        first_line = error.source.strip().splitlines()[0] if error.source.strip() else ""
+        raise PipelineError(f"notebook {source.name} failed in code cell {source_cell_number(output, error.cell_index)}"
+                            f" (starting {first_line!r}): {error.ename}: {error.evalue}; see {output}") from None
+    finally:
+        notebook.unlink(missing_ok=True)
+
+
+def source_cell_number(executed: Path, cell_index: int) -> int:
+    """The 1-based number, among the source's code cells, of cell ``cell_index`` of the executed
+    notebook (which also holds markdown cells and papermill's injected-parameters cell)."""
+    import nbformat
+
+    cells = [cell for cell in nbformat.read(executed, as_version=4).cells
+             if "papermill-error-cell-tag" not in cell.metadata.get("tags", [])]  # added after the failure
+    return sum(cell.cell_type == "code" and "injected-parameters" not in cell.metadata.get("tags", [])
+               for cell in cells[: cell_index + 1])
+
+
+def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:
+    """(source, output name, parameters) of every notebook execution, in order."""
+    folders = {"figures_dir": str(build / "figures")}
+    runs = [("01_environment.py", "01_environment", {**budget.environment_notebook, **folders}),
+            ("02_agent.py", "02_agent", {**budget.agent_notebook, **folders})]
+    maps = {"grid_resolution": budget.grid_resolution, "visitation_episodes": budget.visitation_episodes}
+    for variant in VARIANTS:
+        runs.append(("03_ablation.py", f"03_ablation-{variant}",
+                     {"variant": variant, "study_dir": str(build / "runs"), **folders, **maps}))
+    runs.append(("04_baselines.py", "04_baselines", {"baselines_dir": str(build / "baselines"), **folders, **maps}))
+    runs.append(("05_report.py", "05_report", {"study_dir": str(build / "runs"),
+                                               "baselines_dir": str(build / "baselines"), **folders,
+                                               "results_dir": str(build / "results")}))
+    return runs
+
+
+def build_pdf(build: Path) -> Path:
+    """latexmk on report/main.tex, finding the generated inputs through TEXINPUTS."""
+    if shutil.which("latexmk") is None or shutil.which("pdflatex") is None:
+        raise PipelineError(f"latexmk and pdflatex are needed for the PDF; on Debian: apt-get install {TEX_PACKAGES}")
+    out = build / "report"
+    latex = out / "latex"  # pdflatex writes the PDF as it goes: build aside, then rename into place
+    latex.mkdir(parents=True, exist_ok=True)
+    environment = dict(os.environ, TEXINPUTS=f"{build / 'results'}:{build / 'figures'}:",
+                       SOURCE_DATE_EPOCH=os.environ.get("SOURCE_DATE_EPOCH", "0"), FORCE_SOURCE_DATE="1")
+    completed = subprocess.run(["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", f"-outdir={latex}",
+                                "main.tex"], cwd=REPORT, env=environment, capture_output=True, text=True)
+    if completed.returncode != 0:
+        tail = "\n".join(completed.stdout.splitlines()[-25:])
+        raise PipelineError(f"latexmk failed (exit {completed.returncode}); log: {latex / 'main.log'}\n{tail}")
+    os.replace(latex / "main.pdf", out / "main.pdf")
+    return out / "main.pdf"
+
+
+def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False) -> Path:
+    """Every stage in order, under a lock on the build folder; returns the PDF's path."""
+    budget = SMOKE if smoke else FULL
+    build = build.resolve()  # notebooks run in notebooks/, so every path they get is absolute
+    build.mkdir(parents=True, exist_ok=True)
+    with exclusive_lock(build / ".lock", f"the build folder {build}"):
+        def stage(name, work):
+            started = time.perf_counter()
+            log(f"[{name}] ...")
+            outcome = work()
+            log(f"[{name}] done in {time.perf_counter() - started:.1f} s{f': {outcome}' if outcome else ''}")
+            return outcome
+
+        config = budget.config()
+        specs = [RunSpec(v, s, variant_config(v, config)) for v in VARIANTS for s in range(budget.seeds)]
+
+        def train_stage():
+            trained = ensure_runs(build / "runs", specs, workers=workers, log=log, quiet=quiet)
+            return (f"trained {trained} of {len(specs)} runs" if trained
+                    else f"all {len(specs)} runs cached, nothing trained")
+
+        stage("train", train_stage)
+        stage("baselines", lambda: "computed" if ensure_baselines(build / "baselines", budget, log=log)
+              else "cached, nothing computed")
+        # outputs of an earlier build must not survive a failed one
+        shutil.rmtree(build / "results", ignore_errors=True)
+        (build / "report" / "main.pdf").unlink(missing_ok=True)
+        for source, name, parameters in notebook_runs(build, budget):
+            stage(f"notebook {name}", lambda s=source, n=name, p=parameters: execute_notebook(
+                NOTEBOOKS / s, build / "notebooks" / f"{n}.ipynb", p))
+        return stage("report", lambda: build_pdf(build))

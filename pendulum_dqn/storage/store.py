@@ -1,0 +1,143 @@
+"""Run files and study manifests on disk: written atomically, read without unpickling.
+
+A run is one ``.npz`` of plain arrays (no object arrays, so ``allow_pickle=False``
+reads it), its config as a JSON string inside. A study folder holds one file per run
+and ``manifest.json``, which lists them with the config, package versions and commit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import subprocess
+import zipfile
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..agent.config import DQNConfig
+from ..training.trainer import RunResult, RunSpec
+from .atomic import write_atomically, write_npz, write_text_atomically
+
+RUN_FORMAT = 1
+"""Bumped whenever the layout of a run file changes."""
+
+RECORD_FIELDS = ("train_return", "train_discounted_return", "loss", "epsilon", "eval_episodes",
+                 "eval_return", "eval_discounted_return")
+
+
+def run_filename(spec: RunSpec) -> str:
+    return f"{spec.variant}-seed{spec.seed}.npz"
+
+
+def save_run(path: Path, result: RunResult) -> None:
+    """One run's records, final weights and config as an ``.npz``."""
+    arrays = {name: getattr(result, name) for name in RECORD_FIELDS}
+    arrays.update({f"parameters/{name}": value for name, value in result.parameters.items()})
+    # wall time is left to the manifest: the run file holds only what the seed decides,
+    # so the same run gives the same bytes
+    meta = {"format": RUN_FORMAT, "variant": result.spec.variant, "seed": result.spec.seed,
+            "config": result.spec.config.to_dict()}
+    arrays["meta_json"] = np.array(json.dumps(meta, sort_keys=True))
+    write_atomically(path, lambda handle: write_npz(handle, arrays))
+
+
+def load_run(path: Path, *, wall_time_s: float = float("nan"), batch_size_runs: int = 0) -> RunResult:
+    """A run saved by :func:`save_run`; a ValueError if the file is not one.
+
+    The timing is not in the file; pass it from the manifest entry where it matters.
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in archive.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as error:
+        raise ValueError(f"{path} is not a readable run file: {error}") from error
+    if "meta_json" not in arrays:
+        raise ValueError(f"{path} is not a run file: no meta_json entry")
+    meta = json.loads(str(arrays.pop("meta_json")))
+    if meta.get("format") != RUN_FORMAT:
+        raise ValueError(f"{path} has run format {meta.get('format')}, this code reads {RUN_FORMAT}")
+    parameters = {name.split("/", 1)[1]: value for name, value in arrays.items() if name.startswith("parameters/")}
+    spec = RunSpec(meta["variant"], meta["seed"], DQNConfig(**meta["config"]))
+    return RunResult(spec=spec, **{name: arrays[name] for name in RECORD_FIELDS}, parameters=parameters,
+                     wall_time_s=wall_time_s, batch_size_runs=batch_size_runs)
+
+
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def verified_run(folder: Path, entry: dict) -> RunResult:
+    """The run a manifest entry names, after checking the file's SHA-256 against the entry's."""
+    path = Path(folder) / entry["path"]
+    if not path.exists():
+        raise ValueError(f"{path} is listed in the manifest but missing")
+    if "sha256" in entry and file_sha256(path) != entry["sha256"]:
+        raise ValueError(f"{path} is damaged: its SHA-256 differs from the manifest's")
+    return load_run(path, wall_time_s=entry.get("wall_time_s", float("nan")),
+                    batch_size_runs=entry.get("batch_size_runs", 0))
+
+
+def package_versions(names: Iterable[str] = ("torch", "numpy", "scipy", "gymnasium")) -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    versions = {"python": platform.python_version()}
+    for name in names:
+        try:
+            versions[name] = version(name)
+        except PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def current_commit() -> str | None:
+    """The git commit of the package's checkout, with '-dirty' if it has changes; None outside git."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                                check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return commit + ("-dirty" if dirty else "")
+
+
+def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, Any],
+                   paths: list[str] | None = None) -> Path:
+    """``folder/manifest.json``: the runs (variant, seed, relative path, SHA-256) and how they were made.
+
+    ``paths`` are the run files relative to ``folder``, default :func:`run_filename`.
+    """
+    paths = paths or [run_filename(r.spec) for r in results]
+    manifest = {
+        "runs": [{"variant": r.spec.variant, "seed": r.spec.seed, "path": path,
+                  "sha256": file_sha256(Path(folder) / path), "config": r.spec.config.to_dict(),
+                  "wall_time_s": r.wall_time_s, "batch_size_runs": r.batch_size_runs}
+                 for r, path in zip(results, paths)],
+        "versions": package_versions(),
+        "commit": current_commit(),
+        "machine": {"platform": platform.platform(), "processor": platform.machine(),
+                    "cpu_count": os.cpu_count()},
+        **extra,
+    }
+    path = Path(folder) / "manifest.json"
+    text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+    write_text_atomically(path, text)
+    return path
+
+
+def load_manifest(folder: Path) -> dict[str, Any]:
+    path = Path(folder) / "manifest.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist: is {folder} a study folder?")
+    return json.loads(path.read_text())

@@ -1,0 +1,581 @@
+/* DQN episodes for R independent runs, each run's whole step in one place.
+ *
+ * What pendulum_dqn/training/engines.py's torch engine does with batched tensors, written per run
+ * so that one run's weights, optimizer state, activations and replay ring (~650 KB) stay
+ * in the core's L2 cache through its episode. The network is 2 → H → H → A (tanh, tanh,
+ * linear); sizes are compile-time constants (-DHIDDEN, -DN_ACTIONS, -DBATCH), so every
+ * loop has a fixed trip count that the compiler unrolls and vectorises. Vectors are GCC
+ * vector extensions of 16 floats: AVX-512 registers here, split into narrower ones
+ * elsewhere; each output element's sum runs over k in order, so the bits do not depend on
+ * the width (except through reciprocal_v, which uses an AVX-512 instruction where it can).
+ *
+ * The slow twins: the torch engine and tests/plain_dqn.py (tests/test_native.py).
+ */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "pendulum.h"
+
+#if defined(__SSE__)
+#include <immintrin.h>
+#endif
+
+#define H HIDDEN
+#define A N_ACTIONS
+#define B BATCH
+#define NV 16                                   /* floats per vector */
+#define HV (H / NV)                             /* vectors per hidden row */
+#define AP (((A + NV - 1) / NV) * NV)           /* actions padded to whole vectors */
+#define AV (AP / NV)
+#define ROW 6                                   /* replay row: θ, θ̇, a, r, θ', θ̇' */
+#define ROWS 4                                  /* rows per register block of a hidden layer */
+#define OUTPUT_ROWS (16 / AV)                   /* rows per register block of the output layer */
+
+#if H % NV != 0
+#error "HIDDEN must be a multiple of 16"
+#endif
+
+typedef float vf __attribute__((vector_size(64)));
+typedef float vfu __attribute__((vector_size(64), aligned(4)));  /* for memory of unknown alignment */
+typedef int32_t vi __attribute__((vector_size(64)));
+
+#define LOAD(p) (*(const vfu *)(p))
+#define STORE(p, v) (*(vfu *)(p) = (v))
+
+/* One run's parameters as one row of floats; each block starts on a whole vector.
+ * Blocks: w1 (2, H), b1 (H), w2 (H, H), b2 (H), w3ᵀ (A, H), b3 (A). The output weights are
+ * stored transposed, as nn.Linear does, so that Q at one action and its gradient are rows;
+ * kernel.py turns them back to the package's (in, out) layout. */
+#define WHOLE(n) ((((n) + NV - 1) / NV) * NV)
+#define OFF_W1 0
+#define OFF_B1 (OFF_W1 + WHOLE(2 * H))
+#define OFF_W2 (OFF_B1 + WHOLE(H))
+#define OFF_B2 (OFF_W2 + WHOLE(H * H))
+#define OFF_W3 (OFF_B2 + WHOLE(H))
+#define OFF_B3 (OFF_W3 + WHOLE(H * A))
+#define N_PARAMETERS (OFF_B3 + WHOLE(A))
+
+/* ---- elementwise ---- */
+
+static inline vf select_v(vi mask, vf yes, vf no) { return (vf)(((vi)yes & mask) | ((vi)no & ~mask)); }
+static inline vf min_v(vf a, vf b) { return select_v(a < b, a, b); }
+static inline vf max_v(vf a, vf b) { return select_v(a > b, a, b); }
+
+/* 1/q to within a few float ulps: AVX-512's 14-bit estimate and one Newton step, a
+ * third of a division's cost here; a plain division elsewhere. */
+static inline vf reciprocal_v(vf q) {
+#if defined(__AVX512F__)
+    vf r = (vf)_mm512_rcp14_ps((__m512)q);
+    return r * (2.0f - q * r);
+#else
+    return 1.0f / q;
+#endif
+}
+
+/* tanh as Eigen's rational approximation (a 13/6 odd/even minimax fit on the clamped
+ * input); within 3e-7 of torch.tanh (tests/test_native.py). */
+static inline vf tanh_v(vf x) {
+    const vf clamp = (vf){} + 7.90531110763549805f;
+    vf y = max_v(min_v(x, clamp), -clamp);
+    vf y2 = y * y;
+    vf p = y2 * -2.76076847742355e-16f + 2.00018790482477e-13f;
+    p = y2 * p + -8.60467152213735e-11f;
+    p = y2 * p + 5.12229709037114e-08f;
+    p = y2 * p + 1.48572235717979e-05f;
+    p = y2 * p + 6.37261928875436e-04f;
+    p = y2 * p + 4.89352455891786e-03f;
+    p = y * p;
+    vf q = y2 * 1.19825839466702e-06f + 1.18534705686654e-04f;
+    q = y2 * q + 2.26843463243900e-03f;
+    q = y2 * q + 4.89352518554385e-03f;
+    vf absolute = (vf)((vi)x & 0x7fffffff);
+    return select_v(absolute < 0.0004f, x, p * reciprocal_v(q));
+}
+
+/* out (columns × rows, row stride out_stride) = inᵀ for in (rows × columns, row stride
+ * in_stride), both counts multiples of 16: 16 × 16 tiles, each transposed in registers by
+ * four rounds of swapping its off-diagonal blocks (8 × 8, then 4 × 4, 2 × 2, 1 × 1). A
+ * scalar loop stores one float per cycle, and took 1.9 µs of each update for w2. */
+#define SWAP_MASKS(d, lo, hi) \
+    const vi lo = {0 & d ? 16 + 0 - d : 0, 1 & d ? 16 + 1 - d : 1, 2 & d ? 16 + 2 - d : 2, 3 & d ? 16 + 3 - d : 3, \
+                   4 & d ? 16 + 4 - d : 4, 5 & d ? 16 + 5 - d : 5, 6 & d ? 16 + 6 - d : 6, 7 & d ? 16 + 7 - d : 7, \
+                   8 & d ? 16 + 8 - d : 8, 9 & d ? 16 + 9 - d : 9, 10 & d ? 16 + 10 - d : 10, \
+                   11 & d ? 16 + 11 - d : 11, 12 & d ? 16 + 12 - d : 12, 13 & d ? 16 + 13 - d : 13, \
+                   14 & d ? 16 + 14 - d : 14, 15 & d ? 16 + 15 - d : 15}; \
+    const vi hi = {0 & d ? 16 + 0 : 0 + d, 1 & d ? 16 + 1 : 1 + d, 2 & d ? 16 + 2 : 2 + d, 3 & d ? 16 + 3 : 3 + d, \
+                   4 & d ? 16 + 4 : 4 + d, 5 & d ? 16 + 5 : 5 + d, 6 & d ? 16 + 6 : 6 + d, 7 & d ? 16 + 7 : 7 + d, \
+                   8 & d ? 16 + 8 : 8 + d, 9 & d ? 16 + 9 : 9 + d, 10 & d ? 16 + 10 : 10 + d, \
+                   11 & d ? 16 + 11 : 11 + d, 12 & d ? 16 + 12 : 12 + d, 13 & d ? 16 + 13 : 13 + d, \
+                   14 & d ? 16 + 14 : 14 + d, 15 & d ? 16 + 15 : 15 + d}
+
+static inline void swap_blocks(vf r[NV], int d, vi lo, vi hi) {
+    for (int i = 0; i < NV; i++)
+        if (!(i & d)) {
+            vf a = r[i], b = r[i + d];
+            r[i] = __builtin_shuffle(a, b, lo);
+            r[i + d] = __builtin_shuffle(a, b, hi);
+        }
+}
+
+static void transpose(const float *in, int64_t in_stride, float *out, int64_t out_stride, int rows, int columns) {
+    SWAP_MASKS(8, lo8, hi8);
+    SWAP_MASKS(4, lo4, hi4);
+    SWAP_MASKS(2, lo2, hi2);
+    SWAP_MASKS(1, lo1, hi1);
+    for (int i0 = 0; i0 < rows; i0 += NV)
+        for (int j0 = 0; j0 < columns; j0 += NV) {
+            vf r[NV];
+            for (int i = 0; i < NV; i++) r[i] = LOAD(in + (i0 + i) * in_stride + j0);
+            swap_blocks(r, 8, lo8, hi8);
+            swap_blocks(r, 4, lo4, hi4);
+            swap_blocks(r, 2, lo2, hi2);
+            swap_blocks(r, 1, lo1, hi1);
+            for (int j = 0; j < NV; j++) STORE(out + (j0 + j) * out_stride + i0, r[j]);
+        }
+}
+
+static inline float sum_lanes(vf v) {
+    float s = 0.0f;
+    for (int l = 0; l < NV; l++) s += v[l];
+    return s;
+}
+
+/* ---- layers ---- */
+
+/* out = tanh(x · w1 + b1) for n rows: x (n, 2), out (n, H). */
+static void input_layer(const float *p, const float *x, int n, float *out) {
+    for (int i = 0; i < n; i++)
+        for (int v = 0; v < HV; v++) {
+            vf z = LOAD(p + OFF_W1 + v * NV) * x[2 * i] + LOAD(p + OFF_B1 + v * NV);
+            z = LOAD(p + OFF_W1 + H + v * NV) * x[2 * i + 1] + z;
+            STORE(out + i * H + v * NV, tanh_v(z));
+        }
+}
+
+/* `rows` rows (a compile-time constant after inlining) of out = in · w (+ bias), in (·, H),
+ * w (H, H). With `tanh_of` set, out = tanh(·); with `derivative_of` set (the layer's
+ * activations h), out = · × (1 − h²), the backward step through tanh. */
+static inline __attribute__((always_inline)) void hidden_rows(const float *in, const float *w, const float *bias,
+                                                              const float *derivative_of, int tanh_of, float *out,
+                                                              const int rows) {
+    vf acc[ROWS][HV];
+    for (int r = 0; r < rows; r++)
+        for (int v = 0; v < HV; v++) acc[r][v] = bias ? LOAD(bias + v * NV) : (vf){};
+    for (int k = 0; k < H; k++) {
+        vf wk[HV];
+        for (int v = 0; v < HV; v++) wk[v] = LOAD(w + k * H + v * NV);
+        for (int r = 0; r < rows; r++) {
+            const float a = in[r * H + k];
+            for (int v = 0; v < HV; v++) acc[r][v] = wk[v] * a + acc[r][v];
+        }
+    }
+    for (int r = 0; r < rows; r++)
+        for (int v = 0; v < HV; v++) {
+            vf value = acc[r][v];
+            if (tanh_of) value = tanh_v(value);
+            if (derivative_of) {
+                vf h = LOAD(derivative_of + r * H + v * NV);
+                value = value - (value * h) * h;
+            }
+            STORE(out + r * H + v * NV, value);
+        }
+}
+
+static void hidden_layer(const float *in, const float *w, const float *bias, const float *derivative_of,
+                         int tanh_of, float *out, int64_t n) {
+    const int64_t blocked = n - n % ROWS;
+    for (int64_t i = 0; i < blocked; i += ROWS)
+        hidden_rows(in + i * H, w, bias, derivative_of ? derivative_of + i * H : 0, tanh_of, out + i * H, ROWS);
+    for (int64_t i = blocked; i < n; i++)
+        hidden_rows(in + i * H, w, bias, derivative_of ? derivative_of + i * H : 0, tanh_of, out + i * H, 1);
+}
+
+/* `rows` rows of the output layer from h2 (·, H): max_a Q(s, a) into `max_out`, or the
+ * first action attaining it into `argmax_out`. w3 padded (H, AP) with zero columns and b3
+ * padded (AP) with −∞, so the padding never wins. */
+static inline __attribute__((always_inline)) void output_rows(const float *h2, const float *w3_padded,
+                                                              const float *b3_padded, float *max_out,
+                                                              int64_t *argmax_out, const int rows) {
+    vf acc[OUTPUT_ROWS][AV];
+    for (int r = 0; r < rows; r++)
+        for (int v = 0; v < AV; v++) acc[r][v] = LOAD(b3_padded + v * NV);
+    for (int k = 0; k < H; k++) {
+        vf wk[AV];
+        for (int v = 0; v < AV; v++) wk[v] = LOAD(w3_padded + k * AP + v * NV);
+        for (int r = 0; r < rows; r++) {
+            const float a = h2[r * H + k];
+            for (int v = 0; v < AV; v++) acc[r][v] = wk[v] * a + acc[r][v];
+        }
+    }
+    for (int r = 0; r < rows; r++) {
+        if (argmax_out) {
+            float q[AP] __attribute__((aligned(64)));  /* through memory: indexing acc by a variable would spill it */
+            for (int v = 0; v < AV; v++) STORE(q + v * NV, acc[r][v]);
+            int64_t best = 0;
+            for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;
+            argmax_out[r] = best;  /* the first of equal maxima, as torch.argmax */
+        } else {
+            vf best = acc[r][0];
+            for (int v = 1; v < AV; v++) best = max_v(best, acc[r][v]);
+            float value = best[0];
+            for (int l = 1; l < NV; l++) value = best[l] > value ? best[l] : value;
+            max_out[r] = value;
+        }
+    }
+}
+
+static void output_layer(const float *h2, const float *w3_padded, const float *b3_padded, int64_t n,
+                         float *max_out, int64_t *argmax_out) {
+    const int64_t blocked = n - n % OUTPUT_ROWS;
+    for (int64_t i = 0; i < blocked; i += OUTPUT_ROWS)
+        output_rows(h2 + i * H, w3_padded, b3_padded, max_out ? max_out + i : 0, argmax_out ? argmax_out + i : 0,
+                    OUTPUT_ROWS);
+    for (int64_t i = blocked; i < n; i++)
+        output_rows(h2 + i * H, w3_padded, b3_padded, max_out ? max_out + i : 0, argmax_out ? argmax_out + i : 0, 1);
+}
+
+/* ---- one run ---- */
+
+typedef struct {
+    float observations[B * 2], next_observations[B * 2], rewards[B], targets[B], grad_q[B];
+    int64_t actions[B];
+    float hidden1[B * H] __attribute__((aligned(64)));
+    float hidden2[B * H] __attribute__((aligned(64)));
+    float grad_z2[B * H] __attribute__((aligned(64)));
+    float grad_z1[B * H] __attribute__((aligned(64)));
+    int64_t slots[B];                                  /* the replay slot of each minibatch row */
+    int64_t pending[B];                                /* rows whose target max is computed afresh */
+    float pending_observations[B * 2], pending_max[B];
+    float w2_transposed[H * H] __attribute__((aligned(64)));
+    float w3_padded[H * AP] __attribute__((aligned(64)));  /* the target's w3 as (H, AP) */
+    float b3_padded[AP] __attribute__((aligned(64)));
+    int64_t padded_version;                            /* the target version w3_padded holds; -1: none */
+    float gradient[N_PARAMETERS] __attribute__((aligned(64)));
+} Workspace;
+
+static _Thread_local Workspace ws;
+
+typedef struct {
+    double gamma, learning_rate, weight_decay, beta1, beta2, eps;
+} Hyperparameters;
+
+/* The greedy action of one network at one state. */
+static int64_t greedy_action(const float *p, const double state[2]) {
+    float x[2] = {(float)state[0], (float)state[1]};
+    float h1[H] __attribute__((aligned(64))), h2[H] __attribute__((aligned(64))), q[A];
+    input_layer(p, x, 1, h1);
+    hidden_layer(h1, p + OFF_W2, p + OFF_B2, 0, 1, h2, 1);
+    for (int a = 0; a < A; a++) {
+        vf acc = (vf){};
+        for (int v = 0; v < HV; v++) acc = LOAD(h2 + v * NV) * LOAD(p + OFF_W3 + a * H + v * NV) + acc;
+        q[a] = sum_lanes(acc) + p[OFF_B3 + a];
+    }
+    int64_t best = 0;
+    for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;  /* the first of equal maxima */
+    return best;
+}
+
+/* A network's output layer into ws.w3_padded (H, AP) and ws.b3_padded (AP), for output_layer. */
+static void pad_output_layer(const float *p) {
+    float rows[AP * H] __attribute__((aligned(64)));  /* w3ᵀ with zero rows for the padding actions */
+    memcpy(rows, p + OFF_W3, A * H * sizeof(float));
+    memset(rows + A * H, 0, (AP - A) * H * sizeof(float));
+    transpose(rows, H, ws.w3_padded, AP, AP, H);
+    for (int a = 0; a < A; a++) ws.b3_padded[a] = p[OFF_B3 + a];
+    for (int a = A; a < AP; a++) ws.b3_padded[a] = -INFINITY;
+}
+
+/* The minibatch's TD targets r + γ·max_a Q_target(s', a) into ws.targets.
+ *
+ * With `cache` (one float per replay slot) and `stamps` (the target version each was
+ * computed with; -1 for none), a row whose slot was computed with this `version` of the
+ * target reuses it: between two copies of the target, a standard run draws each of its
+ * 10,000 transitions about 1.3 times, a run without replay each of its 128 about 100
+ * times. A row is computed by the same operations whichever rows share its block, so the
+ * reused values are the same bits (tests/test_native.py). */
+static void td_targets(const float *target, double gamma, float *cache, int64_t *stamps, int64_t version) {
+    if (ws.padded_version != version || version < 0) {
+        pad_output_layer(target);
+        ws.padded_version = version;
+    }
+    int n = 0;
+    for (int i = 0; i < B; i++) {
+        if (cache && stamps[ws.slots[i]] == version) {
+            ws.targets[i] = cache[ws.slots[i]];
+        } else {
+            ws.pending[n] = i;
+            ws.pending_observations[2 * n] = ws.next_observations[2 * i];
+            ws.pending_observations[2 * n + 1] = ws.next_observations[2 * i + 1];
+            n++;
+        }
+    }
+    input_layer(target, ws.pending_observations, n, ws.hidden1);
+    hidden_layer(ws.hidden1, target + OFF_W2, target + OFF_B2, 0, 1, ws.hidden2, n);
+    output_layer(ws.hidden2, ws.w3_padded, ws.b3_padded, n, ws.pending_max, 0);
+    for (int j = 0; j < n; j++) {
+        const int64_t i = ws.pending[j];
+        ws.targets[i] = ws.pending_max[j];
+        if (cache) {
+            cache[ws.slots[i]] = ws.pending_max[j];
+            stamps[ws.slots[i]] = version;
+        }
+    }
+    const float g = (float)gamma;
+    for (int i = 0; i < B; i++) ws.targets[i] = g * ws.targets[i] + ws.rewards[i];
+}
+
+/* The mean squared TD error of the minibatch in ws, and its gradient into ws.gradient. */
+static float td_loss_and_gradient(const float *p) {
+    float *grad = ws.gradient;
+    input_layer(p, ws.observations, B, ws.hidden1);
+    hidden_layer(ws.hidden1, p + OFF_W2, p + OFF_B2, 0, 1, ws.hidden2, B);
+
+    /* Q at the taken action only: dL/dQ is zero at every other action */
+    float loss = 0.0f;
+    for (int i = 0; i < B; i++) {
+        const float *h2 = ws.hidden2 + i * H, *w = p + OFF_W3 + ws.actions[i] * H;
+        vf acc = (vf){};
+        for (int v = 0; v < HV; v++) acc = LOAD(h2 + v * NV) * LOAD(w + v * NV) + acc;
+        const float error = sum_lanes(acc) + p[OFF_B3 + ws.actions[i]] - ws.targets[i];
+        loss += error * error;
+        ws.grad_q[i] = error * (2.0f / B);
+    }
+
+    /* output layer: grad_w3ᵀ[a] = Σ_i grad_q·h2 over the rows that took a; grad_z2 = grad_q·w3ᵀ[a]·(1 − h2²) */
+    memset(grad + OFF_W3, 0, A * H * sizeof(float));
+    memset(grad + OFF_B3, 0, A * sizeof(float));
+    for (int i = 0; i < B; i++) {
+        const int64_t a = ws.actions[i];
+        const float g = ws.grad_q[i];
+        for (int v = 0; v < HV; v++) {
+            vf h = LOAD(ws.hidden2 + i * H + v * NV);
+            vf dh = LOAD(p + OFF_W3 + a * H + v * NV) * g;
+            STORE(ws.grad_z2 + i * H + v * NV, dh - (dh * h) * h);
+            STORE(grad + OFF_W3 + a * H + v * NV, h * g + LOAD(grad + OFF_W3 + a * H + v * NV));
+        }
+        grad[OFF_B3 + a] += g;
+    }
+
+    /* second layer: grad_w2 = h1ᵀ · grad_z2, in blocks of ROWS rows of grad_w2 */
+    for (int k0 = 0; k0 < H; k0 += ROWS) {
+        vf acc[ROWS][HV];
+        for (int r = 0; r < ROWS; r++)
+            for (int v = 0; v < HV; v++) acc[r][v] = (vf){};
+        for (int i = 0; i < B; i++) {
+            vf d[HV];
+            for (int v = 0; v < HV; v++) d[v] = LOAD(ws.grad_z2 + i * H + v * NV);
+            for (int r = 0; r < ROWS; r++) {
+                const float a = ws.hidden1[i * H + k0 + r];
+                for (int v = 0; v < HV; v++) acc[r][v] = d[v] * a + acc[r][v];
+            }
+        }
+        for (int r = 0; r < ROWS; r++)
+            for (int v = 0; v < HV; v++) STORE(grad + OFF_W2 + (k0 + r) * H + v * NV, acc[r][v]);
+    }
+    for (int v = 0; v < HV; v++) {
+        vf acc = (vf){};
+        for (int i = 0; i < B; i++) acc += LOAD(ws.grad_z2 + i * H + v * NV);
+        STORE(grad + OFF_B2 + v * NV, acc);
+    }
+
+    /* first layer: grad_z1 = grad_z2 · w2ᵀ · (1 − h1²); grad_w1 = xᵀ · grad_z1 */
+    transpose(p + OFF_W2, H, ws.w2_transposed, H, H, H);
+    hidden_layer(ws.grad_z2, ws.w2_transposed, 0, ws.hidden1, 0, ws.grad_z1, B);
+    for (int v = 0; v < HV; v++) {
+        vf w0 = (vf){}, w1 = (vf){}, b = (vf){};
+        for (int i = 0; i < B; i++) {
+            vf d = LOAD(ws.grad_z1 + i * H + v * NV);
+            w0 = d * ws.observations[2 * i] + w0;
+            w1 = d * ws.observations[2 * i + 1] + w1;
+            b += d;
+        }
+        STORE(grad + OFF_W1 + v * NV, w0);
+        STORE(grad + OFF_W1 + H + v * NV, w1);
+        STORE(grad + OFF_B1 + v * NV, b);
+    }
+    return loss / B;
+}
+
+/* AdamW as torch.optim.AdamW computes it, over one run's flat parameters; `step` is 1-based. */
+static void adamw(float *restrict p, float *restrict m, float *restrict v, const float *restrict g,
+                  const Hyperparameters *hp, int64_t step) {
+    const double bias_correction1 = 1.0 - pow(hp->beta1, (double)step);
+    const double bias_correction2 = 1.0 - pow(hp->beta2, (double)step);
+    const float decay = (float)(1.0 - hp->learning_rate * hp->weight_decay);
+    const float step_size = (float)(hp->learning_rate / bias_correction1);
+    const float correction2_sqrt = (float)sqrt(bias_correction2);
+    const float beta1 = (float)hp->beta1, beta2 = (float)hp->beta2, eps = (float)hp->eps;
+    const float grad_coefficient = (float)(1.0 - hp->beta1), square_coefficient = (float)(1.0 - hp->beta2);
+    for (int i = 0; i < N_PARAMETERS; i++) {
+        p[i] *= decay;
+        m[i] = m[i] * beta1 + g[i] * grad_coefficient;
+        v[i] = v[i] * beta2 + g[i] * g[i] * square_coefficient;
+        p[i] -= step_size * m[i] / (sqrtf(v[i]) / correction2_sqrt + eps);
+    }
+}
+
+/* Denormal floats flushed to zero during an update, and the caller's mode restored after.
+ * Adam's moments of weights whose gradient is zero for a while (the output weights of
+ * actions no minibatch took) decay geometrically into the denormal range, where every
+ * operation costs ~100 cycles: the optimizer step took 17 µs instead of 4.5 here. A
+ * denormal moment is below 1.2e-38; flushing it moves a weight by less than 1e-30. */
+static unsigned int flush_denormals(void) {
+#if defined(__SSE__)
+    const unsigned int csr = _mm_getcsr();
+    _mm_setcsr(csr | 0x8040);  /* FTZ (bit 15) and DAZ (bit 6) */
+    return csr;
+#else
+    return 0;
+#endif
+}
+
+static void restore_denormals(unsigned int csr) {
+#if defined(__SSE__)
+    _mm_setcsr(csr);
+#else
+    (void)csr;
+#endif
+}
+
+/* Transition i of the minibatch in ws from a replay row (θ, θ̇, a, r, θ', θ̇'). */
+static inline void load_transition(int i, const float *row) {
+    ws.observations[2 * i] = row[0];
+    ws.observations[2 * i + 1] = row[1];
+    ws.actions[i] = (int64_t)row[2];
+    ws.rewards[i] = row[3];
+    ws.next_observations[2 * i] = row[4];
+    ws.next_observations[2 * i + 1] = row[5];
+}
+
+int64_t dqn_parameter_count(void) { return N_PARAMETERS; }
+
+/* Offsets of w1, b1, w2, b2, w3, b3 in a run's parameter row. */
+void dqn_parameter_offsets(int64_t offsets[6]) {
+    const int64_t values[6] = {OFF_W1, OFF_B1, OFF_W2, OFF_B2, OFF_W3, OFF_B3};
+    memcpy(offsets, values, sizeof values);
+}
+
+/* ---- entry points for the tests: the functions the episode uses, one at a time ---- */
+
+/* The TD loss of one minibatch, rows (B, ROW), and its gradient (N_PARAMETERS) out. */
+float dqn_loss_and_gradient(const float *online, const float *target, const float *rows, double gamma,
+                            float *gradient) {
+    for (int i = 0; i < B; i++) load_transition(i, rows + i * ROW);
+    const unsigned int csr = flush_denormals();
+    ws.padded_version = -1;
+    td_targets(target, gamma, 0, 0, -1);
+    const float loss = td_loss_and_gradient(online);
+    restore_denormals(csr);
+    memcpy(gradient, ws.gradient, sizeof ws.gradient);
+    return loss;
+}
+
+/* One AdamW step (1-based `step`) of flat parameters from a gradient, all N_PARAMETERS long. */
+void dqn_adamw(float *parameters, float *exp_avg, float *exp_avg_sq, const float *gradient,
+               const Hyperparameters *hp, int64_t step) {
+    const unsigned int csr = flush_denormals();
+    adamw(parameters, exp_avg, exp_avg_sq, gradient, hp, step);
+    restore_denormals(csr);
+}
+
+/* tanh_v on n floats, n a multiple of 16. */
+void dqn_tanh(int64_t n, const float *x, float *out) {
+    for (int64_t i = 0; i < n; i += NV) STORE(out + i, tanh_v(LOAD(x + i)));
+}
+
+/* The greedy actions of one network at n states (n, 2) float64. */
+void dqn_greedy_actions(const float *online, int64_t n, const double *states, int64_t *actions) {
+    for (int64_t i = 0; i < n; i++) actions[i] = greedy_action(online, states + 2 * i);
+}
+
+/* Greedy episodes of n_runs networks (R, N_PARAMETERS), each from its n_states states
+ * (R, S, 2), stepped in place, for `horizon` steps; rewards (R, S, horizon) out. The
+ * states go through the network B at a time, as a minibatch does. */
+void dqn_greedy_rewards(int64_t n_runs, int64_t n_states, int64_t horizon, const PendulumConstants *pendulum,
+                        const float *online, double *states, double *rewards) {
+    for (int64_t r = 0; r < n_runs; r++) {
+        const float *p = online + r * N_PARAMETERS;
+        pad_output_layer(p);
+        ws.padded_version = -1;  /* the padding now holds an online network, not a target */
+        for (int64_t first = 0; first < n_states; first += B) {
+            const int64_t n = n_states - first < B ? n_states - first : B;
+            double *chunk = states + (r * n_states + first) * 2;
+            for (int64_t t = 0; t < horizon; t++) {
+                for (int64_t i = 0; i < 2 * n; i++) ws.observations[i] = (float)chunk[i];
+                input_layer(p, ws.observations, n, ws.hidden1);
+                hidden_layer(ws.hidden1, p + OFF_W2, p + OFF_B2, 0, 1, ws.hidden2, n);
+                output_layer(ws.hidden2, ws.w3_padded, ws.b3_padded, n, 0, ws.actions);
+                for (int64_t i = 0; i < n; i++)
+                    rewards[((r * n_states + first + i) * horizon) + t] = pendulum_step(pendulum, chunk + 2 * i,
+                                                                                        ws.actions[i]);
+            }
+        }
+    }
+}
+
+/* One training episode of `horizon` steps for each of n_runs runs; returns the number
+ * of gradient steps each run made (the same for all).
+ *
+ * Per run r: states (2) in/out; online, target, exp_avg, exp_avg_sq (N_PARAMETERS);
+ * replay (capacity_max, ROW) of which the first capacities[r] rows are its ring;
+ * target_cache (capacity_max) float and target_stamps (capacity_max) int64 for
+ * td_targets, or NULL to compute every target afresh; explore and random_actions
+ * (horizon); replay_uniforms (horizon, B); rewards (horizon) and loss_sums (1) out.
+ * `stored` transitions are in every ring and `updates` gradient steps were made before
+ * this episode.
+ */
+int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pendulum,
+                    const Hyperparameters *hp, int64_t learning_starts, int64_t stored, int64_t updates,
+                    double *states, float *online, float *target, float *exp_avg, float *exp_avg_sq,
+                    float *replay, const int64_t *capacities, int64_t capacity_max, const int64_t *target_periods,
+                    float *target_cache, int64_t *target_stamps, const uint8_t *explore, const int64_t *random_actions, const double *replay_uniforms,
+                    double *rewards, float *loss_sums) {
+    int64_t made = 0;
+    for (int64_t r = 0; r < n_runs; r++) {
+        float *p = online + r * N_PARAMETERS, *pt = target + r * N_PARAMETERS;
+        float *ring = replay + r * capacity_max * ROW;
+        double *state = states + 2 * r;
+        const int64_t capacity = capacities[r], period = target_periods[r];
+        /* a target re-copied after every step is never reused */
+        float *cache = target_cache && period > 1 ? target_cache + r * capacity_max : 0;
+        int64_t *stamps = cache ? target_stamps + r * capacity_max : 0;
+        float loss_sum = 0.0f;
+        ws.padded_version = -1;  /* this run's target is not the one padded last */
+        made = 0;
+        for (int64_t t = 0; t < horizon; t++) {
+            const int64_t action = explore[r * horizon + t] ? random_actions[r * horizon + t]
+                                                             : greedy_action(p, state);
+            const int64_t slot = (stored + t) % capacity;
+            float *row = ring + slot * ROW;
+            if (stamps) stamps[slot] = -1;
+            row[0] = (float)state[0];
+            row[1] = (float)state[1];
+            const double reward = pendulum_step(pendulum, state, action);
+            row[2] = (float)action;
+            row[3] = (float)reward;
+            row[4] = (float)state[0];
+            row[5] = (float)state[1];
+            rewards[r * horizon + t] = reward;
+
+            const int64_t size = stored + t + 1 < capacity ? stored + t + 1 : capacity;
+            if (stored + t + 1 < learning_starts) continue;
+            const double *u = replay_uniforms + (r * horizon + t) * B;
+            for (int i = 0; i < B; i++) {
+                int64_t index = (int64_t)(u[i] * (double)size);  /* u < 1, but u·size can round up to size */
+                ws.slots[i] = index < size ? index : size - 1;
+                load_transition(i, ring + ws.slots[i] * ROW);
+            }
+            const unsigned int csr = flush_denormals();
+            /* the target in use was copied after update ⌊(u − 1)/period⌋·period, u this update's number */
+            td_targets(pt, hp->gamma, cache, stamps, (updates + made) / period);
+            loss_sum += td_loss_and_gradient(p);
+            made++;
+            adamw(p, exp_avg + r * N_PARAMETERS, exp_avg_sq + r * N_PARAMETERS, ws.gradient, hp, updates + made);
+            restore_denormals(csr);
+            if ((updates + made) % period == 0) memcpy(pt, p, N_PARAMETERS * sizeof(float));
+        }
+        loss_sums[r] = loss_sum;
+    }
+    return made;
+}

@@ -1,0 +1,269 @@
+"""The compiled CPU kernel (``native/*.c``): built once per machine and network shape, called with ctypes.
+
+The C sources are compiled on first use with the system's C compiler (``$CC``, else
+``cc``) into a cache folder (``$PENDULUM_DQN_NATIVE_CACHE``, else
+``~/.cache/pendulum-dqn/native``), under a name that hashes the sources, the flags, the
+compiler's version and the CPU's features, so a change to any of them builds afresh and
+a shared home folder never hands one machine another's instructions. A build is written
+to a temporary name and renamed into place: an interrupted one leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ...agent.network import PARAMETER_NAMES
+from ...env.dynamics import PendulumConfig
+
+SOURCE_DIR = Path(__file__).resolve().parent
+SOURCES = ("pendulum.h", "pendulum.c", "dqn.c")
+FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-fno-math-errno", "-fPIC", "-std=gnu11", "-Wall",
+         "-Werror")
+
+
+TRANSPOSED = ("w3",)
+"""Weights the kernel stores as (out, in)."""
+
+
+class NativeBuildError(RuntimeError):
+    """The kernel could not be compiled or loaded; the message says why."""
+
+
+class PendulumConstants(ctypes.Structure):
+    """native/pendulum.h's struct, filled from the PendulumConfig terms dynamics.py uses."""
+
+    _fields_ = [(name, ctypes.c_double) for name in ("max_torque", "torque_step", "friction", "gravity_torque",
+                                                     "inertia", "substep", "upright_angle", "max_speed")] + [
+        ("substeps", ctypes.c_int64)]
+
+    @classmethod
+    def of(cls, config: PendulumConfig) -> PendulumConstants:
+        return cls(max_torque=config.max_torque, torque_step=config.torque_step, friction=config.friction,
+                   gravity_torque=config.gravity_torque, inertia=config.inertia, substep=config.substep,
+                   upright_angle=config.upright_angle, max_speed=config.max_speed,
+                   substeps=config.integrator_substeps)
+
+
+class Hyperparameters(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_double) for name in ("gamma", "learning_rate", "weight_decay", "beta1", "beta2",
+                                                     "eps")]
+
+
+def cache_dir() -> Path:
+    if "PENDULUM_DQN_NATIVE_CACHE" in os.environ:
+        return Path(os.environ["PENDULUM_DQN_NATIVE_CACHE"])
+    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "pendulum-dqn" / "native"
+
+
+def _compiler() -> str:
+    name = os.environ.get("CC", "cc")
+    if shutil.which(name) is None:
+        raise NativeBuildError(f"the CPU trainer compiles {SOURCE_DIR} with a C compiler, and {name!r} was not "
+                               "found: install gcc or set CC (or train with engine='torch')")
+    return name
+
+
+def _cpu_features() -> str:
+    """The CPU flags line (Linux), or the processor's name elsewhere."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                return line
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _run(command: list[str]) -> None:
+    completed = subprocess.run(command, capture_output=True, text=True)
+    if completed.returncode != 0:
+        raise NativeBuildError(f"building the CPU kernel failed: {' '.join(command)}\n{completed.stderr[-3000:]}")
+
+
+def build(hidden_size: int, n_actions: int, batch_size: int) -> Path:
+    """The shared library for this network shape and minibatch size, compiled if missing."""
+    if hidden_size % 16:
+        raise NativeBuildError(f"the CPU kernel needs hidden_size to be a multiple of 16, got {hidden_size} "
+                               "(train with engine='torch' for other sizes)")
+    compiler = _compiler()
+    defines = [f"-DHIDDEN={hidden_size}", f"-DN_ACTIONS={n_actions}", f"-DBATCH={batch_size}"]
+    version = subprocess.run([compiler, "--version"], capture_output=True, text=True).stdout
+    digest = hashlib.sha256()
+    sources = [(SOURCE_DIR / name).read_text() for name in SOURCES]
+    for part in [*sources, *FLAGS, *defines, version, _cpu_features()]:
+        digest.update(part.encode() + b"\0")
+    library = cache_dir() / f"dqn-{digest.hexdigest()[:20]}.so"
+    if library.exists():
+        return library
+    try:
+        library.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise NativeBuildError(f"cannot create the kernel cache {library.parent} ({error.strerror}); "
+                               "set PENDULUM_DQN_NATIVE_CACHE to a writable folder") from None
+    with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
+        objects = []
+        for source, extra in (("pendulum.c", ["-ffp-contract=off"]), ("dqn.c", defines)):
+            objects.append(str(Path(scratch) / f"{source}.o"))
+            _run([compiler, *FLAGS, *extra, "-c", str(SOURCE_DIR / source), "-o", objects[-1]])
+        built = Path(scratch) / "dqn.so"
+        _run([compiler, "-shared", *objects, "-o", str(built), "-lm"])
+        os.replace(built, library)
+    return library
+
+
+def _pointer(array: np.ndarray, dtype) -> ctypes.c_void_p:
+    if array.dtype != dtype or not array.flags.c_contiguous:
+        raise TypeError(f"the kernel needs a C-contiguous {np.dtype(dtype)} array, got {array.dtype} "
+                        f"{'contiguous' if array.flags.c_contiguous else 'strided'}")
+    return ctypes.c_void_p(array.ctypes.data)
+
+
+class Kernel:
+    """The compiled functions for one network shape (hidden H, A actions, minibatch B)."""
+
+    def __init__(self, hidden_size: int, n_actions: int, batch_size: int):
+        self.hidden_size, self.n_actions, self.batch_size = hidden_size, n_actions, batch_size
+        self.library = ctypes.CDLL(str(build(hidden_size, n_actions, batch_size)))
+        self.library.dqn_parameter_count.restype = ctypes.c_int64
+        self.library.dqn_episode.restype = ctypes.c_int64
+        self.library.dqn_loss_and_gradient.restype = ctypes.c_float
+        self.parameter_count = self.library.dqn_parameter_count()
+        offsets = np.zeros(6, dtype=np.int64)
+        self.library.dqn_parameter_offsets(_pointer(offsets, np.int64))
+        shapes = [(2, hidden_size), (1, hidden_size), (hidden_size, hidden_size), (1, hidden_size),
+                  (hidden_size, n_actions), (1, n_actions)]
+        self.layout = {name: (int(offset), shape) for name, offset, shape in zip(PARAMETER_NAMES, offsets, shapes)}
+
+    def flatten(self, parameters: list[dict[str, np.ndarray]]) -> np.ndarray:
+        """R networks' weights, w (in, out) and b (1, out) each, as rows (R, parameter_count) float32."""
+        flat = np.zeros((len(parameters), self.parameter_count), dtype=np.float32)
+        for row, network in zip(flat, parameters):
+            for name, (offset, shape) in self.layout.items():
+                value = np.asarray(network[name], dtype=np.float32).reshape(shape)
+                # the kernel keeps the output weights as (out, in) rows (native/dqn.c)
+                row[offset:offset + value.size] = (value.T if name in TRANSPOSED else value).ravel()
+        return flat
+
+    def unflatten(self, flat: np.ndarray) -> dict[str, np.ndarray]:
+        """Rows (R, parameter_count) back to stacked copies w (R, in, out), b (R, 1, out)."""
+        stacked = {}
+        for name, (offset, (rows, columns)) in self.layout.items():
+            block = flat[:, offset:offset + rows * columns]
+            stacked[name] = (block.reshape(len(flat), columns, rows).transpose(0, 2, 1) if name in TRANSPOSED
+                             else block.reshape(len(flat), rows, columns)).copy()
+        return stacked
+
+    def pendulum_steps(self, states: np.ndarray, actions: np.ndarray, pendulum: PendulumConfig) -> np.ndarray:
+        """Step (n, 2) float64 states in place under (n,) int64 actions; returns the (n,) rewards."""
+        rewards = np.empty(len(states))
+        self.library.pendulum_steps(ctypes.byref(PendulumConstants.of(pendulum)), ctypes.c_int64(len(states)),
+                                    _pointer(states, np.float64), _pointer(actions, np.int64),
+                                    _pointer(rewards, np.float64))
+        return rewards
+
+    def loss_and_gradient(self, online: np.ndarray, target: np.ndarray, rows: np.ndarray,
+                          gamma: float) -> tuple[float, np.ndarray]:
+        """The TD loss of one minibatch of replay rows (B, 6) and its gradient (P,); weights (P,) float32."""
+        if rows.shape != (self.batch_size, 6):
+            raise ValueError(f"rows must be {(self.batch_size, 6)}, got {rows.shape}")
+        gradient = np.zeros(self.parameter_count, dtype=np.float32)
+        loss = self.library.dqn_loss_and_gradient(_pointer(online, np.float32), _pointer(target, np.float32),
+                                                  _pointer(rows, np.float32), ctypes.c_double(gamma),
+                                                  _pointer(gradient, np.float32))
+        return float(loss), gradient
+
+    def adamw(self, parameters: np.ndarray, exp_avg: np.ndarray, exp_avg_sq: np.ndarray, gradient: np.ndarray,
+              hyperparameters: Hyperparameters, step: int) -> None:
+        """One AdamW step (1-based ``step``) of flat (P,) float32 arrays, in place."""
+        self.library.dqn_adamw(_pointer(parameters, np.float32), _pointer(exp_avg, np.float32),
+                               _pointer(exp_avg_sq, np.float32), _pointer(gradient, np.float32),
+                               ctypes.byref(hyperparameters), ctypes.c_int64(step))
+
+    def tanh(self, x: np.ndarray) -> np.ndarray:
+        """The kernel's tanh of a float32 array whose size is a multiple of 16."""
+        if x.size % 16:
+            raise ValueError(f"tanh takes a multiple of 16 values, got {x.size}")
+        out = np.empty_like(x)
+        self.library.dqn_tanh(ctypes.c_int64(x.size), _pointer(x, np.float32), _pointer(out, np.float32))
+        return out
+
+    def greedy_actions(self, online: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """argmax_a Q(s, a) of one network (P,) at (n, 2) float64 states; (n,) int64."""
+        actions = np.empty(len(states), dtype=np.int64)
+        self.library.dqn_greedy_actions(_pointer(online, np.float32), ctypes.c_int64(len(states)),
+                                        _pointer(states, np.float64), _pointer(actions, np.int64))
+        return actions
+
+    def greedy_rewards(self, online: np.ndarray, initial_states: np.ndarray, pendulum: PendulumConfig) -> np.ndarray:
+        """Rewards (R, S, horizon) float64 of R networks' (R, P) greedy episodes from (R, S, 2) states."""
+        if online.shape != (len(initial_states), self.parameter_count) or initial_states.shape[2:] != (2,):
+            raise ValueError(f"need online (R, {self.parameter_count}) and states (R, S, 2), "
+                             f"got {online.shape} and {initial_states.shape}")
+        states = np.array(initial_states, dtype=np.float64)  # stepped in place
+        rewards = np.empty((*states.shape[:2], pendulum.horizon))
+        self.library.dqn_greedy_rewards(ctypes.c_int64(states.shape[0]), ctypes.c_int64(states.shape[1]),
+                                        ctypes.c_int64(pendulum.horizon), ctypes.byref(PendulumConstants.of(pendulum)),
+                                        _pointer(online, np.float32), _pointer(states, np.float64),
+                                        _pointer(rewards, np.float64))
+        return rewards
+
+    def episode(self, *, pendulum: PendulumConfig, hyperparameters: Hyperparameters, learning_starts: int,
+                stored: int, updates: int, states: np.ndarray, online: np.ndarray, target: np.ndarray,
+                exp_avg: np.ndarray, exp_avg_sq: np.ndarray, replay: np.ndarray, capacities: np.ndarray,
+                target_periods: np.ndarray, explore: np.ndarray, random_actions: np.ndarray,
+                replay_uniforms: np.ndarray, target_cache: np.ndarray | None = None,
+                target_stamps: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+        """One training episode of every run (native/dqn.c ``dqn_episode``), updating the arrays in place.
+
+        Shapes, R runs, H steps, B = batch_size, P = parameter_count: states (R, 2) float64;
+        online, target, exp_avg, exp_avg_sq (R, P) float32; replay (R, C, 6) float32 with
+        C ≥ capacities (R,) int64; target_periods (R,) int64; explore (R, H) bool;
+        random_actions (R, H) int64; replay_uniforms (R, H, B) float64. ``target_cache``
+        (R, C) float32 and ``target_stamps`` (R, C) int64, kept from episode to episode
+        (stamps -1 at first), let runs with a target network reuse max_a Q_target(s', a)
+        between copies; None computes every target afresh, to the same bits.
+        Returns rewards (R, H) float64, each run's summed TD loss (R,) float32 and the
+        number of gradient steps each run made.
+        """
+        n_runs, horizon = explore.shape
+        if replay_uniforms.shape != (n_runs, horizon, self.batch_size):
+            raise ValueError(f"replay_uniforms must be {(n_runs, horizon, self.batch_size)}, "
+                             f"got {replay_uniforms.shape}")
+        for name, array in (("online", online), ("target", target), ("exp_avg", exp_avg), ("exp_avg_sq", exp_avg_sq)):
+            if array.shape != (n_runs, self.parameter_count):
+                raise ValueError(f"{name} must be {(n_runs, self.parameter_count)}, got {array.shape}")
+        if replay.shape[0] != n_runs or replay.shape[1] < capacities.max() or replay.shape[2] != 6:
+            raise ValueError(f"replay must be (R, ≥{capacities.max()}, 6), got {replay.shape}")
+        memoized = target_cache is not None
+        if memoized and (target_cache.shape != replay.shape[:2] or target_stamps.shape != replay.shape[:2]):
+            raise ValueError(f"target_cache and target_stamps must be {replay.shape[:2]}")
+        rewards = np.empty((n_runs, horizon))
+        loss_sums = np.zeros(n_runs, dtype=np.float32)
+        made = self.library.dqn_episode(
+            ctypes.c_int64(n_runs), ctypes.c_int64(horizon), ctypes.byref(PendulumConstants.of(pendulum)),
+            ctypes.byref(hyperparameters), ctypes.c_int64(learning_starts), ctypes.c_int64(stored),
+            ctypes.c_int64(updates), _pointer(states, np.float64), _pointer(online, np.float32),
+            _pointer(target, np.float32), _pointer(exp_avg, np.float32), _pointer(exp_avg_sq, np.float32),
+            _pointer(replay, np.float32), _pointer(capacities, np.int64), ctypes.c_int64(replay.shape[1]),
+            _pointer(target_periods, np.int64),
+            _pointer(target_cache, np.float32) if memoized else None,
+            _pointer(target_stamps, np.int64) if memoized else None, _pointer(explore.view(np.uint8), np.uint8),
+            _pointer(random_actions, np.int64), _pointer(replay_uniforms, np.float64),
+            _pointer(rewards, np.float64), _pointer(loss_sums, np.float32))
+        return rewards, loss_sums, int(made)
+
+
+@functools.cache
+def kernel(hidden_size: int, n_actions: int, batch_size: int) -> Kernel:
+    """The kernel for this shape, built and loaded once per process."""
+    return Kernel(hidden_size, n_actions, batch_size)

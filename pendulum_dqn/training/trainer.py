@@ -1,0 +1,161 @@
+"""DQN for R independent runs at once: the records, the episode loop, the evaluations.
+
+Runs may mix variants and seeds: they share every hyperparameter except the two that
+define the variants (``replay_capacity`` and ``target_period``). Each episode's random
+draws are made here, per run, on the host; an engine (engines.py) then plays the episode
+of every run: the compiled CPU kernel by default, batched torch tensors on CUDA. The
+trainer is a pure function of its run specifications: it neither writes files nor plots
+(for the torch engine on the CPU it tunes the process's allocator once, allocator.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import torch
+
+from ..agent.config import DQNConfig, default_engine
+from ..agent.network import initial_parameters, q_values
+from ..agent.schedules import epsilon_at, evaluation_due
+from ..agent.streams import RunStreams, evaluation_states
+from ..env.dynamics import PendulumConfig, discounted_sum
+from .engines import make_engine
+from .torch_engine.allocator import keep_freed_memory
+
+VARIANT_FIELDS = ("replay_capacity", "target_period")
+"""The config fields in which runs of one batch may differ."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """One run: a variant's name, its config and a seed."""
+
+    variant: str
+    seed: int
+    config: DQNConfig
+
+
+@dataclasses.dataclass
+class RunResult:
+    """What one run recorded. E episodes, V evaluations, S evaluation states."""
+
+    spec: RunSpec
+    train_return: np.ndarray
+    """(E,) undiscounted return of each training episode."""
+    train_discounted_return: np.ndarray
+    """(E,) Σ γ^t r_{t+1} of each training episode."""
+    loss: np.ndarray
+    """(E,) mean TD loss over the episode's gradient steps; NaN before learning starts."""
+    epsilon: np.ndarray
+    """(E,) ε at the episode's first step."""
+    eval_episodes: np.ndarray
+    """(V,) training episodes after which the greedy policy was evaluated."""
+    eval_return: np.ndarray
+    """(V, S) undiscounted greedy return from each evaluation state."""
+    eval_discounted_return: np.ndarray
+    """(V, S) discounted greedy return from each evaluation state."""
+    parameters: dict[str, np.ndarray]
+    """Final online weights: w (in, out), b (1, out), float32."""
+    wall_time_s: float
+    """Wall time of the whole batch this run was trained in."""
+    batch_size_runs: int
+    """How many runs shared that batch."""
+
+
+def shared_config(specs: Sequence[RunSpec]) -> DQNConfig:
+    """The config the runs share outside ``VARIANT_FIELDS``, or a ValueError naming a field."""
+    if not specs:
+        raise ValueError("train needs at least one run")
+    first = specs[0].config.to_dict()
+    for spec in specs[1:]:
+        for name, value in spec.config.to_dict().items():
+            if name not in VARIANT_FIELDS and value != first[name]:
+                raise ValueError(f"runs in one batch must share {name}: {first[name]!r} != {value!r}")
+    return specs[0].config
+
+
+def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
+            batch: tuple[torch.Tensor, ...], gamma: float) -> torch.Tensor:
+    """Mean squared TD error per run; (R,). The readable definition, differentiable by
+    autograd; training uses its hand-written gradient (gradients.py, tested against this).
+
+    y = r + γ·max_a Q_target(s', a) on every transition, the last of an episode
+    included: the time limit is a truncation, so there is no (1 - done) factor.
+    """
+    observations, actions, rewards, next_observations = batch
+    with torch.no_grad():
+        targets = rewards + gamma * q_values(target, next_observations).amax(-1)  # (R, B)
+    predicted = q_values(online, observations).gather(-1, actions[..., None])[..., 0]  # (R, B)
+    return (predicted - targets).square().mean(-1)
+
+
+def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
+          progress: Callable[[dict], None] | None = None) -> list[RunResult]:
+    """Train every run in ``specs`` at once; returns one result per spec, in order.
+
+    ``engine`` is 'native' (the compiled CPU kernel, the default on the CPU) or 'torch'
+    (batched tensors, the default on CUDA); engines.py. ``progress`` is called after each
+    episode with the episode number, the steps done and the runs' mean undiscounted
+    training return.
+    """
+    config = shared_config(specs)
+    engine_name = default_engine(config.device) if engine is None else engine
+    if config.device == "cpu" and engine_name == "torch":
+        keep_freed_memory()
+    n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size
+    started = time.perf_counter()
+
+    streams = [RunStreams(spec.seed) for spec in specs]
+    initial = [initial_parameters(s.init, hidden_size=config.hidden_size, n_actions=pendulum.n_actions)
+               for s in streams]
+    runs = make_engine(engine_name, [spec.config.replay_capacity for spec in specs],
+                       [spec.config.target_period for spec in specs], initial, config, pendulum)
+    eval_states = np.tile(evaluation_states(config.n_eval_states, config.eval_seed, pendulum), (n_runs, 1, 1))
+
+    episode_rewards = np.zeros((config.episodes, n_runs, horizon))
+    episode_losses = np.zeros((config.episodes, n_runs), dtype=np.float32)
+    updates_per_episode = np.zeros(config.episodes, dtype=np.int64)
+    epsilons = np.zeros(config.episodes)
+    eval_episodes, eval_returns, eval_discounted = [], [], []
+    step = 0
+
+    for episode in range(config.episodes):
+        draws = [s.episode(pendulum=pendulum, batch_size=batch_size) for s in streams]
+        # ε is a function of the step alone, so the whole episode's exploration is decided here
+        episode_epsilons = np.array([epsilon_at(step + t, config) for t in range(horizon)])  # (H,)
+        epsilons[episode] = episode_epsilons[0]
+        rewards, losses, updates = runs.episode(
+            np.stack([d.initial_state for d in draws]),  # (R, 2)
+            np.stack([d.explore_uniforms for d in draws]) < episode_epsilons,  # (R, H)
+            np.stack([d.random_actions for d in draws]), np.stack([d.replay_uniforms for d in draws]))
+        episode_rewards[episode], episode_losses[episode], updates_per_episode[episode] = rewards, losses, updates
+        step += horizon
+
+        if evaluation_due(episode + 1, config):
+            undiscounted, discounted = runs.greedy_returns(eval_states)
+            eval_episodes.append(episode + 1)
+            eval_returns.append(undiscounted)
+            eval_discounted.append(discounted)
+        if progress is not None:
+            progress({"episode": episode + 1, "steps": step,
+                      "mean_return": float(episode_rewards[episode].sum(-1).mean())})
+
+    wall_time = time.perf_counter() - started
+    returns = episode_rewards.sum(-1)  # (E, R)
+    discounted = discounted_sum(episode_rewards, config.gamma)
+    with np.errstate(invalid="ignore"):
+        mean_losses = episode_losses / updates_per_episode[:, None]  # NaN where 0/0
+    eval_returns = np.stack(eval_returns, axis=1) if eval_episodes else np.zeros((n_runs, 0, config.n_eval_states))
+    eval_discounted = (np.stack(eval_discounted, axis=1) if eval_episodes
+                       else np.zeros((n_runs, 0, config.n_eval_states)))
+    final = runs.parameters()
+    return [RunResult(spec=spec, train_return=returns[:, r], train_discounted_return=discounted[:, r],
+                      loss=mean_losses[:, r], epsilon=epsilons.copy(),
+                      eval_episodes=np.array(eval_episodes, dtype=np.int64),
+                      eval_return=eval_returns[r], eval_discounted_return=eval_discounted[r],
+                      parameters={name: value[r].copy() for name, value in final.items()},
+                      wall_time_s=wall_time, batch_size_runs=n_runs)
+            for r, spec in enumerate(specs)]
