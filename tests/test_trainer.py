@@ -128,3 +128,36 @@ def test_standard_dqn_clearly_beats_a_random_policy():
     random_return = rollouts(lambda states: rng.integers(0, 31, len(states)),
                              evaluation_states(config.n_eval_states, config.eval_seed)).returns(config.gamma).mean()
     assert learned > random_return + 2.0
+
+
+def test_improved_keeps_the_earlier_checkpoint_on_ties():
+    from pendulum_dqn.training.trainer import improved
+
+    assert improved(np.array([1.0, 2.0, 3.0]), np.array([1.0, 1.5, np.inf])).tolist() == [False, True, False]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_best_checkpoint_is_chosen_on_validation_and_scored_on_test(engine):
+    """The checkpoint is the first maximum of the validation curve; its kept weights, replayed
+    by the plain NumPy rollout, give that curve point on the validation states and the run's
+    'best' row on the held-out test states; the final weights give the 'final' row."""
+    from pendulum_dqn.agent.streams import evaluation_states
+    from pendulum_dqn.analysis.evaluation import rollouts
+    from pendulum_dqn.storage.policy import greedy_policy
+    from pendulum_dqn.training.trainer import TEST_ROWS
+
+    config = DQNConfig(episodes=16, eval_every_episodes=2, n_eval_states=8, n_test_states=24, replay_capacity=512)
+    result = train([RunSpec("standard", 3, config)], engine=engine)[0]
+    validation = result.eval_discounted_return.mean(-1)  # (V,)
+    assert result.best_index == int(np.argmax(validation)) and len(np.unique(validation)) > 1
+    assert result.test_discounted_return.shape == (len(TEST_ROWS), 24)
+    validation_states = evaluation_states(8, config.eval_seed)
+    test_states = evaluation_states(24, config.test_seed)
+    assert not np.isin(test_states, validation_states).any()
+    best, final = greedy_policy(result.best_parameters), greedy_policy(result.parameters)
+    np.testing.assert_allclose(rollouts(best, validation_states).returns(config.gamma),
+                               result.eval_discounted_return[result.best_index], atol=1e-9)
+    np.testing.assert_allclose(rollouts(best, test_states).returns(config.gamma),
+                               result.test_discounted_return[TEST_ROWS.index("best")], atol=1e-9)
+    np.testing.assert_allclose(rollouts(final, test_states).returns(),
+                               result.test_return[TEST_ROWS.index("final")], atol=1e-9)

@@ -61,10 +61,18 @@ class DQNConfig:
     """Episodes between greedy evaluations (not in the seed; a fixed schedule so curves
     of every run share their x-axis)."""
     n_eval_states: int = 100
-    """Initial states of each greedy evaluation, shared by every run (not in the seed)."""
+    """Validation start states of each greedy evaluation during training, shared by every
+    run (not in the seed): they draw the learning curves and choose the best checkpoint."""
     eval_seed: int = 598
-    """Seed of the evaluation states, fixed so that every run and baseline is scored on
+    """Seed of the validation states, fixed so that every run and baseline is scored on
     the same ones (598 after the course, AE 598)."""
+    n_test_states: int = 1000
+    """Held-out test start states, drawn from the reset distribution, on which the final
+    and the best-on-validation weights are scored once after training (not in the seed;
+    1,000 puts a score's start-state noise near 0.1, a tenth of the claims' margin)."""
+    test_seed: int = 2015
+    """Seed of the test states, other than ``eval_seed`` so the two sets are independent
+    (2015 after Mnih et al.)."""
     device: str = "cpu"
     """Where tensors live: 'cpu' (seed Table I) or 'cuda'."""
 
@@ -80,7 +88,8 @@ class DQNConfig:
             if expected is float and not math.isfinite(value):
                 raise ValueError(f"{field.name} must be finite, got {value!r}")
         positive_ints = ("hidden_size", "epsilon_anneal_steps", "epsilon_decay_steps", "target_period",
-                         "batch_size", "replay_capacity", "episodes", "eval_every_episodes", "n_eval_states")
+                         "batch_size", "replay_capacity", "episodes", "eval_every_episodes", "n_eval_states",
+                         "n_test_states")
         for name in positive_ints:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)}")
@@ -98,8 +107,11 @@ class DQNConfig:
         if self.replay_capacity < self.batch_size:
             raise ValueError(f"replay_capacity ({self.replay_capacity}) must be >= batch_size "
                              f"({self.batch_size}): a minibatch is drawn from the buffer")
-        if self.eval_seed < 0:
-            raise ValueError(f"eval_seed must be >= 0, got {self.eval_seed}")
+        for name in ("eval_seed", "test_seed"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if self.test_seed == self.eval_seed:
+            raise ValueError(f"test_seed must differ from eval_seed ({self.eval_seed}): the test states are held out")
         if self.device not in DEVICES:
             raise ValueError(f"device must be one of {DEVICES}, got {self.device!r}")
 

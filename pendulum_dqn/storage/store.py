@@ -23,11 +23,12 @@ from ..agent.config import DQNConfig
 from ..training.trainer import RunResult, RunSpec
 from .atomic import write_atomically, write_npz, write_text_atomically
 
-RUN_FORMAT = 1
-"""Bumped whenever the layout of a run file changes."""
+RUN_FORMAT = 2
+"""Bumped whenever the layout of a run file changes (2: the test-set scores and the
+best-on-validation checkpoint)."""
 
 RECORD_FIELDS = ("train_return", "train_discounted_return", "loss", "epsilon", "eval_episodes",
-                 "eval_return", "eval_discounted_return")
+                 "eval_return", "eval_discounted_return", "test_return", "test_discounted_return")
 
 
 def run_filename(spec: RunSpec) -> str:
@@ -38,6 +39,8 @@ def save_run(path: Path, result: RunResult) -> None:
     """One run's records, final weights and config as an ``.npz``."""
     arrays = {name: getattr(result, name) for name in RECORD_FIELDS}
     arrays.update({f"parameters/{name}": value for name, value in result.parameters.items()})
+    arrays.update({f"best_parameters/{name}": value for name, value in result.best_parameters.items()})
+    arrays["best_index"] = np.array(result.best_index, dtype=np.int64)
     # wall time is left to the manifest: the run file holds only what the seed decides,
     # so the same run gives the same bytes
     meta = {"format": RUN_FORMAT, "variant": result.spec.variant, "seed": result.spec.seed,
@@ -62,9 +65,12 @@ def load_run(path: Path, *, wall_time_s: float = float("nan"), batch_size_runs: 
     meta = json.loads(str(arrays.pop("meta_json")))
     if meta.get("format") != RUN_FORMAT:
         raise ValueError(f"{path} has run format {meta.get('format')}, this code reads {RUN_FORMAT}")
-    parameters = {name.split("/", 1)[1]: value for name, value in arrays.items() if name.startswith("parameters/")}
+    def weights(prefix: str) -> dict[str, np.ndarray]:
+        return {name.split("/", 1)[1]: value for name, value in arrays.items() if name.startswith(prefix + "/")}
+
     spec = RunSpec(meta["variant"], meta["seed"], DQNConfig(**meta["config"]))
-    return RunResult(spec=spec, **{name: arrays[name] for name in RECORD_FIELDS}, parameters=parameters,
+    return RunResult(spec=spec, **{name: arrays[name] for name in RECORD_FIELDS}, parameters=weights("parameters"),
+                     best_index=int(arrays["best_index"]), best_parameters=weights("best_parameters"),
                      wall_time_s=wall_time_s, batch_size_runs=batch_size_runs)
 
 

@@ -130,9 +130,13 @@ class TorchEngine:
         """A copy of the online weights on the host: w (R, in, out), b (R, 1, out) float32."""
         return {name: tensor.cpu().numpy().copy() for name, tensor in self.online.items()}
 
-    def greedy_returns(self, initial_states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Undiscounted and discounted returns (R, S) of the online networks' greedy episodes from (R, S, 2)."""
-        return greedy_returns(self.online, initial_states, gamma=self.config.gamma, pendulum=self.pendulum,
+    def greedy_returns(self, initial_states: np.ndarray, parameters: dict[str, np.ndarray] | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Undiscounted and discounted returns (R, S) of greedy episodes from (R, S, 2): of the
+        online networks, or of ``parameters`` (as :meth:`parameters` returns them) if given."""
+        networks = self.online if parameters is None else {
+            name: torch.as_tensor(value, device=self.simulator.device) for name, value in parameters.items()}
+        return greedy_returns(networks, initial_states, gamma=self.config.gamma, pendulum=self.pendulum,
                               simulator=self.simulator)
 
 
@@ -191,9 +195,13 @@ class NativeEngine:
         """A copy of the online weights: w (R, in, out), b (R, 1, out) float32."""
         return self.kernel.unflatten(self.online)
 
-    def greedy_returns(self, initial_states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Undiscounted and discounted returns (R, S) of the online networks' greedy episodes from (R, S, 2)."""
-        rewards = self.kernel.greedy_rewards(self.online, initial_states, self.pendulum)
+    def greedy_returns(self, initial_states: np.ndarray, parameters: dict[str, np.ndarray] | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Undiscounted and discounted returns (R, S) of greedy episodes from (R, S, 2): of the
+        online networks, or of ``parameters`` (as :meth:`parameters` returns them) if given."""
+        networks = self.online if parameters is None else self.kernel.flatten(
+            [{name: value[r] for name, value in parameters.items()} for r in range(len(initial_states))])
+        rewards = self.kernel.greedy_rewards(networks, initial_states, self.pendulum)
         return rewards.sum(-1), discounted_sum(rewards, self.config.gamma)
 
 

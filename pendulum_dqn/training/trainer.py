@@ -27,6 +27,14 @@ from .torch_engine.allocator import keep_freed_memory
 
 VARIANT_FIELDS = ("replay_capacity", "target_period")
 """The config fields in which runs of one batch may differ."""
+TEST_ROWS = ("final", "best")
+"""The weights each row of a run's test-set records scores."""
+
+
+def improved(validation: np.ndarray, best_so_far: np.ndarray) -> np.ndarray:
+    """Which runs beat their best validation score so far (strictly, so ties keep the earlier
+    checkpoint); validation (R,) and best_so_far (R,) → bool (R,)."""
+    return validation > best_so_far
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,6 +67,16 @@ class RunResult:
     """(V, S) discounted greedy return from each evaluation state."""
     parameters: dict[str, np.ndarray]
     """Final online weights: w (in, out), b (1, out), float32."""
+    best_index: int
+    """Index into the V evaluations of the checkpoint chosen on validation: the first with the
+    highest mean discounted return over the validation states; -1 if there was no evaluation."""
+    best_parameters: dict[str, np.ndarray]
+    """The online weights at that checkpoint (the final ones if there was no evaluation)."""
+    test_return: np.ndarray
+    """(2, T) undiscounted greedy return from each held-out test state: row 0 of the final
+    weights, row 1 of the best-on-validation weights (TEST_ROWS)."""
+    test_discounted_return: np.ndarray
+    """(2, T) discounted, as ``test_return``."""
     wall_time_s: float
     """Wall time of the whole batch this run was trained in."""
     batch_size_runs: int
@@ -114,6 +132,10 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     runs = make_engine(engine_name, [spec.config.replay_capacity for spec in specs],
                        [spec.config.target_period for spec in specs], initial, config, pendulum)
     eval_states = np.tile(evaluation_states(config.n_eval_states, config.eval_seed, pendulum), (n_runs, 1, 1))
+    test_states = np.tile(evaluation_states(config.n_test_states, config.test_seed, pendulum), (n_runs, 1, 1))
+    best_score = np.full(n_runs, -np.inf)
+    best_index = np.full(n_runs, -1, dtype=np.int64)
+    best_parameters = runs.parameters()
 
     episode_rewards = np.zeros((config.episodes, n_runs, horizon))
     episode_losses = np.zeros((config.episodes, n_runs), dtype=np.float32)
@@ -136,6 +158,12 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
 
         if evaluation_due(episode + 1, config):
             undiscounted, discounted = runs.greedy_returns(eval_states)
+            better = improved(discounted.mean(-1), best_score)
+            if better.any():
+                current = runs.parameters()
+                for name, value in best_parameters.items():
+                    value[better] = current[name][better]
+                best_score[better], best_index[better] = discounted.mean(-1)[better], len(eval_episodes)
             eval_episodes.append(episode + 1)
             eval_returns.append(undiscounted)
             eval_discounted.append(discounted)
@@ -143,7 +171,6 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
             progress({"episode": episode + 1, "steps": step,
                       "mean_return": float(episode_rewards[episode].sum(-1).mean())})
 
-    wall_time = time.perf_counter() - started
     returns = episode_rewards.sum(-1)  # (E, R)
     discounted = discounted_sum(episode_rewards, config.gamma)
     with np.errstate(invalid="ignore"):
@@ -152,10 +179,21 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     eval_discounted = (np.stack(eval_discounted, axis=1) if eval_episodes
                        else np.zeros((n_runs, 0, config.n_eval_states)))
     final = runs.parameters()
+    if not eval_episodes:
+        best_parameters = final
+    # the held-out test states are played once, after training, by the final weights and
+    # by the checkpoint the validation curve chose: nothing is selected on them
+    test = [runs.greedy_returns(test_states), runs.greedy_returns(test_states, best_parameters)]
+    test_returns = np.stack([undiscounted for undiscounted, _ in test], axis=1)  # (R, 2, T)
+    test_discounted = np.stack([discounted for _, discounted in test], axis=1)
+    wall_time = time.perf_counter() - started
     return [RunResult(spec=spec, train_return=returns[:, r], train_discounted_return=discounted[:, r],
                       loss=mean_losses[:, r], epsilon=epsilons.copy(),
                       eval_episodes=np.array(eval_episodes, dtype=np.int64),
                       eval_return=eval_returns[r], eval_discounted_return=eval_discounted[r],
                       parameters={name: value[r].copy() for name, value in final.items()},
+                      best_index=int(best_index[r]),
+                      best_parameters={name: value[r].copy() for name, value in best_parameters.items()},
+                      test_return=test_returns[r], test_discounted_return=test_discounted[r],
                       wall_time_s=wall_time, batch_size_runs=n_runs)
             for r, spec in enumerate(specs)]
