@@ -19,6 +19,7 @@ from ..agent.schedules import epsilon_at, evaluation_due
 from ..agent.streams import RunStreams, evaluation_states
 from ..analysis.evaluation import rollouts
 from ..env.dynamics import PendulumConfig, step_states
+from ..training.trainer import improved
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,6 +69,14 @@ class QLearningResult:
     """(S, V, n_states)"""
     eval_discounted_return: np.ndarray
     """(S, V, n_states)"""
+    best_index: np.ndarray
+    """(S,) the evaluation chosen on validation, as DQN's (training.trainer.RunResult.best_index)."""
+    best_tables: np.ndarray
+    """(S, n_cells, n_actions) the tables at that evaluation."""
+    test_return: np.ndarray
+    """(S, 2, T) undiscounted greedy return from each test state, of the final and the best tables."""
+    test_discounted_return: np.ndarray
+    """(S, 2, T)"""
     wall_time_s: float
 
 
@@ -92,6 +101,7 @@ def q_learning(seeds: list[int], *, config: DQNConfig = DQNConfig(), q_config: Q
     seed_index = np.arange(n_seeds)
     starts = evaluation_states(config.n_eval_states, config.eval_seed, pendulum)
     train_return = np.zeros((n_seeds, config.episodes))
+    best_score, best_index, best_tables = np.full(n_seeds, -np.inf), np.full(n_seeds, -1), tables.copy()
     eval_episodes, eval_undiscounted, eval_discounted = [], [], []
     step = 0
     for episode in range(config.episodes):
@@ -114,15 +124,27 @@ def q_learning(seeds: list[int], *, config: DQNConfig = DQNConfig(), q_config: Q
         if evaluation_due(episode + 1, config):
             episodes = rollouts(greedy_tables_policy(tables, grid), np.broadcast_to(starts, (n_seeds, *starts.shape)),
                                 pendulum)
+            validation = episodes.returns(config.gamma).mean(-1)
+            better = improved(validation, best_score)
+            best_score[better], best_index[better] = validation[better], len(eval_episodes)
+            best_tables[better] = tables[better]
             eval_episodes.append(episode + 1)
             eval_undiscounted.append(episodes.returns())
             eval_discounted.append(episodes.returns(config.gamma))
         if progress is not None:
             progress({"episode": episode + 1, "steps": step, "mean_return": float(train_return[:, episode].mean())})
+    if not eval_episodes:
+        best_tables = tables
+    test_starts = np.broadcast_to(evaluation_states(config.n_test_states, config.test_seed, pendulum),
+                                  (n_seeds, config.n_test_states, 2))
+    test = [rollouts(greedy_tables_policy(chosen, grid), test_starts, pendulum) for chosen in (tables, best_tables)]
     shape = (n_seeds, 0, config.n_eval_states)
     return QLearningResult(
         seeds=list(seeds), tables=tables, train_return=train_return,
         eval_episodes=np.array(eval_episodes, dtype=np.int64),
         eval_return=np.stack(eval_undiscounted, axis=1) if eval_episodes else np.zeros(shape),
         eval_discounted_return=np.stack(eval_discounted, axis=1) if eval_episodes else np.zeros(shape),
+        best_index=best_index, best_tables=best_tables,
+        test_return=np.stack([episodes.returns() for episodes in test], axis=1),
+        test_discounted_return=np.stack([episodes.returns(config.gamma) for episodes in test], axis=1),
         wall_time_s=time.perf_counter() - started)

@@ -22,11 +22,13 @@ from ..analysis.tables import ROWS
 from ..analysis.views import Agent, representative_index
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_atomically, write_npz
+from .ceiling import Extrapolation, expected_start_value, richardson
 from .model import PeriodicGrid
 from .q_learning import QLearningConfig, QLearningResult, TabularGrid, tabular_policy
 from .value_iteration import SPEED_LIMIT, ValueIterationResult, value_iteration
 
-FORMAT = 1
+FORMAT = 2
+"""2: the test-set scores, Q-learning's best-on-validation tables and the ceiling's quadrature."""
 DEFAULT_RESOLUTIONS = (51, 101, 201)
 """Value-iteration grids (nodes per axis), each refining the last; the finest is the ceiling."""
 
@@ -37,14 +39,23 @@ class OptimalResult:
 
     resolutions: list[int]
     mean_start_value: list[float]
-    """Mean of V* over the evaluation states, per resolution."""
+    """Mean of V* over the validation states, per resolution."""
+    expected_start_value: list[float]
+    """E[V*(s₀)] over the reset distribution by quadrature (ceiling.py), per resolution."""
+    quadrature_error: list[float]
+    """|quadrature with twice the panels - quadrature|, per resolution."""
     lookahead_discounted: list[float]
-    """Mean discounted return of each resolution's lookahead policy from the evaluation states."""
+    """Mean discounted return of each resolution's lookahead policy from the validation states."""
     lookahead_undiscounted: list[float]
+    test_lookahead_discounted: list[float]
+    """Mean discounted return of each resolution's lookahead policy from the test states."""
     iterations: list[int]
     eval_return: np.ndarray
-    """(n_states,) undiscounted return of the finest lookahead policy from each evaluation state."""
+    """(n_states,) undiscounted return of the finest lookahead policy from each validation state."""
     eval_discounted_return: np.ndarray
+    test_return: np.ndarray
+    """(T,) undiscounted return of the finest lookahead policy from each test state."""
+    test_discounted_return: np.ndarray
     values: np.ndarray
     """V* at the finest grid's nodes."""
     gamma: float
@@ -58,28 +69,44 @@ class OptimalResult:
                                     pendulum=pendulum)
 
     def refinement_changes(self) -> list[float]:
-        """|Δ mean V*| from each resolution to the next."""
-        return [abs(b - a) for a, b in zip(self.mean_start_value, self.mean_start_value[1:])]
+        """|Δ E[V*(s₀)]| from each resolution to the next."""
+        return [abs(b - a) for a, b in zip(self.expected_start_value, self.expected_start_value[1:])]
+
+    def extrapolated(self) -> Extrapolation | None:
+        """Richardson's limit of E[V*(s₀)] over the grids; None with fewer than three."""
+        return richardson(self.expected_start_value) if len(self.resolutions) >= 3 else None
 
 
 def optimal_controller(*, config: DQNConfig = DQNConfig(), resolutions=DEFAULT_RESOLUTIONS,
                        pendulum: PendulumConfig = PendulumConfig(), progress=print) -> OptimalResult:
     started = time.perf_counter()
     starts = evaluation_states(config.n_eval_states, config.eval_seed, pendulum)
-    fields = {"mean_start_value": [], "lookahead_discounted": [], "lookahead_undiscounted": [], "iterations": []}
+    test_starts = evaluation_states(config.n_test_states, config.test_seed, pendulum)
+    fields = {name: [] for name in ("mean_start_value", "expected_start_value", "quadrature_error",
+                                    "lookahead_discounted", "lookahead_undiscounted", "test_lookahead_discounted",
+                                    "iterations")}
     for n in resolutions:
         solved = value_iteration(n_theta=n, n_thetadot=n, gamma=config.gamma, pendulum=pendulum)
         episodes = rollouts(solved.policy, starts, pendulum)
+        test_episodes = rollouts(solved.policy, test_starts, pendulum)
+        # as many panels as grid nodes: each under half a θ̇ cell and about one θ cell; doubling
+        # them moved E[V*] by under 1e-5 on every grid here (the recorded quadrature_error)
+        panels = n
+        expected = expected_start_value(solved.value, pendulum, panels=panels)
         fields["mean_start_value"].append(float(solved.value(starts).mean()))
+        fields["expected_start_value"].append(expected)
+        fields["quadrature_error"].append(abs(expected_start_value(solved.value, pendulum, panels=2 * panels)
+                                              - expected))
         fields["lookahead_discounted"].append(float(episodes.returns(config.gamma).mean()))
         fields["lookahead_undiscounted"].append(float(episodes.returns().mean()))
+        fields["test_lookahead_discounted"].append(float(test_episodes.returns(config.gamma).mean()))
         fields["iterations"].append(solved.iterations)
         if progress is not None:
-            progress(f"value iteration {n}×{n}: {solved.iterations} sweeps, "
-                     f"mean V* {fields['mean_start_value'][-1]:.3f}, "
-                     f"lookahead return {fields['lookahead_discounted'][-1]:.3f} (discounted)")
+            progress(f"value iteration {n}×{n}: {solved.iterations} sweeps, E[V*(s0)] {expected:.3f}, "
+                     f"lookahead return {fields['test_lookahead_discounted'][-1]:.3f} on the test states (discounted)")
     return OptimalResult(resolutions=list(resolutions), **fields, eval_return=episodes.returns(),
-                         eval_discounted_return=episodes.returns(config.gamma), values=solved.values,
+                         eval_discounted_return=episodes.returns(config.gamma), test_return=test_episodes.returns(),
+                         test_discounted_return=test_episodes.returns(config.gamma), values=solved.values,
                          gamma=config.gamma, wall_time_s=time.perf_counter() - started)
 
 
@@ -103,7 +130,8 @@ def _load(path: Path) -> tuple[dict, dict]:
 
 def save_q_learning(path: Path, result: QLearningResult, q_config: QLearningConfig) -> None:
     arrays = {name: getattr(result, name) for name in ("tables", "train_return", "eval_episodes", "eval_return",
-                                                       "eval_discounted_return")}
+                                                       "eval_discounted_return", "best_index", "best_tables",
+                                                       "test_return", "test_discounted_return")}
     _save(path, arrays, {"seeds": result.seeds,
                          "q_config": {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}})
 
@@ -115,9 +143,12 @@ def load_q_learning(path: Path) -> tuple[QLearningResult, QLearningConfig]:
 
 
 def save_optimal(path: Path, result: OptimalResult) -> None:
-    arrays = {name: getattr(result, name) for name in ("eval_return", "eval_discounted_return", "values")}
-    meta = {name: getattr(result, name) for name in ("resolutions", "mean_start_value", "lookahead_discounted",
-                                                     "lookahead_undiscounted", "iterations", "gamma")}
+    arrays = {name: getattr(result, name) for name in ("eval_return", "eval_discounted_return", "test_return",
+                                                       "test_discounted_return", "values")}
+    meta = {name: getattr(result, name) for name in ("resolutions", "mean_start_value", "expected_start_value",
+                                                     "quadrature_error", "lookahead_discounted",
+                                                     "lookahead_undiscounted", "test_lookahead_discounted",
+                                                     "iterations", "gamma")}
     _save(path, arrays, meta)
 
 
