@@ -51,17 +51,25 @@ display(Markdown(ablation_table_markdown({"q-learning": q_learning_columns(tabul
                                           "optimal": optimal_columns(optimal)})))
 
 # %% [markdown]
-# ## Convergence of value iteration under grid refinement
+# ## The ceiling, and its convergence under grid refinement
 #
-# The mean of $V^*$ over the evaluation states, and the lookahead policy's measured
-# return, at each grid; the change from one grid to the next shrinks as the grid refines.
+# $E[V^*(s_0)]$ over the reset distribution ($\theta \sim U[-\pi, \pi)$,
+# $\dot\theta \sim U[-5, 5]$) by quadrature of each grid's value function, not a mean over a
+# sample of start states; the change from one grid to the next shrinks as the grid refines,
+# and Richardson's extrapolation of the three finest gives the limit. The lookahead policy's
+# return is measured on the held-out test states.
 
 # %%
+changes = [""] + [f"{c:.3f}" for c in optimal.refinement_changes()]
 display(Markdown("\n".join(
-    ["| grid | mean V* | change | lookahead return (discounted) |", "|---|---|---|---|"]
-    + [f"| {n}×{n} | {v:.3f} | {'' if i == 0 else f'{optimal.refinement_changes()[i - 1]:.3f}'} | {r:.3f} |"
-       for i, (n, v, r) in enumerate(zip(optimal.resolutions, optimal.mean_start_value,
-                                         optimal.lookahead_discounted))])))
+    ["| grid | E[V*(s0)] | change | lookahead return on the test states (discounted) |", "|---|---|---|---|"]
+    + [f"| {n}×{n} | {v:.3f} | {c} | {r:.3f} |"
+       for n, v, c, r in zip(optimal.resolutions, optimal.expected_start_value, changes,
+                             optimal.test_lookahead_discounted)])))
+limit = optimal.extrapolated()
+if limit is not None:
+    display(Markdown(f"Richardson: E[V*(s0)] → **{limit.limit:.3f}** (observed order {limit.order:.2f}; the finest "
+                     f"grid lies {limit.error:.3f} from the limit)."))
 
 # %% [markdown]
 # ## The optimal controller

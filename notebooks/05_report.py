@@ -53,8 +53,8 @@ optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 # %% [markdown]
 # ## The ablation
 #
-# Every variant's greedy return on one set of axes, with tabular Q-learning and the
-# optimal controller for scale.
+# Every variant's greedy return on the validation states on one set of axes, with tabular
+# Q-learning and the optimal controller (its return on the same validation states) for scale.
 
 # %%
 figures.ablation_plot(study, baselines={"q-learning": q_learning_curves(tabular)},
@@ -64,7 +64,9 @@ figures.ablation_plot(study, baselines={"q-learning": q_learning_curves(tabular)
 
 # %% [markdown]
 # The table in the form of Mnih et al.'s Extended Data Table 3: mean ± σ over seeds, the
-# 95% bootstrap interval of the mean beneath.
+# 95% t-interval of the mean beneath. "final" and "best" are scored on the held-out test
+# states, the best checkpoint chosen on the validation curve; "last 10%" is the mean of the
+# last tenth of the validation evaluations.
 
 # %%
 columns = dict(ablation_summaries(study), **{"q-learning": q_learning_columns(tabular),
@@ -74,13 +76,31 @@ display(Markdown(ablation_table_markdown(columns)))
 # %% [markdown]
 # ## The seed's claims
 #
-# Each claim of the seed report, the measurement that decides it, and the verdict.
+# Each claim is a test declared in `pendulum_dqn/analysis/claims.py` before the study was
+# run: "about x" holds when the 95% t-interval of the mean lies inside [x − 1, x + 1] and
+# does not hold when it lies outside; "more" holds when the interval of the paired
+# difference lies above 0 and does not hold when it lies below; anything else is
+# inconclusive. *Stability* is the share of bootstrap resamples of the seeds that give the
+# same verdict; *power* the chance of reaching it with these seeds, were the estimate true.
 
 # %%
 summary = report.summary(study, tabular, optimal, q_config)
-display(Markdown("\n".join(["| claim | measured | verdict | note |", "|---|---|---|---|"] + [
-    f"| {c['claim']} | {c['measured']} {c.get('ci95', '')} | {'holds' if c['holds'] else 'does not hold'} "
-    f"| {c['note']} |" for c in summary["claims"]])))
+display(Markdown("\n".join(["| claim | test | measured [95% CI] | verdict | stability | power | seeds needed |",
+                            "|---|---|---|---|---|---|---|"] + [
+    f"| {c['claim']} | {c['test']} | {c['measured']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}] "
+    f"| **{c['verdict']}** | {c['stability']:.2f} | {c['power']:.2f} | {c['seeds_needed'] or '∞'} |"
+    for c in summary["claims"]])))
+
+# %% [markdown]
+# ## Robust aggregates: a performance profile
+#
+# The fraction of runs whose final test score exceeds τ, with a 95% bootstrap band over seeds
+# (Agarwal et al. 2021); the dashed line is the optimal controller on the same test states.
+
+# %%
+figures.performance_profile_plot({variant: study.scores(variant, "final") for variant in study.variants},
+                                 optimum=summary["optimal"]["test_discounted"],
+                                 out=figures_dir / "performance-profile")
 
 # %% [markdown]
 # ## Outputs for the report
@@ -89,6 +109,8 @@ display(Markdown("\n".join(["| claim | measured | verdict | note |", "|---|---|-
 report.write_summary(results_dir / "summary.json", summary)
 write_text_atomically(results_dir / "macros.tex", report.latex_macros(summary, report.timing(study)))
 write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(columns))
+write_text_atomically(results_dir / "claims-table.tex", report.claims_table_latex(summary["claims"]))
+write_text_atomically(results_dir / "power-table.tex", report.power_table_latex(summary["claims"]))
 write_text_atomically(results_dir / "hyperparameters.tex",
                       report.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])))
 sorted(path.name for path in results_dir.iterdir())

@@ -52,8 +52,10 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
 def test_study_loads_with_seed_axis(study):
     assert study.variants == ["standard", "no-target", "no-replay", "no-replay-no-target"]
     assert study.eval_curve("standard", discounted=True).shape == (2, 3)
-    assert study.best_scores("no-replay", discounted=False).shape == (2,)
-    assert np.all(study.best_scores("standard", discounted=True) >= study.final_scores("standard", discounted=True))
+    assert study.scores("no-replay", "best", discounted=False).shape == (2,)
+    assert study.scores("standard", "tail").shape == study.evaluation_se("standard", "final").shape == (2,)
+    with pytest.raises(ValueError, match="unknown score"):
+        study.scores("standard", "max")
 
 
 def test_maps_have_grid_shape_and_units(study):
@@ -67,7 +69,7 @@ def test_maps_have_grid_shape_and_units(study):
 
 
 def test_representative_run_is_the_median_seed(study):
-    scores = study.final_scores("standard", discounted=True)
+    scores = study.scores("standard", "final")
     chosen = views.representative_run(study, "standard")
     assert scores[study.seeds("standard").index(chosen.spec.seed)] == np.sort(scores)[0]  # lower middle of two
 
@@ -76,6 +78,6 @@ def test_ablation_table_has_a_column_per_variant(study):
     summaries = ablation_summaries(study)
     markdown = ablation_table_markdown(summaries)
     assert markdown.splitlines()[0] == "| score | standard | no-target | no-replay | no-replay-no-target |"
-    assert "final greedy return, discounted" in markdown and "±" in markdown
+    assert "final weights, test states, discounted" in markdown and "±" in markdown
     latex = ablation_table_latex(summaries)
     assert latex.count(r"\pm") == 4 * 4 and r"\begin{tabular}{lcccc}" in latex

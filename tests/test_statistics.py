@@ -16,8 +16,25 @@ def test_summary_mean_std_by_hand():
     summary = summarize([1.0, 2.0, 3.0, 4.0])
     assert summary.mean == 2.5
     assert summary.std == pytest.approx(np.sqrt(5 / 3))
-    assert summary.ci_low <= 2.5 <= summary.ci_high
-    assert 1.0 <= summary.ci_low and summary.ci_high <= 4.0
+    # the t-interval: 2.5 ± t_{0.975, 3}·s/2 = 2.5 ± 3.182·1.291/2
+    assert (summary.ci_low, summary.ci_high) == pytest.approx((2.5 - 2.0543, 2.5 + 2.0543), abs=1e-4)
+    assert summary.iqm_low <= summary.iqm <= summary.iqm_high
+    assert summarize([7.0]).to_dict()["ci95"] == [7.0, 7.0]  # one controller: a point, no interval
+
+
+def test_stratified_bootstrap_resamples_each_sample_within_itself():
+    """Two samples whose values never overlap: every resample keeps P(X > Y) at 1."""
+    from pendulum_dqn.analysis.statistics import bootstrap_ci, probabilities_of_improvement
+
+    assert bootstrap_ci(probabilities_of_improvement, [5.0, 6.0, 7.0], [1.0, 2.0]) == (1.0, 1.0)
+    low, high = bootstrap_ci(probabilities_of_improvement, [1.0, 3.0, 5.0], [2.0, 4.0])
+    assert 0.0 <= low < 0.5 < high <= 1.0
+
+
+def test_performance_profile_by_hand():
+    from pendulum_dqn.analysis.statistics import performance_profile
+
+    assert performance_profile([1.0, 2.0, 3.0, 4.0], [0.0, 2.0, 3.5, 4.0]).tolist() == [1.0, 0.5, 0.25, 0.0]
 
 
 def test_iqm_by_hand():

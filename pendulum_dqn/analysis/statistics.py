@@ -1,7 +1,9 @@
-"""Statistics over seeds: mean, spread, bootstrap intervals, IQM, probability of improvement.
+"""Statistics over seeds: mean, spread, t and bootstrap intervals, IQM, probability of improvement,
+performance profiles.
 
-Small pure functions in the manner of rliable. Scores have a leading seed axis; every
-bootstrap uses a fixed random state, so intervals are reproducible.
+Small pure functions in the manner of rliable (Agarwal et al. 2021, "Deep RL at the edge
+of the statistical precipice"). Scores have a leading seed axis; every bootstrap uses a
+fixed random state, so intervals are reproducible.
 """
 
 from __future__ import annotations
@@ -18,18 +20,21 @@ BOOTSTRAP_SEED = 2015
 
 @dataclasses.dataclass(frozen=True)
 class Summary:
-    """Mean, sample standard deviation, 95% bootstrap CI of the mean, IQM, and the values."""
+    """Mean, sample standard deviation, 95% t-interval of the mean, IQM with its 95% bootstrap
+    interval, and the values."""
 
     mean: float
     std: float
     ci_low: float
     ci_high: float
     iqm: float
+    iqm_low: float
+    iqm_high: float
     values: tuple[float, ...]
 
     def to_dict(self) -> dict:
         return {"mean": self.mean, "std": self.std, "ci95": [self.ci_low, self.ci_high], "iqm": self.iqm,
-                "n": len(self.values), "values": list(self.values)}
+                "iqm_ci95": [self.iqm_low, self.iqm_high], "n": len(self.values), "values": list(self.values)}
 
 
 def interquartile_mean(scores: np.ndarray, axis: int = 0) -> np.ndarray:
@@ -60,10 +65,12 @@ def summarize(scores) -> Summary:
     scores = np.asarray(scores, dtype=np.float64)
     if scores.ndim != 1 or len(scores) == 0:
         raise ValueError(f"summarize takes a non-empty 1-D array of per-seed scores, got shape {scores.shape}")
-    low, high = bootstrap_mean_ci(scores)
+    mean = float(scores.mean())
+    low, high = t_interval(scores) if len(scores) > 1 else (mean, mean)  # one value: a point, no interval
+    iqm_low, iqm_high = bootstrap_ci(lambda draws: interquartile_mean(draws, axis=-1), scores)
     std = float(scores.std(ddof=1)) if len(scores) > 1 else 0.0
-    return Summary(mean=float(scores.mean()), std=std, ci_low=float(low), ci_high=float(high),
-                   iqm=float(interquartile_mean(scores)), values=tuple(float(v) for v in scores))
+    return Summary(mean=mean, std=std, ci_low=low, ci_high=high, iqm=float(interquartile_mean(scores)),
+                   iqm_low=iqm_low, iqm_high=iqm_high, values=tuple(float(v) for v in scores))
 
 
 def probability_of_improvement(x, y) -> float:
@@ -71,5 +78,49 @@ def probability_of_improvement(x, y) -> float:
 
     The Mann-Whitney statistic divided by |x|·|y| (Agarwal et al. 2021, rliable).
     """
-    x, y = np.asarray(x, dtype=np.float64)[:, None], np.asarray(y, dtype=np.float64)[None, :]
-    return float(((x > y) + 0.5 * (x == y)).mean())
+    return float(probabilities_of_improvement(np.asarray(x)[None], np.asarray(y)[None])[0])
+
+
+def probabilities_of_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """:func:`probability_of_improvement` of each row pair: x (B, Sx), y (B, Sy) → (B,)."""
+    x, y = np.asarray(x, dtype=np.float64)[:, :, None], np.asarray(y, dtype=np.float64)[:, None, :]
+    return ((x > y) + 0.5 * (x == y)).mean((1, 2))
+
+
+def t_interval(values, confidence: float = 0.95) -> tuple[float, float]:
+    """Student-t interval of the mean of ``values`` (S,): mean ± t_{(1+c)/2, S-1}·s/√S.
+
+    The interval the claims are decided by (analysis.verdicts): unlike a percentile
+    bootstrap it keeps its coverage at 10 to 30 seeds, and its power has a closed form
+    (analysis.power). A single value gives an infinite interval: one seed decides nothing.
+    """
+    values = np.asarray(values, dtype=np.float64)
+    if values.ndim != 1 or len(values) == 0:
+        raise ValueError(f"t_interval takes a non-empty 1-D array, got shape {values.shape}")
+    if len(values) < 2:
+        return -np.inf, np.inf
+    half = stats.t.ppf((1 + confidence) / 2, len(values) - 1) * values.std(ddof=1) / np.sqrt(len(values))
+    return float(values.mean() - half), float(values.mean() + half)
+
+
+def bootstrap_ci(statistic, *samples, confidence: float = 0.95, resamples: int = BOOTSTRAP_RESAMPLES,
+                 seed: int = BOOTSTRAP_SEED) -> tuple[float, float]:
+    """Percentile-bootstrap CI of ``statistic(*samples)``, each sample (S_i,) resampled within
+    itself: the stratified bootstrap of rliable, one stratum per sample (variant).
+
+    ``statistic`` takes arrays with a leading resample axis, (B, S_i) each, and returns (B,).
+    """
+    samples = [np.asarray(s, dtype=np.float64) for s in samples]
+    if min(len(s) for s in samples) < 2:
+        value = float(statistic(*(s[None] for s in samples))[0])
+        return value, value
+    rng = np.random.default_rng(seed)
+    draws = [s[rng.integers(0, len(s), (resamples, len(s)))] for s in samples]  # (B, S_i) each
+    low, high = np.quantile(statistic(*draws), [(1 - confidence) / 2, (1 + confidence) / 2])
+    return float(low), float(high)
+
+
+def performance_profile(scores, thresholds) -> np.ndarray:
+    """Fraction of runs whose score exceeds each threshold τ; scores (S,), thresholds (K,) → (K,)."""
+    scores = np.asarray(scores, dtype=np.float64)
+    return (scores[None, :] > np.asarray(thresholds, dtype=np.float64)[:, None]).mean(-1)

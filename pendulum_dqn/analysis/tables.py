@@ -1,7 +1,7 @@
 """The ablation table in the form of Mnih et al. (2015), Extended Data Table 3.
 
 One column per variant (and per baseline, where given); one row per score. Each cell
-is the mean over seeds ± the sample standard deviation, with the 95% bootstrap CI of
+is the mean over seeds ± the sample standard deviation, with the 95% t-interval of
 the mean beneath it.
 """
 
@@ -12,19 +12,19 @@ from collections.abc import Mapping
 from ..storage.study import Study
 from .statistics import Summary, summarize
 
-ROWS = (("final", True, "final greedy return, discounted"),
-        ("best", True, "best greedy return, discounted"),
-        ("final", False, "final greedy return, undiscounted"),
-        ("best", False, "best greedy return, undiscounted"))
-"""(which, discounted, label) of each row. 'final' is the last evaluation, 'best' the
-best one during training, each a mean over the evaluation states, then over seeds."""
+ROWS = (("final", True, "final weights, test states, discounted"),
+        ("best", True, "checkpoint chosen on validation, test states, discounted"),
+        ("tail", True, "last 10% of validation evaluations, discounted"),
+        ("final", False, "final weights, test states, undiscounted"))
+"""(score, discounted, label) of each row; the scores are :data:`storage.study.SCORES`:
+'final' and 'best' scored on the held-out test states, 'tail' on the validation states,
+each a mean over the states, then over seeds."""
 
 
 def ablation_summaries(study: Study) -> dict[str, dict[str, Summary]]:
     """column (variant) → row label → :class:`Summary` over seeds."""
-    scores = {"final": study.final_scores, "best": study.best_scores}
-    return {variant: {label: summarize(scores[which](variant, discounted=discounted))
-                      for which, discounted, label in ROWS}
+    return {variant: {label: summarize(study.scores(variant, score, discounted=discounted))
+                      for score, discounted, label in ROWS}
             for variant in study.variants}
 
 

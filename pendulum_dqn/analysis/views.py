@@ -63,7 +63,7 @@ def representative_index(final_scores: np.ndarray) -> int:
 
 
 def representative_run(study: Study, variant: str) -> RunResult:
-    return study.runs[variant][representative_index(study.final_scores(variant, discounted=True))]
+    return study.runs[variant][representative_index(study.scores(variant, "final"))]
 
 
 def dqn_agent(run: RunResult) -> Agent:

@@ -22,6 +22,7 @@ from ..analysis.tables import ROWS
 from ..analysis.views import Agent, representative_index
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_atomically, write_npz
+from ..storage.study import per_state_scores
 from .ceiling import Extrapolation, expected_start_value, richardson
 from .model import PeriodicGrid
 from .q_learning import QLearningConfig, QLearningResult, TabularGrid, tabular_policy
@@ -161,21 +162,27 @@ def load_optimal(path: Path) -> OptimalResult:
 def q_learning_columns(result: QLearningResult) -> dict[str, Summary]:
     """The ablation table's rows for Q-learning: scores per seed, as for a DQN variant."""
     columns = {}
-    for which, discounted, label in ROWS:
-        curve = (result.eval_discounted_return if discounted else result.eval_return).mean(-1)  # (S, V)
-        columns[label] = summarize(curve[:, -1] if which == "final" else curve.max(-1))
+    for score, discounted, label in ROWS:
+        validation, test = ((result.eval_discounted_return, result.test_discounted_return) if discounted
+                            else (result.eval_return, result.test_return))
+        columns[label] = summarize(per_state_scores(validation, test, score).mean(-1))
     return columns
 
 
 def optimal_columns(result: OptimalResult) -> dict[str, Summary]:
-    """The optimum's rows: one deterministic controller, so one value and no spread."""
-    discounted, undiscounted = result.eval_discounted_return.mean(), result.eval_return.mean()
-    return {label: summarize([discounted if is_discounted else undiscounted]) for _, is_discounted, label in ROWS}
+    """The optimum's rows: one deterministic controller, so one value and no spread; the
+    test-state scores for 'final' and 'best', the validation states' for 'tail'."""
+    def score(name: str, discounted: bool) -> float:
+        if name == "tail":
+            return float((result.eval_discounted_return if discounted else result.eval_return).mean())
+        return float((result.test_discounted_return if discounted else result.test_return).mean())
+
+    return {label: summarize([score(name, discounted)]) for name, discounted, label in ROWS}
 
 
 def q_learning_agent(result: QLearningResult, q_config: QLearningConfig) -> Agent:
     """The representative (median final discounted return) seed's greedy table."""
-    index = representative_index(result.eval_discounted_return[:, -1].mean(-1))
+    index = representative_index(result.test_discounted_return[:, 0].mean(-1))
     table = result.tables[index]
     return Agent(name=f"Q-learning (seed {result.seeds[index]})", policy=tabular_policy(table, q_config.grid),
                  value=lambda states: table[q_config.grid.cell(np.asarray(states))].max(-1))

@@ -16,24 +16,25 @@ import numpy as np
 
 from ..agent.config import DQNConfig, field_docs
 from ..analysis import figures
+from ..analysis.claims import MARGIN, decide_claims
 from ..analysis.evaluation import StateGrid
-from ..analysis.statistics import bootstrap_mean_ci, probability_of_improvement
+from ..analysis.statistics import (
+    bootstrap_ci,
+    probabilities_of_improvement,
+    probability_of_improvement,
+    t_interval,
+)
 from ..analysis.tables import ROWS, ablation_summaries
+from ..analysis.verdicts import CONFIDENCE, TARGET_POWER
 from ..analysis.views import Agent
+from ..baselines.ceiling import truncation_gap
 from ..baselines.q_learning import QLearningConfig, QLearningResult
 from ..baselines.results import OptimalResult, optimal_columns, q_learning_columns
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_text_atomically
-from ..storage.study import Study
+from ..storage.study import TAIL_FRACTION, Study
 
 GRID_RESOLUTION = 101
-SEED_CLAIMS = {"standard": ("StandardThirteen", 13.0), "no-replay": ("NoReplayEleven", 11.0),
-               "no-target": ("NoTargetTen", 10.0)}
-"""The seed report's "stabilises to roughly" final discounted returns (the report's section "The original claims")."""
-ROUGHLY = 1.0
-"""A claim of "roughly x" holds if the 95% CI of the mean meets [x - 1, x + 1]."""
-SIMILAR = (0.25, 0.75)
-"""Two variants are "similar" if the probability of improvement lies in this range."""
 
 
 def agent_figures(agent: Agent, stem: str | Path, *, grid_resolution: int = GRID_RESOLUTION,
@@ -57,53 +58,21 @@ def agent_figures(agent: Agent, stem: str | Path, *, grid_resolution: int = GRID
     }
 
 
-def claims(study: Study, optimum_discounted: float) -> list[dict]:
-    """Each of the seed's claims (the report's section "The original claims") with the measurement that decides it."""
-    final = {v: study.final_scores(v, discounted=True) for v in study.variants}
-    results = []
-    for variant, (claim_id, claimed) in SEED_CLAIMS.items():
-        if variant not in final:
-            continue
-        low, high = bootstrap_mean_ci(final[variant])
-        results.append({"id": claim_id, "claim": f"{variant}: final discounted return roughly {claimed:g}",
-                        "measured": float(final[variant].mean()), "ci95": [float(low), float(high)],
-                        "holds": bool(high >= claimed - ROUGHLY and low <= claimed + ROUGHLY),
-                        "note": f"the optimum is {optimum_discounted:.2f}" if claimed > optimum_discounted else ""})
-    if {"standard", "no-target"} <= set(final):
-        p = probability_of_improvement(final["standard"], final["no-target"])
-        results.append({"id": "NoTargetSimilar", "claim": "no-target is similar to standard", "measured": p,
-                        "holds": bool(SIMILAR[0] <= p <= SIMILAR[1]),
-                        "note": "probability that a standard seed beats a no-target seed"})
-    if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(final):
-        # how much the greedy score moves between successive evaluations of one run,
-        # over the second half of training
-        def volatility(variant):
-            curve = study.eval_curve(variant, discounted=True)
-            return np.abs(np.diff(curve[:, curve.shape[1] // 2:], axis=1)).mean(1)
-
-        p_with_replay = probability_of_improvement(volatility("no-target"), volatility("standard"))
-        p_without_replay = probability_of_improvement(volatility("no-replay-no-target"), volatility("no-replay"))
-        results.append({"id": "TargetErratic", "claim": "without the target network training is more erratic",
-                        "measured": [p_with_replay, p_without_replay],
-                        "holds": bool(p_with_replay > 0.5 and p_without_replay > 0.5),
-                        "note": "probability that a run without the target moves more between evaluations "
-                                "than one with it, with replay and without"})
-        # common random numbers: seed s of every variant shares its streams, so compare per seed
-        drop_replay = final["standard"] - final["no-replay"]
-        drop_target = final["standard"] - final["no-target"]
-        low, high = bootstrap_mean_ci(drop_replay - drop_target)
-        results.append({"id": "ReplayOverTarget",
-                        "claim": "experience replay matters more than the target network",
-                        "measured": float((drop_replay - drop_target).mean()), "ci95": [float(low), float(high)],
-                        "holds": bool(low > 0),
-                        "note": "mean over seeds of (loss from removing replay) - (loss from removing the target)"})
-    return results
+def finite(value):
+    """``value`` for JSON: NaN and ±inf (a degenerate spread, an unreachable seed count) become None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: finite(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite(item) for item in value]
+    return value
 
 
 def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalResult | None,
             q_config: QLearningConfig = QLearningConfig()) -> dict:
-    """Everything the report states, as plain JSON-able numbers."""
-    keys = {label: f"{which}_{'discounted' if discounted else 'undiscounted'}" for which, discounted, label in ROWS}
+    """Everything the report states, as plain JSON-able numbers (the contract other tools read)."""
+    keys = {label: f"{score}_{'discounted' if discounted else 'undiscounted'}" for score, discounted, label in ROWS}
     columns = ablation_summaries(study)
     if q_learning is not None:
         columns["q-learning"] = q_learning_columns(q_learning)
@@ -114,29 +83,52 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
         entry = {keys[label]: s.to_dict() for label, s in column.items()}
         entry["seeds"] = len(next(iter(column.values())).values)
         agents[name] = entry
-    n_states = study.runs[study.variants[0]][0].eval_return.shape[-1]
-    result = {"agents": agents, "eval_states": int(n_states), "variants": study.variants,
-              "thresholds": {"roughly": ROUGHLY, "similar": list(SIMILAR)}}
+    for variant in study.variants:  # the evaluation noise of one run's score, averaged over seeds
+        for score, discounted, label in ROWS:
+            agents[variant][keys[label]]["evaluation_se"] = float(
+                study.evaluation_se(variant, score, discounted=discounted).mean())
+    config = study.runs[study.variants[0]][0].spec.config
+    result = {"agents": agents, "variants": study.variants,
+              "evaluation": {"validation_states": config.n_eval_states, "validation_seed": config.eval_seed,
+                             "test_states": config.n_test_states, "test_seed": config.test_seed,
+                             "tail_fraction": TAIL_FRACTION, "scores": {keys[label]: label for *_, label in ROWS}},
+              "thresholds": {"margin": MARGIN, "confidence": CONFIDENCE, "target_power": TARGET_POWER}}
     if q_learning is not None:
         result["q_learning"] = {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}
     if optimal is not None:
-        ceiling = agents["optimal"]["final_discounted"]["mean"]
+        ceiling = float(optimal.test_discounted_return.mean())
         for entry in agents.values():
-            entry["fraction_of_optimum"] = entry["final_discounted"]["mean"] / ceiling
-        result["optimal"] = {"resolutions": optimal.resolutions, "mean_start_value": optimal.mean_start_value,
-                             "refinement_changes": optimal.refinement_changes(),
-                             "lookahead_discounted": optimal.lookahead_discounted,
-                             "lookahead_undiscounted": optimal.lookahead_undiscounted}
-        result["claims"] = claims(study, ceiling)
-    finals = {v: study.final_scores(v, discounted=True) for v in study.variants}
-    result["probability_of_improvement"] = {f"{a} > {b}": probability_of_improvement(finals[a], finals[b])
-                                            for a in study.variants for b in study.variants if a != b}
+            values = np.asarray(entry["final_discounted"]["values"]) / ceiling
+            low, high = t_interval(values) if len(values) > 1 else (values[0], values[0])
+            entry["fraction_of_optimum"] = {"mean": float(values.mean()), "ci95": [low, high]}
+        extrapolated = optimal.extrapolated()
+        result["optimal"] = {
+            "expected_start_value": extrapolated.limit if extrapolated else optimal.expected_start_value[-1],
+            "expected_start_value_grid_error": extrapolated.error if extrapolated else float("nan"),
+            "expected_start_value_order": extrapolated.order if extrapolated else float("nan"),
+            "expected_start_value_by_grid": optimal.expected_start_value,
+            "quadrature_error": max(optimal.quadrature_error),
+            "truncation_gap": truncation_gap(optimal.gamma, PendulumConfig().horizon),
+            "test_discounted": ceiling,
+            "test_discounted_se": float(optimal.test_discounted_return.std(ddof=1)
+                                        / np.sqrt(len(optimal.test_discounted_return))),
+            "test_undiscounted": float(optimal.test_return.mean()),
+            "test_lookahead_discounted_by_grid": optimal.test_lookahead_discounted,
+            "validation_discounted": float(optimal.eval_discounted_return.mean()),
+            "resolutions": optimal.resolutions, "refinement_changes": optimal.refinement_changes()}
+    result["claims"] = decide_claims(study)
+    finals = {v: study.scores(v, "final") for v in study.variants}
+    result["probability_of_improvement"] = {
+        f"{a} > {b}": {"value": probability_of_improvement(finals[a], finals[b]),
+                       "ci95": list(bootstrap_ci(probabilities_of_improvement, finals[a], finals[b]))}
+        for a in study.variants for b in study.variants if a != b}
     manifest = study.manifest
     # no wall times here: summary.json holds only what the inputs decide (see timing())
-    result["study"] = {"commit": manifest.get("commit"), "versions": manifest.get("versions"),
+    result["study"] = {"seeds": {v: len(study.runs[v]) for v in study.variants},
+                       "commit": manifest.get("commit"), "versions": manifest.get("versions"),
                        "machine": manifest.get("machine"), "engine": manifest.get("engine"),
                        "threads": manifest.get("threads"), "config": manifest.get("standard_config")}
-    return result
+    return finite(result)
 
 
 def timing(study: Study) -> dict:
@@ -146,7 +138,7 @@ def timing(study: Study) -> dict:
 
 
 def write_summary(path: str | Path, data: dict) -> None:
-    write_text_atomically(path, json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")
+    write_text_atomically(path, json.dumps(finite(data), indent=2, sort_keys=True, allow_nan=False) + "\n")
 
 
 def macro_name(*parts: str) -> str:
@@ -160,7 +152,7 @@ def macro_name(*parts: str) -> str:
 
 def format_number(value, digits: int = 2) -> str:
     if isinstance(value, bool):
-        return "holds" if value else "does not hold"
+        raise TypeError("a verdict is a string (analysis.verdicts.VERDICTS), not a bool")
     if isinstance(value, int):
         return f"{value:,}".replace(",", "{,}")
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
@@ -173,43 +165,56 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros: dict[str, str] = {}
     for agent, entry in data["agents"].items():
         for score, value in entry.items():
-            if isinstance(value, dict):
-                macros[macro_name(agent, score, "mean")] = format_number(value["mean"])
-                macros[macro_name(agent, score, "std")] = format_number(value["std"])
-                macros[macro_name(agent, score, "low")] = format_number(value["ci95"][0])
-                macros[macro_name(agent, score, "high")] = format_number(value["ci95"][1])
-                macros[macro_name(agent, score, "iqm")] = format_number(value["iqm"])
-            elif score == "fraction_of_optimum":
-                macros[macro_name(agent, "percent of optimum")] = f"{100 * value:.0f}"
+            if score == "fraction_of_optimum":
+                macros[macro_name(agent, "percent of optimum")] = f"{100 * value['mean']:.0f}"
+                macros[macro_name(agent, "percent of optimum low")] = f"{100 * value['ci95'][0]:.0f}"
+                macros[macro_name(agent, "percent of optimum high")] = f"{100 * value['ci95'][1]:.0f}"
+            elif isinstance(value, dict):
+                for part, number in (("mean", value["mean"]), ("std", value["std"]), ("low", value["ci95"][0]),
+                                     ("high", value["ci95"][1]), ("iqm", value["iqm"]),
+                                     ("iqm low", value["iqm_ci95"][0]), ("iqm high", value["iqm_ci95"][1])):
+                    macros[macro_name(agent, score, part)] = format_number(number)
+                if "evaluation_se" in value:
+                    macros[macro_name(agent, score, "se")] = format_number(value["evaluation_se"], 3)
             else:
                 macros[macro_name(agent, score)] = format_number(value)
-    macros["EvalStates"] = format_number(data["eval_states"])
-    macros["Roughly"] = f"{data['thresholds']['roughly']:g}"
-    macros["SimilarLow"], macros["SimilarHigh"] = (f"{v:g}" for v in data["thresholds"]["similar"])
+    evaluation = data["evaluation"]
+    macros["EvalStates"] = format_number(evaluation["validation_states"])
+    macros["TestStates"] = format_number(evaluation["test_states"])
+    macros["TailPercent"] = f"{100 * evaluation['tail_fraction']:.0f}"
+    macros["Margin"] = f"{data['thresholds']['margin']:g}"
+    macros["TargetPower"] = f"{data['thresholds']['target_power']:g}"
     if "q_learning" in data:
         macros["QLearningStepSize"] = f"{data['q_learning']['step_size']:g}"
     if "optimal" in data:
         optimal = data["optimal"]
-        for n, value, disc in zip(optimal["resolutions"], optimal["mean_start_value"], optimal["lookahead_discounted"]):
-            macros[macro_name("optimal value grid", str(n))] = format_number(value, 3)
-            macros[macro_name("optimal lookahead grid", str(n))] = format_number(disc, 3)
+        by_grid = [format_number(value, 3) for value in optimal["expected_start_value_by_grid"]]
+        macros["OptimalExpectedValues"] = ", ".join(by_grid[:-1]) + " and " + by_grid[-1]
+        macros["OptimalExpectedValue"] = format_number(optimal["expected_start_value"], 2)
+        macros["OptimalExpectedValueFinest"] = format_number(optimal["expected_start_value_by_grid"][-1], 2)
+        macros["OptimalGridError"] = format_number(optimal["expected_start_value_grid_error"], 2)
+        macros["OptimalOrder"] = format_number(optimal["expected_start_value_order"], 1)
+        macros["OptimalQuadratureError"] = f"{optimal['quadrature_error']:.0e}".replace("e-0", "e-")
+        macros["OptimalTruncationGap"] = format_number(optimal["truncation_gap"], 3)
+        macros["OptimalTestDiscounted"] = format_number(optimal["test_discounted"])
+        macros["OptimalTestSe"] = format_number(optimal["test_discounted_se"])
+        macros["OptimalTestUndiscounted"] = format_number(optimal["test_undiscounted"])
+        macros["OptimalValidationDiscounted"] = format_number(optimal["validation_discounted"])
         macros["OptimalRefinementChanges"] = ", ".join(format_number(c, 3) for c in optimal["refinement_changes"])
         macros["OptimalResolutions"] = ", ".join(f"{n}\\texttimes{{}}{n}" for n in optimal["resolutions"])
         macros["OptimalFinestGrid"] = str(optimal["resolutions"][-1])
     for claim in data.get("claims", []):
         name = "Claim" + claim["id"]
-        macros[name + "Verdict"] = format_number(claim["holds"])
-        measured = claim["measured"]
-        if isinstance(measured, list):
-            for part, value in zip(("A", "B"), measured):
-                macros[name + "Measured" + part] = format_number(value)
-        else:
-            macros[name + "Measured"] = format_number(measured)
-        if "ci95" in claim:
-            macros[name + "Low"] = format_number(claim["ci95"][0])
-            macros[name + "High"] = format_number(claim["ci95"][1])
+        macros[name + "Verdict"] = claim["verdict"]
+        macros[name + "Measured"] = format_number(claim["measured"])
+        macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in claim["ci95"])
+        macros[name + "Power"] = format_number(claim["power"])
+        macros[name + "Stability"] = format_number(claim["stability"])
+        macros[name + "SeedsNeeded"] = format_number(claim["seeds_needed"]) if claim["seeds_needed"] else "none"
     for pair, value in data["probability_of_improvement"].items():
-        macros[macro_name("p improvement", pair.replace(" > ", " over "))] = format_number(value)
+        name = macro_name("p improvement", pair.replace(" > ", " over "))
+        macros[name] = format_number(value["value"])
+        macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in value["ci95"])
     study = data["study"]
     macros["StudyCommit"] = (study.get("commit") or "unknown")[:12]
     macros["StudyWallTimeMinutes"] = format_number((timings or {}).get("training_wall_time_s", float("nan")) / 60, 1)
@@ -222,17 +227,42 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
         macros["StudyEpisodes"] = format_number(config["episodes"])
         macros["StudySteps"] = format_number(config["episodes"] * PendulumConfig().horizon)
         macros["StudyEvalEvery"] = format_number(config["eval_every_episodes"])
-    seeds = {entry.get("seeds") for name, entry in data["agents"].items() if name in data["variants"]}
-    macros["StudySeeds"] = format_number(max(seeds))
+    seeds = set(study["seeds"].values())
+    macros["StudySeeds"] = format_number(max(seeds)) if len(seeds) == 1 else f"{min(seeds)}--{max(seeds)}"
     lines = ["% Generated by pendulum_dqn.pipeline.report.latex_macros from summary.json: do not edit."]
     lines += [f"\\newcommand{{\\{name}}}{{{value}}}" for name, value in sorted(macros.items())]
+    return "\n".join(lines) + "\n"
+
+
+def claims_table_latex(claims: list[dict]) -> str:
+    """The seed's claims with their test, measurement, interval, verdict and stability."""
+    lines = [r"\begin{tabular}{p{0.30\columnwidth}p{0.17\columnwidth}rp{0.13\columnwidth}r}", r"\toprule",
+             r"claim & test & measured [95\% CI] & verdict & stab. \\", r"\midrule"]
+    for claim in claims:
+        low, high = (format_number(v) for v in claim["ci95"])
+        lines.append(rf"{latex_escape(claim['claim'])} & \scriptsize {latex_escape(claim['test'])} & "
+                     rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
+                     rf"\textbf{{{claim['verdict']}}} & {format_number(claim['stability'])} \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"
+
+
+def power_table_latex(claims: list[dict]) -> str:
+    """Per claim: effect size, the seeds that power 0.8 needs, the seeds used, the power they give."""
+    lines = [r"\begin{tabular}{lrrrr}", r"\toprule",
+             r"claim & effect size & seeds needed & seeds used & power \\", r"\midrule"]
+    for claim in claims:
+        needed = format_number(claim["seeds_needed"]) if claim["seeds_needed"] else r"$\infty$"
+        lines.append(rf"\texttt{{{claim['id']}}} & {format_number(claim['effect_size'])} & {needed} & "
+                     rf"{format_number(claim['seeds'])} & {format_number(claim['power'])} \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
 
 
 LATEX_REPLACEMENTS = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#", "$": r"\$",
                       "^": r"\^{}", "θ̇": r"$\dot\theta$", "θ": r"$\theta$", "γ": r"$\gamma$", "ε": r"$\varepsilon$",
                       "τ": r"$\tau$", "π": r"$\pi$", "α": r"$\alpha$", "·": r"$\cdot$", "≥": r"$\geq$",
-                      "≤": r"$\leq$", "→": r"$\to$", "±": r"$\pm$", "×": r"$\times$", "–": "--", "—": "---",
+                      "≤": r"$\leq$", "→": r"$\to$", "±": r"$\pm$", "×": r"$\times$", "–": "--", "—": "---", "−": "$-$",
                       "“": "``", "”": "''", "’": "'"}
 
 

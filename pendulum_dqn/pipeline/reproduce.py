@@ -77,10 +77,13 @@ class PipelineError(RuntimeError):
 class Budget:
     """How much of the study a reproduce computes."""
 
-    seeds: int = 10
+    seeds: int = 25
+    """Per variant: what the power analysis of a 10-seed pilot asked for where the time budget
+    allows (README, Results)."""
     episodes: int = 1000
     eval_every_episodes: int = 10
     n_eval_states: int = 100
+    n_test_states: int = 1000
     resolutions: tuple[int, ...] = (51, 101, 201)
     grid_resolution: int = 101
     visitation_episodes: int = 1000
@@ -89,11 +92,11 @@ class Budget:
 
     def config(self) -> DQNConfig:
         return DQNConfig(episodes=self.episodes, eval_every_episodes=self.eval_every_episodes,
-                         n_eval_states=self.n_eval_states)
+                         n_eval_states=self.n_eval_states, n_test_states=self.n_test_states)
 
 
 FULL = Budget()
-SMOKE = Budget(seeds=2, episodes=6, eval_every_episodes=2, n_eval_states=10, resolutions=(11, 21),
+SMOKE = Budget(seeds=3, episodes=6, eval_every_episodes=2, n_eval_states=10, n_test_states=20, resolutions=(11, 21, 41),
                grid_resolution=21, visitation_episodes=20, agent_notebook={"episodes": 3, "seeds": 1},
                environment_notebook={"n_check_states": 10})
 

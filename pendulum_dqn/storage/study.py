@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
 
 from ..agent.config import VARIANTS
-from ..training.trainer import RunResult
+from ..training.trainer import TEST_ROWS, RunResult
 from .store import load_manifest, verified_run
 
 
@@ -59,10 +60,47 @@ class Study:
         record = "eval_discounted_return" if discounted else "eval_return"
         return self.stacked(variant, record).mean(-1)
 
-    def final_scores(self, variant: str, *, discounted: bool) -> np.ndarray:
-        """Per seed, the last greedy evaluation's mean return; (S,)."""
-        return self.eval_curve(variant, discounted=discounted)[:, -1]
+    def scores(self, variant: str, score: str, *, discounted: bool = True) -> np.ndarray:
+        """Per seed, one of :data:`SCORES`; (S,).
 
-    def best_scores(self, variant: str, *, discounted: bool) -> np.ndarray:
-        """Per seed, the best greedy evaluation's mean return over training; (S,)."""
-        return self.eval_curve(variant, discounted=discounted).max(-1)
+        'final' and 'best' are means over the held-out test states (of the final weights and of
+        the checkpoint chosen on the validation curve); 'tail' is the mean of the last 10% of
+        the validation evaluations, a score that a run which learns and then forgets cannot
+        reach by one lucky evaluation.
+        """
+        return self._per_state(variant, score, discounted=discounted).mean(-1)
+
+    def evaluation_se(self, variant: str, score: str, *, discounted: bool = True) -> np.ndarray:
+        """Per seed, the standard error of :meth:`scores` over its start states: the evaluation
+        noise of one run's score, apart from the noise between seeds; (S,)."""
+        per_state = self._per_state(variant, score, discounted=discounted)
+        return per_state.std(-1, ddof=1) / np.sqrt(per_state.shape[-1])
+
+    def _per_state(self, variant: str, score: str, *, discounted: bool) -> np.ndarray:
+        validation = self.stacked(variant, "eval_discounted_return" if discounted else "eval_return")
+        test = self.stacked(variant, "test_discounted_return" if discounted else "test_return")
+        return per_state_scores(validation, test, score)
+
+
+def per_state_scores(validation: np.ndarray, test: np.ndarray, score: str) -> np.ndarray:
+    """One of :data:`SCORES` of each seed from each of its start states; (S, n_states).
+
+    Args:
+        validation: (S, V, n_validation) returns of every evaluation during training.
+        test: (S, 2, n_test) returns on the test states, rows as ``training.trainer.TEST_ROWS``.
+    """
+    if score not in SCORES:
+        raise ValueError(f"unknown score {score!r}; choose from {', '.join(SCORES)}")
+    if score == "tail":
+        return validation[:, -tail_length(validation.shape[1]):].mean(1)
+    return test[:, TEST_ROWS.index(score)]
+
+
+SCORES = ("final", "best", "tail")
+"""The per-run scores of the evaluation protocol (:meth:`Study.scores`)."""
+TAIL_FRACTION = 0.1
+
+
+def tail_length(n_evaluations: int) -> int:
+    """How many of the last evaluations the 'tail' score averages: 10%, at least one."""
+    return max(1, math.ceil(TAIL_FRACTION * n_evaluations))
