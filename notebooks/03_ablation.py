@@ -16,7 +16,9 @@
 #
 # This notebook is run once per variant (papermill sets `variant`). It reads the saved
 # runs of the study and shows what that variant learned, over all seeds and for one
-# representative seed: the one whose final greedy discounted return is the median.
+# representative seed: the one whose final discounted return on the held-out test states is
+# the median. The table's "final" and "checkpoint" rows are scored on the test states (the
+# checkpoint chosen on the validation curve), "last 10%" on the validation states.
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -45,7 +47,7 @@ display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[var
 # ## Learning curves
 #
 # Top: the ε-greedy training return of each episode. Bottom: the greedy policy's return,
-# evaluated every few episodes from the same fixed start states for every run. Light
+# evaluated every few episodes from the same fixed validation start states for every run. Light
 # bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean.
 
 # %%

@@ -116,3 +116,51 @@ def test_truncated_file_is_a_clear_error(tmp_path):
     path.write_bytes(path.read_bytes()[:200])
     with pytest.raises(ValueError, match="run file"):
         load_run(path)
+
+
+@pytest.mark.parametrize("command", ["train", "baselines"])
+def test_an_unwritable_out_is_one_line(capsys, command):
+    """/proc refuses new entries even to root: the message names the folder and the cause."""
+    assert main([command, "--out", "/proc/pendulum-dqn-test", *TINY]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "Traceback" not in error
+    assert "cannot write to /proc/pendulum-dqn-test" in error and "--out" in error
+
+
+def test_an_unwritable_build_is_one_line(capsys):
+    assert main(["reproduce", "--build", "/proc/pendulum-dqn-test", "--smoke", "--quiet"]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "cannot write to /proc/pendulum-dqn-test/smoke" in error
+
+
+def test_a_study_in_out_is_kept_and_a_damaged_manifest_said_so(tmp_path, capsys):
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / "manifest.json").write_text('{"runs": []}')
+    assert main(["train", "--out", str(out), *TINY]) == 2
+    assert "already holds a study; pass --force" in capsys.readouterr().err
+    (out / "manifest.json").write_text('{"runs": [')  # cut off mid-write by something else
+    assert main(["train", "--out", str(out), *TINY]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "manifest.json is damaged (not valid JSON" in error
+    assert "pass --force" in error and "already holds" not in error
+
+
+def test_progress_in_a_log_is_a_line_every_few_seconds():
+    """Not a terminal: one line per interval and one at the end, however many updates."""
+    import io
+
+    from pendulum_dqn.pipeline.progress import LogProgress, progress_bar
+
+    now = [0.0]
+    log = io.StringIO()
+    with LogProgress(total=1000, desc="training 4 runs", unit="episode", file=log, interval_s=10.0,
+                     clock=lambda: now[0]) as bar:
+        for _ in range(1000):
+            now[0] += 0.1
+            bar.update(1)
+            bar.set_postfix(mean_return="7.5")
+    lines = log.getvalue().splitlines()
+    assert len(lines) == 11, lines  # 100 s of updates: one line every 10 s, then the closing one
+    assert lines[-1].startswith("training 4 runs: 1000/1000 episodes, 100 s, 10.0 episode/s, mean_return=7.5")
+    assert isinstance(progress_bar(total=3, desc="x", file=io.StringIO()), LogProgress)

@@ -37,10 +37,13 @@ def test_every_notebook_runs_with_smoke_parameters(smoke_build):
         entry = summary["agents"][variant]
         assert entry["seeds"] == reproduce.SMOKE.seeds
         assert len(entry["final_discounted"]["values"]) == reproduce.SMOKE.seeds
-        assert {"mean", "std", "ci95", "iqm"} <= set(entry["best_undiscounted"])
+        for score in ("final_discounted", "best_discounted", "tail_discounted", "final_undiscounted"):
+            assert {"mean", "std", "ci95", "iqm", "iqm_ci95", "values", "evaluation_se"} <= set(entry[score])
         assert (build / "figures" / f"{variant}-policy.pdf").stat().st_size > 0
+    assert_summary_contract(summary, reproduce.SMOKE)
     macros = (build / "results" / "macros.tex").read_text()
     assert r"\newcommand{\StandardFinalDiscountedMean}" in macros
+    assert (build / "figures" / "performance-profile.pdf").stat().st_size > 0
     assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"
 
 
@@ -151,3 +154,23 @@ def test_cache_key_hashes_every_module_the_trainer_runs():
     assert {"training/torch_engine/gradients.py", "training/torch_engine/optimizer.py", "training/trainer.py",
             "agent/replay.py", "training/engines.py", "training/native/kernel.py", "training/native/dqn.c",
             "training/native/pendulum.c", "training/native/pendulum.h"} <= set(reproduce.TRAINING_SOURCES)
+
+
+def assert_summary_contract(summary: dict, budget) -> None:
+    """The fields other tools read, and no verdict that contradicts its own interval."""
+    from pendulum_dqn.analysis.claims import CLAIMS
+    from pendulum_dqn.analysis.verdicts import VERDICTS, Equivalence
+
+    assert summary["study"]["seeds"] == {variant: budget.seeds for variant in VARIANTS}
+    assert summary["evaluation"]["validation_states"] == budget.n_eval_states
+    assert summary["evaluation"]["test_states"] == budget.n_test_states
+    optimal = summary["optimal"]
+    for name in ("expected_start_value", "test_discounted", "test_discounted_se"):
+        assert isinstance(optimal[name], float), name
+    assert [claim["id"] for claim in summary["claims"]] == [claim.id for claim in CLAIMS]
+    for claim, declared in zip(summary["claims"], CLAIMS):
+        assert {"id", "claim", "verdict", "measured", "ci95", "power", "stability"} <= set(claim)
+        assert claim["verdict"] in VERDICTS
+        assert claim["verdict"] == declared.rule.verdict(*claim["ci95"]), claim["id"]
+        if isinstance(declared.rule, Equivalence):
+            assert (claim["target"], claim["margin"]) == (declared.rule.target, declared.rule.margin)

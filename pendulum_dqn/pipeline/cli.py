@@ -10,11 +10,14 @@ import argparse
 import dataclasses
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 from ..agent.config import ENGINES, VARIANTS, DQNConfig, default_engine, field_docs, variant_config
 from ..baselines.results import DEFAULT_RESOLUTIONS
+from .progress import progress_bar
+from .reproduce import FULL
 
 
 class CommandLineError(Exception):
@@ -72,8 +75,8 @@ def build_parser() -> OneLineParser:
                                             "processes; write one file per run and DIR/manifest.json.")
     train.add_argument("--variants", default="all",
                        help=f"'all' or a comma-separated list of: {', '.join(VARIANTS)}. Default: all.")
-    train.add_argument("--seeds", type=positive_int, default=10, metavar="N",
-                       help="train seeds 0..N-1 of each variant. Default: 10.")
+    train.add_argument("--seeds", type=positive_int, default=FULL.seeds, metavar="N",
+                       help=f"train seeds 0..N-1 of each variant. Default: {FULL.seeds}, the study's.")
     train.add_argument("--out", type=Path, required=True, metavar="DIR",
                        help="folder for the run files and manifest.json")
     train.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
@@ -93,8 +96,8 @@ def build_parser() -> OneLineParser:
                                     description="Train tabular Q-learning over seeds and solve the known model by "
                                                 "value iteration; write DIR/q-learning.npz and DIR/optimal.npz.")
     baselines.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the baseline files")
-    baselines.add_argument("--seeds", type=positive_int, default=10, metavar="N",
-                           help="Q-learning seeds 0..N-1, the DQN runs' seeds. Default: 10.")
+    baselines.add_argument("--seeds", type=positive_int, default=FULL.seeds, metavar="N",
+                           help=f"Q-learning seeds 0..N-1, the DQN runs' seeds. Default: {FULL.seeds}.")
     baselines.add_argument("--step-size", type=float, default=0.1, metavar="ALPHA",
                            help="Q-learning step size α in (0, 1]. Default: 0.1.")
     baselines.add_argument("--resolutions", default=",".join(map(str, DEFAULT_RESOLUTIONS)), metavar="N,N,...",
@@ -135,9 +138,34 @@ def check_device(device: str) -> None:
             raise CommandLineError("argument --device: cuda was asked for, but torch finds no CUDA device")
 
 
-def run_train(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
+def writable_folder(folder: Path, flag: str) -> None:
+    """Create ``folder`` if needed and check that a file can be written in it, or one line naming it."""
+    if folder.exists() and not folder.is_dir():
+        raise CommandLineError(f"argument {flag}: {folder} exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise CommandLineError(f"argument {flag}: cannot write to {folder}: {error.strerror or error}") from None
 
+
+def check_no_study(folder: Path, force: bool) -> None:
+    """Refuse to overwrite a study in ``folder`` without --force, saying whether its manifest is damaged."""
+    from ..storage.store import load_manifest
+
+    if not (folder / "manifest.json").exists() or force:
+        return
+    try:
+        load_manifest(folder)
+    except ValueError as error:
+        raise CommandLineError(f"argument --out: {error}; pass --force to train a new study into {folder}, "
+                               "or remove the folder") from None
+    raise CommandLineError(f"argument --out: {folder} already holds a study; "
+                           "pass --force to replace it or choose another folder")
+
+
+def run_train(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError, exclusive_lock
     from ..storage.store import run_filename, save_run, write_manifest
     from ..training.parallel import train_in_workers
@@ -149,19 +177,15 @@ def run_train(args: argparse.Namespace) -> int:
     engine = args.engine or default_engine(standard.device)
     if engine == "native" and standard.device != "cpu":
         raise CommandLineError(f"argument --engine: native runs on the CPU only, not --device {standard.device}")
-    if (args.out / "manifest.json").exists() and not args.force:
-        raise CommandLineError(f"argument --out: {args.out} already holds a study; "
-                               "pass --force to replace it or choose another folder")
-    if args.out.exists() and not args.out.is_dir():
-        raise CommandLineError(f"argument --out: {args.out} exists and is not a folder")
+    check_no_study(args.out, args.force)
+    writable_folder(args.out, "--out")
 
     specs = [RunSpec(variant, seed, variant_config(variant, standard))
              for variant in variants for seed in range(args.seeds)]
     try:
         with exclusive_lock(args.out / ".lock", f"--out {args.out}"):
             started = time.perf_counter()
-            with tqdm(total=standard.episodes, unit="episode", disable=args.quiet, dynamic_ncols=True,
-                      desc=f"training {len(specs)} runs") as bar:
+            with progress_bar(total=standard.episodes, desc=f"training {len(specs)} runs", disable=args.quiet) as bar:
                 def progress(report):
                     bar.update(report["episode"] - bar.n)
                     rate = report["steps"] * len(specs) / max(time.perf_counter() - started, 1e-9)
@@ -192,8 +216,6 @@ def parse_resolutions(text: str) -> list[int]:
 
 
 def run_baselines(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from ..baselines.q_learning import QLearningConfig, q_learning
     from ..baselines.results import optimal_controller, save_optimal, save_q_learning
 
@@ -203,11 +225,9 @@ def run_baselines(args: argparse.Namespace) -> int:
         q_config = QLearningConfig(step_size=args.step_size)
     except ValueError as error:
         raise CommandLineError(f"argument --step-size: {error}") from None
-    if args.out.exists() and not args.out.is_dir():
-        raise CommandLineError(f"argument --out: {args.out} exists and is not a folder")
+    writable_folder(args.out, "--out")
 
-    with tqdm(total=config.episodes, unit="episode", disable=args.quiet, dynamic_ncols=True,
-              desc=f"Q-learning, {args.seeds} seeds") as bar:
+    with progress_bar(total=config.episodes, desc=f"Q-learning, {args.seeds} seeds", disable=args.quiet) as bar:
         def progress(report):
             bar.update(1)
             bar.set_postfix(mean_return=f"{report['mean_return']:.1f}")
@@ -226,6 +246,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import PipelineError, reproduce
 
     build = args.build / "smoke" if args.smoke else args.build
+    writable_folder(build, "--build")
     started = time.perf_counter()
     try:
         pdf = reproduce(build, smoke=args.smoke, workers=args.workers, quiet=args.quiet,

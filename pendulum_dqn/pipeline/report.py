@@ -211,6 +211,9 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
         macros[name + "Power"] = format_number(claim["power"])
         macros[name + "Stability"] = format_number(claim["stability"])
         macros[name + "SeedsNeeded"] = format_number(claim["seeds_needed"]) if claim["seeds_needed"] else "none"
+    underpowered = [claim["id"] for claim in data.get("claims", [])
+                    if claim["power"] is None or claim["power"] < data["thresholds"]["target_power"]]
+    macros["UnderpoweredClaims"] = ", ".join(rf"\texttt{{{name}}}" for name in underpowered) or "none"
     for pair, value in data["probability_of_improvement"].items():
         name = macro_name("p improvement", pair.replace(" > ", " over "))
         macros[name] = format_number(value["value"])

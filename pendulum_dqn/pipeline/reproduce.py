@@ -16,7 +16,6 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from ..storage.locking import exclusive_lock
 from ..storage.store import file_sha256, load_manifest, save_run, verified_run, write_manifest
 from ..training.native.kernel import SOURCES as NATIVE_SOURCES
 from ..training.trainer import RunResult, RunSpec
+from .progress import progress_bar
 
 PACKAGE = Path(__file__).resolve().parents[1]
 ROOT = PACKAGE.parent
@@ -118,13 +118,16 @@ def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str) -> str:
 
 def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False) -> int:
     """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained."""
-    from tqdm import tqdm
-
     from ..training.parallel import train_in_workers
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
     paths = [f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in specs]
-    previous = load_manifest(folder) if (folder / "manifest.json").exists() else {}
+    previous = {}
+    if (folder / "manifest.json").exists():
+        try:
+            previous = load_manifest(folder)
+        except ValueError as reason:  # its runs are unlisted now, so each is retrained
+            log(f"  {reason}: retraining the runs it listed")
     listed = {entry["path"]: entry for entry in previous.get("runs", [])}
     results: dict[str, RunResult] = {}
     for path in paths:
@@ -138,8 +141,7 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
             log(f"  recomputing {path}: {reason}")
     missing = [spec for spec, path in zip(specs, paths) if path not in results]
     if missing:
-        with tqdm(total=specs[0].config.episodes, unit="episode", disable=quiet, desc=f"training {len(missing)} runs",
-                  dynamic_ncols=True, file=sys.stderr) as bar:
+        with progress_bar(total=specs[0].config.episodes, desc=f"training {len(missing)} runs", disable=quiet) as bar:
             def progress(report):
                 bar.update(report["episode"] - bar.n)
                 bar.set_postfix(mean_return=f"{report['mean_return']:.1f}")
@@ -271,6 +273,56 @@ def build_pdf(build: Path) -> Path:
     return out / "main.pdf"
 
 
+def _baselines_job(folder: Path, budget: Budget) -> str:
+    computed = ensure_baselines(folder, budget, log=lambda line: print(line, flush=True))
+    return "computed" if computed else "cached, nothing computed"
+
+
+def _notebook_job(source: Path, output: Path, parameters: dict) -> str:
+    execute_notebook(source, output, parameters)
+    return ""
+
+
+def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
+    """The baselines and every notebook, ``workers`` at a time in spawned processes.
+
+    The baselines, the notebooks that need only the runs and those that need the baselines
+    too form a small graph: the last wait for the baselines, the rest run beside them. Each
+    job is single-threaded, so on two cores this halves the stage's wall time. The first
+    failure stops the stage: nothing queued starts, and its error is raised.
+    """
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from multiprocessing import get_context
+
+    waiting = []  # (name, function, arguments, needs the baselines)
+    for source, name, parameters in notebook_runs(build, budget):
+        waiting.append((f"notebook {name}", _notebook_job,
+                        (NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb", parameters),
+                        "baselines_dir" in parameters))
+    running, baselines_done, workers = {}, False, max(1, workers)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        def start(name, function, arguments):
+            log(f"[{name}] ...")
+            running[pool.submit(function, *arguments)] = (name, time.perf_counter())
+
+        start("baselines", _baselines_job, (build / "baselines", budget))
+        try:
+            while running or waiting:
+                # at most ``workers`` at once, so that each logged start is a real one
+                for job in [job for job in waiting if baselines_done or not job[3]][:workers - len(running)]:
+                    waiting.remove(job)
+                    start(*job[:3])
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    name, started = running.pop(future)
+                    outcome = future.result()  # a job's PipelineError surfaces here
+                    baselines_done = baselines_done or name == "baselines"
+                    log(f"[{name}] done in {time.perf_counter() - started:.1f} s{f': {outcome}' if outcome else ''}")
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+
+
 def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False) -> Path:
     """Every stage in order, under a lock on the build folder; returns the PDF's path."""
     budget = SMOKE if smoke else FULL
@@ -293,12 +345,8 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
                     else f"all {len(specs)} runs cached, nothing trained")
 
         stage("train", train_stage)
-        stage("baselines", lambda: "computed" if ensure_baselines(build / "baselines", budget, log=log)
-              else "cached, nothing computed")
         # outputs of an earlier build must not survive a failed one
         shutil.rmtree(build / "results", ignore_errors=True)
         (build / "report" / "main.pdf").unlink(missing_ok=True)
-        for source, name, parameters in notebook_runs(build, budget):
-            stage(f"notebook {name}", lambda s=source, n=name, p=parameters: execute_notebook(
-                NOTEBOOKS / s, build / "notebooks" / f"{n}.ipynb", p))
+        analyse(build, budget, workers=workers, log=log)
         return stage("report", lambda: build_pdf(build))

@@ -143,7 +143,14 @@ def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, A
 
 
 def load_manifest(folder: Path) -> dict[str, Any]:
+    """``folder/manifest.json``; FileNotFoundError if there is none, ValueError if it is damaged."""
     path = Path(folder) / "manifest.json"
     if not path.exists():
         raise FileNotFoundError(f"{path} does not exist: is {folder} a study folder?")
-    return json.loads(path.read_text())
+    try:
+        manifest = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path} is damaged (not valid JSON: {error})") from None
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("runs"), list):
+        raise ValueError(f"{path} is damaged (no list of runs)")
+    return manifest
