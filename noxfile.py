@@ -24,13 +24,21 @@ def locked(name: str) -> str:
     return match.group(1)
 
 
+LAB_OVERRIDES = {"@jupyterlab/docmanager-extension:plugin": {"defaultViewers": {"python": "Jupytext Notebook"}}}
+"""JupyterLab settings of the session's own environment (not the user's home): a double click
+on a py:percent notebook opens it as a notebook (Jupytext's viewer), not in the text editor."""
+
+
 def install_project(session: nox.Session) -> None:
-    """The locked environment, the package itself without letting pip re-resolve, and a
-    Jupyter kernel inside the session's venv for papermill and JupyterLab."""
+    """The locked environment, the package itself without letting pip re-resolve, a Jupyter
+    kernel inside the session's venv for papermill and JupyterLab, and JupyterLab's settings."""
     session.install("-r", str(LOCK))
     session.install("--no-deps", "-e", ".")
     session.run("python", "-m", "ipykernel", "install", "--sys-prefix", "--name", "pendulum-dqn",
                 "--display-name", "pendulum-dqn", silent=True)
+    session.run("python", "-c", "import json, pathlib, sys; folder = pathlib.Path(sys.prefix, 'share', 'jupyter', "
+                "'lab', 'settings'); folder.mkdir(parents=True, exist_ok=True); "
+                f"(folder / 'overrides.json').write_text(json.dumps({LAB_OVERRIDES!r}, indent=2))", silent=True)
 
 
 @nox.session

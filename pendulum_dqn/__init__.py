@@ -16,7 +16,10 @@ from .storage.study import Study
 from .training.trainer import RunResult, RunSpec, train
 
 if ENV_ID not in gym.registry:
-    gym.register(id=ENV_ID, entry_point="pendulum_dqn.env.gym_env:DiscreteActionPendulumEnv")
+    # the time limit is the episode's own 100-step truncation: gym.make wraps it in one TimeLimit
+    gym.register(id=ENV_ID, entry_point="pendulum_dqn.env.gym_env:DiscreteActionPendulumEnv",
+                 vector_entry_point="pendulum_dqn.env.vector_env:DiscreteActionPendulumVectorEnv",
+                 max_episode_steps=PendulumConfig().horizon)
 
 __all__ = ["ENV_ID", "DQNConfig", "DiscreteActionPendulumEnv", "PendulumConfig", "RunResult", "RunSpec", "Study",
            "load_policy", "train", "variant_config"]

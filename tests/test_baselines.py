@@ -100,8 +100,11 @@ def test_baseline_files_round_trip(tmp_path):
     loaded, q_config = load_q_learning(tmp_path / "q.npz")
     np.testing.assert_array_equal(loaded.tables, tabular.tables)
     assert q_config == QLearningConfig() and loaded.seeds == [0, 1]
-    assert q_learning_columns(loaded)["final greedy return, discounted"].values == tuple(
-        tabular.eval_discounted_return[:, -1].mean(-1))
+    assert q_learning_columns(loaded)["final weights, test states, discounted"].values == tuple(
+        tabular.test_discounted_return[:, 0].mean(-1))
+    np.testing.assert_array_equal(loaded.best_tables, tabular.best_tables)
+    # the best tables are the ones of the first validation maximum, scored on the test states
+    assert loaded.best_index.tolist() == tabular.eval_discounted_return.mean(-1).argmax(-1).tolist()
 
     optimal = optimal_controller(config=config, resolutions=(11, 21), progress=None)
     save_optimal(tmp_path / "o.npz", optimal)
@@ -109,7 +112,9 @@ def test_baseline_files_round_trip(tmp_path):
     assert reloaded.resolutions == [11, 21] and len(reloaded.refinement_changes()) == 1
     np.testing.assert_array_equal(reloaded.controller().policy(evaluation_states(5, 598)),
                                   optimal.controller().policy(evaluation_states(5, 598)))
-    assert optimal_columns(reloaded)["best greedy return, discounted"].std == 0.0
+    assert optimal_columns(reloaded)["checkpoint chosen on validation, test states, discounted"].std == 0.0
+    assert reloaded.expected_start_value == optimal.expected_start_value and reloaded.extrapolated() is None
+    assert reloaded.test_discounted_return.shape == (config.n_test_states,)
 
 
 def test_lookahead_policy_beats_every_dqn_variant_at_a_reduced_budget():

@@ -156,8 +156,8 @@ def test_progress_in_a_log_is_a_line_every_few_seconds():
     log = io.StringIO()
     with LogProgress(total=1000, desc="training 4 runs", unit="episode", file=log, interval_s=10.0,
                      clock=lambda: now[0]) as bar:
-        for _ in range(1000):
-            now[0] += 0.1
+        for step in range(1000):
+            now[0] = (step + 1) / 10  # a tenth of a second per update, without rounding drift
             bar.update(1)
             bar.set_postfix(mean_return="7.5")
     lines = log.getvalue().splitlines()

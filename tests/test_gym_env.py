@@ -20,9 +20,46 @@ def make_env(**kwargs):
 
 def test_registered_and_passes_check_env():
     env = make_env()
-    check_env(env.unwrapped, skip_render_check=True)
+    check_env(env.unwrapped)
+    check_env(make_env(render_mode="rgb_array").unwrapped)
     assert env.action_space == gym.spaces.Discrete(31)
     assert env.observation_space.shape == (2,)
+
+
+def test_spec_has_the_time_limit_and_one_wrapper():
+    env = make_env()
+    assert env.spec.max_episode_steps == 100
+    wrappers = []
+    while isinstance(env, gym.Wrapper):
+        wrappers.append(type(env).__name__)
+        env = env.env
+    assert wrappers.count("TimeLimit") == 1
+
+
+def test_rgb_array_frames_show_the_pendulum():
+    env = make_env(render_mode="rgb_array")
+    assert env.metadata["render_modes"] == ["rgb_array"] and env.metadata["render_fps"] == 10
+    env.reset(options={"state": (0.0, 0.0)})
+    upright = env.render()
+    env.reset(options={"state": (math.pi - 1e-9, 0.0)})
+    hanging = env.render()
+    assert upright.shape == hanging.shape == (256, 256, 3) and upright.dtype == np.uint8
+    coloured = lambda frame: np.argwhere((frame != 255).any(-1) & (frame != 34).any(-1))  # noqa: E731
+    assert coloured(upright)[:, 0].mean() < 128 < coloured(hanging)[:, 0].mean()  # the bob above, then below
+    silent = make_env()
+    silent.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert silent.render() is None
+    with pytest.raises(ValueError, match="render_mode"):
+        pendulum_dqn.DiscreteActionPendulumEnv(render_mode="ansi")
+
+
+def test_common_wrappers_work():
+    env = gym.wrappers.RecordEpisodeStatistics(make_env())
+    env.reset(seed=1)
+    for _ in range(100):
+        *_, truncated, info = env.step(15)
+    assert truncated and info["episode"]["l"] == 100
 
 
 def test_truncated_exactly_at_step_100_never_terminated():
@@ -110,3 +147,44 @@ def test_solve_ivp_integrator_option_is_close_to_exact():
 def test_unknown_integrator_refused():
     with pytest.raises(ValueError, match="integrator"):
         make_env(integrator="euler")
+
+
+def test_make_vec_gives_the_batched_vector_env():
+    from pendulum_dqn.env.vector_env import DiscreteActionPendulumVectorEnv
+
+    env = gym.make_vec(pendulum_dqn.ENV_ID, num_envs=4096, vectorization_mode="vector_entry_point")
+    assert isinstance(env.unwrapped, DiscreteActionPendulumVectorEnv) and env.num_envs == 4096
+    observations, _ = env.reset(seed=0)
+    assert observations.shape == (4096, 2) and env.unwrapped.horizon == 100
+
+
+def test_vector_env_equals_sync_vector_env_step_for_step():
+    """Three pendulums over 2.5 episodes of random actions, through the autoreset steps."""
+    vector = gym.make_vec(pendulum_dqn.ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
+    sync = gym.make_vec(pendulum_dqn.ENV_ID, num_envs=3, vectorization_mode="sync")
+    assert vector.metadata["autoreset_mode"] == sync.metadata["autoreset_mode"]
+    np.testing.assert_array_equal(vector.reset(seed=7)[0], sync.reset(seed=7)[0])
+    rng = np.random.default_rng(0)
+    truncations = 0
+    for _ in range(252):
+        actions = rng.integers(0, 31, 3)
+        got, expected = vector.step(actions), sync.step(actions)
+        np.testing.assert_allclose(got[0], expected[0], rtol=0, atol=1e-12)
+        for a, b in zip(got[1:4], expected[1:4]):
+            np.testing.assert_array_equal(a, b)
+        stepped = expected[4].get("_torque", np.zeros(3, dtype=bool))  # absent when every copy autoreset
+        np.testing.assert_array_equal(got[4]["_torque"], stepped)
+        if stepped.any():
+            np.testing.assert_array_equal(got[4]["torque"][stepped], expected[4]["torque"][stepped])
+        truncations += int(got[3].sum())
+    assert truncations == 6  # each pendulum truncated once per episode, at steps 100 and 201
+
+
+def test_vector_env_refuses_bad_actions():
+    env = gym.make_vec(pendulum_dqn.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.array([1, 2]))
+    env.reset(seed=0)
+    for bad in (np.array([1, 31]), np.array([1.0, 2.0]), np.array([1])):
+        with pytest.raises(ValueError, match="actions"):
+            env.step(bad)

@@ -59,7 +59,7 @@ def ablation_table_latex(columns: Mapping[str, Mapping[str, Summary]], digits: i
             summary = columns[name][label]
             means.append(f"${summary.mean:.{digits}f} \\pm {summary.std:.{digits}f}$")
             intervals.append(f"\\scriptsize $[{summary.ci_low:.{digits}f}, {summary.ci_high:.{digits}f}]$")
-        lines.append(f"{label} & " + " & ".join(means) + r" \\")
+        lines.append(f"{label.replace('%', chr(92) + '%')} & " + " & ".join(means) + r" \\")
         lines.append(" & " + " & ".join(intervals) + r" \\[2pt]")
     seeds = [str(len(next(iter(columns[name].values())).values)) for name in names]
     lines += [r"\midrule", "seeds & " + " & ".join(seeds) + r" \\", r"\bottomrule", r"\end{tabular}"]

@@ -49,11 +49,17 @@ class DiscreteActionPendulumEnv(gym.Env):
     per-step ``solve_ivp``.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    """One frame per 0.1 s step. ``render_mode="rgb_array"`` returns (H, W, 3) uint8 frames;
+    there is no "human" window, which would need a GUI toolkit this package does not carry."""
 
-    def __init__(self, config: PendulumConfig = PendulumConfig(), integrator: str = "rk4"):
+    def __init__(self, config: PendulumConfig = PendulumConfig(), integrator: str = "rk4",
+                 render_mode: str | None = None):
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.render_mode = render_mode
         self.config = config
         self.integrator = integrator
         self.action_space = gym.spaces.Discrete(config.n_actions)
@@ -96,3 +102,29 @@ class DiscreteActionPendulumEnv(gym.Env):
         self._elapsed_steps += 1
         truncated = self._elapsed_steps == self.config.horizon
         return self._state.copy(), reward, False, truncated, {"torque": torque}
+
+    def render(self) -> np.ndarray | None:
+        """The pendulum now, as an (H, W, 3) uint8 frame (``render_mode="rgb_array"``); None without a mode."""
+        if self.render_mode is None:
+            gym.logger.warn("render() was called without a render_mode; pass render_mode='rgb_array' to gym.make")
+            return None
+        return pendulum_frame(self._state[0], upright=abs(self._state[0]) < self.config.upright_angle)
+
+
+FRAME_SIZE = 256
+
+
+def pendulum_frame(theta: float, *, upright: bool = False, size: int = FRAME_SIZE) -> np.ndarray:
+    """A (size, size, 3) uint8 picture of the pendulum at angle θ (0 upright): a rod from the
+    pivot to the bob, green while the pole earns its reward, blue otherwise."""
+    y, x = np.mgrid[0:size, 0:size] + 0.5
+    centre, reach = size / 2, 0.4 * size
+    tip = np.array([centre + reach * math.sin(theta), centre - reach * math.cos(theta)])  # image y grows downwards
+    along = np.clip(((x - centre) * (tip[0] - centre) + (y - centre) * (tip[1] - centre)) / reach ** 2, 0.0, 1.0)
+    rod = np.hypot(x - (centre + along * (tip[0] - centre)), y - (centre + along * (tip[1] - centre))) < 0.025 * size
+    bob = np.hypot(x - tip[0], y - tip[1]) < 0.07 * size
+    pivot = np.hypot(x - centre, y - centre) < 0.03 * size
+    frame = np.full((size, size, 3), 255, dtype=np.uint8)
+    frame[rod | bob] = (42, 157, 75) if upright else (27, 108, 168)
+    frame[pivot] = (34, 34, 34)
+    return frame

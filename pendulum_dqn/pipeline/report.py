@@ -239,11 +239,11 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
 
 def claims_table_latex(claims: list[dict]) -> str:
     """The seed's claims with their test, measurement, interval, verdict and stability."""
-    lines = [r"\begin{tabular}{p{0.30\columnwidth}p{0.17\columnwidth}rp{0.13\columnwidth}r}", r"\toprule",
-             r"claim & test & measured [95\% CI] & verdict & stab. \\", r"\midrule"]
+    lines = [r"\begin{tabular}{p{0.42\textwidth}lrlr}", r"\toprule",
+             r"claim & test & measured [95\% CI] & verdict & stability \\", r"\midrule"]
     for claim in claims:
         low, high = (format_number(v) for v in claim["ci95"])
-        lines.append(rf"{latex_escape(claim['claim'])} & \scriptsize {latex_escape(claim['test'])} & "
+        lines.append(rf"\raggedright {latex_escape(claim['claim'])} & {latex_escape(claim['test'])} & "
                      rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
                      rf"\textbf{{{claim['verdict']}}} & {format_number(claim['stability'])} \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
