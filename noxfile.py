@@ -82,6 +82,8 @@ def lock(session: nox.Session) -> None:
 
 @nox.session
 def bench(session: nox.Session) -> None:
-    """Training speed: run-steps/s at R = 1, 4, 40, 400 and of the plain loop, with peak memory."""
+    """Training speed: run-steps/s at R = 1, 4, 40, 400 and of the plain loop, with peak memory;
+    then the Gymnasium vector env's env-steps/s at 4096 pendulums against SyncVectorEnv."""
     install_project(session)
     session.run("python", "benchmarks/bench_trainer.py", *session.posargs)
+    session.run("python", "benchmarks/bench_vector_env.py", env={"OMP_NUM_THREADS": "1"})
