@@ -81,3 +81,55 @@ def test_ablation_table_has_a_column_per_variant(study):
     assert "final weights, test states, discounted" in markdown and "±" in markdown
     latex = ablation_table_latex(summaries)
     assert latex.count(r"\pm") == 4 * 4 and r"\begin{tabular}{lcccc}" in latex
+
+
+COLUMN_IN, TEXT_IN = 252 / 72.27, 516 / 72.27
+"""IEEEtran conference: \\columnwidth = 252 pt and \\textwidth = 516 pt (TeX points)."""
+
+
+def printed_widths() -> dict[str, float]:
+    """Each figure the report includes (by the suffix that names its kind) → its printed width in inches."""
+    import re
+    from pathlib import Path
+
+    tex = (Path(__file__).resolve().parent.parent / "report" / "main.tex").read_text()
+    widths = {}
+    pattern = r"\\includegraphics\[width=([\d.]*)\\(textwidth|columnwidth)\]\{([\w-]+)\.pdf\}"
+    for fraction, unit, name in re.findall(pattern, tex):
+        widths[name] = float(fraction or 1) * (TEXT_IN if unit == "textwidth" else COLUMN_IN)
+    for name in re.findall(r"\\fig\{([\w-]+)\.pdf\}", tex):  # \fig{} is \includegraphics[width=\columnwidth]
+        widths[name] = COLUMN_IN
+    return widths
+
+
+def smallest_printed_text(figure, printed_width_in: float) -> float:
+    """The smallest font of any visible text in ``figure``, in points as printed at that width."""
+    from matplotlib.text import Text
+
+    figure.canvas.draw()  # lays out the ticks, so their labels exist
+    sizes = [text.get_fontsize() for text in figure.findobj(Text) if text.get_visible() and text.get_text().strip()]
+    return min(sizes) * printed_width_in / figure.get_figwidth()
+
+
+def test_every_label_of_the_report_prints_at_6_pt_or_more(study):
+    agent = views.dqn_agent(views.representative_run(study, "standard"))
+    made = {"curves": figures.learning_curves(study, "standard"),
+            "policy": figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy"),
+            "value": figures.value_heatmap(agent.value_map(GRID), GRID, title="value"),
+            "visitation": figures.visitation_heatmap(agent.visitation(GRID, episodes=20), GRID, title="visits"),
+            "trajectory": figures.trajectory_plot(agent.example_rollout(), title="trajectory"),
+            "ablation": figures.ablation_plot(study, optimum={"discounted": 12.0, "undiscounted": 90.0}),
+            "profile": figures.performance_profile_plot({v: study.scores(v, "final") for v in study.variants},
+                                                        optimum=12.0)}
+    widths = printed_widths()
+    assert len(widths) >= 20
+    for name, width in widths.items():
+        kind = "profile" if name == "performance-profile" else name.rsplit("-", 1)[-1]
+        assert kind in made, f"the report includes {name}.pdf, which this test does not draw"
+        size = smallest_printed_text(made[kind], width)
+        assert size >= 6.0, f"{name}.pdf prints its smallest text at {size:.1f} pt"
+
+
+def test_angle_traces_break_at_the_wrap():
+    x, theta = figures.broken_at_wrap(np.arange(4.0), np.array([3.0, 3.1, -3.1, -3.0]))
+    assert np.isnan(theta[2]) and np.isnan(x[2]) and theta[[0, 1, 3, 4]].tolist() == [3.0, 3.1, -3.1, -3.0]

@@ -29,6 +29,28 @@ PNG_DPI = 150
 VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "#2a9d4b",
                    "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222"}
 UPRIGHT_NOTE = "θ = 0 is upright"
+TEXT_PT = 7.0
+"""Titles and axis labels. Each figure is drawn at the width the report prints it (one column,
+3.5 in, or the full page, 7 in), so sizes in points are the printed sizes."""
+SMALL_PT = 6.5
+"""Tick labels, legends and annotations: the smallest text; the report asks for at least 6 pt."""
+
+
+def print_style(*axes) -> None:
+    """Tick labels at :data:`SMALL_PT` and axis labels at :data:`TEXT_PT` on every axis given."""
+    for axis in axes:
+        axis.tick_params(labelsize=SMALL_PT)
+        axis.xaxis.label.set_size(TEXT_PT)
+        axis.yaxis.label.set_size(TEXT_PT)
+
+
+def broken_at_wrap(x: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x (T,) and angles (T,) wrapped to [-π, π), with a NaN point inserted wherever the angle
+    jumps across the wrap, so that a line plot breaks there instead of drawing a vertical
+    stroke across the axes; each (T + jumps,)."""
+    jumps = np.flatnonzero(np.abs(np.diff(angles)) > math.pi) + 1
+    return (np.insert(np.asarray(x, dtype=np.float64), jumps, np.nan),
+            np.insert(np.asarray(angles, dtype=np.float64), jumps, np.nan))
 
 
 class StudyFigure(Figure):
@@ -78,7 +100,7 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
 def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=None) -> Figure:
     """Training and greedy-evaluation return against episode, discounted and undiscounted."""
     n = len(study.runs[variant])
-    figure = StudyFigure(figsize=(7.0, 5.0), layout="constrained")
+    figure = StudyFigure(figsize=(3.5, 3.4), layout="constrained")
     axes = figure.subplots(2, 2, sharex=True)
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
     episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
@@ -86,39 +108,41 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, ou
         kind = "discounted" if discounted else "undiscounted"
         train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
         _band(axes[0, column], episodes, moving_average(train, smooth_episodes), colour, variant)
-        axes[0, column].set_title(f"training return, {kind}\n(ε-greedy, mean of last {smooth_episodes} episodes)",
-                                  fontsize=9)
+        axes[0, column].set_title(f"training, {kind}\n(ε-greedy, {smooth_episodes}-episode mean)", fontsize=TEXT_PT)
         _band(axes[1, column], study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted),
               colour, variant)
-        axes[1, column].set_title(f"greedy evaluation return, {kind}\n"
-                                  f"(mean over {study.runs[variant][0].eval_return.shape[-1]} fixed start states)",
-                                  fontsize=9)
-        axes[1, column].set_xlabel("training episode (100 steps each)")
+        axes[1, column].set_title(f"greedy, {kind}\n"
+                                  f"({study.runs[variant][0].eval_return.shape[-1]} validation states)",
+                                  fontsize=TEXT_PT)
+        axes[1, column].set_xlabel("training episode")
     for axis in axes.flat:
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)
-    figure.suptitle(f"{variant}: mean over {n} seeds, ±1σ (light) and 95% bootstrap CI of the mean (dark)",
-                    fontsize=10)
+    print_style(*axes.flat)
+    figure.suptitle(f"{variant}: mean of {n} seeds, ±1σ (light), 95% CI (dark)", fontsize=TEXT_PT)
     return save_figure(figure, out)
 
 
 def _state_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, colour_label: str, cmap: str,
                    norm=None, vmin=None, vmax=None, out=None) -> Figure:
-    figure = StudyFigure(figsize=(5.0, 4.0), layout="constrained")
+    figure = StudyFigure(figsize=(3.5, 2.6), layout="constrained")
     axis = figure.subplots()
     dtheta, dspeed = grid.theta[1] - grid.theta[0], grid.thetadot[1] - grid.thetadot[0]
     extent = (grid.theta[0] - dtheta / 2, grid.theta[-1] + dtheta / 2,
               grid.thetadot[0] - dspeed / 2, grid.thetadot[-1] + dspeed / 2)
     image = axis.imshow(values, origin="lower", extent=extent, aspect="auto", cmap=cmap, norm=norm,
                         vmin=vmin, vmax=vmax, interpolation="nearest")
-    figure.colorbar(image, ax=axis, label=colour_label)
+    colourbar = figure.colorbar(image, ax=axis)
+    colourbar.set_label(colour_label, fontsize=TEXT_PT)
+    colourbar.ax.tick_params(labelsize=SMALL_PT)
     axis.axvline(0.0, color="white", linewidth=0.8, linestyle="--")
-    axis.annotate("upright", xy=(0.0, grid.thetadot[-1]), xytext=(4, -12), textcoords="offset points",
-                  color="white", fontsize=8)
+    axis.annotate("upright", xy=(0.0, grid.thetadot[-1]), xytext=(4, -10), textcoords="offset points",
+                  color="white", fontsize=SMALL_PT)
     axis.set_xticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
     axis.set_xlabel(f"angle θ (rad), {UPRIGHT_NOTE}")
     axis.set_ylabel("angular velocity θ̇ (rad/s)")
-    axis.set_title(title, fontsize=10)
+    axis.set_title(title, fontsize=TEXT_PT)
+    print_style(axis)
     return save_figure(figure, out)
 
 
@@ -145,15 +169,16 @@ def visitation_heatmap(density: np.ndarray, grid: StateGrid, *, title: str, out=
 def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
                     pendulum: PendulumConfig = PendulumConfig(), out=None) -> Figure:
     """θ, θ̇, torque and reward against time for episode ``index`` of ``rollout``."""
-    figure = StudyFigure(figsize=(6.0, 6.0), layout="constrained")
+    figure = StudyFigure(figsize=(3.5, 3.8), layout="constrained")
     axes = figure.subplots(4, 1, sharex=True)
     steps = rollout.actions.shape[1]
     time = np.arange(steps + 1) * pendulum.dt
-    axes[0].plot(time, rollout.states[index, :, 0], color="#1b6ca8")
+    axes[0].plot(*broken_at_wrap(time, rollout.states[index, :, 0]), color="#1b6ca8")
     axes[0].axhspan(-pendulum.upright_angle, pendulum.upright_angle, color="#2a9d4b", alpha=0.15,
                     label="upright zone (+1 reward)")
     axes[0].set_ylabel("θ (rad)")
-    axes[0].legend(loc="upper right", fontsize=7)
+    axes[0].set_ylim(-math.pi * 1.05, math.pi * 1.05)
+    axes[0].legend(loc="upper right", fontsize=SMALL_PT)
     axes[1].plot(time, rollout.states[index, :, 1], color="#1b6ca8")
     axes[1].axhline(pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
     axes[1].axhline(-pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
@@ -165,7 +190,8 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
     axes[3].set_xlabel("time (s)")
     for axis in axes:
         axis.grid(alpha=0.3)
-    axes[0].set_title(title, fontsize=10)
+    print_style(*axes)
+    axes[0].set_title(title, fontsize=TEXT_PT)
     return save_figure(figure, out)
 
 
@@ -213,7 +239,7 @@ def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict 
     curves drawn the same way; ``optimum`` maps 'discounted'/'undiscounted' to the
     optimal controller's return, drawn as a horizontal line.
     """
-    figure = StudyFigure(figsize=(7.0, 3.4), layout="constrained")
+    figure = StudyFigure(figsize=(7.0, 3.0), layout="constrained")
     axes = figure.subplots(1, 2)
     for axis, discounted in zip(axes, (True, False)):
         late_means = []  # the y-axis shows the last 90% of training: the first evaluations lie far below
@@ -235,12 +261,13 @@ def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict 
         bottom = min(float(np.min(np.concatenate(late_means))), 0.0)
         axis.set_ylim(bottom - 0.1 * (top - bottom), top + 0.1 * (top - bottom))
         axis.set_title(f"greedy evaluation return, {'discounted' if discounted else 'undiscounted'}\n"
-                       "(axis fits the last 90% of training)", fontsize=9)
+                       "(axis fits the last 90% of training)", fontsize=TEXT_PT)
         axis.set_xlabel("training episode (100 steps each)")
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)
-    axes[0].legend(fontsize=6, loc="lower right")
-    figure.suptitle("Ablation: mean over seeds, ±1σ (light) and 95% bootstrap CI (dark)", fontsize=10)
+    print_style(*axes)
+    axes[0].legend(fontsize=SMALL_PT, loc="lower right")
+    figure.suptitle("Ablation: mean over seeds, ±1σ (light) and 95% bootstrap CI (dark)", fontsize=TEXT_PT + 1)
     return save_figure(figure, out)
 
 
@@ -267,11 +294,11 @@ def performance_profile_plot(scores: dict[str, np.ndarray], *, optimum: float | 
     if optimum is not None:
         axis.axvline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=1.0,
                      label="optimal controller")
-    axis.set_xlabel(xlabel, fontsize=8)
-    axis.set_ylabel("fraction of runs with score > τ", fontsize=8)
-    axis.tick_params(labelsize=7)
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel("fraction of runs with score > τ")
+    print_style(axis)
     axis.grid(alpha=0.3)
-    axis.legend(fontsize=6, loc="lower left")
+    axis.legend(fontsize=SMALL_PT, loc="lower left")
     return save_figure(figure, out)
 
 
