@@ -35,13 +35,16 @@ def measure_trainer(runs: int, episodes: int, device: str, engine: str, workers:
     import torch
 
     from pendulum_dqn.agent.config import DQNConfig
-    from pendulum_dqn.training.parallel import train_in_workers
-    from pendulum_dqn.training.trainer import RunSpec
+    from pendulum_dqn.training.executor import run_specs
+    from pendulum_dqn.training.trainer import RunSpec, train
 
     config = DQNConfig(episodes=episodes, eval_every_episodes=10**6, device=device)
     specs = [RunSpec("standard", seed, config) for seed in range(runs)]
     started = time.perf_counter()
-    train_in_workers(specs, workers=workers, engine=engine)
+    if workers == 1:  # one process: this one
+        train(specs, engine=engine)
+    else:  # as `train` runs it: Dask tasks on an embedded cluster of `workers` processes
+        run_specs(specs, workers=workers, engine=engine)
     if device == "cuda":
         torch.cuda.synchronize()
     return time.perf_counter() - started

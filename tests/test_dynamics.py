@@ -129,3 +129,18 @@ def test_config_validation_names_the_field():
         PendulumConfig(integrator_substeps=0)
     with pytest.raises(ValueError, match="mass"):
         PendulumConfig(mass=float("nan"))
+
+
+def test_discounted_sum_is_a_function_of_its_row_alone():
+    """The same episode gives the same bits alone or inside any batch (no BLAS summation order),
+    and agrees with the plain loop Σ γ^t r_t."""
+    from pendulum_dqn.env.dynamics import discounted_sum
+
+    rng = np.random.default_rng(3)
+    batch = rng.choice([-100.0, 0.0, 1.0], size=(7, 40, 100))
+    whole = discounted_sum(batch, 0.95)
+    assert whole.shape == (7, 40)
+    for index in [(0, 0), (3, 17), (6, 39)]:
+        row = batch[index]
+        assert discounted_sum(row[None], 0.95)[0] == whole[index]
+        assert whole[index] == pytest.approx(sum(0.95 ** t * r for t, r in enumerate(row)), rel=1e-12, abs=1e-12)

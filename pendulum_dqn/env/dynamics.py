@@ -170,8 +170,13 @@ def step_states(states, actions, config: PendulumConfig):
 
 
 def discounted_sum(rewards: np.ndarray, gamma: float) -> np.ndarray:
-    """Σ_t γ^t rewards[..., t] over the last axis (the steps of an episode); shape rewards.shape[:-1]."""
-    return rewards @ gamma ** np.arange(rewards.shape[-1])
+    """Σ_t γ^t rewards[..., t] over the last axis (the steps of an episode); shape rewards.shape[:-1].
+
+    An elementwise product and NumPy's own pairwise sum, not a matrix product: BLAS would sum
+    in an order that depends on its thread count and on the batch's shape, and the same run
+    would then record other bits in another process (found by tests/test_executor.py).
+    """
+    return (np.asarray(rewards) * gamma ** np.arange(rewards.shape[-1])).sum(-1)
 
 
 def sample_initial_states(rng: np.random.Generator, n: int, config: PendulumConfig) -> np.ndarray:

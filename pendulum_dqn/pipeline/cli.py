@@ -16,6 +16,7 @@ from pathlib import Path
 
 from ..agent.config import ENGINES, VARIANTS, DQNConfig, default_engine, field_docs, variant_config
 from ..baselines.results import DEFAULT_RESOLUTIONS
+from ..training.executor import SCHEDULER_VARIABLE
 from .progress import progress_bar
 from .reproduce import FULL
 
@@ -79,9 +80,7 @@ def build_parser() -> OneLineParser:
                        help=f"train seeds 0..N-1 of each variant. Default: {FULL.seeds}, the study's.")
     train.add_argument("--out", type=Path, required=True, metavar="DIR",
                        help="folder for the run files and manifest.json")
-    train.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
-                       help="processes the runs are shared out over; results do not depend on it. "
-                            "Default: one per core.")
+    add_executor_flags(train)
     train.add_argument("--threads", type=positive_int, default=1, metavar="N",
                        help="torch intra-op threads per worker, for the torch engine (the native kernel is "
                             "single-threaded); recorded in the manifest. Default: 1.")
@@ -113,10 +112,19 @@ def build_parser() -> OneLineParser:
     reproduce.add_argument("--build", type=Path, default=Path("build"), metavar="DIR",
                            help="build folder. Default: build (build/smoke with --smoke).")
     reproduce.add_argument("--smoke", action="store_true", help="the same pipeline at a tiny budget, for CI")
-    reproduce.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
-                           help="training processes. Default: one per core.")
+    add_executor_flags(reproduce)
     reproduce.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
+
+
+def add_executor_flags(command: argparse.ArgumentParser) -> None:
+    command.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
+                         help="worker processes of the embedded Dask cluster (one single-threaded worker each); "
+                              "results do not depend on it. Default: one per core.")
+    command.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                         help="train on the Dask cluster of this scheduler (tcp://host:8786, or tls:// with Dask's "
+                              f"security settings) and start nothing here. Default: ${SCHEDULER_VARIABLE}, else an "
+                              "embedded cluster on 127.0.0.1.")
 
 
 def config_from_args(args: argparse.Namespace) -> DQNConfig:
@@ -168,7 +176,7 @@ def check_no_study(folder: Path, force: bool) -> None:
 def run_train(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError, exclusive_lock
     from ..storage.store import run_filename, save_run, write_manifest
-    from ..training.parallel import train_in_workers
+    from ..training.executor import ExecutorError, run_specs, scheduler_address
     from ..training.trainer import RunSpec
 
     variants = parse_variants(args.variants)
@@ -184,23 +192,29 @@ def run_train(args: argparse.Namespace) -> int:
              for variant in variants for seed in range(args.seeds)]
     try:
         with exclusive_lock(args.out / ".lock", f"--out {args.out}"):
-            started = time.perf_counter()
-            with progress_bar(total=standard.episodes, desc=f"training {len(specs)} runs", disable=args.quiet) as bar:
-                def progress(report):
-                    bar.update(report["episode"] - bar.n)
-                    rate = report["steps"] * len(specs) / max(time.perf_counter() - started, 1e-9)
-                    bar.set_postfix(run_steps_per_s=f"{rate:,.0f}", mean_return=f"{report['mean_return']:.1f}")
+            started, ran_on = time.perf_counter(), {}
 
-                results = train_in_workers(specs, workers=args.workers, threads=args.threads, engine=engine,
-                                           progress=progress)
-            # the manifest goes last: a folder with a manifest holds a complete study
-            for result in results:
+            def save(result, where):  # each run as it arrives; the manifest goes last, once all are in
                 save_run(args.out / run_filename(result.spec), result)
+                ran_on[run_filename(result.spec)] = where
+
+            with progress_bar(total=len(specs), desc=f"training {len(specs)} runs", unit="run",
+                              disable=args.quiet) as bar:
+                def progress(report):
+                    bar.update(report["done"] - bar.n)
+                    bar.set_postfix(run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
+
+                results = run_specs(specs, workers=args.workers, scheduler=args.scheduler, threads=args.threads,
+                                    engine=engine, on_result=save, progress=progress)
             manifest = write_manifest(args.out, results, extra={
                 "standard_config": standard.to_dict(), "command": args.argv, "engine": engine, "threads": args.threads,
-                "workers": args.workers, "wall_time_s": time.perf_counter() - started})
+                "workers": args.workers, "scheduler": scheduler_address(args.scheduler) or "local",
+                "ran_on": ran_on, "wall_time_s": time.perf_counter() - started})
     except LockedError as error:
         raise CommandLineError(f"argument --out: {error}") from None
+    except ExecutorError as error:
+        raise CommandLineError(f"argument --scheduler: {error}" if scheduler_address(args.scheduler)
+                               else str(error)) from None
     print(f"wrote {len(results)} runs and {manifest}")
     return 0
 
@@ -249,7 +263,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     writable_folder(build, "--build")
     started = time.perf_counter()
     try:
-        pdf = reproduce(build, smoke=args.smoke, workers=args.workers, quiet=args.quiet,
+        pdf = reproduce(build, smoke=args.smoke, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet,
                         log=lambda line: print(line, flush=True))
     except (PipelineError, LockedError) as error:
         print(f"python -m pendulum_dqn reproduce: error: {error}", file=sys.stderr)

@@ -23,7 +23,7 @@ from ..agent.config import VARIANTS, DQNConfig, default_engine, variant_config
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_text_atomically
 from ..storage.locking import exclusive_lock
-from ..storage.store import file_sha256, load_manifest, save_run, verified_run, write_manifest
+from ..storage.store import file_sha256, load_manifest, load_run, save_run, verified_run, write_manifest
 from ..training.native.kernel import SOURCES as NATIVE_SOURCES
 from ..training.trainer import RunResult, RunSpec
 from .progress import progress_bar
@@ -116,9 +116,15 @@ def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False) -> int:
-    """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained."""
-    from ..training.parallel import train_in_workers
+def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False,
+                scheduler: str | None = None) -> int:
+    """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained.
+
+    Each run file is saved as its run arrives and the manifest is written last, so a command
+    killed midway keeps the runs that finished: the next call finds them (their file name
+    holds their cache key) and trains only the rest.
+    """
+    from ..training.executor import run_specs, scheduler_address
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
     paths = [f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in specs]
@@ -130,31 +136,39 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
             log(f"  {reason}: retraining the runs it listed")
     listed = {entry["path"]: entry for entry in previous.get("runs", [])}
     results: dict[str, RunResult] = {}
-    for path in paths:
-        if path not in listed:
-            if (folder / path).exists():  # written, but the run that wrote it never finished the manifest
-                log(f"  recomputing {path}: not listed in the manifest")
-            continue
+    ran_on = previous.get("ran_on", {})
+    for spec, path in zip(specs, paths):
         try:
-            results[path] = verified_run(folder, listed[path])
+            if path in listed:
+                results[path] = verified_run(folder, listed[path])
+            elif (folder / path).exists():  # saved by a run whose command ended before the manifest
+                result = load_run(folder / path)
+                if result.spec != spec:
+                    raise ValueError(f"it holds {result.spec.variant} seed {result.spec.seed} of another config")
+                results[path] = result
         except (ValueError, OSError) as reason:
             log(f"  recomputing {path}: {reason}")
     missing = [spec for spec, path in zip(specs, paths) if path not in results]
     if missing:
-        with progress_bar(total=specs[0].config.episodes, desc=f"training {len(missing)} runs", disable=quiet) as bar:
-            def progress(report):
-                bar.update(report["episode"] - bar.n)
-                bar.set_postfix(mean_return=f"{report['mean_return']:.1f}")
+        folder.mkdir(parents=True, exist_ok=True)
 
-            trained = train_in_workers(missing, workers=workers, threads=THREADS, progress=progress)
-        for result in trained:
+        def save(result, where):
             path = paths[specs.index(result.spec)]
             save_run(folder / path, result)
-            results[path] = result
+            results[path], ran_on[path] = result, where
+
+        with progress_bar(total=len(missing), desc=f"training {len(missing)} runs", unit="run", disable=quiet) as bar:
+            def progress(report):
+                bar.update(report["done"] - bar.n)
+                bar.set_postfix(run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
+
+            run_specs(missing, workers=workers, scheduler=scheduler, threads=THREADS, on_result=save,
+                      progress=progress)
     write_manifest(folder, [results[path] for path in paths], paths=paths, extra={
         "standard_config": variant_config("standard", specs[0].config).to_dict(),
-        "engine": default_engine(specs[0].config.device), "threads": THREADS,
-        "workers": workers, "code_version": code})
+        "engine": default_engine(specs[0].config.device), "threads": THREADS, "workers": workers,
+        "scheduler": scheduler_address(scheduler) or "local",
+        "ran_on": {path: ran_on[path] for path in paths if path in ran_on}, "code_version": code})
     return len(missing)
 
 
@@ -323,7 +337,8 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
             raise
 
 
-def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False) -> Path:
+def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False,
+              scheduler: str | None = None) -> Path:
     """Every stage in order, under a lock on the build folder; returns the PDF's path."""
     budget = SMOKE if smoke else FULL
     build = build.resolve()  # notebooks run in notebooks/, so every path they get is absolute
@@ -340,7 +355,7 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
         specs = [RunSpec(v, s, variant_config(v, config)) for v in VARIANTS for s in range(budget.seeds)]
 
         def train_stage():
-            trained = ensure_runs(build / "runs", specs, workers=workers, log=log, quiet=quiet)
+            trained = ensure_runs(build / "runs", specs, workers=workers, log=log, quiet=quiet, scheduler=scheduler)
             return (f"trained {trained} of {len(specs)} runs" if trained
                     else f"all {len(specs)} runs cached, nothing trained")
 

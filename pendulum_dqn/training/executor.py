@@ -1,0 +1,184 @@
+"""Runs as Dask tasks: on an embedded ``LocalCluster`` by default, on any Dask scheduler when given one.
+
+Every command that trains (``train``, ``reproduce``, ``sweep``) hands its runs to
+:func:`run_specs`. The runs are cut into batches (runs of one batch share every config
+field but the variant's two), one Dask task each; a batch is tens of seconds of compute, so
+Dask's per-task cost (milliseconds) stays far below 2% of it. A run's numbers do not depend
+on which runs share its batch or on which worker trains it (tests/test_trainer.py,
+tests/test_native.py), so the files are those of one process on the same machine.
+
+- No address: a ``LocalCluster`` of one single-threaded worker process per core, listening
+  on 127.0.0.1 only, its dashboard off, closed when the command ends.
+- ``scheduler="tcp://host:8786"`` (or ``PENDULUM_DQN_SCHEDULER``): connect to a running
+  scheduler and start nothing. ``tls://`` addresses take Dask's own security settings
+  (``distributed.comm.tls.*`` in Dask's configuration). A Dask worker runs whatever a client
+  sends it: an unsecured scheduler on a shared network lets anyone who reaches it run code
+  as you.
+
+Before any run is sent, every worker imports the package and builds the kernel the runs
+need; a worker that cannot is named with its error. A worker that dies mid-study (even by
+``kill -9``) loses its task to another worker: Dask reschedules it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import os
+import platform
+import time
+from collections.abc import Callable, Iterator, Sequence
+
+from ..env.dynamics import PendulumConfig
+from .trainer import VARIANT_FIELDS, RunResult, RunSpec, train
+
+SCHEDULER_VARIABLE = "PENDULUM_DQN_SCHEDULER"
+WORKER_ENVIRONMENT = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+"""Single-threaded BLAS pools in every local worker: NumPy's and SciPy's OpenBLAS threads would
+otherwise spin on the core the other worker needs (perf: 4% of a worker's samples)."""
+TASKS_PER_WORKER = 4
+"""Batches per worker: enough to balance the load and to lose little to a killed worker."""
+WORKER_WAIT_S = 60.0
+CONNECT_TIMEOUT_S = 10
+
+
+class ExecutorError(RuntimeError):
+    """The runs could not be trained where they were sent; the message names the worker or the scheduler."""
+
+
+def scheduler_address(scheduler: str | None = None) -> str | None:
+    """The scheduler given, else ``PENDULUM_DQN_SCHEDULER``, else None (an embedded local cluster)."""
+    return scheduler or os.environ.get(SCHEDULER_VARIABLE) or None
+
+
+def batches(specs: Sequence[RunSpec], n_batches: int) -> list[list[RunSpec]]:
+    """``specs`` grouped by their shared config, each group cut into contiguous batches whose
+    sizes differ by at most one; about ``n_batches`` in all, in the order of ``specs``."""
+    groups: dict[str, list[RunSpec]] = {}
+    for spec in specs:
+        shared = {k: v for k, v in spec.config.to_dict().items() if k not in VARIANT_FIELDS}
+        groups.setdefault(repr(sorted(shared.items())), []).append(spec)
+    result = []
+    for group in groups.values():
+        parts = max(1, min(len(group), math.ceil(n_batches * len(group) / len(specs))))
+        size, extra = divmod(len(group), parts)
+        start = 0
+        for index in range(parts):
+            stop = start + size + (index < extra)
+            result.append(group[start:stop])
+            start = stop
+    return result
+
+
+def where_it_ran() -> dict:
+    """The machine a run was trained on: the native kernel's bits depend on its CPU and compiler."""
+    import hashlib
+    import subprocess
+    from pathlib import Path
+
+    flags = ""
+    with contextlib.suppress(OSError):
+        flags = next((line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags")), "")
+    compiler = os.environ.get("CC", "cc")
+    try:
+        version = subprocess.run([compiler, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    except (OSError, IndexError):
+        version = "none"
+    simd = sorted({f for f in flags.split() if f.startswith(("avx", "fma", "sse4"))})
+    return {"host": platform.node(), "machine": platform.machine(), "cpu_simd": simd,
+            "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16], "compiler": version}
+
+
+def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | None, threads: int
+                ) -> tuple[list[RunResult], dict]:
+    """One Dask task: train ``specs`` as one batch; the results and where they ran."""
+    import torch
+
+    torch.set_num_threads(threads)
+    return train(specs, pendulum=pendulum, engine=engine), where_it_ran()
+
+
+def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str | None) -> str:
+    """Run on every worker before any task: import the package and build the kernel the runs need."""
+    import importlib
+
+    importlib.import_module("pendulum_dqn.training.trainer")
+    if engine in (None, "native"):
+        importlib.import_module("pendulum_dqn.training.native.kernel").kernel(hidden_size, n_actions, batch_size)
+    return platform.node()
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, workers: int) -> Iterator:
+    """A client of ``scheduler``, or of a local cluster of ``workers`` single-threaded processes
+    on 127.0.0.1 that is closed on the way out."""
+    from distributed import Client, LocalCluster
+
+    address = scheduler_address(scheduler)
+    if address is not None:
+        try:
+            client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, TimeoutError) as error:
+            raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {error}") from None
+        with client:
+            try:
+                client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+            except TimeoutError:
+                raise ExecutorError(f"no Dask worker joined the scheduler at {address} "
+                                    f"within {WORKER_WAIT_S:.0f} s") from None
+            yield client
+        return
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, env=WORKER_ENVIRONMENT, silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | None = None, threads: int = 1,
+              pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
+              on_result: Callable[[RunResult, dict], None] | None = None,
+              progress: Callable[[dict], None] | None = None) -> list[RunResult]:
+    """Train ``specs`` as Dask tasks; return their results in the order of ``specs``.
+
+    ``on_result(result, where)`` is called as each run arrives (so a caller can save it at
+    once, and a killed command keeps what finished); ``progress`` after each batch with the
+    runs done, their total and the run-steps per second so far (``done``, ``total``,
+    ``run_steps_per_s``).
+    """
+    from distributed import as_completed
+
+    specs = list(specs)
+    if not specs:
+        return []
+    started, done, steps = time.perf_counter(), 0, 0
+    results: dict[int, RunResult] = {}
+    with dask_client(scheduler, workers) as client:
+        n_workers = max(1, len(client.scheduler_info()["workers"]))
+        config = specs[0].config
+        failures = client.run(_preflight, config.hidden_size, pendulum.n_actions, config.batch_size, engine,
+                              on_error="return")
+        for worker, outcome in failures.items():
+            if isinstance(outcome, BaseException):
+                raise ExecutorError(f"Dask worker {worker} cannot train: {type(outcome).__name__}: {outcome}")
+        chunks = batches(specs, TASKS_PER_WORKER * n_workers)
+        # pure=False: a task is never skipped as a duplicate of another; retries=2 on top of
+        # Dask's rescheduling of the tasks of a worker that died
+        futures = {client.submit(train_batch, chunk, pendulum, engine, threads, pure=False, retries=2): chunk
+                   for chunk in chunks}
+        index = {id(spec): i for i, spec in enumerate(specs)}
+        for future in as_completed(futures):
+            try:
+                batch_results, where = future.result()
+            except Exception as error:
+                raise ExecutorError(f"a training task failed: {type(error).__name__}: {error}") from error
+            for spec, result in zip(futures[future], batch_results):
+                results[index[id(spec)]] = result
+                if on_result is not None:
+                    on_result(result, where)
+            done += len(batch_results)
+            steps += sum(r.spec.config.episodes for r in batch_results) * pendulum.horizon
+            if progress is not None:
+                elapsed = time.perf_counter() - started
+                progress({"done": done, "total": len(specs), "run_steps_per_s": steps / max(elapsed, 1e-9)})
+    return [results[i] for i in range(len(specs))]

@@ -1,0 +1,178 @@
+"""The Dask executor: batches, the same bits as one process, a real cluster with a killed worker,
+workers that cannot train, and no port beyond loopback.
+
+Every scheduler and worker a test starts listens on 127.0.0.1, is bounded in time and is
+ended by the test, by process id.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.pipeline.cli import main
+from pendulum_dqn.storage.store import run_filename, save_run
+from pendulum_dqn.training.executor import ExecutorError, batches, dask_client, run_specs
+from pendulum_dqn.training.trainer import RunSpec, train
+
+TINY = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=4, n_test_states=8)
+STUDY = ["--variants", "standard,no-target", "--seeds", "3", "--episodes", "150", "--eval-every-episodes", "50",
+         "--n-eval-states", "8", "--n-test-states", "16", "--quiet"]
+"""Six runs of about a second each: long enough to kill a worker in the middle."""
+
+
+def study_specs(config: DQNConfig) -> list[RunSpec]:
+    return [RunSpec(v, s, variant_config(v, config)) for v in ("standard", "no-target") for s in range(3)]
+
+
+STUDY_CONFIG = DQNConfig(episodes=150, eval_every_episodes=50, n_eval_states=8, n_test_states=16)
+
+
+def in_process_files(folder: Path) -> dict[str, bytes]:
+    """The study trained in this process, one batch, saved: what every executor must reproduce."""
+    folder.mkdir()
+    for result in train(study_specs(STUDY_CONFIG)):
+        save_run(folder / run_filename(result.spec), result)
+    return {path.name: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
+
+
+def run_files(folder: Path) -> dict[str, bytes]:
+    return {path.name: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
+
+
+def test_batches_share_their_config_and_keep_the_order():
+    specs = study_specs(TINY) + [RunSpec("standard", 9, DQNConfig(episodes=5))]
+    chunks = batches(specs, 4)
+    assert [spec for chunk in chunks for spec in chunk] == specs
+    assert [len(chunk) for chunk in chunks] == [2, 2, 1, 1, 1]  # six of one config in four, the odd one alone
+
+
+def test_the_local_cluster_gives_the_bits_of_one_process(tmp_path):
+    expected = in_process_files(tmp_path / "one-process")
+    assert main(["train", *STUDY, "--workers", "2", "--out", str(tmp_path / "dask")]) == 0
+    assert run_files(tmp_path / "dask") == expected
+
+
+def test_the_local_cluster_listens_on_loopback_only():
+    import psutil
+
+    with dask_client(None, 2) as client:
+        assert client.scheduler_info()["workers"]
+        processes = [psutil.Process()] + psutil.Process().children(recursive=True)
+        listening = [c.laddr for p in processes for c in p.net_connections(kind="inet") if c.status == "LISTEN"]
+    assert listening, "the cluster opened no port at all?"
+    assert {address.ip for address in listening} <= {"127.0.0.1", "::1"}, listening
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class Cluster:
+    """``dask scheduler`` and ``dask worker`` processes on 127.0.0.1, ended by process id."""
+
+    def __init__(self, tmp_path: Path):
+        self.tmp_path, self.processes = tmp_path, []
+        self.port = free_port()
+        self.address = f"tcp://127.0.0.1:{self.port}"
+        self.scheduler = self.start("distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(self.port),
+                                    "--no-dashboard")
+        self.wait(lambda: self.accepts())
+
+    def start(self, module: str, *args: str, env: dict | None = None) -> subprocess.Popen:
+        log = open(self.tmp_path / f"{module.rsplit('.', 1)[-1]}-{len(self.processes)}.log", "w")
+        process = subprocess.Popen([sys.executable, "-m", module, *args], stdout=log, stderr=subprocess.STDOUT,
+                                   env={**os.environ, "OPENBLAS_NUM_THREADS": "1", **(env or {})},
+                                   start_new_session=True)
+        self.processes.append(process)
+        return process
+
+    def worker(self, env: dict | None = None, preload: str | None = None) -> subprocess.Popen:
+        extra = ["--preload", preload] if preload else []
+        return self.start("distributed.cli.dask_worker", self.address, "--nthreads", "1", "--host", "127.0.0.1",
+                          "--no-dashboard", "--no-nanny", *extra, env=env)
+
+    def accepts(self) -> bool:
+        with socket.socket() as probe:
+            return probe.connect_ex(("127.0.0.1", self.port)) == 0
+
+    @staticmethod
+    def wait(condition, timeout: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > deadline:
+                raise TimeoutError("the cluster did not come up in time")
+            time.sleep(0.2)
+
+    def close(self) -> None:
+        for process in reversed(self.processes):
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGTERM)
+        for process in self.processes:
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    running = Cluster(tmp_path)
+    try:
+        yield running
+    finally:
+        running.close()
+
+
+@pytest.mark.slow
+def test_a_cluster_with_a_worker_killed_midway_gives_the_local_files(cluster, tmp_path):
+    expected = in_process_files(tmp_path / "one-process")
+    doomed = cluster.worker()
+    cluster.worker()
+    out = tmp_path / "cluster"
+    command = subprocess.Popen([sys.executable, "-m", "pendulum_dqn", "train", *STUDY, "--scheduler", cluster.address,
+                                "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               start_new_session=True)
+    cluster.processes.append(command)
+    cluster.wait(lambda: len(list(out.glob("*.npz"))) >= 1 or command.poll() is not None, timeout=120)
+    assert command.poll() is None, f"the study ended before a worker could be killed: {command.stdout.read()}"
+    os.kill(doomed.pid, signal.SIGKILL)  # mid-study: its running task is lost with it
+    cluster.worker()  # another takes its place
+    output, _ = command.communicate(timeout=240)
+    assert command.returncode == 0, output
+    assert run_files(out) == expected
+
+
+@pytest.mark.parametrize("problem, named", [("import", "ModuleNotFoundError"), ("compiler", "NativeBuildError")])
+def test_a_worker_that_cannot_train_is_named_with_its_cause(cluster, tmp_path, capsys, problem, named):
+    if problem == "import":  # a worker whose Python cannot import the package
+        preload = tmp_path / "no_package.py"
+        preload.write_text("import sys\nsys.modules['pendulum_dqn'] = None\n")
+        worker = cluster.worker(preload=str(preload))
+    else:  # a worker with no C compiler and an empty kernel cache
+        worker = cluster.worker(env={"CC": "no-such-compiler", "PENDULUM_DQN_NATIVE_CACHE": str(tmp_path / "cache")})
+    started = time.monotonic()
+    assert main(["train", "--variants", "standard", "--seeds", "1", "--episodes", "2", "--eval-every-episodes", "2",
+                 "--n-eval-states", "2", "--quiet", "--scheduler", cluster.address, "--out", str(tmp_path / "s")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert time.monotonic() - started < 90
+    assert len(error.splitlines()) == 1, error
+    assert "127.0.0.1" in error and named in error and "--scheduler" in error
+    assert not (tmp_path / "s" / "manifest.json").exists()
+    assert worker.poll() is None
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path):
+    with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler"):
+        run_specs(study_specs(TINY), scheduler=f"tcp://127.0.0.1:{free_port()}")
