@@ -49,6 +49,17 @@ def reproduce(session: nox.Session) -> None:
 
 
 @nox.session
+def sweep(session: nox.Session) -> None:
+    """A sweep and its notebook into build/sweeps/NAME/ (NAME: the swept fields), e.g.
+    ``nox -s sweep -- --set learning_rate=3e-5,1e-4 --set target_period=10,100 --variants standard,no-target``."""
+    install_project(session)
+    fields = [arg.split("=", 1)[0] for arg in session.posargs if "=" in arg and not arg.startswith("-")]
+    name = "-".join(field.replace("-", "_") for field in fields) or "sweep"
+    session.run("python", "-m", "pendulum_dqn", "sweep", "--out", str(ROOT / "build" / "sweeps" / name), "--report",
+                *session.posargs)
+
+
+@nox.session
 def tests(session: nox.Session) -> None:
     """Run the test suite; extra arguments go to pytest (``nox -s tests -- -k gym``)."""
     install_project(session)

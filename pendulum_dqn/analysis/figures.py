@@ -302,6 +302,41 @@ def performance_profile_plot(scores: dict[str, np.ndarray], *, optimum: float | 
     return save_figure(figure, out)
 
 
+def sensitivity_plot(fields: list[str], cells: list, field: str, *, out=None) -> Figure:
+    """Score against the values of ``field``: one line per variant and per value of the other
+    swept fields, mean over seeds with its 95% t-interval (``cells`` from analysis.sensitivity)."""
+    others = [f for f in fields if f != field]
+    lines: dict[tuple, list] = {}
+    for cell in cells:
+        values = dict(cell.overrides)
+        lines.setdefault((cell.variant, tuple(values[f] for f in others)), []).append((values[field], cell.summary))
+    figure = StudyFigure(figsize=(3.5, 2.8), layout="constrained")
+    axis = figure.subplots()
+    styles = ["-", "--", ":", "-."]
+    for (variant, rest), points in lines.items():
+        points.sort(key=lambda point: point[0])
+        x = np.array([value for value, _ in points], dtype=np.float64)
+        mean = np.array([s.mean for _, s in points])
+        error = np.array([[s.mean - s.ci_low for _, s in points], [s.ci_high - s.mean for _, s in points]])
+        label = variant + "".join(f", {name}={value:g}" for name, value in zip(others, rest))
+        style = styles[sorted({r for (v, r) in lines if v == variant}).index(rest) % len(styles)]
+        axis.errorbar(x, mean, yerr=error, color=VARIANT_COLOURS.get(variant, "#555555"), linestyle=style,
+                      marker="o", markersize=3, capsize=2, linewidth=1.0, label=label)
+    values = sorted({dict(cell.overrides)[field] for cell in cells})
+    if all(isinstance(v, int | float) for v in values):
+        if min(values) > 0 and max(values) / min(values) >= 3:
+            axis.set_xscale("log")
+        axis.set_xticks(values, [f"{v:g}" for v in values])
+        axis.minorticks_off()
+    axis.set_xlabel(field)
+    axis.set_ylabel("final discounted return (test states)")
+    axis.grid(alpha=0.3)
+    print_style(axis)
+    axis.legend(fontsize=SMALL_PT, loc="best")
+    axis.set_title(f"sensitivity to {field}: mean over seeds, 95% CI", fontsize=TEXT_PT)
+    return save_figure(figure, out)
+
+
 def epsilon_schedule_plot(config, *, steps: int | None = None, out=None) -> Figure:
     """ε against the environment step for ``config``'s schedule."""
     from ..agent.schedules import epsilon_at

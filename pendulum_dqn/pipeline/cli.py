@@ -105,6 +105,24 @@ def build_parser() -> OneLineParser:
     baselines.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(baselines)
 
+    sweep = commands.add_parser("sweep", help="a grid of config values x variants x seeds",
+                                description="Train every variant and seed at every cell of the grid that the --set "
+                                            "lists span; cached and resumable; DIR/manifest.json lists each run with "
+                                            "the overrides the grid set.")
+    sweep.add_argument("--set", dest="settings", action="append", default=[], metavar="FIELD=V1,V2,...",
+                       help="a config field and the values to sweep it over (repeatable; any field of train's "
+                            "hyperparameters, e.g. learning_rate=3e-5,1e-4)")
+    sweep.add_argument("--variants", default="standard",
+                       help=f"'all' or a comma-separated list of: {', '.join(VARIANTS)}. Default: standard.")
+    sweep.add_argument("--seeds", type=positive_int, default=5, metavar="N", help="seeds 0..N-1. Default: 5.")
+    sweep.add_argument("--episodes", type=positive_int, default=DQNConfig.episodes, metavar="N",
+                       help=f"episodes of every run. Default: {DQNConfig.episodes}.")
+    sweep.add_argument("--out", type=Path, required=True, metavar="DIR", help="the sweep's folder")
+    sweep.add_argument("--report", action="store_true",
+                       help="then run notebooks/06_sweep.py on it into DIR/notebook and DIR/figures")
+    add_executor_flags(sweep)
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+
     reproduce = commands.add_parser("reproduce", help="the whole study: runs, baselines, notebooks, PDF",
                                     description="Train what is missing (runs are cached by a hash of config, seed "
                                                 "and code), run the baselines, execute every notebook with papermill "
@@ -206,10 +224,11 @@ def run_train(args: argparse.Namespace) -> int:
 
                 results = run_specs(specs, workers=args.workers, scheduler=args.scheduler, threads=args.threads,
                                     engine=engine, on_result=save, progress=progress)
-            manifest = write_manifest(args.out, results, extra={
+            entries = [{"ran_on": ran_on[run_filename(result.spec)]} for result in results]
+            manifest = write_manifest(args.out, results, entries=entries, extra={
                 "standard_config": standard.to_dict(), "command": args.argv, "engine": engine, "threads": args.threads,
                 "workers": args.workers, "scheduler": scheduler_address(args.scheduler) or "local",
-                "ran_on": ran_on, "wall_time_s": time.perf_counter() - started})
+                "wall_time_s": time.perf_counter() - started})
     except LockedError as error:
         raise CommandLineError(f"argument --out: {error}") from None
     except ExecutorError as error:
@@ -255,6 +274,40 @@ def run_baselines(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_sweep(args: argparse.Namespace) -> int:
+    from ..storage.locking import LockedError, exclusive_lock
+    from ..training.executor import ExecutorError
+    from . import sweep
+    from .reproduce import NOTEBOOKS, PipelineError, execute_notebook
+
+    if not args.settings:
+        raise CommandLineError("argument --set: give at least one FIELD=V1,V2,...")
+    try:
+        settings = [sweep.parse_setting(text) for text in args.settings]
+        runs = sweep.grid(settings, parse_variants(args.variants), args.seeds, DQNConfig(episodes=args.episodes))
+    except sweep.SweepError as error:
+        raise CommandLineError(f"argument {error}") from None
+    writable_folder(args.out, "--out")
+    try:
+        with exclusive_lock(args.out / ".lock", f"--out {args.out}"):
+            trained = sweep.run_sweep(args.out, runs, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet,
+                                      log=lambda line: print(line, file=sys.stderr), command=args.argv)
+            print(f"{args.out}: {len(runs)} runs in the grid, {trained} trained now", flush=True)
+            if args.report:
+                folder = args.out.resolve()
+                execute_notebook(NOTEBOOKS / "06_sweep.py", folder / "notebook" / "06_sweep.ipynb",
+                                 {"sweep_dir": str(folder), "figures_dir": str(folder / "figures")})
+                print(f"wrote {args.out / 'notebook' / '06_sweep.ipynb'} and {args.out / 'figures'}")
+    except LockedError as error:
+        raise CommandLineError(f"argument --out: {error}") from None
+    except ExecutorError as error:
+        raise CommandLineError(f"argument --scheduler: {error}" if args.scheduler else str(error)) from None
+    except PipelineError as error:
+        print(f"python -m pendulum_dqn sweep: error: {error}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def run_reproduce(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError
     from .reproduce import PipelineError, reproduce
@@ -277,7 +330,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         args.argv = ["python", "-m", "pendulum_dqn", *argv]
-        commands = {"train": run_train, "baselines": run_baselines, "reproduce": run_reproduce}
+        commands = {"train": run_train, "baselines": run_baselines, "sweep": run_sweep, "reproduce": run_reproduce}
         return commands[args.command](args)
     except CommandLineError as error:
         print(f"python -m pendulum_dqn: error: {error}", file=sys.stderr)

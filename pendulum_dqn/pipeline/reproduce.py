@@ -116,18 +116,26 @@ def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def run_path(spec: RunSpec, pendulum: PendulumConfig, code: str, folder: str = "") -> str:
+    """A run's cached file: variant, seed and the cache key, which changes with anything that
+    changes its numbers."""
+    return f"{folder}{spec.variant}-seed{spec.seed}-{run_key(spec, pendulum, code)}.npz"
+
+
 def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False,
-                scheduler: str | None = None) -> int:
+                scheduler: str | None = None, entries: dict[int, dict] | None = None,
+                extra: dict | None = None) -> int:
     """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained.
 
     Each run file is saved as its run arrives and the manifest is written last, so a command
     killed midway keeps the runs that finished: the next call finds them (their file name
-    holds their cache key) and trains only the rest.
+    holds their cache key) and trains only the rest. ``entries`` maps a spec's index to more
+    fields of its manifest entry; ``extra`` adds to the manifest's top level.
     """
     from ..training.executor import run_specs, scheduler_address
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
-    paths = [f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in specs]
+    paths = [run_path(s, pendulum, code) for s in specs]
     previous = {}
     if (folder / "manifest.json").exists():
         try:
@@ -136,7 +144,7 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
             log(f"  {reason}: retraining the runs it listed")
     listed = {entry["path"]: entry for entry in previous.get("runs", [])}
     results: dict[str, RunResult] = {}
-    ran_on = previous.get("ran_on", {})
+    ran_on = {entry["path"]: entry["ran_on"] for entry in previous.get("runs", []) if "ran_on" in entry}
     for spec, path in zip(specs, paths):
         try:
             if path in listed:
@@ -148,7 +156,8 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
                 results[path] = result
         except (ValueError, OSError) as reason:
             log(f"  recomputing {path}: {reason}")
-    missing = [spec for spec, path in zip(specs, paths) if path not in results]
+    # a sweep can ask twice for one run (no-target's target_period is 1 whatever the grid sets)
+    missing = list(dict.fromkeys(spec for spec, path in zip(specs, paths) if path not in results))
     if missing:
         folder.mkdir(parents=True, exist_ok=True)
 
@@ -164,11 +173,12 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
 
             run_specs(missing, workers=workers, scheduler=scheduler, threads=THREADS, on_result=save,
                       progress=progress)
-    write_manifest(folder, [results[path] for path in paths], paths=paths, extra={
+    details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), **(entries or {}).get(i, {})}
+               for i, path in enumerate(paths)]
+    write_manifest(folder, [results[path] for path in paths], paths=paths, entries=details, extra={
         "standard_config": variant_config("standard", specs[0].config).to_dict(),
         "engine": default_engine(specs[0].config.device), "threads": THREADS, "workers": workers,
-        "scheduler": scheduler_address(scheduler) or "local",
-        "ran_on": {path: ran_on[path] for path in paths if path in ran_on}, "code_version": code})
+        "scheduler": scheduler_address(scheduler) or "local", "code_version": code, **(extra or {})})
     return len(missing)
 
 

@@ -119,17 +119,20 @@ def current_commit() -> str | None:
 
 
 def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, Any],
-                   paths: list[str] | None = None) -> Path:
+                   paths: list[str] | None = None, entries: list[dict] | None = None) -> Path:
     """``folder/manifest.json``: the runs (variant, seed, relative path, SHA-256) and how they were made.
 
-    ``paths`` are the run files relative to ``folder``, default :func:`run_filename`.
+    ``paths`` are the run files relative to ``folder``, default :func:`run_filename`;
+    ``entries`` are more fields of each run's entry, in the order of ``results`` (where it ran,
+    a sweep's overrides).
     """
     paths = paths or [run_filename(r.spec) for r in results]
+    entries = entries or [{} for _ in results]
     manifest = {
         "runs": [{"variant": r.spec.variant, "seed": r.spec.seed, "path": path,
                   "sha256": file_sha256(Path(folder) / path), "config": r.spec.config.to_dict(),
-                  "wall_time_s": r.wall_time_s, "batch_size_runs": r.batch_size_runs}
-                 for r, path in zip(results, paths)],
+                  "wall_time_s": r.wall_time_s, "batch_size_runs": r.batch_size_runs, **more}
+                 for r, path, more in zip(results, paths, entries)],
         "versions": package_versions(),
         "commit": current_commit(),
         "machine": {"platform": platform.platform(), "processor": platform.machine(),

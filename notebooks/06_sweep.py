@@ -1,0 +1,56 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: pendulum-dqn
+#     language: python
+#     name: pendulum-dqn
+# ---
+
+# %% [markdown]
+# # 6 · A sweep: how the score depends on each hyperparameter
+#
+# papermill runs this on a sweep folder (`python -m pendulum_dqn sweep --out DIR --report`,
+# or `nox -s sweep -- --set FIELD=V1,V2,...`). For each swept field: the score (the final
+# weights' discounted return on the 1,000 held-out test states) against the field's values,
+# one line per variant and per value of the other fields, with the 95% t-interval of the mean
+# over seeds (the sensitivity curves of Patterson et al. 2023, "Empirical design in
+# reinforcement learning"). A variant applied after the grid wins over it: no-target's
+# `target_period` is 1 at every cell, so its line is flat along that axis.
+
+# %% tags=["parameters"]
+sweep_dir = "../build/sweeps/learning_rate-target_period"
+figures_dir = "../build/sweeps/learning_rate-target_period/figures"
+
+# %%
+from pathlib import Path
+
+from IPython.display import Markdown, display
+
+from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis.sensitivity import sensitivity_table_markdown, sweep_cells
+
+figures_dir = Path(figures_dir)
+figures_dir.mkdir(parents=True, exist_ok=True)
+fields, cells = sweep_cells(sweep_dir)
+display(Markdown(f"{len(cells)} cells (variant × grid cell) over the fields {', '.join(fields)}."))
+
+# %% [markdown]
+# ## Sensitivity curves
+
+# %%
+shown = [figures.sensitivity_plot(fields, cells, field, out=figures_dir / f"sensitivity-{field}") for field in fields]
+shown[0]
+
+# %%
+shown[-1]
+
+# %% [markdown]
+# ## Every cell
+
+# %%
+display(Markdown(sensitivity_table_markdown(fields, cells)))

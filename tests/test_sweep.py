@@ -1,0 +1,107 @@
+"""``sweep``: the grid, bad --set input, resuming after kill -9, and its notebook."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from pendulum_dqn.agent.config import DQNConfig
+from pendulum_dqn.pipeline import sweep
+from pendulum_dqn.pipeline.cli import main
+
+TINY = ["--episodes", "3", "--quiet"]
+
+
+def test_grid_is_the_product_of_the_lists_times_variants_times_seeds():
+    settings = [sweep.parse_setting("learning_rate=3e-5,1e-4"), sweep.parse_setting("target-period=10,100,1000")]
+    assert settings == [("learning_rate", [3e-5, 1e-4]), ("target_period", [10, 100, 1000])]
+    runs = sweep.grid(settings, ["standard", "no-target"], 2, DQNConfig(episodes=3))
+    assert len(runs) == 2 * 3 * 2 * 2
+    spec, overrides = runs[0]
+    assert (spec.variant, spec.seed, overrides) == ("standard", 0, {"learning_rate": 3e-5, "target_period": 10})
+    assert spec.config.learning_rate == 3e-5 and spec.config.target_period == 10 and spec.config.episodes == 3
+    no_target = [spec for spec, overrides in runs if spec.variant == "no-target"]
+    assert {spec.config.target_period for spec in no_target} == {1}  # the variant wins over the grid
+    assert sweep.sweep_name(settings) == "learning_rate-target_period"
+
+
+@pytest.mark.parametrize("setting, named", [
+    ("no_such_field=1,2", "unknown field 'no_such_field'"),
+    ("learning_rate=1e-4,fast", "'fast' is not a valid float"),
+    ("target_period=10,2.5", "'2.5' is not a valid int"),
+    ("learning_rate=", "needs a non-empty comma-separated list"),
+    ("learning_rate=1e-4,,1e-3", "needs a non-empty comma-separated list"),
+    ("learning_rate", "expected FIELD=V1,V2"),
+    ("learning_rate=-1e-4", "learning_rate must be > 0"),
+    ("batch_size=128,20000", "batch_size=20000: replay_capacity (10000) must be >= batch_size"),
+])
+def test_bad_set_is_one_line_and_writes_nothing(tmp_path, capsys, setting, named):
+    out = tmp_path / "sweep"
+    assert main(["sweep", "--set", setting, "--out", str(out), *TINY]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "--set" in error and named in error, error
+    assert not out.exists()
+
+
+def test_no_set_and_a_field_set_twice_are_refused(tmp_path, capsys):
+    assert main(["sweep", "--out", str(tmp_path / "s"), *TINY]) == 2
+    assert "--set" in capsys.readouterr().err
+    assert main(["sweep", "--set", "gamma=0.9", "--set", "gamma=0.99", "--out", str(tmp_path / "s"), *TINY]) == 2
+    assert "set twice" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+SWEEP = ["sweep", "--set", "learning_rate=1e-4,3e-4", "--variants", "standard,no-target", "--seeds", "2",
+         "--episodes", "120", "--quiet"]
+
+
+def run_files(folder):
+    return {path.name: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
+
+
+@pytest.mark.slow
+def test_a_sweep_killed_midway_resumes_and_gives_the_same_files(tmp_path):
+    """kill -9 once the first runs are saved; the rerun trains only the rest; the files equal an
+    uninterrupted sweep's and the manifest lists every cell with its overrides."""
+    uninterrupted, resumed = tmp_path / "whole", tmp_path / "resumed"
+    assert main([*SWEEP, "--out", str(uninterrupted)]) == 0
+    command = subprocess.Popen([sys.executable, "-m", "pendulum_dqn", *SWEEP, "--out", str(resumed)],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(resumed.glob("*.npz")) and command.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert command.poll() is None, "the sweep finished before it could be killed"
+        os.killpg(command.pid, signal.SIGKILL)
+    finally:
+        command.wait(timeout=30)
+    assert not (resumed / "manifest.json").exists()
+    done_before = len(list(resumed.glob("*.npz")))
+    completed = subprocess.run([sys.executable, "-m", "pendulum_dqn", *SWEEP, "--out", str(resumed)],
+                               capture_output=True, text=True, timeout=240)
+    assert completed.returncode == 0, completed.stderr
+    trained_now = int(completed.stdout.split("in the grid, ")[1].split(" trained")[0])
+    assert trained_now == 8 - done_before < 8  # 2 rates × 2 variants × 2 seeds, each a distinct run
+    assert run_files(resumed) == run_files(uninterrupted)
+    manifest = json.loads((resumed / "manifest.json").read_text())
+    assert len(manifest["runs"]) == 2 * 2 * 2 and manifest["sweep"]["fields"] == ["learning_rate"]
+    assert {(r["variant"], r["overrides"]["learning_rate"]) for r in manifest["runs"]} == {
+        (v, lr) for v in ("standard", "no-target") for lr in (1e-4, 3e-4)}
+
+
+def test_the_sweep_notebook_runs_on_a_tiny_sweep(tmp_path):
+    out = tmp_path / "tiny"
+    assert main(["sweep", "--set", "learning_rate=1e-4,3e-4", "--set", "target_period=10,100", "--variants",
+                 "standard,no-target", "--seeds", "2", *TINY, "--out", str(out), "--report"]) == 0
+    assert {p.name for p in (out / "figures").glob("*.pdf")} == {"sensitivity-learning_rate.pdf",
+                                                                 "sensitivity-target_period.pdf"}
+    executed = json.loads((out / "notebook" / "06_sweep.ipynb").read_text())
+    outputs = [o for cell in executed["cells"] if cell["cell_type"] == "code" for o in cell.get("outputs", [])]
+    assert sum("image/png" in o.get("data", {}) for o in outputs) >= 2
+    assert not [o for o in outputs if o["output_type"] == "error"]
