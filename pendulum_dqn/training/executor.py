@@ -30,6 +30,7 @@ import platform
 import time
 from collections.abc import Callable, Iterator, Sequence
 
+from ..agent.config import default_engine
 from ..env.dynamics import PendulumConfig
 from .trainer import VARIANT_FIELDS, RunResult, RunSpec, train
 
@@ -99,12 +100,12 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
     return train(specs, pendulum=pendulum, engine=engine), where_it_ran()
 
 
-def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str | None) -> str:
+def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str) -> str:
     """Run on every worker before any task: import the package and build the kernel the runs need."""
     import importlib
 
     importlib.import_module("pendulum_dqn.training.trainer")
-    if engine in (None, "native"):
+    if engine == "native":
         importlib.import_module("pendulum_dqn.training.native.kernel").kernel(hidden_size, n_actions, batch_size)
     return platform.node()
 
@@ -146,39 +147,53 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
     runs done, their total and the run-steps per second so far (``done``, ``total``,
     ``run_steps_per_s``).
     """
-    from distributed import as_completed
-
     specs = list(specs)
     if not specs:
         return []
-    started, done, steps = time.perf_counter(), 0, 0
     results: dict[int, RunResult] = {}
-    with dask_client(scheduler, workers) as client:
-        n_workers = max(1, len(client.scheduler_info()["workers"]))
-        config = specs[0].config
-        failures = client.run(_preflight, config.hidden_size, pendulum.n_actions, config.batch_size, engine,
-                              on_error="return")
-        for worker, outcome in failures.items():
-            if isinstance(outcome, BaseException):
-                raise ExecutorError(f"Dask worker {worker} cannot train: {type(outcome).__name__}: {outcome}")
-        chunks = batches(specs, TASKS_PER_WORKER * n_workers)
-        # pure=False: a task is never skipped as a duplicate of another; retries=2 on top of
-        # Dask's rescheduling of the tasks of a worker that died
-        futures = {client.submit(train_batch, chunk, pendulum, engine, threads, pure=False, retries=2): chunk
-                   for chunk in chunks}
-        index = {id(spec): i for i, spec in enumerate(specs)}
-        for future in as_completed(futures):
-            try:
-                batch_results, where = future.result()
-            except Exception as error:
-                raise ExecutorError(f"a training task failed: {type(error).__name__}: {error}") from error
-            for spec, result in zip(futures[future], batch_results):
-                results[index[id(spec)]] = result
-                if on_result is not None:
-                    on_result(result, where)
-            done += len(batch_results)
-            steps += sum(r.spec.config.episodes for r in batch_results) * pendulum.horizon
-            if progress is not None:
-                elapsed = time.perf_counter() - started
-                progress({"done": done, "total": len(specs), "run_steps_per_s": steps / max(elapsed, 1e-9)})
+    try:
+        with dask_client(scheduler, workers) as client:
+            _run(client, specs, results, pendulum=pendulum, engine=engine, threads=threads, on_result=on_result,
+                 progress=progress)
+    except ExecutorError:
+        raise
+    except Exception as error:  # the scheduler or the connection went away mid-study
+        raise ExecutorError(f"the Dask cluster failed ({type(error).__name__}: {error}); the runs saved so far "
+                            "are kept, and running the command again trains the rest") from error
     return [results[i] for i in range(len(specs))]
+
+
+def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulum: PendulumConfig,
+         engine: str | None, threads: int, on_result, progress) -> None:
+    """:func:`run_specs` on a connected client: check the workers, submit the batches, collect
+    the results into ``results`` (spec index → result) as they arrive."""
+    from distributed import as_completed
+
+    started, done, steps = time.perf_counter(), 0, 0
+    n_workers = max(1, len(client.scheduler_info()["workers"]))
+    config = specs[0].config
+    failures = client.run(_preflight, config.hidden_size, pendulum.n_actions, config.batch_size,
+                          engine or default_engine(config.device), on_error="return")
+    for worker, outcome in failures.items():
+        if isinstance(outcome, BaseException):
+            raise ExecutorError(f"Dask worker {worker} cannot train: {type(outcome).__name__}: {outcome}")
+    chunks = batches(specs, TASKS_PER_WORKER * n_workers)
+    # pure=False: a task is never skipped as a duplicate of another; retries=2 on top of
+    # Dask's rescheduling of the tasks of a worker that died
+    futures = {client.submit(train_batch, chunk, pendulum, engine, threads, pure=False, retries=2): chunk
+               for chunk in chunks}
+    index = {id(spec): i for i, spec in enumerate(specs)}
+    for future in as_completed(futures):
+        try:
+            batch_results, where = future.result()
+        except Exception as error:
+            raise ExecutorError(f"a training task failed: {type(error).__name__}: {error}") from error
+        for spec, result in zip(futures[future], batch_results):
+            results[index[id(spec)]] = result
+            if on_result is not None:
+                on_result(result, where)
+        done += len(batch_results)
+        steps += sum(r.spec.config.episodes for r in batch_results) * pendulum.horizon
+        if progress is not None:
+            elapsed = time.perf_counter() - started
+            progress({"done": done, "total": len(specs), "run_steps_per_s": steps / max(elapsed, 1e-9)})
