@@ -39,8 +39,6 @@ class OptimalResult:
     """Value iteration at several resolutions, and the finest one's lookahead policy scored."""
 
     resolutions: list[int]
-    mean_start_value: list[float]
-    """Mean of V* over the validation states, per resolution."""
     expected_start_value: list[float]
     """E[V*(s₀)] over the reset distribution by quadrature (ceiling.py), per resolution."""
     quadrature_error: list[float]
@@ -83,7 +81,7 @@ def optimal_controller(*, config: DQNConfig = DQNConfig(), resolutions=DEFAULT_R
     started = time.perf_counter()
     starts = evaluation_states(config.n_eval_states, config.eval_seed, pendulum)
     test_starts = evaluation_states(config.n_test_states, config.test_seed, pendulum)
-    fields = {name: [] for name in ("mean_start_value", "expected_start_value", "quadrature_error",
+    fields = {name: [] for name in ("expected_start_value", "quadrature_error",
                                     "lookahead_discounted", "lookahead_undiscounted", "test_lookahead_discounted",
                                     "iterations")}
     for n in resolutions:
@@ -94,7 +92,6 @@ def optimal_controller(*, config: DQNConfig = DQNConfig(), resolutions=DEFAULT_R
         # them moved E[V*] by under 1e-5 on every grid here (the recorded quadrature_error)
         panels = n
         expected = expected_start_value(solved.value, pendulum, panels=panels)
-        fields["mean_start_value"].append(float(solved.value(starts).mean()))
         fields["expected_start_value"].append(expected)
         fields["quadrature_error"].append(abs(expected_start_value(solved.value, pendulum, panels=2 * panels)
                                               - expected))
@@ -146,7 +143,7 @@ def load_q_learning(path: Path) -> tuple[QLearningResult, QLearningConfig]:
 def save_optimal(path: Path, result: OptimalResult) -> None:
     arrays = {name: getattr(result, name) for name in ("eval_return", "eval_discounted_return", "test_return",
                                                        "test_discounted_return", "values")}
-    meta = {name: getattr(result, name) for name in ("resolutions", "mean_start_value", "expected_start_value",
+    meta = {name: getattr(result, name) for name in ("resolutions", "expected_start_value",
                                                      "quadrature_error", "lookahead_discounted",
                                                      "lookahead_undiscounted", "test_lookahead_discounted",
                                                      "iterations", "gamma")}

@@ -51,29 +51,11 @@ class LogProgress:
             self._line(self.clock())
 
 
-class _Silent:
-    n = 0
-
-    def update(self, n: int = 1) -> None:
-        self.n += n
-
-    def set_postfix(self, **values) -> None:
-        pass
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> None:
-        pass
-
-
 def progress_bar(*, total: int, desc: str, unit: str = "episode", disable: bool = False, file: TextIO | None = None):
     """A tqdm bar on a terminal, :class:`LogProgress` elsewhere, nothing with ``disable``."""
-    file = file or sys.stderr
-    if disable:
-        return _Silent()
-    if file.isatty():
-        from tqdm import tqdm
+    from tqdm import tqdm
 
-        return tqdm(total=total, desc=desc, unit=unit, dynamic_ncols=True, file=file)
+    file = file or sys.stderr
+    if disable or file.isatty():
+        return tqdm(total=total, desc=desc, unit=unit, dynamic_ncols=True, file=file, disable=disable)
     return LogProgress(total=total, desc=desc, unit=unit, file=file)

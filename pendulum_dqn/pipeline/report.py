@@ -22,7 +22,7 @@ from ..analysis.statistics import (
     bootstrap_ci,
     probabilities_of_improvement,
     probability_of_improvement,
-    t_interval,
+    summarize,
 )
 from ..analysis.tables import ROWS, ablation_summaries
 from ..analysis.verdicts import CONFIDENCE, TARGET_POWER
@@ -98,9 +98,8 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
     if optimal is not None:
         ceiling = float(optimal.test_discounted_return.mean())
         for entry in agents.values():
-            values = np.asarray(entry["final_discounted"]["values"]) / ceiling
-            low, high = t_interval(values) if len(values) > 1 else (values[0], values[0])
-            entry["fraction_of_optimum"] = {"mean": float(values.mean()), "ci95": [low, high]}
+            share = summarize(np.asarray(entry["final_discounted"]["values"]) / ceiling)
+            entry["fraction_of_optimum"] = {"mean": share.mean, "ci95": [share.ci_low, share.ci_high]}
         extrapolated = optimal.extrapolated()
         result["optimal"] = {
             "expected_start_value": extrapolated.limit if extrapolated else optimal.expected_start_value[-1],
@@ -138,7 +137,7 @@ def timing(study: Study) -> dict:
 
 
 def write_summary(path: str | Path, data: dict) -> None:
-    write_text_atomically(path, json.dumps(finite(data), indent=2, sort_keys=True, allow_nan=False) + "\n")
+    write_text_atomically(path, json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")
 
 
 def macro_name(*parts: str) -> str:

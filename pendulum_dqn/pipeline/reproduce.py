@@ -116,12 +116,6 @@ def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def run_path(spec: RunSpec, pendulum: PendulumConfig, code: str, folder: str = "") -> str:
-    """A run's cached file: variant, seed and the cache key, which changes with anything that
-    changes its numbers."""
-    return f"{folder}{spec.variant}-seed{spec.seed}-{run_key(spec, pendulum, code)}.npz"
-
-
 def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False,
                 scheduler: str | None = None, entries: dict[int, dict] | None = None,
                 extra: dict | None = None) -> int:
@@ -135,7 +129,7 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
     from ..training.executor import run_specs, scheduler_address
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
-    paths = [run_path(s, pendulum, code) for s in specs]
+    paths = [f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in specs]
     previous = {}
     if (folder / "manifest.json").exists():
         try:

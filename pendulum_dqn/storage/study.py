@@ -56,7 +56,7 @@ class Study:
         return self.runs[variant][0].eval_episodes
 
     def eval_curve(self, variant: str, *, discounted: bool) -> np.ndarray:
-        """Greedy return averaged over the evaluation states; (S, V)."""
+        """Greedy return averaged over the validation states; (S, V)."""
         record = "eval_discounted_return" if discounted else "eval_return"
         return self.stacked(variant, record).mean(-1)
 
