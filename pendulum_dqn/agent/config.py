@@ -20,6 +20,8 @@ DEVICES = ("cpu", "cuda")
 ENGINES = ("native", "torch")
 """How the trainer runs (engines.py): the compiled CPU kernel, or batched torch tensors."""
 EPSILON_SCHEDULES = ("linear", "exponential")
+FIELD_TYPES = {"int": int, "float": float, "str": str}
+"""The Python type of each kind of :class:`DQNConfig` field (its annotations are strings)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,7 +81,7 @@ class DQNConfig:
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
-            expected = int if field.type in ("int", int) else float if field.type in ("float", float) else str
+            expected = FIELD_TYPES[field.type]
             if expected is float and isinstance(value, int) and not isinstance(value, bool):
                 object.__setattr__(self, field.name, float(value))
                 value = float(value)

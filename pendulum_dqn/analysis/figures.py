@@ -275,19 +275,17 @@ def performance_profile_plot(scores: dict[str, np.ndarray], *, optimum: float | 
                              xlabel: str = "final discounted return on the test states", out=None) -> Figure:
     """The fraction of runs whose score exceeds τ, per variant (Agarwal et al. 2021), with a
     95% bootstrap band over seeds; ``scores`` maps a name to its per-seed scores (S,)."""
-    from .statistics import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, performance_profile
+    from .statistics import performance_profile, resample
 
     every = np.concatenate(list(scores.values()))
     high = max(float(every.max()), optimum or -np.inf)
     thresholds = np.linspace(float(every.min()) - 0.05 * (high - every.min()), high, 300)
     figure = StudyFigure(figsize=(3.5, 2.6), layout="constrained")
     axis = figure.subplots()
-    rng = np.random.default_rng(BOOTSTRAP_SEED)
     for name, values in scores.items():
         values = np.asarray(values, dtype=np.float64)
         colour = VARIANT_COLOURS.get(name, "#555555")
-        draws = values[rng.integers(0, len(values), (BOOTSTRAP_RESAMPLES, len(values)))]
-        bands = np.quantile([performance_profile(d, thresholds) for d in draws], [0.025, 0.975], axis=0)
+        bands = np.quantile(performance_profile(resample(values), thresholds), [0.025, 0.975], axis=0)
         axis.fill_between(thresholds, bands[0], bands[1], color=colour, alpha=0.2, linewidth=0, step="post")
         axis.step(thresholds, performance_profile(values, thresholds), where="post", color=colour,
                   label=f"{name} ({len(values)} seeds)")

@@ -92,15 +92,30 @@ def t_interval(values, confidence: float = 0.95) -> tuple[float, float]:
 
     The interval the claims are decided by (analysis.verdicts): unlike a percentile
     bootstrap it keeps its coverage at 10 to 30 seeds, and its power has a closed form
-    (analysis.power). A single value gives an infinite interval: one seed decides nothing.
+    (analysis.verdicts). A single value gives an infinite interval: one seed decides nothing.
     """
     values = np.asarray(values, dtype=np.float64)
     if values.ndim != 1 or len(values) == 0:
         raise ValueError(f"t_interval takes a non-empty 1-D array, got shape {values.shape}")
-    if len(values) < 2:
-        return -np.inf, np.inf
-    half = stats.t.ppf((1 + confidence) / 2, len(values) - 1) * values.std(ddof=1) / np.sqrt(len(values))
-    return float(values.mean() - half), float(values.mean() + half)
+    low, high = t_intervals(values, confidence)
+    return float(low), float(high)
+
+
+def t_intervals(values: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`t_interval` of every row: values (..., S) → low, high (...)."""
+    values = np.asarray(values, dtype=np.float64)
+    n = values.shape[-1]
+    mean = values.mean(-1)
+    if n < 2:
+        return np.full_like(mean, -np.inf), np.full_like(mean, np.inf)
+    half = stats.t.ppf((1 + confidence) / 2, n - 1) * values.std(-1, ddof=1) / np.sqrt(n)
+    return mean - half, mean + half
+
+
+def resample(values, *, resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED) -> np.ndarray:
+    """Bootstrap resamples of per-seed ``values`` (S,), drawn with replacement; (resamples, S)."""
+    values = np.asarray(values, dtype=np.float64)
+    return values[np.random.default_rng(seed).integers(0, len(values), (resamples, len(values)))]
 
 
 def bootstrap_ci(statistic, *samples, confidence: float = 0.95, resamples: int = BOOTSTRAP_RESAMPLES,
@@ -114,13 +129,13 @@ def bootstrap_ci(statistic, *samples, confidence: float = 0.95, resamples: int =
     if min(len(s) for s in samples) < 2:
         value = float(statistic(*(s[None] for s in samples))[0])
         return value, value
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(seed)  # one generator: the strata's draws are independent
     draws = [s[rng.integers(0, len(s), (resamples, len(s)))] for s in samples]  # (B, S_i) each
     low, high = np.quantile(statistic(*draws), [(1 - confidence) / 2, (1 + confidence) / 2])
     return float(low), float(high)
 
 
 def performance_profile(scores, thresholds) -> np.ndarray:
-    """Fraction of runs whose score exceeds each threshold τ; scores (S,), thresholds (K,) → (K,)."""
+    """Fraction of runs whose score exceeds each threshold τ; scores (..., S), thresholds (K,) → (..., K)."""
     scores = np.asarray(scores, dtype=np.float64)
-    return (scores[None, :] > np.asarray(thresholds, dtype=np.float64)[:, None]).mean(-1)
+    return (scores[..., None, :] > np.asarray(thresholds, dtype=np.float64)[:, None]).mean(-1)

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from scipy import stats
 
-from .statistics import t_interval
+from .statistics import resample, t_interval, t_intervals
 
 HOLDS, DOES_NOT_HOLD, INCONCLUSIVE = "holds", "does not hold", "inconclusive"
 VERDICTS = (HOLDS, DOES_NOT_HOLD, INCONCLUSIVE)
@@ -151,7 +151,5 @@ def stability(rule: Rule, values, verdict: str, *, resamples: int = STABILITY_RE
     values = np.asarray(values, dtype=np.float64)
     if len(values) < 2:
         return float("nan")
-    draws = values[np.random.default_rng(seed).integers(0, len(values), (resamples, len(values)))]
-    means, sds = draws.mean(1), draws.std(1, ddof=1)
-    half = _critical(len(values)) * sds / math.sqrt(len(values))
-    return float(np.mean([rule.verdict(m - h, m + h) == verdict for m, h in zip(means, half)]))
+    lows, highs = t_intervals(resample(values, resamples=resamples, seed=seed), CONFIDENCE)
+    return float(np.mean([rule.verdict(low, high) == verdict for low, high in zip(lows, highs)]))

@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..agent.config import ENGINES, VARIANTS, DQNConfig, default_engine, field_docs, variant_config
+from ..agent.config import ENGINES, FIELD_TYPES, VARIANTS, DQNConfig, default_engine, field_docs, variant_config
 from ..baselines.results import DEFAULT_RESOLUTIONS
 from ..training.executor import SCHEDULER_VARIABLE
 from .progress import progress_bar
@@ -42,7 +42,7 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
             flags.append(f"--{field.name}")
         if field.name == "learning_rate":
             flags.append("--lr")
-        kind = {"int": int, "float": float, "str": str}[field.type]
+        kind = FIELD_TYPES[field.type]
         group.add_argument(*flags, dest=field.name, type=kind, default=None, metavar=kind.__name__.upper(),
                            help=f"{docs.get(field.name, '')} Default: {field.default}.".replace("%", "%%"))
 

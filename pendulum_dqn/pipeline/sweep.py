@@ -14,10 +14,8 @@ import dataclasses
 import itertools
 from pathlib import Path
 
-from ..agent.config import DQNConfig, variant_config
+from ..agent.config import FIELD_TYPES, DQNConfig, variant_config
 from ..training.trainer import RunSpec
-
-FIELD_TYPES = {"int": int, "float": float, "str": str}
 
 
 class SweepError(ValueError):

@@ -75,16 +75,13 @@ def batches(specs: Sequence[RunSpec], n_batches: int) -> list[list[RunSpec]]:
 def where_it_ran() -> dict:
     """The machine a run was trained on: the native kernel's bits depend on its CPU and compiler."""
     import hashlib
-    import subprocess
-    from pathlib import Path
 
-    flags = ""
-    with contextlib.suppress(OSError):
-        flags = next((line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags")), "")
-    compiler = os.environ.get("CC", "cc")
+    from .native.kernel import NativeBuildError, compiler_version, cpu_features
+
+    flags = cpu_features()
     try:
-        version = subprocess.run([compiler, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
-    except (OSError, IndexError):
+        version = (compiler_version().splitlines() or ["unknown"])[0]
+    except NativeBuildError:  # no compiler: a torch-engine run
         version = "none"
     simd = sorted({f for f in flags.split() if f.startswith(("avx", "fma", "sse4"))})
     return {"host": platform.node(), "machine": platform.machine(), "cpu_simd": simd,

@@ -73,7 +73,13 @@ def _compiler() -> str:
     return name
 
 
-def _cpu_features() -> str:
+def compiler_version() -> str:
+    """What the C compiler says of itself (``cc --version``): part of the kernel's cache key,
+    and of where a run ran, since its bits depend on it."""
+    return subprocess.run([_compiler(), "--version"], capture_output=True, text=True).stdout
+
+
+def cpu_features() -> str:
     """The CPU flags line (Linux), or the processor's name elsewhere."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -97,10 +103,9 @@ def build(hidden_size: int, n_actions: int, batch_size: int) -> Path:
                                "(train with engine='torch' for other sizes)")
     compiler = _compiler()
     defines = [f"-DHIDDEN={hidden_size}", f"-DN_ACTIONS={n_actions}", f"-DBATCH={batch_size}"]
-    version = subprocess.run([compiler, "--version"], capture_output=True, text=True).stdout
     digest = hashlib.sha256()
     sources = [(SOURCE_DIR / name).read_text() for name in SOURCES]
-    for part in [*sources, *FLAGS, *defines, version, _cpu_features()]:
+    for part in [*sources, *FLAGS, *defines, compiler_version(), cpu_features()]:
         digest.update(part.encode() + b"\0")
     library = cache_dir() / f"dqn-{digest.hexdigest()[:20]}.so"
     if library.exists():
