@@ -176,3 +176,9 @@ def test_a_worker_that_cannot_train_is_named_with_its_cause(cluster, tmp_path, c
 def test_an_unreachable_scheduler_is_one_line(tmp_path):
     with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler"):
         run_specs(study_specs(TINY), scheduler=f"tcp://127.0.0.1:{free_port()}")
+
+
+def test_a_spec_listed_twice_gets_its_result_twice():
+    spec = study_specs(TINY)[0]
+    first, second = run_specs([spec, spec], workers=1)
+    assert first.spec == second.spec == spec and (first.test_return == second.test_return).all()

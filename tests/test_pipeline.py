@@ -43,6 +43,7 @@ def test_every_notebook_runs_with_smoke_parameters(smoke_build):
     assert_summary_contract(summary, reproduce.SMOKE)
     macros = (build / "results" / "macros.tex").read_text()
     assert r"\newcommand{\StandardFinalDiscountedMean}" in macros
+    assert r"\newcommand{\StudyWallTimeMinutes}{n/a}" not in macros  # the training time, from the manifest
     assert (build / "figures" / "performance-profile.pdf").stat().st_size > 0
     assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"
 

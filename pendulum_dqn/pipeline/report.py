@@ -131,9 +131,9 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
 
 
 def timing(study: Study) -> dict:
-    """How long training took: the slowest batch's wall time (batches run side by side)."""
-    times = [run.wall_time_s for runs in study.runs.values() for run in runs if math.isfinite(run.wall_time_s)]
-    return {"training_wall_time_s": max(times) if times else float("nan")}
+    """How long training took, as the manifest records it: from the first run sent to the last
+    saved (per run, only its batch's time is known, and batches run side by side)."""
+    return {"training_wall_time_s": float(study.manifest.get("wall_time_s", float("nan")))}
 
 
 def write_summary(path: str | Path, data: dict) -> None:

@@ -152,7 +152,9 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
             log(f"  recomputing {path}: {reason}")
     # a sweep can ask twice for one run (no-target's target_period is 1 whatever the grid sets)
     missing = list(dict.fromkeys(spec for spec, path in zip(specs, paths) if path not in results))
+    wall_time_s = previous.get("wall_time_s", float("nan"))  # of the call that trained the cached runs
     if missing:
+        started = time.perf_counter()
         folder.mkdir(parents=True, exist_ok=True)
 
         def save(result, where):
@@ -167,12 +169,14 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
 
             run_specs(missing, workers=workers, scheduler=scheduler, threads=THREADS, on_result=save,
                       progress=progress)
+        wall_time_s = time.perf_counter() - started
     details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), **(entries or {}).get(i, {})}
                for i, path in enumerate(paths)]
     write_manifest(folder, [results[path] for path in paths], paths=paths, entries=details, extra={
         "standard_config": variant_config("standard", specs[0].config).to_dict(),
         "engine": default_engine(specs[0].config.device), "threads": THREADS, "workers": workers,
-        "scheduler": scheduler_address(scheduler) or "local", "code_version": code, **(extra or {})})
+        "scheduler": scheduler_address(scheduler) or "local", "code_version": code, "wall_time_s": wall_time_s,
+        **(extra or {})})
     return len(missing)
 
 

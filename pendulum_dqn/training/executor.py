@@ -179,14 +179,17 @@ def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulu
     # Dask's rescheduling of the tasks of a worker that died
     futures = {client.submit(train_batch, chunk, pendulum, engine, threads, pure=False, retries=2): chunk
                for chunk in chunks}
-    index = {id(spec): i for i, spec in enumerate(specs)}
+    positions: dict[int, list[int]] = {}  # a spec object listed twice gets its result in both places
+    for i, spec in enumerate(specs):
+        positions.setdefault(id(spec), []).append(i)
     for future in as_completed(futures):
         try:
             batch_results, where = future.result()
         except Exception as error:
             raise ExecutorError(f"a training task failed: {type(error).__name__}: {error}") from error
         for spec, result in zip(futures[future], batch_results):
-            results[index[id(spec)]] = result
+            for i in positions.pop(id(spec), []):
+                results[i] = result
             if on_result is not None:
                 on_result(result, where)
         done += len(batch_results)
