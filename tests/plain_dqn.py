@@ -1,7 +1,8 @@
 """The slow, obvious twin of the batched trainer: one run, written to be read.
 
 CleanRL-style: a Gymnasium environment, an ``nn.Sequential``, a Python list used as a
-ring buffer, ``torch.optim.AdamW``. It consumes the same random streams as the batched
+ring buffer, ``torch.optim.AdamW`` or ``Adam``, ``F.mse_loss`` or ``F.smooth_l1_loss``,
+``clip_grad_norm_``. It consumes the same random streams as the batched
 trainer (``RunStreams``), so on short runs the two must agree.
 """
 
@@ -36,8 +37,11 @@ def plain_dqn(seed: int, config: DQNConfig, pendulum: PendulumConfig = PendulumC
     q_net = q_network(initial_parameters(streams.init, hidden_size=config.hidden_size,
                                          n_actions=pendulum.n_actions))
     target_net = copy.deepcopy(q_net)
-    optimizer = torch.optim.AdamW(q_net.parameters(), lr=config.learning_rate,
-                                  weight_decay=config.weight_decay)
+    if config.optimizer == "adamw":
+        optimizer = torch.optim.AdamW(q_net.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
+    else:
+        optimizer = torch.optim.Adam(q_net.parameters(), lr=config.learning_rate)
+    td_loss = F.smooth_l1_loss if config.loss == "huber" else F.mse_loss
     env = DiscreteActionPendulumEnv(pendulum)
     ring, stored, updates, step = [None] * config.replay_capacity, 0, 0, 0
     returns, losses = [], []
@@ -71,11 +75,18 @@ def plain_dqn(seed: int, config: DQNConfig, pendulum: PendulumConfig = PendulumC
                 rewards = torch.tensor([b[2] for b in batch], dtype=torch.float32)
                 next_observations = torch.stack([b[3] for b in batch])
                 with torch.no_grad():
-                    targets = rewards + config.gamma * target_net(next_observations).max(dim=1).values
+                    if config.double_q:  # van Hasselt et al.: the online net picks, the target net values
+                        next_actions = q_net(next_observations).argmax(dim=1, keepdim=True)
+                        next_values = target_net(next_observations).gather(1, next_actions).squeeze(1)
+                    else:
+                        next_values = target_net(next_observations).max(dim=1).values
+                    targets = rewards + config.gamma * next_values
                 predicted = q_net(observations).gather(1, actions[:, None]).squeeze(1)
-                loss = F.mse_loss(predicted, targets)
+                loss = td_loss(predicted, targets)
                 optimizer.zero_grad()
                 loss.backward()
+                if config.max_grad_norm > 0:
+                    nn.utils.clip_grad_norm_(q_net.parameters(), config.max_grad_norm)
                 optimizer.step()
                 updates += 1
                 episode_losses.append(loss.item())

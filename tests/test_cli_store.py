@@ -30,6 +30,10 @@ TINY = ["--episodes", "2", "--eval-every-episodes", "2", "--n-eval-states", "4",
     (["--replay-capacity", "64"], "--replay-capacity"),
     (["--device", "tpu"], "--device"),
     (["--no-such-flag", "1"], "--no-such-flag"),
+    (["--loss", "l1"], "--loss"),
+    (["--optimizer", "sgd"], "--optimizer"),
+    (["--max-grad-norm", "-1"], "--max-grad-norm"),
+    (["--double-q", "1"], "unrecognized arguments"),
 ])
 def test_bad_input_one_line_no_files(tmp_path, capsys, flags, named):
     out = tmp_path / "study"
@@ -61,7 +65,8 @@ def test_help_documents_every_config_field(capsys):
         main(["train", "--help"])
     text = capsys.readouterr().out
     for flag in ("--gamma", "--learning-rate", "--lr", "--replay-capacity", "--target-period", "--device",
-                 "--epsilon-schedule", "--seeds", "--variants", "--out"):
+                 "--epsilon-schedule", "--seeds", "--variants", "--out", "--loss", "--double-q", "--optimizer",
+                 "--max-grad-norm"):
         assert flag in text
     assert "seed Table I" in text  # the help comes from the field docstrings
 
@@ -82,6 +87,16 @@ def test_train_writes_runs_and_manifest(tmp_path):
         assert run.spec.config.target_period == (1 if entry["variant"] == "no-target" else 100)
     # a second train into the same folder is refused rather than mixed in
     assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), *TINY]) == 2
+
+
+def test_the_gap_flags_reach_the_runs(tmp_path):
+    out = tmp_path / "study"
+    assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), "--loss", "huber",
+                 "--double-q", "--optimizer", "adam", "--max-grad-norm", "10", *TINY]) == 0
+    entry = json.loads((out / "manifest.json").read_text())["runs"][0]
+    config = load_run(out / entry["path"]).spec.config
+    assert (config.loss, config.double_q, config.optimizer, config.max_grad_norm) == ("huber", True, "adam", 10.0)
+    assert config.decoupled_weight_decay == 0.0  # Adam has none, whatever weight_decay says
 
 
 def test_save_load_round_trip_and_policy(tmp_path):

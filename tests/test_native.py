@@ -77,20 +77,28 @@ def minibatch(seed, size=128):
     return rows
 
 
-def test_loss_and_gradient_match_autograd(kernel):
-    """The hand-written C gradient against autograd on the readable td_loss."""
+@pytest.mark.parametrize("loss, double_q, max_grad_norm", [
+    ("mse", False, 0.0), ("huber", False, 0.0), ("mse", True, 0.0), ("huber", True, 0.0), ("mse", False, 5.0),
+    ("huber", True, 0.1)])
+def test_loss_and_gradient_match_autograd(kernel, loss, double_q, max_grad_norm):
+    """The hand-written C gradient against autograd on the readable td_loss (then clip_grad_norm_)."""
     online_np, target_np = networks(2, 2)
     rows = minibatch(3)
-    loss, gradient = kernel.loss_and_gradient(kernel.flatten([online_np])[0], kernel.flatten([target_np])[0], rows,
-                                              gamma=0.95)
+    hyperparameters = native.Hyperparameters(gamma=0.95, max_grad_norm=max_grad_norm, huber=int(loss == "huber"),
+                                             double_q=int(double_q))
+    loss_value, gradient = kernel.loss_and_gradient(kernel.flatten([online_np])[0], kernel.flatten([target_np])[0],
+                                                    rows, hyperparameters)
     stacked = stack_parameters([online_np], torch.device("cpu"))
     online = {name: value.requires_grad_() for name, value in stacked.items()}
     target = stack_parameters([target_np], torch.device("cpu"))
     batch = (torch.from_numpy(rows[None, :, 0:2]), torch.from_numpy(rows[None, :, 2]).long(),
              torch.from_numpy(rows[None, :, 3]), torch.from_numpy(rows[None, :, 4:6]))
-    expected_loss = td_loss(online, target, batch, 0.95)[0]
+    expected_loss = td_loss(online, target, batch, 0.95, loss=loss, double_q=double_q)[0]
     expected_loss.backward()
-    assert loss == pytest.approx(expected_loss.item(), rel=2e-6)
+    if max_grad_norm:
+        norm = torch.nn.utils.clip_grad_norm_(list(online.values()), max_grad_norm)
+        assert norm > 2 * max_grad_norm  # the clip acts on this minibatch
+    assert loss_value == pytest.approx(expected_loss.item(), rel=2e-6)
     got = kernel.unflatten(gradient[None])
     for name, tensor in online.items():
         scale = tensor.grad.abs().max().item()
@@ -105,8 +113,7 @@ def test_adamw_matches_torch(kernel):
     exp_avg, exp_avg_sq = np.zeros_like(parameters), np.zeros_like(parameters)
     expected = torch.from_numpy(parameters.copy())
     optimizer = StackedAdamW([expected], lr=1e-3, weight_decay=0.01)
-    hyperparameters = native.Hyperparameters(gamma=0.95, learning_rate=1e-3, weight_decay=0.01, beta1=0.9,
-                                             beta2=0.999, eps=1e-8)
+    hyperparameters = native.Hyperparameters.of(DQNConfig(learning_rate=1e-3, weight_decay=0.01), (0.9, 0.999), 1e-8)
     for step, gradient in enumerate(gradients, start=1):
         kernel.adamw(parameters, exp_avg, exp_avg_sq, gradient, hyperparameters, step)
         optimizer.step([torch.from_numpy(gradient)])
@@ -160,13 +167,14 @@ def test_native_runs_are_independent_of_their_batch_bit_for_bit():
     assert np.array_equal(alone.loss, together.loss, equal_nan=True)
 
 
-@pytest.mark.parametrize("variant", ["standard", "no-replay"])
-def test_memoized_targets_are_the_same_bits(variant):
-    """Reusing max_a Q_target(s', a) between target copies changes no bit (4 copies in 400 steps)."""
+@pytest.mark.parametrize("variant, double_q", [("standard", False), ("no-replay", False), ("standard", True)])
+def test_memoized_targets_are_the_same_bits(variant, double_q):
+    """Reusing max_a Q_target(s', a) between target copies changes no bit (4 copies in 400 steps);
+    double DQN's targets, which follow the online network, are never reused."""
     from pendulum_dqn.agent.streams import RunStreams
     from pendulum_dqn.training.engines import NativeEngine
 
-    config = variant_config(variant, SHORT)
+    config = dataclasses.replace(variant_config(variant, SHORT), double_q=double_q)
     results = []
     for memoize in (True, False):
         streams = RunStreams(5)

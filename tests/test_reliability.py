@@ -110,7 +110,9 @@ def test_a_damaged_run_file_is_detected_on_load(uninterrupted, tmp_path):
 @pytest.mark.parametrize("field, value, error", [
     ("gamma", float("nan"), ValueError), ("learning_rate", float("inf"), ValueError),
     ("gamma", "0.9", TypeError), ("episodes", 1.5, TypeError), ("batch_size", True, TypeError),
-    ("device", 3, TypeError), ("epsilon_start", 1.5, ValueError), ("epsilon_schedule", "cosine", ValueError)])
+    ("device", 3, TypeError), ("epsilon_start", 1.5, ValueError), ("epsilon_schedule", "cosine", ValueError),
+    ("loss", "l1", ValueError), ("optimizer", "sgd", ValueError), ("max_grad_norm", -1.0, ValueError),
+    ("double_q", 1, TypeError), ("double_q", "true", TypeError), ("max_grad_norm", True, TypeError)])
 def test_config_refuses_bad_values_naming_the_field(field, value, error):
     with pytest.raises(error, match=field):
         DQNConfig(**{field: value})

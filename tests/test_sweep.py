@@ -31,6 +31,15 @@ def test_grid_is_the_product_of_the_lists_times_variants_times_seeds():
     assert sweep.sweep_name(settings) == "learning_rate-target_period"
 
 
+def test_the_gap_fields_are_sweepable():
+    settings = [sweep.parse_setting("double_q=false,TRUE"), sweep.parse_setting("loss=mse,huber"),
+                sweep.parse_setting("max-grad-norm=0,10")]
+    assert settings == [("double_q", [False, True]), ("loss", ["mse", "huber"]), ("max_grad_norm", [0.0, 10.0])]
+    configs = {(s.config.double_q, s.config.loss, s.config.max_grad_norm)
+               for s, _ in sweep.grid(settings, ["standard"], 1, DQNConfig(episodes=3))}
+    assert len(configs) == 8
+
+
 @pytest.mark.parametrize("setting, named", [
     ("no_such_field=1,2", "unknown field 'no_such_field'"),
     ("learning_rate=1e-4,fast", "'fast' is not a valid float"),
@@ -40,6 +49,8 @@ def test_grid_is_the_product_of_the_lists_times_variants_times_seeds():
     ("learning_rate", "expected FIELD=V1,V2"),
     ("learning_rate=-1e-4", "learning_rate must be > 0"),
     ("batch_size=128,20000", "batch_size=20000: replay_capacity (10000) must be >= batch_size"),
+    ("double_q=true,yes", "'yes' is not a valid bool"),
+    ("loss=mse,l1", "loss=l1: loss must be one of"),
 ])
 def test_bad_set_is_one_line_and_writes_nothing(tmp_path, capsys, setting, named):
     out = tmp_path / "sweep"

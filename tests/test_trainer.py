@@ -1,6 +1,7 @@
 """The batched trainer against its plain twin, itself, and hand computations."""
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
@@ -35,6 +36,40 @@ def test_agrees_with_plain_single_run_loop(variant, engine):
     np.testing.assert_allclose(batched.loss, plain["loss"], rtol=1e-4)
     for name, value in plain["parameters"].items():
         np.testing.assert_allclose(batched.parameters[name], value, rtol=0, atol=1e-5, err_msg=name)
+
+
+GAP_OPTIONS = {"loss": ("mse", "huber"), "double_q": (False, True), "optimizer": ("adamw", "adam"),
+               "max_grad_norm": (0.0, 0.05)}
+"""Each of the gap study's fields at the course's value and at the other (a clip small enough to act)."""
+COMBINATIONS = [dict(zip(GAP_OPTIONS, values)) for values in itertools.product(*GAP_OPTIONS.values())][1:]
+
+
+def combination_id(options):
+    return "-".join(f"{name}={value}" for name, value in options.items())
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("options", COMBINATIONS, ids=combination_id)
+def test_every_combination_of_the_gap_fields_agrees_with_the_plain_loop(options, engine):
+    """Huber loss, double Q, Adam and the gradient clip, in all 15 combinations besides the
+    course's, against the plain loop's F.smooth_l1_loss, argmax-then-gather, torch.optim.Adam
+    and clip_grad_norm_; as test_agrees_with_plain_single_run_loop."""
+    config = dataclasses.replace(SHORT, **options)
+    batched = train([RunSpec("standard", 4, config)], engine=engine)[0]
+    plain = plain_dqn(4, config)
+    np.testing.assert_array_equal(batched.train_return, plain["train_return"])
+    np.testing.assert_allclose(batched.loss, plain["loss"], rtol=1e-4)
+    for name, value in plain["parameters"].items():
+        np.testing.assert_allclose(batched.parameters[name], value, rtol=0, atol=1e-5, err_msg=name)
+
+
+@pytest.mark.parametrize("name", GAP_OPTIONS)
+def test_each_gap_field_changes_the_run(name):
+    """Each field alone moves the weights well beyond the agreement tolerance above, so that
+    agreement is not that of two runs of the course's DQN."""
+    default = train([spec()])[0]
+    changed = train([RunSpec("standard", 0, dataclasses.replace(SHORT, **{name: GAP_OPTIONS[name][1]}))])[0]
+    assert max(np.abs(default.parameters[k] - changed.parameters[k]).max() for k in default.parameters) > 1e-4
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -20,8 +20,12 @@ DEVICES = ("cpu", "cuda")
 ENGINES = ("native", "torch")
 """How the trainer runs (engines.py): the compiled CPU kernel, or batched torch tensors."""
 EPSILON_SCHEDULES = ("linear", "exponential")
-FIELD_TYPES = {"int": int, "float": float, "str": str}
+LOSSES = ("mse", "huber")
+OPTIMIZERS = ("adamw", "adam")
+FIELD_TYPES = {"int": int, "float": float, "str": str, "bool": bool}
 """The Python type of each kind of :class:`DQNConfig` field (its annotations are strings)."""
+FIELD_CHOICES = {"optimizer": OPTIMIZERS, "loss": LOSSES, "epsilon_schedule": EPSILON_SCHEDULES, "device": DEVICES}
+"""The values a :class:`DQNConfig` text field may take."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,9 +38,22 @@ class DQNConfig:
     """Discount factor of the infinite-horizon MDP (seed Table I; the 100-step limit is a truncation, so
     TD targets bootstrap through it)."""
     learning_rate: float = 1e-4
-    """AdamW step size (seed Table I; its prose's 1e-3 is overruled by the table)."""
+    """Optimizer step size (seed Table I; its prose's 1e-3 is overruled by the table)."""
+    optimizer: str = "adamw"
+    """'adamw' (the seed: torch.optim.AdamW with its defaults) or 'adam' (torch.optim.Adam,
+    no weight decay, as Stable-Baselines3's DQN); β = (0.9, 0.999), ε = 1e-8 for both."""
     weight_decay: float = 0.01
-    """AdamW decoupled weight decay: PyTorch's default (the seed uses AdamW with defaults)."""
+    """AdamW's decoupled weight decay: PyTorch's default (the seed uses AdamW with defaults).
+    Unused by 'adam', which has none."""
+    loss: str = "mse"
+    """TD loss: 'mse', the mean squared TD error (the seed), or 'huber', its Huber form with
+    δ = 1 (quadratic below 1, linear above; Mnih et al. 2015, Stable-Baselines3)."""
+    double_q: bool = False
+    """Double DQN targets (van Hasselt et al. 2016): the online network picks the next action,
+    the target network values it. False: the target network does both (the seed)."""
+    max_grad_norm: float = 0.0
+    """Clip each gradient to this global L2 norm (as torch.nn.utils.clip_grad_norm_) before
+    the optimizer step; 0 clips nothing (the seed). Stable-Baselines3 uses 10."""
     epsilon_start: float = 0.9
     """Exploration rate at step 0 (seed Table I)."""
     epsilon_end: float = 0.05
@@ -85,7 +102,7 @@ class DQNConfig:
             if expected is float and isinstance(value, int) and not isinstance(value, bool):
                 object.__setattr__(self, field.name, float(value))
                 value = float(value)
-            if isinstance(value, bool) or not isinstance(value, expected):
+            if isinstance(value, bool) is not (expected is bool) or not isinstance(value, expected):
                 raise TypeError(f"{field.name} must be of type {expected.__name__}, got {value!r}")
             if expected is float and not math.isfinite(value):
                 raise ValueError(f"{field.name} must be finite, got {value!r}")
@@ -101,11 +118,14 @@ class DQNConfig:
             raise ValueError(f"learning_rate must be > 0, got {self.learning_rate}")
         if self.weight_decay < 0.0:
             raise ValueError(f"weight_decay must be >= 0, got {self.weight_decay}")
+        if self.max_grad_norm < 0.0:
+            raise ValueError(f"max_grad_norm must be >= 0 (0: no clipping), got {self.max_grad_norm}")
+        for name, choices in FIELD_CHOICES.items():
+            if getattr(self, name) not in choices:
+                raise ValueError(f"{name} must be one of {choices}, got {getattr(self, name)!r}")
         for name in ("epsilon_start", "epsilon_end"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must lie in [0, 1], got {getattr(self, name)}")
-        if self.epsilon_schedule not in EPSILON_SCHEDULES:
-            raise ValueError(f"epsilon_schedule must be one of {EPSILON_SCHEDULES}, got {self.epsilon_schedule!r}")
         if self.replay_capacity < self.batch_size:
             raise ValueError(f"replay_capacity ({self.replay_capacity}) must be >= batch_size "
                              f"({self.batch_size}): a minibatch is drawn from the buffer")
@@ -114,11 +134,14 @@ class DQNConfig:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.test_seed == self.eval_seed:
             raise ValueError(f"test_seed must differ from eval_seed ({self.eval_seed}): the test states are held out")
-        if self.device not in DEVICES:
-            raise ValueError(f"device must be one of {DEVICES}, got {self.device!r}")
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+    @property
+    def decoupled_weight_decay(self) -> float:
+        """The weight decay the optimizer applies: ``weight_decay`` for AdamW, 0 for Adam."""
+        return self.weight_decay if self.optimizer == "adamw" else 0.0
 
 
 def default_engine(device: str) -> str:

@@ -14,7 +14,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..agent.config import ENGINES, FIELD_TYPES, VARIANTS, DQNConfig, default_engine, field_docs, variant_config
+from ..agent.config import (
+    ENGINES,
+    FIELD_CHOICES,
+    FIELD_TYPES,
+    VARIANTS,
+    DQNConfig,
+    default_engine,
+    field_docs,
+    variant_config,
+)
 from ..baselines.results import DEFAULT_RESOLUTIONS
 from ..training.executor import SCHEDULER_VARIABLE
 from .progress import progress_bar
@@ -43,8 +52,13 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
         if field.name == "learning_rate":
             flags.append("--lr")
         kind = FIELD_TYPES[field.type]
-        group.add_argument(*flags, dest=field.name, type=kind, default=None, metavar=kind.__name__.upper(),
-                           help=f"{docs.get(field.name, '')} Default: {field.default}.".replace("%", "%%"))
+        text = f"{docs.get(field.name, '')} Default: {field.default}.".replace("%", "%%")
+        if kind is bool:  # --double-q / --no-double-q
+            group.add_argument(*flags, dest=field.name, action=argparse.BooleanOptionalAction, default=None,
+                               help=text)
+        else:
+            group.add_argument(*flags, dest=field.name, type=kind, default=None, choices=FIELD_CHOICES.get(field.name),
+                               metavar=kind.__name__.upper() if field.name not in FIELD_CHOICES else None, help=text)
 
 
 def parse_variants(text: str) -> list[str]:

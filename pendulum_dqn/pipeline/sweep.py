@@ -38,12 +38,21 @@ def parse_setting(text: str) -> tuple[str, list]:
     values = []
     for part in parts:
         try:
-            values.append(kind(part))
+            values.append(parse_value(kind, part))
         except ValueError:
             raise SweepError(f"--set {name}: {part!r} is not a valid {kind.__name__}") from None
     if len(set(values)) != len(values):
         raise SweepError(f"--set {name}: a value is listed twice in {listed!r}")
     return name, values
+
+
+def parse_value(kind: type, text: str):
+    """``text`` as a value of ``kind``; a bool is 'true' or 'false' (bool('false') would be True)."""
+    if kind is bool:
+        if text.lower() not in ("true", "false"):
+            raise ValueError(text)
+        return text.lower() == "true"
+    return kind(text)
 
 
 def grid(settings: list[tuple[str, list]], variants: list[str], seeds: int, base: DQNConfig

@@ -22,7 +22,7 @@ from ..agent.replay import ROW, BatchedReplay
 from ..agent.schedules import learning_starts, target_copy_due
 from ..env.dynamics import PendulumConfig, discounted_sum, step_states
 from .native.kernel import Hyperparameters, kernel
-from .torch_engine.gradients import td_loss_and_gradients
+from .torch_engine.gradients import clip_by_global_norm, td_loss_and_gradients
 from .torch_engine.optimizer import BETAS, EPS, StackedAdamW
 
 
@@ -84,7 +84,7 @@ class TorchEngine:
         self.online = stack_parameters(initial, self.device)
         self.target = {name: tensor.clone() for name, tensor in self.online.items()}
         self.optimizer = StackedAdamW(list(self.online.values()), lr=config.learning_rate,
-                                      weight_decay=config.weight_decay)
+                                      weight_decay=config.decoupled_weight_decay)  # Adam: AdamW without decay
         self.replay = BatchedReplay(capacities, device=self.device)
         self.target_periods = np.asarray(target_periods)
         self.updates = 0
@@ -113,7 +113,10 @@ class TorchEngine:
             if self.replay.stored < learning_starts(config):
                 continue
             batch = self.replay.sample(replay_uniforms[:, t])
-            step_losses, gradients = td_loss_and_gradients(self.online, self.target, batch, config.gamma)  # (R,)
+            step_losses, gradients = td_loss_and_gradients(self.online, self.target, batch, config.gamma,
+                                                           loss=config.loss, double_q=config.double_q)  # (R,)
+            if config.max_grad_norm > 0:
+                clip_by_global_norm(gradients, config.max_grad_norm)
             self.optimizer.step([gradients[name] for name in self.online])
             losses += step_losses
             made += 1
@@ -161,9 +164,7 @@ class NativeEngine:
         self.target_periods = np.asarray(target_periods, dtype=np.int64)
         self.target_cache = np.zeros(self.replay.shape[:2], dtype=np.float32) if memoize_targets else None
         self.target_stamps = np.full(self.replay.shape[:2], -1, dtype=np.int64) if memoize_targets else None
-        self.hyperparameters = Hyperparameters(gamma=config.gamma, learning_rate=config.learning_rate,
-                                               weight_decay=config.weight_decay, beta1=BETAS[0], beta2=BETAS[1],
-                                               eps=EPS)
+        self.hyperparameters = Hyperparameters.of(config, BETAS, EPS)
         self.stored = self.updates = 0
 
     def episode(self, initial_states: np.ndarray, explore: np.ndarray, random_actions: np.ndarray,

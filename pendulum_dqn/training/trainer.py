@@ -96,17 +96,28 @@ def shared_config(specs: Sequence[RunSpec]) -> DQNConfig:
 
 
 def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
-            batch: tuple[torch.Tensor, ...], gamma: float) -> torch.Tensor:
-    """Mean squared TD error per run; (R,). The readable definition, differentiable by
-    autograd; training uses its hand-written gradient (gradients.py, tested against this).
+            batch: tuple[torch.Tensor, ...], gamma: float, *, loss: str = "mse", double_q: bool = False
+            ) -> torch.Tensor:
+    """TD loss per run; (R,). The readable definition, differentiable by autograd; training
+    uses its hand-written gradient (gradients.py, tested against this).
 
     y = r + γ·max_a Q_target(s', a) on every transition, the last of an episode
-    included: the time limit is a truncation, so there is no (1 - done) factor.
+    included: the time limit is a truncation, so there is no (1 - done) factor. With
+    ``double_q``, y = r + γ·Q_target(s', argmax_a Q_online(s', a)). The loss is the mean
+    of the squared errors ('mse') or of their Huber loss with δ = 1 ('huber').
     """
     observations, actions, rewards, next_observations = batch
     with torch.no_grad():
-        targets = rewards + gamma * q_values(target, next_observations).amax(-1)  # (R, B)
+        target_q = q_values(target, next_observations)  # (R, B, A)
+        if double_q:
+            chosen = q_values(online, next_observations).argmax(-1, keepdim=True)
+            next_values = target_q.gather(-1, chosen)[..., 0]
+        else:
+            next_values = target_q.amax(-1)
+        targets = rewards + gamma * next_values  # (R, B)
     predicted = q_values(online, observations).gather(-1, actions[..., None])[..., 0]  # (R, B)
+    if loss == "huber":
+        return torch.nn.functional.smooth_l1_loss(predicted, targets, reduction="none", beta=1.0).mean(-1)
     return (predicted - targets).square().mean(-1)
 
 

@@ -251,14 +251,27 @@ typedef struct {
     float w3_padded[H * AP] __attribute__((aligned(64)));  /* the target's w3 as (H, AP) */
     float b3_padded[AP] __attribute__((aligned(64)));
     int64_t padded_version;                            /* the target version w3_padded holds; -1: none */
+    float online_w3_padded[H * AP] __attribute__((aligned(64)));  /* double Q: the online network's */
+    float online_b3_padded[AP] __attribute__((aligned(64)));
+    int64_t next_actions[B];                           /* double Q: the online argmax at s' */
     float gradient[N_PARAMETERS] __attribute__((aligned(64)));
 } Workspace;
 
 static _Thread_local Workspace ws;
 
+/* kernel.py's Hyperparameters: the optimizer's terms (weight_decay 0 for Adam), the
+ * global-norm clip (0: none), and the two switches of the loss and the targets. */
 typedef struct {
-    double gamma, learning_rate, weight_decay, beta1, beta2, eps;
+    double gamma, learning_rate, weight_decay, beta1, beta2, eps, max_grad_norm;
+    int64_t huber, double_q;
 } Hyperparameters;
+
+/* Q(s, a) of network p at one row of its last hidden layer h2 (H). */
+static inline float q_at(const float *p, const float *h2, int64_t a) {
+    vf acc = (vf){};
+    for (int v = 0; v < HV; v++) acc = LOAD(h2 + v * NV) * LOAD(p + OFF_W3 + a * H + v * NV) + acc;
+    return sum_lanes(acc) + p[OFF_B3 + a];
+}
 
 /* The greedy action of one network at one state. */
 static int64_t greedy_action(const float *p, const double state[2]) {
@@ -266,24 +279,33 @@ static int64_t greedy_action(const float *p, const double state[2]) {
     float h1[H] __attribute__((aligned(64))), h2[H] __attribute__((aligned(64))), q[A];
     input_layer(p, x, 1, h1);
     hidden_layer(h1, p + OFF_W2, p + OFF_B2, 0, 1, h2, 1);
-    for (int a = 0; a < A; a++) {
-        vf acc = (vf){};
-        for (int v = 0; v < HV; v++) acc = LOAD(h2 + v * NV) * LOAD(p + OFF_W3 + a * H + v * NV) + acc;
-        q[a] = sum_lanes(acc) + p[OFF_B3 + a];
-    }
+    for (int a = 0; a < A; a++) q[a] = q_at(p, h2, a);
     int64_t best = 0;
     for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;  /* the first of equal maxima */
     return best;
 }
 
-/* A network's output layer into ws.w3_padded (H, AP) and ws.b3_padded (AP), for output_layer. */
-static void pad_output_layer(const float *p) {
+/* A network's output layer into w3_padded (H, AP) and b3_padded (AP), for output_layer. */
+static void pad_output_layer(const float *p, float *w3_padded, float *b3_padded) {
     float rows[AP * H] __attribute__((aligned(64)));  /* w3ᵀ with zero rows for the padding actions */
     memcpy(rows, p + OFF_W3, A * H * sizeof(float));
     memset(rows + A * H, 0, (AP - A) * H * sizeof(float));
-    transpose(rows, H, ws.w3_padded, AP, AP, H);
-    for (int a = 0; a < A; a++) ws.b3_padded[a] = p[OFF_B3 + a];
-    for (int a = A; a < AP; a++) ws.b3_padded[a] = -INFINITY;
+    transpose(rows, H, w3_padded, AP, AP, H);
+    for (int a = 0; a < A; a++) b3_padded[a] = p[OFF_B3 + a];
+    for (int a = A; a < AP; a++) b3_padded[a] = -INFINITY;
+}
+
+/* Double DQN's r + γ·Q_target(s', argmax_a Q_online(s', a)) into ws.targets. The online
+ * network changes with every update, so nothing here is reused from step to step. */
+static void double_q_targets(const float *online, const float *target, double gamma) {
+    pad_output_layer(online, ws.online_w3_padded, ws.online_b3_padded);
+    input_layer(online, ws.next_observations, B, ws.hidden1);
+    hidden_layer(ws.hidden1, online + OFF_W2, online + OFF_B2, 0, 1, ws.hidden2, B);
+    output_layer(ws.hidden2, ws.online_w3_padded, ws.online_b3_padded, B, 0, ws.next_actions);
+    input_layer(target, ws.next_observations, B, ws.hidden1);
+    hidden_layer(ws.hidden1, target + OFF_W2, target + OFF_B2, 0, 1, ws.hidden2, B);
+    const float g = (float)gamma;
+    for (int i = 0; i < B; i++) ws.targets[i] = g * q_at(target, ws.hidden2 + i * H, ws.next_actions[i]) + ws.rewards[i];
 }
 
 /* The minibatch's TD targets r + γ·max_a Q_target(s', a) into ws.targets.
@@ -296,7 +318,7 @@ static void pad_output_layer(const float *p) {
  * reused values are the same bits (tests/test_native.py). */
 static void td_targets(const float *target, double gamma, float *cache, int64_t *stamps, int64_t version) {
     if (ws.padded_version != version || version < 0) {
-        pad_output_layer(target);
+        pad_output_layer(target, ws.w3_padded, ws.b3_padded);
         ws.padded_version = version;
     }
     int n = 0;
@@ -325,8 +347,10 @@ static void td_targets(const float *target, double gamma, float *cache, int64_t 
     for (int i = 0; i < B; i++) ws.targets[i] = g * ws.targets[i] + ws.rewards[i];
 }
 
-/* The mean squared TD error of the minibatch in ws, and its gradient into ws.gradient. */
-static float td_loss_and_gradient(const float *p) {
+/* The TD loss of the minibatch in ws, and its gradient into ws.gradient: the mean of the
+ * squared errors e², or with `huber` of the Huber loss with δ = 1 (e²/2 where |e| < 1,
+ * |e| − 1/2 elsewhere, as torch's smooth_l1_loss), whose dL/dQ is e clipped to [−1, 1]. */
+static float td_loss_and_gradient(const float *p, int huber) {
     float *grad = ws.gradient;
     input_layer(p, ws.observations, B, ws.hidden1);
     hidden_layer(ws.hidden1, p + OFF_W2, p + OFF_B2, 0, 1, ws.hidden2, B);
@@ -334,12 +358,17 @@ static float td_loss_and_gradient(const float *p) {
     /* Q at the taken action only: dL/dQ is zero at every other action */
     float loss = 0.0f;
     for (int i = 0; i < B; i++) {
-        const float *h2 = ws.hidden2 + i * H, *w = p + OFF_W3 + ws.actions[i] * H;
-        vf acc = (vf){};
-        for (int v = 0; v < HV; v++) acc = LOAD(h2 + v * NV) * LOAD(w + v * NV) + acc;
-        const float error = sum_lanes(acc) + p[OFF_B3 + ws.actions[i]] - ws.targets[i];
-        loss += error * error;
-        ws.grad_q[i] = error * (2.0f / B);
+        const float error = q_at(p, ws.hidden2 + i * H, ws.actions[i]) - ws.targets[i];
+        if (!huber) {
+            loss += error * error;
+            ws.grad_q[i] = error * (2.0f / B);
+        } else if (fabsf(error) < 1.0f) {
+            loss += 0.5f * error * error;
+            ws.grad_q[i] = error * (1.0f / B);
+        } else {
+            loss += fabsf(error) - 0.5f;
+            ws.grad_q[i] = (error > 0.0f ? 1.0f : -1.0f) * (1.0f / B);
+        }
     }
 
     /* output layer: grad_w3ᵀ[a] = Σ_i grad_q·h2 over the rows that took a; grad_z2 = grad_q·w3ᵀ[a]·(1 − h2²) */
@@ -395,6 +424,30 @@ static float td_loss_and_gradient(const float *p) {
         STORE(grad + OFF_B1 + v * NV, b);
     }
     return loss / B;
+}
+
+/* The gradient g (N_PARAMETERS, zero in the padding) scaled to global L2 norm at most
+ * max_norm, as torch.nn.utils.clip_grad_norm_: by max_norm / (‖g‖ + 1e-6) where that is
+ * below 1. */
+static void clip_gradient(float *g, double max_norm) {
+    vf acc = (vf){};
+    for (int i = 0; i < N_PARAMETERS; i += NV) acc = LOAD(g + i) * LOAD(g + i) + acc;
+    const float coefficient = (float)max_norm / (sqrtf(sum_lanes(acc)) + 1e-6f);
+    if (coefficient < 1.0f)
+        for (int i = 0; i < N_PARAMETERS; i++) g[i] *= coefficient;
+}
+
+/* The minibatch's targets (memoized as td_targets says, unless double Q), its loss, and its
+ * gradient, clipped if asked, into ws.gradient; returns the loss. */
+static float update_gradient(const float *online, const float *target, const Hyperparameters *hp, float *cache,
+                             int64_t *stamps, int64_t version) {
+    if (hp->double_q)
+        double_q_targets(online, target, hp->gamma);
+    else
+        td_targets(target, hp->gamma, cache, stamps, version);
+    const float loss = td_loss_and_gradient(online, (int)hp->huber);
+    if (hp->max_grad_norm > 0.0) clip_gradient(ws.gradient, hp->max_grad_norm);
+    return loss;
 }
 
 /* AdamW as torch.optim.AdamW computes it, over one run's flat parameters; `step` is 1-based. */
@@ -458,14 +511,14 @@ void dqn_parameter_offsets(int64_t offsets[6]) {
 
 /* ---- entry points for the tests: the functions the episode uses, one at a time ---- */
 
-/* The TD loss of one minibatch, rows (B, ROW), and its gradient (N_PARAMETERS) out. */
-float dqn_loss_and_gradient(const float *online, const float *target, const float *rows, double gamma,
+/* The TD loss of one minibatch, rows (B, ROW), and the gradient the optimizer steps with
+ * (N_PARAMETERS) out. */
+float dqn_loss_and_gradient(const float *online, const float *target, const float *rows, const Hyperparameters *hp,
                             float *gradient) {
     for (int i = 0; i < B; i++) load_transition(i, rows + i * ROW);
     const unsigned int csr = flush_denormals();
     ws.padded_version = -1;
-    td_targets(target, gamma, 0, 0, -1);
-    const float loss = td_loss_and_gradient(online);
+    const float loss = update_gradient(online, target, hp, 0, 0, -1);
     restore_denormals(csr);
     memcpy(gradient, ws.gradient, sizeof ws.gradient);
     return loss;
@@ -496,7 +549,7 @@ void dqn_greedy_rewards(int64_t n_runs, int64_t n_states, int64_t horizon, const
                         const float *online, double *states, double *rewards) {
     for (int64_t r = 0; r < n_runs; r++) {
         const float *p = online + r * N_PARAMETERS;
-        pad_output_layer(p);
+        pad_output_layer(p, ws.w3_padded, ws.b3_padded);
         ws.padded_version = -1;  /* the padding now holds an online network, not a target */
         for (int64_t first = 0; first < n_states; first += B) {
             const int64_t n = n_states - first < B ? n_states - first : B;
@@ -537,8 +590,8 @@ int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pe
         float *ring = replay + r * capacity_max * ROW;
         double *state = states + 2 * r;
         const int64_t capacity = capacities[r], period = target_periods[r];
-        /* a target re-copied after every step is never reused */
-        float *cache = target_cache && period > 1 ? target_cache + r * capacity_max : 0;
+        /* a target re-copied after every step is never reused, nor one valued at the online argmax */
+        float *cache = target_cache && period > 1 && !hp->double_q ? target_cache + r * capacity_max : 0;
         int64_t *stamps = cache ? target_stamps + r * capacity_max : 0;
         float loss_sum = 0.0f;
         ws.padded_version = -1;  /* this run's target is not the one padded last */
@@ -568,8 +621,7 @@ int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pe
             }
             const unsigned int csr = flush_denormals();
             /* the target in use was copied after update ⌊(u − 1)/period⌋·period, u this update's number */
-            td_targets(pt, hp->gamma, cache, stamps, (updates + made) / period);
-            loss_sum += td_loss_and_gradient(p);
+            loss_sum += update_gradient(p, pt, hp, cache, stamps, (updates + made) / period);
             made++;
             adamw(p, exp_avg + r * N_PARAMETERS, exp_avg_sq + r * N_PARAMETERS, ws.gradient, hp, updates + made);
             restore_denormals(csr);

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...agent.config import DQNConfig
 from ...agent.network import PARAMETER_NAMES
 from ...env.dynamics import PendulumConfig
 
@@ -55,8 +56,19 @@ class PendulumConstants(ctypes.Structure):
 
 
 class Hyperparameters(ctypes.Structure):
+    """native/dqn.c's struct: the optimizer's terms (``weight_decay`` 0 for Adam), the global-norm
+    clip (0: none), and whether the loss is Huber's and the targets double DQN's (0 or 1)."""
+
     _fields_ = [(name, ctypes.c_double) for name in ("gamma", "learning_rate", "weight_decay", "beta1", "beta2",
-                                                     "eps")]
+                                                     "eps", "max_grad_norm")] + [
+        (name, ctypes.c_int64) for name in ("huber", "double_q")]
+
+    @classmethod
+    def of(cls, config: DQNConfig, betas: tuple[float, float], eps: float) -> Hyperparameters:
+        return cls(gamma=config.gamma, learning_rate=config.learning_rate,
+                   weight_decay=config.decoupled_weight_decay, beta1=betas[0], beta2=betas[1], eps=eps,
+                   max_grad_norm=config.max_grad_norm, huber=int(config.loss == "huber"),
+                   double_q=int(config.double_q))
 
 
 def cache_dir() -> Path:
@@ -177,13 +189,14 @@ class Kernel:
         return rewards
 
     def loss_and_gradient(self, online: np.ndarray, target: np.ndarray, rows: np.ndarray,
-                          gamma: float) -> tuple[float, np.ndarray]:
-        """The TD loss of one minibatch of replay rows (B, 6) and its gradient (P,); weights (P,) float32."""
+                          hyperparameters: Hyperparameters) -> tuple[float, np.ndarray]:
+        """The TD loss of one minibatch of replay rows (B, 6) and the gradient (P,) the optimizer
+        steps with (clipped if ``max_grad_norm`` asks); weights (P,) float32."""
         if rows.shape != (self.batch_size, 6):
             raise ValueError(f"rows must be {(self.batch_size, 6)}, got {rows.shape}")
         gradient = np.zeros(self.parameter_count, dtype=np.float32)
         loss = self.library.dqn_loss_and_gradient(_pointer(online, np.float32), _pointer(target, np.float32),
-                                                  _pointer(rows, np.float32), ctypes.c_double(gamma),
+                                                  _pointer(rows, np.float32), ctypes.byref(hyperparameters),
                                                   _pointer(gradient, np.float32))
         return float(loss), gradient
 
