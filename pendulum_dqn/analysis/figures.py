@@ -27,7 +27,10 @@ from .statistics import bootstrap_mean_ci
 FORMATS = ("pdf", "png")
 PNG_DPI = 150
 VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "#2a9d4b",
-                   "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222"}
+                   "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222",
+                   # the gap study's arms (agent.gap.arm_variant)
+                   "standard+huber": "#e07b00", "standard+double": "#2a9d4b", "standard+adam": "#c0392b",
+                   "standard+clip": "#7d3c98", "standard+all": "#8c6d31", "standard+tuned": "#d6336c"}
 UPRIGHT_NOTE = "θ = 0 is upright"
 TEXT_PT = 7.0
 """Titles and axis labels. Each figure is drawn at the width the report prints it (one column,
@@ -232,13 +235,15 @@ def pendulum_animation(rollout: Rollouts, path: str | Path, index: int = 0, *, t
 
 
 def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict | None = None,
-                  out=None) -> Figure:
+                  title: str = "Ablation", labels: dict[str, str] | None = None, out=None) -> Figure:
     """Greedy evaluation return of every variant on one set of axes, discounted and undiscounted.
 
     ``baselines`` maps a name to (episodes (V,), discounted (S, V), undiscounted (S, V))
     curves drawn the same way; ``optimum`` maps 'discounted'/'undiscounted' to the
-    optimal controller's return, drawn as a horizontal line.
+    optimal controller's return, drawn as a horizontal line. ``labels`` names variants in the
+    legend (default: their names).
     """
+    labels = labels or {}
     figure = StudyFigure(figsize=(7.0, 3.0), layout="constrained")
     axes = figure.subplots(1, 2)
     for axis, discounted in zip(axes, (True, False)):
@@ -247,7 +252,7 @@ def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict 
             episodes, curve = study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted)
             late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
             _band(axis, episodes, curve, VARIANT_COLOURS.get(variant, "#555555"),
-                  f"{variant} ({len(study.runs[variant])} seeds)")
+                  f"{labels.get(variant, variant)} ({len(study.runs[variant])} seeds)")
         for name, (episodes, discounted_curve, undiscounted_curve) in (baselines or {}).items():
             curve = discounted_curve if discounted else undiscounted_curve
             late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
@@ -267,7 +272,36 @@ def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict 
         axis.grid(alpha=0.3)
     print_style(*axes)
     axes[0].legend(fontsize=SMALL_PT, loc="lower right")
-    figure.suptitle("Ablation: mean over seeds, ±1σ (light) and 95% bootstrap CI (dark)", fontsize=TEXT_PT + 1)
+    figure.suptitle(f"{title}: mean over seeds, ±1σ (light) and 95% bootstrap CI (dark)", fontsize=TEXT_PT + 1)
+    return save_figure(figure, out)
+
+
+def share_of_optimum_plot(shares: dict[str, np.ndarray], *, target: float, labels: dict[str, str] | None = None,
+                          colours: dict[str, str] | None = None, xlabel: str = "share of the optimum", out=None
+                          ) -> Figure:
+    """Per row, each seed's share of the optimum (dots) and their mean with its 95% t-interval (bar);
+    ``shares`` maps a name to per-seed shares (S,), drawn top to bottom; a dashed line at ``target``."""
+    from .statistics import t_interval
+
+    labels, colours = labels or {}, colours or {}
+    figure = StudyFigure(figsize=(3.5, 0.3 * len(shares) + 0.8), layout="constrained")
+    axis = figure.subplots()
+    for row, (name, values) in enumerate(shares.items()):
+        values = np.asarray(values, dtype=np.float64)
+        colour = colours.get(name, "#555555")
+        low, high = t_interval(values) if len(values) > 1 else (values.mean(), values.mean())
+        axis.scatter(values, np.full(len(values), -row + 0.18), s=5, color=colour, alpha=0.6, linewidths=0)
+        axis.errorbar(values.mean(), -row, xerr=[[values.mean() - low], [high - values.mean()]], color=colour,
+                      marker="o", markersize=3, capsize=2, linewidth=1.2)
+    axis.axvline(target, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
+                 label=f"{100 * target:.0f}% of the optimum")
+    axis.set_yticks([-row for row in range(len(shares))], [labels.get(name, name) for name in shares])
+    axis.set_ylim(-len(shares) + 0.5, 0.6)
+    axis.xaxis.set_major_formatter(lambda value, _: f"{100 * value:.0f}%")
+    axis.set_xlabel(xlabel)
+    axis.grid(alpha=0.3, axis="x")
+    print_style(axis)
+    axis.legend(fontsize=SMALL_PT, loc="lower left")
     return save_figure(figure, out)
 
 

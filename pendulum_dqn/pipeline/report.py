@@ -259,8 +259,9 @@ def power_table_latex(claims: list[dict]) -> str:
 
 LATEX_REPLACEMENTS = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#", "$": r"\$",
                       "^": r"\^{}", "θ̇": r"$\dot\theta$", "θ": r"$\theta$", "γ": r"$\gamma$", "ε": r"$\varepsilon$",
-                      "τ": r"$\tau$", "π": r"$\pi$", "α": r"$\alpha$", "·": r"$\cdot$", "≥": r"$\geq$",
-                      "≤": r"$\leq$", "→": r"$\to$", "±": r"$\pm$", "×": r"$\times$", "–": "--", "—": "---", "−": "$-$",
+                      "τ": r"$\tau$", "π": r"$\pi$", "α": r"$\alpha$", "β": r"$\beta$", "δ": r"$\delta$",
+                      "·": r"$\cdot$", "≥": r"$\geq$", "≤": r"$\leq$", "→": r"$\to$", "±": r"$\pm$",
+                      "×": r"$\times$", "–": "--", "—": "---", "−": "$-$",
                       "“": "``", "”": "''", "’": "'"}
 
 

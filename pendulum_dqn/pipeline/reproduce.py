@@ -2,7 +2,7 @@
 build the PDF. Each stage prints a line with its time; nothing stale reaches the report.
 
 Layout under the build folder (``build/``, or ``build/smoke/`` with ``--smoke``):
-``runs/`` the DQN run cache and the study manifest, ``baselines/``, ``notebooks/`` the
+``runs/`` the ablation's run cache and manifest, ``gap/`` the gap study's, ``baselines/``, ``notebooks/`` the
 executed notebooks, ``figures/``, ``results/`` (summary.json and the LaTeX inputs),
 ``report/`` the PDF.
 """
@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from ..agent.config import VARIANTS, DQNConfig, default_engine, variant_config
+from ..agent.gap import ARMS, arm_config, arm_variant
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_text_atomically
 from ..storage.locking import exclusive_lock
@@ -80,6 +81,9 @@ class Budget:
     seeds: int = 25
     """Per variant: what the power analysis of a 10-seed pilot asked for where the time budget
     allows (README, Results)."""
+    gap_seeds: int = 5
+    """Per arm of the gap study: the ablation's last ``gap_seeds`` seeds, which the pilot that
+    chose its last arm (seeds 0 to 5) never saw; what the 10-minute budget leaves."""
     episodes: int = 1000
     eval_every_episodes: int = 10
     n_eval_states: int = 100
@@ -94,11 +98,22 @@ class Budget:
         return DQNConfig(episodes=self.episodes, eval_every_episodes=self.eval_every_episodes,
                          n_eval_states=self.n_eval_states, n_test_states=self.n_test_states)
 
+    def ablation_specs(self) -> list[RunSpec]:
+        """Every variant of the ablation, seeds 0 to ``seeds`` − 1."""
+        return [RunSpec(v, s, variant_config(v, self.config())) for v in VARIANTS for s in range(self.seeds)]
+
+    def gap_specs(self) -> list[RunSpec]:
+        """Every arm of the gap study but standard (the ablation has it), on the last ``gap_seeds`` seeds."""
+        if not 2 <= self.gap_seeds <= self.seeds:
+            raise ValueError(f"gap_seeds must lie in [2, seeds = {self.seeds}], got {self.gap_seeds}")
+        return [RunSpec(arm_variant(arm), s, arm_config(arm, self.config())) for arm in ARMS if arm != "standard"
+                for s in range(self.seeds - self.gap_seeds, self.seeds)]
+
 
 FULL = Budget()
-SMOKE = Budget(seeds=3, episodes=6, eval_every_episodes=2, n_eval_states=10, n_test_states=20, resolutions=(11, 21, 41),
-               grid_resolution=21, visitation_episodes=20, agent_notebook={"episodes": 3, "seeds": 1},
-               environment_notebook={"n_check_states": 10})
+SMOKE = Budget(seeds=3, gap_seeds=2, episodes=6, eval_every_episodes=2, n_eval_states=10, n_test_states=20,
+               resolutions=(11, 21, 41), grid_resolution=21, visitation_episodes=20,
+               agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
 
 
 def code_version(sources) -> str:
@@ -116,21 +131,32 @@ def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+@dataclasses.dataclass
+class StudyRuns:
+    """One study folder and the runs it should hold, for :func:`ensure_studies`."""
+
+    folder: Path
+    specs: list[RunSpec]
+    entries: dict[int, dict] = dataclasses.field(default_factory=dict)
+    """A spec's index → more fields of its manifest entry."""
+    extra: dict = dataclasses.field(default_factory=dict)
+    """More fields of the manifest's top level."""
+
+
 def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False,
                 scheduler: str | None = None, entries: dict[int, dict] | None = None,
                 extra: dict | None = None) -> int:
     """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained.
 
-    Each run file is saved as its run arrives and the manifest is written last, so a command
-    killed midway keeps the runs that finished: the next call finds them (their file name
-    holds their cache key) and trains only the rest. ``entries`` maps a spec's index to more
-    fields of its manifest entry; ``extra`` adds to the manifest's top level.
+    :func:`ensure_studies` for one folder.
     """
-    from ..training.executor import run_specs, scheduler_address
+    return ensure_studies([StudyRuns(folder, specs, entries or {}, extra or {})], workers=workers, log=log,
+                          quiet=quiet, scheduler=scheduler)
 
-    pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
-    paths = [f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in specs]
-    previous = {}
+
+def _cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str, RunResult], dict[str, dict]]:
+    """The study's previous manifest, its runs found intact on disk (path → result) and where each ran."""
+    folder, previous = study.folder, {}
     if (folder / "manifest.json").exists():
         try:
             previous = load_manifest(folder)
@@ -139,7 +165,7 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
     listed = {entry["path"]: entry for entry in previous.get("runs", [])}
     results: dict[str, RunResult] = {}
     ran_on = {entry["path"]: entry["ran_on"] for entry in previous.get("runs", []) if "ran_on" in entry}
-    for spec, path in zip(specs, paths):
+    for spec, path in zip(study.specs, paths):
         try:
             if path in listed:
                 results[path] = verified_run(folder, listed[path])
@@ -150,17 +176,43 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
                 results[path] = result
         except (ValueError, OSError) as reason:
             log(f"  recomputing {path}: {reason}")
-    # a sweep can ask twice for one run (no-target's target_period is 1 whatever the grid sets)
-    missing = list(dict.fromkeys(spec for spec, path in zip(specs, paths) if path not in results))
-    wall_time_s = previous.get("wall_time_s", float("nan"))  # of the call that trained the cached runs
+    return previous, results, ran_on
+
+
+def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool = False,
+                   scheduler: str | None = None) -> int:
+    """Train every study's missing or damaged runs in one pass of the executor; write each manifest.
+    Returns how many runs were trained.
+
+    Each run file is saved as its run arrives and a manifest is written last, so a command
+    killed midway keeps the runs that finished: the next call finds them (their file name
+    holds their cache key) and trains only the rest. One pass for all the studies keeps
+    both cores busy to the end, where a pass per study would leave one idle at each study's
+    last batch. A study that trains nothing keeps its recorded ``wall_time_s``; the others
+    get the pass's, with ``trained_runs``, how many runs the pass trained (for all of them).
+    """
+    from ..training.executor import run_specs, scheduler_address
+
+    pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
+    paths = [[f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in study.specs] for study in studies]
+    cached = [_cached_runs(study, study_paths, log) for study, study_paths in zip(studies, paths)]
+    # a spec may be asked for twice (no-target's target_period is 1 whatever a sweep sets), or by two studies
+    homes: dict[RunSpec, list[tuple[int, str]]] = {}
+    for index, (study, study_paths, (_, results, _)) in enumerate(zip(studies, paths, cached)):
+        for spec, path in zip(study.specs, study_paths):
+            if path not in results:
+                homes.setdefault(spec, []).append((index, path))
+    missing = list(homes)
+    wall_time_s = float("nan")
     if missing:
         started = time.perf_counter()
-        folder.mkdir(parents=True, exist_ok=True)
+        for study in studies:
+            study.folder.mkdir(parents=True, exist_ok=True)
 
         def save(result, where):
-            path = paths[specs.index(result.spec)]
-            save_run(folder / path, result)
-            results[path], ran_on[path] = result, where
+            for index, path in homes[result.spec]:
+                save_run(studies[index].folder / path, result)
+                cached[index][1][path], cached[index][2][path] = result, where
 
         with progress_bar(total=len(missing), desc=f"training {len(missing)} runs", unit="run", disable=quiet) as bar:
             def progress(report):
@@ -170,13 +222,17 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
             run_specs(missing, workers=workers, scheduler=scheduler, threads=THREADS, on_result=save,
                       progress=progress)
         wall_time_s = time.perf_counter() - started
-    details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), **(entries or {}).get(i, {})}
-               for i, path in enumerate(paths)]
-    write_manifest(folder, [results[path] for path in paths], paths=paths, entries=details, extra={
-        "standard_config": variant_config("standard", specs[0].config).to_dict(),
-        "engine": default_engine(specs[0].config.device), "threads": THREADS, "workers": workers,
-        "scheduler": scheduler_address(scheduler) or "local", "code_version": code, "wall_time_s": wall_time_s,
-        **(extra or {})})
+    trained_for = {index for places in homes.values() for index, _ in places}
+    for index, (study, study_paths, (previous, results, ran_on)) in enumerate(zip(studies, paths, cached)):
+        details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), **study.entries.get(i, {})}
+                   for i, path in enumerate(study_paths)]
+        timing = ({"wall_time_s": wall_time_s, "trained_runs": len(missing)} if index in trained_for else
+                  {key: previous[key] for key in ("wall_time_s", "trained_runs") if key in previous})
+        write_manifest(study.folder, [results[path] for path in study_paths], paths=study_paths, entries=details,
+                       extra={"standard_config": variant_config("standard", study.specs[0].config).to_dict(),
+                              "engine": default_engine(study.specs[0].config.device), "threads": THREADS,
+                              "workers": workers, "scheduler": scheduler_address(scheduler) or "local",
+                              "code_version": code, "wall_time_s": float("nan"), **timing, **study.extra})
     return len(missing)
 
 
@@ -274,6 +330,9 @@ def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:
     runs.append(("05_report.py", "05_report", {"study_dir": str(build / "runs"),
                                                "baselines_dir": str(build / "baselines"), **folders,
                                                "results_dir": str(build / "results")}))
+    runs.append(("07_gap.py", "07_gap", {"study_dir": str(build / "runs"), "gap_dir": str(build / "gap"),
+                                         "baselines_dir": str(build / "baselines"), **folders,
+                                         "results_dir": str(build / "results")}))
     return runs
 
 
@@ -359,13 +418,12 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
             log(f"[{name}] done in {time.perf_counter() - started:.1f} s{f': {outcome}' if outcome else ''}")
             return outcome
 
-        config = budget.config()
-        specs = [RunSpec(v, s, variant_config(v, config)) for v in VARIANTS for s in range(budget.seeds)]
+        studies = [StudyRuns(build / "runs", budget.ablation_specs()), StudyRuns(build / "gap", budget.gap_specs())]
+        total = sum(len(study.specs) for study in studies)
 
-        def train_stage():
-            trained = ensure_runs(build / "runs", specs, workers=workers, log=log, quiet=quiet, scheduler=scheduler)
-            return (f"trained {trained} of {len(specs)} runs" if trained
-                    else f"all {len(specs)} runs cached, nothing trained")
+        def train_stage():  # the ablation and the gap study in one pass of the executor
+            trained = ensure_studies(studies, workers=workers, log=log, quiet=quiet, scheduler=scheduler)
+            return f"trained {trained} of {total} runs" if trained else f"all {total} runs cached, nothing trained"
 
         stage("train", train_stage)
         # outputs of an earlier build must not survive a failed one
