@@ -42,6 +42,21 @@ def test_bellman_with_split_successors():
     assert values[0] == pytest.approx(2.0)
 
 
+def test_bellman_sparse_sweeps_equal_the_plain_gather_bit_for_bit():
+    """The sparse product against values[successors]·weights summed, sweep for sweep, on a random
+    MDP of 300 states, 5 actions and 4 weighted successors (repeated ones included)."""
+    rng = np.random.default_rng(3)
+    rewards = rng.normal(size=(300, 5))
+    successors = rng.integers(0, 300, (300, 5, 4))
+    successors[0, 0] = 7  # one successor four times
+    weights = rng.dirichlet(np.ones(4), (300, 5))
+    values = np.zeros(300)
+    for sweeps in range(1, 40):
+        values = (rewards + 0.9 * (values[successors] * weights).sum(-1)).max(-1)
+        fast, made, _ = bellman_iterate(rewards, successors, weights, gamma=0.9, tolerance=0.0, max_iterations=sweeps)
+        assert made == sweeps and np.array_equal(fast, values)
+
+
 def test_interpolation_is_exact_for_linear_speed_and_periodic_angle():
     grid = PeriodicGrid(8, 5, 20.0)
     nodes = grid.nodes()
@@ -89,6 +104,13 @@ def test_q_learning_beats_a_random_policy():
     policy = tabular_policy(result.tables[0], TabularGrid())
     assert rollouts(policy, starts).returns(config.gamma).mean() == pytest.approx(
         result.eval_discounted_return[0, -1].mean())
+
+
+def test_q_learning_through_the_kernel_step_is_numpys_bit_for_bit():
+    config = DQNConfig(episodes=12, eval_every_episodes=4, n_eval_states=6, n_test_states=9)
+    fast, plain = (q_learning([0, 3], config=config, native=native) for native in (True, False))
+    for name in ("tables", "train_return", "eval_return", "best_tables", "test_return", "test_discounted_return"):
+        assert np.array_equal(getattr(fast, name), getattr(plain, name)), name
 
 
 def test_baseline_files_round_trip(tmp_path):

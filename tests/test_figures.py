@@ -31,7 +31,12 @@ def every_figure(study, out):
     figures.trajectory_plot(rollout, title="trajectory", out=out / "trajectory")
     figures.pendulum_animation(rollout, out / "swing.gif", title="swing")
     figures.ablation_plot(study, out=out / "ablation")
+    figures.share_of_optimum_plot(shares(study), target=0.95, out=out / "share")
     (out / "table.tex").write_text(ablation_table_latex(ablation_summaries(study)))
+
+
+def shares(study):
+    return {variant: study.scores(variant, "final") / 12.0 for variant in study.variants}
 
 
 def test_every_figure_written_and_byte_identical(study, tmp_path):
@@ -41,7 +46,7 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
     names = sorted(p.name for p in first.iterdir())
     assert names == sorted(["curves.pdf", "curves.png", "policy.pdf", "policy.png", "value.pdf", "value.png",
                             "visits.pdf", "visits.png", "trajectory.pdf", "trajectory.png", "swing.gif",
-                            "ablation.pdf", "ablation.png", "table.tex"])
+                            "ablation.pdf", "ablation.png", "share.pdf", "share.png", "table.tex"])
     for name in names:
         data = (first / name).read_bytes()
         assert len(data) > 500, name
@@ -120,7 +125,11 @@ def test_every_label_of_the_report_prints_at_6_pt_or_more(study):
             "trajectory": figures.trajectory_plot(agent.example_rollout(), title="trajectory"),
             "ablation": figures.ablation_plot(study, optimum={"discounted": 12.0, "undiscounted": 90.0}),
             "profile": figures.performance_profile_plot({v: study.scores(v, "final") for v in study.variants},
-                                                        optimum=12.0)}
+                                                        optimum=12.0),
+            # the gap study's: its arms' shares, and its curves drawn by ablation_plot
+            "share": figures.share_of_optimum_plot(shares(study), target=0.95),
+            "evaluation": figures.ablation_plot(study, title="Gap study", labels={"standard": "standard (course)"},
+                                                optimum={"discounted": 12.0, "undiscounted": 90.0})}
     widths = printed_widths()
     assert len(widths) >= 20
     for name, width in widths.items():

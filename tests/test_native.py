@@ -50,6 +50,23 @@ def test_pendulum_step_is_numpy_bit_for_bit(kernel):
     assert np.array_equal(rewards, expected_rewards)
 
 
+def test_pendulum_stepper_is_step_states_and_falls_back_without_a_compiler(monkeypatch):
+    rng = np.random.default_rng(2)
+    states = np.stack([rng.uniform(-math.pi, math.pi, (7, 3)), rng.uniform(-16, 16, (7, 3))], -1)  # (7, 3, 2)
+    actions = rng.integers(0, PENDULUM.n_actions, (7, 3))
+    before = states.copy()
+    expected_states, expected_rewards = step_states(states, actions, PENDULUM)
+    for _ in range(2):
+        stepped, rewards = native.pendulum_stepper(PENDULUM)(states, actions)
+        assert np.array_equal(stepped, expected_states) and np.array_equal(rewards, expected_rewards)
+        assert np.array_equal(states, before)  # the input is left alone
+
+        def no_compiler(*_):
+            raise native.NativeBuildError("no C compiler")
+
+        monkeypatch.setattr(native, "kernel", no_compiler)  # the second pass: NumPy's step
+
+
 def test_pendulum_step_follows_the_config(kernel):
     other = dataclasses.replace(PENDULUM, friction=0.0, gravity=3.7, integrator_substeps=2, max_torque=2.0)
     states = np.array([[0.5, 1.0], [-3.0, 14.0]])

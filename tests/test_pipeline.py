@@ -7,6 +7,7 @@ import shutil
 import pytest
 
 from pendulum_dqn.agent.config import VARIANTS, variant_config
+from pendulum_dqn.agent.gap import ARMS, arm_config
 from pendulum_dqn.pipeline import reproduce
 from pendulum_dqn.training.trainer import RunSpec
 
@@ -14,9 +15,9 @@ from pendulum_dqn.training.trainer import RunSpec
 @pytest.fixture(scope="module")
 def smoke_build(tmp_path_factory):
     build = tmp_path_factory.mktemp("build")
-    config = reproduce.SMOKE.config()
-    specs = [RunSpec(v, s, variant_config(v, config)) for v in VARIANTS for s in range(reproduce.SMOKE.seeds)]
-    assert reproduce.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == len(specs)
+    specs, gap_specs = reproduce.SMOKE.ablation_specs(), reproduce.SMOKE.gap_specs()
+    studies = [reproduce.StudyRuns(build / "runs", specs), reproduce.StudyRuns(build / "gap", gap_specs)]
+    assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == len(specs) + len(gap_specs)
     assert reproduce.ensure_baselines(build / "baselines", reproduce.SMOKE, log=print)
     return build, specs
 
@@ -45,7 +46,31 @@ def test_every_notebook_runs_with_smoke_parameters(smoke_build):
     assert r"\newcommand{\StandardFinalDiscountedMean}" in macros
     assert r"\newcommand{\StudyWallTimeMinutes}{n/a}" not in macros  # the training time, from the manifest
     assert (build / "figures" / "performance-profile.pdf").stat().st_size > 0
+    gap = json.loads((build / "results" / "gap.json").read_text())
+    assert list(gap["arms"]) == list(ARMS) and len(gap["seeds"]) == reproduce.SMOKE.gap_seeds
+    assert r"\newcommand{\GapTunedShare}" in (build / "results" / "gap-macros.tex").read_text()
+    assert (build / "figures" / "gap-share.pdf").stat().st_size > 0
     assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"
+
+
+def test_two_studies_train_in_one_pass_sharing_a_run(tmp_path):
+    """A run both studies list is trained once and saved in both; a study that trains nothing
+    on a later call keeps the time it was trained in."""
+    config = reproduce.SMOKE.config()
+    shared = RunSpec("standard", 0, config)
+    first = [shared, RunSpec("standard", 1, config)]
+    second = [shared, RunSpec("standard+huber", 0, arm_config("+huber", config))]
+    studies = [reproduce.StudyRuns(tmp_path / "a", first), reproduce.StudyRuns(tmp_path / "b", second)]
+    assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == 3
+    a, b = (json.loads((tmp_path / name / "manifest.json").read_text()) for name in "ab")
+    assert a["trained_runs"] == b["trained_runs"] == 3 and a["wall_time_s"] == b["wall_time_s"] > 0
+    assert (tmp_path / "a" / a["runs"][0]["path"]).read_bytes() == (tmp_path / "b" / b["runs"][0]["path"]).read_bytes()
+    more = RunSpec("standard+huber", 1, arm_config("+huber", config))
+    studies[1] = reproduce.StudyRuns(tmp_path / "b", [*second, more])
+    assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == 1
+    again_a, again_b = (json.loads((tmp_path / name / "manifest.json").read_text()) for name in "ab")
+    assert again_a["wall_time_s"] == a["wall_time_s"] and again_a["trained_runs"] == 3
+    assert again_b["trained_runs"] == 1 and len(again_b["runs"]) == 3
 
 
 def test_second_call_trains_nothing(smoke_build):

@@ -66,9 +66,12 @@ class Rollouts:
         return self.rewards.sum(-1) if gamma is None else discounted_sum(self.rewards, gamma)
 
 
-def rollouts(policy: Policy, initial_states: np.ndarray,
-             pendulum: PendulumConfig = PendulumConfig()) -> Rollouts:
-    """Run ``policy`` for one episode from each initial state (..., 2) in the NumPy simulator."""
+def rollouts(policy: Policy, initial_states: np.ndarray, pendulum: PendulumConfig = PendulumConfig(), *,
+             step=None) -> Rollouts:
+    """Run ``policy`` for one episode from each initial state (..., 2) in the NumPy simulator, or
+    with ``step(states, actions) → (next states, rewards)`` if given (e.g. the kernel's
+    ``pendulum_stepper``, the same bits)."""
+    step = step or (lambda states, actions: step_states(states, actions, pendulum))
     initial_states = np.asarray(initial_states, dtype=np.float64)
     if initial_states.ndim < 2 or initial_states.shape[-1] != 2:
         raise ValueError(f"initial states must have shape (N, 2) or (..., N, 2), got {initial_states.shape}")
@@ -79,7 +82,7 @@ def rollouts(policy: Policy, initial_states: np.ndarray,
     states[..., 0, :] = initial_states
     for t in range(horizon):
         actions[..., t] = policy(states[..., t, :])
-        states[..., t + 1, :], rewards[..., t] = step_states(states[..., t, :], actions[..., t], pendulum)
+        states[..., t + 1, :], rewards[..., t] = step(states[..., t, :], actions[..., t])
     return Rollouts(states=states, actions=actions, rewards=rewards)
 
 

@@ -209,17 +209,19 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
         }
     }
     for (int r = 0; r < rows; r++) {
+        vf best = acc[r][0];
+        for (int v = 1; v < AV; v++) best = max_v(best, acc[r][v]);
+        float value = best[0];
+        for (int l = 1; l < NV; l++) value = best[l] > value ? best[l] : value;
         if (argmax_out) {
+            /* the first action attaining the maximum, as torch.argmax: a search that stops there,
+             * a quarter of the cost of a running argmax, whose every step waits on the last */
             float q[AP] __attribute__((aligned(64)));  /* through memory: indexing acc by a variable would spill it */
             for (int v = 0; v < AV; v++) STORE(q + v * NV, acc[r][v]);
-            int64_t best = 0;
-            for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;
-            argmax_out[r] = best;  /* the first of equal maxima, as torch.argmax */
+            int64_t a = 0;
+            while (a < A - 1 && q[a] != value) a++;
+            argmax_out[r] = a;
         } else {
-            vf best = acc[r][0];
-            for (int v = 1; v < AV; v++) best = max_v(best, acc[r][v]);
-            float value = best[0];
-            for (int l = 1; l < NV; l++) value = best[l] > value ? best[l] : value;
             max_out[r] = value;
         }
     }

@@ -281,6 +281,27 @@ class Kernel:
         return rewards, loss_sums, int(made)
 
 
+def pendulum_stepper(pendulum: PendulumConfig):
+    """``step(states (..., 2), actions (...)) → (next states, rewards)`` like ``dynamics.step_states``,
+    through the kernel's C step: the same bits (tests/test_native.py), without NumPy's ~300
+    array operations a call, which dominate on a few dozen states. NumPy's where the kernel
+    cannot be built (no C compiler)."""
+    from ...env.dynamics import step_states
+
+    try:
+        compiled = kernel(DQNConfig.hidden_size, pendulum.n_actions, DQNConfig.batch_size)
+    except NativeBuildError:
+        return lambda states, actions: step_states(states, actions, pendulum)
+
+    def step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        stepped = np.array(states, dtype=np.float64).reshape(-1, 2)  # a copy, stepped in place
+        rewards = compiled.pendulum_steps(stepped, np.ascontiguousarray(actions, dtype=np.int64).reshape(-1),
+                                          pendulum)
+        return stepped.reshape(np.shape(states)), rewards.reshape(np.shape(actions))
+
+    return step
+
+
 @functools.cache
 def kernel(hidden_size: int, n_actions: int, batch_size: int) -> Kernel:
     """The kernel for this shape, built and loaded once per process."""
