@@ -20,7 +20,7 @@ import pytest
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.storage.store import run_filename, save_run
-from pendulum_dqn.training.executor import ExecutorError, batches, dask_client, run_specs
+from pendulum_dqn.training.executor import ExecutorError, batch_cost, batches, dask_client, run_specs
 from pendulum_dqn.training.trainer import RunSpec, train
 
 TINY = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=4, n_test_states=8)
@@ -53,6 +53,12 @@ def test_batches_share_their_config_and_keep_the_order():
     chunks = batches(specs, 4)
     assert [spec for chunk in chunks for spec in chunk] == specs
     assert [len(chunk) for chunk in chunks] == [2, 2, 1, 1, 1]  # six of one config in four, the odd one alone
+
+
+def test_batch_cost_counts_episodes_and_doubles_double_q():
+    standard, double = DQNConfig(episodes=5), DQNConfig(episodes=5, double_q=True)
+    assert batch_cost([RunSpec("standard", 0, standard)] * 3) == 15
+    assert batch_cost([RunSpec("standard+double", 0, double)] * 2) == 20
 
 
 def test_the_local_cluster_gives_the_bits_of_one_process(tmp_path):

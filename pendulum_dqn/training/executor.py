@@ -72,6 +72,12 @@ def batches(specs: Sequence[RunSpec], n_batches: int) -> list[list[RunSpec]]:
     return result
 
 
+def batch_cost(chunk: Sequence[RunSpec]) -> int:
+    """A batch's compute in standard-update units: its runs' episodes, double for double DQN, whose
+    targets take a second forward pass (about twice a standard update, measured here)."""
+    return sum(spec.config.episodes * (2 if spec.config.double_q else 1) for spec in chunk)
+
+
 def where_it_ran() -> dict:
     """The machine a run was trained on: the native kernel's bits depend on its CPU and compiler."""
     import hashlib
@@ -174,10 +180,13 @@ def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulu
     for worker, outcome in failures.items():
         if isinstance(outcome, BaseException):
             raise ExecutorError(f"Dask worker {worker} cannot train: {type(outcome).__name__}: {outcome}")
-    chunks = batches(specs, TASKS_PER_WORKER * n_workers)
+    # the costliest batches first (Dask runs higher priorities first), so that the last to
+    # finish are short ones and no worker idles long at the end
+    chunks = sorted(batches(specs, TASKS_PER_WORKER * n_workers), key=batch_cost, reverse=True)
     # pure=False: a task is never skipped as a duplicate of another; retries=2 on top of
     # Dask's rescheduling of the tasks of a worker that died
-    futures = {client.submit(train_batch, chunk, pendulum, engine, threads, pure=False, retries=2): chunk
+    futures = {client.submit(train_batch, chunk, pendulum, engine, threads, pure=False, retries=2,
+                             priority=batch_cost(chunk)): chunk
                for chunk in chunks}
     positions: dict[int, list[int]] = {}  # a spec object listed twice gets its result in both places
     for i, spec in enumerate(specs):
