@@ -38,12 +38,8 @@ SCHEDULER_VARIABLE = "PENDULUM_DQN_SCHEDULER"
 WORKER_ENVIRONMENT = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Single-threaded BLAS pools in every local worker: NumPy's and SciPy's OpenBLAS threads would
 otherwise spin on the core the other worker needs (perf: 4% of a worker's samples)."""
-TASKS_PER_WORKER = 16
-"""Batches per worker: small batches balance the load (the last to finish are a few runs, so
-no worker idles long at the end) and lose little to a killed worker. A run costs the same
-alone or batched (the native kernel runs each run's episode by itself), and Dask's cost per
-task is milliseconds against a batch's tens of seconds. At 4 per worker, the full reproduce's
-training left a worker idle for its last 30 s."""
+TASKS_PER_WORKER = 4
+"""Batches per worker: enough to balance the load and to lose little to a killed worker."""
 WORKER_WAIT_S = 60.0
 CONNECT_TIMEOUT_S = 10
 
