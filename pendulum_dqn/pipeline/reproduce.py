@@ -81,9 +81,10 @@ class Budget:
     seeds: int = 25
     """Per variant: what the power analysis of a 10-seed pilot asked for where the time budget
     allows (README, Results)."""
-    gap_seeds: int = 5
+    gap_seeds: int = 4
     """Per arm of the gap study: the ablation's last ``gap_seeds`` seeds, which the pilot that
-    chose its last arm (seeds 0 to 5) never saw; what the 10-minute budget leaves."""
+    chose its last arm (seeds 0 to 5) never saw. What the 10-minute budget leaves: with 5, the
+    full reproduce took 9 min 32 s here (training 491 s of it)."""
     episodes: int = 1000
     eval_every_episodes: int = 10
     n_eval_states: int = 100
