@@ -96,7 +96,7 @@ variants = {arm: arm_variant(arm) for arm in ARMS}
 figures.share_of_optimum_plot({arm: study.scores(variant, "final") / ceiling for arm, variant in variants.items()},
                               target=summary["target_share"], labels=LABELS,
                               colours={arm: figures.VARIANT_COLOURS[variant] for arm, variant in variants.items()},
-                              xlabel="final weights' share of the optimum (test states)",
+                              xlabel="final share of the optimum (test states)",
                               out=figures_dir / "gap-share")
 
 # %% [markdown]

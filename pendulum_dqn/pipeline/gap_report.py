@@ -21,7 +21,7 @@ def gap_table_latex(summary: dict) -> str:
     """Per arm: final test score, its share of the optimum, the checkpoint's share, the paired gain
     over standard, its verdict, P(arm > standard), and the 95% verdict; each with its 95% interval."""
     lines = [r"\begin{tabular}{lrrrrlrl}", r"\toprule",
-             r"arm & final & share & best-ckpt share & gain over standard & improves & P(arm $>$ std) "
+             r"arm & final & share & checkpoint's share & gain over standard & improves & P(arm $>$ std) "
              r"& $\geq$ 95\% \\",
              r"\midrule"]
     for entry in summary["arms"].values():
