@@ -47,7 +47,7 @@ def test_every_notebook_runs_with_smoke_parameters(smoke_build):
     assert r"\newcommand{\StudyWallTimeMinutes}{n/a}" not in macros  # the training time, from the manifest
     assert (build / "figures" / "performance-profile.pdf").stat().st_size > 0
     gap = json.loads((build / "results" / "gap.json").read_text())
-    assert list(gap["arms"]) == list(ARMS) and len(gap["seeds"]) == reproduce.SMOKE.gap_seeds
+    assert set(gap["arms"]) == set(ARMS) and len(gap["seeds"]) == reproduce.SMOKE.gap_seeds  # JSON sorts keys
     assert r"\newcommand{\GapTunedShare}" in (build / "results" / "gap-macros.tex").read_text()
     assert (build / "figures" / "gap-share.pdf").stat().st_size > 0
     assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"
