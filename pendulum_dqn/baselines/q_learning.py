@@ -18,7 +18,7 @@ from ..agent.config import DQNConfig
 from ..agent.schedules import epsilon_at, evaluation_due
 from ..agent.streams import RunStreams, evaluation_states
 from ..analysis.evaluation import rollouts
-from ..env.dynamics import PendulumConfig, step_states
+from ..env.dynamics import PendulumConfig
 from ..training.native.kernel import pendulum_stepper
 from ..training.trainer import improved
 
@@ -100,7 +100,7 @@ def q_learning(seeds: list[int], *, config: DQNConfig = DQNConfig(), q_config: Q
     NumPy's: the study's 25 seeds took 26 s here against NumPy's 41 s), or NumPy's.
     """
     started = time.perf_counter()
-    advance = pendulum_stepper(pendulum) if native else (lambda states, actions: step_states(states, actions, pendulum))
+    advance = pendulum_stepper(pendulum, native=native)
     grid, n_seeds, horizon = q_config.grid, len(seeds), pendulum.horizon
     streams = [RunStreams(seed) for seed in seeds]
     tables = np.zeros((n_seeds, grid.n_cells, pendulum.n_actions))

@@ -74,7 +74,7 @@ def batches(specs: Sequence[RunSpec], n_batches: int) -> list[list[RunSpec]]:
 
 def batch_cost(chunk: Sequence[RunSpec]) -> int:
     """A batch's compute in standard-update units: its runs' episodes, double for double DQN, whose
-    targets take a second forward pass (about twice a standard update, measured here)."""
+    targets take a second forward pass (1.5 to 2 times a standard update in profiles here)."""
     return sum(spec.config.episodes * (2 if spec.config.double_q else 1) for spec in chunk)
 
 

@@ -209,19 +209,17 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
         }
     }
     for (int r = 0; r < rows; r++) {
-        vf best = acc[r][0];
-        for (int v = 1; v < AV; v++) best = max_v(best, acc[r][v]);
-        float value = best[0];
-        for (int l = 1; l < NV; l++) value = best[l] > value ? best[l] : value;
         if (argmax_out) {
-            /* the first action attaining the maximum, as torch.argmax: a search that stops there,
-             * a quarter of the cost of a running argmax, whose every step waits on the last */
             float q[AP] __attribute__((aligned(64)));  /* through memory: indexing acc by a variable would spill it */
             for (int v = 0; v < AV; v++) STORE(q + v * NV, acc[r][v]);
-            int64_t a = 0;
-            while (a < A - 1 && q[a] != value) a++;
-            argmax_out[r] = a;
+            int64_t best = 0;
+            for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;
+            argmax_out[r] = best;  /* the first of equal maxima, as torch.argmax */
         } else {
+            vf best = acc[r][0];
+            for (int v = 1; v < AV; v++) best = max_v(best, acc[r][v]);
+            float value = best[0];
+            for (int l = 1; l < NV; l++) value = best[l] > value ? best[l] : value;
             max_out[r] = value;
         }
     }
@@ -307,7 +305,8 @@ static void double_q_targets(const float *online, const float *target, double ga
     input_layer(target, ws.next_observations, B, ws.hidden1);
     hidden_layer(ws.hidden1, target + OFF_W2, target + OFF_B2, 0, 1, ws.hidden2, B);
     const float g = (float)gamma;
-    for (int i = 0; i < B; i++) ws.targets[i] = g * q_at(target, ws.hidden2 + i * H, ws.next_actions[i]) + ws.rewards[i];
+    for (int i = 0; i < B; i++)
+        ws.targets[i] = g * q_at(target, ws.hidden2 + i * H, ws.next_actions[i]) + ws.rewards[i];
 }
 
 /* The minibatch's TD targets r + γ·max_a Q_target(s', a) into ws.targets.

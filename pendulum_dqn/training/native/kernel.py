@@ -281,17 +281,22 @@ class Kernel:
         return rewards, loss_sums, int(made)
 
 
-def pendulum_stepper(pendulum: PendulumConfig):
+def pendulum_stepper(pendulum: PendulumConfig, *, native: bool = True):
     """``step(states (..., 2), actions (...)) → (next states, rewards)`` like ``dynamics.step_states``,
     through the kernel's C step: the same bits (tests/test_native.py), without NumPy's ~300
-    array operations a call, which dominate on a few dozen states. NumPy's where the kernel
-    cannot be built (no C compiler)."""
+    array operations a call, which dominate on a few dozen states. NumPy's own step if not
+    ``native`` or where the kernel cannot be built (no C compiler)."""
     from ...env.dynamics import step_states
 
+    def numpy_step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return step_states(states, actions, pendulum)
+
+    if not native:
+        return numpy_step
     try:
         compiled = kernel(DQNConfig.hidden_size, pendulum.n_actions, DQNConfig.batch_size)
     except NativeBuildError:
-        return lambda states, actions: step_states(states, actions, pendulum)
+        return numpy_step
 
     def step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         stepped = np.array(states, dtype=np.float64).reshape(-1, 2)  # a copy, stepped in place
