@@ -56,7 +56,7 @@ results_dir.mkdir(parents=True, exist_ok=True)
 gap = Study.load(gap_dir)
 seeds = set(gap.seeds(arm_variant("+all")))
 # the standard arm is the ablation's standard variant, on the gap study's seeds
-standard = [run for run in Study.load(study_dir).runs["standard"] if run.spec.seed in seeds]
+standard = [run for run in Study.load(study_dir, variants=("standard",)).runs["standard"] if run.spec.seed in seeds]
 study = Study.from_results(standard + [run for runs in gap.runs.values() for run in runs])
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 ceiling = float(optimal.test_discounted_return.mean())

@@ -54,6 +54,11 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
     assert not list(first.glob(".*")), "a temporary file was left behind"
 
 
+def test_a_study_loads_only_the_variants_asked_for(study):
+    only = Study.load(study.folder, variants=("no-target",))
+    assert only.variants == ["no-target"] and only.seeds("no-target") == study.seeds("no-target")
+
+
 def test_study_loads_with_seed_axis(study):
     assert study.variants == ["standard", "no-target", "no-replay", "no-replay-no-target"]
     assert study.eval_curve("standard", discounted=True).shape == (2, 3)

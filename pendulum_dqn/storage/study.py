@@ -23,12 +23,13 @@ class Study:
     """variant → its runs, sorted by seed."""
 
     @classmethod
-    def load(cls, folder: str | Path) -> Study:
-        """The study in ``folder``, every run file checked against the manifest's SHA-256."""
+    def load(cls, folder: str | Path, *, variants: tuple[str, ...] | None = None) -> Study:
+        """The study in ``folder`` (only the runs of ``variants`` if given), every run file read
+        checked against the manifest's SHA-256."""
         folder = Path(folder)
         manifest = load_manifest(folder)
-        return cls.from_results([verified_run(folder, entry) for entry in manifest["runs"]], folder=folder,
-                                manifest=manifest)
+        entries = [entry for entry in manifest["runs"] if variants is None or entry["variant"] in variants]
+        return cls.from_results([verified_run(folder, entry) for entry in entries], folder=folder, manifest=manifest)
 
     @classmethod
     def from_results(cls, results: list[RunResult], *, folder: Path = Path("."), manifest: dict | None = None
