@@ -1,4 +1,4 @@
-"""The decision rules, their power and stability, and the seed's claims, by hand-checkable cases."""
+"""The decision rules, their p-values and stability, by hand-checkable cases."""
 
 import numpy as np
 import pytest
@@ -11,8 +11,8 @@ from pendulum_dqn.analysis.verdicts import (
     INCONCLUSIVE,
     Equivalence,
     Greater,
+    adjusted_verdict,
     decide,
-    seeds_needed,
     stability,
 )
 
@@ -47,37 +47,49 @@ def test_t_interval_by_hand():
     assert t_interval([4.0]) == (-np.inf, np.inf)
 
 
-def test_power_of_the_one_sided_rule_matches_the_textbook_t_test():
-    """A one-sample t-test, d = 0.5, two-sided α = 0.05 (whose upper tail is our rule): power 0.5645
-    at n = 20 and 34 seeds for power 0.8 (Cohen 1988; G*Power gives the same)."""
-    assert Greater().power(0.5, 1.0, 20) == pytest.approx(0.5645, abs=5e-4)
-    assert seeds_needed(Greater(), 0.5, 1.0) == 34
-    assert seeds_needed(Greater(), -0.5, 1.0) == 34  # power to find the opposite direction
-    assert seeds_needed(Greater(), 0.0, 1.0) is None
+def test_one_sided_p_value_is_the_t_tests():
+    """values 1..5 against 0: t = 3/(√2.5/√5) = 4.243 with 4 degrees of freedom; the p of 'the mean
+    is > 0' is the upper tail, that of 'the mean is < 0' the lower."""
+    values = np.arange(1.0, 6.0)
+    entry = decide(Greater(), values)
+    t = 3 / (np.sqrt(2.5) / np.sqrt(5))
+    assert entry["p_holds"] == pytest.approx(stats.t.sf(t, 4))
+    assert entry["p_does_not_hold"] == pytest.approx(stats.t.cdf(t, 4))
+    assert entry["p"] == entry["p_holds"] and entry["direction"] == HOLDS
+    assert stats.ttest_1samp(values, 0.0, alternative="greater").pvalue == pytest.approx(entry["p"])
 
 
-def test_power_of_the_equivalence_rule_agrees_with_simulation():
-    """The slow twin: 4,000 simulated studies of 20 seeds, mean 0.3, σ 1.2, margin 1."""
-    rule, rng = Equivalence(0.0, 1.0), np.random.default_rng(0)
-    hits = [rule.verdict(*t_interval(rng.normal(0.3, 1.2, 20))) == HOLDS for _ in range(4000)]
-    assert rule.power(0.3, 1.2, 20) == pytest.approx(np.mean(hits), abs=0.03)
-    outside = [rule.verdict(*t_interval(rng.normal(1.8, 1.2, 20))) == DOES_NOT_HOLD for _ in range(4000)]
-    assert rule.power(1.8, 1.2, 20) == pytest.approx(np.mean(outside), abs=0.03)
+def test_equivalence_p_value_is_tost():
+    """Two one-sided tests against 10 and 12 (SciPy's one-sample t-tests); 'does not hold' takes
+    the side the mean lies towards."""
+    values = np.array([10.8, 11.3, 11.1, 10.6, 11.5, 11.0])
+    entry = decide(ABOUT_11, values)
+    above = stats.ttest_1samp(values, 10.0, alternative="greater").pvalue
+    below = stats.ttest_1samp(values, 12.0, alternative="less").pvalue
+    assert entry["p_holds"] == pytest.approx(max(above, below))
+    assert entry["p_does_not_hold"] == pytest.approx(min(stats.ttest_1samp(values, 10.0, alternative="less").pvalue,
+                                                         stats.ttest_1samp(values, 12.0,
+                                                                           alternative="greater").pvalue))
 
 
-def test_power_grows_with_seeds_and_seeds_needed_is_the_first_that_reaches_it():
-    rule = Equivalence(13.0, 1.0)
-    needed = seeds_needed(rule, 11.5, 1.0)
-    assert rule.power(11.5, 1.0, needed) >= 0.8 > rule.power(11.5, 1.0, needed - 1)
-    assert seeds_needed(rule, 12.0, 1.0) is None  # on the boundary: no count decides it
+@pytest.mark.parametrize("shift", [-3.0, -1.2, -0.9, -0.5, 0.0, 0.4, 0.95, 1.3, 2.5])
+def test_verdict_from_the_interval_equals_the_verdict_from_p_at_alpha(shift):
+    """At α = 0.025 a direction is taken by the interval exactly when its p-value is below α."""
+    rng = np.random.default_rng(int(10 * shift) + 50)
+    values = rng.normal(11.0 + shift, 0.8, 12)
+    for rule in (ABOUT_11, Greater()):
+        data = values - 11.0 if isinstance(rule, Greater) else values
+        entry = decide(rule, data)
+        assert adjusted_verdict(entry, entry["p"]) == entry["verdict"]
+        assert adjusted_verdict(entry, 0.5) == INCONCLUSIVE  # an adjusted p above α decides nothing
 
 
 def test_decide_reports_everything_the_summary_needs():
     values = np.array([11.2, 10.9, 11.4, 11.0, 11.3, 11.1, 10.8, 11.2])
     entry = decide(Equivalence(13.0, 1.0), values)
     assert entry["verdict"] == DOES_NOT_HOLD and entry["seeds"] == 8
-    assert entry["ci95"][1] < 12.0 and entry["power"] > 0.99 and entry["stability"] == 1.0
-    assert entry["effect_size"] < 0  # outside the band: towards "does not hold"
+    assert entry["ci95"][1] < 12.0 and entry["p"] < 1e-4 and entry["stability"] == 1.0
+    assert entry["direction"] == DOES_NOT_HOLD and "power" not in entry  # no power at the estimate
     assert entry["measured"] == pytest.approx(values.mean())
 
 

@@ -12,9 +12,11 @@ of scores on common random numbers), decided by the 95% Student-t interval of th
   significant); otherwise inconclusive. A one-sided test at α = 0.025.
 
 Failing to reject is never support: a wide interval is inconclusive. Each rule also gives
-its power (the chance that the study reaches the verdict the estimate points to, were
-the estimate the truth; Colas et al. 2018, "How many random seeds?") and the seeds that
-would give power 0.8, through the noncentral t distribution.
+the p-values of its two directions (:meth:`Equivalence.p_values`): a direction is taken at
+level α exactly when its p-value is below α, so a family of claims can be adjusted for
+multiplicity (``analysis.multiplicity``) and each decided at its adjusted p-value
+(:func:`adjusted_verdict`). Power is not computed here from the estimate, which would only
+restate the p-value: ``analysis.power`` computes it at effects the plan names.
 """
 
 from __future__ import annotations
@@ -25,32 +27,26 @@ import math
 import numpy as np
 from scipy import stats
 
+from .plan import ALPHA
 from .statistics import resample, t_interval, t_intervals
 
 HOLDS, DOES_NOT_HOLD, INCONCLUSIVE = "holds", "does not hold", "inconclusive"
 VERDICTS = (HOLDS, DOES_NOT_HOLD, INCONCLUSIVE)
-CONFIDENCE = 0.95
-"""Of the interval that decides; each one-sided test is at α = (1 − CONFIDENCE)/2."""
-TARGET_POWER = 0.8
-MAX_SEEDS = 100_000
-"""Where the seed search stops: beyond it a claim counts as out of reach."""
+CONFIDENCE = 1 - 2 * ALPHA
+"""Of the interval that decides (0.95): each of its bounds is a one-sided test at α = 0.025."""
 STABILITY_RESAMPLES = 2000
 STABILITY_SEED = 2018
 """Fixed so that the stability of every verdict is the same on every rebuild."""
 
 
-def _critical(n: int) -> float:
-    return float(stats.t.ppf((1 + CONFIDENCE) / 2, n - 1))
-
-
-def _reach(distance: float, sd: float, n: int) -> float:
-    """P(a one-sided bound clears a boundary ``distance`` (> 0) away from the true mean), n values of spread sd:
-    P(T' > t_c) with T' noncentral t, df n − 1, noncentrality distance·√n/sd."""
+def _one_sided(distance: float, se: float, n: int) -> float:
+    """P(T ≥ distance/se), T Student-t with n − 1 degrees of freedom: the p-value of 'the mean
+    lies more than ``distance`` beyond a boundary' (distance > 0 on the claimed side)."""
     if n < 2:
-        return 0.0
-    if sd == 0:
-        return 1.0 if distance > 0 else 0.0
-    return float(stats.nct.sf(_critical(n), n - 1, distance * math.sqrt(n) / sd))
+        return 1.0
+    if se == 0:
+        return 0.0 if distance > 0 else 1.0
+    return float(stats.t.sf(distance / se, n - 1))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,18 +68,17 @@ class Equivalence:
             return DOES_NOT_HOLD
         return INCONCLUSIVE
 
-    def effect_size(self, mean: float, sd: float) -> float:
-        """Distance from the mean to the nearer margin, in standard deviations: > 0 inside
-        (towards 'holds'), < 0 outside (towards 'does not hold')."""
-        distance = self.margin - abs(mean - self.target)
-        return distance / sd if sd > 0 else math.copysign(math.inf, distance)
+    def p_values(self, mean: float, se: float, n: int) -> tuple[float, float]:
+        """(p of 'holds', p of 'does not hold'): the larger of the two one-sided tests that the
+        mean lies above x − δ and below x + δ (TOST), and the smaller of the tests that it lies
+        below x − δ or above x + δ."""
+        lower, upper = self.target - self.margin, self.target + self.margin
+        holds = max(_one_sided(mean - lower, se, n), _one_sided(upper - mean, se, n))
+        outside = min(_one_sided(lower - mean, se, n), _one_sided(mean - upper, se, n))
+        return holds, outside
 
-    def power(self, mean: float, sd: float, n: int) -> float:
-        """P(the verdict the mean points to) with n seeds, the mean and sd taken as the truth."""
-        offset = abs(mean - self.target)
-        if offset < self.margin:  # both one-sided bounds must clear their margins
-            return max(0.0, _reach(self.margin - offset, sd, n) + _reach(self.margin + offset, sd, n) - 1.0)
-        return _reach(offset - self.margin, sd, n)
+    def with_margin(self, margin: float) -> Equivalence:
+        return Equivalence(self.target, margin)
 
     def describe(self) -> str:
         return f"95% CI inside [{self.target - self.margin:g}, {self.target + self.margin:g}]"
@@ -100,12 +95,12 @@ class Greater:
             return DOES_NOT_HOLD
         return INCONCLUSIVE
 
-    def effect_size(self, mean: float, sd: float) -> float:
-        """Cohen's d of the values against 0."""
-        return mean / sd if sd > 0 else math.copysign(math.inf, mean)
+    def p_values(self, mean: float, se: float, n: int) -> tuple[float, float]:
+        """(p of 'the mean is > 0', p of 'the mean is < 0'), each one-sided."""
+        return _one_sided(mean, se, n), _one_sided(-mean, se, n)
 
-    def power(self, mean: float, sd: float, n: int) -> float:
-        return _reach(abs(mean), sd, n)
+    def with_margin(self, margin: float) -> Greater:
+        return self  # no margin: "more" is decided against 0
 
     def describe(self) -> str:
         return "95% CI above 0"
@@ -114,31 +109,29 @@ class Greater:
 Rule = Equivalence | Greater
 
 
-def seeds_needed(rule: Rule, mean: float, sd: float, power: float = TARGET_POWER) -> int | None:
-    """The fewest seeds whose power reaches ``power``, the mean and sd taken as the truth; None
-    when no count up to :data:`MAX_SEEDS` does (an effect on a decision boundary)."""
-    if rule.power(mean, sd, MAX_SEEDS) < power:
-        return None
-    low, high = 2, MAX_SEEDS  # power grows with n: bisect for the first n that reaches it
-    while low < high:
-        middle = (low + high) // 2
-        if rule.power(mean, sd, middle) >= power:
-            high = middle
-        else:
-            low = middle + 1
-    return low
+def adjusted_verdict(entry: dict, p_adjusted: float, alpha: float = ALPHA) -> str:
+    """The verdict of a test entry (from :func:`decide`) once its p-value is adjusted: the
+    direction its smaller p-value points to when the adjusted one is below ``alpha``, else
+    inconclusive."""
+    return entry["direction"] if p_adjusted < alpha else INCONCLUSIVE
 
 
 def decide(rule: Rule, values) -> dict:
-    """The verdict on per-seed ``values`` (S,), with its interval, power and stability."""
+    """The unadjusted verdict on per-seed ``values`` (S,), with its interval, p-values and stability.
+
+    ``p`` is the smaller of the two directions' p-values and ``direction`` the verdict it
+    points to; at level α = 0.025 the verdict is that direction exactly when p < α.
+    """
     values = np.asarray(values, dtype=np.float64)
     low, high = t_interval(values, CONFIDENCE)
     mean = float(values.mean())
     sd = float(values.std(ddof=1)) if len(values) > 1 else 0.0
     verdict = rule.verdict(low, high)
+    p_holds, p_not = rule.p_values(mean, sd / math.sqrt(len(values)), len(values))
     return {"verdict": verdict, "measured": mean, "sd": sd, "ci95": [low, high], "seeds": len(values),
-            "effect_size": rule.effect_size(mean, sd), "power": rule.power(mean, sd, len(values)),
-            "seeds_needed": seeds_needed(rule, mean, sd), "stability": stability(rule, values, verdict)}
+            "p": min(p_holds, p_not), "p_holds": p_holds, "p_does_not_hold": p_not,
+            "direction": HOLDS if p_holds <= p_not else DOES_NOT_HOLD,
+            "stability": stability(rule, values, verdict)}
 
 
 def stability(rule: Rule, values, verdict: str, *, resamples: int = STABILITY_RESAMPLES,

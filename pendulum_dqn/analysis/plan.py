@@ -1,0 +1,178 @@
+"""The analysis plan: every test, family, margin, score, design, seed and level, fixed in code.
+
+What the studies will be asked and how each answer is decided is written here before the
+runs it decides are analysed, and printed in the report as a table with the commit at which
+this file last changed (:func:`plan_commit`). Every change made after some data were seen is
+listed in :data:`DEVIATIONS`, which the report prints as its "Deviations from the plan".
+
+Conventions shared by every test:
+
+- Each test has two directions ("holds" and "does not hold"; for an effect, "helps" and
+  "hurts"), each a one-sided test at level :data:`ALPHA`; its p-value is the smaller of the two.
+  With a 95% interval, a direction is taken exactly when the interval clears its boundary.
+- Within a family, p-values are adjusted by Holm's procedure (``analysis.multiplicity``); a
+  test is decided when its adjusted p-value is below :data:`ALPHA`, and is otherwise
+  inconclusive, whatever its raw interval says.
+- Design power is the chance of a decision at an effect named here, not at the estimate
+  (``analysis.power``); it is taken at Bonferroni's level ALPHA/m, which is a lower bound
+  on the power under Holm's procedure.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import subprocess
+from pathlib import Path
+
+ALPHA = 0.025
+"""Each one-sided test's level; two-sided 95% intervals."""
+MARGIN = 1.0
+"""δ of the course report's equivalence claims ("roughly", "about", "similar"), in discounted
+return: a twentieth of the largest possible return, 1/(1 − γ) = 20."""
+SENSITIVITY_MARGINS = (0.5, 1.0, 1.5)
+SCORE = "final"
+"""The score every test is decided on: the final weights' mean discounted return on the test states."""
+SENSITIVITY_SCORES = ("final", "best", "tail")
+COLLAPSE_MARGIN = 1.0
+"""Δ: a run collapses when its final test score is more than Δ below its checkpoint's (``analysis.collapse``)."""
+TARGET_POWER = 0.8
+"""The power the minimal detectable effect (MDE) is the effect for."""
+
+ABLATION_SEEDS = 25
+"""Seeds 0 to 24 of each of the four variants; seed k of every variant shares its random streams."""
+FACTORIAL_GENERATORS = {"E": "ABC", "F": "BCD"}
+"""The gap study's 2^(6−2) fraction, resolution IV (I = ABCE = BCDF = ADEF); the factors A to F
+are ``agent.gap.FACTORS`` in order: Huber loss, double Q, Adam, clipping, learning rate, buffer."""
+FACTORIAL_REPLICATES = 3
+"""Runs per cell: 16 cells × 3 = 48 runs, 24 at each level of each factor."""
+FACTORIAL_FIRST_SEED = 100
+"""The factorial's seeds: run r of cell c has seed 100 + 16·r + c (100 to 147), seeds that no
+pilot (0 to 5, 21 to 24), sweep (0 to 4) or ablation run (0 to 24) has used."""
+CONFIRMATION_SEEDS = 8
+CONFIRMATION_FIRST_SEED = 200
+"""The confirmation runs' seeds: 200 to 207, fresh again."""
+TARGET_SHARE = 0.95
+"""The share of the optimum the confirmed configuration is asked to exceed."""
+GAP_RESPONSES = ("final", "best", "collapse")
+"""The factorial's responses: the final and checkpoint test scores, and the collapse indicator."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Family:
+    """A family of tests whose p-values Holm's procedure adjusts together."""
+
+    name: str
+    tests: tuple[str, ...]
+    what: str
+    method: str
+    minimal_effect: str
+    """The effect at which the design power is reported, in words."""
+
+
+FAMILIES = (
+    Family("course", ("StandardThirteen", "NoReplayEleven", "NoTargetTen", "NoTargetSimilar", "TargetErratic",
+                      "ReplayOverTarget"),
+           "the course report's six claims, on the 25-seed ablation",
+           "95% Student-t interval of the per-seed mean; equivalence inside [x − δ, x + δ]",
+           "equivalence: the truth at the target; one-sided: an effect of δ/2 = 0.5"),
+    Family("gap-final", ("huber", "double", "adam", "clip", "lr", "buffer"),
+           "main effect of each factor on the final test score",
+           "mean at the + level minus mean at the − level; residual bootstrap within cells (10,000 resamples)",
+           "an effect of 0.5"),
+    Family("gap-best", ("huber", "double", "adam", "clip", "lr", "buffer"),
+           "main effect of each factor on the checkpoint's test score",
+           "as gap-final", "an effect of 0.5"),
+    Family("gap-collapse", ("huber", "double", "adam", "clip", "lr", "buffer"),
+           "main effect of each factor on the collapse rate",
+           "difference of rates, Newcombe's interval, Fisher's exact test",
+           "a rate 0.25 above the pilot's"),
+    Family("confirmation", ("ReachesTarget",),
+           "the predicted best configuration's share of the optimum exceeds 95%, on 8 fresh seeds",
+           "95% Student-t interval of the per-seed share", "a true share of 97%"),
+)
+MINIMAL_EFFECTS = {"course": 0.5, "gap-final": 0.5, "gap-best": 0.5, "gap-collapse": 0.25, "confirmation": 0.02}
+"""The effect each family's design power is computed at (for the course's equivalence claims
+the truth is the target instead)."""
+FAMILY_OF_RESPONSE = {"final": "gap-final", "best": "gap-best", "collapse": "gap-collapse"}
+
+
+def family(name: str) -> Family:
+    for candidate in FAMILIES:
+        if candidate.name == name:
+            return candidate
+    raise ValueError(f"unknown family {name!r}; the plan declares {', '.join(f.name for f in FAMILIES)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Deviation:
+    """A change made after some data were seen."""
+
+    what: str
+    when: str
+    why: str
+
+
+DEVIATIONS = (
+    Deviation("The equivalence rule changed from \"the interval meets [x − δ, x + δ]\" to \"lies inside it\".",
+              "after the 10-seed pilot (commit a936d74) had been analysed",
+              "\"meets\" lets a wide interval hold: it had judged no-replay's [4.01, 10.16] to be \"about 11\"."),
+    Deviation("δ = 1 was fixed with the pilot's spread in view (about twice standard DQN's σ of 0.53 there).",
+              "after the 10-seed pilot",
+              "it is also a twentieth of the largest return; the sensitivity table shows δ = 0.5 and 1.5."),
+    Deviation("The ablation's 25 seeds were sized by the pilot's observed power and the time budget; the "
+              "pilot's σ for standard DQN (0.53) was a third of the study's (1.54), because runs collapse.",
+              "before the 25-seed study", "the design power reported now uses the spread the study met."),
+    Deviation("Holm's correction, design power (replacing observed power), the 2 × 2 effects and the collapse "
+              "analysis with Δ = 1 were added.",
+              "after the 25-seed ablation's unadjusted verdicts had been published",
+              "a review found them missing; the unadjusted p-values are reported beside the adjusted ones."),
+    Deviation("\"Replay matters more\" is read as the difference of the 2 × 2's main effects (replay − target).",
+              "after the 25-seed ablation", "it is the same per-seed value as before, no-target − no-replay."),
+    Deviation("The course claims' design power resamples this study's own centred per-seed values.",
+              "after the 25-seed ablation",
+              "the pilot's runs are seeds 0-9 of this study and understated the spread; the power is at "
+              "effects the plan names, not at the estimates."),
+    Deviation("The gap study's learning-rate and buffer levels were chosen in a 6-seed pilot (seeds 0-5) by "
+              "validation score, and that pilot's test-state shares of five candidates were printed.",
+              "before the factorial", "the factorial runs on fresh seeds, but on the same 1,000 test states."),
+    Deviation("The one-at-a-time gap study (4 seeds per arm, seeds 21-24) became the factorial's pilot; its "
+              "arms were dropped.",
+              "after its results had been seen (every gain inconclusive, one collapsed standard run)",
+              "it could not decide its questions; the factorial estimates every main effect from all 48 runs."),
+    Deviation("The factorial's design power is computed from the ablation's 25 standard runs (its base "
+              "configuration on other seeds), not from the 4-seed pilot.",
+              "before the factorial was run", "four seeds per arm cannot describe a heavy-tailed spread."),
+    Deviation("The full rebuild's time budget rose from 10 to 12 minutes.", "before the factorial was run",
+              "to fit 48 factorial and 8 confirmation runs beside the ablation's 100."),
+)
+
+
+@functools.cache
+def plan_commit() -> str | None:
+    """The commit at which this file last changed, or None outside a git checkout or when the
+    file has uncommitted changes (then the plan printed is not a committed one)."""
+    here = Path(__file__)
+    try:
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", here.name], cwd=here.parent,
+                               capture_output=True, text=True, check=True).stdout.strip()
+        commit = subprocess.run(["git", "log", "-1", "--format=%H", "--", here.name], cwd=here.parent,
+                                capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return None if dirty or not commit else commit
+
+
+def plan_summary() -> dict:
+    """``summary.json``'s ``plan``: the commit, the level, every family and its tests, the margins."""
+    return {"commit": plan_commit(), "alpha": ALPHA, "margin": MARGIN, "collapse_margin": COLLAPSE_MARGIN,
+            "score": SCORE, "target_power": TARGET_POWER, "target_share": TARGET_SHARE,
+            "families": {f.name: {"tests": list(f.tests), "what": f.what, "method": f.method,
+                                  "minimal_effect": MINIMAL_EFFECTS[f.name], "minimal_effect_text": f.minimal_effect,
+                                  "correction": "Holm"}
+                         for f in FAMILIES}}
+
+
+def deviations() -> list[dict]:
+    """``summary.json``'s ``deviations``: {what, when, why} each."""
+    return [dataclasses.asdict(d) for d in DEVIATIONS]
