@@ -32,7 +32,8 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import dqn_agent, representative_run
 from pendulum_dqn.pipeline import report
@@ -53,6 +54,9 @@ display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[var
 # %%
 figures.learning_curves(study, variant, out=figures_dir / f"{variant}-curves")
 
+# %%
+display(Markdown(narration.curves_sentence(study, variant)))
+
 # %% [markdown]
 # ## What the representative run does
 #
@@ -66,14 +70,39 @@ outputs = report.agent_figures(agent, figures_dir / variant, grid_resolution=gri
                                visitation_episodes=visitation_episodes)
 outputs["policy"]
 
+# %% [markdown]
+# The learned value: how much discounted return the network expects from each state under its
+# greedy policy. Where it disagrees with the torque map's structure, the network's values and
+# its actions were learned from different parts of the buffer.
+
 # %%
 outputs["value"]
+
+# %% [markdown]
+# Where the greedy policy goes from 1,000 random resets (log scale): a policy that balances
+# concentrates its visits near θ = 0.
 
 # %%
 outputs["visitation"]
 
 # %%
+display(Markdown(narration.visitation_sentence(agent.visitation(StateGrid.regular(grid_resolution),
+                                                                episodes=visitation_episodes),
+                                               StateGrid.regular(grid_resolution), agent.name)))
+
+# %% [markdown]
+# One episode from hanging down at rest, the hardest start: the pendulum must pump energy in
+# several swings before it can balance.
+
+# %%
 outputs["trajectory"]
+
+# %%
+display(Markdown(narration.trajectory_sentence(agent.example_rollout(), agent.name) + " "
+                 + narration.swing_up_sentence(study, variant)))
+
+# %% [markdown]
+# The same episode as an animation.
 
 # %%
 display(Image(filename=outputs["animation"]))

@@ -32,6 +32,7 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
+from pendulum_dqn.analysis import narration
 from pendulum_dqn.analysis.tables import ablation_table_markdown
 from pendulum_dqn.baselines.results import (
                                             load_optimal,
@@ -73,9 +74,15 @@ if limit is not None:
 
 # %% [markdown]
 # ## The optimal controller
+#
+# The finest grid's lookahead policy, drawn as the DQN agents are: its greedy torque, its value
+# V*(s), and one episode from hanging down at rest. It is the reference every DQN map is read
+# against: where a learned policy's torque map differs from this one, the learned policy is
+# not optimal there.
 
 # %%
-optimal_outputs = report.agent_figures(optimal_agent(optimal), figures_dir / "optimal",
+optimal_agent_ = optimal_agent(optimal)
+optimal_outputs = report.agent_figures(optimal_agent_, figures_dir / "optimal",
                                        grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
 optimal_outputs["policy"]
 
@@ -86,13 +93,21 @@ optimal_outputs["value"]
 optimal_outputs["trajectory"]
 
 # %%
+display(Markdown(narration.trajectory_sentence(optimal_agent_.example_rollout(), "The optimal controller")))
+
+# %%
 display(Image(filename=optimal_outputs["animation"]))
 
 # %% [markdown]
 # ## Tabular Q-learning (representative seed)
+#
+# The course's tabular homework with DQN's budget: a 31 × 31 table learns each cell's values
+# only from the visits to it, so with the same number of steps most of the table is still
+# near its initial values at the end. The maps are of the seed with the median final score.
 
 # %%
-tabular_outputs = report.agent_figures(q_learning_agent(tabular, q_config), figures_dir / "q-learning",
+tabular_agent = q_learning_agent(tabular, q_config)
+tabular_outputs = report.agent_figures(tabular_agent, figures_dir / "q-learning",
                                        grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
 tabular_outputs["policy"]
 
@@ -101,3 +116,9 @@ tabular_outputs["value"]
 
 # %%
 tabular_outputs["trajectory"]
+
+# %%
+display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), "Tabular Q-learning")
+                 + " Its final discounted return on the test states is "
+                 f"{tabular.test_discounted_return[:, 0].mean():.2f} against the optimal controller's "
+                 f"{optimal.test_discounted_return.mean():.2f}."))

@@ -12,11 +12,12 @@
 # ---
 
 # %% [markdown]
-# # 5 · The report: the ablation, the baselines, the seed's claims
+# # 5 · The report: the ablation, the baselines, the course report's claims
 #
-# Everything the LaTeX report quotes is computed here from the saved runs and
-# baselines and written to `results_dir`: `summary.json`, the macros every number of the
-# report comes from, and the generated tables.
+# Everything the LaTeX report quotes is computed here from the saved runs, the baselines
+# and the gap study's `gap.json` (written by `07_gap`), and written to `results_dir`:
+# `summary.json`, the macros every number of the report comes from, and the generated
+# tables. The analysis plan (`pendulum_dqn/analysis/plan.py`) fixes every test.
 
 # %% tags=["parameters"]
 study_dir = "../build/runs"
@@ -25,12 +26,14 @@ figures_dir = "../build/figures"
 results_dir = "../build/results"
 
 # %%
+import json
 from pathlib import Path
 
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis.ablation import variant_collapse
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
 from pendulum_dqn.baselines.results import (
                                             load_optimal,
@@ -49,6 +52,10 @@ results_dir.mkdir(parents=True, exist_ok=True)
 study = Study.load(study_dir)
 tabular, q_config = load_q_learning(Path(baselines_dir) / "q-learning.npz")
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
+gap = json.loads((results_dir / "gap.json").read_text())
+summary = report.summary(study, tabular, optimal, q_config, gap)
+display(Markdown("**The findings in five lines** (each decided by the plan's test, Holm-adjusted):\n\n" + "\n".join(
+    f"{i}. {line}" for i, line in enumerate(report.findings(summary), 1))))
 
 # %% [markdown]
 # ## The ablation
@@ -74,22 +81,72 @@ columns = dict(ablation_summaries(study), **{"q-learning": q_learning_columns(ta
 display(Markdown(ablation_table_markdown(columns)))
 
 # %% [markdown]
-# ## The seed's claims
+# ## The course report's claims
 #
-# Each claim is a test declared in `pendulum_dqn/analysis/claims.py` before the study was
-# run: "about x" holds when the 95% t-interval of the mean lies inside [x − 1, x + 1] and
-# does not hold when it lies outside; "more" holds when the interval of the paired
-# difference lies above 0 and does not hold when it lies below; anything else is
-# inconclusive. *Stability* is the share of bootstrap resamples of the seeds that give the
-# same verdict; *power* the chance of reaching it with these seeds, were the estimate true.
+# Each claim is a test of the plan: "about x" holds when the 95% t-interval of the mean lies
+# inside [x − δ, x + δ] and does not hold when it lies outside; "more" holds when the interval
+# of the paired difference lies above 0 and does not hold when it lies below. The six form one
+# family: *p_Holm* is Holm's adjusted p-value, and a claim is decided only when it is below
+# 0.025. *Design power* is the chance of "holds" were the truth the target (equivalence) or
+# an effect of 0.5 (one-sided), at Bonferroni's level α/6; the *MDE* is the margin or effect
+# that power 0.8 needs.
 
 # %%
-summary = report.summary(study, tabular, optimal, q_config)
-display(Markdown("\n".join(["| claim | test | measured [95% CI] | verdict | stability | power | seeds needed |",
-                            "|---|---|---|---|---|---|---|"] + [
-    f"| {c['claim']} | {c['test']} | {c['measured']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}] "
-    f"| **{c['verdict']}** | {c['stability']:.2f} | {c['power']:.2f} | {c['seeds_needed'] or '∞'} |"
+display(Markdown("\n".join(["| claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | design power | MDE |",
+                            "|---|---|---|---|---|---|---|---|"] + [
+    f"| {c['claim']} | {c['measured']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}] | {c['p']:.4f} "
+    f"| {c['p_holm']:.4f} | {c['verdict_unadjusted']} | **{c['verdict']}** | {c['design_power']:.2f} | {c['mde']:.2f} |"
     for c in summary["claims"]])))
+changed = [c["id"] for c in summary["claims"] if c["verdict"] != c["verdict_unadjusted"]]
+display(Markdown(f"{sum(c['verdict'] != 'inconclusive' for c in summary['claims'])} of {len(summary['claims'])} "
+                 f"claims are decided after Holm's adjustment; the adjustment leaves "
+                 f"{', '.join(changed) or 'no claim'} inconclusive that its raw interval decided."))
+
+# %% [markdown]
+# ## The ablation as a 2 × 2
+#
+# Replay's and the target network's main effects and their interaction, per seed on common
+# random numbers, with 95% bootstrap intervals over seeds.
+
+# %%
+effects = summary["ablation"]["effects"]
+display(Markdown("\n".join(["| effect | estimate [95% CI] |", "|---|---|"] + [
+    f"| {name} | {e['estimate']:+.2f} [{e['ci95'][0]:+.2f}, {e['ci95'][1]:+.2f}] |" for name, e in effects.items()])))
+display(Markdown(report.effects_sentence(effects)))
+
+# %% [markdown]
+# ## Late collapse
+#
+# A run collapses when its final test score lies more than Δ = 1 below its checkpoint's.
+# Every standard seed's validation curve, the collapsed ones in colour with a cross where the
+# validation score left its best for good.
+
+# %%
+collapse = variant_collapse(study, "standard")
+figures.collapse_plot(study.eval_episodes("standard"), study.eval_curve("standard", discounted=True),
+                      collapse["collapsed"], collapse["episodes"], optimum=optimal.eval_discounted_return.mean(),
+                      title=f"standard DQN, {len(collapse['collapsed'])} seeds", out=figures_dir / "collapse")
+
+# %%
+rows = ["| variant | collapsed | rate [95% Wilson CI] | collapse episodes |", "|---|---|---|---|"]
+for v in study.variants:
+    c = summary["collapse"][v]
+    rows.append(f"| {v} | {c['count']}/{c['n']} | {100 * c['rate']:.0f}% [{100 * c['ci95'][0]:.0f}, "
+                f"{100 * c['ci95'][1]:.0f}] | {', '.join(str(e) for e in c['episodes'] if e is not None) or '–'} |")
+display(Markdown("\n".join(rows)))
+
+# %% [markdown]
+# ## Sensitivity of the verdicts
+#
+# Each claim's Holm-adjusted verdict at δ = 0.5, 1 and 1.5 (final score) and for each score
+# (δ = 1). A finding that holds across the row does not hang on the plan's choices.
+
+# %%
+display(Markdown("\n".join(["| claim | " + " | ".join(f"δ = {m}" for m in summary["sensitivity"][0]["margins"])
+                            + " | " + " | ".join(summary["sensitivity"][0]["scores"]) + " |",
+                            "|---" * 7 + "|"] + [
+    f"| {row['id']} | " + " | ".join(row["margins"].values()) + " | " + " | ".join(row["scores"].values()) + " |"
+    for row in summary["sensitivity"]])))
 
 # %% [markdown]
 # ## Robust aggregates: a performance profile
@@ -110,7 +167,9 @@ report.write_summary(results_dir / "summary.json", summary)
 write_text_atomically(results_dir / "macros.tex", report.latex_macros(summary, report.timing(study)))
 write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(columns))
 write_text_atomically(results_dir / "claims-table.tex", report.claims_table_latex(summary["claims"]))
-write_text_atomically(results_dir / "power-table.tex", report.power_table_latex(summary["claims"]))
+write_text_atomically(results_dir / "sensitivity-table.tex", report.sensitivity_table_latex(summary["sensitivity"]))
+write_text_atomically(results_dir / "plan-table.tex", report.plan_table_latex(summary["plan"]))
+write_text_atomically(results_dir / "deviations.tex", report.deviations_latex(summary["deviations"]))
 write_text_atomically(results_dir / "hyperparameters.tex",
                       report.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])))
 sorted(path.name for path in results_dir.iterdir())

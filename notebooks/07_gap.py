@@ -15,24 +15,22 @@
 # # 7 · Beyond the course: what closes the gap to the optimum
 #
 # The course's DQN (squared TD loss, AdamW, no gradient clipping) ends some way below the
-# optimal controller. Stable-Baselines3's DQN, with the same network, γ, buffer, minibatch,
-# target period and exploration, differs in three choices: the Huber loss, Adam without
-# weight decay, and gradient clipping at norm 10. Double DQN (van Hasselt et al. 2016) is the
-# fourth candidate. Each arm below is the standard variant with one of them, then with all
-# four, then with all four, a learning rate of 3e-4 and a buffer of the whole run ("tuned";
-# `pendulum_dqn/agent/gap.py` says how a pilot chose it).
+# optimal controller. Six choices might close the gap: the three where Stable-Baselines3's
+# DQN differs (the Huber loss, Adam without weight decay, clipping the gradient at norm 10),
+# double DQN (van Hasselt et al. 2016), and two settings a pilot found promising, a learning
+# rate of 3e-4 and a buffer of the whole run (`pendulum_dqn/agent/gap.py`).
 #
-# Every arm is trained on the same seeds, the last seeds of the ablation, which no pilot
-# or sweep looked at; seed k of an arm shares its initial weights and random streams with
-# seed k of standard, so gains are paired differences. Scores follow the ablation's
-# protocol: the final weights and the checkpoint chosen on the validation curve, each
-# scored on the held-out test states; the share of the optimum divides by the optimal
-# controller's return on those same states. The two verdicts (`pendulum_dqn/analysis/gap.py`)
-# were written before the study was run.
+# One at a time, with four seeds an arm, the pilot decided nothing. Here the six are two-level
+# factors of a 2^(6−2) fractional factorial of resolution IV (`pendulum_dqn/analysis/gap.py`):
+# 16 cells, 3 runs each on fresh seeds, so every main effect is estimated from all 48 runs,
+# 24 at each level. The analysis plan (`pendulum_dqn/analysis/plan.py`) fixes the tests before
+# the runs are analysed: each response's six effects form one family under Holm's procedure.
+# The configuration the main effects predict best is then trained on 8 further fresh seeds.
 
 # %% tags=["parameters"]
 study_dir = "../build/runs"
 gap_dir = "../build/gap"
+confirmation_dir = "../build/confirmation"
 baselines_dir = "../build/baselines"
 figures_dir = "../build/figures"
 results_dir = "../build/results"
@@ -40,9 +38,10 @@ results_dir = "../build/results"
 # %%
 from pathlib import Path
 
+import numpy as np
 from IPython.display import Markdown, display
 
-from pendulum_dqn.agent.gap import ARMS, LABELS, arm_variant
+from pendulum_dqn.agent.gap import CONFIRMATION_VARIANT, cell_label
 from pendulum_dqn.analysis import figures
 from pendulum_dqn.analysis.gap import gap_summary
 from pendulum_dqn.baselines.results import load_optimal
@@ -53,63 +52,110 @@ from pendulum_dqn.storage.study import Study
 figures_dir, results_dir = Path(figures_dir), Path(results_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)
 results_dir.mkdir(parents=True, exist_ok=True)
-gap = Study.load(gap_dir)
-seeds = set(gap.seeds(arm_variant("+all")))
-# the standard arm is the ablation's standard variant, on the gap study's seeds
-standard = [run for run in Study.load(study_dir, variants=("standard",)).runs["standard"] if run.spec.seed in seeds]
-study = Study.from_results(standard + [run for runs in gap.runs.values() for run in runs])
+factorial = Study.load(gap_dir)
+confirmation = Study.load(confirmation_dir)
+pilot = Study.load(study_dir, variants=("standard",))  # the design power's spread: the base config, other seeds
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 ceiling = float(optimal.test_discounted_return.mean())
-summary = report.finite(gap_summary(study, ceiling))  # JSON has no inf: an unreachable power is None
-print(f"{len(seeds)} seeds per arm ({min(seeds)} to {max(seeds)}); optimum on the test states: {ceiling:.2f}")
+summary = report.finite(gap_summary(factorial, confirmation, pilot, ceiling))  # JSON has no inf
+design = summary["design"]
+display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({design['seeds_per_cell']} per cell), "
+                 f"seeds {min(min(c['seeds']) for c in design['cells'])} to "
+                 f"{max(max(c['seeds']) for c in design['cells'])}; defining relation "
+                 f"{' = '.join(['I', *design['defining_relation']])} (resolution {design['resolution']}); "
+                 f"optimum on the test states {ceiling:.2f}."))
 
 # %% [markdown]
-# ## Each arm's score and share of the optimum
+# ## The design
 #
-# Mean over seeds with the 95% t-interval. *Gain* is the paired difference arm − standard
-# of final test scores; *improves* holds when its interval lies above 0 and does not hold
-# when it lies below. *P(arm > std)* is the probability of improvement with its bootstrap
-# interval. The last column holds when the interval of the share lies above 95%.
+# Every main effect is aliased only with interactions of three or more factors; the
+# two-factor interactions come in alias chains, each estimated as one contrast.
 
 # %%
-rows = ["| arm | final | share of optimum | checkpoint's share | gain over standard | improves | P(arm > std) "
-        "| ≥ 95% |", "|---|---|---|---|---|---|---|---|"]
-for entry in summary["arms"].values():
-    share, best = entry["final_share"], entry["best_share"]
-    cells = [entry["label"], f"{entry['final']['mean']:.2f} [{entry['final']['ci95'][0]:.2f}, "
-                             f"{entry['final']['ci95'][1]:.2f}]",
-             f"{100 * share['mean']:.1f}% [{100 * share['ci95'][0]:.1f}, {100 * share['ci95'][1]:.1f}]",
-             f"{100 * best['mean']:.1f}% [{100 * best['ci95'][0]:.1f}, {100 * best['ci95'][1]:.1f}]"]
-    if "improves" in entry:
-        gain, probability = entry["improves"], entry["probability_of_improvement"]
-        cells += [f"{gain['measured']:+.2f} [{gain['ci95'][0]:+.2f}, {gain['ci95'][1]:+.2f}]",
-                  f"**{gain['verdict']}**", f"{probability['value']:.2f} [{probability['ci95'][0]:.2f}, "
-                                            f"{probability['ci95'][1]:.2f}]"]
-    else:
-        cells += ["–", "–", "–"]
-    cells.append(f"**{entry['reaches_target']['verdict']}**")
-    rows.append("| " + " | ".join(cells) + " |")
+names = {f["letter"]: f["name"] for f in design["factors"]}
+display(Markdown("\n".join(
+    ["| factor | field | − (course) | + |", "|---|---|---|---|"]
+    + [f"| {f['letter']} = {f['name']} | `{f['field']}` | {f['low']} | {f['high']} |" for f in design["factors"]]
+    + ["", "Two-factor alias chains: "
+       + "; ".join(" = ".join(chain) for chain in design["aliases"]["two_factor_chains"]) + "."])))
+
+# %% [markdown]
+# ## Main effects on the three responses
+#
+# Effect = mean at "+" − mean at "−". Scores: 95% percentile interval and one-sided p-values
+# from a residual bootstrap within cells; collapse: Newcombe's interval and Fisher's exact
+# test. *p_Holm* adjusts within each response's family of six; a factor *helps* or *hurts*
+# only when p_Holm < 0.025.
+
+# %%
+rows = ["| response | factor | effect [95% CI] | p | p_Holm | verdict | design power | MDE |",
+        "|---|---|---|---|---|---|---|---|"]
+for e in summary["effects"]:
+    rows.append(f"| {e['score']} | {e['label']} | {e['estimate']:+.2f} [{e['ci95'][0]:+.2f}, {e['ci95'][1]:+.2f}] "
+                f"| {e['p']:.4f} | {e['p_holm']:.4f} | **{e['verdict']}** | {e['design_power']:.2f} "
+                f"| {e['mde'] if e['mde'] is None else round(e['mde'], 2)} |")
 display(Markdown("\n".join(rows)))
 
 # %%
-variants = {arm: arm_variant(arm) for arm in ARMS}
-figures.share_of_optimum_plot({arm: study.scores(variant, "final") / ceiling for arm, variant in variants.items()},
-                              target=summary["target_share"], labels=LABELS,
-                              colours={arm: figures.VARIANT_COLOURS[variant] for arm, variant in variants.items()},
-                              xlabel="final share of the optimum (test states)",
-                              out=figures_dir / "gap-share")
-
-# %% [markdown]
-# ## Learning curves
-#
-# The greedy return on the validation states during training, every arm on one set of axes;
-# the dashed line is the optimal controller on the same validation states.
+figures.effects_plot(summary["effects"], titles={"final": "final test score", "best": "checkpoint test score",
+                                                 "collapse": "collapse rate"}, out=figures_dir / "gap-effects")
 
 # %%
-figures.ablation_plot(study, title="Gap study", labels={variant: LABELS[arm] for arm, variant in variants.items()},
-                      optimum={"discounted": optimal.eval_discounted_return.mean(),
-                               "undiscounted": optimal.eval_return.mean()},
-                      out=figures_dir / "gap-evaluation")
+decided = {r: [e for e in summary["effects"] if e["score"] == r and e["verdict"] != "inconclusive"]
+           for r in ("final", "best", "collapse")}
+display(Markdown(" ".join(
+    f"On the {response} {'score' if response != 'collapse' else 'rate'}, "
+    + (", ".join(f"{e['label']} {e['verdict']} ({e['estimate']:+.2f})" for e in found) or "no factor is decided")
+    + "." for response, found in decided.items())
+    + f" Design power at an effect of {summary['power']['final']['effect']:g} on the final score: "
+      f"{summary['power']['final']['design_power']:.2f} (MDE {summary['power']['final']['mde']:.2f})."))
+
+# %% [markdown]
+# ## Interactions (exploratory)
+#
+# Each two-factor alias chain's contrast on the final score with its bootstrap interval;
+# not tested, and a chain's estimate is the sum of its aliased interactions.
+
+# %%
+display(Markdown("\n".join(["| alias chain | effect [95% CI] |", "|---|---|"] + [
+    f"| {' = '.join(i['names'])} | {i['estimate']:+.2f} [{i['ci95'][0]:+.2f}, {i['ci95'][1]:+.2f}] |"
+    for i in summary["interactions"]])))
+
+# %% [markdown]
+# ## Every cell
+#
+# Each run's final share of the optimum (dots) and the cell's mean with its 95% t-interval;
+# three runs per cell are a description, not a test. The confirmation runs are the last row.
+
+# %%
+shares = {cell_label(cell["levels"], short=True): np.asarray(cell["final_values"]) / ceiling
+          for cell in summary["cells"]}
+shares["confirmation"] = confirmation.scores(CONFIRMATION_VARIANT, "final") / ceiling
+figures.share_of_optimum_plot(shares, target=summary["target_share"], row_height=0.17,
+                              xlabel="final share of the optimum (test states)", out=figures_dir / "gap-cells")
+
+# %%
+collapsed_cells = [cell for cell in summary["cells"] if cell["collapse"]["count"]]
+display(Markdown(f"{sum(c['collapse']['count'] for c in summary['cells'])} of {design['runs']} factorial runs "
+                 f"collapse, in {len(collapsed_cells)} of {len(summary['cells'])} cells: "
+                 + (", ".join(f"{c['label']} ({c['collapse']['count']}/{c['collapse']['n']})"
+                              for c in collapsed_cells) or "none") + "."))
+
+# %% [markdown]
+# ## Confirmation
+#
+# The main effects on the final score predict a best cell (each factor at the level its
+# effect favours). Its runs on fresh seeds are decided by the plan's test: the share of the
+# optimum reaches 95% when its 95% t-interval lies above 0.95.
+
+# %%
+c = summary["confirmation"]
+display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–{c['seeds'][-1]} its final score "
+                 f"is {c['final']:.2f}, **{100 * c['share']:.1f}%** [{100 * c['ci95'][0]:.1f}, "
+                 f"{100 * c['ci95'][1]:.1f}] of the optimum: \"reaches 95%\" **{c['verdict']}** (p = {c['p']:.4f}; "
+                 f"design power {c['design_power']:.2f} at a true share of "
+                 f"{100 * (summary['target_share'] + c['minimal_effect']):.0f}%). "
+                 f"{c['collapse']['count']} of {c['collapse']['n']} confirmation runs collapse."))
 
 # %% [markdown]
 # ## Outputs for the report
@@ -117,5 +163,5 @@ figures.ablation_plot(study, title="Gap study", labels={variant: LABELS[arm] for
 # %%
 report.write_summary(results_dir / "gap.json", summary)
 write_text_atomically(results_dir / "gap-macros.tex", gap_report.gap_macros(summary))
-write_text_atomically(results_dir / "gap-table.tex", gap_report.gap_table_latex(summary))
+write_text_atomically(results_dir / "gap-effects-table.tex", gap_report.gap_effects_table_latex(summary))
 sorted(path.name for path in results_dir.glob("gap*"))

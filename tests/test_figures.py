@@ -32,7 +32,28 @@ def every_figure(study, out):
     figures.pendulum_animation(rollout, out / "swing.gif", title="swing")
     figures.ablation_plot(study, out=out / "ablation")
     figures.share_of_optimum_plot(shares(study), target=0.95, out=out / "share")
+    collapse_figure(study, out=out / "collapse")
+    figures.effects_plot(EFFECTS, titles=EFFECT_TITLES, out=out / "effects")
     (out / "table.tex").write_text(ablation_table_latex(ablation_summaries(study)))
+
+
+EFFECT_TITLES = {"final": "final test score", "best": "checkpoint test score", "collapse": "collapse rate"}
+EFFECTS = [{"label": label, "score": score, "estimate": estimate, "ci95": [estimate - 0.4, estimate + 0.3],
+            "verdict": verdict}
+           for score in EFFECT_TITLES
+           for label, estimate, verdict in (("Huber loss", 0.6, "helps"), ("double Q", -0.1, "inconclusive"),
+                                            ("Adam", -0.9, "hurts"), ("clip at 10", 0.0, "inconclusive"),
+                                            ("lr 3e-4", 0.5, "helps"), ("buffer 100k", 0.2, "inconclusive"))]
+"""Synthetic main effects of the gap study, one of each verdict per response."""
+
+
+def collapse_figure(study, out=None):
+    """Seed 0 kept, the others marked collapsed (the first with a collapse episode): both styles drawn."""
+    episodes = study.eval_episodes("standard")
+    collapsed = np.arange(len(study.runs["standard"])) > 0
+    when = [int(episodes[1])] + [None] * (int(collapsed.sum()) - 1)
+    return figures.collapse_plot(episodes, study.eval_curve("standard", discounted=True), collapsed, when,
+                                 optimum=12.0, title="standard DQN", out=out)
 
 
 def shares(study):
@@ -46,7 +67,8 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
     names = sorted(p.name for p in first.iterdir())
     assert names == sorted(["curves.pdf", "curves.png", "policy.pdf", "policy.png", "value.pdf", "value.png",
                             "visits.pdf", "visits.png", "trajectory.pdf", "trajectory.png", "swing.gif",
-                            "ablation.pdf", "ablation.png", "share.pdf", "share.png", "table.tex"])
+                            "ablation.pdf", "ablation.png", "share.pdf", "share.png", "collapse.pdf",
+                            "collapse.png", "effects.pdf", "effects.png", "table.tex"])
     for name in names:
         data = (first / name).read_bytes()
         assert len(data) > 500, name
@@ -121,27 +143,51 @@ def smallest_printed_text(figure, printed_width_in: float) -> float:
     return min(sizes) * printed_width_in / figure.get_figwidth()
 
 
-def test_every_label_of_the_report_prints_at_6_pt_or_more(study):
+def report_figures(study) -> dict:
+    """Every kind of figure the report or a notebook draws, from the tiny study."""
     agent = views.dqn_agent(views.representative_run(study, "standard"))
-    made = {"curves": figures.learning_curves(study, "standard"),
-            "policy": figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy"),
-            "value": figures.value_heatmap(agent.value_map(GRID), GRID, title="value"),
-            "visitation": figures.visitation_heatmap(agent.visitation(GRID, episodes=20), GRID, title="visits"),
-            "trajectory": figures.trajectory_plot(agent.example_rollout(), title="trajectory"),
+    return {"curves": figures.learning_curves(study, "standard"),
+            "policy": figures.policy_heatmap(agent.torque_map(GRID), GRID, title="standard: greedy torque"),
+            "value": figures.value_heatmap(agent.value_map(GRID), GRID, title="standard: V(s)"),
+            "visitation": figures.visitation_heatmap(agent.visitation(GRID, episodes=20), GRID,
+                                                     title="no-replay-no-target: states visited in 1000 greedy "
+                                                           "episodes"),
+            "trajectory": figures.trajectory_plot(agent.example_rollout(),
+                                                  title="no-replay-no-target: from hanging down at rest"),
             "ablation": figures.ablation_plot(study, optimum={"discounted": 12.0, "undiscounted": 90.0}),
             "profile": figures.performance_profile_plot({v: study.scores(v, "final") for v in study.variants},
                                                         optimum=12.0),
-            # the gap study's: its arms' shares, and its curves drawn by ablation_plot
-            "share": figures.share_of_optimum_plot(shares(study), target=0.95),
-            "evaluation": figures.ablation_plot(study, title="Gap study", labels={"standard": "standard (course)"},
-                                                optimum={"discounted": 12.0, "undiscounted": 90.0})}
+            "collapse": collapse_figure(study),
+            "effects": figures.effects_plot(EFFECTS, titles=EFFECT_TITLES),
+            "cells": figures.share_of_optimum_plot({f"{i} huber + double + adam + clip + lr + buffer":
+                                                    np.array([0.9, 0.95, 0.97]) for i in range(17)},
+                                                   target=0.95, row_height=0.17)}  # the gap study's longest label
+
+
+def test_every_label_of_the_report_prints_at_6_pt_or_more(study):
+    made = report_figures(study)
     widths = printed_widths()
-    assert len(widths) >= 20
+    assert len(widths) >= 4
     for name, width in widths.items():
         kind = "profile" if name == "performance-profile" else name.rsplit("-", 1)[-1]
         assert kind in made, f"the report includes {name}.pdf, which this test does not draw"
         size = smallest_printed_text(made[kind], width)
         assert size >= 6.0, f"{name}.pdf prints its smallest text at {size:.1f} pt"
+
+
+def test_no_text_of_any_figure_is_clipped(study):
+    """Everything each figure draws (titles, labels, tick labels, legends) lies inside its canvas:
+    the tight bounding box of what was drawn, which counts only the ticks in view."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    for name, figure in report_figures(study).items():
+        canvas = FigureCanvasAgg(figure)
+        canvas.draw()
+        drawn = figure.get_tightbbox(canvas.get_renderer())  # inches
+        width, height = figure.get_size_inches()
+        slack = 1 / figure.dpi
+        assert (drawn.x0 >= -slack and drawn.y0 >= -slack and drawn.x1 <= width + slack
+                and drawn.y1 <= height + slack), f"{name}: drawn over {drawn}, the canvas is {width} × {height} in"
 
 
 def test_angle_traces_break_at_the_wrap():

@@ -1,4 +1,4 @@
-"""The gap study: its arms, its analysis against direct computations, and its LaTeX outputs."""
+"""The gap study: its factors and cells, its analysis against direct computations, and its LaTeX outputs."""
 
 import dataclasses
 import re
@@ -7,91 +7,127 @@ import numpy as np
 import pytest
 
 from pendulum_dqn.agent.config import DQNConfig
-from pendulum_dqn.agent.gap import ALL_FIXES, ARMS, FIXES, LABELS, TUNED, arm_config, arm_variant
-from pendulum_dqn.analysis.gap import TARGET_SHARE, gap_summary
-from pendulum_dqn.analysis.statistics import probability_of_improvement, t_interval
-from pendulum_dqn.analysis.verdicts import VERDICTS
+from pendulum_dqn.agent.gap import CONFIRMATION_VARIANT, FACTORS, cell_config, cell_label, cell_variant
+from pendulum_dqn.analysis import plan
+from pendulum_dqn.analysis.gap import (
+    confirmation_specs,
+    factorial_runs,
+    factorial_specs,
+    gap_design,
+    gap_summary,
+    newcombe_interval,
+    predicted_best,
+)
+from pendulum_dqn.analysis.multiplicity import holm
 from pendulum_dqn.pipeline import gap_report, reproduce
 from pendulum_dqn.storage.study import Study
+from pendulum_dqn.training.executor import batches
 from pendulum_dqn.training.trainer import RunSpec, train
 
 TINY = DQNConfig(episodes=3, eval_every_episodes=1, n_eval_states=4, n_test_states=8)
-SEEDS = (4, 5, 6)
+
+
+def trained(specs):
+    """The runs of ``specs``, one ``train`` call per shared config (as the executor batches them)."""
+    return [result for chunk in batches(specs, 1) for result in train(chunk)]
 
 
 @pytest.fixture(scope="module")
-def study():
-    results = []
-    for arm in ARMS:
-        results += train([RunSpec(arm_variant(arm), seed, arm_config(arm, TINY)) for seed in SEEDS])
-    return Study.from_results(results)
+def studies():
+    factorial = Study.from_results(trained(factorial_specs(TINY, 2)))
+    best = predicted_best(factorial_runs(factorial))
+    confirmation = Study.from_results(train(confirmation_specs(best, TINY, 3)))
+    pilot = Study.from_results(train([RunSpec("standard", seed, TINY) for seed in range(3)]))
+    return factorial, confirmation, pilot
 
 
-def test_arms_are_the_standard_config_with_their_fields():
-    assert arm_config("standard", TINY) == TINY and arm_variant("standard") == "standard"
-    for name, fields in FIXES.items():
-        config = arm_config(f"+{name}", TINY)
-        assert config == dataclasses.replace(TINY, **fields) and config != TINY
-    assert arm_config("+all") == DQNConfig(loss="huber", double_q=True, optimizer="adam", max_grad_norm=10.0)
-    assert arm_config("+tuned") == dataclasses.replace(DQNConfig(), **ALL_FIXES, **TUNED)
-    assert set(LABELS) == set(ARMS) and len({arm_variant(arm) for arm in ARMS}) == len(ARMS)
-    with pytest.raises(ValueError, match="unknown gap-study arm '\\+sgd'"):
-        arm_config("+sgd")
+def test_cells_set_the_factors_fields():
+    assert cell_config([-1] * 6, TINY) == TINY and cell_variant([-1] * 6) == "gap"
+    assert cell_label([-1] * 6) == "course"
+    everything = cell_config([1] * 6, TINY)
+    assert everything == dataclasses.replace(TINY, loss="huber", double_q=True, optimizer="adam", max_grad_norm=10.0,
+                                             learning_rate=3e-4, replay_capacity=100_000)
+    assert cell_variant([1, -1, 1, -1, -1, -1]) == "gap+huber+adam"
+    with pytest.raises(ValueError, match="to -1 or \\+1"):
+        cell_config([1, 0, 1, 1, 1, 1])
+    with pytest.raises(ValueError, match="not the factor lr's '-' level"):
+        cell_config([1] * 6, dataclasses.replace(TINY, learning_rate=1e-3))
 
 
-def test_summary_agrees_with_direct_computation(study):
-    ceiling = 12.5
-    summary = gap_summary(study, ceiling)
-    assert list(summary["arms"]) == list(ARMS) and summary["seeds"] == list(SEEDS)
-    standard = study.scores("standard", "final")
-    for arm, entry in summary["arms"].items():
-        final = study.scores(arm_variant(arm), "final")  # the final weights' mean over the test states
-        np.testing.assert_allclose(final, [run.test_discounted_return[0].mean()
-                                           for run in study.runs[arm_variant(arm)]])
-        assert entry["final"]["mean"] == pytest.approx(final.mean())
-        assert entry["final_share"]["mean"] == pytest.approx(final.mean() / ceiling)
-        assert entry["final_share"]["ci95"] == pytest.approx([v / ceiling for v in t_interval(final)])
-        low, high = t_interval(final / ceiling - TARGET_SHARE)
-        expected = "holds" if low > 0 else "does not hold" if high < 0 else "inconclusive"
-        assert entry["reaches_target"]["verdict"] == expected
-        if arm == "standard":
-            assert "improves" not in entry
-            continue
-        gain = entry["improves"]
-        assert gain["measured"] == pytest.approx((final - standard).mean())  # paired, seed by seed
-        assert gain["ci95"] == pytest.approx(list(t_interval(final - standard)))
-        assert gain["verdict"] in VERDICTS
-        assert entry["probability_of_improvement"]["value"] == pytest.approx(
-            probability_of_improvement(final, standard))
-    best = max(ARMS, key=lambda arm: study.scores(arm_variant(arm), "final").mean())
-    assert summary["best_arm"] == best
+def test_factorial_runs_on_fresh_seeds_that_the_plan_fixes():
+    specs = factorial_specs(TINY, plan.FACTORIAL_REPLICATES)
+    seeds = [spec.seed for spec in specs]
+    assert len(specs) == 48 and len(set(seeds)) == 48 and set(seeds) == set(range(100, 148))
+    assert not set(seeds) & set(range(plan.ABLATION_SEEDS))  # no ablation, pilot or sweep seed
+    levels = {spec.variant: spec for spec in specs}
+    assert set(levels) == {cell_variant(row) for row in gap_design().cells}
+    confirm = confirmation_specs(np.ones(6), TINY, plan.CONFIRMATION_SEEDS)
+    assert [spec.seed for spec in confirm] == list(range(200, 208))
+    assert {spec.variant for spec in confirm} == {CONFIRMATION_VARIANT}
+    budget = reproduce.Budget()
+    assert (budget.factorial_replicates, budget.confirmation_seeds) == (3, 8)
+    with pytest.raises(ValueError, match="at least 2 runs per cell"):
+        reproduce.Budget(factorial_replicates=1).gap_specs()
 
 
-def test_arms_on_other_seeds_and_a_bad_ceiling_are_refused(study):
-    fewer = Study.from_results([run for runs in study.runs.values() for run in runs
-                                if not (run.spec.variant == "standard+adam" and run.spec.seed == 6)])
-    with pytest.raises(ValueError, match=r"same seeds: \+adam has \[4, 5\], standard \[4, 5, 6\]"):
-        gap_summary(fewer, 12.5)
+def test_effects_agree_with_direct_computation(studies):
+    factorial, confirmation, pilot = studies
+    summary = gap_summary(factorial, confirmation, pilot, 12.5)
+    runs = factorial_runs(factorial)
+    by_response = {response: [e for e in summary["effects"] if e["score"] == response]
+                   for response in plan.GAP_RESPONSES}
+    for response, entries in by_response.items():
+        assert [e["factor"] for e in entries] == [f.name for f in FACTORS]
+        y = runs.response(response)
+        for k, entry in enumerate(entries):  # each factor's effect: mean at + minus mean at −
+            assert entry["estimate"] == pytest.approx(y[runs.levels[:, k] > 0].mean() - y[runs.levels[:, k] < 0].mean())
+            low, high = entry["ci95"]
+            assert low <= entry["estimate"] <= high or response == "collapse"
+        np.testing.assert_allclose([e["p_holm"] for e in entries], holm([e["p"] for e in entries]))
+        for entry in entries:
+            assert entry["verdict"] in ("helps", "hurts", "inconclusive")
+            assert entry["verdict"] == "inconclusive" or entry["p_holm"] < plan.ALPHA
+    # the runs in each cell are of that cell's config, and the manifest's seeds are the plan's
+    for c, cell in enumerate(summary["design"]["cells"]):
+        assert cell["variant"] == cell_variant(gap_design().cells[c]) and len(cell["seeds"]) == 2
+    best = summary["predicted_best"]["levels"]
+    finals = {e["factor"]: e["estimate"] for e in by_response["final"]}
+    assert best == [1 if finals[f.name] > 0 else -1 for f in FACTORS]
+    confirmed = summary["confirmation"]
+    shares = confirmation.scores(CONFIRMATION_VARIANT, "final") / 12.5
+    assert confirmed["share"] == pytest.approx(shares.mean()) and confirmed["seeds"] == [200, 201, 202]
+    assert confirmed["verdict"] in ("holds", "does not hold", "inconclusive")
+
+
+def test_confirmation_of_another_configuration_is_refused(studies):
+    factorial, _, pilot = studies
+    best = predicted_best(factorial_runs(factorial))
+    other = Study.from_results(train(confirmation_specs(-best, TINY, 2)))
+    with pytest.raises(ValueError, match="not of the configuration the factorial predicts best"):
+        gap_summary(factorial, other, pilot, 12.5)
     with pytest.raises(ValueError, match="must be > 0"):
-        gap_summary(study, 0.0)
+        gap_summary(factorial, other, pilot, 0.0)
 
 
-def test_latex_outputs_define_what_the_report_quotes(study):
-    summary = gap_summary(study, 12.5)
+def test_unbalanced_factorial_is_refused(studies):
+    factorial, _, _ = studies
+    fewer = Study.from_results([run for runs in factorial.runs.values() for run in runs
+                                if not (run.spec.variant == "gap" and run.spec.seed == 100)])
+    with pytest.raises(ValueError, match="same number of runs"):
+        factorial_runs(fewer)
+
+
+def test_newcombe_interval_by_hand():
+    """Newcombe (1998), Table II example (a): 56/70 − 48/80 = 0.2, hybrid score interval
+    0.0524 to 0.3339."""
+    assert newcombe_interval(56, 70, 48, 80) == pytest.approx((0.0524, 0.3339), abs=1e-4)
+
+
+def test_latex_outputs_define_what_the_report_quotes(studies):
+    summary = gap_summary(*studies, 12.5)
     macros = gap_report.gap_macros(summary)
     defined = set(re.findall(r"\\newcommand\{\\(\w+)\}", macros))
     quoted = set(re.findall(r"\\(Gap\w+)", (reproduce.REPORT / "main.tex").read_text()))
     assert quoted and quoted <= defined, sorted(quoted - defined)
-    table = gap_report.gap_table_latex(summary)
-    assert table.count(r"\\") == len(ARMS) + 1  # a header row and one row per arm
-    assert all(gap_report.latex_escape(label) in table for label in LABELS.values())
-
-
-def test_budget_puts_the_gap_study_on_the_ablations_last_seeds():
-    budget = reproduce.Budget(seeds=25, gap_seeds=5)
-    specs = budget.gap_specs()
-    assert {spec.seed for spec in specs} == set(range(20, 25))
-    assert {spec.variant for spec in specs} == {arm_variant(arm) for arm in ARMS} - {"standard"}
-    assert all(spec.config == arm_config(spec.variant.removeprefix("standard"), budget.config()) for spec in specs)
-    with pytest.raises(ValueError, match="gap_seeds must lie in"):
-        reproduce.Budget(seeds=3, gap_seeds=4).gap_specs()
+    table = gap_report.gap_effects_table_latex(summary)
+    assert table.count(r"\\") == len(FACTORS) + 2  # two header rows and one row per factor

@@ -4,12 +4,17 @@ the run cache, parameter checking, and a failing notebook reported by name and c
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from pendulum_dqn.agent.config import VARIANTS, variant_config
-from pendulum_dqn.agent.gap import ARMS, arm_config
+from pendulum_dqn.agent.gap import cell_config
 from pendulum_dqn.pipeline import reproduce
+from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.trainer import RunSpec
+
+HUBER = [1, -1, -1, -1, -1, -1]
+"""A factorial cell: the Huber loss alone."""
 
 
 @pytest.fixture(scope="module")
@@ -18,16 +23,25 @@ def smoke_build(tmp_path_factory):
     specs, gap_specs = reproduce.SMOKE.ablation_specs(), reproduce.SMOKE.gap_specs()
     studies = [reproduce.StudyRuns(build / "runs", specs), reproduce.StudyRuns(build / "gap", gap_specs)]
     assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == len(specs) + len(gap_specs)
+    confirmation = reproduce.SMOKE.confirmation_specs(Study.load(build / "gap"))
+    assert reproduce.ensure_runs(build / "confirmation", confirmation, workers=1, log=print, quiet=True) == 2
     assert reproduce.ensure_baselines(build / "baselines", reproduce.SMOKE, log=print)
     return build, specs
 
 
-def test_every_notebook_runs_with_smoke_parameters(smoke_build):
+@pytest.fixture(scope="module")
+def executed_build(smoke_build):
+    """The smoke build with every notebook executed, in the pipeline's order."""
     build, _ = smoke_build
     for source, name, parameters in reproduce.notebook_runs(build, reproduce.SMOKE):
-        output = build / "notebooks" / f"{name}.ipynb"
-        reproduce.execute_notebook(reproduce.NOTEBOOKS / source, output, parameters)
-        executed = json.loads(output.read_text())
+        reproduce.execute_notebook(reproduce.NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb", parameters)
+    return build
+
+
+def test_every_notebook_runs_with_smoke_parameters(executed_build):
+    build = executed_build
+    for _, name, _ in reproduce.notebook_runs(build, reproduce.SMOKE):
+        executed = json.loads((build / "notebooks" / f"{name}.ipynb").read_text())
         outputs = [o for cell in executed["cells"] if cell["cell_type"] == "code" for o in cell.get("outputs", [])]
         assert outputs, name
         if name.startswith(("03", "04")):  # the figures show as pictures, not as "<Figure size ...>"
@@ -45,11 +59,11 @@ def test_every_notebook_runs_with_smoke_parameters(smoke_build):
     macros = (build / "results" / "macros.tex").read_text()
     assert r"\newcommand{\StandardFinalDiscountedMean}" in macros
     assert r"\newcommand{\StudyWallTimeMinutes}{n/a}" not in macros  # the training time, from the manifest
-    assert (build / "figures" / "performance-profile.pdf").stat().st_size > 0
+    for figure in ("performance-profile", "collapse", "gap-effects", "gap-cells"):
+        assert (build / "figures" / f"{figure}.pdf").stat().st_size > 0, figure
     gap = json.loads((build / "results" / "gap.json").read_text())
-    assert set(gap["arms"]) == set(ARMS) and len(gap["seeds"]) == reproduce.SMOKE.gap_seeds  # JSON sorts keys
-    assert r"\newcommand{\GapTunedShare}" in (build / "results" / "gap-macros.tex").read_text()
-    assert (build / "figures" / "gap-share.pdf").stat().st_size > 0
+    assert gap == summary["gap"]
+    assert r"\newcommand{\GapConfirmShare}" in (build / "results" / "gap-macros.tex").read_text()
     assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"
 
 
@@ -59,13 +73,13 @@ def test_two_studies_train_in_one_pass_sharing_a_run(tmp_path):
     config = reproduce.SMOKE.config()
     shared = RunSpec("standard", 0, config)
     first = [shared, RunSpec("standard", 1, config)]
-    second = [shared, RunSpec("standard+huber", 0, arm_config("+huber", config))]
+    second = [shared, RunSpec("gap+huber", 0, cell_config(HUBER, config))]
     studies = [reproduce.StudyRuns(tmp_path / "a", first), reproduce.StudyRuns(tmp_path / "b", second)]
     assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == 3
     a, b = (json.loads((tmp_path / name / "manifest.json").read_text()) for name in "ab")
     assert a["trained_runs"] == b["trained_runs"] == 3 and a["wall_time_s"] == b["wall_time_s"] > 0
     assert (tmp_path / "a" / a["runs"][0]["path"]).read_bytes() == (tmp_path / "b" / b["runs"][0]["path"]).read_bytes()
-    more = RunSpec("standard+huber", 1, arm_config("+huber", config))
+    more = RunSpec("gap+huber", 1, cell_config(HUBER, config))
     studies[1] = reproduce.StudyRuns(tmp_path / "b", [*second, more])
     assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == 1
     again_a, again_b = (json.loads((tmp_path / name / "manifest.json").read_text()) for name in "ab")
@@ -130,12 +144,9 @@ def test_failing_notebook_names_notebook_and_cell(tmp_path):
 
 
 @pytest.mark.skipif(shutil.which("latexmk") is None, reason="latexmk is not installed (CI installs it)")
-def test_pdf_builds_and_is_byte_identical(smoke_build):
-    build, _ = smoke_build
-    if not (build / "results" / "macros.tex").exists():
-        pytest.skip("needs the notebooks' outputs (test_every_notebook_runs_with_smoke_parameters)")
-    first = reproduce.build_pdf(build).read_bytes()
-    second = reproduce.build_pdf(build).read_bytes()
+def test_pdf_builds_and_is_byte_identical(executed_build):
+    first = reproduce.build_pdf(executed_build).read_bytes()
+    second = reproduce.build_pdf(executed_build).read_bytes()
     assert first[:5] == b"%PDF-" and first == second
 
 
@@ -183,9 +194,11 @@ def test_cache_key_hashes_every_module_the_trainer_runs():
 
 
 def assert_summary_contract(summary: dict, budget) -> None:
-    """The fields other tools read, and no verdict that contradicts its own interval."""
+    """The fields other tools read (names are a contract), and no verdict that contradicts its
+    own interval or its adjusted p-value."""
     from pendulum_dqn.analysis.claims import CLAIMS
-    from pendulum_dqn.analysis.verdicts import VERDICTS, Equivalence
+    from pendulum_dqn.analysis.plan import ALPHA, FAMILIES
+    from pendulum_dqn.analysis.verdicts import INCONCLUSIVE, VERDICTS, Equivalence
 
     assert summary["study"]["seeds"] == {variant: budget.seeds for variant in VARIANTS}
     assert summary["evaluation"]["validation_states"] == budget.n_eval_states
@@ -193,10 +206,106 @@ def assert_summary_contract(summary: dict, budget) -> None:
     optimal = summary["optimal"]
     for name in ("expected_start_value", "test_discounted", "test_discounted_se"):
         assert isinstance(optimal[name], float), name
+    assert {"commit", "families", "alpha"} <= set(summary["plan"])
+    assert set(summary["plan"]["families"]) == {family.name for family in FAMILIES}
+    assert summary["deviations"] and all(set(d) == {"what", "when", "why"} for d in summary["deviations"])
     assert [claim["id"] for claim in summary["claims"]] == [claim.id for claim in CLAIMS]
     for claim, declared in zip(summary["claims"], CLAIMS):
-        assert {"id", "claim", "verdict", "measured", "ci95", "power", "stability"} <= set(claim)
+        assert {"id", "claim", "verdict", "measured", "ci95", "p", "p_holm", "design_power", "mde"} <= set(claim)
+        assert "power" not in claim and "seeds_needed" not in claim  # no power at the study's own estimate
         assert claim["verdict"] in VERDICTS
-        assert claim["verdict"] == declared.rule.verdict(*claim["ci95"]), claim["id"]
+        assert claim["verdict_unadjusted"] == declared.rule.verdict(*claim["ci95"]), claim["id"]
+        assert claim["verdict"] == (claim["verdict_unadjusted"] if claim["p_holm"] < ALPHA else INCONCLUSIVE)
         if isinstance(declared.rule, Equivalence):
             assert (claim["target"], claim["margin"]) == (declared.rule.target, declared.rule.margin)
+    for effect in ("replay", "target", "interaction"):
+        assert {"estimate", "ci95"} <= set(summary["ablation"]["effects"][effect])
+    gap = summary["gap"]
+    assert {"factors", "cells", "generators", "aliases", "seeds_per_cell"} <= set(gap["design"])
+    assert gap["design"]["seeds_per_cell"] == budget.factorial_replicates and len(gap["design"]["cells"]) == 16
+    for effect in gap["effects"]:
+        assert {"factor", "score", "estimate", "ci95", "p", "p_holm", "verdict"} <= set(effect)
+    assert {"config", "seeds", "share", "ci95", "verdict"} <= set(gap["confirmation"])
+    assert len(gap["confirmation"]["seeds"]) == budget.confirmation_seeds
+    for group in [*VARIANTS, *(cell["variant"] for cell in gap["design"]["cells"]), "gap-confirmation"]:
+        assert {"rate", "ci95", "n"} <= set(summary["collapse"][group]), group
+
+
+MAX_PAGES = 9
+MAX_BLANK = 0.40
+"""The report's layout: at most 9 pages, none but the last more than 40% blank."""
+
+
+def page_texts(pdf) -> list[str]:
+    import subprocess
+
+    text = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True, text=True, check=True).stdout
+    return text.split("\f")[:-1]  # pdftotext ends every page with a form feed
+
+
+def blank_shares(pdf, pages: int) -> list[float]:
+    """Per page, the share of the text block's height (both columns averaged) left blank: rows
+    without ink in runs taller than two lines of text (so the space between lines does not
+    count), from a 40 dpi greyscale rendering (pdftoppm)."""
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    from PIL import Image
+
+    shares = []
+    with tempfile.TemporaryDirectory() as folder:
+        subprocess.run(["pdftoppm", "-r", "40", "-gray", "-png", str(pdf), f"{folder}/page"], check=True)
+        for path in sorted(Path(folder).glob("page-*.png"))[:pages]:
+            ink = np.asarray(Image.open(path).convert("L")) < 200  # (H, W)
+            height, width = ink.shape
+            top, bottom = int(0.07 * height), int(0.92 * height)  # IEEEtran's text block on US letter
+            left, middle, right = int(0.07 * width), width // 2, int(0.93 * width)
+            columns = [ink[top:bottom, left:middle], ink[top:bottom, middle:right]]
+            shares.append(float(np.mean([blank_run_share(~column.any(axis=1), min_run=14) for column in columns])))
+    return shares
+
+
+def blank_run_share(empty_rows: np.ndarray, min_run: int) -> float:
+    """The share of rows that lie in runs of at least ``min_run`` consecutive empty rows."""
+    blank, run = 0, 0
+    for empty in [*empty_rows, False]:
+        if empty:
+            run += 1
+        else:
+            blank += run if run >= min_run else 0
+            run = 0
+    return blank / len(empty_rows)
+
+
+def float_pages(aux: str) -> dict[str, tuple[str, int]]:
+    """Each figure's and table's label → (its number as printed, its page), from the .aux file."""
+    import re
+
+    return {label: (number, int(page)) for label, number, page in
+            re.findall(r"\\newlabel\{((?:fig|tab):[\w-]+)\}\{\{([^}]*)\}\{(\d+)\}", aux)}
+
+
+@pytest.mark.skipif(shutil.which("latexmk") is None or shutil.which("pdftotext") is None,
+                    reason="latexmk and poppler-utils are not installed (CI installs them)")
+def test_report_layout(executed_build):
+    """At most 9 pages; no page but the last more than 40% blank; every float cited, and on the
+    page of its first citation or the next one."""
+    import re
+
+    pdf = reproduce.build_pdf(executed_build)
+    texts = page_texts(pdf)
+    assert len(texts) <= MAX_PAGES, f"{len(texts)} pages"
+    for page, share in enumerate(blank_shares(pdf, len(texts) - 1), 1):
+        assert share <= MAX_BLANK, f"page {page} is {100 * share:.0f}% blank"
+    aux = (executed_build / "report" / "latex" / "main.aux").read_text()
+    floats = float_pages(aux)
+    assert len(floats) >= 8
+    for label, (number, page) in floats.items():
+        # a figure's caption begins "Fig. N." on its own page; a table's reads "TABLE N" (text says "Table N")
+        pattern = rf"Fig\. {number}(?!\d)" if label.startswith("fig") else rf"Table {number}(?![IVX\d])"
+        mentions = [len(re.findall(pattern, text)) - (label.startswith("fig") and p == page)
+                    for p, text in enumerate(texts, 1)]
+        cited = [p for p, count in enumerate(mentions, 1) if count > 0]
+        assert cited, f"{label} is never cited"
+        assert page - cited[0] in (0, 1), f"{label} is on page {page}, first cited on page {cited[0]}"

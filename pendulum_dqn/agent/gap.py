@@ -1,20 +1,16 @@
-"""The gap study's arms: the course's DQN with the choices that might close its gap to the optimum.
+"""The gap study's factors: the choices that might close the course's DQN's gap to the optimum.
 
 Stable-Baselines3's DQN, given the course's network, γ, buffer, minibatch, target period and
 exploration, differs from the course's in three choices: the Huber loss (δ = 1, as Mnih et
 al. 2015), Adam without weight decay, and clipping the gradient at global norm 10. A
 fourth is the textbook remedy for Q-learning's overestimation, double DQN (van Hasselt et
-al. 2016). Each arm is the standard variant with some of them, so "standard" itself is the
-ablation's standard variant, on the same seeds.
+al. 2016). Two more are settings a pilot found promising (the 4-seed, one-at-a-time study
+this design replaces, and the README's learning-rate sweep): a learning rate of 3e-4 and a
+buffer of the whole run (100,000 transitions).
 
-The last arm, "tuned", also raises the learning rate to 3e-4 and the buffer to the whole
-run (100,000 transitions). The four fixes alone did not reach 95% of the optimum in a pilot
-(6 seeds), and the README's learning-rate sweep had found the course's 1e-4 slow; of the
-pilot's candidates on top of the four fixes (learning rate 3e-4 or 1e-3; with 3e-4, a
-100,000-transition buffer, 30,000 annealing steps, or a target period of 300), this one had
-the highest validation score (the mean of the last 10% of the validation evaluations). The
-pilot and the sweep used seeds 0 to 5, so the gap study is scored on seeds none of them saw
-(``pipeline.reproduce.Budget.gap_seeds``) and on the test states, which the choice never saw.
+Each factor has two levels: "−" is the course's choice, "+" the alternative. A cell of the
+design (``analysis.factorial``) is one setting of every factor, and its config is the
+standard config with the "+" factors' fields set.
 """
 
 from __future__ import annotations
@@ -23,33 +19,58 @@ import dataclasses
 
 from .config import DQNConfig
 
-FIXES = {"huber": {"loss": "huber"}, "double": {"double_q": True}, "adam": {"optimizer": "adam"},
-         "clip": {"max_grad_norm": 10.0}}
-"""Each fix as the config fields it sets."""
-ALL_FIXES = {name: value for fix in FIXES.values() for name, value in fix.items()}
-TUNED = {"learning_rate": 3e-4, "replay_capacity": 100_000}
-"""What the tuned arm changes on top of the four fixes."""
 
-ARMS = {"standard": {}, **{f"+{name}": fields for name, fields in FIXES.items()}, "+all": ALL_FIXES,
-        "+tuned": {**ALL_FIXES, **TUNED}}
-"""arm → the fields it changes in the standard config; the order of the report's tables."""
-LABELS = {"standard": "standard (course)", "+huber": "+ Huber loss", "+double": "+ double Q", "+adam": "+ Adam",
-          "+clip": "+ clip at 10", "+all": "+ all four", "+tuned": "+ all four, lr 3e-4, buffer 100k"}
-"""How the report names each arm."""
+@dataclasses.dataclass(frozen=True)
+class Factor:
+    """One two-level factor: the config field it sets, its "−" (the course's) and "+" values."""
+
+    name: str
+    field: str
+    low: object
+    high: object
+    label: str
+    """How the report names the "+" level."""
 
 
-def arm_variant(arm: str) -> str:
-    """The run name (``RunSpec.variant``) of an arm's runs: 'standard', or e.g. 'standard+huber'."""
-    check_arm(arm)
-    return "standard" if arm == "standard" else f"standard{arm}"
+FACTORS = (
+    Factor("huber", "loss", "mse", "huber", "Huber loss"),
+    Factor("double", "double_q", False, True, "double Q"),
+    Factor("adam", "optimizer", "adamw", "adam", "Adam"),
+    Factor("clip", "max_grad_norm", 0.0, 10.0, "clip at 10"),
+    Factor("lr", "learning_rate", 1e-4, 3e-4, "lr 3e-4"),
+    Factor("buffer", "replay_capacity", 10_000, 100_000, "buffer 100k"),
+)
+"""The design's factors, in the order of its columns (A to F)."""
+FACTOR_NAMES = tuple(factor.name for factor in FACTORS)
 
 
-def arm_config(arm: str, standard: DQNConfig = DQNConfig()) -> DQNConfig:
-    """The config of ``arm``: the standard config with the arm's fields set."""
-    check_arm(arm)
-    return dataclasses.replace(standard, **ARMS[arm])
+def cell_config(levels, standard: DQNConfig = DQNConfig()) -> DQNConfig:
+    """The config of one cell: ``levels`` (K,) of ±1, one per factor of :data:`FACTORS`; the
+    standard config's own value of a field must be the factor's "−" level."""
+    levels = tuple(int(level) for level in levels)
+    if len(levels) != len(FACTORS) or set(levels) - {-1, 1}:
+        raise ValueError(f"a cell sets each of the {len(FACTORS)} factors to -1 or +1, got {levels}")
+    fields = {}
+    for factor, level in zip(FACTORS, levels):
+        if getattr(standard, factor.field) != factor.low:
+            raise ValueError(f"the standard config's {factor.field} is {getattr(standard, factor.field)!r}, not the "
+                             f"factor {factor.name}'s '-' level {factor.low!r}")
+        fields[factor.field] = factor.high if level > 0 else factor.low
+    return dataclasses.replace(standard, **fields)
 
 
-def check_arm(arm: str) -> None:
-    if arm not in ARMS:
-        raise ValueError(f"unknown gap-study arm {arm!r}; choose from {', '.join(ARMS)}")
+def cell_variant(levels) -> str:
+    """The run name (``RunSpec.variant``) of a cell's runs, e.g. 'gap+huber+adam+lr' ('gap' when
+    every factor is at its course level)."""
+    return "gap" + "".join(f"+{factor.name}" for factor, level in zip(FACTORS, levels) if level > 0)
+
+
+def cell_label(levels, *, short: bool = False) -> str:
+    """How the report names a cell: its "+" factors ('Huber loss, lr 3e-4'; with ``short``,
+    'huber + lr'), or 'course' when there are none."""
+    names = [factor.name if short else factor.label for factor, level in zip(FACTORS, levels) if level > 0]
+    return (" + " if short else ", ").join(names) or "course"
+
+
+CONFIRMATION_VARIANT = "gap-confirmation"
+"""The run name of the confirmation runs of the configuration the factorial predicts best."""

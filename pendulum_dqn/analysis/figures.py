@@ -27,10 +27,9 @@ from .statistics import bootstrap_mean_ci
 FORMATS = ("pdf", "png")
 PNG_DPI = 150
 VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "#2a9d4b",
-                   "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222",
-                   # the gap study's arms (agent.gap.arm_variant)
-                   "standard+huber": "#e07b00", "standard+double": "#2a9d4b", "standard+adam": "#c0392b",
-                   "standard+clip": "#7d3c98", "standard+all": "#8c6d31", "standard+tuned": "#d6336c"}
+                   "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222"}
+DECIDED_COLOURS = {"helps": "#2a9d4b", "hurts": "#c0392b", "inconclusive": "#777777"}
+"""The gap study's effect verdicts (analysis.gap)."""
 UPRIGHT_NOTE = "θ = 0 is upright"
 TEXT_PT = 7.0
 """Titles and axis labels. Each figure is drawn at the width the report prints it (one column,
@@ -100,6 +99,19 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (cumulative - shifted[..., : values.shape[-1]]) / counts
 
 
+def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1) -> None:
+    """Fit the y-axis to the ±1σ band of (S, T) curves after the first ``fraction`` of x: the early
+    dip of the first evaluations (to −3000 undiscounted) would flatten everything after it."""
+    late = x >= fraction * x.max()
+    if late.sum() < 2:
+        return
+    mean = per_seed[:, late].mean(0)
+    spread = per_seed[:, late].std(0, ddof=1) if len(per_seed) > 1 else np.zeros_like(mean)
+    low, high = float((mean - spread).min()), float((mean + spread).max())
+    pad = 0.08 * (high - low) or 1.0
+    axis.set_ylim(low - pad, high + pad)
+
+
 def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=None) -> Figure:
     """Training and greedy-evaluation return against episode, discounted and undiscounted."""
     n = len(study.runs[variant])
@@ -111,18 +123,22 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, ou
         kind = "discounted" if discounted else "undiscounted"
         train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
         _band(axes[0, column], episodes, moving_average(train, smooth_episodes), colour, variant)
-        axes[0, column].set_title(f"training, {kind}\n(ε-greedy, {smooth_episodes}-episode mean)", fontsize=TEXT_PT)
-        _band(axes[1, column], study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted),
-              colour, variant)
+        axes[0, column].set_title(f"training, {kind}\nε-greedy, {smooth_episodes}-ep. mean", fontsize=TEXT_PT)
+        episodes_evaluated = study.eval_episodes(variant)
+        greedy = study.eval_curve(variant, discounted=discounted)
+        _band(axes[1, column], episodes_evaluated, greedy, colour, variant)
+        fit_learned_phase(axes[1, column], episodes_evaluated, greedy)
+        fit_learned_phase(axes[0, column], episodes, moving_average(train, smooth_episodes))
         axes[1, column].set_title(f"greedy, {kind}\n"
-                                  f"({study.runs[variant][0].eval_return.shape[-1]} validation states)",
+                                  f"{study.runs[variant][0].eval_return.shape[-1]} validation states",
                                   fontsize=TEXT_PT)
         axes[1, column].set_xlabel("training episode")
     for axis in axes.flat:
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)
     print_style(*axes.flat)
-    figure.suptitle(f"{variant}: mean of {n} seeds, ±1σ (light), 95% CI (dark)", fontsize=TEXT_PT)
+    figure.suptitle(f"{variant}: mean of {n} seeds, ±1σ (light), 95% CI (dark);\n"
+                    "axes fit the last 90% of training", fontsize=TEXT_PT)
     return save_figure(figure, out)
 
 
@@ -271,20 +287,21 @@ def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict 
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)
     print_style(*axes)
-    axes[0].legend(fontsize=SMALL_PT, loc="lower right")
+    figure.legend(*axes[0].get_legend_handles_labels(), fontsize=SMALL_PT, loc="outside lower center",
+                  ncols=4)  # off the curves
     figure.suptitle(f"{title}: mean over seeds, ±1σ (light) and 95% bootstrap CI (dark)", fontsize=TEXT_PT + 1)
     return save_figure(figure, out)
 
 
 def share_of_optimum_plot(shares: dict[str, np.ndarray], *, target: float, labels: dict[str, str] | None = None,
-                          colours: dict[str, str] | None = None, xlabel: str = "share of the optimum", out=None
-                          ) -> Figure:
+                          colours: dict[str, str] | None = None, xlabel: str = "share of the optimum",
+                          row_height: float = 0.3, out=None) -> Figure:
     """Per row, each seed's share of the optimum (dots) and their mean with its 95% t-interval (bar);
     ``shares`` maps a name to per-seed shares (S,), drawn top to bottom; a dashed line at ``target``."""
     from .statistics import t_interval
 
     labels, colours = labels or {}, colours or {}
-    figure = StudyFigure(figsize=(3.5, 0.3 * len(shares) + 0.8), layout="constrained")
+    figure = StudyFigure(figsize=(3.5, row_height * len(shares) + 0.8), layout="constrained")
     axis = figure.subplots()
     for row, (name, values) in enumerate(shares.items()):
         values = np.asarray(values, dtype=np.float64)
@@ -301,7 +318,7 @@ def share_of_optimum_plot(shares: dict[str, np.ndarray], *, target: float, label
     axis.set_xlabel(xlabel)
     axis.grid(alpha=0.3, axis="x")
     print_style(axis)
-    axis.legend(fontsize=SMALL_PT, loc="lower left")
+    figure.legend(fontsize=SMALL_PT, loc="outside lower center")  # off the data
     return save_figure(figure, out)
 
 
@@ -330,7 +347,7 @@ def performance_profile_plot(scores: dict[str, np.ndarray], *, optimum: float | 
     axis.set_ylabel("fraction of runs with score > τ")
     print_style(axis)
     axis.grid(alpha=0.3)
-    axis.legend(fontsize=SMALL_PT, loc="lower left")
+    figure.legend(fontsize=SMALL_PT, loc="outside lower center", ncols=2)  # off the curves
     return save_figure(figure, out)
 
 
@@ -382,4 +399,76 @@ def epsilon_schedule_plot(config, *, steps: int | None = None, out=None) -> Figu
     axis.set_ylabel("exploration rate ε")
     axis.set_title(f"{config.epsilon_schedule} ε schedule", fontsize=10)
     axis.grid(alpha=0.3)
+    return save_figure(figure, out)
+
+
+def effects_plot(effects: list[dict], *, titles: dict[str, str], out=None) -> Figure:
+    """Small multiples, one panel per response: each factor's main effect (dot) with its 95%
+    interval (bar), coloured by its Holm-adjusted verdict, and a line at 0.
+
+    ``effects``: entries of ``analysis.gap.main_effects`` ({label, score, estimate, ci95, verdict});
+    ``titles``: response → its panel's title, in panel order.
+    """
+    figure = StudyFigure(figsize=(7.0, 1.9), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(titles), sharey=True))
+    for axis, (response, title) in zip(axes, titles.items()):
+        mine = [entry for entry in effects if entry["score"] == response]
+        for row, entry in enumerate(mine):
+            low, high = entry["ci95"]
+            colour = DECIDED_COLOURS[entry["verdict"]]
+            axis.errorbar(entry["estimate"], -row, xerr=[[entry["estimate"] - low], [high - entry["estimate"]]],
+                          color=colour, marker="o", markersize=3, capsize=2, linewidth=1.2)
+        axis.axvline(0.0, color=VARIANT_COLOURS["optimal"], linewidth=0.8)
+        axis.set_yticks([-row for row in range(len(mine))], [entry["label"] for entry in mine])
+        axis.set_ylim(-len(mine) + 0.5, 0.5)
+        axis.set_title(title, fontsize=TEXT_PT)
+        axis.set_xlabel("effect (+ level − course level)")
+        axis.grid(alpha=0.3, axis="x")
+        print_style(axis)
+    handles = [axes[0].plot([], [], color=colour, marker="o", markersize=3, linestyle="", label=verdict)[0]
+               for verdict, colour in DECIDED_COLOURS.items()]
+    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside lower center", ncols=len(handles),
+                  title="Holm-adjusted verdict", title_fontsize=SMALL_PT)
+    return save_figure(figure, out)
+
+
+def collapse_plot(episodes: np.ndarray, curves: np.ndarray, collapsed: np.ndarray, collapse_episodes: list,
+                  *, optimum: float | None = None, title: str, out=None) -> Figure:
+    """Every run's validation curve: runs that kept their policy in grey, collapsed runs in colour
+    with a cross where their validation score left their best for good.
+
+    Args:
+        episodes: (V,) the evaluations' training episodes.
+        curves: (S, V) validation scores.
+        collapsed: (S,) bool.
+        collapse_episodes: per collapsed run, in order, its collapse episode or None.
+    """
+    figure = StudyFigure(figsize=(3.5, 2.4), layout="constrained")
+    axis = figure.subplots()
+    kept = curves[~np.asarray(collapsed)]
+    for curve in kept:
+        axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=0.7)
+    colours = ["#c0392b", "#e07b00", "#7d3c98", "#1b6ca8", "#2a9d4b", "#8c6d31"]
+    for index, (curve, episode) in enumerate(zip(curves[np.asarray(collapsed)], collapse_episodes)):
+        colour = colours[index % len(colours)]
+        axis.plot(episodes, curve, color=colour, linewidth=0.9)
+        if episode is not None:
+            at = int(np.flatnonzero(episodes == episode)[0])
+            axis.plot(episode, curve[at], marker="x", color=colour, markersize=5)
+    if optimum is not None:
+        axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
+                     label="optimal controller")
+    late = curves[:, episodes >= 0.1 * episodes.max()]
+    top = max(float(late.max()), optimum if optimum is not None else -np.inf)
+    bottom = float(np.quantile(late, 0.005))
+    axis.set_ylim(bottom - 0.05 * (top - bottom), top + 0.08 * (top - bottom))
+    axis.plot([], [], color="#999999", linewidth=0.5, label=f"kept its policy ({len(kept)})")
+    axis.plot([], [], color=colours[0], marker="x", linewidth=0.9, label=f"collapsed ({int(np.sum(collapsed))})")
+    axis.set_xlabel("training episode")
+    axis.set_ylabel("validation return (discounted)")
+    axis.set_title(f"{title} (axis fits the last 90% of training)", fontsize=TEXT_PT)
+    axis.grid(alpha=0.3)
+    print_style(axis)
+    figure.legend(fontsize=SMALL_PT, loc="outside lower center", ncols=3, columnspacing=1.0,
+                  handlelength=1.5)  # off the curves
     return save_figure(figure, out)

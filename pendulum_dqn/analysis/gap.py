@@ -1,74 +1,305 @@
-"""The gap study's analysis: each arm's score, its share of the optimum, and two verdicts.
+"""The gap study's analysis: a 2^(6−2) factorial over six choices, then a confirmation.
 
-Both verdicts are fixed here before the study is run, with the rules of ``analysis.verdicts``
-on per-seed values, every arm on the same seeds (seed k of an arm shares its initial weights
-and random streams with seed k of standard, so differences are paired):
+The design (``analysis.plan``): six two-level factors (``agent.gap.FACTORS``), the
+resolution-IV fraction of generators E = ABC and F = BCD in 16 cells, 3 runs per cell on
+fresh seeds, so that every main effect is estimated from all 48 runs (24 at each level) and
+is aliased only with three-factor interactions. Two-factor interactions are aliased in
+pairs and triples (:meth:`~pendulum_dqn.analysis.factorial.Design.two_factor_chains`); they
+are reported as exploratory estimates, not tested.
 
-- **improves**: the paired difference of final test scores, arm − standard, is above 0
-  (:class:`~pendulum_dqn.analysis.verdicts.Greater`): holds when its 95% t-interval lies
-  above 0, does not hold when it lies below (the arm is worse), else inconclusive;
-- **reaches 95%**: the share of the optimum, score / (the optimal controller's mean
-  discounted return on the same test states), exceeds :data:`TARGET_SHARE`: holds when the
-  interval of (share − 0.95) lies above 0, does not hold when it lies below, else inconclusive.
+Three responses: the final test score, the checkpoint's test score, and the collapse
+indicator (``analysis.collapse``). Each response's six main effects form one family of the
+plan, adjusted by Holm's procedure:
 
-Scores are those of the ablation (``storage.study.Study.scores``): the final weights and the
-checkpoint chosen on validation, each scored on the held-out test states.
+- scores: effect = mean at "+" − mean at "−", 95% interval and one-sided p-values from a
+  residual bootstrap within cells (``analysis.factorial``);
+- collapse: the difference of the two levels' collapse rates, Newcombe's hybrid score
+  interval (method 10 of Newcombe 1998, from Wilson intervals) and Fisher's exact test,
+  because a rate near 0 leaves a bootstrap within cells of three runs nothing to resample.
+
+A factor *helps* when its adjusted p-value is below α and its effect points the right way
+(a higher score, a lower collapse rate), *hurts* when it points the other, and is otherwise
+inconclusive. The configuration the analysis predicts best sets each factor to the level
+its main effect on the final score favours; it is confirmed on fresh seeds by the plan's
+"reaches 95%" test on its share of the optimum.
 """
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from ..agent.gap import ARMS, LABELS, arm_variant
+from ..agent.config import DQNConfig
+from ..agent.gap import CONFIRMATION_VARIANT, FACTORS, cell_config, cell_label, cell_variant
 from ..storage.study import Study
-from .statistics import bootstrap_ci, probabilities_of_improvement, probability_of_improvement, summarize
-from .verdicts import Greater, decide
+from ..training.trainer import RunSpec
+from .collapse import collapse_summary, wilson_interval
+from .factorial import (
+    Design,
+    effect_estimates,
+    one_sided_p_values,
+    percentile_intervals,
+    within_cell_resamples,
+)
+from .multiplicity import holm
+from .plan import (
+    ALPHA,
+    COLLAPSE_MARGIN,
+    CONFIRMATION_FIRST_SEED,
+    FACTORIAL_FIRST_SEED,
+    FACTORIAL_GENERATORS,
+    FAMILY_OF_RESPONSE,
+    GAP_RESPONSES,
+    MINIMAL_EFFECTS,
+    TARGET_SHARE,
+)
+from .power import collapse_effect_power, factorial_effect_power, fisher_p_values, greater_power
+from .verdicts import Greater, adjusted_verdict, decide
 
-TARGET_SHARE = 0.95
-"""The share of the optimum the best arm is asked to reach."""
-SCORES = ("final", "best")
+HELPS, HURTS, INCONCLUSIVE = "helps", "hurts", "inconclusive"
 
 
-def arm_scores(study: Study, score: str) -> dict[str, np.ndarray]:
-    """arm → its per-seed discounted test scores (S,), on one list of seeds for every arm; a
-    ValueError naming the arm whose seeds differ."""
-    seeds = study.seeds("standard")
-    scores = {}
-    for arm in ARMS:
-        variant = arm_variant(arm)
-        if study.seeds(variant) != seeds:
-            raise ValueError(f"the gap study compares arms on the same seeds: {arm} has {study.seeds(variant)}, "
-                             f"standard {seeds}")
-        scores[arm] = study.scores(variant, score)
-    return scores
+def gap_design() -> Design:
+    """The plan's 2^(6−2) fraction over :data:`~pendulum_dqn.agent.gap.FACTORS`."""
+    return Design.regular(len(FACTORS), FACTORIAL_GENERATORS)
 
 
-def gap_summary(study: Study, ceiling: float) -> dict:
+def factorial_specs(standard: DQNConfig, replicates: int) -> list[RunSpec]:
+    """Every run of the factorial: run r of cell c has seed FACTORIAL_FIRST_SEED + C·r + c."""
+    cells = gap_design().cells
+    return [RunSpec(cell_variant(levels), FACTORIAL_FIRST_SEED + len(cells) * r + c, cell_config(levels, standard))
+            for r in range(replicates) for c, levels in enumerate(cells)]
+
+
+def confirmation_specs(levels, standard: DQNConfig, seeds: int) -> list[RunSpec]:
+    """The confirmation runs of the cell ``levels`` (K,), on seeds CONFIRMATION_FIRST_SEED onwards."""
+    config = cell_config(levels, standard)
+    return [RunSpec(CONFIRMATION_VARIANT, CONFIRMATION_FIRST_SEED + s, config) for s in range(seeds)]
+
+
+@dataclasses.dataclass(frozen=True)
+class FactorialRuns:
+    """The factorial's runs as arrays: N runs, K factors."""
+
+    levels: np.ndarray
+    """(N, K) ±1: each run's cell."""
+    cell: np.ndarray
+    """(N,) each run's cell index into the design's cells."""
+    seeds: np.ndarray
+    """(N,)"""
+    final: np.ndarray
+    """(N,) final test score."""
+    best: np.ndarray
+    """(N,) the checkpoint's test score."""
+    curves: np.ndarray
+    """(N, V) validation scores."""
+    episodes: np.ndarray
+    """(V,)"""
+
+    @property
+    def collapse(self) -> np.ndarray:
+        """(N,) 1.0 where the run collapsed, else 0.0."""
+        return (self.final < self.best - COLLAPSE_MARGIN).astype(np.float64)
+
+    def response(self, name: str) -> np.ndarray:
+        return self.collapse if name == "collapse" else getattr(self, name)
+
+
+def factorial_runs(study: Study, design: Design | None = None) -> FactorialRuns:
+    """The runs of every cell of ``design`` (default: the plan's) from ``study``, checked: each cell
+    holds as many runs as every other, and each run's config sets the factors as its cell says."""
+    design = design or gap_design()
+    rows = []
+    for levels in design.cells:
+        variant = cell_variant(levels)
+        runs = study.runs.get(variant, [])
+        for run in runs:
+            for factor, level in zip(FACTORS, levels):
+                if getattr(run.spec.config, factor.field) != (factor.high if level > 0 else factor.low):
+                    raise ValueError(f"{variant} seed {run.spec.seed} has {factor.field} = "
+                                     f"{getattr(run.spec.config, factor.field)!r}, not its cell's level")
+        rows.append(runs)
+    counts = {len(runs) for runs in rows}
+    if len(counts) != 1 or 0 in counts:
+        raise ValueError(f"a factorial needs the same number of runs (at least one) in every cell, got "
+                         f"{[len(runs) for runs in rows]}")
+    runs = [run for cell_runs in rows for run in cell_runs]
+    cell = np.repeat(np.arange(len(design.cells)), counts.pop())
+    scores = {score: np.concatenate([Study.from_results(r).scores(r[0].spec.variant, score) for r in rows])
+              for score in ("final", "best")}
+    return FactorialRuns(levels=design.cells[cell].astype(np.int8), cell=cell,
+                         seeds=np.array([run.spec.seed for run in runs]), final=scores["final"], best=scores["best"],
+                         curves=np.stack([run.eval_discounted_return.mean(-1) for run in runs]),
+                         episodes=runs[0].eval_episodes)
+
+
+def newcombe_interval(x_high: int, n_high: int, x_low: int, n_low: int) -> tuple[float, float]:
+    """Newcombe's hybrid score interval of rate(+) − rate(−) from the two Wilson intervals."""
+    p1, p2 = x_high / n_high, x_low / n_low
+    l1, u1 = wilson_interval(x_high, n_high)
+    l2, u2 = wilson_interval(x_low, n_low)
+    difference = p1 - p2
+    return (difference - float(np.hypot(p1 - l1, u2 - p2)), difference + float(np.hypot(u1 - p1, p2 - l2)))
+
+
+def _verdict(direction_positive: bool, decided: bool, response: str) -> str:
+    if not decided:
+        return INCONCLUSIVE
+    better = direction_positive if response != "collapse" else not direction_positive
+    return HELPS if better else HURTS
+
+
+def main_effects(runs: FactorialRuns, response: str) -> list[dict]:
+    """The six main effects on ``response`` as one Holm family: [{factor, score, estimate, ci95,
+    p, p_holm, verdict}], in the order of FACTORS."""
+    y = runs.response(response)
+    estimates = effect_estimates(runs.levels, y)
+    if response == "collapse":
+        high = runs.levels > 0
+        counts = [(int(y[high[:, k]].sum()), int(high[:, k].sum()), int(y[~high[:, k]].sum()), int((~high[:, k]).sum()))
+                  for k in range(len(FACTORS))]
+        tables = [fisher_p_values(n_high, n_low) for _, n_high, _, n_low in counts]
+        p_positive = np.array([greater[x, z] for (greater, _), (x, _, z, _) in zip(tables, counts)])
+        p_negative = np.array([less[x, z] for (_, less), (x, _, z, _) in zip(tables, counts)])
+        intervals = np.array([newcombe_interval(*count) for count in counts])
+    else:
+        draws = effect_estimates(runs.levels, within_cell_resamples(y, runs.cell))
+        p_positive, p_negative = one_sided_p_values(draws)
+        intervals = percentile_intervals(draws)
+    p = np.minimum(p_positive, p_negative)
+    entries = []
+    for k, (factor, p_holm) in enumerate(zip(FACTORS, holm(p))):
+        positive = bool(p_positive[k] <= p_negative[k])
+        entries.append({"factor": factor.name, "label": factor.label, "score": response,
+                        "family": FAMILY_OF_RESPONSE[response], "estimate": float(estimates[k]),
+                        "ci95": [float(v) for v in intervals[k]], "p": float(p[k]), "p_holm": float(p_holm),
+                        "verdict": _verdict(positive, p_holm < ALPHA, response),
+                        "verdict_unadjusted": _verdict(positive, p[k] < ALPHA, response)})
+    return entries
+
+
+def interactions(runs: FactorialRuns, design: Design, response: str = "final") -> list[dict]:
+    """Exploratory: each two-factor alias chain's contrast on ``response`` with its bootstrap
+    interval, untested. [{chain: ['AB', 'CE'], names, estimate, ci95}]"""
+    chains = design.two_factor_chains()
+    columns = np.stack([design.column(chain[0])[runs.cell] for chain in chains], axis=1)
+    y = runs.response(response)
+    estimates = effect_estimates(columns, y)
+    intervals = percentile_intervals(effect_estimates(columns, within_cell_resamples(y, runs.cell)))
+    names = dict(zip(design.names, (factor.name for factor in FACTORS)))
+    return [{"chain": chain, "names": [" × ".join(names[letter] for letter in effect) for effect in chain],
+             "score": response, "estimate": float(estimate), "ci95": [float(v) for v in interval]}
+            for chain, estimate, interval in zip(chains, estimates, intervals)]
+
+
+def predicted_best(runs: FactorialRuns) -> np.ndarray:
+    """The cell the main-effects model predicts best on the final score: each factor at the level
+    its main effect favours (a tie keeps the course's level); (K,) ±1."""
+    effects = effect_estimates(runs.levels, runs.final)
+    return np.where(effects > 0, 1, -1).astype(np.int8)
+
+
+def design_entry(design: Design, runs: FactorialRuns) -> dict:
+    """``gap.design``: the factors, cells, generators, defining relation, resolution and aliases."""
+    letters = design.names
+    per_cell = len(runs.cell) // len(design.cells)
+    return {"factors": [{"letter": letter, "name": f.name, "field": f.field, "low": f.low, "high": f.high,
+                         "label": f.label} for letter, f in zip(letters, FACTORS)],
+            "cells": [{"levels": [int(v) for v in levels], "variant": cell_variant(levels), "label": cell_label(levels),
+                       "seeds": [int(s) for s in runs.seeds[runs.cell == c]]} for c, levels in enumerate(design.cells)],
+            "generators": design.generators, "defining_relation": design.defining_relation(),
+            "resolution": design.resolution(),
+            "aliases": {"main": {letter: [a for a in design.aliases(letter) if len(a) <= 3] for letter in letters},
+                        "two_factor_chains": design.two_factor_chains()},
+            "seeds_per_cell": per_cell, "runs": len(runs.cell)}
+
+
+def design_power(runs: FactorialRuns, pilot: Study) -> dict:
+    """Per response: the power of each main-effect test at the plan's effect and its MDE, at
+    Bonferroni's level α/6, with the pilot's runs (the ablation's standard variant, the
+    factorial's base configuration on other seeds) as the spread."""
+    level = ALPHA / len(FACTORS)
+    column = runs.levels[:, :1]  # every column is balanced the same way: one power serves all six
+    result = {}
+    for response in GAP_RESPONSES:
+        effect = MINIMAL_EFFECTS[FAMILY_OF_RESPONSE[response]]
+        if response == "collapse":
+            flags = collapse_summary(pilot.scores("standard", "final"), pilot.scores("standard", "best"),
+                                     pilot.eval_curve("standard", discounted=True), pilot.eval_episodes("standard"),
+                                     COLLAPSE_MARGIN)
+            power, mde = collapse_effect_power(flags["rate"], len(runs.cell) // 2, effect, level)
+            pilot_spread = {"rate": flags["rate"]}
+        else:
+            values = pilot.scores("standard", response)
+            power, mde = factorial_effect_power(values, column, runs.cell, effect, level)
+            pilot_spread = {"sd": float(values.std(ddof=1))}
+        result[response] = {"effect": effect, "design_power": power, "mde": mde, "level": level,
+                            "pilot": {"variant": "standard", "seeds": pilot.seeds("standard"), **pilot_spread}}
+    return result
+
+
+def cell_summaries(runs: FactorialRuns, design: Design, ceiling: float) -> list[dict]:
+    """Per cell: its label, mean final and checkpoint scores and shares, and its collapse rate."""
+    rows = []
+    for c, levels in enumerate(design.cells):
+        mine = runs.cell == c
+        collapse = collapse_summary(runs.final[mine], runs.best[mine], runs.curves[mine], runs.episodes,
+                                    COLLAPSE_MARGIN)
+        rows.append({"variant": cell_variant(levels), "label": cell_label(levels), "levels": [int(v) for v in levels],
+                     "final": float(runs.final[mine].mean()), "best": float(runs.best[mine].mean()),
+                     "final_share": float(runs.final[mine].mean() / ceiling), "final_values": runs.final[mine].tolist(),
+                     "collapse": {key: collapse[key] for key in ("rate", "ci95", "n", "count", "episodes")}})
+    return rows
+
+
+def confirmation_entry(confirmation: Study, runs: FactorialRuns, levels: np.ndarray, ceiling: float) -> dict:
+    """``gap.confirmation``: the predicted configuration's share of the optimum on fresh seeds, the
+    "reaches 95%" verdict (a family of one), and its design power at the plan's effect with the
+    factorial's within-cell residuals as the spread."""
+    expected = {f.field: f.high if level > 0 else f.low for f, level in zip(FACTORS, levels)}
+    if any(getattr(run.spec.config, field) != value for run in confirmation.runs[CONFIRMATION_VARIANT]
+           for field, value in expected.items()):
+        raise ValueError(f"the confirmation runs are not of the configuration the factorial predicts best "
+                         f"({cell_label(levels)}): rerun `reproduce` to train them")
+    final = confirmation.scores(CONFIRMATION_VARIANT, "final")
+    shares = final / ceiling
+    test = decide(Greater(), shares - TARGET_SHARE)
+    counts = np.bincount(runs.cell)
+    means = np.bincount(runs.cell, weights=runs.final) / counts
+    residuals = (runs.final - means[runs.cell]) * np.sqrt(counts[runs.cell] / (counts[runs.cell] - 1)) / ceiling
+    power, mde = greater_power(residuals, len(final), MINIMAL_EFFECTS["confirmation"], ALPHA, centred=True)
+    collapse = collapse_summary(final, confirmation.scores(CONFIRMATION_VARIANT, "best"),
+                                confirmation.eval_curve(CONFIRMATION_VARIANT, discounted=True),
+                                confirmation.eval_episodes(CONFIRMATION_VARIANT), COLLAPSE_MARGIN)
+    return {"config": expected, "levels": [int(v) for v in levels],
+            "label": cell_label(levels), "seeds": confirmation.seeds(CONFIRMATION_VARIANT),
+            "final": float(final.mean()), "final_values": final.tolist(), "share": float(shares.mean()),
+            "ci95": [v + TARGET_SHARE for v in test["ci95"]], "p": test["p"], "p_holm": test["p"],
+            "verdict": adjusted_verdict(test, test["p"]), "design_power": power, "mde": mde,
+            "minimal_effect": MINIMAL_EFFECTS["confirmation"],
+            "collapse": {key: collapse[key] for key in ("rate", "ci95", "n", "count", "episodes")}}
+
+
+def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: float) -> dict:
     """Everything the report says of the gap study, as plain JSON-able numbers.
 
     Args:
-        study: the runs of every arm (``arm_variant`` names them), standard included.
+        factorial: the runs of every cell (``agent.gap.cell_variant`` names them).
+        confirmation: the confirmation runs (``agent.gap.CONFIRMATION_VARIANT``).
+        pilot: the ablation's standard runs, the spread the design power is computed with.
         ceiling: the optimal controller's mean discounted return on the same test states.
     """
     if not ceiling > 0:
         raise ValueError(f"the optimum's return must be > 0 to take shares of it, got {ceiling}")
-    seeds = study.seeds("standard")
-    by_score = {score: arm_scores(study, score) for score in SCORES}
-    arms = {}
-    for arm in ARMS:
-        entry = {"label": LABELS[arm], "fields": ARMS[arm], "variant": arm_variant(arm)}
-        for score in SCORES:
-            values = by_score[score][arm]
-            entry[score] = summarize(values).to_dict()
-            share = summarize(values / ceiling)
-            entry[f"{score}_share"] = {"mean": share.mean, "ci95": [share.ci_low, share.ci_high]}
-        final, standard = by_score["final"][arm], by_score["final"]["standard"]
-        entry["reaches_target"] = decide(Greater(), final / ceiling - TARGET_SHARE)
-        if arm != "standard":
-            entry["improves"] = decide(Greater(), final - standard)
-            entry["probability_of_improvement"] = {
-                "value": probability_of_improvement(final, standard),
-                "ci95": list(bootstrap_ci(probabilities_of_improvement, final, standard))}
-        arms[arm] = entry
-    best = max(ARMS, key=lambda arm: arms[arm]["final_share"]["mean"])
-    return {"arms": arms, "seeds": seeds, "ceiling": ceiling, "target_share": TARGET_SHARE, "best_arm": best}
+    design = gap_design()
+    runs = factorial_runs(factorial, design)
+    power = design_power(runs, pilot)
+    effects = [{**entry, **{k: power[response][k] for k in ("design_power", "mde")}}
+               for response in GAP_RESPONSES for entry in main_effects(runs, response)]
+    best = predicted_best(runs)
+    return {"design": design_entry(design, runs), "effects": effects, "power": power,
+            "interactions": interactions(runs, design), "cells": cell_summaries(runs, design, ceiling),
+            "predicted_best": {"levels": [int(v) for v in best], "label": cell_label(best)},
+            "confirmation": confirmation_entry(confirmation, runs, best, ceiling), "ceiling": ceiling,
+            "target_share": TARGET_SHARE}

@@ -1,4 +1,4 @@
-"""The gap study's outputs for the report: its table and the macros of every number it quotes.
+"""The gap study's outputs for the report: its effects table and the macros of every number it quotes.
 
 Read from :func:`pendulum_dqn.analysis.gap.gap_summary` (``gap.json``), so the "Beyond the
 course" section states nothing that is not computed from the saved runs.
@@ -6,70 +6,87 @@ course" section states nothing that is not computed from the saved runs.
 
 from __future__ import annotations
 
-from .report import format_number, latex_escape, macro_name
+from .report import format_number, format_p, latex_escape, macro_name
+
+RESPONSE_NAMES = {"final": "final score", "best": "checkpoint score", "collapse": "collapse rate"}
 
 
-def _percent(value: float) -> str:
-    return format_number(100 * value, 1)
+def _interval(low: float, high: float, digits: int = 2) -> str:
+    return rf"\scriptsize $[{format_number(low, digits)}, {format_number(high, digits)}]$"
 
 
-def _interval(low: float, high: float, scale: float = 1.0, digits: int = 2) -> str:
-    return rf"\scriptsize $[{format_number(scale * low, digits)}, {format_number(scale * high, digits)}]$"
-
-
-def gap_table_latex(summary: dict) -> str:
-    """Per arm: final test score, its share of the optimum, the checkpoint's share, the paired gain
-    over standard, its verdict, P(arm > standard), and the 95% verdict; each with its 95% interval."""
-    lines = [r"\begin{tabular}{lrrrrlrl}", r"\toprule",
-             r"arm & final & share & checkpoint's share & gain over standard & improves & P(arm $>$ std) "
-             r"& $\geq$ 95\% \\",
+def gap_effects_table_latex(summary: dict) -> str:
+    """Per factor: its main effect on each response with the 95% interval, the raw and
+    Holm-adjusted p-values, and the adjusted verdict."""
+    responses = list(dict.fromkeys(entry["score"] for entry in summary["effects"]))
+    lines = [r"\begin{tabular}{l" + "rrrl" * len(responses) + "}", r"\toprule",
+             " & " + " & ".join(rf"\multicolumn{{4}}{{c}}{{{RESPONSE_NAMES[r]}}}" for r in responses) + r" \\",
+             "factor" + r" & effect [95\% CI] & $p$ & $p_\mathrm{Holm}$ & verdict" * len(responses) + r" \\",
              r"\midrule"]
-    for entry in summary["arms"].values():
-        final, share, best = entry["final"], entry["final_share"], entry["best_share"]
-        cells = [latex_escape(entry["label"]),
-                 rf"${format_number(final['mean'])}$ {_interval(*final['ci95'])}",
-                 rf"${_percent(share['mean'])}\%$ {_interval(*share['ci95'], scale=100, digits=1)}",
-                 rf"${_percent(best['mean'])}\%$ {_interval(*best['ci95'], scale=100, digits=1)}"]
-        if "improves" in entry:
-            gain, probability = entry["improves"], entry["probability_of_improvement"]
-            cells += [rf"${format_number(gain['measured'])}$ {_interval(*gain['ci95'])}", gain["verdict"],
-                      rf"${format_number(probability['value'])}$ {_interval(*probability['ci95'])}"]
-        else:
-            cells += ["--", "--", "--"]
-        cells.append(entry["reaches_target"]["verdict"])
-        lines.append(" & ".join(cells) + r" \\")
+    factors = list(dict.fromkeys(entry["factor"] for entry in summary["effects"]))
+    for factor in factors:
+        cells = []
+        for response in responses:
+            entry = next(e for e in summary["effects"] if e["factor"] == factor and e["score"] == response)
+            cells += [rf"${format_number(entry['estimate'])}$ {_interval(*entry['ci95'])}", format_p(entry["p"]),
+                      format_p(entry["p_holm"]), entry["verdict"]]
+        label = next(e["label"] for e in summary["effects"] if e["factor"] == factor)
+        lines.append(latex_escape(label) + " & " + " & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
 
 
 def gap_macros(summary: dict) -> str:
     """``\\newcommand`` for every number of the gap study the report's text quotes."""
-    macros = {"GapSeeds": format_number(len(summary["seeds"])),
-              "GapSeedList": f"{summary['seeds'][0]}--{summary['seeds'][-1]}" if len(summary["seeds"]) > 1
-              else str(summary["seeds"][0]),
+    design, confirmation = summary["design"], summary["confirmation"]
+    macros = {"GapRuns": format_number(design["runs"]), "GapCells": format_number(len(design["cells"])),
+              "GapPerCell": format_number(design["seeds_per_cell"]),
+              "GapPerLevel": format_number(design["runs"] // 2),
+              "GapResolution": {3: "III", 4: "IV", 5: "V"}.get(design["resolution"], str(design["resolution"])),
+              "GapGenerators": ", ".join(f"{f} = {w}" for f, w in design["generators"].items()),
+              "GapDefiningRelation": " = ".join(["I", *design["defining_relation"]]),
+              "GapChains": "; ".join(" = ".join(chain) for chain in design["aliases"]["two_factor_chains"]),
+              "GapFirstSeed": format_number(min(min(c["seeds"]) for c in design["cells"])),
+              "GapLastSeed": format_number(max(max(c["seeds"]) for c in design["cells"])),
               "GapTargetPercent": f"{100 * summary['target_share']:.0f}",
               "GapCeiling": format_number(summary["ceiling"]),
-              "GapBestArm": latex_escape(summary["arms"][summary["best_arm"]]["label"])}
-    for arm, entry in summary["arms"].items():
-        name = macro_name("gap", arm)  # 'GapStandard', 'GapHuber', ..., 'GapTuned'
-        share = entry["final_share"]
-        macros[name + "Share"] = _percent(share["mean"])
-        macros[name + "ShareLow"], macros[name + "ShareHigh"] = (_percent(v) for v in share["ci95"])
-        macros[name + "BestShare"] = _percent(entry["best_share"]["mean"])
-        macros[name + "Final"] = format_number(entry["final"]["mean"])
-        macros[name + "ReachesTarget"] = entry["reaches_target"]["verdict"]
-        macros[name + "ShortOfTarget"] = format_number(
-            max(0.0, 100 * (summary["target_share"] - share["mean"])), 1)
-        if "improves" in entry:
-            macros[name + "Gain"] = format_number(entry["improves"]["measured"])
-            macros[name + "GainLow"], macros[name + "GainHigh"] = (
-                format_number(v) for v in entry["improves"]["ci95"])
-            macros[name + "Improves"] = entry["improves"]["verdict"]
-            macros[name + "GainPower"] = format_number(entry["improves"]["power"])
-    best = summary["arms"][summary["best_arm"]]
-    macros["GapBestShare"] = _percent(best["final_share"]["mean"])
-    macros["GapBestShareLow"], macros["GapBestShareHigh"] = (_percent(v) for v in best["final_share"]["ci95"])
-    macros["GapBestReachesTarget"] = best["reaches_target"]["verdict"]
+              "GapPredictedBest": latex_escape(summary["predicted_best"]["label"])}
+    for entry in summary["effects"]:
+        name = macro_name("gap", entry["factor"], entry["score"])  # e.g. 'GapHuberFinal'
+        macros[name] = format_number(entry["estimate"])
+        macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in entry["ci95"])
+        macros[name + "P"], macros[name + "PHolm"] = format_p(entry["p"]), format_p(entry["p_holm"])
+        macros[name + "Verdict"] = entry["verdict"]
+    for response, power in summary["power"].items():
+        name = macro_name("gap power", response)
+        macros[name] = format_number(power["design_power"])
+        macros[name + "Mde"] = format_number(power["mde"])
+        macros[name + "Effect"] = f"{power['effect']:g}"
+        macros[name + "PilotSpread"] = format_number(power["pilot"].get("sd", power["pilot"].get("rate")))
+    for response in RESPONSE_NAMES:
+        decided = [latex_escape(e["label"]) + f" ({e['verdict']})" for e in summary["effects"]
+                   if e["score"] == response and e["verdict"] != "inconclusive"]
+        macros[macro_name("gap decided", response)] = ", ".join(decided) or "none"
+    cells = summary["cells"]
+    course = next(cell for cell in cells if not any(v > 0 for v in cell["levels"]))
+    macros["GapCourseCellShare"] = format_number(100 * course["final_share"], 1)
+    macros["GapCollapsedRuns"] = format_number(sum(cell["collapse"]["count"] for cell in cells))
+    best_cell = max(cells, key=lambda cell: cell["final"])
+    macros["GapBestCell"] = latex_escape(best_cell["label"])
+    macros["GapBestCellShare"] = format_number(100 * best_cell["final_share"], 1)
+    macros["GapConfirmLabel"] = latex_escape(confirmation["label"])
+    macros["GapConfirmSeeds"] = format_number(len(confirmation["seeds"]))
+    macros["GapConfirmSeedList"] = f"{confirmation['seeds'][0]}--{confirmation['seeds'][-1]}"
+    macros["GapConfirmFinal"] = format_number(confirmation["final"])
+    macros["GapConfirmShare"] = format_number(100 * confirmation["share"], 1)
+    macros["GapConfirmShareLow"], macros["GapConfirmShareHigh"] = (
+        format_number(100 * v, 1) for v in confirmation["ci95"])
+    macros["GapConfirmP"] = format_p(confirmation["p"])
+    macros["GapConfirmVerdict"] = confirmation["verdict"]
+    macros["GapConfirmDesignPower"] = format_number(confirmation["design_power"])
+    macros["GapConfirmMde"] = format_number(100 * confirmation["mde"], 1)
+    macros["GapConfirmMinimalEffect"] = format_number(100 * confirmation["minimal_effect"], 0)
+    macros["GapConfirmCollapsed"] = format_number(confirmation["collapse"]["count"])
     lines = ["% Generated by pendulum_dqn.pipeline.gap_report.gap_macros from gap.json: do not edit."]
     lines += [f"\\newcommand{{\\{name}}}{{{value}}}" for name, value in sorted(macros.items())]
     return "\n".join(lines) + "\n"

@@ -14,10 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..agent.config import DQNConfig, field_docs
+from ..agent.config import DQNConfig
 from ..analysis import figures
-from ..analysis.claims import MARGIN, decide_claims
+from ..analysis.ablation import ablation_effects, variant_collapse
+from ..analysis.claims import decide_claims, verdict_sensitivity
 from ..analysis.evaluation import StateGrid
+from ..analysis.plan import COLLAPSE_MARGIN, MARGIN, deviations, plan_summary
 from ..analysis.statistics import (
     bootstrap_ci,
     probabilities_of_improvement,
@@ -25,7 +27,7 @@ from ..analysis.statistics import (
     summarize,
 )
 from ..analysis.tables import ROWS, ablation_summaries
-from ..analysis.verdicts import CONFIDENCE, TARGET_POWER
+from ..analysis.verdicts import CONFIDENCE
 from ..analysis.views import Agent
 from ..baselines.ceiling import truncation_gap
 from ..baselines.q_learning import QLearningConfig, QLearningResult
@@ -70,8 +72,12 @@ def finite(value):
 
 
 def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalResult | None,
-            q_config: QLearningConfig = QLearningConfig()) -> dict:
-    """Everything the report states, as plain JSON-able numbers (the contract other tools read)."""
+            q_config: QLearningConfig = QLearningConfig(), gap: dict | None = None) -> dict:
+    """Everything the report states, as plain JSON-able numbers (the contract other tools read).
+
+    ``gap``: the gap study's summary (``analysis.gap.gap_summary``, as gap.json holds it), kept
+    under ``gap`` with its cells' and confirmation's collapse rates added to ``collapse``.
+    """
     keys = {label: f"{score}_{'discounted' if discounted else 'undiscounted'}" for score, discounted, label in ROWS}
     columns = ablation_summaries(study)
     if q_learning is not None:
@@ -92,7 +98,8 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
               "evaluation": {"validation_states": config.n_eval_states, "validation_seed": config.eval_seed,
                              "test_states": config.n_test_states, "test_seed": config.test_seed,
                              "tail_fraction": TAIL_FRACTION, "scores": {keys[label]: label for *_, label in ROWS}},
-              "thresholds": {"margin": MARGIN, "confidence": CONFIDENCE, "target_power": TARGET_POWER}}
+              "thresholds": {"margin": MARGIN, "confidence": CONFIDENCE, "collapse_margin": COLLAPSE_MARGIN},
+              "plan": plan_summary(), "deviations": deviations()}
     if q_learning is not None:
         result["q_learning"] = {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}
     if optimal is not None:
@@ -116,6 +123,14 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
             "validation_discounted": float(optimal.eval_discounted_return.mean()),
             "resolutions": optimal.resolutions, "refinement_changes": optimal.refinement_changes()}
     result["claims"] = decide_claims(study)
+    result["sensitivity"] = verdict_sensitivity(study)
+    if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(study.variants):
+        result["ablation"] = {"effects": ablation_effects(study)}
+    result["collapse"] = {variant: variant_collapse(study, variant) for variant in study.variants}
+    if gap is not None:
+        result["gap"] = gap
+        result["collapse"].update({cell["variant"]: cell["collapse"] for cell in gap["cells"]})
+        result["collapse"]["gap-confirmation"] = gap["confirmation"]["collapse"]
     finals = {v: study.scores(v, "final") for v in study.variants}
     result["probability_of_improvement"] = {
         f"{a} > {b}": {"value": probability_of_improvement(finals[a], finals[b]),
@@ -147,6 +162,13 @@ def macro_name(*parts: str) -> str:
                "7": "Seven", "8": "Eight", "9": "Nine"}
     name = "".join(w[:1].upper() + w[1:] for w in words if w)
     return "".join(numbers.get(c, c) for c in name)
+
+
+def format_p(value) -> str:
+    """A p-value for the text: three decimals, or '< 0.001'."""
+    if value is None:
+        return "n/a"
+    return "<0.001" if value < 0.001 else f"{value:.3f}"
 
 
 def format_number(value, digits: int = 2) -> str:
@@ -182,7 +204,13 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros["TestStates"] = format_number(evaluation["test_states"])
     macros["TailPercent"] = f"{100 * evaluation['tail_fraction']:.0f}"
     macros["Margin"] = f"{data['thresholds']['margin']:g}"
-    macros["TargetPower"] = f"{data['thresholds']['target_power']:g}"
+    macros["CollapseMargin"] = f"{data['thresholds']['collapse_margin']:g}"
+    plan = data["plan"]
+    macros["PlanCommit"] = (plan["commit"] or "uncommitted")[:12]
+    macros["PlanAlpha"] = f"{plan['alpha']:g}"
+    macros["TargetPower"] = f"{plan['target_power']:g}"
+    macros["CourseMinimalEffect"] = f"{plan['families']['course']['minimal_effect']:g}"
+    macros["DeviationCount"] = format_number(len(data["deviations"]))
     if "q_learning" in data:
         macros["QLearningStepSize"] = f"{data['q_learning']['step_size']:g}"
     if "optimal" in data:
@@ -201,14 +229,27 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     for claim in data.get("claims", []):
         name = "Claim" + claim["id"]
         macros[name + "Verdict"] = claim["verdict"]
+        macros[name + "VerdictUnadjusted"] = claim["verdict_unadjusted"]
         macros[name + "Measured"] = format_number(claim["measured"])
         macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in claim["ci95"])
-        macros[name + "Power"] = format_number(claim["power"])
-        macros[name + "Stability"] = format_number(claim["stability"])
-        macros[name + "SeedsNeeded"] = format_number(claim["seeds_needed"]) if claim["seeds_needed"] else "none"
-    underpowered = [claim["id"] for claim in data.get("claims", [])
-                    if claim["power"] is None or claim["power"] < data["thresholds"]["target_power"]]
-    macros["UnderpoweredClaims"] = ", ".join(rf"\texttt{{{name}}}" for name in underpowered) or "none"
+        macros[name + "P"] = format_p(claim["p"])
+        macros[name + "PHolm"] = format_p(claim["p_holm"])
+        macros[name + "DesignPower"] = format_number(claim.get("design_power"))
+        macros[name + "Mde"] = format_number(claim.get("mde"))
+    changed = [claim["id"] for claim in data.get("claims", []) if claim["verdict"] != claim["verdict_unadjusted"]]
+    macros["ClaimsChangedByHolm"] = ", ".join(rf"\texttt{{{name}}}" for name in changed) or "none"
+    macros["ClaimsChangedByHolmCount"] = format_number(len(changed))
+    for effect, entry in data.get("ablation", {}).get("effects", {}).items():
+        name = macro_name("ablation", effect, "effect")
+        macros[name] = format_number(entry["estimate"])
+        macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in entry["ci95"])
+    for group, entry in data.get("collapse", {}).items():
+        if group in data["variants"]:
+            name = macro_name(group, "collapse")
+            macros[name + "Count"] = format_number(entry["count"])
+            macros[name + "N"] = format_number(entry["n"])
+            macros[name + "Percent"] = f"{100 * entry['rate']:.0f}"
+            macros[name + "Low"], macros[name + "High"] = (f"{100 * v:.0f}" for v in entry["ci95"])
     for pair, value in data["probability_of_improvement"].items():
         name = macro_name("p improvement", pair.replace(" > ", " over "))
         macros[name] = format_number(value["value"])
@@ -233,33 +274,65 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
 
 
 def claims_table_latex(claims: list[dict]) -> str:
-    """The seed's claims with their test, measurement, interval, verdict and stability."""
-    lines = [r"\begin{tabular}{p{0.42\textwidth}lrlr}", r"\toprule",
-             r"claim & test & measured [95\% CI] & verdict & stability \\", r"\midrule"]
+    """The seed's claims: test, measurement and interval, raw and Holm-adjusted p, the verdict
+    before and after the adjustment, the design power and the MDE."""
+    lines = [r"\begin{tabular}{p{0.25\textwidth}p{0.15\textwidth}rrrllrr}", r"\toprule",
+             r"claim & test & measured [95\% CI] & $p$ & $p_\mathrm{Holm}$ & unadjusted & \textbf{verdict} "
+             r"& power & MDE \\", r"\midrule"]
     for claim in claims:
         low, high = (format_number(v) for v in claim["ci95"])
-        lines.append(rf"\raggedright {latex_escape(claim['claim'])} & {latex_escape(claim['test'])} & "
+        lines.append(rf"\raggedright {latex_escape(claim['claim'])} & \raggedright {latex_escape(claim['test'])} & "
                      rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
-                     rf"\textbf{{{claim['verdict']}}} & {format_number(claim['stability'])} \\")
+                     rf"{format_p(claim['p'])} & {format_p(claim['p_holm'])} & {claim['verdict_unadjusted']} & "
+                     rf"\textbf{{{claim['verdict']}}} & {format_number(claim.get('design_power'))} & "
+                     rf"{format_number(claim.get('mde'))} \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
 
 
-def power_table_latex(claims: list[dict]) -> str:
-    """Per claim: effect size, the seeds that power 0.8 needs, the seeds used, the power they give."""
-    lines = [r"\begin{tabular}{lrrrr}", r"\toprule",
-             r"claim & effect size & seeds needed & seeds used & power \\", r"\midrule"]
-    for claim in claims:
-        needed = format_number(claim["seeds_needed"]) if claim["seeds_needed"] else r"$\infty$"
-        lines.append(rf"\texttt{{{claim['id']}}} & {format_number(claim['effect_size'])} & {needed} & "
-                     rf"{format_number(claim['seeds'])} & {format_number(claim['power'])} \\")
+def sensitivity_table_latex(rows: list[dict]) -> str:
+    """Each claim's Holm-adjusted verdict at every δ of the plan's sensitivity list (final score)
+    and for every score (the plan's δ)."""
+    margins, scores = list(rows[0]["margins"]), list(rows[0]["scores"])
+    short = {"holds": "holds", "does not hold": "fails", "inconclusive": "--"}
+    score_names = {"final": "final", "best": "checkpoint", "tail": "last 10\\%"}
+    lines = [r"\begin{tabular}{l" + "c" * (len(margins) + len(scores)) + "}", r"\toprule",
+             " & " + rf"\multicolumn{{{len(margins)}}}{{c}}{{$\delta$ (final score)}} & "
+             + rf"\multicolumn{{{len(scores)}}}{{c}}{{score ($\delta = 1$)}} \\",
+             "claim & " + " & ".join(margins) + " & " + " & ".join(score_names.get(s, s) for s in scores) + r" \\",
+             r"\midrule"]
+    for row in rows:
+        cells = [short[row["margins"][m]] for m in margins] + [short[row["scores"][s]] for s in scores]
+        lines.append(rf"\texttt{{{row['id']}}} & " + " & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"
+
+
+def plan_table_latex(plan: dict) -> str:
+    """The analysis plan's families: what each tests, how, and the effect its power is computed at."""
+    lines = [r"\begin{tabular}{lp{0.3\textwidth}p{0.3\textwidth}rp{0.16\textwidth}}", r"\toprule",
+             r"family & tests & method & $m$ & power at \\", r"\midrule"]
+    for name, family in plan["families"].items():
+        lines.append(rf"\texttt{{{name}}} & \raggedright {latex_escape(family['what'])} & "
+                     rf"\raggedright {latex_escape(family['method'])} & {len(family['tests'])} & "
+                     rf"\raggedright\arraybackslash {latex_escape(family['minimal_effect_text'])} \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"
+
+
+def deviations_latex(deviations: list[dict]) -> str:
+    """The plan's deviations as a numbered list: what changed, when, and why."""
+    lines = [r"\begin{enumerate}\setlength{\itemsep}{0pt}"]
+    lines += [rf"\item {latex_escape(d['what'])} \emph{{When:}} {latex_escape(d['when'])}. "
+              rf"\emph{{Why:}} {latex_escape(d['why'])}" for d in deviations]
+    lines.append(r"\end{enumerate}")
     return "\n".join(lines) + "\n"
 
 
 LATEX_REPLACEMENTS = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#", "$": r"\$",
                       "^": r"\^{}", "θ̇": r"$\dot\theta$", "θ": r"$\theta$", "γ": r"$\gamma$", "ε": r"$\varepsilon$",
                       "τ": r"$\tau$", "π": r"$\pi$", "α": r"$\alpha$", "β": r"$\beta$", "δ": r"$\delta$",
+                      "σ": r"$\sigma$", "Δ": r"$\Delta$", "√": r"$\surd$",
                       "·": r"$\cdot$", "≥": r"$\geq$", "≤": r"$\leq$", "→": r"$\to$", "±": r"$\pm$",
                       "×": r"$\times$", "–": "--", "—": "---", "−": "$-$",
                       "“": "``", "”": "''", "’": "'"}
@@ -277,13 +350,63 @@ def latex_escape(text: str) -> str:
 
 
 def hyperparameter_table_latex(config: DQNConfig) -> str:
-    """The config's fields, values and sources, from the dataclass and its docstrings."""
-    docs = field_docs(DQNConfig)
-    lines = [r"\begin{tabular}{lrp{0.52\columnwidth}}", r"\toprule", r"field & value & source \\", r"\midrule"]
+    """The config's fields and values, one line each (their sources are the config's docstrings,
+    which the notebooks and the README quote)."""
+    lines = [r"\begin{tabular}{lr}", r"\toprule", r"field & value \\", r"\midrule"]
     for field in dataclasses.fields(config):
         value = getattr(config, field.name)
         text = f"{value:g}" if isinstance(value, float) else str(value)
-        source = latex_escape(docs.get(field.name, ""))
-        lines.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & {text} & \footnotesize {source} \\")
+        lines.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & \texttt{{{text}}} \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
+
+
+def _ci(entry: dict, key: str = "ci95", digits: int = 2) -> str:
+    low, high = entry[key]
+    return f"[{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def effects_sentence(effects: dict) -> str:
+    """What the 2 × 2's effects say, in one generated sentence each (intervals, not verdicts:
+    the effects themselves are estimated, and only "replay matters more" is a test)."""
+    def side(entry):
+        low, high = entry["ci95"]
+        return "above 0" if low > 0 else "below 0" if high < 0 else "containing 0"
+
+    replay, target, interaction = effects["replay"], effects["target"], effects["interaction"]
+    return (f"Replay's main effect is {replay['estimate']:+.2f} {_ci(replay)} (interval {side(replay)}); the target "
+            f"network's is {target['estimate']:+.2f} {_ci(target)} ({side(target)}); their interaction is "
+            f"{interaction['estimate']:+.2f} {_ci(interaction)} ({side(interaction)}).")
+
+
+def findings(data: dict) -> list[str]:
+    """The report's findings in five generated lines: each states a tested verdict or an
+    interval, from ``summary.json``'s data."""
+    agents, claims = data["agents"], {c["id"]: c for c in data["claims"]}
+    standard = agents["standard"]["final_discounted"]
+    share = agents["standard"].get("fraction_of_optimum")
+    lines = [f"Standard DQN ends at {standard['mean']:.2f} {_ci(standard)}"
+             + (f", {100 * share['mean']:.0f}% of the optimal controller on the same test states" if share else "")
+             + f"; \"roughly 13\" {claims['StandardThirteen']['verdict']}."]
+    decided = [f"{c['id']} {c['verdict']}" for c in data["claims"] if c["verdict"] != "inconclusive"]
+    open_claims = [c["id"] for c in data["claims"] if c["verdict"] == "inconclusive"]
+    lines.append(f"After Holm's adjustment {len(decided)} of {len(data['claims'])} course claims are decided "
+                 f"({', '.join(decided) or 'none'}); inconclusive: {', '.join(open_claims) or 'none'}.")
+    if "ablation" in data:
+        effects = data["ablation"]["effects"]
+        lines.append(f"Replay's main effect {effects['replay']['estimate']:+.2f} {_ci(effects['replay'])} against the "
+                     f"target network's {effects['target']['estimate']:+.2f} {_ci(effects['target'])}: \"replay "
+                     f"matters more\" {claims['ReplayOverTarget']['verdict']}.")
+    collapse = data["collapse"]
+    lines.append("Runs that collapse (final more than Δ below checkpoint): " + ", ".join(
+        f"{v} {collapse[v]['count']}/{collapse[v]['n']}" for v in data["variants"]) + ".")
+    if "gap" in data:
+        gap = data["gap"]
+        helped = [e["label"] + " " + e["verdict"] for e in gap["effects"]
+                  if e["score"] == "final" and e["verdict"] != "inconclusive"]
+        confirmation = gap["confirmation"]
+        lines.append(f"Gap study: on the final score {', '.join(helped) or 'no factor is decided'}; the predicted best "
+                     f"({confirmation['label']}) reaches {100 * confirmation['share']:.1f}% "
+                     f"{_ci({'ci95': [100 * v for v in confirmation['ci95']]}, digits=1)} of the optimum on "
+                     f"{len(confirmation['seeds'])} fresh seeds: \"≥ 95%\" {confirmation['verdict']}.")
+    return lines

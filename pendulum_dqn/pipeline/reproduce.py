@@ -2,9 +2,9 @@
 build the PDF. Each stage prints a line with its time; nothing stale reaches the report.
 
 Layout under the build folder (``build/``, or ``build/smoke/`` with ``--smoke``):
-``runs/`` the ablation's run cache and manifest, ``gap/`` the gap study's, ``baselines/``, ``notebooks/`` the
-executed notebooks, ``figures/``, ``results/`` (summary.json and the LaTeX inputs),
-``report/`` the PDF.
+``runs/`` the ablation's run cache and manifest, ``gap/`` the gap study's factorial, ``confirmation/``
+its confirmation runs, ``baselines/``, ``notebooks/`` the executed notebooks, ``figures/``, ``results/``
+(summary.json and the LaTeX inputs), ``report/`` the PDF.
 """
 
 from __future__ import annotations
@@ -20,11 +20,13 @@ import time
 from pathlib import Path
 
 from ..agent.config import VARIANTS, DQNConfig, default_engine, variant_config
-from ..agent.gap import ARMS, arm_config, arm_variant
+from ..analysis.gap import confirmation_specs, factorial_runs, factorial_specs, predicted_best
+from ..analysis.plan import ABLATION_SEEDS, CONFIRMATION_SEEDS, FACTORIAL_REPLICATES
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_text_atomically
 from ..storage.locking import exclusive_lock
 from ..storage.store import file_sha256, load_manifest, load_run, save_run, verified_run, write_manifest
+from ..storage.study import Study
 from ..training.native.kernel import SOURCES as NATIVE_SOURCES
 from ..training.trainer import RunResult, RunSpec
 from .progress import progress_bar
@@ -78,13 +80,12 @@ class PipelineError(RuntimeError):
 class Budget:
     """How much of the study a reproduce computes."""
 
-    seeds: int = 25
-    """Per variant: what the power analysis of a 10-seed pilot asked for where the time budget
-    allows (README, Results)."""
-    gap_seeds: int = 4
-    """Per arm of the gap study: the ablation's last ``gap_seeds`` seeds, which the pilot that
-    chose its last arm (seeds 0 to 5) never saw. What the 10-minute budget leaves: with 5, the
-    full reproduce took 9 min 32 s here (training 491 s of it)."""
+    seeds: int = ABLATION_SEEDS
+    """Per variant of the ablation (analysis.plan)."""
+    factorial_replicates: int = FACTORIAL_REPLICATES
+    """Runs per cell of the gap study's factorial (analysis.plan: 3, so 24 runs at each level)."""
+    confirmation_seeds: int = CONFIRMATION_SEEDS
+    """Confirmation runs of the configuration the factorial predicts best (analysis.plan: 8)."""
     episodes: int = 1000
     eval_every_episodes: int = 10
     n_eval_states: int = 100
@@ -104,16 +105,20 @@ class Budget:
         return [RunSpec(v, s, variant_config(v, self.config())) for v in VARIANTS for s in range(self.seeds)]
 
     def gap_specs(self) -> list[RunSpec]:
-        """Every arm of the gap study but standard (the ablation has it), on the last ``gap_seeds`` seeds."""
-        if not 2 <= self.gap_seeds <= self.seeds:
-            raise ValueError(f"gap_seeds must lie in [2, seeds = {self.seeds}], got {self.gap_seeds}")
-        return [RunSpec(arm_variant(arm), s, arm_config(arm, self.config())) for arm in ARMS if arm != "standard"
-                for s in range(self.seeds - self.gap_seeds, self.seeds)]
+        """Every run of the gap study's factorial, on its fresh seeds (analysis.gap.factorial_specs)."""
+        if self.factorial_replicates < 2:
+            raise ValueError(f"the factorial's intervals need at least 2 runs per cell, got "
+                             f"{self.factorial_replicates}")
+        return factorial_specs(self.config(), self.factorial_replicates)
+
+    def confirmation_specs(self, factorial: Study) -> list[RunSpec]:
+        """The confirmation runs of the cell that the trained ``factorial`` predicts best."""
+        return confirmation_specs(predicted_best(factorial_runs(factorial)), self.config(), self.confirmation_seeds)
 
 
 FULL = Budget()
-SMOKE = Budget(seeds=3, gap_seeds=2, episodes=6, eval_every_episodes=2, n_eval_states=10, n_test_states=20,
-               resolutions=(11, 21, 41), grid_resolution=21, visitation_episodes=20,
+SMOKE = Budget(seeds=3, factorial_replicates=2, confirmation_seeds=2, episodes=6, eval_every_episodes=2,
+               n_eval_states=10, n_test_states=20, resolutions=(11, 21, 41), grid_resolution=21, visitation_episodes=20,
                agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
 
 
@@ -328,12 +333,14 @@ def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:
         runs.append(("03_ablation.py", f"03_ablation-{variant}",
                      {"variant": variant, "study_dir": str(build / "runs"), **folders, **maps}))
     runs.append(("04_baselines.py", "04_baselines", {"baselines_dir": str(build / "baselines"), **folders, **maps}))
+    runs.append(("07_gap.py", "07_gap", {"study_dir": str(build / "runs"), "gap_dir": str(build / "gap"),
+                                         "confirmation_dir": str(build / "confirmation"),
+                                         "baselines_dir": str(build / "baselines"), **folders,
+                                         "results_dir": str(build / "results")}))
+    # the report's notebook reads gap.json, so it comes after the gap study's (analyse waits for it)
     runs.append(("05_report.py", "05_report", {"study_dir": str(build / "runs"),
                                                "baselines_dir": str(build / "baselines"), **folders,
                                                "results_dir": str(build / "results")}))
-    runs.append(("07_gap.py", "07_gap", {"study_dir": str(build / "runs"), "gap_dir": str(build / "gap"),
-                                         "baselines_dir": str(build / "baselines"), **folders,
-                                         "results_dir": str(build / "results")}))
     return runs
 
 
@@ -376,12 +383,14 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from multiprocessing import get_context
 
-    waiting = []  # (name, function, arguments, needs the baselines)
+    waiting = []  # (name, function, arguments, the jobs it waits for)
     for source, name, parameters in notebook_runs(build, budget):
+        needs = {"baselines"} if "baselines_dir" in parameters else set()
+        if name == "05_report":
+            needs.add("notebook 07_gap")  # it reads gap.json
         waiting.append((f"notebook {name}", _notebook_job,
-                        (NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb", parameters),
-                        "baselines_dir" in parameters))
-    running, baselines_done, workers = {}, False, max(1, workers)
+                        (NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb", parameters), needs))
+    running, finished, workers = {}, set(), max(1, workers)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
         def start(name, function, arguments):
             log(f"[{name}] ...")
@@ -391,14 +400,14 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
         try:
             while running or waiting:
                 # at most ``workers`` at once, so that each logged start is a real one
-                for job in [job for job in waiting if baselines_done or not job[3]][:workers - len(running)]:
+                for job in [job for job in waiting if job[3] <= finished][:workers - len(running)]:
                     waiting.remove(job)
                     start(*job[:3])
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in done:
                     name, started = running.pop(future)
                     outcome = future.result()  # a job's PipelineError surfaces here
-                    baselines_done = baselines_done or name == "baselines"
+                    finished.add(name)
                     log(f"[{name}] done in {time.perf_counter() - started:.1f} s{f': {outcome}' if outcome else ''}")
         except BaseException:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -420,13 +429,16 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
             return outcome
 
         studies = [StudyRuns(build / "runs", budget.ablation_specs()), StudyRuns(build / "gap", budget.gap_specs())]
-        total = sum(len(study.specs) for study in studies)
 
-        def train_stage():  # the ablation and the gap study in one pass of the executor
+        def train_stage(studies):
+            total = sum(len(study.specs) for study in studies)
             trained = ensure_studies(studies, workers=workers, log=log, quiet=quiet, scheduler=scheduler)
             return f"trained {trained} of {total} runs" if trained else f"all {total} runs cached, nothing trained"
 
-        stage("train", train_stage)
+        stage("train", lambda: train_stage(studies))  # the ablation and the factorial in one pass of the executor
+        # the confirmation's configuration is the one the factorial's runs predict best
+        confirmation = StudyRuns(build / "confirmation", budget.confirmation_specs(Study.load(build / "gap")))
+        stage("confirm", lambda: train_stage([confirmation]))
         # outputs of an earlier build must not survive a failed one
         shutil.rmtree(build / "results", ignore_errors=True)
         (build / "report" / "main.pdf").unlink(missing_ok=True)

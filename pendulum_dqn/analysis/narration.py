@@ -1,0 +1,68 @@
+"""The sentences a notebook prints after a figure: what it shows, in numbers from the data.
+
+Each function returns Markdown built from the runs, so a notebook's reading of its figure
+is recomputed with the figure and cannot drift from it. They describe; a verdict is stated
+only where a pre-declared test (``analysis.plan``) made it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..storage.study import Study, tail_length
+from .collapse import collapse_summary
+from .evaluation import Rollouts
+from .plan import COLLAPSE_MARGIN
+from .views import dqn_agent
+
+
+def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
+    """The first step (1-based) whose reward is +1 (|θ| < 0.1π) in episode ``index``; None if none."""
+    upright = np.flatnonzero(rollout.rewards[index] > 0)
+    return int(upright[0]) + 1 if len(upright) else None
+
+
+def swing_ups(study: Study, variant: str) -> list[int | None]:
+    """Per seed, the first upright step of its final greedy policy from hanging down at rest."""
+    return [first_upright_step(dqn_agent(run).example_rollout()) for run in study.runs[variant]]
+
+
+def swing_up_sentence(study: Study, variant: str) -> str:
+    """How many seeds' final policies swing the pendulum up from rest, and how fast."""
+    steps = swing_ups(study, variant)
+    reached = [step for step in steps if step is not None]
+    text = (f"From hanging down at rest, {len(reached)} of {len(steps)} seeds' final greedy policies reach "
+            f"upright (|θ| < 0.1π) within the 100-step episode")
+    if reached:
+        text += f", after a median of {int(np.median(reached))} steps (range {min(reached)}–{max(reached)})"
+    return text + "."
+
+
+def curves_sentence(study: Study, variant: str) -> str:
+    """Where the greedy validation curve ends, how far the final and checkpoint test scores lie
+    apart, and how many seeds collapse."""
+    curve = study.eval_curve(variant, discounted=True)  # (S, V)
+    tail = curve[:, -tail_length(curve.shape[1]):].mean(1)
+    final, best = study.scores(variant, "final"), study.scores(variant, "best")
+    collapse = collapse_summary(final, best, curve, study.eval_episodes(variant), COLLAPSE_MARGIN)
+    return (f"Over the last 10% of training the greedy validation return averages {tail.mean():.2f} "
+            f"(seeds from {tail.min():.2f} to {tail.max():.2f}). On the test states the final weights score "
+            f"{final.mean():.2f} and the checkpoints {best.mean():.2f}; {collapse['count']} of {collapse['n']} "
+            f"seeds collapse (final more than Δ = {COLLAPSE_MARGIN:g} below checkpoint).")
+
+
+def trajectory_sentence(rollout: Rollouts, name: str) -> str:
+    """What one episode from rest does: when it first reaches upright and how long it stays."""
+    step = first_upright_step(rollout)
+    if step is None:
+        return f"{name} does not reach upright from rest within the 100-step episode."
+    upright = int((rollout.rewards[0] > 0).sum())
+    return (f"{name} first reaches upright at step {step} and is upright for {upright} of the "
+            f"{rollout.rewards.shape[-1]} steps.")
+
+
+def visitation_sentence(density: np.ndarray, grid, name: str) -> str:
+    """The share of visited states near upright (|θ| < 0.1π), from a visitation density (n_thetadot, n_theta)."""
+    theta = np.broadcast_to(grid.theta[None, :], density.shape)
+    near = float(density[np.abs(theta) < 0.1 * np.pi].sum())
+    return f"{100 * near:.0f}% of the states {name}'s greedy policy visits from random resets lie near upright."
