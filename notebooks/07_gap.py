@@ -132,7 +132,7 @@ shares = {cell_label(cell["levels"], short=True): np.asarray(cell["final_values"
           for cell in summary["cells"]}
 shares["confirmation"] = confirmation.scores(CONFIRMATION_VARIANT, "final") / ceiling
 figures.share_of_optimum_plot(shares, target=summary["target_share"], row_height=0.17,
-                              xlabel="final share of the optimum (test states)", out=figures_dir / "gap-cells")
+                              xlabel=figures.CELLS_XLABEL, out=figures_dir / "gap-cells")
 
 # %%
 collapsed_cells = [cell for cell in summary["cells"] if cell["collapse"]["count"]]

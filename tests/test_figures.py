@@ -161,7 +161,8 @@ def report_figures(study) -> dict:
             "effects": figures.effects_plot(EFFECTS, titles=EFFECT_TITLES),
             "cells": figures.share_of_optimum_plot({f"{i} huber + double + adam + clip + lr + buffer":
                                                     np.array([0.9, 0.95, 0.97]) for i in range(17)},
-                                                   target=0.95, row_height=0.17)}  # the gap study's longest label
+                                                   target=0.95, row_height=0.17,
+                                                   xlabel=figures.CELLS_XLABEL)}  # the gap study's longest label
 
 
 def test_every_label_of_the_report_prints_at_6_pt_or_more(study):

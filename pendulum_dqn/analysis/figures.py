@@ -31,6 +31,8 @@ VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "
 DECIDED_COLOURS = {"helps": "#2a9d4b", "hurts": "#c0392b", "inconclusive": "#777777"}
 """The gap study's effect verdicts (analysis.gap)."""
 UPRIGHT_NOTE = "θ = 0 is upright"
+CELLS_XLABEL = "final share of the optimum"
+"""The gap study's per-cell figure's axis (its caption says: on the test states)."""
 TEXT_PT = 7.0
 """Titles and axis labels. Each figure is drawn at the width the report prints it (one column,
 3.5 in, or the full page, 7 in), so sizes in points are the printed sizes."""

@@ -229,7 +229,7 @@ def design_power(runs: FactorialRuns, pilot: Study) -> dict:
                                      pilot.eval_curve("standard", discounted=True), pilot.eval_episodes("standard"),
                                      COLLAPSE_MARGIN)
             power, mde = collapse_effect_power(flags["rate"], len(runs.cell) // 2, effect, level)
-            pilot_spread = {"rate": flags["rate"]}
+            pilot_spread = {"rate": flags["rate"], "count": flags["count"]}
         else:
             values = pilot.scores("standard", response)
             power, mde = factorial_effect_power(values, column, runs.cell, effect, level)

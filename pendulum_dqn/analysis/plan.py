@@ -145,6 +145,10 @@ DEVIATIONS = (
               "before the factorial was run", "four seeds per arm cannot describe a heavy-tailed spread."),
     Deviation("The full rebuild's time budget rose from 10 to 12 minutes.", "before the factorial was run",
               "to fit 48 factorial and 8 confirmation runs beside the ablation's 100."),
+    Deviation("This file was first committed after the factorial's first full run, and this entry was added "
+              "then; nothing else in it changed between that run and the commit.",
+              "after the factorial's and the confirmation's results had been seen",
+              "the commit the report prints is therefore later than the plan's content."),
 )
 
 

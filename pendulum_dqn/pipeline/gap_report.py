@@ -67,6 +67,13 @@ def gap_macros(summary: dict) -> str:
         decided = [latex_escape(e["label"]) + f" ({e['verdict']})" for e in summary["effects"]
                    if e["score"] == response and e["verdict"] != "inconclusive"]
         macros[macro_name("gap decided", response)] = ", ".join(decided) or "none"
+    top = max(summary["interactions"], key=lambda entry: abs(entry["estimate"]))
+    macros["GapTopInteraction"] = latex_escape(" = ".join(top["names"]))
+    macros["GapTopInteractionEstimate"] = format_number(top["estimate"])
+    macros["GapTopInteractionLow"], macros["GapTopInteractionHigh"] = (format_number(v) for v in top["ci95"])
+    pilot = summary["power"]["collapse"]["pilot"]
+    macros["GapPilotCollapsed"] = format_number(pilot["count"])
+    macros["GapPilotRuns"] = format_number(len(pilot["seeds"]))
     cells = summary["cells"]
     course = next(cell for cell in cells if not any(v > 0 for v in cell["levels"]))
     macros["GapCourseCellShare"] = format_number(100 * course["final_share"], 1)

@@ -19,6 +19,7 @@ from ..analysis import figures
 from ..analysis.ablation import ablation_effects, variant_collapse
 from ..analysis.claims import decide_claims, verdict_sensitivity
 from ..analysis.evaluation import StateGrid
+from ..analysis.narration import swing_ups
 from ..analysis.plan import COLLAPSE_MARGIN, MARGIN, deviations, plan_summary
 from ..analysis.statistics import (
     bootstrap_ci,
@@ -127,6 +128,12 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
     if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(study.variants):
         result["ablation"] = {"effects": ablation_effects(study)}
     result["collapse"] = {variant: variant_collapse(study, variant) for variant in study.variants}
+    result["swing_up"] = {}
+    for variant in study.variants:  # descriptive: from rest, does each seed's final policy reach upright?
+        steps = swing_ups(study, variant)
+        reached = [step for step in steps if step is not None]
+        result["swing_up"][variant] = {"count": len(reached), "n": len(steps), "steps": steps,
+                                       "median_step": float(np.median(reached)) if reached else None}
     if gap is not None:
         result["gap"] = gap
         result["collapse"].update({cell["variant"]: cell["collapse"] for cell in gap["cells"]})
@@ -239,10 +246,18 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     changed = [claim["id"] for claim in data.get("claims", []) if claim["verdict"] != claim["verdict_unadjusted"]]
     macros["ClaimsChangedByHolm"] = ", ".join(rf"\texttt{{{name}}}" for name in changed) or "none"
     macros["ClaimsChangedByHolmCount"] = format_number(len(changed))
+    claims = data.get("claims", [])
+    macros["ClaimsDecided"] = "; ".join(rf"\texttt{{{c['id']}}} {c['verdict']}" for c in claims
+                                        if c["verdict"] != "inconclusive") or "none"
+    macros["ClaimsOpen"] = ", ".join(rf"\texttt{{{c['id']}}}" for c in claims if c["verdict"] == "inconclusive") or "none"
     for effect, entry in data.get("ablation", {}).get("effects", {}).items():
         name = macro_name("ablation", effect, "effect")
         macros[name] = format_number(entry["estimate"])
         macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in entry["ci95"])
+        low, high = entry["ci95"]
+        macros[name + "Side"] = "lies above 0" if low > 0 else "lies below 0" if high < 0 else "contains 0"
+    for variant, entry in data.get("swing_up", {}).items():
+        macros[macro_name(variant, "swing up count")] = format_number(entry["count"])
     for group, entry in data.get("collapse", {}).items():
         if group in data["variants"]:
             name = macro_name(group, "collapse")
