@@ -35,10 +35,10 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from IPython.display import Image, display
+from IPython.display import Image, Markdown, display
 
 import pendulum_dqn
-from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import constant_policy, random_policy, rollouts
 from pendulum_dqn.env.reference_env import integrator_errors
 
@@ -55,12 +55,10 @@ figures_dir.mkdir(parents=True, exist_ok=True)
 
 # %%
 errors = integrator_errors(n_check_states)
+display(Markdown(narration.integrator_sentence(errors)))
 errors
 
 # %% [markdown]
-# RK4 stays below the $10^{-5}$ that the study asks for, and is closer to the exact
-# solution than the course's own integrator.
-#
 # ## The Gymnasium environment
 #
 # `import pendulum_dqn` registers the environment; a reset can start from a given state.
@@ -82,8 +80,14 @@ falling = rollouts(constant_policy(15), np.array([[0.05, 0.0]]))
 figures.trajectory_plot(falling, title="zero torque from θ = 0.05 rad", out=figures_dir / "env-zero-torque")
 
 # %%
+display(Markdown(narration.motion_sentence(falling, "Zero torque")))
+
+# %%
 wandering = rollouts(random_policy(seed=0), np.array([[0.05, 0.0]]))
 figures.trajectory_plot(wandering, title="uniformly random torques", out=figures_dir / "env-random")
+
+# %%
+display(Markdown(narration.motion_sentence(wandering, "Random torques")))
 
 # %%
 display(Image(filename=figures.pendulum_animation(falling, figures_dir / "env-zero-torque.gif",

@@ -29,11 +29,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.agent.network import initial_parameters
 from pendulum_dqn.agent.replay import BatchedReplay
-from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.trainer import RunSpec, td_loss, train
 
@@ -100,4 +101,9 @@ td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0
 # %%
 short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
 results = train([RunSpec(v, s, variant_config(v, short)) for v in ("standard", "no-replay") for s in range(seeds)])
-figures.learning_curves(Study.from_results(results), "standard", out=figures_dir / "agent-short-run")
+short_study = Study.from_results(results)
+figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-run")
+
+# %%
+display(Markdown(narration.curves_sentence(short_study, "standard")
+                 + f" ({episodes} episodes only: a check that training runs, not a result)."))

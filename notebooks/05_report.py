@@ -54,7 +54,8 @@ tabular, q_config = load_q_learning(Path(baselines_dir) / "q-learning.npz")
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 gap = json.loads((results_dir / "gap.json").read_text())
 summary = report.summary(study, tabular, optimal, q_config, gap)
-display(Markdown("**The findings in five lines** (each decided by the plan's test, Holm-adjusted):\n\n" + "\n".join(
+display(Markdown("**The findings in five lines** (verdicts are the plan's Holm-adjusted tests; estimates and counts "
+                 "describe):\n\n" + "\n".join(
     f"{i}. {line}" for i, line in enumerate(report.findings(summary), 1))))
 
 # %% [markdown]

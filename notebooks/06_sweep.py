@@ -31,7 +31,7 @@ from pathlib import Path
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.sensitivity import sensitivity_table_markdown, sweep_cells
 
 figures_dir = Path(figures_dir)
@@ -41,6 +41,9 @@ display(Markdown(f"{len(cells)} cells (variant × grid cell) over the fields {',
 
 # %% [markdown]
 # ## Sensitivity curves
+#
+# The score against each swept field, one line per variant and per value of the other
+# fields, with the 95% t-interval over seeds (Patterson et al. 2023).
 
 # %%
 shown = [figures.sensitivity_plot(fields, cells, field, out=figures_dir / f"sensitivity-{field}") for field in fields]
@@ -48,6 +51,9 @@ shown[0]
 
 # %%
 shown[-1]
+
+# %%
+display(Markdown(narration.sweep_sentence(cells)))
 
 # %% [markdown]
 # ## Every cell

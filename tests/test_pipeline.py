@@ -151,7 +151,8 @@ def test_pdf_builds_and_is_byte_identical(executed_build):
 
 
 def test_failing_notebook_stops_reproduce_and_leaves_no_stale_report(smoke_build, tmp_path, monkeypatch):
-    build, _ = smoke_build
+    build = tmp_path / "build"  # a copy: the other tests' build keeps its results
+    shutil.copytree(smoke_build[0], build)
     (build / "results").mkdir(exist_ok=True)
     (build / "results" / "summary.json").write_text("{}")  # an earlier build's output
     (build / "report").mkdir(exist_ok=True)

@@ -1,7 +1,7 @@
 """The agent's and the study's hyperparameters, and the four ablation variants.
 
 Defaults are Table I of the course report this study reproduces ("AE 598 Reinforcement
-Learning: DQN Homework", "the seed" below); where its prose contradicts its table
+Learning: DQN Homework", "the course report" below); where its prose contradicts its table
 (learning rate 1e-3, batch 32) the table wins. Every field says where its value comes
 from, and the report's Table "Hyperparameters" is generated from these docstrings.
 Variants are explicit settings of ``replay_capacity`` and ``target_period`` derived from
@@ -33,67 +33,67 @@ class DQNConfig:
     """Everything one DQN run needs besides its seed and the pendulum's constants."""
 
     hidden_size: int = 64
-    """Units in each of the two tanh hidden layers (seed Table I: a 2 → 64 → 64 → 31 MLP)."""
+    """Units in each of the two tanh hidden layers (the course report's Table I: a 2 → 64 → 64 → 31 MLP)."""
     gamma: float = 0.95
-    """Discount factor of the infinite-horizon MDP (seed Table I; the 100-step limit is a truncation, so
+    """Discount factor of the infinite-horizon MDP (the course report's Table I; the 100-step limit is a truncation, so
     TD targets bootstrap through it)."""
     learning_rate: float = 1e-4
-    """Optimizer step size (seed Table I; its prose's 1e-3 is overruled by the table)."""
+    """Optimizer step size (the course report's Table I; its prose's 1e-3 is overruled by the table)."""
     optimizer: str = "adamw"
-    """'adamw' (the seed: torch.optim.AdamW with its defaults) or 'adam' (torch.optim.Adam,
+    """'adamw' (the course report: torch.optim.AdamW with its defaults) or 'adam' (torch.optim.Adam,
     no weight decay, as Stable-Baselines3's DQN); β = (0.9, 0.999), ε = 1e-8 for both."""
     weight_decay: float = 0.01
-    """AdamW's decoupled weight decay: PyTorch's default (the seed uses AdamW with defaults).
+    """AdamW's decoupled weight decay: PyTorch's default (the course report uses AdamW with defaults).
     Unused by 'adam', which has none."""
     loss: str = "mse"
-    """TD loss: 'mse', the mean squared TD error (the seed), or 'huber', its Huber form with
+    """TD loss: 'mse', the mean squared TD error (the course report), or 'huber', its Huber form with
     δ = 1 (quadratic below 1, linear above; Mnih et al. 2015, Stable-Baselines3)."""
     double_q: bool = False
     """Double DQN targets (van Hasselt et al. 2016): the online network picks the next action,
-    the target network values it. False: the target network does both (the seed)."""
+    the target network values it. False: the target network does both (the course report)."""
     max_grad_norm: float = 0.0
     """Clip each gradient to this global L2 norm (as torch.nn.utils.clip_grad_norm_) before
-    the optimizer step; 0 clips nothing (the seed). Stable-Baselines3 uses 10."""
+    the optimizer step; 0 clips nothing (the course report). Stable-Baselines3 uses 10."""
     epsilon_start: float = 0.9
-    """Exploration rate at step 0 (seed Table I)."""
+    """Exploration rate at step 0 (the course report's Table I)."""
     epsilon_end: float = 0.05
-    """Exploration rate after annealing (seed Table I)."""
+    """Exploration rate after annealing (the course report's Table I)."""
     epsilon_schedule: str = "linear"
-    """'linear' over ``epsilon_anneal_steps`` (seed Table I "Ann steps", the default), or
+    """'linear' over ``epsilon_anneal_steps`` (the course report's Table I "Ann steps", the default), or
     'exponential' with time constant ``epsilon_decay_steps`` (its "epsilon decay")."""
     epsilon_anneal_steps: int = 10_000
-    """Steps of the linear annealing from start to end (seed Table I "Ann steps")."""
+    """Steps of the linear annealing from start to end (the course report's Table I "Ann steps")."""
     epsilon_decay_steps: int = 1_000
-    """Time constant of the exponential schedule (seed Table I "Epsilon decay")."""
+    """Time constant of the exponential schedule (the course report's Table I "Epsilon decay")."""
     target_period: int = 100
-    """Gradient steps between hard copies (τ = 1) into the target network (seed prose,
+    """Gradient steps between hard copies (τ = 1) into the target network (the course report's prose,
     C = 100). 1 means re-copied after every step: no target network (the course's
     "reset after each step")."""
     batch_size: int = 128
-    """Minibatch size of each gradient step (seed Table I; its prose's 32 is overruled)."""
+    """Minibatch size of each gradient step (the course report's Table I; its prose's 32 is overruled)."""
     replay_capacity: int = 10_000
-    """Ring-buffer size in transitions (seed Table I). Equal to ``batch_size`` means no
+    """Ring-buffer size in transitions (the course report's Table I). Equal to ``batch_size`` means no
     experience replay: only the latest transitions (the course's no-replay variants)."""
     episodes: int = 1_000
-    """Training episodes of 100 steps each: 100,000 steps (seed Table I)."""
+    """Training episodes of 100 steps each: 100,000 steps (the course report's Table I)."""
     eval_every_episodes: int = 10
-    """Episodes between greedy evaluations (not in the seed; a fixed schedule so curves
+    """Episodes between greedy evaluations (not in the course report; a fixed schedule so curves
     of every run share their x-axis)."""
     n_eval_states: int = 100
     """Validation start states of each greedy evaluation during training, shared by every
-    run (not in the seed): they draw the learning curves and choose the best checkpoint."""
+    run (not in the course report): they draw the learning curves and choose the best checkpoint."""
     eval_seed: int = 598
     """Seed of the validation states, fixed so that every run and baseline is scored on
     the same ones (598 after the course, AE 598)."""
     n_test_states: int = 1000
     """Held-out test start states, drawn from the reset distribution, on which the final
-    and the best-on-validation weights are scored once after training (not in the seed;
+    and the best-on-validation weights are scored once after training (not in the course report;
     1,000 puts a score's start-state noise near 0.1, a tenth of the claims' margin)."""
     test_seed: int = 2015
     """Seed of the test states, other than ``eval_seed`` so the two sets are independent
     (2015 after Mnih et al.)."""
     device: str = "cpu"
-    """Where tensors live: 'cpu' (seed Table I) or 'cuda'."""
+    """Where tensors live: 'cpu' (the course report's Table I) or 'cuda'."""
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):

@@ -1,4 +1,4 @@
-"""The seed report's claims, each declared as a test before the numbers are seen.
+"""The course report's claims, each declared as a test before the numbers are seen.
 
 The course report ("AE 598 Reinforcement Learning: DQN Homework") says of its single runs:
 standard DQN's discounted return "stabilizes to roughly 13"; without replay (with the
@@ -46,7 +46,7 @@ def paired(study: Study, *variants: str, score: str = SCORE) -> list[np.ndarray]
 class Claim:
     id: str
     claim: str
-    """The seed's words."""
+    """The course report's words."""
     measure: str
     """What is measured, per seed."""
     rule: Rule
@@ -72,7 +72,7 @@ def _more_erratic(study: Study) -> np.ndarray:
 
 
 def course_claims(margin: float = MARGIN, score: str = SCORE) -> tuple[Claim, ...]:
-    """Every claim, in the seed's order, with margin δ = ``margin`` and decided on ``score``
+    """Every claim, in the course report's order, with margin δ = ``margin`` and decided on ``score``
     (other values than the plan's are for the sensitivity table only)."""
     def about(claim_id: str, variant: str, value: float) -> Claim:
         return Claim(claim_id, f"{variant}: the discounted return stabilizes to roughly {value:g}",

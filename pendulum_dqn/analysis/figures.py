@@ -317,7 +317,7 @@ def share_of_optimum_plot(shares: dict[str, np.ndarray], *, target: float, label
     axis.set_yticks([-row for row in range(len(shares))], [labels.get(name, name) for name in shares])
     axis.set_ylim(-len(shares) + 0.5, 0.6)
     axis.xaxis.set_major_formatter(lambda value, _: f"{100 * value:.0f}%")
-    axis.set_xlabel(xlabel)
+    axis.set_xlabel(xlabel, loc="right")  # long row labels leave the axes narrow: keep the label inside
     axis.grid(alpha=0.3, axis="x")
     print_style(axis)
     figure.legend(fontsize=SMALL_PT, loc="outside lower center")  # off the data

@@ -66,3 +66,35 @@ def visitation_sentence(density: np.ndarray, grid, name: str) -> str:
     theta = np.broadcast_to(grid.theta[None, :], density.shape)
     near = float(density[np.abs(theta) < 0.1 * np.pi].sum())
     return f"{100 * near:.0f}% of the states {name}'s greedy policy visits from random resets lie near upright."
+
+
+def integrator_sentence(errors: dict, tolerance: float = 1e-5) -> str:
+    """What ``env.reference_env.integrator_errors`` found, against the study's tolerance."""
+    rk4, course = errors["rk4_max_error"], errors["solve_ivp_rk45_max_error"]
+    side = "below" if rk4 < tolerance else "above"
+    closer = "closer to" if rk4 < course else "farther from"
+    return (f"Over {errors['states']} random states, RK4's largest one-step error is {rk4:.1e}, {side} the "
+            f"{tolerance:.0e} the study asks for, and {closer} the exact solution than the course's RK45 "
+            f"({course:.1e}).")
+
+
+def motion_sentence(rollout: Rollouts, name: str, max_speed: float = 15.0) -> str:
+    """One episode in numbers: its largest speed, its steps upright, its over-speed penalties."""
+    speeds = np.abs(rollout.states[0, :, 1])
+    upright = int((rollout.rewards[0] > 0).sum())
+    penalties = int((rollout.rewards[0] < 0).sum())
+    return (f"{name}: the largest speed is {speeds.max():.1f} rad/s (the penalty starts above {max_speed:g}), "
+            f"{upright} of {rollout.rewards.shape[-1]} steps are upright and {penalties} are penalised.")
+
+
+def sweep_sentence(cells) -> str:
+    """Per variant, the sweep's best cell by mean score with its 95% interval (a screening, not a test)."""
+    lines = []
+    for variant in dict.fromkeys(cell.variant for cell in cells):
+        best = max((cell for cell in cells if cell.variant == variant), key=lambda cell: cell.summary.mean)
+        s = best.summary
+        values = ", ".join(f"{name} = {value:g}" if isinstance(value, float) else f"{name} = {value}"
+                           for name, value in best.overrides)
+        lines.append(f"{variant}: best at {values or 'the defaults'}, {s.mean:.2f} [{s.ci_low:.2f}, {s.ci_high:.2f}] "
+                     f"over {len(best.seeds)} seeds")
+    return "; ".join(lines) + ". A sweep screens: its best cell is chosen on the same runs it is scored on."

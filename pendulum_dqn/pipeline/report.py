@@ -249,7 +249,8 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     claims = data.get("claims", [])
     macros["ClaimsDecided"] = "; ".join(rf"\texttt{{{c['id']}}} {c['verdict']}" for c in claims
                                         if c["verdict"] != "inconclusive") or "none"
-    macros["ClaimsOpen"] = ", ".join(rf"\texttt{{{c['id']}}}" for c in claims if c["verdict"] == "inconclusive") or "none"
+    macros["ClaimsOpen"] = ", ".join(rf"\texttt{{{c['id']}}}" for c in claims
+                                     if c["verdict"] == "inconclusive") or "none"
     for effect, entry in data.get("ablation", {}).get("effects", {}).items():
         name = macro_name("ablation", effect, "effect")
         macros[name] = format_number(entry["estimate"])
