@@ -12,7 +12,7 @@ import nox
 ROOT = Path(__file__).parent
 LOCK = ROOT / "environment.lock"
 
-nox.options.sessions = ["lint", "tests"]
+nox.options.sessions = ["lint", "tests", "integration"]
 nox.options.default_venv_backend = "venv"
 
 
@@ -61,9 +61,17 @@ def sweep(session: nox.Session) -> None:
 
 @nox.session
 def tests(session: nox.Session) -> None:
-    """Run the test suite; extra arguments go to pytest (``nox -s tests -- -k gym``)."""
+    """The test suite but its integration tests; extra arguments go to pytest (``nox -s tests -- -k gym``)."""
     install_project(session)
-    session.run("pytest", *session.posargs)
+    session.run("pytest", "-m", "not integration", *session.posargs)
+
+
+@nox.session
+def integration(session: nox.Session) -> None:
+    """The integration tests: real processes killed at events, Dask clusters, every notebook on a smoke
+    build, the PDF and its layout, JupyterLab in Chromium."""
+    install_project(session)
+    session.run("pytest", "-m", "integration", *session.posargs)
 
 
 @nox.session

@@ -68,7 +68,7 @@ def test_help_documents_every_config_field(capsys):
                  "--epsilon-schedule", "--seeds", "--variants", "--out", "--loss", "--double-q", "--optimizer",
                  "--max-grad-norm"):
         assert flag in text
-    assert "seed Table I" in text  # the help comes from the field docstrings
+    assert "the course report's prose" in text  # the help comes from the field docstrings
 
 
 def test_train_writes_runs_and_manifest(tmp_path):

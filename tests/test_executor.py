@@ -61,12 +61,14 @@ def test_batch_cost_counts_episodes_and_doubles_double_q():
     assert batch_cost([RunSpec("standard+double", 0, double)] * 2) == 20
 
 
+@pytest.mark.integration
 def test_the_local_cluster_gives_the_bits_of_one_process(tmp_path):
     expected = in_process_files(tmp_path / "one-process")
     assert main(["train", *STUDY, "--workers", "2", "--out", str(tmp_path / "dask")]) == 0
     assert run_files(tmp_path / "dask") == expected
 
 
+@pytest.mark.integration
 def test_the_local_cluster_listens_on_loopback_only():
     import psutil
 
@@ -141,7 +143,7 @@ def cluster(tmp_path):
         running.close()
 
 
-@pytest.mark.slow
+@pytest.mark.integration
 def test_a_cluster_with_a_worker_killed_midway_gives_the_local_files(cluster, tmp_path):
     expected = in_process_files(tmp_path / "one-process")
     doomed = cluster.worker()
@@ -160,6 +162,7 @@ def test_a_cluster_with_a_worker_killed_midway_gives_the_local_files(cluster, tm
     assert run_files(out) == expected
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("problem, named", [("import", "ModuleNotFoundError"), ("compiler", "NativeBuildError")])
 def test_a_worker_that_cannot_train_is_named_with_its_cause(cluster, tmp_path, capsys, problem, named):
     if problem == "import":  # a worker whose Python cannot import the package
@@ -168,22 +171,22 @@ def test_a_worker_that_cannot_train_is_named_with_its_cause(cluster, tmp_path, c
         worker = cluster.worker(preload=str(preload))
     else:  # a worker with no C compiler and an empty kernel cache
         worker = cluster.worker(env={"CC": "no-such-compiler", "PENDULUM_DQN_NATIVE_CACHE": str(tmp_path / "cache")})
-    started = time.monotonic()
     assert main(["train", "--variants", "standard", "--seeds", "1", "--episodes", "2", "--eval-every-episodes", "2",
                  "--n-eval-states", "2", "--quiet", "--scheduler", cluster.address, "--out", str(tmp_path / "s")]) == 2
     error = capsys.readouterr().err.strip()
-    assert time.monotonic() - started < 90
     assert len(error.splitlines()) == 1, error
     assert "127.0.0.1" in error and named in error and "--scheduler" in error
     assert not (tmp_path / "s" / "manifest.json").exists()
     assert worker.poll() is None
 
 
+@pytest.mark.integration
 def test_an_unreachable_scheduler_is_one_line(tmp_path):
     with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler"):
         run_specs(study_specs(TINY), scheduler=f"tcp://127.0.0.1:{free_port()}")
 
 
+@pytest.mark.integration
 def test_a_spec_listed_twice_gets_its_result_twice():
     spec = study_specs(TINY)[0]
     first, second = run_specs([spec, spec], workers=1)

@@ -28,7 +28,7 @@ OVERRIDES = Path(sys.prefix, "share", "jupyter", "lab", "settings", "overrides.j
 KERNEL = "pendulum-dqn"
 
 playwright_api = pytest.importorskip("playwright.sync_api", reason="Playwright for Python is not installed")
-pytestmark = [pytest.mark.slow, pytest.mark.skipif(
+pytestmark = [pytest.mark.integration, pytest.mark.skipif(
     CHROMIUM is None, reason="no Chromium on this machine (Debian: apt-get install chromium)")]
 
 

@@ -38,6 +38,7 @@ def executed_build(smoke_build):
     return build
 
 
+@pytest.mark.integration
 def test_every_notebook_runs_with_smoke_parameters(executed_build):
     build = executed_build
     for _, name, _ in reproduce.notebook_runs(build, reproduce.SMOKE):
@@ -87,12 +88,14 @@ def test_two_studies_train_in_one_pass_sharing_a_run(tmp_path):
     assert again_b["trained_runs"] == 1 and len(again_b["runs"]) == 3
 
 
+@pytest.mark.integration
 def test_second_call_trains_nothing(smoke_build):
     build, specs = smoke_build
     assert reproduce.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 0
     assert not reproduce.ensure_baselines(build / "baselines", reproduce.SMOKE, log=print)
 
 
+@pytest.mark.integration
 def test_damaged_run_is_recomputed(smoke_build, capsys):
     build, specs = smoke_build
     manifest = json.loads((build / "runs" / "manifest.json").read_text())
@@ -143,6 +146,7 @@ def test_failing_notebook_names_notebook_and_cell(tmp_path):
         reproduce.execute_notebook(source, tmp_path / "out.ipynb", {"count": 2})
 
 
+@pytest.mark.integration
 @pytest.mark.skipif(shutil.which("latexmk") is None, reason="latexmk is not installed (CI installs it)")
 def test_pdf_builds_and_is_byte_identical(executed_build):
     first = reproduce.build_pdf(executed_build).read_bytes()
@@ -150,6 +154,7 @@ def test_pdf_builds_and_is_byte_identical(executed_build):
     assert first[:5] == b"%PDF-" and first == second
 
 
+@pytest.mark.integration
 def test_failing_notebook_stops_reproduce_and_leaves_no_stale_report(smoke_build, tmp_path, monkeypatch):
     build = tmp_path / "build"  # a copy: the other tests' build keeps its results
     shutil.copytree(smoke_build[0], build)
@@ -287,6 +292,7 @@ def float_pages(aux: str) -> dict[str, tuple[str, int]]:
             re.findall(r"\\newlabel\{((?:fig|tab):[\w-]+)\}\{\{([^}]*)\}\{(\d+)\}", aux)}
 
 
+@pytest.mark.integration
 @pytest.mark.skipif(shutil.which("latexmk") is None or shutil.which("pdftotext") is None,
                     reason="latexmk and poppler-utils are not installed (CI installs them)")
 def test_report_layout(executed_build):

@@ -26,7 +26,26 @@ def train(out: Path, episodes: int, **popen):
                             stderr=subprocess.PIPE, text=True, **popen)
 
 
-EPISODES = 100  # about ten seconds here: long enough for the kills below to land mid-run
+EPISODES = 100  # four runs of about 2.5 s each here: the kills below land while runs remain
+POLL_S = 0.02
+WAIT_S = 120
+"""How often, and at most how long, a test looks for the event it waits for (a bound, not a clock to beat)."""
+
+
+def wait_for(event, process, what: str) -> None:
+    """Poll ``event()`` until it holds; fail if ``process`` ends first or the bound passes."""
+    deadline = time.monotonic() + WAIT_S
+    while not event():
+        assert process.poll() is None, f"train ended before {what}: {process.stderr.read()}"
+        assert time.monotonic() < deadline, f"no {what} within {WAIT_S} s"
+        time.sleep(POLL_S)
+
+
+def lock_held(folder: Path, process) -> bool:
+    """Whether ``process`` holds the folder's lock: its holder writes "process PID" into it once
+    locked, before anything else is written (read, never probed, so the test cannot take it)."""
+    lock = folder / ".lock"
+    return lock.exists() and lock.read_text().strip() == f"process {process.pid}"
 
 
 def digests(folder: Path) -> dict[str, str]:
@@ -41,20 +60,27 @@ def uninterrupted(tmp_path_factory):
     return out
 
 
+@pytest.mark.integration
 def test_same_inputs_same_bytes(uninterrupted, tmp_path):
     process = train(tmp_path / "again", EPISODES)
     assert process.wait(timeout=300) == 0
     assert digests(tmp_path / "again") == digests(uninterrupted) and len(digests(uninterrupted)) == 4
 
 
-@pytest.mark.parametrize("kill_after_s", [1.0, 3.5])
+@pytest.mark.integration
+@pytest.mark.parametrize("moment", ["lock taken", "first run saved"])
 def test_kill_9_leaves_nothing_readable_as_valid_and_a_rerun_equals_an_uninterrupted_one(
-        uninterrupted, tmp_path, kill_after_s):
+        uninterrupted, tmp_path, moment):
+    """kill -9 at an event: once train holds its lock (before any run is saved), or once the first
+    run file is saved (runs still training)."""
     out = tmp_path / "killed"
     process = train(out, EPISODES)
-    time.sleep(kill_after_s)
+    if moment == "lock taken":
+        wait_for(lambda: lock_held(out, process), process, "the lock")
+    else:
+        wait_for(lambda: any(out.glob("*.npz")), process, "a saved run")
     os.kill(process.pid, signal.SIGKILL)
-    assert process.wait(timeout=30) == -signal.SIGKILL, "the run finished before the kill: lengthen it"
+    assert process.wait(timeout=30) == -signal.SIGKILL
     # whatever is left: no manifest unless complete, and any run file present is whole
     if (out / "manifest.json").exists():
         Study.load(out)
@@ -68,14 +94,12 @@ def test_kill_9_leaves_nothing_readable_as_valid_and_a_rerun_equals_an_uninterru
     Study.load(out)
 
 
+@pytest.mark.integration
 def test_a_second_train_into_the_same_folder_is_refused_while_the_first_runs(tmp_path):
     out = tmp_path / "busy"
     first = train(out, 400)
     try:
-        deadline = time.time() + 60
-        while not (out / ".lock").exists() and time.time() < deadline:
-            time.sleep(0.1)
-        time.sleep(0.5)
+        wait_for(lambda: lock_held(out, first), first, "the lock")
         second = subprocess.run([*TRAIN, "--episodes", "2", "--out", str(out)], capture_output=True, text=True,
                                 timeout=120)
         assert second.returncode == 2
@@ -94,6 +118,7 @@ def test_lock_is_exclusive_and_released_on_exit(tmp_path):
         pass
 
 
+@pytest.mark.integration
 def test_a_damaged_run_file_is_detected_on_load(uninterrupted, tmp_path):
     copy = tmp_path / "copy"
     copy.mkdir()
@@ -118,6 +143,7 @@ def test_config_refuses_bad_values_naming_the_field(field, value, error):
         DQNConfig(**{field: value})
 
 
+@pytest.mark.integration
 def test_manifest_records_thread_count_and_hashes(uninterrupted):
     manifest = json.loads((uninterrupted / "manifest.json").read_text())
     assert manifest["threads"] == 1
@@ -125,6 +151,7 @@ def test_manifest_records_thread_count_and_hashes(uninterrupted):
     assert np.isfinite(manifest["runs"][0]["wall_time_s"])
 
 
+@pytest.mark.integration
 def test_summary_json_is_byte_identical_for_identical_studies(uninterrupted, tmp_path):
     from pendulum_dqn.pipeline import report
 

@@ -76,7 +76,7 @@ def run_files(folder):
     return {path.name: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
 
 
-@pytest.mark.slow
+@pytest.mark.integration
 def test_a_sweep_killed_midway_resumes_and_gives_the_same_files(tmp_path):
     """kill -9 once the first runs are saved; the rerun trains only the rest; the files equal an
     uninterrupted sweep's and the manifest lists every cell with its overrides."""
@@ -106,6 +106,7 @@ def test_a_sweep_killed_midway_resumes_and_gives_the_same_files(tmp_path):
         (v, lr) for v in ("standard", "no-target") for lr in (1e-4, 3e-4)}
 
 
+@pytest.mark.integration
 def test_the_sweep_notebook_runs_on_a_tiny_sweep(tmp_path):
     out = tmp_path / "tiny"
     assert main(["sweep", "--set", "learning_rate=1e-4,3e-4", "--set", "target_period=10,100", "--variants",
