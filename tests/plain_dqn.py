@@ -32,7 +32,9 @@ def q_network(parameters: dict[str, np.ndarray]) -> nn.Sequential:
     return network
 
 
-def plain_dqn(seed: int, config: DQNConfig, pendulum: PendulumConfig = PendulumConfig()) -> dict:
+def plain_dqn(seed: int, config: DQNConfig, pendulum: PendulumConfig = PendulumConfig(), *, td_loss=None) -> dict:
+    """One run; ``td_loss(predicted, targets)`` (B,) → scalar for a loss of the caller's own, else
+    F.mse_loss or F.smooth_l1_loss by ``config.loss``."""
     streams = RunStreams(seed)
     q_net = q_network(initial_parameters(streams.init, hidden_size=config.hidden_size,
                                          n_actions=pendulum.n_actions))
@@ -41,7 +43,7 @@ def plain_dqn(seed: int, config: DQNConfig, pendulum: PendulumConfig = PendulumC
         optimizer = torch.optim.AdamW(q_net.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
     else:
         optimizer = torch.optim.Adam(q_net.parameters(), lr=config.learning_rate)
-    td_loss = F.smooth_l1_loss if config.loss == "huber" else F.mse_loss
+    td_loss = td_loss or (F.smooth_l1_loss if config.loss == "huber" else F.mse_loss)
     env = DiscreteActionPendulumEnv(pendulum)
     ring, stored, updates, step = [None] * config.replay_capacity, 0, 0, 0
     returns, losses = [], []

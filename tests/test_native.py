@@ -12,7 +12,8 @@ from pendulum_dqn.agent.network import initial_parameters, q_values, stack_param
 from pendulum_dqn.env.dynamics import PendulumConfig, step_states
 from pendulum_dqn.training.native import kernel as native
 from pendulum_dqn.training.torch_engine.optimizer import StackedAdamW
-from pendulum_dqn.training.trainer import RunSpec, td_loss, train
+from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.update import td_loss
 
 PENDULUM = PendulumConfig()
 

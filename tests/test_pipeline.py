@@ -194,7 +194,7 @@ def test_cache_key_hashes_every_module_the_trainer_runs():
         body = ast.parse((reproduce.PACKAGE / name).read_text()).body
         assert len(body) == 1 and isinstance(body[0], ast.Expr), f"{name} holds code the cache key does not hash"
     assert loaded - inits <= set(reproduce.TRAINING_SOURCES), loaded - inits - set(reproduce.TRAINING_SOURCES)
-    assert {"training/torch_engine/gradients.py", "training/torch_engine/optimizer.py", "training/trainer.py",
+    assert {"training/update.py", "agent/losses.py", "training/torch_engine/optimizer.py", "training/trainer.py",
             "agent/replay.py", "training/engines.py", "training/native/kernel.py", "training/native/dqn.c",
             "training/native/pendulum.c", "training/native/pendulum.h"} <= set(reproduce.TRAINING_SOURCES)
 

@@ -10,7 +10,8 @@ import torch
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.training.engines import Simulator, greedy_returns
-from pendulum_dqn.training.trainer import RunSpec, td_loss, train
+from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.update import td_loss
 from tests.plain_dqn import plain_dqn
 
 SHORT = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=8, target_period=50,

@@ -16,11 +16,15 @@ import inspect
 import math
 from typing import Any
 
+from .losses import LOSSES as LOSS_FUNCTIONS
+
 DEVICES = ("cpu", "cuda")
 ENGINES = ("native", "torch")
-"""How the trainer runs (engines.py): the compiled CPU kernel, or batched torch tensors."""
+"""How the trainer runs (engines.py): the compiled CPU kernel, or batched torch tensors. The
+default ('auto', or None) is the kernel where it supports the config, else torch."""
 EPSILON_SCHEDULES = ("linear", "exponential")
-LOSSES = ("mse", "huber")
+LOSSES = LOSS_FUNCTIONS.keys()
+"""The registered TD losses (``agent.losses``), a live view: a loss registered later is a choice too."""
 OPTIMIZERS = ("adamw", "adam")
 FIELD_TYPES = {"int": int, "float": float, "str": str, "bool": bool}
 """The Python type of each kind of :class:`DQNConfig` field (its annotations are strings)."""
@@ -46,8 +50,9 @@ class DQNConfig:
     """AdamW's decoupled weight decay: PyTorch's default (the course report uses AdamW with defaults).
     Unused by 'adam', which has none."""
     loss: str = "mse"
-    """TD loss: 'mse', the mean squared TD error (the course report), or 'huber', its Huber form with
-    δ = 1 (quadratic below 1, linear above; Mnih et al. 2015, Stable-Baselines3)."""
+    """TD loss, a name registered in agent/losses.py: 'mse', the mean squared TD error (the course
+    report), or 'huber', its Huber form with δ = 1 (quadratic below 1, linear above; Mnih et al.
+    2015, Stable-Baselines3)."""
     double_q: bool = False
     """Double DQN targets (van Hasselt et al. 2016): the online network picks the next action,
     the target network values it. False: the target network does both (the course report)."""
@@ -122,7 +127,7 @@ class DQNConfig:
             raise ValueError(f"max_grad_norm must be >= 0 (0: no clipping), got {self.max_grad_norm}")
         for name, choices in FIELD_CHOICES.items():
             if getattr(self, name) not in choices:
-                raise ValueError(f"{name} must be one of {choices}, got {getattr(self, name)!r}")
+                raise ValueError(f"{name} must be one of {tuple(choices)}, got {getattr(self, name)!r}")
         for name in ("epsilon_start", "epsilon_end"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must lie in [0, 1], got {getattr(self, name)}")
@@ -145,7 +150,8 @@ class DQNConfig:
 
 
 def default_engine(device: str) -> str:
-    """The engine the trainer uses on ``device`` unless told otherwise."""
+    """The engine the trainer prefers on ``device`` (the kernel on the CPU); ``training.engines.
+    choose_engine`` falls back to torch where the kernel does not support a config."""
     return "native" if device == "cpu" else "torch"
 
 

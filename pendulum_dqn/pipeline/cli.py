@@ -20,7 +20,6 @@ from ..agent.config import (
     FIELD_TYPES,
     VARIANTS,
     DQNConfig,
-    default_engine,
     field_docs,
     variant_config,
 )
@@ -98,9 +97,10 @@ def build_parser() -> OneLineParser:
     train.add_argument("--threads", type=positive_int, default=1, metavar="N",
                        help="torch intra-op threads per worker, for the torch engine (the native kernel is "
                             "single-threaded); recorded in the manifest. Default: 1.")
-    train.add_argument("--engine", choices=ENGINES, default=None,
+    train.add_argument("--engine", choices=("auto", *ENGINES), default=None,
                        help="'native': the compiled CPU kernel; 'torch': batched tensors, on the CPU or CUDA "
-                            "(their float32 rounding differs). Default: native on the CPU, torch on CUDA.")
+                            "(their float32 rounding differs); 'auto' (the default): native on the CPU where "
+                            "the kernel supports the config, else torch, saying why.")
     train.add_argument("--force", action="store_true", help="replace a study already in DIR")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(train)
@@ -208,15 +208,19 @@ def check_no_study(folder: Path, force: bool) -> None:
 def run_train(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError, exclusive_lock
     from ..storage.store import run_filename, save_run, write_manifest
+    from ..training.engines import choose_engine
     from ..training.executor import ExecutorError, run_specs, scheduler_address
     from ..training.trainer import RunSpec
 
     variants = parse_variants(args.variants)
     standard = config_from_args(args)
     check_device(standard.device)
-    engine = args.engine or default_engine(standard.device)
-    if engine == "native" and standard.device != "cpu":
+    if args.engine == "native" and standard.device != "cpu":
         raise CommandLineError(f"argument --engine: native runs on the CPU only, not --device {standard.device}")
+    try:
+        engine = choose_engine(standard, args.engine, notify=lambda line: print(line, file=sys.stderr))
+    except ValueError as error:
+        raise CommandLineError(f"argument --engine: {error}") from None
     check_no_study(args.out, args.force)
     writable_folder(args.out, "--out")
 

@@ -19,7 +19,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from ..agent.config import VARIANTS, DQNConfig, default_engine, variant_config
+from ..agent.config import VARIANTS, DQNConfig, variant_config
 from ..analysis.gap import confirmation_specs, factorial_runs, factorial_specs, predicted_best
 from ..analysis.plan import ABLATION_SEEDS, CONFIRMATION_SEEDS, FACTORIAL_REPLICATES
 from ..env.dynamics import PendulumConfig
@@ -27,6 +27,7 @@ from ..storage.atomic import write_text_atomically
 from ..storage.locking import exclusive_lock
 from ..storage.store import file_sha256, load_manifest, load_run, save_run, verified_run, write_manifest
 from ..storage.study import Study
+from ..training.engines import choose_engine
 from ..training.native.kernel import SOURCES as NATIVE_SOURCES
 from ..training.trainer import RunResult, RunSpec
 from .progress import progress_bar
@@ -236,7 +237,7 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
                   {key: previous[key] for key in ("wall_time_s", "trained_runs") if key in previous})
         write_manifest(study.folder, [results[path] for path in study_paths], paths=study_paths, entries=details,
                        extra={"standard_config": variant_config("standard", study.specs[0].config).to_dict(),
-                              "engine": default_engine(study.specs[0].config.device), "threads": THREADS,
+                              "engine": choose_engine(study.specs[0].config), "threads": THREADS,
                               "workers": workers, "scheduler": scheduler_address(scheduler) or "local",
                               "code_version": code, "wall_time_s": float("nan"), **timing, **study.extra})
     return len(missing)

@@ -21,9 +21,9 @@ from ..agent.network import q_values, stack_parameters
 from ..agent.replay import ROW, BatchedReplay
 from ..agent.schedules import learning_starts, target_copy_due
 from ..env.dynamics import PendulumConfig, discounted_sum, step_states
-from .native.kernel import Hyperparameters, kernel
-from .torch_engine.gradients import clip_by_global_norm, td_loss_and_gradients
+from .native.kernel import Hyperparameters, kernel, unsupported
 from .torch_engine.optimizer import BETAS, EPS, StackedAdamW
+from .update import dqn_update
 
 
 class Simulator:
@@ -81,15 +81,17 @@ class TorchEngine:
         self.device = torch.device(config.device)
         self.config, self.pendulum = config, pendulum
         self.simulator = Simulator(self.device)
-        self.online = stack_parameters(initial, self.device)
-        self.target = {name: tensor.clone() for name, tensor in self.online.items()}
+        # leaves that autograd differentiates (update.py); the optimizer steps them in place
+        self.online = {name: tensor.requires_grad_(True) for name, tensor in stack_parameters(initial,
+                                                                                            self.device).items()}
+        self.target = {name: tensor.detach().clone() for name, tensor in self.online.items()}
         self.optimizer = StackedAdamW(list(self.online.values()), lr=config.learning_rate,
                                       weight_decay=config.decoupled_weight_decay)  # Adam: AdamW without decay
         self.replay = BatchedReplay(capacities, device=self.device)
         self.target_periods = np.asarray(target_periods)
         self.updates = 0
 
-    @torch.no_grad()  # gradients are written out by hand (gradients.py)
+    @torch.no_grad()  # the update alone records a graph (update.dqn_update)
     def episode(self, initial_states: np.ndarray, explore: np.ndarray, random_actions: np.ndarray,
                 replay_uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
         """One episode of every run; shapes as :meth:`NativeEngine.episode`."""
@@ -113,12 +115,7 @@ class TorchEngine:
             if self.replay.stored < learning_starts(config):
                 continue
             batch = self.replay.sample(replay_uniforms[:, t])
-            step_losses, gradients = td_loss_and_gradients(self.online, self.target, batch, config.gamma,
-                                                           loss=config.loss, double_q=config.double_q)  # (R,)
-            if config.max_grad_norm > 0:
-                clip_by_global_norm(gradients, config.max_grad_norm)
-            self.optimizer.step([gradients[name] for name in self.online])
-            losses += step_losses
+            losses += dqn_update(self.online, self.target, batch, config, self.optimizer.step)  # (R,)
             made += 1
             self.updates += 1
             due = np.flatnonzero(target_copy_due(self.updates, self.target_periods))
@@ -131,7 +128,7 @@ class TorchEngine:
 
     def parameters(self) -> dict[str, np.ndarray]:
         """A copy of the online weights on the host: w (R, in, out), b (R, 1, out) float32."""
-        return {name: tensor.cpu().numpy().copy() for name, tensor in self.online.items()}
+        return {name: tensor.detach().cpu().numpy().copy() for name, tensor in self.online.items()}
 
     def greedy_returns(self, initial_states: np.ndarray, parameters: dict[str, np.ndarray] | None = None
                        ) -> tuple[np.ndarray, np.ndarray]:
@@ -206,12 +203,38 @@ class NativeEngine:
         return rewards.sum(-1), discounted_sum(rewards, self.config.gamma)
 
 
+AUTO = "auto"
+
+
+def choose_engine(config: DQNConfig, engine: str | None = None, *, notify=None) -> str:
+    """The engine that runs ``config``: ``engine`` if given ('native' or 'torch'), else ('auto' or
+    None) the compiled kernel on the CPU where it supports the config (native.kernel.SUPPORTED)
+    and the torch engine otherwise, with one line to ``notify`` naming the unsupported field.
+    'native' with a config the kernel cannot run is a ValueError that names the field."""
+    if engine not in (None, AUTO, *ENGINES):
+        raise ValueError(f"engine must be one of {(AUTO, *ENGINES)}, got {engine!r}")
+    reason = unsupported(config)
+    if engine == "native" and reason is not None:
+        raise ValueError(f"the native engine cannot run this config: {reason}; use engine='auto' or 'torch'")
+    if engine in ENGINES:
+        return engine
+    if config.device != "cpu":
+        return "torch"
+    if reason is not None:
+        if notify is not None:
+            notify(f"training on the torch engine: the CPU kernel does not support {reason}")
+        return "torch"
+    return "native"
+
+
 def make_engine(name: str, capacities: Sequence[int], target_periods: Sequence[int],
                 initial: list[dict[str, np.ndarray]], config: DQNConfig,
                 pendulum: PendulumConfig) -> NativeEngine | TorchEngine:
     """The engine called ``name`` for runs with these replay capacities, target periods and initial weights."""
     if name not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {name!r}")
+    if name == "native":
+        choose_engine(config, "native")  # refuses, naming the field, a config the kernel cannot run
     engine = NativeEngine if name == "native" else TorchEngine
     return engine(capacities, target_periods, initial, config, pendulum)
 

@@ -30,8 +30,8 @@ import platform
 import time
 from collections.abc import Callable, Iterator, Sequence
 
-from ..agent.config import default_engine
 from ..env.dynamics import PendulumConfig
+from .engines import choose_engine
 from .trainer import VARIANT_FIELDS, RunResult, RunSpec, train
 
 SCHEDULER_VARIABLE = "PENDULUM_DQN_SCHEDULER"
@@ -176,7 +176,7 @@ def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulu
     n_workers = max(1, len(client.scheduler_info()["workers"]))
     config = specs[0].config
     failures = client.run(_preflight, config.hidden_size, pendulum.n_actions, config.batch_size,
-                          engine or default_engine(config.device), on_error="return")
+                          choose_engine(config, engine), on_error="return")
     for worker, outcome in failures.items():
         if isinstance(outcome, BaseException):
             raise ExecutorError(f"Dask worker {worker} cannot train: {type(outcome).__name__}: {outcome}")

@@ -15,14 +15,13 @@ import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
-import torch
 
-from ..agent.config import DQNConfig, default_engine
-from ..agent.network import initial_parameters, q_values
+from ..agent.config import DQNConfig
+from ..agent.network import initial_parameters
 from ..agent.schedules import epsilon_at, evaluation_due
 from ..agent.streams import RunStreams, evaluation_states
 from ..env.dynamics import PendulumConfig, discounted_sum
-from .engines import make_engine
+from .engines import choose_engine, make_engine
 from .torch_engine.allocator import keep_freed_memory
 
 VARIANT_FIELDS = ("replay_capacity", "target_period")
@@ -95,43 +94,17 @@ def shared_config(specs: Sequence[RunSpec]) -> DQNConfig:
     return specs[0].config
 
 
-def td_loss(online: dict[str, torch.Tensor], target: dict[str, torch.Tensor],
-            batch: tuple[torch.Tensor, ...], gamma: float, *, loss: str = "mse", double_q: bool = False
-            ) -> torch.Tensor:
-    """TD loss per run; (R,). The readable definition, differentiable by autograd; training
-    uses its hand-written gradient (gradients.py, tested against this).
-
-    y = r + γ·max_a Q_target(s', a) on every transition, the last of an episode
-    included: the time limit is a truncation, so there is no (1 - done) factor. With
-    ``double_q``, y = r + γ·Q_target(s', argmax_a Q_online(s', a)). The loss is the mean
-    of the squared errors ('mse') or of their Huber loss with δ = 1 ('huber').
-    """
-    observations, actions, rewards, next_observations = batch
-    with torch.no_grad():
-        target_q = q_values(target, next_observations)  # (R, B, A)
-        if double_q:
-            chosen = q_values(online, next_observations).argmax(-1, keepdim=True)
-            next_values = target_q.gather(-1, chosen)[..., 0]
-        else:
-            next_values = target_q.amax(-1)
-        targets = rewards + gamma * next_values  # (R, B)
-    predicted = q_values(online, observations).gather(-1, actions[..., None])[..., 0]  # (R, B)
-    if loss == "huber":
-        return torch.nn.functional.smooth_l1_loss(predicted, targets, reduction="none", beta=1.0).mean(-1)
-    return (predicted - targets).square().mean(-1)
-
-
 def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
           progress: Callable[[dict], None] | None = None) -> list[RunResult]:
     """Train every run in ``specs`` at once; returns one result per spec, in order.
 
-    ``engine`` is 'native' (the compiled CPU kernel, the default on the CPU) or 'torch'
-    (batched tensors, the default on CUDA); engines.py. ``progress`` is called after each
-    episode with the episode number, the steps done and the runs' mean undiscounted
-    training return.
+    ``engine`` is 'native' (the compiled CPU kernel), 'torch' (batched tensors), or 'auto'/None:
+    the kernel on the CPU where it supports the config, else torch (engines.choose_engine).
+    ``progress`` is called after each episode with the episode number, the steps done and the
+    runs' mean undiscounted training return.
     """
     config = shared_config(specs)
-    engine_name = default_engine(config.device) if engine is None else engine
+    engine_name = choose_engine(config, engine)
     if config.device == "cpu" and engine_name == "torch":
         keep_freed_memory()
     n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size

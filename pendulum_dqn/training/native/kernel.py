@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ...agent.config import DQNConfig
+from ...agent.losses import NATIVE_LOSSES
 from ...agent.network import PARAMETER_NAMES
 from ...env.dynamics import PendulumConfig
 
@@ -305,6 +306,26 @@ def pendulum_stepper(pendulum: PendulumConfig, *, native: bool = True):
         return stepped.reshape(np.shape(states)), rewards.reshape(np.shape(actions))
 
     return step
+
+
+SUPPORTED = {"loss": NATIVE_LOSSES, "optimizer": ("adamw", "adam"), "double_q": (False, True), "device": ("cpu",)}
+"""What native/dqn.c implements, field by field; any ``max_grad_norm`` ≥ 0 and ε schedule too (the
+clip is in C, the exploration is drawn in Python). A new loss or optimizer is C code here before
+the kernel can run it: until then ``engine='auto'`` trains such a config on the torch engine."""
+HIDDEN_MULTIPLE = 16
+"""The kernel's layers are blocks of 16 floats (AVX-512 registers)."""
+
+
+def unsupported(config: DQNConfig) -> str | None:
+    """The first field of ``config`` the kernel cannot run, as "loss='cauchy' (the kernel has
+    'mse', 'huber')"; None when it runs the config."""
+    for field, values in SUPPORTED.items():
+        value = getattr(config, field)
+        if value not in values:
+            return f"{field}={value!r} (the kernel has {', '.join(repr(v) for v in values)})"
+    if config.hidden_size % HIDDEN_MULTIPLE:
+        return f"hidden_size={config.hidden_size} (the kernel needs a multiple of {HIDDEN_MULTIPLE})"
+    return None
 
 
 @functools.cache

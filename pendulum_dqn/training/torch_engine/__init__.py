@@ -1,3 +1,3 @@
-"""The torch engine's own pieces: the hand-written TD-loss gradient (``gradients``), the
-fused stacked AdamW (``optimizer``) and the allocator settings it runs with (``allocator``).
+"""The torch engine's own pieces: the fused stacked AdamW (``optimizer``) and the allocator
+settings it runs with (``allocator``). Its update is ``training.update``'s, by autograd.
 """

@@ -1,12 +1,13 @@
-"""The hand-written TD gradient against autograd on the same loss, and the per-run gradient clip."""
+"""The update's pieces against torch's own: double-Q targets by hand, the per-run clip against
+clip_grad_norm_, and autograd on the stacked loss against each run alone."""
 
 import numpy as np
 import pytest
 import torch
 
+from pendulum_dqn.agent.losses import LOSSES, huber, mse, register_loss
 from pendulum_dqn.agent.network import initial_parameters, q_values, stack_parameters
-from pendulum_dqn.training.torch_engine.gradients import clip_by_global_norm, next_state_values, td_loss_and_gradients
-from pendulum_dqn.training.trainer import td_loss
+from pendulum_dqn.training.update import clip_by_global_norm, next_state_values, td_loss
 
 
 def random_problem(n_runs, batch_size):
@@ -21,19 +22,32 @@ def random_problem(n_runs, batch_size):
     return online, target, batch
 
 
-@pytest.mark.parametrize("loss, double_q", [("mse", False), ("huber", False), ("mse", True), ("huber", True)])
-@pytest.mark.parametrize("n_runs, batch_size", [(1, 1), (3, 16), (5, 128)])
-def test_hand_written_gradient_matches_autograd(n_runs, batch_size, loss, double_q):
-    online, target, batch = random_problem(n_runs, batch_size)
-    losses, gradients = td_loss_and_gradients(online, target, batch, 0.95, loss=loss, double_q=double_q)
-
+def gradients_of(online, target, batch, **options):
     leaves = {name: value.clone().requires_grad_(True) for name, value in online.items()}
-    reference = td_loss(leaves, target, batch, 0.95, loss=loss, double_q=double_q)
-    reference.sum().backward()
-    torch.testing.assert_close(losses, reference.detach(), rtol=1e-6, atol=1e-6)
-    for name, leaf in leaves.items():
-        # float32 sums in another order: agreement to ~1e-6 relative of the gradient's scale
-        torch.testing.assert_close(gradients[name], leaf.grad, rtol=1e-5, atol=1e-5 * leaf.grad.abs().max().item())
+    losses = td_loss(leaves, target, batch, 0.95, **options)
+    return losses, list(torch.autograd.grad(losses.sum(), list(leaves.values())))
+
+
+@pytest.mark.parametrize("loss, double_q", [("mse", False), ("huber", False), ("mse", True), ("huber", True)])
+def test_the_stacked_gradient_is_each_runs_own(loss, double_q):
+    """Runs never mix: the gradient of the summed losses, run r's slice, equals run r's alone."""
+    online, target, batch = random_problem(3, 16)
+    _, stacked = gradients_of(online, target, batch, loss=loss, double_q=double_q)
+    for r in range(3):
+        alone = ({k: v[r:r + 1] for k, v in online.items()}, {k: v[r:r + 1] for k, v in target.items()},
+                 tuple(b[r:r + 1] for b in batch))
+        _, single = gradients_of(*alone, loss=loss, double_q=double_q)
+        for big, small in zip(stacked, single):
+            torch.testing.assert_close(big[r:r + 1], small, rtol=1e-5, atol=1e-7)
+
+
+def test_losses_are_the_textbook_functions():
+    errors = torch.tensor([-3.0, -0.5, 0.0, 0.25, 2.0])
+    torch.testing.assert_close(mse(errors), torch.nn.functional.mse_loss(errors, torch.zeros(5), reduction="none"))
+    torch.testing.assert_close(huber(errors), torch.tensor([2.5, 0.125, 0.0, 0.03125, 1.5]))
+    assert set(LOSSES) >= {"mse", "huber"}
+    with pytest.raises(ValueError, match="already registered"):
+        register_loss("mse")(lambda errors: errors.abs())
 
 
 def test_double_q_values_the_online_argmax_with_the_target():
@@ -52,15 +66,15 @@ def test_double_q_values_the_online_argmax_with_the_target():
 def test_clip_by_global_norm_matches_clip_grad_norm_per_run(max_norm):
     """Each of 3 stacked runs clipped as torch.nn.utils.clip_grad_norm_ clips it alone."""
     online, target, batch = random_problem(3, 16)
-    _, gradients = td_loss_and_gradients(online, target, batch, 0.95)
+    _, gradients = gradients_of(online, target, batch)
     expected = []
     for r in range(3):
         alone = [torch.nn.Parameter(value[r].clone()) for value in online.values()]
-        for parameter, name in zip(alone, online):
-            parameter.grad = gradients[name][r].clone()
+        for parameter, gradient in zip(alone, gradients):
+            parameter.grad = gradient[r].clone()
         torch.nn.utils.clip_grad_norm_(alone, max_norm)
         expected.append([parameter.grad for parameter in alone])
     clip_by_global_norm(gradients, max_norm)
     for r in range(3):
-        for name, reference in zip(online, expected[r]):
-            torch.testing.assert_close(gradients[name][r], reference, rtol=1e-6, atol=0)
+        for gradient, reference in zip(gradients, expected[r]):
+            torch.testing.assert_close(gradient[r], reference, rtol=1e-6, atol=0)
