@@ -56,6 +56,16 @@ def collapse_figure(study, out=None):
                                  optimum=12.0, title="standard DQN", out=out)
 
 
+def sweep_figure():
+    """A sensitivity plot of a synthetic two-field sweep (analysis.sensitivity's cells)."""
+    from pendulum_dqn.analysis.sensitivity import Cell
+
+    cells = [Cell(variant, (("learning_rate", lr), ("target_period", period)), (0, 1, 2),
+                  np.array([11.0, 11.5, 12.0]) - (lr == 1e-3))
+             for variant in ("standard", "no-target") for lr in (1e-4, 3e-4, 1e-3) for period in (10, 100)]
+    return figures.sensitivity_plot(["learning_rate", "target_period"], cells, "learning_rate")
+
+
 def shares(study):
     return {variant: study.scores(variant, "final") / 12.0 for variant in study.variants}
 
@@ -159,6 +169,8 @@ def report_figures(study) -> dict:
                                                         optimum=12.0),
             "collapse": collapse_figure(study),
             "effects": figures.effects_plot(EFFECTS, titles=EFFECT_TITLES),
+            "epsilon": figures.epsilon_schedule_plot(study.runs["standard"][0].spec.config),
+            "sensitivity": sweep_figure(),
             "cells": figures.share_of_optimum_plot({f"{i} huber + double + adam + clip + lr + buffer":
                                                     np.array([0.9, 0.95, 0.97]) for i in range(17)},
                                                    target=0.95, row_height=0.17,

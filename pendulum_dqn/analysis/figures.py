@@ -199,7 +199,8 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
                     label="upright zone (+1 reward)")
     axes[0].set_ylabel("θ (rad)")
     axes[0].set_ylim(-math.pi * 1.05, math.pi * 1.05)
-    axes[0].legend(loc="upper right", fontsize=SMALL_PT)
+    axes[0].legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=SMALL_PT, borderaxespad=0.2,
+                   frameon=False)  # above the θ trace, not on it
     axes[1].plot(time, rollout.states[index, :, 1], color="#1b6ca8")
     axes[1].axhline(pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
     axes[1].axhline(-pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
@@ -361,7 +362,7 @@ def sensitivity_plot(fields: list[str], cells: list, field: str, *, out=None) ->
     for cell in cells:
         values = dict(cell.overrides)
         lines.setdefault((cell.variant, tuple(values[f] for f in others)), []).append((values[field], cell.summary))
-    figure = StudyFigure(figsize=(3.5, 2.8), layout="constrained")
+    figure = StudyFigure(figsize=(3.5, 2.4 + 0.13 * len(lines)), layout="constrained")  # room for the legend
     axis = figure.subplots()
     styles = ["-", "--", ":", "-."]
     for (variant, rest), points in lines.items():
@@ -383,7 +384,7 @@ def sensitivity_plot(fields: list[str], cells: list, field: str, *, out=None) ->
     axis.set_ylabel("final discounted return (test states)")
     axis.grid(alpha=0.3)
     print_style(axis)
-    axis.legend(fontsize=SMALL_PT, loc="best")
+    figure.legend(fontsize=SMALL_PT, loc="outside lower center")  # off the lines
     axis.set_title(f"sensitivity to {field}: mean over seeds, 95% CI", fontsize=TEXT_PT)
     return save_figure(figure, out)
 
