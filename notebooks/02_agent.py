@@ -76,6 +76,9 @@ buffer.transitions(0)[2], buffer.sizes()
 # %%
 figures.epsilon_schedule_plot(config, out=figures_dir / "agent-epsilon")
 
+# %%
+display(Markdown(narration.epsilon_sentence(config)))
+
 # %% [markdown]
 # ## The TD target through the time limit
 #

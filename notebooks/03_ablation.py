@@ -30,17 +30,19 @@ visitation_episodes = 1000
 # %%
 from pathlib import Path
 
+import numpy as np
 from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
-from pendulum_dqn.analysis.views import dqn_agent, representative_run
+from pendulum_dqn.analysis.views import HANGING_DOWN, dqn_agent, representative_run
 from pendulum_dqn.pipeline import report
 from pendulum_dqn.storage.study import Study
 
 figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)
+HANGING_DOWN_STATE = np.array([HANGING_DOWN])
 study = Study.load(study_dir)
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
 
@@ -70,6 +72,10 @@ outputs = report.agent_figures(agent, figures_dir / variant, grid_resolution=gri
                                visitation_episodes=visitation_episodes)
 outputs["policy"]
 
+# %%
+grid = StateGrid.regular(grid_resolution)
+display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name)))
+
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
 # greedy policy. Where it disagrees with the torque map's structure, the network's values and
@@ -77,6 +83,9 @@ outputs["policy"]
 
 # %%
 outputs["value"]
+
+# %%
+display(Markdown(narration.value_sentence(agent.value_map(grid), float(agent.value(HANGING_DOWN_STATE)[0]), agent.name)))
 
 # %% [markdown]
 # Where the greedy policy goes from 1,000 random resets (log scale): a policy that balances
@@ -86,9 +95,8 @@ outputs["value"]
 outputs["visitation"]
 
 # %%
-display(Markdown(narration.visitation_sentence(agent.visitation(StateGrid.regular(grid_resolution),
-                                                                episodes=visitation_episodes),
-                                               StateGrid.regular(grid_resolution), agent.name)))
+display(Markdown(narration.visitation_sentence(agent.visitation(grid, episodes=visitation_episodes), grid,
+                                               agent.name)))
 
 # %% [markdown]
 # One episode from hanging down at rest, the hardest start: the pendulum must pump energy in

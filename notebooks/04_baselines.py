@@ -33,6 +33,7 @@ from pathlib import Path
 from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.analysis import narration
+from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_table_markdown
 from pendulum_dqn.baselines.results import (
                                             load_optimal,
@@ -87,6 +88,10 @@ optimal_outputs = report.agent_figures(optimal_agent_, figures_dir / "optimal",
 optimal_outputs["policy"]
 
 # %%
+grid = StateGrid.regular(grid_resolution)
+display(Markdown(narration.torque_sentence(optimal_agent_.torque_map(grid), "The optimal controller")))
+
+# %%
 optimal_outputs["value"]
 
 # %%
@@ -110,6 +115,9 @@ tabular_agent = q_learning_agent(tabular, q_config)
 tabular_outputs = report.agent_figures(tabular_agent, figures_dir / "q-learning",
                                        grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
 tabular_outputs["policy"]
+
+# %%
+display(Markdown(narration.torque_sentence(tabular_agent.torque_map(grid), "Tabular Q-learning")))
 
 # %%
 tabular_outputs["value"]

@@ -32,7 +32,7 @@ from pathlib import Path
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig
-from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.ablation import variant_collapse
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
 from pendulum_dqn.baselines.results import (
@@ -80,6 +80,7 @@ figures.ablation_plot(study, baselines={"q-learning": q_learning_curves(tabular)
 columns = dict(ablation_summaries(study), **{"q-learning": q_learning_columns(tabular),
                                              "optimal": optimal_columns(optimal)})
 display(Markdown(ablation_table_markdown(columns)))
+display(Markdown(narration.ablation_sentence(summary)))
 
 # %% [markdown]
 # ## The course report's claims
@@ -159,6 +160,10 @@ display(Markdown("\n".join(["| claim | " + " | ".join(f"δ = {m}" for m in summa
 figures.performance_profile_plot({variant: study.scores(variant, "final") for variant in study.variants},
                                  optimum=summary["optimal"]["test_discounted"],
                                  out=figures_dir / "performance-profile")
+
+# %%
+display(Markdown(narration.profile_sentence({variant: study.scores(variant, "final") for variant in study.variants},
+                                            summary["optimal"]["test_discounted"])))
 
 # %% [markdown]
 # ## Outputs for the report

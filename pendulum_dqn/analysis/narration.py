@@ -98,3 +98,46 @@ def sweep_sentence(cells) -> str:
         lines.append(f"{variant}: best at {values or 'the defaults'}, {s.mean:.2f} [{s.ci_low:.2f}, {s.ci_high:.2f}] "
                      f"over {len(best.seeds)} seeds")
     return "; ".join(lines) + ". A sweep screens: its best cell is chosen on the same runs it is scored on."
+
+
+def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> str:
+    """How much of a torque map (n_thetadot, n_theta) in N·m lies at either limit: a bang-bang policy is mostly there."""
+    at_limit = float(np.mean(np.isclose(np.abs(torques), max_torque)))
+    return (f"{name} applies the largest torque (±{max_torque:g} N·m) in {100 * at_limit:.0f}% of the map's states "
+            f"and zero torque in {100 * float(np.mean(np.isclose(torques, 0.0))):.0f}%.")
+
+
+def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
+    """The range of a value map (n_thetadot, n_theta) and the value of hanging down at rest."""
+    return (f"{name}'s values span {values.min():.2f} to {values.max():.2f} over the map; hanging down at rest "
+            f"it expects {at_rest:.2f}.")
+
+
+def epsilon_sentence(config) -> str:
+    """Where the ε schedule starts and ends, and over what share of training it anneals."""
+    from ..agent.schedules import epsilon_at
+
+    steps = config.episodes * 100
+    settled = next((step for step in range(0, steps + 1, 100) if epsilon_at(step, config) <= config.epsilon_end + 1e-9),
+                   None)
+    where = f"reaches {config.epsilon_end:g} at step {settled:,} ({100 * settled / steps:.0f}% of training)" if settled \
+        is not None else f"has not reached {config.epsilon_end:g} by the end of training"
+    return f"ε starts at {epsilon_at(0, config):.2f} and {where}."
+
+
+def ablation_sentence(data: dict) -> str:
+    """Each variant's final test score with its interval and its share of the optimum, from summary.json."""
+    parts = []
+    for variant in data["variants"]:
+        entry = data["agents"][variant]
+        final, share = entry["final_discounted"], entry.get("fraction_of_optimum")
+        text = f"{variant} {final['mean']:.2f} [{final['ci95'][0]:.2f}, {final['ci95'][1]:.2f}]"
+        parts.append(text + (f" ({100 * share['mean']:.0f}% of the optimum)" if share else ""))
+    return "Final discounted return on the test states: " + "; ".join(parts) + "."
+
+
+def profile_sentence(scores: dict[str, np.ndarray], optimum: float, share: float = 0.9) -> str:
+    """Per variant, how many runs end above ``share`` of the optimum (a reading of the performance profile)."""
+    parts = [f"{name} {int(np.sum(values > share * optimum))} of {len(values)}" for name, values in scores.items()]
+    return f"Runs whose final score exceeds {100 * share:.0f}% of the optimum ({share * optimum:.2f}): " + \
+        ", ".join(parts) + "."
