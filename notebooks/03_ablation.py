@@ -85,7 +85,8 @@ display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name)))
 outputs["value"]
 
 # %%
-display(Markdown(narration.value_sentence(agent.value_map(grid), float(agent.value(HANGING_DOWN_STATE)[0]), agent.name)))
+at_rest = float(agent.value(HANGING_DOWN_STATE)[0])
+display(Markdown(narration.value_sentence(agent.value_map(grid), at_rest, agent.name)))
 
 # %% [markdown]
 # Where the greedy policy goes from 1,000 random resets (log scale): a policy that balances

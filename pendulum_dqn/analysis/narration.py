@@ -101,7 +101,8 @@ def sweep_sentence(cells) -> str:
 
 
 def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> str:
-    """How much of a torque map (n_thetadot, n_theta) in N·m lies at either limit: a bang-bang policy is mostly there."""
+    """How much of a torque map (n_thetadot, n_theta) in N·m lies at either limit (where a
+    bang-bang policy mostly is) and at zero."""
     at_limit = float(np.mean(np.isclose(np.abs(torques), max_torque)))
     return (f"{name} applies the largest torque (±{max_torque:g} N·m) in {100 * at_limit:.0f}% of the map's states "
             f"and zero torque in {100 * float(np.mean(np.isclose(torques, 0.0))):.0f}%.")
@@ -118,8 +119,8 @@ def epsilon_sentence(config) -> str:
     from ..agent.schedules import epsilon_at
 
     steps = config.episodes * 100
-    settled = next((step for step in range(0, steps + 1, 100) if epsilon_at(step, config) <= config.epsilon_end + 1e-9),
-                   None)
+    settled = next((step for step in range(0, steps + 1, 100)
+                    if epsilon_at(step, config) <= config.epsilon_end + 1e-9), None)
     where = f"reaches {config.epsilon_end:g} at step {settled:,} ({100 * settled / steps:.0f}% of training)" if settled \
         is not None else f"has not reached {config.epsilon_end:g} by the end of training"
     return f"ε starts at {epsilon_at(0, config):.2f} and {where}."
