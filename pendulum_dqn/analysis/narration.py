@@ -121,8 +121,10 @@ def epsilon_sentence(config) -> str:
     steps = config.episodes * 100
     settled = next((step for step in range(0, steps + 1, 100)
                     if epsilon_at(step, config) <= config.epsilon_end + 1e-9), None)
-    where = f"reaches {config.epsilon_end:g} at step {settled:,} ({100 * settled / steps:.0f}% of training)" if settled \
-        is not None else f"has not reached {config.epsilon_end:g} by the end of training"
+    if settled is None:
+        where = f"has not reached {config.epsilon_end:g} by the end of training"
+    else:
+        where = f"reaches {config.epsilon_end:g} at step {settled:,} ({100 * settled / steps:.0f}% of training)"
     return f"ε starts at {epsilon_at(0, config):.2f} and {where}."
 
 
