@@ -88,8 +88,11 @@ def test_kill_9_leaves_nothing_readable_as_valid_and_a_rerun_equals_an_uninterru
         load_run(path)
     assert not [p for p in out.glob("*") if p.name.endswith(".npz.tmp") and not p.name.startswith(".")]
 
+    saved = len(list(out.glob("*.npz")))
     rerun = train(out, EPISODES)
     assert rerun.wait(timeout=300) == 0, rerun.stderr.read()
+    if saved:  # the rerun keeps the runs that were saved and trains only the rest
+        assert f"resuming: {saved} of 4 runs already saved, training {4 - saved}" in rerun.stdout.read()
     assert digests(out) == digests(uninterrupted)
     Study.load(out)
 

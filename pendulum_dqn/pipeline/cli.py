@@ -211,6 +211,7 @@ def run_train(args: argparse.Namespace) -> int:
     from ..training.engines import choose_engine
     from ..training.executor import ExecutorError, run_specs, scheduler_address
     from ..training.trainer import RunSpec
+    from .reproduce import StudyRuns, cached_runs
 
     variants = parse_variants(args.variants)
     standard = config_from_args(args)
@@ -226,23 +227,32 @@ def run_train(args: argparse.Namespace) -> int:
 
     specs = [RunSpec(variant, seed, variant_config(variant, standard))
              for variant in variants for seed in range(args.seeds)]
+    paths = [run_filename(spec) for spec in specs]
     try:
         with exclusive_lock(args.out / ".lock", f"--out {args.out}"):
-            started, ran_on = time.perf_counter(), {}
+            started = time.perf_counter()
+            # a train killed before its manifest left whole run files: keep those of these very specs
+            _, found, ran_on = ({}, {}, {}) if args.force else cached_runs(StudyRuns(args.out, specs), paths,
+                                                                         log=print)
+            missing = [spec for spec, path in zip(specs, paths) if path not in found]
+            if found:
+                print(f"resuming: {len(found)} of {len(specs)} runs already saved, training {len(missing)}")
 
             def save(result, where):  # each run as it arrives; the manifest goes last, once all are in
                 save_run(args.out / run_filename(result.spec), result)
-                ran_on[run_filename(result.spec)] = where
+                found[run_filename(result.spec)], ran_on[run_filename(result.spec)] = result, where
 
-            with progress_bar(total=len(specs), desc=f"training {len(specs)} runs", unit="run",
+            with progress_bar(total=len(missing), desc=f"training {len(missing)} runs", unit="run",
                               disable=args.quiet) as bar:
                 def progress(report):
                     bar.update(report["done"] - bar.n)
                     bar.set_postfix(run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
 
-                results = run_specs(specs, workers=args.workers, scheduler=args.scheduler, threads=args.threads,
-                                    engine=engine, on_result=save, progress=progress)
-            entries = [{"ran_on": ran_on[run_filename(result.spec)]} for result in results]
+                if missing:
+                    run_specs(missing, workers=args.workers, scheduler=args.scheduler, threads=args.threads,
+                              engine=engine, on_result=save, progress=progress)
+            results = [found[path] for path in paths]
+            entries = [{"ran_on": ran_on[path]} if path in ran_on else {} for path in paths]
             manifest = write_manifest(args.out, results, entries=entries, extra={
                 "standard_config": standard.to_dict(), "command": args.argv, "engine": engine, "threads": args.threads,
                 "workers": args.workers, "scheduler": scheduler_address(args.scheduler) or "local",

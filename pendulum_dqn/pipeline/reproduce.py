@@ -161,8 +161,13 @@ def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet:
                           quiet=quiet, scheduler=scheduler)
 
 
-def _cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str, RunResult], dict[str, dict]]:
-    """The study's previous manifest, its runs found intact on disk (path → result) and where each ran."""
+def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str, RunResult], dict[str, dict]]:
+    """The study's previous manifest, its runs found intact on disk (path → result) and where each ran.
+
+    The one cached-run path of ``train``, ``sweep`` and ``reproduce``: a file the manifest lists
+    is checked against its SHA-256; a file it does not list (saved by a command killed before
+    its manifest) is kept when it holds the very spec asked for; anything else is retrained.
+    """
     folder, previous = study.folder, {}
     if (folder / "manifest.json").exists():
         try:
@@ -202,7 +207,7 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
     paths = [[f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in study.specs] for study in studies]
-    cached = [_cached_runs(study, study_paths, log) for study, study_paths in zip(studies, paths)]
+    cached = [cached_runs(study, study_paths, log) for study, study_paths in zip(studies, paths)]
     # a spec may be asked for twice (no-target's target_period is 1 whatever a sweep sets), or by two studies
     homes: dict[RunSpec, list[tuple[int, str]]] = {}
     for index, (study, study_paths, (_, results, _)) in enumerate(zip(studies, paths, cached)):
