@@ -19,7 +19,7 @@ from pendulum_dqn.analysis.gap import (
     predicted_best,
 )
 from pendulum_dqn.analysis.multiplicity import holm
-from pendulum_dqn.pipeline import gap_report, reproduce
+from pendulum_dqn.pipeline import gap_report, pdf, study_definition
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.executor import batches
 from pendulum_dqn.training.trainer import RunSpec, train
@@ -64,10 +64,10 @@ def test_factorial_runs_on_fresh_seeds_that_the_plan_fixes():
     confirm = confirmation_specs(np.ones(6), TINY, plan.CONFIRMATION_SEEDS)
     assert [spec.seed for spec in confirm] == list(range(200, 208))
     assert {spec.variant for spec in confirm} == {CONFIRMATION_VARIANT}
-    budget = reproduce.Budget()
+    budget = study_definition.Budget()
     assert (budget.factorial_replicates, budget.confirmation_seeds) == (3, 8)
     with pytest.raises(ValueError, match="at least 2 runs per cell"):
-        reproduce.Budget(factorial_replicates=1).gap_specs()
+        study_definition.Budget(factorial_replicates=1).gap_specs()
 
 
 def test_effects_agree_with_direct_computation(studies):
@@ -127,7 +127,7 @@ def test_latex_outputs_define_what_the_report_quotes(studies):
     summary = gap_summary(*studies, 12.5)
     macros = gap_report.gap_macros(summary)
     defined = set(re.findall(r"\\newcommand\{\\(\w+)\}", macros))
-    quoted = set(re.findall(r"\\(Gap\w+)", (reproduce.REPORT / "main.tex").read_text()))
+    quoted = set(re.findall(r"\\(Gap\w+)", (pdf.REPORT / "main.tex").read_text()))
     assert quoted and quoted <= defined, sorted(quoted - defined)
     table = gap_report.gap_effects_table_latex(summary)
     assert table.count(r"\\") == len(FACTORS) + 2  # two header rows and one row per factor

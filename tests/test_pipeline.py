@@ -3,13 +3,15 @@ the run cache, parameter checking, and a failing notebook reported by name and c
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pendulum_dqn.agent.config import VARIANTS, variant_config
 from pendulum_dqn.agent.gap import cell_config
-from pendulum_dqn.pipeline import reproduce
+from pendulum_dqn.env.dynamics import PendulumConfig
+from pendulum_dqn.pipeline import baseline_store, errors, notebooks, pdf, reproduce, run_store, study_definition
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.trainer import RunSpec
 
@@ -20,12 +22,12 @@ HUBER = [1, -1, -1, -1, -1, -1]
 @pytest.fixture(scope="module")
 def smoke_build(tmp_path_factory):
     build = tmp_path_factory.mktemp("build")
-    specs, gap_specs = reproduce.SMOKE.ablation_specs(), reproduce.SMOKE.gap_specs()
-    studies = [reproduce.StudyRuns(build / "runs", specs), reproduce.StudyRuns(build / "gap", gap_specs)]
-    assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == len(specs) + len(gap_specs)
-    confirmation = reproduce.SMOKE.confirmation_specs(Study.load(build / "gap"))
-    assert reproduce.ensure_runs(build / "confirmation", confirmation, workers=1, log=print, quiet=True) == 2
-    assert reproduce.ensure_baselines(build / "baselines", reproduce.SMOKE, log=print)
+    specs, gap_specs = study_definition.SMOKE.ablation_specs(), study_definition.SMOKE.gap_specs()
+    studies = [run_store.StudyRuns(build / "runs", specs), run_store.StudyRuns(build / "gap", gap_specs)]
+    assert run_store.ensure_studies(studies, workers=1, log=print, quiet=True) == len(specs) + len(gap_specs)
+    confirmation = study_definition.SMOKE.confirmation_specs(Study.load(build / "gap"))
+    assert run_store.ensure_runs(build / "confirmation", confirmation, workers=1, log=print, quiet=True) == 2
+    assert baseline_store.ensure_baselines(build / "baselines", study_definition.SMOKE, log=print)
     return build, specs
 
 
@@ -33,15 +35,15 @@ def smoke_build(tmp_path_factory):
 def executed_build(smoke_build):
     """The smoke build with every notebook executed, in the pipeline's order."""
     build, _ = smoke_build
-    for source, name, parameters in reproduce.notebook_runs(build, reproduce.SMOKE):
-        reproduce.execute_notebook(reproduce.NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb", parameters)
+    for source, name, parameters in notebooks.notebook_runs(build, study_definition.SMOKE):
+        notebooks.execute_notebook(notebooks.NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb", parameters)
     return build
 
 
 @pytest.mark.integration
 def test_every_notebook_runs_with_smoke_parameters(executed_build):
     build = executed_build
-    for _, name, _ in reproduce.notebook_runs(build, reproduce.SMOKE):
+    for _, name, _ in notebooks.notebook_runs(build, study_definition.SMOKE):
         executed = json.loads((build / "notebooks" / f"{name}.ipynb").read_text())
         outputs = [o for cell in executed["cells"] if cell["cell_type"] == "code" for o in cell.get("outputs", [])]
         assert outputs, name
@@ -51,12 +53,12 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
     assert set(summary["agents"]) == {*VARIANTS, "q-learning", "optimal"}
     for variant in VARIANTS:
         entry = summary["agents"][variant]
-        assert entry["seeds"] == reproduce.SMOKE.seeds
-        assert len(entry["final_discounted"]["values"]) == reproduce.SMOKE.seeds
+        assert entry["seeds"] == study_definition.SMOKE.seeds
+        assert len(entry["final_discounted"]["values"]) == study_definition.SMOKE.seeds
         for score in ("final_discounted", "best_discounted", "tail_discounted", "final_undiscounted"):
             assert {"mean", "std", "ci95", "iqm", "iqm_ci95", "values", "evaluation_se"} <= set(entry[score])
         assert (build / "figures" / f"{variant}-policy.pdf").stat().st_size > 0
-    assert_summary_contract(summary, reproduce.SMOKE)
+    assert_summary_contract(summary, study_definition.SMOKE)
     macros = (build / "results" / "macros.tex").read_text()
     assert r"\newcommand{\StandardFinalDiscountedMean}" in macros
     assert r"\newcommand{\StudyWallTimeMinutes}{n/a}" not in macros  # the training time, from the manifest
@@ -71,18 +73,18 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
 def test_two_studies_train_in_one_pass_sharing_a_run(tmp_path):
     """A run both studies list is trained once and saved in both; a study that trains nothing
     on a later call keeps the time it was trained in."""
-    config = reproduce.SMOKE.config()
+    config = study_definition.SMOKE.config()
     shared = RunSpec("standard", 0, config)
     first = [shared, RunSpec("standard", 1, config)]
     second = [shared, RunSpec("gap+huber", 0, cell_config(HUBER, config))]
-    studies = [reproduce.StudyRuns(tmp_path / "a", first), reproduce.StudyRuns(tmp_path / "b", second)]
-    assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == 3
+    studies = [run_store.StudyRuns(tmp_path / "a", first), run_store.StudyRuns(tmp_path / "b", second)]
+    assert run_store.ensure_studies(studies, workers=1, log=print, quiet=True) == 3
     a, b = (json.loads((tmp_path / name / "manifest.json").read_text()) for name in "ab")
     assert a["trained_runs"] == b["trained_runs"] == 3 and a["wall_time_s"] == b["wall_time_s"] > 0
     assert (tmp_path / "a" / a["runs"][0]["path"]).read_bytes() == (tmp_path / "b" / b["runs"][0]["path"]).read_bytes()
     more = RunSpec("gap+huber", 1, cell_config(HUBER, config))
-    studies[1] = reproduce.StudyRuns(tmp_path / "b", [*second, more])
-    assert reproduce.ensure_studies(studies, workers=1, log=print, quiet=True) == 1
+    studies[1] = run_store.StudyRuns(tmp_path / "b", [*second, more])
+    assert run_store.ensure_studies(studies, workers=1, log=print, quiet=True) == 1
     again_a, again_b = (json.loads((tmp_path / name / "manifest.json").read_text()) for name in "ab")
     assert again_a["wall_time_s"] == a["wall_time_s"] and again_a["trained_runs"] == 3
     assert again_b["trained_runs"] == 1 and len(again_b["runs"]) == 3
@@ -91,8 +93,8 @@ def test_two_studies_train_in_one_pass_sharing_a_run(tmp_path):
 @pytest.mark.integration
 def test_second_call_trains_nothing(smoke_build):
     build, specs = smoke_build
-    assert reproduce.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 0
-    assert not reproduce.ensure_baselines(build / "baselines", reproduce.SMOKE, log=print)
+    assert run_store.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 0
+    assert not baseline_store.ensure_baselines(build / "baselines", study_definition.SMOKE, log=print)
 
 
 @pytest.mark.integration
@@ -101,20 +103,20 @@ def test_damaged_run_is_recomputed(smoke_build, capsys):
     manifest = json.loads((build / "runs" / "manifest.json").read_text())
     damaged = build / "runs" / manifest["runs"][0]["path"]
     damaged.write_bytes(damaged.read_bytes()[:-10])
-    assert reproduce.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 1
+    assert run_store.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 1
     assert "recomputing" in capsys.readouterr().out
 
 
 def test_cache_key_changes_with_config_seed_and_variant():
-    config = reproduce.SMOKE.config()
-    code = reproduce.code_version(reproduce.TRAINING_SOURCES)
-    key = reproduce.run_key(RunSpec("standard", 0, config), reproduce.PendulumConfig(), code)
-    assert key == reproduce.run_key(RunSpec("standard", 0, config), reproduce.PendulumConfig(), code)
+    config = study_definition.SMOKE.config()
+    code = run_store.code_version(run_store.TRAINING_SOURCES)
+    key = run_store.run_key(RunSpec("standard", 0, config), PendulumConfig(), code)
+    assert key == run_store.run_key(RunSpec("standard", 0, config), PendulumConfig(), code)
     others = [RunSpec("standard", 1, config), RunSpec("no-target", 0, variant_config("no-target", config)),
               RunSpec("standard", 0, variant_config("standard", config.__class__(**{**config.to_dict(),
                                                                                    "gamma": 0.9})))]
-    assert all(reproduce.run_key(spec, reproduce.PendulumConfig(), code) != key for spec in others)
-    assert reproduce.run_key(RunSpec("standard", 0, config), reproduce.PendulumConfig(), code + "x") != key
+    assert all(run_store.run_key(spec, PendulumConfig(), code) != key for spec in others)
+    assert run_store.run_key(RunSpec("standard", 0, config), PendulumConfig(), code + "x") != key
 
 
 NOTEBOOK = """# %% tags=["parameters"]
@@ -132,25 +134,25 @@ raise RuntimeError("this cell fails on purpose")
 def test_unknown_or_mistyped_parameter_is_refused(tmp_path):
     source = tmp_path / "tiny.py"
     source.write_text(NOTEBOOK)
-    with pytest.raises(reproduce.PipelineError, match="unknown parameter 'cuont'"):
-        reproduce.execute_notebook(source, tmp_path / "out.ipynb", {"cuont": 2})
-    with pytest.raises(reproduce.PipelineError, match="'count' must be int like its default 3"):
-        reproduce.execute_notebook(source, tmp_path / "out.ipynb", {"count": "two"})
+    with pytest.raises(errors.PipelineError, match="unknown parameter 'cuont'"):
+        notebooks.execute_notebook(source, tmp_path / "out.ipynb", {"cuont": 2})
+    with pytest.raises(errors.PipelineError, match="'count' must be int like its default 3"):
+        notebooks.execute_notebook(source, tmp_path / "out.ipynb", {"count": "two"})
 
 
 def test_failing_notebook_names_notebook_and_cell(tmp_path):
     source = tmp_path / "tiny.py"
     source.write_text(NOTEBOOK)
     pattern = r"tiny\.py failed in code cell 3 \(starting .raise RuntimeError.*RuntimeError: this cell fails"
-    with pytest.raises(reproduce.PipelineError, match=pattern):
-        reproduce.execute_notebook(source, tmp_path / "out.ipynb", {"count": 2})
+    with pytest.raises(errors.PipelineError, match=pattern):
+        notebooks.execute_notebook(source, tmp_path / "out.ipynb", {"count": 2})
 
 
 @pytest.mark.integration
 @pytest.mark.skipif(shutil.which("latexmk") is None, reason="latexmk is not installed (CI installs it)")
 def test_pdf_builds_and_is_byte_identical(executed_build):
-    first = reproduce.build_pdf(executed_build).read_bytes()
-    second = reproduce.build_pdf(executed_build).read_bytes()
+    first = pdf.build_pdf(executed_build).read_bytes()
+    second = pdf.build_pdf(executed_build).read_bytes()
     assert first[:5] == b"%PDF-" and first == second
 
 
@@ -166,7 +168,7 @@ def test_failing_notebook_stops_reproduce_and_leaves_no_stale_report(smoke_build
     broken.write_text(NOTEBOOK)
     monkeypatch.setattr(reproduce, "notebook_runs", lambda build, budget: [(broken.name, "broken", {})])
     monkeypatch.setattr(reproduce, "NOTEBOOKS", tmp_path)
-    with pytest.raises(reproduce.PipelineError, match="broken.py failed in code cell 3"):
+    with pytest.raises(errors.PipelineError, match="broken.py failed in code cell 3"):
         reproduce.reproduce(build, smoke=True, workers=1, log=print, quiet=True)
     assert not (build / "results" / "summary.json").exists()
     assert not (build / "report" / "main.pdf").exists()
@@ -184,19 +186,19 @@ def test_cache_key_hashes_every_module_the_trainer_runs():
     import sys
 
     code = ("import pathlib, sys, types; bare = types.ModuleType('pendulum_dqn'); "
-            f"bare.__path__ = [{str(reproduce.PACKAGE)!r}]; sys.modules['pendulum_dqn'] = bare; "
+            f"bare.__path__ = [{str(run_store.PACKAGE)!r}]; sys.modules['pendulum_dqn'] = bare; "
             "import pendulum_dqn.training.trainer, pendulum_dqn.storage.store; "
             "print(' '.join(sorted(m.__file__ for n, m in sys.modules.items() if n.startswith('pendulum_dqn.'))))")
     files = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    loaded = {str(reproduce.Path(f).relative_to(reproduce.PACKAGE)) for f in files}
+    loaded = {str(Path(f).relative_to(run_store.PACKAGE)) for f in files}
     inits = {name for name in loaded if name.endswith("__init__.py")}
     for name in inits:
-        body = ast.parse((reproduce.PACKAGE / name).read_text()).body
+        body = ast.parse((run_store.PACKAGE / name).read_text()).body
         assert len(body) == 1 and isinstance(body[0], ast.Expr), f"{name} holds code the cache key does not hash"
-    assert loaded - inits <= set(reproduce.TRAINING_SOURCES), loaded - inits - set(reproduce.TRAINING_SOURCES)
+    assert loaded - inits <= set(run_store.TRAINING_SOURCES), loaded - inits - set(run_store.TRAINING_SOURCES)
     assert {"training/update.py", "agent/losses.py", "training/torch_engine/optimizer.py", "training/trainer.py",
             "agent/replay.py", "training/engines.py", "training/native/kernel.py", "training/native/dqn.c",
-            "training/native/pendulum.c", "training/native/pendulum.h"} <= set(reproduce.TRAINING_SOURCES)
+            "training/native/pendulum.c", "training/native/pendulum.h"} <= set(run_store.TRAINING_SOURCES)
 
 
 def assert_summary_contract(summary: dict, budget) -> None:
@@ -300,10 +302,10 @@ def test_report_layout(executed_build):
     page of its first citation or the next one."""
     import re
 
-    pdf = reproduce.build_pdf(executed_build)
-    texts = page_texts(pdf)
+    built = pdf.build_pdf(executed_build)
+    texts = page_texts(built)
     assert len(texts) <= MAX_PAGES, f"{len(texts)} pages"
-    for page, share in enumerate(blank_shares(pdf, len(texts) - 1), 1):
+    for page, share in enumerate(blank_shares(built, len(texts) - 1), 1):
         assert share <= MAX_BLANK, f"page {page} is {100 * share:.0f}% blank"
     aux = (executed_build / "report" / "latex" / "main.aux").read_text()
     floats = float_pages(aux)

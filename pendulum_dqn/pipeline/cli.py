@@ -26,7 +26,7 @@ from ..agent.config import (
 from ..baselines.results import DEFAULT_RESOLUTIONS
 from ..training.executor import SCHEDULER_VARIABLE
 from .progress import progress_bar
-from .reproduce import FULL
+from .study_definition import FULL
 
 
 class CommandLineError(Exception):
@@ -211,7 +211,7 @@ def run_train(args: argparse.Namespace) -> int:
     from ..training.engines import choose_engine
     from ..training.executor import ExecutorError, run_specs, scheduler_address
     from ..training.trainer import RunSpec
-    from .reproduce import StudyRuns, cached_runs
+    from .run_store import StudyRuns, cached_runs
 
     variants = parse_variants(args.variants)
     standard = config_from_args(args)
@@ -306,7 +306,8 @@ def run_sweep(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError, exclusive_lock
     from ..training.executor import ExecutorError
     from . import sweep
-    from .reproduce import NOTEBOOKS, PipelineError, execute_notebook
+    from .errors import PipelineError
+    from .notebooks import NOTEBOOKS, execute_notebook
 
     if not args.settings:
         raise CommandLineError("argument --set: give at least one FIELD=V1,V2,...")
@@ -338,7 +339,8 @@ def run_sweep(args: argparse.Namespace) -> int:
 
 def run_reproduce(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError
-    from .reproduce import PipelineError, reproduce
+    from .errors import PipelineError
+    from .reproduce import reproduce
 
     build = args.build / "smoke" if args.smoke else args.build
     writable_folder(build, "--build")

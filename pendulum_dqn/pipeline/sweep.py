@@ -87,7 +87,7 @@ def sweep_name(settings: list[tuple[str, list]]) -> str:
 def run_sweep(out: Path, runs: list[tuple[RunSpec, dict]], *, workers: int, scheduler: str | None, log,
               quiet: bool, command: list[str]) -> int:
     """Train the runs that are missing from ``out``; write its manifest. Returns how many trained."""
-    from .reproduce import ensure_runs
+    from .run_store import ensure_runs
 
     specs = [spec for spec, _ in runs]
     fields = sorted({name for _, overrides in runs for name in overrides})

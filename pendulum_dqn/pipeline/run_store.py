@@ -1,0 +1,178 @@
+"""The cached run store that ``train``, ``sweep`` and ``reproduce`` share: runs keyed by a hash
+of everything that decides their numbers, trained only when missing or damaged, saved as they
+arrive, the manifest written last.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import hashlib
+import json
+import time
+from pathlib import Path
+
+from ..agent.config import variant_config
+from ..env.dynamics import PendulumConfig
+from ..storage.store import load_manifest, load_run, save_run, verified_run, write_manifest
+from ..training.engines import choose_engine
+from ..training.native.kernel import SOURCES as NATIVE_SOURCES
+from ..training.trainer import RunResult, RunSpec
+from .progress import progress_bar
+
+PACKAGE = Path(__file__).resolve().parents[1]
+THREADS = 1
+"""Intra-op threads per training process; results are bitwise reproducible for a fixed count."""
+
+
+def package_imports(*roots: str) -> tuple[str, ...]:
+    """``roots`` (paths inside the package) and every package module they import, transitively.
+
+    Read from the source with ``ast``, so the cache keys follow the code: a module the
+    trainer starts to import is hashed without anyone editing a list.
+    """
+    seen: set[str] = set()
+    pending = list(roots)
+    while pending:
+        name = pending.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        folder = Path(name).parent
+        for node in ast.walk(ast.parse((PACKAGE / name).read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level > 0:
+                base = folder
+                for _ in range(node.level - 1):
+                    base = base.parent
+                stem = base / Path(*(node.module or "").split("."))
+                candidates = [stem.with_suffix(".py")] + [stem / f"{alias.name}.py" for alias in node.names]
+                pending += [str(c) for c in candidates if (PACKAGE / c).is_file()]
+    return tuple(sorted(seen))
+
+
+TRAINING_SOURCES = (package_imports("training/trainer.py", "storage/store.py")
+                    + tuple(f"training/native/{name}" for name in NATIVE_SOURCES))
+"""The files whose content decides a run's numbers (and its file format): the cache key hashes them."""
+def code_version(sources) -> str:
+    digest = hashlib.sha256()
+    for name in sources:
+        digest.update(name.encode())
+        digest.update((PACKAGE / name).read_bytes())
+    return digest.hexdigest()
+
+
+def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str) -> str:
+    """Hash of everything that decides a run's numbers: config, seed, variant, constants, code."""
+    text = json.dumps({"variant": spec.variant, "seed": spec.seed, "config": spec.config.to_dict(),
+                       "pendulum": dataclasses.asdict(pendulum), "code": code}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclasses.dataclass
+class StudyRuns:
+    """One study folder and the runs it should hold, for :func:`ensure_studies`."""
+
+    folder: Path
+    specs: list[RunSpec]
+    entries: dict[int, dict] = dataclasses.field(default_factory=dict)
+    """A spec's index → more fields of its manifest entry."""
+    extra: dict = dataclasses.field(default_factory=dict)
+    """More fields of the manifest's top level."""
+
+
+def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False,
+                scheduler: str | None = None, entries: dict[int, dict] | None = None,
+                extra: dict | None = None) -> int:
+    """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained.
+
+    :func:`ensure_studies` for one folder.
+    """
+    return ensure_studies([StudyRuns(folder, specs, entries or {}, extra or {})], workers=workers, log=log,
+                          quiet=quiet, scheduler=scheduler)
+
+
+def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str, RunResult], dict[str, dict]]:
+    """The study's previous manifest, its runs found intact on disk (path → result) and where each ran.
+
+    The one cached-run path of ``train``, ``sweep`` and ``reproduce``: a file the manifest lists
+    is checked against its SHA-256; a file it does not list (saved by a command killed before
+    its manifest) is kept when it holds the very spec asked for; anything else is retrained.
+    """
+    folder, previous = study.folder, {}
+    if (folder / "manifest.json").exists():
+        try:
+            previous = load_manifest(folder)
+        except ValueError as reason:  # its runs are unlisted now, so each is retrained
+            log(f"  {reason}: retraining the runs it listed")
+    listed = {entry["path"]: entry for entry in previous.get("runs", [])}
+    results: dict[str, RunResult] = {}
+    ran_on = {entry["path"]: entry["ran_on"] for entry in previous.get("runs", []) if "ran_on" in entry}
+    for spec, path in zip(study.specs, paths):
+        try:
+            if path in listed:
+                results[path] = verified_run(folder, listed[path])
+            elif (folder / path).exists():  # saved by a run whose command ended before the manifest
+                result = load_run(folder / path)
+                if result.spec != spec:
+                    raise ValueError(f"it holds {result.spec.variant} seed {result.spec.seed} of another config")
+                results[path] = result
+        except (ValueError, OSError) as reason:
+            log(f"  recomputing {path}: {reason}")
+    return previous, results, ran_on
+
+
+def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool = False,
+                   scheduler: str | None = None) -> int:
+    """Train every study's missing or damaged runs in one pass of the executor; write each manifest.
+    Returns how many runs were trained.
+
+    Each run file is saved as its run arrives and a manifest is written last, so a command
+    killed midway keeps the runs that finished: the next call finds them (their file name
+    holds their cache key) and trains only the rest. One pass for all the studies keeps
+    both cores busy to the end, where a pass per study would leave one idle at each study's
+    last batch. A study that trains nothing keeps its recorded ``wall_time_s``; the others
+    get the pass's, with ``trained_runs``, how many runs the pass trained (for all of them).
+    """
+    from ..training.executor import run_specs, scheduler_address
+
+    pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
+    paths = [[f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in study.specs] for study in studies]
+    cached = [cached_runs(study, study_paths, log) for study, study_paths in zip(studies, paths)]
+    # a spec may be asked for twice (no-target's target_period is 1 whatever a sweep sets), or by two studies
+    homes: dict[RunSpec, list[tuple[int, str]]] = {}
+    for index, (study, study_paths, (_, results, _)) in enumerate(zip(studies, paths, cached)):
+        for spec, path in zip(study.specs, study_paths):
+            if path not in results:
+                homes.setdefault(spec, []).append((index, path))
+    missing = list(homes)
+    wall_time_s = float("nan")
+    if missing:
+        started = time.perf_counter()
+        for study in studies:
+            study.folder.mkdir(parents=True, exist_ok=True)
+
+        def save(result, where):
+            for index, path in homes[result.spec]:
+                save_run(studies[index].folder / path, result)
+                cached[index][1][path], cached[index][2][path] = result, where
+
+        with progress_bar(total=len(missing), desc=f"training {len(missing)} runs", unit="run", disable=quiet) as bar:
+            def progress(report):
+                bar.update(report["done"] - bar.n)
+                bar.set_postfix(run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
+
+            run_specs(missing, workers=workers, scheduler=scheduler, threads=THREADS, on_result=save,
+                      progress=progress)
+        wall_time_s = time.perf_counter() - started
+    trained_for = {index for places in homes.values() for index, _ in places}
+    for index, (study, study_paths, (previous, results, ran_on)) in enumerate(zip(studies, paths, cached)):
+        details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), **study.entries.get(i, {})}
+                   for i, path in enumerate(study_paths)]
+        timing = ({"wall_time_s": wall_time_s, "trained_runs": len(missing)} if index in trained_for else
+                  {key: previous[key] for key in ("wall_time_s", "trained_runs") if key in previous})
+        write_manifest(study.folder, [results[path] for path in study_paths], paths=study_paths, entries=details,
+                       extra={"standard_config": variant_config("standard", study.specs[0].config).to_dict(),
+                              "engine": choose_engine(study.specs[0].config), "threads": THREADS,
+                              "workers": workers, "scheduler": scheduler_address(scheduler) or "local",
+                              "code_version": code, "wall_time_s": float("nan"), **timing, **study.extra})
+    return len(missing)

@@ -1,0 +1,61 @@
+"""The study a reproduce computes: how many seeds, episodes and states, and which runs.
+
+:class:`Budget` is the full study (:data:`FULL`, the analysis plan's seeds and designs) or the
+same pipeline at a tiny size for CI (:data:`SMOKE`); it lists every run the study needs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from ..agent.config import VARIANTS, DQNConfig, variant_config
+from ..analysis.gap import confirmation_specs, factorial_runs, factorial_specs, predicted_best
+from ..analysis.plan import ABLATION_SEEDS, CONFIRMATION_SEEDS, FACTORIAL_REPLICATES
+from ..storage.study import Study
+from ..training.trainer import RunSpec
+
+
+@dataclasses.dataclass(frozen=True)
+class Budget:
+    """How much of the study a reproduce computes."""
+
+    seeds: int = ABLATION_SEEDS
+    """Per variant of the ablation (analysis.plan)."""
+    factorial_replicates: int = FACTORIAL_REPLICATES
+    """Runs per cell of the gap study's factorial (analysis.plan: 3, so 24 runs at each level)."""
+    confirmation_seeds: int = CONFIRMATION_SEEDS
+    """Confirmation runs of the configuration the factorial predicts best (analysis.plan: 8)."""
+    episodes: int = 1000
+    eval_every_episodes: int = 10
+    n_eval_states: int = 100
+    n_test_states: int = 1000
+    resolutions: tuple[int, ...] = (51, 101, 201)
+    grid_resolution: int = 101
+    visitation_episodes: int = 1000
+    agent_notebook: dict = dataclasses.field(default_factory=lambda: {"episodes": 30, "seeds": 2})
+    environment_notebook: dict = dataclasses.field(default_factory=lambda: {"n_check_states": 200})
+
+    def config(self) -> DQNConfig:
+        return DQNConfig(episodes=self.episodes, eval_every_episodes=self.eval_every_episodes,
+                         n_eval_states=self.n_eval_states, n_test_states=self.n_test_states)
+
+    def ablation_specs(self) -> list[RunSpec]:
+        """Every variant of the ablation, seeds 0 to ``seeds`` − 1."""
+        return [RunSpec(v, s, variant_config(v, self.config())) for v in VARIANTS for s in range(self.seeds)]
+
+    def gap_specs(self) -> list[RunSpec]:
+        """Every run of the gap study's factorial, on its fresh seeds (analysis.gap.factorial_specs)."""
+        if self.factorial_replicates < 2:
+            raise ValueError(f"the factorial's intervals need at least 2 runs per cell, got "
+                             f"{self.factorial_replicates}")
+        return factorial_specs(self.config(), self.factorial_replicates)
+
+    def confirmation_specs(self, factorial: Study) -> list[RunSpec]:
+        """The confirmation runs of the cell that the trained ``factorial`` predicts best."""
+        return confirmation_specs(predicted_best(factorial_runs(factorial)), self.config(), self.confirmation_seeds)
+
+
+FULL = Budget()
+SMOKE = Budget(seeds=3, factorial_replicates=2, confirmation_seeds=2, episodes=6, eval_every_episodes=2,
+               n_eval_states=10, n_test_states=20, resolutions=(11, 21, 41), grid_resolution=21, visitation_episodes=20,
+               agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
