@@ -32,45 +32,49 @@ def _notebook_job(source: Path, output: Path, parameters: dict) -> str:
     return ""
 
 
+def _timed(function, arguments: tuple, _needs: list) -> tuple[float, str]:
+    """Run ``function(*arguments)`` once the jobs it needs are done (Dask passes their results
+    as ``_needs``); its wall time and outcome."""
+    started = time.perf_counter()
+    outcome = function(*arguments)
+    return time.perf_counter() - started, outcome
+
+
 def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
-    """The baselines and every notebook, ``workers`` at a time in spawned processes.
+    """The baselines and every notebook as tasks of the Dask executor's local cluster,
+    ``workers`` at a time.
 
     The baselines, the notebooks that need only the runs and those that need the baselines
-    too form a small graph: the last wait for the baselines, the rest run beside them. Each
-    job is single-threaded, so on two cores this halves the stage's wall time. The first
-    failure stops the stage: nothing queued starts, and its error is raised.
+    too (or gap.json) form a small graph: each task names the tasks it waits for, and Dask
+    starts it when they are done, the baselines first (they are the longest and the most
+    waited for). Each job is single-threaded, so on two cores this halves the stage's wall
+    time. The first failure stops the stage: the rest is cancelled, and its error is raised.
+    The cluster is always local: the notebooks read and write this machine's build folder.
     """
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from multiprocessing import get_context
+    from distributed import as_completed
 
-    waiting = []  # (name, function, arguments, the jobs it waits for)
+    from ..training.executor import dask_client
+
+    jobs = {"baselines": (_baselines_job, (build / "baselines", budget), set())}
     for source, name, parameters in notebook_runs(build, budget):
         needs = {"baselines"} if "baselines_dir" in parameters else set()
         if name == "05_report":
             needs.add("notebook 07_gap")  # it reads gap.json
-        waiting.append((f"notebook {name}", _notebook_job,
-                        (NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb", parameters), needs))
-    running, finished, workers = {}, set(), max(1, workers)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        def start(name, function, arguments):
-            log(f"[{name}] ...")
-            running[pool.submit(function, *arguments)] = (name, time.perf_counter())
-
-        start("baselines", _baselines_job, (build / "baselines", budget))
+        jobs[f"notebook {name}"] = (_notebook_job, (NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb",
+                                                    parameters), needs)
+    with dask_client(None, max(1, workers)) as client:
+        futures = {}
+        for order, (name, (function, arguments, needs)) in enumerate(jobs.items()):  # a job's needs come first
+            futures[name] = client.submit(_timed, function, arguments, [futures[need] for need in sorted(needs)],
+                                          key=f"{name.replace(' ', '-')}-{time.time_ns()}", pure=False,
+                                          priority=len(jobs) - order)  # Dask starts higher priorities first
+        names = {future.key: name for name, future in futures.items()}
         try:
-            while running or waiting:
-                # at most ``workers`` at once, so that each logged start is a real one
-                for job in [job for job in waiting if job[3] <= finished][:workers - len(running)]:
-                    waiting.remove(job)
-                    start(*job[:3])
-                done, _ = wait(running, return_when=FIRST_COMPLETED)
-                for future in done:
-                    name, started = running.pop(future)
-                    outcome = future.result()  # a job's PipelineError surfaces here
-                    finished.add(name)
-                    log(f"[{name}] done in {time.perf_counter() - started:.1f} s{f': {outcome}' if outcome else ''}")
+            for future in as_completed(list(futures.values())):
+                seconds, outcome = future.result()  # a job's PipelineError surfaces here
+                log(f"[{names[future.key]}] done in {seconds:.1f} s{f': {outcome}' if outcome else ''}")
         except BaseException:
-            pool.shutdown(wait=True, cancel_futures=True)
+            client.cancel(list(futures.values()))
             raise
 
 
