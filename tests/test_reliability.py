@@ -33,12 +33,14 @@ WAIT_S = 120
 
 
 def wait_for(event, process, what: str) -> None:
-    """Poll ``event()`` until it holds; fail if ``process`` ends first or the bound passes."""
-    deadline = time.monotonic() + WAIT_S
-    while not event():
+    """Poll ``event()`` until it holds; fail if ``process`` ends first, or after WAIT_S of polling
+    (a bound on a hung test, not a speed to beat)."""
+    for _ in range(int(WAIT_S / POLL_S)):
+        if event():
+            return
         assert process.poll() is None, f"train ended before {what}: {process.stderr.read()}"
-        assert time.monotonic() < deadline, f"no {what} within {WAIT_S} s"
         time.sleep(POLL_S)
+    pytest.fail(f"no {what} after {WAIT_S} s of polling")
 
 
 def lock_held(folder: Path, process) -> bool:
