@@ -30,18 +30,20 @@ visitation_episodes = 1000
 # %%
 from pathlib import Path
 
+import numpy as np
 from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.analysis import narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_table_markdown
+from pendulum_dqn.analysis.views import HANGING_DOWN
 from pendulum_dqn.baselines.results import (
-                                            load_optimal,
-                                            load_q_learning,
-                                            optimal_agent,
-                                            optimal_columns,
-                                            q_learning_agent,
-                                            q_learning_columns,
+    load_optimal,
+    load_q_learning,
+    optimal_agent,
+    optimal_columns,
+    q_learning_agent,
+    q_learning_columns,
 )
 from pendulum_dqn.pipeline import report
 
@@ -95,6 +97,11 @@ display(Markdown(narration.torque_sentence(optimal_agent_.torque_map(grid), "The
 optimal_outputs["value"]
 
 # %%
+display(Markdown(narration.value_sentence(optimal_agent_.value_map(grid),
+                                          float(optimal_agent_.value(np.array([HANGING_DOWN]))[0]),
+                                          "The optimal controller")))
+
+# %%
 optimal_outputs["trajectory"]
 
 # %%
@@ -121,6 +128,11 @@ display(Markdown(narration.torque_sentence(tabular_agent.torque_map(grid), "Tabu
 
 # %%
 tabular_outputs["value"]
+
+# %%
+display(Markdown(narration.value_sentence(tabular_agent.value_map(grid),
+                                          float(tabular_agent.value(np.array([HANGING_DOWN]))[0]),
+                                          "Tabular Q-learning")))
 
 # %%
 tabular_outputs["trajectory"]

@@ -136,6 +136,7 @@ for v in study.variants:
     rows.append(f"| {v} | {c['count']}/{c['n']} | {100 * c['rate']:.0f}% [{100 * c['ci95'][0]:.0f}, "
                 f"{100 * c['ci95'][1]:.0f}] | {', '.join(str(e) for e in c['episodes'] if e is not None) or '–'} |")
 display(Markdown("\n".join(rows)))
+display(Markdown(narration.collapse_sentence(summary["collapse"], study.variants)))
 
 # %% [markdown]
 # ## Sensitivity of the verdicts
@@ -149,6 +150,7 @@ display(Markdown("\n".join(["| claim | " + " | ".join(f"δ = {m}" for m in summa
                             "|---" * 7 + "|"] + [
     f"| {row['id']} | " + " | ".join(row["margins"].values()) + " | " + " | ".join(row["scores"].values()) + " |"
     for row in summary["sensitivity"]])))
+display(Markdown(narration.sensitivity_sentence(summary["sensitivity"])))
 
 # %% [markdown]
 # ## Robust aggregates: a performance profile

@@ -42,7 +42,7 @@ import numpy as np
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.gap import CONFIRMATION_VARIANT, cell_label
-from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.gap import gap_summary
 from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline import gap_report, report
@@ -120,6 +120,7 @@ display(Markdown(" ".join(
 display(Markdown("\n".join(["| alias chain | effect [95% CI] |", "|---|---|"] + [
     f"| {' = '.join(i['names'])} | {i['estimate']:+.2f} [{i['ci95'][0]:+.2f}, {i['ci95'][1]:+.2f}] |"
     for i in summary["interactions"]])))
+display(Markdown(narration.interaction_sentence(summary["interactions"])))
 
 # %% [markdown]
 # ## Every cell

@@ -144,3 +144,31 @@ def profile_sentence(scores: dict[str, np.ndarray], optimum: float, share: float
     parts = [f"{name} {int(np.sum(values > share * optimum))} of {len(values)}" for name, values in scores.items()]
     return f"Runs whose final score exceeds {100 * share:.0f}% of the optimum ({share * optimum:.2f}): " + \
         ", ".join(parts) + "."
+
+
+def collapse_sentence(collapse: dict, variants) -> str:
+    """How many runs of each variant collapsed, and how late, from summary.json's ``collapse``."""
+    parts = []
+    for variant in variants:
+        entry = collapse[variant]
+        late = [episode for episode in entry["episodes"] if episode is not None]
+        text = f"{variant} {entry['count']} of {entry['n']}"
+        parts.append(text + (f" (median collapse episode {int(np.median(late))})" if late else ""))
+    return "Runs that collapse (descriptive, not a test): " + "; ".join(parts) + "."
+
+
+def sensitivity_sentence(rows: list[dict]) -> str:
+    """Which claims keep their verdict across every margin and score of the sensitivity table."""
+    steady = [row["id"] for row in rows if len({*row["margins"].values(), *row["scores"].values()}) == 1]
+    moving = [row["id"] for row in rows if row["id"] not in steady]
+    return (f"Verdicts the same in every column: {', '.join(steady) or 'none'}; that move with the margin or "
+            f"the score: {', '.join(moving) or 'none'}.")
+
+
+def interaction_sentence(interactions: list[dict]) -> str:
+    """The largest two-factor alias chain and how many chains' intervals clear 0 (exploratory)."""
+    top = max(interactions, key=lambda entry: abs(entry["estimate"]))
+    clear = sum(1 for entry in interactions if entry["ci95"][0] > 0 or entry["ci95"][1] < 0)
+    return (f"Exploratory: the largest chain is {' = '.join(top['names'])}, {top['estimate']:+.2f} "
+            f"[{top['ci95'][0]:+.2f}, {top['ci95'][1]:+.2f}]; {clear} of {len(interactions)} chains' unadjusted "
+            f"intervals exclude 0.")
