@@ -77,9 +77,6 @@ class Equivalence:
         outside = min(_one_sided(lower - mean, se, n), _one_sided(mean - upper, se, n))
         return holds, outside
 
-    def with_margin(self, margin: float) -> Equivalence:
-        return Equivalence(self.target, margin)
-
     def describe(self) -> str:
         return f"95% CI inside [{self.target - self.margin:g}, {self.target + self.margin:g}]"
 
@@ -98,9 +95,6 @@ class Greater:
     def p_values(self, mean: float, se: float, n: int) -> tuple[float, float]:
         """(p of 'the mean is > 0', p of 'the mean is < 0'), each one-sided."""
         return _one_sided(mean, se, n), _one_sided(-mean, se, n)
-
-    def with_margin(self, margin: float) -> Greater:
-        return self  # no margin: "more" is decided against 0
 
     def describe(self) -> str:
         return "95% CI above 0"
