@@ -96,8 +96,7 @@ display(Markdown(narration.value_sentence(agent.value_map(grid), at_rest, agent.
 outputs["visitation"]
 
 # %%
-display(Markdown(narration.visitation_sentence(agent.visitation(grid, episodes=visitation_episodes), grid,
-                                               agent.name)))
+display(Markdown(narration.visitation_sentence(outputs["density"], grid, agent.name)))
 
 # %% [markdown]
 # One episode from hanging down at rest, the hardest start: the pendulum must pump energy in

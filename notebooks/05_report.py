@@ -33,7 +33,6 @@ from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration
-from pendulum_dqn.analysis.ablation import variant_collapse
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
 from pendulum_dqn.baselines.results import (
                                             load_optimal,
@@ -124,7 +123,7 @@ display(Markdown(report.effects_sentence(effects)))
 # validation score left its best for good.
 
 # %%
-collapse = variant_collapse(study, "standard")
+collapse = summary["collapse"]["standard"]
 figures.collapse_plot(study.eval_episodes("standard"), study.eval_curve("standard", discounted=True),
                       collapse["collapsed"], collapse["episodes"], optimum=optimal.eval_discounted_return.mean(),
                       title=f"standard DQN, {len(collapse['collapsed'])} seeds", out=figures_dir / "collapse")

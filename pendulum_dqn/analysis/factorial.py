@@ -144,21 +144,30 @@ def effect_estimates(columns: np.ndarray, responses: np.ndarray) -> np.ndarray:
     return np.asarray(responses, dtype=np.float64) @ columns / (len(columns) / 2)
 
 
+def within_cell_residuals(responses: np.ndarray, cell_of_run: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each run's cell mean and its residual from it, inflated by √(n/(n − 1)) so that the
+    residuals' spread is unbiased (0 for a cell of one run); (N,) each."""
+    responses = np.asarray(responses, dtype=np.float64)
+    cell_of_run = np.asarray(cell_of_run)
+    counts = np.bincount(cell_of_run)
+    means = (np.bincount(cell_of_run, weights=responses) / np.maximum(counts, 1))[cell_of_run]
+    n = counts[cell_of_run]
+    inflation = np.sqrt(n / np.maximum(n - 1, 1)) * (n > 1)
+    return means, (responses - means) * inflation
+
+
 def within_cell_resamples(responses: np.ndarray, cell_of_run: np.ndarray, *, resamples: int = EFFECT_RESAMPLES,
                           seed: int = EFFECT_SEED) -> np.ndarray:
     """Residual-bootstrap resamples of the responses (N,), each run's cell in ``cell_of_run`` (N,);
     (resamples, N). Each cell keeps its mean and draws its residuals, inflated by √(n/(n − 1)),
     from its own runs; a cell of one run keeps its value."""
-    responses = np.asarray(responses, dtype=np.float64)
     cell_of_run = np.asarray(cell_of_run)
+    means, residuals = within_cell_residuals(responses, cell_of_run)
     rng = np.random.default_rng(seed)
-    draws = np.empty((resamples, len(responses)))
+    draws = np.empty((resamples, len(means)))
     for cell in np.unique(cell_of_run):
         runs = np.flatnonzero(cell_of_run == cell)
-        values = responses[runs]
-        n = len(runs)
-        residuals = (values - values.mean()) * (np.sqrt(n / (n - 1)) if n > 1 else 0.0)
-        draws[:, runs] = values.mean() + residuals[rng.integers(0, n, (resamples, n))]
+        draws[:, runs] = means[runs] + residuals[runs][rng.integers(0, len(runs), (resamples, len(runs)))]
     return draws
 
 

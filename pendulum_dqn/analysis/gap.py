@@ -34,13 +34,15 @@ from ..agent.config import DQNConfig
 from ..agent.gap import CONFIRMATION_VARIANT, FACTORS, cell_config, cell_label, cell_variant
 from ..storage.study import Study
 from ..training.trainer import RunSpec
-from .collapse import collapse_summary, wilson_interval
+from .ablation import variant_collapse
+from .collapse import collapse_summary, collapsed, wilson_interval
 from .factorial import (
     Design,
     effect_estimates,
     one_sided_p_values,
     percentile_intervals,
     within_cell_resamples,
+    within_cell_residuals,
 )
 from .multiplicity import holm
 from .plan import (
@@ -100,7 +102,7 @@ class FactorialRuns:
     @property
     def collapse(self) -> np.ndarray:
         """(N,) 1.0 where the run collapsed, else 0.0."""
-        return (self.final < self.best - COLLAPSE_MARGIN).astype(np.float64)
+        return collapsed(self.final, self.best, COLLAPSE_MARGIN).astype(np.float64)
 
     def response(self, name: str) -> np.ndarray:
         return self.collapse if name == "collapse" else getattr(self, name)
@@ -225,9 +227,7 @@ def design_power(runs: FactorialRuns, pilot: Study) -> dict:
     for response in GAP_RESPONSES:
         effect = MINIMAL_EFFECTS[FAMILY_OF_RESPONSE[response]]
         if response == "collapse":
-            flags = collapse_summary(pilot.scores("standard", "final"), pilot.scores("standard", "best"),
-                                     pilot.eval_curve("standard", discounted=True), pilot.eval_episodes("standard"),
-                                     COLLAPSE_MARGIN)
+            flags = variant_collapse(pilot, "standard")
             power, mde = collapse_effect_power(flags["rate"], len(runs.cell) // 2, effect, level)
             pilot_spread = {"rate": flags["rate"], "count": flags["count"]}
         else:
@@ -237,6 +237,11 @@ def design_power(runs: FactorialRuns, pilot: Study) -> dict:
         result[response] = {"effect": effect, "design_power": power, "mde": mde, "level": level,
                             "pilot": {"variant": "standard", "seeds": pilot.seeds("standard"), **pilot_spread}}
     return result
+
+
+def rates(collapse: dict) -> dict:
+    """A collapse summary without its per-run flags, as summary.json keeps it per group."""
+    return {key: collapse[key] for key in ("rate", "ci95", "n", "count", "episodes")}
 
 
 def cell_summaries(runs: FactorialRuns, design: Design, ceiling: float) -> list[dict]:
@@ -249,7 +254,7 @@ def cell_summaries(runs: FactorialRuns, design: Design, ceiling: float) -> list[
         rows.append({"variant": cell_variant(levels), "label": cell_label(levels), "levels": [int(v) for v in levels],
                      "final": float(runs.final[mine].mean()), "best": float(runs.best[mine].mean()),
                      "final_share": float(runs.final[mine].mean() / ceiling), "final_values": runs.final[mine].tolist(),
-                     "collapse": {key: collapse[key] for key in ("rate", "ci95", "n", "count", "episodes")}})
+                     "collapse": rates(collapse)})
     return rows
 
 
@@ -265,9 +270,7 @@ def confirmation_entry(confirmation: Study, runs: FactorialRuns, levels: np.ndar
     final = confirmation.scores(CONFIRMATION_VARIANT, "final")
     shares = final / ceiling
     test = decide(Greater(), shares - TARGET_SHARE)
-    counts = np.bincount(runs.cell)
-    means = np.bincount(runs.cell, weights=runs.final) / counts
-    residuals = (runs.final - means[runs.cell]) * np.sqrt(counts[runs.cell] / (counts[runs.cell] - 1)) / ceiling
+    residuals = within_cell_residuals(runs.final, runs.cell)[1] / ceiling
     power, mde = greater_power(residuals, len(final), MINIMAL_EFFECTS["confirmation"], ALPHA, centred=True)
     collapse = collapse_summary(final, confirmation.scores(CONFIRMATION_VARIANT, "best"),
                                 confirmation.eval_curve(CONFIRMATION_VARIANT, discounted=True),
@@ -278,7 +281,7 @@ def confirmation_entry(confirmation: Study, runs: FactorialRuns, levels: np.ndar
             "ci95": [v + TARGET_SHARE for v in test["ci95"]], "p": test["p"], "p_holm": test["p"],
             "verdict": adjusted_verdict(test, test["p"]), "design_power": power, "mde": mde,
             "minimal_effect": MINIMAL_EFFECTS["confirmation"],
-            "collapse": {key: collapse[key] for key in ("rate", "ci95", "n", "count", "episodes")}}
+            "collapse": rates(collapse)}
 
 
 def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: float) -> dict:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..storage.study import Study, tail_length
-from .collapse import collapse_summary
+from .ablation import variant_collapse
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
 from .views import dqn_agent
@@ -44,7 +44,7 @@ def curves_sentence(study: Study, variant: str) -> str:
     curve = study.eval_curve(variant, discounted=True)  # (S, V)
     tail = curve[:, -tail_length(curve.shape[1]):].mean(1)
     final, best = study.scores(variant, "final"), study.scores(variant, "best")
-    collapse = collapse_summary(final, best, curve, study.eval_episodes(variant), COLLAPSE_MARGIN)
+    collapse = variant_collapse(study, variant)
     return (f"Over the last 10% of training the greedy validation return averages {tail.mean():.2f} "
             f"(seeds from {tail.min():.2f} to {tail.max():.2f}). On the test states the final weights score "
             f"{final.mean():.2f} and the checkpoints {best.mean():.2f}; {collapse['count']} of {collapse['n']} "
