@@ -36,7 +36,8 @@ def measure_trainer(runs: int, episodes: int, device: str, engine: str, workers:
 
     from pendulum_dqn.agent.config import DQNConfig
     from pendulum_dqn.training.executor import run_specs
-    from pendulum_dqn.training.trainer import RunSpec, train
+    from pendulum_dqn.training.protocol import RunSpec
+    from pendulum_dqn.training.trainer import train
 
     config = DQNConfig(episodes=episodes, eval_every_episodes=10**6, device=device)
     specs = [RunSpec("standard", seed, config) for seed in range(runs)]
@@ -63,7 +64,8 @@ def measure_plain(episodes: int) -> float:
 def steps_profile(runs: int, device: str, engine: str) -> list[float]:
     """Run-steps/s of each block of 100 episodes over a full-length training of ``runs`` runs."""
     from pendulum_dqn.agent.config import DQNConfig
-    from pendulum_dqn.training.trainer import RunSpec, train
+    from pendulum_dqn.training.protocol import RunSpec
+    from pendulum_dqn.training.trainer import train
 
     config = DQNConfig(eval_every_episodes=10**6, device=device)
     stamps = []

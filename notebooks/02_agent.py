@@ -36,7 +36,8 @@ from pendulum_dqn.agent.network import initial_parameters
 from pendulum_dqn.agent.replay import BatchedReplay
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.storage.study import Study
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 from pendulum_dqn.training.update import td_loss
 
 figures_dir = Path(figures_dir)

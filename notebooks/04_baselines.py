@@ -35,24 +35,18 @@ from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.analysis import narration
 from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.tables import ablation_table_markdown
-from pendulum_dqn.analysis.views import HANGING_DOWN
-from pendulum_dqn.baselines.results import (
-    load_optimal,
-    load_q_learning,
-    optimal_agent,
-    optimal_columns,
-    q_learning_agent,
-    q_learning_columns,
-)
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
+from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_agent
+from pendulum_dqn.baselines.q_learning import VARIANT
+from pendulum_dqn.baselines.results import load_optimal, optimal_agent, optimal_columns
 from pendulum_dqn.pipeline import report
+from pendulum_dqn.storage.study import Study
 
 figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)
-tabular, q_config = load_q_learning(Path(baselines_dir) / "q-learning.npz")
+tabular = Study.load(Path(baselines_dir) / VARIANT)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
-display(Markdown(ablation_table_markdown({"q-learning": q_learning_columns(tabular),
-                                          "optimal": optimal_columns(optimal)})))
+display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optimal": optimal_columns(optimal)})))
 
 # %% [markdown]
 # ## The ceiling, and its convergence under grid refinement
@@ -118,7 +112,7 @@ display(Image(filename=optimal_outputs["animation"]))
 # near its initial values at the end. The maps are of the seed with the median final score.
 
 # %%
-tabular_agent = q_learning_agent(tabular, q_config)
+tabular_agent = run_agent(representative_run(tabular, VARIANT))
 tabular_outputs = report.agent_figures(tabular_agent, figures_dir / "q-learning",
                                        grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
 tabular_outputs["policy"]
@@ -140,5 +134,5 @@ tabular_outputs["trajectory"]
 # %%
 display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), "Tabular Q-learning")
                  + " Its final discounted return on the test states is "
-                 f"{tabular.test_discounted_return[:, 0].mean():.2f} against the optimal controller's "
+                 f"{tabular.scores(VARIANT, 'final').mean():.2f} (mean over seeds) against the optimal controller's "
                  f"{optimal.test_discounted_return.mean():.2f}."))

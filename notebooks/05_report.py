@@ -34,13 +34,8 @@ from IPython.display import Markdown, display
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
-from pendulum_dqn.baselines.results import (
-                                            load_optimal,
-                                            load_q_learning,
-                                            optimal_columns,
-                                            q_learning_columns,
-                                            q_learning_curves,
-)
+from pendulum_dqn.baselines.q_learning import VARIANT as Q_LEARNING
+from pendulum_dqn.baselines.results import load_optimal, optimal_columns
 from pendulum_dqn.pipeline import report
 from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
@@ -49,10 +44,10 @@ figures_dir, results_dir = Path(figures_dir), Path(results_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)
 results_dir.mkdir(parents=True, exist_ok=True)
 study = Study.load(study_dir)
-tabular, q_config = load_q_learning(Path(baselines_dir) / "q-learning.npz")
+tabular = Study.load(Path(baselines_dir) / Q_LEARNING)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 gap = json.loads((results_dir / "gap.json").read_text())
-summary = report.summary(study, tabular, optimal, q_config, gap)
+summary = report.summary(study, tabular, optimal, gap)
 display(Markdown("**The findings in five lines** (verdicts are the plan's Holm-adjusted tests; estimates and counts "
                  "describe):\n\n" + "\n".join(
     f"{i}. {line}" for i, line in enumerate(report.findings(summary), 1))))
@@ -64,7 +59,7 @@ display(Markdown("**The findings in five lines** (verdicts are the plan's Holm-a
 # Q-learning and the optimal controller (its return on the same validation states) for scale.
 
 # %%
-figures.ablation_plot(study, baselines={"q-learning": q_learning_curves(tabular)},
+figures.ablation_plot(study, baselines=tabular,
                       optimum={"discounted": optimal.eval_discounted_return.mean(),
                                "undiscounted": optimal.eval_return.mean()},
                       out=figures_dir / "ablation")
@@ -76,8 +71,7 @@ figures.ablation_plot(study, baselines={"q-learning": q_learning_curves(tabular)
 # last tenth of the validation evaluations.
 
 # %%
-columns = dict(ablation_summaries(study), **{"q-learning": q_learning_columns(tabular),
-                                             "optimal": optimal_columns(optimal)})
+columns = {**ablation_summaries(study), **ablation_summaries(tabular), "optimal": optimal_columns(optimal)}
 display(Markdown(ablation_table_markdown(columns)))
 display(Markdown(narration.ablation_sentence(summary)))
 

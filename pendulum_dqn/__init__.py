@@ -13,7 +13,8 @@ from .env.dynamics import PendulumConfig
 from .env.gym_env import ENV_ID, DiscreteActionPendulumEnv
 from .storage.policy import load_policy
 from .storage.study import Study
-from .training.trainer import RunResult, RunSpec, train
+from .training.protocol import RunResult, RunSpec
+from .training.trainer import train
 
 if ENV_ID not in gym.registry:
     # the time limit is the episode's own 100-step truncation: gym.make wraps it in one TimeLimit

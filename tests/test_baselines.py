@@ -7,21 +7,24 @@ import pytest
 
 from pendulum_dqn.agent.config import VARIANTS, DQNConfig, variant_config
 from pendulum_dqn.agent.streams import evaluation_states
+from pendulum_dqn.agent.tabular import TABLE, QLearningConfig, TabularGrid, tabular_policy
 from pendulum_dqn.analysis.evaluation import rollouts
+from pendulum_dqn.analysis.tables import ablation_summaries
 from pendulum_dqn.baselines.model import PeriodicGrid, model_step
-from pendulum_dqn.baselines.q_learning import TabularGrid, q_learning, tabular_policy
+from pendulum_dqn.baselines.q_learning import VARIANT, q_learning
 from pendulum_dqn.baselines.results import (
     load_optimal,
-    load_q_learning,
     optimal_columns,
     optimal_controller,
-    q_learning_columns,
     save_optimal,
     save_q_learning,
 )
 from pendulum_dqn.baselines.value_iteration import bellman_iterate, value_iteration
 from pendulum_dqn.env.dynamics import PendulumConfig, step_states
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.storage.store import load_run, run_filename
+from pendulum_dqn.storage.study import Study
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 
 
 def test_value_iteration_on_a_two_state_mdp():
@@ -96,38 +99,45 @@ def test_q_learning_beats_a_random_policy():
     """300 episodes (30,000 steps) of 3 seeds: the greedy table beats uniform random actions
     (here about 1.3 against 0.8 discounted; tabular learning on this grid is slow)."""
     config = DQNConfig(episodes=300, eval_every_episodes=300, n_eval_states=100)
-    result = q_learning([0, 1, 2], config=config)
+    runs = q_learning([0, 1, 2], config=config)
     starts = evaluation_states(100, config.eval_seed)
-    learned = result.eval_discounted_return[:, -1].mean()
+    learned = np.mean([run.eval_discounted_return[-1].mean() for run in runs])
     assert learned > random_policy_return(starts, config.gamma) + 0.25
     # the greedy table policy, rolled out independently, reproduces the recorded score
-    policy = tabular_policy(result.tables[0], TabularGrid())
+    policy = tabular_policy(runs[0].parameters[TABLE], TabularGrid())
     assert rollouts(policy, starts).returns(config.gamma).mean() == pytest.approx(
-        result.eval_discounted_return[0, -1].mean())
+        runs[0].eval_discounted_return[-1].mean())
 
 
 def test_q_learning_through_the_kernel_step_is_numpys_bit_for_bit():
     config = DQNConfig(episodes=12, eval_every_episodes=4, n_eval_states=6, n_test_states=9)
     fast, plain = (q_learning([0, 3], config=config, native=native) for native in (True, False))
-    for name in ("tables", "train_return", "eval_return", "best_tables", "test_return", "test_discounted_return"):
-        assert np.array_equal(getattr(fast, name), getattr(plain, name)), name
+    for fast_run, plain_run in zip(fast, plain):
+        for name in ("train_return", "loss", "eval_return", "test_return", "test_discounted_return"):
+            assert np.array_equal(getattr(fast_run, name), getattr(plain_run, name)), name
+        for name in ("parameters", "best_parameters"):
+            assert np.array_equal(getattr(fast_run, name)[TABLE], getattr(plain_run, name)[TABLE]), name
 
 
-def test_baseline_files_round_trip(tmp_path):
+def test_q_learning_runs_are_run_files_a_study_reads(tmp_path):
+    """The tabular runs are saved as DQN's are (a run file each and a manifest), read back by
+    ``Study.load`` and scored by the same table code as the variants."""
     config = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=5)
-    tabular = q_learning([0, 1], config=config)
-    from pendulum_dqn.baselines.q_learning import QLearningConfig
+    runs = q_learning([0, 1], config=config, q_config=QLearningConfig(step_size=0.2))
+    save_q_learning(tmp_path / VARIANT, runs)
+    loaded = load_run(tmp_path / VARIANT / run_filename(runs[1].spec))
+    assert loaded.spec == runs[1].spec and loaded.spec.tabular == QLearningConfig(step_size=0.2)
+    np.testing.assert_array_equal(loaded.best_parameters[TABLE], runs[1].best_parameters[TABLE])
+    study = Study.load(tmp_path / VARIANT)
+    assert study.variants == [VARIANT] and study.seeds(VARIANT) == [0, 1]
+    assert ablation_summaries(study)[VARIANT]["final weights, test states, discounted"].values == tuple(
+        run.test_discounted_return[0].mean() for run in runs)
+    # the best tables are the ones of the first validation maximum
+    assert [run.best_index for run in runs] == [int(run.eval_discounted_return.mean(-1).argmax()) for run in runs]
 
-    save_q_learning(tmp_path / "q.npz", tabular, QLearningConfig())
-    loaded, q_config = load_q_learning(tmp_path / "q.npz")
-    np.testing.assert_array_equal(loaded.tables, tabular.tables)
-    assert q_config == QLearningConfig() and loaded.seeds == [0, 1]
-    assert q_learning_columns(loaded)["final weights, test states, discounted"].values == tuple(
-        tabular.test_discounted_return[:, 0].mean(-1))
-    np.testing.assert_array_equal(loaded.best_tables, tabular.best_tables)
-    # the best tables are the ones of the first validation maximum, scored on the test states
-    assert loaded.best_index.tolist() == tabular.eval_discounted_return.mean(-1).argmax(-1).tolist()
 
+def test_optimal_file_round_trips(tmp_path):
+    config = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=5)
     optimal = optimal_controller(config=config, resolutions=(11, 21), progress=None)
     save_optimal(tmp_path / "o.npz", optimal)
     reloaded = load_optimal(tmp_path / "o.npz")

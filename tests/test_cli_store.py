@@ -11,7 +11,8 @@ from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.storage.policy import load_policy
 from pendulum_dqn.storage.store import load_run, save_run
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 
 TINY = ["--episodes", "2", "--eval-every-episodes", "2", "--n-eval-states", "4", "--quiet"]
 

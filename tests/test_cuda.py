@@ -7,7 +7,8 @@ import torch
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.env.batched_env import BatchedPendulum
 from pendulum_dqn.env.dynamics import make_rng
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device on this machine")
 

@@ -14,7 +14,8 @@ import torch
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.agent.losses import LOSSES, register_loss
 from pendulum_dqn.training.engines import choose_engine
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 from tests.plain_dqn import plain_dqn
 
 SHORT = DQNConfig(episodes=4, replay_capacity=256, target_period=50, eval_every_episodes=2, n_eval_states=5,

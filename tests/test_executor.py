@@ -21,7 +21,8 @@ from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.storage.store import run_filename, save_run
 from pendulum_dqn.training.executor import ExecutorError, batch_cost, batches, dask_client, run_specs
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 
 TINY = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=4, n_test_states=8)
 STUDY = ["--variants", "standard,no-target", "--seeds", "3", "--episodes", "150", "--eval-every-episodes", "50",

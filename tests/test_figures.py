@@ -22,7 +22,7 @@ GRID = StateGrid.regular(21)
 
 
 def every_figure(study, out):
-    agent = views.dqn_agent(views.representative_run(study, "standard"))
+    agent = views.run_agent(views.representative_run(study, "standard"))
     rollout = agent.example_rollout()
     figures.learning_curves(study, "standard", out=out / "curves")
     figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy", out=out / "policy")
@@ -101,7 +101,7 @@ def test_study_loads_with_seed_axis(study):
 
 
 def test_maps_have_grid_shape_and_units(study):
-    agent = views.dqn_agent(views.representative_run(study, "no-target"))
+    agent = views.run_agent(views.representative_run(study, "no-target"))
     torques = agent.torque_map(StateGrid.regular((9, 7)))
     assert torques.shape == (7, 9) and np.all(np.abs(torques) <= 5.0)
     values = agent.value_map(StateGrid.regular((9, 7)))
@@ -155,7 +155,7 @@ def smallest_printed_text(figure, printed_width_in: float) -> float:
 
 def report_figures(study) -> dict:
     """Every kind of figure the report or a notebook draws, from the tiny study."""
-    agent = views.dqn_agent(views.representative_run(study, "standard"))
+    agent = views.run_agent(views.representative_run(study, "standard"))
     return {"curves": figures.learning_curves(study, "standard"),
             "policy": figures.policy_heatmap(agent.torque_map(GRID), GRID, title="standard: greedy torque"),
             "value": figures.value_heatmap(agent.value_map(GRID), GRID, title="standard: V(s)"),

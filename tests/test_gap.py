@@ -22,7 +22,8 @@ from pendulum_dqn.analysis.multiplicity import holm
 from pendulum_dqn.pipeline import gap_report, pdf, study_definition
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.executor import batches
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 
 TINY = DQNConfig(episodes=3, eval_every_episodes=1, n_eval_states=4, n_test_states=8)
 

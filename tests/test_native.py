@@ -11,8 +11,9 @@ from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.agent.network import initial_parameters, q_values, stack_parameters
 from pendulum_dqn.env.dynamics import PendulumConfig, step_states
 from pendulum_dqn.training.native import kernel as native
+from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.torch_engine.optimizer import StackedAdamW
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.trainer import train
 from pendulum_dqn.training.update import td_loss
 
 PENDULUM = PendulumConfig()

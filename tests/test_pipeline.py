@@ -13,7 +13,7 @@ from pendulum_dqn.agent.gap import cell_config
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.pipeline import baseline_store, errors, notebooks, pdf, reproduce, run_store, study_definition
 from pendulum_dqn.storage.study import Study
-from pendulum_dqn.training.trainer import RunSpec
+from pendulum_dqn.training.protocol import RunSpec
 
 HUBER = [1, -1, -1, -1, -1, -1]
 """A factorial cell: the Huber loss alone."""

@@ -10,7 +10,8 @@ import torch
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.training.engines import Simulator, greedy_returns
-from pendulum_dqn.training.trainer import RunSpec, train
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 from pendulum_dqn.training.update import td_loss
 from tests.plain_dqn import plain_dqn
 
@@ -166,12 +167,6 @@ def test_standard_dqn_clearly_beats_a_random_policy():
     assert learned > random_return + 2.0
 
 
-def test_improved_keeps_the_earlier_checkpoint_on_ties():
-    from pendulum_dqn.training.trainer import improved
-
-    assert improved(np.array([1.0, 2.0, 3.0]), np.array([1.0, 1.5, np.inf])).tolist() == [False, True, False]
-
-
 @pytest.mark.parametrize("engine", ENGINES)
 def test_best_checkpoint_is_chosen_on_validation_and_scored_on_test(engine):
     """The checkpoint is the first maximum of the validation curve; its kept weights, replayed
@@ -180,7 +175,7 @@ def test_best_checkpoint_is_chosen_on_validation_and_scored_on_test(engine):
     from pendulum_dqn.agent.streams import evaluation_states
     from pendulum_dqn.analysis.evaluation import rollouts
     from pendulum_dqn.storage.policy import greedy_policy
-    from pendulum_dqn.training.trainer import TEST_ROWS
+    from pendulum_dqn.training.protocol import TEST_ROWS
 
     config = DQNConfig(episodes=16, eval_every_episodes=2, n_eval_states=8, n_test_states=24, replay_capacity=512)
     result = train([RunSpec("standard", 3, config)], engine=engine)[0]

@@ -253,12 +253,12 @@ def pendulum_animation(rollout: Rollouts, path: str | Path, index: int = 0, *, t
     return path
 
 
-def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict | None = None,
+def ablation_plot(study: Study, *, baselines: Study | None = None, optimum: dict | None = None,
                   title: str = "Ablation", labels: dict[str, str] | None = None, out=None) -> Figure:
     """Greedy evaluation return of every variant on one set of axes, discounted and undiscounted.
 
-    ``baselines`` maps a name to (episodes (V,), discounted (S, V), undiscounted (S, V))
-    curves drawn the same way; ``optimum`` maps 'discounted'/'undiscounted' to the
+    ``baselines`` is a study of baseline runs (tabular Q-learning's) drawn the same way;
+    ``optimum`` maps 'discounted'/'undiscounted' to the
     optimal controller's return, drawn as a horizontal line. ``labels`` names variants in the
     legend (default: their names).
     """
@@ -267,15 +267,12 @@ def ablation_plot(study: Study, *, baselines: dict | None = None, optimum: dict 
     axes = figure.subplots(1, 2)
     for axis, discounted in zip(axes, (True, False)):
         late_means = []  # the y-axis shows the last 90% of training: the first evaluations lie far below
-        for variant in study.variants:
-            episodes, curve = study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted)
-            late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
-            _band(axis, episodes, curve, VARIANT_COLOURS.get(variant, "#555555"),
-                  f"{labels.get(variant, variant)} ({len(study.runs[variant])} seeds)")
-        for name, (episodes, discounted_curve, undiscounted_curve) in (baselines or {}).items():
-            curve = discounted_curve if discounted else undiscounted_curve
-            late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
-            _band(axis, episodes, curve, VARIANT_COLOURS.get(name, "#555555"), f"{name} ({len(curve)} seeds)")
+        for source in (study, baselines) if baselines is not None else (study,):
+            for variant in source.variants:
+                episodes, curve = source.eval_episodes(variant), source.eval_curve(variant, discounted=discounted)
+                late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
+                _band(axis, episodes, curve, VARIANT_COLOURS.get(variant, "#555555"),
+                      f"{labels.get(variant, variant)} ({len(source.runs[variant])} seeds)")
         top = max(float(np.max(np.concatenate(late_means))), 0.0)
         if optimum is not None:
             ceiling = optimum["discounted" if discounted else "undiscounted"]

@@ -33,7 +33,7 @@ import numpy as np
 from ..agent.config import DQNConfig
 from ..agent.gap import CONFIRMATION_VARIANT, FACTORS, cell_config, cell_label, cell_variant
 from ..storage.study import Study
-from ..training.trainer import RunSpec
+from ..training.protocol import RunSpec
 from .ablation import variant_collapse
 from .collapse import collapse_summary, collapsed, wilson_interval
 from .factorial import (

@@ -13,7 +13,7 @@ from ..storage.study import Study, tail_length
 from .ablation import variant_collapse
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
-from .views import dqn_agent
+from .views import run_agent
 
 
 def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
@@ -24,7 +24,7 @@ def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
 
 def swing_ups(study: Study, variant: str) -> list[int | None]:
     """Per seed, the first upright step of its final greedy policy from hanging down at rest."""
-    return [first_upright_step(dqn_agent(run).example_rollout()) for run in study.runs[variant]]
+    return [first_upright_step(run_agent(run).example_rollout()) for run in study.runs[variant]]
 
 
 def swing_up_sentence(study: Study, variant: str) -> str:

@@ -1,6 +1,6 @@
 """Agents to look at: a policy and a value function, whatever learned them.
 
-A DQN run, a Q-learning table and the optimal controller all become an :class:`Agent`,
+A run, a network's or a Q-learning table's, and the optimal controller all become an :class:`Agent`,
 so every map, trajectory and animation is drawn by the same code. For a variant the
 figures show one representative run: the seed whose final greedy discounted return is
 the median of its variant (the lower middle one for an even count), so a figure
@@ -18,10 +18,11 @@ import torch
 
 from ..agent.network import single_q_values
 from ..agent.streams import evaluation_states
+from ..agent.tabular import TABLE, tabular_value
 from ..env.dynamics import PendulumConfig, torque_of_action
-from ..storage.policy import greedy_policy
+from ..storage.policy import run_policy
 from ..storage.study import Study
-from ..training.trainer import RunResult
+from ..training.protocol import RunResult
 from .evaluation import Policy, Rollouts, StateGrid, rollouts, visitation_density
 
 HANGING_DOWN = (-math.pi, 0.0)
@@ -66,10 +67,13 @@ def representative_run(study: Study, variant: str) -> RunResult:
     return study.runs[variant][representative_index(study.scores(variant, "final"))]
 
 
-def dqn_agent(run: RunResult) -> Agent:
-    def value(states):
-        with torch.no_grad():
-            return single_q_values(run.parameters, torch.from_numpy(np.asarray(states))).amax(-1).numpy()
+def run_agent(run: RunResult) -> Agent:
+    """A run's final greedy policy and its value estimate max_a Q(s, a), a network's or a table's."""
+    if run.spec.tabular is not None:
+        value = tabular_value(run.parameters[TABLE], run.spec.tabular.grid)
+    else:
+        def value(states):
+            with torch.no_grad():
+                return single_q_values(run.parameters, torch.from_numpy(np.asarray(states))).amax(-1).numpy()
 
-    return Agent(name=f"{run.spec.variant} (seed {run.spec.seed})", policy=greedy_policy(run.parameters),
-                 value=value)
+    return Agent(name=f"{run.spec.variant} (seed {run.spec.seed})", policy=run_policy(run), value=value)

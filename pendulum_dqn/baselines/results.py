@@ -1,7 +1,8 @@
 """Running, saving and loading the baselines, and their scores in the study's terms.
 
-Files: ``q-learning.npz`` and ``optimal.npz`` in the baselines folder, plain arrays
-with a JSON meta entry, written atomically and read without unpickling.
+In the baselines folder: ``q-learning/``, a study folder of tabular runs in the run format
+of DQN's (read it with ``storage.study.Study.load``), and ``optimal.npz``, plain arrays with a
+JSON meta entry; written atomically and read without unpickling.
 """
 
 from __future__ import annotations
@@ -19,17 +20,17 @@ from ..agent.streams import evaluation_states
 from ..analysis.evaluation import rollouts
 from ..analysis.statistics import Summary, summarize
 from ..analysis.tables import ROWS
-from ..analysis.views import Agent, representative_index
+from ..analysis.views import Agent
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_atomically, write_npz
-from ..storage.study import per_state_scores
+from ..storage.store import run_filename, save_run, write_manifest
+from ..training.protocol import RunResult
 from .ceiling import Extrapolation, expected_start_value, richardson
 from .model import PeriodicGrid
-from .q_learning import QLearningConfig, QLearningResult, TabularGrid, tabular_policy
 from .value_iteration import SPEED_LIMIT, ValueIterationResult, value_iteration
 
-FORMAT = 2
-"""2: the test-set scores, Q-learning's best-on-validation tables and the ceiling's quadrature."""
+FORMAT = 3
+"""Of ``optimal.npz``. 2: the test-set scores and the ceiling's quadrature; 3: Q-learning moved to run files."""
 DEFAULT_RESOLUTIONS = (51, 101, 201)
 """Value-iteration grids (nodes per axis), each refining the last; the finest is the ceiling."""
 
@@ -126,18 +127,12 @@ def _load(path: Path) -> tuple[dict, dict]:
     return arrays, meta
 
 
-def save_q_learning(path: Path, result: QLearningResult, q_config: QLearningConfig) -> None:
-    arrays = {name: getattr(result, name) for name in ("tables", "train_return", "eval_episodes", "eval_return",
-                                                       "eval_discounted_return", "best_index", "best_tables",
-                                                       "test_return", "test_discounted_return")}
-    _save(path, arrays, {"seeds": result.seeds,
-                         "q_config": {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}})
-
-
-def load_q_learning(path: Path) -> tuple[QLearningResult, QLearningConfig]:
-    arrays, meta = _load(path)
-    q_config = QLearningConfig(step_size=meta["q_config"]["step_size"], grid=TabularGrid(**meta["q_config"]["grid"]))
-    return QLearningResult(seeds=meta["seeds"], wall_time_s=float("nan"), **arrays), q_config
+def save_q_learning(folder: Path, results: list[RunResult]) -> None:
+    """The tabular runs as a study folder, as ``train`` writes DQN's: a run file each, the manifest last."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for result in results:
+        save_run(folder / run_filename(result.spec), result)
+    write_manifest(folder, results, extra={"learner": "tabular Q-learning (baselines/q_learning.py)"})
 
 
 def save_optimal(path: Path, result: OptimalResult) -> None:
@@ -156,16 +151,6 @@ def load_optimal(path: Path) -> OptimalResult:
     return OptimalResult(**arrays, **meta, wall_time_s=float("nan"))
 
 
-def q_learning_columns(result: QLearningResult) -> dict[str, Summary]:
-    """The ablation table's rows for Q-learning: scores per seed, as for a DQN variant."""
-    columns = {}
-    for score, discounted, label in ROWS:
-        validation, test = ((result.eval_discounted_return, result.test_discounted_return) if discounted
-                            else (result.eval_return, result.test_return))
-        columns[label] = summarize(per_state_scores(validation, test, score).mean(-1))
-    return columns
-
-
 def optimal_columns(result: OptimalResult) -> dict[str, Summary]:
     """The optimum's rows: one deterministic controller, so one value and no spread; the
     test-state scores for 'final' and 'best', the validation states' for 'tail'."""
@@ -177,20 +162,7 @@ def optimal_columns(result: OptimalResult) -> dict[str, Summary]:
     return {label: summarize([score(name, discounted)]) for name, discounted, label in ROWS}
 
 
-def q_learning_agent(result: QLearningResult, q_config: QLearningConfig) -> Agent:
-    """The representative (median final discounted return) seed's greedy table."""
-    index = representative_index(result.test_discounted_return[:, 0].mean(-1))
-    table = result.tables[index]
-    return Agent(name=f"Q-learning (seed {result.seeds[index]})", policy=tabular_policy(table, q_config.grid),
-                 value=lambda states: table[q_config.grid.cell(np.asarray(states))].max(-1))
-
-
 def optimal_agent(result: OptimalResult, pendulum: PendulumConfig = PendulumConfig()) -> Agent:
     controller = result.controller(pendulum)
     n = result.resolutions[-1]
     return Agent(name=f"optimal (value iteration, {n}×{n})", policy=controller.policy, value=controller.value)
-
-
-def q_learning_curves(result: QLearningResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(episodes (V,), discounted (S, V), undiscounted (S, V)) greedy curves, for the ablation plot."""
-    return (result.eval_episodes, result.eval_discounted_return.mean(-1), result.eval_return.mean(-1))

@@ -3,39 +3,55 @@ ceiling), computed once and cached by a hash of their inputs and code."""
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 from pathlib import Path
 
+from ..baselines.q_learning import VARIANT as Q_LEARNING  # the name of the tabular runs' study folder
 from ..storage.atomic import write_text_atomically
 from ..storage.store import file_sha256
+from ..storage.study import Study
 from .run_store import code_version, package_imports
 from .study_definition import Budget
 
-BASELINE_SOURCES = package_imports("baselines/results.py")
+BASELINE_SOURCES = package_imports("baselines/results.py", "baselines/q_learning.py")
 
 
 def ensure_baselines(folder: Path, budget: Budget, *, log) -> bool:
-    """Q-learning and value iteration, unless cached with the same key. Returns whether it computed."""
-    from ..baselines.q_learning import QLearningConfig, q_learning
+    """Q-learning and value iteration, unless cached with the same key and intact. Returns whether it computed.
+
+    ``folder/q-learning/`` is a study folder of tabular runs, ``folder/optimal.npz`` the optimum;
+    ``folder/manifest.json``, written last, holds the key and the SHA-256 of the optimum and of
+    the Q-learning study's manifest (which holds each run file's).
+    """
+    from ..agent.tabular import QLearningConfig
+    from ..baselines.q_learning import q_learning
     from ..baselines.results import optimal_controller, save_optimal, save_q_learning
 
     config = budget.config()
     inputs = {"config": config.to_dict(), "seeds": budget.seeds, "resolutions": list(budget.resolutions),
-              "q": dataclasses.asdict(QLearningConfig()), "code": code_version(BASELINE_SOURCES)}
+              "q": QLearningConfig().to_dict(), "code": code_version(BASELINE_SOURCES)}
     key = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
     index = folder / "manifest.json"
-    names = ("q-learning.npz", "optimal.npz")
-    if index.exists():
-        recorded = json.loads(index.read_text())
-        if recorded.get("key") == key and all(
-                (folder / n).exists() and file_sha256(folder / n) == recorded["sha256"].get(n) for n in names):
-            return False
-    tabular = q_learning(list(range(budget.seeds)), config=config)
-    save_q_learning(folder / "q-learning.npz", tabular, QLearningConfig())
+    names = (f"{Q_LEARNING}/manifest.json", "optimal.npz")
+    if index.exists() and intact(folder, names, key, json.loads(index.read_text())):
+        return False
+    save_q_learning(folder / Q_LEARNING, q_learning(list(range(budget.seeds)), config=config))
     save_optimal(folder / "optimal.npz", optimal_controller(config=config, resolutions=budget.resolutions,
                                                             progress=lambda line: log(f"  {line}")))
     write_text_atomically(index, json.dumps({"key": key, "sha256": {n: file_sha256(folder / n) for n in names}},
                                             indent=2) + "\n")
+    return True
+
+
+def intact(folder: Path, names: tuple[str, ...], key: str, recorded: dict) -> bool:
+    """Whether the recorded baselines have this key, their files the recorded SHA-256 and every
+    Q-learning run file its manifest's."""
+    if recorded.get("key") != key or not all(
+            (folder / n).exists() and file_sha256(folder / n) == recorded.get("sha256", {}).get(n) for n in names):
+        return False
+    try:
+        Study.load(folder / Q_LEARNING)
+    except ValueError:
+        return False
     return True

@@ -107,7 +107,8 @@ def build_parser() -> OneLineParser:
 
     baselines = commands.add_parser("baselines", help="tabular Q-learning and the optimal controller",
                                     description="Train tabular Q-learning over seeds and solve the known model by "
-                                                "value iteration; write DIR/q-learning.npz and DIR/optimal.npz.")
+                                                "value iteration; write the study folder DIR/q-learning/ (a run file "
+                                                "per seed, as train writes) and DIR/optimal.npz.")
     baselines.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the baseline files")
     baselines.add_argument("--seeds", type=positive_int, default=FULL.seeds, metavar="N",
                            help=f"Q-learning seeds 0..N-1, the DQN runs' seeds. Default: {FULL.seeds}.")
@@ -210,7 +211,7 @@ def run_train(args: argparse.Namespace) -> int:
     from ..storage.store import run_filename, save_run, write_manifest
     from ..training.engines import choose_engine
     from ..training.executor import ExecutorError, run_specs, scheduler_address
-    from ..training.trainer import RunSpec
+    from ..training.protocol import RunSpec
     from .run_store import StudyRuns, cached_runs
 
     variants = parse_variants(args.variants)
@@ -277,8 +278,10 @@ def parse_resolutions(text: str) -> list[int]:
 
 
 def run_baselines(args: argparse.Namespace) -> int:
-    from ..baselines.q_learning import QLearningConfig, q_learning
+    from ..agent.tabular import QLearningConfig
+    from ..baselines.q_learning import q_learning
     from ..baselines.results import optimal_controller, save_optimal, save_q_learning
+    from .baseline_store import Q_LEARNING
 
     config = config_from_args(args)
     resolutions = parse_resolutions(args.resolutions)
@@ -294,11 +297,11 @@ def run_baselines(args: argparse.Namespace) -> int:
             bar.set_postfix(mean_return=f"{report['mean_return']:.1f}")
 
         tabular = q_learning(list(range(args.seeds)), config=config, q_config=q_config, progress=progress)
-    save_q_learning(args.out / "q-learning.npz", tabular, q_config)
+    save_q_learning(args.out / Q_LEARNING, tabular)
     optimal = optimal_controller(config=config, resolutions=resolutions,
                                  progress=None if args.quiet else lambda line: print(line, file=sys.stderr))
     save_optimal(args.out / "optimal.npz", optimal)
-    print(f"wrote {args.out / 'q-learning.npz'} and {args.out / 'optimal.npz'}")
+    print(f"wrote {args.out / Q_LEARNING} ({len(tabular)} runs and manifest.json) and {args.out / 'optimal.npz'}")
     return 0
 
 

@@ -31,8 +31,7 @@ from ..analysis.tables import ROWS, ablation_summaries
 from ..analysis.verdicts import CONFIDENCE
 from ..analysis.views import Agent
 from ..baselines.ceiling import truncation_gap
-from ..baselines.q_learning import QLearningConfig, QLearningResult
-from ..baselines.results import OptimalResult, optimal_columns, q_learning_columns
+from ..baselines.results import OptimalResult, optimal_columns
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_text_atomically
 from ..storage.study import TAIL_FRACTION, Study
@@ -75,17 +74,16 @@ def finite(value):
     return value
 
 
-def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalResult | None,
-            q_config: QLearningConfig = QLearningConfig(), gap: dict | None = None) -> dict:
+def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | None, gap: dict | None = None) -> dict:
     """Everything the report states, as plain JSON-able numbers (the contract other tools read).
 
+    ``q_learning``: the tabular runs (the baselines' ``q-learning`` study folder), scored as the variants are.
     ``gap``: the gap study's summary (``analysis.gap.gap_summary``, as gap.json holds it), kept
     under ``gap`` with its cells' and confirmation's collapse rates added to ``collapse``.
     """
     keys = {label: f"{score}_{'discounted' if discounted else 'undiscounted'}" for score, discounted, label in ROWS}
-    columns = ablation_summaries(study)
-    if q_learning is not None:
-        columns["q-learning"] = q_learning_columns(q_learning)
+    scored = [study] + ([q_learning] if q_learning is not None else [])
+    columns = {name: column for source in scored for name, column in ablation_summaries(source).items()}
     if optimal is not None:
         columns["optimal"] = optimal_columns(optimal)
     agents = {}
@@ -93,10 +91,11 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
         entry = {keys[label]: s.to_dict() for label, s in column.items()}
         entry["seeds"] = len(next(iter(column.values())).values)
         agents[name] = entry
-    for variant in study.variants:  # the evaluation noise of one run's score, averaged over seeds
-        for score, discounted, label in ROWS:
-            agents[variant][keys[label]]["evaluation_se"] = float(
-                study.evaluation_se(variant, score, discounted=discounted).mean())
+    for source in scored:  # the evaluation noise of one run's score, averaged over seeds
+        for variant in source.variants:
+            for score, discounted, label in ROWS:
+                agents[variant][keys[label]]["evaluation_se"] = float(
+                    source.evaluation_se(variant, score, discounted=discounted).mean())
     config = study.runs[study.variants[0]][0].spec.config
     result = {"agents": agents, "variants": study.variants,
               "evaluation": {"validation_states": config.n_eval_states, "validation_seed": config.eval_seed,
@@ -105,7 +104,7 @@ def summary(study: Study, q_learning: QLearningResult | None, optimal: OptimalRe
               "thresholds": {"margin": MARGIN, "confidence": CONFIDENCE, "collapse_margin": COLLAPSE_MARGIN},
               "plan": plan_summary(), "deviations": deviations()}
     if q_learning is not None:
-        result["q_learning"] = {"step_size": q_config.step_size, "grid": dataclasses.asdict(q_config.grid)}
+        result["q_learning"] = q_learning.runs[q_learning.variants[0]][0].spec.tabular.to_dict()
     if optimal is not None:
         ceiling = float(optimal.test_discounted_return.mean())
         for entry in agents.values():

@@ -17,7 +17,7 @@ from ..env.dynamics import PendulumConfig
 from ..storage.store import load_manifest, load_run, save_run, verified_run, write_manifest
 from ..training.engines import choose_engine
 from ..training.native.kernel import SOURCES as NATIVE_SOURCES
-from ..training.trainer import RunResult, RunSpec
+from ..training.protocol import RunResult, RunSpec
 from .progress import progress_bar
 
 PACKAGE = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@ from ..agent.config import VARIANTS, DQNConfig, variant_config
 from ..analysis.gap import confirmation_specs, factorial_runs, factorial_specs, predicted_best
 from ..analysis.plan import ABLATION_SEEDS, CONFIRMATION_SEEDS, FACTORIAL_REPLICATES
 from ..storage.study import Study
-from ..training.trainer import RunSpec
+from ..training.protocol import RunSpec
 
 
 @dataclasses.dataclass(frozen=True)

@@ -15,7 +15,7 @@ import itertools
 from pathlib import Path
 
 from ..agent.config import FIELD_TYPES, DQNConfig, variant_config
-from ..training.trainer import RunSpec
+from ..training.protocol import RunSpec
 
 
 class SweepError(ValueError):

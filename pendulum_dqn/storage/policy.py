@@ -1,4 +1,4 @@
-"""A saved run's greedy policy, as a plain function of states."""
+"""A saved run's greedy policy, a network's or a table's, as a plain function of states."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ import numpy as np
 import torch
 
 from ..agent.network import single_q_values
+from ..agent.tabular import TABLE, tabular_policy
+from ..training.protocol import RunResult
 from .store import load_run
 
 
@@ -24,6 +26,15 @@ def greedy_policy(parameters: dict[str, np.ndarray]) -> Callable[[np.ndarray], n
     return policy
 
 
-def load_policy(path: str | Path) -> Callable[[np.ndarray], np.ndarray]:
-    """The greedy policy of the run saved at ``path`` (no arbitrary unpickling)."""
-    return greedy_policy(load_run(path).parameters)
+def run_policy(run: RunResult, *, best: bool = False) -> Callable[[np.ndarray], np.ndarray]:
+    """The greedy policy of a run's final parameters (or, with ``best``, of its checkpoint chosen
+    on validation): states (N, 2) → actions (N,)."""
+    parameters = run.best_parameters if best else run.parameters
+    if run.spec.tabular is not None:
+        return tabular_policy(parameters[TABLE], run.spec.tabular.grid)
+    return greedy_policy(parameters)
+
+
+def load_policy(path: str | Path, *, best: bool = False) -> Callable[[np.ndarray], np.ndarray]:
+    """The greedy policy of the run saved at ``path`` (no arbitrary unpickling), as :func:`run_policy`."""
+    return run_policy(load_run(path), best=best)

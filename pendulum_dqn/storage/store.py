@@ -1,7 +1,7 @@
 """Run files and study manifests on disk: written atomically, read without unpickling.
 
-A run is one ``.npz`` of plain arrays (no object arrays, so ``allow_pickle=False``
-reads it), its config as a JSON string inside. A study folder holds one file per run
+A run, DQN's or a table's, is one ``.npz`` of plain arrays (no object arrays, so
+``allow_pickle=False`` reads it), its config as a JSON string inside. A study folder holds one file per run
 and ``manifest.json``, which lists them with the config, package versions and commit.
 """
 
@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from ..agent.config import DQNConfig
-from ..training.trainer import RunResult, RunSpec
+from ..agent.tabular import QLearningConfig
+from ..training.protocol import RunResult, RunSpec
 from .atomic import write_atomically, write_npz, write_text_atomically
 
 RUN_FORMAT = 2
@@ -36,7 +37,7 @@ def run_filename(spec: RunSpec) -> str:
 
 
 def save_run(path: Path, result: RunResult) -> None:
-    """One run's records, final weights and config as an ``.npz``."""
+    """One run's records, final and chosen parameters and config as an ``.npz``."""
     arrays = {name: getattr(result, name) for name in RECORD_FIELDS}
     arrays.update({f"parameters/{name}": value for name, value in result.parameters.items()})
     arrays.update({f"best_parameters/{name}": value for name, value in result.best_parameters.items()})
@@ -45,6 +46,8 @@ def save_run(path: Path, result: RunResult) -> None:
     # so the same run gives the same bytes
     meta = {"format": RUN_FORMAT, "variant": result.spec.variant, "seed": result.spec.seed,
             "config": result.spec.config.to_dict()}
+    if result.spec.tabular is not None:  # absent from a DQN run's file, whose bytes it would change
+        meta["tabular"] = result.spec.tabular.to_dict()
     arrays["meta_json"] = np.array(json.dumps(meta, sort_keys=True))
     write_atomically(path, lambda handle: write_npz(handle, arrays))
 
@@ -68,7 +71,8 @@ def load_run(path: Path, *, wall_time_s: float = float("nan"), batch_size_runs: 
     def weights(prefix: str) -> dict[str, np.ndarray]:
         return {name.split("/", 1)[1]: value for name, value in arrays.items() if name.startswith(prefix + "/")}
 
-    spec = RunSpec(meta["variant"], meta["seed"], DQNConfig(**meta["config"]))
+    tabular = QLearningConfig.from_dict(meta["tabular"]) if "tabular" in meta else None
+    spec = RunSpec(meta["variant"], meta["seed"], DQNConfig(**meta["config"]), tabular)
     return RunResult(spec=spec, **{name: arrays[name] for name in RECORD_FIELDS}, parameters=weights("parameters"),
                      best_index=int(arrays["best_index"]), best_parameters=weights("best_parameters"),
                      wall_time_s=wall_time_s, batch_size_runs=batch_size_runs)

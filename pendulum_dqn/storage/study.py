@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..agent.config import VARIANTS
-from ..training.trainer import TEST_ROWS, RunResult
+from ..training.protocol import TEST_ROWS, RunResult
 from .store import load_manifest, verified_run
 
 
@@ -88,7 +88,7 @@ def per_state_scores(validation: np.ndarray, test: np.ndarray, score: str) -> np
 
     Args:
         validation: (S, V, n_validation) returns of every evaluation during training.
-        test: (S, 2, n_test) returns on the test states, rows as ``training.trainer.TEST_ROWS``.
+        test: (S, 2, n_test) returns on the test states, rows as ``training.protocol.TEST_ROWS``.
     """
     if score not in SCORES:
         raise ValueError(f"unknown score {score!r}; choose from {', '.join(SCORES)}")

@@ -32,7 +32,8 @@ from collections.abc import Callable, Iterator, Sequence
 
 from ..env.dynamics import PendulumConfig
 from .engines import choose_engine
-from .trainer import VARIANT_FIELDS, RunResult, RunSpec, train
+from .protocol import RunResult, RunSpec
+from .trainer import VARIANT_FIELDS, train
 
 SCHEDULER_VARIABLE = "PENDULUM_DQN_SCHEDULER"
 WORKER_ENVIRONMENT = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}

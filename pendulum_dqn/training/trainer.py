@@ -1,4 +1,4 @@
-"""DQN for R independent runs at once: the records, the episode loop, the evaluations.
+"""DQN for R independent runs at once: the episode loop (the evaluations and records are protocol.py's).
 
 Runs may mix variants and seeds: they share every hyperparameter except the two that
 define the variants (``replay_capacity`` and ``target_period``). Each episode's random
@@ -10,7 +10,6 @@ trainer is a pure function of its run specifications: it neither writes files no
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable, Sequence
 
@@ -18,74 +17,23 @@ import numpy as np
 
 from ..agent.config import DQNConfig
 from ..agent.network import initial_parameters
-from ..agent.schedules import epsilon_at, evaluation_due
-from ..agent.streams import RunStreams, evaluation_states
-from ..env.dynamics import PendulumConfig, discounted_sum
+from ..agent.schedules import epsilon_at
+from ..agent.streams import RunStreams
+from ..env.dynamics import PendulumConfig
 from .engines import choose_engine, make_engine
+from .protocol import EvaluationProtocol, RunResult, RunSpec
 from .torch_engine.allocator import keep_freed_memory
 
 VARIANT_FIELDS = ("replay_capacity", "target_period")
 """The config fields in which runs of one batch may differ."""
-TEST_ROWS = ("final", "best")
-"""The weights each row of a run's test-set records scores."""
-
-
-def improved(validation: np.ndarray, best_so_far: np.ndarray) -> np.ndarray:
-    """Which runs beat their best validation score so far (strictly, so ties keep the earlier
-    checkpoint); validation (R,) and best_so_far (R,) → bool (R,)."""
-    return validation > best_so_far
-
-
-@dataclasses.dataclass(frozen=True)
-class RunSpec:
-    """One run: a variant's name, its config and a seed."""
-
-    variant: str
-    seed: int
-    config: DQNConfig
-
-
-@dataclasses.dataclass
-class RunResult:
-    """What one run recorded. E episodes, V evaluations, S evaluation states."""
-
-    spec: RunSpec
-    train_return: np.ndarray
-    """(E,) undiscounted return of each training episode."""
-    train_discounted_return: np.ndarray
-    """(E,) Σ γ^t r_{t+1} of each training episode."""
-    loss: np.ndarray
-    """(E,) mean TD loss over the episode's gradient steps; NaN before learning starts."""
-    epsilon: np.ndarray
-    """(E,) ε at the episode's first step."""
-    eval_episodes: np.ndarray
-    """(V,) training episodes after which the greedy policy was evaluated."""
-    eval_return: np.ndarray
-    """(V, S) undiscounted greedy return from each evaluation state."""
-    eval_discounted_return: np.ndarray
-    """(V, S) discounted greedy return from each evaluation state."""
-    parameters: dict[str, np.ndarray]
-    """Final online weights: w (in, out), b (1, out), float32."""
-    best_index: int
-    """Index into the V evaluations of the checkpoint chosen on validation: the first with the
-    highest mean discounted return over the validation states; -1 if there was no evaluation."""
-    best_parameters: dict[str, np.ndarray]
-    """The online weights at that checkpoint (the final ones if there was no evaluation)."""
-    test_return: np.ndarray
-    """(2, T) undiscounted greedy return from each held-out test state: row 0 of the final
-    weights, row 1 of the best-on-validation weights (TEST_ROWS)."""
-    test_discounted_return: np.ndarray
-    """(2, T) discounted, as ``test_return``."""
-    wall_time_s: float
-    """Wall time of the whole batch this run was trained in."""
-    batch_size_runs: int
-    """How many runs shared that batch."""
 
 
 def shared_config(specs: Sequence[RunSpec]) -> DQNConfig:
     """The config the runs share outside ``VARIANT_FIELDS``, or a ValueError naming a field."""
     if not specs:
         raise ValueError("train needs at least one run")
+    if any(spec.tabular is not None for spec in specs):
+        raise ValueError("train trains DQN runs; a tabular run trains with baselines.q_learning.q_learning")
     first = specs[0].config.to_dict()
     for spec in specs[1:]:
         for name, value in spec.config.to_dict().items():
@@ -115,17 +63,11 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
                for s in streams]
     runs = make_engine(engine_name, [spec.config.replay_capacity for spec in specs],
                        [spec.config.target_period for spec in specs], initial, config, pendulum)
-    eval_states = np.tile(evaluation_states(config.n_eval_states, config.eval_seed, pendulum), (n_runs, 1, 1))
-    test_states = np.tile(evaluation_states(config.n_test_states, config.test_seed, pendulum), (n_runs, 1, 1))
-    best_score = np.full(n_runs, -np.inf)
-    best_index = np.full(n_runs, -1, dtype=np.int64)
-    best_parameters = runs.parameters()
-
+    protocol = EvaluationProtocol(runs, config, pendulum, n_runs)
     episode_rewards = np.zeros((config.episodes, n_runs, horizon))
     episode_losses = np.zeros((config.episodes, n_runs), dtype=np.float32)
     updates_per_episode = np.zeros(config.episodes, dtype=np.int64)
     epsilons = np.zeros(config.episodes)
-    eval_episodes, eval_returns, eval_discounted = [], [], []
     step = 0
 
     for episode in range(config.episodes):
@@ -139,45 +81,11 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
             np.stack([d.random_actions for d in draws]), np.stack([d.replay_uniforms for d in draws]))
         episode_rewards[episode], episode_losses[episode], updates_per_episode[episode] = rewards, losses, updates
         step += horizon
-
-        if evaluation_due(episode + 1, config):
-            undiscounted, discounted = runs.greedy_returns(eval_states)
-            better = improved(discounted.mean(-1), best_score)
-            if better.any():
-                current = runs.parameters()
-                for name, value in best_parameters.items():
-                    value[better] = current[name][better]
-                best_score[better], best_index[better] = discounted.mean(-1)[better], len(eval_episodes)
-            eval_episodes.append(episode + 1)
-            eval_returns.append(undiscounted)
-            eval_discounted.append(discounted)
+        protocol.after_episode(episode + 1)
         if progress is not None:
             progress({"episode": episode + 1, "steps": step,
                       "mean_return": float(episode_rewards[episode].sum(-1).mean())})
 
-    returns = episode_rewards.sum(-1)  # (E, R)
-    discounted = discounted_sum(episode_rewards, config.gamma)
     with np.errstate(invalid="ignore"):
         mean_losses = episode_losses / updates_per_episode[:, None]  # NaN where 0/0
-    eval_returns = np.stack(eval_returns, axis=1) if eval_episodes else np.zeros((n_runs, 0, config.n_eval_states))
-    eval_discounted = (np.stack(eval_discounted, axis=1) if eval_episodes
-                       else np.zeros((n_runs, 0, config.n_eval_states)))
-    final = runs.parameters()
-    if not eval_episodes:
-        best_parameters = final
-    # the held-out test states are played once, after training, by the final weights and
-    # by the checkpoint the validation curve chose: nothing is selected on them
-    test = [runs.greedy_returns(test_states), runs.greedy_returns(test_states, best_parameters)]
-    test_returns = np.stack([undiscounted for undiscounted, _ in test], axis=1)  # (R, 2, T)
-    test_discounted = np.stack([discounted for _, discounted in test], axis=1)
-    wall_time = time.perf_counter() - started
-    return [RunResult(spec=spec, train_return=returns[:, r], train_discounted_return=discounted[:, r],
-                      loss=mean_losses[:, r], epsilon=epsilons.copy(),
-                      eval_episodes=np.array(eval_episodes, dtype=np.int64),
-                      eval_return=eval_returns[r], eval_discounted_return=eval_discounted[r],
-                      parameters={name: value[r].copy() for name, value in final.items()},
-                      best_index=int(best_index[r]),
-                      best_parameters={name: value[r].copy() for name, value in best_parameters.items()},
-                      test_return=test_returns[r], test_discounted_return=test_discounted[r],
-                      wall_time_s=wall_time, batch_size_runs=n_runs)
-            for r, spec in enumerate(specs)]
+    return protocol.results(specs, rewards=episode_rewards, loss=mean_losses, epsilon=epsilons, started=started)
