@@ -11,7 +11,7 @@ import gymnasium as gym
 from .agent.config import DQNConfig, variant_config
 from .env.dynamics import PendulumConfig
 from .env.gym_env import ENV_ID, DiscreteActionPendulumEnv
-from .storage.policy import load_policy
+from .storage.policy import load_policy, run_policy
 from .storage.study import Study
 from .training.protocol import RunResult, RunSpec
 from .training.trainer import train
@@ -23,4 +23,4 @@ if ENV_ID not in gym.registry:
                  max_episode_steps=PendulumConfig().horizon)
 
 __all__ = ["ENV_ID", "DQNConfig", "DiscreteActionPendulumEnv", "PendulumConfig", "RunResult", "RunSpec", "Study",
-           "load_policy", "train", "variant_config"]
+           "load_policy", "run_policy", "train", "variant_config"]

@@ -90,6 +90,18 @@ def test_train_writes_runs_and_manifest(tmp_path):
     assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), *TINY]) == 2
 
 
+def test_force_replaces_a_study_and_removes_the_files_it_no_longer_lists(tmp_path):
+    out = tmp_path / "study"
+    assert main(["train", "--variants", "standard", "--seeds", "2", "--out", str(out), *TINY]) == 0
+    first = {entry["path"] for entry in json.loads((out / "manifest.json").read_text())["runs"]}
+    (out / "notes.npz").write_bytes(b"a file no manifest lists")
+    assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), "--gamma", "0.9",
+                 "--force", *TINY]) == 0
+    second = {entry["path"] for entry in json.loads((out / "manifest.json").read_text())["runs"]}
+    assert len(second) == 1 and not first & second  # another config, so another cache key
+    assert {path.name for path in out.glob("*.npz")} == second | {"notes.npz"}
+
+
 def test_the_gap_flags_reach_the_runs(tmp_path):
     out = tmp_path / "study"
     assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), "--loss", "huber",

@@ -42,11 +42,12 @@ def in_process_files(folder: Path) -> dict[str, bytes]:
     folder.mkdir()
     for result in train(study_specs(STUDY_CONFIG)):
         save_run(folder / run_filename(result.spec), result)
-    return {path.name: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
+    return {path.stem: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
 
 
 def run_files(folder: Path) -> dict[str, bytes]:
-    return {path.name: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
+    """'VARIANT-seedN' → the bytes of its run file, whose name ``train`` ends with the run's cache key."""
+    return {path.stem.rsplit("-", 1)[0]: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
 
 
 def test_batches_share_their_config_and_keep_the_order():

@@ -208,11 +208,10 @@ def check_no_study(folder: Path, force: bool) -> None:
 
 def run_train(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError, exclusive_lock
-    from ..storage.store import run_filename, save_run, write_manifest
     from ..training.engines import choose_engine
-    from ..training.executor import ExecutorError, run_specs, scheduler_address
+    from ..training.executor import ExecutorError, scheduler_address
     from ..training.protocol import RunSpec
-    from .run_store import StudyRuns, cached_runs
+    from .run_store import ensure_runs
 
     variants = parse_variants(args.variants)
     standard = config_from_args(args)
@@ -220,7 +219,7 @@ def run_train(args: argparse.Namespace) -> int:
     if args.engine == "native" and standard.device != "cpu":
         raise CommandLineError(f"argument --engine: native runs on the CPU only, not --device {standard.device}")
     try:
-        engine = choose_engine(standard, args.engine, notify=lambda line: print(line, file=sys.stderr))
+        choose_engine(standard, args.engine, notify=lambda line: print(line, file=sys.stderr))
     except ValueError as error:
         raise CommandLineError(f"argument --engine: {error}") from None
     check_no_study(args.out, args.force)
@@ -228,42 +227,18 @@ def run_train(args: argparse.Namespace) -> int:
 
     specs = [RunSpec(variant, seed, variant_config(variant, standard))
              for variant in variants for seed in range(args.seeds)]
-    paths = [run_filename(spec) for spec in specs]
     try:
         with exclusive_lock(args.out / ".lock", f"--out {args.out}"):
-            started = time.perf_counter()
-            # a train killed before its manifest left whole run files: keep those of these very specs
-            _, found, ran_on = ({}, {}, {}) if args.force else cached_runs(StudyRuns(args.out, specs), paths,
-                                                                         log=print)
-            missing = [spec for spec, path in zip(specs, paths) if path not in found]
-            if found:
-                print(f"resuming: {len(found)} of {len(specs)} runs already saved, training {len(missing)}")
-
-            def save(result, where):  # each run as it arrives; the manifest goes last, once all are in
-                save_run(args.out / run_filename(result.spec), result)
-                found[run_filename(result.spec)], ran_on[run_filename(result.spec)] = result, where
-
-            with progress_bar(total=len(missing), desc=f"training {len(missing)} runs", unit="run",
-                              disable=args.quiet) as bar:
-                def progress(report):
-                    bar.update(report["done"] - bar.n)
-                    bar.set_postfix(run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
-
-                if missing:
-                    run_specs(missing, workers=args.workers, scheduler=args.scheduler, threads=args.threads,
-                              engine=engine, on_result=save, progress=progress)
-            results = [found[path] for path in paths]
-            entries = [{"ran_on": ran_on[path]} if path in ran_on else {} for path in paths]
-            manifest = write_manifest(args.out, results, entries=entries, extra={
-                "standard_config": standard.to_dict(), "command": args.argv, "engine": engine, "threads": args.threads,
-                "workers": args.workers, "scheduler": scheduler_address(args.scheduler) or "local",
-                "wall_time_s": time.perf_counter() - started})
+            # the cached-run path of reproduce and sweep: a killed train resumes with the runs it saved
+            ensure_runs(args.out, specs, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet,
+                        log=print, engine=args.engine, threads=args.threads, retrain=args.force,
+                        extra={"standard_config": standard.to_dict(), "command": args.argv})
     except LockedError as error:
         raise CommandLineError(f"argument --out: {error}") from None
     except ExecutorError as error:
         raise CommandLineError(f"argument --scheduler: {error}" if scheduler_address(args.scheduler)
                                else str(error)) from None
-    print(f"wrote {len(results)} runs and {manifest}")
+    print(f"wrote {len(specs)} runs and {args.out / 'manifest.json'}")
     return 0
 
 

@@ -1,6 +1,6 @@
 """The cached run store that ``train``, ``sweep`` and ``reproduce`` share: runs keyed by a hash
 of everything that decides their numbers, trained only when missing or damaged, saved as they
-arrive, the manifest written last.
+arrive, the manifest written last, the files of runs it no longer lists removed.
 """
 
 from __future__ import annotations
@@ -61,11 +61,19 @@ def code_version(sources) -> str:
     return digest.hexdigest()
 
 
-def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str) -> str:
-    """Hash of everything that decides a run's numbers: config, seed, variant, constants, code."""
+def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str, engine: str = "native", threads: int = THREADS
+            ) -> str:
+    """Hash of everything that decides a run's numbers: config, seed, variant, constants, code and
+    the engine that runs it (with the torch engine's thread count, which its rounding depends on)."""
     text = json.dumps({"variant": spec.variant, "seed": spec.seed, "config": spec.config.to_dict(),
-                       "pendulum": dataclasses.asdict(pendulum), "code": code}, sort_keys=True)
+                       "pendulum": dataclasses.asdict(pendulum), "code": code, "engine": engine,
+                       **({"threads": threads} if engine == "torch" else {})}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def run_path(spec: RunSpec, key: str) -> str:
+    """A run file's name in its study folder: which run it is, then its cache key."""
+    return f"{spec.variant}-seed{spec.seed}-{key}.npz"
 
 
 @dataclasses.dataclass
@@ -82,13 +90,13 @@ class StudyRuns:
 
 def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False,
                 scheduler: str | None = None, entries: dict[int, dict] | None = None,
-                extra: dict | None = None) -> int:
+                extra: dict | None = None, **options) -> int:
     """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained.
 
-    :func:`ensure_studies` for one folder.
+    :func:`ensure_studies` for one folder (``options``: its ``engine``, ``threads``, ``retrain``).
     """
     return ensure_studies([StudyRuns(folder, specs, entries or {}, extra or {})], workers=workers, log=log,
-                          quiet=quiet, scheduler=scheduler)
+                          quiet=quiet, scheduler=scheduler, **options)
 
 
 def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str, RunResult], dict[str, dict]]:
@@ -122,7 +130,8 @@ def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str
 
 
 def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool = False,
-                   scheduler: str | None = None) -> int:
+                   scheduler: str | None = None, engine: str | None = None, threads: int = THREADS,
+                   retrain: bool = False) -> int:
     """Train every study's missing or damaged runs in one pass of the executor; write each manifest.
     Returns how many runs were trained.
 
@@ -132,12 +141,18 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     both cores busy to the end, where a pass per study would leave one idle at each study's
     last batch. A study that trains nothing keeps its recorded ``wall_time_s``; the others
     get the pass's, with ``trained_runs``, how many runs the pass trained (for all of them).
+    ``engine`` and ``threads`` are the trainer's (engines.choose_engine, the torch engine's intra-op
+    threads); ``retrain`` ignores what the folders hold and trains every run anew.
     """
     from ..training.executor import run_specs, scheduler_address
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
-    paths = [[f"{s.variant}-seed{s.seed}-{run_key(s, pendulum, code)}.npz" for s in study.specs] for study in studies]
+    engines = [choose_engine(study.specs[0].config, engine) for study in studies]
+    paths = [[run_path(spec, run_key(spec, pendulum, code, engine_name, threads)) for spec in study.specs]
+             for study, engine_name in zip(studies, engines)]
     cached = [cached_runs(study, study_paths, log) for study, study_paths in zip(studies, paths)]
+    if retrain:  # the previous manifests still say which files the new ones replace
+        cached = [(previous, {}, {}) for previous, _, _ in cached]
     # a spec may be asked for twice (no-target's target_period is 1 whatever a sweep sets), or by two studies
     homes: dict[RunSpec, list[tuple[int, str]]] = {}
     for index, (study, study_paths, (_, results, _)) in enumerate(zip(studies, paths, cached)):
@@ -145,7 +160,9 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
             if path not in results:
                 homes.setdefault(spec, []).append((index, path))
     missing = list(homes)
-    wall_time_s = float("nan")
+    wall_time_s, found = float("nan"), sum(len(results) for _, results, _ in cached)
+    if missing and found:
+        log(f"resuming: {found} of {found + len(missing)} runs already saved, training {len(missing)}")
     if missing:
         started = time.perf_counter()
         for study in studies:
@@ -161,18 +178,24 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
                 bar.update(report["done"] - bar.n)
                 bar.set_postfix(run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
 
-            run_specs(missing, workers=workers, scheduler=scheduler, threads=THREADS, on_result=save,
+            run_specs(missing, workers=workers, scheduler=scheduler, threads=threads, engine=engine, on_result=save,
                       progress=progress)
         wall_time_s = time.perf_counter() - started
     trained_for = {index for places in homes.values() for index, _ in places}
-    for index, (study, study_paths, (previous, results, ran_on)) in enumerate(zip(studies, paths, cached)):
+    for index, (study, study_paths, engine_name, (previous, results, ran_on)) in enumerate(
+            zip(studies, paths, engines, cached)):
         details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), **study.entries.get(i, {})}
                    for i, path in enumerate(study_paths)]
         timing = ({"wall_time_s": wall_time_s, "trained_runs": len(missing)} if index in trained_for else
                   {key: previous[key] for key in ("wall_time_s", "trained_runs") if key in previous})
         write_manifest(study.folder, [results[path] for path in study_paths], paths=study_paths, entries=details,
                        extra={"standard_config": variant_config("standard", study.specs[0].config).to_dict(),
-                              "engine": choose_engine(study.specs[0].config), "threads": THREADS,
+                              "engine": engine_name, "threads": threads,
                               "workers": workers, "scheduler": scheduler_address(scheduler) or "local",
                               "code_version": code, "wall_time_s": float("nan"), **timing, **study.extra})
+        # the files of runs the study no longer asks for (an older code's, a replaced study's) go with
+        # the manifest that listed them; a file no manifest lists is left alone
+        for entry in previous.get("runs", []):
+            if entry["path"] not in study_paths:
+                (study.folder / entry["path"]).unlink(missing_ok=True)
     return len(missing)
