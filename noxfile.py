@@ -101,8 +101,10 @@ def lock(session: nox.Session) -> None:
 
 @nox.session
 def bench(session: nox.Session) -> None:
-    """Training speed: run-steps/s at R = 1, 4, 40, 400 and of the plain loop, with peak memory;
-    then the Gymnasium vector env's env-steps/s at 4096 pendulums against SyncVectorEnv."""
+    """Training speed: run-steps/s at R = 1, 4, 40, 400, of the torch engine and of the plain loop, with
+    peak memory; the Gymnasium vector env's env-steps/s at 4096 pendulums against SyncVectorEnv; the
+    timings behind four design choices (benchmarks/bench_components.py)."""
     install_project(session)
     session.run("python", "benchmarks/bench_trainer.py", *session.posargs)
     session.run("python", "benchmarks/bench_vector_env.py", env={"OMP_NUM_THREADS": "1"})
+    session.run("python", "benchmarks/bench_components.py", env={"OMP_NUM_THREADS": "1"})

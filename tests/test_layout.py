@@ -84,3 +84,49 @@ def test_public_face():
     assert variant_config("no-target", DQNConfig()).target_period == 1
     assert RunSpec("standard", 0, DQNConfig()).seed == 0
     assert callable(load_policy) and callable(train) and hasattr(Study, "load")
+
+
+def listed_modules(docstring: str) -> set[str]:
+    """The modules a package docstring lists: every ``name`` at the head of a '- ' line, before its colon."""
+    names = set()
+    for line in docstring.splitlines():
+        if line.startswith("- ") and ":" in line:
+            head = line[2:].split(":", 1)[0]
+            names |= {part.strip().strip("`") for part in head.split(",")}
+    return names
+
+
+def package_contents(folder: Path) -> set[str]:
+    """A package folder's modules by stem, its subpackages as 'name/', its other sources by file name."""
+    contents = set()
+    for path in folder.iterdir():
+        if path.name in ("__init__.py", "__pycache__") or path.name.startswith("."):
+            continue
+        if path.is_dir():
+            contents.add(f"{path.name}/")
+        else:
+            contents.add(path.stem if path.suffix == ".py" else path.name)
+    return contents
+
+
+PACKAGES = sorted(str(p.parent.relative_to(PACKAGE)) for p in PACKAGE.glob("*/**/__init__.py"))
+
+
+def test_every_subpackage_is_checked():
+    assert set(PARTS) <= set(PACKAGES) and "training/native" in PACKAGES
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_each_package_docstring_lists_exactly_its_modules(package):
+    """So the lists cannot go stale: a module added, removed or renamed fails here until its line is."""
+    docstring = ast.get_docstring(ast.parse((PACKAGE / package / "__init__.py").read_text())) or ""
+    assert listed_modules(docstring) == package_contents(PACKAGE / package)
+
+
+def test_the_module_list_reader(tmp_path):
+    (tmp_path / "a.py").write_text("")
+    (tmp_path / "b.c").write_text("")
+    (tmp_path / "sub").mkdir()
+    assert package_contents(tmp_path) == {"a", "b.c", "sub/"}
+    assert listed_modules("Intro: ``not``.\n\n- ``a``, ``b.c``: two\n- ``sub/``: one, with ``x``: no") == {
+        "a", "b.c", "sub/"}

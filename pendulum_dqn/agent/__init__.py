@@ -1,5 +1,11 @@
-"""The DQN agent's pieces: its hyperparameters and the four ablation variants (``config``),
-the stacked Q-networks (``network``), the replay ring buffers (``replay``), the ε and
-target-copy schedules (``schedules``) and each run's random streams (``streams``).
-May import ``env`` only.
+"""The learners' pieces. May import ``env`` only.
+
+- ``config``: the DQN hyperparameters with their sources, and the four ablation variants
+- ``losses``: the registry of TD losses, the one place a new loss is added
+- ``gap``: the gap study's factors and its cells' configs
+- ``network``: R Q-networks as stacked weight tensors
+- ``replay``: R replay ring buffers in one tensor
+- ``schedules``: ε, learning starts, target copies and evaluations as functions of the step
+- ``streams``: every random number a run uses, from its seed alone
+- ``tabular``: the Q table's grid and config, and a table's greedy policy
 """

@@ -1,5 +1,19 @@
-"""What the results say: greedy rollouts and state-space maps (``evaluation``), statistics
-over seeds (``statistics``), the agents a figure shows (``views``), one function per
-figure (``figures``) and the ablation table (``tables``). May import ``env``, ``agent``,
-``training`` and ``storage``.
+"""What the results say. May import ``env``, ``agent``, ``training`` and ``storage``.
+
+- ``evaluation``: rollouts, the state grid of the maps, visitation
+- ``statistics``: means, spreads, t and bootstrap intervals, IQM, probability of improvement, profiles
+- ``plan``: the analysis plan: families, margins, scores, designs, seeds, α and the deviations from it
+- ``verdicts``: the decision rules with three outcomes and their p-values
+- ``multiplicity``: Holm's step-down adjustment
+- ``power``: design power by simulation, before a design is run
+- ``claims``: the course report's claims as pre-declared tests
+- ``ablation``: the four variants as a 2 × 2 factorial
+- ``collapse``: runs that found a good policy and lost it
+- ``factorial``: two-level designs, their aliases, effects with a within-cell bootstrap
+- ``gap``: the gap study's factorial and its confirmation
+- ``sensitivity``: a sweep's cells and their scores
+- ``views``: the agents a figure shows, a network's, a table's or the optimum's
+- ``narration``: the sentences the notebooks print after their figures
+- ``figures``: one function per figure
+- ``tables``: the ablation table
 """

@@ -1,7 +1,9 @@
 """Reference points for DQN: tabular Q-learning and the optimal controller of the known model.
+May import ``env``, ``agent``, ``training``, ``storage`` and ``analysis``; nothing but ``pipeline`` imports it.
 
-``model`` discretizes the pendulum on a periodic grid, ``value_iteration`` solves it and
-gives the lookahead policy, ``q_learning`` learns a table from the same random streams
-as DQN, and ``results`` runs and saves both. May import ``env``, ``agent``, ``storage`` and
-``analysis``; nothing but ``pipeline`` imports it.
+- ``q_learning``: tabular Q-learning, from the same random streams as DQN, through the same protocol
+- ``model``: the known model on a periodic grid
+- ``value_iteration``: the optimal controller and its lookahead policy
+- ``ceiling``: E[V*(s₀)] over the reset distribution by quadrature, and its convergence
+- ``results``: running and saving the baselines, and the optimum's scores
 """

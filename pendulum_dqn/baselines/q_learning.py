@@ -50,7 +50,7 @@ def q_learning(seeds: list[int], *, config: DQNConfig = DQNConfig(), q_config: Q
     """Train one table per seed in lockstep for ``config.episodes`` episodes; one result per seed.
 
     The pendulums step through the compiled kernel's C step (``native``, the same bits as
-    NumPy's, faster on a few dozen states: benchmarks/bench_baselines.py), or NumPy's.
+    NumPy's, faster on a few dozen states: benchmarks/bench_components.py), or NumPy's.
     ``progress`` is called after each episode as :func:`training.trainer.train` calls it.
     """
     started = time.perf_counter()

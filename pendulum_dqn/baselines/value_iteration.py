@@ -57,8 +57,8 @@ def bellman_iterate(rewards: np.ndarray, successors: np.ndarray, weights: np.nda
     from scipy import sparse
 
     n_states, n_actions, n_successors = successors.shape
-    # E[V(s')] for every (s, a) as one sparse product: 8 ms a sweep of the 201² grid here,
-    # against 40 ms for gathering values[successors] and summing; each row adds its K terms
+    # E[V(s')] for every (s, a) as one sparse product, a few times faster than gathering
+    # values[successors] and summing (benchmarks/bench_components.py); each row adds its K terms
     # in the same order, so the values are the same bits (tests/test_baselines.py)
     expectation = sparse.csr_matrix(
         (weights.reshape(-1), successors.reshape(-1), np.arange(0, successors.size + 1, n_successors)),

@@ -1,4 +1,15 @@
-"""The commands: ``summary.json`` and the report's LaTeX inputs (``report``), the whole
-study end to end (``reproduce``) and the command line (``cli``). It may import every
-other part; nothing imports it.
+"""The commands. It may import every other part; nothing imports it.
+
+- ``cli``: the command line
+- ``reproduce``: the whole study, stage by stage
+- ``study_definition``: the study's budget, seeds and runs
+- ``run_store``: the cached runs that ``train``, ``sweep`` and ``reproduce`` share
+- ``baseline_store``: the baselines, cached
+- ``sweep``: a grid of config values × variants × seeds
+- ``notebooks``: which notebook runs with which parameters, by papermill
+- ``report``: summary.json and the report's LaTeX inputs
+- ``gap_report``: the gap study's part of them
+- ``pdf``: the report's PDF
+- ``progress``: a bar on a terminal, a line every few seconds in a log
+- ``errors``: the pipeline's error type
 """

@@ -1,4 +1,8 @@
-"""Results on disk: run files and study manifests (``store``), atomic writes (``atomic``),
-single-writer locks (``locking``), a saved study read back as arrays (``study``) and a
-run's greedy policy (``policy``). May import ``env``, ``agent`` and ``training``.
+"""Results on disk. May import ``env``, ``agent`` and ``training``.
+
+- ``store``: run files and study manifests
+- ``atomic``: writes that leave the old file or the new one, never half of one
+- ``locking``: one writer at a time
+- ``study``: a saved study read back as arrays with a seed axis, and the protocol's scores
+- ``policy``: a run's greedy policy as a function of states (``load_policy``)
 """

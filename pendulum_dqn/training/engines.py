@@ -30,8 +30,8 @@ class Simulator:
     """Where the torch engine steps the pendulums: NumPy on the host for CPU runs, torch on the GPU.
 
     The equations are the same array-generic functions either way (dynamics.py). On the
-    CPU, NumPy steps 40 pendulums in 0.14 ms against torch's 0.59 ms (measured here):
-    the integrator is ~300 operations on tiny arrays, where torch's dispatch dominates.
+    CPU NumPy is the faster of the two (benchmarks/bench_components.py times both): the
+    integrator is ~300 operations on tiny arrays, where torch's dispatch dominates.
     """
 
     def __init__(self, device: torch.device):

@@ -1,3 +1,5 @@
-"""The torch engine's own pieces: the fused stacked AdamW (``optimizer``) and the allocator
-settings it runs with (``allocator``). Its update is ``training.update``'s, by autograd.
+"""The torch engine's own pieces; its update is ``training.update``'s, by autograd.
+
+- ``optimizer``: AdamW over the stacked parameters of R runs, one fused kernel per tensor
+- ``allocator``: keep freed memory in the process rather than return it to the OS on every free
 """

@@ -3,9 +3,8 @@
 glibc serves every allocation above 128 KiB with a fresh mmap and returns it with munmap
 on free. An update of the torch engine allocates dozens of (R, 128, 64) float32 temporaries (1.3 MB at
 R = 40), so each one costs hundreds of page faults when it is first touched. Raising the
-mmap and trim thresholds lets glibc reuse the same pages from update to update.
-Measured once on this project's machine (R = 40, one thread; the VM's timings are noisy):
-one update's gradient went from 6.7 to 5.4 ms. Elsewhere (not glibc) this does nothing.
+mmap and trim thresholds lets glibc reuse the same pages from update to update (the torch
+engine's cases of benchmarks/bench_trainer.py run with it). Elsewhere (not glibc) this does nothing.
 """
 
 from __future__ import annotations

@@ -2,10 +2,9 @@
 
 AdamW is elementwise, so stacking the runs changes nothing: each run's weights see the
 same update as they would alone. This calls the kernel ``torch.optim.AdamW(fused=True)``
-calls, without the optimizer's per-step bookkeeping (a third of a millisecond a step
-here, measured with torch.profiler at R = 40); tests/test_optimizer.py checks it
-against ``torch.optim.AdamW`` bit for bit. torch is pinned (environment.lock), so the
-private kernel's signature is that of the version tested.
+calls, without the optimizer's per-step bookkeeping (benchmarks/bench_components.py times
+both); tests/test_optimizer.py checks it against ``torch.optim.AdamW`` bit for bit. torch is
+pinned (environment.lock), so the private kernel's signature is that of the version tested.
 """
 
 from __future__ import annotations
