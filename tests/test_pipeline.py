@@ -107,7 +107,7 @@ def test_damaged_run_is_recomputed(smoke_build, capsys):
     assert "recomputing" in capsys.readouterr().out
 
 
-def test_cache_key_changes_with_config_seed_and_variant():
+def test_cache_key_changes_with_config_seed_variant_code_and_engine():
     config = study_definition.SMOKE.config()
     code = run_store.code_version(run_store.TRAINING_SOURCES)
     key = run_store.run_key(RunSpec("standard", 0, config), PendulumConfig(), code)
@@ -117,6 +117,10 @@ def test_cache_key_changes_with_config_seed_and_variant():
                                                                                    "gamma": 0.9})))]
     assert all(run_store.run_key(spec, PendulumConfig(), code) != key for spec in others)
     assert run_store.run_key(RunSpec("standard", 0, config), PendulumConfig(), code + "x") != key
+    torch_key = run_store.run_key(RunSpec("standard", 0, config), PendulumConfig(), code, "torch", 1)
+    assert torch_key != key  # the kernel is single-threaded, so only the torch engine's threads count
+    assert key == run_store.run_key(RunSpec("standard", 0, config), PendulumConfig(), code, "native", 2)
+    assert torch_key != run_store.run_key(RunSpec("standard", 0, config), PendulumConfig(), code, "torch", 2)
 
 
 NOTEBOOK = """# %% tags=["parameters"]
