@@ -58,19 +58,15 @@ def q_learning_stepping(episodes: int, repeats: int) -> dict[str, float]:
 
 
 def value_iteration_sweep(repeats: int) -> dict[str, float]:
-    from scipy import sparse
-
     from pendulum_dqn.baselines.model import PeriodicGrid, model_step
-    from pendulum_dqn.baselines.value_iteration import SPEED_LIMIT
+    from pendulum_dqn.baselines.value_iteration import SPEED_LIMIT, expectation_matrix
     from pendulum_dqn.env.dynamics import PendulumConfig
 
     grid = PeriodicGrid(201, 201, SPEED_LIMIT)
     next_states, rewards = model_step(grid.nodes(), PendulumConfig())
     successors, weights = grid.interpolation(next_states)
-    n_states, n_actions, n_successors = successors.shape
-    expectation = sparse.csr_matrix(
-        (weights.reshape(-1), successors.reshape(-1), np.arange(0, successors.size + 1, n_successors)),
-        shape=(n_states * n_actions, n_states))
+    n_states, n_actions, _ = successors.shape
+    expectation = expectation_matrix(successors, weights)  # what bellman_iterate sweeps with
     values = np.random.default_rng(0).normal(size=n_states)
     return {"sparse_ms": fastest(lambda: (rewards + 0.95 * (expectation @ values).reshape(n_states, n_actions))
                                  .max(-1), repeats) * 1e3,
@@ -116,8 +112,8 @@ def main() -> None:
     print(f"AdamW step, R = 40:              stacked fused {adamw['stacked_ms']:.3f} ms, "
           f"torch.optim fused {adamw['torch_optim_ms']:.3f} ms")
     tabular = q_learning_stepping(args.q_episodes, min(args.repeats, 2))
-    print(f"Q-learning, 25 seeds × {args.q_episodes} episodes: kernel step {tabular['kernel_s']:.2f} s, "
-          f"NumPy step {tabular['numpy_s']:.2f} s")
+    print(f"Q-learning, 25 seeds × {args.q_episodes} episodes (fastest of {min(args.repeats, 2)}): "
+          f"kernel step {tabular['kernel_s']:.2f} s, NumPy step {tabular['numpy_s']:.2f} s")
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -192,3 +193,42 @@ def test_progress_in_a_log_is_a_line_every_few_seconds():
     assert len(lines) == 11, lines  # 100 s of updates: one line every 10 s, then the closing one
     assert lines[-1].startswith("training 4 runs: 1000/1000 episodes, 100 s, 10.0 episode/s, mean_return=7.5")
     assert isinstance(progress_bar(total=3, desc="x", file=io.StringIO()), LogProgress)
+
+
+def test_only_older_versions_of_a_studys_runs_are_superseded():
+    """Without --force a study removes the files of its own runs under another key (another
+    code's), never the runs of another study that shares the folder."""
+    from pendulum_dqn.pipeline.run_store import StudyRuns, superseded
+
+    config = DQNConfig(episodes=2)
+    study = StudyRuns(Path("."), [RunSpec("standard", 0, config)])
+    previous = {"runs": [
+        {"variant": "standard", "seed": 0, "path": "standard-seed0-old.npz", "config": config.to_dict()},
+        {"variant": "standard", "seed": 0, "path": "standard-seed0-new.npz", "config": config.to_dict()},
+        {"variant": "standard", "seed": 1, "path": "standard-seed1-old.npz", "config": config.to_dict()},
+        {"variant": "standard", "seed": 0, "path": "standard-seed0-other.npz",
+         "config": DQNConfig(episodes=3).to_dict()}]}
+    assert superseded(previous, study, ["standard-seed0-new.npz"], replaced=False) == ["standard-seed0-old.npz"]
+    assert superseded(previous, study, ["standard-seed0-new.npz"], replaced=True) == [
+        "standard-seed0-old.npz", "standard-seed1-old.npz", "standard-seed0-other.npz"]
+
+
+@pytest.mark.parametrize("entry", [{}, "x", {"variant": "standard", "seed": 0, "path": "../outside.npz"},
+                                   {"variant": "standard", "seed": 0, "path": "/tmp/elsewhere.npz"},
+                                   {"variant": "standard", "seed": "0", "path": "standard-seed0.npz"}])
+def test_a_manifest_entry_that_is_not_a_run_in_the_folder_is_damage(tmp_path, entry):
+    """Nothing outside the study folder is read or removed on a manifest's word."""
+    from pendulum_dqn.storage.store import load_manifest
+
+    (tmp_path / "manifest.json").write_text(json.dumps({"runs": [entry]}))
+    with pytest.raises(ValueError, match="damaged"):
+        load_manifest(tmp_path)
+
+
+def test_a_damaged_baselines_index_is_recomputed_not_a_crash(tmp_path):
+    from pendulum_dqn.pipeline.baseline_store import intact
+
+    index = tmp_path / "manifest.json"
+    for text in ('{"key": ', '["key"]', '{"key": "k", "sha256": 3}', '{"sha256": {}}'):
+        index.write_text(text)
+        assert not intact(tmp_path, ("optimal.npz",), "k", index)

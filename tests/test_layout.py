@@ -97,15 +97,16 @@ def listed_modules(docstring: str) -> set[str]:
 
 
 def package_contents(folder: Path) -> set[str]:
-    """A package folder's modules by stem, its subpackages as 'name/', its other sources by file name."""
+    """A package folder's modules by stem, its subpackages as 'name/', its C sources by file name
+    (an editor's backup or a build product is not a module)."""
     contents = set()
     for path in folder.iterdir():
-        if path.name in ("__init__.py", "__pycache__") or path.name.startswith("."):
-            continue
-        if path.is_dir():
+        if path.is_dir() and (path / "__init__.py").exists():
             contents.add(f"{path.name}/")
-        else:
-            contents.add(path.stem if path.suffix == ".py" else path.name)
+        elif path.suffix == ".py" and path.name != "__init__.py":
+            contents.add(path.stem)
+        elif path.suffix in (".c", ".h"):
+            contents.add(path.name)
     return contents
 
 
@@ -125,8 +126,11 @@ def test_each_package_docstring_lists_exactly_its_modules(package):
 
 def test_the_module_list_reader(tmp_path):
     (tmp_path / "a.py").write_text("")
+    (tmp_path / "a.py~").write_text("")
     (tmp_path / "b.c").write_text("")
     (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "__init__.py").write_text("")
+    (tmp_path / "__pycache__").mkdir()
     assert package_contents(tmp_path) == {"a", "b.c", "sub/"}
     assert listed_modules("Intro: ``not``.\n\n- ``a``, ``b.c``: two\n- ``sub/``: one, with ``x``: no") == {
         "a", "b.c", "sub/"}

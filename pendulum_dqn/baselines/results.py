@@ -23,7 +23,7 @@ from ..analysis.tables import ROWS
 from ..analysis.views import Agent
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_atomically, write_npz
-from ..storage.store import run_filename, save_run, write_manifest
+from ..storage.store import load_manifest, remove_run_files, run_filename, save_run, write_manifest
 from ..training.protocol import RunResult
 from .ceiling import Extrapolation, expected_start_value, richardson
 from .model import PeriodicGrid
@@ -128,11 +128,18 @@ def _load(path: Path) -> tuple[dict, dict]:
 
 
 def save_q_learning(folder: Path, results: list[RunResult]) -> None:
-    """The tabular runs as a study folder, as ``train`` writes DQN's: a run file each, the manifest last."""
+    """The tabular runs as a study folder, as ``train`` writes DQN's: a run file each, the manifest
+    last, then the files an earlier manifest of the folder listed and this one does not removed."""
     folder.mkdir(parents=True, exist_ok=True)
-    for result in results:
-        save_run(folder / run_filename(result.spec), result)
-    write_manifest(folder, results, extra={"learner": "tabular Q-learning (baselines/q_learning.py)"})
+    try:
+        earlier = [entry["path"] for entry in load_manifest(folder)["runs"]]
+    except (FileNotFoundError, ValueError):
+        earlier = []
+    paths = [run_filename(result.spec) for result in results]
+    for result, path in zip(results, paths):
+        save_run(folder / path, result)
+    write_manifest(folder, results, paths=paths, extra={"learner": "tabular Q-learning (baselines/q_learning.py)"})
+    remove_run_files(folder, set(earlier) - set(paths))
 
 
 def save_optimal(path: Path, result: OptimalResult) -> None:

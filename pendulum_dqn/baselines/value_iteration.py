@@ -43,6 +43,21 @@ class ValueIterationResult:
         return self.action_values(states).argmax(-1)
 
 
+def expectation_matrix(successors: np.ndarray, weights: np.ndarray):
+    """The sparse (N·A, N) matrix whose product with V (N,) is E[V(s')] of every (s, a), row s·A + a.
+
+    One sparse product a sweep is a few times faster than gathering values[successors] and
+    summing (benchmarks/bench_components.py times both); each row adds its K terms in the same
+    order, so the values are the same bits (tests/test_baselines.py).
+    """
+    from scipy import sparse
+
+    n_states, n_actions, n_successors = successors.shape
+    return sparse.csr_matrix(
+        (weights.reshape(-1), successors.reshape(-1), np.arange(0, successors.size + 1, n_successors)),
+        shape=(n_states * n_actions, n_states))
+
+
 def bellman_iterate(rewards: np.ndarray, successors: np.ndarray, weights: np.ndarray, *, gamma: float,
                     tolerance: float = 1e-6, max_iterations: int = 5000) -> tuple[np.ndarray, int, float]:
     """Value iteration on a finite MDP whose successors are weighted sets of states.
@@ -54,15 +69,8 @@ def bellman_iterate(rewards: np.ndarray, successors: np.ndarray, weights: np.nda
     Returns:
         V (N,), the sweeps made, and the last sweep's sup-norm change.
     """
-    from scipy import sparse
-
-    n_states, n_actions, n_successors = successors.shape
-    # E[V(s')] for every (s, a) as one sparse product, a few times faster than gathering
-    # values[successors] and summing (benchmarks/bench_components.py); each row adds its K terms
-    # in the same order, so the values are the same bits (tests/test_baselines.py)
-    expectation = sparse.csr_matrix(
-        (weights.reshape(-1), successors.reshape(-1), np.arange(0, successors.size + 1, n_successors)),
-        shape=(n_states * n_actions, n_states))
+    n_states, n_actions, _ = successors.shape
+    expectation = expectation_matrix(successors, weights)
     values = np.zeros(n_states)
     residual, iteration = np.inf, 0
     while iteration < max_iterations and residual >= tolerance:

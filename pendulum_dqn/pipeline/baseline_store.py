@@ -34,8 +34,9 @@ def ensure_baselines(folder: Path, budget: Budget, *, log) -> bool:
     key = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
     index = folder / "manifest.json"
     names = (f"{Q_LEARNING}/manifest.json", "optimal.npz")
-    if index.exists() and intact(folder, names, key, json.loads(index.read_text())):
+    if index.exists() and intact(folder, names, key, index):
         return False
+    (folder / "q-learning.npz").unlink(missing_ok=True)  # where Q-learning was saved before its runs had files
     save_q_learning(folder / Q_LEARNING, q_learning(list(range(budget.seeds)), config=config))
     save_optimal(folder / "optimal.npz", optimal_controller(config=config, resolutions=budget.resolutions,
                                                             progress=lambda line: log(f"  {line}")))
@@ -44,11 +45,16 @@ def ensure_baselines(folder: Path, budget: Budget, *, log) -> bool:
     return True
 
 
-def intact(folder: Path, names: tuple[str, ...], key: str, recorded: dict) -> bool:
-    """Whether the recorded baselines have this key, their files the recorded SHA-256 and every
-    Q-learning run file its manifest's."""
-    if recorded.get("key") != key or not all(
-            (folder / n).exists() and file_sha256(folder / n) == recorded.get("sha256", {}).get(n) for n in names):
+def intact(folder: Path, names: tuple[str, ...], key: str, index: Path) -> bool:
+    """Whether the baselines ``index`` records have this key, their files the recorded SHA-256 and
+    every Q-learning run file its manifest's; a damaged index is not intact."""
+    try:
+        recorded = json.loads(index.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        return False
+    if not (isinstance(recorded, dict) and isinstance(recorded.get("sha256"), dict)) or recorded.get("key") != key:
+        return False
+    if not all((folder / n).exists() and file_sha256(folder / n) == recorded["sha256"].get(n) for n in names):
         return False
     try:
         Study.load(folder / Q_LEARNING)

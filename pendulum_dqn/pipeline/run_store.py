@@ -1,6 +1,6 @@
 """The cached run store that ``train``, ``sweep`` and ``reproduce`` share: runs keyed by a hash
 of everything that decides their numbers, trained only when missing or damaged, saved as they
-arrive, the manifest written last, the files of runs it no longer lists removed.
+arrive, the manifest written last, the files of older versions of its runs removed.
 """
 
 from __future__ import annotations
@@ -14,7 +14,15 @@ from pathlib import Path
 
 from ..agent.config import variant_config
 from ..env.dynamics import PendulumConfig
-from ..storage.store import load_manifest, load_run, save_run, verified_run, write_manifest
+from ..storage.store import (
+    load_manifest,
+    load_run,
+    remove_run_files,
+    run_filename,
+    save_run,
+    verified_run,
+    write_manifest,
+)
 from ..training.engines import choose_engine
 from ..training.native.kernel import SOURCES as NATIVE_SOURCES
 from ..training.protocol import RunResult, RunSpec
@@ -52,7 +60,11 @@ def package_imports(*roots: str) -> tuple[str, ...]:
 
 TRAINING_SOURCES = (package_imports("training/trainer.py", "storage/store.py")
                     + tuple(f"training/native/{name}" for name in NATIVE_SOURCES))
-"""The files whose content decides a run's numbers (and its file format): the cache key hashes them."""
+"""The files whose content decides a run's numbers (and its file format): the cache key hashes them.
+Every module the trainer and the run files load, ``agent/tabular.py`` (a tabular spec's type) too:
+an edit there retrains the DQN runs, the price of a key that misses nothing."""
+
+
 def code_version(sources) -> str:
     digest = hashlib.sha256()
     for name in sources:
@@ -71,11 +83,6 @@ def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str, engine: str = "n
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def run_path(spec: RunSpec, key: str) -> str:
-    """A run file's name in its study folder: which run it is, then its cache key."""
-    return f"{spec.variant}-seed{spec.seed}-{key}.npz"
-
-
 @dataclasses.dataclass
 class StudyRuns:
     """One study folder and the runs it should hold, for :func:`ensure_studies`."""
@@ -89,14 +96,25 @@ class StudyRuns:
 
 
 def ensure_runs(folder: Path, specs: list[RunSpec], *, workers: int, log, quiet: bool = False,
-                scheduler: str | None = None, entries: dict[int, dict] | None = None,
-                extra: dict | None = None, **options) -> int:
+                scheduler: str | None = None, entries: dict[int, dict] | None = None, extra: dict | None = None,
+                engine: str | None = None, threads: int = THREADS, retrain: bool = False) -> int:
     """Train the specs whose cached file is missing or damaged; write the study manifest. Returns #trained.
 
-    :func:`ensure_studies` for one folder (``options``: its ``engine``, ``threads``, ``retrain``).
+    :func:`ensure_studies` for one folder.
     """
     return ensure_studies([StudyRuns(folder, specs, entries or {}, extra or {})], workers=workers, log=log,
-                          quiet=quiet, scheduler=scheduler, **options)
+                          quiet=quiet, scheduler=scheduler, engine=engine, threads=threads, retrain=retrain)
+
+
+def previous_manifest(folder: Path, log) -> dict:
+    """The folder's manifest, or {} if it has none or it is damaged (said in the log: its runs are retrained)."""
+    if not (folder / "manifest.json").exists():
+        return {}
+    try:
+        return load_manifest(folder)
+    except ValueError as reason:
+        log(f"  {reason}: retraining the runs it listed")
+        return {}
 
 
 def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str, RunResult], dict[str, dict]]:
@@ -106,12 +124,8 @@ def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str
     is checked against its SHA-256; a file it does not list (saved by a command killed before
     its manifest) is kept when it holds the very spec asked for; anything else is retrained.
     """
-    folder, previous = study.folder, {}
-    if (folder / "manifest.json").exists():
-        try:
-            previous = load_manifest(folder)
-        except ValueError as reason:  # its runs are unlisted now, so each is retrained
-            log(f"  {reason}: retraining the runs it listed")
+    folder = study.folder
+    previous = previous_manifest(folder, log)
     listed = {entry["path"]: entry for entry in previous.get("runs", [])}
     results: dict[str, RunResult] = {}
     ran_on = {entry["path"]: entry["ran_on"] for entry in previous.get("runs", []) if "ran_on" in entry}
@@ -147,12 +161,13 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     from ..training.executor import run_specs, scheduler_address
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
-    engines = [choose_engine(study.specs[0].config, engine) for study in studies]
-    paths = [[run_path(spec, run_key(spec, pendulum, code, engine_name, threads)) for spec in study.specs]
-             for study, engine_name in zip(studies, engines)]
-    cached = [cached_runs(study, study_paths, log) for study, study_paths in zip(studies, paths)]
-    if retrain:  # the previous manifests still say which files the new ones replace
-        cached = [(previous, {}, {}) for previous, _, _ in cached]
+    # the engine of each run, as the trainer will choose it for that run's config
+    engines = [[choose_engine(spec.config, engine) for spec in study.specs] for study in studies]
+    paths = [[run_filename(spec, run_key(spec, pendulum, code, engine_name, threads))
+              for spec, engine_name in zip(study.specs, study_engines)]
+             for study, study_engines in zip(studies, engines)]
+    cached = [(previous_manifest(study.folder, log), {}, {}) if retrain  # the old manifest names what goes
+              else cached_runs(study, study_paths, log) for study, study_paths in zip(studies, paths)]
     # a spec may be asked for twice (no-target's target_period is 1 whatever a sweep sets), or by two studies
     homes: dict[RunSpec, list[tuple[int, str]]] = {}
     for index, (study, study_paths, (_, results, _)) in enumerate(zip(studies, paths, cached)):
@@ -162,7 +177,7 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     missing = list(homes)
     wall_time_s, found = float("nan"), sum(len(results) for _, results, _ in cached)
     if missing and found:
-        log(f"resuming: {found} of {found + len(missing)} runs already saved, training {len(missing)}")
+        log(f"resuming: {found} of {sum(map(len, paths))} runs already saved, training {len(missing)}")
     if missing:
         started = time.perf_counter()
         for study in studies:
@@ -182,20 +197,30 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
                       progress=progress)
         wall_time_s = time.perf_counter() - started
     trained_for = {index for places in homes.values() for index, _ in places}
-    for index, (study, study_paths, engine_name, (previous, results, ran_on)) in enumerate(
+    for index, (study, study_paths, study_engines, (previous, results, ran_on)) in enumerate(
             zip(studies, paths, engines, cached)):
-        details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), **study.entries.get(i, {})}
-                   for i, path in enumerate(study_paths)]
+        details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), "engine": engine_name,
+                    **study.entries.get(i, {})}
+                   for i, (path, engine_name) in enumerate(zip(study_paths, study_engines))]
         timing = ({"wall_time_s": wall_time_s, "trained_runs": len(missing)} if index in trained_for else
                   {key: previous[key] for key in ("wall_time_s", "trained_runs") if key in previous})
         write_manifest(study.folder, [results[path] for path in study_paths], paths=study_paths, entries=details,
                        extra={"standard_config": variant_config("standard", study.specs[0].config).to_dict(),
-                              "engine": engine_name, "threads": threads,
+                              "engine": ", ".join(sorted(set(study_engines))), "threads": threads,
                               "workers": workers, "scheduler": scheduler_address(scheduler) or "local",
                               "code_version": code, "wall_time_s": float("nan"), **timing, **study.extra})
-        # the files of runs the study no longer asks for (an older code's, a replaced study's) go with
-        # the manifest that listed them; a file no manifest lists is left alone
-        for entry in previous.get("runs", []):
-            if entry["path"] not in study_paths:
-                (study.folder / entry["path"]).unlink(missing_ok=True)
+        remove_run_files(study.folder, superseded(previous, study, study_paths, replaced=retrain))
     return len(missing)
+
+
+def superseded(previous: dict, study: StudyRuns, paths: list[str], *, replaced: bool) -> list[str]:
+    """The run files the previous manifest listed that the new one, listing ``paths``, does not hold.
+
+    When the study ``replaced`` the folder's (``train --force``), every one of them; otherwise
+    only older versions of the runs the study holds (the same variant, seed and config under
+    another key: another code's), so runs another study left in the folder stay.
+    """
+    kept = set(paths)
+    asked = {(spec.variant, spec.seed, json.dumps(spec.config.to_dict(), sort_keys=True)) for spec in study.specs}
+    return [entry["path"] for entry in previous.get("runs", []) if entry["path"] not in kept and (
+        replaced or (entry["variant"], entry["seed"], json.dumps(entry.get("config"), sort_keys=True)) in asked)]

@@ -4,5 +4,5 @@
 - ``atomic``: writes that leave the old file or the new one, never half of one
 - ``locking``: one writer at a time
 - ``study``: a saved study read back as arrays with a seed axis, and the protocol's scores
-- ``policy``: a run's greedy policy as a function of states (``load_policy``)
+- ``policy``: a run's greedy policy, a network's or a table's, as a function of states (``run_policy``, ``load_policy``)
 """

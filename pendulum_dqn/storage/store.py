@@ -32,8 +32,10 @@ RECORD_FIELDS = ("train_return", "train_discounted_return", "loss", "epsilon", "
                  "eval_return", "eval_discounted_return", "test_return", "test_discounted_return")
 
 
-def run_filename(spec: RunSpec) -> str:
-    return f"{spec.variant}-seed{spec.seed}.npz"
+def run_filename(spec: RunSpec, key: str | None = None) -> str:
+    """A run file's name in its study folder: which run it is, then its cache key if it has one
+    (``pipeline.run_store``'s files do)."""
+    return f"{spec.variant}-seed{spec.seed}{f'-{key}' if key else ''}.npz"
 
 
 def save_run(path: Path, result: RunResult) -> None:
@@ -160,4 +162,22 @@ def load_manifest(folder: Path) -> dict[str, Any]:
         raise ValueError(f"{path} is damaged (not valid JSON: {error})") from None
     if not isinstance(manifest, dict) or not isinstance(manifest.get("runs"), list):
         raise ValueError(f"{path} is damaged (no list of runs)")
+    for entry in manifest["runs"]:
+        if not (isinstance(entry, dict) and isinstance(entry.get("variant"), str)
+                and isinstance(entry.get("seed"), int) and is_run_file_name(entry.get("path"))):
+            raise ValueError(f"{path} is damaged (a run entry without variant, seed and a file name in the folder: "
+                             f"{str(entry)[:80]})")
     return manifest
+
+
+def is_run_file_name(path) -> bool:
+    """Whether a manifest's ``path`` names an ``.npz`` directly inside the study folder (nothing
+    outside it is read or removed on a manifest's word)."""
+    return isinstance(path, str) and path.endswith(".npz") and Path(path).name == path and not path.startswith(".")
+
+
+def remove_run_files(folder: Path, paths) -> None:
+    """Remove the run files ``paths`` (manifest paths) from ``folder``: those a new manifest no longer lists."""
+    for path in paths:
+        if is_run_file_name(path):
+            (Path(folder) / path).unlink(missing_ok=True)

@@ -1,4 +1,5 @@
-"""A saved study (a folder written by ``train``), read back as arrays with a seed axis."""
+"""A saved study (a folder of run files and their manifest: ``train``'s, ``sweep``'s, the baselines'
+tabular runs), read back as arrays with a seed axis."""
 
 from __future__ import annotations
 

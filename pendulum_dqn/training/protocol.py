@@ -59,7 +59,8 @@ class RunResult:
     train_discounted_return: np.ndarray
     """(E,) Σ γ^t r_{t+1} of each training episode."""
     loss: np.ndarray
-    """(E,) mean TD loss over the episode's updates (a table's: the squared TD error); NaN before learning starts."""
+    """(E,) mean TD loss over the episode's updates, NaN before learning starts: a network's float32, a
+    table's squared TD error float64 (it updates from the first step)."""
     epsilon: np.ndarray
     """(E,) ε at the episode's first step."""
     eval_episodes: np.ndarray
