@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..storage.study import Study, tail_length
+from ..storage.study import Study
 from .ablation import variant_collapse
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
@@ -41,8 +41,7 @@ def swing_up_sentence(study: Study, variant: str) -> str:
 def curves_sentence(study: Study, variant: str) -> str:
     """Where the greedy validation curve ends, how far the final and checkpoint test scores lie
     apart, and how many seeds collapse."""
-    curve = study.eval_curve(variant, discounted=True)  # (S, V)
-    tail = curve[:, -tail_length(curve.shape[1]):].mean(1)
+    tail = study.scores(variant, "tail")
     final, best = study.scores(variant, "final"), study.scores(variant, "best")
     collapse = variant_collapse(study, variant)
     return (f"Over the last 10% of training the greedy validation return averages {tail.mean():.2f} "

@@ -71,17 +71,18 @@ def q_learning(seeds: list[int], *, config: DQNConfig = DQNConfig(), q_config: Q
         explore = np.stack([d.explore_uniforms for d in draws])  # (R, H)
         random_actions = np.stack([d.random_actions for d in draws])
         epsilons[episode] = epsilon_at(step, config)
+        cells = grid.cell(states)
         for t in range(horizon):
-            cells = grid.cell(states)
             greedy = tables[run_index, cells].argmax(-1)
             actions = np.where(explore[:, t] < epsilon_at(step, config), random_actions[:, t], greedy)
-            next_states, rewards[episode, :, t] = advance(states, actions)
+            states, rewards[episode, :, t] = advance(states, actions)
+            next_cells = grid.cell(states)  # the next step's cells too
             # bootstrapped on every step, the truncated last one included
-            targets = rewards[episode, :, t] + config.gamma * tables[run_index, grid.cell(next_states)].max(-1)
+            targets = rewards[episode, :, t] + config.gamma * tables[run_index, next_cells].max(-1)
             td_errors = targets - tables[run_index, cells, actions]
             tables[run_index, cells, actions] += q_config.step_size * td_errors
             squared_td_errors[episode] += td_errors ** 2
-            states = next_states
+            cells = next_cells
             step += 1
         protocol.after_episode(episode + 1)
         if progress is not None:

@@ -11,6 +11,7 @@ import dataclasses
 from ..agent.config import VARIANTS, DQNConfig, variant_config
 from ..analysis.gap import confirmation_specs, factorial_runs, factorial_specs, predicted_best
 from ..analysis.plan import ABLATION_SEEDS, CONFIRMATION_SEEDS, FACTORIAL_REPLICATES
+from ..baselines.results import DEFAULT_RESOLUTIONS
 from ..storage.study import Study
 from ..training.protocol import RunSpec
 
@@ -29,7 +30,7 @@ class Budget:
     eval_every_episodes: int = 10
     n_eval_states: int = 100
     n_test_states: int = 1000
-    resolutions: tuple[int, ...] = (51, 101, 201)
+    resolutions: tuple[int, ...] = DEFAULT_RESOLUTIONS
     grid_resolution: int = 101
     visitation_episodes: int = 1000
     agent_notebook: dict = dataclasses.field(default_factory=lambda: {"episodes": 30, "seeds": 2})
