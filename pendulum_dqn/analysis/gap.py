@@ -272,9 +272,7 @@ def confirmation_entry(confirmation: Study, runs: FactorialRuns, levels: np.ndar
     test = decide(Greater(), shares - TARGET_SHARE)
     residuals = within_cell_residuals(runs.final, runs.cell)[1] / ceiling
     power, mde = greater_power(residuals, len(final), MINIMAL_EFFECTS["confirmation"], ALPHA, centred=True)
-    collapse = collapse_summary(final, confirmation.scores(CONFIRMATION_VARIANT, "best"),
-                                confirmation.eval_curve(CONFIRMATION_VARIANT, discounted=True),
-                                confirmation.eval_episodes(CONFIRMATION_VARIANT), COLLAPSE_MARGIN)
+    collapse = variant_collapse(confirmation, CONFIRMATION_VARIANT)
     return {"config": expected, "levels": [int(v) for v in levels],
             "label": cell_label(levels), "seeds": confirmation.seeds(CONFIRMATION_VARIANT),
             "final": float(final.mean()), "final_values": final.tolist(), "share": float(shares.mean()),
