@@ -1,4 +1,4 @@
-"""Tasks for pendulum-dqn. ``nox`` alone runs the quick ones (lint, tests).
+"""Tasks for pendulum-dqn. ``nox`` alone runs lint, tests and integration.
 
 Every session installs from environment.lock, so what runs here is what was tested.
 """

@@ -108,8 +108,9 @@ display(Image(filename=optimal_outputs["animation"]))
 # ## Tabular Q-learning (representative seed)
 #
 # The course's tabular homework with DQN's budget: a 31 × 31 table learns each cell's values
-# only from the visits to it, so with the same number of steps most of the table is still
-# near its initial values at the end. The maps are of the seed with the median final score.
+# only from the visits to it; a plausible reading of its lower score (not tested here) is that
+# with the same number of steps much of the table is still near its initial values at the end.
+# The maps are of the seed with the median final score.
 
 # %%
 tabular_agent = run_agent(representative_run(tabular, VARIANT))

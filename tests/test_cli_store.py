@@ -232,3 +232,13 @@ def test_a_damaged_baselines_index_is_recomputed_not_a_crash(tmp_path):
     for text in ('{"key": ', '["key"]', '{"key": "k", "sha256": 3}', '{"sha256": {}}'):
         index.write_text(text)
         assert not intact(tmp_path, ("optimal.npz",), "k", index)
+
+
+def test_a_config_the_kernel_cannot_run_falls_back_with_one_line(tmp_path, capsys):
+    """The run store says the reason once for the whole study (train, sweep and reproduce share it)."""
+    out = tmp_path / "study"
+    assert main(["train", "--variants", "standard,no-target", "--seeds", "2", "--hidden-size", "40",
+                 "--out", str(out), "--workers", "1", *TINY]) == 0
+    printed = capsys.readouterr().out
+    assert printed.count("training on the torch engine: the CPU kernel does not support hidden_size=40") == 1
+    assert {entry["engine"] for entry in json.loads((out / "manifest.json").read_text())["runs"]} == {"torch"}

@@ -219,7 +219,7 @@ def run_train(args: argparse.Namespace) -> int:
     if args.engine == "native" and standard.device != "cpu":
         raise CommandLineError(f"argument --engine: native runs on the CPU only, not --device {standard.device}")
     try:
-        choose_engine(standard, args.engine, notify=lambda line: print(line, file=sys.stderr))
+        choose_engine(standard, args.engine)  # a refusal before anything is written; the store says a fallback
     except ValueError as error:
         raise CommandLineError(f"argument --engine: {error}") from None
     check_no_study(args.out, args.force)

@@ -161,8 +161,13 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     from ..training.executor import run_specs, scheduler_address
 
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
-    # the engine of each run, as the trainer will choose it for that run's config
-    engines = [[choose_engine(spec.config, engine) for spec in study.specs] for study in studies]
+    # the engine of each run, as the trainer will choose it for that run's config; why a run
+    # leaves the kernel is said once per reason
+    notices: dict[str, None] = {}
+    engines = [[choose_engine(spec.config, engine, notify=lambda line: notices.setdefault(line))
+                for spec in study.specs] for study in studies]
+    for line in notices:
+        log(line)
     paths = [[run_filename(spec, run_key(spec, pendulum, code, engine_name, threads))
               for spec, engine_name in zip(study.specs, study_engines)]
              for study, study_engines in zip(studies, engines)]
