@@ -210,6 +210,7 @@ def run_train(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError, exclusive_lock
     from ..training.engines import choose_engine
     from ..training.executor import ExecutorError, scheduler_address
+    from ..training.native.kernel import NativeBuildError
     from ..training.protocol import RunSpec
     from .run_store import ensure_runs
 
@@ -220,7 +221,7 @@ def run_train(args: argparse.Namespace) -> int:
         raise CommandLineError(f"argument --engine: native runs on the CPU only, not --device {standard.device}")
     try:
         choose_engine(standard, args.engine)  # a refusal before anything is written; the store says a fallback
-    except ValueError as error:
+    except (ValueError, NativeBuildError) as error:
         raise CommandLineError(f"argument --engine: {error}") from None
     check_no_study(args.out, args.force)
     writable_folder(args.out, "--out")

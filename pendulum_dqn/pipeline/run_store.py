@@ -164,7 +164,7 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     # the engine of each run, as the trainer will choose it for that run's config; why a run
     # leaves the kernel is said once per reason
     notices: dict[str, None] = {}
-    engines = [[choose_engine(spec.config, engine, notify=lambda line: notices.setdefault(line))
+    engines = [[choose_engine(spec.config, engine, notify=lambda line: notices.setdefault(line), pendulum=pendulum)
                 for spec in study.specs] for study in studies]
     for line in notices:
         log(line)

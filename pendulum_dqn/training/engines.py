@@ -21,7 +21,7 @@ from ..agent.network import q_values, stack_parameters
 from ..agent.replay import ROW, BatchedReplay
 from ..agent.schedules import learning_starts, target_copy_due
 from ..env.dynamics import PendulumConfig, discounted_sum, step_states
-from .native.kernel import Hyperparameters, kernel, unsupported
+from .native.kernel import Hyperparameters, NativeBuildError, build_failure, kernel, unsupported
 from .torch_engine.optimizer import BETAS, EPS, StackedAdamW
 from .update import dqn_update
 
@@ -206,23 +206,31 @@ class NativeEngine:
 AUTO = "auto"
 
 
-def choose_engine(config: DQNConfig, engine: str | None = None, *, notify=None) -> str:
+def choose_engine(config: DQNConfig, engine: str | None = None, *, notify=None,
+                  pendulum: PendulumConfig = PendulumConfig()) -> str:
     """The engine that runs ``config``: ``engine`` if given ('native' or 'torch'), else ('auto' or
-    None) the compiled kernel on the CPU where it supports the config (native.kernel.SUPPORTED)
-    and the torch engine otherwise, with one line to ``notify`` naming the unsupported field.
-    'native' with a config the kernel cannot run is a ValueError that names the field."""
+    None) the compiled kernel on the CPU where it supports the config (native.kernel.KERNEL_FIELDS)
+    and can be built here, and the torch engine otherwise, with one line to ``notify`` naming the
+    unsupported field or the build's first error. 'native' with a config the kernel cannot run
+    is a ValueError that names the field, and where the kernel cannot be built a
+    NativeBuildError with that line."""
     if engine not in (None, AUTO, *ENGINES):
         raise ValueError(f"engine must be one of {(AUTO, *ENGINES)}, got {engine!r}")
     reason = unsupported(config)
     if engine == "native" and reason is not None:
         raise ValueError(f"the native engine cannot run this config: {reason}; use engine='auto' or 'torch'")
-    if engine in ENGINES:
-        return engine
-    if config.device != "cpu":
+    if engine == "torch" or (engine not in ENGINES and config.device != "cpu"):
         return "torch"
     if reason is not None:
         if notify is not None:
             notify(f"training on the torch engine: the CPU kernel does not support {reason}")
+        return "torch"
+    failure = build_failure(config, pendulum)
+    if failure is not None:
+        if engine == "native":
+            raise NativeBuildError(f"{failure}; use engine='auto' or 'torch'")
+        if notify is not None:
+            notify(f"training on the torch engine: {failure}")
         return "torch"
     return "native"
 

@@ -176,8 +176,9 @@ def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulu
     started, done, steps = time.perf_counter(), 0, 0
     n_workers = max(1, len(client.scheduler_info()["workers"]))
     config = specs[0].config
+    native = any(choose_engine(spec.config, engine, pendulum=pendulum) == "native" for spec in specs)
     failures = client.run(_preflight, config.hidden_size, pendulum.n_actions, config.batch_size,
-                          choose_engine(config, engine), on_error="return")
+                          "native" if native else "torch", on_error="return")
     for worker, outcome in failures.items():
         if isinstance(outcome, BaseException):
             raise ExecutorError(f"Dask worker {worker} cannot train: {type(outcome).__name__}: {outcome}")

@@ -52,7 +52,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     runs' mean undiscounted training return.
     """
     config = shared_config(specs)
-    engine_name = choose_engine(config, engine)
+    engine_name = choose_engine(config, engine, pendulum=pendulum)
     if config.device == "cpu" and engine_name == "torch":
         keep_freed_memory()
     n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size

@@ -4,50 +4,123 @@
  * so that one run's weights, optimizer state, activations and replay ring (~650 KB) stay
  * in the core's L2 cache through its episode. The network is 2 → H → H → A (tanh, tanh,
  * linear); sizes are compile-time constants (-DHIDDEN, -DN_ACTIONS, -DBATCH), so every
- * loop has a fixed trip count that the compiler unrolls and vectorises. Vectors are GCC
- * vector extensions of 16 floats: AVX-512 registers here, split into narrower ones
- * elsewhere; each output element's sum runs over k in order, so the bits do not depend on
- * the width (except through reciprocal_v, which uses an AVX-512 instruction where it can).
+ * loop has a fixed trip count that the compiler unrolls.
+ *
+ * One source for every CPU, and the same bits on every CPU (tests/test_cpu_targets.py):
+ * - the vector width follows the target's registers (NV floats: 16 on AVX-512, 8 on AVX2,
+ *   4 on NEON and SSE), and so does the register blocking (ACCUMULATORS);
+ * - every fused multiply-add is written (fma_v) and the file is compiled with
+ *   -ffp-contract=off, so no a·b + c is fused or not at the compiler's choice; where the
+ *   CPU has no FMA (x86-64-v2) fma_v is libm's correctly rounded fmaf, lane by lane: the
+ *   same bits, many times slower;
+ * - no approximate instruction (no rcp14, no rsqrt): divisions and square roots are IEEE's;
+ * - each output element of a layer sums over k in order, whatever the width, and the
+ *   sums across a vector (q_at, the clip's norm) run over LANES = 16 logical lanes, which a
+ *   narrower target keeps as LANES / NV vectors, so their order is the same on every target;
+ * - no floating-point mode is changed: denormals stay IEEE's gradual underflow, and Adam's
+ *   moments are flushed to zero in code below FLT_MIN (adamw), which is what made the
+ *   hardware flush (FTZ/DAZ) pay, the same way on every CPU.
+ * pendulum.c is double precision, compiled the same way.
  *
  * The slow twins: the torch engine and tests/plain_dqn.py (tests/test_native.py).
  */
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
 
 #include "pendulum.h"
 
-#if defined(__SSE__)
+/* ---- the target's vectors ---- */
+
+#if defined(__AVX512F__)
 #include <immintrin.h>
+#define NV 16
+#define ACCUMULATORS 16 /* of 32 registers: the rest hold the weights of a k and a broadcast */
+#define HARDWARE_FMA 1
+#define VECTOR_BYTES 64
+#elif defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define NV 8
+#define ACCUMULATORS 8 /* of 16 registers */
+#define HARDWARE_FMA 1
+#define VECTOR_BYTES 32
+#elif defined(__aarch64__) && defined(__ARM_NEON)
+#include <arm_neon.h>
+#define NV 4
+#define ACCUMULATORS 16 /* of 32 registers */
+#define HARDWARE_FMA 1
+#define VECTOR_BYTES 16
+#elif defined(__SSE2__)
+#define NV 4
+#define ACCUMULATORS 8 /* of 16 registers */
+#define HARDWARE_FMA 0
+#define VECTOR_BYTES 16
+#else
+#error "the CPU kernel knows x86-64 (SSE2, AVX2 + FMA, AVX-512) and aarch64 (NEON); train with engine='torch'"
 #endif
 
-#define H HIDDEN
-#define A N_ACTIONS
-#define B BATCH
-#define NV 16                                   /* floats per vector */
-#define HV (H / NV)                             /* vectors per hidden row */
-#define AP (((A + NV - 1) / NV) * NV)           /* actions padded to whole vectors */
-#define AV (AP / NV)
-#define ROW 6                                   /* replay row: θ, θ̇, a, r, θ', θ̇' */
-#define ROWS 4                                  /* rows per register block of a hidden layer */
-#define OUTPUT_ROWS (16 / AV)                   /* rows per register block of the output layer */
-
-#if H % NV != 0
-#error "HIDDEN must be a multiple of 16"
+/* A vector wider than the target's registers would be split by the compiler, operation by
+ * operation (and, with -Wall -Werror, its ABI warning stops the build): refuse it here. */
+#if NV * 4 != VECTOR_BYTES
+#error "NV does not match the target's vector registers"
 #endif
 
-typedef float vf __attribute__((vector_size(64)));
-typedef float vfu __attribute__((vector_size(64), aligned(4)));  /* for memory of unknown alignment */
-typedef int32_t vi __attribute__((vector_size(64)));
+typedef float vf __attribute__((vector_size(VECTOR_BYTES)));
+typedef float vfu __attribute__((vector_size(VECTOR_BYTES), aligned(4))); /* memory of unknown alignment */
+typedef int32_t vi __attribute__((vector_size(VECTOR_BYTES)));
 
 #define LOAD(p) (*(const vfu *)(p))
 #define STORE(p, v) (*(vfu *)(p) = (v))
 
-/* One run's parameters as one row of floats; each block starts on a whole vector.
- * Blocks: w1 (2, H), b1 (H), w2 (H, H), b2 (H), w3ᵀ (A, H), b3 (A). The output weights are
- * stored transposed, as nn.Linear does, so that Q at one action and its gradient are rows;
- * kernel.py turns them back to the package's (in, out) layout. */
-#define WHOLE(n) ((((n) + NV - 1) / NV) * NV)
+/* a·b + c rounded once */
+static inline vf fma_v(vf a, vf b, vf c) {
+#if NV == 16
+    return (vf)_mm512_fmadd_ps((__m512)a, (__m512)b, (__m512)c);
+#elif NV == 8
+    return (vf)_mm256_fmadd_ps((__m256)a, (__m256)b, (__m256)c);
+#elif HARDWARE_FMA
+    return (vf)vfmaq_f32((float32x4_t)c, (float32x4_t)a, (float32x4_t)b);
+#else
+    vf out;
+    for (int l = 0; l < NV; l++) out[l] = fmaf(a[l], b[l], c[l]);
+    return out;
+#endif
+}
+
+/* x in every lane */
+static inline vf splat(float x) {
+    vf v;
+    for (int l = 0; l < NV; l++) v[l] = x;
+    return v;
+}
+
+#define H HIDDEN
+#define A N_ACTIONS
+#define B BATCH
+#define LANES 16                                /* logical lanes of the cross-lane sums; layout alignment */
+#define PARTS (LANES / NV)                      /* vectors per logical one */
+#define HV (H / NV)                             /* vectors per hidden row */
+#define AP (((A + LANES - 1) / LANES) * LANES)  /* actions padded to whole logical vectors */
+#define AV (AP / NV)
+#define ROW 6                                   /* replay row: θ, θ̇, a, r, θ', θ̇' */
+#define COLUMN_BLOCK (HV < 4 ? HV : 4)          /* vectors per row of a hidden layer's register block */
+#define ROWS (ACCUMULATORS / COLUMN_BLOCK)      /* rows of that block */
+#define OUTPUT_ROWS (ACCUMULATORS / AV > 0 ? ACCUMULATORS / AV : 1) /* rows per block of the output layer */
+
+#if H % LANES != 0
+#error "HIDDEN must be a multiple of 16"
+#endif
+#if HV % COLUMN_BLOCK != 0
+#error "HIDDEN must be a whole number of register blocks"
+#endif
+
+/* One run's parameters as one row of floats; each block starts on a whole logical vector, so
+ * the layout is the same on every target. Blocks: w1 (2, H), b1 (H), w2 (H, H), b2 (H),
+ * w3ᵀ (A, H), b3 (A). The output weights are stored transposed, as nn.Linear does, so that
+ * Q at one action and its gradient are rows; kernel.py turns them back to the package's
+ * (in, out) layout. */
+#define WHOLE(n) ((((n) + LANES - 1) / LANES) * LANES)
 #define OFF_W1 0
 #define OFF_B1 (OFF_W1 + WHOLE(2 * H))
 #define OFF_W2 (OFF_B1 + WHOLE(H))
@@ -62,82 +135,75 @@ static inline vf select_v(vi mask, vf yes, vf no) { return (vf)(((vi)yes & mask)
 static inline vf min_v(vf a, vf b) { return select_v(a < b, a, b); }
 static inline vf max_v(vf a, vf b) { return select_v(a > b, a, b); }
 
-/* 1/q to within a few float ulps: AVX-512's 14-bit estimate and one Newton step, a
- * third of a division's cost here; a plain division elsewhere. */
-static inline vf reciprocal_v(vf q) {
-#if defined(__AVX512F__)
-    vf r = (vf)_mm512_rcp14_ps((__m512)q);
-    return r * (2.0f - q * r);
-#else
-    return 1.0f / q;
-#endif
-}
-
 /* tanh as Eigen's rational approximation (a 13/6 odd/even minimax fit on the clamped
- * input); within 3e-7 of torch.tanh (tests/test_native.py). */
+ * input), its polynomials in fused multiply-adds and one IEEE division; within 3e-7 of
+ * torch.tanh (tests/test_native.py). */
 static inline vf tanh_v(vf x) {
-    const vf clamp = (vf){} + 7.90531110763549805f;
+    const vf clamp = splat(7.90531110763549805f);
     vf y = max_v(min_v(x, clamp), -clamp);
     vf y2 = y * y;
-    vf p = y2 * -2.76076847742355e-16f + 2.00018790482477e-13f;
-    p = y2 * p + -8.60467152213735e-11f;
-    p = y2 * p + 5.12229709037114e-08f;
-    p = y2 * p + 1.48572235717979e-05f;
-    p = y2 * p + 6.37261928875436e-04f;
-    p = y2 * p + 4.89352455891786e-03f;
+    vf p = fma_v(y2, splat(-2.76076847742355e-16f), splat(2.00018790482477e-13f));
+    p = fma_v(y2, p, splat(-8.60467152213735e-11f));
+    p = fma_v(y2, p, splat(5.12229709037114e-08f));
+    p = fma_v(y2, p, splat(1.48572235717979e-05f));
+    p = fma_v(y2, p, splat(6.37261928875436e-04f));
+    p = fma_v(y2, p, splat(4.89352455891786e-03f));
     p = y * p;
-    vf q = y2 * 1.19825839466702e-06f + 1.18534705686654e-04f;
-    q = y2 * q + 2.26843463243900e-03f;
-    q = y2 * q + 4.89352518554385e-03f;
+    vf q = fma_v(y2, splat(1.19825839466702e-06f), splat(1.18534705686654e-04f));
+    q = fma_v(y2, q, splat(2.26843463243900e-03f));
+    q = fma_v(y2, q, splat(4.89352518554385e-03f));
     vf absolute = (vf)((vi)x & 0x7fffffff);
-    return select_v(absolute < 0.0004f, x, p * reciprocal_v(q));
+    return select_v(absolute < 0.0004f, x, p / q);
 }
 
 /* out (columns × rows, row stride out_stride) = inᵀ for in (rows × columns, row stride
- * in_stride), both counts multiples of 16: 16 × 16 tiles, each transposed in registers by
- * four rounds of swapping its off-diagonal blocks (8 × 8, then 4 × 4, 2 × 2, 1 × 1). A
- * scalar loop stores one float per cycle, and took 1.9 µs of each update for w2. */
-#define SWAP_MASKS(d, lo, hi) \
-    const vi lo = {0 & d ? 16 + 0 - d : 0, 1 & d ? 16 + 1 - d : 1, 2 & d ? 16 + 2 - d : 2, 3 & d ? 16 + 3 - d : 3, \
-                   4 & d ? 16 + 4 - d : 4, 5 & d ? 16 + 5 - d : 5, 6 & d ? 16 + 6 - d : 6, 7 & d ? 16 + 7 - d : 7, \
-                   8 & d ? 16 + 8 - d : 8, 9 & d ? 16 + 9 - d : 9, 10 & d ? 16 + 10 - d : 10, \
-                   11 & d ? 16 + 11 - d : 11, 12 & d ? 16 + 12 - d : 12, 13 & d ? 16 + 13 - d : 13, \
-                   14 & d ? 16 + 14 - d : 14, 15 & d ? 16 + 15 - d : 15}; \
-    const vi hi = {0 & d ? 16 + 0 : 0 + d, 1 & d ? 16 + 1 : 1 + d, 2 & d ? 16 + 2 : 2 + d, 3 & d ? 16 + 3 : 3 + d, \
-                   4 & d ? 16 + 4 : 4 + d, 5 & d ? 16 + 5 : 5 + d, 6 & d ? 16 + 6 : 6 + d, 7 & d ? 16 + 7 : 7 + d, \
-                   8 & d ? 16 + 8 : 8 + d, 9 & d ? 16 + 9 : 9 + d, 10 & d ? 16 + 10 : 10 + d, \
-                   11 & d ? 16 + 11 : 11 + d, 12 & d ? 16 + 12 : 12 + d, 13 & d ? 16 + 13 : 13 + d, \
-                   14 & d ? 16 + 14 : 14 + d, 15 & d ? 16 + 15 : 15 + d}
+ * in_stride), both counts multiples of NV: NV × NV tiles, each transposed in registers by
+ * log2(NV) rounds of swapping its off-diagonal blocks (NV/2 × NV/2, …, 1 × 1). A scalar
+ * loop stores one float per cycle, and took 1.9 µs of each update for w2 on AVX-512. */
+#define SWAP_LO(i, d) (((i) & (d)) ? NV + (i) - (d) : (i))  /* lane i of the lower row after the swap */
+#define SWAP_HI(i, d) (((i) & (d)) ? NV + (i) : (i) + (d))  /* and of the upper row */
+#if NV == 16
+#define EACH_LANE(F, d) F(0, d), F(1, d), F(2, d), F(3, d), F(4, d), F(5, d), F(6, d), F(7, d), F(8, d), \
+                        F(9, d), F(10, d), F(11, d), F(12, d), F(13, d), F(14, d), F(15, d)
+#elif NV == 8
+#define EACH_LANE(F, d) F(0, d), F(1, d), F(2, d), F(3, d), F(4, d), F(5, d), F(6, d), F(7, d)
+#else
+#define EACH_LANE(F, d) F(0, d), F(1, d), F(2, d), F(3, d)
+#endif
 
-static inline void swap_blocks(vf r[NV], int d, vi lo, vi hi) {
-    for (int i = 0; i < NV; i++)
-        if (!(i & d)) {
-            vf a = r[i], b = r[i + d];
-            r[i] = __builtin_shuffle(a, b, lo);
-            r[i + d] = __builtin_shuffle(a, b, hi);
-        }
-}
+#define SWAP_ROUND(r, d)                                                     \
+    do {                                                                     \
+        const vi lo = {EACH_LANE(SWAP_LO, d)}, hi = {EACH_LANE(SWAP_HI, d)}; \
+        for (int i = 0; i < NV; i++)                                         \
+            if (!(i & (d))) {                                                \
+                vf a = r[i], b = r[i + (d)];                                 \
+                r[i] = __builtin_shuffle(a, b, lo);                          \
+                r[i + (d)] = __builtin_shuffle(a, b, hi);                    \
+            }                                                                \
+    } while (0)
 
 static void transpose(const float *in, int64_t in_stride, float *out, int64_t out_stride, int rows, int columns) {
-    SWAP_MASKS(8, lo8, hi8);
-    SWAP_MASKS(4, lo4, hi4);
-    SWAP_MASKS(2, lo2, hi2);
-    SWAP_MASKS(1, lo1, hi1);
     for (int i0 = 0; i0 < rows; i0 += NV)
         for (int j0 = 0; j0 < columns; j0 += NV) {
             vf r[NV];
             for (int i = 0; i < NV; i++) r[i] = LOAD(in + (i0 + i) * in_stride + j0);
-            swap_blocks(r, 8, lo8, hi8);
-            swap_blocks(r, 4, lo4, hi4);
-            swap_blocks(r, 2, lo2, hi2);
-            swap_blocks(r, 1, lo1, hi1);
+#if NV == 16
+            SWAP_ROUND(r, 8);
+#endif
+#if NV >= 8
+            SWAP_ROUND(r, 4);
+#endif
+            SWAP_ROUND(r, 2);
+            SWAP_ROUND(r, 1);
             for (int j = 0; j < NV; j++) STORE(out + (j0 + j) * out_stride + i0, r[j]);
         }
 }
 
-static inline float sum_lanes(vf v) {
+/* The sum of one logical vector's 16 lanes, lane 0 first, from its PARTS vectors. */
+static inline float sum_lanes(const vf parts[PARTS]) {
     float s = 0.0f;
-    for (int l = 0; l < NV; l++) s += v[l];
+    for (int j = 0; j < PARTS; j++)
+        for (int l = 0; l < NV; l++) s += parts[j][l];
     return s;
 }
 
@@ -145,41 +211,47 @@ static inline float sum_lanes(vf v) {
 
 /* out = tanh(x · w1 + b1) for n rows: x (n, 2), out (n, H). */
 static void input_layer(const float *p, const float *x, int n, float *out) {
-    for (int i = 0; i < n; i++)
+    for (int i = 0; i < n; i++) {
+        const vf x0 = splat(x[2 * i]), x1 = splat(x[2 * i + 1]);
         for (int v = 0; v < HV; v++) {
-            vf z = LOAD(p + OFF_W1 + v * NV) * x[2 * i] + LOAD(p + OFF_B1 + v * NV);
-            z = LOAD(p + OFF_W1 + H + v * NV) * x[2 * i + 1] + z;
+            vf z = fma_v(LOAD(p + OFF_W1 + v * NV), x0, LOAD(p + OFF_B1 + v * NV));
+            z = fma_v(LOAD(p + OFF_W1 + H + v * NV), x1, z);
             STORE(out + i * H + v * NV, tanh_v(z));
         }
+    }
 }
 
 /* `rows` rows (a compile-time constant after inlining) of out = in · w (+ bias), in (·, H),
- * w (H, H). With `tanh_of` set, out = tanh(·); with `derivative_of` set (the layer's
- * activations h), out = · × (1 − h²), the backward step through tanh. */
+ * w (H, H), in register blocks of rows × COLUMN_BLOCK vectors. With `tanh_of` set,
+ * out = tanh(·); with `derivative_of` set (the layer's activations h), out = · × (1 − h²),
+ * the backward step through tanh. Each output element is the bias (or 0) and then one
+ * fused multiply-add per k, k in order: the same bits whatever the blocking. */
 static inline __attribute__((always_inline)) void hidden_rows(const float *in, const float *w, const float *bias,
                                                               const float *derivative_of, int tanh_of, float *out,
                                                               const int rows) {
-    vf acc[ROWS][HV];
-    for (int r = 0; r < rows; r++)
-        for (int v = 0; v < HV; v++) acc[r][v] = bias ? LOAD(bias + v * NV) : (vf){};
-    for (int k = 0; k < H; k++) {
-        vf wk[HV];
-        for (int v = 0; v < HV; v++) wk[v] = LOAD(w + k * H + v * NV);
-        for (int r = 0; r < rows; r++) {
-            const float a = in[r * H + k];
-            for (int v = 0; v < HV; v++) acc[r][v] = wk[v] * a + acc[r][v];
-        }
-    }
-    for (int r = 0; r < rows; r++)
-        for (int v = 0; v < HV; v++) {
-            vf value = acc[r][v];
-            if (tanh_of) value = tanh_v(value);
-            if (derivative_of) {
-                vf h = LOAD(derivative_of + r * H + v * NV);
-                value = value - (value * h) * h;
+    for (int c0 = 0; c0 < HV; c0 += COLUMN_BLOCK) {
+        vf acc[ROWS][COLUMN_BLOCK];
+        for (int r = 0; r < rows; r++)
+            for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = bias ? LOAD(bias + (c0 + c) * NV) : splat(0.0f);
+        for (int k = 0; k < H; k++) {
+            vf wk[COLUMN_BLOCK];
+            for (int c = 0; c < COLUMN_BLOCK; c++) wk[c] = LOAD(w + k * H + (c0 + c) * NV);
+            for (int r = 0; r < rows; r++) {
+                const vf a = splat(in[r * H + k]);
+                for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = fma_v(wk[c], a, acc[r][c]);
             }
-            STORE(out + r * H + v * NV, value);
         }
+        for (int r = 0; r < rows; r++)
+            for (int c = 0; c < COLUMN_BLOCK; c++) {
+                vf value = acc[r][c];
+                if (tanh_of) value = tanh_v(value);
+                if (derivative_of) {
+                    vf h = LOAD(derivative_of + r * H + (c0 + c) * NV);
+                    value = fma_v(-(value * h), h, value);
+                }
+                STORE(out + r * H + (c0 + c) * NV, value);
+            }
+    }
 }
 
 static void hidden_layer(const float *in, const float *w, const float *bias, const float *derivative_of,
@@ -204,8 +276,8 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
         vf wk[AV];
         for (int v = 0; v < AV; v++) wk[v] = LOAD(w3_padded + k * AP + v * NV);
         for (int r = 0; r < rows; r++) {
-            const float a = h2[r * H + k];
-            for (int v = 0; v < AV; v++) acc[r][v] = wk[v] * a + acc[r][v];
+            const vf a = splat(h2[r * H + k]);
+            for (int v = 0; v < AV; v++) acc[r][v] = fma_v(wk[v], a, acc[r][v]);
         }
     }
     for (int r = 0; r < rows; r++) {
@@ -215,7 +287,7 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
             int64_t best = 0;
             for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;
             argmax_out[r] = best;  /* the first of equal maxima, as torch.argmax */
-        } else {
+        } else {  /* a maximum is the same in any order (but for the sign of a zero, which no target feels) */
             vf best = acc[r][0];
             for (int v = 1; v < AV; v++) best = max_v(best, acc[r][v]);
             float value = best[0];
@@ -266,10 +338,12 @@ typedef struct {
     int64_t huber, double_q;
 } Hyperparameters;
 
-/* Q(s, a) of network p at one row of its last hidden layer h2 (H). */
+/* Q(s, a) of network p at one row of its last hidden layer h2 (H): 16 logical lanes, each
+ * summing its products in order, then the lanes in order (sum_lanes). */
 static inline float q_at(const float *p, const float *h2, int64_t a) {
-    vf acc = (vf){};
-    for (int v = 0; v < HV; v++) acc = LOAD(h2 + v * NV) * LOAD(p + OFF_W3 + a * H + v * NV) + acc;
+    vf acc[PARTS];
+    for (int j = 0; j < PARTS; j++) acc[j] = splat(0.0f);
+    for (int v = 0; v < HV; v++) acc[v % PARTS] = fma_v(LOAD(h2 + v * NV), LOAD(p + OFF_W3 + a * H + v * NV), acc[v % PARTS]);
     return sum_lanes(acc) + p[OFF_B3 + a];
 }
 
@@ -378,33 +452,35 @@ static float td_loss_and_gradient(const float *p, int huber) {
     for (int i = 0; i < B; i++) {
         const int64_t a = ws.actions[i];
         const float g = ws.grad_q[i];
+        const vf gv = splat(g);
         for (int v = 0; v < HV; v++) {
             vf h = LOAD(ws.hidden2 + i * H + v * NV);
-            vf dh = LOAD(p + OFF_W3 + a * H + v * NV) * g;
-            STORE(ws.grad_z2 + i * H + v * NV, dh - (dh * h) * h);
-            STORE(grad + OFF_W3 + a * H + v * NV, h * g + LOAD(grad + OFF_W3 + a * H + v * NV));
+            vf dh = LOAD(p + OFF_W3 + a * H + v * NV) * gv;
+            STORE(ws.grad_z2 + i * H + v * NV, fma_v(-(dh * h), h, dh));
+            STORE(grad + OFF_W3 + a * H + v * NV, fma_v(h, gv, LOAD(grad + OFF_W3 + a * H + v * NV)));
         }
         grad[OFF_B3 + a] += g;
     }
 
-    /* second layer: grad_w2 = h1ᵀ · grad_z2, in blocks of ROWS rows of grad_w2 */
-    for (int k0 = 0; k0 < H; k0 += ROWS) {
-        vf acc[ROWS][HV];
-        for (int r = 0; r < ROWS; r++)
-            for (int v = 0; v < HV; v++) acc[r][v] = (vf){};
-        for (int i = 0; i < B; i++) {
-            vf d[HV];
-            for (int v = 0; v < HV; v++) d[v] = LOAD(ws.grad_z2 + i * H + v * NV);
-            for (int r = 0; r < ROWS; r++) {
-                const float a = ws.hidden1[i * H + k0 + r];
-                for (int v = 0; v < HV; v++) acc[r][v] = d[v] * a + acc[r][v];
+    /* second layer: grad_w2 = h1ᵀ · grad_z2, in register blocks of ROWS rows × COLUMN_BLOCK vectors */
+    for (int k0 = 0; k0 < H; k0 += ROWS)
+        for (int c0 = 0; c0 < HV; c0 += COLUMN_BLOCK) {
+            vf acc[ROWS][COLUMN_BLOCK];
+            for (int r = 0; r < ROWS; r++)
+                for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = splat(0.0f);
+            for (int i = 0; i < B; i++) {
+                vf d[COLUMN_BLOCK];
+                for (int c = 0; c < COLUMN_BLOCK; c++) d[c] = LOAD(ws.grad_z2 + i * H + (c0 + c) * NV);
+                for (int r = 0; r < ROWS; r++) {
+                    const vf a = splat(ws.hidden1[i * H + k0 + r]);
+                    for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = fma_v(d[c], a, acc[r][c]);
+                }
             }
+            for (int r = 0; r < ROWS; r++)
+                for (int c = 0; c < COLUMN_BLOCK; c++) STORE(grad + OFF_W2 + (k0 + r) * H + (c0 + c) * NV, acc[r][c]);
         }
-        for (int r = 0; r < ROWS; r++)
-            for (int v = 0; v < HV; v++) STORE(grad + OFF_W2 + (k0 + r) * H + v * NV, acc[r][v]);
-    }
     for (int v = 0; v < HV; v++) {
-        vf acc = (vf){};
+        vf acc = splat(0.0f);
         for (int i = 0; i < B; i++) acc += LOAD(ws.grad_z2 + i * H + v * NV);
         STORE(grad + OFF_B2 + v * NV, acc);
     }
@@ -413,11 +489,11 @@ static float td_loss_and_gradient(const float *p, int huber) {
     transpose(p + OFF_W2, H, ws.w2_transposed, H, H, H);
     hidden_layer(ws.grad_z2, ws.w2_transposed, 0, ws.hidden1, 0, ws.grad_z1, B);
     for (int v = 0; v < HV; v++) {
-        vf w0 = (vf){}, w1 = (vf){}, b = (vf){};
+        vf w0 = splat(0.0f), w1 = splat(0.0f), b = splat(0.0f);
         for (int i = 0; i < B; i++) {
             vf d = LOAD(ws.grad_z1 + i * H + v * NV);
-            w0 = d * ws.observations[2 * i] + w0;
-            w1 = d * ws.observations[2 * i + 1] + w1;
+            w0 = fma_v(d, splat(ws.observations[2 * i]), w0);
+            w1 = fma_v(d, splat(ws.observations[2 * i + 1]), w1);
             b += d;
         }
         STORE(grad + OFF_W1 + v * NV, w0);
@@ -429,10 +505,11 @@ static float td_loss_and_gradient(const float *p, int huber) {
 
 /* The gradient g (N_PARAMETERS, zero in the padding) scaled to global L2 norm at most
  * max_norm, as torch.nn.utils.clip_grad_norm_: by max_norm / (‖g‖ + 1e-6) where that is
- * below 1. */
+ * below 1. The squares are summed in 16 logical lanes, as q_at's products. */
 static void clip_gradient(float *g, double max_norm) {
-    vf acc = (vf){};
-    for (int i = 0; i < N_PARAMETERS; i += NV) acc = LOAD(g + i) * LOAD(g + i) + acc;
+    vf acc[PARTS];
+    for (int j = 0; j < PARTS; j++) acc[j] = splat(0.0f);
+    for (int v = 0; v < N_PARAMETERS / NV; v++) acc[v % PARTS] = fma_v(LOAD(g + v * NV), LOAD(g + v * NV), acc[v % PARTS]);
     const float coefficient = (float)max_norm / (sqrtf(sum_lanes(acc)) + 1e-6f);
     if (coefficient < 1.0f)
         for (int i = 0; i < N_PARAMETERS; i++) g[i] *= coefficient;
@@ -451,11 +528,25 @@ static float update_gradient(const float *online, const float *target, const Hyp
     return loss;
 }
 
-/* AdamW as torch.optim.AdamW computes it, over one run's flat parameters; `step` is 1-based. */
+/* x^n for n ≥ 0 by squaring, in IEEE double products only: libm's pow may differ in its last
+ * bit between C libraries, and the bias corrections feed every step. */
+static double power(double x, int64_t n) {
+    double result = 1.0;
+    for (; n > 0; n >>= 1, x *= x)
+        if (n & 1) result *= x;
+    return result;
+}
+
+/* AdamW as torch.optim.AdamW computes it, over one run's flat parameters; `step` is 1-based.
+ * Adam's moments of weights whose gradient is zero for a while (the output weights of
+ * actions no minibatch took) decay geometrically into the denormal range, where every
+ * operation costs ~100 cycles (the step took 17 µs instead of 4.5 on AVX-512). A moment
+ * below FLT_MIN (1.2e-38) is therefore stored as 0, in code, so that every CPU does the
+ * same; it moves its weight by less than 1e-30. */
 static void adamw(float *restrict p, float *restrict m, float *restrict v, const float *restrict g,
                   const Hyperparameters *hp, int64_t step) {
-    const double bias_correction1 = 1.0 - pow(hp->beta1, (double)step);
-    const double bias_correction2 = 1.0 - pow(hp->beta2, (double)step);
+    const double bias_correction1 = 1.0 - power(hp->beta1, step);
+    const double bias_correction2 = 1.0 - power(hp->beta2, step);
     const float decay = (float)(1.0 - hp->learning_rate * hp->weight_decay);
     const float step_size = (float)(hp->learning_rate / bias_correction1);
     const float correction2_sqrt = (float)sqrt(bias_correction2);
@@ -463,33 +554,12 @@ static void adamw(float *restrict p, float *restrict m, float *restrict v, const
     const float grad_coefficient = (float)(1.0 - hp->beta1), square_coefficient = (float)(1.0 - hp->beta2);
     for (int i = 0; i < N_PARAMETERS; i++) {
         p[i] *= decay;
-        m[i] = m[i] * beta1 + g[i] * grad_coefficient;
-        v[i] = v[i] * beta2 + g[i] * g[i] * square_coefficient;
+        const float first = m[i] * beta1 + g[i] * grad_coefficient;
+        const float second = v[i] * beta2 + g[i] * g[i] * square_coefficient;
+        m[i] = fabsf(first) < FLT_MIN ? 0.0f : first;
+        v[i] = second < FLT_MIN ? 0.0f : second;
         p[i] -= step_size * m[i] / (sqrtf(v[i]) / correction2_sqrt + eps);
     }
-}
-
-/* Denormal floats flushed to zero during an update, and the caller's mode restored after.
- * Adam's moments of weights whose gradient is zero for a while (the output weights of
- * actions no minibatch took) decay geometrically into the denormal range, where every
- * operation costs ~100 cycles: the optimizer step took 17 µs instead of 4.5 here. A
- * denormal moment is below 1.2e-38; flushing it moves a weight by less than 1e-30. */
-static unsigned int flush_denormals(void) {
-#if defined(__SSE__)
-    const unsigned int csr = _mm_getcsr();
-    _mm_setcsr(csr | 0x8040);  /* FTZ (bit 15) and DAZ (bit 6) */
-    return csr;
-#else
-    return 0;
-#endif
-}
-
-static void restore_denormals(unsigned int csr) {
-#if defined(__SSE__)
-    _mm_setcsr(csr);
-#else
-    (void)csr;
-#endif
 }
 
 /* Transition i of the minibatch in ws from a replay row (θ, θ̇, a, r, θ', θ̇'). */
@@ -504,6 +574,11 @@ static inline void load_transition(int i, const float *row) {
 
 int64_t dqn_parameter_count(void) { return N_PARAMETERS; }
 
+/* What this build is: floats per vector, and whether its fused multiply-adds are the CPU's (1)
+ * or libm's fmaf (0, the same bits, slower). */
+int64_t dqn_vector_width(void) { return NV; }
+int64_t dqn_hardware_fma(void) { return HARDWARE_FMA; }
+
 /* Offsets of w1, b1, w2, b2, w3, b3 in a run's parameter row. */
 void dqn_parameter_offsets(int64_t offsets[6]) {
     const int64_t values[6] = {OFF_W1, OFF_B1, OFF_W2, OFF_B2, OFF_W3, OFF_B3};
@@ -517,10 +592,8 @@ void dqn_parameter_offsets(int64_t offsets[6]) {
 float dqn_loss_and_gradient(const float *online, const float *target, const float *rows, const Hyperparameters *hp,
                             float *gradient) {
     for (int i = 0; i < B; i++) load_transition(i, rows + i * ROW);
-    const unsigned int csr = flush_denormals();
     ws.padded_version = -1;
     const float loss = update_gradient(online, target, hp, 0, 0, -1);
-    restore_denormals(csr);
     memcpy(gradient, ws.gradient, sizeof ws.gradient);
     return loss;
 }
@@ -528,9 +601,7 @@ float dqn_loss_and_gradient(const float *online, const float *target, const floa
 /* One AdamW step (1-based `step`) of flat parameters from a gradient, all N_PARAMETERS long. */
 void dqn_adamw(float *parameters, float *exp_avg, float *exp_avg_sq, const float *gradient,
                const Hyperparameters *hp, int64_t step) {
-    const unsigned int csr = flush_denormals();
     adamw(parameters, exp_avg, exp_avg_sq, gradient, hp, step);
-    restore_denormals(csr);
 }
 
 /* tanh_v on n floats, n a multiple of 16. */
@@ -620,12 +691,10 @@ int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pe
                 ws.slots[i] = index < size ? index : size - 1;
                 load_transition(i, ring + ws.slots[i] * ROW);
             }
-            const unsigned int csr = flush_denormals();
             /* the target in use was copied after update ⌊(u − 1)/period⌋·period, u this update's number */
             loss_sum += update_gradient(p, pt, hp, cache, stamps, (updates + made) / period);
             made++;
             adamw(p, exp_avg + r * N_PARAMETERS, exp_avg_sq + r * N_PARAMETERS, ws.gradient, hp, updates + made);
-            restore_denormals(csr);
             if ((updates + made) % period == 0) memcpy(pt, p, N_PARAMETERS * sizeof(float));
         }
         loss_sums[r] = loss_sum;

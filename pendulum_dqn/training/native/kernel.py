@@ -1,16 +1,21 @@
 """The compiled CPU kernel (``native/*.c``): built once per machine and network shape, called with ctypes.
 
 The C sources are compiled on first use with the system's C compiler (``$CC``, else
-``cc``) into a cache folder (``$PENDULUM_DQN_NATIVE_CACHE``, else
-``~/.cache/pendulum-dqn/native``), under a name that hashes the sources, the flags, the
-compiler's version and the CPU's features, so a change to any of them builds afresh and
-a shared home folder never hands one machine another's instructions. A build is written
-to a temporary name and renamed into place: an interrupted one leaves nothing behind.
+``cc``) for a *target* (``$PENDULUM_DQN_CPU``, else ``native``: this CPU's own
+instructions; :data:`TARGETS` lists the named ones, so that the AVX2 path can be built and
+tested on an AVX-512 machine). Every target gives the same bits (dqn.c says how;
+tests/test_cpu_targets.py holds it). The library goes to a cache folder
+(``$PENDULUM_DQN_NATIVE_CACHE``, else ``~/.cache/pendulum-dqn/native``) under a name that
+hashes the sources, the flags, the target, the compiler's version and, for ``native``, the
+CPU's features, so a change to any of them builds afresh and a shared home folder never
+hands one machine another's instructions. A build is written to a temporary name and
+renamed into place: an interrupted one leaves nothing behind.
 """
 
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import functools
 import hashlib
 import os
@@ -29,8 +34,33 @@ from ...env.dynamics import PendulumConfig
 
 SOURCE_DIR = Path(__file__).resolve().parent
 SOURCES = ("pendulum.h", "pendulum.c", "dqn.c")
-FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-fno-math-errno", "-fPIC", "-std=gnu11", "-Wall",
-         "-Werror")
+FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-std=gnu11", "-Wall", "-Werror")
+"""Every target's flags. ``-ffp-contract=off``: no a·b + c is fused unless the source says so,
+so the bits do not depend on what the compiler chooses for a target."""
+TARGET_VARIABLE = "PENDULUM_DQN_CPU"
+
+
+@dataclasses.dataclass(frozen=True)
+class Target:
+    """What to build the kernel for: the machine it runs on (``platform.machine()``), the
+    compiler flags, and the CPU features (``/proc/cpuinfo`` flags) it needs."""
+
+    machine: str
+    flags: tuple[str, ...]
+    needs: tuple[str, ...] = ()
+
+
+TARGETS = {
+    "x86-64-v4": Target("x86_64", ("-march=x86-64-v4",), ("avx512f", "avx512bw", "avx512dq", "avx512vl", "fma")),
+    "x86-64-v3": Target("x86_64", ("-march=x86-64-v3",), ("avx2", "fma", "bmi2")),
+    "x86-64-v2": Target("x86_64", ("-march=x86-64-v2",), ("sse4_2", "popcnt")),
+    "armv8-a": Target("aarch64", ("-march=armv8-a",)),
+}
+"""The named targets: 16-float vectors (AVX-512), 8 (AVX2 + FMA), 4 without FMA (its fused
+multiply-adds are libm's fmaf: the same bits, many times slower), and 4 on ARM's NEON."""
+NATIVE_FLAGS = {"x86_64": ("-march=native",), "aarch64": ("-mcpu=native",)}
+"""``native`` on each machine the kernel knows."""
+MACHINES = {"x86_64": "x86_64", "amd64": "x86_64", "aarch64": "aarch64", "arm64": "aarch64"}
 
 
 TRANSPOSED = ("w3",)
@@ -38,7 +68,12 @@ TRANSPOSED = ("w3",)
 
 
 class NativeBuildError(RuntimeError):
-    """The kernel could not be compiled or loaded; the message says why."""
+    """The kernel could not be compiled or loaded; the message is one line that says why, and
+    ``details`` holds the compiler's whole output where there is one."""
+
+    def __init__(self, message: str, details: str = ""):
+        super().__init__(message)
+        self.details = details
 
 
 class PendulumConstants(ctypes.Structure):
@@ -81,46 +116,96 @@ def cache_dir() -> Path:
 def _compiler() -> str:
     name = os.environ.get("CC", "cc")
     if shutil.which(name) is None:
-        raise NativeBuildError(f"the CPU trainer compiles {SOURCE_DIR} with a C compiler, and {name!r} was not "
-                               "found: install gcc or set CC (or train with engine='torch')")
+        raise NativeBuildError(f"the CPU kernel needs a C compiler and {name!r} was not found: install gcc or set CC "
+                               "(or train with engine='torch')")
     return name
 
 
 def compiler_version() -> str:
     """What the C compiler says of itself (``cc --version``): part of the kernel's cache key,
-    and of where a run ran, since its bits depend on it."""
+    and of where a run ran."""
     return subprocess.run([_compiler(), "--version"], capture_output=True, text=True).stdout
 
 
 def cpu_features() -> str:
-    """The CPU flags line (Linux), or the processor's name elsewhere."""
+    """The CPU flags line (Linux; ``Features`` on ARM), or the processor's name elsewhere."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("flags"):
+            if line.startswith(("flags", "Features")):
                 return line
     except OSError:
         pass
     return platform.processor() or platform.machine()
 
 
+def host_machine() -> str:
+    """This machine's architecture as :data:`TARGETS` names it ('x86_64', 'aarch64'), or what
+    ``platform.machine()`` says where the kernel has no target for it."""
+    return MACHINES.get(platform.machine().lower(), platform.machine())
+
+
+def target_name() -> str:
+    """The target asked for: ``$PENDULUM_DQN_CPU``, else 'native'."""
+    return os.environ.get(TARGET_VARIABLE, "").strip() or "native"
+
+
+def target_flags(name: str) -> tuple[str, ...]:
+    """The compiler flags of target ``name`` on this machine; a NativeBuildError for a target
+    this machine cannot run (another architecture, a CPU feature it lacks) or does not know."""
+    machine = host_machine()
+    if name == "native":
+        if machine not in NATIVE_FLAGS:
+            raise NativeBuildError(f"the CPU kernel has no target for a {machine!r} machine (it knows "
+                                   f"{', '.join(NATIVE_FLAGS)}); train with engine='torch'")
+        return NATIVE_FLAGS[machine]
+    if name not in TARGETS:
+        raise NativeBuildError(f"{TARGET_VARIABLE}={name!r} is not a target: choose 'native' or one of "
+                               f"{', '.join(TARGETS)}")
+    target = TARGETS[name]
+    if target.machine != machine:
+        raise NativeBuildError(f"{TARGET_VARIABLE}={name} is for {target.machine}, and this machine is {machine}")
+    features = set(cpu_features().split())
+    missing = [need for need in target.needs if need not in features]
+    if missing:
+        raise NativeBuildError(f"{TARGET_VARIABLE}={name} needs CPU features this CPU lacks: {', '.join(missing)}")
+    return target.flags
+
+
+def first_error(output: str) -> str:
+    """The compiler's first error line (or its first line) of ``output``."""
+    lines = [line.strip() for line in output.splitlines() if line.strip()]
+    for line in lines:
+        if "error" in line.lower():
+            return line
+    return lines[0] if lines else "no output"
+
+
 def _run(command: list[str]) -> None:
-    completed = subprocess.run(command, capture_output=True, text=True)
+    try:
+        completed = subprocess.run(command, capture_output=True, text=True)
+    except OSError as error:
+        raise NativeBuildError(f"building the CPU kernel failed: {command[0]}: {error.strerror}") from None
     if completed.returncode != 0:
-        raise NativeBuildError(f"building the CPU kernel failed: {' '.join(command)}\n{completed.stderr[-3000:]}")
+        output = completed.stderr + completed.stdout
+        raise NativeBuildError(f"building the CPU kernel failed: {first_error(output)}",
+                               details=f"{' '.join(command)}\n{output}")
 
 
-def build(hidden_size: int, n_actions: int, batch_size: int) -> Path:
-    """The shared library for this network shape and minibatch size, compiled if missing."""
-    if hidden_size % 16:
-        raise NativeBuildError(f"the CPU kernel needs hidden_size to be a multiple of 16, got {hidden_size} "
-                               "(train with engine='torch' for other sizes)")
+def build(hidden_size: int, n_actions: int, batch_size: int, target: str | None = None) -> Path:
+    """The shared library for this network shape and minibatch size, built for ``target``
+    (default :func:`target_name`), compiled if missing."""
+    if hidden_size % HIDDEN_MULTIPLE:
+        raise NativeBuildError(f"the CPU kernel needs hidden_size to be a multiple of {HIDDEN_MULTIPLE}, got "
+                               f"{hidden_size} (train with engine='torch' for other sizes)")
+    target = target or target_name()
+    flags = [*FLAGS, *target_flags(target)]
     compiler = _compiler()
     defines = [f"-DHIDDEN={hidden_size}", f"-DN_ACTIONS={n_actions}", f"-DBATCH={batch_size}"]
     digest = hashlib.sha256()
     sources = [(SOURCE_DIR / name).read_text() for name in SOURCES]
-    for part in [*sources, *FLAGS, *defines, compiler_version(), cpu_features()]:
+    for part in [*sources, *flags, *defines, target, compiler_version(), cpu_features() if target == "native" else ""]:
         digest.update(part.encode() + b"\0")
-    library = cache_dir() / f"dqn-{digest.hexdigest()[:20]}.so"
+    library = cache_dir() / f"dqn-{target}-{digest.hexdigest()[:20]}.so"
     if library.exists():
         return library
     try:
@@ -130,9 +215,9 @@ def build(hidden_size: int, n_actions: int, batch_size: int) -> Path:
                                "set PENDULUM_DQN_NATIVE_CACHE to a writable folder") from None
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
         objects = []
-        for source, extra in (("pendulum.c", ["-ffp-contract=off"]), ("dqn.c", defines)):
+        for source, extra in (("pendulum.c", []), ("dqn.c", defines)):
             objects.append(str(Path(scratch) / f"{source}.o"))
-            _run([compiler, *FLAGS, *extra, "-c", str(SOURCE_DIR / source), "-o", objects[-1]])
+            _run([compiler, *flags, *extra, "-c", str(SOURCE_DIR / source), "-o", objects[-1]])
         built = Path(scratch) / "dqn.so"
         _run([compiler, "-shared", *objects, "-o", str(built), "-lm"])
         os.replace(built, library)
@@ -149,10 +234,20 @@ def _pointer(array: np.ndarray, dtype) -> ctypes.c_void_p:
 class Kernel:
     """The compiled functions for one network shape (hidden H, A actions, minibatch B)."""
 
-    def __init__(self, hidden_size: int, n_actions: int, batch_size: int):
+    def __init__(self, hidden_size: int, n_actions: int, batch_size: int, target: str | None = None):
         self.hidden_size, self.n_actions, self.batch_size = hidden_size, n_actions, batch_size
-        self.library = ctypes.CDLL(str(build(hidden_size, n_actions, batch_size)))
-        self.library.dqn_parameter_count.restype = ctypes.c_int64
+        self.target = target or target_name()
+        path = build(hidden_size, n_actions, batch_size, self.target)
+        try:
+            self.library = ctypes.CDLL(str(path))
+        except OSError as error:
+            raise NativeBuildError(f"loading the CPU kernel failed: {error}") from None
+        for name in ("dqn_parameter_count", "dqn_vector_width", "dqn_hardware_fma"):
+            getattr(self.library, name).restype = ctypes.c_int64
+        self.vector_width = int(self.library.dqn_vector_width())
+        """Floats per vector: 16 (AVX-512), 8 (AVX2), 4 (NEON, SSE)."""
+        self.hardware_fma = bool(self.library.dqn_hardware_fma())
+        """Whether the fused multiply-adds are the CPU's, or libm's fmaf (the same bits, slower)."""
         self.library.dqn_episode.restype = ctypes.c_int64
         self.library.dqn_loss_and_gradient.restype = ctypes.c_float
         self.parameter_count = self.library.dqn_parameter_count()
@@ -308,27 +403,63 @@ def pendulum_stepper(pendulum: PendulumConfig, *, native: bool = True):
     return step
 
 
-SUPPORTED = {"loss": NATIVE_LOSSES, "optimizer": ("adamw", "adam"), "double_q": (False, True), "device": ("cpu",)}
-"""What native/dqn.c implements, field by field; any ``max_grad_norm`` ≥ 0 and ε schedule too (the
-clip is in C, the exploration is drawn in Python). A new loss or optimizer is C code here before
-the kernel can run it: until then ``engine='auto'`` trains such a config on the torch engine."""
+EVERY_VALUE = "every value"
+KERNEL_FIELDS: dict[str, tuple | str] = {
+    "hidden_size": EVERY_VALUE,  # a multiple of HIDDEN_MULTIPLE, checked by unsupported()
+    "gamma": EVERY_VALUE, "learning_rate": EVERY_VALUE, "weight_decay": EVERY_VALUE,
+    "optimizer": ("adamw", "adam"), "loss": NATIVE_LOSSES, "double_q": (False, True),
+    "max_grad_norm": EVERY_VALUE,  # the clip is in C
+    "target_period": EVERY_VALUE, "batch_size": EVERY_VALUE, "replay_capacity": EVERY_VALUE,
+    # exploration is drawn in Python (agent/streams.py) and handed to the kernel
+    "epsilon_start": EVERY_VALUE, "epsilon_end": EVERY_VALUE, "epsilon_schedule": EVERY_VALUE,
+    "epsilon_anneal_steps": EVERY_VALUE, "epsilon_decay_steps": EVERY_VALUE,
+    # the evaluation protocol is Python's (training/protocol.py); the kernel plays the states it is given
+    "episodes": EVERY_VALUE, "eval_every_episodes": EVERY_VALUE, "n_eval_states": EVERY_VALUE,
+    "eval_seed": EVERY_VALUE, "n_test_states": EVERY_VALUE, "test_seed": EVERY_VALUE,
+    "device": ("cpu",),
+}
+"""The kernel's contract with :class:`DQNConfig`, field by field: the values native/dqn.c (or the
+Python around it) implements, or every value. A field missing here runs on the kernel only at its
+default (any other value trains on the torch engine under ``engine='auto'``), and
+tests/test_native.py fails until it is declared: a new field is never silently ignored. A new
+loss or optimizer is C code before the kernel can run it."""
 HIDDEN_MULTIPLE = 16
-"""The kernel's layers are blocks of 16 floats (AVX-512 registers)."""
+"""The kernel's layers are whole logical vectors of 16 floats (native/dqn.c's LANES)."""
 
 
 def unsupported(config: DQNConfig) -> str | None:
     """The first field of ``config`` the kernel cannot run, as "loss='cauchy' (the kernel has
     'mse', 'huber')"; None when it runs the config."""
-    for field, values in SUPPORTED.items():
-        value = getattr(config, field)
-        if value not in values:
-            return f"{field}={value!r} (the kernel has {', '.join(repr(v) for v in values)})"
+    for field in dataclasses.fields(config):
+        value = getattr(config, field.name)
+        values = KERNEL_FIELDS.get(field.name)
+        if values is None:
+            if value != field.default:
+                return (f"{field.name}={value!r} (a field the kernel does not declare in KERNEL_FIELDS: it runs "
+                        f"only the default, {field.default!r})")
+        elif values != EVERY_VALUE and value not in values:
+            return f"{field.name}={value!r} (the kernel has {', '.join(repr(v) for v in values)})"
     if config.hidden_size % HIDDEN_MULTIPLE:
         return f"hidden_size={config.hidden_size} (the kernel needs a multiple of {HIDDEN_MULTIPLE})"
     return None
 
 
 @functools.cache
-def kernel(hidden_size: int, n_actions: int, batch_size: int) -> Kernel:
-    """The kernel for this shape, built and loaded once per process."""
-    return Kernel(hidden_size, n_actions, batch_size)
+def _kernel(hidden_size: int, n_actions: int, batch_size: int, target: str) -> Kernel:
+    return Kernel(hidden_size, n_actions, batch_size, target)
+
+
+def kernel(hidden_size: int, n_actions: int, batch_size: int, target: str | None = None) -> Kernel:
+    """The kernel for this shape and ``target`` (default :func:`target_name`), built and loaded
+    once per process."""
+    return _kernel(hidden_size, n_actions, batch_size, target or target_name())
+
+
+def build_failure(config: DQNConfig, pendulum: PendulumConfig) -> str | None:
+    """Why the kernel for ``config``'s shape cannot be built or loaded here, in one line; None
+    when it can (it is then built, once per process)."""
+    try:
+        kernel(config.hidden_size, pendulum.n_actions, config.batch_size)
+    except NativeBuildError as error:
+        return str(error)
+    return None
