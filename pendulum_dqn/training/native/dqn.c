@@ -36,24 +36,29 @@
 #if defined(__AVX512F__)
 #include <immintrin.h>
 #define NV 16
-#define ACCUMULATORS 16 /* of 32 registers: the rest hold the weights of a k and a broadcast */
+#define ACCUMULATORS 16 /* of 32 registers: 4 rows × 4 vectors, beside a k's weights and a broadcast */
+#define COLUMN_BLOCK 4
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 64
 #elif defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
 #define NV 8
-#define ACCUMULATORS 8 /* of 16 registers */
+#define ACCUMULATORS 12 /* of 16 registers: 6 rows × 2 vectors, measured faster than 3 × 4, 2 × 4 or 4 × 2 */
+#define COLUMN_BLOCK 2
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 32
 #elif defined(__aarch64__) && defined(__ARM_NEON)
 #include <arm_neon.h>
 #define NV 4
-#define ACCUMULATORS 16 /* of 32 registers */
+#define ACCUMULATORS 16 /* of 32 registers: 4 rows × 4 vectors */
+#define COLUMN_BLOCK 4
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 16
 #elif defined(__SSE2__)
+#include <immintrin.h>
 #define NV 4
-#define ACCUMULATORS 8 /* of 16 registers */
+#define ACCUMULATORS 12 /* of 16 registers: 6 rows × 2 vectors, as AVX2 */
+#define COLUMN_BLOCK 2
 #define HARDWARE_FMA 0
 #define VECTOR_BYTES 16
 #else
@@ -88,11 +93,17 @@ static inline vf fma_v(vf a, vf b, vf c) {
 #endif
 }
 
-/* x in every lane */
+/* x in every lane: one broadcast instruction (a lane-by-lane build is one insert per lane) */
 static inline vf splat(float x) {
-    vf v;
-    for (int l = 0; l < NV; l++) v[l] = x;
-    return v;
+#if NV == 16
+    return (vf)_mm512_set1_ps(x);
+#elif NV == 8
+    return (vf)_mm256_set1_ps(x);
+#elif HARDWARE_FMA
+    return (vf)vdupq_n_f32(x);
+#else
+    return (vf)_mm_set1_ps(x);
+#endif
 }
 
 #define H HIDDEN
@@ -104,8 +115,8 @@ static inline vf splat(float x) {
 #define AP (((A + LANES - 1) / LANES) * LANES)  /* actions padded to whole logical vectors */
 #define AV (AP / NV)
 #define ROW 6                                   /* replay row: θ, θ̇, a, r, θ', θ̇' */
-#define COLUMN_BLOCK (HV < 4 ? HV : 4)          /* vectors per row of a hidden layer's register block */
-#define ROWS (ACCUMULATORS / COLUMN_BLOCK)      /* rows of that block */
+#define ROWS (ACCUMULATORS / COLUMN_BLOCK)      /* rows of a hidden layer's register block */
+#define GRADIENT_ROWS (ROWS >= 4 ? 4 : ROWS >= 2 ? 2 : 1) /* grad_w2's block rows: a power of two, as H is a multiple of 16 */
 #define OUTPUT_ROWS (ACCUMULATORS / AV > 0 ? ACCUMULATORS / AV : 1) /* rows per block of the output layer */
 
 #if H % LANES != 0
@@ -171,15 +182,22 @@ static inline vf tanh_v(vf x) {
 #define EACH_LANE(F, d) F(0, d), F(1, d), F(2, d), F(3, d)
 #endif
 
-#define SWAP_ROUND(r, d)                                                     \
-    do {                                                                     \
-        const vi lo = {EACH_LANE(SWAP_LO, d)}, hi = {EACH_LANE(SWAP_HI, d)}; \
-        for (int i = 0; i < NV; i++)                                         \
-            if (!(i & (d))) {                                                \
-                vf a = r[i], b = r[i + (d)];                                 \
-                r[i] = __builtin_shuffle(a, b, lo);                          \
-                r[i + (d)] = __builtin_shuffle(a, b, hi);                    \
-            }                                                                \
+/* Lanes of a and b by constant indices (0 … NV−1: a's, NV … 2NV−1: b's): clang's and GCC 12's
+ * __builtin_shufflevector, or GCC's older __builtin_shuffle with a mask vector. */
+#if defined(__clang__) || __GNUC__ >= 12
+#define SHUFFLE(a, b, F, d) __builtin_shufflevector(a, b, EACH_LANE(F, d))
+#else
+#define SHUFFLE(a, b, F, d) __builtin_shuffle(a, b, (vi){EACH_LANE(F, d)})
+#endif
+
+#define SWAP_ROUND(r, d)                                  \
+    do {                                                  \
+        for (int i = 0; i < NV; i++)                      \
+            if (!(i & (d))) {                             \
+                vf a = r[i], b = r[i + (d)];              \
+                r[i] = SHUFFLE(a, b, SWAP_LO, d);         \
+                r[i + (d)] = SHUFFLE(a, b, SWAP_HI, d);   \
+            }                                             \
     } while (0)
 
 static void transpose(const float *in, int64_t in_stride, float *out, int64_t out_stride, int rows, int columns) {
@@ -463,20 +481,20 @@ static float td_loss_and_gradient(const float *p, int huber) {
     }
 
     /* second layer: grad_w2 = h1ᵀ · grad_z2, in register blocks of ROWS rows × COLUMN_BLOCK vectors */
-    for (int k0 = 0; k0 < H; k0 += ROWS)
+    for (int k0 = 0; k0 < H; k0 += GRADIENT_ROWS)
         for (int c0 = 0; c0 < HV; c0 += COLUMN_BLOCK) {
-            vf acc[ROWS][COLUMN_BLOCK];
-            for (int r = 0; r < ROWS; r++)
+            vf acc[GRADIENT_ROWS][COLUMN_BLOCK];
+            for (int r = 0; r < GRADIENT_ROWS; r++)
                 for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = splat(0.0f);
             for (int i = 0; i < B; i++) {
                 vf d[COLUMN_BLOCK];
                 for (int c = 0; c < COLUMN_BLOCK; c++) d[c] = LOAD(ws.grad_z2 + i * H + (c0 + c) * NV);
-                for (int r = 0; r < ROWS; r++) {
+                for (int r = 0; r < GRADIENT_ROWS; r++) {
                     const vf a = splat(ws.hidden1[i * H + k0 + r]);
                     for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = fma_v(d[c], a, acc[r][c]);
                 }
             }
-            for (int r = 0; r < ROWS; r++)
+            for (int r = 0; r < GRADIENT_ROWS; r++)
                 for (int c = 0; c < COLUMN_BLOCK; c++) STORE(grad + OFF_W2 + (k0 + r) * H + (c0 + c) * NV, acc[r][c]);
         }
     for (int v = 0; v < HV; v++) {
