@@ -1,0 +1,195 @@
+"""The kernel gives the same bits on every CPU target (native/dqn.c says how).
+
+Short runs of the four variants and of one gap cell (Huber, double Q, Adam, clipping) go
+through tests/native/driver.c built for every target this machine runs, and must end with the
+same bytes, equal to the golden digests below, which were recorded once and which every
+machine must reproduce. The trainer's own runs (the Python around the kernel included) have
+golden digests too. The aarch64 build runs under QEMU user mode (an integration test).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.agent.network import initial_parameters
+from pendulum_dqn.agent.schedules import learning_starts
+from pendulum_dqn.agent.streams import RunStreams, evaluation_states
+from pendulum_dqn.env.dynamics import PendulumConfig
+from pendulum_dqn.training.native import kernel as native
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.torch_engine.optimizer import BETAS, EPS
+from pendulum_dqn.training.trainer import train
+
+PENDULUM = PendulumConfig()
+DRIVER = Path(__file__).parent / "native" / "driver.c"
+SHORT = DQNConfig(episodes=3, eval_every_episodes=3, n_eval_states=8, n_test_states=16, target_period=50,
+                  replay_capacity=256)
+GAP_CELL = dataclasses.replace(SHORT, loss="huber", double_q=True, optimizer="adam", max_grad_norm=10.0)
+CASES = {**{variant: variant_config(variant, SHORT)
+            for variant in ("standard", "no-target", "no-replay", "no-replay-no-target")},
+         "gap-cell": GAP_CELL}
+
+GOLDEN_KERNEL = {
+    "standard": "4a36c29439def4146be6edfe087463b82649355b0213d092bc15f961a159a2f7",
+    "no-target": "3b606a14d4c27bf1af9600950f810e4c98316099eb4d0d4db4727d8ac0919857",
+    "no-replay": "d3fb55ad300df7e933f721136023a2d59de74e63d369e14d9ec8d47504411492",
+    "no-replay-no-target": "d6688f63dbd0750d4e1564aee9ff6f9ef35a66fb5cd9ad52fe975dbc70a8b182",
+    "gap-cell": "6add2b254f799a0a978b07bfc9efd566de98c3ed16f5df0ed3db04e101dfb98f",
+}
+"""SHA-256 of each case's driver output (tests/native/driver.c), recorded once on an AMD EPYC with AVX2
+(native and x86-64-v3, gcc 12 and clang 14), and the same from x86-64-v2 and from aarch64 under QEMU."""
+GOLDEN_RUNS = {
+    "standard": "751c4fe83f68086bb3c82b707c829dddf77fab2522e2e381ab2e5d9272ba8ed5",
+    "no-target": "1c10e8991662d952c5ccc95fbb745d5f86d9829fd32c6702fcc8267f8c86b462",
+    "no-replay": "53915be349eca03a285b2ca62d2aad5d7b914b37eadc7df898bac089db254fec",
+    "no-replay-no-target": "f1fa4cddf6387ba26ab6cf619807db99887db2851dab12f5606a22c45a6610ed",
+    "gap-cell": "4fdfa50eb893ed160f5b0f6b017b9eec6b1c756f5cf31c6d44a8310f93fb5a90",
+}
+"""SHA-256 of each case's trained run (every array of its RunResult, seed 3), recorded once as GOLDEN_KERNEL."""
+
+
+def case_inputs(config: DQNConfig, seed: int = 7) -> dict:
+    """What NativeEngine hands the kernel for one run of ``config``: weights, per-episode draws
+    (explore where the uniform is below 0.5, so both kinds of step occur) and evaluation states."""
+    streams = RunStreams(seed)
+    initial = initial_parameters(streams.init, hidden_size=config.hidden_size, n_actions=PENDULUM.n_actions)
+    episodes = [streams.episode(pendulum=PENDULUM, batch_size=config.batch_size) for _ in range(config.episodes)]
+    return {"config": config, "initial": initial, "episodes": episodes,
+            "states": evaluation_states(config.n_test_states, config.test_seed, PENDULUM)[None]}
+
+
+def write_inputs(path: Path, cases: list[dict], parameter_count: int) -> None:
+    kernel = native.kernel(64, PENDULUM.n_actions, SHORT.batch_size)
+    parts = [np.int64(len(cases)).tobytes()]
+    for case in cases:
+        config = case["config"]
+        parts += [bytes(native.PendulumConstants.of(PENDULUM)), bytes(native.Hyperparameters.of(config, BETAS, EPS)),
+                  np.array([1, PENDULUM.horizon, config.episodes, learning_starts(config), config.replay_capacity,
+                            int(config.target_period > 1), config.n_test_states, config.batch_size,
+                            parameter_count], dtype=np.int64).tobytes(),
+                  np.array([config.replay_capacity, config.target_period], dtype=np.int64).tobytes(),
+                  kernel.flatten([case["initial"]]).tobytes()]
+        for draws in case["episodes"]:
+            parts += [np.asarray(draws.initial_state, dtype=np.float64).tobytes(),
+                      (draws.explore_uniforms < 0.5).astype(np.uint8).tobytes(),
+                      np.asarray(draws.random_actions, dtype=np.int64).tobytes(),
+                      np.asarray(draws.replay_uniforms, dtype=np.float64).tobytes()]
+        parts.append(np.ascontiguousarray(case["states"], dtype=np.float64).tobytes())
+    path.write_bytes(b"".join(parts))
+
+
+def case_digests(output: bytes, cases: list[dict], parameter_count: int) -> list[str]:
+    """One SHA-256 per case of the driver's output."""
+    digests, offset = [], 0
+    for case in cases:
+        config, horizon = case["config"], PENDULUM.horizon
+        size = (config.episodes * (horizon * 8 + 4 + 8) + config.n_test_states * horizon * 8
+                + 4 * parameter_count * 4)
+        digests.append(hashlib.sha256(output[offset:offset + size]).hexdigest())
+        offset += size
+    assert offset == len(output), "the driver wrote more than the cases"
+    return digests
+
+
+def build_driver(folder: Path, compiler: str, flags: list[str]) -> Path:
+    """tests/native/driver.c linked with the kernel's sources, built as the kernel is (its flags)."""
+    executable = folder / "driver"
+    defines = [f"-DHIDDEN={SHORT.hidden_size}", f"-DN_ACTIONS={PENDULUM.n_actions}", f"-DBATCH={SHORT.batch_size}"]
+    subprocess.run([compiler, *native.FLAGS, *flags, *defines, f"-I{native.SOURCE_DIR}", str(DRIVER),
+                    str(native.SOURCE_DIR / "dqn.c"), str(native.SOURCE_DIR / "pendulum.c"), "-o", str(executable),
+                    "-lm"], check=True, capture_output=True, text=True)
+    return executable
+
+
+def run_driver(command: list[str], folder: Path, cases: list[dict]) -> list[str]:
+    parameter_count = native.kernel(64, PENDULUM.n_actions, SHORT.batch_size).parameter_count
+    write_inputs(folder / "input.bin", cases, parameter_count)
+    subprocess.run([*command, str(folder / "input.bin"), str(folder / "output.bin")], check=True, timeout=600)
+    return case_digests((folder / "output.bin").read_bytes(), cases, parameter_count)
+
+
+def runnable_targets() -> list[str]:
+    """The named targets this machine can run, and 'native'."""
+    names = ["native"]
+    for name in native.TARGETS:
+        try:
+            native.target_flags(name)
+        except native.NativeBuildError:
+            continue
+        names.append(name)
+    return names
+
+
+@pytest.fixture(scope="module")
+def cases():
+    return {name: case_inputs(config) for name, config in CASES.items()}
+
+
+def test_driver_plays_what_the_engine_plays(cases, tmp_path):
+    """The driver's bytes are the ctypes kernel's (NativeEngine's calls), so the digests below test the engine."""
+    from pendulum_dqn.training.engines import NativeEngine
+
+    case = cases["standard"]
+    config = case["config"]
+    engine = NativeEngine([config.replay_capacity], [config.target_period], [case["initial"]], config, PENDULUM)
+    parts = []
+    for draws in case["episodes"]:
+        rewards, losses, made = engine.episode(draws.initial_state[None], draws.explore_uniforms[None] < 0.5,
+                                               draws.random_actions[None], draws.replay_uniforms[None])
+        parts += [rewards.tobytes(), losses.tobytes(), np.int64(made).tobytes()]
+    parts.append(engine.kernel.greedy_rewards(engine.online, case["states"], PENDULUM).tobytes())
+    parts += [array.tobytes() for array in (engine.online, engine.target, engine.exp_avg, engine.exp_avg_sq)]
+    expected = hashlib.sha256(b"".join(parts)).hexdigest()
+    driver = build_driver(tmp_path, native._compiler(), list(native.target_flags("native")))
+    assert run_driver([str(driver)], tmp_path, [case]) == [expected]
+
+
+def builds() -> list[tuple[str, str]]:
+    """(compiler, target) pairs: the system compiler for every target this machine runs, clang natively."""
+    pairs = [("cc", target) for target in runnable_targets()]
+    return pairs + ([("clang", "native")] if shutil.which("clang") else [])
+
+
+@pytest.mark.parametrize("compiler, target", builds())
+def test_every_target_gives_the_golden_bits(cases, tmp_path, compiler, target):
+    """x86-64-v2 (no FMA: libm's fmaf lane by lane) is slow, so it plays two cases."""
+    names = ["standard", "gap-cell"] if target == "x86-64-v2" else list(CASES)
+    driver = build_driver(tmp_path, compiler, list(native.target_flags(target)))
+    digests = dict(zip(names, run_driver([str(driver)], tmp_path, [cases[name] for name in names])))
+    assert digests == {name: GOLDEN_KERNEL[name] for name in names}
+
+
+def run_digest(result) -> str:
+    """SHA-256 of every array of a RunResult (weights included), in a fixed order."""
+    digest = hashlib.sha256()
+    for field in dataclasses.fields(result):
+        value = getattr(result, field.name)
+        arrays = value if isinstance(value, dict) else {"": value} if isinstance(value, np.ndarray) else {}
+        for key in sorted(arrays):
+            digest.update(f"{field.name}.{key}".encode() + np.ascontiguousarray(arrays[key]).tobytes())
+    return digest.hexdigest()
+
+
+def test_trained_runs_give_the_golden_bits():
+    """The trainer's runs, the Python around the kernel included (draws, protocol, checkpoints)."""
+    specs = [RunSpec("standard" if name == "gap-cell" else name, 3, config) for name, config in CASES.items()]
+    results = [train([spec], engine="native")[0] for spec in specs]
+    assert {name: run_digest(result) for name, result in zip(CASES, results)} == GOLDEN_RUNS
+
+
+@pytest.mark.integration
+def test_aarch64_under_qemu_gives_the_golden_bits(cases, tmp_path):
+    compiler, emulator = shutil.which("aarch64-linux-gnu-gcc"), shutil.which("qemu-aarch64")
+    if compiler is None or emulator is None:
+        pytest.skip("needs Debian's gcc-aarch64-linux-gnu and qemu-user (.ci/run installs them)")
+    driver = build_driver(tmp_path, compiler, [*native.TARGETS["armv8-a"].flags, "-static"])
+    digests = dict(zip(CASES, run_driver([emulator, str(driver)], tmp_path, list(cases.values()))))
+    assert digests == GOLDEN_KERNEL
