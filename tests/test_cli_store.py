@@ -242,3 +242,26 @@ def test_a_config_the_kernel_cannot_run_falls_back_with_one_line(tmp_path, capsy
     printed = capsys.readouterr().out
     assert printed.count("training on the torch engine: the CPU kernel does not support hidden_size=40") == 1
     assert {entry["engine"] for entry in json.loads((out / "manifest.json").read_text())["runs"]} == {"torch"}
+
+
+def test_without_a_compiler_the_study_trains_on_torch_with_one_line(tmp_path, capsys, monkeypatch):
+    """CC=/nonexistent: engine='auto' says why once and trains on the torch engine; --engine native refuses."""
+    from pendulum_dqn.training.native import kernel as native
+
+    monkeypatch.setenv("CC", "/nonexistent")
+    monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path / "cache"))
+    native._kernel.cache_clear()
+    try:
+        out = tmp_path / "study"
+        assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), "--workers", "1",
+                     *TINY]) == 0
+        printed = capsys.readouterr().out
+        line = ("training on the torch engine: the CPU kernel needs a C compiler and '/nonexistent' was not found: "
+                "install gcc or set CC (or train with engine='torch')")
+        assert printed.count(line) == 1
+        assert {entry["engine"] for entry in json.loads((out / "manifest.json").read_text())["runs"]} == {"torch"}
+        assert main(["train", "--engine", "native", "--variants", "standard", "--seeds", "1",
+                     "--out", str(tmp_path / "other"), *TINY]) == 2
+        assert "argument --engine: the CPU kernel needs a C compiler" in capsys.readouterr().err
+    finally:
+        native._kernel.cache_clear()

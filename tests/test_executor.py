@@ -21,6 +21,7 @@ from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.storage.store import run_filename, save_run
 from pendulum_dqn.training.executor import ExecutorError, batch_cost, batches, dask_client, run_specs
+from pendulum_dqn.training.native.kernel import cpu_features
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
 
@@ -193,3 +194,30 @@ def test_a_spec_listed_twice_gets_its_result_twice():
     spec = study_specs(TINY)[0]
     first, second = run_specs([spec, spec], workers=1)
     assert first.spec == second.spec == spec and (first.test_return == second.test_return).all()
+
+
+@pytest.mark.integration
+@pytest.mark.skipif("avx2" not in cpu_features().split(), reason="needs an x86-64 CPU with AVX2 for two of the targets")
+def test_workers_with_different_kernel_targets_give_the_same_run_file(cluster, tmp_path):
+    """A mixed cluster: one worker's kernel is built for AVX2 (8-float vectors), the other's for x86-64-v2
+    (4 floats, no FMA); a run trained on either is the same file."""
+    from distributed import Client
+
+    from pendulum_dqn.env.dynamics import PendulumConfig
+    from pendulum_dqn.training.executor import train_batch
+
+    for target in ("x86-64-v3", "x86-64-v2"):
+        cluster.worker(env={"PENDULUM_DQN_CPU": target, "PENDULUM_DQN_NATIVE_CACHE": str(tmp_path / target)})
+    spec = RunSpec("standard", 5, variant_config("standard", TINY))
+    with Client(cluster.address, timeout="30s") as client:
+        client.wait_for_workers(2, timeout=60)
+        targets = client.run(lambda: os.environ["PENDULUM_DQN_CPU"])
+        files, kernels = {}, {}
+        for worker, target in targets.items():
+            future = client.submit(train_batch, [spec], PendulumConfig(), None, 1, workers=[worker], pure=False)
+            (result,), where = future.result(timeout=120)
+            save_run(tmp_path / f"{target}.npz", result)
+            files[target], kernels[target] = (tmp_path / f"{target}.npz").read_bytes(), where["kernel"]
+    assert kernels == {"x86-64-v3": {"target": "x86-64-v3", "vector_width": 8, "hardware_fma": True},
+                       "x86-64-v2": {"target": "x86-64-v2", "vector_width": 4, "hardware_fma": False}}
+    assert files["x86-64-v3"] == files["x86-64-v2"]

@@ -245,3 +245,72 @@ def test_failed_build_leaves_nothing_and_a_build_is_reused(monkeypatch, tmp_path
     assert first.parent == tmp_path and first.stat().st_size > 0
     assert native.build(64, 31, 32) == first
     assert [p.name for p in tmp_path.iterdir()] == [first.name]
+
+
+def test_every_config_field_is_declared_for_the_kernel():
+    """A new DQNConfig field must say whether the kernel implements it (native.kernel.KERNEL_FIELDS)."""
+    fields = {field.name for field in dataclasses.fields(DQNConfig)}
+    assert set(native.KERNEL_FIELDS) == fields, (f"declare {sorted(fields - set(native.KERNEL_FIELDS))} in "
+                                                 "native.kernel.KERNEL_FIELDS")
+
+
+def test_an_undeclared_field_runs_on_the_kernel_only_at_its_default(monkeypatch):
+    from pendulum_dqn.training.engines import choose_engine
+
+    monkeypatch.delitem(native.KERNEL_FIELDS, "epsilon_end")
+    assert choose_engine(SHORT) == "native"
+    notices = []
+    assert choose_engine(dataclasses.replace(SHORT, epsilon_end=0.1), notify=notices.append) == "torch"
+    assert notices == ["training on the torch engine: the CPU kernel does not support epsilon_end=0.1 (a field "
+                       "the kernel does not declare in KERNEL_FIELDS: it runs only the default, 0.05)"]
+
+
+@pytest.mark.parametrize("compiler, reason", [("/nonexistent", "'/nonexistent' was not found"),
+                                              ("false", "building the CPU kernel failed: no output")])
+def test_a_kernel_that_cannot_be_built_falls_back_to_torch_with_one_line(monkeypatch, tmp_path, compiler, reason):
+    from pendulum_dqn.training.engines import choose_engine
+
+    monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", compiler)
+    native._kernel.cache_clear()
+    try:
+        notices = []
+        assert choose_engine(SHORT, notify=notices.append) == "torch"
+        assert len(notices) == 1 and reason in notices[0] and "\n" not in notices[0]
+        with pytest.raises(native.NativeBuildError, match=f"{reason}.*; use engine='auto' or 'torch'"):
+            choose_engine(SHORT, "native")
+        result = train([RunSpec("standard", 1, SHORT)])[0]  # engine='auto': the torch engine
+        assert np.isfinite(result.loss[-1])
+    finally:
+        native._kernel.cache_clear()
+
+
+def test_a_compile_error_is_its_first_error_line(monkeypatch, tmp_path):
+    script = tmp_path / "cc"
+    script.write_text("#!/bin/sh\necho 'dqn.c: In function f:' >&2\necho 'dqn.c:61:1: error: something' >&2\n"
+                      "for i in $(seq 300); do echo 'note: context' >&2; done\nexit 1\n")
+    script.chmod(0o755)
+    monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", str(script))
+    with pytest.raises(native.NativeBuildError) as raised:
+        native.build(64, 31, 48)
+    assert str(raised.value) == "building the CPU kernel failed: dqn.c:61:1: error: something"
+    assert "note: context" in raised.value.details
+
+
+OTHER_MACHINE = ("x86-64-v3", "is for x86_64") if native.host_machine() == "aarch64" else ("armv8-a", "is for aarch64")
+
+
+@pytest.mark.parametrize("target, reason", [("pentium", "is not a target"), OTHER_MACHINE])
+def test_a_target_this_machine_cannot_run_is_named(monkeypatch, target, reason):
+    monkeypatch.setenv("PENDULUM_DQN_CPU", target)
+    with pytest.raises(native.NativeBuildError, match=f"PENDULUM_DQN_CPU.*{reason}"):
+        native.build(64, 31, 128)
+
+
+@pytest.mark.skipif("avx2" not in native.cpu_features().split(), reason="needs an x86-64 CPU with AVX2")
+def test_named_targets_build_apart_and_report_their_width(monkeypatch, tmp_path):
+    monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path))
+    v3, v2 = native.Kernel(64, 31, 128, "x86-64-v3"), native.Kernel(64, 31, 128, "x86-64-v2")
+    assert (v3.vector_width, v3.hardware_fma, v2.vector_width, v2.hardware_fma) == (8, True, 4, False)
+    assert len(list(tmp_path.glob("dqn-x86-64-v*.so"))) == 2

@@ -79,8 +79,10 @@ def batch_cost(chunk: Sequence[RunSpec]) -> int:
     return sum(spec.config.episodes * (2 if spec.config.double_q else 1) for spec in chunk)
 
 
-def where_it_ran() -> dict:
-    """The machine a run was trained on: the native kernel's bits depend on its CPU and compiler."""
+def where_it_ran(kernel=None) -> dict:
+    """The machine a run was trained on, and the build of the kernel that trained it (its target,
+    vector width and whether its FMAs are the CPU's), if one did. Every build gives the same
+    bits (tests/test_cpu_targets.py); these say where the time was spent."""
     import hashlib
 
     from .native.kernel import NativeBuildError, compiler_version, cpu_features
@@ -90,9 +92,11 @@ def where_it_ran() -> dict:
         version = (compiler_version().splitlines() or ["unknown"])[0]
     except NativeBuildError:  # no compiler: a torch-engine run
         version = "none"
-    simd = sorted({f for f in flags.split() if f.startswith(("avx", "fma", "sse4"))})
+    simd = sorted({f for f in flags.split() if f.startswith(("avx", "fma", "sse4", "asimd", "neon"))})
+    build = {} if kernel is None else {"kernel": {"target": kernel.target, "vector_width": kernel.vector_width,
+                                                  "hardware_fma": kernel.hardware_fma}}
     return {"host": platform.node(), "machine": platform.machine(), "cpu_simd": simd,
-            "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16], "compiler": version}
+            "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16], "compiler": version, **build}
 
 
 def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | None, threads: int
@@ -100,8 +104,13 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
     """One Dask task: train ``specs`` as one batch; the results and where they ran."""
     import torch
 
+    from .native.kernel import kernel
+
     torch.set_num_threads(threads)
-    return train(specs, pendulum=pendulum, engine=engine), where_it_ran()
+    config = specs[0].config
+    native = choose_engine(config, engine, pendulum=pendulum) == "native"
+    built = kernel(config.hidden_size, pendulum.n_actions, config.batch_size) if native else None
+    return train(specs, pendulum=pendulum, engine=engine), where_it_ran(built)
 
 
 def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str) -> str:
