@@ -136,8 +136,16 @@ def main() -> None:
     engine = args.engine or ("native" if args.device == "cpu" else "torch")
 
     load = os.getloadavg()[0]
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average {load:.2f}"
+    print(f"machine: {cpu_name()}, {os.cpu_count()} cores, load average {load:.2f}"
           + ("  (not idle: figures will be low)" if load > 0.5 else ""))
+    if engine == "native":
+        from pendulum_dqn.agent.config import DQNConfig
+        from pendulum_dqn.env.dynamics import PendulumConfig
+        from pendulum_dqn.training.native.kernel import kernel
+
+        built = kernel(DQNConfig.hidden_size, PendulumConfig().n_actions, DQNConfig.batch_size)
+        print(f"kernel: target {built.target}, {built.vector_width} floats per vector, "
+              f"{'the CPU' if built.hardware_fma else 'libm'}'s fused multiply-adds")
     print(f"{'case':>30} {'run-steps/s':>12} {'ms/step':>9} {'peak RSS MiB':>13}")
     cases = ([("batched", r, engine) for r in args.runs] + [("workers", r, engine) for r in args.worker_runs]
              + ([("batched", r, "torch") for r in args.torch_runs] if engine != "torch" else [])
@@ -166,11 +174,23 @@ def main() -> None:
         rss = max(result["peak_rss_mib"], result["peak_rss_children_mib"])
         print(f"{name:>30} {result['run_steps_per_s']:>12,.0f} {result['seconds_per_step_ms']:>9.2f} {rss:>13,.0f}"
               + (" (per worker)" if kind == "workers" else ""))
-    plain = results.get("plain single-run loop")
-    if plain:
-        for name, result in results.items():
-            if result["kind"] != "plain":
-                print(f"{name} / plain loop: {result['run_steps_per_s'] / plain['run_steps_per_s']:.1f}x")
+    for baseline in ("plain single-run loop", *(f"torch R={r}" for r in args.torch_runs)):
+        if baseline in results:
+            for name, result in results.items():
+                if name != baseline and result["engine"] != "torch" and result["kind"] != "plain":
+                    print(f"{name} / {baseline}: "
+                          f"{result['run_steps_per_s'] / results[baseline]['run_steps_per_s']:.1f}x")
+
+
+def cpu_name() -> str:
+    """The CPU's model name (Linux), else what platform says."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 if __name__ == "__main__":

@@ -314,3 +314,16 @@ def test_named_targets_build_apart_and_report_their_width(monkeypatch, tmp_path)
     v3, v2 = native.Kernel(64, 31, 128, "x86-64-v3"), native.Kernel(64, 31, 128, "x86-64-v2")
     assert (v3.vector_width, v3.hardware_fma, v2.vector_width, v2.hardware_fma) == (8, True, 4, False)
     assert len(list(tmp_path.glob("dqn-x86-64-v*.so"))) == 2
+
+
+@pytest.mark.skipif("avx2" not in native.cpu_features().split(), reason="needs an x86-64 CPU with AVX2")
+def test_a_kernel_without_hardware_fma_says_it_is_slow(monkeypatch, tmp_path):
+    from pendulum_dqn.training.engines import choose_engine
+
+    monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path))
+    notices = []
+    monkeypatch.setenv("PENDULUM_DQN_CPU", "x86-64-v3")
+    assert choose_engine(SHORT, notify=notices.append) == "native" and notices == []
+    monkeypatch.setenv("PENDULUM_DQN_CPU", "x86-64-v2")
+    assert choose_engine(SHORT, notify=notices.append) == "native"
+    assert len(notices) == 1 and "without hardware FMA" in notices[0] and "--engine torch" in notices[0]

@@ -149,7 +149,40 @@ DEVIATIONS = (
               "then; nothing else in it changed between that run and the commit.",
               "after the factorial's and the confirmation's results had been seen",
               "the commit the report prints is therefore later than the plan's content."),
+    Deviation("Every run was trained again once, with the CPU kernel's new arithmetic: the same plan, seeds and "
+              "configs, new bits. The kernel now gives the same bits on every CPU (explicit fused "
+              "multiply-adds, no approximate reciprocal, no hardware flush of denormals); the earlier bits "
+              "depended on whether the CPU had AVX-512.",
+              "after every result of the release at 71e23bd had been seen",
+              "the report names each verdict that moved from that release (PREVIOUS_RELEASE)."),
 )
+
+
+@dataclasses.dataclass(frozen=True)
+class PreviousRelease:
+    """The verdicts a release published, to say which moved when the same plan ran again."""
+
+    commit: str
+    machine: str
+    verdicts: dict[str, str]
+    """'claim:ID', 'gap:FACTOR:RESPONSE' (final, checkpoint, collapse) and 'confirmation' → verdict."""
+
+
+PREVIOUS_RELEASE = PreviousRelease(
+    commit="71e23bd", machine="Intel Xeon with AVX-512 (the earlier kernel, whose bits depended on the CPU)",
+    verdicts={
+        "claim:StandardThirteen": "does not hold", "claim:NoReplayEleven": "inconclusive",
+        "claim:NoTargetTen": "inconclusive", "claim:NoTargetSimilar": "inconclusive",
+        "claim:TargetErratic": "inconclusive", "claim:ReplayOverTarget": "holds",
+        **{f"gap:{factor}:final": "helps" if factor == "lr" else "inconclusive"
+           for factor in ("huber", "double", "adam", "clip", "lr", "buffer")},
+        **{f"gap:{factor}:checkpoint": verdict for factor, verdict in (
+            ("huber", "helps"), ("double", "inconclusive"), ("adam", "inconclusive"), ("clip", "inconclusive"),
+            ("lr", "helps"), ("buffer", "hurts"))},
+        **{f"gap:{factor}:collapse": "inconclusive" for factor in ("huber", "double", "adam", "clip", "lr", "buffer")},
+        "confirmation": "inconclusive",
+    })
+"""The verdicts of the release at 71e23bd, as its README and report printed them."""
 
 
 @functools.cache

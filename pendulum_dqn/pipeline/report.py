@@ -20,7 +20,7 @@ from ..analysis.ablation import ablation_effects, variant_collapse
 from ..analysis.claims import decide_claims, verdict_sensitivity
 from ..analysis.evaluation import StateGrid
 from ..analysis.narration import swing_ups
-from ..analysis.plan import COLLAPSE_MARGIN, MARGIN, deviations, plan_summary
+from ..analysis.plan import COLLAPSE_MARGIN, MARGIN, PREVIOUS_RELEASE, deviations, plan_summary
 from ..analysis.statistics import (
     bootstrap_ci,
     probabilities_of_improvement,
@@ -195,6 +195,27 @@ def format_number(value, digits: int = 2) -> str:
     return r"\minus " + text[1:] if text.startswith("-") else text  # a minus sign in text and math alike
 
 
+def compared_verdicts(data: dict) -> dict[str, str]:
+    """This build's verdicts under the keys of :data:`~..analysis.plan.PREVIOUS_RELEASE` that it has."""
+    verdicts = {f"claim:{claim['id']}": claim["verdict"] for claim in data.get("claims", [])}
+    gap = data.get("gap") or {}
+    verdicts.update({f"gap:{e['factor']}:{e['score']}": e["verdict"] for e in gap.get("effects", [])})
+    if "confirmation" in gap:
+        verdicts["confirmation"] = gap["confirmation"]["verdict"]
+    return {key: value for key, value in verdicts.items() if key in PREVIOUS_RELEASE.verdicts}
+
+
+def moved_verdicts(data: dict) -> list[str]:
+    """Each verdict that differs from the previous release's, as "KEY: BEFORE → NOW"."""
+    moved = []
+    for key, verdict in compared_verdicts(data).items():
+        before = PREVIOUS_RELEASE.verdicts[key]
+        if verdict != before:
+            name = key.split(":", 1)[-1].replace(":", " on the ")  # 'gap:lr:final' → 'lr on the final'
+            moved.append(rf"{name}: {before} \textrightarrow{{}} {verdict}")
+    return moved
+
+
 def latex_macros(data: dict, timings: dict | None = None) -> str:
     """``\\newcommand`` for every number of ``summary.json`` the report quotes, and the timings."""
     macros: dict[str, str] = {}
@@ -255,6 +276,10 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros["ClaimsChangedByHolm"] = ", ".join(rf"\texttt{{{name}}}" for name in changed) or "none"
     macros["ClaimsChangedByHolmPhrase"] = (f"{len(changed)} claims" if len(changed) > 1 else
                                            "1 claim" if changed else "no claim")
+    moved = moved_verdicts(data)
+    macros["PreviousReleaseCommit"] = PREVIOUS_RELEASE.commit
+    macros["VerdictsMoved"] = "; ".join(moved) if moved else "none"
+    macros["VerdictsCompared"] = format_number(len(compared_verdicts(data)))
     claims = data.get("claims", [])
     macros["ClaimsDecided"] = "; ".join(rf"\texttt{{{c['id']}}} {c['verdict']}" for c in claims
                                         if c["verdict"] != "inconclusive") or "none"

@@ -232,6 +232,9 @@ def choose_engine(config: DQNConfig, engine: str | None = None, *, notify=None,
         if notify is not None:
             notify(f"training on the torch engine: {failure}")
         return "torch"
+    if notify is not None and not kernel(config.hidden_size, pendulum.n_actions, config.batch_size).hardware_fma:
+        notify("the CPU kernel runs without hardware FMA on this CPU: the same bits as on every other CPU, about "
+               "60 times slower; --engine torch is faster, with bits of its own")
     return "native"
 
 

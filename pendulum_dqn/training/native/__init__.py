@@ -1,6 +1,7 @@
-"""The compiled CPU kernel.
+"""The compiled CPU kernel: one C source for every CPU it builds for, the same bits on each.
 
-- ``kernel``: builds the C sources on first use, declares what they support, calls them through ctypes
-- ``dqn.c``: the episode and its minibatch updates
+- ``kernel``: builds the C sources on first use for a target (this CPU, or ``$PENDULUM_DQN_CPU``), declares
+  which config values they implement, calls them through ctypes
+- ``dqn.c``: the episode and its minibatch updates, in vectors of the target's width
 - ``pendulum.c``, ``pendulum.h``: the environment step, the same bits as ``env.dynamics``
 """
