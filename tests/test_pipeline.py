@@ -322,3 +322,18 @@ def test_report_layout(executed_build):
         cited = [p for p, count in enumerate(mentions, 1) if count > 0]
         assert cited, f"{label} is never cited"
         assert page - cited[0] in (0, 1), f"{label} is on page {page}, first cited on page {cited[0]}"
+
+
+def test_the_report_names_every_verdict_that_moved_from_the_previous_release():
+    from pendulum_dqn.analysis.plan import PREVIOUS_RELEASE
+    from pendulum_dqn.pipeline.report import compared_verdicts, moved_verdicts
+
+    claims = [{"id": key.split(":")[1], "verdict": verdict} for key, verdict in PREVIOUS_RELEASE.verdicts.items()
+              if key.startswith("claim:")]
+    effects = [{"factor": key.split(":")[1], "score": key.split(":")[2], "verdict": verdict}
+               for key, verdict in PREVIOUS_RELEASE.verdicts.items() if key.startswith("gap:")]
+    data = {"claims": claims, "gap": {"effects": effects, "confirmation": {"verdict": "inconclusive"}}}
+    assert compared_verdicts(data) == PREVIOUS_RELEASE.verdicts and moved_verdicts(data) == []
+    claims[0]["verdict"], effects[4]["verdict"] = "inconclusive", "inconclusive"  # StandardThirteen, lr on final
+    assert moved_verdicts(data) == [r"StandardThirteen: does not hold \textrightarrow{} inconclusive",
+                                    r"lr on the final score: helps \textrightarrow{} inconclusive"]

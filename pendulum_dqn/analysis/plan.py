@@ -121,7 +121,8 @@ DEVIATIONS = (
               "after the 10-seed pilot",
               "it is also a twentieth of the largest return; the sensitivity table shows δ = 0.5 and 1.5."),
     Deviation("The ablation's 25 seeds were sized by the pilot's observed power and the time budget; the "
-              "pilot's σ for standard DQN (0.53) was a third of the study's (1.54), because runs collapse.",
+              "pilot's σ for standard DQN (0.53) was a third of the 25-seed study's at 71e23bd (1.54), because "
+              "runs collapse.",
               "before the 25-seed study", "the design power reported now uses the spread the study met."),
     Deviation("Holm's correction, design power (replacing observed power), the 2 × 2 effects and the collapse "
               "analysis with Δ = 1 were added.",
@@ -165,7 +166,8 @@ class PreviousRelease:
     commit: str
     machine: str
     verdicts: dict[str, str]
-    """'claim:ID', 'gap:FACTOR:RESPONSE' (final, checkpoint, collapse) and 'confirmation' → verdict."""
+    """'claim:ID', 'gap:FACTOR:RESPONSE' (RESPONSE 'final', 'best' (the checkpoint's score) or 'collapse')
+    and 'confirmation' → verdict."""
 
 
 PREVIOUS_RELEASE = PreviousRelease(
@@ -176,7 +178,7 @@ PREVIOUS_RELEASE = PreviousRelease(
         "claim:TargetErratic": "inconclusive", "claim:ReplayOverTarget": "holds",
         **{f"gap:{factor}:final": "helps" if factor == "lr" else "inconclusive"
            for factor in ("huber", "double", "adam", "clip", "lr", "buffer")},
-        **{f"gap:{factor}:checkpoint": verdict for factor, verdict in (
+        **{f"gap:{factor}:best": verdict for factor, verdict in (
             ("huber", "helps"), ("double", "inconclusive"), ("adam", "inconclusive"), ("clip", "inconclusive"),
             ("lr", "helps"), ("buffer", "hurts"))},
         **{f"gap:{factor}:collapse": "inconclusive" for factor in ("huber", "double", "adam", "clip", "lr", "buffer")},

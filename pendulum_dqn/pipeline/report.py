@@ -195,6 +195,9 @@ def format_number(value, digits: int = 2) -> str:
     return r"\minus " + text[1:] if text.startswith("-") else text  # a minus sign in text and math alike
 
 
+RESPONSE_WORDS = {"final": "final score", "best": "checkpoint score", "collapse": "collapse rate"}
+
+
 def compared_verdicts(data: dict) -> dict[str, str]:
     """This build's verdicts under the keys of :data:`~..analysis.plan.PREVIOUS_RELEASE` that it has."""
     verdicts = {f"claim:{claim['id']}": claim["verdict"] for claim in data.get("claims", [])}
@@ -211,7 +214,9 @@ def moved_verdicts(data: dict) -> list[str]:
     for key, verdict in compared_verdicts(data).items():
         before = PREVIOUS_RELEASE.verdicts[key]
         if verdict != before:
-            name = key.split(":", 1)[-1].replace(":", " on the ")  # 'gap:lr:final' → 'lr on the final'
+            kind, name, *response = key.split(":")
+            if response:  # 'gap:lr:best' → 'lr on the checkpoint score'
+                name = f"{name} on the {RESPONSE_WORDS[response[0]]}"
             moved.append(rf"{name}: {before} \textrightarrow{{}} {verdict}")
     return moved
 
@@ -276,6 +281,10 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros["ClaimsChangedByHolm"] = ", ".join(rf"\texttt{{{name}}}" for name in changed) or "none"
     macros["ClaimsChangedByHolmPhrase"] = (f"{len(changed)} claims" if len(changed) > 1 else
                                            "1 claim" if changed else "no claim")
+    macros["ClaimsChangedByHolmSentence"] = (
+        "Holm's adjustment leaves inconclusive what the raw interval decided for "
+        f"{macros['ClaimsChangedByHolmPhrase']}: {macros['ClaimsChangedByHolm']}." if changed
+        else "Holm's adjustment changes no claim's verdict.")
     moved = moved_verdicts(data)
     macros["PreviousReleaseCommit"] = PREVIOUS_RELEASE.commit
     macros["VerdictsMoved"] = "; ".join(moved) if moved else "none"

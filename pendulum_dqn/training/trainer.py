@@ -10,6 +10,7 @@ trainer is a pure function of its run specifications: it neither writes files no
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable, Sequence
 
@@ -53,6 +54,9 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     """
     config = shared_config(specs)
     engine_name = choose_engine(config, engine, pendulum=pendulum)
+    # the objects alive now (torch's and NumPy's, about a million) are never traversed again by
+    # the cycle collector, whose full passes over them took ~3% of a native run's time under perf
+    gc.freeze()
     if config.device == "cpu" and engine_name == "torch":
         keep_freed_memory()
     n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size

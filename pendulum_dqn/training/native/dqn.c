@@ -38,6 +38,7 @@
 #define NV 16
 #define ACCUMULATORS 16 /* of 32 registers: 4 rows × 4 vectors, beside a k's weights and a broadcast */
 #define COLUMN_BLOCK 4
+#define REGISTERS 32
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 64
 #elif defined(__AVX2__) && defined(__FMA__)
@@ -45,6 +46,7 @@
 #define NV 8
 #define ACCUMULATORS 12 /* of 16 registers: 6 rows × 2 vectors, measured faster than 3 × 4, 2 × 4 or 4 × 2 */
 #define COLUMN_BLOCK 2
+#define REGISTERS 16
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 32
 #elif defined(__aarch64__) && defined(__ARM_NEON)
@@ -52,6 +54,7 @@
 #define NV 4
 #define ACCUMULATORS 16 /* of 32 registers: 4 rows × 4 vectors */
 #define COLUMN_BLOCK 4
+#define REGISTERS 32
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 16
 #elif defined(__SSE2__)
@@ -59,6 +62,7 @@
 #define NV 4
 #define ACCUMULATORS 12 /* of 16 registers: 6 rows × 2 vectors, as AVX2 */
 #define COLUMN_BLOCK 2
+#define REGISTERS 16
 #define HARDWARE_FMA 0
 #define VECTOR_BYTES 16
 #else
@@ -77,6 +81,16 @@ typedef int32_t vi __attribute__((vector_size(VECTOR_BYTES)));
 
 #define LOAD(p) (*(const vfu *)(p))
 #define STORE(p, v) (*(vfu *)(p) = (v))
+
+/* Keeps a loaded vector in a register: without it the compiler folds the load into each of the
+ * fused multiply-adds that use it, and a block of them becomes bound by its loads. */
+#if defined(__x86_64__)
+#define IN_REGISTER(v) __asm__("" : "+x"(v))
+#elif defined(__aarch64__)
+#define IN_REGISTER(v) __asm__("" : "+w"(v))
+#else
+#define IN_REGISTER(v) ((void)0)
+#endif
 
 /* a·b + c rounded once */
 static inline vf fma_v(vf a, vf b, vf c) {
@@ -116,8 +130,9 @@ static inline vf splat(float x) {
 #define AV (AP / NV)
 #define ROW 6                                   /* replay row: θ, θ̇, a, r, θ', θ̇' */
 #define ROWS (ACCUMULATORS / COLUMN_BLOCK)      /* rows of a hidden layer's register block */
-#define GRADIENT_ROWS (ROWS >= 4 ? 4 : ROWS >= 2 ? 2 : 1) /* grad_w2's block rows: a power of two, as H is a multiple of 16 */
-#define OUTPUT_ROWS (ACCUMULATORS / AV > 0 ? ACCUMULATORS / AV : 1) /* rows per block of the output layer */
+/* rows per block of the output layer: AV accumulators a row, beside a k's AV weights and a broadcast */
+#define OUTPUT_FIT ((REGISTERS - AV - 1) / AV < ACCUMULATORS / AV ? (REGISTERS - AV - 1) / AV : ACCUMULATORS / AV)
+#define OUTPUT_ROWS (OUTPUT_FIT > 0 ? OUTPUT_FIT : 1)
 
 #if H % LANES != 0
 #error "HIDDEN must be a multiple of 16"
@@ -142,9 +157,26 @@ static inline vf splat(float x) {
 
 /* ---- elementwise ---- */
 
+/* mask ? yes : no, lane by lane; a < b ? a : b; a > b ? a : b. x86's min and max instructions
+ * compute exactly these (the second operand where the comparison fails, NaN and ±0 included),
+ * and so does its blend; elsewhere the same in bitwise operations. */
+#if NV == 16
+static inline vf select_v(vi mask, vf yes, vf no) {
+    return (vf)_mm512_mask_blend_ps(_mm512_movepi32_mask((__m512i)mask), (__m512)no, (__m512)yes);
+}
+static inline vf min_v(vf a, vf b) { return (vf)_mm512_min_ps((__m512)a, (__m512)b); }
+static inline vf max_v(vf a, vf b) { return (vf)_mm512_max_ps((__m512)a, (__m512)b); }
+#elif NV == 8
+static inline vf select_v(vi mask, vf yes, vf no) {
+    return (vf)_mm256_blendv_ps((__m256)no, (__m256)yes, (__m256)mask);
+}
+static inline vf min_v(vf a, vf b) { return (vf)_mm256_min_ps((__m256)a, (__m256)b); }
+static inline vf max_v(vf a, vf b) { return (vf)_mm256_max_ps((__m256)a, (__m256)b); }
+#else
 static inline vf select_v(vi mask, vf yes, vf no) { return (vf)(((vi)yes & mask) | ((vi)no & ~mask)); }
 static inline vf min_v(vf a, vf b) { return select_v(a < b, a, b); }
 static inline vf max_v(vf a, vf b) { return select_v(a > b, a, b); }
+#endif
 
 /* tanh as Eigen's rational approximation (a 13/6 odd/even minimax fit on the clamped
  * input), its polynomials in fused multiply-adds and one IEEE division; within 3e-7 of
@@ -277,8 +309,20 @@ static void hidden_layer(const float *in, const float *w, const float *bias, con
     const int64_t blocked = n - n % ROWS;
     for (int64_t i = 0; i < blocked; i += ROWS)
         hidden_rows(in + i * H, w, bias, derivative_of ? derivative_of + i * H : 0, tanh_of, out + i * H, ROWS);
-    for (int64_t i = blocked; i < n; i++)
-        hidden_rows(in + i * H, w, bias, derivative_of ? derivative_of + i * H : 0, tanh_of, out + i * H, 1);
+    const float *rest_derivative = derivative_of ? derivative_of + blocked * H : 0;
+    switch (n - blocked) {  /* the last rows as one block of a compile-time size */
+#define REST(rows) \
+    case rows: hidden_rows(in + blocked * H, w, bias, rest_derivative, tanh_of, out + blocked * H, rows); break;
+        REST(1) REST(2) REST(3)
+#if ROWS > 4
+        REST(4) REST(5)
+#endif
+#if ROWS > 6
+#error "add the remainder cases up to ROWS - 1"
+#endif
+#undef REST
+        default: break;
+    }
 }
 
 /* `rows` rows of the output layer from h2 (·, H): max_a Q(s, a) into `max_out`, or the
@@ -440,6 +484,29 @@ static void td_targets(const float *target, double gamma, float *cache, int64_t 
     for (int i = 0; i < B; i++) ws.targets[i] = g * ws.targets[i] + ws.rewards[i];
 }
 
+/* Rows k0 … k0 + rows − 1 of grad_w2 = h1ᵀ · grad_z2 (`rows` a compile-time constant after
+ * inlining), each element summed over the minibatch's rows in order. */
+static inline __attribute__((always_inline)) void gradient_w2_rows(float *grad, int k0, const int rows) {
+    for (int c0 = 0; c0 < HV; c0 += COLUMN_BLOCK) {
+        vf acc[ROWS][COLUMN_BLOCK];
+        for (int r = 0; r < rows; r++)
+            for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = splat(0.0f);
+        for (int i = 0; i < B; i++) {
+            vf d[COLUMN_BLOCK];
+            for (int c = 0; c < COLUMN_BLOCK; c++) {
+                d[c] = LOAD(ws.grad_z2 + i * H + (c0 + c) * NV);
+                IN_REGISTER(d[c]);
+            }
+            for (int r = 0; r < rows; r++) {
+                const vf a = splat(ws.hidden1[i * H + k0 + r]);
+                for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = fma_v(d[c], a, acc[r][c]);
+            }
+        }
+        for (int r = 0; r < rows; r++)
+            for (int c = 0; c < COLUMN_BLOCK; c++) STORE(grad + OFF_W2 + (k0 + r) * H + (c0 + c) * NV, acc[r][c]);
+    }
+}
+
 /* The TD loss of the minibatch in ws, and its gradient into ws.gradient: the mean of the
  * squared errors e², or with `huber` of the Huber loss with δ = 1 (e²/2 where |e| < 1,
  * |e| − 1/2 elsewhere, as torch's smooth_l1_loss), whose dL/dQ is e clipped to [−1, 1]. */
@@ -481,22 +548,8 @@ static float td_loss_and_gradient(const float *p, int huber) {
     }
 
     /* second layer: grad_w2 = h1ᵀ · grad_z2, in register blocks of ROWS rows × COLUMN_BLOCK vectors */
-    for (int k0 = 0; k0 < H; k0 += GRADIENT_ROWS)
-        for (int c0 = 0; c0 < HV; c0 += COLUMN_BLOCK) {
-            vf acc[GRADIENT_ROWS][COLUMN_BLOCK];
-            for (int r = 0; r < GRADIENT_ROWS; r++)
-                for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = splat(0.0f);
-            for (int i = 0; i < B; i++) {
-                vf d[COLUMN_BLOCK];
-                for (int c = 0; c < COLUMN_BLOCK; c++) d[c] = LOAD(ws.grad_z2 + i * H + (c0 + c) * NV);
-                for (int r = 0; r < GRADIENT_ROWS; r++) {
-                    const vf a = splat(ws.hidden1[i * H + k0 + r]);
-                    for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = fma_v(d[c], a, acc[r][c]);
-                }
-            }
-            for (int r = 0; r < GRADIENT_ROWS; r++)
-                for (int c = 0; c < COLUMN_BLOCK; c++) STORE(grad + OFF_W2 + (k0 + r) * H + (c0 + c) * NV, acc[r][c]);
-        }
+    for (int k0 = 0; k0 + ROWS <= H; k0 += ROWS) gradient_w2_rows(grad, k0, ROWS);
+    if (H % ROWS) gradient_w2_rows(grad, H - H % ROWS, H % ROWS);
     for (int v = 0; v < HV; v++) {
         vf acc = splat(0.0f);
         for (int i = 0; i < B; i++) acc += LOAD(ws.grad_z2 + i * H + v * NV);
