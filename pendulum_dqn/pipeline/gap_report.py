@@ -89,7 +89,8 @@ def gap_macros(summary: dict) -> str:
     macros["GapConfirmShareLow"], macros["GapConfirmShareHigh"] = (
         format_number(100 * v, 1) for v in confirmation["ci95"])
     macros["GapConfirmP"] = format_p(confirmation["p"])
-    macros["GapConfirmPText"] = f"$p {'<' if confirmation['p'] < 0.001 else '='} {format_p(confirmation['p']).lstrip('<')}$"
+    relation = "<" if confirmation["p"] < 0.001 else "="  # format_p writes '<0.001' for the smallest
+    macros["GapConfirmPText"] = f"$p {relation} {format_p(confirmation['p']).lstrip('<')}$"
     macros["GapConfirmVerdict"] = confirmation["verdict"]
     macros["GapConfirmDesignPower"] = format_number(confirmation["design_power"])
     macros["GapConfirmMde"] = format_number(100 * confirmation["mde"], 1)
