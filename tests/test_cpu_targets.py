@@ -47,11 +47,11 @@ GOLDEN_KERNEL = {
 """SHA-256 of each case's driver output (tests/native/driver.c), recorded once on an AMD EPYC with AVX2
 (native and x86-64-v3, gcc 12 and clang 14), and the same from x86-64-v2 and from aarch64 under QEMU."""
 GOLDEN_RUNS = {
-    "standard": "751c4fe83f68086bb3c82b707c829dddf77fab2522e2e381ab2e5d9272ba8ed5",
-    "no-target": "1c10e8991662d952c5ccc95fbb745d5f86d9829fd32c6702fcc8267f8c86b462",
-    "no-replay": "53915be349eca03a285b2ca62d2aad5d7b914b37eadc7df898bac089db254fec",
-    "no-replay-no-target": "f1fa4cddf6387ba26ab6cf619807db99887db2851dab12f5606a22c45a6610ed",
-    "gap-cell": "4fdfa50eb893ed160f5b0f6b017b9eec6b1c756f5cf31c6d44a8310f93fb5a90",
+    "standard": "c9f71db77db1e5951281c2c92eaee930a8522d39b00617be247d2f06f5e1c05b",
+    "no-target": "e97b2b787737148456ad7755175ead862b894e6ee61d12406d79ad5500ef809e",
+    "no-replay": "d43352a7d8da65b9032c8dd989d659033a448c463af323aa3840fd9b1ce745fa",
+    "no-replay-no-target": "2e2c3eed69254406e980eb2a0df3ede5ad5cd27b9ef8e8e0c19ad60c2cf4e406",
+    "gap-cell": "1ea96159302a19eaf9b0f0640212d56ec6853c4a75ae2542651ba0daef89ce02",
 }
 """SHA-256 of each case's trained run (every array of its RunResult, seed 3), recorded once as GOLDEN_KERNEL."""
 

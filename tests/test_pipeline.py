@@ -335,5 +335,7 @@ def test_the_report_names_every_verdict_that_moved_from_the_previous_release():
     data = {"claims": claims, "gap": {"effects": effects, "confirmation": {"verdict": "inconclusive"}}}
     assert compared_verdicts(data) == PREVIOUS_RELEASE.verdicts and moved_verdicts(data) == []
     claims[0]["verdict"], effects[4]["verdict"] = "inconclusive", "inconclusive"  # StandardThirteen, lr on final
+    data["gap"]["confirmation"]["verdict"] = "holds"
     assert moved_verdicts(data) == [r"StandardThirteen: does not hold \textrightarrow{} inconclusive",
-                                    r"lr on the final score: helps \textrightarrow{} inconclusive"]
+                                    r"lr on the final score: helps \textrightarrow{} inconclusive",
+                                    r"confirmation: inconclusive \textrightarrow{} holds"]

@@ -174,9 +174,13 @@ def discounted_sum(rewards: np.ndarray, gamma: float) -> np.ndarray:
 
     An elementwise product and NumPy's own pairwise sum, not a matrix product: BLAS would sum
     in an order that depends on its thread count and on the batch's shape, and the same run
-    would then record other bits in another process (found by tests/test_executor.py).
+    would then record other bits in another process (found by tests/test_executor.py). The
+    powers γ^t are a running product, IEEE multiplications only: NumPy's float64 ``power`` has
+    its own AVX-512 code beside libm's, and the run's bits must not depend on the CPU.
     """
-    return (np.asarray(rewards) * gamma ** np.arange(rewards.shape[-1])).sum(-1)
+    steps = rewards.shape[-1]
+    powers = np.multiply.accumulate(np.concatenate([[1.0], np.full(max(steps - 1, 0), float(gamma))]))[:steps]
+    return (np.asarray(rewards) * powers).sum(-1)
 
 
 def sample_initial_states(rng: np.random.Generator, n: int, config: PendulumConfig) -> np.ndarray:

@@ -214,9 +214,10 @@ def moved_verdicts(data: dict) -> list[str]:
     for key, verdict in compared_verdicts(data).items():
         before = PREVIOUS_RELEASE.verdicts[key]
         if verdict != before:
-            kind, name, *response = key.split(":")
-            if response:  # 'gap:lr:best' → 'lr on the checkpoint score'
-                name = f"{name} on the {RESPONSE_WORDS[response[0]]}"
+            parts = key.split(":")  # 'claim:ID', 'gap:FACTOR:RESPONSE' or 'confirmation'
+            name = parts[1] if len(parts) > 1 else parts[0]
+            if len(parts) == 3:  # 'gap:lr:best' → 'lr on the checkpoint score'
+                name = f"{name} on the {RESPONSE_WORDS[parts[2]]}"
             moved.append(rf"{name}: {before} \textrightarrow{{}} {verdict}")
     return moved
 
