@@ -136,8 +136,8 @@ def test_adamw_matches_torch(kernel):
     for step, gradient in enumerate(gradients, start=1):
         kernel.adamw(parameters, exp_avg, exp_avg_sq, gradient, hyperparameters, step)
         optimizer.step([torch.from_numpy(gradient)])
-    # the C loop contracts a·b + c into fused multiply-adds where torch's kernel rounds twice:
-    # a few float32 ulps (6e-8 at 0.6) apart after ten steps of 1e-3
+    # the C loop orders its float32 operations as written (no contraction, the moments' flush
+    # below FLT_MIN), torch's fused kernel its own way: a few ulps apart after ten steps of 1e-3
     np.testing.assert_allclose(parameters, expected.numpy(), rtol=0, atol=1e-6)
 
 

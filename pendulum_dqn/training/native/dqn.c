@@ -2,7 +2,7 @@
  *
  * What pendulum_dqn/training/engines.py's torch engine does with batched tensors, written per run
  * so that one run's weights, optimizer state, activations and replay ring (~650 KB) stay
- * in the core's L2 cache through its episode. The network is 2 → H → H → A (tanh, tanh,
+ * in the core's caches through its episode (L2 on a 2 MiB-L2 Xeon; partly L3 where L2 is 512 KiB). The network is 2 → H → H → A (tanh, tanh,
  * linear); sizes are compile-time constants (-DHIDDEN, -DN_ACTIONS, -DBATCH), so every
  * loop has a fixed trip count that the compiler unrolls.
  *
