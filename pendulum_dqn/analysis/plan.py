@@ -151,9 +151,9 @@ DEVIATIONS = (
               "after the factorial's and the confirmation's results had been seen",
               "the commit the report prints is therefore later than the plan's content."),
     Deviation("Every run was trained again once, with the CPU kernel's new arithmetic: the same plan, seeds and "
-              "configs, new bits. The kernel now gives the same bits on every CPU (explicit fused "
-              "multiply-adds, no approximate reciprocal, no hardware flush of denormals); the earlier bits "
-              "depended on whether the CPU had AVX-512.",
+              "configs, new bits. The kernel is now written so that its bits do not depend on the CPU (explicit "
+              "fused multiply-adds, no approximate reciprocal, no hardware flush of denormals; the same on "
+              "every target tested); the earlier bits depended on whether the CPU had AVX-512.",
               "after every result of the release at 71e23bd had been seen",
               "the report names each verdict that moved from that release (PREVIOUS_RELEASE)."),
 )
