@@ -45,7 +45,8 @@ GOLDEN_KERNEL = {
     "gap-cell": "6add2b254f799a0a978b07bfc9efd566de98c3ed16f5df0ed3db04e101dfb98f",
 }
 """SHA-256 of each case's driver output (tests/native/driver.c), recorded once on an AMD EPYC with AVX2
-(native and x86-64-v3, gcc 12 and clang 14), and the same from x86-64-v2 and from aarch64 under QEMU."""
+(native and x86-64-v3, gcc 12 and clang 14), and the same from x86-64-v2, from the 16- and 8-float code
+emulated (EMULATED) and from aarch64 under QEMU. The AVX-512 build itself has not run here."""
 GOLDEN_RUNS = {
     "standard": "c9f71db77db1e5951281c2c92eaee930a8522d39b00617be247d2f06f5e1c05b",
     "no-target": "e97b2b787737148456ad7755175ead862b894e6ee61d12406d79ad5500ef809e",
@@ -152,17 +153,32 @@ def test_driver_plays_what_the_engine_plays(cases, tmp_path):
     assert run_driver([str(driver)], tmp_path, [case]) == [expected]
 
 
+EMULATED = {"emulated-16": ["-DDQN_EMULATE_WIDTH=16", "-Wno-psabi"], "emulated-8": ["-DDQN_EMULATE_WIDTH=8", "-Wno-psabi"]}
+"""The 16- and 8-float targets' blocks, transposes and logical lanes in generic vectors with libm's fmaf
+(native/dqn.c's DQN_EMULATE_WIDTH): their arithmetic checked on a CPU without those registers. The
+psabi warning, the kernel's guard against vectors wider than the registers, is off for these alone."""
+
+
 def builds() -> list[tuple[str, str]]:
-    """(compiler, target) pairs: the system compiler for every target this machine runs, clang natively."""
-    pairs = [("cc", target) for target in runnable_targets()]
+    """(compiler, target) pairs: the system compiler for every target this machine runs and for the
+    emulated widths, clang natively."""
+    pairs = [("cc", target) for target in [*runnable_targets(), *EMULATED]]
     return pairs + ([("clang", "native")] if shutil.which("clang") else [])
+
+
+def target_build_flags(target: str) -> list[str]:
+    if target in EMULATED:
+        return [*native.target_flags("native"), *EMULATED[target]]
+    return list(native.target_flags(target))
 
 
 @pytest.mark.parametrize("compiler, target", builds())
 def test_every_target_gives_the_golden_bits(cases, tmp_path, compiler, target):
-    """x86-64-v2 (no FMA: libm's fmaf lane by lane) is slow, so it plays two cases."""
-    names = ["standard", "gap-cell"] if target == "x86-64-v2" else list(CASES)
-    driver = build_driver(tmp_path, compiler, list(native.target_flags(target)))
+    """Builds without hardware FMA (x86-64-v2, the emulated widths: libm's fmaf lane by lane) are slow,
+    so they play two cases."""
+    slow = target == "x86-64-v2" or target in EMULATED
+    names = ["standard", "gap-cell"] if slow else list(CASES)
+    driver = build_driver(tmp_path, compiler, target_build_flags(target))
     digests = dict(zip(names, run_driver([str(driver)], tmp_path, [cases[name] for name in names])))
     assert digests == {name: GOLDEN_KERNEL[name] for name in names}
 

@@ -33,7 +33,17 @@
 
 /* ---- the target's vectors ---- */
 
-#if defined(__AVX512F__)
+#if defined(DQN_EMULATE_WIDTH)
+/* tests/test_cpu_targets.py only: the blocks, transposes and logical lanes of the 16- or 8-float
+ * targets in generic vectors with libm's fmaf, so that their bits are checked on any CPU */
+#define NV DQN_EMULATE_WIDTH
+#define ACCUMULATORS (NV == 16 ? 16 : 12)
+#define COLUMN_BLOCK (NV == 16 ? 4 : 2)
+#define REGISTERS (NV == 16 ? 32 : 16)
+#define HARDWARE_FMA 0
+#define VECTOR_BYTES (4 * NV)
+#define GENERIC_VECTORS 1
+#elif defined(__AVX512F__)
 #include <immintrin.h>
 #define NV 16
 #define ACCUMULATORS 16 /* of 32 registers: 4 rows × 4 vectors, beside a k's weights and a broadcast */
@@ -41,6 +51,7 @@
 #define REGISTERS 32
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 64
+#define AVX512_VECTORS 1
 #elif defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
 #define NV 8
@@ -49,6 +60,7 @@
 #define REGISTERS 16
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 32
+#define AVX2_VECTORS 1
 #elif defined(__aarch64__) && defined(__ARM_NEON)
 #include <arm_neon.h>
 #define NV 4
@@ -57,14 +69,15 @@
 #define REGISTERS 32
 #define HARDWARE_FMA 1
 #define VECTOR_BYTES 16
+#define NEON_VECTORS 1
 #elif defined(__SSE2__)
-#include <immintrin.h>
 #define NV 4
 #define ACCUMULATORS 12 /* of 16 registers: 6 rows × 2 vectors, as AVX2 */
 #define COLUMN_BLOCK 2
 #define REGISTERS 16
 #define HARDWARE_FMA 0
 #define VECTOR_BYTES 16
+#define GENERIC_VECTORS 1
 #else
 #error "the CPU kernel knows x86-64 (SSE2, AVX2 + FMA, AVX-512) and aarch64 (NEON); train with engine='torch'"
 #endif
@@ -84,9 +97,9 @@ typedef int32_t vi __attribute__((vector_size(VECTOR_BYTES)));
 
 /* Keeps a loaded vector in a register: without it the compiler folds the load into each of the
  * fused multiply-adds that use it, and a block of them becomes bound by its loads. */
-#if defined(__x86_64__)
+#if defined(AVX512_VECTORS) || defined(AVX2_VECTORS)
 #define IN_REGISTER(v) __asm__("" : "+x"(v))
-#elif defined(__aarch64__)
+#elif defined(NEON_VECTORS)
 #define IN_REGISTER(v) __asm__("" : "+w"(v))
 #else
 #define IN_REGISTER(v) ((void)0)
@@ -94,11 +107,11 @@ typedef int32_t vi __attribute__((vector_size(VECTOR_BYTES)));
 
 /* a·b + c rounded once */
 static inline vf fma_v(vf a, vf b, vf c) {
-#if NV == 16
+#if defined(AVX512_VECTORS)
     return (vf)_mm512_fmadd_ps((__m512)a, (__m512)b, (__m512)c);
-#elif NV == 8
+#elif defined(AVX2_VECTORS)
     return (vf)_mm256_fmadd_ps((__m256)a, (__m256)b, (__m256)c);
-#elif HARDWARE_FMA
+#elif defined(NEON_VECTORS)
     return (vf)vfmaq_f32((float32x4_t)c, (float32x4_t)a, (float32x4_t)b);
 #else
     vf out;
@@ -109,14 +122,16 @@ static inline vf fma_v(vf a, vf b, vf c) {
 
 /* x in every lane: one broadcast instruction (a lane-by-lane build is one insert per lane) */
 static inline vf splat(float x) {
-#if NV == 16
+#if defined(AVX512_VECTORS)
     return (vf)_mm512_set1_ps(x);
-#elif NV == 8
+#elif defined(AVX2_VECTORS)
     return (vf)_mm256_set1_ps(x);
-#elif HARDWARE_FMA
+#elif defined(NEON_VECTORS)
     return (vf)vdupq_n_f32(x);
 #else
-    return (vf)_mm_set1_ps(x);
+    vf v;
+    for (int l = 0; l < NV; l++) v[l] = x;
+    return v;
 #endif
 }
 
@@ -160,13 +175,13 @@ static inline vf splat(float x) {
 /* mask ? yes : no, lane by lane; a < b ? a : b; a > b ? a : b. x86's min and max instructions
  * compute exactly these (the second operand where the comparison fails, NaN and ±0 included),
  * and so does its blend; elsewhere the same in bitwise operations. */
-#if NV == 16
+#if defined(AVX512_VECTORS)
 static inline vf select_v(vi mask, vf yes, vf no) {
     return (vf)_mm512_mask_blend_ps(_mm512_movepi32_mask((__m512i)mask), (__m512)no, (__m512)yes);
 }
 static inline vf min_v(vf a, vf b) { return (vf)_mm512_min_ps((__m512)a, (__m512)b); }
 static inline vf max_v(vf a, vf b) { return (vf)_mm512_max_ps((__m512)a, (__m512)b); }
-#elif NV == 8
+#elif defined(AVX2_VECTORS)
 static inline vf select_v(vi mask, vf yes, vf no) {
     return (vf)_mm256_blendv_ps((__m256)no, (__m256)yes, (__m256)mask);
 }
