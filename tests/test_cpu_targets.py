@@ -153,7 +153,7 @@ def test_driver_plays_what_the_engine_plays(cases, tmp_path):
     assert run_driver([str(driver)], tmp_path, [case]) == [expected]
 
 
-EMULATED = {"emulated-16": ["-DDQN_EMULATE_WIDTH=16", "-Wno-psabi"], "emulated-8": ["-DDQN_EMULATE_WIDTH=8", "-Wno-psabi"]}
+EMULATED = {f"emulated-{width}": [f"-DDQN_EMULATE_WIDTH={width}", "-Wno-psabi"] for width in (16, 8)}
 """The 16- and 8-float targets' blocks, transposes and logical lanes in generic vectors with libm's fmaf
 (native/dqn.c's DQN_EMULATE_WIDTH): their arithmetic checked on a CPU without those registers. The
 psabi warning, the kernel's guard against vectors wider than the registers, is off for these alone."""
