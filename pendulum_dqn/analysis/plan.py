@@ -177,11 +177,11 @@ PREVIOUS_RELEASE = PreviousRelease(
         "claim:NoTargetTen": "inconclusive", "claim:NoTargetSimilar": "inconclusive",
         "claim:TargetErratic": "inconclusive", "claim:ReplayOverTarget": "holds",
         **{f"gap:{factor}:final": "helps" if factor == "lr" else "inconclusive"
-           for factor in ("huber", "double", "adam", "clip", "lr", "buffer")},
+           for factor in family("gap-final").tests},
         **{f"gap:{factor}:best": verdict for factor, verdict in (
             ("huber", "helps"), ("double", "inconclusive"), ("adam", "inconclusive"), ("clip", "inconclusive"),
             ("lr", "helps"), ("buffer", "hurts"))},
-        **{f"gap:{factor}:collapse": "inconclusive" for factor in ("huber", "double", "adam", "clip", "lr", "buffer")},
+        **{f"gap:{factor}:collapse": "inconclusive" for factor in family("gap-collapse").tests},
         "confirmation": "inconclusive",
     })
 """The verdicts of the release at 71e23bd, as its README and report printed them."""

@@ -10,6 +10,7 @@ trainer is a pure function of its run specifications: it neither writes files no
 
 from __future__ import annotations
 
+import functools
 import gc
 import time
 from collections.abc import Callable, Sequence
@@ -27,6 +28,15 @@ from .torch_engine.allocator import keep_freed_memory
 
 VARIANT_FIELDS = ("replay_capacity", "target_period")
 """The config fields in which runs of one batch may differ."""
+
+
+@functools.cache
+def freeze_startup_objects() -> None:
+    """Once per process: the objects alive at the first training (torch's and NumPy's, about a
+    million) leave the cycle collector, whose full passes over them took 2.6% of a native run's
+    time under perf here (1.0% after). Garbage is collected first, so none is kept for good."""
+    gc.collect()
+    gc.freeze()
 
 
 def shared_config(specs: Sequence[RunSpec]) -> DQNConfig:
@@ -54,9 +64,7 @@ def train(specs: Sequence[RunSpec], *, pendulum: PendulumConfig = PendulumConfig
     """
     config = shared_config(specs)
     engine_name = choose_engine(config, engine, pendulum=pendulum)
-    # the objects alive now (torch's and NumPy's, about a million) are never traversed again by
-    # the cycle collector, whose full passes over them took ~3% of a native run's time under perf
-    gc.freeze()
+    freeze_startup_objects()
     if config.device == "cpu" and engine_name == "torch":
         keep_freed_memory()
     n_runs, horizon, batch_size = len(specs), pendulum.horizon, config.batch_size

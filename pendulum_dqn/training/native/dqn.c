@@ -55,7 +55,7 @@
 #elif defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
 #define NV 8
-#define ACCUMULATORS 12 /* of 16 registers: 6 rows × 2 vectors, measured faster than 3 × 4, 2 × 4 or 4 × 2 */
+#define ACCUMULATORS 12 /* of 16 registers: 6 rows × 2 vectors (faster than 3 × 4 or 2 × 4 in one noisy comparison) */
 #define COLUMN_BLOCK 2
 #define REGISTERS 16
 #define HARDWARE_FMA 1
