@@ -149,12 +149,6 @@ class DQNConfig:
         return self.weight_decay if self.optimizer == "adamw" else 0.0
 
 
-def default_engine(device: str) -> str:
-    """The engine the trainer prefers on ``device`` (the kernel on the CPU); ``training.engines.
-    choose_engine`` falls back to torch where the kernel does not support a config."""
-    return "native" if device == "cpu" else "torch"
-
-
 def field_docs(cls) -> dict[str, str]:
     """The docstring under each field of a dataclass, read from its source."""
     tree = ast.parse(inspect.getsource(cls))
