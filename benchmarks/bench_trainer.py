@@ -1,4 +1,4 @@
-"""Training speed: run-steps/s of the trainer at several R, and of the plain single-run loop.
+"""Training speed: run-steps/s of the trainer at several R, and of the plain single-run loop (agent.reference).
 
 A run-step is one environment step, one action selection and one minibatch update of one
 run. Each case runs in its own process (so its peak RSS is its own) with one intra-op
@@ -54,10 +54,10 @@ def measure_trainer(runs: int, episodes: int, device: str, engine: str, workers:
 def measure_plain(episodes: int) -> float:
     sys.path.insert(0, str(ROOT))
     from pendulum_dqn.agent.config import DQNConfig
-    from tests.plain_dqn import plain_dqn
+    from pendulum_dqn.agent.reference import reference_dqn
 
     started = time.perf_counter()
-    plain_dqn(0, DQNConfig(episodes=episodes, eval_every_episodes=10**6))
+    reference_dqn(0, DQNConfig(episodes=episodes, eval_every_episodes=10**6))
     return time.perf_counter() - started
 
 

@@ -25,6 +25,7 @@ seeds = 2
 figures_dir = "../build/figures"
 
 # %%
+import inspect
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,7 @@ from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.agent.network import initial_parameters
+from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.agent.replay import BatchedReplay
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.storage.study import Study
@@ -44,6 +46,29 @@ figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)
 config = DQNConfig()
 config
+
+# %% [markdown]
+# ## The algorithm in one file
+#
+# `pendulum_dqn/agent/reference.py` is DQN for one run, written as the course's Algorithm 1
+# reads: the comments are the pseudocode's lines. It is the reference every fast engine is held
+# to (`tests/test_trainer.py`): the batched trainer below gives the same returns on the same
+# seed. Its episode loop:
+
+# %%
+source = inspect.getsource(reference_dqn)
+display(Markdown("```python\n" + source[source.index("    for _ in range(config.episodes):"):] + "```"))
+
+# %% [markdown]
+# Run for a few episodes, it agrees with the batched trainer on the same seed, return for return
+# (the trainer's compiled kernel and this loop draw the same random numbers in the same order):
+
+# %%
+check = DQNConfig(episodes=3, eval_every_episodes=3)
+reference_run = reference_dqn(0, check)
+batched_run = train([RunSpec("standard", 0, check)])[0]
+np.testing.assert_array_equal(reference_run["train_return"], batched_run.train_return)
+reference_run["train_return"]
 
 # %% [markdown]
 # ## The network

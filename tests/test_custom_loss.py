@@ -1,8 +1,8 @@
 """A loss added the way the README's "Change the algorithm" says: one function, one name.
 
 It trains at once with the default engine ('auto' picks the torch engine, since the C kernel
-does not have it), agrees with the plain loop given the same formula, and the native engine
-refuses it by name rather than training something else.
+does not have it), agrees with the reference implementation (agent.reference) given the same
+formula, and the native engine refuses it by name rather than training something else.
 """
 
 import dataclasses
@@ -13,10 +13,10 @@ import torch
 
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.agent.losses import LOSSES, register_loss
+from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.training.engines import choose_engine
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
-from tests.plain_dqn import plain_dqn
 
 SHORT = DQNConfig(episodes=4, replay_capacity=256, target_period=50, eval_every_episodes=2, n_eval_states=5,
                   n_test_states=5)
@@ -33,17 +33,18 @@ def cauchy():
     del LOSSES["test-cauchy"]
 
 
-def test_a_registered_loss_trains_on_the_torch_engine_and_agrees_with_the_plain_loop(cauchy):
+def test_a_registered_loss_trains_on_the_torch_engine_and_agrees_with_the_reference_implementation(cauchy):
     config = dataclasses.replace(SHORT, loss=cauchy)
     notices = []
     assert choose_engine(config, notify=notices.append) == "torch"
     assert notices == ["training on the torch engine: the CPU kernel does not support loss='test-cauchy' "
                        "(the kernel has 'mse', 'huber')"]
     batched = train([RunSpec("standard", 4, config)])[0]  # engine='auto'
-    plain = plain_dqn(4, config, td_loss=lambda predicted, targets: torch.log1p((predicted - targets) ** 2).mean())
-    np.testing.assert_array_equal(batched.train_return, plain["train_return"])
-    np.testing.assert_allclose(batched.loss, plain["loss"], rtol=1e-4)
-    for name, value in plain["parameters"].items():
+    reference = reference_dqn(4, config,
+                              td_loss=lambda predicted, targets: torch.log1p((predicted - targets) ** 2).mean())
+    np.testing.assert_array_equal(batched.train_return, reference["train_return"])
+    np.testing.assert_allclose(batched.loss, reference["loss"], rtol=1e-4)
+    for name, value in reference["parameters"].items():
         np.testing.assert_allclose(batched.parameters[name], value, rtol=0, atol=1e-5, err_msg=name)
     mse = train([RunSpec("standard", 4, SHORT)], engine="torch")[0]
     assert np.abs(mse.parameters["w3"] - batched.parameters["w3"]).max() > 1e-4  # the loss was used

@@ -1,4 +1,4 @@
-"""The batched trainer against its plain twin, itself, and hand computations."""
+"""The batched trainer against the reference implementation (agent.reference), itself, and hand computations."""
 
 import dataclasses
 import itertools
@@ -8,12 +8,12 @@ import pytest
 import torch
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.training.engines import Simulator, greedy_returns
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
 from pendulum_dqn.training.update import td_loss
-from tests.plain_dqn import plain_dqn
 
 SHORT = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=8, target_period=50,
                   replay_capacity=256)
@@ -28,15 +28,15 @@ ENGINES = ["native", "torch"]
 
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("variant", ["standard", "no-target", "no-replay", "no-replay-no-target"])
-def test_agrees_with_plain_single_run_loop(variant, engine):
+def test_agrees_with_the_reference_implementation(variant, engine):
     """Same streams, 400 steps, 273 updates, the ring buffer wrapping for capacity 256."""
     batched = train([spec(variant, seed=4)], engine=engine)[0]
-    plain = plain_dqn(4, variant_config(variant, SHORT))
+    reference = reference_dqn(4, variant_config(variant, SHORT))
     # rewards are 0, 1 or -100: equal returns mean the same actions were taken
-    np.testing.assert_array_equal(batched.train_return, plain["train_return"])
+    np.testing.assert_array_equal(batched.train_return, reference["train_return"])
     # float32 rounding differs between bmm (or the C kernel) and addmm; 1e-4 relative is ~1000 ulps of slack
-    np.testing.assert_allclose(batched.loss, plain["loss"], rtol=1e-4)
-    for name, value in plain["parameters"].items():
+    np.testing.assert_allclose(batched.loss, reference["loss"], rtol=1e-4)
+    for name, value in reference["parameters"].items():
         np.testing.assert_allclose(batched.parameters[name], value, rtol=0, atol=1e-5, err_msg=name)
 
 
@@ -52,16 +52,16 @@ def combination_id(options):
 
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("options", COMBINATIONS, ids=combination_id)
-def test_every_combination_of_the_gap_fields_agrees_with_the_plain_loop(options, engine):
+def test_every_combination_of_the_gap_fields_agrees_with_the_reference_implementation(options, engine):
     """Huber loss, double Q, Adam and the gradient clip, in all 15 combinations besides the
-    course's, against the plain loop's F.smooth_l1_loss, argmax-then-gather, torch.optim.Adam
-    and clip_grad_norm_; as test_agrees_with_plain_single_run_loop."""
+    course's, against the reference's F.smooth_l1_loss, argmax-then-gather, torch.optim.Adam
+    and clip_grad_norm_; as test_agrees_with_the_reference_implementation."""
     config = dataclasses.replace(SHORT, **options)
     batched = train([RunSpec("standard", 4, config)], engine=engine)[0]
-    plain = plain_dqn(4, config)
-    np.testing.assert_array_equal(batched.train_return, plain["train_return"])
-    np.testing.assert_allclose(batched.loss, plain["loss"], rtol=1e-4)
-    for name, value in plain["parameters"].items():
+    reference = reference_dqn(4, config)
+    np.testing.assert_array_equal(batched.train_return, reference["train_return"])
+    np.testing.assert_allclose(batched.loss, reference["loss"], rtol=1e-4)
+    for name, value in reference["parameters"].items():
         np.testing.assert_allclose(batched.parameters[name], value, rtol=0, atol=1e-5, err_msg=name)
 
 

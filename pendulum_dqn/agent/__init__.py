@@ -1,5 +1,6 @@
 """The learners' pieces. May import ``env`` only.
 
+- ``reference``: DQN for one run in one file, the course's Algorithm 1: the reference implementation
 - ``config``: the DQN hyperparameters with their sources, and the four ablation variants
 - ``losses``: the registry of TD losses, the one place a new loss is added
 - ``gap``: the gap study's factors and its cells' configs

@@ -66,11 +66,29 @@ an edit there retrains the DQN runs, the price of a key that misses nothing."""
 
 
 def code_version(sources) -> str:
+    """A hash of what the ``sources`` compute: a Python module's syntax tree without its docstrings
+    (comments are not in the tree), any other file's bytes. A docstring or a comment then changes
+    no key and retrains nothing; any change to the code does (so do C comments: the kernel's
+    source is hashed as it is)."""
     digest = hashlib.sha256()
     for name in sources:
         digest.update(name.encode())
-        digest.update((PACKAGE / name).read_bytes())
+        path = PACKAGE / name
+        digest.update(code_without_docstrings(path.read_text()).encode() if path.suffix == ".py"
+                      else path.read_bytes())
     return digest.hexdigest()
+
+
+def code_without_docstrings(source: str) -> str:
+    """``ast.dump`` of a module with every module, class and function docstring removed."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef) and body
+                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree)
 
 
 def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str, engine: str = "native", threads: int = THREADS

@@ -6,7 +6,7 @@ per-run clip to a global norm, and the optimizer's step. The runs never mix: eac
 loss depends on its own weights only, so the gradient of their sum is each run's own.
 The compiled CPU kernel (``native/dqn.c``) implements the same update in C for the losses
 and options it declares (``native.kernel.KERNEL_FIELDS``); the tests hold both, and the
-homework-style loop of ``tests/plain_dqn.py``, to each other.
+reference implementation ``agent.reference`` (one run, the course's Algorithm 1), to each other.
 """
 
 from __future__ import annotations
