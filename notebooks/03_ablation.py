@@ -37,7 +37,7 @@ from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_agent
-from pendulum_dqn.pipeline import report
+from pendulum_dqn.pipeline.agent_figures import agent_figures
 from pendulum_dqn.storage.study import Study
 
 figures_dir = Path(figures_dir)
@@ -68,7 +68,7 @@ display(Markdown(narration.curves_sentence(study, variant)))
 
 # %%
 agent = run_agent(representative_run(study, variant))
-outputs = report.agent_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
+outputs = agent_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
                                visitation_episodes=visitation_episodes)
 outputs["policy"]
 

@@ -39,7 +39,7 @@ from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_mark
 from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_agent
 from pendulum_dqn.baselines.q_learning import VARIANT
 from pendulum_dqn.baselines.results import load_optimal, optimal_agent, optimal_columns
-from pendulum_dqn.pipeline import report
+from pendulum_dqn.pipeline.agent_figures import agent_figures
 from pendulum_dqn.storage.study import Study
 
 figures_dir = Path(figures_dir)
@@ -79,7 +79,7 @@ if limit is not None:
 
 # %%
 optimal_agent_ = optimal_agent(optimal)
-optimal_outputs = report.agent_figures(optimal_agent_, figures_dir / "optimal",
+optimal_outputs = agent_figures(optimal_agent_, figures_dir / "optimal",
                                        grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
 optimal_outputs["policy"]
 
@@ -114,7 +114,7 @@ display(Image(filename=optimal_outputs["animation"]))
 
 # %%
 tabular_agent = run_agent(representative_run(tabular, VARIANT))
-tabular_outputs = report.agent_figures(tabular_agent, figures_dir / "q-learning",
+tabular_outputs = agent_figures(tabular_agent, figures_dir / "q-learning",
                                        grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
 tabular_outputs["policy"]
 

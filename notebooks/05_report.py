@@ -33,10 +33,12 @@ from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration
-from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
+from pendulum_dqn.analysis.tables import ROWS, ablation_summaries, ablation_table_latex, ablation_table_markdown
 from pendulum_dqn.baselines.q_learning import VARIANT as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns
-from pendulum_dqn.pipeline import report
+from pendulum_dqn.pipeline import findings, macros, tables
+from pendulum_dqn.pipeline.summary import summary as study_summary
+from pendulum_dqn.pipeline.summary import timing, write_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
 
@@ -47,10 +49,10 @@ study = Study.load(study_dir)
 tabular = Study.load(Path(baselines_dir) / Q_LEARNING)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 gap = json.loads((results_dir / "gap.json").read_text())
-summary = report.summary(study, tabular, optimal, gap)
+summary = study_summary(study, tabular, optimal, gap)
 display(Markdown("**The findings in five lines** (verdicts are the plan's Holm-adjusted tests; estimates and counts "
                  "describe):\n\n" + "\n".join(
-    f"{i}. {line}" for i, line in enumerate(report.findings(summary), 1))))
+    f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))
 
 # %% [markdown]
 # ## The ablation
@@ -82,17 +84,23 @@ display(Markdown(narration.ablation_sentence(summary)))
 # inside [x − δ, x + δ] and does not hold when it lies outside; "more" holds when the interval
 # of the paired difference lies above 0 and does not hold when it lies below. The six form one
 # family: *p_Holm* is Holm's adjusted p-value, and a claim is decided only when it is below
-# 0.025. *Design power* is the chance of "holds" were the truth the target (equivalence) or
-# an effect of 0.5 (one-sided), at Bonferroni's level α/6; the *MDE* is the margin or effect
-# that power 0.8 needs.
+# 0.025. *Detectable* is what the design could have decided, from its own spread: for an
+# equivalence claim the smallest margin δ its interval lies inside, for a one-sided claim the
+# MDE (the effect decided with power 0.8 at Bonferroni's level α/6), in the claim's own units.
 
 # %%
-display(Markdown("\n".join(["| claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | design power | MDE |",
+def detectable(claim):
+    return (f"δ ≥ {claim['smallest_margin']:.2f}" if claim.get("smallest_margin") is not None
+            else f"MDE {claim['mde']:.2f}")
+
+
+display(Markdown("\n".join(["| family | claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | detectable |",
                             "|---|---|---|---|---|---|---|---|"] + [
-    f"| {c['claim']} | {c['measured']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}] | {c['p']:.4f} "
-    f"| {c['p_holm']:.4f} | {c['verdict_unadjusted']} | **{c['verdict']}** | {c['design_power']:.2f} | {c['mde']:.2f} |"
-    for c in summary["claims"]])))
-changed = [c["id"] for c in summary["claims"] if c["verdict"] != c["verdict_unadjusted"]]
+    f"| {c['family']} | {c['name']} | {c['measured']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}] | {c['p']:.4f} "
+    f"| {c['p_holm']:.4f} | {c['verdict_unadjusted']} | **{c['verdict']}** | "
+    f"{detectable(c) if c['id'] != 'ReplayOverTargetMagnitude' else 'bootstrap'} |"
+    for c in summary["claims"] + summary["claims_worded"]])))
+changed = [c["name"] for c in summary["claims"] if c["verdict"] != c["verdict_unadjusted"]]
 display(Markdown(f"{sum(c['verdict'] != 'inconclusive' for c in summary['claims'])} of {len(summary['claims'])} "
                  f"claims are decided after Holm's adjustment; the adjustment leaves "
                  f"{', '.join(changed) or 'no claim'} inconclusive that its raw interval decided."))
@@ -107,20 +115,22 @@ display(Markdown(f"{sum(c['verdict'] != 'inconclusive' for c in summary['claims'
 effects = summary["ablation"]["effects"]
 display(Markdown("\n".join(["| effect | estimate [95% CI] |", "|---|---|"] + [
     f"| {name} | {e['estimate']:+.2f} [{e['ci95'][0]:+.2f}, {e['ci95'][1]:+.2f}] |" for name, e in effects.items()])))
-display(Markdown(report.effects_sentence(effects)))
+display(Markdown(findings.effects_sentence(effects)))
 
 # %% [markdown]
 # ## Late collapse
 #
 # A run collapses when its final test score lies more than Δ = 1 below its checkpoint's.
-# Every standard seed's validation curve, the collapsed ones in colour with a cross where the
-# validation score left its best for good.
+# Every seed's validation curve of standard DQN and of no-replay-no-target, the collapsed ones
+# in colour with a cross where the validation score left its best for good (a run whose final
+# test score fell but whose validation score came back within Δ at the end has no cross).
 
 # %%
-collapse = summary["collapse"]["standard"]
-figures.collapse_plot(study.eval_episodes("standard"), study.eval_curve("standard", discounted=True),
-                      collapse["collapsed"], collapse["episodes"], optimum=optimal.eval_discounted_return.mean(),
-                      title=f"standard DQN, {len(collapse['collapsed'])} seeds", out=figures_dir / "collapse")
+panels = [{"title": variant, "episodes": study.eval_episodes(variant),
+           "curves": study.eval_curve(variant, discounted=True), "collapsed": summary["collapse"][variant]["collapsed"],
+           "collapse_episodes": summary["collapse"][variant]["episodes"]}
+          for variant in ("standard", "no-replay-no-target") if variant in study.variants]
+figures.collapse_plot(panels, optimum=optimal.eval_discounted_return.mean(), out=figures_dir / "collapse")
 
 # %%
 rows = ["| variant | collapsed | rate [95% Wilson CI] | collapse episodes |", "|---|---|---|---|"]
@@ -164,13 +174,28 @@ display(Markdown(narration.profile_sentence({variant: study.scores(variant, "fin
 # ## Outputs for the report
 
 # %%
-report.write_summary(results_dir / "summary.json", summary)
-write_text_atomically(results_dir / "macros.tex", report.latex_macros(summary, report.timing(study)))
-write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(columns))
-write_text_atomically(results_dir / "claims-table.tex", report.claims_table_latex(summary["claims"]))
-write_text_atomically(results_dir / "sensitivity-table.tex", report.sensitivity_table_latex(summary["sensitivity"]))
-write_text_atomically(results_dir / "plan-table.tex", report.plan_table_latex(summary["plan"]))
-write_text_atomically(results_dir / "deviations.tex", report.deviations_latex(summary["deviations"]))
+write_summary(results_dir / "summary.json", summary)
+write_text_atomically(results_dir / "macros.tex", macros.latex_macros(summary, timing(study)))
+def standard_error(values):  # the optimum's error is over start states: it is one deterministic controller
+    return float(values.std(ddof=1) / len(values) ** 0.5)
+
+
+optimal_se = {label: standard_error(optimal.eval_discounted_return if score == "tail" else
+                                     optimal.test_discounted_return if discounted else optimal.test_return)
+              for score, discounted, label in ROWS}
+write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(
+    columns, standard_errors={"optimal": optimal_se}, ceiling=summary["optimal"]["test_discounted"]))
+write_text_atomically(results_dir / "claims-table.tex", tables.claims_table_latex(summary["claims"]))
+write_text_atomically(results_dir / "claims-worded-table.tex", tables.claims_table_latex(summary["claims_worded"]))
+write_text_atomically(results_dir / "quotes-table.tex", tables.quotes_table_latex(summary["claims"]))
+write_text_atomically(results_dir / "sensitivity-table.tex", tables.sensitivity_table_latex(
+    summary["sensitivity"], {c["id"]: c["name"] for c in summary["claims"]},
+    {c["id"]: c["verdict"] for c in summary["claims_iqm"]}))
+write_text_atomically(results_dir / "collapse-table.tex",
+                      tables.collapse_table_latex(summary["collapse_sensitivity"], summary["variants"]))
+write_text_atomically(results_dir / "plan-table.tex", tables.plan_table_latex(summary["plan"]))
+write_text_atomically(results_dir / "deviations.tex", tables.deviations_latex(summary["deviations"]))
+write_text_atomically(results_dir / "plan-history-table.tex", tables.plan_history_latex(summary["plan_history"]))
 write_text_atomically(results_dir / "hyperparameters.tex",
-                      report.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])))
+                      tables.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])))
 sorted(path.name for path in results_dir.iterdir())

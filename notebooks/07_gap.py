@@ -45,7 +45,8 @@ from pendulum_dqn.agent.gap import CONFIRMATION_VARIANT, cell_label
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.gap import gap_summary
 from pendulum_dqn.baselines.results import load_optimal
-from pendulum_dqn.pipeline import gap_report, report
+from pendulum_dqn.pipeline import gap_report
+from pendulum_dqn.pipeline.summary import finite, write_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
 
@@ -57,7 +58,8 @@ confirmation = Study.load(confirmation_dir)
 pilot = Study.load(study_dir, variants=("standard",))  # the design power's spread: the base config, other seeds
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 ceiling = float(optimal.test_discounted_return.mean())
-summary = report.finite(gap_summary(factorial, confirmation, pilot, ceiling))  # JSON has no inf
+ceiling_se = float(optimal.test_discounted_return.std(ddof=1) / np.sqrt(len(optimal.test_discounted_return)))
+summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, ceiling_se))  # JSON has no inf
 design = summary["design"]
 display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({design['seeds_per_cell']} per cell), "
                  f"seeds {min(min(c['seeds']) for c in design['cells'])} to "
@@ -162,7 +164,7 @@ display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–
 # ## Outputs for the report
 
 # %%
-report.write_summary(results_dir / "gap.json", summary)
+write_summary(results_dir / "gap.json", summary)
 write_text_atomically(results_dir / "gap-macros.tex", gap_report.gap_macros(summary))
 write_text_atomically(results_dir / "gap-effects-table.tex", gap_report.gap_effects_table_latex(summary))
 sorted(path.name for path in results_dir.glob("gap*"))

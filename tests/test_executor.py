@@ -83,6 +83,26 @@ def test_the_local_cluster_listens_on_loopback_only():
     assert {address.ip for address in listening} <= {"127.0.0.1", "::1"}, listening
 
 
+@pytest.mark.integration
+def test_two_local_clusters_at_once_warn_of_no_port(recwarn):
+    """A second command while one runs: its scheduler's HTTP server takes a free port, not 8787,
+    and says nothing (Dask's default warns "Port 8787 is already in use")."""
+    def too_long(*arguments):
+        raise TimeoutError("two local clusters took over 120 s to start")
+
+    previous = signal.signal(signal.SIGALRM, too_long)
+    signal.alarm(120)
+    try:
+        with dask_client(None, 1) as first, dask_client(None, 1) as second:
+            ports = {client.scheduler_info()["services"]["dashboard"] for client in (first, second)}
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    assert 8787 not in ports and len(ports) == 2, ports
+    assert not [w for w in recwarn if "8787" in str(w.message) or "already in use" in str(w.message)], \
+        [str(w.message) for w in recwarn]
+
+
 def free_port() -> int:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))

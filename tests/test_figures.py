@@ -52,8 +52,9 @@ def collapse_figure(study, out=None):
     episodes = study.eval_episodes("standard")
     collapsed = np.arange(len(study.runs["standard"])) > 0
     when = [int(episodes[1])] + [None] * (int(collapsed.sum()) - 1)
-    return figures.collapse_plot(episodes, study.eval_curve("standard", discounted=True), collapsed, when,
-                                 optimum=12.0, title="standard DQN", out=out)
+    panel = {"title": "standard", "episodes": episodes, "curves": study.eval_curve("standard", discounted=True),
+             "collapsed": collapsed, "collapse_episodes": when}
+    return figures.collapse_plot([panel, {**panel, "title": "the same again"}], optimum=12.0, out=out)
 
 
 def sweep_figure():

@@ -107,6 +107,22 @@ def test_damaged_run_is_recomputed(smoke_build, capsys):
     assert "recomputing" in capsys.readouterr().out
 
 
+def test_code_version_ignores_docstrings_and_comments_but_not_code(tmp_path, monkeypatch):
+    module = '"""A module."""\n\n\ndef f(x):\n    """Twice x."""\n    return 2 * x  # doubled\n'
+    reworded = '"""The module, reworded."""\n\n\ndef f(x):\n    """x, twice."""\n    return 2 * x  # why\n'
+    changed = '"""A module."""\n\n\ndef f(x):\n    """Twice x."""\n    return 3 * x\n'
+    kernel = "/* a kernel */ int f(int x) { return 2 * x; }\n"
+    monkeypatch.setattr(run_store, "PACKAGE", tmp_path)
+    versions = []
+    recommented = kernel.replace("a k", "the k")
+    for python, c in ((module, kernel), (reworded, kernel), (changed, kernel), (module, recommented)):
+        (tmp_path / "m.py").write_text(python)
+        (tmp_path / "k.c").write_text(c)
+        versions.append(run_store.code_version(("m.py", "k.c")))
+    assert versions[0] == versions[1]  # docstrings and comments retrain nothing
+    assert len({versions[0], versions[2], versions[3]}) == 3  # code does, and the C source as it is
+
+
 def test_cache_key_changes_with_config_seed_variant_code_and_engine():
     config = study_definition.SMOKE.config()
     code = run_store.code_version(run_store.TRAINING_SOURCES)
@@ -223,8 +239,11 @@ def assert_summary_contract(summary: dict, budget) -> None:
     assert summary["deviations"] and all(set(d) == {"what", "when", "why"} for d in summary["deviations"])
     assert [claim["id"] for claim in summary["claims"]] == [claim.id for claim in CLAIMS]
     for claim, declared in zip(summary["claims"], CLAIMS):
-        assert {"id", "claim", "verdict", "measured", "ci95", "p", "p_holm", "design_power", "mde"} <= set(claim)
-        assert "power" not in claim and "seeds_needed" not in claim  # no power at the study's own estimate
+        assert {"id", "name", "claim", "course_quote", "score", "verdict", "measured", "ci95", "p", "p_holm",
+                "smallest_margin", "mde"} <= set(claim)
+        assert claim["course_quote"] and claim["score"]
+        # what the design could detect, not a power at the study's own estimate or at a named effect
+        assert "power" not in claim and "design_power" not in claim and "seeds_needed" not in claim
         assert claim["verdict"] in VERDICTS
         assert claim["verdict_unadjusted"] == declared.rule.verdict(*claim["ci95"]), claim["id"]
         assert claim["verdict"] == (claim["verdict_unadjusted"] if claim["p_holm"] < ALPHA else INCONCLUSIVE)
@@ -241,6 +260,13 @@ def assert_summary_contract(summary: dict, budget) -> None:
     assert len(gap["confirmation"]["seeds"]) == budget.confirmation_seeds
     for group in [*VARIANTS, *(cell["variant"] for cell in gap["design"]["cells"]), "gap-confirmation"]:
         assert {"rate", "ci95", "n"} <= set(summary["collapse"][group]), group
+    worded = summary["claims_worded"]
+    assert [c["id"] for c in worded] == list(FAMILIES[1].tests) and all(c["family"] == "course-worded" for c in worded)
+    assert [c["id"] for c in summary["claims_iqm"]] == [claim.id for claim in CLAIMS]
+    assert set(summary["collapse_sensitivity"]) == {"0.5", "1", "2"}
+    assert set(summary["calibration"]) == {"zero_torque", "random"}
+    assert summary["plan_history"] and all(set(p) == {"part", "commit", "seen"} for p in summary["plan_history"])
+    assert set(gap["least_squares"]) == {"final", "best"} and "predicted_final" in gap["confirmation_prediction"]
 
 
 MAX_PAGES = 9
@@ -324,9 +350,33 @@ def test_report_layout(executed_build):
         assert page - cited[0] in (0, 1), f"{label} is on page {page}, first cited on page {cited[0]}"
 
 
+def test_overfull_boxes_are_read_from_a_latex_log():
+    log = ("Overfull \\hbox (149.2pt too wide) in paragraph at lines 3--9\n"
+           "Overfull \\hbox (0.8pt too wide) detected at line 12\n"
+           "Underfull \\hbox (badness 10000) in paragraph at lines 1--2\n"
+           "Overfull \\vbox (12.0pt too high) has occurred while \\output is active\n")
+    assert pdf.overfull_boxes(log) == ["Overfull \\hbox (149.2pt too wide) in paragraph at lines 3--9",
+                                       "Overfull \\vbox (12.0pt too high) has occurred while \\output is active"]
+
+
+@pytest.mark.integration
+@pytest.mark.skipif(shutil.which("latexmk") is None, reason="latexmk is not installed (CI installs it)")
+def test_no_table_figure_or_line_leaves_the_text_block_in_the_smoke_build(executed_build):
+    pdf.build_pdf(executed_build)
+    assert pdf.overfull_boxes((executed_build / "report" / "latex" / "main.log").read_text(errors="replace")) == []
+
+
+FULL_BUILD_LOG = Path(__file__).resolve().parents[1] / "build" / "report" / "latex" / "main.log"
+
+
+@pytest.mark.skipif(not FULL_BUILD_LOG.is_file(), reason="no full build here: `nox -s reproduce` writes build/")
+def test_no_table_figure_or_line_leaves_the_text_block_in_the_full_build():
+    assert pdf.overfull_boxes(FULL_BUILD_LOG.read_text(errors="replace")) == []
+
+
 def test_the_report_names_every_verdict_that_moved_from_the_previous_release():
     from pendulum_dqn.analysis.plan import PREVIOUS_RELEASE
-    from pendulum_dqn.pipeline.report import compared_verdicts, moved_verdicts
+    from pendulum_dqn.pipeline.macros import compared_verdicts, moved_verdicts
 
     claims = [{"id": key.split(":")[1], "verdict": verdict} for key, verdict in PREVIOUS_RELEASE.verdicts.items()
               if key.startswith("claim:")]
@@ -335,7 +385,8 @@ def test_the_report_names_every_verdict_that_moved_from_the_previous_release():
     data = {"claims": claims, "gap": {"effects": effects, "confirmation": {"verdict": "inconclusive"}}}
     assert compared_verdicts(data) == PREVIOUS_RELEASE.verdicts and moved_verdicts(data) == []
     claims[0]["verdict"], effects[4]["verdict"] = "inconclusive", "inconclusive"  # StandardThirteen, lr on final
+    claims[0]["name"], effects[4]["label"] = "standard about 13", "learning rate 3e-4"  # named in words
     data["gap"]["confirmation"]["verdict"] = "holds"
-    assert moved_verdicts(data) == [r"StandardThirteen: does not hold \textrightarrow{} inconclusive",
-                                    r"lr on the final score: helps \textrightarrow{} inconclusive",
+    assert moved_verdicts(data) == [r"standard about 13: does not hold \textrightarrow{} inconclusive",
+                                    r"learning rate 3e-4 on the final score: helps \textrightarrow{} inconclusive",
                                     r"confirmation: inconclusive \textrightarrow{} holds"]

@@ -4,7 +4,7 @@ import dataclasses
 
 from pendulum_dqn.agent.gap import FACTOR_NAMES
 from pendulum_dqn.analysis import plan
-from pendulum_dqn.analysis.claims import CLAIMS, course_claims
+from pendulum_dqn.analysis.claims import CLAIMS, course_claims, worded_claims
 from pendulum_dqn.analysis.verdicts import ALPHA, CONFIDENCE, Equivalence
 
 
@@ -12,7 +12,9 @@ def test_families_name_exactly_the_tests_that_are_run():
     assert plan.family("course").tests == tuple(claim.id for claim in CLAIMS)
     for response, name in plan.FAMILY_OF_RESPONSE.items():
         assert response in plan.GAP_RESPONSES and plan.family(name).tests == FACTOR_NAMES
-    assert set(plan.MINIMAL_EFFECTS) == {family.name for family in plan.FAMILIES}
+    assert plan.family("course-worded").tests == (*(claim.id for claim in worded_claims()), "ReplayOverTargetMagnitude")
+    # the course families report what they could detect, not a power at a named effect
+    assert set(plan.MINIMAL_EFFECTS) == {family.name for family in plan.FAMILIES} - {"course", "course-worded"}
     assert ALPHA == plan.ALPHA and CONFIDENCE == 0.95
 
 

@@ -6,7 +6,6 @@ from scipy import stats
 
 from pendulum_dqn.analysis.power import (
     collapse_effect_power,
-    equivalence_power,
     factorial_effect_power,
     fisher_p_values,
     greater_power,
@@ -30,18 +29,6 @@ def test_greater_power_with_normal_residuals_matches_the_noncentral_t():
     assert power == pytest.approx(0.5645, abs=0.015)
     exact = stats.nct.sf(stats.t.ppf(0.975, 19), 19, mde * np.sqrt(20))
     assert exact == pytest.approx(0.8, abs=0.015)  # the MDE is where the t-test's power is 0.8
-
-
-def test_equivalence_power_with_normal_residuals_matches_simulation_of_the_rule():
-    """The slow twin: normal samples decided by the interval rule directly."""
-    from pendulum_dqn.analysis.statistics import t_interval
-
-    rng = np.random.default_rng(1)
-    power, margin = equivalence_power(rng.normal(0.0, 1.2, 20_000), 20, 1.0, 0.025, simulations=10_000)
-    hits = [abs(low) <= 1.0 and abs(high) <= 1.0 for low, high in
-            (t_interval(rng.normal(0.0, 1.2, 20)) for _ in range(4000))]
-    assert power == pytest.approx(np.mean(hits), abs=0.03)
-    assert equivalence_power(rng.normal(0.0, 1.2, 20_000), 20, margin, 0.025)[0] == pytest.approx(0.8, abs=0.02)
 
 
 def test_heavy_tails_lower_the_power():

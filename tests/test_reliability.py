@@ -158,11 +158,11 @@ def test_manifest_records_thread_count_and_hashes(uninterrupted):
 
 @pytest.mark.integration
 def test_summary_json_is_byte_identical_for_identical_studies(uninterrupted, tmp_path):
-    from pendulum_dqn.pipeline import report
+    from pendulum_dqn.pipeline.summary import summary, write_summary
 
     process = train(tmp_path / "twin", EPISODES)
     assert process.wait(timeout=300) == 0
     first, second = tmp_path / "first.json", tmp_path / "second.json"
-    report.write_summary(first, report.summary(Study.load(uninterrupted), None, None))
-    report.write_summary(second, report.summary(Study.load(tmp_path / "twin"), None, None))
+    write_summary(first, summary(Study.load(uninterrupted), None, None))
+    write_summary(second, summary(Study.load(tmp_path / "twin"), None, None))
     assert first.read_bytes() == second.read_bytes()

@@ -49,6 +49,21 @@ def ablation_effects(study: Study, score: str = SCORE) -> dict[str, dict]:
     return effects
 
 
+def effect_decomposition(study: Study) -> dict[str, dict]:
+    """Exploratory: each 2 × 2 effect on the final score split into its effect on the checkpoint
+    score (the best policy a run found) and on final − checkpoint (what it kept of it since), per
+    seed, so final = checkpoint + kept exactly. {effect: {checkpoint, kept: {estimate, ci95}}}."""
+    final, best = per_seed_effects(study, "final"), per_seed_effects(study, "best")
+    parts = {}
+    for name in final:
+        parts[name] = {}
+        for part, values in (("checkpoint", best[name]), ("kept", final[name] - best[name])):
+            low, high = bootstrap_ci(lambda draws: draws.mean(-1), values, resamples=EFFECT_RESAMPLES,
+                                     seed=EFFECT_SEED)
+            parts[name][part] = {"estimate": float(values.mean()), "ci95": [low, high]}
+    return parts
+
+
 def variant_collapse(study: Study, variant: str, margin: float = COLLAPSE_MARGIN) -> dict:
     """The collapse summary (``analysis.collapse.collapse_summary``) of one variant's runs."""
     return collapse_summary(study.scores(variant, "final"), study.scores(variant, "best"),

@@ -17,6 +17,7 @@ from matplotlib import animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_atomically
@@ -253,43 +254,59 @@ def pendulum_animation(rollout: Rollouts, path: str | Path, index: int = 0, *, t
     return path
 
 
+def _quartile_band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> None:
+    """Median line and interquartile band of (S, T) scores: a collapsed run moves neither much,
+    where it pulls a mean down and widens a ±1σ band on both sides."""
+    low, median, high = np.quantile(per_seed, [0.25, 0.5, 0.75], axis=0)
+    axis.fill_between(x, low, high, color=colour, alpha=0.25, linewidth=0)
+    axis.plot(x, median, color=colour, linewidth=1.2, label=label)
+
+
 def ablation_plot(study: Study, *, baselines: Study | None = None, optimum: dict | None = None,
                   title: str = "Ablation", labels: dict[str, str] | None = None, out=None) -> Figure:
-    """Greedy evaluation return of every variant on one set of axes, discounted and undiscounted.
+    """Small multiples: one panel per variant of its discounted greedy validation return, median
+    and interquartile range over seeds, beside every other variant's median (thin grey).
 
-    ``baselines`` is a study of baseline runs (tabular Q-learning's) drawn the same way;
-    ``optimum`` maps 'discounted'/'undiscounted' to the
-    optimal controller's return, drawn as a horizontal line. ``labels`` names variants in the
-    legend (default: their names).
+    ``baselines`` is a study of baseline runs (tabular Q-learning's), drawn in every panel as its
+    median, which is not let set the axis; ``optimum`` maps 'discounted' to the optimal
+    controller's return, a dashed line. ``labels`` names variants (default: their names).
     """
     labels = labels or {}
-    figure = StudyFigure(figsize=(7.0, 3.0), layout="constrained")
-    axes = figure.subplots(1, 2)
-    for axis, discounted in zip(axes, (True, False)):
-        late_means = []  # the y-axis shows the last 90% of training: the first evaluations lie far below
-        for source in (study, baselines) if baselines is not None else (study,):
-            for variant in source.variants:
-                episodes, curve = source.eval_episodes(variant), source.eval_curve(variant, discounted=discounted)
-                late_means.append(curve.mean(0)[episodes >= 0.1 * episodes.max()])
-                _band(axis, episodes, curve, VARIANT_COLOURS.get(variant, "#555555"),
-                      f"{labels.get(variant, variant)} ({len(source.runs[variant])} seeds)")
-        top = max(float(np.max(np.concatenate(late_means))), 0.0)
+    variants = study.variants
+    figure = StudyFigure(figsize=(7.0, 2.3), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(variants), sharey=True))
+    curves = {v: study.eval_curve(v, discounted=True) for v in variants}
+    episodes = {v: study.eval_episodes(v) for v in variants}
+    late = [np.quantile(curves[v], [0.25, 0.75], axis=0)[:, episodes[v] >= 0.1 * episodes[v].max()]
+            for v in variants]  # the axis fits the DQN variants' quartiles over the last 90% of training
+    bottom, top = min(float(q.min()) for q in late), max(float(q.max()) for q in late)
+    if optimum is not None:
+        top = max(top, optimum["discounted"])
+    for axis, variant in zip(axes, variants):
+        for other in variants:
+            if other != variant:
+                axis.plot(episodes[other], np.median(curves[other], axis=0), color="#bbbbbb", linewidth=0.6)
+        if baselines is not None:
+            for baseline in baselines.variants:
+                axis.plot(baselines.eval_episodes(baseline), np.median(baselines.eval_curve(baseline, discounted=True),
+                                                                       axis=0),
+                          color=VARIANT_COLOURS.get(baseline, "#555555"), linewidth=0.8, linestyle=":",
+                          label=f"{labels.get(baseline, baseline)} (median)")
+        _quartile_band(axis, episodes[variant], curves[variant], VARIANT_COLOURS.get(variant, "#555555"),
+                       "median, interquartile range")
         if optimum is not None:
-            ceiling = optimum["discounted" if discounted else "undiscounted"]
-            axis.axhline(ceiling, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=1.0,
+            axis.axhline(optimum["discounted"], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.9,
                          label="optimal controller")
-            top = max(top, ceiling)
-        bottom = min(float(np.min(np.concatenate(late_means))), 0.0)
-        axis.set_ylim(bottom - 0.1 * (top - bottom), top + 0.1 * (top - bottom))
-        axis.set_title(f"greedy evaluation return, {'discounted' if discounted else 'undiscounted'}\n"
-                       "(axis fits the last 90% of training)", fontsize=TEXT_PT)
-        axis.set_xlabel("training episode (100 steps each)")
-        axis.set_ylabel("return")
+        axis.set_title(f"{labels.get(variant, variant)} ({len(study.runs[variant])} seeds)", fontsize=TEXT_PT)
+        axis.set_xlabel("training episode")
         axis.grid(alpha=0.3)
+    axes[0].set_ylabel("validation return (discounted)")
+    axes[0].set_ylim(bottom - 0.1 * (top - bottom), top + 0.1 * (top - bottom))
     print_style(*axes)
-    figure.legend(*axes[0].get_legend_handles_labels(), fontsize=SMALL_PT, loc="outside lower center",
-                  ncols=4)  # off the curves
-    figure.suptitle(f"{title}: mean over seeds, ±1σ (light) and 95% bootstrap CI (dark)", fontsize=TEXT_PT + 1)
+    handles, names = axes[0].get_legend_handles_labels()
+    handles.append(Line2D([], [], color="#bbbbbb", linewidth=0.6))
+    names.append("the other variants' medians")
+    figure.legend(handles, names, fontsize=SMALL_PT, loc="outside lower center", ncols=len(handles))
     return save_figure(figure, out)
 
 
@@ -432,43 +449,42 @@ def effects_plot(effects: list[dict], *, titles: dict[str, str], out=None) -> Fi
     return save_figure(figure, out)
 
 
-def collapse_plot(episodes: np.ndarray, curves: np.ndarray, collapsed: np.ndarray, collapse_episodes: list,
-                  *, optimum: float | None = None, title: str, out=None) -> Figure:
-    """Every run's validation curve: runs that kept their policy in grey, collapsed runs in colour
-    with a cross where their validation score left their best for good.
+def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None) -> Figure:
+    """Every run's validation curve, one panel per group: runs that kept their policy in grey,
+    collapsed runs in colour with a cross where their validation score left their best for good.
 
-    Args:
-        episodes: (V,) the evaluations' training episodes.
-        curves: (S, V) validation scores.
-        collapsed: (S,) bool.
-        collapse_episodes: per collapsed run, in order, its collapse episode or None.
+    Each panel: {title, episodes (V,), curves (S, V) validation scores, collapsed (S,) bool,
+    collapse_episodes: per collapsed run, in order, its collapse episode or None}.
     """
-    figure = StudyFigure(figsize=(3.5, 2.4), layout="constrained")
-    axis = figure.subplots()
-    kept = curves[~np.asarray(collapsed)]
-    for curve in kept:
-        axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=0.7)
+    figure = StudyFigure(figsize=(3.5, 1.2 + 1.5 * len(panels)), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(len(panels), 1, sharex=True))
     colours = ["#c0392b", "#e07b00", "#7d3c98", "#1b6ca8", "#2a9d4b", "#8c6d31"]
-    for index, (curve, episode) in enumerate(zip(curves[np.asarray(collapsed)], collapse_episodes)):
-        colour = colours[index % len(colours)]
-        axis.plot(episodes, curve, color=colour, linewidth=0.9)
-        if episode is not None:
-            at = int(np.flatnonzero(episodes == episode)[0])
-            axis.plot(episode, curve[at], marker="x", color=colour, markersize=5)
+    for axis, panel in zip(axes, panels):
+        episodes, curves, collapsed = panel["episodes"], panel["curves"], np.asarray(panel["collapsed"])
+        for curve in curves[~collapsed]:
+            axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=0.7)
+        for index, (curve, episode) in enumerate(zip(curves[collapsed], panel["collapse_episodes"])):
+            colour = colours[index % len(colours)]
+            axis.plot(episodes, curve, color=colour, linewidth=0.7)
+            if episode is not None:
+                at = int(np.flatnonzero(episodes == episode)[0])
+                axis.plot(episode, curve[at], marker="x", color=colour, markersize=4)
+        if optimum is not None:
+            axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
+        late = curves[:, episodes >= 0.1 * episodes.max()]
+        top = max(float(late.max()), optimum if optimum is not None else -np.inf)
+        bottom = float(np.quantile(late, 0.005))
+        axis.set_ylim(bottom - 0.05 * (top - bottom), top + 0.08 * (top - bottom))
+        axis.set_title(f"{panel['title']}: {int(collapsed.sum())} of {len(collapsed)} collapsed", fontsize=TEXT_PT)
+        axis.set_ylabel("validation return")
+        axis.grid(alpha=0.3)
+    axes[-1].set_xlabel("training episode (axes fit the last 90% of training)")
+    print_style(*axes)
+    handles = [Line2D([], [], color="#999999", linewidth=0.5, label="kept its policy"),
+               Line2D([], [], color=colours[0], marker="x", linewidth=0.7, label="collapsed")]
     if optimum is not None:
-        axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
-                     label="optimal controller")
-    late = curves[:, episodes >= 0.1 * episodes.max()]
-    top = max(float(late.max()), optimum if optimum is not None else -np.inf)
-    bottom = float(np.quantile(late, 0.005))
-    axis.set_ylim(bottom - 0.05 * (top - bottom), top + 0.08 * (top - bottom))
-    axis.plot([], [], color="#999999", linewidth=0.5, label=f"kept its policy ({len(kept)})")
-    axis.plot([], [], color=colours[0], marker="x", linewidth=0.9, label=f"collapsed ({int(np.sum(collapsed))})")
-    axis.set_xlabel("training episode")
-    axis.set_ylabel("validation return (discounted)")
-    axis.set_title(f"{title} (axis fits the last 90% of training)", fontsize=TEXT_PT)
-    axis.grid(alpha=0.3)
-    print_style(axis)
-    figure.legend(fontsize=SMALL_PT, loc="outside lower center", ncols=3, columnspacing=1.0,
+        handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--",
+                                               linewidth=0.8, label="optimal controller"))
+    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside lower center", ncols=3, columnspacing=1.0,
                   handlelength=1.5)  # off the curves
     return save_figure(figure, out)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from scipy import stats
 
 from ..agent.config import DQNConfig
 from ..agent.gap import CONFIRMATION_VARIANT, FACTORS, cell_config, cell_label, cell_variant
@@ -54,12 +55,12 @@ from .plan import (
     FAMILY_OF_RESPONSE,
     GAP_RESPONSES,
     MINIMAL_EFFECTS,
+    TARGET_POWER,
     TARGET_SHARE,
 )
 from .power import collapse_effect_power, factorial_effect_power, fisher_p_values, greater_power
-from .verdicts import Greater, adjusted_verdict, decide
-
-HELPS, HURTS, INCONCLUSIVE = "helps", "hurts", "inconclusive"
+from .robust import main_effects_prediction, pooled_t_effects, pooled_t_verdicts, ratio_interval
+from .verdicts import HELPS, HURTS, INCONCLUSIVE, Greater, adjusted_verdict, decide
 
 
 def gap_design() -> Design:
@@ -282,7 +283,36 @@ def confirmation_entry(confirmation: Study, runs: FactorialRuns, levels: np.ndar
             "collapse": rates(collapse)}
 
 
-def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: float) -> dict:
+def least_squares_effects(runs: FactorialRuns) -> dict[str, list[dict]]:
+    """A declared sensitivity analysis: each score's main effects by least squares with the pooled
+    within-cell t (N − C df, ``analysis.robust.pooled_t_effects``) as one Holm family, beside the
+    residual bootstrap; each with the MDE the design had at its own spread, (t(1 − α/6) + t(0.8))·se
+    (a description after the data). {response: [{factor, estimate, ci95, p_holm, verdict, mde, ...}]}"""
+    result = {}
+    for response in ("final", "best"):
+        entries = pooled_t_verdicts(pooled_t_effects(runs.levels, runs.cell, runs.response(response)))
+        for factor, entry in zip(FACTORS, entries):
+            quantiles = stats.t.ppf(1 - ALPHA / len(FACTORS), entry["df"]) + stats.t.ppf(TARGET_POWER, entry["df"])
+            entry.update(factor=factor.name, label=factor.label, score=response, mde=float(quantiles * entry["se"]))
+        result[response] = entries
+    return result
+
+
+def confirmation_prediction(runs: FactorialRuns, levels: np.ndarray, confirmation: dict, ceiling: float,
+                            ceiling_se: float | None) -> dict:
+    """Exploratory: the main-effects model's prediction for the confirmed cell (outside the
+    fraction) beside what its runs scored, and the share's interval with the optimum's own
+    standard error carried into it (``analysis.robust``)."""
+    prediction = main_effects_prediction(runs.levels, runs.cell, runs.final, levels, len(confirmation["seeds"]))
+    result = {"predicted_final": prediction, "observed_final": confirmation["final"]}
+    if ceiling_se is not None:
+        result["share_with_ceiling_error"] = ratio_interval(confirmation["final_values"], ceiling, ceiling_se)
+        result["ceiling_se"] = ceiling_se
+    return result
+
+
+def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: float,
+                ceiling_se: float | None = None) -> dict:
     """Everything the report says of the gap study, as plain JSON-able numbers.
 
     Args:
@@ -290,6 +320,7 @@ def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: fl
         confirmation: the confirmation runs (``agent.gap.CONFIRMATION_VARIANT``).
         pilot: the ablation's standard runs, the spread the design power is computed with.
         ceiling: the optimal controller's mean discounted return on the same test states.
+        ceiling_se: its standard error over those states, for the share's interval that carries it.
     """
     if not ceiling > 0:
         raise ValueError(f"the optimum's return must be > 0 to take shares of it, got {ceiling}")
@@ -299,8 +330,11 @@ def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: fl
     effects = [{**entry, **{k: power[response][k] for k in ("design_power", "mde")}}
                for response in GAP_RESPONSES for entry in main_effects(runs, response)]
     best = predicted_best(runs)
+    confirmed = confirmation_entry(confirmation, runs, best, ceiling)
     return {"design": design_entry(design, runs), "effects": effects, "power": power,
+            "least_squares": least_squares_effects(runs),
             "interactions": interactions(runs, design), "cells": cell_summaries(runs, design, ceiling),
             "predicted_best": {"levels": [int(v) for v in best], "label": cell_label(best)},
-            "confirmation": confirmation_entry(confirmation, runs, best, ceiling), "ceiling": ceiling,
-            "target_share": TARGET_SHARE}
+            "confirmation": confirmed, "ceiling": ceiling, "target_share": TARGET_SHARE,
+            "confirmation_prediction": confirmation_prediction(runs, best, confirmed, ceiling, ceiling_se),
+            "collapsed_runs": int(runs.collapse.sum())}

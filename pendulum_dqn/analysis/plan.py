@@ -75,7 +75,12 @@ FAMILIES = (
                       "ReplayOverTarget"),
            "the course report's six claims, on the 25-seed ablation",
            "95% Student-t interval of the per-seed mean; equivalence inside [x − δ, x + δ]",
-           "equivalence: the truth at the target; one-sided: an effect of δ/2 = 0.5"),
+           "none: the smallest margin each interval lies inside, or the MDE (a deviation)"),
+    Family("course-worded", ("NoTargetSimilarMaximum", "TargetErraticEarly", "ReplayOverTargetMagnitude"),
+           "three course claims measured as the course words them (a deviation): \"similar maximum\" on the "
+           "checkpoint score, \"initially ... more erratic\" over the first half, \"matters more\" as |R| > |T|",
+           "as course; the last by a paired percentile bootstrap over seeds (10,000 resamples)",
+           "none, as course"),
     Family("gap-final", ("huber", "double", "adam", "clip", "lr", "buffer"),
            "main effect of each factor on the final test score",
            "mean at the + level minus mean at the − level; residual bootstrap within cells (10,000 resamples)",
@@ -91,9 +96,11 @@ FAMILIES = (
            "the predicted best configuration's share of the optimum exceeds 95%, on 8 fresh seeds",
            "95% Student-t interval of the per-seed share", "a true share of 97%"),
 )
-MINIMAL_EFFECTS = {"course": 0.5, "gap-final": 0.5, "gap-best": 0.5, "gap-collapse": 0.25, "confirmation": 0.02}
-"""The effect each family's design power is computed at (for the course's equivalence claims
-the truth is the target instead)."""
+MINIMAL_EFFECTS = {"gap-final": 0.5, "gap-best": 0.5, "gap-collapse": 0.25, "confirmation": 0.02}
+"""The effect each family's design power is computed at; the course families have none (their
+claims report what the design could detect instead, ``analysis.claims.detectable_effect``)."""
+COLLAPSE_SENSITIVITY_MARGINS = (0.5, 1.0, 2.0)
+"""The Δ at which the collapse rates are shown beside the plan's Δ = 1 (a sensitivity, declared after the data)."""
 FAMILY_OF_RESPONSE = {"final": "gap-final", "best": "gap-best", "collapse": "gap-collapse"}
 
 
@@ -156,7 +163,50 @@ DEVIATIONS = (
               "every target tested); the earlier bits depended on whether the CPU had AVX-512.",
               "after every result of the release at 71e23bd had been seen",
               "the report names each verdict that moved from that release (PREVIOUS_RELEASE)."),
+    Deviation("The course claims' design power was replaced by what the design could detect: the smallest "
+              "margin each equivalence interval lies inside, and each one-sided claim's MDE in its own units. "
+              "Power at a target above the ceiling (\"roughly 13\") and a return-scale effect (0.5) on the "
+              "instability measure are no longer reported.",
+              "after the re-run's results had been seen, on a review",
+              "power at a named effect computed from the study's own spread only restates its interval's width."),
+    Deviation("A second family, course-worded, tests three claims as the course words them: \"a similar "
+              "maximum return\" on the checkpoint score, \"initially struggles ... more erratic\" over the first "
+              "half of training, and \"replay matters more\" as |replay's effect| > |the target's|. The six "
+              "declared tests stay as they were.",
+              "after the re-run's results had been seen, on a review",
+              "the declared scores did not match the course's words; a changed test is added beside, not swapped in."),
+    Deviation("Sensitivity analyses were added: the course claims on the interquartile mean with a percentile "
+              "bootstrap; the factorial's main effects by least squares with the pooled within-cell t (32 df); "
+              "the collapse rates at Δ = 0.5 and 2; the confirmation's prediction from the main-effects model.",
+              "after the re-run's results had been seen, on a review",
+              "collapsing runs make heavy tails, and the within-cell bootstrap has 2 degrees of freedom per cell."),
 )
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanPart:
+    """When a part of the plan was first fixed in the repository, and what had been seen by then."""
+
+    part: str
+    commit: str
+    """The earliest commit that holds it (``git log -S`` on its code)."""
+    seen: str
+
+
+HISTORY = (
+    PlanPart("the course claims as tests with the 95% interval rule, δ = 1, 25 seeds per variant", "acaf071",
+             "after the 10-seed pilot (deviations 1 to 3)"),
+    PlanPart("the 95% target share of the optimum", "c088784",
+             "with the first gap study's code; whether any of its runs had been seen is not recorded"),
+    PlanPart("the factorial: factors, fraction, 3 runs a cell, seeds; the confirmation's 8 seeds", "a1796bf",
+             "after a pilot chose two factors' levels and the one-at-a-time gap study's results (deviations 7, 8)"),
+    PlanPart("the families, Holm's procedure, the effects of design power, Δ = 1 for collapse", "c905e63",
+             "after the ablation's results and the factorial's first run (deviations 4, 11)"),
+    PlanPart("the re-run with new bits, the course-worded family, the sensitivity analyses, MDEs for power",
+             "this release", "after every result of the release at 71e23bd (the last four deviations)"),
+)
+"""Each part of the plan with the earliest commit that fixed it: none was fixed before any of the
+study's data had been seen, since the pilot came first; this says what had been seen by then."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -207,9 +257,14 @@ def plan_summary() -> dict:
     return {"commit": plan_commit(), "alpha": ALPHA, "margin": MARGIN, "collapse_margin": COLLAPSE_MARGIN,
             "score": SCORE, "target_power": TARGET_POWER, "target_share": TARGET_SHARE,
             "families": {f.name: {"tests": list(f.tests), "what": f.what, "method": f.method,
-                                  "minimal_effect": MINIMAL_EFFECTS[f.name], "minimal_effect_text": f.minimal_effect,
-                                  "correction": "Holm"}
+                                  "minimal_effect": MINIMAL_EFFECTS.get(f.name),
+                                  "minimal_effect_text": f.minimal_effect, "correction": "Holm"}
                          for f in FAMILIES}}
+
+
+def history() -> list[dict]:
+    """``summary.json``'s ``plan_history``: {part, commit, seen} each."""
+    return [dataclasses.asdict(part) for part in HISTORY]
 
 
 def deviations() -> list[dict]:

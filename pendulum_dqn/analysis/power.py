@@ -50,15 +50,6 @@ def greater_power(pool, n: int, effect: float, level: float, *, centred: bool = 
     return float(np.mean(low + effect > 0)), float(np.quantile(-low, TARGET_POWER))
 
 
-def equivalence_power(pool, n: int, margin: float, level: float, *, simulations: int = SIMULATIONS,
-                      seed: int = DESIGN_SEED) -> tuple[float, float]:
-    """Power of an equivalence test of n per-seed values when the truth is its target: P(the
-    interval lies inside ±margin); and the smallest margin that power plan.TARGET_POWER needs."""
-    low, high = _t_intervals_at_zero(residual_pool(pool), n, level, simulations, seed)
-    reach = np.maximum(-low, high)
-    return float(np.mean(reach <= margin)), float(np.quantile(reach, TARGET_POWER))
-
-
 def factorial_effect_power(pool, columns: np.ndarray, cell_of_run: np.ndarray, effect: float, level: float, *,
                            simulations: int = 400, resamples: int = 2000, seed: int = DESIGN_SEED
                            ) -> tuple[float, float]:

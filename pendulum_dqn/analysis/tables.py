@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+
 from ..storage.study import Study
 from .statistics import Summary, summarize
 
@@ -44,23 +46,62 @@ def ablation_table_markdown(columns: Mapping[str, Mapping[str, Summary]], digits
     return "\n".join(lines) + "\n"
 
 
-def ablation_table_latex(columns: Mapping[str, Mapping[str, Summary]], digits: int = 2) -> str:
-    """A ``tabular`` (booktabs) for the report; ± and intervals in math mode."""
-    names = list(columns)
+SHORT_LABELS = {"final weights, test states, discounted": "final",
+                "checkpoint chosen on validation, test states, discounted": "checkpoint",
+                "last 10% of validation evaluations, discounted": "last 10\\%",
+                "final weights, test states, undiscounted": "final, undiscounted"}
+"""The LaTeX table's row names; its caption says what each score is."""
+
+
+def ablation_table_latex(columns: Mapping[str, Mapping[str, Summary]], digits: int = 2, *,
+                         standard_errors: Mapping[str, Mapping[str, float]] | None = None,
+                         ceiling: float | None = None) -> str:
+    """A ``tabular`` (booktabs) for the report; ± and intervals in math mode.
+
+    ``standard_errors``: column → row label → a standard error to print instead of a spread over
+    seeds (the optimum: one deterministic controller, whose error is over the test states).
+    ``ceiling``: the optimum's final score; adds rows for the IQM of the final score (with its
+    bootstrap interval) and the mean share of the optimum (with its t-interval)."""
+    names, standard_errors = list(columns), standard_errors or {}
     lines = [r"\begin{tabular}{l" + "c" * len(names) + "}", r"\toprule",
              "score & " + " & ".join(rf"\textsf{{{name}}}" for name in names) + r" \\", r"\midrule"]
-    for _, _, label in ROWS:
-        means, intervals = [], []
-        for name in names:
+
+    def row(label: str, cell) -> None:
+        tops, bottoms = zip(*(cell(name) for name in names))
+        lines.append(f"{label} & " + " & ".join(tops) + r" \\")
+        lines.append(" & " + " & ".join(bottoms) + r" \\[2pt]")
+
+    def score_cell(label: str):
+        def cell(name: str) -> tuple[str, str]:
             if label not in columns[name]:
-                means.append("--")
-                intervals.append("")
-                continue
+                return "--", ""
             summary = columns[name][label]
-            means.append(f"${summary.mean:.{digits}f} \\pm {summary.std:.{digits}f}$")
-            intervals.append(f"\\scriptsize $[{summary.ci_low:.{digits}f}, {summary.ci_high:.{digits}f}]$")
-        lines.append(f"{label.replace('%', chr(92) + '%')} & " + " & ".join(means) + r" \\")
-        lines.append(" & " + " & ".join(intervals) + r" \\[2pt]")
-    seeds = [str(len(next(iter(columns[name].values())).values)) for name in names]
+            if name in standard_errors:
+                return f"${summary.mean:.{digits}f}$", f"\\scriptsize s.e.\\ {standard_errors[name][label]:.{digits}f}"
+            return (f"${summary.mean:.{digits}f} \\pm {summary.std:.{digits}f}$",
+                    f"\\scriptsize $[{summary.ci_low:.{digits}f}, {summary.ci_high:.{digits}f}]$")
+        return cell
+
+    for _, _, label in ROWS:
+        row(SHORT_LABELS[label], score_cell(label))
+    final = ROWS[0][2]
+    if ceiling is not None:
+        def iqm_cell(name: str) -> tuple[str, str]:
+            summary = columns[name][final]
+            if name in standard_errors:
+                return "--", ""
+            interval = f"[{summary.iqm_low:.{digits}f}, {summary.iqm_high:.{digits}f}]"
+            return f"${summary.iqm:.{digits}f}$", f"\\scriptsize ${interval}$"
+
+        def share_cell(name: str) -> tuple[str, str]:
+            if name in standard_errors:
+                return "100", ""
+            share = summarize(np.asarray(columns[name][final].values) / ceiling)
+            return (f"${100 * share.mean:.1f}$",
+                    f"\\scriptsize $[{100 * share.ci_low:.1f}, {100 * share.ci_high:.1f}]$")
+        row("IQM, final", iqm_cell)
+        row("\\% of optimum, final", share_cell)
+    seeds = [str(len(next(iter(columns[name].values())).values)) if name not in standard_errors else "--"
+             for name in names]
     lines += [r"\midrule", "seeds & " + " & ".join(seeds) + r" \\", r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"

@@ -32,6 +32,8 @@ from .statistics import resample, t_interval, t_intervals
 
 HOLDS, DOES_NOT_HOLD, INCONCLUSIVE = "holds", "does not hold", "inconclusive"
 VERDICTS = (HOLDS, DOES_NOT_HOLD, INCONCLUSIVE)
+HELPS, HURTS = "helps", "hurts"
+"""An effect's two decided directions (a main effect of the factorial), beside INCONCLUSIVE."""
 CONFIDENCE = 1 - 2 * ALPHA
 """Of the interval that decides (0.95): each of its bounds is a one-sided test at α = 0.025."""
 STABILITY_RESAMPLES = 2000
@@ -78,7 +80,8 @@ class Equivalence:
         return holds, outside
 
     def describe(self) -> str:
-        return f"95% CI inside [{self.target - self.margin:g}, {self.target + self.margin:g}]"
+        low, high = (f"{bound:g}".replace("-", "−") for bound in (self.target - self.margin, self.target + self.margin))
+        return f"95% CI inside [{low}, {high}]"  # a true minus sign, which the report's LaTeX sets as one
 
 
 @dataclasses.dataclass(frozen=True)

@@ -7,7 +7,9 @@
 - ``baseline_store``: the baselines, cached
 - ``sweep``: a grid of config values × variants × seeds
 - ``notebooks``: which notebook runs with which parameters, by papermill
-- ``report``: summary.json and the report's LaTeX inputs
+- ``summary``: summary.json; ``macros``, ``tables``: the report's LaTeX numbers and tables from it;
+  ``latex``: formatting for them; ``findings``: the findings' generated prose
+- ``agent_figures``: each agent's maps, trajectory and animation
 - ``gap_report``: the gap study's part of them
 - ``pdf``: the report's PDF
 - ``progress``: a bar on a terminal, a line every few seconds in a log

@@ -1,9 +1,15 @@
-"""The literate notebooks: which run with which parameters, and running one with papermill,
-its parameters checked and a failure named by notebook and cell."""
+"""The literate notebooks: which run with which parameters and which build files each reads and
+writes (:data:`NOTEBOOK_RUNS`), and running one with papermill, its parameters checked, its kernel on
+Unix sockets, a failure named by notebook and cell."""
 
 from __future__ import annotations
 
 import ast
+import contextlib
+import dataclasses
+import sys
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from ..agent.config import VARIANTS
@@ -50,14 +56,37 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
     jupytext.write(document, notebook)
     try:
         checked_parameters(notebook, parameters)
-        papermill.execute_notebook(str(notebook), str(output), parameters=parameters, kernel_name=kernel_name,
-                                   cwd=str(source.parent), progress_bar=False)
+        with kernel_sockets() as config:
+            papermill.execute_notebook(str(notebook), str(output), parameters=parameters, kernel_name=kernel_name,
+                                       cwd=str(source.parent), progress_bar=False, config=config)
     except papermill.PapermillExecutionError as error:
         first_line = error.source.strip().splitlines()[0] if error.source.strip() else ""
         raise PipelineError(f"notebook {source.name} failed in code cell {source_cell_number(output, error.cell_index)}"
                             f" (starting {first_line!r}): {error.ename}: {error.evalue}; see {output}") from None
     finally:
         notebook.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def kernel_sockets() -> Iterator:
+    """The kernel manager's configuration (papermill hands it to nbclient, which gives it to the
+    KernelManager it starts): the kernel's channels as Unix sockets in a new folder only this user
+    can open (mkdtemp makes it 0700), removed with them when the kernel is done.
+
+    Over TCP (jupyter_client's default) the kernel's five ports on 127.0.0.1 accept any local user's
+    connection (messages without the session's HMAC key are refused, but the code and outputs are not
+    encrypted), and ipykernel warns "Kernel is running over TCP without encryption" at every start;
+    IPC opens no port, and ipykernel does not warn. The socket names are absolute and per kernel:
+    jupyter_client's default, ``kernel-ipc-N`` in the kernel's working folder (here notebooks/), would
+    be shared by notebooks run at once. On Windows, where this is untested, the kernel keeps TCP.
+    """
+    from traitlets.config import Config
+
+    if sys.platform == "win32":
+        yield Config()
+        return
+    with tempfile.TemporaryDirectory(prefix="pendulum-dqn-kernel-") as folder:
+        yield Config({"KernelManager": {"transport": "ipc", "ip": str(Path(folder) / "kernel")}})
 
 
 def source_cell_number(executed: Path, cell_index: int) -> int:
@@ -71,22 +100,101 @@ def source_cell_number(executed: Path, cell_index: int) -> int:
                for cell in cells[: cell_index + 1])
 
 
+@dataclasses.dataclass(frozen=True)
+class NotebookRun:
+    """One execution of a notebook, and the build files it reads and writes.
+
+    Every path is relative to the build folder; one ending in ``/`` is a folder and all it holds.
+    ``folders`` are its path parameters (each the absolute path of a build folder when it runs),
+    ``fixed`` its other parameters for this run, ``budget`` the :class:`Budget` fields passed as
+    parameters (a dict-valued one passes its items).
+    """
+
+    source: str
+    name: str
+    """Of the executed copy, ``notebooks/NAME.ipynb``."""
+    folders: dict[str, str]
+    reads: tuple[str, ...]
+    writes: tuple[str, ...]
+    fixed: dict = dataclasses.field(default_factory=dict)
+    budget: tuple[str, ...] = ()
+
+
+def _figures(*stems: str) -> tuple[str, ...]:
+    """figures.save_figure's two files for each stem."""
+    return tuple(f"figures/{stem}.{suffix}" for stem in stems for suffix in ("pdf", "png"))
+
+
+def _agent_figures(stem: str) -> tuple[str, ...]:
+    """pipeline.agent_figures's maps, trajectory and animation."""
+    return _figures(*(f"{stem}-{kind}" for kind in ("policy", "value", "visitation", "trajectory"))) + (
+        f"figures/{stem}-swing.gif",)
+
+
+def _results(*names: str) -> tuple[str, ...]:
+    return tuple(f"results/{name}" for name in names)
+
+
+TRAINED = ("runs/", "gap/", "confirmation/")
+"""Written by reproduce's train and confirm stages, before the baselines and the notebooks start."""
+BASELINES = ("baselines/",)
+"""Written by the baselines job (pipeline.baseline_store): ``q-learning/``, ``optimal.npz``, ``manifest.json``."""
+MAPS = ("grid_resolution", "visitation_episodes")
+FIGURES = {"figures_dir": "figures"}
+RESULTS = {"results_dir": "results"}
+
+NOTEBOOK_RUNS = (
+    NotebookRun("01_environment.py", "01_environment", FIGURES, reads=(),
+                writes=_figures("env-zero-torque", "env-random") + ("figures/env-zero-torque.gif",),
+                budget=("environment_notebook",)),
+    NotebookRun("02_agent.py", "02_agent", FIGURES, reads=(), writes=_figures("agent-epsilon", "agent-short-run"),
+                budget=("agent_notebook",)),
+    *(NotebookRun("03_ablation.py", f"03_ablation-{variant}", {"study_dir": "runs", **FIGURES}, reads=("runs/",),
+                  writes=_figures(f"{variant}-curves") + _agent_figures(variant), fixed={"variant": variant},
+                  budget=MAPS)
+      for variant in VARIANTS),
+    NotebookRun("04_baselines.py", "04_baselines", {"baselines_dir": "baselines", **FIGURES},
+                reads=("baselines/q-learning/", "baselines/optimal.npz"),
+                writes=_agent_figures("optimal") + _agent_figures("q-learning"), budget=MAPS),
+    NotebookRun("07_gap.py", "07_gap", {"study_dir": "runs", "gap_dir": "gap", "confirmation_dir": "confirmation",
+                                        "baselines_dir": "baselines", **FIGURES, **RESULTS},
+                reads=("gap/", "confirmation/", "runs/", "baselines/optimal.npz"),
+                writes=_figures("gap-effects", "gap-cells")
+                + _results("gap.json", "gap-macros.tex", "gap-effects-table.tex")),
+    NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines", **FIGURES, **RESULTS},
+                reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json"),
+                writes=_figures("ablation", "collapse", "performance-profile")
+                + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
+                           "claims-worded-table.tex", "quotes-table.tex", "sensitivity-table.tex", "collapse-table.tex",
+                           "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),
+)
+"""Every notebook execution of ``reproduce``, in the order a reader meets them; reproduce.analyse
+derives from the reads and writes which waits for which (05_report after 07_gap, which writes gap.json)."""
+
+
 def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:
     """(source, output name, parameters) of every notebook execution, in order."""
-    folders = {"figures_dir": str(build / "figures")}
-    runs = [("01_environment.py", "01_environment", {**budget.environment_notebook, **folders}),
-            ("02_agent.py", "02_agent", {**budget.agent_notebook, **folders})]
-    maps = {"grid_resolution": budget.grid_resolution, "visitation_episodes": budget.visitation_episodes}
-    for variant in VARIANTS:
-        runs.append(("03_ablation.py", f"03_ablation-{variant}",
-                     {"variant": variant, "study_dir": str(build / "runs"), **folders, **maps}))
-    runs.append(("04_baselines.py", "04_baselines", {"baselines_dir": str(build / "baselines"), **folders, **maps}))
-    runs.append(("07_gap.py", "07_gap", {"study_dir": str(build / "runs"), "gap_dir": str(build / "gap"),
-                                         "confirmation_dir": str(build / "confirmation"),
-                                         "baselines_dir": str(build / "baselines"), **folders,
-                                         "results_dir": str(build / "results")}))
-    # the report's notebook reads gap.json, so it comes after the gap study's (analyse waits for it)
-    runs.append(("05_report.py", "05_report", {"study_dir": str(build / "runs"),
-                                               "baselines_dir": str(build / "baselines"), **folders,
-                                               "results_dir": str(build / "results")}))
+    runs = []
+    for run in NOTEBOOK_RUNS:
+        settings = {}
+        for field in run.budget:
+            value = getattr(budget, field)
+            settings.update(value if isinstance(value, dict) else {field: value})
+        folders = {name: str(build / folder) for name, folder in run.folders.items()}
+        runs.append((run.source, run.name, {**run.fixed, **settings, **folders}))
     return runs
+
+
+def declared_files(name: str, parameters: dict, build: Path) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """What the run ``name`` of NOTEBOOK_RUNS reads and writes (nothing for a run it does not list),
+    once each parameter that names a path in ``build`` is checked to be declared as one of them."""
+    run = next((run for run in NOTEBOOK_RUNS if run.name == name), None)
+    reads, writes = (run.reads, run.writes) if run is not None else ((), ())
+    for parameter, value in parameters.items():
+        if not isinstance(value, str) or not Path(value).is_relative_to(build):
+            continue
+        folder = Path(value).relative_to(build).as_posix().rstrip("/") + "/"
+        if not any(path == folder or path.startswith(folder) for path in reads + writes):
+            raise PipelineError(f"notebook {name}: parameter {parameter!r} is {value}, but pipeline/notebooks.py "
+                                f"declares no file of {folder} that it reads or writes")
+    return reads, writes

@@ -4,6 +4,7 @@ into place, reproducibly (SOURCE_DATE_EPOCH)."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -31,3 +32,12 @@ def build_pdf(build: Path) -> Path:
         raise PipelineError(f"latexmk failed (exit {completed.returncode}); log: {latex / 'main.log'}\n{tail}")
     os.replace(latex / "main.pdf", out / "main.pdf")
     return out / "main.pdf"
+
+
+OVERFULL = re.compile(r"^Overfull \\[hv]box \(([\d.]+)pt too (?:wide|high)\)(.*)$", re.MULTILINE)
+
+
+def overfull_boxes(log: str, tolerance_pt: float = 1.0) -> list[str]:
+    """The overfull boxes of a LaTeX log wider (or higher) than ``tolerance_pt``, each as its log line:
+    a table or a line of text that leaves the text block."""
+    return [match.group(0) for match in OVERFULL.finditer(log) if float(match.group(1)) > tolerance_pt]

@@ -16,7 +16,8 @@ from pathlib import Path
 from ..storage.locking import exclusive_lock
 from ..storage.study import Study
 from .baseline_store import ensure_baselines
-from .notebooks import NOTEBOOKS, execute_notebook, notebook_runs
+from .errors import PipelineError
+from .notebooks import BASELINES, NOTEBOOKS, TRAINED, declared_files, execute_notebook, notebook_runs
 from .pdf import build_pdf
 from .run_store import StudyRuns, ensure_studies
 from .study_definition import FULL, SMOKE, Budget
@@ -32,6 +33,53 @@ def _notebook_job(source: Path, output: Path, parameters: dict) -> str:
     return ""
 
 
+def _provides(written: str, read: str) -> bool:
+    """Whether writing ``written`` gives (some of) ``read``: the same path, or one in the other, a folder."""
+    return written == read or (written.endswith("/") and read.startswith(written)) or (
+        read.endswith("/") and written.startswith(read))
+
+
+def job_needs(files: dict[str, tuple[tuple[str, ...], tuple[str, ...]]],
+              existing: tuple[str, ...] = TRAINED) -> dict[str, list[str]]:
+    """Each job's needs, from the build files each reads and writes (``files``: job → (reads, writes),
+    paths relative to the build folder, a folder ending in /): a job needs every other job that
+    writes a file it reads. ``existing`` is there before any job starts. In the order of ``files``
+    where it allows, a job after its needs. A read that no job and nothing existing provides, a
+    file two jobs write, or a cycle is a PipelineError naming the jobs and the file.
+    """
+    writers = [(path, job) for job, (_, writes) in files.items() for path in writes]
+    for index, (path, job) in enumerate(writers):
+        for other_path, other in writers[index + 1:]:
+            if other != job and _provides(path, other_path):
+                raise PipelineError(f"{job} and {other} both declare they write {other_path} (pipeline/notebooks.py)")
+    needs = {}
+    for job, (reads, _) in files.items():
+        needs[job] = set()
+        for read in reads:
+            providers = {writer for path, writer in writers if _provides(path, read)}
+            if not providers and not any(_provides(path, read) for path in existing):
+                raise PipelineError(f"{job} reads {read}, which no earlier step declares it writes "
+                                    "(pipeline/notebooks.py)")
+            needs[job] |= providers - {job}
+    ordered: dict[str, list[str]] = {}
+    path: list[str] = []
+
+    def visit(job: str) -> None:
+        if job in path:
+            raise PipelineError("the declared reads and writes form a cycle: "
+                                + " → ".join([*path[path.index(job):], job]) + " (pipeline/notebooks.py)")
+        if job not in ordered:
+            path.append(job)
+            for need in (other for other in files if other in needs[job]):
+                visit(need)
+            path.pop()
+            ordered[job] = [other for other in files if other in needs[job]]
+
+    for job in files:
+        visit(job)
+    return ordered
+
+
 def _timed(function, arguments: tuple, _needs: list) -> tuple[float, str]:
     """Run ``function(*arguments)`` once the jobs it needs are done (Dask passes their results
     as ``_needs``); its wall time and outcome."""
@@ -44,28 +92,29 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
     """The baselines and every notebook as tasks of the Dask executor's local cluster,
     ``workers`` at a time.
 
-    The baselines, the notebooks that need only the runs and those that need the baselines
-    too (or gap.json) form a small graph: each task names the tasks it waits for, and Dask
-    starts it when they are done, the baselines first (they are the longest and the most
-    waited for). Each job is single-threaded, so on two cores this halves the stage's wall
-    time. The first failure stops the stage: the rest is cancelled, and its error is raised.
+    The baselines and the notebooks form a small graph, derived by :func:`job_needs` from the
+    build files each declares it reads and writes (pipeline/notebooks.py): each task names the
+    tasks it waits for, and Dask starts it when they are done, the baselines first (they are the
+    longest and the most waited for). Each job is single-threaded, so on two cores this halves the
+    stage's wall time. The first failure stops the stage: the rest is cancelled, and its error is raised.
     The cluster is always local: the notebooks read and write this machine's build folder.
     """
     from distributed import as_completed
 
     from ..training.executor import dask_client
 
-    jobs = {"baselines": (_baselines_job, (build / "baselines", budget), set())}
+    jobs = {"baselines": (_baselines_job, (build / "baselines", budget))}
+    files = {"baselines": ((), BASELINES)}
     for source, name, parameters in notebook_runs(build, budget):
-        needs = {"baselines"} if "baselines_dir" in parameters else set()
-        if name == "05_report":
-            needs.add("notebook 07_gap")  # it reads gap.json
         jobs[f"notebook {name}"] = (_notebook_job, (NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb",
-                                                    parameters), needs)
+                                                    parameters))
+        files[f"notebook {name}"] = declared_files(name, parameters, build)
+    needs = job_needs(files)  # before any cluster starts: an undeclared read or a cycle fails at once
     with dask_client(None, max(1, workers)) as client:
         futures = {}
-        for order, (name, (function, arguments, needs)) in enumerate(jobs.items()):  # a job's needs come first
-            futures[name] = client.submit(_timed, function, arguments, [futures[need] for need in sorted(needs)],
+        for order, name in enumerate(needs):  # a job's needs come first
+            function, arguments = jobs[name]
+            futures[name] = client.submit(_timed, function, arguments, [futures[need] for need in needs[name]],
                                           key=f"{name.replace(' ', '-')}-{time.time_ns()}", pure=False,
                                           priority=len(jobs) - order)  # Dask starts higher priorities first
         names = {future.key: name for name, future in futures.items()}

@@ -143,8 +143,12 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
                                     f"within {WORKER_WAIT_S:.0f} s") from None
             yield client
         return
+    # dashboard_address=None turns the dashboard off, but the scheduler's HTTP server (its health
+    # and metrics routes) still binds port 8787, and warns "Port 8787 is already in use" when
+    # another command's cluster holds it: it gets a free loopback port instead, which nothing prints
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, env=WORKER_ENVIRONMENT, silence_logs=logging.ERROR) as cluster, \
+                      dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                      env=WORKER_ENVIRONMENT, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         yield client
 

@@ -1,0 +1,55 @@
+"""The findings' prose: generated sentences, each stating a tested verdict or an interval from
+``summary.json``."""
+
+from __future__ import annotations
+
+
+def _ci(entry: dict, key: str = "ci95", digits: int = 2) -> str:
+    low, high = entry[key]
+    return f"[{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def effects_sentence(effects: dict) -> str:
+    """What the 2 × 2's effects say, in one generated sentence each (intervals, not verdicts:
+    the effects themselves are estimated, and only "replay matters more" is a test)."""
+    def side(entry):
+        low, high = entry["ci95"]
+        return "above 0" if low > 0 else "below 0" if high < 0 else "containing 0"
+
+    replay, target, interaction = effects["replay"], effects["target"], effects["interaction"]
+    return (f"Replay's main effect is {replay['estimate']:+.2f} {_ci(replay)} (interval {side(replay)}); the target "
+            f"network's is {target['estimate']:+.2f} {_ci(target)} ({side(target)}); their interaction is "
+            f"{interaction['estimate']:+.2f} {_ci(interaction)} ({side(interaction)}).")
+
+
+def findings(data: dict) -> list[str]:
+    """The report's findings in five generated lines: each states a tested verdict or an
+    interval, from ``summary.json``'s data."""
+    agents, claims = data["agents"], {c["id"]: c for c in data["claims"]}
+    standard = agents["standard"]["final_discounted"]
+    share = agents["standard"].get("fraction_of_optimum")
+    lines = [f"Standard DQN ends at {standard['mean']:.2f} {_ci(standard)}"
+             + (f", {100 * share['mean']:.0f}% of the optimal controller on the same test states" if share else "")
+             + f"; \"roughly 13\" {claims['StandardThirteen']['verdict']}."]
+    decided = [f"{c['id']} {c['verdict']}" for c in data["claims"] if c["verdict"] != "inconclusive"]
+    open_claims = [c["id"] for c in data["claims"] if c["verdict"] == "inconclusive"]
+    lines.append(f"After Holm's adjustment {len(decided)} of {len(data['claims'])} course claims are decided "
+                 f"({', '.join(decided) or 'none'}); inconclusive: {', '.join(open_claims) or 'none'}.")
+    if "ablation" in data:
+        effects = data["ablation"]["effects"]
+        lines.append(f"Replay's main effect {effects['replay']['estimate']:+.2f} {_ci(effects['replay'])} against the "
+                     f"target network's {effects['target']['estimate']:+.2f} {_ci(effects['target'])}: \"replay "
+                     f"matters more\" {claims['ReplayOverTarget']['verdict']}.")
+    collapse = data["collapse"]
+    lines.append("Runs that collapse (final more than Δ below checkpoint): " + ", ".join(
+        f"{v} {collapse[v]['count']}/{collapse[v]['n']}" for v in data["variants"]) + ".")
+    if "gap" in data:
+        gap = data["gap"]
+        helped = [e["label"] + " " + e["verdict"] for e in gap["effects"]
+                  if e["score"] == "final" and e["verdict"] != "inconclusive"]
+        confirmation = gap["confirmation"]
+        lines.append(f"Gap study: on the final score {', '.join(helped) or 'no factor is decided'}; the predicted best "
+                     f"({confirmation['label']}) reaches {100 * confirmation['share']:.1f}% "
+                     f"{_ci({'ci95': [100 * v for v in confirmation['ci95']]}, digits=1)} of the optimum on "
+                     f"{len(confirmation['seeds'])} fresh seeds: \"≥ 95%\" {confirmation['verdict']}.")
+    return lines

@@ -1,0 +1,166 @@
+"""``summary.json``: everything the report states, as plain JSON-able numbers computed from the
+saved runs and baselines (the contract other tools read)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..agent.streams import evaluation_states
+from ..analysis.ablation import ablation_effects, effect_decomposition, variant_collapse
+from ..analysis.claims import decide_claims, decide_claims_iqm, decide_worded_claims, verdict_sensitivity
+from ..analysis.evaluation import constant_policy, random_policy, rollouts
+from ..analysis.narration import swing_ups
+from ..analysis.plan import COLLAPSE_MARGIN, COLLAPSE_SENSITIVITY_MARGINS, MARGIN, deviations, history, plan_summary
+from ..analysis.statistics import bootstrap_ci, probabilities_of_improvement, probability_of_improvement, summarize
+from ..analysis.tables import ROWS, ablation_summaries
+from ..analysis.verdicts import CONFIDENCE
+from ..baselines.ceiling import truncation_gap
+from ..baselines.results import OptimalResult, optimal_columns
+from ..env.dynamics import PendulumConfig
+from ..storage.atomic import write_text_atomically
+from ..storage.study import TAIL_FRACTION, Study
+
+
+def finite(value):
+    """``value`` for JSON: NaN and ±inf (a degenerate spread, an unreachable seed count) become None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: finite(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite(item) for item in value]
+    return value
+
+
+def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | None, gap: dict | None = None) -> dict:
+    """Everything the report states, as plain JSON-able numbers (the contract other tools read).
+
+    ``q_learning``: the tabular runs (the baselines' ``q-learning`` study folder), scored as the variants are.
+    ``gap``: the gap study's summary (``analysis.gap.gap_summary``, as gap.json holds it), kept
+    under ``gap`` with its cells' and confirmation's collapse rates added to ``collapse``.
+    """
+    keys = {label: f"{score}_{'discounted' if discounted else 'undiscounted'}" for score, discounted, label in ROWS}
+    scored = [study] + ([q_learning] if q_learning is not None else [])
+    columns = {name: column for source in scored for name, column in ablation_summaries(source).items()}
+    if optimal is not None:
+        columns["optimal"] = optimal_columns(optimal)
+    agents = {}
+    for name, column in columns.items():
+        entry = {keys[label]: s.to_dict() for label, s in column.items()}
+        entry["seeds"] = len(next(iter(column.values())).values)
+        agents[name] = entry
+    for source in scored:  # the evaluation noise of one run's score, averaged over seeds
+        for variant in source.variants:
+            for score, discounted, label in ROWS:
+                agents[variant][keys[label]]["evaluation_se"] = float(
+                    source.evaluation_se(variant, score, discounted=discounted).mean())
+    config = study.runs[study.variants[0]][0].spec.config
+    result = {"agents": agents, "variants": study.variants,
+              "evaluation": {"validation_states": config.n_eval_states, "validation_seed": config.eval_seed,
+                             "test_states": config.n_test_states, "test_seed": config.test_seed,
+                             "tail_fraction": TAIL_FRACTION, "scores": {keys[label]: label for *_, label in ROWS}},
+              "thresholds": {"margin": MARGIN, "confidence": CONFIDENCE, "collapse_margin": COLLAPSE_MARGIN},
+              "plan": plan_summary(), "plan_history": history(), "deviations": deviations()}
+    if q_learning is not None:
+        result["q_learning"] = q_learning.runs[q_learning.variants[0]][0].spec.tabular.to_dict()
+    ceiling = None
+    if optimal is not None:
+        ceiling = float(optimal.test_discounted_return.mean())
+        for entry in agents.values():
+            share = summarize(np.asarray(entry["final_discounted"]["values"]) / ceiling)
+            entry["fraction_of_optimum"] = {"mean": share.mean, "ci95": [share.ci_low, share.ci_high]}
+        extrapolated = optimal.extrapolated()
+        result["optimal"] = {
+            "expected_start_value": extrapolated.limit if extrapolated else optimal.expected_start_value[-1],
+            "expected_start_value_grid_error": extrapolated.error if extrapolated else float("nan"),
+            "expected_start_value_order": extrapolated.order if extrapolated else float("nan"),
+            "expected_start_value_by_grid": optimal.expected_start_value,
+            "quadrature_error": max(optimal.quadrature_error),
+            "truncation_gap": truncation_gap(optimal.gamma, PendulumConfig().horizon),
+            "test_discounted": ceiling,
+            "test_discounted_se": float(optimal.test_discounted_return.std(ddof=1)
+                                        / np.sqrt(len(optimal.test_discounted_return))),
+            "test_undiscounted": float(optimal.test_return.mean()),
+            "test_lookahead_discounted_by_grid": optimal.test_lookahead_discounted,
+            "validation_discounted": float(optimal.eval_discounted_return.mean()),
+            "resolutions": optimal.resolutions, "refinement_changes": optimal.refinement_changes()}
+    result["calibration"] = calibration(config, ceiling if optimal is not None else None)
+    result["claims"] = decide_claims(study)
+    result["claims_worded"] = decide_worded_claims(study)
+    result["claims_iqm"] = decide_claims_iqm(study)  # a sensitivity analysis (plan: deviations)
+    result["sensitivity"] = verdict_sensitivity(study)
+    if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(study.variants):
+        result["ablation"] = {"effects": ablation_effects(study), "decomposition": effect_decomposition(study)}
+    result["collapse"] = {variant: variant_collapse(study, variant) for variant in study.variants}
+    result["collapse_sensitivity"] = {f"{margin:g}": {variant: variant_collapse(study, variant, margin)
+                                                      for variant in study.variants}
+                                      for margin in COLLAPSE_SENSITIVITY_MARGINS}
+    result["swing_up"] = {}
+    for variant in study.variants:  # descriptive: from rest, does each seed's final policy reach upright?
+        steps = swing_ups(study, variant)
+        reached = [step for step in steps if step is not None]
+        result["swing_up"][variant] = {"count": len(reached), "n": len(steps), "steps": steps,
+                                       "median_step": float(np.median(reached)) if reached else None}
+    if gap is not None:
+        result["gap"] = gap
+        result["collapse"].update({cell["variant"]: cell["collapse"] for cell in gap["cells"]})
+        result["collapse"]["gap-confirmation"] = gap["confirmation"]["collapse"]
+    finals = {v: study.scores(v, "final") for v in study.variants}
+    result["probability_of_improvement"] = {
+        f"{a} > {b}": {"value": probability_of_improvement(finals[a], finals[b]),
+                       "ci95": list(bootstrap_ci(probabilities_of_improvement, finals[a], finals[b]))}
+        for a in study.variants for b in study.variants if a != b}
+    manifest = study.manifest
+    # no wall times here: summary.json holds only what the inputs decide (see timing())
+    result["study"] = {"seeds": {v: len(study.runs[v]) for v in study.variants},
+                       "commit": manifest.get("commit"), "versions": manifest.get("versions"),
+                       "machine": manifest.get("machine"), "engine": manifest.get("engine"),
+                       "threads": manifest.get("threads"), "config": manifest.get("standard_config"),
+                       "hardware": hardware(manifest)}
+    return finite(result)
+
+
+CALIBRATION_SEED = 7
+"""The random policy's own stream of actions."""
+
+
+def calibration(config, ceiling: float | None) -> dict:
+    """Two reference policies on the same test states, to calibrate a share of the optimum: zero
+    torque (action 15) and uniformly random actions. {policy: {discounted, share}}."""
+    pendulum = PendulumConfig()
+    states = evaluation_states(config.n_test_states, config.test_seed, pendulum)
+    result = {}
+    for name, policy in (("zero_torque", constant_policy(pendulum.n_actions // 2)),
+                         ("random", random_policy(CALIBRATION_SEED, pendulum.n_actions))):
+        discounted = float(rollouts(policy, states, pendulum).returns(config.gamma).mean())
+        result[name] = {"discounted": discounted, "share": discounted / ceiling if ceiling else None}
+    return result
+
+
+def hardware(manifest: dict) -> list[str]:
+    """Each distinct machine and kernel build the runs record (``ran_on``), in words."""
+    runs = manifest.get("runs") or []
+    described = set()
+    for run in runs.values() if isinstance(runs, dict) else runs:
+        ran_on = run.get("ran_on") or {}
+        kernel = ran_on.get("kernel")
+        simd = ", ".join(f for f in ("avx512f", "avx2", "fma", "neon", "asimd") if f in ran_on.get("cpu_simd", []))
+        build = (f"the {kernel['target']} kernel build ({kernel['vector_width']}-float vectors, "
+                 f"{'hardware' if kernel['hardware_fma'] else 'software'} FMA)" if kernel else "the torch engine")
+        described.add(f"{ran_on.get('machine', 'unknown')} ({simd or 'no SIMD recorded'}), {build}, "
+                      f"{ran_on.get('compiler', 'unknown compiler')}")
+    return sorted(described)
+
+
+def timing(study: Study) -> dict:
+    """How long training took, as the manifest records it: from the first run sent to the last
+    saved (per run, only its batch's time is known, and batches run side by side)."""
+    return {"training_wall_time_s": float(study.manifest.get("wall_time_s", float("nan")))}
+
+
+def write_summary(path: str | Path, data: dict) -> None:
+    write_text_atomically(path, json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")

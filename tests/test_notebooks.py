@@ -1,0 +1,142 @@
+"""The notebooks' declared files and their kernels: each notebook of ``reproduce`` reads and writes
+the build files pipeline/notebooks.py declares for it, is given only declared build folders, and
+runs on a kernel that does not warn about TCP without encryption."""
+
+import ast
+import importlib
+from pathlib import Path
+
+import jupytext
+import pytest
+
+from pendulum_dqn.pipeline import errors, notebooks, study_definition
+
+LOADERS = {"load": "/", "sweep_cells": "/", "load_optimal": ""}
+"""Calls whose first argument is a build path the notebook reads: Study.load and sweep_cells read a
+folder, load_optimal a file."""
+READERS = {"read_text", "read_bytes", "open"}
+"""Methods of a path that read it."""
+
+
+def _imported_strings(tree: ast.Module) -> dict[str, str]:
+    """The package's string constants a notebook imports (``VARIANT``, ``Q_LEARNING``), by local name."""
+    values = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("pendulum_dqn"):
+            module = importlib.import_module(node.module)
+            for alias in node.names:
+                value = getattr(module, alias.name, None)
+                if isinstance(value, str):
+                    values[alias.asname or alias.name] = value
+    return values
+
+
+def _text(node: ast.AST, names: dict) -> str | None:
+    if isinstance(node, ast.Constant) and isinstance(node.value, str):
+        return node.value
+    if isinstance(node, ast.Name):
+        return names.get(node.id)
+    if isinstance(node, ast.JoinedStr):
+        parts = [_text(part.value if isinstance(part, ast.FormattedValue) else part, names) for part in node.values]
+        return None if None in parts else "".join(parts)
+    return None
+
+
+def _build_path(node: ast.AST, run: notebooks.NotebookRun, names: dict) -> str | None:
+    """The build path (relative to the build folder) an expression of the notebook names, if any:
+    a path parameter, ``Path(parameter)``, or either ``/`` a string."""
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "Path" and node.args:
+        return _build_path(node.args[0], run, names)
+    if isinstance(node, ast.Name):
+        return run.folders.get(node.id)
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
+        folder, name = _build_path(node.left, run, names), _text(node.right, names)
+        return None if folder is None or name is None else f"{folder}/{name}"
+    return None
+
+
+def scanned_files(run: notebooks.NotebookRun) -> tuple[set[str], set[str]]:
+    """The build paths a notebook's source reads (by LOADERS and READERS) and writes (every other
+    call's argument that names a file or a file stem under a path parameter's folder)."""
+    tree = ast.parse((notebooks.NOTEBOOKS / run.source).read_text())
+    names = {**_imported_strings(tree), **{k: v for k, v in run.fixed.items() if isinstance(v, str)}}
+    reads, writes = set(), set()
+    for call in (node for node in ast.walk(tree) if isinstance(node, ast.Call)):
+        name = call.func.attr if isinstance(call.func, ast.Attribute) else getattr(call.func, "id", "")
+        if name in LOADERS and call.args and (path := _build_path(call.args[0], run, names)) is not None:
+            reads.add(path + LOADERS[name])
+        elif name in READERS and isinstance(call.func, ast.Attribute) and \
+                (path := _build_path(call.func.value, run, names)) is not None:
+            reads.add(path)
+        elif name != "Path":
+            for argument in [*call.args, *(keyword.value for keyword in call.keywords)]:
+                path = _build_path(argument, run, names)
+                if path is not None and "/" in path:  # a file or a stem, not a folder the notebook lists
+                    writes.add(path)
+    return reads, writes
+
+
+def _covers(stem: str, path: str) -> bool:
+    """Whether ``path`` is the file ``stem`` or one written from it (figures' stem.pdf, agent_figures' stem-*)."""
+    return path == stem or path.startswith((f"{stem}.", f"{stem}-"))
+
+
+@pytest.mark.parametrize("run", notebooks.NOTEBOOK_RUNS, ids=lambda run: run.name)
+def test_each_notebook_reads_and_writes_what_the_table_declares(run):
+    reads, writes = scanned_files(run)
+    assert reads == set(run.reads), f"{run.source} reads {sorted(reads)}; pipeline/notebooks.py declares " \
+                                    f"{sorted(run.reads)}"
+    assert writes, run.source
+    for stem in writes:
+        assert any(_covers(stem, path) for path in run.writes), f"{run.source} writes {stem}*, undeclared"
+    for path in run.writes:
+        assert any(_covers(stem, path) for stem in writes), f"{run.name} is declared to write {path}, which " \
+                                                            "its source does not"
+
+
+@pytest.mark.parametrize("run", notebooks.NOTEBOOK_RUNS, ids=lambda run: run.name)
+def test_every_build_folder_a_notebook_declares_is_a_parameter_it_is_given(run):
+    """A notebook's parameter whose default is a ../build/ path that reproduce did not set would read
+    the repository's build folder, whatever the build reproduce writes."""
+    cell, = [cell for cell in jupytext.read(notebooks.NOTEBOOKS / run.source).cells
+             if "parameters" in cell.metadata.get("tags", [])]
+    defaults = {target.id: node.value.value for node in ast.parse(cell.source).body if isinstance(node, ast.Assign)
+                for target in node.targets if isinstance(node.value, ast.Constant)}
+    build_paths = {name for name, value in defaults.items() if isinstance(value, str) and value.startswith("../build")}
+    assert build_paths == set(run.folders), run.source
+    assert set(run.fixed) | set(run.folders) <= set(defaults), run.source
+
+
+def test_every_path_parameter_of_a_run_is_declared(tmp_path):
+    build = tmp_path.resolve()
+    for _, name, parameters in notebooks.notebook_runs(build, study_definition.SMOKE):
+        reads, writes = notebooks.declared_files(name, parameters, build)
+        assert writes, name
+        for value in parameters.values():
+            if isinstance(value, str) and Path(value).is_relative_to(build):
+                folder = Path(value).relative_to(build).as_posix() + "/"
+                assert any(path.startswith(folder) for path in reads + writes), (name, value)
+    with pytest.raises(errors.PipelineError, match=r"notebook 02_agent: parameter 'secret_dir' .* declares no file "
+                                                   r"of secret/"):
+        notebooks.declared_files("02_agent", {"figures_dir": str(build / "figures"),
+                                              "secret_dir": str(build / "secret")}, build)
+
+
+NOTEBOOK = """# %% tags=["parameters"]
+count = 3
+
+# %%
+count * 2
+"""
+
+
+def test_a_notebook_runs_without_the_tcp_encryption_warning(tmp_path, capfd):
+    source = tmp_path / "tiny.py"
+    source.write_text(NOTEBOOK)
+    notebooks.execute_notebook(source, tmp_path / "tiny.ipynb", {"count": 4})
+    console = "".join(capfd.readouterr())
+    assert "without encryption" not in console, console
+    assert "TCP" not in console, console
+    executed = jupytext.read(tmp_path / "tiny.ipynb")
+    assert executed.cells[-1].outputs[0]["data"]["text/plain"] == "8"
+    assert not list(tmp_path.glob("kernel-*")), "IPC sockets left beside the notebook"

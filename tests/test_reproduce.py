@@ -1,0 +1,76 @@
+"""reproduce's analysis graph, derived from the build files each job declares: the order of today,
+and an undeclared read, a file two jobs write or a cycle refused with the jobs and the file named."""
+
+import pytest
+
+from pendulum_dqn.pipeline import errors, notebooks, reproduce, study_definition
+
+
+def declared_jobs(build) -> dict:
+    """analyse's jobs and their declared files, for a smoke build in ``build``."""
+    files = {"baselines": ((), notebooks.BASELINES)}
+    for _, name, parameters in notebooks.notebook_runs(build, study_definition.SMOKE):
+        files[f"notebook {name}"] = notebooks.declared_files(name, parameters, build)
+    return files
+
+
+def test_the_declared_files_give_the_order_of_today(tmp_path):
+    needs = reproduce.job_needs(declared_jobs(tmp_path.resolve()))
+    waits = {"notebook 04_baselines": ["baselines"], "notebook 07_gap": ["baselines"],
+             "notebook 05_report": ["baselines", "notebook 07_gap"]}  # 05 reads gap.json, which 07 writes
+    assert needs == {job: waits.get(job, []) for job in declared_jobs(tmp_path.resolve())}
+    order = list(needs)
+    assert order[0] == "baselines"  # the longest and the most waited for: Dask gets it first
+    for job, before in needs.items():
+        assert all(order.index(need) < order.index(job) for need in before), job
+
+
+def test_an_undeclared_read_is_refused():
+    files = {"notebook a": (("runs/", "results/nothing.json"), ("figures/a.pdf",))}
+    with pytest.raises(errors.PipelineError, match=r"notebook a reads results/nothing\.json, which no earlier step "
+                                                   r"declares it writes"):
+        reproduce.job_needs(files)
+    assert reproduce.job_needs({"notebook a": (("runs/",), ())}) == {"notebook a": []}  # trained before
+    assert reproduce.job_needs(files, existing=("runs/", "results/")) == {"notebook a": []}
+
+
+def test_a_file_two_jobs_write_is_refused():
+    files = {"baselines": ((), ("baselines/",)), "notebook a": ((), ("baselines/optimal.npz",))}
+    with pytest.raises(errors.PipelineError, match=r"baselines and notebook a both declare they write "
+                                                   r"baselines/optimal\.npz"):
+        reproduce.job_needs(files)
+
+
+def test_a_cycle_is_refused():
+    files = {"notebook a": (("results/b.json",), ("results/a.json",)),
+             "notebook b": (("results/c.json",), ("results/b.json",)),
+             "notebook c": (("results/a.json",), ("results/c.json",))}
+    with pytest.raises(errors.PipelineError, match="form a cycle: notebook a → notebook b → notebook c → notebook a"):
+        reproduce.job_needs(files)
+
+
+def test_a_folder_read_waits_for_every_file_written_in_it():
+    files = {"notebook report": (("figures/",), ()), "notebook a": ((), ("figures/a.pdf",)),
+             "notebook b": (("results/a.json",), ("figures/b.pdf", "results/b.json")),
+             "notebook c": ((), ("results/a.json",))}
+    needs = reproduce.job_needs(files)
+    assert needs == {"notebook a": [], "notebook c": [], "notebook b": ["notebook c"],
+                     "notebook report": ["notebook a", "notebook b"]}
+    assert list(needs) == ["notebook a", "notebook c", "notebook b", "notebook report"]
+
+
+def test_analyse_refuses_an_undeclared_path_before_any_cluster_starts(tmp_path, monkeypatch):
+    import pendulum_dqn.training.executor as executor
+
+    build = tmp_path.resolve()
+
+    def runs(build, budget):
+        return [("02_agent.py", "02_agent", {"figures_dir": str(build / "figures"), "secret_dir": str(build / "x")})]
+
+    def no_cluster(*arguments):
+        raise AssertionError("a cluster was started")
+
+    monkeypatch.setattr(reproduce, "notebook_runs", runs)
+    monkeypatch.setattr(executor, "dask_client", no_cluster)
+    with pytest.raises(errors.PipelineError, match="parameter 'secret_dir'"):
+        reproduce.analyse(build, study_definition.SMOKE, workers=1, log=print)
