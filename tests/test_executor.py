@@ -210,6 +210,19 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path):
 
 
 @pytest.mark.integration
+def test_progress_arrives_from_inside_a_batch_before_it_ends():
+    """One batch of two runs: the worker reports its episodes as it plays them, so progress is
+    called with the batch in flight before any run is done, and last with every run done."""
+    reports = []
+    run_specs(study_specs(DQNConfig(episodes=40, eval_every_episodes=20, n_eval_states=4, n_test_states=8))[:2],
+              workers=1, progress=lambda report: reports.append(report), progress_interval_s=0.0)
+    inside = [report for report in reports if report["done"] == 0 and report["in_flight"]]
+    assert inside and all(0 < report["in_flight"][0] <= 40 for report in inside)
+    assert reports[-1]["done"] == reports[-1]["total"] == 2 and reports[-1]["in_flight"] == []
+    assert all(report["run_steps_per_s"] > 0 for report in inside)
+
+
+@pytest.mark.integration
 def test_a_spec_listed_twice_gets_its_result_twice():
     spec = study_specs(TINY)[0]
     first, second = run_specs([spec, spec], workers=1)

@@ -212,9 +212,10 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
                 cached[index][1][path], cached[index][2][path] = result, where
 
         with progress_bar(total=len(missing), desc=f"training {len(missing)} runs", unit="run", disable=quiet) as bar:
-            def progress(report):
-                bar.update(report["done"] - bar.n)
-                bar.set_postfix(run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
+            def progress(report):  # after each batch, and every few seconds from inside the batches
+                bar.set_postfix(batches_at_episode=", ".join(map(str, report["in_flight"])) or "-",
+                                run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
+                bar.update(report["done"] - bar.n)  # with 0 runs more, a log still gets its line every 10 s
 
             run_specs(missing, workers=workers, scheduler=scheduler, threads=threads, engine=engine, on_result=save,
                       progress=progress)

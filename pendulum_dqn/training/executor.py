@@ -27,7 +27,9 @@ import logging
 import math
 import os
 import platform
+import threading
 import time
+import uuid
 from collections.abc import Callable, Iterator, Sequence
 
 from ..env.dynamics import PendulumConfig
@@ -43,6 +45,8 @@ TASKS_PER_WORKER = 4
 """Batches per worker: enough to balance the load and to lose little to a killed worker."""
 WORKER_WAIT_S = 60.0
 CONNECT_TIMEOUT_S = 10
+PROGRESS_INTERVAL_S = 2.0
+"""How often a training task reports the episodes it has played (a Dask event to the client)."""
 
 
 class ExecutorError(RuntimeError):
@@ -99,9 +103,12 @@ def where_it_ran(kernel=None) -> dict:
             "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16], "compiler": version, **build}
 
 
-def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | None, threads: int
+def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | None, threads: int,
+                topic: str | None = None, batch: int = 0, interval_s: float = PROGRESS_INTERVAL_S
                 ) -> tuple[list[RunResult], dict]:
-    """One Dask task: train ``specs`` as one batch; the results and where they ran."""
+    """One Dask task: train ``specs`` as one batch; the results and where they ran. With ``topic``,
+    the episodes played so far go to the client as Dask events ({batch, episode}) every
+    ``interval_s``, so that a batch minutes long shows progress before it ends."""
     import torch
 
     from .native.kernel import kernel
@@ -110,7 +117,17 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
     config = specs[0].config
     native = choose_engine(config, engine, pendulum=pendulum) == "native"
     built = kernel(config.hidden_size, pendulum.n_actions, config.batch_size) if native else None
-    return train(specs, pendulum=pendulum, engine=engine), where_it_ran(built)
+    report = None
+    if topic is not None:
+        from distributed import get_worker
+
+        worker, last = get_worker(), [time.monotonic()]
+
+        def report(state: dict) -> None:
+            if time.monotonic() - last[0] >= interval_s:
+                last[0] = time.monotonic()
+                worker.log_event(topic, {"batch": batch, "episode": state["episode"]})
+    return train(specs, pendulum=pendulum, engine=engine, progress=report), where_it_ran(built)
 
 
 def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str) -> str:
@@ -156,13 +173,16 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
 def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | None = None, threads: int = 1,
               pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
               on_result: Callable[[RunResult, dict], None] | None = None,
-              progress: Callable[[dict], None] | None = None) -> list[RunResult]:
+              progress: Callable[[dict], None] | None = None,
+              progress_interval_s: float = PROGRESS_INTERVAL_S) -> list[RunResult]:
     """Train ``specs`` as Dask tasks; return their results in the order of ``specs``.
 
     ``on_result(result, where)`` is called as each run arrives (so a caller can save it at
-    once, and a killed command keeps what finished); ``progress`` after each batch with the
-    runs done, their total and the run-steps per second so far (``done``, ``total``,
-    ``run_steps_per_s``).
+    once, and a killed command keeps what finished); ``progress`` after each batch, and every
+    few seconds from inside the batches, with the runs done, their total, the run-steps per
+    second so far counting the episodes of unfinished batches, and the episode each unfinished
+    batch that has reported is at (``done``, ``total``, ``run_steps_per_s``, ``in_flight``). It may be
+    called from Dask's event thread, one call at a time.
     """
     specs = list(specs)
     if not specs:
@@ -171,7 +191,7 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
     try:
         with dask_client(scheduler, workers) as client:
             _run(client, specs, results, pendulum=pendulum, engine=engine, threads=threads, on_result=on_result,
-                 progress=progress)
+                 progress=progress, interval_s=progress_interval_s)
     except ExecutorError:
         raise
     except Exception as error:  # the scheduler or the connection went away mid-study
@@ -181,12 +201,24 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
 
 
 def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulum: PendulumConfig,
-         engine: str | None, threads: int, on_result, progress) -> None:
+         engine: str | None, threads: int, on_result, progress, interval_s: float) -> None:
     """:func:`run_specs` on a connected client: check the workers, submit the batches, collect
     the results into ``results`` (spec index → result) as they arrive."""
     from distributed import as_completed
 
-    started, done, steps = time.perf_counter(), 0, 0
+    started, done, steps = time.perf_counter(), [0], [0]
+    in_flight: dict[int, tuple[int, int]] = {}  # an unfinished batch → (its episodes played, its runs)
+    lock = threading.Lock()  # the event thread and this one both report
+
+    def report() -> None:
+        if progress is None:
+            return
+        with lock:
+            flying = sum(episodes * runs for episodes, runs in in_flight.values())
+            elapsed = time.perf_counter() - started
+            progress({"done": done[0], "total": len(specs),
+                      "in_flight": [in_flight[index][0] for index in sorted(in_flight)],
+                      "run_steps_per_s": (steps[0] + flying * pendulum.horizon) / max(elapsed, 1e-9)})
     n_workers = max(1, len(client.scheduler_info()["workers"]))
     config = specs[0].config
     native = any(choose_engine(spec.config, engine, pendulum=pendulum) == "native" for spec in specs)
@@ -200,24 +232,39 @@ def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulu
     chunks = sorted(batches(specs, TASKS_PER_WORKER * n_workers), key=batch_cost, reverse=True)
     # pure=False: a task is never skipped as a duplicate of another; retries=2 on top of
     # Dask's rescheduling of the tasks of a worker that died
-    futures = {client.submit(train_batch, chunk, pendulum, engine, threads, pure=False, retries=2,
-                             priority=batch_cost(chunk)): chunk
-               for chunk in chunks}
+    topic = f"pendulum-dqn-progress-{uuid.uuid4().hex}"
+
+    def on_event(event) -> None:
+        _, message = event
+        with lock:
+            in_flight[message["batch"]] = (message["episode"], len(chunks[message["batch"]]))
+        report()
+
+    if progress is not None:
+        client.subscribe_topic(topic, on_event)
+    futures = {client.submit(train_batch, chunk, pendulum, engine, threads, topic if progress else None, index,
+                             interval_s, pure=False, retries=2, priority=batch_cost(chunk)): (index, chunk)
+               for index, chunk in enumerate(chunks)}
     positions: dict[int, list[int]] = {}  # a spec object listed twice gets its result in both places
     for i, spec in enumerate(specs):
         positions.setdefault(id(spec), []).append(i)
-    for future in as_completed(futures):
-        try:
-            batch_results, where = future.result()
-        except Exception as error:
-            raise ExecutorError(f"a training task failed: {type(error).__name__}: {error}") from error
-        for spec, result in zip(futures[future], batch_results):
-            for i in positions.pop(id(spec), []):
-                results[i] = result
-            if on_result is not None:
-                on_result(result, where)
-        done += len(batch_results)
-        steps += sum(r.spec.config.episodes for r in batch_results) * pendulum.horizon
+    try:
+        for future in as_completed(futures):
+            try:
+                batch_results, where = future.result()
+            except Exception as error:
+                raise ExecutorError(f"a training task failed: {type(error).__name__}: {error}") from error
+            index, chunk = futures[future]
+            for spec, result in zip(chunk, batch_results):
+                for i in positions.pop(id(spec), []):
+                    results[i] = result
+                if on_result is not None:
+                    on_result(result, where)
+            with lock:
+                in_flight.pop(index, None)
+                done[0] += len(batch_results)
+                steps[0] += sum(r.spec.config.episodes for r in batch_results) * pendulum.horizon
+            report()
+    finally:
         if progress is not None:
-            elapsed = time.perf_counter() - started
-            progress({"done": done, "total": len(specs), "run_steps_per_s": steps / max(elapsed, 1e-9)})
+            client.unsubscribe_topic(topic)
