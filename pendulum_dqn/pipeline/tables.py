@@ -9,36 +9,39 @@ from ..agent.config import DQNConfig
 from .latex import format_number, format_p, latex_escape
 
 
+def booktabs(columns: str, header: list[str], rows: list[str]) -> str:
+    """A booktabs ``tabular`` of ``columns``: the ``header`` lines, a rule, then ``rows`` (each a line
+    of cells joined by ``&``, without its ``\\\\``)."""
+    lines = [rf"\begin{{tabular}}{{{columns}}}", r"\toprule", *(line + r" \\" for line in header), r"\midrule",
+             *(row + r" \\" for row in rows), r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"
+
+
 def claims_table_latex(claims: list[dict]) -> str:
     """A family of claims: its name, the measurement and interval, raw and Holm-adjusted p, the
     verdict before and after the adjustment, and what the design could detect (for equivalence the
     smallest margin its interval lies inside, otherwise the MDE)."""
-    lines = [r"\begin{tabular}{p{0.16\textwidth}p{0.24\textwidth}rrrllr}", r"\toprule",
-             r"claim & measured & estimate [95\% CI] & $p$ & $p_\mathrm{Holm}$ & unadjusted & \textbf{verdict} "
-             r"& detectable \\", r"\midrule"]
+    rows = []
     for claim in claims:
         low, high = (format_number(v) for v in claim["ci95"])
         detectable = (rf"$\delta \geq {format_number(claim['smallest_margin'])}$" if claim.get("smallest_margin")
                       is not None else format_number(claim.get("mde")))
-        lines.append(rf"\raggedright {latex_escape(claim['name'])} & \raggedright\scriptsize "
-                     rf"{latex_escape(claim['measure'])}; {latex_escape(claim['test'])} & "
-                     rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
-                     rf"{format_p(claim['p'])} & {format_p(claim['p_holm'])} & {claim['verdict_unadjusted']} & "
-                     rf"\textbf{{{claim['verdict']}}} & {detectable} \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    return "\n".join(lines) + "\n"
+        rows.append(rf"\raggedright {latex_escape(claim['name'])} & \raggedright\scriptsize "
+                    rf"{latex_escape(claim['measure'])}; {latex_escape(claim['test'])} & "
+                    rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
+                    rf"{format_p(claim['p'])} & {format_p(claim['p_holm'])} & {claim['verdict_unadjusted']} & "
+                    rf"\textbf{{{claim['verdict']}}} & {detectable}")
+    return booktabs(r"p{0.16\textwidth}p{0.24\textwidth}rrrllr",
+                    [r"claim & measured & estimate [95\% CI] & $p$ & $p_\mathrm{Holm}$ & unadjusted & "
+                     r"\textbf{verdict} & detectable"], rows)
 
 
 def quotes_table_latex(claims: list[dict]) -> str:
     """Each claim with the course report's own words and the score it is tested on, and why."""
-    lines = [r"\begin{tabular}{p{0.16\textwidth}p{0.42\textwidth}p{0.34\textwidth}}", r"\toprule",
-             r"claim & the course report's words & tested on, and why \\", r"\midrule"]
-    for claim in claims:
-        quote = latex_escape(claim["course_quote"])
-        lines.append(rf"\raggedright {latex_escape(claim['name'])} & \raggedright\emph{{``{quote}''}} "
-                     rf"& \raggedright\arraybackslash {latex_escape(claim['score'])} \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    return "\n".join(lines) + "\n"
+    rows = [rf"\raggedright {latex_escape(c['name'])} & \raggedright\emph{{``{latex_escape(c['course_quote'])}''}} "
+            rf"& \raggedright\arraybackslash {latex_escape(c['score'])}" for c in claims]
+    return booktabs(r"p{0.16\textwidth}p{0.42\textwidth}p{0.34\textwidth}",
+                    [r"claim & the course report's words & tested on, and why"], rows)
 
 
 def sensitivity_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[str, str] | None = None) -> str:
@@ -47,56 +50,47 @@ def sensitivity_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[s
     margins, scores = list(rows[0]["margins"]), list(rows[0]["scores"])
     short = {"holds": "holds", "does not hold": "does not hold", "inconclusive": "--"}
     score_names = {"final": "final", "best": "checkpoint", "tail": "last 10\\%"}
-    extra = 1 if iqm else 0
-    lines = [r"\begin{tabular}{l" + "c" * (len(margins) + len(scores) + extra) + "}", r"\toprule",
-             " & " + rf"\multicolumn{{{len(margins)}}}{{c}}{{$\delta$ (final score)}} & "
-             + rf"\multicolumn{{{len(scores)}}}{{c}}{{score ($\delta = 1$)}}" + (" & IQM" if iqm else "") + r" \\",
-             "claim & " + " & ".join(margins) + " & " + " & ".join(score_names.get(s, s) for s in scores)
-             + (" & final" if iqm else "") + r" \\", r"\midrule"]
+    header = [" & " + rf"\multicolumn{{{len(margins)}}}{{c}}{{$\delta$ (final score)}} & "
+              + rf"\multicolumn{{{len(scores)}}}{{c}}{{score ($\delta = 1$)}}" + (" & IQM" if iqm else ""),
+              "claim & " + " & ".join(margins) + " & " + " & ".join(score_names.get(s, s) for s in scores)
+              + (" & final" if iqm else "")]
+    lines = []
     for row in rows:
         cells = [short[row["margins"][m]] for m in margins] + [short[row["scores"][s]] for s in scores]
         cells += [short[iqm[row["id"]]]] if iqm else []
-        lines.append(latex_escape(names[row["id"]]) + " & " + " & ".join(cells) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    return "\n".join(lines) + "\n"
+        lines.append(latex_escape(names[row["id"]]) + " & " + " & ".join(cells))
+    return booktabs("l" + "c" * (len(margins) + len(scores) + (1 if iqm else 0)), header, lines)
 
 
 def collapse_table_latex(sensitivity: dict[str, dict[str, dict]], variants: list[str]) -> str:
     """Collapsed runs of each variant at every Δ of the plan's sensitivity list: count/n (Wilson 95%)."""
     margins = list(sensitivity)
-    lines = [r"\begin{tabular}{l" + "r" * len(margins) + "}", r"\toprule",
-             "variant & " + " & ".join(rf"$\Delta = {m}$" for m in margins) + r" \\", r"\midrule"]
+    rows = []
     for variant in variants:
         cells = []
         for margin in margins:
             entry = sensitivity[margin][variant]
             low, high = (f"{100 * v:.0f}" for v in entry["ci95"])
             cells.append(rf"{entry['count']}/{entry['n']} \scriptsize({low}--{high}\%)")
-        lines.append(latex_escape(variant) + " & " + " & ".join(cells) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    return "\n".join(lines) + "\n"
+        rows.append(latex_escape(variant) + " & " + " & ".join(cells))
+    return booktabs("l" + "r" * len(margins), ["variant & " + " & ".join(rf"$\Delta = {m}$" for m in margins)], rows)
 
 
 def plan_table_latex(plan: dict) -> str:
     """The analysis plan's families: what each tests, how, and the effect its power is computed at."""
-    lines = [r"\begin{tabular}{lp{0.28\textwidth}p{0.28\textwidth}rp{0.16\textwidth}}", r"\toprule",
-             r"family & tests & method & $m$ & power at \\", r"\midrule"]
-    for name, family in plan["families"].items():
-        lines.append(rf"\texttt{{{name}}} & \raggedright {latex_escape(family['what'])} & "
-                     rf"\raggedright {latex_escape(family['method'])} & {len(family['tests'])} & "
-                     rf"\raggedright\arraybackslash {latex_escape(family['minimal_effect_text'])} \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    return "\n".join(lines) + "\n"
+    rows = [rf"\texttt{{{name}}} & \raggedright {latex_escape(family['what'])} & "
+            rf"\raggedright {latex_escape(family['method'])} & {len(family['tests'])} & "
+            rf"\raggedright\arraybackslash {latex_escape(family['minimal_effect_text'])}"
+            for name, family in plan["families"].items()]
+    return booktabs(r"lp{0.28\textwidth}p{0.28\textwidth}rp{0.16\textwidth}",
+                    [r"family & tests & method & $m$ & power at"], rows)
 
 
 def plan_history_latex(history: list[dict]) -> str:
     """Each part of the plan, the earliest commit that fixed it, and what had been seen by then."""
-    lines = [r"\begin{tabular}{@{}p{0.37\columnwidth}lp{0.33\columnwidth}@{}}", r"\toprule",
-             r"part of the plan & commit & fixed \\", r"\midrule"]
-    lines += [rf"\raggedright {latex_escape(p['part'])} & \texttt{{{latex_escape(p['commit'])}}} & "
-              rf"\raggedright\arraybackslash {latex_escape(p['seen'])} \\" for p in history]
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    return "\n".join(lines) + "\n"
+    rows = [rf"\raggedright {latex_escape(p['part'])} & \texttt{{{latex_escape(p['commit'])}}} & "
+            rf"\raggedright\arraybackslash {latex_escape(p['seen'])}" for p in history]
+    return booktabs(r"@{}p{0.37\columnwidth}lp{0.33\columnwidth}@{}", [r"part of the plan & commit & fixed"], rows)
 
 
 def deviations_latex(deviations: list[dict]) -> str:
@@ -111,10 +105,9 @@ def deviations_latex(deviations: list[dict]) -> str:
 def hyperparameter_table_latex(config: DQNConfig) -> str:
     """The config's fields and values, one line each (their sources are the config's docstrings,
     which the notebooks and the README quote)."""
-    lines = [r"\begin{tabular}{lr}", r"\toprule", r"field & value \\", r"\midrule"]
+    rows = []
     for field in dataclasses.fields(config):
         value = getattr(config, field.name)
         text = f"{value:g}" if isinstance(value, float) else str(value)
-        lines.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & \texttt{{{text}}} \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    return "\n".join(lines) + "\n"
+        rows.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & \texttt{{{text}}}")
+    return booktabs("lr", ["field & value"], rows)
