@@ -49,6 +49,14 @@ def reproduce(session: nox.Session) -> None:
 
 
 @nox.session
+def extend(session: nox.Session) -> None:
+    """``reproduce`` with the extension: collapsed runs continued and two cells at twice the episodes
+    (exploratory), which the report then includes."""
+    install_project(session)
+    session.run("python", "-m", "pendulum_dqn", "reproduce", "--extend", *session.posargs)
+
+
+@nox.session
 def sweep(session: nox.Session) -> None:
     """A sweep and its notebook into build/sweeps/NAME/ (NAME: the swept fields), e.g.
     ``nox -s sweep -- --set learning_rate=3e-5,1e-4 --set target_period=10,100 --variants standard,no-target``."""

@@ -22,6 +22,7 @@
 # %% tags=["parameters"]
 study_dir = "../build/runs"
 baselines_dir = "../build/baselines"
+extension_dir = "../build/extension"
 figures_dir = "../build/figures"
 results_dir = "../build/results"
 
@@ -33,12 +34,13 @@ from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis.extension import LONG_CELLS
 from pendulum_dqn.analysis.tables import ROWS, ablation_summaries, ablation_table_latex, ablation_table_markdown
 from pendulum_dqn.baselines.q_learning import VARIANT as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns
 from pendulum_dqn.pipeline import findings, macros, tables
+from pendulum_dqn.pipeline.summary import load_extension, timing, write_summary
 from pendulum_dqn.pipeline.summary import summary as study_summary
-from pendulum_dqn.pipeline.summary import timing, write_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
 
@@ -49,7 +51,8 @@ study = Study.load(study_dir)
 tabular = Study.load(Path(baselines_dir) / Q_LEARNING)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 gap = json.loads((results_dir / "gap.json").read_text())
-summary = study_summary(study, tabular, optimal, gap)
+extension = load_extension(extension_dir, study)  # None unless `reproduce --extend` trained it with this code
+summary = study_summary(study, tabular, optimal, gap, extension)
 display(Markdown("**The findings in five lines** (verdicts are the plan's Holm-adjusted tests; estimates and counts "
                  "describe):\n\n" + "\n".join(
     f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))
@@ -169,6 +172,34 @@ figures.performance_profile_plot({variant: study.scores(variant, "final") for va
 # %%
 display(Markdown(narration.profile_sentence({variant: study.scores(variant, "final") for variant in study.variants},
                                             summary["optimal"]["test_discounted"])))
+
+# %% [markdown]
+# ## The extension (exploratory)
+#
+# With `nox -s extend` (`reproduce --extend`), collapsed runs are continued to twice the episodes
+# beside as many runs of the same variant that did not collapse, and the course's and the
+# confirmed cell train for twice the episodes on fresh seeds. A continued run comes back when its
+# final test score lies within Δ of the checkpoint score of its first half. Without the extension
+# this section says so, and the report names it as not run.
+
+# %%
+if summary["extension"] is None:
+    for suffix in ("pdf", "png"):  # a figure of an earlier extension must not outlive it
+        (figures_dir / f"extension.{suffix}").unlink(missing_ok=True)
+    display(Markdown("The extension was not run for this build (or was trained by other code)."))
+else:
+    rows = summary["extension"]["continuation"]
+    display(Markdown("\n".join(["| variant | seed | collapsed at 1,000 | checkpoint before | final before "
+                                "| final after | within Δ of its checkpoint |", "|---|---|---|---|---|---|---|"] + [
+        f"| {r['variant']} | {r['seed']} | {r['collapsed']} | {r['best_before']:.2f} | {r['final_before']:.2f} "
+        f"| {r['final_after']:.2f} | {r['recovered']} |" for r in rows])))
+    continued = [{"title": variant, "episodes": extension.eval_episodes(variant),
+                  "curves": extension.eval_curve(variant, discounted=True),
+                  "collapsed": [next(r["collapsed"] for r in rows if r["variant"] == variant and r["seed"] == seed)
+                                for seed in extension.seeds(variant)]}
+                 for variant in dict.fromkeys(r["variant"] for r in rows)]
+    figures.extension_plot(continued, summary["extension"]["long_runs"], labels=LONG_CELLS,
+                           optimum=optimal.eval_discounted_return.mean(), out=figures_dir / "extension")
 
 # %% [markdown]
 # ## Outputs for the report

@@ -27,6 +27,10 @@ def smoke_build(tmp_path_factory):
     assert run_store.ensure_studies(studies, workers=1, log=print, quiet=True) == len(specs) + len(gap_specs)
     confirmation = study_definition.SMOKE.confirmation_specs(Study.load(build / "gap"))
     assert run_store.ensure_runs(build / "confirmation", confirmation, workers=1, log=print, quiet=True) == 2
+    # the extension (reproduce --extend), so that the report's notebook and PDF include it
+    extension = study_definition.SMOKE.extension_specs(Study.load(build / "runs"), Study.load(build / "gap"))
+    assert all(spec.config.episodes == 2 * study_definition.SMOKE.episodes for spec in extension)
+    assert run_store.ensure_runs(build / "extension", extension, workers=1, log=print, quiet=True) == len(extension)
     assert baseline_store.ensure_baselines(build / "baselines", study_definition.SMOKE, log=print)
     return build, specs
 
@@ -267,11 +271,16 @@ def assert_summary_contract(summary: dict, budget) -> None:
     assert set(summary["calibration"]) == {"zero_torque", "random"}
     assert summary["plan_history"] and all(set(p) == {"part", "commit", "seen"} for p in summary["plan_history"])
     assert set(gap["least_squares"]) == {"final", "best"} and "predicted_final" in gap["confirmation_prediction"]
+    extension = summary["extension"]  # the smoke build trains it (smoke_build)
+    assert set(extension["long_runs"]) == {"long-course", "long-confirmed"}
+    assert all({"variant", "seed", "collapsed", "recovered", "final_after"} <= set(row)
+               for row in extension["continuation"])
 
 
-MAX_PAGES = 9
+MAX_PAGES = 10
 MAX_BLANK = 0.40
-"""The report's layout: at most 9 pages, none but the last more than 40% blank."""
+"""The report's layout: at most 10 pages (the review's quotes, second family, sensitivity tables and
+extension made it one longer), none but the last more than 40% blank."""
 
 
 def page_texts(pdf) -> list[str]:
@@ -328,7 +337,7 @@ def float_pages(aux: str) -> dict[str, tuple[str, int]]:
 @pytest.mark.skipif(shutil.which("latexmk") is None or shutil.which("pdftotext") is None,
                     reason="latexmk and poppler-utils are not installed (CI installs them)")
 def test_report_layout(executed_build):
-    """At most 9 pages; no page but the last more than 40% blank; every float cited, and on the
+    """At most 10 pages; no page but the last more than 40% blank; every float cited, and on the
     page of its first citation or the next one."""
     import re
 

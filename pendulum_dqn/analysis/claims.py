@@ -108,8 +108,7 @@ QUOTES = {
               "environment.",
 }
 """The course report's sentences behind each claim (the last joins two of its sentences)."""
-FINAL_REASON = ("the final score: \"eventually ... stabilizes\" is where training ends; the course's single curve "
-                "is one run's training returns, which this study replaces by the held-out test states")
+FINAL_REASON = "the final score: \"eventually ... stabilizes\" is where training ends"
 
 
 def course_claims(margin: float = MARGIN, score: str = SCORE) -> tuple[Claim, ...]:
@@ -135,21 +134,21 @@ def course_claims(margin: float = MARGIN, score: str = SCORE) -> tuple[Claim, ..
               f"paired difference of {score} scores, no-target − standard", Equivalence(0.0, margin),
               lambda study: np.subtract(*paired(study, "no-target", "standard", score=score)),
               ("standard", "no-target"), name="no-target similar to standard", quote=QUOTES["similar"],
-              score_reason="the final score, as declared; the course's \"similar maximum return\" asks for the "
-                           "checkpoint score, tested in the family course-worded"),
+              score_reason="the final score, as declared; \"similar maximum\" asks for the checkpoint score "
+                           "(course-worded)"),
         Claim("TargetErratic", "without the target network training is more erratic",
               "paired increase in instability (mean |Δ validation score| between successive evaluations, second "
               "half of training) from removing the target, averaged over with and without replay",
               Greater(), _more_erratic, ("standard", "no-target", "no-replay", "no-replay-no-target"),
               name="more erratic without the target", quote=QUOTES["erratic"],
-              score_reason="the validation curve's second half, as declared; the course's \"initially struggles\" "
-                           "is about early training, tested over the first half in the family course-worded"),
+              score_reason="the second half, as declared; \"initially struggles\" asks for the first "
+                           "(course-worded)"),
         Claim("ReplayOverTarget", "experience replay matters more than the target network",
               f"replay's main effect minus the target network's in the 2 × 2 ablation ({score} scores; per seed, "
               "no-target − no-replay)", Greater(), replay_over_target, ("standard", "no-target", "no-replay"),
               name="replay matters more than the target", quote=QUOTES["replay"],
-              score_reason="the final score, as declared, read as replay's effect minus the target's; the course's "
-                           "words compare sizes, |replay| > |target|, tested in the family course-worded"),
+              score_reason="the final score, as replay's effect minus the target's, as declared; the words "
+                           "compare sizes, |replay| > |target| (course-worded)"),
     )
 
 

@@ -488,3 +488,56 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
     figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside lower center", ncols=3, columnspacing=1.0,
                   handlelength=1.5)  # off the curves
     return save_figure(figure, out)
+
+
+def extension_plot(continued: list[dict], long_runs: dict[str, dict], *, labels: dict[str, str],
+                   optimum: float | None = None, out=None) -> Figure:
+    """The extension in a column's grid of panels: per continued variant, every continued run's validation curve over
+    twice the episodes (collapsed at the first half's end in colour, the runs that had not in grey,
+    a dotted line where the study's runs ended); then the long runs' medians and interquartile ranges.
+
+    Args:
+        continued: [{title, episodes (V,), curves (S, V), collapsed (S,) bool}].
+        long_runs: group → {episodes (V,), median (V,), quartiles (2, V)} (``analysis.extension.long_runs``).
+        labels: group → its name in the legend.
+    """
+    panels = len(continued) + (1 if long_runs else 0)
+    rows = math.ceil(panels / 2)
+    figure = StudyFigure(figsize=(3.5, 1.1 + 1.5 * rows), layout="constrained")
+    grid = np.atleast_1d(figure.subplots(rows, 2, sharey=True, sharex=True, squeeze=False)).ravel()
+    for spare in grid[panels:]:
+        spare.set_visible(False)
+    axes = grid[:panels]
+    for axis, panel in zip(axes, continued):
+        episodes, curves, collapsed = panel["episodes"], panel["curves"], np.asarray(panel["collapsed"])
+        for curve in curves[~collapsed]:
+            axis.plot(episodes, curve, color="#999999", linewidth=0.5)
+        for curve in curves[collapsed]:
+            axis.plot(episodes, curve, color="#c0392b", linewidth=0.6)
+        axis.axvline(episodes.max() / 2, color="black", linestyle=":", linewidth=0.8)
+        axis.set_title(f"{panel['title']}: {int(collapsed.sum())} + {int((~collapsed).sum())}", fontsize=SMALL_PT)
+    if long_runs:
+        axis = axes[-1]
+        for (name, entry), colour in zip(long_runs.items(), ("#1b6ca8", "#e07b00")):
+            episodes = np.asarray(entry["episodes"])
+            axis.fill_between(episodes, entry["quartiles"][0], entry["quartiles"][1], color=colour, alpha=0.25,
+                              linewidth=0)
+            axis.plot(episodes, entry["median"], color=colour, linewidth=1.1,
+                      label=f"{labels.get(name, name)} ({len(entry['seeds'])} seeds)")
+        axis.axvline(episodes.max() / 2, color="black", linestyle=":", linewidth=0.8)
+        axis.set_title("two cells, twice the episodes", fontsize=SMALL_PT)
+        axis.legend(fontsize=SMALL_PT - 1, loc="lower right")
+    for axis in axes:
+        if optimum is not None:
+            axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
+        axis.set_xlabel("training episode")
+        axis.grid(alpha=0.3)
+    everything = np.concatenate([np.ravel(panel["curves"]) for panel in continued]
+                                + [np.ravel(entry["quartiles"]) for entry in long_runs.values()])
+    top = max(float(everything.max()), optimum if optimum is not None else -np.inf)
+    bottom = float(np.quantile(everything, 0.02))
+    axes[0].set_ylim(bottom - 0.05 * (top - bottom), top + 0.08 * (top - bottom))
+    for axis in grid[::2]:
+        axis.set_ylabel("validation return")
+    print_style(*axes)
+    return save_figure(figure, out)

@@ -52,6 +52,15 @@ pilot (0 to 5, 21 to 24), sweep (0 to 4) or ablation run (0 to 24) has used."""
 CONFIRMATION_SEEDS = 8
 CONFIRMATION_FIRST_SEED = 200
 """The confirmation runs' seeds: 200 to 207, fresh again."""
+EXTENSION_FACTOR = 2
+"""The extension (``reproduce --extend``, exploratory, declared after the data) trains its runs for
+twice the study's episodes: the same seed's first half is the study's run, bit for bit."""
+CONTINUED_COLLAPSED = {"standard": None, "no-target": None, "no-replay-no-target": 8}
+"""Per variant, how many of its collapsed seeds are continued (None: all; the lowest seeds first),
+each beside as many seeds of the same variant that did not collapse (the lowest again)."""
+LONG_RUN_SEEDS = 8
+LONG_RUN_FIRST_SEED = 300
+"""The course's cell and the confirmed cell, each at twice the episodes on seeds 300 to 307, fresh."""
 TARGET_SHARE = 0.95
 """The share of the optimum the confirmed configuration is asked to exceed."""
 GAP_RESPONSES = ("final", "best", "collapse")
@@ -180,6 +189,12 @@ DEVIATIONS = (
               "the collapse rates at Δ = 0.5 and 2; the confirmation's prediction from the main-effects model.",
               "after the re-run's results had been seen, on a review",
               "collapsing runs make heavy tails, and the within-cell bootstrap has 2 degrees of freedom per cell."),
+    Deviation("An extension, run by `nox -s extend` and reported when present: collapsed runs of standard, "
+              "no-target and no-replay-no-target continued to twice the episodes beside as many that kept their "
+              "policy, and the course's and the confirmed cell trained for twice the episodes on seeds 300-307. "
+              "Exploratory: it describes, it decides nothing.",
+              "after the re-run's results had been seen, on a review",
+              "to ask whether collapsed runs come back, and whether the higher learning rate raises the asymptote."),
 )
 
 

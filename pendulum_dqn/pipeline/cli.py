@@ -145,6 +145,9 @@ def build_parser() -> OneLineParser:
     reproduce.add_argument("--build", type=Path, default=Path("build"), metavar="DIR",
                            help="build folder. Default: build (build/smoke with --smoke).")
     reproduce.add_argument("--smoke", action="store_true", help="the same pipeline at a tiny budget, for CI")
+    reproduce.add_argument("--extend", action="store_true",
+                           help="also train the extension (exploratory: collapsed runs continued and two cells at "
+                                "twice the episodes), which the report then includes")
     add_executor_flags(reproduce)
     reproduce.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
@@ -326,7 +329,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     try:
         pdf = reproduce(build, smoke=args.smoke, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet,
-                        log=lambda line: print(line, flush=True))
+                        extend=args.extend, log=lambda line: print(line, flush=True))
     except (PipelineError, LockedError) as error:
         print(f"python -m pendulum_dqn reproduce: error: {error}", file=sys.stderr)
         return 1

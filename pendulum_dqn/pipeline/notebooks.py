@@ -135,8 +135,9 @@ def _results(*names: str) -> tuple[str, ...]:
     return tuple(f"results/{name}" for name in names)
 
 
-TRAINED = ("runs/", "gap/", "confirmation/")
-"""Written by reproduce's train and confirm stages, before the baselines and the notebooks start."""
+TRAINED = ("runs/", "gap/", "confirmation/", "extension/")
+"""Written by reproduce's train, confirm and (with --extend) extend stages, before the baselines and
+the notebooks start; ``extension/`` may be absent."""
 BASELINES = ("baselines/",)
 """Written by the baselines job (pipeline.baseline_store): ``q-learning/``, ``optimal.npz``, ``manifest.json``."""
 MAPS = ("grid_resolution", "visitation_episodes")
@@ -161,9 +162,10 @@ NOTEBOOK_RUNS = (
                 reads=("gap/", "confirmation/", "runs/", "baselines/optimal.npz"),
                 writes=_figures("gap-effects", "gap-cells")
                 + _results("gap.json", "gap-macros.tex", "gap-effects-table.tex")),
-    NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines", **FIGURES, **RESULTS},
-                reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json"),
-                writes=_figures("ablation", "collapse", "performance-profile")
+    NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines",
+                                              "extension_dir": "extension", **FIGURES, **RESULTS},
+                reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json", "extension/"),
+                writes=_figures("ablation", "collapse", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
                            "claims-worded-table.tex", "quotes-table.tex", "sensitivity-table.tex", "collapse-table.tex",
                            "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),

@@ -128,8 +128,10 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
 
 
 def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False,
-              scheduler: str | None = None) -> Path:
-    """Every stage in order, under a lock on the build folder; returns the PDF's path."""
+              scheduler: str | None = None, extend: bool = False) -> Path:
+    """Every stage in order, under a lock on the build folder; returns the PDF's path. With ``extend``,
+    the extension's runs too (``extension/``: exploratory, twice the episodes; Budget.extension_specs),
+    which the report includes when they are there and were trained by this code."""
     budget = SMOKE if smoke else FULL
     build = build.resolve()  # notebooks run in notebooks/, so every path they get is absolute
     build.mkdir(parents=True, exist_ok=True)
@@ -152,6 +154,10 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
         # the confirmation's configuration is the one the factorial's runs predict best
         confirmation = StudyRuns(build / "confirmation", budget.confirmation_specs(Study.load(build / "gap")))
         stage("confirm", lambda: train_stage([confirmation]))
+        if extend:
+            extension = StudyRuns(build / "extension",
+                                  budget.extension_specs(Study.load(build / "runs"), Study.load(build / "gap")))
+            stage("extend", lambda: train_stage([extension]))
         # outputs of an earlier build must not survive a failed one
         shutil.rmtree(build / "results", ignore_errors=True)
         (build / "report" / "main.pdf").unlink(missing_ok=True)

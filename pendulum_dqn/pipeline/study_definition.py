@@ -9,8 +9,18 @@ from __future__ import annotations
 import dataclasses
 
 from ..agent.config import VARIANTS, DQNConfig, variant_config
+from ..agent.gap import FACTORS, cell_config
+from ..analysis.ablation import variant_collapse
 from ..analysis.gap import confirmation_specs, factorial_runs, factorial_specs, predicted_best
-from ..analysis.plan import ABLATION_SEEDS, CONFIRMATION_SEEDS, FACTORIAL_REPLICATES
+from ..analysis.plan import (
+    ABLATION_SEEDS,
+    CONFIRMATION_SEEDS,
+    CONTINUED_COLLAPSED,
+    EXTENSION_FACTOR,
+    FACTORIAL_REPLICATES,
+    LONG_RUN_FIRST_SEED,
+    LONG_RUN_SEEDS,
+)
 from ..baselines.results import DEFAULT_RESOLUTIONS
 from ..storage.study import Study
 from ..training.protocol import RunSpec
@@ -50,6 +60,24 @@ class Budget:
             raise ValueError(f"the factorial's intervals need at least 2 runs per cell, got "
                              f"{self.factorial_replicates}")
         return factorial_specs(self.config(), self.factorial_replicates)
+
+    def extension_specs(self, ablation: Study, factorial: Study) -> list[RunSpec]:
+        """The extension's runs (``analysis.plan``: exploratory), each at EXTENSION_FACTOR × the
+        episodes: the continued seeds of each variant of CONTINUED_COLLAPSED (its collapsed seeds
+        and as many that were not, the lowest first), then the course's cell and the cell the
+        factorial predicts best on seeds LONG_RUN_FIRST_SEED onwards (variants 'long-course' and
+        'long-confirmed')."""
+        longer = dataclasses.replace(self.config(), episodes=EXTENSION_FACTOR * self.episodes)
+        specs = []
+        for variant, limit in CONTINUED_COLLAPSED.items():
+            seeds, flags = ablation.seeds(variant), variant_collapse(ablation, variant)["collapsed"]
+            fell = [seed for seed, flag in zip(seeds, flags) if flag][:limit]
+            kept = [seed for seed, flag in zip(seeds, flags) if not flag][:len(fell)]
+            specs += [RunSpec(variant, seed, variant_config(variant, longer)) for seed in sorted(fell + kept)]
+        cells = {"long-course": [-1] * len(FACTORS), "long-confirmed": predicted_best(factorial_runs(factorial))}
+        specs += [RunSpec(name, LONG_RUN_FIRST_SEED + s, cell_config(levels, longer))
+                  for name, levels in cells.items() for s in range(LONG_RUN_SEEDS)]
+        return specs
 
     def confirmation_specs(self, factorial: Study) -> list[RunSpec]:
         """The confirmation runs of the cell that the trained ``factorial`` predicts best."""

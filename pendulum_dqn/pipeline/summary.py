@@ -13,6 +13,7 @@ from ..agent.streams import evaluation_states
 from ..analysis.ablation import ablation_effects, effect_decomposition, variant_collapse
 from ..analysis.claims import decide_claims, decide_claims_iqm, decide_worded_claims, verdict_sensitivity
 from ..analysis.evaluation import constant_policy, random_policy, rollouts
+from ..analysis.extension import continuation, long_runs
 from ..analysis.narration import swing_ups
 from ..analysis.plan import COLLAPSE_MARGIN, COLLAPSE_SENSITIVITY_MARGINS, MARGIN, deviations, history, plan_summary
 from ..analysis.statistics import bootstrap_ci, probabilities_of_improvement, probability_of_improvement, summarize
@@ -36,12 +37,24 @@ def finite(value):
     return value
 
 
-def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | None, gap: dict | None = None) -> dict:
+def load_extension(folder: str | Path, study: Study) -> Study | None:
+    """The extension's runs (``reproduce --extend``) when ``folder`` holds them and they were
+    trained by the code that trained ``study``; None otherwise (the report then says it is absent)."""
+    folder = Path(folder)
+    if not (folder / "manifest.json").is_file():
+        return None
+    extension = Study.load(folder)
+    return extension if extension.manifest.get("code_version") == study.manifest.get("code_version") else None
+
+
+def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | None, gap: dict | None = None,
+            extension: Study | None = None) -> dict:
     """Everything the report states, as plain JSON-able numbers (the contract other tools read).
 
     ``q_learning``: the tabular runs (the baselines' ``q-learning`` study folder), scored as the variants are.
     ``gap``: the gap study's summary (``analysis.gap.gap_summary``, as gap.json holds it), kept
     under ``gap`` with its cells' and confirmation's collapse rates added to ``collapse``.
+    ``extension``: the extension's runs (:func:`load_extension`), or None: ``extension`` is then None.
     """
     keys = {label: f"{score}_{'discounted' if discounted else 'undiscounted'}" for score, discounted, label in ROWS}
     scored = [study] + ([q_learning] if q_learning is not None else [])
@@ -89,6 +102,8 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
             "validation_discounted": float(optimal.eval_discounted_return.mean()),
             "resolutions": optimal.resolutions, "refinement_changes": optimal.refinement_changes()}
     result["calibration"] = calibration(config, ceiling if optimal is not None else None)
+    result["extension"] = ({"continuation": continuation(study, extension), "long_runs": long_runs(extension)}
+                           if extension is not None else None)
     result["claims"] = decide_claims(study)
     result["claims_worded"] = decide_worded_claims(study)
     result["claims_iqm"] = decide_claims_iqm(study)  # a sensitivity analysis (plan: deviations)

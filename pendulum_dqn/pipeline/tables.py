@@ -27,7 +27,7 @@ def claims_table_latex(claims: list[dict]) -> str:
         detectable = (rf"$\delta \geq {format_number(claim['smallest_margin'])}$" if claim.get("smallest_margin")
                       is not None else format_number(claim.get("mde")))
         rows.append(rf"\raggedright {latex_escape(claim['name'])} & \raggedright\scriptsize "
-                    rf"{latex_escape(claim['measure'])}; {latex_escape(claim['test'])} & "
+                    rf"{latex_escape(claim['measure'])} & "
                     rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
                     rf"{format_p(claim['p'])} & {format_p(claim['p_holm'])} & {claim['verdict_unadjusted']} & "
                     rf"\textbf{{{claim['verdict']}}} & {detectable}")
@@ -40,7 +40,7 @@ def quotes_table_latex(claims: list[dict]) -> str:
     """Each claim with the course report's own words and the score it is tested on, and why."""
     rows = [rf"\raggedright {latex_escape(c['name'])} & \raggedright\emph{{``{latex_escape(c['course_quote'])}''}} "
             rf"& \raggedright\arraybackslash {latex_escape(c['score'])}" for c in claims]
-    return booktabs(r"p{0.16\textwidth}p{0.42\textwidth}p{0.34\textwidth}",
+    return booktabs(r"p{0.15\textwidth}p{0.5\textwidth}p{0.27\textwidth}",
                     [r"claim & the course report's words & tested on, and why"], rows)
 
 
