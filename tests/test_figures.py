@@ -33,6 +33,7 @@ def every_figure(study, out):
     figures.ablation_plot(study, out=out / "ablation")
     figures.share_of_optimum_plot(shares(study), target=0.95, out=out / "share")
     collapse_figure(study, out=out / "collapse")
+    extension_figure(study, out=out / "extension")
     figures.effects_plot(EFFECTS, titles=EFFECT_TITLES, out=out / "effects")
     (out / "table.tex").write_text(ablation_table_latex(ablation_summaries(study)))
 
@@ -57,6 +58,20 @@ def collapse_figure(study, out=None):
     return figures.collapse_plot([panel, {**panel, "title": "the same again"}], optimum=12.0, out=out)
 
 
+def extension_figure(study, out=None):
+    """The extension's figure with the fixture's runs standing in for continued and long runs."""
+    episodes, curves = study.eval_episodes("standard"), study.eval_curve("standard", discounted=True)
+    low, median, high = np.quantile(curves, [0.25, 0.5, 0.75], axis=0)
+    panel = {"title": "no-replay-no-target", "episodes": episodes, "curves": curves,
+             "collapsed": np.arange(len(curves)) > 0}
+    long_runs = {name: {"episodes": episodes.tolist(), "median": median.tolist(), "quartiles": [low.tolist(),
+                                                                                                high.tolist()],
+                        "seeds": study.seeds("standard")} for name in ("long-course", "long-confirmed")}
+    return figures.extension_plot([panel, panel, panel], long_runs,
+                                  labels={"long-course": "the course's cell", "long-confirmed": "the confirmed cell"},
+                                  optimum=12.0, out=out)
+
+
 def sweep_figure():
     """A sensitivity plot of a synthetic two-field sweep (analysis.sensitivity's cells)."""
     from pendulum_dqn.analysis.sensitivity import Cell
@@ -79,7 +94,8 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
     assert names == sorted(["curves.pdf", "curves.png", "policy.pdf", "policy.png", "value.pdf", "value.png",
                             "visits.pdf", "visits.png", "trajectory.pdf", "trajectory.png", "swing.gif",
                             "ablation.pdf", "ablation.png", "share.pdf", "share.png", "collapse.pdf",
-                            "collapse.png", "effects.pdf", "effects.png", "table.tex"])
+                            "collapse.png", "extension.pdf", "extension.png", "effects.pdf", "effects.png",
+                            "table.tex"])
     for name in names:
         data = (first / name).read_bytes()
         assert len(data) > 500, name
@@ -169,6 +185,7 @@ def report_figures(study) -> dict:
             "profile": figures.performance_profile_plot({v: study.scores(v, "final") for v in study.variants},
                                                         optimum=12.0),
             "collapse": collapse_figure(study),
+            "extension": extension_figure(study),
             "effects": figures.effects_plot(EFFECTS, titles=EFFECT_TITLES),
             "epsilon": figures.epsilon_schedule_plot(study.runs["standard"][0].spec.config),
             "sensitivity": sweep_figure(),

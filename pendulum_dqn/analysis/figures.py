@@ -515,7 +515,8 @@ def extension_plot(continued: list[dict], long_runs: dict[str, dict], *, labels:
         for curve in curves[collapsed]:
             axis.plot(episodes, curve, color="#c0392b", linewidth=0.6)
         axis.axvline(episodes.max() / 2, color="black", linestyle=":", linewidth=0.8)
-        axis.set_title(f"{panel['title']}: {int(collapsed.sum())} + {int((~collapsed).sum())}", fontsize=SMALL_PT)
+        axis.set_title(f"{panel['title']}\n{int(collapsed.sum())} collapsed, {int((~collapsed).sum())} not",
+                       fontsize=SMALL_PT)
     if long_runs:
         axis = axes[-1]
         for (name, entry), colour in zip(long_runs.items(), ("#1b6ca8", "#e07b00")):
@@ -525,8 +526,8 @@ def extension_plot(continued: list[dict], long_runs: dict[str, dict], *, labels:
             axis.plot(episodes, entry["median"], color=colour, linewidth=1.1,
                       label=f"{labels.get(name, name)} ({len(entry['seeds'])} seeds)")
         axis.axvline(episodes.max() / 2, color="black", linestyle=":", linewidth=0.8)
-        axis.set_title("two cells, twice the episodes", fontsize=SMALL_PT)
-        axis.legend(fontsize=SMALL_PT - 1, loc="lower right")
+        axis.set_title("two cells\n(median, quartiles)", fontsize=SMALL_PT)
+        figure.legend(*axis.get_legend_handles_labels(), fontsize=SMALL_PT, loc="outside lower center", ncols=2)
     for axis in axes:
         if optimum is not None:
             axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
