@@ -111,6 +111,9 @@ def sensitivity_macros(summary: dict) -> dict[str, str]:
         macros[macro_name("gap ols decided", response)] = ", ".join(decided) or "none"
         macros[macro_name("gap ols mde", response)] = format_number(entries[0]["mde"])
         macros[macro_name("gap ols se", response)] = format_number(entries[0]["se"])
+        # the pooled within-cell standard deviation behind it: se = 2s/√N for a balanced ±1 design
+        macros[macro_name("gap ols sd", response)] = format_number(
+            entries[0]["se"] * summary["design"]["runs"] ** 0.5 / 2)
         macros["GapOlsDf"] = format_number(entries[0]["df"])
         bootstrap = {e["factor"]: e["verdict"] for e in summary["effects"] if e["score"] == response}
         moved = [latex_escape(e["label"]) for e in entries if e["verdict"] != bootstrap[e["factor"]]]

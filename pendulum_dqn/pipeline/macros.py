@@ -129,7 +129,13 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
             name = macro_name("ablation", effect, part)
             macros[name] = format_number(entry["estimate"])
             macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in entry["ci95"])
-    for effect, entry in data.get("ablation", {}).get("effects", {}).items():
+    effects = data.get("ablation", {}).get("effects", {})
+    if "target" in effects:  # the two readings of "matters more" differ only where an effect is negative
+        macros["ReplayTargetSignSentence"] = (
+            "both main effects are positive here, so it estimates the same as the plan's difference of effects."
+            if effects["target"]["estimate"] >= 0 and effects["replay"]["estimate"] >= 0 else
+            "an effect is negative here, so the plan's difference of effects does not compare their sizes.")
+    for effect, entry in effects.items():
         name = macro_name("ablation", effect, "effect")
         macros[name] = format_number(entry["estimate"])
         macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in entry["ci95"])
