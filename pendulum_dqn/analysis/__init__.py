@@ -6,11 +6,13 @@
 - ``verdicts``: the decision rules with three outcomes and their p-values
 - ``multiplicity``: Holm's step-down adjustment
 - ``power``: design power by simulation, before a design is run
-- ``claims``: the course report's claims as pre-declared tests
+- ``claims``: the course report's claims as pre-declared tests, and as the course words them
+- ``robust``: the declared sensitivity analyses: IQM with a bootstrap, pooled-t effects, |R| − |T|
 - ``ablation``: the four variants as a 2 × 2 factorial
 - ``collapse``: runs that found a good policy and lost it
 - ``factorial``: two-level designs, their aliases, effects with a within-cell bootstrap
 - ``gap``: the gap study's factorial and its confirmation
+- ``extension``: continued runs and long runs (exploratory): do collapsed runs come back
 - ``sensitivity``: a sweep's cells and their scores
 - ``views``: the agents a figure shows, a network's, a table's or the optimum's
 - ``narration``: the sentences the notebooks print after their figures

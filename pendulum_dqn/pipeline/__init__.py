@@ -7,8 +7,11 @@
 - ``baseline_store``: the baselines, cached
 - ``sweep``: a grid of config values × variants × seeds
 - ``notebooks``: which notebook runs with which parameters, by papermill
-- ``summary``: summary.json; ``macros``, ``tables``: the report's LaTeX numbers and tables from it;
-  ``latex``: formatting for them; ``findings``: the findings' generated prose
+- ``summary``: summary.json, everything the report states, computed from the saved runs
+- ``macros``: the report's LaTeX numbers from summary.json
+- ``tables``: the report's LaTeX tables from summary.json
+- ``latex``: macro names, p-values, signed numbers and escaped text for pdflatex
+- ``findings``: the findings' generated prose
 - ``agent_figures``: each agent's maps, trajectory and animation
 - ``gap_report``: the gap study's part of them
 - ``pdf``: the report's PDF
