@@ -221,7 +221,7 @@ write_text_atomically(results_dir / "claims-worded-table.tex", tables.claims_tab
 write_text_atomically(results_dir / "quotes-table.tex", tables.quotes_table_latex(summary["claims"]))
 write_text_atomically(results_dir / "sensitivity-table.tex", tables.sensitivity_table_latex(
     summary["sensitivity"], {c["id"]: c["name"] for c in summary["claims"]},
-    {c["id"]: c["verdict"] for c in summary["claims_iqm"]}))
+    {c["id"]: c["verdict"] for c in summary["claims_iqm"]}, {c["id"] for c in summary["claims"] if "margin" in c}))
 write_text_atomically(results_dir / "collapse-table.tex",
                       tables.collapse_table_latex(summary["collapse_sensitivity"], summary["variants"]))
 write_text_atomically(results_dir / "plan-table.tex", tables.plan_table_latex(summary["plan"]))

@@ -58,8 +58,7 @@ confirmation = Study.load(confirmation_dir)
 pilot = Study.load(study_dir, variants=("standard",))  # the design power's spread: the base config, other seeds
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 ceiling = float(optimal.test_discounted_return.mean())
-ceiling_se = float(optimal.test_discounted_return.std(ddof=1) / np.sqrt(len(optimal.test_discounted_return)))
-summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, ceiling_se))  # JSON has no inf
+summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, optimal.test_discounted_return))  # no inf in JSON
 design = summary["design"]
 display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({design['seeds_per_cell']} per cell), "
                  f"seeds {min(min(c['seeds']) for c in design['cells'])} to "

@@ -125,7 +125,7 @@ def test_newcombe_interval_by_hand():
 
 
 def test_latex_outputs_define_what_the_report_quotes(studies):
-    summary = gap_summary(*studies, 12.5, 0.1)
+    summary = gap_summary(*studies, 12.5, np.full(len(studies[1].runs["gap-confirmation"][0].test_return[0]), 12.5))
     macros = gap_report.gap_macros(summary)
     defined = set(re.findall(r"\\newcommand\{\\(\w+)\}", macros))
     quoted = set(re.findall(r"\\(Gap\w+)", (pdf.REPORT / "main.tex").read_text()))

@@ -191,3 +191,23 @@ def test_replay_over_target_abs_refuses_unaligned_arms():
         replay_over_target_abs(np.ones(5), np.ones(5), np.ones(4), np.ones(5))
     with pytest.raises(ValueError, match="at least 2"):
         replay_over_target_abs(np.ones(1), np.ones(1), np.ones(1), np.ones(1))
+
+
+def test_joint_share_interval_against_a_loop_over_draws():
+    """The matrix form against one draw at a time: the same generator calls, the same states for
+    the runs and the optimum in each draw."""
+    from pendulum_dqn.analysis.robust import joint_share_interval
+
+    rng = np.random.default_rng(3)
+    runs, optimum = rng.normal(10.0, 1.0, (4, 30)), rng.normal(12.0, 1.0, 30)
+    fast = joint_share_interval(runs, optimum, target=0.8, resamples=200, seed=5)
+    draws_rng = np.random.default_rng(5)
+    weights = draws_rng.multinomial(30, np.full(30, 1 / 30), size=200) / 30
+    seeds = draws_rng.integers(0, 4, size=(200, 4))
+    slow = np.array([np.mean([runs[s] @ w for s in picked]) / (optimum @ w) for w, picked in zip(weights, seeds)])
+    assert fast["share"] == pytest.approx(runs.mean() / optimum.mean())
+    assert fast["ci95"] == pytest.approx(list(np.quantile(slow, [0.025, 0.975])))
+    assert fast["p_above"] == pytest.approx((np.sum(slow <= 0.8) + 1) / 201)
+    with pytest.raises(ValueError, match="per_state must be"):
+        joint_share_interval(runs[:1], optimum, target=0.8)
+

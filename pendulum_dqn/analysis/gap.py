@@ -59,7 +59,7 @@ from .plan import (
     TARGET_SHARE,
 )
 from .power import collapse_effect_power, factorial_effect_power, fisher_p_values, greater_power
-from .robust import main_effects_prediction, pooled_t_effects, pooled_t_verdicts, ratio_interval
+from .robust import joint_share_interval, main_effects_prediction, pooled_t_effects, pooled_t_verdicts
 from .verdicts import HELPS, HURTS, INCONCLUSIVE, Greater, adjusted_verdict, decide
 
 
@@ -298,21 +298,21 @@ def least_squares_effects(runs: FactorialRuns) -> dict[str, list[dict]]:
     return result
 
 
-def confirmation_prediction(runs: FactorialRuns, levels: np.ndarray, confirmation: dict, ceiling: float,
-                            ceiling_se: float | None) -> dict:
-    """Exploratory: the main-effects model's prediction for the confirmed cell (outside the
-    fraction) beside what its runs scored, and the share's interval with the optimum's own
-    standard error carried into it (``analysis.robust``)."""
-    prediction = main_effects_prediction(runs.levels, runs.cell, runs.final, levels, len(confirmation["seeds"]))
-    result = {"predicted_final": prediction, "observed_final": confirmation["final"]}
-    if ceiling_se is not None:
-        result["share_with_ceiling_error"] = ratio_interval(confirmation["final_values"], ceiling, ceiling_se)
-        result["ceiling_se"] = ceiling_se
+def confirmation_prediction(runs: FactorialRuns, levels: np.ndarray, confirmation: Study, entry: dict,
+                            ceiling_per_state: np.ndarray | None) -> dict:
+    """Exploratory: the main-effects model's prediction for the confirmed cell beside what its
+    runs scored, and the share's interval with the test states resampled jointly for the runs and
+    the optimum (``analysis.robust.joint_share_interval``), beside the plan's t-interval over seeds."""
+    prediction = main_effects_prediction(runs.levels, runs.cell, runs.final, levels, len(entry["seeds"]))
+    result = {"predicted_final": prediction, "observed_final": entry["final"]}
+    if ceiling_per_state is not None:
+        per_state = np.stack([run.test_discounted_return[0] for run in confirmation.runs[CONFIRMATION_VARIANT]])
+        result["share_joint_bootstrap"] = joint_share_interval(per_state, ceiling_per_state, target=TARGET_SHARE)
     return result
 
 
 def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: float,
-                ceiling_se: float | None = None) -> dict:
+                ceiling_per_state: np.ndarray | None = None) -> dict:
     """Everything the report says of the gap study, as plain JSON-able numbers.
 
     Args:
@@ -320,7 +320,8 @@ def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: fl
         confirmation: the confirmation runs (``agent.gap.CONFIRMATION_VARIANT``).
         pilot: the ablation's standard runs, the spread the design power is computed with.
         ceiling: the optimal controller's mean discounted return on the same test states.
-        ceiling_se: its standard error over those states, for the share's interval that carries it.
+        ceiling_per_state: (T,) its return from each of those states, for the share's interval that
+            resamples them.
     """
     if not ceiling > 0:
         raise ValueError(f"the optimum's return must be > 0 to take shares of it, got {ceiling}")
@@ -336,5 +337,5 @@ def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: fl
             "interactions": interactions(runs, design), "cells": cell_summaries(runs, design, ceiling),
             "predicted_best": {"levels": [int(v) for v in best], "label": cell_label(best)},
             "confirmation": confirmed, "ceiling": ceiling, "target_share": TARGET_SHARE,
-            "confirmation_prediction": confirmation_prediction(runs, best, confirmed, ceiling, ceiling_se),
+            "confirmation_prediction": confirmation_prediction(runs, best, confirmation, confirmed, ceiling_per_state),
             "collapsed_runs": int(runs.collapse.sum())}

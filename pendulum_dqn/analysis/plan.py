@@ -186,7 +186,8 @@ DEVIATIONS = (
               "the declared scores did not match the course's words; a changed test is added beside, not swapped in."),
     Deviation("Sensitivity analyses were added: the course claims on the interquartile mean with a percentile "
               "bootstrap; the factorial's main effects by least squares with the pooled within-cell t (32 df); "
-              "the collapse rates at Δ = 0.5 and 2; the confirmation's prediction from the main-effects model.",
+              "the collapse rates at Δ = 0.5 and 2; the confirmation's prediction from the main-effects model and "
+              "its share with the test states resampled jointly for the runs and the optimum.",
               "after the re-run's results had been seen, on a review",
               "collapsing runs make heavy tails, and the within-cell bootstrap has 2 degrees of freedom per cell."),
     Deviation("An extension, run by `nox -s extend` and reported when present: collapsed runs of standard, "
@@ -230,6 +231,8 @@ class PreviousRelease:
 
     commit: str
     machine: str
+    confirmation_label: str
+    """The configuration its confirmation trained: the cell its factorial predicted best."""
     verdicts: dict[str, str]
     """'claim:ID', 'gap:FACTOR:RESPONSE' (RESPONSE 'final', 'best' (the checkpoint's score) or 'collapse')
     and 'confirmation' → verdict."""
@@ -237,6 +240,7 @@ class PreviousRelease:
 
 PREVIOUS_RELEASE = PreviousRelease(
     commit="71e23bd", machine="Intel Xeon with AVX-512 (the earlier kernel, whose bits depended on the CPU)",
+    confirmation_label="Huber loss, double Q, Adam, clip at 10, lr 3e-4",
     verdicts={
         "claim:StandardThirteen": "does not hold", "claim:NoReplayEleven": "inconclusive",
         "claim:NoTargetTen": "inconclusive", "claim:NoTargetSimilar": "inconclusive",

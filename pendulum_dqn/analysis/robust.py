@@ -181,19 +181,35 @@ def main_effects_prediction(levels, cell, responses, at, n_new: int, confidence:
     return {"prediction": prediction, "ci95": [prediction - half, prediction + half], "se": se, "df": df}
 
 
-def ratio_interval(numerator, denominator: float, denominator_se: float, confidence: float = 0.95) -> dict:
-    """The mean of per-seed ``numerator`` values (S,) over a ``denominator`` that has its own
-    standard error, by the delta method: se² = (se_n/d)² + (n̄·se_d/d²)², on S − 1 df. Treating the
-    two as independent; when both are measured on the same states their errors correlate
-    positively, and the interval is then wider than it needs to be. Returns {ratio, ci95, se}."""
-    values = _per_seed("numerator", numerator)
-    if not denominator > 0:
-        raise ValueError(f"the denominator must be > 0, got {denominator}")
-    mean, se_numerator = float(values.mean()), float(values.std(ddof=1) / np.sqrt(len(values)))
-    ratio = mean / denominator
-    se = float(np.hypot(se_numerator / denominator, mean * denominator_se / denominator ** 2))
-    half = float(stats.t.ppf((1 + confidence) / 2, len(values) - 1)) * se
-    return {"ratio": ratio, "ci95": [ratio - half, ratio + half], "se": se}
+def joint_share_interval(per_state, ceiling_per_state, *, target: float, resamples: int = ROBUST_RESAMPLES,
+                         seed: int = BOOTSTRAP_SEED, confidence: float = 0.95) -> dict:
+    """The share of the optimum mean(runs' returns)/mean(optimum's returns) with a bootstrap that
+    resamples the seeds and, jointly for the runs and the optimum, the test states they share.
+
+    Args:
+        per_state: (S, T) each run's return from each test state.
+        ceiling_per_state: (T,) the optimal controller's return from the same states.
+        target: the share a one-sided p-value is computed against ('the share exceeds target').
+
+    The optimum and the runs are played from the same states, so their errors correlate: resampling
+    the states jointly keeps that, where treating the denominator as independent would not. Each
+    draw takes multinomial counts over the T states (one row of weights for runs and optimum alike)
+    and S seeds with replacement. Returns {share, ci95, p_above (one-sided, (k + 1)/(B + 1))}.
+    """
+    runs = np.asarray(per_state, dtype=np.float64)
+    ceiling = np.asarray(ceiling_per_state, dtype=np.float64)
+    if runs.ndim != 2 or ceiling.shape != (runs.shape[1],) or len(runs) < 2:
+        raise ValueError(f"per_state must be (S ≥ 2, T) and ceiling_per_state (T,), got {runs.shape} and "
+                         f"{ceiling.shape}")
+    n_seeds, n_states = runs.shape
+    rng = np.random.default_rng(seed)
+    weights = rng.multinomial(n_states, np.full(n_states, 1 / n_states), size=resamples) / n_states  # (B, T)
+    run_means, ceilings = runs @ weights.T, weights @ ceiling  # (S, B), (B,)
+    seeds = rng.integers(0, n_seeds, size=(resamples, n_seeds))  # (B, S)
+    draws = run_means[seeds, np.arange(resamples)[:, None]].mean(1) / ceilings  # (B,)
+    share = float(runs.mean() / ceiling.mean())
+    return {"share": share, "ci95": list(_interval(draws, confidence)),
+            "p_above": float((np.sum(draws <= target) + 1) / (resamples + 1))}
 
 
 def pooled_t_verdicts(effects: list[dict], alpha: float = ALPHA) -> list[dict]:

@@ -123,13 +123,19 @@ def sensitivity_macros(summary: dict) -> dict[str, str]:
     undecided = [latex_escape(label) for factor, level in zip(verdicts, levels)
                  for label, verdict in [verdicts[factor]] if level > 0 and verdict == "inconclusive"]
     macros["GapConfirmUndecidedFactors"] = ", ".join(undecided) or "none"
+    in_fraction = next((cell for cell in summary["cells"] if cell["levels"] == levels), None)
+    macros["GapConfirmFractionSentence"] = (
+        f"The cell is one of the fraction's, whose three runs scored {format_number(in_fraction['final'])}: the "
+        "confirmation replicates it on new seeds, and" if in_fraction is not None else
+        "The cell lies outside the fraction:")
     prediction = summary.get("confirmation_prediction")
     if prediction:
         predicted = prediction["predicted_final"]
         macros["GapConfirmPredicted"] = format_number(predicted["prediction"])
         macros["GapConfirmPredictedLow"], macros["GapConfirmPredictedHigh"] = (
             format_number(v) for v in predicted["ci95"])
-        share = prediction.get("share_with_ceiling_error") or {"ci95": [None, None]}  # n/a without the optimum's error
-        macros["GapConfirmShareCeilingLow"], macros["GapConfirmShareCeilingHigh"] = (
+        share = prediction.get("share_joint_bootstrap") or {"ci95": [None, None], "p_above": None}  # n/a without
+        macros["GapConfirmShareJointLow"], macros["GapConfirmShareJointHigh"] = (  # the optimum's per-state returns
             format_number(None if v is None else 100 * v, 1) for v in share["ci95"])
+        macros["GapConfirmShareJointP"] = format_p(share["p_above"])
     return macros

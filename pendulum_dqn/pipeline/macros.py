@@ -113,6 +113,12 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros["PreviousReleaseCommit"] = PREVIOUS_RELEASE.commit
     macros["VerdictsMoved"] = "; ".join(moved) if moved else "none"
     macros["VerdictsCompared"] = format_number(len(compared_verdicts(data)))
+    before = PREVIOUS_RELEASE.confirmation_label
+    confirmed = ((data.get("gap") or {}).get("confirmation") or {}).get("label")
+    macros["PreviousConfirmationSentence"] = (
+        "The configuration the confirmation trains is that release's too." if confirmed in (None, before) else
+        f"The factorial's predicted best cell changed with the new bits, from {latex_escape(before)} to "
+        f"{latex_escape(confirmed)}, so the confirmation's verdict now is that of another configuration.")
     macros["ClaimsDecided"] = "; ".join(f"``{c['name']}'' {c['verdict']}" for c in claims
                                         if c["verdict"] != "inconclusive") or "none"
     macros["ClaimsOpen"] = ", ".join(f"``{c['name']}''" for c in claims if c["verdict"] == "inconclusive") or "none"
@@ -175,21 +181,34 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _continuation_counts(rows: list[dict]) -> list[tuple[str, int, int, int, int]]:
+    """Per continued variant: (variant, collapsed runs that came back, collapsed runs, others that
+    fell, others)."""
+    counts = []
+    for variant in dict.fromkeys(row["variant"] for row in rows):
+        fell = [r for r in rows if r["variant"] == variant and r["collapsed"]]
+        kept = [r for r in rows if r["variant"] == variant and not r["collapsed"]]
+        counts.append((variant, sum(r["recovered"] for r in fell), len(fell),
+                       sum(not r["recovered"] for r in kept), len(kept)))
+    return counts
+
+
 def extension_macros(extension: dict | None) -> dict[str, str]:
-    """The extension's two sentences (``ExtensionSentence``, ``LongRunSentence``), or, without it,
-    one that names it as not run."""
+    """The extension's sentences (``ExtensionShort``, ``ExtensionSentence``, ``LongRunSentence``), or,
+    without it, ones that name it as not run."""
     if extension is None:
-        return {"ExtensionSentence": r"The extension that would answer this (\texttt{nox -s extend}: collapsed runs "
+        return {"ExtensionShort": "it was not run for this build.",
+                "ExtensionSentence": r"The extension that would answer this (\texttt{nox -s extend}: collapsed runs "
                                      "continued to twice the episodes beside runs that kept their policy) was not run "
                                      "for this build.",
                 "LongRunSentence": r"The two cells at twice the episodes that would answer it are part of the same "
                                    r"extension, not run for this build."}
-    parts = []
-    for variant in dict.fromkeys(row["variant"] for row in extension["continuation"]):
-        rows = [row for row in extension["continuation"] if row["variant"] == variant]
-        fell, kept = [r for r in rows if r["collapsed"]], [r for r in rows if not r["collapsed"]]
-        parts.append(f"{variant}: {sum(r['recovered'] for r in fell)} of {len(fell)} collapsed runs came back, "
-                     f"{sum(r['recovered'] for r in kept)} of {len(kept)} others kept their policy")
+    counts = _continuation_counts(extension["continuation"])
+    parts = [f"{variant}: {back} of {fell} collapsed runs came back, {kept - dropped} of {kept} others kept their "
+             "policy" for variant, back, fell, dropped, kept in counts]
+    short = "; ".join(f"of {variant}'s continued runs, {back} of {fell} that had collapsed came back and {dropped} of "
+                      f"{kept} that had not fell more than $\\Delta$ below their checkpoint"
+                      for variant, back, fell, dropped, kept in counts) + "."
     long_parts = []
     for name, entry in extension["long_runs"].items():
         gain = entry["gain"]
@@ -198,7 +217,11 @@ def extension_macros(extension: dict | None) -> dict[str, str]:
                           f"{format_number(gain['ci95'][1])}] from the end of the first half to the end of the "
                           f"second, its final test score {format_number(entry['final']['mean'])} "
                           f"[{format_number(entry['final']['ci95'][0])}, {format_number(entry['final']['ci95'][1])}]")
-    return {"ExtensionSentence": "Continued to twice the episodes (exploratory; Fig.~\\ref{fig:extension}), "
-                                 + "; ".join(parts) + " (within $\\Delta$ of the checkpoint of the first half).",
+    return {"ExtensionShort": short,
+            "ExtensionSentence": "Continued to twice the episodes (exploratory; Fig.~\\ref{fig:extension}), "
+                                 + "; ".join(parts) + " (a run's final test score within $\\Delta$ of its "
+                                 "checkpoint's test score from the first half). The continued runs are each variant's "
+                                 "lowest-numbered collapsed seeds and as many of its lowest that had not collapsed, "
+                                 "for the three variants the review named; no-replay was not continued.",
             "LongRunSentence": ("At twice the episodes (exploratory), " + "; ".join(long_parts) + ".") if long_parts
             else ""}

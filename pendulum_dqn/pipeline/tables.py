@@ -44,11 +44,13 @@ def quotes_table_latex(claims: list[dict]) -> str:
                     [r"claim & the course report's words & tested on, and why"], rows)
 
 
-def sensitivity_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[str, str] | None = None) -> str:
+def sensitivity_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[str, str] | None = None,
+                            equivalences: set[str] | None = None) -> str:
     """Each claim's Holm-adjusted verdict at every δ of the plan's sensitivity list (final score),
-    for every score (the plan's δ), and, given ``iqm`` (id → verdict), on the seeds' IQM."""
+    for every score (the plan's δ), and, given ``iqm`` (id → verdict), on the seeds' IQM. A claim not
+    in ``equivalences`` (when given) has no margin: its δ columns read n/a."""
     margins, scores = list(rows[0]["margins"]), list(rows[0]["scores"])
-    short = {"holds": "holds", "does not hold": "does not hold", "inconclusive": "--"}
+    short = {"holds": "holds", "does not hold": "does not hold", "inconclusive": "inconc."}
     score_names = {"final": "final", "best": "checkpoint", "tail": "last 10\\%"}
     header = [" & " + rf"\multicolumn{{{len(margins)}}}{{c}}{{$\delta$ (final score)}} & "
               + rf"\multicolumn{{{len(scores)}}}{{c}}{{score ($\delta = 1$)}}" + (" & IQM" if iqm else ""),
@@ -56,7 +58,9 @@ def sensitivity_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[s
               + (" & final" if iqm else "")]
     lines = []
     for row in rows:
-        cells = [short[row["margins"][m]] for m in margins] + [short[row["scores"][s]] for s in scores]
+        has_margin = equivalences is None or row["id"] in equivalences
+        cells = [short[row["margins"][m]] if has_margin else "n/a" for m in margins]
+        cells += [short[row["scores"][s]] for s in scores]
         cells += [short[iqm[row["id"]]]] if iqm else []
         lines.append(latex_escape(names[row["id"]]) + " & " + " & ".join(cells))
     return booktabs("l" + "c" * (len(margins) + len(scores) + (1 if iqm else 0)), header, lines)
