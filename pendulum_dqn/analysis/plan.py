@@ -162,7 +162,7 @@ DEVIATIONS = (
               "before the factorial was run", "four seeds per arm cannot describe a heavy-tailed spread."),
     Deviation("The full rebuild's time budget rose from 10 to 12 minutes.", "before the factorial was run",
               "to fit 48 factorial and 8 confirmation runs beside the ablation's 100."),
-    Deviation("This file was first committed after the factorial's first full run, and this entry was added "
+    Deviation("The plan's module was first committed after the factorial's first full run, and this entry was added "
               "then; nothing else in it changed between that run and the commit.",
               "after the factorial's and the confirmation's results had been seen",
               "the commit the report prints is therefore later than the plan's content."),
@@ -171,7 +171,7 @@ DEVIATIONS = (
               "fused multiply-adds, no approximate reciprocal, no hardware flush of denormals; the same on "
               "every target tested); the earlier bits depended on whether the CPU had AVX-512.",
               "after every result of the release at 71e23bd had been seen",
-              "the report names each verdict that moved from that release (PREVIOUS_RELEASE)."),
+              "the report names each verdict that moved from that release."),
     Deviation("The course claims' design power was replaced by what the design could detect: the smallest "
               "margin each equivalence interval lies inside, and each one-sided claim's MDE in its own units. "
               "Power at a target above the ceiling (\"roughly 13\") and a return-scale effect (0.5) on the "
@@ -190,9 +190,9 @@ DEVIATIONS = (
               "its share with the test states resampled jointly for the runs and the optimum.",
               "after the re-run's results had been seen, on a review",
               "collapsing runs make heavy tails, and the within-cell bootstrap has 2 degrees of freedom per cell."),
-    Deviation("An extension, run by `nox -s extend` and reported when present: collapsed runs of standard, "
+    Deviation("An extension, run by nox -s extend and reported when present: collapsed runs of standard, "
               "no-target and no-replay-no-target continued to twice the episodes beside as many that kept their "
-              "policy, and the course's and the confirmed cell trained for twice the episodes on seeds 300-307. "
+              "policy, and the course's and the confirmed cell trained for twice the episodes on seeds 300 to 307. "
               "Exploratory: it describes, it decides nothing.",
               "after the re-run's results had been seen, on a review",
               "to ask whether collapsed runs come back, and whether the higher learning rate raises the asymptote."),
@@ -219,7 +219,7 @@ HISTORY = (
     PlanPart("the families, Holm's procedure, the effects of design power, Δ = 1 for collapse", "c905e63",
              "after the ablation's results and the factorial's first run (deviations 4, 11)"),
     PlanPart("the re-run with new bits, the course-worded family, the sensitivity analyses, MDEs for power",
-             "this release", "after every result of the release at 71e23bd (the last four deviations)"),
+             "this release", "after every result of the release at 71e23bd (the last five deviations)"),
 )
 """Each part of the plan with the earliest commit that fixed it: none was fixed before any of the
 study's data had been seen, since the pilot came first; this says what had been seen by then."""
