@@ -169,7 +169,8 @@ DEVIATIONS = (
     Deviation("Every run was trained again once, with the CPU kernel's new arithmetic: the same plan, seeds and "
               "configs, new bits. The kernel is now written so that its bits do not depend on the CPU (explicit "
               "fused multiply-adds, no approximate reciprocal, no hardware flush of denormals; the same on "
-              "every target tested); the earlier bits depended on whether the CPU had AVX-512.",
+              "every target tested); the earlier bits depended on whether the CPU had AVX-512. The factorial's design "
+              "power is recomputed from the re-run's standard runs (σ 0.95 where the earlier runs had 1.54).",
               "after every result of the release at 71e23bd had been seen",
               "the report names each verdict that moved from that release."),
     Deviation("The course claims' design power was replaced by what the design could detect: the smallest "
