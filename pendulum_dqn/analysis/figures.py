@@ -480,12 +480,12 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
         axis.grid(alpha=0.3)
     axes[-1].set_xlabel("training episode (axes fit the last 90% of training)")
     print_style(*axes)
-    handles = [Line2D([], [], color="#999999", linewidth=0.5, label="final within Δ of its checkpoint"),
-               Line2D([], [], color=colours[0], marker="x", linewidth=0.7, label="final more than Δ below")]
+    handles = [Line2D([], [], color="#999999", linewidth=0.5, label="ends within Δ of its best"),
+               Line2D([], [], color=colours[0], marker="x", linewidth=0.7, label="ends > Δ below")]
     if optimum is not None:
         handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--",
                                                linewidth=0.8, label="optimal controller"))
-    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside lower center", ncols=3, columnspacing=1.0,
+    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside lower center", ncols=2, columnspacing=1.0,
                   handlelength=1.5)  # off the curves
     return save_figure(figure, out)
 
