@@ -115,7 +115,7 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros["VerdictsCompared"] = format_number(len(compared_verdicts(data)))
     macros["VerdictsMovedCount"] = format_number(len(moved))
     if "gap" in data and "optimal" in data:  # the confirmation against the expected optimum, E[V*(s0)]
-        macros["GapConfirmShareOfExpected"] = format_number(
+        macros["ConfirmationShareOfExpectedOptimum"] = format_number(
             100 * data["gap"]["confirmation"]["final"] / data["optimal"]["expected_start_value"], 1)
     before = PREVIOUS_RELEASE.confirmation_label
     confirmed = ((data.get("gap") or {}).get("confirmation") or {}).get("label")
