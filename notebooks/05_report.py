@@ -35,9 +35,9 @@ from IPython.display import Markdown, display
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.extension import LONG_CELLS
-from pendulum_dqn.analysis.tables import ROWS, ablation_summaries, ablation_table_latex, ablation_table_markdown
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
 from pendulum_dqn.baselines.q_learning import VARIANT as Q_LEARNING
-from pendulum_dqn.baselines.results import load_optimal, optimal_columns
+from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
 from pendulum_dqn.pipeline import findings, macros, tables
 from pendulum_dqn.pipeline.summary import load_extension, timing, write_summary
 from pendulum_dqn.pipeline.summary import summary as study_summary
@@ -92,16 +92,11 @@ display(Markdown(narration.ablation_sentence(summary)))
 # MDE (the effect decided with power 0.8 at Bonferroni's level α/6), in the claim's own units.
 
 # %%
-def detectable(claim):
-    return (f"δ ≥ {claim['smallest_margin']:.2f}" if claim.get("smallest_margin") is not None
-            else f"MDE {claim['mde']:.2f}")
-
-
 display(Markdown("\n".join(["| family | claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | detectable |",
                             "|---|---|---|---|---|---|---|---|"] + [
     f"| {c['family']} | {c['name']} | {c['measured']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}] | {c['p']:.4f} "
     f"| {c['p_holm']:.4f} | {c['verdict_unadjusted']} | **{c['verdict']}** | "
-    f"{detectable(c) if c['id'] != 'ReplayOverTargetMagnitude' else 'bootstrap'} |"
+    f"{findings.detectable(c)} |"
     for c in summary["claims"] + summary["claims_worded"]])))
 changed = [c["name"] for c in summary["claims"] if c["verdict"] != c["verdict_unadjusted"]]
 display(Markdown(f"{sum(c['verdict'] != 'inconclusive' for c in summary['claims'])} of {len(summary['claims'])} "
@@ -207,15 +202,9 @@ else:
 # %%
 write_summary(results_dir / "summary.json", summary)
 write_text_atomically(results_dir / "macros.tex", macros.latex_macros(summary, timing(study)))
-def standard_error(values):  # the optimum's error is over start states: it is one deterministic controller
-    return float(values.std(ddof=1) / len(values) ** 0.5)
-
-
-optimal_se = {label: standard_error(optimal.eval_discounted_return if score == "tail" else
-                                     optimal.test_discounted_return if discounted else optimal.test_return)
-              for score, discounted, label in ROWS}
+optimal_se = {"optimal": optimal_standard_errors(optimal)}  # one controller: its error is over the start states
 write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(
-    columns, standard_errors={"optimal": optimal_se}, ceiling=summary["optimal"]["test_discounted"]))
+    columns, standard_errors=optimal_se, ceiling=summary["optimal"]["test_discounted"]))
 write_text_atomically(results_dir / "claims-table.tex", tables.claims_table_latex(summary["claims"]))
 write_text_atomically(results_dir / "claims-worded-table.tex", tables.claims_table_latex(summary["claims_worded"]))
 write_text_atomically(results_dir / "quotes-table.tex", tables.quotes_table_latex(summary["claims"]))

@@ -136,9 +136,8 @@ def pooled_t_effects(levels, cell, responses, confidence: float = 0.95) -> list[
         raise ValueError(f"every cell needs at least 2 runs for a within-cell variance, got counts {counts}")
     if any(np.any(levels[cell == c] != levels[cell == c][0]) for c in np.unique(cell)):
         raise ValueError("the runs of a cell must share its levels")
-    df = n - len(counts)
-    means, _ = within_cell_residuals(y, cell)  # only the means: its residuals are inflated for the bootstrap
-    se = 2 * np.sqrt(np.sum((y - means) ** 2) / df) / np.sqrt(n)
+    variance, df = pooled_variance(y, cell)
+    se = 2 * np.sqrt(variance) / np.sqrt(n)
     estimates = effect_estimates(levels, y)
     half = stats.t.ppf((1 + confidence) / 2, df) * se
     if se > 0:

@@ -158,15 +158,26 @@ def load_optimal(path: Path) -> OptimalResult:
     return OptimalResult(**arrays, **meta, wall_time_s=float("nan"))
 
 
-def optimal_columns(result: OptimalResult) -> dict[str, Summary]:
-    """The optimum's rows: one deterministic controller, so one value and no spread; the
-    test-state scores for 'final' and 'best', the validation states' for 'tail'."""
-    def score(name: str, discounted: bool) -> float:
-        if name == "tail":
-            return float((result.eval_discounted_return if discounted else result.eval_return).mean())
-        return float((result.test_discounted_return if discounted else result.test_return).mean())
+def _returns(result: OptimalResult, name: str, discounted: bool) -> np.ndarray:
+    """The optimum's per-state returns behind a row: the test states for 'final' and 'best', the
+    validation states for 'tail'."""
+    if name == "tail":
+        return result.eval_discounted_return if discounted else result.eval_return
+    return result.test_discounted_return if discounted else result.test_return
 
-    return {label: summarize([score(name, discounted)]) for name, discounted, label in ROWS}
+
+def optimal_columns(result: OptimalResult) -> dict[str, Summary]:
+    """The optimum's rows: one deterministic controller, so one value and no spread over seeds."""
+    return {label: summarize([float(_returns(result, name, discounted).mean())]) for name, discounted, label in ROWS}
+
+
+def optimal_standard_errors(result: OptimalResult) -> dict[str, float]:
+    """Row label → the standard error of the optimum's score over its start states (it has no seeds)."""
+    errors = {}
+    for name, discounted, label in ROWS:
+        returns = _returns(result, name, discounted)
+        errors[label] = float(returns.std(ddof=1) / np.sqrt(len(returns)))
+    return errors
 
 
 def optimal_agent(result: OptimalResult, pendulum: PendulumConfig = PendulumConfig()) -> Agent:

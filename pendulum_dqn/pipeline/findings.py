@@ -53,3 +53,11 @@ def findings(data: dict) -> list[str]:
                      f"{_ci({'ci95': [100 * v for v in confirmation['ci95']]}, digits=1)} of the optimum on "
                      f"{len(confirmation['seeds'])} fresh seeds: \"≥ 95%\" {confirmation['verdict']}.")
     return lines
+
+
+def detectable(claim: dict) -> str:
+    """What a claim's design could detect, in words: the smallest margin an equivalence interval lies
+    inside, or a one-sided claim's MDE; a bootstrap test (|R| − |T|) has neither."""
+    if claim.get("smallest_margin") is not None:
+        return f"δ ≥ {claim['smallest_margin']:.2f}"
+    return f"MDE {claim['mde']:.2f}" if claim.get("mde") is not None else "n/a (bootstrap)"
