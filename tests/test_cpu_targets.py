@@ -13,6 +13,7 @@ import dataclasses
 import hashlib
 import shutil
 import subprocess
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -183,10 +184,25 @@ def test_every_target_gives_the_golden_bits(cases, tmp_path, compiler, target):
     assert digests == {name: GOLDEN_KERNEL[name] for name in names}
 
 
-def run_digest(result) -> str:
-    """SHA-256 of every array of a RunResult (weights included), in a fixed order."""
+DIAGNOSTIC_FIELDS = ("eval_greedy_value", "eval_parameter_norm")
+"""RunResult's fields added after GOLDEN_RUNS was recorded: their digest is GOLDEN_DIAGNOSTICS."""
+
+GOLDEN_DIAGNOSTICS = {
+    "standard": "b3e4235bec459bef221e7dbef9b73f3ce861bf7363901703dafca4686f23ff98",
+    "no-target": "74bbdd7345392ec1ca0cea457fc10cc77f74dab153959aa2ccc42d57494c18a7",
+    "no-replay": "8042bf0b8bc3c0fac036e16ae8a452fce69266b59296fe4f182c32abc0ae2326",
+    "no-replay-no-target": "d9250321de929dc1ac52184cce7a3c117b8f19f8815c65dc63506c26d2cd88e5",
+    "gap-cell": "c10f3c3bf7dd845181eccfc5614f1eeb1228a7f55288cbb3e2b1710d12cd394c",
+}
+"""SHA-256 of each case's DIAGNOSTIC_FIELDS, recorded once when they were added."""
+
+
+def run_digest(result, fields: Sequence[str]) -> str:
+    """SHA-256 of the named fields of a RunResult (weights included), in the dataclass's order."""
     digest = hashlib.sha256()
     for field in dataclasses.fields(result):
+        if field.name not in fields:
+            continue
         value = getattr(result, field.name)
         arrays = value if isinstance(value, dict) else {"": value} if isinstance(value, np.ndarray) else {}
         for key in sorted(arrays):
@@ -198,7 +214,9 @@ def test_trained_runs_give_the_golden_bits():
     """The trainer's runs, the Python around the kernel included (draws, protocol, checkpoints)."""
     specs = [RunSpec("standard" if name == "gap-cell" else name, 3, config) for name, config in CASES.items()]
     results = [train([spec], engine="native")[0] for spec in specs]
-    assert {name: run_digest(result) for name, result in zip(CASES, results)} == GOLDEN_RUNS
+    recorded = [field.name for field in dataclasses.fields(results[0]) if field.name not in DIAGNOSTIC_FIELDS]
+    assert {name: run_digest(result, recorded) for name, result in zip(CASES, results)} == GOLDEN_RUNS
+    assert {name: run_digest(result, DIAGNOSTIC_FIELDS) for name, result in zip(CASES, results)} == GOLDEN_DIAGNOSTICS
 
 
 @pytest.mark.integration

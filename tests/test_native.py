@@ -150,6 +150,19 @@ def test_greedy_actions_match_torch(kernel):
     assert np.mean(got == expected) >= 0.998  # a near-tie may round either way
 
 
+def test_greedy_values_match_torch_and_belong_to_the_greedy_action(kernel):
+    parameters = networks(10, 2)
+    states = np.random.default_rng(11).uniform(-3, 3, (2, 300, 2))
+    q = q_values(stack_parameters(parameters, torch.device("cpu")), torch.from_numpy(states).float()).numpy()
+    flat = kernel.flatten(parameters)
+    got = kernel.greedy_values(flat, states)
+    assert got.shape == (2, 300) and got.dtype == np.float32
+    np.testing.assert_allclose(got, q.max(-1), rtol=0, atol=1e-5)
+    for r in range(2):  # the value of the action greedy_actions picks, so the greedy action's own Q
+        actions = kernel.greedy_actions(flat[r], states[r])
+        np.testing.assert_allclose(got[r], q[r, np.arange(300), actions], rtol=0, atol=1e-5)
+
+
 def test_greedy_rewards_match_torch(kernel):
     """Greedy episodes of two networks from 150 states (two blocks of 128), against the torch path."""
     from pendulum_dqn.training.engines import Simulator, greedy_returns
@@ -173,6 +186,8 @@ def test_native_engine_agrees_with_torch_engine(variant):
     np.testing.assert_array_equal(fast.train_return, readable.train_return)
     np.testing.assert_array_equal(fast.eval_return, readable.eval_return)
     np.testing.assert_allclose(fast.loss, readable.loss, rtol=1e-4)
+    np.testing.assert_allclose(fast.eval_greedy_value, readable.eval_greedy_value, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(fast.eval_parameter_norm, readable.eval_parameter_norm, rtol=1e-6)
     for name in fast.parameters:
         np.testing.assert_allclose(fast.parameters[name], readable.parameters[name], rtol=0, atol=1e-5)
 

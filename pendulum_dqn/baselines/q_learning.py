@@ -37,6 +37,10 @@ class TabularRuns:
     def parameters(self) -> dict[str, np.ndarray]:
         return {TABLE: self.tables.copy()}
 
+    def greedy_values(self, states: np.ndarray) -> np.ndarray:
+        """max_a Q(s, a) (R, N) of the tables at the cells of (R, N, 2) states."""
+        return self.tables[np.arange(len(self.tables))[:, None], self.grid.cell(states)].max(-1)
+
     def greedy_returns(self, initial_states: np.ndarray, parameters: dict[str, np.ndarray] | None = None
                        ) -> tuple[np.ndarray, np.ndarray]:
         """Undiscounted and discounted returns (R, N) of the greedy tables' episodes from (R, N, 2)."""

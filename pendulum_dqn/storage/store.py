@@ -24,12 +24,13 @@ from ..agent.tabular import QLearningConfig
 from ..training.protocol import RunResult, RunSpec
 from .atomic import write_atomically, write_npz, write_text_atomically
 
-RUN_FORMAT = 2
+RUN_FORMAT = 3
 """Bumped whenever the layout of a run file changes (2: the test-set scores and the
-best-on-validation checkpoint)."""
+best-on-validation checkpoint; 3: the greedy values and parameter norm at each evaluation)."""
 
 RECORD_FIELDS = ("train_return", "train_discounted_return", "loss", "epsilon", "eval_episodes",
-                 "eval_return", "eval_discounted_return", "test_return", "test_discounted_return")
+                 "eval_return", "eval_discounted_return", "eval_greedy_value", "eval_parameter_norm",
+                 "test_return", "test_discounted_return")
 
 
 def run_filename(spec: RunSpec, key: str | None = None) -> str:

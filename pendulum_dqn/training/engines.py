@@ -130,6 +130,11 @@ class TorchEngine:
         """A copy of the online weights on the host: w (R, in, out), b (R, 1, out) float32."""
         return {name: tensor.detach().cpu().numpy().copy() for name, tensor in self.online.items()}
 
+    @torch.no_grad()
+    def greedy_values(self, states: np.ndarray) -> np.ndarray:
+        """max_a Q(s, a) (R, S) float32 of the online networks at (R, S, 2) states."""
+        return q_values(self.online, self.simulator.tensor(self.simulator.states(states))).amax(-1).cpu().numpy()
+
     def greedy_returns(self, initial_states: np.ndarray, parameters: dict[str, np.ndarray] | None = None
                        ) -> tuple[np.ndarray, np.ndarray]:
         """Undiscounted and discounted returns (R, S) of greedy episodes from (R, S, 2): of the
@@ -192,6 +197,10 @@ class NativeEngine:
     def parameters(self) -> dict[str, np.ndarray]:
         """A copy of the online weights: w (R, in, out), b (R, 1, out) float32."""
         return self.kernel.unflatten(self.online)
+
+    def greedy_values(self, states: np.ndarray) -> np.ndarray:
+        """max_a Q(s, a) (R, S) float32 of the online networks at (R, S, 2) states."""
+        return self.kernel.greedy_values(self.online, states)
 
     def greedy_returns(self, initial_states: np.ndarray, parameters: dict[str, np.ndarray] | None = None
                        ) -> tuple[np.ndarray, np.ndarray]:

@@ -2,10 +2,12 @@
 
 DQN (trainer.py) and tabular Q-learning (baselines/q_learning.py) train R runs in lockstep
 and each hands :class:`EvaluationProtocol` a *learner*: an object whose ``parameters()``
-copies the R runs' current parameters (name → (R, ...) arrays) and whose
+copies the R runs' current parameters (name → (R, ...) arrays), whose
 ``greedy_returns(states, parameters=None)`` plays greedy episodes from states (R, N, 2), of
 the current parameters or of given ones, returning undiscounted and discounted returns
-(R, N). The protocol evaluates on the validation states at the scheduled episodes, keeps
+(R, N), and whose ``greedy_values(states)`` gives max_a Q(s, a) (R, N) of the current
+parameters. The protocol evaluates on the validation states at the scheduled episodes (and
+records there what the learner believes, its greedy values, and its parameters' norm), keeps
 the checkpoint with the best mean discounted validation return, plays the held-out test
 states once with the final and the chosen parameters (nothing is selected on them), and
 assembles one :class:`RunResult` per run. So both learners are scored by the same code and
@@ -15,6 +17,7 @@ saved in the same run format (storage/store.py).
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Sequence
 from typing import Protocol
@@ -35,6 +38,16 @@ def improved(validation: np.ndarray, best_so_far: np.ndarray) -> np.ndarray:
     """Which runs beat their best validation score so far (strictly, so ties keep the earlier
     checkpoint); validation (R,) and best_so_far (R,) → bool (R,)."""
     return validation > best_so_far
+
+
+def parameter_norms(parameters: dict[str, np.ndarray]) -> np.ndarray:
+    """The L2 norm (R,) float64 of each run's parameters, all arrays together, name → (R, ...).
+
+    Each float32 value's square is exact in float64 and math.fsum rounds their sum once, so
+    the norm has the same bits whatever the CPU or the order of the arrays."""
+    runs = len(next(iter(parameters.values())))
+    return np.array([math.sqrt(math.fsum(np.concatenate(
+        [np.square(value[r].astype(np.float64)).ravel() for value in parameters.values()]))) for r in range(runs)])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,6 +82,11 @@ class RunResult:
     """(V, S) undiscounted greedy return from each validation state."""
     eval_discounted_return: np.ndarray
     """(V, S) discounted greedy return from each validation state."""
+    eval_greedy_value: np.ndarray
+    """(V, S) float64 max_a Q(s, a) at each validation state: the discounted return the learner
+    expects of its greedy policy there, to set beside ``eval_discounted_return`` and the optimum's."""
+    eval_parameter_norm: np.ndarray
+    """(V,) float64 L2 norm of all the learner's parameters at each evaluation (parameter_norms)."""
     parameters: dict[str, np.ndarray]
     """Final parameters: a network's online weights, w (in, out) and b (1, out) float32, or a
     table, ``q`` (n_cells, n_actions) float64 (agent/tabular.py)."""
@@ -98,6 +116,9 @@ class Learner(Protocol):
                        ) -> tuple[np.ndarray, np.ndarray]:
         """Undiscounted and discounted returns (R, N) of greedy episodes from (R, N, 2)."""
 
+    def greedy_values(self, states: np.ndarray) -> np.ndarray:
+        """max_a Q(s, a) (R, N) of the current parameters at (R, N, 2) states."""
+
 
 class EvaluationProtocol:
     """The protocol's bookkeeping over one training of R runs: call :meth:`after_episode` after
@@ -113,6 +134,8 @@ class EvaluationProtocol:
         self.eval_episodes: list[int] = []
         self.eval_returns: list[np.ndarray] = []
         self.eval_discounted: list[np.ndarray] = []
+        self.eval_greedy_values: list[np.ndarray] = []
+        self.eval_parameter_norms: list[np.ndarray] = []
 
     def after_episode(self, episode: int) -> None:
         """Evaluate on the validation states if ``episode`` (1-based, just played) is due, and keep
@@ -120,15 +143,17 @@ class EvaluationProtocol:
         if not evaluation_due(episode, self.config):
             return
         undiscounted, discounted = self.learner.greedy_returns(self.eval_states)
+        current = self.learner.parameters()
         better = improved(discounted.mean(-1), self.best_score)
         if better.any():
-            current = self.learner.parameters()
             for name, value in self.best_parameters.items():
                 value[better] = current[name][better]
             self.best_score[better], self.best_index[better] = discounted.mean(-1)[better], len(self.eval_episodes)
         self.eval_episodes.append(episode)
         self.eval_returns.append(undiscounted)
         self.eval_discounted.append(discounted)
+        self.eval_greedy_values.append(np.asarray(self.learner.greedy_values(self.eval_states), dtype=np.float64))
+        self.eval_parameter_norms.append(parameter_norms(current))
 
     def results(self, specs: Sequence[RunSpec], *, rewards: np.ndarray, loss: np.ndarray, epsilon: np.ndarray,
                 started: float) -> list[RunResult]:
@@ -147,13 +172,19 @@ class EvaluationProtocol:
         test_returns = np.stack([undiscounted for undiscounted, _ in test], axis=1)  # (R, 2, T)
         test_discounted = np.stack([discounted for _, discounted in test], axis=1)
         wall_time_s = time.perf_counter() - started
-        eval_returns, eval_discounted = ((np.stack(self.eval_returns, axis=1), np.stack(self.eval_discounted, axis=1))
-                                         if self.eval_episodes else (np.zeros((n_runs, 0, n_states)),) * 2)
+        if self.eval_episodes:
+            eval_returns, eval_discounted, eval_values = (np.stack(records, axis=1) for records in (
+                self.eval_returns, self.eval_discounted, self.eval_greedy_values))  # (R, V, S) each
+            eval_norms = np.stack(self.eval_parameter_norms, axis=1)  # (R, V)
+        else:
+            eval_returns = eval_discounted = eval_values = np.zeros((n_runs, 0, n_states))
+            eval_norms = np.zeros((n_runs, 0))
         returns, discounted = rewards.sum(-1), discounted_sum(rewards, self.config.gamma)  # (E, R) each
         return [RunResult(spec=spec, train_return=returns[:, r], train_discounted_return=discounted[:, r],
                           loss=loss[:, r], epsilon=epsilon.copy(),
                           eval_episodes=np.array(self.eval_episodes, dtype=np.int64),
                           eval_return=eval_returns[r], eval_discounted_return=eval_discounted[r],
+                          eval_greedy_value=eval_values[r], eval_parameter_norm=eval_norms[r],
                           parameters={name: value[r].copy() for name, value in final.items()},
                           best_index=int(self.best_index[r]),
                           best_parameters={name: value[r].copy() for name, value in best.items()},

@@ -424,8 +424,8 @@ static inline float q_at(const float *p, const float *h2, int64_t a) {
     return sum_lanes(acc) + p[OFF_B3 + a];
 }
 
-/* The greedy action of one network at one state. */
-static int64_t greedy_action(const float *p, const double state[2]) {
+/* The greedy action of one network at one state; its value max_a Q(s, a) in *value if not NULL. */
+static int64_t greedy_action_and_value(const float *p, const double state[2], float *value) {
     float x[2] = {(float)state[0], (float)state[1]};
     float h1[H] __attribute__((aligned(64))), h2[H] __attribute__((aligned(64))), q[A];
     input_layer(p, x, 1, h1);
@@ -433,8 +433,11 @@ static int64_t greedy_action(const float *p, const double state[2]) {
     for (int a = 0; a < A; a++) q[a] = q_at(p, h2, a);
     int64_t best = 0;
     for (int a = 1; a < A; a++) best = q[a] > q[best] ? a : best;  /* the first of equal maxima */
+    if (value) *value = q[best];
     return best;
 }
+
+static int64_t greedy_action(const float *p, const double state[2]) { return greedy_action_and_value(p, state, 0); }
 
 /* A network's output layer into w3_padded (H, AP) and b3_padded (AP), for output_layer. */
 static void pad_output_layer(const float *p, float *w3_padded, float *b3_padded) {
@@ -698,6 +701,14 @@ void dqn_tanh(int64_t n, const float *x, float *out) {
 /* The greedy actions of one network at n states (n, 2) float64. */
 void dqn_greedy_actions(const float *online, int64_t n, const double *states, int64_t *actions) {
     for (int64_t i = 0; i < n; i++) actions[i] = greedy_action(online, states + 2 * i);
+}
+
+/* max_a Q(s, a) of n_runs networks (R, N_PARAMETERS), each at its n_states states (R, S, 2)
+ * float64; values (R, S) out, as greedy_action computes them. */
+void dqn_greedy_values(int64_t n_runs, int64_t n_states, const float *online, const double *states, float *values) {
+    for (int64_t r = 0; r < n_runs; r++)
+        for (int64_t i = 0; i < n_states; i++)
+            greedy_action_and_value(online + r * N_PARAMETERS, states + (r * n_states + i) * 2, values + r * n_states + i);
 }
 
 /* Greedy episodes of n_runs networks (R, N_PARAMETERS), each from its n_states states

@@ -318,6 +318,18 @@ class Kernel:
                                         _pointer(states, np.float64), _pointer(actions, np.int64))
         return actions
 
+    def greedy_values(self, online: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """max_a Q(s, a) (R, S) float32 of R networks (R, P) at (R, S, 2) float64 states."""
+        if online.shape != (len(states), self.parameter_count) or states.shape[2:] != (2,):
+            raise ValueError(f"need online (R, {self.parameter_count}) and states (R, S, 2), "
+                             f"got {online.shape} and {states.shape}")
+        states = np.ascontiguousarray(states, dtype=np.float64)
+        values = np.empty(states.shape[:2], dtype=np.float32)
+        self.library.dqn_greedy_values(ctypes.c_int64(states.shape[0]), ctypes.c_int64(states.shape[1]),
+                                       _pointer(online, np.float32), _pointer(states, np.float64),
+                                       _pointer(values, np.float32))
+        return values
+
     def greedy_rewards(self, online: np.ndarray, initial_states: np.ndarray, pendulum: PendulumConfig) -> np.ndarray:
         """Rewards (R, S, horizon) float64 of R networks' (R, P) greedy episodes from (R, S, 2) states."""
         if online.shape != (len(initial_states), self.parameter_count) or initial_states.shape[2:] != (2,):
