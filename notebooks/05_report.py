@@ -140,6 +140,27 @@ display(Markdown("\n".join(rows)))
 display(Markdown(narration.collapse_sentence(summary["collapse"], study.variants)))
 
 # %% [markdown]
+# ## Inside a collapse (exploratory)
+#
+# At every evaluation each run recorded its greedy values max_a Q on the validation states and
+# its weights' norm; with the TD loss since the previous evaluation and the share of greedy
+# validation steps that spin (|θ̇| > 15), each collapsed run's series are drawn aligned on its
+# collapse. Declared after the data: it describes, it tests nothing.
+
+# %%
+every = study.runs[study.variants[0]][0].spec.config.eval_every_episodes
+figures.diagnostics_plot(summary["collapse_diagnostics"], every=every, optimum=optimal.eval_discounted_return.mean(),
+                         out=figures_dir / "diagnostics")
+
+# %%
+rows = ["| series | collapsed runs: median change (rose) | same windows, runs that kept: median (rose) |",
+        "|---|---|---|"]
+for series, groups in summary["collapse_changes"].items():
+    c, k = groups["collapsed"], groups["kept"]
+    rows.append(f"| {series} | {c['median']} ({c['rose']}/{c['n']}) | {k['median']} ({k['rose']}/{k['n']}) |")
+display(Markdown("\n".join(rows)))
+
+# %% [markdown]
 # ## Sensitivity of the verdicts
 #
 # Each claim's Holm-adjusted verdict at δ = 0.5, 1 and 1.5 (final score) and for each score

@@ -33,6 +33,7 @@ def every_figure(study, out):
     figures.ablation_plot(study, out=out / "ablation")
     figures.share_of_optimum_plot(shares(study), target=0.95, out=out / "share")
     collapse_figure(study, out=out / "collapse")
+    diagnostics_figure(study, out=out / "diagnostics")
     extension_figure(study, out=out / "extension")
     figures.effects_plot(EFFECTS, titles=EFFECT_TITLES, out=out / "effects")
     (out / "table.tex").write_text(ablation_table_latex(ablation_summaries(study)))
@@ -56,6 +57,19 @@ def collapse_figure(study, out=None):
     panel = {"title": "standard", "episodes": episodes, "curves": study.eval_curve("standard", discounted=True),
              "collapsed": collapsed, "collapse_episodes": when}
     return figures.collapse_plot([panel, {**panel, "title": "the same again"}], optimum=12.0, out=out)
+
+
+def diagnostics_figure(study, out=None):
+    """Every run of every variant marked collapsed at the second evaluation: thin lines and medians drawn."""
+    from pendulum_dqn.analysis.diagnostics import variant_diagnostics
+
+    entries = {}
+    for variant in study.variants:
+        entry = variant_diagnostics(study, variant, horizon=100)
+        for run in entry["runs"]:
+            run.update(collapsed=True, collapse_episode=entry["episodes"][1])
+        entries[variant] = {**entry, "runs": entry["runs"] * 2}  # 4 runs: a median too
+    return figures.diagnostics_plot(entries, every=1, optimum=12.0, span=2, out=out)
 
 
 def extension_figure(study, out=None):
@@ -94,7 +108,8 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
     assert names == sorted(["curves.pdf", "curves.png", "policy.pdf", "policy.png", "value.pdf", "value.png",
                             "visits.pdf", "visits.png", "trajectory.pdf", "trajectory.png", "swing.gif",
                             "ablation.pdf", "ablation.png", "share.pdf", "share.png", "collapse.pdf",
-                            "collapse.png", "extension.pdf", "extension.png", "effects.pdf", "effects.png",
+                            "collapse.png", "diagnostics.pdf", "diagnostics.png", "extension.pdf", "extension.png", "effects.pdf",
+                            "effects.png",
                             "table.tex"])
     for name in names:
         data = (first / name).read_bytes()
@@ -185,6 +200,7 @@ def report_figures(study) -> dict:
             "profile": figures.performance_profile_plot({v: study.scores(v, "final") for v in study.variants},
                                                         optimum=12.0),
             "collapse": collapse_figure(study),
+            "diagnostics": diagnostics_figure(study),
             "extension": extension_figure(study),
             "effects": figures.effects_plot(EFFECTS, titles=EFFECT_TITLES),
             "epsilon": figures.epsilon_schedule_plot(study.runs["standard"][0].spec.config),

@@ -77,7 +77,8 @@ def test_without_an_evaluation_the_final_parameters_are_the_checkpoint():
 
 def test_parameter_norms_are_the_l2_norm_of_all_arrays_of_each_run():
     rng = np.random.default_rng(0)
-    parameters = {"w": rng.normal(size=(3, 4, 5)).astype(np.float32), "b": rng.normal(size=(3, 1, 5)).astype(np.float32)}
+    parameters = {"w": rng.normal(size=(3, 4, 5)).astype(np.float32),
+                  "b": rng.normal(size=(3, 1, 5)).astype(np.float32)}
     slow = [np.sqrt(sum(float(x) ** 2 for value in parameters.values() for x in value[r].ravel())) for r in range(3)]
     np.testing.assert_allclose(parameter_norms(parameters), slow, rtol=1e-14)
     reordered = dict(reversed(list(parameters.items())))

@@ -490,6 +490,62 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
     return save_figure(figure, out)
 
 
+DIAGNOSTIC_LABELS = {"validation": "validation return", "greedy_value": "greedy value max Q",
+                     "td_loss": "TD loss", "parameter_norm": "weights' L2 norm", "spin_share": "spinning steps (%)"}
+"""The y-axis label of each collapse diagnostic (analysis.diagnostics.SERIES)."""
+
+
+def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float | None = None, span: int = 20,
+                     out=None) -> Figure:
+    """Each collapse diagnostic around each collapse: one panel per series, every collapsed run of
+    each variant a thin line aligned on its collapse, the variant's median a thick one (3 runs or more).
+
+    Args:
+        diagnostics: variant → ``analysis.diagnostics.variant_diagnostics``'s entry.
+        every: episodes between evaluations, for the x axis.
+        optimum: the optimal controller's mean discounted return on the validation states,
+            drawn on the return's and the greedy value's panels.
+        span: evaluations shown on each side of the collapse.
+    """
+    from .diagnostics import SERIES, aligned
+
+    figure = StudyFigure(figsize=(3.5, 4.3), layout="constrained")
+    grid = figure.subplots(3, 2, sharex=True).ravel()
+    handles = []
+    for axis, name in zip(grid, SERIES):
+        for variant, entry in diagnostics.items():
+            offsets, values = aligned(entry, name, span)
+            if not len(values):
+                continue
+            values = 100 * values if name == "spin_share" else values
+            colour = VARIANT_COLOURS.get(variant, "#555555")
+            for row in values:
+                axis.plot(offsets * every, row, color=colour, linewidth=0.4, alpha=0.35)
+            if len(values) >= 3:
+                enough = np.isfinite(values).sum(0) >= 3  # offsets past most runs' ends have no median
+                median = np.nanmedian(np.where(enough, values, 0.0), axis=0)
+                axis.plot(offsets * every, np.where(enough, median, np.nan), color=colour, linewidth=1.2)
+            if name == SERIES[0]:
+                handles.append(Line2D([], [], color=colour, linewidth=1.2, label=f"{variant} ({len(values)})"))
+        if optimum is not None and name in ("validation", "greedy_value"):
+            axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
+        if name == "td_loss":
+            axis.set_yscale("log")
+        axis.axvline(0, color="black", linestyle=":", linewidth=0.8)
+        axis.set_ylabel(DIAGNOSTIC_LABELS[name])
+        axis.grid(alpha=0.3)
+    for axis in grid[-3:-1]:
+        axis.set_xlabel("episodes from the collapse")
+    print_style(*grid[:-1])
+    if optimum is not None:
+        handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
+                              label="optimal controller"))
+    grid[-1].legend(handles=handles, fontsize=SMALL_PT, loc="center", title="collapsed runs (median: thick)",
+                    title_fontsize=SMALL_PT, frameon=False)
+    grid[-1].axis("off")
+    return save_figure(figure, out)
+
+
 def extension_plot(continued: list[dict], long_runs: dict[str, dict], *, labels: dict[str, str],
                    optimum: float | None = None, out=None) -> Figure:
     """The extension in a column's grid of panels: per continued variant, every continued run's validation curve over

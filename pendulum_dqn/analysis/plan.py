@@ -197,6 +197,12 @@ DEVIATIONS = (
               "Exploratory: it describes, it decides nothing.",
               "after the re-run's results had been seen, on a review",
               "to ask whether collapsed runs come back, and whether the higher learning rate raises the asymptote."),
+    Deviation("Every run records, at each evaluation, its greedy values max_a Q on the validation states and its "
+              "weights' norm (every run trained again, to the same bits in every earlier record); with the TD loss "
+              "and the share of greedy steps that spin, read off the returns, they are shown around each collapse. "
+              "Exploratory: it describes, it decides nothing.",
+              "after the re-run's and the extension's results had been seen, on a review",
+              "to look for the mechanism of collapse rather than only its rate."),
 )
 
 

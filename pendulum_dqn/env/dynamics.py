@@ -112,6 +112,10 @@ def wrap_angle(theta):
     return xp.remainder(theta + math.pi, 2.0 * math.pi) - math.pi
 
 
+SPEED_PENALTY = 100.0
+"""The reward is minus this above the speed bound (the course report's −100)."""
+
+
 def reward_of_state(theta, thetadot, config: PendulumConfig):
     """Reward of arriving in (θ, θ̇): -100 above the speed bound, else +1 upright, else 0.
 
@@ -120,7 +124,7 @@ def reward_of_state(theta, thetadot, config: PendulumConfig):
     xp = _xp(theta)
     zero = 0.0 * theta  # keeps theta's dtype and device in numpy and torch alike
     reward = xp.where(xp.abs(theta) < config.upright_angle, zero + 1.0, zero)
-    return xp.where(xp.abs(thetadot) > config.max_speed, zero - 100.0, reward)
+    return xp.where(xp.abs(thetadot) > config.max_speed, zero - SPEED_PENALTY, reward)
 
 
 def angular_acceleration(theta, thetadot, torque, config: PendulumConfig):

@@ -160,6 +160,11 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
             macros[name + "N"] = format_number(entry["n"])
             macros[name + "Percent"] = f"{100 * entry['rate']:.0f}"
             macros[name + "Low"], macros[name + "High"] = (f"{100 * v:.0f}" for v in entry["ci95"])
+    for series, groups in data.get("collapse_changes", {}).items():  # exploratory (analysis.diagnostics)
+        for group, entry in groups.items():
+            name = macro_name("collapse change", series.replace("_", " "), group)
+            macros[name + "N"], macros[name + "Rose"] = format_number(entry["n"]), format_number(entry["rose"])
+            macros[name + "Median"] = format_number(entry["median"], 3 if series == "spin_share" else 2)
     for pair, value in data["probability_of_improvement"].items():
         name = macro_name("p improvement", pair.replace(" > ", " over "))
         macros[name] = format_number(value["value"])

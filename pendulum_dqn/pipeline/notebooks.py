@@ -165,7 +165,7 @@ NOTEBOOK_RUNS = (
     NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines",
                                               "extension_dir": "extension", **FIGURES, **RESULTS},
                 reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json", "extension/"),
-                writes=_figures("ablation", "collapse", "performance-profile", "extension")
+                writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
                            "claims-worded-table.tex", "quotes-table.tex", "sensitivity-table.tex", "collapse-table.tex",
                            "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),

@@ -12,6 +12,7 @@ import numpy as np
 from ..agent.streams import evaluation_states
 from ..analysis.ablation import ablation_effects, effect_decomposition, variant_collapse
 from ..analysis.claims import decide_claims, decide_claims_iqm, decide_worded_claims, verdict_sensitivity
+from ..analysis.diagnostics import collapse_changes, variant_diagnostics
 from ..analysis.evaluation import constant_policy, random_policy, rollouts
 from ..analysis.extension import continuation, long_runs
 from ..analysis.narration import swing_ups
@@ -114,6 +115,10 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
     result["collapse_sensitivity"] = {f"{margin:g}": {variant: variant_collapse(study, variant, margin)
                                                       for variant in study.variants}
                                       for margin in COLLAPSE_SENSITIVITY_MARGINS}
+    # exploratory (plan: deviations): what each run believed at each evaluation, and how it moved at collapse
+    result["collapse_diagnostics"] = {variant: variant_diagnostics(study, variant, horizon=PendulumConfig().horizon)
+                                      for variant in study.variants}
+    result["collapse_changes"] = collapse_changes(result["collapse_diagnostics"])
     result["swing_up"] = {}
     for variant in study.variants:  # descriptive: from rest, does each seed's final policy reach upright?
         steps = swing_ups(study, variant)
