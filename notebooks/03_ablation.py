@@ -36,8 +36,8 @@ from IPython.display import Image, Markdown, display
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
-from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_agent
-from pendulum_dqn.pipeline.agent_figures import agent_figures
+from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_view
+from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
 
 figures_dir = Path(figures_dir)
@@ -67,8 +67,8 @@ display(Markdown(narration.curves_sentence(study, variant)))
 # and one episode from hanging down at rest.
 
 # %%
-agent = run_agent(representative_run(study, variant))
-outputs = agent_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
+agent = run_view(representative_run(study, variant))
+outputs = policy_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
                                visitation_episodes=visitation_episodes)
 outputs["policy"]
 

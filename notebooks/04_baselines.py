@@ -36,15 +36,15 @@ from IPython.display import Image, Markdown, display
 from pendulum_dqn.analysis import narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
-from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_agent
-from pendulum_dqn.baselines.q_learning import VARIANT
-from pendulum_dqn.baselines.results import load_optimal, optimal_agent, optimal_columns
-from pendulum_dqn.pipeline.agent_figures import agent_figures
+from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_view
+from pendulum_dqn.baselines.q_learning import GROUP
+from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_view
+from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
 
 figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)
-tabular = Study.load(Path(baselines_dir) / VARIANT)  # the tabular runs, in DQN's run format
+tabular = Study.load(Path(baselines_dir) / GROUP)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optimal": optimal_columns(optimal)})))
 
@@ -78,8 +78,8 @@ if limit is not None:
 # not optimal there.
 
 # %%
-optimal_agent_ = optimal_agent(optimal)
-optimal_outputs = agent_figures(optimal_agent_, figures_dir / "optimal",
+optimal_agent_ = optimal_view(optimal)
+optimal_outputs = policy_figures(optimal_agent_, figures_dir / "optimal",
                                        grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
 optimal_outputs["policy"]
 
@@ -113,8 +113,8 @@ display(Image(filename=optimal_outputs["animation"]))
 # The maps are of the seed with the median final score.
 
 # %%
-tabular_agent = run_agent(representative_run(tabular, VARIANT))
-tabular_outputs = agent_figures(tabular_agent, figures_dir / "q-learning",
+tabular_agent = run_view(representative_run(tabular, GROUP))
+tabular_outputs = policy_figures(tabular_agent, figures_dir / "q-learning",
                                        grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
 tabular_outputs["policy"]
 
@@ -135,5 +135,5 @@ tabular_outputs["trajectory"]
 # %%
 display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), "Tabular Q-learning")
                  + " Its final discounted return on the test states is "
-                 f"{tabular.scores(VARIANT, 'final').mean():.2f} (mean over seeds) against the optimal controller's "
+                 f"{tabular.scores(GROUP, 'final').mean():.2f} (mean over seeds) against the optimal controller's "
                  f"{optimal.test_discounted_return.mean():.2f}."))

@@ -15,7 +15,7 @@
 # # 5 · The report: the ablation, the baselines, the course report's claims
 #
 # Everything the LaTeX report quotes is computed here from the saved runs, the baselines
-# and the gap study's `gap.json` (written by `07_gap`), and written to `results_dir`:
+# and the gap study's `gap.json` (written by `07_gap_study`), and written to `results_dir`:
 # `summary.json`, the macros every number of the report comes from, and the generated
 # tables. The analysis plan (`pendulum_dqn/analysis/plan.py`) fixes every test.
 
@@ -36,7 +36,7 @@ from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.extension import LONG_CELLS
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
-from pendulum_dqn.baselines.q_learning import VARIANT as Q_LEARNING
+from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
 from pendulum_dqn.pipeline import findings, macros, tables
 from pendulum_dqn.pipeline.summary import load_extension, timing, write_summary
@@ -127,17 +127,17 @@ display(Markdown(findings.effects_sentence(effects)))
 panels = [{"title": variant, "episodes": study.eval_episodes(variant),
            "curves": study.eval_curve(variant, discounted=True), "collapsed": summary["collapse"][variant]["collapsed"],
            "collapse_episodes": summary["collapse"][variant]["episodes"]}
-          for variant in ("standard", "no-replay-no-target") if variant in study.variants]
+          for variant in ("standard", "no-replay-no-target") if variant in study.groups]
 figures.collapse_plot(panels, optimum=optimal.eval_discounted_return.mean(), out=figures_dir / "collapse")
 
 # %%
 rows = ["| variant | collapsed | rate [95% Wilson CI] | collapse episodes |", "|---|---|---|---|"]
-for v in study.variants:
+for v in study.groups:
     c = summary["collapse"][v]
     rows.append(f"| {v} | {c['count']}/{c['n']} | {100 * c['rate']:.0f}% [{100 * c['ci95'][0]:.0f}, "
                 f"{100 * c['ci95'][1]:.0f}] | {', '.join(str(e) for e in c['episodes'] if e is not None) or '–'} |")
 display(Markdown("\n".join(rows)))
-display(Markdown(narration.collapse_sentence(summary["collapse"], study.variants)))
+display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups)))
 
 # %% [markdown]
 # ## Inside a collapse (exploratory)
@@ -148,7 +148,7 @@ display(Markdown(narration.collapse_sentence(summary["collapse"], study.variants
 # collapse. Declared after the data: it describes, it tests nothing.
 
 # %%
-every = study.runs[study.variants[0]][0].spec.config.eval_every_episodes
+every = study.runs[study.groups[0]][0].spec.config.eval_every_episodes
 figures.diagnostics_plot(summary["collapse_diagnostics"], every=every, optimum=optimal.eval_discounted_return.mean(),
                          out=figures_dir / "diagnostics")
 
@@ -167,12 +167,12 @@ display(Markdown("\n".join(rows)))
 # (δ = 1). A finding that holds across the row does not hang on the plan's choices.
 
 # %%
-display(Markdown("\n".join(["| claim | " + " | ".join(f"δ = {m}" for m in summary["sensitivity"][0]["margins"])
-                            + " | " + " | ".join(summary["sensitivity"][0]["scores"]) + " |",
+display(Markdown("\n".join(["| claim | " + " | ".join(f"δ = {m}" for m in summary["verdict_robustness"][0]["margins"])
+                            + " | " + " | ".join(summary["verdict_robustness"][0]["scores"]) + " |",
                             "|---" * 7 + "|"] + [
     f"| {row['id']} | " + " | ".join(row["margins"].values()) + " | " + " | ".join(row["scores"].values()) + " |"
-    for row in summary["sensitivity"]])))
-display(Markdown(narration.sensitivity_sentence(summary["sensitivity"])))
+    for row in summary["verdict_robustness"]])))
+display(Markdown(narration.robustness_sentence(summary["verdict_robustness"])))
 
 # %% [markdown]
 # ## Robust aggregates: a performance profile
@@ -181,12 +181,12 @@ display(Markdown(narration.sensitivity_sentence(summary["sensitivity"])))
 # (Agarwal et al. 2021); the dashed line is the optimal controller on the same test states.
 
 # %%
-figures.performance_profile_plot({variant: study.scores(variant, "final") for variant in study.variants},
+figures.performance_profile_plot({variant: study.scores(variant, "final") for variant in study.groups},
                                  optimum=summary["optimal"]["test_discounted"],
                                  out=figures_dir / "performance-profile")
 
 # %%
-display(Markdown(narration.profile_sentence({variant: study.scores(variant, "final") for variant in study.variants},
+display(Markdown(narration.profile_sentence({variant: study.scores(variant, "final") for variant in study.groups},
                                             summary["optimal"]["test_discounted"])))
 
 # %% [markdown]
@@ -204,7 +204,7 @@ if summary["extension"] is None:
         (figures_dir / f"extension.{suffix}").unlink(missing_ok=True)
     display(Markdown("The extension was not run for this build (or was trained by other code)."))
 else:
-    rows = summary["extension"]["continuation"]
+    rows = summary["continuation"]
     display(Markdown("\n".join(["| variant | seed | collapsed at 1,000 | checkpoint before | final before "
                                 "| final after | within Δ of its checkpoint |", "|---|---|---|---|---|---|---|"] + [
         f"| {r['variant']} | {r['seed']} | {r['collapsed']} | {r['best_before']:.2f} | {r['final_before']:.2f} "
@@ -229,11 +229,11 @@ write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(
 write_text_atomically(results_dir / "claims-table.tex", tables.claims_table_latex(summary["claims"]))
 write_text_atomically(results_dir / "claims-worded-table.tex", tables.claims_table_latex(summary["claims_worded"]))
 write_text_atomically(results_dir / "quotes-table.tex", tables.quotes_table_latex(summary["claims"]))
-write_text_atomically(results_dir / "sensitivity-table.tex", tables.sensitivity_table_latex(
-    summary["sensitivity"], {c["id"]: c["name"] for c in summary["claims"]},
+write_text_atomically(results_dir / "robustness-table.tex", tables.robustness_table_latex(
+    summary["verdict_robustness"], {c["id"]: c["name"] for c in summary["claims"]},
     {c["id"]: c["verdict"] for c in summary["claims_iqm"]}, {c["id"] for c in summary["claims"] if "margin" in c}))
 write_text_atomically(results_dir / "collapse-table.tex",
-                      tables.collapse_table_latex(summary["collapse_sensitivity"], summary["variants"]))
+                      tables.collapse_table_latex(summary["collapse_robustness"], summary["variants"]))
 write_text_atomically(results_dir / "plan-table.tex", tables.plan_table_latex(summary["plan"]))
 write_text_atomically(results_dir / "deviations.tex", tables.deviations_latex(summary["deviations"]))
 write_text_atomically(results_dir / "plan-history-table.tex", tables.plan_history_latex(summary["plan_history"]))

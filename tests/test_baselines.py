@@ -11,7 +11,7 @@ from pendulum_dqn.agent.tabular import TABLE, QLearningConfig, TabularGrid, tabu
 from pendulum_dqn.analysis.evaluation import rollouts
 from pendulum_dqn.analysis.tables import ablation_summaries
 from pendulum_dqn.baselines.model import PeriodicGrid, model_step
-from pendulum_dqn.baselines.q_learning import VARIANT, q_learning
+from pendulum_dqn.baselines.q_learning import GROUP, q_learning
 from pendulum_dqn.baselines.results import (
     load_optimal,
     optimal_columns,
@@ -124,13 +124,13 @@ def test_q_learning_runs_are_run_files_a_study_reads(tmp_path):
     ``Study.load`` and scored by the same table code as the variants."""
     config = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=5)
     runs = q_learning([0, 1], config=config, q_config=QLearningConfig(step_size=0.2))
-    save_q_learning(tmp_path / VARIANT, runs)
-    loaded = load_run(tmp_path / VARIANT / run_filename(runs[1].spec))
+    save_q_learning(tmp_path / GROUP, runs)
+    loaded = load_run(tmp_path / GROUP / run_filename(runs[1].spec))
     assert loaded.spec == runs[1].spec and loaded.spec.tabular == QLearningConfig(step_size=0.2)
     np.testing.assert_array_equal(loaded.best_parameters[TABLE], runs[1].best_parameters[TABLE])
-    study = Study.load(tmp_path / VARIANT)
-    assert study.variants == [VARIANT] and study.seeds(VARIANT) == [0, 1]
-    assert ablation_summaries(study)[VARIANT]["final weights, test states, discounted"].values == tuple(
+    study = Study.load(tmp_path / GROUP)
+    assert study.groups == [GROUP] and study.seeds(GROUP) == [0, 1]
+    assert ablation_summaries(study)[GROUP]["final weights, test states, discounted"].values == tuple(
         run.test_discounted_return[0].mean() for run in runs)
     # the best tables are the ones of the first validation maximum
     assert [run.best_index for run in runs] == [int(run.eval_discounted_return.mean(-1).argmax()) for run in runs]

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from pendulum_dqn.baselines.ceiling import expected_start_value, richardson, truncation_gap
+from pendulum_dqn.baselines.ceiling import expected_start_value, richardson, truncation_bound
 from pendulum_dqn.baselines.value_iteration import value_iteration
 from pendulum_dqn.env.dynamics import PendulumConfig
 
@@ -53,6 +53,6 @@ def test_richardson_without_monotone_convergence_keeps_the_finest_value():
         richardson([1.0, 2.0])
 
 
-def test_truncation_gap():
-    assert truncation_gap(0.95, 100) == pytest.approx(0.95 ** 100 / 0.05)
-    assert truncation_gap(0.95, 100) < 0.12
+def test_truncation_bound():
+    assert truncation_bound(0.95, 100) == pytest.approx(0.95 ** 100 / 0.05)
+    assert truncation_bound(0.95, 100) < 0.12

@@ -78,15 +78,15 @@ def test_train_writes_runs_and_manifest(tmp_path):
     assert main(["train", "--variants", "standard,no-target", "--seeds", "2", "--out", str(out),
                  "--gamma", "0.9", *TINY]) == 0
     manifest = json.loads((out / "manifest.json").read_text())
-    assert [(r["variant"], r["seed"]) for r in manifest["runs"]] == [
+    assert [(r["group"], r["seed"]) for r in manifest["runs"]] == [
         ("standard", 0), ("standard", 1), ("no-target", 0), ("no-target", 1)]
     assert manifest["standard_config"]["gamma"] == 0.9 and manifest["threads"] == 1
     assert set(manifest["versions"]) >= {"python", "torch", "numpy"}
     assert "commit" in manifest
     for entry in manifest["runs"]:
         run = load_run(out / entry["path"])
-        assert (run.spec.variant, run.spec.seed) == (entry["variant"], entry["seed"])
-        assert run.spec.config.target_period == (1 if entry["variant"] == "no-target" else 100)
+        assert (run.spec.group, run.spec.seed) == (entry["group"], entry["seed"])
+        assert run.spec.config.target_period == (1 if entry["group"] == "no-target" else 100)
     # a second train into the same folder is refused rather than mixed in
     assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), *TINY]) == 2
 
@@ -203,19 +203,19 @@ def test_only_older_versions_of_a_studys_runs_are_superseded():
     config = DQNConfig(episodes=2)
     study = StudyRuns(Path("."), [RunSpec("standard", 0, config)])
     previous = {"runs": [
-        {"variant": "standard", "seed": 0, "path": "standard-seed0-old.npz", "config": config.to_dict()},
-        {"variant": "standard", "seed": 0, "path": "standard-seed0-new.npz", "config": config.to_dict()},
-        {"variant": "standard", "seed": 1, "path": "standard-seed1-old.npz", "config": config.to_dict()},
-        {"variant": "standard", "seed": 0, "path": "standard-seed0-other.npz",
+        {"group": "standard", "seed": 0, "path": "standard-seed0-old.npz", "config": config.to_dict()},
+        {"group": "standard", "seed": 0, "path": "standard-seed0-new.npz", "config": config.to_dict()},
+        {"group": "standard", "seed": 1, "path": "standard-seed1-old.npz", "config": config.to_dict()},
+        {"group": "standard", "seed": 0, "path": "standard-seed0-other.npz",
          "config": DQNConfig(episodes=3).to_dict()}]}
     assert superseded(previous, study, ["standard-seed0-new.npz"], replaced=False) == ["standard-seed0-old.npz"]
     assert superseded(previous, study, ["standard-seed0-new.npz"], replaced=True) == [
         "standard-seed0-old.npz", "standard-seed1-old.npz", "standard-seed0-other.npz"]
 
 
-@pytest.mark.parametrize("entry", [{}, "x", {"variant": "standard", "seed": 0, "path": "../outside.npz"},
-                                   {"variant": "standard", "seed": 0, "path": "/tmp/elsewhere.npz"},
-                                   {"variant": "standard", "seed": "0", "path": "standard-seed0.npz"}])
+@pytest.mark.parametrize("entry", [{}, "x", {"group": "standard", "seed": 0, "path": "../outside.npz"},
+                                   {"group": "standard", "seed": 0, "path": "/tmp/elsewhere.npz"},
+                                   {"group": "standard", "seed": "0", "path": "standard-seed0.npz"}])
 def test_a_manifest_entry_that_is_not_a_run_in_the_folder_is_damage(tmp_path, entry):
     """Nothing outside the study folder is read or removed on a manifest's word."""
     from pendulum_dqn.storage.store import load_manifest

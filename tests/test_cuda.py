@@ -29,7 +29,7 @@ def test_training_on_cuda_agrees_with_cpu_at_the_start():
     config = DQNConfig(episodes=2, eval_every_episodes=2, n_eval_states=10)
     specs = [RunSpec("standard", seed, config) for seed in range(4)]
     on_cpu = train(specs)
-    on_gpu = train([RunSpec(s.variant, s.seed, DQNConfig(**{**config.to_dict(), "device": "cuda"})) for s in specs])
+    on_gpu = train([RunSpec(s.group, s.seed, DQNConfig(**{**config.to_dict(), "device": "cuda"})) for s in specs])
     for a, b in zip(on_cpu, on_gpu):
         np.testing.assert_array_equal(a.train_return[0], b.train_return[0])  # before learning starts
         np.testing.assert_allclose(a.loss[1:], b.loss[1:], rtol=1e-3)

@@ -47,7 +47,7 @@ def in_process_files(folder: Path) -> dict[str, bytes]:
 
 
 def run_files(folder: Path) -> dict[str, bytes]:
-    """'VARIANT-seedN' → the bytes of its run file, whose name ``train`` ends with the run's cache key."""
+    """'GROUP-seedN' → the bytes of its run file, whose name ``train`` ends with the run's cache key."""
     return {path.stem.rsplit("-", 1)[0]: path.read_bytes() for path in sorted(folder.glob("*.npz"))}
 
 

@@ -61,9 +61,9 @@ def test_long_runs_summarise_both_halves():
 
 
 def test_the_report_names_the_extension_when_it_was_not_run():
-    absent = extension_macros(None)
+    absent = extension_macros(None, None)
     assert "not run" in absent["ExtensionSentence"] and "not run" in absent["LongRunSentence"]
-    present = extension_macros({"continuation": [
+    present = extension_macros([
         {"variant": "standard", "seed": 3, "collapsed": True, "recovered": False},
-        {"variant": "standard", "seed": 0, "collapsed": False, "recovered": True}], "long_runs": {}})
+        {"variant": "standard", "seed": 0, "collapsed": False, "recovered": True}], {"long_runs": {}})
     assert "standard: 0 of 1 collapsed runs came back, 1 of 1 others kept their policy" in present["ExtensionSentence"]

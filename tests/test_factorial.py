@@ -13,7 +13,7 @@ from pendulum_dqn.analysis.factorial import (
     percentile_intervals,
     within_cell_resamples,
 )
-from pendulum_dqn.analysis.gap import gap_design
+from pendulum_dqn.analysis.gap_study import gap_design
 
 
 def test_the_plans_fraction_is_balanced_orthogonal_and_resolution_iv():

@@ -22,7 +22,7 @@ GRID = StateGrid.regular(21)
 
 
 def every_figure(study, out):
-    agent = views.run_agent(views.representative_run(study, "standard"))
+    agent = views.run_view(views.representative_run(study, "standard"))
     rollout = agent.example_rollout()
     figures.learning_curves(study, "standard", out=out / "curves")
     figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy", out=out / "policy")
@@ -64,7 +64,7 @@ def diagnostics_figure(study, out=None):
     from pendulum_dqn.analysis.diagnostics import variant_diagnostics
 
     entries = {}
-    for variant in study.variants:
+    for variant in study.groups:
         entry = variant_diagnostics(study, variant, horizon=100)
         for run in entry["runs"]:
             run.update(collapsed=True, collapse_episode=entry["episodes"][1])
@@ -97,7 +97,7 @@ def sweep_figure():
 
 
 def shares(study):
-    return {variant: study.scores(variant, "final") / 12.0 for variant in study.variants}
+    return {variant: study.scores(variant, "final") / 12.0 for variant in study.groups}
 
 
 def test_every_figure_written_and_byte_identical(study, tmp_path):
@@ -108,9 +108,8 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
     assert names == sorted(["curves.pdf", "curves.png", "policy.pdf", "policy.png", "value.pdf", "value.png",
                             "visits.pdf", "visits.png", "trajectory.pdf", "trajectory.png", "swing.gif",
                             "ablation.pdf", "ablation.png", "share.pdf", "share.png", "collapse.pdf",
-                            "collapse.png", "diagnostics.pdf", "diagnostics.png", "extension.pdf", "extension.png", "effects.pdf",
-                            "effects.png",
-                            "table.tex"])
+                            "collapse.png", "diagnostics.pdf", "diagnostics.png", "extension.pdf", "extension.png",
+                            "effects.pdf", "effects.png", "table.tex"])
     for name in names:
         data = (first / name).read_bytes()
         assert len(data) > 500, name
@@ -118,13 +117,13 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
     assert not list(first.glob(".*")), "a temporary file was left behind"
 
 
-def test_a_study_loads_only_the_variants_asked_for(study):
-    only = Study.load(study.folder, variants=("no-target",))
-    assert only.variants == ["no-target"] and only.seeds("no-target") == study.seeds("no-target")
+def test_a_study_loads_only_the_groups_asked_for(study):
+    only = Study.load(study.folder, groups=("no-target",))
+    assert only.groups == ["no-target"] and only.seeds("no-target") == study.seeds("no-target")
 
 
 def test_study_loads_with_seed_axis(study):
-    assert study.variants == ["standard", "no-target", "no-replay", "no-replay-no-target"]
+    assert study.groups == ["standard", "no-target", "no-replay", "no-replay-no-target"]
     assert study.eval_curve("standard", discounted=True).shape == (2, 3)
     assert study.scores("no-replay", "best", discounted=False).shape == (2,)
     assert study.scores("standard", "tail").shape == study.evaluation_se("standard", "final").shape == (2,)
@@ -133,7 +132,7 @@ def test_study_loads_with_seed_axis(study):
 
 
 def test_maps_have_grid_shape_and_units(study):
-    agent = views.run_agent(views.representative_run(study, "no-target"))
+    agent = views.run_view(views.representative_run(study, "no-target"))
     torques = agent.torque_map(StateGrid.regular((9, 7)))
     assert torques.shape == (7, 9) and np.all(np.abs(torques) <= 5.0)
     values = agent.value_map(StateGrid.regular((9, 7)))
@@ -187,7 +186,7 @@ def smallest_printed_text(figure, printed_width_in: float) -> float:
 
 def report_figures(study) -> dict:
     """Every kind of figure the report or a notebook draws, from the tiny study."""
-    agent = views.run_agent(views.representative_run(study, "standard"))
+    agent = views.run_view(views.representative_run(study, "standard"))
     return {"curves": figures.learning_curves(study, "standard"),
             "policy": figures.policy_heatmap(agent.torque_map(GRID), GRID, title="standard: greedy torque"),
             "value": figures.value_heatmap(agent.value_map(GRID), GRID, title="standard: V(s)"),
@@ -197,7 +196,7 @@ def report_figures(study) -> dict:
             "trajectory": figures.trajectory_plot(agent.example_rollout(),
                                                   title="no-replay-no-target: from hanging down at rest"),
             "ablation": figures.ablation_plot(study, optimum={"discounted": 12.0, "undiscounted": 90.0}),
-            "profile": figures.performance_profile_plot({v: study.scores(v, "final") for v in study.variants},
+            "profile": figures.performance_profile_plot({v: study.scores(v, "final") for v in study.groups},
                                                         optimum=12.0),
             "collapse": collapse_figure(study),
             "diagnostics": diagnostics_figure(study),

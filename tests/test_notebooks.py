@@ -19,7 +19,7 @@ READERS = {"read_text", "read_bytes", "open"}
 
 
 def _imported_strings(tree: ast.Module) -> dict[str, str]:
-    """The package's string constants a notebook imports (``VARIANT``, ``Q_LEARNING``), by local name."""
+    """The package's string constants a notebook imports (``GROUP``, ``Q_LEARNING``), by local name."""
     values = {}
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("pendulum_dqn"):
@@ -77,7 +77,7 @@ def scanned_files(run: notebooks.NotebookRun) -> tuple[set[str], set[str]]:
 
 
 def _covers(stem: str, path: str) -> bool:
-    """Whether ``path`` is the file ``stem`` or one written from it (figures' stem.pdf, agent_figures' stem-*)."""
+    """Whether ``path`` is the file ``stem`` or one written from it (figures' stem.pdf, policy_figures' stem-*)."""
     return path == stem or path.startswith((f"{stem}.", f"{stem}-"))
 
 

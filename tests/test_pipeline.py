@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from pendulum_dqn.agent.config import VARIANTS, variant_config
-from pendulum_dqn.agent.gap import cell_config
+from pendulum_dqn.agent.factors import cell_config
+from pendulum_dqn.analysis.diagnostics import SERIES
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.pipeline import baseline_store, errors, notebooks, pdf, reproduce, run_store, study_definition
 from pendulum_dqn.storage.study import Study
@@ -262,19 +263,25 @@ def assert_summary_contract(summary: dict, budget) -> None:
         assert {"factor", "score", "estimate", "ci95", "p", "p_holm", "verdict"} <= set(effect)
     assert {"config", "seeds", "share", "ci95", "verdict"} <= set(gap["confirmation"])
     assert len(gap["confirmation"]["seeds"]) == budget.confirmation_seeds
-    for group in [*VARIANTS, *(cell["variant"] for cell in gap["design"]["cells"]), "gap-confirmation"]:
+    for group in [*VARIANTS, *(cell["group"] for cell in gap["design"]["cells"]), "gap-confirmation"]:
         assert {"rate", "ci95", "n"} <= set(summary["collapse"][group]), group
     worded = summary["claims_worded"]
     assert [c["id"] for c in worded] == list(FAMILIES[1].tests) and all(c["family"] == "course-worded" for c in worded)
     assert [c["id"] for c in summary["claims_iqm"]] == [claim.id for claim in CLAIMS]
-    assert set(summary["collapse_sensitivity"]) == {"0.5", "1", "2"}
+    assert set(summary["collapse_robustness"]) == {"0.5", "1", "2"}
     assert set(summary["calibration"]) == {"zero_torque", "random"}
     assert summary["plan_history"] and all(set(p) == {"part", "commit", "seen"} for p in summary["plan_history"])
     assert set(gap["least_squares"]) == {"final", "best"} and "predicted_final" in gap["confirmation_prediction"]
-    extension = summary["extension"]  # the smoke build trains it (smoke_build)
-    assert set(extension["long_runs"]) == {"long-course", "long-confirmed"}
-    assert all({"variant", "seed", "collapsed", "recovered", "final_after"} <= set(row)
-               for row in extension["continuation"])
+    continued = summary["continuation"]  # the smoke build trains the extension (smoke_build)
+    assert set(summary["extension"]["long_runs"]) == {"long-course", "long-confirmed"}
+    assert continued and all({"variant", "seed", "collapsed", "recovered", "final_after"} <= set(row)
+                             for row in continued)
+    diagnostics = summary["collapse_diagnostics"]
+    assert set(diagnostics) == set(VARIANTS) and set(summary["collapse_changes"]) == set(SERIES)
+    for entry in diagnostics.values():
+        for run in entry["runs"]:
+            assert {"seed", "collapsed", "collapse_episode", *SERIES} <= set(run)
+            assert all(len(run[name]) == len(entry["episodes"]) for name in SERIES)
 
 
 MAX_PAGES = 10
@@ -283,7 +290,7 @@ MAX_FLOAT_DRIFT = 3
 """Pages a float may land after its first citation (or one before it). Sixteen floats, six of them
 two columns wide, share ten pages, and where LaTeX queues them moves with the data; one page, the
 earlier rule, held for the full build but not for every smoke build."""
-"""The report's layout: at most 10 pages (the review's quotes, second family, sensitivity tables and
+"""The report's layout: at most 10 pages (the review's quotes, second family, robustness tables and
 extension made it one longer), none but the last more than 40% blank."""
 
 

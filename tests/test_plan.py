@@ -2,7 +2,7 @@
 
 import dataclasses
 
-from pendulum_dqn.agent.gap import FACTOR_NAMES
+from pendulum_dqn.agent.factors import FACTOR_NAMES
 from pendulum_dqn.analysis import plan
 from pendulum_dqn.analysis.claims import CLAIMS, course_claims, worded_claims
 from pendulum_dqn.analysis.verdicts import ALPHA, CONFIDENCE, Equivalence
@@ -20,8 +20,8 @@ def test_families_name_exactly_the_tests_that_are_run():
 
 def test_margins_and_scores_of_the_claims_come_from_the_plan():
     margins = {claim.rule.margin for claim in CLAIMS if isinstance(claim.rule, Equivalence)}
-    assert margins == {plan.MARGIN} and plan.MARGIN in plan.SENSITIVITY_MARGINS
-    assert plan.SCORE in plan.SENSITIVITY_SCORES
+    assert margins == {plan.MARGIN} and plan.MARGIN in plan.ROBUSTNESS_MARGINS
+    assert plan.SCORE in plan.ROBUSTNESS_SCORES
     wider = course_claims(margin=1.5)
     assert {claim.rule.margin for claim in wider if isinstance(claim.rule, Equivalence)} == {1.5}
 

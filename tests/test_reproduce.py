@@ -16,8 +16,8 @@ def declared_jobs(build) -> dict:
 
 def test_the_declared_files_give_the_order_of_today(tmp_path):
     needs = reproduce.job_needs(declared_jobs(tmp_path.resolve()))
-    waits = {"notebook 04_baselines": ["baselines"], "notebook 07_gap": ["baselines"],
-             "notebook 05_report": ["baselines", "notebook 07_gap"]}  # 05 reads gap.json, which 07 writes
+    waits = {"notebook 04_baselines": ["baselines"], "notebook 07_gap_study": ["baselines"],
+             "notebook 05_report": ["baselines", "notebook 07_gap_study"]}  # 05 reads gap.json, which 07 writes
     assert needs == {job: waits.get(job, []) for job in declared_jobs(tmp_path.resolve())}
     order = list(needs)
     assert order[0] == "baselines"  # the longest and the most waited for: Dask gets it first

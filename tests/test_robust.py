@@ -1,11 +1,11 @@
-"""The sensitivity analyses: each against a slow obvious twin (loops, lstsq), known cases, bad input."""
+"""The robustness checks: each against a slow obvious twin (loops, lstsq), known cases, bad input."""
 
 import numpy as np
 import pytest
 from scipy import stats
 
 from pendulum_dqn.analysis.claims import decide_claims_iqm
-from pendulum_dqn.analysis.gap import gap_design
+from pendulum_dqn.analysis.gap_study import gap_design
 from pendulum_dqn.analysis.multiplicity import holm
 from pendulum_dqn.analysis.robust import (
     decide_iqm_family,

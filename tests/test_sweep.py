@@ -24,9 +24,9 @@ def test_grid_is_the_product_of_the_lists_times_variants_times_seeds():
     runs = sweep.grid(settings, ["standard", "no-target"], 2, DQNConfig(episodes=3))
     assert len(runs) == 2 * 3 * 2 * 2
     spec, overrides = runs[0]
-    assert (spec.variant, spec.seed, overrides) == ("standard", 0, {"learning_rate": 3e-5, "target_period": 10})
+    assert (spec.group, spec.seed, overrides) == ("standard", 0, {"learning_rate": 3e-5, "target_period": 10})
     assert spec.config.learning_rate == 3e-5 and spec.config.target_period == 10 and spec.config.episodes == 3
-    no_target = [spec for spec, overrides in runs if spec.variant == "no-target"]
+    no_target = [spec for spec, overrides in runs if spec.group == "no-target"]
     assert {spec.config.target_period for spec in no_target} == {1}  # the variant wins over the grid
     assert sweep.sweep_name(settings) == "learning_rate-target_period"
 
@@ -102,7 +102,7 @@ def test_a_sweep_killed_midway_resumes_and_gives_the_same_files(tmp_path):
     assert run_files(resumed) == run_files(uninterrupted)
     manifest = json.loads((resumed / "manifest.json").read_text())
     assert len(manifest["runs"]) == 2 * 2 * 2 and manifest["sweep"]["fields"] == ["learning_rate"]
-    assert {(r["variant"], r["overrides"]["learning_rate"]) for r in manifest["runs"]} == {
+    assert {(r["group"], r["overrides"]["learning_rate"]) for r in manifest["runs"]} == {
         (v, lr) for v in ("standard", "no-target") for lr in (1e-4, 3e-4)}
 
 

@@ -22,7 +22,7 @@ pseudocode reads, in the manner of CleanRL's ``dqn.py``::
 Names are the config's (``agent.config.DQNConfig``): ``replay_capacity`` is |D|,
 ``batch_size`` |B|, ``target_period`` C (counted in gradient steps), ``gamma`` γ. Beyond the
 course's algorithm, and off by default: the Huber loss, double DQN's targets, Adam instead of
-AdamW, and gradient clipping (the gap study's factors, ``agent.gap``). Every random draw (initial weights, resets,
+AdamW, and gradient clipping (the gap study's factors, ``agent.factors``). Every random draw (initial weights, resets,
 exploration, minibatch indices) comes from the run's streams (``agent.streams.RunStreams``),
 which the engines consume in the same order; that is what lets them agree bit for bit.
 """

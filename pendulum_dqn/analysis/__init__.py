@@ -7,7 +7,7 @@
 - ``multiplicity``: Holm's step-down adjustment
 - ``power``: design power by simulation, before a design is run
 - ``claims``: the course report's claims as pre-declared tests, and as the course words them
-- ``robust``: the declared sensitivity analyses: IQM with a bootstrap, pooled-t effects, |R| − |T|
+- ``robust``: the declared robustness checks: IQM with a bootstrap, pooled-t effects, |R| − |T|
 - ``ablation``: the four variants as a 2 × 2 factorial
 - ``collapse``: runs that found a good policy and lost it
 - ``factorial``: two-level designs, their aliases, effects with a within-cell bootstrap

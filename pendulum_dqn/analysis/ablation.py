@@ -64,7 +64,7 @@ def effect_decomposition(study: Study) -> dict[str, dict]:
     return parts
 
 
-def variant_collapse(study: Study, variant: str, margin: float = COLLAPSE_MARGIN) -> dict:
-    """The collapse summary (``analysis.collapse.collapse_summary``) of one variant's runs."""
-    return collapse_summary(study.scores(variant, "final"), study.scores(variant, "best"),
-                            study.eval_curve(variant, discounted=True), study.eval_episodes(variant), margin)
+def group_collapse(study: Study, group: str, margin: float = COLLAPSE_MARGIN) -> dict:
+    """The collapse summary (``analysis.collapse.collapse_summary``) of one group's runs (``RunSpec.group``)."""
+    return collapse_summary(study.scores(group, "final"), study.scores(group, "best"),
+                            study.eval_curve(group, discounted=True), study.eval_episodes(group), margin)

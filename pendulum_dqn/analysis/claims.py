@@ -31,7 +31,7 @@ import numpy as np
 
 from ..storage.study import Study
 from .multiplicity import holm
-from .plan import ALPHA, MARGIN, SCORE, SENSITIVITY_MARGINS, SENSITIVITY_SCORES
+from .plan import ALPHA, MARGIN, ROBUSTNESS_MARGINS, ROBUSTNESS_SCORES, SCORE
 from .power import greater_power
 from .robust import ROBUST_RESAMPLES, decide_iqm_family, replay_over_target_abs
 from .verdicts import Equivalence, Greater, Rule, adjusted_verdict, decide
@@ -113,7 +113,7 @@ FINAL_REASON = "the final score: \"eventually ... stabilizes\" is where training
 
 def course_claims(margin: float = MARGIN, score: str = SCORE) -> tuple[Claim, ...]:
     """Every claim, in the course report's order, with margin δ = ``margin`` and decided on ``score``
-    (other values than the plan's are for the sensitivity table only)."""
+    (other values than the plan's are for the robustness table only)."""
     def about(claim_id: str, variant: str, value: float) -> Claim:
         return Claim(claim_id, f"{variant}: the discounted return stabilizes to roughly {value:g}",
                      f"{score} discounted return of {variant}", Equivalence(value, margin),
@@ -167,7 +167,7 @@ def decide_claims(study: Study, *, margin: float = MARGIN, score: str = SCORE, d
     one-sided claim the ``mde``, the effect decided with power 0.8 at Bonferroni's level α/m,
     in the claim's own units.
     """
-    claims = [claim for claim in course_claims(margin, score) if set(claim.variants) <= set(study.variants)]
+    claims = [claim for claim in course_claims(margin, score) if set(claim.variants) <= set(study.groups)]
     if not claims:
         return []
     entries = [claim.decide(study) for claim in claims]
@@ -215,7 +215,7 @@ def decide_worded_claims(study: Study, *, margin: float = MARGIN) -> list[dict]:
     and "replay matters more" as |replay's main effect| − |the target's| > 0 by a paired
     bootstrap over seeds (``analysis.robust.replay_over_target_abs``), on the final score."""
     variants = ("standard", "no-target", "no-replay", "no-replay-no-target")
-    if not set(variants) <= set(study.variants):
+    if not set(variants) <= set(study.groups):
         return []
     claims = worded_claims(margin)
     entries = [claim.decide(study) for claim in claims]
@@ -244,16 +244,16 @@ def decide_claims_iqm(study: Study, *, margin: float = MARGIN, score: str = SCOR
                       resamples: int = ROBUST_RESAMPLES) -> list[dict]:
     """The six course claims on the interquartile mean of the seeds with a percentile bootstrap
     (``analysis.robust.decide_iqm_family``), in the order and with the rules of :func:`decide_claims`:
-    a sensitivity analysis to the heavy tail that collapsing runs make."""
-    claims = [c for c in course_claims(margin, score) if set(c.variants) <= set(study.variants)]
+    a robustness check to the heavy tail that collapsing runs make."""
+    claims = [c for c in course_claims(margin, score) if set(c.variants) <= set(study.groups)]
     return decide_iqm_family([(c.id, c.rule, c.values(study)) for c in claims], resamples=resamples)
 
 
-def verdict_sensitivity(study: Study) -> list[dict]:
+def verdict_robustness(study: Study) -> list[dict]:
     """How each claim's Holm-adjusted verdict moves with δ (on the plan's score) and with the
     score (at the plan's δ): [{id, margins: {δ: verdict}, scores: {score: verdict}}]."""
-    by_margin = {m: decide_claims(study, margin=m, detectable=False) for m in SENSITIVITY_MARGINS}
-    by_score = {s: decide_claims(study, score=s, detectable=False) for s in SENSITIVITY_SCORES}
+    by_margin = {m: decide_claims(study, margin=m, detectable=False) for m in ROBUSTNESS_MARGINS}
+    by_score = {s: decide_claims(study, score=s, detectable=False) for s in ROBUSTNESS_SCORES}
     rows = []
     for index, claim in enumerate(by_margin[MARGIN]):
         rows.append({"id": claim["id"], "margins": {f"{m:g}": by_margin[m][index]["verdict"] for m in by_margin},

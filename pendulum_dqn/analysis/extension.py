@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..storage.study import Study
-from .ablation import variant_collapse
+from .ablation import group_collapse
 from .plan import COLLAPSE_MARGIN, CONTINUED_COLLAPSED
 from .statistics import summarize
 
@@ -30,10 +30,10 @@ def continuation(study: Study, extension: Study) -> list[dict]:
     A ValueError when a run's first half is not its study run's, bit for bit."""
     rows = []
     for variant in CONTINUED_COLLAPSED:
-        if variant not in extension.variants:
+        if variant not in extension.groups:
             continue
         first = {run.spec.seed: run for run in study.runs[variant]}
-        flags = dict(zip(study.seeds(variant), variant_collapse(study, variant)["collapsed"]))
+        flags = dict(zip(study.seeds(variant), group_collapse(study, variant)["collapsed"]))
         for run in extension.runs[variant]:
             before = first[run.spec.seed]
             half = len(before.train_return)
@@ -54,7 +54,7 @@ def long_runs(extension: Study) -> dict[str, dict]:
     the final and checkpoint test scores' summaries."""
     result = {}
     for name in LONG_CELLS:
-        if name not in extension.variants:
+        if name not in extension.groups:
             continue
         curves, episodes = extension.eval_curve(name, discounted=True), extension.eval_episodes(name)
         half = episodes.max() / 2

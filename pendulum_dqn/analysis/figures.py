@@ -30,7 +30,7 @@ PNG_DPI = 150
 VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "#2a9d4b",
                    "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222"}
 DECIDED_COLOURS = {"helps": "#2a9d4b", "hurts": "#c0392b", "inconclusive": "#777777"}
-"""The gap study's effect verdicts (analysis.gap)."""
+"""The gap study's effect verdicts (analysis.gap_study)."""
 UPRIGHT_NOTE = "θ = 0 is upright"
 CELLS_XLABEL = "final share of the optimum"
 """The gap study's per-cell figure's axis (its caption says: on the test states)."""
@@ -272,7 +272,7 @@ def ablation_plot(study: Study, *, baselines: Study | None = None, optimum: dict
     controller's return, a dashed line. ``labels`` names variants (default: their names).
     """
     labels = labels or {}
-    variants = study.variants
+    variants = study.groups
     figure = StudyFigure(figsize=(7.0, 2.3), layout="constrained")
     axes = np.atleast_1d(figure.subplots(1, len(variants), sharey=True))
     curves = {v: study.eval_curve(v, discounted=True) for v in variants}
@@ -287,7 +287,7 @@ def ablation_plot(study: Study, *, baselines: Study | None = None, optimum: dict
             if other != variant:
                 axis.plot(episodes[other], np.median(curves[other], axis=0), color="#bbbbbb", linewidth=0.6)
         if baselines is not None:
-            for baseline in baselines.variants:
+            for baseline in baselines.groups:
                 axis.plot(baselines.eval_episodes(baseline), np.median(baselines.eval_curve(baseline, discounted=True),
                                                                        axis=0),
                           color=VARIANT_COLOURS.get(baseline, "#555555"), linewidth=0.8, linestyle=":",
@@ -423,7 +423,7 @@ def effects_plot(effects: list[dict], *, titles: dict[str, str], out=None) -> Fi
     """Small multiples, one panel per response: each factor's main effect (dot) with its 95%
     interval (bar), coloured by its Holm-adjusted verdict, and a line at 0.
 
-    ``effects``: entries of ``analysis.gap.main_effects`` ({label, score, estimate, ci95, verdict});
+    ``effects``: entries of ``analysis.gap_study.main_effects`` ({label, score, estimate, ci95, verdict});
     ``titles``: response → its panel's title, in panel order.
     """
     figure = StudyFigure(figsize=(7.0, 1.9), layout="constrained")

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..storage.study import Study
-from .ablation import variant_collapse
+from .ablation import group_collapse
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
-from .views import run_agent
+from .views import run_view
 
 
 def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
@@ -24,7 +24,7 @@ def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
 
 def swing_ups(study: Study, variant: str) -> list[int | None]:
     """Per seed, the first upright step of its final greedy policy from hanging down at rest."""
-    return [first_upright_step(run_agent(run).example_rollout()) for run in study.runs[variant]]
+    return [first_upright_step(run_view(run).example_rollout()) for run in study.runs[variant]]
 
 
 def swing_up_sentence(study: Study, variant: str) -> str:
@@ -43,7 +43,7 @@ def curves_sentence(study: Study, variant: str) -> str:
     apart, and how many seeds collapse."""
     tail = study.scores(variant, "tail")
     final, best = study.scores(variant, "final"), study.scores(variant, "best")
-    collapse = variant_collapse(study, variant)
+    collapse = group_collapse(study, variant)
     return (f"Over the last 10% of training the greedy validation return averages {tail.mean():.2f} "
             f"(seeds from {tail.min():.2f} to {tail.max():.2f}). On the test states the final weights score "
             f"{final.mean():.2f} and the checkpoints {best.mean():.2f}; {collapse['count']} of {collapse['n']} "
@@ -156,8 +156,8 @@ def collapse_sentence(collapse: dict, variants) -> str:
     return "Runs that collapse (descriptive, not a test): " + "; ".join(parts) + "."
 
 
-def sensitivity_sentence(rows: list[dict]) -> str:
-    """Which claims keep their verdict across every margin and score of the sensitivity table."""
+def robustness_sentence(rows: list[dict]) -> str:
+    """Which claims keep their verdict across every margin and score of the robustness table."""
     steady = [row["id"] for row in rows if len({*row["margins"].values(), *row["scores"].values()}) == 1]
     moving = [row["id"] for row in rows if row["id"] not in steady]
     return (f"Verdicts the same in every column: {', '.join(steady) or 'none'}; that move with the margin or "

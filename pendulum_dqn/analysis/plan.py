@@ -30,10 +30,10 @@ ALPHA = 0.025
 MARGIN = 1.0
 """δ of the course report's equivalence claims ("roughly", "about", "similar"), in discounted
 return: a twentieth of the largest possible return, 1/(1 − γ) = 20."""
-SENSITIVITY_MARGINS = (0.5, 1.0, 1.5)
+ROBUSTNESS_MARGINS = (0.5, 1.0, 1.5)
 SCORE = "final"
 """The score every test is decided on: the final weights' mean discounted return on the test states."""
-SENSITIVITY_SCORES = ("final", "best", "tail")
+ROBUSTNESS_SCORES = ("final", "best", "tail")
 COLLAPSE_MARGIN = 1.0
 """Δ: a run collapses when its final test score is more than Δ below its checkpoint's (``analysis.collapse``)."""
 TARGET_POWER = 0.8
@@ -43,7 +43,7 @@ ABLATION_SEEDS = 25
 """Seeds 0 to 24 of each of the four variants; seed k of every variant shares its random streams."""
 FACTORIAL_GENERATORS = {"E": "ABC", "F": "BCD"}
 """The gap study's 2^(6−2) fraction, resolution IV (I = ABCE = BCDF = ADEF); the factors A to F
-are ``agent.gap.FACTORS`` in order: Huber loss, double Q, Adam, clipping, learning rate, buffer."""
+are ``agent.factors.FACTORS`` in order: Huber loss, double Q, Adam, clipping, learning rate, buffer."""
 FACTORIAL_REPLICATES = 3
 """Runs per cell: 16 cells × 3 = 48 runs, 24 at each level of each factor."""
 FACTORIAL_FIRST_SEED = 100
@@ -108,8 +108,8 @@ FAMILIES = (
 MINIMAL_EFFECTS = {"gap-final": 0.5, "gap-best": 0.5, "gap-collapse": 0.25, "confirmation": 0.02}
 """The effect each family's design power is computed at; the course families have none (their
 claims report what the design could detect instead, ``analysis.claims.detectable_effect``)."""
-COLLAPSE_SENSITIVITY_MARGINS = (0.5, 1.0, 2.0)
-"""The Δ at which the collapse rates are shown beside the plan's Δ = 1 (a sensitivity, declared after the data)."""
+COLLAPSE_ROBUSTNESS_MARGINS = (0.5, 1.0, 2.0)
+"""The Δ at which the collapse rates are shown beside the plan's Δ = 1 (a robustness check, declared after the data)."""
 FAMILY_OF_RESPONSE = {"final": "gap-final", "best": "gap-best", "collapse": "gap-collapse"}
 
 
@@ -135,7 +135,7 @@ DEVIATIONS = (
               "\"meets\" lets a wide interval hold: it had judged no-replay's [4.01, 10.16] to be \"about 11\"."),
     Deviation("δ = 1 was fixed with the pilot's spread in view (about twice standard DQN's σ of 0.53 there).",
               "after the 10-seed pilot",
-              "it is also a twentieth of the largest return; the sensitivity table shows δ = 0.5 and 1.5."),
+              "it is also a twentieth of the largest return; the robustness table shows δ = 0.5 and 1.5."),
     Deviation("The ablation's 25 seeds were sized by the pilot's observed power and the time budget; the "
               "pilot's σ for standard DQN (0.53) was a third of the 25-seed study's at 71e23bd (1.54), because "
               "runs collapse.",
@@ -185,7 +185,7 @@ DEVIATIONS = (
               "declared tests stay as they were.",
               "after the re-run's results had been seen, on a review",
               "the declared scores did not match the course's words; a changed test is added beside, not swapped in."),
-    Deviation("Sensitivity analyses were added: the course claims on the interquartile mean with a percentile "
+    Deviation("robustness checks were added: the course claims on the interquartile mean with a percentile "
               "bootstrap; the factorial's main effects by least squares with the pooled within-cell t (32 df); "
               "the collapse rates at Δ = 0.5 and 2; the confirmation's prediction from the main-effects model and "
               "its share with the test states resampled jointly for the runs and the optimum.",
@@ -225,7 +225,7 @@ HISTORY = (
              "after a pilot chose two factors' levels and the one-at-a-time gap study's results (deviations 7, 8)"),
     PlanPart("the families, Holm's procedure, the effects of design power, Δ = 1 for collapse", "c905e63",
              "after the ablation's results and the factorial's first run (deviations 4, 11)"),
-    PlanPart("the re-run with new bits, the course-worded family, the sensitivity analyses, MDEs for power",
+    PlanPart("the re-run with new bits, the course-worded family, the robustness checks, MDEs for power",
              "this release", "after every result of the release at 71e23bd (the last five deviations)"),
 )
 """Each part of the plan with the earliest commit that fixed it: none was fixed before any of the

@@ -1,4 +1,4 @@
-"""Three declared sensitivity analyses: the plan's questions asked with other estimators.
+"""Three declared robustness checks: the plan's questions asked with other estimators.
 
 None of them decides anything the plan (``analysis.plan``) decides; each asks whether an
 answer survives a different, reasonable choice of estimator:
@@ -213,7 +213,7 @@ def joint_share_interval(per_state, ceiling_per_state, *, target: float, resampl
 
 def pooled_t_verdicts(effects: list[dict], alpha: float = ALPHA) -> list[dict]:
     """The entries of :func:`pooled_t_effects` (a score, higher better) as one Holm family, as
-    ``gap.main_effects`` decides them: the direction of the smaller p, decided when its Holm-adjusted
+    ``gap_study.main_effects`` decides them: the direction of the smaller p, decided when its Holm-adjusted
     p is below ``alpha``. Adds {p_holm, verdict, verdict_unadjusted}: 'helps', 'hurts', 'inconclusive'."""
     def verdict(entry: dict, p: float) -> str:
         return INCONCLUSIVE if not p < alpha else HELPS if entry["p_helps"] <= entry["p_hurts"] else HURTS

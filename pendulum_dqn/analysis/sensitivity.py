@@ -42,7 +42,7 @@ def sweep_cells(folder: str | Path) -> tuple[list[str], list[Cell]]:
     grouped: dict[tuple, list[tuple[int, float]]] = {}
     for entry in manifest["runs"]:
         run = verified_run(folder, entry)
-        key = (entry["variant"], tuple(sorted(entry["overrides"].items())))
+        key = (entry["group"], tuple(sorted(entry["overrides"].items())))
         grouped.setdefault(key, []).append((entry["seed"], float(run.test_discounted_return[0].mean())))
     cells = [Cell(variant, overrides, tuple(s for s, _ in sorted(runs)), np.array([v for _, v in sorted(runs)]))
              for (variant, overrides), runs in grouped.items()]

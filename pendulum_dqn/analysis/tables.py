@@ -27,7 +27,7 @@ def ablation_summaries(study: Study) -> dict[str, dict[str, Summary]]:
     """column (variant) → row label → :class:`Summary` over seeds."""
     return {variant: {label: summarize(study.scores(variant, score, discounted=discounted))
                       for score, discounted, label in ROWS}
-            for variant in study.variants}
+            for variant in study.groups}
 
 
 def _cell(summary: Summary, digits: int) -> tuple[str, str]:

@@ -1,6 +1,6 @@
-"""Agents to look at: a policy and a value function, whatever learned them.
+"""Policies to look at: a policy and a value function, whatever learned them.
 
-A run, a network's or a Q-learning table's, and the optimal controller all become an :class:`Agent`,
+A run, a network's or a Q-learning table's, and the optimal controller all become a :class:`PolicyView`,
 so every map, trajectory and animation is drawn by the same code. For a variant the
 figures show one representative run: the seed whose final greedy discounted return is
 the median of its variant (the lower middle one for an even count), so a figure
@@ -32,7 +32,7 @@ VISITATION_SEED = 1000
 
 
 @dataclasses.dataclass(frozen=True)
-class Agent:
+class PolicyView:
     name: str
     """What the figures call it, e.g. 'standard (seed 3)'."""
     policy: Policy
@@ -67,7 +67,7 @@ def representative_run(study: Study, variant: str) -> RunResult:
     return study.runs[variant][representative_index(study.scores(variant, "final"))]
 
 
-def run_agent(run: RunResult) -> Agent:
+def run_view(run: RunResult) -> PolicyView:
     """A run's final greedy policy and its value estimate max_a Q(s, a), a network's or a table's."""
     if run.spec.tabular is not None:
         value = tabular_value(run.parameters[TABLE], run.spec.tabular.grid)
@@ -76,4 +76,4 @@ def run_agent(run: RunResult) -> Agent:
             with torch.no_grad():
                 return single_q_values(run.parameters, torch.from_numpy(np.asarray(states))).amax(-1).numpy()
 
-    return Agent(name=f"{run.spec.variant} (seed {run.spec.seed})", policy=run_policy(run), value=value)
+    return PolicyView(name=f"{run.spec.group} (seed {run.spec.seed})", policy=run_policy(run), value=value)

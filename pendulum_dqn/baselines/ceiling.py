@@ -9,7 +9,7 @@ the limit and the finest grid's distance from it.
 
 V* is the infinite-horizon value, while an episode is 100 steps: the 100-step optimum is
 E[V*(s₀)] - γ¹⁰⁰·E[V*(s₁₀₀)], smaller by at most γ¹⁰⁰/(1 - γ) (0.118 at γ = 0.95, a
-pendulum held upright from step 100 on) — see :func:`truncation_gap`.
+pendulum held upright from step 100 on) — see :func:`truncation_bound`.
 """
 
 from __future__ import annotations
@@ -80,6 +80,6 @@ def richardson(values: list[float]) -> Extrapolation:
     return Extrapolation(limit=v3, order=float("nan"), error=abs(d2))
 
 
-def truncation_gap(gamma: float, horizon: int, max_reward: float = 1.0) -> float:
+def truncation_bound(gamma: float, horizon: int, max_reward: float = 1.0) -> float:
     """The most that the infinite-horizon value can exceed a ``horizon``-step return: γᴴ·r_max/(1 - γ)."""
     return gamma ** horizon * max_reward / (1.0 - gamma)

@@ -22,8 +22,8 @@ from ..env.dynamics import PendulumConfig
 from ..training.native.kernel import pendulum_stepper
 from ..training.protocol import EvaluationProtocol, RunResult, RunSpec
 
-VARIANT = "q-learning"
-"""The variant name of a tabular run, in its spec, its file and the tables' columns."""
+GROUP = "q-learning"
+"""The group of the tabular runs (``RunSpec.group``), in their specs, files and the tables' columns."""
 
 
 class TabularRuns:
@@ -58,7 +58,7 @@ def q_learning(seeds: list[int], *, config: DQNConfig = DQNConfig(), q_config: Q
     ``progress`` is called after each episode as :func:`training.trainer.train` calls it.
     """
     started = time.perf_counter()
-    specs = [RunSpec(VARIANT, seed, config, q_config) for seed in seeds]
+    specs = [RunSpec(GROUP, seed, config, q_config) for seed in seeds]
     advance = pendulum_stepper(pendulum, native=native)
     n_runs, horizon, grid = len(seeds), pendulum.horizon, q_config.grid
     runs = TabularRuns(n_runs, q_config, config.gamma, pendulum, advance)

@@ -20,7 +20,7 @@ from ..agent.streams import evaluation_states
 from ..analysis.evaluation import rollouts
 from ..analysis.statistics import Summary, summarize
 from ..analysis.tables import ROWS
-from ..analysis.views import Agent
+from ..analysis.views import PolicyView
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_atomically, write_npz
 from ..storage.store import load_manifest, remove_run_files, run_filename, save_run, write_manifest
@@ -180,7 +180,7 @@ def optimal_standard_errors(result: OptimalResult) -> dict[str, float]:
     return errors
 
 
-def optimal_agent(result: OptimalResult, pendulum: PendulumConfig = PendulumConfig()) -> Agent:
+def optimal_view(result: OptimalResult, pendulum: PendulumConfig = PendulumConfig()) -> PolicyView:
     controller = result.controller(pendulum)
     n = result.resolutions[-1]
-    return Agent(name=f"optimal (value iteration, {n}×{n})", policy=controller.policy, value=controller.value)
+    return PolicyView(name=f"optimal (value iteration, {n}×{n})", policy=controller.policy, value=controller.value)

@@ -12,8 +12,8 @@
 - ``tables``: the report's LaTeX tables from summary.json
 - ``latex``: macro names, p-values, signed numbers and escaped text for pdflatex
 - ``findings``: the findings' generated prose
-- ``agent_figures``: each agent's maps, trajectory and animation
-- ``gap_report``: the gap study's part of them
+- ``policy_figures``: each agent's maps, trajectory and animation
+- ``gap_study_report``: the gap study's part of them
 - ``pdf``: the report's PDF
 - ``progress``: a bar on a terminal, a line every few seconds in a log
 - ``errors``: the pipeline's error type

@@ -7,7 +7,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from ..baselines.q_learning import VARIANT as Q_LEARNING  # the name of the tabular runs' study folder
+from ..baselines.q_learning import GROUP as Q_LEARNING  # the name of the tabular runs' study folder
 from ..storage.atomic import write_text_atomically
 from ..storage.store import file_sha256
 from ..storage.study import Study

@@ -61,3 +61,38 @@ def detectable(claim: dict) -> str:
     if claim.get("smallest_margin") is not None:
         return f"δ ≥ {claim['smallest_margin']:.2f}"
     return f"MDE {claim['mde']:.2f}" if claim.get("mde") is not None else "n/a (bootstrap)"
+
+
+MECHANISM_WORDS = {"greedy_value": "the greedy value", "td_loss": "the TD loss", "parameter_norm": "the weights' norm",
+                   "spin_share": "the share of spinning steps"}
+"""The collapse diagnostics the mechanism sentence reads (analysis.diagnostics.SERIES but the return)."""
+CONSISTENT_SHARE = 2 / 3
+"""A diagnostic moved *with* the collapses when it moved the same way in at least this share of them."""
+
+
+def collapse_mechanism_sentence(changes: dict) -> str:
+    """Which diagnostics moved with the collapses (``summary.json``'s ``collapse_changes``), by a rule
+    written before its numbers were read: the same direction in at least two thirds of the collapses,
+    and a median change of that sign larger than over the same windows of the runs that kept their
+    policy. A description of runs chosen by their outcome, not a test."""
+    moved: dict[str, list[str]] = {"rose": [], "fell": []}
+    still = []
+    for series, words in MECHANISM_WORDS.items():
+        fallen, kept = changes[series]["collapsed"], changes[series]["kept"]
+        if not fallen["n"]:
+            return ""
+        up = fallen["rose"] / fallen["n"]
+        direction = "rose" if up >= CONSISTENT_SHARE else "fell" if up <= 1 - CONSISTENT_SHARE else None
+        sign = 1 if direction == "rose" else -1
+        beyond = direction is not None and sign * fallen["median"] > max(0.0, sign * (kept["median"] or 0.0))
+        (moved[direction] if beyond else still).append(words)
+
+    def listed(items):
+        return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+    parts = [f"{listed(items)} {direction} with the collapse" for direction, items in moved.items() if items]
+    rule = ("By a rule written before these numbers were read (the same direction in at least two thirds of the "
+            "collapses, and a larger median change than in the runs that kept their policy), ")
+    if not parts:
+        return rule + f"no diagnostic moved with the collapse ({listed(still)} did not)."
+    return rule + "; ".join(parts) + (f"; {listed(still)} did not." if still else ".")

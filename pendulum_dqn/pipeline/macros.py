@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from ..analysis.plan import PREVIOUS_RELEASE
 from ..env.dynamics import PendulumConfig
+from .findings import collapse_mechanism_sentence
 from .latex import MINUS, format_number, format_p, latex_escape, macro_name
 
 RESPONSE_WORDS = {"final": "final score", "best": "checkpoint score", "collapse": "collapse rate"}
@@ -75,7 +76,7 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
         macros["OptimalOrder"] = format_number(optimal["expected_start_value_order"], 1)
         mantissa, exponent = f"{optimal['quadrature_error']:.1e}".split("e")
         macros["OptimalQuadratureError"] = rf"{mantissa}\times10^{{{int(exponent)}}}"
-        macros["OptimalTruncationGap"] = format_number(optimal["truncation_gap"], 3)
+        macros["OptimalTruncationBound"] = format_number(optimal["truncation_bound"], 3)
         macros["OptimalTestDiscounted"] = format_number(optimal["test_discounted"])
         macros["OptimalTestSe"] = format_number(optimal["test_discounted_se"])
         macros["OptimalTestUndiscounted"] = format_number(optimal["test_undiscounted"])
@@ -126,12 +127,12 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros["ClaimsDecided"] = "; ".join(f"``{c['name']}'' {c['verdict']}" for c in claims
                                         if c["verdict"] != "inconclusive") or "none"
     macros["ClaimsOpen"] = ", ".join(f"``{c['name']}''" for c in claims if c["verdict"] == "inconclusive") or "none"
-    macros.update(extension_macros(data.get("extension")))
+    macros.update(extension_macros(data.get("continuation"), data.get("extension")))
     for name, entry in data.get("calibration", {}).items():
         macros[macro_name("calibration", name)] = format_number(entry["discounted"])
         if entry["share"] is not None:
             macros[macro_name("calibration", name, "percent")] = format_number(100 * entry["share"], 0)
-    for margin, groups in data.get("collapse_sensitivity", {}).items():
+    for margin, groups in data.get("collapse_robustness", {}).items():
         for group, entry in groups.items():
             macros[macro_name(group, "collapse at", margin.replace(".", " point "))] = format_number(entry["count"])
     for effect, parts in data.get("ablation", {}).get("decomposition", {}).items():
@@ -165,6 +166,8 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
             name = macro_name("collapse change", series.replace("_", " "), group)
             macros[name + "N"], macros[name + "Rose"] = format_number(entry["n"]), format_number(entry["rose"])
             macros[name + "Median"] = format_number(entry["median"], 3 if series == "spin_share" else 2)
+    if "collapse_changes" in data:
+        macros["CollapseMechanismSentence"] = collapse_mechanism_sentence(data["collapse_changes"])
     for pair, value in data["probability_of_improvement"].items():
         name = macro_name("p improvement", pair.replace(" > ", " over "))
         macros[name] = format_number(value["value"])
@@ -202,7 +205,7 @@ def _continuation_counts(rows: list[dict]) -> list[tuple[str, int, int, int, int
     return counts
 
 
-def extension_macros(extension: dict | None) -> dict[str, str]:
+def extension_macros(continued: list[dict] | None, extension: dict | None) -> dict[str, str]:
     """The extension's sentences (``ExtensionShort``, ``ExtensionSentence``, ``LongRunSentence``), or,
     without it, ones that name it as not run."""
     if extension is None:
@@ -212,7 +215,7 @@ def extension_macros(extension: dict | None) -> dict[str, str]:
                                      "for this build.",
                 "LongRunSentence": r"The two cells at twice the episodes that would answer it are part of the same "
                                    r"extension, not run for this build."}
-    counts = _continuation_counts(extension["continuation"])
+    counts = _continuation_counts(continued)
     parts = [f"{variant}: {back} of {fell} collapsed runs came back, {kept - dropped} of {kept} others kept their "
              "policy" for variant, back, fell, dropped, kept in counts]
     short = "; ".join(f"of {variant}'s continued runs, {back} of {fell} that had collapsed came back and {dropped} of "

@@ -125,8 +125,8 @@ def _figures(*stems: str) -> tuple[str, ...]:
     return tuple(f"figures/{stem}.{suffix}" for stem in stems for suffix in ("pdf", "png"))
 
 
-def _agent_figures(stem: str) -> tuple[str, ...]:
-    """pipeline.agent_figures's maps, trajectory and animation."""
+def _policy_figures(stem: str) -> tuple[str, ...]:
+    """pipeline.policy_figures's maps, trajectory and animation."""
     return _figures(*(f"{stem}-{kind}" for kind in ("policy", "value", "visitation", "trajectory"))) + (
         f"figures/{stem}-swing.gif",)
 
@@ -151,14 +151,15 @@ NOTEBOOK_RUNS = (
     NotebookRun("02_agent.py", "02_agent", FIGURES, reads=(), writes=_figures("agent-epsilon", "agent-short-run"),
                 budget=("agent_notebook",)),
     *(NotebookRun("03_ablation.py", f"03_ablation-{variant}", {"study_dir": "runs", **FIGURES}, reads=("runs/",),
-                  writes=_figures(f"{variant}-curves") + _agent_figures(variant), fixed={"variant": variant},
+                  writes=_figures(f"{variant}-curves") + _policy_figures(variant), fixed={"variant": variant},
                   budget=MAPS)
       for variant in VARIANTS),
     NotebookRun("04_baselines.py", "04_baselines", {"baselines_dir": "baselines", **FIGURES},
                 reads=("baselines/q-learning/", "baselines/optimal.npz"),
-                writes=_agent_figures("optimal") + _agent_figures("q-learning"), budget=MAPS),
-    NotebookRun("07_gap.py", "07_gap", {"study_dir": "runs", "gap_dir": "gap", "confirmation_dir": "confirmation",
-                                        "baselines_dir": "baselines", **FIGURES, **RESULTS},
+                writes=_policy_figures("optimal") + _policy_figures("q-learning"), budget=MAPS),
+    NotebookRun("07_gap_study.py", "07_gap_study", {"study_dir": "runs", "gap_dir": "gap",
+                                                    "confirmation_dir": "confirmation", "baselines_dir": "baselines",
+                                                    **FIGURES, **RESULTS},
                 reads=("gap/", "confirmation/", "runs/", "baselines/optimal.npz"),
                 writes=_figures("gap-effects", "gap-cells")
                 + _results("gap.json", "gap-macros.tex", "gap-effects-table.tex")),
@@ -167,11 +168,11 @@ NOTEBOOK_RUNS = (
                 reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
-                           "claims-worded-table.tex", "quotes-table.tex", "sensitivity-table.tex", "collapse-table.tex",
+                           "claims-worded-table.tex", "quotes-table.tex", "robustness-table.tex", "collapse-table.tex",
                            "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),
 )
 """Every notebook execution of ``reproduce``, in the order a reader meets them; reproduce.analyse
-derives from the reads and writes which waits for which (05_report after 07_gap, which writes gap.json)."""
+derives from the reads and writes which waits for which (05_report after 07_gap_study, which writes gap.json)."""
 
 
 def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:

@@ -93,9 +93,9 @@ def code_without_docstrings(source: str) -> str:
 
 def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str, engine: str = "native", threads: int = THREADS
             ) -> str:
-    """Hash of everything that decides a run's numbers: config, seed, variant, constants, code and
+    """Hash of everything that decides a run's numbers: config, seed, group, constants, code and
     the engine that runs it (with the torch engine's thread count, which its rounding depends on)."""
-    text = json.dumps({"variant": spec.variant, "seed": spec.seed, "config": spec.config.to_dict(),
+    text = json.dumps({"group": spec.group, "seed": spec.seed, "config": spec.config.to_dict(),
                        "pendulum": dataclasses.asdict(pendulum), "code": code, "engine": engine,
                        **({"threads": threads} if engine == "torch" else {})}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -154,7 +154,7 @@ def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str
             elif (folder / path).exists():  # saved by a run whose command ended before the manifest
                 result = load_run(folder / path)
                 if result.spec != spec:
-                    raise ValueError(f"it holds {result.spec.variant} seed {result.spec.seed} of another config")
+                    raise ValueError(f"it holds {result.spec.group} seed {result.spec.seed} of another config")
                 results[path] = result
         except (ValueError, OSError) as reason:
             log(f"  recomputing {path}: {reason}")
@@ -241,10 +241,10 @@ def superseded(previous: dict, study: StudyRuns, paths: list[str], *, replaced: 
     """The run files the previous manifest listed that the new one, listing ``paths``, does not hold.
 
     When the study ``replaced`` the folder's (``train --force``), every one of them; otherwise
-    only older versions of the runs the study holds (the same variant, seed and config under
+    only older versions of the runs the study holds (the same group, seed and config under
     another key: another code's), so runs another study left in the folder stay.
     """
     kept = set(paths)
-    asked = {(spec.variant, spec.seed, json.dumps(spec.config.to_dict(), sort_keys=True)) for spec in study.specs}
+    asked = {(spec.group, spec.seed, json.dumps(spec.config.to_dict(), sort_keys=True)) for spec in study.specs}
     return [entry["path"] for entry in previous.get("runs", []) if entry["path"] not in kept and (
-        replaced or (entry["variant"], entry["seed"], json.dumps(entry.get("config"), sort_keys=True)) in asked)]
+        replaced or (entry["group"], entry["seed"], json.dumps(entry.get("config"), sort_keys=True)) in asked)]

@@ -1,7 +1,9 @@
-"""The study a reproduce computes: how many seeds, episodes and states, and which runs.
+"""The study a reproduce computes: how many seeds, episodes and states, and which runs on which seeds.
 
 :class:`Budget` is the full study (:data:`FULL`, the analysis plan's seeds and designs) or the
-same pipeline at a tiny size for CI (:data:`SMOKE`); it lists every run the study needs.
+same pipeline at a tiny size for CI (:data:`SMOKE`); it lists every run the study needs: the
+ablation's, the factorial's and its confirmation's (:func:`factorial_specs`,
+:func:`confirmation_specs`), and the extension's. The numbers themselves are ``analysis.plan``'s.
 """
 
 from __future__ import annotations
@@ -9,14 +11,16 @@ from __future__ import annotations
 import dataclasses
 
 from ..agent.config import VARIANTS, DQNConfig, variant_config
-from ..agent.gap import FACTORS, cell_config
-from ..analysis.ablation import variant_collapse
-from ..analysis.gap import confirmation_specs, factorial_runs, factorial_specs, predicted_best
+from ..agent.factors import CONFIRMATION_GROUP, FACTORS, cell_config, cell_group
+from ..analysis.ablation import group_collapse
+from ..analysis.gap_study import factorial_runs, gap_design, predicted_best
 from ..analysis.plan import (
     ABLATION_SEEDS,
+    CONFIRMATION_FIRST_SEED,
     CONFIRMATION_SEEDS,
     CONTINUED_COLLAPSED,
     EXTENSION_FACTOR,
+    FACTORIAL_FIRST_SEED,
     FACTORIAL_REPLICATES,
     LONG_RUN_FIRST_SEED,
     LONG_RUN_SEEDS,
@@ -24,6 +28,19 @@ from ..analysis.plan import (
 from ..baselines.results import DEFAULT_RESOLUTIONS
 from ..storage.study import Study
 from ..training.protocol import RunSpec
+
+
+def factorial_specs(standard: DQNConfig, replicates: int) -> list[RunSpec]:
+    """Every run of the factorial: run r of cell c has seed FACTORIAL_FIRST_SEED + C·r + c."""
+    cells = gap_design().cells
+    return [RunSpec(cell_group(levels), FACTORIAL_FIRST_SEED + len(cells) * r + c, cell_config(levels, standard))
+            for r in range(replicates) for c, levels in enumerate(cells)]
+
+
+def confirmation_specs(levels, standard: DQNConfig, seeds: int) -> list[RunSpec]:
+    """The confirmation runs of the cell ``levels`` (K,), on seeds CONFIRMATION_FIRST_SEED onwards."""
+    config = cell_config(levels, standard)
+    return [RunSpec(CONFIRMATION_GROUP, CONFIRMATION_FIRST_SEED + s, config) for s in range(seeds)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,7 +72,7 @@ class Budget:
         return [RunSpec(v, s, variant_config(v, self.config())) for v in VARIANTS for s in range(self.seeds)]
 
     def gap_specs(self) -> list[RunSpec]:
-        """Every run of the gap study's factorial, on its fresh seeds (analysis.gap.factorial_specs)."""
+        """Every run of the gap study's factorial, on its fresh seeds (:func:`factorial_specs`)."""
         if self.factorial_replicates < 2:
             raise ValueError(f"the factorial's intervals need at least 2 runs per cell, got "
                              f"{self.factorial_replicates}")
@@ -70,7 +87,7 @@ class Budget:
         longer = dataclasses.replace(self.config(), episodes=EXTENSION_FACTOR * self.episodes)
         specs = []
         for variant, limit in CONTINUED_COLLAPSED.items():
-            seeds, flags = ablation.seeds(variant), variant_collapse(ablation, variant)["collapsed"]
+            seeds, flags = ablation.seeds(variant), group_collapse(ablation, variant)["collapsed"]
             fell = [seed for seed, flag in zip(seeds, flags) if flag][:limit]
             kept = [seed for seed, flag in zip(seeds, flags) if not flag][:len(fell)]
             specs += [RunSpec(variant, seed, variant_config(variant, longer)) for seed in sorted(fell + kept)]

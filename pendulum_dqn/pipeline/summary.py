@@ -10,17 +10,17 @@ from pathlib import Path
 import numpy as np
 
 from ..agent.streams import evaluation_states
-from ..analysis.ablation import ablation_effects, effect_decomposition, variant_collapse
-from ..analysis.claims import decide_claims, decide_claims_iqm, decide_worded_claims, verdict_sensitivity
+from ..analysis.ablation import ablation_effects, effect_decomposition, group_collapse
+from ..analysis.claims import decide_claims, decide_claims_iqm, decide_worded_claims, verdict_robustness
 from ..analysis.diagnostics import collapse_changes, variant_diagnostics
 from ..analysis.evaluation import constant_policy, random_policy, rollouts
 from ..analysis.extension import continuation, long_runs
 from ..analysis.narration import swing_ups
-from ..analysis.plan import COLLAPSE_MARGIN, COLLAPSE_SENSITIVITY_MARGINS, MARGIN, deviations, history, plan_summary
+from ..analysis.plan import COLLAPSE_MARGIN, COLLAPSE_ROBUSTNESS_MARGINS, MARGIN, deviations, history, plan_summary
 from ..analysis.statistics import bootstrap_ci, probabilities_of_improvement, probability_of_improvement, summarize
 from ..analysis.tables import ROWS, ablation_summaries
 from ..analysis.verdicts import CONFIDENCE
-from ..baselines.ceiling import truncation_gap
+from ..baselines.ceiling import truncation_bound
 from ..baselines.results import OptimalResult, optimal_columns
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_text_atomically
@@ -53,7 +53,7 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
     """Everything the report states, as plain JSON-able numbers (the contract other tools read).
 
     ``q_learning``: the tabular runs (the baselines' ``q-learning`` study folder), scored as the variants are.
-    ``gap``: the gap study's summary (``analysis.gap.gap_summary``, as gap.json holds it), kept
+    ``gap``: the gap study's summary (``analysis.gap_study.gap_summary``, as gap.json holds it), kept
     under ``gap`` with its cells' and confirmation's collapse rates added to ``collapse``.
     ``extension``: the extension's runs (:func:`load_extension`), or None: ``extension`` is then None.
     """
@@ -68,19 +68,19 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
         entry["seeds"] = len(next(iter(column.values())).values)
         agents[name] = entry
     for source in scored:  # the evaluation noise of one run's score, averaged over seeds
-        for variant in source.variants:
+        for variant in source.groups:
             for score, discounted, label in ROWS:
                 agents[variant][keys[label]]["evaluation_se"] = float(
                     source.evaluation_se(variant, score, discounted=discounted).mean())
-    config = study.runs[study.variants[0]][0].spec.config
-    result = {"agents": agents, "variants": study.variants,
+    config = study.runs[study.groups[0]][0].spec.config
+    result = {"agents": agents, "variants": study.groups,
               "evaluation": {"validation_states": config.n_eval_states, "validation_seed": config.eval_seed,
                              "test_states": config.n_test_states, "test_seed": config.test_seed,
                              "tail_fraction": TAIL_FRACTION, "scores": {keys[label]: label for *_, label in ROWS}},
               "thresholds": {"margin": MARGIN, "confidence": CONFIDENCE, "collapse_margin": COLLAPSE_MARGIN},
               "plan": plan_summary(), "plan_history": history(), "deviations": deviations()}
     if q_learning is not None:
-        result["q_learning"] = q_learning.runs[q_learning.variants[0]][0].spec.tabular.to_dict()
+        result["q_learning"] = q_learning.runs[q_learning.groups[0]][0].spec.tabular.to_dict()
     ceiling = None
     if optimal is not None:
         ceiling = float(optimal.test_discounted_return.mean())
@@ -94,7 +94,7 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
             "expected_start_value_order": extrapolated.order if extrapolated else float("nan"),
             "expected_start_value_by_grid": optimal.expected_start_value,
             "quadrature_error": max(optimal.quadrature_error),
-            "truncation_gap": truncation_gap(optimal.gamma, PendulumConfig().horizon),
+            "truncation_bound": truncation_bound(optimal.gamma, PendulumConfig().horizon),
             "test_discounted": ceiling,
             "test_discounted_se": float(optimal.test_discounted_return.std(ddof=1)
                                         / np.sqrt(len(optimal.test_discounted_return))),
@@ -103,40 +103,41 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
             "validation_discounted": float(optimal.eval_discounted_return.mean()),
             "resolutions": optimal.resolutions, "refinement_changes": optimal.refinement_changes()}
     result["calibration"] = calibration(config, ceiling if optimal is not None else None)
-    result["extension"] = ({"continuation": continuation(study, extension), "long_runs": long_runs(extension)}
-                           if extension is not None else None)
+    # the extension (exploratory; None without it): the continued runs, and the two cells' long runs
+    result["continuation"] = continuation(study, extension) if extension is not None else None
+    result["extension"] = {"long_runs": long_runs(extension)} if extension is not None else None
     result["claims"] = decide_claims(study)
     result["claims_worded"] = decide_worded_claims(study)
-    result["claims_iqm"] = decide_claims_iqm(study)  # a sensitivity analysis (plan: deviations)
-    result["sensitivity"] = verdict_sensitivity(study)
-    if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(study.variants):
+    result["claims_iqm"] = decide_claims_iqm(study)  # a robustness check (plan: deviations)
+    result["verdict_robustness"] = verdict_robustness(study)
+    if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(study.groups):
         result["ablation"] = {"effects": ablation_effects(study), "decomposition": effect_decomposition(study)}
-    result["collapse"] = {variant: variant_collapse(study, variant) for variant in study.variants}
-    result["collapse_sensitivity"] = {f"{margin:g}": {variant: variant_collapse(study, variant, margin)
-                                                      for variant in study.variants}
-                                      for margin in COLLAPSE_SENSITIVITY_MARGINS}
+    result["collapse"] = {variant: group_collapse(study, variant) for variant in study.groups}
+    result["collapse_robustness"] = {f"{margin:g}": {variant: group_collapse(study, variant, margin)
+                                                      for variant in study.groups}
+                                      for margin in COLLAPSE_ROBUSTNESS_MARGINS}
     # exploratory (plan: deviations): what each run believed at each evaluation, and how it moved at collapse
     result["collapse_diagnostics"] = {variant: variant_diagnostics(study, variant, horizon=PendulumConfig().horizon)
-                                      for variant in study.variants}
+                                      for variant in study.groups}
     result["collapse_changes"] = collapse_changes(result["collapse_diagnostics"])
     result["swing_up"] = {}
-    for variant in study.variants:  # descriptive: from rest, does each seed's final policy reach upright?
+    for variant in study.groups:  # descriptive: from rest, does each seed's final policy reach upright?
         steps = swing_ups(study, variant)
         reached = [step for step in steps if step is not None]
         result["swing_up"][variant] = {"count": len(reached), "n": len(steps), "steps": steps,
                                        "median_step": float(np.median(reached)) if reached else None}
     if gap is not None:
         result["gap"] = gap
-        result["collapse"].update({cell["variant"]: cell["collapse"] for cell in gap["cells"]})
+        result["collapse"].update({cell["group"]: cell["collapse"] for cell in gap["cells"]})
         result["collapse"]["gap-confirmation"] = gap["confirmation"]["collapse"]
-    finals = {v: study.scores(v, "final") for v in study.variants}
+    finals = {v: study.scores(v, "final") for v in study.groups}
     result["probability_of_improvement"] = {
         f"{a} > {b}": {"value": probability_of_improvement(finals[a], finals[b]),
                        "ci95": list(bootstrap_ci(probabilities_of_improvement, finals[a], finals[b]))}
-        for a in study.variants for b in study.variants if a != b}
+        for a in study.groups for b in study.groups if a != b}
     manifest = study.manifest
     # no wall times here: summary.json holds only what the inputs decide (see timing())
-    result["study"] = {"seeds": {v: len(study.runs[v]) for v in study.variants},
+    result["study"] = {"seeds": {v: len(study.runs[v]) for v in study.groups},
                        "commit": manifest.get("commit"), "versions": manifest.get("versions"),
                        "machine": manifest.get("machine"), "engine": manifest.get("engine"),
                        "threads": manifest.get("threads"), "config": manifest.get("standard_config"),

@@ -1,4 +1,4 @@
-"""The report's LaTeX tables from ``summary.json``: the claims, their sensitivity, the plan, its
+"""The report's LaTeX tables from ``summary.json``: the claims, their robustness, the plan, its
 deviations and the hyperparameters."""
 
 from __future__ import annotations
@@ -44,9 +44,9 @@ def quotes_table_latex(claims: list[dict]) -> str:
                     [r"claim & the course report's words & tested on, and why"], rows)
 
 
-def sensitivity_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[str, str] | None = None,
+def robustness_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[str, str] | None = None,
                             equivalences: set[str] | None = None) -> str:
-    """Each claim's Holm-adjusted verdict at every δ of the plan's sensitivity list (final score),
+    """Each claim's Holm-adjusted verdict at every δ of the plan's robustness list (final score),
     for every score (the plan's δ), and, given ``iqm`` (id → verdict), on the seeds' IQM. A claim not
     in ``equivalences`` (when given) has no margin: its δ columns read n/a."""
     margins, scores = list(rows[0]["margins"]), list(rows[0]["scores"])
@@ -66,14 +66,14 @@ def sensitivity_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[s
     return booktabs("l" + "c" * (len(margins) + len(scores) + (1 if iqm else 0)), header, lines)
 
 
-def collapse_table_latex(sensitivity: dict[str, dict[str, dict]], variants: list[str]) -> str:
-    """Collapsed runs of each variant at every Δ of the plan's sensitivity list: count/n (Wilson 95%)."""
-    margins = list(sensitivity)
+def collapse_table_latex(by_margin: dict[str, dict[str, dict]], variants: list[str]) -> str:
+    """Collapsed runs of each variant at every Δ of the plan's robustness list: count/n (Wilson 95%)."""
+    margins = list(by_margin)
     rows = []
     for variant in variants:
         cells = []
         for margin in margins:
-            entry = sensitivity[margin][variant]
+            entry = by_margin[margin][variant]
             low, high = (f"{100 * v:.0f}" for v in entry["ci95"])
             cells.append(rf"{entry['count']}/{entry['n']} \scriptsize({low}--{high}\%)")
         rows.append(latex_escape(variant) + " & " + " & ".join(cells))

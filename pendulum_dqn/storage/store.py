@@ -36,7 +36,7 @@ RECORD_FIELDS = ("train_return", "train_discounted_return", "loss", "epsilon", "
 def run_filename(spec: RunSpec, key: str | None = None) -> str:
     """A run file's name in its study folder: which run it is, then its cache key if it has one
     (``pipeline.run_store``'s files do)."""
-    return f"{spec.variant}-seed{spec.seed}{f'-{key}' if key else ''}.npz"
+    return f"{spec.group}-seed{spec.seed}{f'-{key}' if key else ''}.npz"
 
 
 def save_run(path: Path, result: RunResult) -> None:
@@ -47,7 +47,7 @@ def save_run(path: Path, result: RunResult) -> None:
     arrays["best_index"] = np.array(result.best_index, dtype=np.int64)
     # wall time is left to the manifest: the run file holds only what the seed decides,
     # so the same run gives the same bytes
-    meta = {"format": RUN_FORMAT, "variant": result.spec.variant, "seed": result.spec.seed,
+    meta = {"format": RUN_FORMAT, "group": result.spec.group, "seed": result.spec.seed,
             "config": result.spec.config.to_dict()}
     if result.spec.tabular is not None:  # absent from a DQN run's file, whose bytes it would change
         meta["tabular"] = result.spec.tabular.to_dict()
@@ -75,7 +75,7 @@ def load_run(path: Path, *, wall_time_s: float = float("nan"), batch_size_runs: 
         return {name.split("/", 1)[1]: value for name, value in arrays.items() if name.startswith(prefix + "/")}
 
     tabular = QLearningConfig.from_dict(meta["tabular"]) if "tabular" in meta else None
-    spec = RunSpec(meta["variant"], meta["seed"], DQNConfig(**meta["config"]), tabular)
+    spec = RunSpec(meta["group"], meta["seed"], DQNConfig(**meta["config"]), tabular)
     return RunResult(spec=spec, **{name: arrays[name] for name in RECORD_FIELDS}, parameters=weights("parameters"),
                      best_index=int(arrays["best_index"]), best_parameters=weights("best_parameters"),
                      wall_time_s=wall_time_s, batch_size_runs=batch_size_runs)
@@ -127,7 +127,7 @@ def current_commit() -> str | None:
 
 def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, Any],
                    paths: list[str] | None = None, entries: list[dict] | None = None) -> Path:
-    """``folder/manifest.json``: the runs (variant, seed, relative path, SHA-256) and how they were made.
+    """``folder/manifest.json``: the runs (group, seed, relative path, SHA-256) and how they were made.
 
     ``paths`` are the run files relative to ``folder``, default :func:`run_filename`;
     ``entries`` are more fields of each run's entry, in the order of ``results`` (where it ran,
@@ -136,7 +136,7 @@ def write_manifest(folder: Path, results: list[RunResult], *, extra: dict[str, A
     paths = paths or [run_filename(r.spec) for r in results]
     entries = entries or [{} for _ in results]
     manifest = {
-        "runs": [{"variant": r.spec.variant, "seed": r.spec.seed, "path": path,
+        "runs": [{"group": r.spec.group, "seed": r.spec.seed, "path": path,
                   "sha256": file_sha256(Path(folder) / path), "config": r.spec.config.to_dict(),
                   "wall_time_s": r.wall_time_s, "batch_size_runs": r.batch_size_runs, **more}
                  for r, path, more in zip(results, paths, entries)],
@@ -164,9 +164,9 @@ def load_manifest(folder: Path) -> dict[str, Any]:
     if not isinstance(manifest, dict) or not isinstance(manifest.get("runs"), list):
         raise ValueError(f"{path} is damaged (no list of runs)")
     for entry in manifest["runs"]:
-        if not (isinstance(entry, dict) and isinstance(entry.get("variant"), str)
+        if not (isinstance(entry, dict) and isinstance(entry.get("group"), str)
                 and isinstance(entry.get("seed"), int) and is_run_file_name(entry.get("path"))):
-            raise ValueError(f"{path} is damaged (a run entry without variant, seed and a file name in the folder: "
+            raise ValueError(f"{path} is damaged (a run entry without group, seed and a file name in the folder: "
                              f"{str(entry)[:80]})")
     return manifest
 

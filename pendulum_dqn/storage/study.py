@@ -16,20 +16,21 @@ from .store import load_manifest, verified_run
 
 @dataclasses.dataclass(frozen=True)
 class Study:
-    """Every run of a study folder, grouped by variant in the order of ``VARIANTS``."""
+    """Every run of a study folder by its group (``RunSpec.group``): the ablation's variants in the
+    order of ``VARIANTS``, then any other group (a baseline, factorial cells) by name."""
 
     folder: Path
     manifest: dict
     runs: dict[str, list[RunResult]]
-    """variant → its runs, sorted by seed."""
+    """group → its runs, sorted by seed."""
 
     @classmethod
-    def load(cls, folder: str | Path, *, variants: tuple[str, ...] | None = None) -> Study:
-        """The study in ``folder`` (only the runs of ``variants`` if given), every run file read
+    def load(cls, folder: str | Path, *, groups: tuple[str, ...] | None = None) -> Study:
+        """The study in ``folder`` (only the runs of ``groups`` if given), every run file read
         checked against the manifest's SHA-256."""
         folder = Path(folder)
         manifest = load_manifest(folder)
-        entries = [entry for entry in manifest["runs"] if variants is None or entry["variant"] in variants]
+        entries = [entry for entry in manifest["runs"] if groups is None or entry["group"] in groups]
         return cls.from_results([verified_run(folder, entry) for entry in entries], folder=folder, manifest=manifest)
 
     @classmethod
@@ -38,31 +39,31 @@ class Study:
         """A study of runs held in memory, e.g. a short run in a notebook (nothing saved)."""
         grouped: dict[str, list[RunResult]] = {}
         for result in results:
-            grouped.setdefault(result.spec.variant, []).append(result)
+            grouped.setdefault(result.spec.group, []).append(result)
         order = [v for v in VARIANTS if v in grouped] + sorted(set(grouped) - set(VARIANTS))
         return cls(folder=folder, manifest=manifest or {},
                    runs={v: sorted(grouped[v], key=lambda r: r.spec.seed) for v in order})
 
     @property
-    def variants(self) -> list[str]:
+    def groups(self) -> list[str]:
         return list(self.runs)
 
-    def seeds(self, variant: str) -> list[int]:
-        return [run.spec.seed for run in self.runs[variant]]
+    def seeds(self, group: str) -> list[int]:
+        return [run.spec.seed for run in self.runs[group]]
 
-    def stacked(self, variant: str, record: str) -> np.ndarray:
-        """A record of every seed of ``variant`` with a leading seed axis, e.g. (S, E) or (S, V, n_states)."""
-        return np.stack([getattr(run, record) for run in self.runs[variant]])
+    def stacked(self, group: str, record: str) -> np.ndarray:
+        """A record of every seed of ``group`` with a leading seed axis, e.g. (S, E) or (S, V, n_states)."""
+        return np.stack([getattr(run, record) for run in self.runs[group]])
 
-    def eval_episodes(self, variant: str) -> np.ndarray:
-        return self.runs[variant][0].eval_episodes
+    def eval_episodes(self, group: str) -> np.ndarray:
+        return self.runs[group][0].eval_episodes
 
-    def eval_curve(self, variant: str, *, discounted: bool) -> np.ndarray:
+    def eval_curve(self, group: str, *, discounted: bool) -> np.ndarray:
         """Greedy return averaged over the validation states; (S, V)."""
         record = "eval_discounted_return" if discounted else "eval_return"
-        return self.stacked(variant, record).mean(-1)
+        return self.stacked(group, record).mean(-1)
 
-    def scores(self, variant: str, score: str, *, discounted: bool = True) -> np.ndarray:
+    def scores(self, group: str, score: str, *, discounted: bool = True) -> np.ndarray:
         """Per seed, one of :data:`SCORES`; (S,).
 
         'final' and 'best' are means over the held-out test states (of the final weights and of
@@ -70,17 +71,17 @@ class Study:
         the validation evaluations, a score that a run which learns and then forgets cannot
         reach by one lucky evaluation.
         """
-        return self._per_state(variant, score, discounted=discounted).mean(-1)
+        return self._per_state(group, score, discounted=discounted).mean(-1)
 
-    def evaluation_se(self, variant: str, score: str, *, discounted: bool = True) -> np.ndarray:
+    def evaluation_se(self, group: str, score: str, *, discounted: bool = True) -> np.ndarray:
         """Per seed, the standard error of :meth:`scores` over its start states: the evaluation
         noise of one run's score, apart from the noise between seeds; (S,)."""
-        per_state = self._per_state(variant, score, discounted=discounted)
+        per_state = self._per_state(group, score, discounted=discounted)
         return per_state.std(-1, ddof=1) / np.sqrt(per_state.shape[-1])
 
-    def _per_state(self, variant: str, score: str, *, discounted: bool) -> np.ndarray:
-        validation = self.stacked(variant, "eval_discounted_return" if discounted else "eval_return")
-        test = self.stacked(variant, "test_discounted_return" if discounted else "test_return")
+    def _per_state(self, group: str, score: str, *, discounted: bool) -> np.ndarray:
+        validation = self.stacked(group, "eval_discounted_return" if discounted else "eval_return")
+        test = self.stacked(group, "test_discounted_return" if discounted else "test_return")
         return per_state_scores(validation, test, score)
 
 

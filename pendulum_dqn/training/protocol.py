@@ -52,9 +52,11 @@ def parameter_norms(parameters: dict[str, np.ndarray]) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class RunSpec:
-    """One run: a variant's name, its config and a seed."""
+    """One run: the name of its group, its config and a seed."""
 
-    variant: str
+    group: str
+    """The runs it is analysed with: an ablation variant ('standard', ...), 'q-learning', a factorial
+    cell ('gap+huber', ...), 'gap-confirmation', an extension group ('long-course', ...)."""
     seed: int
     config: DQNConfig
     """A DQN run's settings; a tabular run uses the protocol's among them (γ, ε, episodes, evaluation)."""

@@ -59,8 +59,8 @@ def cell_config(levels, standard: DQNConfig = DQNConfig()) -> DQNConfig:
     return dataclasses.replace(standard, **fields)
 
 
-def cell_variant(levels) -> str:
-    """The run name (``RunSpec.variant``) of a cell's runs, e.g. 'gap+huber+adam+lr' ('gap' when
+def cell_group(levels) -> str:
+    """The run name (``RunSpec.group``) of a cell's runs, e.g. 'gap+huber+adam+lr' ('gap' when
     every factor is at its course level)."""
     return "gap" + "".join(f"+{factor.name}" for factor, level in zip(FACTORS, levels) if level > 0)
 
@@ -72,5 +72,5 @@ def cell_label(levels, *, short: bool = False) -> str:
     return (" + " if short else ", ").join(names) or "course"
 
 
-CONFIRMATION_VARIANT = "gap-confirmation"
+CONFIRMATION_GROUP = "gap-confirmation"
 """The run name of the confirmation runs of the configuration the factorial predicts best."""

@@ -41,11 +41,11 @@ from pathlib import Path
 import numpy as np
 from IPython.display import Markdown, display
 
-from pendulum_dqn.agent.gap import CONFIRMATION_VARIANT, cell_label
+from pendulum_dqn.agent.factors import CONFIRMATION_GROUP, cell_label
 from pendulum_dqn.analysis import figures, narration
-from pendulum_dqn.analysis.gap import gap_summary
+from pendulum_dqn.analysis.gap_study import gap_summary
 from pendulum_dqn.baselines.results import load_optimal
-from pendulum_dqn.pipeline import gap_report
+from pendulum_dqn.pipeline import gap_study_report
 from pendulum_dqn.pipeline.summary import finite, write_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
@@ -55,7 +55,7 @@ figures_dir.mkdir(parents=True, exist_ok=True)
 results_dir.mkdir(parents=True, exist_ok=True)
 factorial = Study.load(gap_dir)
 confirmation = Study.load(confirmation_dir)
-pilot = Study.load(study_dir, variants=("standard",))  # the design power's spread: the base config, other seeds
+pilot = Study.load(study_dir, groups=("standard",))  # the design power's spread: the base config, other seeds
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 ceiling = float(optimal.test_discounted_return.mean())
 summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, optimal.test_discounted_return))  # no inf in JSON
@@ -132,7 +132,7 @@ display(Markdown(narration.interaction_sentence(summary["interactions"])))
 # %%
 shares = {cell_label(cell["levels"], short=True): np.asarray(cell["final_values"]) / ceiling
           for cell in summary["cells"]}
-shares["confirmation"] = confirmation.scores(CONFIRMATION_VARIANT, "final") / ceiling
+shares["confirmation"] = confirmation.scores(CONFIRMATION_GROUP, "final") / ceiling
 figures.share_of_optimum_plot(shares, target=summary["target_share"], row_height=0.17,
                               xlabel=figures.CELLS_XLABEL, out=figures_dir / "gap-cells")
 
@@ -164,6 +164,6 @@ display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–
 
 # %%
 write_summary(results_dir / "gap.json", summary)
-write_text_atomically(results_dir / "gap-macros.tex", gap_report.gap_macros(summary))
-write_text_atomically(results_dir / "gap-effects-table.tex", gap_report.gap_effects_table_latex(summary))
+write_text_atomically(results_dir / "gap-macros.tex", gap_study_report.gap_macros(summary))
+write_text_atomically(results_dir / "gap-effects-table.tex", gap_study_report.gap_effects_table_latex(summary))
 sorted(path.name for path in results_dir.glob("gap*"))

@@ -1,6 +1,6 @@
 """The gap study's analysis: a 2^(6−2) factorial over six choices, then a confirmation.
 
-The design (``analysis.plan``): six two-level factors (``agent.gap.FACTORS``), the
+The design (``analysis.plan``): six two-level factors (``agent.factors.FACTORS``), the
 resolution-IV fraction of generators E = ABC and F = BCD in 16 cells, 3 runs per cell on
 fresh seeds, so that every main effect is estimated from all 48 runs (24 at each level) and
 is aliased only with three-factor interactions. Two-factor interactions are aliased in
@@ -31,11 +31,9 @@ import dataclasses
 import numpy as np
 from scipy import stats
 
-from ..agent.config import DQNConfig
-from ..agent.gap import CONFIRMATION_VARIANT, FACTORS, cell_config, cell_label, cell_variant
+from ..agent.factors import CONFIRMATION_GROUP, FACTORS, cell_group, cell_label
 from ..storage.study import Study
-from ..training.protocol import RunSpec
-from .ablation import variant_collapse
+from .ablation import group_collapse
 from .collapse import collapse_summary, collapsed, wilson_interval
 from .factorial import (
     Design,
@@ -49,8 +47,6 @@ from .multiplicity import holm
 from .plan import (
     ALPHA,
     COLLAPSE_MARGIN,
-    CONFIRMATION_FIRST_SEED,
-    FACTORIAL_FIRST_SEED,
     FACTORIAL_GENERATORS,
     FAMILY_OF_RESPONSE,
     GAP_RESPONSES,
@@ -64,21 +60,8 @@ from .verdicts import HELPS, HURTS, INCONCLUSIVE, Greater, adjusted_verdict, dec
 
 
 def gap_design() -> Design:
-    """The plan's 2^(6−2) fraction over :data:`~pendulum_dqn.agent.gap.FACTORS`."""
+    """The plan's 2^(6−2) fraction over :data:`~pendulum_dqn.agent.factors.FACTORS`."""
     return Design.regular(len(FACTORS), FACTORIAL_GENERATORS)
-
-
-def factorial_specs(standard: DQNConfig, replicates: int) -> list[RunSpec]:
-    """Every run of the factorial: run r of cell c has seed FACTORIAL_FIRST_SEED + C·r + c."""
-    cells = gap_design().cells
-    return [RunSpec(cell_variant(levels), FACTORIAL_FIRST_SEED + len(cells) * r + c, cell_config(levels, standard))
-            for r in range(replicates) for c, levels in enumerate(cells)]
-
-
-def confirmation_specs(levels, standard: DQNConfig, seeds: int) -> list[RunSpec]:
-    """The confirmation runs of the cell ``levels`` (K,), on seeds CONFIRMATION_FIRST_SEED onwards."""
-    config = cell_config(levels, standard)
-    return [RunSpec(CONFIRMATION_VARIANT, CONFIRMATION_FIRST_SEED + s, config) for s in range(seeds)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,12 +98,12 @@ def factorial_runs(study: Study, design: Design | None = None) -> FactorialRuns:
     design = design or gap_design()
     rows = []
     for levels in design.cells:
-        variant = cell_variant(levels)
-        runs = study.runs.get(variant, [])
+        group = cell_group(levels)
+        runs = study.runs.get(group, [])
         for run in runs:
             for factor, level in zip(FACTORS, levels):
                 if getattr(run.spec.config, factor.field) != (factor.high if level > 0 else factor.low):
-                    raise ValueError(f"{variant} seed {run.spec.seed} has {factor.field} = "
+                    raise ValueError(f"{group} seed {run.spec.seed} has {factor.field} = "
                                      f"{getattr(run.spec.config, factor.field)!r}, not its cell's level")
         rows.append(runs)
     counts = {len(runs) for runs in rows}
@@ -129,7 +112,7 @@ def factorial_runs(study: Study, design: Design | None = None) -> FactorialRuns:
                          f"{[len(runs) for runs in rows]}")
     runs = [run for cell_runs in rows for run in cell_runs]
     cell = np.repeat(np.arange(len(design.cells)), counts.pop())
-    scores = {score: np.concatenate([Study.from_results(r).scores(r[0].spec.variant, score) for r in rows])
+    scores = {score: np.concatenate([Study.from_results(r).scores(r[0].spec.group, score) for r in rows])
               for score in ("final", "best")}
     return FactorialRuns(levels=design.cells[cell].astype(np.int8), cell=cell,
                          seeds=np.array([run.spec.seed for run in runs]), final=scores["final"], best=scores["best"],
@@ -209,7 +192,7 @@ def design_entry(design: Design, runs: FactorialRuns) -> dict:
     per_cell = len(runs.cell) // len(design.cells)
     return {"factors": [{"letter": letter, "name": f.name, "field": f.field, "low": f.low, "high": f.high,
                          "label": f.label} for letter, f in zip(letters, FACTORS)],
-            "cells": [{"levels": [int(v) for v in levels], "variant": cell_variant(levels), "label": cell_label(levels),
+            "cells": [{"levels": [int(v) for v in levels], "group": cell_group(levels), "label": cell_label(levels),
                        "seeds": [int(s) for s in runs.seeds[runs.cell == c]]} for c, levels in enumerate(design.cells)],
             "generators": design.generators, "defining_relation": design.defining_relation(),
             "resolution": design.resolution(),
@@ -228,7 +211,7 @@ def design_power(runs: FactorialRuns, pilot: Study) -> dict:
     for response in GAP_RESPONSES:
         effect = MINIMAL_EFFECTS[FAMILY_OF_RESPONSE[response]]
         if response == "collapse":
-            flags = variant_collapse(pilot, "standard")
+            flags = group_collapse(pilot, "standard")
             power, mde = collapse_effect_power(flags["rate"], len(runs.cell) // 2, effect, level)
             pilot_spread = {"rate": flags["rate"], "count": flags["count"]}
         else:
@@ -252,7 +235,7 @@ def cell_summaries(runs: FactorialRuns, design: Design, ceiling: float) -> list[
         mine = runs.cell == c
         collapse = collapse_summary(runs.final[mine], runs.best[mine], runs.curves[mine], runs.episodes,
                                     COLLAPSE_MARGIN)
-        rows.append({"variant": cell_variant(levels), "label": cell_label(levels), "levels": [int(v) for v in levels],
+        rows.append({"group": cell_group(levels), "label": cell_label(levels), "levels": [int(v) for v in levels],
                      "final": float(runs.final[mine].mean()), "best": float(runs.best[mine].mean()),
                      "final_share": float(runs.final[mine].mean() / ceiling), "final_values": runs.final[mine].tolist(),
                      "collapse": rates(collapse)})
@@ -264,18 +247,18 @@ def confirmation_entry(confirmation: Study, runs: FactorialRuns, levels: np.ndar
     "reaches 95%" verdict (a family of one), and its design power at the plan's effect with the
     factorial's within-cell residuals as the spread."""
     expected = {f.field: f.high if level > 0 else f.low for f, level in zip(FACTORS, levels)}
-    if any(getattr(run.spec.config, field) != value for run in confirmation.runs[CONFIRMATION_VARIANT]
+    if any(getattr(run.spec.config, field) != value for run in confirmation.runs[CONFIRMATION_GROUP]
            for field, value in expected.items()):
         raise ValueError(f"the confirmation runs are not of the configuration the factorial predicts best "
                          f"({cell_label(levels)}): rerun `reproduce` to train them")
-    final = confirmation.scores(CONFIRMATION_VARIANT, "final")
+    final = confirmation.scores(CONFIRMATION_GROUP, "final")
     shares = final / ceiling
     test = decide(Greater(), shares - TARGET_SHARE)
     residuals = within_cell_residuals(runs.final, runs.cell)[1] / ceiling
     power, mde = greater_power(residuals, len(final), MINIMAL_EFFECTS["confirmation"], ALPHA, centred=True)
-    collapse = variant_collapse(confirmation, CONFIRMATION_VARIANT)
+    collapse = group_collapse(confirmation, CONFIRMATION_GROUP)
     return {"config": expected, "levels": [int(v) for v in levels],
-            "label": cell_label(levels), "seeds": confirmation.seeds(CONFIRMATION_VARIANT),
+            "label": cell_label(levels), "seeds": confirmation.seeds(CONFIRMATION_GROUP),
             "final": float(final.mean()), "final_values": final.tolist(), "share": float(shares.mean()),
             "ci95": [v + TARGET_SHARE for v in test["ci95"]], "p": test["p"], "p_holm": test["p"],
             "verdict": adjusted_verdict(test, test["p"]), "design_power": power, "mde": mde,
@@ -284,7 +267,7 @@ def confirmation_entry(confirmation: Study, runs: FactorialRuns, levels: np.ndar
 
 
 def least_squares_effects(runs: FactorialRuns) -> dict[str, list[dict]]:
-    """A declared sensitivity analysis: each score's main effects by least squares with the pooled
+    """A declared robustness check: each score's main effects by least squares with the pooled
     within-cell t (N − C df, ``analysis.robust.pooled_t_effects``) as one Holm family, beside the
     residual bootstrap; each with the MDE the design had at its own spread, (t(1 − α/6) + t(0.8))·se
     (a description after the data). {response: [{factor, estimate, ci95, p_holm, verdict, mde, ...}]}"""
@@ -306,7 +289,7 @@ def confirmation_prediction(runs: FactorialRuns, levels: np.ndarray, confirmatio
     prediction = main_effects_prediction(runs.levels, runs.cell, runs.final, levels, len(entry["seeds"]))
     result = {"predicted_final": prediction, "observed_final": entry["final"]}
     if ceiling_per_state is not None:
-        per_state = np.stack([run.test_discounted_return[0] for run in confirmation.runs[CONFIRMATION_VARIANT]])
+        per_state = np.stack([run.test_discounted_return[0] for run in confirmation.runs[CONFIRMATION_GROUP]])
         result["share_joint_bootstrap"] = joint_share_interval(per_state, ceiling_per_state, target=TARGET_SHARE)
     return result
 
@@ -316,8 +299,8 @@ def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: fl
     """Everything the report says of the gap study, as plain JSON-able numbers.
 
     Args:
-        factorial: the runs of every cell (``agent.gap.cell_variant`` names them).
-        confirmation: the confirmation runs (``agent.gap.CONFIRMATION_VARIANT``).
+        factorial: the runs of every cell (``agent.factors.cell_group`` names them).
+        confirmation: the confirmation runs (``agent.factors.CONFIRMATION_GROUP``).
         pilot: the ablation's standard runs, the spread the design power is computed with.
         ceiling: the optimal controller's mean discounted return on the same test states.
         ceiling_per_state: (T,) its return from each of those states, for the share's interval that

@@ -7,19 +7,18 @@ import numpy as np
 import pytest
 
 from pendulum_dqn.agent.config import DQNConfig
-from pendulum_dqn.agent.gap import CONFIRMATION_VARIANT, FACTORS, cell_config, cell_label, cell_variant
+from pendulum_dqn.agent.factors import CONFIRMATION_GROUP, FACTORS, cell_config, cell_group, cell_label
 from pendulum_dqn.analysis import plan
-from pendulum_dqn.analysis.gap import (
-    confirmation_specs,
+from pendulum_dqn.analysis.gap_study import (
     factorial_runs,
-    factorial_specs,
     gap_design,
     gap_summary,
     newcombe_interval,
     predicted_best,
 )
 from pendulum_dqn.analysis.multiplicity import holm
-from pendulum_dqn.pipeline import gap_report, pdf, study_definition
+from pendulum_dqn.pipeline import gap_study_report, pdf, study_definition
+from pendulum_dqn.pipeline.study_definition import confirmation_specs, factorial_specs
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.executor import batches
 from pendulum_dqn.training.protocol import RunSpec
@@ -43,12 +42,12 @@ def studies():
 
 
 def test_cells_set_the_factors_fields():
-    assert cell_config([-1] * 6, TINY) == TINY and cell_variant([-1] * 6) == "gap"
+    assert cell_config([-1] * 6, TINY) == TINY and cell_group([-1] * 6) == "gap"
     assert cell_label([-1] * 6) == "course"
     everything = cell_config([1] * 6, TINY)
     assert everything == dataclasses.replace(TINY, loss="huber", double_q=True, optimizer="adam", max_grad_norm=10.0,
                                              learning_rate=3e-4, replay_capacity=100_000)
-    assert cell_variant([1, -1, 1, -1, -1, -1]) == "gap+huber+adam"
+    assert cell_group([1, -1, 1, -1, -1, -1]) == "gap+huber+adam"
     with pytest.raises(ValueError, match="to -1 or \\+1"):
         cell_config([1, 0, 1, 1, 1, 1])
     with pytest.raises(ValueError, match="not the factor lr's '-' level"):
@@ -60,11 +59,11 @@ def test_factorial_runs_on_fresh_seeds_that_the_plan_fixes():
     seeds = [spec.seed for spec in specs]
     assert len(specs) == 48 and len(set(seeds)) == 48 and set(seeds) == set(range(100, 148))
     assert not set(seeds) & set(range(plan.ABLATION_SEEDS))  # no ablation, pilot or sweep seed
-    levels = {spec.variant: spec for spec in specs}
-    assert set(levels) == {cell_variant(row) for row in gap_design().cells}
+    levels = {spec.group: spec for spec in specs}
+    assert set(levels) == {cell_group(row) for row in gap_design().cells}
     confirm = confirmation_specs(np.ones(6), TINY, plan.CONFIRMATION_SEEDS)
     assert [spec.seed for spec in confirm] == list(range(200, 208))
-    assert {spec.variant for spec in confirm} == {CONFIRMATION_VARIANT}
+    assert {spec.group for spec in confirm} == {CONFIRMATION_GROUP}
     budget = study_definition.Budget()
     assert (budget.factorial_replicates, budget.confirmation_seeds) == (3, 8)
     with pytest.raises(ValueError, match="at least 2 runs per cell"):
@@ -90,12 +89,12 @@ def test_effects_agree_with_direct_computation(studies):
             assert entry["verdict"] == "inconclusive" or entry["p_holm"] < plan.ALPHA
     # the runs in each cell are of that cell's config, and the manifest's seeds are the plan's
     for c, cell in enumerate(summary["design"]["cells"]):
-        assert cell["variant"] == cell_variant(gap_design().cells[c]) and len(cell["seeds"]) == 2
+        assert cell["group"] == cell_group(gap_design().cells[c]) and len(cell["seeds"]) == 2
     best = summary["predicted_best"]["levels"]
     finals = {e["factor"]: e["estimate"] for e in by_response["final"]}
     assert best == [1 if finals[f.name] > 0 else -1 for f in FACTORS]
     confirmed = summary["confirmation"]
-    shares = confirmation.scores(CONFIRMATION_VARIANT, "final") / 12.5
+    shares = confirmation.scores(CONFIRMATION_GROUP, "final") / 12.5
     assert confirmed["share"] == pytest.approx(shares.mean()) and confirmed["seeds"] == [200, 201, 202]
     assert confirmed["verdict"] in ("holds", "does not hold", "inconclusive")
 
@@ -113,7 +112,7 @@ def test_confirmation_of_another_configuration_is_refused(studies):
 def test_unbalanced_factorial_is_refused(studies):
     factorial, _, _ = studies
     fewer = Study.from_results([run for runs in factorial.runs.values() for run in runs
-                                if not (run.spec.variant == "gap" and run.spec.seed == 100)])
+                                if not (run.spec.group == "gap" and run.spec.seed == 100)])
     with pytest.raises(ValueError, match="same number of runs"):
         factorial_runs(fewer)
 
@@ -126,9 +125,9 @@ def test_newcombe_interval_by_hand():
 
 def test_latex_outputs_define_what_the_report_quotes(studies):
     summary = gap_summary(*studies, 12.5, np.full(len(studies[1].runs["gap-confirmation"][0].test_return[0]), 12.5))
-    macros = gap_report.gap_macros(summary)
+    macros = gap_study_report.gap_macros(summary)
     defined = set(re.findall(r"\\newcommand\{\\(\w+)\}", macros))
     quoted = set(re.findall(r"\\(Gap\w+)", (pdf.REPORT / "main.tex").read_text()))
     assert quoted and quoted <= defined, sorted(quoted - defined)
-    table = gap_report.gap_effects_table_latex(summary)
+    table = gap_study_report.gap_effects_table_latex(summary)
     assert table.count(r"\\") == len(FACTORS) + 2  # two header rows and one row per factor
