@@ -8,8 +8,8 @@ from pendulum_dqn.analysis.diagnostics import (
     SERIES,
     aligned,
     collapse_changes,
+    group_diagnostics,
     penalty_steps,
-    variant_diagnostics,
     windows,
 )
 from pendulum_dqn.env.dynamics import PendulumConfig, step_states
@@ -47,7 +47,7 @@ def test_penalty_steps_at_the_edges_of_their_ranges():
 def test_diagnostics_of_trained_runs_follow_their_records():
     config = DQNConfig(episodes=6, eval_every_episodes=2, n_eval_states=5, n_test_states=4, replay_capacity=256)
     study = Study.from_results(train([RunSpec("standard", seed, config) for seed in (1, 2)], engine="native"))
-    entry = variant_diagnostics(study, "standard", horizon=PENDULUM.horizon)
+    entry = group_diagnostics(study, "standard", horizon=PENDULUM.horizon)
     assert entry["episodes"] == [2, 4, 6] and [run["seed"] for run in entry["runs"]] == [1, 2]
     run, record = entry["runs"][0], study.runs["standard"][0]
     assert set(SERIES) <= set(run)

@@ -61,11 +61,11 @@ def collapse_figure(study, out=None):
 
 def diagnostics_figure(study, out=None):
     """Every run of every variant marked collapsed at the second evaluation: thin lines and medians drawn."""
-    from pendulum_dqn.analysis.diagnostics import variant_diagnostics
+    from pendulum_dqn.analysis.diagnostics import group_diagnostics
 
     entries = {}
     for variant in study.groups:
-        entry = variant_diagnostics(study, variant, horizon=100)
+        entry = group_diagnostics(study, variant, horizon=100)
         for run in entry["runs"]:
             run.update(collapsed=True, collapse_episode=entry["episodes"][1])
         entries[variant] = {**entry, "runs": entry["runs"] * 2}  # 4 runs: a median too

@@ -85,7 +85,7 @@ def test_iqm_family_verdicts_p_values_and_holm():
 class StubStudy:
     """Just what the course claims read from a study: scores, seeds, validation curves."""
 
-    variants = ("standard", "no-target", "no-replay", "no-replay-no-target")
+    groups = ("standard", "no-target", "no-replay", "no-replay-no-target")
 
     def __init__(self, seed=0):
         rng = np.random.default_rng(seed)

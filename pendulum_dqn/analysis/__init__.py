@@ -10,11 +10,12 @@
 - ``robust``: the declared robustness checks: IQM with a bootstrap, pooled-t effects, |R| − |T|
 - ``ablation``: the four variants as a 2 × 2 factorial
 - ``collapse``: runs that found a good policy and lost it
+- ``diagnostics``: what each run believed at each evaluation, around its collapse (exploratory)
 - ``factorial``: two-level designs, their aliases, effects with a within-cell bootstrap
-- ``gap``: the gap study's factorial and its confirmation
+- ``gap_study``: the gap study's factorial and its confirmation
 - ``extension``: continued runs and long runs (exploratory): do collapsed runs come back
 - ``sensitivity``: a sweep's cells and their scores
-- ``views``: the agents a figure shows, a network's, a table's or the optimum's
+- ``views``: the policy views a figure shows, a network's, a table's or the optimum's
 - ``narration``: the sentences the notebooks print after their figures
 - ``figures``: one function per figure
 - ``tables``: the ablation table

@@ -61,14 +61,14 @@ def run_diagnostics(run: RunResult, horizon: int) -> dict[str, np.ndarray]:
             "spin_share": penalty_steps(run.eval_return, horizon).mean(-1) / horizon}
 
 
-def variant_diagnostics(study: Study, variant: str, *, horizon: int, margin: float = COLLAPSE_MARGIN) -> dict:
-    """Every run of ``variant`` with its collapse flag and episode (``analysis.collapse``) and its
+def group_diagnostics(study: Study, group: str, *, horizon: int, margin: float = COLLAPSE_MARGIN) -> dict:
+    """Every run of ``group`` with its collapse flag and episode (``analysis.collapse``) and its
     :data:`SERIES`: {episodes (V,), runs: [{seed, collapsed, collapse_episode (None where the
     validation curve does not show it), <series>: (V,) lists}]} (the summary's ``collapse_diagnostics``)."""
-    flags = collapsed(study.scores(variant, "final"), study.scores(variant, "best"), margin)
-    episodes = study.eval_episodes(variant)
+    flags = collapsed(study.scores(group, "final"), study.scores(group, "best"), margin)
+    episodes = study.eval_episodes(group)
     runs = []
-    for run, flag in zip(study.runs[variant], flags):
+    for run, flag in zip(study.runs[group], flags):
         series = run_diagnostics(run, horizon)
         index = collapse_index(series["validation"], margin) if flag else None
         runs.append({"seed": run.spec.seed, "collapsed": bool(flag),

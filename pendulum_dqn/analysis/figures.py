@@ -501,7 +501,7 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
     each variant a thin line aligned on its collapse, the variant's median a thick one (3 runs or more).
 
     Args:
-        diagnostics: variant → ``analysis.diagnostics.variant_diagnostics``'s entry.
+        diagnostics: variant → ``analysis.diagnostics.group_diagnostics``'s entry.
         every: episodes between evaluations, for the x axis.
         optimum: the optimal controller's mean discounted return on the validation states,
             drawn on the return's and the greedy value's panels.

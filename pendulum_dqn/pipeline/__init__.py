@@ -12,7 +12,7 @@
 - ``tables``: the report's LaTeX tables from summary.json
 - ``latex``: macro names, p-values, signed numbers and escaped text for pdflatex
 - ``findings``: the findings' generated prose
-- ``policy_figures``: each agent's maps, trajectory and animation
+- ``policy_figures``: a policy view's maps, trajectory and animation
 - ``gap_study_report``: the gap study's part of them
 - ``pdf``: the report's PDF
 - ``progress``: a bar on a terminal, a line every few seconds in a log

@@ -12,7 +12,7 @@ import numpy as np
 from ..agent.streams import evaluation_states
 from ..analysis.ablation import ablation_effects, effect_decomposition, group_collapse
 from ..analysis.claims import decide_claims, decide_claims_iqm, decide_worded_claims, verdict_robustness
-from ..analysis.diagnostics import collapse_changes, variant_diagnostics
+from ..analysis.diagnostics import collapse_changes, group_diagnostics
 from ..analysis.evaluation import constant_policy, random_policy, rollouts
 from ..analysis.extension import continuation, long_runs
 from ..analysis.narration import swing_ups
@@ -68,10 +68,10 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
         entry["seeds"] = len(next(iter(column.values())).values)
         agents[name] = entry
     for source in scored:  # the evaluation noise of one run's score, averaged over seeds
-        for variant in source.groups:
+        for group in source.groups:
             for score, discounted, label in ROWS:
-                agents[variant][keys[label]]["evaluation_se"] = float(
-                    source.evaluation_se(variant, score, discounted=discounted).mean())
+                agents[group][keys[label]]["evaluation_se"] = float(
+                    source.evaluation_se(group, score, discounted=discounted).mean())
     config = study.runs[study.groups[0]][0].spec.config
     result = {"agents": agents, "variants": study.groups,
               "evaluation": {"validation_states": config.n_eval_states, "validation_seed": config.eval_seed,
@@ -117,7 +117,7 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
                                                       for variant in study.groups}
                                       for margin in COLLAPSE_ROBUSTNESS_MARGINS}
     # exploratory (plan: deviations): what each run believed at each evaluation, and how it moved at collapse
-    result["collapse_diagnostics"] = {variant: variant_diagnostics(study, variant, horizon=PendulumConfig().horizon)
+    result["collapse_diagnostics"] = {variant: group_diagnostics(study, variant, horizon=PendulumConfig().horizon)
                                       for variant in study.groups}
     result["collapse_changes"] = collapse_changes(result["collapse_diagnostics"])
     result["swing_up"] = {}

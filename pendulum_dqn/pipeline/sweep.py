@@ -5,7 +5,7 @@ every field; each cell of that grid is trained for every variant and seed. A var
 after the grid's values, so a field the variant defines wins: no-target's ``target_period`` is
 1 whatever the grid sets (its line is flat along that axis, a reference for the others).
 Runs are cached like ``reproduce``'s (a file per run, named by its cache key) and
-``DIR/manifest.json`` lists ``{variant, seed, path, overrides, ...}`` for every run.
+``DIR/manifest.json`` lists ``{group, seed, path, overrides, ...}`` for every run.
 """
 
 from __future__ import annotations
