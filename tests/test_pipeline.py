@@ -113,9 +113,11 @@ def test_damaged_run_is_recomputed(smoke_build, capsys):
 
 
 def test_code_version_ignores_docstrings_and_comments_but_not_code(tmp_path, monkeypatch):
-    module = '"""A module."""\n\n\ndef f(x):\n    """Twice x."""\n    return 2 * x  # doubled\n'
-    reworded = '"""The module, reworded."""\n\n\ndef f(x):\n    """x, twice."""\n    return 2 * x  # why\n'
-    changed = '"""A module."""\n\n\ndef f(x):\n    """Twice x."""\n    return 3 * x\n'
+    module = ('"""A module."""\n\nK = 2\n"""An attribute\'s docstring."""\n\n\ndef f(x):\n    """Twice x."""\n'
+              '    if x:\n        "a string that computes nothing"\n    return K * x  # doubled\n')
+    reworded = ('"""The module, reworded."""\n\nK = 2\n"""Reworded."""\n\n\ndef f(x):\n    """x, twice."""\n'
+                '    if x:\n        pass\n    return K * x  # why\n')
+    changed = module.replace("K = 2", "K = 3")
     kernel = "/* a kernel */ int f(int x) { return 2 * x; }\n"
     monkeypatch.setattr(run_store, "PACKAGE", tmp_path)
     versions = []

@@ -80,14 +80,17 @@ def code_version(sources) -> str:
 
 
 def code_without_docstrings(source: str) -> str:
-    """``ast.dump`` of a module with every module, class and function docstring removed."""
+    """``ast.dump`` of a module without its docstrings: every statement that is a bare string (a
+    module's, class's or function's docstring, or an attribute's below its assignment), which
+    computes nothing."""
     tree = ast.parse(source)
     for node in ast.walk(tree):
-        body = getattr(node, "body", None)
-        if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef) and body
-                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
-                and isinstance(body[0].value.value, str)):
-            node.body = body[1:] or [ast.Pass()]
+        for field in ("body", "orelse", "finalbody"):
+            statements = getattr(node, field, None)
+            if isinstance(statements, list) and statements and isinstance(statements[0], ast.stmt):
+                kept = [s for s in statements if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant)
+                                                      and isinstance(s.value.value, str))]
+                setattr(node, field, kept or ([ast.Pass()] if field == "body" else []))
     return ast.dump(tree)
 
 

@@ -26,7 +26,8 @@ from .atomic import write_atomically, write_npz, write_text_atomically
 
 RUN_FORMAT = 3
 """Bumped whenever the layout of a run file changes (2: the test-set scores and the
-best-on-validation checkpoint; 3: the greedy values and parameter norm at each evaluation)."""
+best-on-validation checkpoint; 3: the greedy values and parameter norm at each evaluation, and the
+run's ``group`` where it said ``variant``)."""
 
 RECORD_FIELDS = ("train_return", "train_discounted_return", "loss", "epsilon", "eval_episodes",
                  "eval_return", "eval_discounted_return", "eval_greedy_value", "eval_parameter_norm",
