@@ -211,3 +211,20 @@ def test_joint_share_interval_against_a_loop_over_draws():
     with pytest.raises(ValueError, match="per_state must be"):
         joint_share_interval(runs[:1], optimum, target=0.8)
 
+
+
+def test_erratic_with_replay_is_the_paired_mean_of_no_target_minus_standard_by_loops():
+    from pendulum_dqn.analysis.claims import erratic_with_replay
+
+    study = StubStudy(3)
+    entry = erratic_with_replay(study)
+    for half, columns in (("first", slice(0, 11)), ("second", slice(10, 20))):
+        differences = []
+        for seed in range(25):
+            def jumps(curve):
+                return sum(abs(b - a) for a, b in zip(curve[:-1], curve[1:])) / (len(curve) - 1)
+
+            differences.append(jumps(study.eval_curve("no-target")[seed][columns])
+                               - jumps(study.eval_curve("standard")[seed][columns]))
+        assert entry[half]["mean"] == pytest.approx(np.mean(differences), abs=1e-12)
+        assert entry[half]["ci95"][0] < entry[half]["mean"] < entry[half]["ci95"][1]

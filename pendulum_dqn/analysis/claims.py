@@ -34,6 +34,7 @@ from .multiplicity import holm
 from .plan import ALPHA, MARGIN, ROBUSTNESS_MARGINS, ROBUSTNESS_SCORES, SCORE
 from .power import greater_power
 from .robust import ROBUST_RESAMPLES, decide_iqm_family, replay_over_target_abs
+from .statistics import summarize
 from .verdicts import Equivalence, Greater, Rule, adjusted_verdict, decide
 
 
@@ -90,6 +91,14 @@ def _more_erratic(study: Study, half: str = "second") -> np.ndarray:
     standard, no_target = instability(study, "standard", half), instability(study, "no-target", half)
     no_replay, neither = instability(study, "no-replay", half), instability(study, "no-replay-no-target", half)
     return ((no_target - standard) + (neither - no_replay)) / 2
+
+
+def erratic_with_replay(study: Study) -> dict[str, dict]:
+    """Exploratory, declared after the data: the increase in instability from removing the target
+    network with replay only (no-target − standard, paired by seed), the comparison the course's
+    words make ("compared to the DQN with target replay"), in each half; half → a Summary's dict."""
+    return {half: summarize(instability(study, "no-target", half) - instability(study, "standard", half)).to_dict()
+            for half in ("first", "second")}
 
 
 QUOTES = {

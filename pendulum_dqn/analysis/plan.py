@@ -203,6 +203,10 @@ DEVIATIONS = (
               "Exploratory: it describes, it decides nothing.",
               "after the re-run's and the extension's results had been seen, on a review",
               "to look for the mechanism of collapse rather than only its rate."),
+    Deviation("\"More erratic\" is also estimated with replay only (no-target against standard, paired by "
+              "seed, in each half), the comparison the course's words make. Exploratory: an interval, not a test.",
+              "after the re-run's results had been seen, on a review",
+              "because both declared tests average the target's effect over with and without replay."),
 )
 
 

@@ -166,6 +166,10 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
             name = macro_name("collapse change", series.replace("_", " "), group)
             macros[name + "N"], macros[name + "Rose"] = format_number(entry["n"]), format_number(entry["rose"])
             macros[name + "Median"] = format_number(entry["median"], 3 if series == "spin_share" else 2)
+    for half, entry in data.get("erratic_with_replay", {}).items():  # exploratory
+        name = macro_name("erratic with replay", half)
+        macros[name] = format_number(entry["mean"])
+        macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in entry["ci95"])
     if "collapse_changes" in data:
         macros["CollapseMechanismSentence"] = collapse_mechanism_sentence(data["collapse_changes"])
     for pair, value in data["probability_of_improvement"].items():

@@ -11,7 +11,13 @@ import numpy as np
 
 from ..agent.streams import evaluation_states
 from ..analysis.ablation import ablation_effects, effect_decomposition, group_collapse
-from ..analysis.claims import decide_claims, decide_claims_iqm, decide_worded_claims, verdict_robustness
+from ..analysis.claims import (
+    decide_claims,
+    decide_claims_iqm,
+    decide_worded_claims,
+    erratic_with_replay,
+    verdict_robustness,
+)
 from ..analysis.diagnostics import collapse_changes, group_diagnostics
 from ..analysis.evaluation import constant_policy, random_policy, rollouts
 from ..analysis.extension import continuation, long_runs
@@ -110,6 +116,8 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
     result["claims_worded"] = decide_worded_claims(study)
     result["claims_iqm"] = decide_claims_iqm(study)  # a robustness check (plan: deviations)
     result["verdict_robustness"] = verdict_robustness(study)
+    if {"standard", "no-target"} <= set(study.groups):  # exploratory: the course's own comparison
+        result["erratic_with_replay"] = erratic_with_replay(study)
     if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(study.groups):
         result["ablation"] = {"effects": ablation_effects(study), "decomposition": effect_decomposition(study)}
     result["collapse"] = {variant: group_collapse(study, variant) for variant in study.groups}
