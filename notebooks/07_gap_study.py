@@ -18,10 +18,10 @@
 # optimal controller. Six choices might close the gap: the three where Stable-Baselines3's
 # DQN differs (the Huber loss, Adam without weight decay, clipping the gradient at norm 10),
 # double DQN (van Hasselt et al. 2016), and two settings a pilot found promising, a learning
-# rate of 3e-4 and a buffer of the whole run (`pendulum_dqn/agent/gap.py`).
+# rate of 3e-4 and a buffer of the whole run (`pendulum_dqn/agent/factors.py`).
 #
 # One at a time, with four seeds an arm, the pilot decided nothing. Here the six are two-level
-# factors of a 2^(6−2) fractional factorial of resolution IV (`pendulum_dqn/analysis/gap.py`):
+# factors of a 2^(6−2) fractional factorial of resolution IV (`pendulum_dqn/analysis/gap_study.py`):
 # 16 cells, 3 runs each on fresh seeds, so every main effect is estimated from all 48 runs,
 # 24 at each level. The analysis plan (`pendulum_dqn/analysis/plan.py`) fixes the tests before
 # the runs are analysed: each response's six effects form one family under Holm's procedure.
