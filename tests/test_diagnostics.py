@@ -90,11 +90,12 @@ def test_the_mechanism_sentence_names_what_moved_consistently_and_beyond_the_kep
         return {"collapsed": {"n": 9, "median": median, "rose": rose}, "kept": {"n": 90, "median": kept, "rose": 40}}
 
     changes = {"greedy_value": change(2.0, 8), "td_loss": change(0.5, 7, kept=0.6), "parameter_norm": change(-1.0, 1),
-               "spin_share": change(0.1, 5), "validation": change(-3.0, 0)}
+               "spin_share": change(0.1, 5), "train_spin_share": change(0.0, 4), "validation": change(-3.0, 0)}
     sentence = collapse_mechanism_sentence(changes)
     # the value rose in 8 of 9 beyond the kept runs; the norm fell in 8 of 9; the loss rose, but no more than
     # in the kept runs; the spinning share rose in only 5 of 9
     assert "the greedy value rose with the collapse; the weights' norm fell with the collapse" in sentence
-    assert sentence.endswith("the TD loss and the share of spinning steps did not.")
+    assert sentence.endswith("the TD loss, the share of greedy steps that spin and the share of training steps that "
+                             "spin did not.")
     quiet = {name: change(0.0, 4) for name in changes}
     assert "no diagnostic moved with the collapse" in collapse_mechanism_sentence(quiet)

@@ -9,7 +9,10 @@ Per run and evaluation, from its run file (``training.protocol.RunResult``):
 - ``td_loss``: the mean TD loss over the training episodes since the previous evaluation;
 - ``parameter_norm``: the L2 norm of all the network's weights;
 - ``spin_share``: the share of the greedy validation steps that draw the speed penalty
-  (|θ̇| above the bound of 15 rad/s: the pendulum spins).
+  (|θ̇| above the bound of 15 rad/s: the pendulum spins);
+- ``train_spin_share``: the same share of the training steps (exploration included) since the
+  previous evaluation: how many penalised transitions entered the replay buffer (added after
+  the other series' numbers had been read).
 
 :func:`collapse_changes` compares each collapsed run's diagnostics just before and after its
 collapse with the same windows of the runs of its variant that did not collapse.
@@ -27,7 +30,7 @@ from ..training.protocol import RunResult
 from .collapse import collapse_index, collapsed
 from .plan import COLLAPSE_MARGIN
 
-SERIES = ("validation", "greedy_value", "td_loss", "parameter_norm", "spin_share")
+SERIES = ("validation", "greedy_value", "td_loss", "parameter_norm", "spin_share", "train_spin_share")
 """The diagnostics of every run at every evaluation, in the order of the figure's rows."""
 WINDOW = 5
 """Evaluations on each side of a collapse that :func:`collapse_changes` averages (50 episodes)."""
@@ -54,11 +57,14 @@ def run_diagnostics(run: RunResult, horizon: int) -> dict[str, np.ndarray]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # episodes before learning starts have no loss: NaN
         td_loss = np.array([np.nanmean(run.loss[start:end]) for start, end in zip(since, episodes)])
+    penalised = penalty_steps(run.train_return, horizon)  # (E,) per training episode
     return {"validation": run.eval_discounted_return.mean(-1),
             "greedy_value": run.eval_greedy_value.mean(-1),
             "td_loss": td_loss.astype(np.float64),
             "parameter_norm": np.asarray(run.eval_parameter_norm, dtype=np.float64),
-            "spin_share": penalty_steps(run.eval_return, horizon).mean(-1) / horizon}
+            "spin_share": penalty_steps(run.eval_return, horizon).mean(-1) / horizon,
+            "train_spin_share": np.array([penalised[start:end].mean() / horizon
+                                          for start, end in zip(since, episodes)])}
 
 
 def group_diagnostics(study: Study, group: str, *, horizon: int, margin: float = COLLAPSE_MARGIN) -> dict:

@@ -491,7 +491,8 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
 
 
 DIAGNOSTIC_LABELS = {"validation": "validation return", "greedy_value": "greedy value max Q",
-                     "td_loss": "TD loss", "parameter_norm": "weights' L2 norm", "spin_share": "spinning steps (%)"}
+                     "td_loss": "TD loss", "parameter_norm": "weights' L2 norm", "spin_share": "greedy steps spinning (%)",
+                     "train_spin_share": "training steps spinning (%)"}
 """The y-axis label of each collapse diagnostic (analysis.diagnostics.SERIES)."""
 
 
@@ -509,7 +510,7 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
     """
     from .diagnostics import SERIES, aligned
 
-    figure = StudyFigure(figsize=(3.5, 4.3), layout="constrained")
+    figure = StudyFigure(figsize=(3.5, 4.6), layout="constrained")
     grid = figure.subplots(3, 2, sharex=True).ravel()
     handles = []
     for axis, name in zip(grid, SERIES):
@@ -517,7 +518,7 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
             offsets, values = aligned(entry, name, span)
             if not len(values):
                 continue
-            values = 100 * values if name == "spin_share" else values
+            values = 100 * values if name.endswith("spin_share") else values
             colour = VARIANT_COLOURS.get(variant, "#555555")
             for row in values:
                 axis.plot(offsets * every, row, color=colour, linewidth=0.4, alpha=0.35)
@@ -532,17 +533,17 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
         if name == "td_loss":
             axis.set_yscale("log")
         axis.axvline(0, color="black", linestyle=":", linewidth=0.8)
+        axis.set_xlim(-span * every, span * every)
+        axis.set_xticks([-span * every // 2, 0, span * every // 2])  # none at the edges, where labels overhang
         axis.set_ylabel(DIAGNOSTIC_LABELS[name])
         axis.grid(alpha=0.3)
-    for axis in grid[-3:-1]:
-        axis.set_xlabel("episodes from the collapse")
-    print_style(*grid[:-1])
+    figure.supxlabel("episodes from the collapse", fontsize=TEXT_PT)  # one label: a column is too narrow
+    print_style(*grid)
     if optimum is not None:
         handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
                               label="optimal controller"))
-    grid[-1].legend(handles=handles, fontsize=SMALL_PT, loc="center", title="collapsed runs (median: thick)",
-                    title_fontsize=SMALL_PT, frameon=False)
-    grid[-1].axis("off")
+    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside lower center", ncols=2, columnspacing=0.8,
+                  handlelength=1.2, title="collapsed runs (how many); thick: median", title_fontsize=SMALL_PT)
     return save_figure(figure, out)
 
 

@@ -64,7 +64,8 @@ def detectable(claim: dict) -> str:
 
 
 MECHANISM_WORDS = {"greedy_value": "the greedy value", "td_loss": "the TD loss", "parameter_norm": "the weights' norm",
-                   "spin_share": "the share of spinning steps"}
+                   "spin_share": "the share of greedy steps that spin",
+                   "train_spin_share": "the share of training steps that spin"}
 """The collapse diagnostics the mechanism sentence reads (analysis.diagnostics.SERIES but the return)."""
 CONSISTENT_SHARE = 2 / 3
 """A diagnostic moved *with* the collapses when it moved the same way in at least this share of them."""

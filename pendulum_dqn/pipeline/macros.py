@@ -165,7 +165,7 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
         for group, entry in groups.items():
             name = macro_name("collapse change", series.replace("_", " "), group)
             macros[name + "N"], macros[name + "Rose"] = format_number(entry["n"]), format_number(entry["rose"])
-            macros[name + "Median"] = format_number(entry["median"], 3 if series == "spin_share" else 2)
+            macros[name + "Median"] = format_number(entry["median"], 3 if series.endswith("spin_share") else 2)
     for half, entry in data.get("erratic_with_replay", {}).items():  # exploratory
         name = macro_name("erratic with replay", half)
         macros[name] = format_number(entry["mean"])
