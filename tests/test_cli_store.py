@@ -265,3 +265,12 @@ def test_without_a_compiler_the_study_trains_on_torch_with_one_line(tmp_path, ca
         assert "argument --engine: the CPU kernel needs a C compiler" in capsys.readouterr().err
     finally:
         native._kernel.cache_clear()
+
+
+def test_a_manifest_of_an_older_version_is_named_so_not_damaged(tmp_path):
+    from pendulum_dqn.storage.store import load_manifest
+
+    (tmp_path / "manifest.json").write_text(json.dumps({"runs": [
+        {"variant": "standard", "seed": 0, "path": "standard-seed0.npz"}]}))
+    with pytest.raises(ValueError, match="older version of this code"):
+        load_manifest(tmp_path)

@@ -165,6 +165,9 @@ def load_manifest(folder: Path) -> dict[str, Any]:
     if not isinstance(manifest, dict) or not isinstance(manifest.get("runs"), list):
         raise ValueError(f"{path} is damaged (no list of runs)")
     for entry in manifest["runs"]:
+        if isinstance(entry, dict) and "variant" in entry and "group" not in entry:
+            raise ValueError(f"{path} was written by an older version of this code (its runs name a variant, "
+                             "not a group): its runs are of run format 2 or older")
         if not (isinstance(entry, dict) and isinstance(entry.get("group"), str)
                 and isinstance(entry.get("seed"), int) and is_run_file_name(entry.get("path"))):
             raise ValueError(f"{path} is damaged (a run entry without group, seed and a file name in the folder: "
