@@ -490,8 +490,8 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
     return save_figure(figure, out)
 
 
-DIAGNOSTIC_LABELS = {"validation": "validation return", "greedy_value": "greedy value max Q",
-                     "td_loss": "TD loss", "parameter_norm": "weights' L2 norm", "spin_share": "greedy steps spinning (%)",
+DIAGNOSTIC_LABELS = {"validation": "validation return", "greedy_value": "greedy value max Q", "td_loss": "TD loss",
+                     "parameter_norm": "weights' L2 norm", "spin_share": "greedy steps spinning (%)",
                      "train_spin_share": "training steps spinning (%)"}
 """The y-axis label of each collapse diagnostic (analysis.diagnostics.SERIES)."""
 
