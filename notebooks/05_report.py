@@ -232,8 +232,6 @@ write_text_atomically(results_dir / "quotes-table.tex", tables.quotes_table_late
 write_text_atomically(results_dir / "robustness-table.tex", tables.robustness_table_latex(
     summary["verdict_robustness"], {c["id"]: c["name"] for c in summary["claims"]},
     {c["id"]: c["verdict"] for c in summary["claims_iqm"]}, {c["id"] for c in summary["claims"] if "margin" in c}))
-write_text_atomically(results_dir / "collapse-table.tex",
-                      tables.collapse_table_latex(summary["collapse_robustness"], summary["variants"]))
 write_text_atomically(results_dir / "plan-table.tex", tables.plan_table_latex(summary["plan"]))
 write_text_atomically(results_dir / "deviations.tex", tables.deviations_latex(summary["deviations"]))
 write_text_atomically(results_dir / "plan-history-table.tex", tables.plan_history_latex(summary["plan_history"]))

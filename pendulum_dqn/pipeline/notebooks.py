@@ -168,7 +168,7 @@ NOTEBOOK_RUNS = (
                 reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
-                           "claims-worded-table.tex", "quotes-table.tex", "robustness-table.tex", "collapse-table.tex",
+                           "claims-worded-table.tex", "quotes-table.tex", "robustness-table.tex",
                            "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),
 )
 """Every notebook execution of ``reproduce``, in the order a reader meets them; reproduce.analyse

@@ -66,20 +66,6 @@ def robustness_table_latex(rows: list[dict], names: dict[str, str], iqm: dict[st
     return booktabs("l" + "c" * (len(margins) + len(scores) + (1 if iqm else 0)), header, lines)
 
 
-def collapse_table_latex(by_margin: dict[str, dict[str, dict]], variants: list[str]) -> str:
-    """Collapsed runs of each variant at every Δ of the plan's robustness list: count/n (Wilson 95%)."""
-    margins = list(by_margin)
-    rows = []
-    for variant in variants:
-        cells = []
-        for margin in margins:
-            entry = by_margin[margin][variant]
-            low, high = (f"{100 * v:.0f}" for v in entry["ci95"])
-            cells.append(rf"{entry['count']}/{entry['n']} \scriptsize({low}--{high}\%)")
-        rows.append(latex_escape(variant) + " & " + " & ".join(cells))
-    return booktabs("l" + "r" * len(margins), ["variant & " + " & ".join(rf"$\Delta = {m}$" for m in margins)], rows)
-
-
 def plan_table_latex(plan: dict) -> str:
     """The analysis plan's families: what each tests, how, and the effect its power is computed at."""
     rows = [rf"\texttt{{{name}}} & \raggedright {latex_escape(family['what'])} & "
