@@ -532,6 +532,13 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
             axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         if name == "td_loss":
             axis.set_yscale("log")
+        if name == "validation":  # a few evaluations fall far below the rest: fit the axis to the bulk
+            shown = np.concatenate([aligned(entry, name, span)[1].ravel() for entry in diagnostics.values()])
+            shown = shown[np.isfinite(shown)]
+            if len(shown):
+                low, high = np.quantile(shown, [0.02, 1.0])
+                top = max(high, optimum) if optimum is not None else high
+                axis.set_ylim(low - 0.05 * (top - low), top + 0.08 * (top - low))
         axis.axvline(0, color="black", linestyle=":", linewidth=0.8)
         axis.set_xlim(-span * every, span * every)
         axis.set_xticks([-span * every // 2, 0, span * every // 2])  # none at the edges, where labels overhang
@@ -542,7 +549,7 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
     if optimum is not None:
         handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
                               label="optimal controller"))
-    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside lower center", ncols=2, columnspacing=0.8,
+    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside upper center", ncols=2, columnspacing=0.8,
                   handlelength=1.2, title="collapsed runs (how many); thick: median", title_fontsize=SMALL_PT)
     return save_figure(figure, out)
 
