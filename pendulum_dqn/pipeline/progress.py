@@ -12,7 +12,9 @@ import sys
 import time
 from typing import TextIO
 
-LOG_INTERVAL_S = 10.0
+LOG_INTERVAL_S = 8.0
+"""Seconds between log lines: updates arrive every ~2 s from inside a batch (training.executor), so a
+line goes out within 10 s of the last."""
 
 
 class LogProgress:

@@ -218,7 +218,7 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
             def progress(report):  # after each batch, and every few seconds from inside the batches
                 bar.set_postfix(batches_at_episode=", ".join(map(str, report["in_flight"])) or "-",
                                 run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
-                bar.update(report["done"] - bar.n)  # with 0 runs more, a log still gets its line every 10 s
+                bar.update(report["done"] - bar.n)  # with 0 runs more, a log still gets its line every LOG_INTERVAL_S
 
             run_specs(missing, workers=workers, scheduler=scheduler, threads=threads, engine=engine, on_result=save,
                       progress=progress)
