@@ -140,3 +140,27 @@ def test_a_notebook_runs_without_the_tcp_encryption_warning(tmp_path, capfd):
     executed = jupytext.read(tmp_path / "tiny.ipynb")
     assert executed.cells[-1].outputs[0]["data"]["text/plain"] == "8"
     assert not list(tmp_path.glob("kernel-*")), "IPC sockets left beside the notebook"
+
+
+def test_a_finished_notebook_s_kernel_is_shut_down_without_an_interrupt(monkeypatch):
+    """jupyter_client interrupts a kernel before shutting it down; a SIGINT that lands while the idle
+    kernel handles a message prints "KeyboardInterrupt caught in kernel." The notebooks' manager
+    skips that interrupt, and only that one."""
+    import asyncio
+
+    from jupyter_client.manager import KernelManager
+
+    from pendulum_dqn.pipeline.kernel_manager import FinishedNotebookKernelManager
+
+    interrupted = []
+
+    async def interrupt(self):
+        interrupted.append(self.shutting_down)
+
+    monkeypatch.setattr(KernelManager, "_async_interrupt_kernel", interrupt)
+    manager = FinishedNotebookKernelManager()
+    asyncio.run(manager._async_interrupt_kernel())
+    manager.shutting_down = True
+    asyncio.run(manager._async_interrupt_kernel())  # what shutdown_kernel calls
+    assert interrupted == [False]
+    assert notebooks.KERNEL_MANAGER == f"{FinishedNotebookKernelManager.__module__}.FinishedNotebookKernelManager"

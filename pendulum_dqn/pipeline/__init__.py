@@ -2,11 +2,12 @@
 
 - ``cli``: the command line
 - ``reproduce``: the whole study, stage by stage
-- ``study_definition``: the study's budget, seeds and runs
+- ``study_definition``: which runs the study trains, on which seeds, at which budget
 - ``run_store``: the cached runs that ``train``, ``sweep`` and ``reproduce`` share
 - ``baseline_store``: the baselines, cached
 - ``sweep``: a grid of config values × variants × seeds
 - ``notebooks``: which notebook runs with which parameters, by papermill
+- ``kernel_manager``: the notebooks' kernel manager, which shuts a finished kernel down without an interrupt
 - ``summary``: summary.json, everything the report states, computed from the saved runs
 - ``macros``: the report's LaTeX numbers from summary.json
 - ``tables``: the report's LaTeX tables from summary.json

@@ -67,10 +67,14 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
         notebook.unlink(missing_ok=True)
 
 
+KERNEL_MANAGER = "pendulum_dqn.pipeline.kernel_manager.FinishedNotebookKernelManager"
+"""Shuts a finished notebook's kernel down without interrupting it first (kernel_manager.py)."""
+
+
 @contextlib.contextmanager
 def kernel_sockets() -> Iterator:
-    """The kernel manager's configuration (papermill hands it to nbclient, which gives it to the
-    KernelManager it starts): the kernel's channels as Unix sockets in a new folder only this user
+    """The notebook client's configuration (papermill hands it to nbclient, which gives it to the
+    KernelManager it starts, of :data:`KERNEL_MANAGER`'s class): the kernel's channels as Unix sockets in a new folder only this user
     can open (mkdtemp makes it 0700), removed with them when the kernel is done.
 
     Over TCP (jupyter_client's default) the kernel's five ports on 127.0.0.1 accept any local user's
@@ -82,11 +86,12 @@ def kernel_sockets() -> Iterator:
     """
     from traitlets.config import Config
 
+    quiet = {"NotebookClient": {"kernel_manager_class": KERNEL_MANAGER}}
     if sys.platform == "win32":
-        yield Config()
+        yield Config(quiet)
         return
     with tempfile.TemporaryDirectory(prefix="pendulum-dqn-kernel-") as folder:
-        yield Config({"KernelManager": {"transport": "ipc", "ip": str(Path(folder) / "kernel")}})
+        yield Config({**quiet, "KernelManager": {"transport": "ipc", "ip": str(Path(folder) / "kernel")}})
 
 
 def source_cell_number(executed: Path, cell_index: int) -> int:
