@@ -74,8 +74,9 @@ KERNEL_MANAGER = "pendulum_dqn.pipeline.kernel_manager.FinishedNotebookKernelMan
 @contextlib.contextmanager
 def kernel_sockets() -> Iterator:
     """The notebook client's configuration (papermill hands it to nbclient, which gives it to the
-    KernelManager it starts, of :data:`KERNEL_MANAGER`'s class): the kernel's channels as Unix sockets in a new folder only this user
-    can open (mkdtemp makes it 0700), removed with them when the kernel is done.
+    KernelManager it starts, of :data:`KERNEL_MANAGER`'s class): the kernel's channels as Unix
+    sockets in a new folder only this user can open (mkdtemp makes it 0700), removed with them when
+    the kernel is done.
 
     Over TCP (jupyter_client's default) the kernel's five ports on 127.0.0.1 accept any local user's
     connection (messages without the session's HMAC key are refused, but the code and outputs are not
