@@ -99,3 +99,15 @@ def test_the_mechanism_sentence_names_what_moved_consistently_and_beyond_the_kep
                              "spin did not.")
     quiet = {name: change(0.0, 4) for name in changes}
     assert "no diagnostic moved with the collapse" in collapse_mechanism_sentence(quiet)
+
+
+def test_the_mechanism_sentence_says_when_runs_that_kept_their_policy_moved_the_same_way():
+    from pendulum_dqn.pipeline.findings import MECHANISM_WORDS, collapse_mechanism_sentence
+
+    quiet = {"collapsed": {"n": 9, "median": 0.0, "rose": 4}, "kept": {"n": 90, "median": 0.0, "rose": 40}}
+    changes = {name: quiet for name in MECHANISM_WORDS}
+    changes["parameter_norm"] = {"collapsed": {"n": 9, "median": 0.15, "rose": 8},
+                                 "kept": {"n": 90, "median": 0.14, "rose": 85}}
+    sentence = collapse_mechanism_sentence(changes)
+    assert "the weights' norm rose with the collapse" in sentence
+    assert sentence.endswith("But the weights' norm rose in 85 of the 90 windows of runs that kept their policy too.")

@@ -510,7 +510,7 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
     """
     from .diagnostics import SERIES, aligned
 
-    figure = StudyFigure(figsize=(3.5, 4.6), layout="constrained")
+    figure = StudyFigure(figsize=(3.5, 4.2), layout="constrained")
     grid = figure.subplots(3, 2, sharex=True).ravel()
     handles = []
     for axis, name in zip(grid, SERIES):
@@ -526,8 +526,9 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
                 enough = np.isfinite(values).sum(0) >= 3  # offsets past most runs' ends have no median
                 median = np.nanmedian(np.where(enough, values, 0.0), axis=0)
                 axis.plot(offsets * every, np.where(enough, median, np.nan), color=colour, linewidth=1.2)
-            if name == SERIES[0]:
-                handles.append(Line2D([], [], color=colour, linewidth=1.2, label=f"{variant} ({len(values)})"))
+            if name == SERIES[0]:  # a thick swatch only where a median is drawn
+                handles.append(Line2D([], [], color=colour, linewidth=1.2 if len(values) >= 3 else 0.6,
+                                      label=f"{variant} ({len(values)})"))
         if optimum is not None and name in ("validation", "greedy_value"):
             axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         if name == "td_loss":

@@ -185,7 +185,7 @@ DEVIATIONS = (
               "declared tests stay as they were.",
               "after the re-run's results had been seen, on a review",
               "the declared scores did not match the course's words; a changed test is added beside, not swapped in."),
-    Deviation("robustness checks were added: the course claims on the interquartile mean with a percentile "
+    Deviation("Robustness checks were added: the course claims on the interquartile mean with a percentile "
               "bootstrap; the factorial's main effects by least squares with the pooled within-cell t (32 df); "
               "the collapse rates at Δ = 0.5 and 2; the confirmation's prediction from the main-effects model and "
               "its share with the test states resampled jointly for the runs and the optimum.",
@@ -197,9 +197,10 @@ DEVIATIONS = (
               "Exploratory: it describes, it decides nothing.",
               "after the re-run's results had been seen, on a review",
               "to ask whether collapsed runs come back, and whether the higher learning rate raises the asymptote."),
-    Deviation("Every run records, at each evaluation, its greedy values max_a Q on the validation states and its "
-              "weights' norm (every run trained again, to the same bits in every earlier record); with the TD loss "
-              "and the share of greedy steps that spin, read off the returns, they are shown around each collapse. "
+    Deviation("Every run records, at each evaluation, its greedy values (its largest Q-value at each validation "
+              "state) and its weights' norm (every run trained again, to the same bits in every earlier record); with "
+              "the TD loss and the shares of greedy and of training steps that spin, read off the returns, they are "
+              "shown around each collapse. "
               "Exploratory: it describes, it decides nothing.",
               "after the re-run's and the extension's results had been seen, on a review",
               "to look for the mechanism of collapse rather than only its rate."),
@@ -229,8 +230,9 @@ HISTORY = (
              "after a pilot chose two factors' levels and the one-at-a-time gap study's results (deviations 7, 8)"),
     PlanPart("the families, Holm's procedure, the effects of design power, Δ = 1 for collapse", "c905e63",
              "after the ablation's results and the factorial's first run (deviations 4, 11)"),
-    PlanPart("the re-run with new bits, the course-worded family, the robustness checks, MDEs for power",
-             "this release", "after every result of the release at 71e23bd (the last five deviations)"),
+    PlanPart("the re-run with new bits, the course-worded family, the robustness checks, MDEs for power, "
+             "the extension, the collapse diagnostics, \"more erratic\" with replay only",
+             "this release", "after every result of the release at 71e23bd (deviations 12 to 18)"),
 )
 """Each part of the plan with the earliest commit that fixed it: none was fixed before any of the
 study's data had been seen, since the pilot came first; this says what had been seen by then."""

@@ -77,7 +77,7 @@ def collapse_mechanism_sentence(changes: dict) -> str:
     and a median change of that sign larger than over the same windows of the runs that kept their
     policy. A description of runs chosen by their outcome, not a test."""
     moved: dict[str, list[str]] = {"rose": [], "fell": []}
-    still = []
+    still, alike = [], []
     for series, words in MECHANISM_WORDS.items():
         fallen, kept = changes[series]["collapsed"], changes[series]["kept"]
         if not fallen["n"]:
@@ -87,13 +87,18 @@ def collapse_mechanism_sentence(changes: dict) -> str:
         sign = 1 if direction == "rose" else -1
         beyond = direction is not None and sign * fallen["median"] > max(0.0, sign * (kept["median"] or 0.0))
         (moved[direction] if beyond else still).append(words)
+        kept_share = kept["rose"] / kept["n"] if kept["n"] else 0.0
+        if beyond and (kept_share if direction == "rose" else 1 - kept_share) >= CONSISTENT_SHARE:
+            alike.append(f"{words} {direction} in {kept['rose'] if direction == 'rose' else kept['n'] - kept['rose']}"
+                         f" of the {kept['n']} windows of runs that kept their policy too")
 
     def listed(items):
         return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
     parts = [f"{listed(items)} {direction} with the collapse" for direction, items in moved.items() if items]
     rule = ("By a rule written before these numbers were read (the same direction in at least two thirds of the "
-            "collapses, and a larger median change than in the runs that kept their policy), ")
+            "collapses, and a median change further that way than the runs that kept their policy moved), ")
     if not parts:
         return rule + f"no diagnostic moved with the collapse ({listed(still)} did not)."
-    return rule + "; ".join(parts) + (f"; {listed(still)} did not." if still else ".")
+    caveat = f" But {listed(alike)}." if alike else ""
+    return rule + "; ".join(parts) + (f"; {listed(still)} did not." if still else ".") + caveat
