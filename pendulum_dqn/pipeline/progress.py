@@ -12,9 +12,9 @@ import sys
 import time
 from typing import TextIO
 
-LOG_INTERVAL_S = 8.0
-"""Seconds between log lines: updates arrive every ~2 s from inside a batch (training.executor), so a
-line goes out within 10 s of the last."""
+LOG_INTERVAL_S = 6.0
+"""Seconds between log lines, at least: a line goes out at the first update after it, and updates from
+inside a batch (training.executor, every 2 s per batch) arrived up to 4 s apart here, so no gap reaches 10 s."""
 
 
 class LogProgress:
