@@ -468,7 +468,7 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
             axis.plot(episodes, curve, color=colour, linewidth=0.7)
             if episode is not None:
                 at = int(np.flatnonzero(episodes == episode)[0])
-                axis.plot(episode, curve[at], marker="x", color=colour, markersize=4)
+                axis.plot(episode, curve[at], marker="x", color=colour, markersize=4, zorder=5)  # above every curve
         if optimum is not None:
             axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         late = curves[:, episodes >= 0.1 * episodes.max()]
@@ -491,8 +491,8 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
 
 
 DIAGNOSTIC_LABELS = {"validation": "validation return", "greedy_value": "greedy value max Q", "td_loss": "TD loss",
-                     "parameter_norm": "weights' L2 norm", "spin_share": "greedy steps spinning (%)",
-                     "train_spin_share": "training steps spinning (%)"}
+                     "parameter_norm": "weights' L2 norm", "spin_share": "greedy steps\nspinning (%)",
+                     "train_spin_share": "training steps\nspinning (%)"}
 """The y-axis label of each collapse diagnostic (analysis.diagnostics.SERIES)."""
 
 
