@@ -10,7 +10,7 @@
 - ``robust``: the declared robustness checks: IQM with a bootstrap, pooled-t effects, |R| − |T|
 - ``ablation``: the four variants as a 2 × 2 factorial
 - ``collapse``: runs that found a good policy and lost it
-- ``diagnostics``: what each run believed at each evaluation, around its collapse (exploratory)
+- ``diagnostics``: what each run estimated at each evaluation, around its collapse (exploratory)
 - ``factorial``: two-level designs, their aliases, effects with a within-cell bootstrap
 - ``gap_study``: the gap study's factorial and its confirmation
 - ``extension``: continued runs and long runs (exploratory): do collapsed runs come back

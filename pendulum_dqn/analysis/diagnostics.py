@@ -1,4 +1,4 @@
-"""What each run's network believed at each evaluation, to look inside late collapse (an exploratory
+"""What each run's network estimated at each evaluation, to look inside late collapse (an exploratory
 analysis, declared after the data: ``analysis.plan`` lists it among the deviations).
 
 Per run and evaluation, from its run file (``training.protocol.RunResult``):
