@@ -219,6 +219,17 @@ def test_trained_runs_give_the_golden_bits():
     assert {name: run_digest(result, DIAGNOSTIC_FIELDS) for name, result in zip(CASES, results)} == GOLDEN_DIAGNOSTICS
 
 
+@pytest.mark.parametrize("width", list(EMULATED))
+def test_trained_runs_on_the_emulated_widths_give_the_golden_bits(width, monkeypatch):
+    """The 16-float (AVX-512) and 8-float logic, emulated, through the whole trainer: the driver above
+    plays episodes only, this covers the evaluations' greedy values too."""
+    monkeypatch.setitem(native.TARGETS, width, native.Target(native.host_machine(),
+                                                             (*native.target_flags("native"), *EMULATED[width])))
+    monkeypatch.setenv(native.TARGET_VARIABLE, width)
+    assert native.kernel(SHORT.hidden_size, PENDULUM.n_actions, SHORT.batch_size).vector_width == int(width.split("-")[1])
+    test_trained_runs_give_the_golden_bits()
+
+
 @pytest.mark.integration
 def test_aarch64_under_qemu_gives_the_golden_bits(cases, tmp_path):
     compiler, emulator = shutil.which("aarch64-linux-gnu-gcc"), shutil.which("qemu-aarch64")
