@@ -226,7 +226,8 @@ def test_trained_runs_on_the_emulated_widths_give_the_golden_bits(width, monkeyp
     monkeypatch.setitem(native.TARGETS, width, native.Target(native.host_machine(),
                                                              (*native.target_flags("native"), *EMULATED[width])))
     monkeypatch.setenv(native.TARGET_VARIABLE, width)
-    assert native.kernel(SHORT.hidden_size, PENDULUM.n_actions, SHORT.batch_size).vector_width == int(width.split("-")[1])
+    built = native.kernel(SHORT.hidden_size, PENDULUM.n_actions, SHORT.batch_size)
+    assert built.vector_width == int(width.split("-")[1])
     test_trained_runs_give_the_golden_bits()
 
 
