@@ -27,7 +27,7 @@ from ..analysis.statistics import bootstrap_ci, probabilities_of_improvement, pr
 from ..analysis.tables import ROWS, ablation_summaries
 from ..analysis.verdicts import CONFIDENCE
 from ..baselines.ceiling import truncation_bound
-from ..baselines.results import OptimalResult, optimal_columns
+from ..baselines.results import OptimalResult, optimal_columns, optimal_standard_errors
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_text_atomically
 from ..storage.study import TAIL_FRACTION, Study
@@ -102,8 +102,7 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
             "quadrature_error": max(optimal.quadrature_error),
             "truncation_bound": truncation_bound(optimal.gamma, PendulumConfig().horizon),
             "test_discounted": ceiling,
-            "test_discounted_se": float(optimal.test_discounted_return.std(ddof=1)
-                                        / np.sqrt(len(optimal.test_discounted_return))),
+            "test_discounted_se": optimal_standard_errors(optimal)[ROWS[0][2]],  # ROWS[0]: final, discounted
             "test_undiscounted": float(optimal.test_return.mean()),
             "test_lookahead_discounted_by_grid": optimal.test_lookahead_discounted,
             "validation_discounted": float(optimal.eval_discounted_return.mean()),
@@ -124,7 +123,7 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
     result["collapse_robustness"] = {f"{margin:g}": {variant: group_collapse(study, variant, margin)
                                                       for variant in study.groups}
                                       for margin in COLLAPSE_ROBUSTNESS_MARGINS}
-    # exploratory (plan: deviations): what each run believed at each evaluation, and how it moved at collapse
+    # exploratory (plan: deviations): what each run estimated at each evaluation, and how it moved at collapse
     result["collapse_diagnostics"] = {variant: group_diagnostics(study, variant, horizon=PendulumConfig().horizon)
                                       for variant in study.groups}
     result["collapse_changes"] = collapse_changes(result["collapse_diagnostics"])
