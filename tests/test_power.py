@@ -10,7 +10,10 @@ from pendulum_dqn.analysis.power import (
     fisher_p_values,
     greater_power,
     residual_pool,
+    rule_power,
+    seeds_needed,
 )
+from pendulum_dqn.analysis.verdicts import DOES_NOT_HOLD, HOLDS, Equivalence, Greater
 
 
 def test_residual_pool_is_centred_with_an_unbiased_spread():
@@ -60,3 +63,28 @@ def test_fisher_p_values_and_exact_collapse_power_against_brute_force():
     assert power == pytest.approx(np.mean(np.minimum(greater, less)[high, low] < 0.025), abs=0.01)
     assert collapse_effect_power(0.1, 24, mde, 0.025)[0] >= 0.8 > collapse_effect_power(0.1, 24, mde - 0.01,
                                                                                        0.025)[0]
+
+
+def test_rule_power_of_greater_is_greater_power():
+    """The same draws decide the same: the general rule's power is the one-sided test's."""
+    pilot = np.random.default_rng(4).normal(0.0, 1.0, 40)
+    assert rule_power(pilot, 15, Greater(), 0.6, HOLDS, 0.025) == greater_power(pilot, 15, 0.6, 0.025)[0]
+
+
+def test_equivalence_power_matches_a_normal_closed_form():
+    """With a large normal pilot, P(the 95% interval lies inside [−δ, δ]) at a true mean of 0 is
+    P(|mean| + half-width < δ); the half-width barely varies at n = 30, so it is about
+    2·Φ((δ − t·σ/√n)/(σ/√n)) − 1. Two margins away, 'does not hold' needs the same width."""
+    pilot = np.random.default_rng(5).normal(0.0, 1.5, 20_000)
+    n, se = 30, 1.5 / np.sqrt(30)
+    closed = 2 * stats.norm.cdf((1.0 - stats.t.ppf(0.975, n - 1) * se) / se) - 1
+    assert rule_power(pilot, n, Equivalence(0.0, 1.0), 0.0, HOLDS, 0.025, simulations=20_000) == pytest.approx(
+        closed, abs=0.02)
+    beyond = stats.norm.cdf((1.0 - stats.t.ppf(0.975, n - 1) * se) / se)
+    assert rule_power(pilot, n, Equivalence(0.0, 1.0), -2.0, DOES_NOT_HOLD, 0.025,
+                      simulations=20_000) == pytest.approx(beyond, abs=0.02)
+
+
+def test_seeds_needed_is_the_first_size_with_the_power():
+    assert seeds_needed(lambda n: n / 10) == 8
+    assert seeds_needed(lambda n: 0.1, largest=20) is None

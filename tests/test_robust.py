@@ -8,6 +8,7 @@ from pendulum_dqn.analysis.claims import decide_claims_iqm
 from pendulum_dqn.analysis.gap_study import gap_design
 from pendulum_dqn.analysis.multiplicity import holm
 from pendulum_dqn.analysis.robust import (
+    _bootstrap_p_values,
     decide_iqm_family,
     iqm_interval,
     pooled_t_effects,
@@ -15,7 +16,7 @@ from pendulum_dqn.analysis.robust import (
     replay_over_target_abs,
 )
 from pendulum_dqn.analysis.statistics import BOOTSTRAP_SEED
-from pendulum_dqn.analysis.verdicts import DOES_NOT_HOLD, HOLDS, INCONCLUSIVE, Equivalence, Greater
+from pendulum_dqn.analysis.verdicts import DOES_NOT_HOLD, HOLDS, INCONCLUSIVE, Equivalence, Exceeds, Greater
 
 
 def slow_iqm(row) -> float:
@@ -228,3 +229,10 @@ def test_erratic_with_replay_is_the_paired_mean_of_no_target_minus_standard_by_l
                                - jumps(study.eval_curve("standard")[seed][columns]))
         assert entry[half]["mean"] == pytest.approx(np.mean(differences), abs=1e-12)
         assert entry[half]["ci95"][0] < entry[half]["mean"] < entry[half]["ci95"][1]
+
+
+def test_the_bootstrap_p_values_of_exceeds_are_greaters_at_each_boundary():
+    draws = np.random.default_rng(9).normal(0.8, 0.4, 5000)
+    holds, not_holds = _bootstrap_p_values(Exceeds(above=1.0, below=0.5), draws)
+    assert holds == _bootstrap_p_values(Greater(), draws - 1.0)[0]
+    assert not_holds == _bootstrap_p_values(Greater(), draws - 0.5)[1]

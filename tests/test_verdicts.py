@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from pendulum_dqn.analysis import verdicts
 from pendulum_dqn.analysis.statistics import t_interval
 from pendulum_dqn.analysis.verdicts import (
     DOES_NOT_HOLD,
@@ -102,3 +103,16 @@ def test_stability_is_low_for_a_verdict_on_the_edge():
     assert verdict == HOLDS
     assert 0.3 < stability(Greater(), values, verdict) < 0.8
     assert stability(Greater(), values + 10, HOLDS) == 1.0
+
+
+def test_exceeds_decides_only_beyond_its_range_and_its_p_values_agree():
+    rule = verdicts.Exceeds(above=1.0, below=0.5)
+    assert [rule.verdict(*ci) for ci in ((1.1, 2.0), (0.6, 2.0), (-1.0, 0.4), (0.4, 0.9))] == [
+        verdicts.HOLDS, verdicts.INCONCLUSIVE, verdicts.DOES_NOT_HOLD, verdicts.INCONCLUSIVE]
+    values = np.random.default_rng(8).normal(1.6, 1.0, 30)
+    entry = verdicts.decide(rule, values)  # the interval's verdict is the p-value's at α
+    assert (entry["verdict"] == verdicts.HOLDS) == (entry["p_holds"] < verdicts.ALPHA)
+    greater = verdicts.decide(verdicts.Greater(), values - 1.0)
+    assert entry["p_holds"] == pytest.approx(greater["p_holds"])
+    with pytest.raises(ValueError, match="must not exceed"):
+        verdicts.Exceeds(above=0.0, below=1.0)

@@ -21,6 +21,7 @@ from scipy import stats
 from .factorial import effect_estimates, within_cell_resamples
 from .plan import TARGET_POWER
 from .statistics import t_intervals
+from .verdicts import Rule
 
 SIMULATIONS = 4000
 DESIGN_SEED = 1979
@@ -48,6 +49,30 @@ def greater_power(pool, n: int, effect: float, level: float, *, centred: bool = 
     residuals = np.asarray(pool, dtype=np.float64) if centred else residual_pool(pool)
     low, _ = _t_intervals_at_zero(residuals, n, level, simulations, seed)
     return float(np.mean(low + effect > 0)), float(np.quantile(-low, TARGET_POWER))
+
+
+def rule_power(pool, n: int, rule: Rule, truth: float, expected: str, level: float, *, centred: bool = False,
+               simulations: int = SIMULATIONS, seed: int = DESIGN_SEED) -> float:
+    """The chance that ``rule`` (``analysis.verdicts``), read on the 1 − 2·``level`` t-interval of
+    n per-seed values, gives the verdict ``expected`` when their mean is ``truth``: each simulated
+    study draws its n values from the pilot's residuals (``pool``, or with ``centred`` residuals
+    already centred and scaled) and adds ``truth``."""
+    residuals = np.asarray(pool, dtype=np.float64) if centred else residual_pool(pool)
+    low, high = _t_intervals_at_zero(residuals, n, level, simulations, seed)
+    return float(np.mean([rule.verdict(a, b) == expected for a, b in zip(low + truth, high + truth)]))
+
+
+def seeds_needed(power_at, *, smallest: int = 3, largest: int = 200, target: float = TARGET_POWER) -> int | None:
+    """The fewest seeds n in [smallest, largest] with ``power_at(n)`` ≥ ``target``, by bisection (power
+    rises with n; a simulated power with a fixed seed may wobble by a simulation's error near the
+    target); None if even ``largest`` has less."""
+    if power_at(largest) < target:
+        return None
+    low, high = smallest - 1, largest  # power_at(high) ≥ target; low is below the search
+    while high - low > 1:
+        middle = (low + high) // 2
+        low, high = (low, middle) if power_at(middle) >= target else (middle, high)
+    return high
 
 
 def factorial_effect_power(pool, columns: np.ndarray, cell_of_run: np.ndarray, effect: float, level: float, *,

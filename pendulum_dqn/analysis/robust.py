@@ -26,7 +26,7 @@ from .factorial import effect_estimates, one_sided_p_values, within_cell_residua
 from .multiplicity import holm
 from .plan import ALPHA
 from .statistics import BOOTSTRAP_SEED, interquartile_mean
-from .verdicts import DOES_NOT_HOLD, HELPS, HOLDS, HURTS, INCONCLUSIVE, Equivalence, Rule, adjusted_verdict
+from .verdicts import DOES_NOT_HOLD, HELPS, HOLDS, HURTS, INCONCLUSIVE, Equivalence, Exceeds, Rule, adjusted_verdict
 
 ROBUST_RESAMPLES = 10_000
 """As the factorial's bootstrap (``analysis.factorial.EFFECT_RESAMPLES``): enough for p ≈ 1e-4."""
@@ -72,11 +72,15 @@ def iqm_interval(values, *, null: float = 0.0, resamples: int = ROBUST_RESAMPLES
 def _bootstrap_p_values(rule: Rule, draws: np.ndarray) -> tuple[float, float]:
     """(p of 'holds', p of 'does not hold') from resampled estimates (B,), the bootstrap twin of
     ``rule.p_values``: for an equivalence, the larger of the tests 'above x − δ' and 'below x + δ'
-    (TOST), and the smaller of 'below x − δ' and 'above x + δ'."""
+    (TOST), and the smaller of 'below x − δ' and 'above x + δ'; for Exceeds, 'above its upper
+    boundary' and 'below its lower one'."""
     if isinstance(rule, Equivalence):
         bounds = np.array([rule.target - rule.margin, rule.target + rule.margin])
         above, below = one_sided_p_values(draws[:, None] - bounds)  # (2,) each: at the lower and upper bound
         return float(max(above[0], below[1])), float(min(below[0], above[1]))
+    if isinstance(rule, Exceeds):  # above its upper boundary, or below its lower one
+        above, below = one_sided_p_values(draws[:, None] - np.array([rule.above, rule.below]))
+        return float(above[0]), float(below[1])
     above, below = one_sided_p_values(draws[:, None])
     return float(above[0]), float(below[0])
 

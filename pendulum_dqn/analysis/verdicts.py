@@ -2,7 +2,7 @@
 
 A claim is a hypothesis about the mean of per-seed values (a score, or a paired difference
 of scores on common random numbers), decided by the 95% Student-t interval of that mean
-(``analysis.statistics.t_interval``) under one of two rules, fixed before any number is seen:
+(``analysis.statistics.t_interval``) under one of three rules, fixed before any number is seen:
 
 - :class:`Equivalence` ("about x", "similar"): **holds** when the interval lies inside
   [x − δ, x + δ]; **does not hold** when it lies wholly outside; otherwise inconclusive.
@@ -10,6 +10,9 @@ of scores on common random numbers), decided by the 95% Student-t interval of th
 - :class:`Greater` ("more erratic", "matters more"): the mean exceeds 0. **Holds** when the
   interval lies above 0; **does not hold** when it lies below 0 (the opposite direction is
   significant); otherwise inconclusive. A one-sided test at α = 0.025.
+- :class:`Exceeds` (phase 2's "critical", "much more erratic", a share of an optimum known within
+  a range): **holds** when the interval lies above one boundary, **does not hold** when it lies
+  below another, at or below the first; otherwise inconclusive. Greater is Exceeds at 0 and 0.
 
 Failing to reject is never support: a wide interval is inconclusive. Each rule also gives
 the p-values of its two directions (:meth:`Equivalence.p_values`): a direction is taken at
@@ -103,7 +106,37 @@ class Greater:
         return "95% CI above 0"
 
 
-Rule = Equivalence | Greater
+@dataclasses.dataclass(frozen=True)
+class Exceeds:
+    """The mean exceeds ``above`` (holds) or lies below ``below`` (does not hold), ``below`` ≤
+    ``above``: a boundary known only to lie in [below, above] (a share of an optimum known within
+    its error bound) decides only when the interval clears the whole range, and a margin above 0
+    (``below`` = 0) asks for more than an effect of 0."""
+
+    above: float
+    below: float
+
+    def __post_init__(self):
+        if not self.below <= self.above:
+            raise ValueError(f"below ({self.below}) must not exceed above ({self.above})")
+
+    def verdict(self, low: float, high: float) -> str:
+        if low > self.above:
+            return HOLDS
+        if high < self.below:
+            return DOES_NOT_HOLD
+        return INCONCLUSIVE
+
+    def p_values(self, mean: float, se: float, n: int) -> tuple[float, float]:
+        """(p of 'the mean is > above', p of 'the mean is < below'), each one-sided."""
+        return _one_sided(mean - self.above, se, n), _one_sided(self.below - mean, se, n)
+
+    def describe(self) -> str:
+        above, below = (f"{bound:g}".replace("-", "−") for bound in (self.above, self.below))
+        return f"95% CI above {above} (holds) or below {below} (does not hold)"
+
+
+Rule = Equivalence | Greater | Exceeds
 
 
 def adjusted_verdict(entry: dict, p_adjusted: float, alpha: float = ALPHA) -> str:
@@ -113,14 +146,14 @@ def adjusted_verdict(entry: dict, p_adjusted: float, alpha: float = ALPHA) -> st
     return entry["direction"] if p_adjusted < alpha else INCONCLUSIVE
 
 
-def decide(rule: Rule, values) -> dict:
+def decide(rule: Rule, values, *, confidence: float = CONFIDENCE) -> dict:
     """The unadjusted verdict on per-seed ``values`` (S,), with its interval, p-values and stability.
 
     ``p`` is the smaller of the two directions' p-values and ``direction`` the verdict it
-    points to; at level α = 0.025 the verdict is that direction exactly when p < α.
+    points to; at level α = (1 − ``confidence``)/2 the verdict is that direction exactly when p < α.
     """
     values = np.asarray(values, dtype=np.float64)
-    low, high = t_interval(values, CONFIDENCE)
+    low, high = t_interval(values, confidence)
     mean = float(values.mean())
     sd = float(values.std(ddof=1)) if len(values) > 1 else 0.0
     verdict = rule.verdict(low, high)
@@ -128,11 +161,11 @@ def decide(rule: Rule, values) -> dict:
     return {"verdict": verdict, "measured": mean, "sd": sd, "ci95": [low, high], "seeds": len(values),
             "p": min(p_holds, p_not), "p_holds": p_holds, "p_does_not_hold": p_not,
             "direction": HOLDS if p_holds <= p_not else DOES_NOT_HOLD,
-            "stability": stability(rule, values, verdict)}
+            "stability": stability(rule, values, verdict, confidence=confidence)}
 
 
 def stability(rule: Rule, values, verdict: str, *, resamples: int = STABILITY_RESAMPLES,
-              seed: int = STABILITY_SEED) -> float:
+              seed: int = STABILITY_SEED, confidence: float = CONFIDENCE) -> float:
     """The share of bootstrap resamples of the seeds that give ``verdict`` again (0 to 1).
 
     ``values`` are per seed, so resampling them resamples whole seeds: paired differences
@@ -141,5 +174,5 @@ def stability(rule: Rule, values, verdict: str, *, resamples: int = STABILITY_RE
     values = np.asarray(values, dtype=np.float64)
     if len(values) < 2:
         return float("nan")
-    lows, highs = t_intervals(resample(values, resamples=resamples, seed=seed), CONFIDENCE)
+    lows, highs = t_intervals(resample(values, resamples=resamples, seed=seed), confidence)
     return float(np.mean([rule.verdict(low, high) == verdict for low, high in zip(lows, highs)]))
