@@ -5,5 +5,6 @@ May import ``env``, ``agent``, ``training``, ``storage`` and ``analysis``; nothi
 - ``model``: the known model on a periodic grid
 - ``value_iteration``: the optimal controller and its lookahead policy
 - ``ceiling``: E[V*(s₀)] over the reset distribution by quadrature, and its convergence
+- ``finite_horizon``: the 100-step optimum of start states by backward induction, extrapolated over grids
 - ``results``: running and saving the baselines, and the optimum's scores
 """

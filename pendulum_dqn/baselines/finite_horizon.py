@@ -1,0 +1,113 @@
+"""The optimum of an episode: the 100-step optimal discounted return, by backward induction.
+
+An episode is H = 100 steps, so the best return from a start state s₀ is
+V_H(s₀) = max over policies of Σ_{t<H} γ^t r_{t+1}, with V_0 = 0 and
+V_k(s) = max_a [r(s') + γ V_{k−1}(s')] (s' the model's next state, r(s') its reward). On a grid
+(``baselines.model``: θ periodic, θ̇ clamped to ±SPEED_LIMIT, V bilinear between nodes) the
+recursion runs H − 1 times over the nodes; the last step is taken exactly from each start state
+onto V_{H−1}. Grids that halve both spacings give Richardson's extrapolation of the mean over
+the start states (``baselines.ceiling.richardson``), and the distance from the finest grid to it
+as the error bound. The greedy policy of the finest grid, time-dependent (step t looks ahead
+onto V_{H−1−t}), played on the simulator from each start state, is a feasible policy: its
+return cannot exceed the true optimum, which checks the bound from below.
+
+This is the one optimum phase 2's shares are of (``analysis.phase2_plan``); the infinite-horizon
+E[V*] (``baselines.ceiling``) exceeds it by at most γ^H/(1 − γ) and is a check only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..env.dynamics import PendulumConfig, discounted_sum, step_states
+from .ceiling import richardson
+from .model import PeriodicGrid, model_step
+from .value_iteration import SPEED_LIMIT, expectation_matrix
+
+
+def halving_grids(coarsest: int, count: int) -> tuple[tuple[int, int], ...]:
+    """``count`` grids (n_θ, n_θ̇), each halving both spacings of the last: θ periodic over 2π/n_θ,
+    θ̇ over 2·SPEED_LIMIT/(n_θ̇ − 1); e.g. (100, 101), (200, 201), (400, 401)."""
+    return tuple((coarsest * 2 ** k, coarsest * 2 ** k + 1) for k in range(count))
+
+
+def backward_induction(grid: PeriodicGrid, gamma: float, steps: int, pendulum: PendulumConfig = PendulumConfig()
+                       ) -> np.ndarray:
+    """V_0, ..., V_steps at the grid's nodes; (steps + 1, n_nodes), V_0 = 0."""
+    next_states, rewards = model_step(grid.nodes(), pendulum)  # (N, A, 2), (N, A)
+    indices, weights = grid.interpolation(next_states)
+    expectation = expectation_matrix(indices, weights)
+    n_nodes, n_actions = rewards.shape
+    values = np.zeros((steps + 1, n_nodes))
+    for k in range(1, steps + 1):
+        values[k] = (rewards + gamma * (expectation @ values[k - 1]).reshape(n_nodes, n_actions)).max(-1)
+    return values
+
+
+def lookahead(grid: PeriodicGrid, values: np.ndarray, states: np.ndarray, gamma: float,
+              pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
+    """r(s') + γ V(s') of every action from exact states (N, 2), V the node values (n_nodes,); (N, A)."""
+    next_states, rewards = model_step(np.asarray(states, dtype=np.float64), pendulum)
+    return rewards + gamma * grid.interpolate(values, next_states)
+
+
+def greedy_returns(grid: PeriodicGrid, values: np.ndarray, states: np.ndarray, gamma: float,
+                   pendulum: PendulumConfig = PendulumConfig()) -> np.ndarray:
+    """Discounted returns (N,) of the time-dependent greedy policy of ``values`` (V_0..V_{H−1},
+    (H, n_nodes)) over H steps from ``states`` (N, 2), on the simulator (``env.dynamics``)."""
+    horizon = len(values)
+    current = np.asarray(states, dtype=np.float64)
+    rewards = np.empty((len(current), horizon))
+    for t in range(horizon):
+        actions = lookahead(grid, values[horizon - 1 - t], current, gamma, pendulum).argmax(-1)
+        current, rewards[:, t] = step_states(current, actions, pendulum)
+    return discounted_sum(rewards, gamma)
+
+
+@dataclasses.dataclass(frozen=True)
+class FiniteHorizonOptimum:
+    """The optimum of a set of start states, and how well the grids pin it down."""
+
+    grids: tuple[tuple[int, int], ...]
+    means: tuple[float, ...]
+    """Mean of V_H over the start states on each grid, coarse to fine."""
+    optimum: float
+    """Richardson's limit of ``means``: the one number shares are of."""
+    order: float
+    """The observed order of convergence (NaN where the means do not converge monotonically)."""
+    error_bound: float
+    """|optimum − the finest grid's mean|."""
+    per_state: np.ndarray
+    """(N,) V_H of each start state on the finest grid."""
+    greedy_return: float
+    """Mean discounted return of the finest grid's greedy policy on the simulator: a feasible
+    policy's, so at most the true optimum."""
+
+
+def finite_horizon_optimum(states: np.ndarray, grids, *, gamma: float, horizon: int,
+                           pendulum: PendulumConfig = PendulumConfig(), progress=None) -> FiniteHorizonOptimum:
+    """The H-step optimum of start states (N, 2) on each of ``grids`` ((n_θ, n_θ̇), each halving the
+    last's spacings; at least three), extrapolated."""
+    grids = tuple(tuple(int(n) for n in grid) for grid in grids)
+    if len(grids) < 3:
+        raise ValueError(f"the optimum's extrapolation needs at least three grids, got {len(grids)}")
+    if not 0 < gamma < 1 or horizon < 1:
+        raise ValueError(f"need 0 < gamma < 1 and horizon >= 1, got {gamma} and {horizon}")
+    states = np.asarray(states, dtype=np.float64)
+    means, per_state, greedy = [], None, float("nan")
+    for index, (n_theta, n_thetadot) in enumerate(grids):
+        grid = PeriodicGrid(n_theta, n_thetadot, SPEED_LIMIT)
+        values = backward_induction(grid, gamma, horizon - 1, pendulum)  # V_0 .. V_{H−1}
+        per_state = lookahead(grid, values[-1], states, gamma, pendulum).max(-1)  # V_H, its last step exact
+        means.append(float(per_state.mean()))
+        if index == len(grids) - 1:
+            greedy = float(greedy_returns(grid, values, states, gamma, pendulum).mean())
+        if progress is not None:
+            progress(f"  {horizon}-step optimum on {n_theta}×{n_thetadot}: mean {means[-1]:.4f} over {len(states)} "
+                     "start states")
+    extrapolation = richardson(means)
+    return FiniteHorizonOptimum(grids=grids, means=tuple(means), optimum=extrapolation.limit,
+                                order=extrapolation.order, error_bound=extrapolation.error, per_state=per_state,
+                                greedy_return=greedy)
