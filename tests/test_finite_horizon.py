@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pendulum_dqn.agent.streams import evaluation_states
+from pendulum_dqn.analysis import phase2_plan
 from pendulum_dqn.baselines.finite_horizon import (
     backward_induction,
     finite_horizon_optimum,
@@ -70,3 +71,16 @@ def test_the_optimum_converges_and_bounds_its_greedy_policy():
     assert result.error_bound == pytest.approx(abs(result.optimum - result.means[-1]))
     with pytest.raises(ValueError, match="three grids"):
         finite_horizon_optimum(states, halving_grids(25, 2), gamma=GAMMA, horizon=20)
+
+
+@pytest.mark.integration
+def test_the_plans_optimum_is_the_one_the_code_computes():
+    """The optimum phase 2's plan records, computed again from the model and its test states (about a
+    minute and 4 GB): the same number to the digits recorded, within the plan's error bound, above the
+    feasible greedy policy's return and within the bound of it."""
+    states = evaluation_states(phase2_plan.N_TEST_STATES, phase2_plan.TEST_SEED, PENDULUM)
+    result = finite_horizon_optimum(states, phase2_plan.OPTIMUM_GRIDS, gamma=GAMMA,
+                                    horizon=phase2_plan.OPTIMUM_HORIZON, pendulum=PENDULUM)
+    assert round(result.optimum, 4) == phase2_plan.OPTIMUM
+    assert result.error_bound < phase2_plan.OPTIMUM_MAX_ERROR
+    assert result.optimum - result.error_bound <= result.greedy_return <= result.optimum

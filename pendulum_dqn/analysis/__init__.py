@@ -14,6 +14,10 @@
 - ``factorial``: two-level designs, their aliases, effects with a within-cell bootstrap
 - ``gap_study``: the gap study's factorial and its confirmation
 - ``extension``: continued runs and long runs (exploratory): do collapsed runs come back
+- ``phase2_plan``: phase 2's confirmatory plan, fixed before its data, its digests beside it
+- ``phase2_measures``: fluctuation about a running median, and collapse that persists
+- ``phase2_analysis``: phase 2's tests decided on its runs, Holm within each family
+- ``phase2_design``: phase 2's design power from phase 1's runs, and what it costs
 - ``sensitivity``: a sweep's cells and their scores
 - ``views``: the policy views a figure shows, a network's, a table's or the optimum's
 - ``narration``: the sentences the notebooks print after their figures
