@@ -10,9 +10,10 @@ import pytest
 
 from pendulum_dqn.agent.config import VARIANTS, variant_config
 from pendulum_dqn.agent.factors import cell_config
+from pendulum_dqn.analysis import phase2_plan
 from pendulum_dqn.analysis.diagnostics import SERIES
 from pendulum_dqn.env.dynamics import PendulumConfig
-from pendulum_dqn.pipeline import baseline_store, errors, notebooks, pdf, reproduce, run_store, study_definition
+from pendulum_dqn.pipeline import baseline_store, cli, errors, notebooks, pdf, reproduce, run_store, study_definition
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.protocol import RunSpec
 
@@ -100,6 +101,19 @@ def test_second_call_trains_nothing(smoke_build):
     build, specs = smoke_build
     assert run_store.ensure_runs(build / "runs", specs, workers=1, log=print, quiet=True) == 0
     assert not baseline_store.ensure_baselines(build / "baselines", study_definition.SMOKE, log=print)
+
+
+@pytest.mark.integration
+def test_phase_2_design_from_a_build(smoke_build, capsys):
+    """``design`` prints every planned test's power from phase 1's runs and trains nothing."""
+    build, _ = smoke_build
+    before = sorted(build.rglob("*.npz"))
+    assert cli.main(["design", "--build", str(build)]) == 0
+    out = capsys.readouterr().out
+    assert all(test.id in out for test in phase2_plan.TESTS) and "multiply-adds" in out
+    assert sorted(build.rglob("*.npz")) == before
+    assert cli.main(["design", "--build", str(build / "nothing")]) == 2
+    assert "run `nox -s reproduce` first" in capsys.readouterr().err
 
 
 @pytest.mark.integration

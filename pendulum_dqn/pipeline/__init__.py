@@ -4,6 +4,7 @@
 - ``reproduce``: the whole study, stage by stage
 - ``study_definition``: which runs the study trains, on which seeds, at which budget
 - ``run_store``: the cached runs that ``train``, ``sweep`` and ``reproduce`` share
+- ``phase2_guard``: no phase-2 run is trained without the recorded, committed plan
 - ``baseline_store``: the baselines, cached
 - ``sweep``: a grid of config values × variants × seeds
 - ``notebooks``: which notebook runs with which parameters, by papermill

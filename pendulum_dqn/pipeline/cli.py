@@ -120,6 +120,15 @@ def build_parser() -> OneLineParser:
     baselines.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(baselines)
 
+    design = commands.add_parser("design", help="phase 2's design power, from phase 1's runs in a build",
+                                 description="Print the power of every test of phase 2's plan "
+                                             "(analysis/phase2_plan.py) at the plan's seeds, and the seeds each "
+                                             "would need for power 0.8, "
+                                             "simulated from phase 1's runs in BUILD (a full reproduce's), and what "
+                                             "the plan costs in multiply-adds. Trains nothing.")
+    design.add_argument("--build", type=Path, default=Path("build"), metavar="BUILD",
+                        help="a build folder holding runs/, gap/ and confirmation/. Default: build.")
+
     sweep = commands.add_parser("sweep", help="a grid of config values x variants x seeds",
                                 description="Train every variant and seed at every cell of the grid that the --set "
                                             "lists span; cached and resumable; DIR/manifest.json lists each run with "
@@ -215,6 +224,7 @@ def run_train(args: argparse.Namespace) -> int:
     from ..training.executor import ExecutorError, scheduler_address
     from ..training.native.kernel import NativeBuildError
     from ..training.protocol import RunSpec
+    from .errors import PipelineError
     from .run_store import ensure_runs
 
     variants = parse_variants(args.variants)
@@ -242,6 +252,9 @@ def run_train(args: argparse.Namespace) -> int:
     except ExecutorError as error:
         raise CommandLineError(f"argument --scheduler: {error}" if scheduler_address(args.scheduler)
                                else str(error)) from None
+    except PipelineError as error:  # e.g. a phase-2 seed while the plan is not the recorded one
+        print(f"python -m pendulum_dqn train: error: {error}", file=sys.stderr)
+        return 1
     print(f"wrote {len(specs)} runs and {args.out / 'manifest.json'}")
     return 0
 
@@ -337,12 +350,55 @@ def run_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_design(args: argparse.Namespace) -> int:
+    from ..analysis.phase2_design import collapse_noise, design_power, plan_cost, run_multiply_adds
+    from ..analysis.phase2_plan import COLLAPSE_NOISE_WINDOWS, CONFIRMED_LEVELS
+    from ..storage.study import Study
+    from .study_definition import confirmation_specs
+
+    folders = [args.build / name for name in ("runs", "gap", "confirmation")]
+    missing = [str(folder) for folder in folders if not (folder / "manifest.json").exists()]
+    if missing:
+        raise CommandLineError(f"argument --build: no phase-1 study at {', '.join(missing)}; run `nox -s reproduce` "
+                               "first")
+    try:
+        studies = [Study.load(folder) for folder in folders]
+    except (ValueError, OSError) as error:
+        raise CommandLineError(f"argument --build: {error}") from None
+    print(f"phase 2's design from phase 1's runs in {args.build}: whether the plan powers each test (and whether every "
+          "named point reaches 0.8), the power of each named point at the plan's seeds, the seeds that give every "
+          "point 0.8, and each verdict's chance at the pilot's estimate")
+    print(f"{'test':<23} {'family':<8} {'powered':<13} {'seeds':>5} {'pilot sd':>8} {'named points: power':<48} "
+          f"{'for 0.8':>7}  at the pilot's estimate")
+    for entry in design_power(*studies):
+        points = ", ".join(f"{p['verdict']} at {p['truth']:g}: {p['power']:.2f}" for p in entry["powers"])
+        needed = entry["seeds_for_target"]
+        expected = entry["at_pilot_estimate"]
+        powered = f"{'yes' if entry['powered'] else 'no'} ({'met' if entry['meets_target'] else 'not met'})"
+        print(f"{entry['id']:<23} {entry['family']:<8} {powered:<13} {entry['seeds']:>5} "
+              f"{entry['pilot_sd']:>8.3f} {points:<48} {needed if needed is not None else '>120':>7}  "
+              f"{entry['pilot_estimate']:.3g}: holds {expected['holds']:.2f}, not {expected['does not hold']:.2f}",
+              flush=True)
+    for window in COLLAPSE_NOISE_WINDOWS:
+        noise = collapse_noise(studies[0], window=window)
+        print(f"the collapse rule from fluctuation alone (on the scale of {window} evaluations): "
+              + ", ".join(f"{variant} {rate:.1%}" for variant, rate in noise["rates"].items())
+              + f"; the collapse test's per-seed value it gives: {noise['difference']:.3f}")
+    phase1 = [*FULL.ablation_specs(), *FULL.gap_specs(),
+              *confirmation_specs(CONFIRMED_LEVELS, FULL.config(), FULL.confirmation_seeds)]
+    cost = plan_cost()
+    print(f"the plan: {cost['runs']} runs, {cost['multiply_adds'] / 1e12:.2f} T multiply-adds; phase 1's ablation, "
+          f"factorial and confirmation: {len(phase1)} runs, {sum(map(run_multiply_adds, phase1)) / 1e12:.2f} T")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = build_parser().parse_args(argv)
         args.argv = ["python", "-m", "pendulum_dqn", *argv]
-        commands = {"train": run_train, "baselines": run_baselines, "sweep": run_sweep, "reproduce": run_reproduce}
+        commands = {"train": run_train, "baselines": run_baselines, "sweep": run_sweep, "reproduce": run_reproduce,
+                    "design": run_design}
         return commands[args.command](args)
     except CommandLineError as error:
         print(f"python -m pendulum_dqn: error: {error}", file=sys.stderr)

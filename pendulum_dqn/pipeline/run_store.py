@@ -13,7 +13,9 @@ import time
 from pathlib import Path
 
 from ..agent.config import variant_config
+from ..analysis.phase2_plan import is_phase2
 from ..env.dynamics import PendulumConfig
+from ..storage.atomic import write_text_atomically
 from ..storage.store import (
     load_manifest,
     load_run,
@@ -26,6 +28,8 @@ from ..storage.store import (
 from ..training.engines import choose_engine
 from ..training.native.kernel import SOURCES as NATIVE_SOURCES
 from ..training.protocol import RunResult, RunSpec
+from .errors import PipelineError
+from .phase2_guard import plan_provenance
 from .progress import progress_bar
 
 PACKAGE = Path(__file__).resolve().parents[1]
@@ -138,20 +142,42 @@ def previous_manifest(folder: Path, log) -> dict:
         return {}
 
 
+PROVENANCE_FILE = "phase2-provenance.json"
+"""In a study folder: each phase-2 run file's provenance (``pipeline.phase2_guard``), written before
+the run is trained, so that a run saved by a command killed before its manifest keeps it."""
+
+
+def recorded_provenance(folder: Path) -> dict[str, dict]:
+    """A study folder's phase-2 run file → the provenance recorded before it was trained ({} if none)."""
+    path = folder / PROVENANCE_FILE
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def record_provenance(folder: Path, paths: list[str], provenance: dict) -> None:
+    """Record ``provenance`` for the run files ``paths`` of ``folder``, before they are trained."""
+    folder.mkdir(parents=True, exist_ok=True)
+    recorded = {**recorded_provenance(folder), **{path: provenance for path in paths}}
+    write_text_atomically(folder / PROVENANCE_FILE, json.dumps(recorded, indent=2, sort_keys=True) + "\n")
+
+
 def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str, RunResult], dict[str, dict]]:
     """The study's previous manifest, its runs found intact on disk (path → result) and where each ran.
 
     The one cached-run path of ``train``, ``sweep`` and ``reproduce``: a file the manifest lists
     is checked against its SHA-256; a file it does not list (saved by a command killed before
-    its manifest) is kept when it holds the very spec asked for; anything else is retrained.
+    its manifest) is kept when it holds the very spec asked for; anything else is retrained, and so
+    is a phase-2 run whose provenance was not recorded before it was trained.
     """
     folder = study.folder
     previous = previous_manifest(folder, log)
     listed = {entry["path"]: entry for entry in previous.get("runs", [])}
     results: dict[str, RunResult] = {}
     ran_on = {entry["path"]: entry["ran_on"] for entry in previous.get("runs", []) if "ran_on" in entry}
+    provenance = recorded_provenance(folder)
     for spec, path in zip(study.specs, paths):
         try:
+            if is_phase2(spec) and path not in provenance and (folder / path).exists():
+                raise ValueError("a phase-2 run without the plan's digest recorded before its training")
             if path in listed:
                 results[path] = verified_run(folder, listed[path])
             elif (folder / path).exists():  # saved by a run whose command ended before the manifest
@@ -204,6 +230,20 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     wall_time_s, found = float("nan"), sum(len(results) for _, results, _ in cached)
     if missing and found:
         log(f"resuming: {found} of {sum(map(len, paths))} runs already saved, training {len(missing)}")
+    confirmatory = [spec for spec in missing if is_phase2(spec)]
+    if confirmatory:  # before anything is trained: a changed or uncommitted plan, or another engine, refuses here
+        engine_of = {spec: name for study, names in zip(studies, engines) for spec, name in zip(study.specs, names)}
+        elsewhere = sorted({engine_of[spec] for spec in confirmatory} - {"native"})
+        if elsewhere:
+            raise PipelineError(f"refusing to train phase-2 runs on the {', '.join(elsewhere)} engine: the plan trains "
+                                "every one on the CPU kernel, whose bits are the same on every CPU")
+        provenance = plan_provenance()
+        for index, study in enumerate(studies):
+            paths_here = [path for spec in confirmatory for i, path in homes[spec] if i == index]
+            if paths_here:
+                record_provenance(study.folder, paths_here, provenance)
+        log(f"training {len(confirmatory)} phase-2 runs under the plan {provenance['plan_digest'][:12]} "
+            f"(committed at {provenance['plan_commit'][:9]}), at commit {provenance['trained_at_commit'][:9]}")
     if missing:
         started = time.perf_counter()
         for study in studies:
@@ -226,9 +266,10 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     trained_for = {index for places in homes.values() for index, _ in places}
     for index, (study, study_paths, study_engines, (previous, results, ran_on)) in enumerate(
             zip(studies, paths, engines, cached)):
+        recorded = recorded_provenance(study.folder)
         details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), "engine": engine_name,
-                    **study.entries.get(i, {})}
-                   for i, (path, engine_name) in enumerate(zip(study_paths, study_engines))]
+                    **({"phase2": recorded[path]} if is_phase2(spec) else {}), **study.entries.get(i, {})}
+                   for i, (spec, path, engine_name) in enumerate(zip(study.specs, study_paths, study_engines))]
         timing = ({"wall_time_s": wall_time_s, "trained_runs": len(missing)} if index in trained_for else
                   {key: previous[key] for key in ("wall_time_s", "trained_runs") if key in previous})
         write_manifest(study.folder, [results[path] for path in study_paths], paths=study_paths, entries=details,
