@@ -16,10 +16,6 @@ from pathlib import Path
 from ..analysis import phase2_plan
 from .errors import PipelineError
 
-PROVENANCE_FIELDS = ("plan_digest", "plan_commit", "trained_at_commit", "tree_clean")
-"""What a phase-2 run's manifest entry records of the plan and of the code it was trained with
-(``tree_clean`` is always true: a checkout with uncommitted changes trains no phase-2 run)."""
-
 
 def _git(arguments: list[str], folder: Path) -> str:
     return subprocess.run(["git", *arguments], cwd=folder, capture_output=True, text=True, check=True).stdout.strip()
@@ -27,9 +23,11 @@ def _git(arguments: list[str], folder: Path) -> str:
 
 def plan_provenance(plan=phase2_plan) -> dict:
     """{plan_digest, plan_commit, trained_at_commit, tree_clean} for a phase-2 run about to be
-    trained; a PipelineError, before anything is trained, when the plan's digest is not the last
-    recorded one, when its sources are not committed as they are, when anything else tracked has
-    uncommitted changes, or outside a git checkout.
+    trained (``tree_clean`` is always true: a checkout with uncommitted changes trains none); a
+    PipelineError, before anything is trained, when the plan's digest is not the last recorded
+    one, when its sources are not committed as they are, when anything else tracked has
+    uncommitted changes, when the training code gives the probe runs other bits, or outside a git
+    checkout.
 
     ``plan`` is the plan module (a test passes a stand-in)."""
     recorded = plan.recorded_digests()
