@@ -2,8 +2,8 @@
 
 Short runs of the four variants and of one gap cell (Huber, double Q, Adam, clipping) go
 through tests/native/driver.c built for every target this machine runs, and must end with the
-same bytes, equal to the golden digests below, which were recorded once and which every
-machine must reproduce. The trainer's own runs (the Python around the kernel included) have
+same bytes, equal to the golden digests of training/native/golden.py, which were recorded once
+and which every machine must reproduce. The trainer's own runs (the Python around the kernel included) have
 golden digests too. The aarch64 build runs under QEMU user mode (an integration test).
 """
 
@@ -25,6 +25,7 @@ from pendulum_dqn.agent.schedules import learning_starts
 from pendulum_dqn.agent.streams import RunStreams, evaluation_states
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.training.native import kernel as native
+from pendulum_dqn.training.native.golden import GOLDEN_KERNEL
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.torch_engine.optimizer import BETAS, EPS
 from pendulum_dqn.training.trainer import train
@@ -38,16 +39,6 @@ CASES = {**{variant: variant_config(variant, SHORT)
             for variant in ("standard", "no-target", "no-replay", "no-replay-no-target")},
          "gap-cell": GAP_CELL}
 
-GOLDEN_KERNEL = {
-    "standard": "4a36c29439def4146be6edfe087463b82649355b0213d092bc15f961a159a2f7",
-    "no-target": "3b606a14d4c27bf1af9600950f810e4c98316099eb4d0d4db4727d8ac0919857",
-    "no-replay": "d3fb55ad300df7e933f721136023a2d59de74e63d369e14d9ec8d47504411492",
-    "no-replay-no-target": "d6688f63dbd0750d4e1564aee9ff6f9ef35a66fb5cd9ad52fe975dbc70a8b182",
-    "gap-cell": "6add2b254f799a0a978b07bfc9efd566de98c3ed16f5df0ed3db04e101dfb98f",
-}
-"""SHA-256 of each case's driver output (tests/native/driver.c), recorded once on an AMD EPYC with AVX2
-(native and x86-64-v3, gcc 12 and clang 14), and the same from x86-64-v2, from the 16- and 8-float code
-emulated (EMULATED) and from aarch64 under QEMU. The AVX-512 build itself has not run here."""
 GOLDEN_RUNS = {
     "standard": "c9f71db77db1e5951281c2c92eaee930a8522d39b00617be247d2f06f5e1c05b",
     "no-target": "e97b2b787737148456ad7755175ead862b894e6ee61d12406d79ad5500ef809e",

@@ -238,8 +238,10 @@ def test_cache_key_hashes_every_module_the_trainer_runs():
         assert len(body) == 1 and isinstance(body[0], ast.Expr), f"{name} holds code the cache key does not hash"
     assert loaded - inits <= set(run_store.TRAINING_SOURCES), loaded - inits - set(run_store.TRAINING_SOURCES)
     assert {"training/update.py", "agent/losses.py", "training/torch_engine/optimizer.py", "training/trainer.py",
-            "agent/replay.py", "training/engines.py", "training/native/kernel.py", "training/native/dqn.c",
-            "training/native/pendulum.c", "training/native/pendulum.h"} <= set(run_store.TRAINING_SOURCES)
+            "agent/replay.py", "training/engines.py", "training/native/kernel.py",
+            run_store.KERNEL_BITS} <= set(run_store.TRAINING_SOURCES)
+    # the C kernel is keyed by its golden bits (tests/test_cpu_targets.py holds every build to them)
+    assert not {name for name in run_store.TRAINING_SOURCES if name.endswith((".c", ".h"))}
 
 
 def assert_summary_contract(summary: dict, budget) -> None:

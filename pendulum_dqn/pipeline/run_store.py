@@ -26,7 +26,6 @@ from ..storage.store import (
     write_manifest,
 )
 from ..training.engines import choose_engine
-from ..training.native.kernel import SOURCES as NATIVE_SOURCES
 from ..training.protocol import RunResult, RunSpec
 from .errors import PipelineError
 from .phase2_guard import plan_provenance
@@ -62,11 +61,13 @@ def package_imports(*roots: str) -> tuple[str, ...]:
     return tuple(sorted(seen))
 
 
-TRAINING_SOURCES = (package_imports("training/trainer.py", "storage/store.py")
-                    + tuple(f"training/native/{name}" for name in NATIVE_SOURCES))
+KERNEL_BITS = "training/native/golden.py"
+TRAINING_SOURCES = package_imports("training/trainer.py", "storage/store.py") + (KERNEL_BITS,)
 """The files whose content decides a run's numbers (and its file format): the cache key hashes them.
 Every module the trainer and the run files load, ``agent/tabular.py`` (a tabular spec's type) too:
-an edit there retrains the DQN runs, the price of a key that misses nothing."""
+an edit there retrains the DQN runs, the price of a key that misses nothing. The C kernel enters by
+its golden digests (``KERNEL_BITS``), which every build is tested to give, not by its source: a
+faster kernel with the same bits keeps the cache."""
 
 
 def code_version(sources) -> str:
@@ -106,6 +107,16 @@ def run_key(spec: RunSpec, pendulum: PendulumConfig, code: str, engine: str = "n
                        "pendulum": dataclasses.asdict(pendulum), "code": code, "engine": engine,
                        **({"threads": threads} if engine == "torch" else {})}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainingPass:
+    """One pass of the executor: the runs it trained, its wall time, and its local workers (None on
+    a scheduler given, whose cores are not this machine's)."""
+
+    specs: tuple[RunSpec, ...]
+    wall_time_s: float
+    local_workers: int | None
 
 
 @dataclasses.dataclass
@@ -192,7 +203,7 @@ def cached_runs(study: StudyRuns, paths: list[str], log) -> tuple[dict, dict[str
 
 def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool = False,
                    scheduler: str | None = None, engine: str | None = None, threads: int = THREADS,
-                   retrain: bool = False) -> int:
+                   retrain: bool = False, passes: list | None = None) -> int:
     """Train every study's missing or damaged runs in one pass of the executor; write each manifest.
     Returns how many runs were trained.
 
@@ -203,7 +214,8 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     last batch. A study that trains nothing keeps its recorded ``wall_time_s``; the others
     get the pass's, with ``trained_runs``, how many runs the pass trained (for all of them).
     ``engine`` and ``threads`` are the trainer's (engines.choose_engine, the torch engine's intra-op
-    threads); ``retrain`` ignores what the folders hold and trains every run anew.
+    threads); ``retrain`` ignores what the folders hold and trains every run anew. ``passes``, if
+    given, gets a :class:`TrainingPass` when anything was trained.
     """
     from ..training.executor import run_specs, scheduler_address
 
@@ -261,8 +273,11 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
                 bar.update(report["done"] - bar.n)  # with 0 runs more, a log still gets its line every LOG_INTERVAL_S
 
             run_specs(missing, workers=workers, scheduler=scheduler, threads=threads, engine=engine, on_result=save,
-                      progress=progress)
+                      progress=progress, log=log)
         wall_time_s = time.perf_counter() - started
+        if passes is not None:
+            passes.append(TrainingPass(tuple(missing), wall_time_s, workers if scheduler_address(scheduler) is None
+                                       else None))
     trained_for = {index for places in homes.values() for index, _ in places}
     for index, (study, study_paths, study_engines, (previous, results, ran_on)) in enumerate(
             zip(studies, paths, engines, cached)):

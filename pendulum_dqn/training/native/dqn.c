@@ -28,6 +28,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+#include <time.h>
 
 #include "pendulum.h"
 
@@ -300,7 +301,10 @@ static inline __attribute__((always_inline)) void hidden_rows(const float *in, c
             for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = bias ? LOAD(bias + (c0 + c) * NV) : splat(0.0f);
         for (int k = 0; k < H; k++) {
             vf wk[COLUMN_BLOCK];
-            for (int c = 0; c < COLUMN_BLOCK; c++) wk[c] = LOAD(w + k * H + (c0 + c) * NV);
+            for (int c = 0; c < COLUMN_BLOCK; c++) {
+                wk[c] = LOAD(w + k * H + (c0 + c) * NV);
+                IN_REGISTER(wk[c]);
+            }
             for (int r = 0; r < rows; r++) {
                 const vf a = splat(in[r * H + k]);
                 for (int c = 0; c < COLUMN_BLOCK; c++) acc[r][c] = fma_v(wk[c], a, acc[r][c]);
@@ -351,7 +355,10 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
         for (int v = 0; v < AV; v++) acc[r][v] = LOAD(b3_padded + v * NV);
     for (int k = 0; k < H; k++) {
         vf wk[AV];
-        for (int v = 0; v < AV; v++) wk[v] = LOAD(w3_padded + k * AP + v * NV);
+        for (int v = 0; v < AV; v++) {
+            wk[v] = LOAD(w3_padded + k * AP + v * NV);
+            IN_REGISTER(wk[v]);
+        }
         for (int r = 0; r < rows; r++) {
             const vf a = splat(h2[r * H + k]);
             for (int v = 0; v < AV; v++) acc[r][v] = fma_v(wk[v], a, acc[r][v]);
@@ -403,6 +410,7 @@ typedef struct {
     float online_w3_padded[H * AP] __attribute__((aligned(64)));  /* double Q: the online network's */
     float online_b3_padded[AP] __attribute__((aligned(64)));
     int64_t next_actions[B];                           /* double Q: the online argmax at s' */
+    double step_rewards[B];                            /* greedy episodes: one step's rewards */
     float gradient[N_PARAMETERS] __attribute__((aligned(64)));
 } Workspace;
 
@@ -668,6 +676,43 @@ int64_t dqn_parameter_count(void) { return N_PARAMETERS; }
 int64_t dqn_vector_width(void) { return NV; }
 int64_t dqn_hardware_fma(void) { return HARDWARE_FMA; }
 
+/* Multiply-adds of one gradient step on a minibatch, biases and activations not counted: per
+ * transition, the online forward at the taken action only (2H + H² + H), the target's forward
+ * of s' at every action (2H + H² + HA), the backward (the three weight gradients at the taken
+ * action, 2H + H² + H, and the two hidden layers' input gradients, H + H²), and with double Q
+ * the online forward of s' (2H + H² + HA). A lower bound of the work: the target's forward is
+ * counted even where td_targets reuses it. */
+int64_t dqn_update_multiply_adds(int64_t double_q) {
+    const int64_t taken = 2 * H + H * H + H, every_action = 2 * H + H * H + H * A;
+    const int64_t backward = taken + H + H * H;
+    return (int64_t)B * (taken + every_action + backward + (double_q ? every_action : 0));
+}
+
+/* This core's rate of fused multiply-adds in the kernel's own vectors: `iterations` rounds of 12
+ * independent chains, each a named variable kept in a register (an array stays in memory), so
+ * that neither their latency nor loads bound it. Returns multiply-adds per second. */
+double dqn_fma_rate(int64_t iterations) {
+    const vf scale = splat(0.999999f), shift = splat(1e-7f);
+    vf c0 = splat(0.0f), c1 = splat(1.0f), c2 = splat(2.0f), c3 = splat(3.0f), c4 = splat(4.0f), c5 = splat(5.0f);
+    vf c6 = splat(6.0f), c7 = splat(7.0f), c8 = splat(8.0f), c9 = splat(9.0f), c10 = splat(10.0f), c11 = splat(11.0f);
+    struct timespec start, stop;
+    clock_gettime(CLOCK_MONOTONIC, &start);
+#define CHAIN(c)                      \
+    c = fma_v(c, scale, shift); \
+    IN_REGISTER(c);
+    for (int64_t i = 0; i < iterations; i++) {
+        CHAIN(c0) CHAIN(c1) CHAIN(c2) CHAIN(c3) CHAIN(c4) CHAIN(c5)
+        CHAIN(c6) CHAIN(c7) CHAIN(c8) CHAIN(c9) CHAIN(c10) CHAIN(c11)
+    }
+#undef CHAIN
+    clock_gettime(CLOCK_MONOTONIC, &stop);
+    /* the chains' values are used, so no round is removed */
+    volatile float sink = (c0 + c1 + c2 + c3 + c4 + c5 + c6 + c7 + c8 + c9 + c10 + c11)[0];
+    (void)sink;
+    const double seconds = (double)(stop.tv_sec - start.tv_sec) + 1e-9 * (double)(stop.tv_nsec - start.tv_nsec);
+    return (double)iterations * 12 * NV / seconds;
+}
+
 /* Offsets of w1, b1, w2, b2, w3, b3 in a run's parameter row. */
 void dqn_parameter_offsets(int64_t offsets[6]) {
     const int64_t values[6] = {OFF_W1, OFF_B1, OFF_W2, OFF_B2, OFF_W3, OFF_B3};
@@ -728,9 +773,8 @@ void dqn_greedy_rewards(int64_t n_runs, int64_t n_states, int64_t horizon, const
                 input_layer(p, ws.observations, n, ws.hidden1);
                 hidden_layer(ws.hidden1, p + OFF_W2, p + OFF_B2, 0, 1, ws.hidden2, n);
                 output_layer(ws.hidden2, ws.w3_padded, ws.b3_padded, n, 0, ws.actions);
-                for (int64_t i = 0; i < n; i++)
-                    rewards[((r * n_states + first + i) * horizon) + t] = pendulum_step(pendulum, chunk + 2 * i,
-                                                                                        ws.actions[i]);
+                pendulum_steps(pendulum, n, chunk, ws.actions, ws.step_rewards);
+                for (int64_t i = 0; i < n; i++) rewards[((r * n_states + first + i) * horizon) + t] = ws.step_rewards[i];
             }
         }
     }

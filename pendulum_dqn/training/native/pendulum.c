@@ -49,6 +49,56 @@ double pendulum_step(const PendulumConstants *c, double state[2], int64_t action
     return fabs(thetadot) > c->max_speed ? -100.0 : reward;
 }
 
+/* LOCKSTEP states at once, each by pendulum_step's operations in its order, so each state's bits
+ * are the same. One state's step is a chain of 24 dependent sines (about 430 ns here); stage by
+ * stage, the sines of different states are independent and the CPU overlaps them. */
+#define LOCKSTEP 8
+
+static void step_together(const PendulumConstants *c, int n, double *states, const int64_t *actions,
+                          double *rewards) {
+    const double h = c->substep;
+    double theta[LOCKSTEP], thetadot[LOCKSTEP], torque[LOCKSTEP];
+    double k1_theta[LOCKSTEP], k1_speed[LOCKSTEP], k2_theta[LOCKSTEP], k2_speed[LOCKSTEP];
+    double k3_theta[LOCKSTEP], k3_speed[LOCKSTEP], k4_theta[LOCKSTEP], k4_speed[LOCKSTEP];
+    for (int i = 0; i < n; i++) {
+        torque[i] = -c->max_torque + c->torque_step * (double)actions[i];
+        theta[i] = states[2 * i];
+        thetadot[i] = states[2 * i + 1];
+    }
+    for (int64_t s = 0; s < c->substeps; s++) {
+        for (int i = 0; i < n; i++) {
+            k1_theta[i] = thetadot[i];
+            k1_speed[i] = angular_acceleration(c, theta[i], thetadot[i], torque[i]);
+        }
+        for (int i = 0; i < n; i++) {
+            k2_theta[i] = thetadot[i] + 0.5 * h * k1_speed[i];
+            k2_speed[i] = angular_acceleration(c, theta[i] + 0.5 * h * k1_theta[i], k2_theta[i], torque[i]);
+        }
+        for (int i = 0; i < n; i++) {
+            k3_theta[i] = thetadot[i] + 0.5 * h * k2_speed[i];
+            k3_speed[i] = angular_acceleration(c, theta[i] + 0.5 * h * k2_theta[i], k3_theta[i], torque[i]);
+        }
+        for (int i = 0; i < n; i++) {
+            k4_theta[i] = thetadot[i] + h * k3_speed[i];
+            k4_speed[i] = angular_acceleration(c, theta[i] + h * k3_theta[i], k4_theta[i], torque[i]);
+        }
+        for (int i = 0; i < n; i++) {
+            theta[i] = theta[i] + (h / 6.0) * (k1_theta[i] + 2.0 * k2_theta[i] + 2.0 * k3_theta[i] + k4_theta[i]);
+            thetadot[i] = thetadot[i] + (h / 6.0) * (k1_speed[i] + 2.0 * k2_speed[i] + 2.0 * k3_speed[i] + k4_speed[i]);
+        }
+    }
+    for (int i = 0; i < n; i++) {
+        const double wrapped = wrap_angle(theta[i]);
+        states[2 * i] = wrapped;
+        states[2 * i + 1] = thetadot[i];
+        const double reward = fabs(wrapped) < c->upright_angle ? 1.0 : 0.0;
+        rewards[i] = fabs(thetadot[i]) > c->max_speed ? -100.0 : reward;
+    }
+}
+
 void pendulum_steps(const PendulumConstants *c, int64_t n, double *states, const int64_t *actions, double *rewards) {
-    for (int64_t i = 0; i < n; i++) rewards[i] = pendulum_step(c, states + 2 * i, actions[i]);
+    for (int64_t first = 0; first < n; first += LOCKSTEP) {
+        const int count = n - first < LOCKSTEP ? (int)(n - first) : LOCKSTEP;
+        step_together(c, count, states + 2 * first, actions + first, rewards + first);
+    }
 }
