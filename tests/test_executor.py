@@ -185,6 +185,40 @@ def test_a_cluster_with_a_worker_killed_midway_gives_the_local_files(cluster, tm
     assert run_files(out) == expected
 
 
+SLOW_PREFLIGHT = """import os, pathlib, time
+from pendulum_dqn.training import executor
+
+def _preflight(*args):
+    pathlib.Path(os.environ["PREFLIGHT_STARTED"]).touch()
+    time.sleep(120)  # killed long before
+
+executor._preflight = _preflight
+"""
+"""A worker's preload whose preflight marks that it started, then hangs: it is killed during it."""
+
+
+@pytest.mark.integration
+def test_a_worker_killed_during_the_preflight_is_dropped_and_the_study_gives_the_local_files(cluster, tmp_path):
+    expected = in_process_files(tmp_path / "one-process")
+    preload, started = tmp_path / "slow_preflight.py", tmp_path / "preflight-started"
+    preload.write_text(SLOW_PREFLIGHT)
+    cluster.worker()
+    doomed = cluster.worker(env={"PREFLIGHT_STARTED": str(started)}, preload=str(preload))
+    out = tmp_path / "cluster"
+    command = subprocess.Popen([sys.executable, "-m", "pendulum_dqn", "train", *STUDY, "--scheduler", cluster.address,
+                                "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               start_new_session=True)
+    cluster.processes.append(command)
+    cluster.wait(lambda: started.exists() or command.poll() is not None, timeout=120)
+    assert command.poll() is None, f"the study ended before its preflight reached the doomed worker: " \
+                                   f"{command.stdout.read()}"
+    os.kill(doomed.pid, signal.SIGKILL)  # during the preflight: no task has reached it
+    output, _ = command.communicate(timeout=240)
+    assert command.returncode == 0, output
+    assert "left before training" in output, output
+    assert run_files(out) == expected
+
+
 @pytest.mark.integration
 @pytest.mark.parametrize("problem, named", [("import", "ModuleNotFoundError"), ("compiler", "NativeBuildError")])
 def test_a_worker_that_cannot_train_is_named_with_its_cause(cluster, tmp_path, capsys, problem, named):

@@ -19,7 +19,7 @@ from .baseline_store import ensure_baselines
 from .errors import PipelineError
 from .notebooks import BASELINES, NOTEBOOKS, TRAINED, declared_files, execute_notebook, notebook_runs
 from .pdf import build_pdf
-from .run_store import StudyRuns, ensure_studies
+from .run_store import StudyRuns, TrainingPass, ensure_studies
 from .study_definition import FULL, SMOKE, Budget
 
 
@@ -127,6 +127,23 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
             raise
 
 
+def training_efficiency(passes: list[TrainingPass]) -> str:
+    """The training's multiply-adds, the bound of this machine's cores (measured now), its wall time
+    and its share of the bound; or why there is no share."""
+    from ..training.native.kernel import NativeBuildError
+    from ..training.native.throughput import efficiency_line, fma_bound, run_multiply_adds
+
+    if any(one.local_workers is None for one in passes):
+        return "efficiency: not measured (the runs trained on a Dask scheduler's workers, not this machine's cores)"
+    cores = max(one.local_workers for one in passes)
+    try:
+        multiply_adds = run_multiply_adds(spec for one in passes for spec in one.specs)
+        bound = fma_bound(cores)["all_cores"]
+    except NativeBuildError as error:
+        return f"efficiency: not measured ({error})"
+    return "efficiency: " + efficiency_line(multiply_adds, sum(one.wall_time_s for one in passes), bound, cores)
+
+
 def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False,
               scheduler: str | None = None, extend: bool = False) -> Path:
     """Every stage in order, under a lock on the build folder; returns the PDF's path. With ``extend``,
@@ -145,9 +162,12 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
 
         studies = [StudyRuns(build / "runs", budget.ablation_specs()), StudyRuns(build / "gap", budget.gap_specs())]
 
+        passes: list[TrainingPass] = []
+
         def train_stage(studies):
             total = sum(len(study.specs) for study in studies)
-            trained = ensure_studies(studies, workers=workers, log=log, quiet=quiet, scheduler=scheduler)
+            trained = ensure_studies(studies, workers=workers, log=log, quiet=quiet, scheduler=scheduler,
+                                     passes=passes)
             return f"trained {trained} of {total} runs" if trained else f"all {total} runs cached, nothing trained"
 
         stage("train", lambda: train_stage(studies))  # the ablation and the factorial in one pass of the executor
@@ -158,6 +178,8 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
             extension = StudyRuns(build / "extension",
                                   budget.extension_specs(Study.load(build / "runs"), Study.load(build / "gap")))
             stage("extend", lambda: train_stage([extension]))
+        if passes:
+            log(f"[train] {training_efficiency(passes)}")
         # outputs of an earlier build must not survive a failed one
         shutil.rmtree(build / "results", ignore_errors=True)
         (build / "report" / "main.pdf").unlink(missing_ok=True)

@@ -16,12 +16,14 @@ tests/test_native.py), so the files are those of one process on the same machine
   as you.
 
 Before any run is sent, every worker imports the package and builds the kernel the runs
-need; a worker that cannot is named with its error. A worker that dies mid-study (even by
-``kill -9``) loses its task to another worker: Dask reschedules it.
+need; a worker that cannot is named with its error. A worker lost meanwhile is dropped with a
+line, and one that dies mid-study (even by ``kill -9``) loses its task to another worker: Dask
+reschedules it. A lost worker is never fatal; the study waits for workers when none is left.
 """
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import logging
 import math
@@ -130,14 +132,43 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
     return train(specs, pendulum=pendulum, engine=engine, progress=report), where_it_ran(built)
 
 
-def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str) -> str:
-    """Run on every worker before any task: import the package and build the kernel the runs need."""
+def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str) -> str | None:
+    """Run on every worker before any task: import the package and build the kernel the runs need.
+    Returns None, or why this worker cannot train (its own answer, told apart from a lost worker)."""
     import importlib
 
-    importlib.import_module("pendulum_dqn.training.trainer")
-    if engine == "native":
-        importlib.import_module("pendulum_dqn.training.native.kernel").kernel(hidden_size, n_actions, batch_size)
-    return platform.node()
+    try:
+        importlib.import_module("pendulum_dqn.training.trainer")
+        if engine == "native":
+            importlib.import_module("pendulum_dqn.training.native.kernel").kernel(hidden_size, n_actions, batch_size)
+    except Exception as error:
+        return f"{type(error).__name__}: {error}"
+    return None
+
+
+LOST = (OSError, TimeoutError, asyncio.CancelledError)
+"""What ``client.run`` returns for a worker it lost (Dask's CommClosedError is an OSError), as
+against an answer of the worker's: its preflight's, or an error unpickling it (no package)."""
+
+
+def check_workers(client, hidden_size: int, n_actions: int, batch_size: int, engine: str, log) -> None:
+    """Preflight every worker. One that answers it cannot train is an ExecutorError; one lost meanwhile
+    (killed, its connection closed) is dropped with one line, and the study goes on with the others,
+    or waits for a worker to join when none is left, as a study does that loses its workers later."""
+    answers = client.run(_preflight, hidden_size, n_actions, batch_size, engine, on_error="return")
+    lost = [worker for worker, answer in answers.items() if isinstance(answer, LOST)]
+    for worker, answer in answers.items():
+        if worker in lost:
+            continue
+        if isinstance(answer, BaseException):
+            answer = f"{type(answer).__name__}: {answer}"
+        if answer is not None:
+            raise ExecutorError(f"Dask worker {worker} cannot train: {answer}")
+    for worker in lost:
+        log(f"Dask worker {worker} left before training ({type(answers[worker]).__name__}); "
+            "the study goes on without it")
+    if lost and len(lost) == len(answers):
+        log("no Dask worker is left: the study waits for one to join")
 
 
 @contextlib.contextmanager
@@ -174,7 +205,8 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
               pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
               on_result: Callable[[RunResult, dict], None] | None = None,
               progress: Callable[[dict], None] | None = None,
-              progress_interval_s: float = PROGRESS_INTERVAL_S) -> list[RunResult]:
+              progress_interval_s: float = PROGRESS_INTERVAL_S, log: Callable[[str], None] = print
+              ) -> list[RunResult]:
     """Train ``specs`` as Dask tasks; return their results in the order of ``specs``.
 
     ``on_result(result, where)`` is called as each run arrives (so a caller can save it at
@@ -182,7 +214,8 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
     few seconds from inside the batches, with the runs done, their total, the run-steps per
     second so far counting the episodes of unfinished batches, and the episode each unfinished
     batch that has reported is at (``done``, ``total``, ``run_steps_per_s``, ``in_flight``). It may be
-    called from Dask's event thread, one call at a time.
+    called from Dask's event thread, one call at a time. ``log`` gets a line for each worker lost
+    before training.
     """
     specs = list(specs)
     if not specs:
@@ -191,7 +224,7 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
     try:
         with dask_client(scheduler, workers) as client:
             _run(client, specs, results, pendulum=pendulum, engine=engine, threads=threads, on_result=on_result,
-                 progress=progress, interval_s=progress_interval_s)
+                 progress=progress, interval_s=progress_interval_s, log=log)
     except ExecutorError:
         raise
     except Exception as error:  # the scheduler or the connection went away mid-study
@@ -201,7 +234,7 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
 
 
 def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulum: PendulumConfig,
-         engine: str | None, threads: int, on_result, progress, interval_s: float) -> None:
+         engine: str | None, threads: int, on_result, progress, interval_s: float, log) -> None:
     """:func:`run_specs` on a connected client: check the workers, submit the batches, collect
     the results into ``results`` (spec index → result) as they arrive."""
     from distributed import as_completed
@@ -222,11 +255,8 @@ def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulu
     n_workers = max(1, len(client.scheduler_info()["workers"]))
     config = specs[0].config
     native = any(choose_engine(spec.config, engine, pendulum=pendulum) == "native" for spec in specs)
-    failures = client.run(_preflight, config.hidden_size, pendulum.n_actions, config.batch_size,
-                          "native" if native else "torch", on_error="return")
-    for worker, outcome in failures.items():
-        if isinstance(outcome, BaseException):
-            raise ExecutorError(f"Dask worker {worker} cannot train: {type(outcome).__name__}: {outcome}")
+    check_workers(client, config.hidden_size, pendulum.n_actions, config.batch_size, "native" if native else "torch",
+                  log)
     # the costliest batches first (Dask runs higher priorities first), so that the last to
     # finish are short ones and no worker idles long at the end
     chunks = sorted(batches(specs, TASKS_PER_WORKER * n_workers), key=batch_cost, reverse=True)
