@@ -8,7 +8,7 @@ from pendulum_dqn.pipeline import errors, notebooks, reproduce, study_definition
 
 def declared_jobs(build) -> dict:
     """analyse's jobs and their declared files, for a smoke build in ``build``."""
-    files = {"baselines": ((), notebooks.BASELINES)}
+    files = {f"baselines {part}": ((), written) for part, written in notebooks.BASELINES.items()}
     for _, name, parameters in notebooks.notebook_runs(build, study_definition.SMOKE):
         files[f"notebook {name}"] = notebooks.declared_files(name, parameters, build)
     return files
@@ -16,11 +16,12 @@ def declared_jobs(build) -> dict:
 
 def test_the_declared_files_give_the_order_of_today(tmp_path):
     needs = reproduce.job_needs(declared_jobs(tmp_path.resolve()))
-    waits = {"notebook 04_baselines": ["baselines"], "notebook 07_gap_study": ["baselines"],
-             "notebook 05_report": ["baselines", "notebook 07_gap_study"]}  # 05 reads gap.json, which 07 writes
+    both = ["baselines q-learning", "baselines optimum"]
+    waits = {"notebook 04_baselines": both, "notebook 07_gap_study": ["baselines optimum"],
+             "notebook 05_report": [*both, "notebook 07_gap_study"]}  # 05 reads gap.json, which 07 writes
     assert needs == {job: waits.get(job, []) for job in declared_jobs(tmp_path.resolve())}
     order = list(needs)
-    assert order[0] == "baselines"  # the longest and the most waited for: Dask gets it first
+    assert order[:2] == both  # the longest and the most waited for: Dask starts them first
     for job, before in needs.items():
         assert all(order.index(need) < order.index(job) for need in before), job
 

@@ -17,37 +17,49 @@ from .study_definition import Budget
 BASELINE_SOURCES = package_imports("baselines/results.py", "baselines/q_learning.py")
 
 
-def ensure_baselines(folder: Path, budget: Budget, *, log) -> bool:
-    """Q-learning and value iteration, unless cached with the same key and intact. Returns whether it computed.
+PARTS = {"q-learning": (f"{Q_LEARNING}/manifest.json",), "optimum": ("optimal.npz",)}
+"""Each baseline and the files its index records: the tabular runs (a study folder) and the optimum,
+each computed and cached apart, so that reproduce runs the two at once."""
+
+
+def ensure_baseline(folder: Path, budget: Budget, part: str, *, log) -> bool:
+    """One baseline of :data:`PARTS`, unless cached with the same key and intact. Returns whether it computed.
 
     ``folder/q-learning/`` is a study folder of tabular runs, ``folder/optimal.npz`` the optimum;
-    ``folder/manifest.json``, written last, holds the key and the SHA-256 of the optimum and of
-    the Q-learning study's manifest (which holds each run file's).
+    ``folder/{part}.json``, written last, holds the part's key and the SHA-256 of its files (the
+    Q-learning study's manifest holds each run file's).
     """
     from ..agent.tabular import QLearningConfig
     from ..baselines.q_learning import q_learning
     from ..baselines.results import optimal_controller, save_optimal, save_q_learning
 
     config = budget.config()
-    inputs = {"config": config.to_dict(), "seeds": budget.seeds, "resolutions": list(budget.resolutions),
-              "q": QLearningConfig().to_dict(), "code": code_version(BASELINE_SOURCES)}
+    inputs = {"part": part, "config": config.to_dict(), "code": code_version(BASELINE_SOURCES),
+              **({"seeds": budget.seeds, "q": QLearningConfig().to_dict()} if part == "q-learning"
+                 else {"resolutions": list(budget.resolutions)})}
     key = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
-    index = folder / "manifest.json"
-    names = (f"{Q_LEARNING}/manifest.json", "optimal.npz")
+    index, names = folder / f"{part}.json", PARTS[part]
     if index.exists() and intact(folder, names, key, index):
         return False
-    (folder / "q-learning.npz").unlink(missing_ok=True)  # where Q-learning was saved before its runs had files
-    save_q_learning(folder / Q_LEARNING, q_learning(list(range(budget.seeds)), config=config))
-    save_optimal(folder / "optimal.npz", optimal_controller(config=config, resolutions=budget.resolutions,
-                                                            progress=lambda line: log(f"  {line}")))
+    folder.mkdir(parents=True, exist_ok=True)
+    if part == "q-learning":
+        save_q_learning(folder / Q_LEARNING, q_learning(list(range(budget.seeds)), config=config))
+    else:
+        save_optimal(folder / "optimal.npz", optimal_controller(config=config, resolutions=budget.resolutions,
+                                                                progress=lambda line: log(f"  {line}")))
     write_text_atomically(index, json.dumps({"key": key, "sha256": {n: file_sha256(folder / n) for n in names}},
                                             indent=2) + "\n")
     return True
 
 
+def ensure_baselines(folder: Path, budget: Budget, *, log) -> bool:
+    """Every baseline of :data:`PARTS` (:func:`ensure_baseline`), in turn; whether any was computed."""
+    return any([ensure_baseline(folder, budget, part, log=log) for part in PARTS])
+
+
 def intact(folder: Path, names: tuple[str, ...], key: str, index: Path) -> bool:
-    """Whether the baselines ``index`` records have this key, their files the recorded SHA-256 and
-    every Q-learning run file its manifest's; a damaged index is not intact."""
+    """Whether the baseline ``index`` records has this key, its files the recorded SHA-256 and (the
+    tabular runs) every run file its manifest's; a damaged index is not intact."""
     try:
         recorded = json.loads(index.read_text())
     except (UnicodeDecodeError, json.JSONDecodeError):
@@ -56,8 +68,9 @@ def intact(folder: Path, names: tuple[str, ...], key: str, index: Path) -> bool:
         return False
     if not all((folder / n).exists() and file_sha256(folder / n) == recorded["sha256"].get(n) for n in names):
         return False
-    try:
-        Study.load(folder / Q_LEARNING)
-    except ValueError:
-        return False
+    if f"{Q_LEARNING}/manifest.json" in names:
+        try:
+            Study.load(folder / Q_LEARNING)
+        except ValueError:
+            return False
     return True

@@ -144,8 +144,9 @@ def _results(*names: str) -> tuple[str, ...]:
 TRAINED = ("runs/", "gap/", "confirmation/", "extension/")
 """Written by reproduce's train, confirm and (with --extend) extend stages, before the baselines and
 the notebooks start; ``extension/`` may be absent."""
-BASELINES = ("baselines/",)
-"""Written by the baselines job (pipeline.baseline_store): ``q-learning/``, ``optimal.npz``, ``manifest.json``."""
+BASELINES = {"q-learning": ("baselines/q-learning/", "baselines/q-learning.json"),
+             "optimum": ("baselines/optimal.npz", "baselines/optimum.json")}
+"""Written by each baseline's job (pipeline.baseline_store.PARTS): its files and its index."""
 MAPS = ("grid_resolution", "visitation_episodes")
 FIGURES = {"figures_dir": "figures"}
 RESULTS = {"results_dir": "results"}

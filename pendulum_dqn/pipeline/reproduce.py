@@ -15,7 +15,7 @@ from pathlib import Path
 
 from ..storage.locking import exclusive_lock
 from ..storage.study import Study
-from .baseline_store import ensure_baselines
+from .baseline_store import ensure_baseline
 from .errors import PipelineError
 from .notebooks import BASELINES, NOTEBOOKS, TRAINED, declared_files, execute_notebook, notebook_runs
 from .pdf import build_pdf
@@ -23,8 +23,8 @@ from .run_store import StudyRuns, TrainingPass, ensure_studies
 from .study_definition import FULL, SMOKE, Budget
 
 
-def _baselines_job(folder: Path, budget: Budget) -> str:
-    computed = ensure_baselines(folder, budget, log=lambda line: print(line, flush=True))
+def _baseline_job(folder: Path, budget: Budget, part: str) -> str:
+    computed = ensure_baseline(folder, budget, part, log=lambda line: print(line, flush=True))
     return "computed" if computed else "cached, nothing computed"
 
 
@@ -94,8 +94,8 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
 
     The baselines and the notebooks form a small graph, derived by :func:`job_needs` from the
     build files each declares it reads and writes (pipeline/notebooks.py): each task names the
-    tasks it waits for, and Dask starts it when they are done, the baselines first (they are the
-    longest and the most waited for). Each job is single-threaded, so on two cores this halves the
+    tasks it waits for, and Dask starts it when they are done, the two baselines first (they are the
+    longest and the most waited for), side by side. Each job is single-threaded, so on two cores this halves the
     stage's wall time. The first failure stops the stage: the rest is cancelled, and its error is raised.
     The cluster is always local: the notebooks read and write this machine's build folder.
     """
@@ -103,8 +103,8 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
 
     from ..training.executor import dask_client
 
-    jobs = {"baselines": (_baselines_job, (build / "baselines", budget))}
-    files = {"baselines": ((), BASELINES)}
+    jobs = {f"baselines {part}": (_baseline_job, (build / "baselines", budget, part)) for part in BASELINES}
+    files = {f"baselines {part}": ((), written) for part, written in BASELINES.items()}
     for source, name, parameters in notebook_runs(build, budget):
         jobs[f"notebook {name}"] = (_notebook_job, (NOTEBOOKS / source, build / "notebooks" / f"{name}.ipynb",
                                                     parameters))

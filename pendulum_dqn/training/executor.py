@@ -43,6 +43,11 @@ SCHEDULER_VARIABLE = "PENDULUM_DQN_SCHEDULER"
 WORKER_ENVIRONMENT = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Single-threaded BLAS pools in every local worker: NumPy's and SciPy's OpenBLAS threads would
 otherwise spin on the core the other worker needs (perf: 4% of a worker's samples)."""
+UNSET_ENVIRONMENT = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+"""Dask's default for its worker processes that local workers go without. MALLOC_TRIM_THRESHOLD_=65536
+fixes glibc's mmap threshold at 128 KiB, so every larger NumPy array is a fresh mmap whose pages
+fault in: value iteration took 27.9 s in a worker against 11.6 s alone (13.9 s in a worker without
+it), and the notebooks' kernels inherit it."""
 TASKS_PER_WORKER = 4
 """Batches per worker: enough to balance the load and to lose little to a killed worker."""
 WORKER_WAIT_S = 60.0
@@ -175,6 +180,7 @@ def check_workers(client, hidden_size: int, n_actions: int, batch_size: int, eng
 def dask_client(scheduler: str | None, workers: int) -> Iterator:
     """A client of ``scheduler``, or of a local cluster of ``workers`` single-threaded processes
     on 127.0.0.1 that is closed on the way out."""
+    import dask
     from distributed import Client, LocalCluster
 
     address = scheduler_address(scheduler)
@@ -194,9 +200,10 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
     # dashboard_address=None turns the dashboard off, but the scheduler's HTTP server (its health
     # and metrics routes) still binds port 8787, and warns "Port 8787 is already in use" when
     # another command's cluster holds it: it gets a free loopback port instead, which nothing prints
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                      env=WORKER_ENVIRONMENT, silence_logs=logging.ERROR) as cluster, \
+    with dask.config.set(UNSET_ENVIRONMENT), \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                         dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                         env=WORKER_ENVIRONMENT, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         yield client
 
