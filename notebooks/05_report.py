@@ -53,6 +53,7 @@ optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 gap = json.loads((results_dir / "gap.json").read_text())
 extension = load_extension(extension_dir, study)  # None unless `reproduce --extend` trained it with this code
 summary = study_summary(study, tabular, optimal, gap, extension)
+summary["phase2"] = json.loads((results_dir / "phase2.json").read_text())  # written by 08_phase2
 display(Markdown("**The findings in five lines** (verdicts are the plan's Holm-adjusted tests; estimates and counts "
                  "describe):\n\n" + "\n".join(
     f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))

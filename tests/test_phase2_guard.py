@@ -119,3 +119,27 @@ def test_a_phase_2_run_on_the_torch_engine_is_refused(tmp_path, monkeypatch):
 
 def test_this_checkouts_training_code_gives_the_plans_probe_bits():
     assert phase2_guard.training_probe() == phase2_plan.PROBE_DIGEST
+
+
+def test_the_smoke_budget_trains_the_plans_arms_on_runs_that_are_not_phase_2s():
+    from pendulum_dqn.analysis import phase2_plan
+    from pendulum_dqn.pipeline.study_definition import FULL, SMOKE
+
+    assert FULL.phase2_specs() == phase2_plan.specs()
+    smoke = SMOKE.phase2_specs()
+    assert {spec.group for spec in smoke} == {arm.name for arm in phase2_plan.ARMS}
+    assert not any(map(phase2_plan.is_phase2, smoke))
+    confirmed = next(spec for spec in smoke if spec.group == "confirmed")
+    assert confirmed.config.double_q and confirmed.config.episodes == SMOKE.episodes
+
+
+def test_the_phase_2_summary_counts_what_the_manifest_records():
+    from pendulum_dqn.pipeline.phase2_report import provenance
+
+    class Manifest:
+        manifest = {"runs": [{"phase2": {"plan_digest": "d", "plan_commit": "p", "trained_at_commit": "t"}},
+                             {"phase2": {"plan_digest": "d", "plan_commit": "p", "trained_at_commit": "u"}}, {}]}
+
+    record = provenance(Manifest())
+    assert record["plan_digests"] == {"d": 2} and record["plan_commits"] == {"p": 2}
+    assert record["trained_at_commits"] == {"t": 1, "u": 1} and record["runs_without_provenance"] == 1

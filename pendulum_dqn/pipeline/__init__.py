@@ -16,6 +16,7 @@
 - ``findings``: the findings' generated prose
 - ``policy_figures``: a policy view's maps, trajectory and animation
 - ``gap_study_report``: the gap study's part of them
+- ``phase2_report``: phase 2's part of summary.json: its provenance, its planned tests decided
 - ``pdf``: the report's PDF
 - ``progress``: a bar on a terminal, a line every few seconds in a log
 - ``errors``: the pipeline's error type

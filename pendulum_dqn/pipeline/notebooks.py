@@ -141,7 +141,7 @@ def _results(*names: str) -> tuple[str, ...]:
     return tuple(f"results/{name}" for name in names)
 
 
-TRAINED = ("runs/", "gap/", "confirmation/", "extension/")
+TRAINED = ("runs/", "gap/", "phase2/", "confirmation/", "extension/")
 """Written by reproduce's train, confirm and (with --extend) extend stages, before the baselines and
 the notebooks start; ``extension/`` may be absent."""
 BASELINES = {"q-learning": ("baselines/q-learning/", "baselines/q-learning.json"),
@@ -170,9 +170,14 @@ NOTEBOOK_RUNS = (
                 reads=("gap/", "confirmation/", "runs/", "baselines/optimal.npz"),
                 writes=_figures("gap-effects", "gap-cells")
                 + _results("gap.json", "gap-macros.tex", "gap-effects-table.tex")),
+    NotebookRun("08_phase2.py", "08_phase2", {"phase2_dir": "phase2", "study_dir": "runs", "gap_dir": "gap",
+                                              "confirmation_dir": "confirmation", **RESULTS},
+                reads=("phase2/", "runs/", "gap/", "confirmation/"), writes=_results("phase2.json"),
+                budget=("phase2_seeds",)),
     NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines",
                                               "extension_dir": "extension", **FIGURES, **RESULTS},
-                reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json", "extension/"),
+                reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json",
+                       "results/phase2.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
                            "claims-worded-table.tex", "quotes-table.tex", "robustness-table.tex",

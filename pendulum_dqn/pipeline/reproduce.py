@@ -3,8 +3,9 @@ build the PDF. Each stage prints a line with its time; nothing stale reaches the
 
 Layout under the build folder (``build/``, or ``build/smoke/`` with ``--smoke``):
 ``runs/`` the ablation's run cache and manifest, ``gap/`` the gap study's factorial, ``confirmation/``
-its confirmation runs, ``baselines/``, ``notebooks/`` the executed notebooks, ``figures/``, ``results/``
-(summary.json and the LaTeX inputs), ``report/`` the PDF.
+its confirmation runs, ``phase2/`` phase 2's runs (analysis.phase2_plan), ``baselines/``,
+``notebooks/`` the executed notebooks, ``figures/``, ``results/`` (summary.json and the LaTeX inputs),
+``report/`` the PDF.
 """
 
 from __future__ import annotations
@@ -160,7 +161,9 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
             log(f"[{name}] done in {time.perf_counter() - started:.1f} s{f': {outcome}' if outcome else ''}")
             return outcome
 
-        studies = [StudyRuns(build / "runs", budget.ablation_specs()), StudyRuns(build / "gap", budget.gap_specs())]
+        # phase 2 needs nothing of phase 1's outcome, so it trains in the same pass (under the plan's guard)
+        studies = [StudyRuns(build / "runs", budget.ablation_specs()), StudyRuns(build / "gap", budget.gap_specs()),
+                   StudyRuns(build / "phase2", budget.phase2_specs())]
 
         passes: list[TrainingPass] = []
 
@@ -170,7 +173,7 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
                                      passes=passes)
             return f"trained {trained} of {total} runs" if trained else f"all {total} runs cached, nothing trained"
 
-        stage("train", lambda: train_stage(studies))  # the ablation and the factorial in one pass of the executor
+        stage("train", lambda: train_stage(studies))  # the ablation, the factorial and phase 2 in one pass
         # the confirmation's configuration is the one the factorial's runs predict best
         confirmation = StudyRuns(build / "confirmation", budget.confirmation_specs(Study.load(build / "gap")))
         stage("confirm", lambda: train_stage([confirmation]))

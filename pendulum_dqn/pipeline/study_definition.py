@@ -12,6 +12,7 @@ import dataclasses
 
 from ..agent.config import VARIANTS, DQNConfig, variant_config
 from ..agent.factors import CONFIRMATION_GROUP, FACTORS, cell_config, cell_group
+from ..analysis import phase2_plan
 from ..analysis.ablation import group_collapse
 from ..analysis.gap_study import factorial_runs, gap_design, predicted_best
 from ..analysis.plan import (
@@ -28,6 +29,9 @@ from ..analysis.plan import (
 from ..baselines.results import DEFAULT_RESOLUTIONS
 from ..storage.study import Study
 from ..training.protocol import RunSpec
+
+SIZE_FIELDS = ("episodes", "eval_every_episodes", "n_eval_states", "n_test_states", "test_seed")
+"""The config fields a budget sets: its sizes and phase 1's test states, which a smoke phase 2 takes."""
 
 
 def factorial_specs(standard: DQNConfig, replicates: int) -> list[RunSpec]:
@@ -60,6 +64,10 @@ class Budget:
     resolutions: tuple[int, ...] = DEFAULT_RESOLUTIONS
     grid_resolution: int = 101
     visitation_episodes: int = 1000
+    phase2_seeds: int = 0
+    """0: phase 2 as its plan fixes it (analysis.phase2_plan: its arms, seeds, config and test
+    states). More: the plan's arms on that many seeds from 0, at this budget's size, on phase 1's
+    test states: the same pipeline and decisions for CI, on runs that are not phase 2's."""
     agent_notebook: dict = dataclasses.field(default_factory=lambda: {"episodes": 30, "seeds": 2})
     environment_notebook: dict = dataclasses.field(default_factory=lambda: {"n_check_states": 200})
 
@@ -96,6 +104,20 @@ class Budget:
                   for name, levels in cells.items() for s in range(LONG_RUN_SEEDS)]
         return specs
 
+    def phase2_specs(self) -> list[RunSpec]:
+        """Phase 2's runs: the plan's (``phase2_plan.specs``), or at a smoke size its arms on seeds
+        0 to ``phase2_seeds`` − 1, none of them a phase-2 run (``phase2_plan.is_phase2``)."""
+        if not self.phase2_seeds:
+            return phase2_plan.specs()
+        config = self.config()
+        specs = [RunSpec(arm.name, seed, dataclasses.replace(
+            arm.config, **{name: getattr(config, name) for name in SIZE_FIELDS})) for arm in phase2_plan.ARMS
+            for seed in range(self.phase2_seeds)]
+        if any(map(phase2_plan.is_phase2, specs)):
+            raise ValueError("a smoke phase 2 must not hold phase-2 runs: its seeds start at 0, below "
+                             f"{phase2_plan.FIRST_SEED}, and its test states are phase 1's")
+        return specs
+
     def confirmation_specs(self, factorial: Study) -> list[RunSpec]:
         """The confirmation runs of the cell that the trained ``factorial`` predicts best."""
         return confirmation_specs(predicted_best(factorial_runs(factorial)), self.config(), self.confirmation_seeds)
@@ -104,4 +126,4 @@ class Budget:
 FULL = Budget()
 SMOKE = Budget(seeds=3, factorial_replicates=2, confirmation_seeds=2, episodes=6, eval_every_episodes=2,
                n_eval_states=10, n_test_states=20, resolutions=(11, 21, 41), grid_resolution=21, visitation_episodes=20,
-               agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
+               phase2_seeds=3, agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})

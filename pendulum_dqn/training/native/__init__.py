@@ -4,4 +4,6 @@
   which config values they implement, calls them through ctypes
 - ``dqn.c``: the episode and its minibatch updates, in vectors of the target's width
 - ``pendulum.c``, ``pendulum.h``: the environment step, the same bits as ``env.dynamics``
+- ``golden``: the bits every build must give, by which the run cache keys the kernel
+- ``throughput``: the machine's bound on training (its FMA rate) and a time's share of it
 """

@@ -1,0 +1,93 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: pendulum-dqn
+#     language: python
+#     name: pendulum-dqn
+# ---
+
+# %% [markdown]
+# # 8 · Phase 2: the confirmatory study
+#
+# Phase 1 (notebooks 3 to 7) was exploratory: its measurements were worked out after its data.
+# Phase 2 fixes them first. The plan (`pendulum_dqn/analysis/phase2_plan.py`) holds every test:
+# its score, margin or direction, α and family, and the code that decides it
+# (`analysis/phase2_analysis.py`). Its SHA-256 was recorded in a commit of its own
+# (`analysis/phase2_plan.sha256`) before any phase-2 run existed. No phase-2 run trains unless
+# the plan is that recorded one, and each run's manifest entry names the plan's digest, its
+# commit and the commit it was trained at (`pipeline/phase2_guard.py`).
+#
+# Phase 2 trains the four variants and the confirmed cell on fresh seeds (from 4000) and scores
+# them on fresh test states (seed 1957), with as many seeds per arm as phase 1's spread asked
+# for: power ≥ 0.8 at the effect each test names. This notebook decides the tests, nothing
+# else. Holm's procedure applies within each family; a verdict is the adjusted one.
+#
+# What to expect: phase 1 suggested that "roughly 13" holds for standard, that no replay falls
+# far below standard, and that the confirmed cell beats the course's by about 2 points of
+# discounted return. Phase 2 can overturn any of these.
+
+# %% tags=["parameters"]
+phase2_dir = "../build/phase2"
+study_dir = "../build/runs"
+gap_dir = "../build/gap"
+confirmation_dir = "../build/confirmation"
+results_dir = "../build/results"
+phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that many seeds, not phase 2's runs
+
+# %%
+from pathlib import Path
+
+from IPython.display import Markdown, display
+
+from pendulum_dqn.pipeline.phase2_report import phase2_summary
+from pendulum_dqn.pipeline.summary import finite, write_summary
+from pendulum_dqn.storage.study import Study
+
+results_dir = Path(results_dir)
+results_dir.mkdir(parents=True, exist_ok=True)
+phase2 = Study.load(phase2_dir)
+planned = phase2_seeds == 0
+summary = phase2_summary(phase2, planned=planned, ablation=Study.load(study_dir), factorial=Study.load(gap_dir),
+                         confirmation=Study.load(confirmation_dir))
+record = summary["provenance"]
+display(Markdown(
+    ("These are phase 2's planned runs." if planned else
+     "**A smoke build**: the plan's arms on seeds that are not phase 2's, at a tiny size. Nothing here is a "
+     "verdict of the study.") + "\n\n"
+    + f"Seeds per arm: {', '.join(f'{arm} {n}' for arm, n in summary['seeds'].items())}. "
+    + f"Plan committed at {', '.join(c[:9] for c in record['plan_commits']) or 'no recorded commit'}; "
+    + f"runs trained at {', '.join(f'{c[:9]} ({n} runs)' for c, n in record['trained_at_commits'].items()) or '—'}."))
+
+# %% [markdown]
+# ## The verdicts
+#
+# Each row is one planned test. The interval is the 95% t-interval of the per-seed values
+# (α = 0.025 on each side), and the verdict is Holm-adjusted within the family. "Inconclusive"
+# means the interval does not decide.
+
+# %%
+rows = ["| family | claim | measure | estimate | 95% interval | p (Holm) | verdict |", "|---|---|---|---|---|---|---|"]
+for test in summary["tests"]:
+    low, high = test["ci95"]
+    rows.append(f"| {test['family']} | {test['claim']} | {test['measure']} | {test['measured']:.2f} "
+                f"| [{low:.2f}, {high:.2f}] | {test['p_holm']:.3f} | {test['verdict']} |")
+display(Markdown("\n".join(rows)))
+
+# %% [markdown]
+# ## The gap closed
+#
+# The share of the course cell's gap to the optimum that the confirmed cell closes, on the seeds
+# the two share, with a paired bootstrap interval.
+
+# %%
+closed = summary["gap_closed"]
+display(Markdown(f"The confirmed cell closes {closed['estimate']:.0%} of the course cell's gap "
+                 f"(95% interval {closed['ci95'][0]:.0%} to {closed['ci95'][1]:.0%}, {closed['seeds']} seeds)."))
+
+# %%
+write_summary(results_dir / "phase2.json", finite(summary))

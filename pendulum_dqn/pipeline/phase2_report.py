@@ -1,0 +1,61 @@
+"""Phase 2's results, as summary.json's ``phase2``: its plan and provenance, every planned test
+decided (``analysis.phase2_analysis``, the code the plan's digest fixed), the share of the gap
+closed, the seeds, and the design's power from phase 1.
+
+``planned`` is false for the smoke build's stand-in (the plan's arms on seeds that are not phase
+2's, at a tiny size): the same code then runs without the check that the runs are the plan's.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+from ..analysis import phase2_plan as plan
+from ..analysis.phase2_analysis import decide_phase2, gap_closed
+from ..analysis.phase2_design import design_power
+from ..storage.study import Study
+
+
+def commit_subject(commit: str, folder: Path = Path(__file__).parent) -> str | None:
+    """The first line of ``commit``'s message, from git; None outside a checkout that has it."""
+    try:
+        return subprocess.run(["git", "log", "-1", "--format=%s", commit], cwd=folder, capture_output=True,
+                              text=True, check=True).stdout.strip() or None
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def provenance(study: Study) -> dict:
+    """What the runs' manifest entries record of the plan (pipeline.phase2_guard): the plan's digests
+    and commits, and the commits the runs were trained at, each with its run count."""
+    records = [entry.get("phase2", {}) for entry in study.manifest.get("runs", [])]
+
+    def counts(key):
+        found: dict[str, int] = {}
+        for record in records:
+            if record.get(key):
+                found[record[key]] = found.get(record[key], 0) + 1
+        return found
+
+    plan_commits = counts("plan_commit")
+    return {"plan_digests": counts("plan_digest"), "plan_commits": plan_commits,
+            "trained_at_commits": counts("trained_at_commit"),
+            "plan_commit_subjects": {commit: commit_subject(commit) for commit in plan_commits},
+            "runs_without_provenance": sum(1 for record in records if not record)}
+
+
+def phase2_summary(study: Study, *, planned: bool, ablation: Study, factorial: Study, confirmation: Study) -> dict:
+    """summary.json's ``phase2``.
+
+    Args:
+        study: phase 2's runs (build/phase2/).
+        planned: whether they must be exactly the plan's (the full build) or are a smoke stand-in.
+        ablation, factorial, confirmation: phase 1's studies, the pilot of the design's power.
+    """
+    return {"planned": planned, "plan_digest_recorded": plan.recorded_digests()[-1], "provenance": provenance(study),
+            "alpha": plan.ALPHA, "margin": plan.MARGIN, "target_power": plan.TARGET_POWER,
+            "seeds": {group: len(study.seeds(group)) for group in study.groups},
+            "first_seed": plan.FIRST_SEED, "test_seed": study.runs[study.groups[0]][0].spec.config.test_seed,
+            "tests": decide_phase2(study, check=planned), "gap_closed": gap_closed(study),
+            "power": design_power(ablation, factorial, confirmation)}
