@@ -33,9 +33,10 @@ from pathlib import Path
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig
-from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis import figures, narration, phase2_plan
 from pendulum_dqn.analysis.extension import LONG_CELLS
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
+from pendulum_dqn.baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
 from pendulum_dqn.pipeline import findings, macros, tables
@@ -54,6 +55,9 @@ gap = json.loads((results_dir / "gap.json").read_text())
 extension = load_extension(extension_dir, study)  # None unless `reproduce --extend` trained it with this code
 summary = study_summary(study, tabular, optimal, gap, extension)
 summary["phase2"] = json.loads((results_dir / "phase2.json").read_text())  # written by 08_phase2
+# the 100-step optimum of phase 2's test states, beside the number its plan fixed from the same computation
+summary["optimum"] = {**finite_horizon_summary(load_finite_horizon(Path(baselines_dir) / "finite-horizon.npz")),
+                      "plan_optimum": phase2_plan.OPTIMUM, "plan_error_bound": phase2_plan.OPTIMUM_BOUND}
 display(Markdown("**The findings in five lines** (verdicts are the plan's Holm-adjusted tests; estimates and counts "
                  "describe):\n\n" + "\n".join(
     f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))

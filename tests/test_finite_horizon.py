@@ -7,6 +7,7 @@ import pytest
 
 from pendulum_dqn.agent.streams import evaluation_states
 from pendulum_dqn.analysis import phase2_plan
+from pendulum_dqn.baselines import finite_horizon
 from pendulum_dqn.baselines.finite_horizon import (
     backward_induction,
     finite_horizon_optimum,
@@ -84,3 +85,15 @@ def test_the_plans_optimum_is_the_one_the_code_computes():
     assert round(result.optimum, 4) == phase2_plan.OPTIMUM
     assert result.error_bound < phase2_plan.OPTIMUM_MAX_ERROR
     assert result.optimum - result.error_bound <= result.greedy_return <= result.optimum
+
+
+def test_the_optimum_is_saved_and_loaded_whole_and_summarised(tmp_path):
+    states = np.array([[3.0, 0.0], [0.1, -1.0]])
+    result = finite_horizon.finite_horizon_optimum(states, ((8, 9), (16, 17), (32, 33)), gamma=0.95, horizon=3)
+    finite_horizon.save_finite_horizon(tmp_path / "optimum.npz", result)
+    loaded = finite_horizon.load_finite_horizon(tmp_path / "optimum.npz")
+    assert loaded.grids == result.grids and loaded.means == result.means and loaded.optimum == result.optimum
+    assert loaded.per_state.tobytes() == result.per_state.tobytes()
+    summary = finite_horizon.finite_horizon_summary(loaded)
+    assert summary["optimum"] == result.optimum and summary["per_state"] == list(result.per_state)
+    assert summary["grids"] == [[8, 9], [16, 17], [32, 33]] and summary["states"] == 2

@@ -18,10 +18,13 @@ E[V*] (``baselines.ceiling``) exceeds it by at most γ^H/(1 − γ) and is a che
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 
 from ..env.dynamics import PendulumConfig, discounted_sum, step_states
+from ..storage.atomic import write_atomically, write_npz
 from .ceiling import richardson
 from .model import PeriodicGrid, model_step
 from .value_iteration import SPEED_LIMIT, expectation_matrix
@@ -111,3 +114,28 @@ def finite_horizon_optimum(states: np.ndarray, grids, *, gamma: float, horizon: 
     return FiniteHorizonOptimum(grids=grids, means=tuple(means), optimum=extrapolation.limit,
                                 order=extrapolation.order, error_bound=extrapolation.error, per_state=per_state,
                                 greedy_return=greedy)
+
+
+def save_finite_horizon(path: Path, result: FiniteHorizonOptimum) -> None:
+    """``result`` as an .npz (per-state values, and the rest as JSON), written atomically."""
+    meta = {"grids": [list(grid) for grid in result.grids], "means": list(result.means), "optimum": result.optimum,
+            "order": result.order, "error_bound": result.error_bound, "greedy_return": result.greedy_return}
+    write_atomically(path, lambda handle: write_npz(handle, {"per_state": result.per_state,
+                                                             "meta_json": np.array(json.dumps(meta))}))
+
+
+def load_finite_horizon(path: Path) -> FiniteHorizonOptimum:
+    with np.load(path, allow_pickle=False) as saved:
+        meta = json.loads(str(saved["meta_json"]))
+        return FiniteHorizonOptimum(grids=tuple(tuple(grid) for grid in meta["grids"]), means=tuple(meta["means"]),
+                                    optimum=meta["optimum"], order=meta["order"], error_bound=meta["error_bound"],
+                                    per_state=saved["per_state"].copy(), greedy_return=meta["greedy_return"])
+
+
+def finite_horizon_summary(result: FiniteHorizonOptimum) -> dict:
+    """summary.json's ``optimum``: every grid's mean, the extrapolated optimum, its error bound and
+    order, the feasible greedy policy's return, and each start state's value on the finest grid."""
+    return {"optimum": result.optimum, "error_bound": result.error_bound, "order": result.order,
+            "grids": [list(grid) for grid in result.grids], "means": list(result.means),
+            "feasible_return": result.greedy_return, "states": len(result.per_state),
+            "per_state": [float(value) for value in result.per_state]}

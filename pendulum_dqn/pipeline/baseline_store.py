@@ -7,6 +7,7 @@ import hashlib
 import json
 from pathlib import Path
 
+from ..baselines.finite_horizon import FiniteHorizonOptimum, finite_horizon_optimum, save_finite_horizon
 from ..baselines.q_learning import GROUP as Q_LEARNING  # the name of the tabular runs' study folder
 from ..storage.atomic import write_text_atomically
 from ..storage.store import file_sha256
@@ -14,12 +15,14 @@ from ..storage.study import Study
 from .run_store import code_version, package_imports
 from .study_definition import Budget
 
-BASELINE_SOURCES = package_imports("baselines/results.py", "baselines/q_learning.py")
+BASELINE_SOURCES = package_imports("baselines/results.py", "baselines/q_learning.py", "baselines/finite_horizon.py")
 
 
-PARTS = {"q-learning": (f"{Q_LEARNING}/manifest.json",), "optimum": ("optimal.npz",)}
-"""Each baseline and the files its index records: the tabular runs (a study folder) and the optimum,
-each computed and cached apart, so that reproduce runs the two at once."""
+PARTS = {"q-learning": (f"{Q_LEARNING}/manifest.json",), "optimum": ("optimal.npz",),
+         "finite-horizon": ("finite-horizon.npz",)}
+"""Each baseline and the files its index records: the tabular runs (a study folder), value
+iteration's controller, and the 100-step optimum of phase 2's test states (the one number its shares
+are of), each computed and cached apart, so that reproduce runs them at once."""
 
 
 def ensure_baseline(folder: Path, budget: Budget, part: str, *, log) -> bool:
@@ -36,6 +39,8 @@ def ensure_baseline(folder: Path, budget: Budget, part: str, *, log) -> bool:
     config = budget.config()
     inputs = {"part": part, "config": config.to_dict(), "code": code_version(BASELINE_SOURCES),
               **({"seeds": budget.seeds, "q": QLearningConfig().to_dict()} if part == "q-learning"
+                 else {"grids": [list(grid) for grid in budget.optimum_grids],
+                       "states": budget.optimum_states()} if part == "finite-horizon"
                  else {"resolutions": list(budget.resolutions)})}
     key = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
     index, names = folder / f"{part}.json", PARTS[part]
@@ -44,12 +49,26 @@ def ensure_baseline(folder: Path, budget: Budget, part: str, *, log) -> bool:
     folder.mkdir(parents=True, exist_ok=True)
     if part == "q-learning":
         save_q_learning(folder / Q_LEARNING, q_learning(list(range(budget.seeds)), config=config))
+    elif part == "finite-horizon":
+        save_finite_horizon(folder / "finite-horizon.npz", finite_horizon_of(budget, log=log))
     else:
         save_optimal(folder / "optimal.npz", optimal_controller(config=config, resolutions=budget.resolutions,
                                                                 progress=lambda line: log(f"  {line}")))
     write_text_atomically(index, json.dumps({"key": key, "sha256": {n: file_sha256(folder / n) for n in names}},
                                             indent=2) + "\n")
     return True
+
+
+def finite_horizon_of(budget: Budget, *, log) -> FiniteHorizonOptimum:
+    """The 100-step optimum of the states phase 2 is scored on (the budget's), on its grids."""
+    from ..agent.streams import evaluation_states
+    from ..env.dynamics import PendulumConfig
+
+    pendulum = PendulumConfig()
+    seed, count = budget.optimum_states()
+    return finite_horizon_optimum(evaluation_states(count, seed, pendulum), budget.optimum_grids,
+                                  gamma=budget.config().gamma, horizon=pendulum.horizon, pendulum=pendulum,
+                                  progress=log)
 
 
 def ensure_baselines(folder: Path, budget: Budget, *, log) -> bool:

@@ -145,7 +145,8 @@ TRAINED = ("runs/", "gap/", "phase2/", "confirmation/", "extension/")
 """Written by reproduce's train, confirm and (with --extend) extend stages, before the baselines and
 the notebooks start; ``extension/`` may be absent."""
 BASELINES = {"q-learning": ("baselines/q-learning/", "baselines/q-learning.json"),
-             "optimum": ("baselines/optimal.npz", "baselines/optimum.json")}
+             "optimum": ("baselines/optimal.npz", "baselines/optimum.json"),
+             "finite-horizon": ("baselines/finite-horizon.npz", "baselines/finite-horizon.json")}
 """Written by each baseline's job (pipeline.baseline_store.PARTS): its files and its index."""
 MAPS = ("grid_resolution", "visitation_episodes")
 FIGURES = {"figures_dir": "figures"}
@@ -176,8 +177,8 @@ NOTEBOOK_RUNS = (
                 budget=("phase2_seeds",)),
     NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines",
                                               "extension_dir": "extension", **FIGURES, **RESULTS},
-                reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "results/gap.json",
-                       "results/phase2.json", "extension/"),
+                reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "baselines/finite-horizon.npz",
+                       "results/gap.json", "results/phase2.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
                            "claims-worded-table.tex", "quotes-table.tex", "robustness-table.tex",

@@ -68,6 +68,8 @@ class Budget:
     """0: phase 2 as its plan fixes it (analysis.phase2_plan: its arms, seeds, config and test
     states). More: the plan's arms on that many seeds from 0, at this budget's size, on phase 1's
     test states: the same pipeline and decisions for CI, on runs that are not phase 2's."""
+    optimum_grids: tuple[tuple[int, int], ...] = phase2_plan.OPTIMUM_GRIDS
+    """The grids of the 100-step optimum (baselines.finite_horizon), each halving the last's spacings."""
     agent_notebook: dict = dataclasses.field(default_factory=lambda: {"episodes": 30, "seeds": 2})
     environment_notebook: dict = dataclasses.field(default_factory=lambda: {"n_check_states": 200})
 
@@ -118,6 +120,13 @@ class Budget:
                              f"{phase2_plan.FIRST_SEED}, and its test states are phase 1's")
         return specs
 
+    def optimum_states(self) -> tuple[int, int]:
+        """(seed, count) of the states phase 2 is scored on: the plan's test states, or phase 1's at a
+        smoke size."""
+        if not self.phase2_seeds:
+            return phase2_plan.TEST_SEED, phase2_plan.N_TEST_STATES
+        return self.config().test_seed, self.n_test_states
+
     def confirmation_specs(self, factorial: Study) -> list[RunSpec]:
         """The confirmation runs of the cell that the trained ``factorial`` predicts best."""
         return confirmation_specs(predicted_best(factorial_runs(factorial)), self.config(), self.confirmation_seeds)
@@ -126,4 +135,5 @@ class Budget:
 FULL = Budget()
 SMOKE = Budget(seeds=3, factorial_replicates=2, confirmation_seeds=2, episodes=6, eval_every_episodes=2,
                n_eval_states=10, n_test_states=20, resolutions=(11, 21, 41), grid_resolution=21, visitation_episodes=20,
-               phase2_seeds=3, agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
+               phase2_seeds=3, optimum_grids=((10, 11), (20, 21), (40, 41)),
+               agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
