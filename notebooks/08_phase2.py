@@ -89,5 +89,22 @@ closed = summary["gap_closed"]
 display(Markdown(f"The confirmed cell closes {closed['estimate']:.0%} of the course cell's gap "
                  f"(95% interval {closed['ci95'][0]:.0%} to {closed['ci95'][1]:.0%}, {closed['seeds']} seeds)."))
 
+# %% [markdown]
+# ## Where "roughly 13" may have come from
+#
+# The course reports standard DQN at "roughly 13" without saying how it measured it. A course
+# report's figure would most likely show one run's training curve, smoothed, at its best. So for
+# each run, this takes the highest moving average over training of its training episodes'
+# discounted returns, over 10 and over 100 episodes, and counts the runs that reach 12.5 (which
+# rounds to 13). This is a description, not a test.
+
+# %%
+readout = summary["course_readout"]
+rows = ["| arm | window | median best | runs reaching 12.5 |", "|---|---|---|---|"]
+for arm, windows in readout["arms"].items():
+    for window, entry in windows.items():
+        rows.append(f"| {arm} | {window} episodes | {entry['median']:.2f} | {entry['reaching']} of {entry['runs']} |")
+display(Markdown("\n".join(rows)))
+
 # %%
 write_summary(results_dir / "phase2.json", finite(summary))

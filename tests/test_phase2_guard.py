@@ -143,3 +143,14 @@ def test_the_phase_2_summary_counts_what_the_manifest_records():
     record = provenance(Manifest())
     assert record["plan_digests"] == {"d": 2} and record["plan_commits"] == {"p": 2}
     assert record["trained_at_commits"] == {"t": 1, "u": 1} and record["runs_without_provenance"] == 1
+
+
+def test_the_course_readout_is_each_runs_best_moving_average():
+    import numpy as np
+
+    from pendulum_dqn.pipeline.phase2_report import smoothed_best
+
+    returns = np.array([[0.0, 2.0, 4.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0, 7.0]])
+    assert smoothed_best(returns, 2).tolist() == [3.0, 4.0]
+    assert smoothed_best(returns, 1).tolist() == [4.0, 7.0]
+    assert smoothed_best(returns, 5).tolist() == [1.2, 2.2]

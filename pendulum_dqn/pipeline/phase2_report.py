@@ -1,6 +1,6 @@
 """Phase 2's results, as summary.json's ``phase2``: its plan and provenance, every planned test
 decided (``analysis.phase2_analysis``, the code the plan's digest fixed), the share of the gap
-closed, the seeds, and the design's power from phase 1.
+closed, the course's likely readout of "roughly 13", the seeds, and the design's power from phase 1.
 
 ``planned`` is false for the smoke build's stand-in (the plan's arms on seeds that are not phase
 2's, at a tiny size): the same code then runs without the check that the runs are the plan's.
@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import subprocess
 from pathlib import Path
+
+import numpy as np
 
 from ..analysis import phase2_plan as plan
 from ..analysis.phase2_analysis import decide_phase2, gap_closed
@@ -45,6 +47,25 @@ def provenance(study: Study) -> dict:
             "runs_without_provenance": sum(1 for record in records if not record)}
 
 
+def smoothed_best(returns: np.ndarray, window: int) -> np.ndarray:
+    """Each run's best moving average of ``window`` consecutive training episodes: returns (S, E) → (S,)."""
+    sums = np.cumsum(np.pad(returns, ((0, 0), (1, 0))), axis=1)
+    return ((sums[:, window:] - sums[:, :-window]) / window).max(axis=1)
+
+
+def course_readout(study: Study, threshold: float = 12.5) -> dict:
+    """The plan's COURSE_READOUT_WINDOWS: where "roughly 13" most likely came from. Per arm and window,
+    the median over seeds of each run's best smoothed training curve (discounted returns), and how
+    many runs reach ``threshold`` (which rounds to 13). A description, not a test."""
+    readout = {}
+    for group in study.groups:
+        returns = study.stacked(group, "train_discounted_return")  # (S, E)
+        readout[group] = {str(window): {"median": float(np.median(best := smoothed_best(returns, window))),
+                                        "reaching": int((best >= threshold).sum()), "runs": len(best)}
+                          for window in plan.COURSE_READOUT_WINDOWS if window <= returns.shape[1]}
+    return {"threshold": threshold, "arms": readout}
+
+
 def phase2_summary(study: Study, *, planned: bool, ablation: Study, factorial: Study, confirmation: Study) -> dict:
     """summary.json's ``phase2``.
 
@@ -58,4 +79,5 @@ def phase2_summary(study: Study, *, planned: bool, ablation: Study, factorial: S
             "seeds": {group: len(study.seeds(group)) for group in study.groups},
             "first_seed": plan.FIRST_SEED, "test_seed": study.runs[study.groups[0]][0].spec.config.test_seed,
             "tests": decide_phase2(study, check=planned), "gap_closed": gap_closed(study),
+            "course_readout": course_readout(study),
             "power": design_power(ablation, factorial, confirmation)}
