@@ -37,6 +37,9 @@ study_dir = "../build/runs"
 gap_dir = "../build/gap"
 confirmation_dir = "../build/confirmation"
 results_dir = "../build/results"
+figures_dir = "../build/figures"
+replication_sizes = [5, 10, 15, 25]  # seeds per draw (phase2_plan.REPLICATION_SIZES)
+replication_draws = 1000  # pairs of draws per size (phase2_plan.REPLICATION_DRAWS)
 phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that many seeds, not phase 2's runs
 
 # %%
@@ -44,15 +47,18 @@ from pathlib import Path
 
 from IPython.display import Markdown, display
 
+from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis.replication import replication
 from pendulum_dqn.pipeline.phase2_report import phase2_summary
 from pendulum_dqn.pipeline.summary import finite, write_summary
 from pendulum_dqn.storage.study import Study
 
-results_dir = Path(results_dir)
+results_dir, figures_dir = Path(results_dir), Path(figures_dir)
 results_dir.mkdir(parents=True, exist_ok=True)
-phase2 = Study.load(phase2_dir)
+figures_dir.mkdir(parents=True, exist_ok=True)
+phase2, phase1 = Study.load(phase2_dir), Study.load(study_dir)
 planned = phase2_seeds == 0
-summary = phase2_summary(phase2, planned=planned, ablation=Study.load(study_dir), factorial=Study.load(gap_dir),
+summary = phase2_summary(phase2, planned=planned, ablation=phase1, factorial=Study.load(gap_dir),
                          confirmation=Study.load(confirmation_dir))
 record = summary["provenance"]
 display(Markdown(
@@ -106,5 +112,27 @@ for arm, windows in readout["arms"].items():
         rows.append(f"| {arm} | {window} episodes | {entry['median']:.2f} | {entry['reaching']} of {entry['runs']} |")
 display(Markdown("\n".join(rows)))
 
+# %% [markdown]
+# ## How often a verdict replicates
+#
+# This is a study of the protocol, not a test. The pool holds the four variants' runs on the seeds
+# they all share in each phase (phase 1's and phase 2's, each on its own test states). For each
+# size, two disjoint sets of pool seeds are drawn many times. Each set is decided as a study of
+# its own, under each of eight protocols:
+# - the mean with its t-interval, or the IQM with its bootstrap;
+# - the final or the checkpoint score;
+# - Holm over the course's claims, or none.
+#
+# How often do the two sets agree? An interval covers only the draws' Monte-Carlo error: every
+# draw comes from the same pool.
+
+# %%
+replicated = replication(phase1, phase2, sizes=tuple(replication_sizes), draws=replication_draws)
+figures.replication_plot(replicated["rows"], out=figures_dir / "replication")
+display(Markdown(f"{replicated['pool_seeds']} pool seeds; sizes {replicated['sizes']}"
+                 + (f" (skipped, too few seeds for two disjoint draws: {replicated['skipped_sizes']})"
+                    if replicated["skipped_sizes"] else "") + f"; {replicated['draws']} pairs of draws each."))
+
 # %%
 write_summary(results_dir / "phase2.json", finite(summary))
+write_summary(results_dir / "replication.json", finite(replicated))

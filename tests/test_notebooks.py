@@ -11,9 +11,9 @@ import pytest
 
 from pendulum_dqn.pipeline import errors, notebooks, study_definition
 
-LOADERS = {"load": "/", "sweep_cells": "/", "load_optimal": "", "load_extension": "/"}
+LOADERS = {"load": "/", "sweep_cells": "/", "load_optimal": "", "load_finite_horizon": "", "load_extension": "/"}
 """Calls whose first argument is a build path the notebook reads: Study.load, sweep_cells and
-load_extension read a folder, load_optimal a file."""
+load_extension read a folder, load_optimal and load_finite_horizon a file."""
 READERS = {"read_text", "read_bytes", "open"}
 """Methods of a path that read it."""
 

@@ -8,7 +8,7 @@ from pendulum_dqn.analysis.claims import decide_claims_iqm
 from pendulum_dqn.analysis.gap_study import gap_design
 from pendulum_dqn.analysis.multiplicity import holm
 from pendulum_dqn.analysis.robust import (
-    _bootstrap_p_values,
+    bootstrap_p_values,
     decide_iqm_family,
     iqm_interval,
     pooled_t_effects,
@@ -231,8 +231,8 @@ def test_erratic_with_replay_is_the_paired_mean_of_no_target_minus_standard_by_l
         assert entry[half]["ci95"][0] < entry[half]["mean"] < entry[half]["ci95"][1]
 
 
-def test_the_bootstrap_p_values_of_exceeds_are_greaters_at_each_boundary():
+def test_thebootstrap_p_values_of_exceeds_are_greaters_at_each_boundary():
     draws = np.random.default_rng(9).normal(0.8, 0.4, 5000)
-    holds, not_holds = _bootstrap_p_values(Exceeds(above=1.0, below=0.5), draws)
-    assert holds == _bootstrap_p_values(Greater(), draws - 1.0)[0]
-    assert not_holds == _bootstrap_p_values(Greater(), draws - 0.5)[1]
+    holds, not_holds = bootstrap_p_values(Exceeds(above=1.0, below=0.5), draws)
+    assert holds == bootstrap_p_values(Greater(), draws - 1.0)[0]
+    assert not_holds == bootstrap_p_values(Greater(), draws - 0.5)[1]

@@ -18,6 +18,7 @@
 - ``phase2_measures``: fluctuation about a running median, and collapse that persists
 - ``phase2_analysis``: phase 2's tests decided on its runs, Holm within each family
 - ``phase2_design``: phase 2's design power from phase 1's runs, and what it costs
+- ``replication``: how often a verdict replicates between two draws of the same study, per protocol
 - ``sensitivity``: a sweep's cells and their scores
 - ``views``: the policy views a figure shows, a network's, a table's or the optimum's
 - ``narration``: the sentences the notebooks print after their figures

@@ -607,3 +607,45 @@ def extension_plot(continued: list[dict], long_runs: dict[str, dict], *, labels:
         axis.set_ylabel("validation return")
     print_style(*axes)
     return save_figure(figure, out)
+
+
+REPLICATION_STYLES = {"t": "-", "iqm": "--"}
+REPLICATION_COLOURS = {("final", "holm"): "#1b6ca8", ("final", "none"): "#7fb3d5",
+                       ("checkpoint", "holm"): "#e07b00", ("checkpoint", "none"): "#f5b041"}
+
+
+def replication_plot(rows: list[dict], *, out=None) -> Figure:
+    """How often two disjoint draws of the same study give a claim the same verdict, against the
+    seeds per draw: one panel per course claim, one line per protocol (the estimator by its dash,
+    the score and the multiplicity by its colour), each point with its 95% Wilson interval over the
+    draws. ``rows``: ``analysis.replication``'s."""
+    claims = list(dict.fromkeys(row["claim"] for row in rows))
+    columns = 4
+    figure = StudyFigure(figsize=(7.0, 1.7 * math.ceil(len(claims) / columns) + 0.5), layout="constrained")
+    axes = figure.subplots(math.ceil(len(claims) / columns), columns, sharex=True, sharey=True, squeeze=False)
+    for axis, claim in zip(axes.ravel(), claims):
+        for protocol in dict.fromkeys(row["protocol"] for row in rows):
+            estimator, score, multiplicity = protocol.split("/")
+            chosen = [row for row in rows if row["claim"] == claim and row["protocol"] == protocol]
+            if not chosen:
+                continue
+            sizes = np.array([row["size"] for row in chosen])
+            agree = np.array([row["pairs_agree"]["share"] for row in chosen])
+            low, high = np.array([row["pairs_agree"]["ci95"] for row in chosen]).T
+            axis.errorbar(sizes, agree, yerr=[agree - low, high - agree], linestyle=REPLICATION_STYLES[estimator],
+                          color=REPLICATION_COLOURS[(score, multiplicity)], linewidth=0.9, capsize=1.5,
+                          label=f"{'mean, t' if estimator == 't' else 'IQM, bootstrap'}; {score}; "
+                                f"{'Holm' if multiplicity == 'holm' else 'no adjustment'}")
+        axis.set_title(claim, fontsize=TEXT_PT)
+        axis.set_ylim(0, 1.02)
+        axis.grid(alpha=0.3, linewidth=0.5)
+        print_style(axis)
+    for axis in axes.ravel()[len(claims):]:
+        axis.set_visible(False)
+    for axis in axes[-1]:
+        axis.set_xlabel("seeds per draw")
+    for axis in axes[:, 0]:
+        axis.set_ylabel("pairs that agree")
+    handles, labels = axes.ravel()[0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=SMALL_PT, frameon=False)
+    return save_figure(figure, out)

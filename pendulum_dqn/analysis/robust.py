@@ -69,7 +69,7 @@ def iqm_interval(values, *, null: float = 0.0, resamples: int = ROBUST_RESAMPLES
             "p_below": float(p_below[0]), "draws": draws}
 
 
-def _bootstrap_p_values(rule: Rule, draws: np.ndarray) -> tuple[float, float]:
+def bootstrap_p_values(rule: Rule, draws: np.ndarray) -> tuple[float, float]:
     """(p of 'holds', p of 'does not hold') from resampled estimates (B,), the bootstrap twin of
     ``rule.p_values``: for an equivalence, the larger of the tests 'above x − δ' and 'below x + δ'
     (TOST), and the smaller of 'below x − δ' and 'above x + δ'; for Exceeds, 'above its upper
@@ -98,7 +98,7 @@ def decide_iqm_family(tests: Sequence[tuple[str, Rule, np.ndarray]], *, resample
     entries = []
     for test_id, rule, values in tests:
         result = iqm_interval(values, resamples=resamples, seed=seed)
-        p_holds, p_not = _bootstrap_p_values(rule, result["draws"])
+        p_holds, p_not = bootstrap_p_values(rule, result["draws"])
         entries.append({"id": test_id, "iqm": result["iqm"], "ci95": result["ci95"], "p_holds": p_holds,
                         "p_does_not_hold": p_not, "p": min(p_holds, p_not), "seeds": len(values),
                         "direction": HOLDS if p_holds <= p_not else DOES_NOT_HOLD,

@@ -172,13 +172,14 @@ NOTEBOOK_RUNS = (
                 writes=_figures("gap-effects", "gap-cells")
                 + _results("gap.json", "gap-macros.tex", "gap-effects-table.tex")),
     NotebookRun("08_phase2.py", "08_phase2", {"phase2_dir": "phase2", "study_dir": "runs", "gap_dir": "gap",
-                                              "confirmation_dir": "confirmation", **RESULTS},
-                reads=("phase2/", "runs/", "gap/", "confirmation/"), writes=_results("phase2.json"),
-                budget=("phase2_seeds",)),
+                                              "confirmation_dir": "confirmation", **FIGURES, **RESULTS},
+                reads=("phase2/", "runs/", "gap/", "confirmation/"),
+                writes=_results("phase2.json", "replication.json") + _figures("replication"),
+                budget=("phase2_seeds", "replication_sizes", "replication_draws")),
     NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines",
                                               "extension_dir": "extension", **FIGURES, **RESULTS},
                 reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "baselines/finite-horizon.npz",
-                       "results/gap.json", "results/phase2.json", "extension/"),
+                       "results/gap.json", "results/phase2.json", "results/replication.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
                            "claims-worded-table.tex", "quotes-table.tex", "robustness-table.tex",
@@ -195,6 +196,7 @@ def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:
         settings = {}
         for field in run.budget:
             value = getattr(budget, field)
+            value = list(value) if isinstance(value, tuple) else value  # papermill passes lists, not tuples
             settings.update(value if isinstance(value, dict) else {field: value})
         folders = {name: str(build / folder) for name, folder in run.folders.items()}
         runs.append((run.source, run.name, {**run.fixed, **settings, **folders}))

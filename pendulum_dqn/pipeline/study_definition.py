@@ -68,6 +68,9 @@ class Budget:
     """0: phase 2 as its plan fixes it (analysis.phase2_plan: its arms, seeds, config and test
     states). More: the plan's arms on that many seeds from 0, at this budget's size, on phase 1's
     test states: the same pipeline and decisions for CI, on runs that are not phase 2's."""
+    replication_sizes: tuple[int, ...] = phase2_plan.REPLICATION_SIZES
+    replication_draws: int = phase2_plan.REPLICATION_DRAWS
+    """The replication study's seeds per draw and pairs of draws (analysis.replication)."""
     optimum_grids: tuple[tuple[int, int], ...] = phase2_plan.OPTIMUM_GRIDS
     """The grids of the 100-step optimum (baselines.finite_horizon), each halving the last's spacings."""
     agent_notebook: dict = dataclasses.field(default_factory=lambda: {"episodes": 30, "seeds": 2})
@@ -135,5 +138,6 @@ class Budget:
 FULL = Budget()
 SMOKE = Budget(seeds=3, factorial_replicates=2, confirmation_seeds=2, episodes=6, eval_every_episodes=2,
                n_eval_states=10, n_test_states=20, resolutions=(11, 21, 41), grid_resolution=21, visitation_episodes=20,
-               phase2_seeds=3, optimum_grids=((10, 11), (20, 21), (40, 41)),
+               phase2_seeds=3, replication_sizes=(2, 3), replication_draws=20,
+               optimum_grids=((10, 11), (20, 21), (40, 41)),
                agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
