@@ -40,7 +40,7 @@ results_dir = "../build/results"
 figures_dir = "../build/figures"
 replication_sizes = [5, 10, 15, 25]  # seeds per draw (phase2_plan.REPLICATION_SIZES)
 replication_draws = 1000  # pairs of draws per size (phase2_plan.REPLICATION_DRAWS)
-phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that many seeds, not phase 2's runs
+phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that many seeds of its own
 
 # %%
 from pathlib import Path

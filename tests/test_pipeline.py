@@ -25,8 +25,11 @@ HUBER = [1, -1, -1, -1, -1, -1]
 def smoke_build(tmp_path_factory):
     build = tmp_path_factory.mktemp("build")
     specs, gap_specs = study_definition.SMOKE.ablation_specs(), study_definition.SMOKE.gap_specs()
-    studies = [run_store.StudyRuns(build / "runs", specs), run_store.StudyRuns(build / "gap", gap_specs)]
-    assert run_store.ensure_studies(studies, workers=1, log=print, quiet=True) == len(specs) + len(gap_specs)
+    phase2_specs = study_definition.SMOKE.phase2_specs()  # the plan's arms on seeds that are not phase 2's
+    studies = [run_store.StudyRuns(build / "runs", specs), run_store.StudyRuns(build / "gap", gap_specs),
+               run_store.StudyRuns(build / "phase2", phase2_specs)]
+    assert run_store.ensure_studies(studies, workers=1, log=print, quiet=True) == len(
+        specs) + len(gap_specs) + len(phase2_specs)
     confirmation = study_definition.SMOKE.confirmation_specs(Study.load(build / "gap"))
     assert run_store.ensure_runs(build / "confirmation", confirmation, workers=1, log=print, quiet=True) == 2
     # the extension (reproduce --extend), so that the report's notebook and PDF include it
@@ -72,6 +75,13 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
         assert (build / "figures" / f"{figure}.pdf").stat().st_size > 0, figure
     gap = json.loads((build / "results" / "gap.json").read_text())
     assert gap == summary["gap"]
+    assert not summary["phase2"]["planned"] and summary["phase2"]["seeds"] == {
+        arm: study_definition.SMOKE.phase2_seeds for arm in ("standard", "no-target", "no-replay",
+                                                            "no-replay-no-target", "confirmed")}
+    assert {test["id"] for test in summary["phase2"]["tests"]} == {test.id for test in phase2_plan.TESTS}
+    assert summary["replication"]["sizes"] == list(study_definition.SMOKE.replication_sizes)
+    assert summary["replication"]["rows"] and (build / "figures" / "replication.pdf").stat().st_size > 0
+    assert len(summary["optimum"]["per_state"]) == study_definition.SMOKE.n_test_states
     assert r"\newcommand{\GapConfirmShare}" in (build / "results" / "gap-macros.tex").read_text()
     assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"
 

@@ -30,6 +30,8 @@ from ..baselines.results import DEFAULT_RESOLUTIONS
 from ..storage.study import Study
 from ..training.protocol import RunSpec
 
+SMOKE_PHASE2_FIRST_SEED = 3000
+"""A smoke phase 2's first seed: no phase-1 study uses it, and it lies below phase 2's (4000)."""
 SIZE_FIELDS = ("episodes", "eval_every_episodes", "n_eval_states", "n_test_states", "test_seed")
 """The config fields a budget sets: its sizes and phase 1's test states, which a smoke phase 2 takes."""
 
@@ -66,8 +68,9 @@ class Budget:
     visitation_episodes: int = 1000
     phase2_seeds: int = 0
     """0: phase 2 as its plan fixes it (analysis.phase2_plan: its arms, seeds, config and test
-    states). More: the plan's arms on that many seeds from 0, at this budget's size, on phase 1's
-    test states: the same pipeline and decisions for CI, on runs that are not phase 2's."""
+    states). More: the plan's arms on that many seeds from SMOKE_PHASE2_FIRST_SEED, at this budget's
+    size, on phase 1's test states: the same pipeline and decisions for CI, on runs that are not
+    phase 2's."""
     replication_sizes: tuple[int, ...] = phase2_plan.REPLICATION_SIZES
     replication_draws: int = phase2_plan.REPLICATION_DRAWS
     """The replication study's seeds per draw and pairs of draws (analysis.replication)."""
@@ -110,16 +113,16 @@ class Budget:
         return specs
 
     def phase2_specs(self) -> list[RunSpec]:
-        """Phase 2's runs: the plan's (``phase2_plan.specs``), or at a smoke size its arms on seeds
-        0 to ``phase2_seeds`` − 1, none of them a phase-2 run (``phase2_plan.is_phase2``)."""
+        """Phase 2's runs: the plan's (``phase2_plan.specs``), or at a smoke size its arms on
+        ``phase2_seeds`` seeds of their own, none of them a phase-2 run (``phase2_plan.is_phase2``)."""
         if not self.phase2_seeds:
             return phase2_plan.specs()
         config = self.config()
-        specs = [RunSpec(arm.name, seed, dataclasses.replace(
+        specs = [RunSpec(arm.name, SMOKE_PHASE2_FIRST_SEED + seed, dataclasses.replace(
             arm.config, **{name: getattr(config, name) for name in SIZE_FIELDS})) for arm in phase2_plan.ARMS
             for seed in range(self.phase2_seeds)]
         if any(map(phase2_plan.is_phase2, specs)):
-            raise ValueError("a smoke phase 2 must not hold phase-2 runs: its seeds start at 0, below "
+            raise ValueError(f"a smoke phase 2 must not hold phase-2 runs: its seeds lie below "
                              f"{phase2_plan.FIRST_SEED}, and its test states are phase 1's")
         return specs
 
