@@ -634,8 +634,8 @@ def replication_plot(rows: list[dict], *, out=None) -> Figure:
             low, high = np.array([row["pairs_agree"]["ci95"] for row in chosen]).T
             axis.errorbar(sizes, agree, yerr=[agree - low, high - agree], linestyle=REPLICATION_STYLES[estimator],
                           color=REPLICATION_COLOURS[(score, multiplicity)], linewidth=0.9, capsize=1.5,
-                          label=f"{'mean, t' if estimator == 't' else 'IQM, bootstrap'}; {score}; "
-                                f"{'Holm' if multiplicity == 'holm' else 'no adjustment'}")
+                          label=f"{'mean, t' if estimator == 't' else 'IQM, bootstrap'}, {score}, "
+                                f"{'Holm' if multiplicity == 'holm' else 'unadjusted'}")
         axis.set_title(claim, fontsize=TEXT_PT)
         axis.set_ylim(0, 1.02)
         axis.grid(alpha=0.3, linewidth=0.5)
@@ -647,5 +647,5 @@ def replication_plot(rows: list[dict], *, out=None) -> Figure:
     for axis in axes[:, 0]:
         axis.set_ylabel("pairs that agree")
     handles, labels = axes.ravel()[0].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=SMALL_PT, frameon=False)
+    figure.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=SMALL_PT, frameon=False)
     return save_figure(figure, out)
