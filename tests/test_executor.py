@@ -185,16 +185,16 @@ def test_a_cluster_with_a_worker_killed_midway_gives_the_local_files(cluster, tm
     assert run_files(out) == expected
 
 
-SLOW_PREFLIGHT = """import os, pathlib, time
+SLOW_PREFLIGHT = """import os, pathlib, threading
 from pendulum_dqn.training import executor
 
 def _preflight(*args):
     pathlib.Path(os.environ["PREFLIGHT_STARTED"]).touch()
-    time.sleep(120)  # killed long before
+    threading.Event().wait()  # never set: the test kills this worker once the file exists
 
 executor._preflight = _preflight
 """
-"""A worker's preload whose preflight marks that it started, then hangs: it is killed during it."""
+"""A worker's preload whose preflight marks that it started, then blocks until the worker is killed."""
 
 
 @pytest.mark.integration
