@@ -27,9 +27,8 @@
 # for: power ≥ 0.8 at the effect each test names. This notebook decides the tests, nothing
 # else. Holm's procedure applies within each family; a verdict is the adjusted one.
 #
-# What to expect: phase 1 suggested that "roughly 13" holds for standard, that no replay falls
-# far below standard, and that the confirmed cell beats the course's by about 2 points of
-# discounted return. Phase 2 can overturn any of these.
+# What to expect: phase 1's estimate of each test's measure, printed below before the verdicts
+# (the pilot of the design's power). Phase 2 can overturn any of them.
 
 # %% tags=["parameters"]
 phase2_dir = "../build/phase2"
@@ -68,6 +67,10 @@ display(Markdown(
     + f"Seeds per arm: {', '.join(f'{arm} {n}' for arm, n in summary['seeds'].items())}. "
     + f"Plan committed at {', '.join(c[:9] for c in record['plan_commits']) or 'no recorded commit'}; "
     + f"runs trained at {', '.join(f'{c[:9]} ({n} runs)' for c, n in record['trained_at_commits'].items()) or '—'}."))
+
+# %%
+display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
+    f"{entry['id']} {entry['pilot_estimate']:.2f}" for entry in summary["power"]) + "."))
 
 # %% [markdown]
 # ## The verdicts
