@@ -89,23 +89,34 @@ def _one_sided(distance: np.ndarray, se: np.ndarray, n: int) -> np.ndarray:
     return np.where(se == 0, np.where(distance > 0, 0.0, 1.0), p)
 
 
+def rule_p_values(rule: Rule, above, below) -> tuple[np.ndarray, np.ndarray]:
+    """(p of 'holds', p of 'does not hold') of ``rule`` from the p-values of 'above a bound' and
+    'below a bound' (``above(bound)``, ``below(bound)``), as ``verdicts``' rules combine them:
+    TOST for an equivalence, each boundary for Exceeds, 0 for Greater."""
+    if isinstance(rule, Equivalence):
+        lower, upper = rule.target - rule.margin, rule.target + rule.margin
+        return np.maximum(above(lower), below(upper)), np.minimum(below(lower), above(upper))
+    if isinstance(rule, Exceeds):
+        return above(rule.above), below(rule.below)
+    return above(0.0), below(0.0)
+
+
+def decisions(rule: Rule, lows: np.ndarray, highs: np.ndarray, p_holds: np.ndarray, p_not: np.ndarray
+              ) -> list[dict]:
+    """Each set's interval verdict, smaller p and the direction it points to."""
+    return [{"verdict_unadjusted": rule.verdict(float(low), float(high)), "p": float(min(a, b)),
+             "direction": HOLDS if a <= b else DOES_NOT_HOLD} for low, high, a, b in zip(lows, highs, p_holds, p_not)]
+
+
 def t_decisions(rule: Rule, sets: np.ndarray) -> list[dict]:
     """The t-interval's verdict, p and direction on each set of per-seed values (D, n):
     ``verdicts.decide``'s fields, without its stability resampling, all sets at once."""
     n = sets.shape[1]
     mean, se = sets.mean(axis=1), sets.std(axis=1, ddof=1) / math.sqrt(n)
     half = stats.t.ppf(1 - plan.ALPHA, n - 1) * se
-    if isinstance(rule, Equivalence):
-        lower, upper = rule.target - rule.margin, rule.target + rule.margin
-        p_holds = np.maximum(_one_sided(mean - lower, se, n), _one_sided(upper - mean, se, n))
-        p_not = np.minimum(_one_sided(lower - mean, se, n), _one_sided(mean - upper, se, n))
-    elif isinstance(rule, Exceeds):
-        p_holds, p_not = _one_sided(mean - rule.above, se, n), _one_sided(rule.below - mean, se, n)
-    else:
-        p_holds, p_not = _one_sided(mean, se, n), _one_sided(-mean, se, n)
-    return [{"verdict_unadjusted": rule.verdict(float(m - h), float(m + h)), "p": float(min(a, b)),
-             "direction": HOLDS if a <= b else DOES_NOT_HOLD}
-            for m, h, a, b in zip(mean, half, p_holds, p_not)]
+    p_holds, p_not = rule_p_values(rule, lambda bound: _one_sided(mean - bound, se, n),
+                                   lambda bound: _one_sided(bound - mean, se, n))
+    return decisions(rule, mean - half, mean + half, p_holds, p_not)
 
 
 @functools.cache
@@ -149,17 +160,8 @@ def iqm_decisions(rule: Rule, draws: np.ndarray) -> list[dict]:
     """The same from each set's bootstrap IQMs (D, B): the percentile interval's verdict and
     ``robust.bootstrap_p_values``' p and direction, all sets at once."""
     lows, highs = np.quantile(draws, [plan.ALPHA, 1 - plan.ALPHA], axis=1)
-    if isinstance(rule, Equivalence):
-        lower, upper = rule.target - rule.margin, rule.target + rule.margin
-        p_holds = np.maximum(_above(draws, lower), _below(draws, upper))
-        p_not = np.minimum(_below(draws, lower), _above(draws, upper))
-    elif isinstance(rule, Exceeds):
-        p_holds, p_not = _above(draws, rule.above), _below(draws, rule.below)
-    else:
-        p_holds, p_not = _above(draws, 0.0), _below(draws, 0.0)
-    return [{"verdict_unadjusted": rule.verdict(float(low), float(high)), "p": float(min(a, b)),
-             "direction": HOLDS if a <= b else DOES_NOT_HOLD}
-            for low, high, a, b in zip(lows, highs, p_holds, p_not)]
+    p_holds, p_not = rule_p_values(rule, lambda bound: _above(draws, bound), lambda bound: _below(draws, bound))
+    return decisions(rule, lows, highs, p_holds, p_not)
 
 
 def verdicts(tests: list[tuple[str, Rule, np.ndarray]], sets: np.ndarray, estimator: str,
