@@ -13,9 +13,9 @@ import numpy as np
 
 from ..agent.config import DQNConfig
 from ..agent.factors import CONFIRMATION_GROUP, cell_group
-from ..agent.schedules import learning_starts
 from ..env.dynamics import PendulumConfig
 from ..storage.study import Study
+from ..training.native.throughput import run_updates
 from ..training.protocol import RunSpec
 from . import phase2_plan as plan
 from .phase2_measures import persistent_collapse, running_median
@@ -43,9 +43,9 @@ def update_multiply_adds(config: DQNConfig, n_inputs: int = 2, n_actions: int = 
 
 
 def run_multiply_adds(spec: RunSpec, pendulum: PendulumConfig = PendulumConfig()) -> int:
-    """Multiply-adds of a run's gradient steps: one a step once a minibatch is stored."""
-    steps = spec.config.episodes * pendulum.horizon
-    return (steps - learning_starts(spec.config) + 1) * update_multiply_adds(spec.config, n_actions=pendulum.n_actions)
+    """Multiply-adds of a run's gradient steps (``throughput.run_updates``), by this formula, which
+    needs no compiled kernel (tests/test_throughput.py holds it to the kernel's)."""
+    return run_updates(spec, pendulum) * update_multiply_adds(spec.config, n_actions=pendulum.n_actions)
 
 
 def _difference_pool(first: np.ndarray, second: np.ndarray) -> np.ndarray:

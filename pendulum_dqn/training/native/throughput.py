@@ -46,14 +46,15 @@ def update_multiply_adds(config: DQNConfig, built: Kernel | None = None) -> int:
     return int(built.library.dqn_update_multiply_adds(int(config.double_q)))
 
 
+def run_updates(spec: RunSpec, pendulum: PendulumConfig = PendulumConfig()) -> int:
+    """A run's gradient steps: one a step once a minibatch is stored."""
+    return spec.config.episodes * pendulum.horizon - learning_starts(spec.config) + 1
+
+
 def run_multiply_adds(specs: Iterable[RunSpec], pendulum: PendulumConfig = PendulumConfig(),
                       built: Kernel | None = None) -> int:
-    """Multiply-adds of the runs' gradient steps: one a step once a minibatch is stored."""
-    total = 0
-    for spec in specs:
-        steps = spec.config.episodes * pendulum.horizon
-        total += (steps - learning_starts(spec.config) + 1) * update_multiply_adds(spec.config, built)
-    return total
+    """Multiply-adds of the runs' gradient steps, as the kernel states an update's."""
+    return sum(run_updates(spec, pendulum) * update_multiply_adds(spec.config, built) for spec in specs)
 
 
 def _rate(built: Kernel, seconds: float) -> float:
