@@ -37,11 +37,11 @@ def ensure_baseline(folder: Path, budget: Budget, part: str, *, log) -> bool:
     from ..baselines.results import optimal_controller, save_optimal, save_q_learning
 
     config = budget.config()
-    inputs = {"part": part, "config": config.to_dict(), "code": code_version(BASELINE_SOURCES),
-              **({"seeds": budget.seeds, "q": QLearningConfig().to_dict()} if part == "q-learning"
-                 else {"grids": [list(grid) for grid in budget.optimum_grids],
-                       "states": budget.optimum_states()} if part == "finite-horizon"
-                 else {"resolutions": list(budget.resolutions)})}
+    own_inputs = {"q-learning": {"seeds": budget.seeds, "q": QLearningConfig().to_dict()},
+                  "optimum": {"resolutions": list(budget.resolutions)},
+                  "finite-horizon": {"grids": [list(grid) for grid in budget.optimum_grids],
+                                     "states": budget.optimum_states()}}[part]
+    inputs = {"part": part, "config": config.to_dict(), "code": code_version(BASELINE_SOURCES), **own_inputs}
     key = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
     index, names = folder / f"{part}.json", PARTS[part]
     if index.exists() and intact(folder, names, key, index):

@@ -32,7 +32,7 @@ from ..training.protocol import RunSpec
 
 SMOKE_PHASE2_FIRST_SEED = 3000
 """A smoke phase 2's first seed: no phase-1 study uses it, and it lies below phase 2's (4000)."""
-SIZE_FIELDS = ("episodes", "eval_every_episodes", "n_eval_states", "n_test_states", "test_seed")
+BUDGET_FIELDS = ("episodes", "eval_every_episodes", "n_eval_states", "n_test_states", "test_seed")
 """The config fields a budget sets: its sizes and phase 1's test states, which a smoke phase 2 takes."""
 
 
@@ -119,7 +119,7 @@ class Budget:
             return phase2_plan.specs()
         config = self.config()
         specs = [RunSpec(arm.name, SMOKE_PHASE2_FIRST_SEED + seed, dataclasses.replace(
-            arm.config, **{name: getattr(config, name) for name in SIZE_FIELDS})) for arm in phase2_plan.ARMS
+            arm.config, **{name: getattr(config, name) for name in BUDGET_FIELDS})) for arm in phase2_plan.ARMS
             for seed in range(self.phase2_seeds)]
         if any(map(phase2_plan.is_phase2, specs)):
             raise ValueError(f"a smoke phase 2 must not hold phase-2 runs: its seeds lie below "
