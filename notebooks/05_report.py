@@ -39,7 +39,7 @@ from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_late
 from pendulum_dqn.baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
-from pendulum_dqn.pipeline import findings, macros, tables
+from pendulum_dqn.pipeline import findings, macros, phase2_latex, tables
 from pendulum_dqn.pipeline.summary import load_extension, timing, write_summary
 from pendulum_dqn.pipeline.summary import summary as study_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
@@ -232,8 +232,9 @@ write_text_atomically(results_dir / "macros.tex", macros.latex_macros(summary, t
 optimal_se = {"optimal": optimal_standard_errors(optimal)}  # one controller: its error is over the start states
 write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(
     columns, standard_errors=optimal_se, ceiling=summary["optimal"]["test_discounted"]))
-write_text_atomically(results_dir / "claims-table.tex", tables.claims_table_latex(summary["claims"]))
-write_text_atomically(results_dir / "claims-worded-table.tex", tables.claims_table_latex(summary["claims_worded"]))
+write_text_atomically(results_dir / "claims-table.tex",
+                      tables.claims_table_latex(summary["claims"], summary["claims_worded"]))
+write_text_atomically(results_dir / "confirmatory-table.tex", phase2_latex.confirmatory_table_latex(summary))
 write_text_atomically(results_dir / "quotes-table.tex", tables.quotes_table_latex(summary["claims"]))
 write_text_atomically(results_dir / "robustness-table.tex", tables.robustness_table_latex(
     summary["verdict_robustness"], {c["id"]: c["name"] for c in summary["claims"]},

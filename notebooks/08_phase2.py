@@ -46,7 +46,7 @@ from pathlib import Path
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn.analysis import figures
+from pendulum_dqn.analysis import figures, phase2_plan
 from pendulum_dqn.analysis.replication import replication
 from pendulum_dqn.pipeline.phase2_report import phase2_summary
 from pendulum_dqn.pipeline.summary import finite, write_summary
@@ -86,6 +86,18 @@ for test in summary["tests"]:
     rows.append(f"| {test['family']} | {test['claim']} | {test['measure']} | {test['measured']:.2f} "
                 f"| [{low:.2f}, {high:.2f}] | {test['p_holm']:.3f} | {test['verdict']} |")
 display(Markdown("\n".join(rows)))
+
+# %% [markdown]
+# Every arm's final scores: each dot a seed, the bar its mean with the 95% t-interval, the shaded
+# band the course's level ± δ where it states one, and the optimum of these test states (dashed)
+# with 95% of it (dotted).
+
+# %%
+course_levels = {test.arms[0]: test.rule.target for test in phase2_plan.TESTS  # the course's "roughly x"
+                 if test.family == "course" and len(test.arms) == 1}
+figures.levels_plot({arm: phase2.scores(arm, "final") for arm in phase2.groups}, claimed=course_levels,
+                    margin=summary["margin"], optimum=phase2_plan.OPTIMUM, target_share=phase2_plan.TARGET_SHARE,
+                    out=figures_dir / "phase2-levels")
 
 # %% [markdown]
 # ## The gap closed

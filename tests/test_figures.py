@@ -170,8 +170,10 @@ def printed_widths() -> dict[str, float]:
     pattern = r"\\includegraphics\[width=([\d.]*)\\(textwidth|columnwidth)\]\{([\w-]+)\.pdf\}"
     for fraction, unit, name in re.findall(pattern, tex):
         widths[name] = float(fraction or 1) * (TEXT_IN if unit == "textwidth" else COLUMN_IN)
-    for name in re.findall(r"\\fig\{([\w-]+)\.pdf\}", tex):  # \fig{} is \includegraphics[width=\columnwidth]
+    for name in re.findall(r"\\fig\{([\w-]+)\.pdf\}", tex):  # \fig{} is \figurefile{\columnwidth}
         widths[name] = COLUMN_IN
+    for unit, name in re.findall(r"\\figurefile\{\\(textwidth|columnwidth)\}\{([\w-]+)\.pdf\}", tex):
+        widths[name] = TEXT_IN if unit == "textwidth" else COLUMN_IN
     return widths
 
 
@@ -204,13 +206,27 @@ def report_figures(study) -> dict:
             "effects": figures.effects_plot(EFFECTS, titles=EFFECT_TITLES),
             "epsilon": figures.epsilon_schedule_plot(study.runs["standard"][0].spec.config),
             "sensitivity": sweep_figure(),
+            "levels": figures.levels_plot({v: study.scores(v, "final") for v in study.groups},
+                                          claimed={"standard": 13.0, "no-replay": 11.0}, margin=1.0, optimum=12.7,
+                                          target_share=0.95),
+            "replication": figures.replication_plot(replication_rows()),
             "cells": figures.share_of_optimum_plot({f"{i} huber + double + adam + clip + lr + buffer":
                                                     np.array([0.9, 0.95, 0.97]) for i in range(17)},
                                                    target=0.95, row_height=0.17,
                                                    xlabel=figures.CELLS_XLABEL)}  # the gap study's longest label
 
 
-def test_every_label_of_the_report_prints_at_6_pt_or_more(study):
+def replication_rows() -> list[dict]:
+    """analysis.replication's rows for every claim and protocol at two sizes (made-up shares)."""
+    from pendulum_dqn.analysis.replication import PROTOCOLS
+
+    share = {"share": 0.6, "ci95": [0.5, 0.7]}
+    return [{"size": size, "protocol": "/".join(protocol), "claim": claim, "pairs_agree": share}
+            for claim in figures.REPLICATION_TITLES for protocol in PROTOCOLS for size in (5, 10)]
+
+
+def test_every_label_of_the_report_prints_at_7_pt_or_more(study):
+    """The layout test reads the same from the built PDF (tests/report_layout.py); this one needs no LaTeX."""
     made = report_figures(study)
     widths = printed_widths()
     assert len(widths) >= 4
@@ -218,7 +234,7 @@ def test_every_label_of_the_report_prints_at_6_pt_or_more(study):
         kind = "profile" if name == "performance-profile" else name.rsplit("-", 1)[-1]
         assert kind in made, f"the report includes {name}.pdf, which this test does not draw"
         size = smallest_printed_text(made[kind], width)
-        assert size >= 6.0, f"{name}.pdf prints its smallest text at {size:.1f} pt"
+        assert size >= 7.0 - 1e-9, f"{name}.pdf prints its smallest text at {size:.1f} pt"
 
 
 def test_no_text_of_any_figure_is_clipped(study):

@@ -5,7 +5,6 @@ import json
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from pendulum_dqn.agent.config import VARIANTS, variant_config
@@ -16,6 +15,12 @@ from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.pipeline import baseline_store, cli, errors, notebooks, pdf, reproduce, run_store, study_definition
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.protocol import RunSpec
+
+from . import report_layout
+from .report_layout import layout_problems
+
+FULL_BUILD = Path(__file__).resolve().parents[1] / "build"
+"""Where ``nox -s reproduce`` writes the full build; its layout is tested when it is there."""
 
 HUBER = [1, -1, -1, -1, -1, -1]
 """A factorial cell: the Huber loss alone."""
@@ -81,6 +86,10 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
     assert {test["id"] for test in summary["phase2"]["tests"]} == {test.id for test in phase2_plan.TESTS}
     assert summary["replication"]["sizes"] == list(study_definition.SMOKE.replication_sizes)
     assert summary["replication"]["rows"] and (build / "figures" / "replication.pdf").stat().st_size > 0
+    # phase 2's own seeds, decided by the replication's fast twins, give the plan's verdicts (every arm
+    # holds the same seeds here; in the full build no-replay's 20 extra seeds are outside the pool)
+    course = {test["id"]: test["verdict"] for test in summary["phase2"]["tests"] if test["family"] == "course"}
+    assert summary["replication"]["phases"]["phase 2"]["t/final/holm"] == course
     assert len(summary["optimum"]["per_state"]) == study_definition.SMOKE.n_test_states
     assert r"\newcommand{\GapConfirmShare}" in (build / "results" / "gap-macros.tex").read_text()
     assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"
@@ -312,90 +321,38 @@ def assert_summary_contract(summary: dict, budget) -> None:
             assert all(len(run[name]) == len(entry["episodes"]) for name in SERIES)
 
 
-MAX_PAGES = 10
-MAX_BLANK = 0.40
-MAX_FLOAT_DRIFT = 3
-"""Pages a float may land after its first citation (or one before it). Sixteen floats, six of them
-two columns wide, share ten pages, and where LaTeX queues them moves with the data; one page, the
-earlier rule, held for the full build but not for every smoke build."""
-"""The report's layout: at most 10 pages (the review's quotes, second family, robustness tables and
-extension made it one longer), none but the last more than 40% blank."""
-
-
-def page_texts(pdf) -> list[str]:
-    import subprocess
-
-    text = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True, text=True, check=True).stdout
-    return text.split("\f")[:-1]  # pdftotext ends every page with a form feed
-
-
-def blank_shares(pdf, pages: int) -> list[float]:
-    """Per page, the share of the text block's height (both columns averaged) left blank: rows
-    without ink in runs taller than two lines of text (so the space between lines does not
-    count), from a 40 dpi greyscale rendering (pdftoppm)."""
-    import subprocess
-    import tempfile
-    from pathlib import Path
-
-    from PIL import Image
-
-    shares = []
-    with tempfile.TemporaryDirectory() as folder:
-        subprocess.run(["pdftoppm", "-r", "40", "-gray", "-png", str(pdf), f"{folder}/page"], check=True)
-        for path in sorted(Path(folder).glob("page-*.png"))[:pages]:
-            ink = np.asarray(Image.open(path).convert("L")) < 200  # (H, W)
-            height, width = ink.shape
-            top, bottom = int(0.07 * height), int(0.92 * height)  # IEEEtran's text block on US letter
-            left, middle, right = int(0.07 * width), width // 2, int(0.93 * width)
-            columns = [ink[top:bottom, left:middle], ink[top:bottom, middle:right]]
-            shares.append(float(np.mean([blank_run_share(~column.any(axis=1), min_run=14) for column in columns])))
-    return shares
-
-
-def blank_run_share(empty_rows: np.ndarray, min_run: int) -> float:
-    """The share of rows that lie in runs of at least ``min_run`` consecutive empty rows."""
-    blank, run = 0, 0
-    for empty in [*empty_rows, False]:
-        if empty:
-            run += 1
-        else:
-            blank += run if run >= min_run else 0
-            run = 0
-    return blank / len(empty_rows)
-
-
-def float_pages(aux: str) -> dict[str, tuple[str, int]]:
-    """Each figure's and table's label → (its number as printed, its page), from the .aux file."""
-    import re
-
-    return {label: (number, int(page)) for label, number, page in
-            re.findall(r"\\newlabel\{((?:fig|tab):[\w-]+)\}\{\{([^}]*)\}\{(\d+)\}", aux)}
-
-
 @pytest.mark.integration
 @pytest.mark.skipif(shutil.which("latexmk") is None or shutil.which("pdftotext") is None,
                     reason="latexmk and poppler-utils are not installed (CI installs them)")
 def test_report_layout(executed_build):
-    """At most 10 pages; no page but the last more than 40% blank; every float cited, and within
-    MAX_FLOAT_DRIFT pages after its first citation (or on the page before it)."""
-    import re
+    """The body within 8 pages and the whole within 11; no page but the last more than 40% blank; every
+    float cited, on the page of its first citation or the next; every figure's text at least 7 pt as
+    printed; an abstract of at most 200 words; the references in citation order (report_layout)."""
+    pdf.build_pdf(executed_build)
+    assert layout_problems(executed_build) == []
 
-    built = pdf.build_pdf(executed_build)
-    texts = page_texts(built)
-    assert len(texts) <= MAX_PAGES, f"{len(texts)} pages"
-    for page, share in enumerate(blank_shares(built, len(texts) - 1), 1):
-        assert share <= MAX_BLANK, f"page {page} is {100 * share:.0f}% blank"
-    aux = (executed_build / "report" / "latex" / "main.aux").read_text()
-    floats = float_pages(aux)
-    assert len(floats) >= 8
-    for label, (number, page) in floats.items():
-        # a figure's caption begins "Fig. N." on its own page; a table's reads "TABLE N" (text says "Table N")
-        pattern = rf"Fig\. {number}(?!\d)" if label.startswith("fig") else rf"Table {number}(?![IVX\d])"
-        mentions = [len(re.findall(pattern, text)) - (label.startswith("fig") and p == page)
-                    for p, text in enumerate(texts, 1)]
-        cited = [p for p, count in enumerate(mentions, 1) if count > 0]
-        assert cited, f"{label} is never cited"
-        assert -1 <= page - cited[0] <= MAX_FLOAT_DRIFT, f"{label} is on page {page}, first cited on page {cited[0]}"
+
+@pytest.mark.skipif(not (FULL_BUILD / "report" / "main.pdf").is_file() or shutil.which("pdftotext") is None,
+                    reason="no full build here: `nox -s reproduce` writes build/")
+def test_report_layout_of_the_full_build():
+    assert layout_problems(FULL_BUILD) == []
+
+
+def test_the_layout_reader_finds_a_late_float_a_small_figure_text_and_misordered_references(tmp_path):
+    """The readers the layout test relies on, on made-up LaTeX records."""
+    aux = ("\\citation{b}\n\\citation{a,b}\n\\bibcite{a}{1}\n\\bibcite{b}{2}\n"
+           "\\newlabel{fig:x}{{3}{4}}\n\\newlabel{app:y}{{A}{9}}\n")
+    assert report_layout.labels(aux) == {"fig:x": ("3", 4), "app:y": ("A", 9)}
+    assert report_layout.citation_order_problems(aux) == ["reference b is [2], cited 1th",
+                                                          "reference a is [1], cited 2th"]
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(3.5, 2))
+    figure.subplots().set_title("small", fontsize=6)
+    figure.savefig(tmp_path / "small.pdf")
+    sizes = report_layout.figure_text_sizes("FIGURE-WIDTH small.pdf 252.0pt\n", tmp_path)
+    assert 5.9 < sizes["small.pdf"] < 6.0  # 6 pt drawn 3.5 in wide, printed at 3.487 in
+    assert report_layout.abstract_words("Title\nAbstract—One two three.\n\nI. I NTRODUCTION\nMore") == 3
 
 
 def test_overfull_boxes_are_read_from_a_latex_log():
@@ -414,12 +371,13 @@ def test_no_table_figure_or_line_leaves_the_text_block_in_the_smoke_build(execut
     assert pdf.overfull_boxes((executed_build / "report" / "latex" / "main.log").read_text(errors="replace")) == []
 
 
-FULL_BUILD_LOG = Path(__file__).resolve().parents[1] / "build" / "report" / "latex" / "main.log"
 
 
-@pytest.mark.skipif(not FULL_BUILD_LOG.is_file(), reason="no full build here: `nox -s reproduce` writes build/")
+@pytest.mark.skipif(not (FULL_BUILD / "report" / "latex" / "main.log").is_file(),
+                    reason="no full build here: `nox -s reproduce` writes build/")
 def test_no_table_figure_or_line_leaves_the_text_block_in_the_full_build():
-    assert pdf.overfull_boxes(FULL_BUILD_LOG.read_text(errors="replace")) == []
+    log = (FULL_BUILD / "report" / "latex" / "main.log").read_text(errors="replace")
+    assert pdf.overfull_boxes(log) == []
 
 
 def test_the_report_names_every_verdict_that_moved_from_the_previous_release():

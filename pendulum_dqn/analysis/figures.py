@@ -34,11 +34,13 @@ DECIDED_COLOURS = {"helps": "#2a9d4b", "hurts": "#c0392b", "inconclusive": "#777
 UPRIGHT_NOTE = "θ = 0 is upright"
 CELLS_XLABEL = "final share of the optimum"
 """The gap study's per-cell figure's axis (its caption says: on the test states)."""
-TEXT_PT = 7.0
-"""Titles and axis labels. Each figure is drawn at the width the report prints it (one column,
-3.5 in, or the full page, 7 in), so sizes in points are the printed sizes."""
-SMALL_PT = 6.5
-"""Tick labels, legends and annotations: the smallest text; the report asks for at least 6 pt."""
+TEXT_PT = 7.05
+"""Titles and axis labels. Each figure is drawn at about the width the report prints it (one column,
+3.5 in, or the full page, 7 in), so sizes in points are about the printed sizes (see SMALL_PT)."""
+SMALL_PT = 7.05
+"""Tick labels, legends and annotations: the smallest text. The report asks for at least 7 pt as
+printed (tests/report_layout.py reads every figure's fonts and the width LaTeX prints it at), and a
+figure drawn 3.5 in wide prints at \\columnwidth, 252 TeX points or 3.487 in: 7.05 pt prints at 7.02."""
 
 
 def print_style(*axes) -> None:
@@ -339,6 +341,49 @@ def share_of_optimum_plot(shares: dict[str, np.ndarray], *, target: float, label
     return save_figure(figure, out)
 
 
+def levels_plot(scores: dict[str, np.ndarray], *, claimed: dict[str, float], margin: float, optimum: float,
+                target_share: float, labels: dict[str, str] | None = None, out=None) -> Figure:
+    """Phase 2's levels: per arm (rows, top to bottom), each seed's final score (dots) and their mean
+    with its 95% t-interval, the band [x − margin, x + margin] of the level ``claimed`` for it (the
+    course's "roughly x"), the optimum (dashed) and ``target_share`` of it (dotted). ``scores`` maps
+    an arm to its per-seed final scores (S,)."""
+    from .statistics import t_interval
+
+    labels = labels or {}
+    figure = StudyFigure(figsize=(3.5, 0.32 * len(scores) + 0.9), layout="constrained")
+    axis = figure.subplots()
+    for row, (name, values) in enumerate(scores.items()):
+        values = np.asarray(values, dtype=np.float64)
+        colour = VARIANT_COLOURS.get(name, "#555555")
+        if name in claimed:
+            axis.fill_betweenx([-row - 0.35, -row + 0.35], claimed[name] - margin, claimed[name] + margin,
+                               color=colour, alpha=0.15, linewidth=0,
+                               label="the course's level ± δ" if row == 0 else None)
+        low, high = t_interval(values) if len(values) > 1 else (values.mean(), values.mean())
+        axis.scatter(values, np.full(len(values), -row + 0.2), s=5, color=colour, alpha=0.6, linewidths=0)
+        axis.errorbar(values.mean(), -row, xerr=[[values.mean() - low], [high - values.mean()]], color=colour,
+                      marker="o", markersize=3, capsize=2, linewidth=1.2)
+    axis.axvline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8, label="the optimum")
+    axis.axvline(target_share * optimum, color=VARIANT_COLOURS["optimal"], linestyle=":", linewidth=0.8,
+                 label=f"{100 * target_share:.0f}% of it")
+    # the axis fits the bulk of the runs and the bands; a collapsed run far below is counted at the edge
+    every = np.concatenate([np.asarray(v, dtype=np.float64) for v in scores.values()])
+    left = min(float(np.quantile(every, 0.05)), *(value - margin for value in claimed.values())) - 0.5
+    axis.set_xlim(left, optimum + 0.5)
+    for row, values in enumerate(scores.values()):
+        beyond = int((np.asarray(values) < left).sum())
+        if beyond:
+            axis.annotate(f"← {beyond} lower", (left, -row + 0.2), xytext=(2, 0), textcoords="offset points",
+                          va="center", fontsize=SMALL_PT)
+    axis.set_yticks([-row for row in range(len(scores))], [labels.get(name, name) for name in scores])
+    axis.set_ylim(-len(scores) + 0.5, 0.6)
+    axis.set_xlabel("final score (discounted return on the test states)")
+    axis.grid(alpha=0.3, axis="x")
+    print_style(axis)
+    figure.legend(fontsize=SMALL_PT, loc="outside lower center", ncols=3)  # off the data
+    return save_figure(figure, out)
+
+
 def performance_profile_plot(scores: dict[str, np.ndarray], *, optimum: float | None = None,
                              xlabel: str = "final discounted return on the test states", out=None) -> Figure:
     """The fraction of runs whose score exceeds τ, per variant (Agarwal et al. 2021), with a
@@ -614,6 +659,14 @@ REPLICATION_COLOURS = {("final", "holm"): "#1b6ca8", ("final", "none"): "#7fb3d5
                        ("checkpoint", "holm"): "#e07b00", ("checkpoint", "none"): "#f5b041"}
 
 
+REPLICATION_TITLES = {"StandardThirteen": "standard: roughly 13", "NoReplayEleven": "no-replay: roughly 11",
+                      "NoTargetTen": "no-target: roughly 10", "NoTargetSimilar": "no-target similar",
+                      "NoTargetSimilarMaximum": "no-target: similar maximum",
+                      "TargetErraticEarly": "no target: more erratic early", "ReplayCritical": "replay critical",
+                      "TargetNoImpact": "target: no impact"}
+"""Each course claim's panel title, in words (the plan names tests by id)."""
+
+
 def replication_plot(rows: list[dict], *, out=None) -> Figure:
     """How often two disjoint draws of the same study give a claim the same verdict, against the
     seeds per draw: one panel per course claim, one line per protocol (the estimator by its dash,
@@ -636,7 +689,7 @@ def replication_plot(rows: list[dict], *, out=None) -> Figure:
                           color=REPLICATION_COLOURS[(score, multiplicity)], linewidth=0.9, capsize=1.5,
                           label=f"{'mean, t' if estimator == 't' else 'IQM, bootstrap'}, {score}, "
                                 f"{'Holm' if multiplicity == 'holm' else 'unadjusted'}")
-        axis.set_title(claim, fontsize=TEXT_PT)
+        axis.set_title(REPLICATION_TITLES.get(claim, claim), fontsize=TEXT_PT)
         axis.set_ylim(0, 1.02)
         axis.grid(alpha=0.3, linewidth=0.5)
         print_style(axis)

@@ -194,7 +194,8 @@ def share(count: int, total: int) -> dict:
 def replication(phase1: Study, phase2: Study, *, sizes=plan.REPLICATION_SIZES, draws: int = plan.REPLICATION_DRAWS,
                 seed: int = plan.REPLICATION_SEED, resamples: int = plan.REPLICATION_IQM_RESAMPLES,
                 pool_resamples: int = POOL_IQM_RESAMPLES) -> dict:
-    """summary.json's ``replication``: the pool, each protocol's verdicts on it, and per size,
+    """summary.json's ``replication``: the pool, each protocol's verdicts on it and on each phase's
+    seeds alone (``phases``: the two draws the study made, decided by the same code), and per size,
     protocol and claim the agreement of disjoint pairs of draws and of single draws with the pool.
     A size whose pair of draws needs more seeds than the pool holds is listed as skipped."""
     pooled = pool(phase1, phase2)
@@ -205,6 +206,13 @@ def replication(phase1: Study, phase2: Study, *, sizes=plan.REPLICATION_SIZES, d
     for estimator, score in itertools.product(ESTIMATORS, SCORES):
         for multiplicity, decided in verdicts(tests[score], whole, estimator, pool_resamples)[0].items():
             reference[f"{estimator}/{score}/{multiplicity}"] = decided
+    n_first = len(set.intersection(*(set(phase1.seeds(arm)) for arm in plan.ARMS_2X2)))
+    phases = {}  # each phase's own seeds as one set: the study's draws beside each other
+    for name, chosen in (("phase 1", np.arange(n_first)), ("phase 2", np.arange(n_first, n_pool))):
+        phases[name] = {}
+        for estimator, score in itertools.product(ESTIMATORS, SCORES):
+            for multiplicity, decided in verdicts(tests[score], chosen[None], estimator, pool_resamples)[0].items():
+                phases[name][f"{estimator}/{score}/{multiplicity}"] = decided
     rng = np.random.default_rng(seed)
     rows, skipped = [], [size for size in sizes if 2 * size > n_pool]
     for size in (size for size in sizes if 2 * size <= n_pool):
@@ -233,4 +241,5 @@ def replication(phase1: Study, phase2: Study, *, sizes=plan.REPLICATION_SIZES, d
                     "single_inconclusive": share(sum(v == INCONCLUSIVE for v in singles), len(singles))})
     return {"pool_seeds": n_pool, "sizes": [size for size in sizes if size not in skipped], "skipped_sizes": skipped,
             "draws": draws, "seed": seed, "iqm_resamples": resamples, "pool_iqm_resamples": pool_resamples,
-            "protocols": [f"{e}/{s}/{m}" for e, s, m in PROTOCOLS], "reference": reference, "rows": rows}
+            "protocols": [f"{e}/{s}/{m}" for e, s, m in PROTOCOLS], "reference": reference,
+            "phase_seeds": {"phase 1": n_first, "phase 2": n_pool - n_first}, "phases": phases, "rows": rows}

@@ -12,6 +12,8 @@
 - ``summary``: summary.json, everything the report states, computed from the saved runs
 - ``macros``: the report's LaTeX numbers from summary.json
 - ``tables``: the report's LaTeX tables from summary.json
+- ``phase2_latex``: the report's confirmatory macros and table, from phase 2, the optimum and the replication study
+- ``machines``: the full builds of phase 1 compared across CPUs, as recorded
 - ``latex``: macro names, p-values, signed numbers and escaped text for pdflatex
 - ``findings``: the findings' generated prose
 - ``policy_figures``: a policy view's maps, trajectory and animation

@@ -7,6 +7,8 @@ from ..analysis.plan import PREVIOUS_RELEASE
 from ..env.dynamics import PendulumConfig
 from .findings import collapse_mechanism_sentence
 from .latex import MINUS, format_number, format_p, latex_escape, macro_name
+from .machines import CROSS_MACHINE_BUILDS
+from .phase2_latex import phase2_macros
 
 RESPONSE_WORDS = {"final": "final score", "best": "checkpoint score", "collapse": "collapse rate"}
 
@@ -128,6 +130,7 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
                                         if c["verdict"] != "inconclusive") or "none"
     macros["ClaimsOpen"] = ", ".join(f"``{c['name']}''" for c in claims if c["verdict"] == "inconclusive") or "none"
     macros.update(extension_macros(data.get("continuation"), data.get("extension")))
+    macros.update(phase2_macros(data))
     for name, entry in data.get("calibration", {}).items():
         macros[macro_name("calibration", name)] = format_number(entry["discounted"])
         if entry["share"] is not None:
@@ -182,6 +185,8 @@ def latex_macros(data: dict, timings: dict | None = None) -> str:
     macros["StudyThreads"] = format_number(study.get("threads") or 0)
     macros["StudyEngine"] = study.get("engine") or "unrecorded"
     macros["StudyHardware"] = latex_escape("; ".join(study.get("hardware") or ["unrecorded"]))
+    macros["CrossMachineSentence"] = latex_escape("; ".join(
+        f"{machine}: {what}" for machine, what in CROSS_MACHINE_BUILDS))
     macros["StudyCpus"] = format_number((study.get("machine") or {}).get("cpu_count") or 0)
     for name, version in (study.get("versions") or {}).items():
         macros[macro_name("version", name)] = str(version).replace("+", "{+}")

@@ -174,7 +174,7 @@ NOTEBOOK_RUNS = (
     NotebookRun("08_phase2.py", "08_phase2", {"phase2_dir": "phase2", "study_dir": "runs", "gap_dir": "gap",
                                               "confirmation_dir": "confirmation", **FIGURES, **RESULTS},
                 reads=("phase2/", "runs/", "gap/", "confirmation/"),
-                writes=_results("phase2.json", "replication.json") + _figures("replication"),
+                writes=_results("phase2.json", "replication.json") + _figures("replication", "phase2-levels"),
                 budget=("phase2_seeds", "replication_sizes", "replication_draws")),
     NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines",
                                               "extension_dir": "extension", **FIGURES, **RESULTS},
@@ -182,7 +182,7 @@ NOTEBOOK_RUNS = (
                        "results/gap.json", "results/phase2.json", "results/replication.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
-                           "claims-worded-table.tex", "quotes-table.tex", "robustness-table.tex",
+                           "confirmatory-table.tex", "quotes-table.tex", "robustness-table.tex",
                            "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),
 )
 """Every notebook execution of ``reproduce``, in the order a reader meets them; reproduce.analyse

@@ -8,6 +8,7 @@ closed, the course's likely readout of "roughly 13", the seeds, and the design's
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from ..analysis import phase2_plan as plan
 from ..analysis.phase2_analysis import decide_phase2, gap_closed
 from ..analysis.phase2_design import design_power
 from ..storage.study import Study
+from .summary import hardware
 
 
 def commit_subject(commit: str, folder: Path = Path(__file__).parent) -> str | None:
@@ -79,5 +81,7 @@ def phase2_summary(study: Study, *, planned: bool, ablation: Study, factorial: S
             "seeds": {group: len(study.seeds(group)) for group in study.groups},
             "first_seed": plan.FIRST_SEED, "test_seed": study.runs[study.groups[0]][0].spec.config.test_seed,
             "tests": decide_phase2(study, check=planned), "gap_closed": gap_closed(study),
-            "course_readout": course_readout(study),
+            "collapse_noise": plan.COLLAPSE_NOISE, "deviations": [dataclasses.asdict(d) for d in plan.DEVIATIONS],
+            "course_readout": course_readout(study), "hardware": hardware(study.manifest),
+            "training_wall_time_s": study.manifest.get("wall_time_s"),
             "power": design_power(ablation, factorial, confirmation)}

@@ -17,20 +17,25 @@ def booktabs(columns: str, header: list[str], rows: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def claims_table_latex(claims: list[dict]) -> str:
-    """A family of claims: its name, the measurement and interval, raw and Holm-adjusted p, the
-    verdict before and after the adjustment, and what the design could detect (for equivalence the
-    smallest margin its interval lies inside, otherwise the MDE)."""
-    rows = []
-    for claim in claims:
+def claims_table_latex(claims: list[dict], later: list[dict] = ()) -> str:
+    """The claims in one tabular: the plan's family, then the family ``later`` added after the data
+    under a rule of its own. Each claim's name, the measurement and interval, raw and Holm-adjusted p,
+    the verdict before and after the adjustment, and what the design could detect (for equivalence
+    the smallest margin its interval lies inside, otherwise the MDE)."""
+    def row(claim: dict) -> str:
         low, high = (format_number(v) for v in claim["ci95"])
         detectable = (rf"$\delta \geq {format_number(claim['smallest_margin'])}$" if claim.get("smallest_margin")
                       is not None else format_number(claim.get("mde")))
-        rows.append(rf"\raggedright {latex_escape(claim['name'])} & \raggedright\scriptsize "
-                    rf"{latex_escape(claim['measure'])} & "
-                    rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
-                    rf"{format_p(claim['p'])} & {format_p(claim['p_holm'])} & {claim['verdict_unadjusted']} & "
-                    rf"\textbf{{{claim['verdict']}}} & {detectable}")
+        return (rf"\raggedright {latex_escape(claim['name'])} & \raggedright\scriptsize "
+                rf"{latex_escape(claim['measure'])} & "
+                rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
+                rf"{format_p(claim['p'])} & {format_p(claim['p_holm'])} & {claim['verdict_unadjusted']} & "
+                rf"\textbf{{{claim['verdict']}}} & {detectable}")
+
+    rows = [row(claim) for claim in claims]
+    if later:
+        rows += [r"\midrule \multicolumn{8}{@{}l}{\emph{a second family, added after the data: the claims as the "
+                 r"course words them}}", *(row(claim) for claim in later)]
     return booktabs(r"p{0.16\textwidth}p{0.24\textwidth}rrrllr",
                     [r"claim & measured & estimate [95\% CI] & $p$ & $p_\mathrm{Holm}$ & unadjusted & "
                      r"\textbf{verdict} & detectable"], rows)
@@ -93,11 +98,14 @@ def deviations_latex(deviations: list[dict]) -> str:
 
 
 def hyperparameter_table_latex(config: DQNConfig) -> str:
-    """The config's fields and values, one line each (their sources are the config's docstrings,
-    which the notebooks and the README quote)."""
-    rows = []
+    """The config's fields and values, in two pairs of columns to keep the table short (their sources
+    are the config's docstrings, which the notebooks and the README quote)."""
+    cells = []
     for field in dataclasses.fields(config):
         value = getattr(config, field.name)
         text = f"{value:g}" if isinstance(value, float) else str(value)
-        rows.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & \texttt{{{text}}}")
-    return booktabs("lr", ["field & value"], rows)
+        cells.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & \texttt{{{text}}}")
+    half = (len(cells) + 1) // 2
+    rows = [left + " & " + (cells[half + k] if half + k < len(cells) else " & ")
+            for k, left in enumerate(cells[:half])]
+    return booktabs("@{}lr@{\\quad}lr@{}", ["field & value & field & value"], rows)

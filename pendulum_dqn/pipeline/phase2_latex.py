@@ -1,0 +1,210 @@
+"""The report's confirmatory part in LaTeX, from ``summary.json``'s ``phase2``, ``replication`` and
+``optimum``: the macros its text quotes and the one table of confirmatory verdicts, each beside
+the same test's verdict in phase 1 and in the earlier training of phase 1 (``PREVIOUS_RELEASE``)."""
+
+from __future__ import annotations
+
+import statistics
+
+from ..analysis.phase2_plan import POWERED
+from ..analysis.plan import PREVIOUS_RELEASE
+from .latex import format_number, format_p, latex_escape, macro_name
+from .tables import booktabs
+
+PROTOCOL = "t/final/holm"
+"""The plan's own protocol among the replication study's: the mean's t-interval, the final score, Holm."""
+
+EARLIER = {"StandardThirteen": "claim:StandardThirteen", "NoReplayEleven": "claim:NoReplayEleven",
+           "NoTargetTen": "claim:NoTargetTen", "NoTargetSimilar": "claim:NoTargetSimilar",
+           "ConfirmedReachesTarget": "confirmation"}
+"""The phase-2 tests that phase 1's own plan tested by the same rule, by its key in PREVIOUS_RELEASE."""
+
+SHORT = {"holds": "holds", "does not hold": "does not hold", "inconclusive": "inconc."}
+
+
+def phase1_verdicts(data: dict) -> dict[str, str]:
+    """Per phase-2 test, the verdict on phase 1's runs: a course claim by the phase-2 rule and family
+    on phase 1's seeds (the replication study's ``phases``), the share test by phase 1's confirmation."""
+    verdicts = dict(((data.get("replication") or {}).get("phases") or {}).get("phase 1", {}).get(PROTOCOL, {}))
+    confirmation = (data.get("gap") or {}).get("confirmation")
+    if confirmation:
+        verdicts["ConfirmedReachesTarget"] = confirmation["verdict"]
+    return verdicts
+
+
+def earlier_verdicts() -> dict[str, str]:
+    """Per phase-2 test with a same-rule test in phase 1's plan, the earlier training's verdict."""
+    return {test: PREVIOUS_RELEASE.verdicts[key] for test, key in EARLIER.items()}
+
+
+def design_power_text(entry: dict) -> str:
+    """A test's design power: the least over its named points, marked with a dagger when the plan did
+    not size its seeds for it."""
+    least = min(point["power"] for point in entry["powers"])
+    return format_number(least) + ("" if entry["id"] in POWERED else r"$^\dagger$")
+
+
+def confirmatory_table_latex(data: dict) -> str:
+    """Every planned test in one table: its claim, seeds, estimate with the 95% interval, the rule,
+    Holm's p within its family, the verdict, its design power, and the same test's verdicts in phase 1
+    and in phase 1's earlier training."""
+    phase2 = data["phase2"]
+    power = {entry["id"]: entry for entry in phase2["power"]}
+    before, earlier = phase1_verdicts(data), earlier_verdicts()
+    rows, family = [], None
+    for test in phase2["tests"]:
+        if test["family"] != family:
+            family = test["family"]
+            rows.append(rf"\multicolumn{{9}}{{@{{}}l}}{{\emph{{family {family}}}}}")
+        low, high = (format_number(v) for v in test["ci95"])
+        rows.append(rf"\raggedright {latex_escape(test['claim'])} & {test['seeds']} & "
+                    rf"${format_number(test['measured'])}$ $[{low}, {high}]$ & "
+                    rf"\raggedright {latex_escape(test['test'].replace('95% CI ', ''))} & {format_p(test['p_holm'])} & "
+                    rf"\textbf{{{SHORT[test['verdict']]}}} & {design_power_text(power[test['id']])} & "
+                    rf"{SHORT.get(before.get(test['id']), '--')} & {SHORT.get(earlier.get(test['id']), '--')}")
+    return booktabs(r"@{}p{0.26\textwidth}rlp{0.17\textwidth}rllll@{}",
+                    [r"claim & $n$ & estimate [95\% CI] & decided by the CI & $p_\mathrm{Holm}$ & "
+                     r"\textbf{verdict} & power & phase 1 & earlier"], rows)
+
+
+def names(tests: list[dict], verdict: str) -> str:
+    """The claims with ``verdict``, each with its estimate and interval, for the text."""
+    chosen = [rf"``{latex_escape(t['claim'])}'' (${format_number(t['measured'])}$ "
+              rf"$[{format_number(t['ci95'][0])}, {format_number(t['ci95'][1])}]$)"
+              for t in tests if t["verdict"] == verdict]
+    return "; ".join(chosen) if chosen else "none"
+
+
+def phase2_macros(data: dict) -> dict[str, str]:
+    """Every number of phase 2, the optimum and the replication study that the report quotes."""
+    macros: dict[str, str] = {}
+    phase2 = data.get("phase2")
+    if not phase2:
+        return macros
+    provenance = phase2["provenance"]
+    macros["PhaseTwoPlanCommit"] = ", ".join(c[:7] for c in provenance["plan_commits"]) or "none recorded"
+    macros["PhaseTwoTrainingCommit"] = ", ".join(c[:7] for c in provenance["trained_at_commits"]) or "none recorded"
+    macros["PhaseTwoDigest"] = phase2["plan_digest_recorded"][:12]
+    macros["PhaseTwoDigestRuns"] = format_number(provenance["plan_digests"].get(phase2["plan_digest_recorded"], 0))
+    macros["PhaseTwoRuns"] = format_number(sum(phase2["seeds"].values()))
+    macros["PhaseTwoFirstSeed"] = format_number(phase2["first_seed"])
+    macros["PhaseTwoLastSeed"] = format_number(phase2["first_seed"] + max(phase2["seeds"].values()) - 1)
+    macros["PhaseTwoTestSeed"] = str(phase2["test_seed"])
+    macros["PhaseTwoHardware"] = latex_escape("; ".join(phase2.get("hardware") or ["unrecorded"]))
+    wall = phase2.get("training_wall_time_s")
+    macros["PhaseTwoWallTimeMinutes"] = format_number(wall / 60 if wall is not None else None, 1)
+    macros["PhaseTwoMargin"] = f"{phase2['margin']:g}"
+    macros["PhaseTwoCollapseNoise"] = f"{phase2['collapse_noise']:g}"
+    macros["PhaseTwoDeviationCount"] = format_number(len(phase2["deviations"]))
+    errors = [data["agents"][variant]["final_discounted"]["evaluation_se"] for variant in data.get("variants", [])
+              if variant in data.get("agents", {})]
+    if errors:  # a score's standard error over the test states, phase 1's agents
+        macros["PhaseOneStatesSeLow"] = format_number(min(errors))
+        macros["PhaseOneStatesSeHigh"] = format_number(max(errors))
+    dated = [run["collapse_episode"] for entry in data.get("collapse_diagnostics", {}).values()
+             for run in entry["runs"] if run["collapsed"] and run["collapse_episode"] is not None]
+    last = (data.get("study") or {}).get("config", {}).get("episodes")
+    if dated and last:  # phase 1's collapses dated at one of its last two evaluations
+        macros["PhaseOneDatedCollapses"] = format_number(len(dated))
+        macros["PhaseOneLateCollapses"] = format_number(sum(episode >= last - 10 for episode in dated))
+    macros["PhaseTwoAlpha"] = f"{phase2['alpha']:g}"
+    for arm, seeds in phase2["seeds"].items():
+        macros[macro_name("phase two seeds", arm)] = format_number(seeds)
+    tests = phase2["tests"]
+    for test in tests:
+        name = macro_name("phase two", test["id"])
+        macros[name] = format_number(test["measured"])
+        macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in test["ci95"])
+        macros[name + "Verdict"] = test["verdict"]
+        macros[name + "PHolm"] = format_p(test["p_holm"])
+        macros[name + "Sd"] = format_number(test["sd"])
+    counts = {v: sum(t["verdict"] == v for t in tests) for v in ("holds", "does not hold", "inconclusive")}
+    macros["PhaseTwoTests"] = format_number(len(tests))
+    macros["PhaseTwoHoldCount"] = format_number(counts["holds"])
+    macros["PhaseTwoNotCount"] = format_number(counts["does not hold"])
+    macros["PhaseTwoOpenCount"] = format_number(counts["inconclusive"])
+    macros["PhaseTwoHoldList"] = names(tests, "holds")
+    macros["PhaseTwoNotList"] = names(tests, "does not hold")
+    macros["PhaseTwoOpenNames"] = "; ".join(f"``{latex_escape(t['claim'])}''" for t in tests
+                                            if t["verdict"] == "inconclusive") or "none"
+    unpowered = [entry for entry in phase2["power"] if not entry["powered"]]
+    macros["PhaseTwoUnpoweredCount"] = format_number(len(unpowered))
+    macros["PhaseTwoUnpowered"] = "; ".join(
+        f"``{latex_escape(next(t['claim'] for t in tests if t['id'] == e['id']))}'' ({e['seeds']} seeds of the "
+        f"{e['seeds_for_target']} it needs)" for e in unpowered) or "none"
+    gap = phase2["gap_closed"]
+    macros["PhaseTwoGapClosed"] = format_number(100 * gap["estimate"], 0)
+    macros["PhaseTwoGapClosedLow"], macros["PhaseTwoGapClosedHigh"] = (format_number(100 * v, 0) for v in gap["ci95"])
+    macros.update(optimum_macros(data.get("optimum"), tests))
+    if data.get("optimum"):
+        macros["PhaseTwoMarginShare"] = format_number(100 * phase2["margin"] / data["optimum"]["optimum"], 0)
+    macros.update(readout_macros(phase2["course_readout"]))
+    macros.update(replication_macros(data.get("replication")))
+    moved = [t for t in tests if phase1_verdicts(data).get(t["id"], t["verdict"]) != t["verdict"]]
+    macros["PhaseOneMovedCount"] = format_number(len(moved))
+    macros["PhaseOneCompared"] = format_number(sum(t["id"] in phase1_verdicts(data) for t in tests))
+    return macros
+
+
+def optimum_macros(optimum: dict | None, tests: list[dict]) -> dict[str, str]:
+    """The one optimum: its value, error bound, order, grids, the feasible policy's return, and the
+    confirmed cell's share of it."""
+    if not optimum:
+        return {}
+    grids = [f"{a}\\texttimes{{}}{b}" for a, b in optimum["grids"]]
+    means = [format_number(m, 3) for m in optimum["means"]]
+    macros = {"OptimumValue": format_number(optimum["optimum"], 2),
+              "OptimumBound": format_number(optimum["error_bound"], 3),
+              "OptimumOrder": format_number(optimum["order"], 2),
+              "OptimumFeasible": format_number(optimum["feasible_return"], 2),
+              "OptimumGrids": ", ".join(grids[:-1]) + " and " + grids[-1],
+              "OptimumGridMeans": ", ".join(means[:-1]) + " and " + means[-1],
+              "OptimumStates": format_number(optimum["states"]),
+              "OptimumPlanned": format_number(optimum["plan_optimum"], 4),
+              "OptimumComputed": format_number(optimum["optimum"], 4)}
+    for test in tests:
+        if test["id"] == "ConfirmedReachesTarget":
+            macros["PhaseTwoConfirmedShare"] = format_number(100 * test["measured"] / optimum["optimum"], 1)
+            low, high = (format_number(100 * v / optimum["optimum"], 1) for v in test["ci95"])
+            macros["PhaseTwoConfirmedShareLow"], macros["PhaseTwoConfirmedShareHigh"] = low, high
+        if test["id"] == "StandardThirteen":
+            macros["PhaseTwoStandardShare"] = format_number(100 * test["measured"] / optimum["optimum"], 0)
+    return macros
+
+
+def readout_macros(readout: dict) -> dict[str, str]:
+    """Per arm and window, the median best smoothed training return and how many runs reach the threshold."""
+    macros = {"ReadoutThreshold": f"{readout['threshold']:g}"}
+    for arm, windows in readout["arms"].items():
+        for window, entry in windows.items():
+            name = macro_name("readout", arm, window)
+            macros[name] = format_number(entry["median"])
+            macros[name + "Reaching"] = format_number(entry["reaching"])
+            macros[name + "Runs"] = format_number(entry["runs"])
+    return macros
+
+
+def replication_macros(replication: dict | None) -> dict[str, str]:
+    """Under the plan's protocol, per size: the median and the range over the course claims of how
+    often two disjoint draws agree, how often both decided, and how often one draw agrees with the
+    pool; and over every protocol and size, the largest share of draws that decided against the
+    pool's verdict, and of pairs that decided opposite ways."""
+    if not replication or not replication.get("rows"):
+        return {}
+    macros = {"ReplicationPoolSeeds": format_number(replication["pool_seeds"]),
+              "ReplicationDraws": format_number(replication["draws"]),
+              "ReplicationSizes": ", ".join(map(str, replication["sizes"][:-1])) + f" and {replication['sizes'][-1]}"}
+    for size in replication["sizes"]:
+        rows = [row for row in replication["rows"] if row["size"] == size and row["protocol"] == PROTOCOL]
+        for key, what in (("pairs_agree", "agree"), ("pairs_both_decided", "both decided"),
+                          ("single_agrees_with_pool", "single agrees")):
+            shares = [row[key]["share"] for row in rows]
+            name = macro_name("replication", what, str(size))
+            macros[name] = format_number(100 * statistics.median(shares), 0)
+            macros[name + "Low"], macros[name + "High"] = (format_number(100 * min(shares), 0),
+                                                           format_number(100 * max(shares), 0))
+    opposite = max(replication["rows"], key=lambda row: row["single_opposite_to_pool"]["share"])
+    macros["ReplicationOppositeMax"] = format_number(100 * opposite["single_opposite_to_pool"]["share"], 1)
+    macros["ReplicationPairsOppositeMax"] = format_number(
+        100 * max(row["pairs_opposite"]["share"] for row in replication["rows"]), 1)
+    return macros
