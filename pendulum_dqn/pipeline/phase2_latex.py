@@ -127,6 +127,11 @@ def phase2_macros(data: dict) -> dict[str, str]:
     macros["PhaseTwoNotList"] = names(tests, "does not hold")
     macros["PhaseTwoOpenNames"] = "; ".join(f"``{latex_escape(t['claim'])}''" for t in tests
                                             if t["verdict"] == "inconclusive") or "none"
+    changed = [t for t in tests if t["verdict"] != t["verdict_unadjusted"]]
+    macros["PhaseTwoHolmSentence"] = ("Holm's adjustment leaves inconclusive what the raw interval decided for "
+                                      + "; ".join(rf"``{latex_escape(t['claim'])}'' (raw: {t['verdict_unadjusted']}, "
+                                                  rf"$p_\mathrm{{Holm}} = {format_p(t['p_holm'])}$)" for t in changed)
+                                      + "." if changed else "Holm's adjustment changes no verdict.")
     unpowered = [entry for entry in phase2["power"] if not entry["powered"]]
     macros["PhaseTwoUnpoweredCount"] = format_number(len(unpowered))
     macros["PhaseTwoUnpowered"] = "; ".join(
