@@ -13,6 +13,7 @@
 - ``macros``: the report's LaTeX numbers from summary.json
 - ``tables``: the report's LaTeX tables from summary.json
 - ``phase2_latex``: the report's confirmatory macros and table, from phase 2, the optimum and the replication study
+- ``results_page``: docs/results.md and the README's findings, generated from a full build
 - ``machines``: the full builds of phase 1 compared across CPUs, as recorded
 - ``latex``: macro names, p-values, signed numbers and escaped text for pdflatex
 - ``findings``: the findings' generated prose

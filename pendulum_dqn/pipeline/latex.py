@@ -1,4 +1,5 @@
-"""Numbers and text for pdflatex: macro names, p-values, signed numbers, escaped docstrings."""
+"""Numbers and text for the report and the results page: macro names, p-values, signed numbers and
+escaped docstrings for pdflatex, and the same numbers for Markdown (``format_plain``), rounded alike."""
 
 from __future__ import annotations
 
@@ -35,6 +36,22 @@ def format_number(value, digits: int = 2) -> str:
         return "n/a"
     text = f"{value:.{digits}f}"
     return r"\minus " + text[1:] if text.startswith("-") else text  # a minus sign in text and math alike
+
+
+def format_plain(value, digits: int = 2) -> str:
+    """``format_number``'s rounding for Markdown: a Unicode minus, thousands with a comma."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return f"{value:,}"
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "n/a"
+    text = f"{value:.{digits}f}"
+    return "−" + text[1:] if text.startswith("-") else text
+
+
+def plain_interval(values, digits: int = 2) -> str:
+    """[low, high] for Markdown."""
+    low, high = values
+    return f"[{format_plain(low, digits)}, {format_plain(high, digits)}]"
 
 
 LATEX_REPLACEMENTS = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#", "$": r"\$",

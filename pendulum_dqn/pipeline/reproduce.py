@@ -10,6 +10,7 @@ its confirmation runs, ``phase2/`` phase 2's runs (analysis.phase2_plan), ``base
 
 from __future__ import annotations
 
+import json
 import shutil
 import time
 from pathlib import Path
@@ -20,8 +21,13 @@ from .baseline_store import ensure_baseline
 from .errors import PipelineError
 from .notebooks import BASELINES, NOTEBOOKS, TRAINED, declared_files, execute_notebook, notebook_runs
 from .pdf import build_pdf
+from .results_page import write_results_page
 from .run_store import StudyRuns, TrainingPass, ensure_studies
 from .study_definition import FULL, SMOKE, Budget
+
+CHECKOUT = Path(__file__).resolve().parents[2]
+"""The repository the package runs from (installed editable, as nox does): a full build writes its
+docs/results.md and README.md's findings there."""
 
 
 def _baseline_job(folder: Path, budget: Budget, part: str) -> str:
@@ -187,4 +193,8 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
         shutil.rmtree(build / "results", ignore_errors=True)
         (build / "report" / "main.pdf").unlink(missing_ok=True)
         analyse(build, budget, workers=workers, log=log)
-        return stage("report", lambda: build_pdf(build))
+        pdf = stage("report", lambda: build_pdf(build))
+        if not smoke and (CHECKOUT / "README.md").is_file():  # the committed results come from a full build
+            summary = json.loads((build / "results" / "summary.json").read_text())
+            stage("results page", lambda: write_results_page(summary, CHECKOUT) or "docs/results.md, README.md")
+        return pdf

@@ -1,0 +1,44 @@
+"""docs/results.md and the README's findings are a full build's, regenerated and compared."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from pendulum_dqn.pipeline import results_page
+
+ROOT = Path(__file__).resolve().parents[1]
+SUMMARY = ROOT / "build" / "results" / "summary.json"
+
+
+def full_build_summary() -> dict | None:
+    """The full build's summary.json, or None where there is none (a smoke build is not phase 2's)."""
+    if not SUMMARY.is_file():
+        return None
+    data = json.loads(SUMMARY.read_text())
+    return data if (data.get("phase2") or {}).get("planned") else None
+
+
+@pytest.mark.skipif(full_build_summary() is None, reason="no full build here: `nox -s reproduce` writes build/")
+def test_the_committed_results_page_and_readme_are_the_full_builds():
+    data = full_build_summary()
+    assert (ROOT / "docs" / "results.md").read_text() == results_page.results_markdown(data)
+    readme = (ROOT / "README.md").read_text()
+    assert readme == results_page.with_readme_block(readme, data)
+
+
+def test_the_readme_holds_one_generated_block():
+    readme = (ROOT / "README.md").read_text()
+    assert readme.count(results_page.README_START) == 1 and readme.count(results_page.README_END) == 1
+    assert readme.index(results_page.README_START) < readme.index(results_page.README_END)
+
+
+def test_a_readme_without_the_markers_is_refused():
+    with pytest.raises(ValueError, match="markers"):
+        results_page.with_readme_block("# A README\n", {})
+
+
+def test_the_readme_is_short():
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 250
