@@ -3,8 +3,12 @@
 Every session installs from environment.lock, so what runs here is what was tested.
 """
 
+import hashlib
+import json
 import os
 import re
+import shutil
+import sys
 from pathlib import Path
 
 import nox
@@ -29,57 +33,77 @@ LAB_OVERRIDES = {"@jupyterlab/docmanager-extension:plugin": {"defaultViewers": {
 on a py:percent notebook opens it as a notebook (Jupytext's viewer), not in the text editor."""
 
 
-def install_project(session: nox.Session) -> None:
-    """The locked environment, the package itself without letting pip re-resolve, a Jupyter
-    kernel inside the session's venv for papermill and JupyterLab, and JupyterLab's settings."""
-    session.install("-r", str(LOCK))
-    session.install("--no-deps", "-e", ".")
-    session.run("python", "-m", "ipykernel", "install", "--sys-prefix", "--name", "pendulum-dqn",
-                "--display-name", "pendulum-dqn", silent=True)
-    session.run("python", "-c", "import json, pathlib, sys; folder = pathlib.Path(sys.prefix, 'share', 'jupyter', "
-                "'lab', 'settings'); folder.mkdir(parents=True, exist_ok=True); "
-                f"(folder / 'overrides.json').write_text(json.dumps({LAB_OVERRIDES!r}, indent=2))", silent=True)
+ENVIRONMENT = ROOT / ".nox" / "project"
+"""The one environment that every session but ``lint`` and ``lock`` runs in: built from the lock once,
+and built again only when what it was built from changes (its stamp), so a fresh machine installs the
+lock once for ``tests``, ``integration`` and ``reproduce``, and a second ``nox -s lab`` starts at once."""
 
 
-@nox.session
+def project_environment(session: nox.Session):
+    """Build :data:`ENVIRONMENT` unless its stamp matches (the lock, pyproject.toml, the lab settings and
+    this interpreter), and return ``run(program, *args, env=None)``, which runs one of its programs:
+    the locked packages, the package itself without letting pip re-resolve, a Jupyter kernel inside
+    it for papermill and JupyterLab, and JupyterLab's settings."""
+    bin_dir = ENVIRONMENT / "bin"
+    stamp = ENVIRONMENT / "built-from.sha256"
+    wanted = hashlib.sha256(LOCK.read_bytes() + (ROOT / "pyproject.toml").read_bytes()
+                            + json.dumps(LAB_OVERRIDES, sort_keys=True).encode() + sys.version.encode()).hexdigest()
+    environment = {"PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}", "VIRTUAL_ENV": str(ENVIRONMENT)}
+
+    def run(program: str, *args: str, env: dict | None = None, silent: bool = False) -> None:
+        session.run(str(bin_dir / program), *args, external=True, env={**environment, **(env or {})}, silent=silent)
+
+    if stamp.is_file() and stamp.read_text() == wanted and (bin_dir / "python").exists():
+        session.log(f"reusing {ENVIRONMENT.relative_to(ROOT)} (built from this environment.lock)")
+        return run
+    shutil.rmtree(ENVIRONMENT, ignore_errors=True)
+    session.run(sys.executable, "-m", "venv", str(ENVIRONMENT), external=True)
+    run("python", "-m", "pip", "install", "--quiet", "-r", str(LOCK))
+    run("python", "-m", "pip", "install", "--quiet", "--no-deps", "-e", str(ROOT))
+    run("python", "-m", "ipykernel", "install", "--sys-prefix", "--name", "pendulum-dqn",
+        "--display-name", "pendulum-dqn", silent=True)
+    settings = ENVIRONMENT / "share" / "jupyter" / "lab" / "settings"
+    settings.mkdir(parents=True, exist_ok=True)
+    (settings / "overrides.json").write_text(json.dumps(LAB_OVERRIDES, indent=2))
+    stamp.write_text(wanted)  # last: an interrupted build is built again
+    return run
+
+
+@nox.session(python=False)
 def reproduce(session: nox.Session) -> None:
     """The whole study: train what is missing, baselines, every notebook, the PDF (``-- --smoke`` for CI)."""
-    install_project(session)
-    session.run("python", "-m", "pendulum_dqn", "reproduce", *session.posargs)
+    project_environment(session)("python", "-m", "pendulum_dqn", "reproduce", *session.posargs)
 
 
-@nox.session
+@nox.session(python=False)
 def extend(session: nox.Session) -> None:
     """``reproduce`` with the extension: collapsed runs continued and two cells at twice the episodes
     (exploratory), which the report then includes."""
-    install_project(session)
-    session.run("python", "-m", "pendulum_dqn", "reproduce", "--extend", *session.posargs)
+    project_environment(session)("python", "-m", "pendulum_dqn", "reproduce", "--extend", *session.posargs)
 
 
-@nox.session
+@nox.session(python=False)
 def sweep(session: nox.Session) -> None:
     """A sweep and its notebook into build/sweeps/NAME/ (NAME: the swept fields), e.g.
     ``nox -s sweep -- --set learning_rate=3e-5,1e-4 --set target_period=10,100 --variants standard,no-target``."""
-    install_project(session)
+    run = project_environment(session)
     fields = [arg.split("=", 1)[0] for arg in session.posargs if "=" in arg and not arg.startswith("-")]
     name = "-".join(field.replace("-", "_") for field in fields) or "sweep"
-    session.run("python", "-m", "pendulum_dqn", "sweep", "--out", str(ROOT / "build" / "sweeps" / name), "--report",
+    run("python", "-m", "pendulum_dqn", "sweep", "--out", str(ROOT / "build" / "sweeps" / name), "--report",
                 *session.posargs)
 
 
-@nox.session
+@nox.session(python=False)
 def tests(session: nox.Session) -> None:
     """The test suite but its integration tests; extra arguments go to pytest (``nox -s tests -- -k gym``)."""
-    install_project(session)
-    session.run("pytest", "-m", "not integration", *session.posargs)
+    project_environment(session)("pytest", "-m", "not integration", *session.posargs)
 
 
-@nox.session
+@nox.session(python=False)
 def integration(session: nox.Session) -> None:
     """The integration tests: real processes killed at events, Dask clusters, every notebook on a smoke
     build, the PDF and its layout, JupyterLab in Chromium."""
-    install_project(session)
-    session.run("pytest", "-m", "integration", *session.posargs)
+    project_environment(session)("pytest", "-m", "integration", *session.posargs)
 
 
 @nox.session
@@ -89,12 +113,12 @@ def lint(session: nox.Session) -> None:
     session.run("ruff", "check", *(session.posargs or ["."]))
 
 
-@nox.session
+@nox.session(python=False)
 def lab(session: nox.Session) -> None:
     """JupyterLab on notebooks/; the py:percent files open as notebooks via Jupytext."""
-    install_project(session)
+    run = project_environment(session)
     as_root = ["--allow-root"] if hasattr(os, "geteuid") and os.geteuid() == 0 else []  # Jupyter refuses root otherwise
-    session.run("jupyter", "lab", "--notebook-dir", str(ROOT / "notebooks"), *as_root, *session.posargs)
+    run("jupyter", "lab", "--notebook-dir", str(ROOT / "notebooks"), *as_root, *session.posargs)
 
 
 @nox.session
@@ -107,12 +131,12 @@ def lock(session: nox.Session) -> None:
                 env={"CUSTOM_COMPILE_COMMAND": "nox -s lock"})
 
 
-@nox.session
+@nox.session(python=False)
 def bench(session: nox.Session) -> None:
     """Training speed: run-steps/s at R = 1, 4, 40, 400, of the torch engine and of the plain loop, with
     peak memory; the Gymnasium vector env's env-steps/s at 4096 pendulums against SyncVectorEnv; the
     timings behind four design choices (benchmarks/bench_components.py)."""
-    install_project(session)
-    session.run("python", "benchmarks/bench_trainer.py", *session.posargs)
-    session.run("python", "benchmarks/bench_vector_env.py", env={"OMP_NUM_THREADS": "1"})
-    session.run("python", "benchmarks/bench_components.py", env={"OMP_NUM_THREADS": "1"})
+    run = project_environment(session)
+    run("python", "benchmarks/bench_trainer.py", *session.posargs)
+    run("python", "benchmarks/bench_vector_env.py", env={"OMP_NUM_THREADS": "1"})
+    run("python", "benchmarks/bench_components.py", env={"OMP_NUM_THREADS": "1"})
