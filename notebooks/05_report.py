@@ -231,10 +231,12 @@ write_summary(results_dir / "summary.json", summary)
 write_text_atomically(results_dir / "macros.tex", macros.latex_macros(summary, timing(study)))
 optimal_se = {"optimal": optimal_standard_errors(optimal)}  # one controller: its error is over the start states
 write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(
-    columns, standard_errors=optimal_se, ceiling=summary["optimal"]["test_discounted"]))
+    columns, standard_errors=optimal_se, ceiling=phase2_plan.PILOT_OPTIMUM))  # the one optimum, of these states
 write_text_atomically(results_dir / "claims-table.tex",
                       tables.claims_table_latex(summary["claims"], summary["claims_worded"]))
 write_text_atomically(results_dir / "confirmatory-table.tex", phase2_latex.confirmatory_table_latex(summary))
+write_text_atomically(results_dir / "protocol-table.tex", phase2_latex.protocol_table_latex(summary))
+write_text_atomically(results_dir / "phase2-quotes-table.tex", phase2_latex.quotes_table_latex(summary))
 write_text_atomically(results_dir / "quotes-table.tex", tables.quotes_table_latex(summary["claims"]))
 write_text_atomically(results_dir / "robustness-table.tex", tables.robustness_table_latex(
     summary["verdict_robustness"], {c["id"]: c["name"] for c in summary["claims"]},

@@ -13,6 +13,7 @@ from pendulum_dqn.analysis import phase2_plan
 from pendulum_dqn.analysis.diagnostics import SERIES
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.pipeline import baseline_store, cli, errors, notebooks, pdf, reproduce, run_store, study_definition
+from pendulum_dqn.pipeline.latex import latex_escape
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.protocol import RunSpec
 
@@ -90,6 +91,9 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
     # holds the same seeds here; in the full build no-replay's 20 extra seeds are outside the pool)
     course = {test["id"]: test["verdict"] for test in summary["phase2"]["tests"] if test["family"] == "course"}
     assert summary["replication"]["phases"]["phase 2"]["t/final/holm"] == course
+    table = (build / "results" / "confirmatory-table.tex").read_text()
+    assert all(latex_escape(test.claim) in table for test in phase2_plan.TESTS)  # one row per planned test
+    assert set(summary["phase2"]["per_seed"]["tests"]) == {test.id for test in phase2_plan.TESTS}
     assert len(summary["optimum"]["per_state"]) == study_definition.SMOKE.n_test_states
     assert r"\newcommand{\GapConfirmShare}" in (build / "results" / "gap-macros.tex").read_text()
     assert not list(build.glob("notebooks/.*.input.ipynb")), "temporary notebooks left behind"

@@ -357,24 +357,24 @@ def levels_plot(scores: dict[str, np.ndarray], *, claimed: dict[str, float], mar
         colour = VARIANT_COLOURS.get(name, "#555555")
         if name in claimed:
             axis.fill_betweenx([-row - 0.35, -row + 0.35], claimed[name] - margin, claimed[name] + margin,
-                               color=colour, alpha=0.15, linewidth=0,
-                               label="the course's level ± δ" if row == 0 else None)
+                               color=colour, alpha=0.15, linewidth=0)
         low, high = t_interval(values) if len(values) > 1 else (values.mean(), values.mean())
         axis.scatter(values, np.full(len(values), -row + 0.2), s=5, color=colour, alpha=0.6, linewidths=0)
         axis.errorbar(values.mean(), -row, xerr=[[values.mean() - low], [high - values.mean()]], color=colour,
                       marker="o", markersize=3, capsize=2, linewidth=1.2)
+    axis.fill_between([], [], color="#999999", alpha=0.3, linewidth=0, label="the course's level ± δ")
     axis.axvline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8, label="the optimum")
     axis.axvline(target_share * optimum, color=VARIANT_COLOURS["optimal"], linestyle=":", linewidth=0.8,
                  label=f"{100 * target_share:.0f}% of it")
     # the axis fits the bulk of the runs and the bands; a collapsed run far below is counted at the edge
     every = np.concatenate([np.asarray(v, dtype=np.float64) for v in scores.values()])
     left = min(float(np.quantile(every, 0.05)), *(value - margin for value in claimed.values())) - 0.5
-    axis.set_xlim(left, optimum + 0.5)
+    axis.set_xlim(left, max(optimum, *(value + margin for value in claimed.values())) + 0.3)
     for row, values in enumerate(scores.values()):
         beyond = int((np.asarray(values) < left).sum())
-        if beyond:
-            axis.annotate(f"← {beyond} lower", (left, -row + 0.2), xytext=(2, 0), textcoords="offset points",
-                          va="center", fontsize=SMALL_PT)
+        if beyond:  # below the row's dots and bar, at the left edge
+            axis.annotate(f"← {beyond} more below {left:.1f}", (left, -row - 0.3), xytext=(2, 0),
+                          textcoords="offset points", va="center", fontsize=SMALL_PT)
     axis.set_yticks([-row for row in range(len(scores))], [labels.get(name, name) for name in scores])
     axis.set_ylim(-len(scores) + 0.5, 0.6)
     axis.set_xlabel("final score (discounted return on the test states)")
@@ -662,7 +662,7 @@ REPLICATION_COLOURS = {("final", "holm"): "#1b6ca8", ("final", "none"): "#7fb3d5
 REPLICATION_TITLES = {"StandardThirteen": "standard: roughly 13", "NoReplayEleven": "no-replay: roughly 11",
                       "NoTargetTen": "no-target: roughly 10", "NoTargetSimilar": "no-target similar",
                       "NoTargetSimilarMaximum": "no-target: similar maximum",
-                      "TargetErraticEarly": "no target: more erratic early", "ReplayCritical": "replay critical",
+                      "TargetErraticEarly": "no-target: more erratic early", "ReplayCritical": "replay critical",
                       "TargetNoImpact": "target: no impact"}
 """Each course claim's panel title, in words (the plan names tests by id)."""
 
@@ -687,6 +687,7 @@ def replication_plot(rows: list[dict], *, out=None) -> Figure:
             low, high = np.array([row["pairs_agree"]["ci95"] for row in chosen]).T
             axis.errorbar(sizes, agree, yerr=[agree - low, high - agree], linestyle=REPLICATION_STYLES[estimator],
                           color=REPLICATION_COLOURS[(score, multiplicity)], linewidth=0.9, capsize=1.5,
+                          marker="o" if estimator == "t" else "^", markersize=2.5,
                           label=f"{'mean, t' if estimator == 't' else 'IQM, bootstrap'}, {score}, "
                                 f"{'Holm' if multiplicity == 'holm' else 'unadjusted'}")
         axis.set_title(REPLICATION_TITLES.get(claim, claim), fontsize=TEXT_PT)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import statistics
 
+from ..analysis.figures import REPLICATION_TITLES
 from ..analysis.phase2_plan import POWERED
 from ..analysis.plan import PREVIOUS_RELEASE
 from .latex import format_number, format_p, latex_escape, macro_name
@@ -24,17 +25,24 @@ SHORT = {"holds": "holds", "does not hold": "does not hold", "inconclusive": "in
 
 def phase1_verdicts(data: dict) -> dict[str, str]:
     """Per phase-2 test, the verdict on phase 1's runs: a course claim by the phase-2 rule and family
-    on phase 1's seeds (the replication study's ``phases``), the share test by phase 1's confirmation."""
+    on phase 1's seeds (the replication study's ``phases``), the share test on phase 1's confirmation
+    runs by phase 2's rule against the same optimum of phase 1's test states (unadjusted)."""
     verdicts = dict(((data.get("replication") or {}).get("phases") or {}).get("phase 1", {}).get(PROTOCOL, {}))
-    confirmation = (data.get("gap") or {}).get("confirmation")
-    if confirmation:
-        verdicts["ConfirmedReachesTarget"] = confirmation["verdict"]
+    share_test = (data.get("phase2") or {}).get("phase1_share_test")
+    if share_test:
+        verdicts["ConfirmedReachesTarget"] = share_test["verdict"]
     return verdicts
 
 
 def earlier_verdicts() -> dict[str, str]:
     """Per phase-2 test with a same-rule test in phase 1's plan, the earlier training's verdict."""
     return {test: PREVIOUS_RELEASE.verdicts[key] for test, key in EARLIER.items()}
+
+
+def pilot_chances_text(entry: dict) -> str:
+    """The chance of "holds" / "does not hold" at phase 1's own estimate, by the same simulation."""
+    chances = entry["at_pilot_estimate"]
+    return f"{format_number(chances['holds'])}/{format_number(chances['does not hold'])}"
 
 
 def design_power_text(entry: dict) -> str:
@@ -55,16 +63,17 @@ def confirmatory_table_latex(data: dict) -> str:
     for test in phase2["tests"]:
         if test["family"] != family:
             family = test["family"]
-            rows.append(rf"\multicolumn{{9}}{{@{{}}l}}{{\emph{{family {family}}}}}")
+            rows.append(rf"\multicolumn{{10}}{{@{{}}l}}{{\emph{{family {family}}}}}")
         low, high = (format_number(v) for v in test["ci95"])
         rows.append(rf"\raggedright {latex_escape(test['claim'])} & {test['seeds']} & "
                     rf"${format_number(test['measured'])}$ $[{low}, {high}]$ & "
                     rf"\raggedright {latex_escape(test['test'].replace('95% CI ', ''))} & {format_p(test['p_holm'])} & "
                     rf"\textbf{{{SHORT[test['verdict']]}}} & {design_power_text(power[test['id']])} & "
+                    rf"{pilot_chances_text(power[test['id']])} & "
                     rf"{SHORT.get(before.get(test['id']), '--')} & {SHORT.get(earlier.get(test['id']), '--')}")
-    return booktabs(r"@{}p{0.26\textwidth}rlp{0.17\textwidth}rllll@{}",
+    return booktabs(r"@{}p{0.25\textwidth}rlp{0.15\textwidth}rlllll@{}",
                     [r"claim & $n$ & estimate [95\% CI] & decided by the CI & $p_\mathrm{Holm}$ & "
-                     r"\textbf{verdict} & power & phase 1 & earlier"], rows)
+                     r"\textbf{verdict} & power & at pilot & phase 1 & earlier"], rows)
 
 
 def names(tests: list[dict], verdict: str) -> str:
@@ -145,6 +154,18 @@ def phase2_macros(data: dict) -> dict[str, str]:
         macros["PhaseTwoMarginShare"] = format_number(100 * phase2["margin"] / data["optimum"]["optimum"], 0)
     macros.update(readout_macros(phase2["course_readout"]))
     macros.update(replication_macros(data.get("replication")))
+    macros.update(protocol_macros(data))
+    for entry in phase2["power"]:  # the pilot's spread beside phase 2's, and the chances at the pilot's estimate
+        name = macro_name("phase two", entry["id"])
+        macros[name + "PilotSd"] = format_number(entry["pilot_sd"])
+        macros[name + "PilotEstimate"] = format_number(entry["pilot_estimate"])
+        macros[name + "AtPilotHolds"] = format_number(entry["at_pilot_estimate"]["holds"])
+    macros["PilotOptimum"] = format_number(phase2.get("pilot_optimum"))
+    share_test = phase2.get("phase1_share_test")
+    if share_test:
+        macros["PhaseOneShareTestVerdict"] = share_test["verdict"]
+        macros["PhaseOneShareTest"] = format_number(share_test["measured"])
+        macros["PhaseOneShareTestLow"], macros["PhaseOneShareTestHigh"] = (format_number(v) for v in share_test["ci95"])
     moved = [t for t in tests if phase1_verdicts(data).get(t["id"], t["verdict"]) != t["verdict"]]
     macros["PhaseOneMovedCount"] = format_number(len(moved))
     macros["PhaseOneCompared"] = format_number(sum(t["id"] in phase1_verdicts(data) for t in tests))
@@ -212,4 +233,50 @@ def replication_macros(replication: dict | None) -> dict[str, str]:
     macros["ReplicationOppositeMax"] = format_number(100 * opposite["single_opposite_to_pool"]["share"], 1)
     macros["ReplicationPairsOppositeMax"] = format_number(
         100 * max(row["pairs_opposite"]["share"] for row in replication["rows"]), 1)
+    return macros
+
+
+PROTOCOL_WORDS = {"t": "mean", "iqm": "IQM", "final": "final", "checkpoint": "checkp.", "holm": "Holm", "none": "none"}
+MARKS = {"holds": "H", "does not hold": "N", "inconclusive": r"$\cdot$"}
+
+
+def protocol_table_latex(data: dict) -> str:
+    """Phase 2's course claims decided under each of the replication study's eight protocols, on the seeds
+    all four variants share (H holds, N does not hold, · inconclusive); the plan's protocol first."""
+    phases = data["replication"]["phases"]["phase 2"]
+    protocols = [PROTOCOL, *(p for p in data["replication"]["protocols"] if p != PROTOCOL)]
+    header = [" & " + " & ".join(rf"\rotatebox{{90}}{{{' '.join(PROTOCOL_WORDS[w] for w in p.split('/'))}}}"
+                                 for p in protocols)]
+    claims = [test["id"] for test in data["phase2"]["tests"] if test["family"] == "course"]
+    rows = [latex_escape(REPLICATION_TITLES.get(claim, claim)) + " & "
+            + " & ".join(MARKS[phases[p][claim]] if claim in phases[p] else "--" for p in protocols)
+            for claim in claims]
+    return booktabs("@{}l" + "c" * len(protocols) + "@{}", header, rows)
+
+
+def quotes_table_latex(data: dict) -> str:
+    """Each course claim of phase 2 beside the course report's own words and what phase 2 measures."""
+    rows = [rf"\raggedright {latex_escape(t['claim'])} & \raggedright\emph{{``{latex_escape(t['course_quote'])}''}} & "
+            rf"\raggedright\arraybackslash {latex_escape(t['measure'])}"
+            for t in data["phase2"]["tests"] if t["family"] == "course"]
+    return booktabs(r"@{}p{0.2\textwidth}p{0.42\textwidth}p{0.32\textwidth}@{}",
+                    [r"claim & the course report's words & what phase 2 measures, per seed"], rows)
+
+
+def protocol_macros(data: dict) -> dict[str, str]:
+    """How phase 2's course verdicts move with the protocol: the claims whose verdict under the IQM, or
+    on the checkpoint score, differs from the plan's protocol's."""
+    phases = ((data.get("replication") or {}).get("phases") or {}).get("phase 2")
+    if not phases:
+        return {}
+    plan_verdicts = phases[PROTOCOL]
+    macros = {}
+    for name, protocol in (("Iqm", "iqm/final/holm"), ("Checkpoint", "t/checkpoint/holm")):
+        moved = [f"``{latex_escape(REPLICATION_TITLES.get(c, c))}'' ({plan_verdicts[c]} \\textrightarrow{{}} {v})"
+                 for c, v in phases[protocol].items() if c in plan_verdicts and v != plan_verdicts[c]]
+        macros[f"PhaseTwoMovedBy{name}"] = "; ".join(moved) or "none"
+        macros[f"PhaseTwoMovedBy{name}Count"] = format_number(len(moved))
+        macros[f"PhaseTwoDecidedBy{name}"] = format_number(sum(v != "inconclusive" for v in phases[protocol].values()))
+    macros["PhaseTwoDecidedByPlan"] = format_number(sum(v != "inconclusive" for v in plan_verdicts.values()))
+    macros["PhaseTwoProtocolClaims"] = format_number(len(plan_verdicts))
     return macros

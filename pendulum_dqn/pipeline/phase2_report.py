@@ -17,6 +17,7 @@ import numpy as np
 from ..analysis import phase2_plan as plan
 from ..analysis.phase2_analysis import decide_phase2, gap_closed
 from ..analysis.phase2_design import design_power
+from ..analysis.verdicts import Exceeds, decide
 from ..storage.study import Study
 from .summary import hardware
 
@@ -68,6 +69,22 @@ def course_readout(study: Study, threshold: float = 12.5) -> dict:
     return {"threshold": threshold, "arms": readout}
 
 
+def phase1_share_test(confirmation: Study) -> dict:
+    """Phase 1's confirmation runs decided by phase 2's share test, against the same optimum of phase 1's
+    own test states (the plan's PILOT_OPTIMUM, taken as exact): the unadjusted entry (verdicts.decide)."""
+    share = plan.TARGET_SHARE * plan.PILOT_OPTIMUM
+    values = np.concatenate([confirmation.scores(group, "final") for group in confirmation.groups])
+    return decide(Exceeds(above=share, below=share), values, confidence=1 - 2 * plan.ALPHA)
+
+
+def per_seed(study: Study) -> dict:
+    """Every planned test's per-seed values, and every arm's final and checkpoint scores by seed, so
+    that each interval and bootstrap of phase 2 can be computed again from summary.json."""
+    return {"tests": {test.id: np.asarray(test.values(study), dtype=float).tolist() for test in plan.TESTS},
+            "scores": {group: {"seeds": study.seeds(group), "final": study.scores(group, "final").tolist(),
+                               "checkpoint": study.scores(group, "best").tolist()} for group in study.groups}}
+
+
 def phase2_summary(study: Study, *, planned: bool, ablation: Study, factorial: Study, confirmation: Study) -> dict:
     """summary.json's ``phase2``.
 
@@ -84,4 +101,5 @@ def phase2_summary(study: Study, *, planned: bool, ablation: Study, factorial: S
             "collapse_noise": plan.COLLAPSE_NOISE, "deviations": [dataclasses.asdict(d) for d in plan.DEVIATIONS],
             "course_readout": course_readout(study), "hardware": hardware(study.manifest),
             "training_wall_time_s": study.manifest.get("wall_time_s"),
-            "power": design_power(ablation, factorial, confirmation)}
+            "power": design_power(ablation, factorial, confirmation), "per_seed": per_seed(study),
+            "phase1_share_test": phase1_share_test(confirmation), "pilot_optimum": plan.PILOT_OPTIMUM}

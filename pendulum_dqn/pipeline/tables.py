@@ -97,11 +97,17 @@ def deviations_latex(deviations: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+HIDDEN_FIELDS = ("device",)
+"""Config fields the report's table leaves out: where a run trains is not a hyperparameter."""
+
+
 def hyperparameter_table_latex(config: DQNConfig) -> str:
     """The config's fields and values, in two pairs of columns to keep the table short (their sources
     are the config's docstrings, which the notebooks and the README quote)."""
     cells = []
     for field in dataclasses.fields(config):
+        if field.name in HIDDEN_FIELDS:
+            continue
         value = getattr(config, field.name)
         text = f"{value:g}" if isinstance(value, float) else str(value)
         cells.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & \texttt{{{text}}}")
