@@ -182,7 +182,8 @@ NOTEBOOK_RUNS = (
                        "results/gap.json", "results/phase2.json", "results/replication.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
-                           "confirmatory-table.tex", "protocol-table.tex", "phase2-quotes-table.tex", "quotes-table.tex", "robustness-table.tex",
+                           "confirmatory-table.tex", "protocol-table.tex", "phase2-quotes-table.tex",
+                           "quotes-table.tex", "robustness-table.tex",
                            "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),
 )
 """Every notebook execution of ``reproduce``, in the order a reader meets them; reproduce.analyse
