@@ -100,10 +100,14 @@ def test_invalid_actions_raise_and_leave_state_alone(action, error):
 
 
 def test_numpy_integer_actions_accepted():
-    env = make_env()
+    """A NumPy integer or 0-d array action steps exactly as the same Python int does."""
+    env, reference = make_env(), make_env()
     env.reset(seed=0)
-    env.step(np.int64(30))
-    env.step(np.array(0))
+    reference.reset(seed=0)
+    for action, same in ((np.int64(30), 30), (np.array(0), 0)):
+        stepped, expected = env.step(action), reference.step(same)
+        np.testing.assert_array_equal(stepped[0], expected[0])
+        assert stepped[1:4] == expected[1:4]
 
 
 def test_same_seed_same_resets_in_both_forms():

@@ -86,40 +86,74 @@ def names(tests: list[dict], verdict: str) -> str:
 
 def phase2_macros(data: dict) -> dict[str, str]:
     """Every number of phase 2, the optimum and the replication study that the report quotes."""
-    macros: dict[str, str] = {}
     phase2 = data.get("phase2")
     if not phase2:
-        return macros
+        return {}
+    macros = {**provenance_macros(phase2), **pilot_macros(data), **verdict_macros(phase2),
+              **optimum_macros(data.get("optimum"), phase2["tests"]), **readout_macros(phase2["course_readout"]),
+              **replication_macros(data.get("replication")), **protocol_macros(data), **power_macros(phase2)}
+    gap = phase2["gap_closed"]
+    macros["PhaseTwoGapClosed"] = format_number(100 * gap["estimate"], 0)
+    macros["PhaseTwoGapClosedLow"], macros["PhaseTwoGapClosedHigh"] = (format_number(100 * v, 0) for v in gap["ci95"])
+    if data.get("optimum"):
+        macros["PhaseTwoMarginShare"] = format_number(100 * phase2["margin"] / data["optimum"]["optimum"], 0)
+    before = phase1_verdicts(data)
+    macros["PhaseOneMovedCount"] = format_number(sum(t["verdict"] != before.get(t["id"], t["verdict"])
+                                                     for t in phase2["tests"]))
+    macros["PhaseOneCompared"] = format_number(sum(t["id"] in before for t in phase2["tests"]))
+    return macros
+
+
+def provenance_macros(phase2: dict) -> dict[str, str]:
+    """The plan's commit, digest and its runs, the seeds and test states, the hardware and time, the
+    plan's level, margins and deviations."""
     provenance = phase2["provenance"]
-    macros["PhaseTwoPlanCommit"] = ", ".join(c[:7] for c in provenance["plan_commits"]) or "none recorded"
-    macros["PhaseTwoTrainingCommit"] = ", ".join(c[:7] for c in provenance["trained_at_commits"]) or "none recorded"
-    macros["PhaseTwoDigest"] = phase2["plan_digest_recorded"][:12]
-    macros["PhaseTwoDigestRuns"] = format_number(provenance["plan_digests"].get(phase2["plan_digest_recorded"], 0))
-    macros["PhaseTwoRuns"] = format_number(sum(phase2["seeds"].values()))
-    macros["PhaseTwoFirstSeed"] = format_number(phase2["first_seed"])
-    macros["PhaseTwoLastSeed"] = format_number(phase2["first_seed"] + max(phase2["seeds"].values()) - 1)
-    macros["PhaseTwoTestSeed"] = str(phase2["test_seed"])
-    macros["PhaseTwoHardware"] = latex_escape("; ".join(phase2.get("hardware") or ["unrecorded"]))
     wall = phase2.get("training_wall_time_s")
-    macros["PhaseTwoWallTimeMinutes"] = format_number(wall / 60 if wall is not None else None, 1)
-    macros["PhaseTwoMargin"] = f"{phase2['margin']:g}"
-    macros["PhaseTwoCollapseNoise"] = f"{phase2['collapse_noise']:g}"
-    macros["PhaseTwoDeviationCount"] = format_number(len(phase2["deviations"]))
+    macros = {"PhaseTwoPlanCommit": ", ".join(c[:7] for c in provenance["plan_commits"]) or "none recorded",
+              "PhaseTwoTrainingCommit": ", ".join(c[:7] for c in provenance["trained_at_commits"]) or "none recorded",
+              "PhaseTwoDigest": phase2["plan_digest_recorded"][:12],
+              "PhaseTwoDigestRuns": format_number(provenance["plan_digests"].get(phase2["plan_digest_recorded"], 0)),
+              "PhaseTwoRuns": format_number(sum(phase2["seeds"].values())),
+              "PhaseTwoFirstSeed": format_number(phase2["first_seed"]),
+              "PhaseTwoLastSeed": format_number(phase2["first_seed"] + max(phase2["seeds"].values()) - 1),
+              "PhaseTwoTestSeed": str(phase2["test_seed"]),
+              "PhaseTwoHardware": latex_escape("; ".join(phase2.get("hardware") or ["unrecorded"])),
+              "PhaseTwoWallTimeMinutes": format_number(wall / 60 if wall is not None else None, 1),
+              "PhaseTwoMargin": f"{phase2['margin']:g}", "PhaseTwoAlpha": f"{phase2['alpha']:g}",
+              "PhaseTwoCollapseNoise": f"{phase2['collapse_noise']:g}",
+              "PhaseTwoDeviationCount": format_number(len(phase2["deviations"]))}
+    for arm, seeds in phase2["seeds"].items():
+        macros[macro_name("phase two seeds", arm)] = format_number(seeds)
+    return macros
+
+
+def pilot_macros(data: dict) -> dict[str, str]:
+    """What the plan's text cites of phase 1: a score's standard error over the test states, the
+    collapses dated at its last two evaluations, and its confirmation under phase 2's share test."""
+    macros = {"PilotOptimum": format_number(data["phase2"].get("pilot_optimum"))}
     errors = [data["agents"][variant]["final_discounted"]["evaluation_se"] for variant in data.get("variants", [])
               if variant in data.get("agents", {})]
-    if errors:  # a score's standard error over the test states, phase 1's agents
-        macros["PhaseOneStatesSeLow"] = format_number(min(errors))
-        macros["PhaseOneStatesSeHigh"] = format_number(max(errors))
+    if errors:
+        macros["PhaseOneStatesSeLow"], macros["PhaseOneStatesSeHigh"] = format_number(min(errors)), format_number(
+            max(errors))
     dated = [run["collapse_episode"] for entry in data.get("collapse_diagnostics", {}).values()
              for run in entry["runs"] if run["collapsed"] and run["collapse_episode"] is not None]
     last = (data.get("study") or {}).get("config", {}).get("episodes")
-    if dated and last:  # phase 1's collapses dated at one of its last two evaluations
+    if dated and last:
         macros["PhaseOneDatedCollapses"] = format_number(len(dated))
         macros["PhaseOneLateCollapses"] = format_number(sum(episode >= last - 10 for episode in dated))
-    macros["PhaseTwoAlpha"] = f"{phase2['alpha']:g}"
-    for arm, seeds in phase2["seeds"].items():
-        macros[macro_name("phase two seeds", arm)] = format_number(seeds)
-    tests = phase2["tests"]
+    share_test = data["phase2"].get("phase1_share_test")
+    if share_test:
+        macros["PhaseOneShareTestVerdict"] = share_test["verdict"]
+        macros["PhaseOneShareTest"] = format_number(share_test["measured"])
+        macros["PhaseOneShareTestLow"], macros["PhaseOneShareTestHigh"] = (format_number(v) for v in share_test["ci95"])
+    return macros
+
+
+def verdict_macros(phase2: dict) -> dict[str, str]:
+    """Each planned test's estimate, interval, verdict, Holm's p and spread; the counts of each verdict,
+    the decided claims in words, and Holm's changes."""
+    tests, macros = phase2["tests"], {}
     for test in tests:
         name = macro_name("phase two", test["id"])
         macros[name] = format_number(test["measured"])
@@ -128,47 +162,33 @@ def phase2_macros(data: dict) -> dict[str, str]:
         macros[name + "PHolm"] = format_p(test["p_holm"])
         macros[name + "Sd"] = format_number(test["sd"])
     counts = {v: sum(t["verdict"] == v for t in tests) for v in ("holds", "does not hold", "inconclusive")}
-    macros["PhaseTwoTests"] = format_number(len(tests))
-    macros["PhaseTwoHoldCount"] = format_number(counts["holds"])
-    macros["PhaseTwoNotCount"] = format_number(counts["does not hold"])
-    macros["PhaseTwoOpenCount"] = format_number(counts["inconclusive"])
-    macros["PhaseTwoHoldList"] = names(tests, "holds")
-    macros["PhaseTwoNotList"] = names(tests, "does not hold")
-    macros["PhaseTwoOpenNames"] = "; ".join(f"``{latex_escape(t['claim'])}''" for t in tests
-                                            if t["verdict"] == "inconclusive") or "none"
+    macros.update(PhaseTwoTests=format_number(len(tests)), PhaseTwoHoldCount=format_number(counts["holds"]),
+                  PhaseTwoNotCount=format_number(counts["does not hold"]),
+                  PhaseTwoOpenCount=format_number(counts["inconclusive"]),
+                  PhaseTwoHoldList=names(tests, "holds"), PhaseTwoNotList=names(tests, "does not hold"),
+                  PhaseTwoOpenNames="; ".join(f"``{latex_escape(t['claim'])}''" for t in tests
+                                              if t["verdict"] == "inconclusive") or "none")
     changed = [t for t in tests if t["verdict"] != t["verdict_unadjusted"]]
     macros["PhaseTwoHolmSentence"] = ("Holm's adjustment leaves inconclusive what the raw interval decided for "
                                       + "; ".join(rf"``{latex_escape(t['claim'])}'' (raw: {t['verdict_unadjusted']}, "
                                                   rf"$p_\mathrm{{Holm}} = {format_p(t['p_holm'])}$)" for t in changed)
                                       + "." if changed else "Holm's adjustment changes no verdict.")
+    return macros
+
+
+def power_macros(phase2: dict) -> dict[str, str]:
+    """The tests the budget could not power, and each test's pilot spread, estimate and chance of
+    "holds" at that estimate."""
+    claims = {test["id"]: test["claim"] for test in phase2["tests"]}
     unpowered = [entry for entry in phase2["power"] if not entry["powered"]]
-    macros["PhaseTwoUnpoweredCount"] = format_number(len(unpowered))
-    macros["PhaseTwoUnpowered"] = "; ".join(
-        f"``{latex_escape(next(t['claim'] for t in tests if t['id'] == e['id']))}'' ({e['seeds']} seeds of the "
-        f"{e['seeds_for_target']} it needs)" for e in unpowered) or "none"
-    gap = phase2["gap_closed"]
-    macros["PhaseTwoGapClosed"] = format_number(100 * gap["estimate"], 0)
-    macros["PhaseTwoGapClosedLow"], macros["PhaseTwoGapClosedHigh"] = (format_number(100 * v, 0) for v in gap["ci95"])
-    macros.update(optimum_macros(data.get("optimum"), tests))
-    if data.get("optimum"):
-        macros["PhaseTwoMarginShare"] = format_number(100 * phase2["margin"] / data["optimum"]["optimum"], 0)
-    macros.update(readout_macros(phase2["course_readout"]))
-    macros.update(replication_macros(data.get("replication")))
-    macros.update(protocol_macros(data))
-    for entry in phase2["power"]:  # the pilot's spread beside phase 2's, and the chances at the pilot's estimate
+    macros = {"PhaseTwoUnpoweredCount": format_number(len(unpowered)),
+              "PhaseTwoUnpowered": "; ".join(f"``{latex_escape(claims[e['id']])}'' ({e['seeds']} seeds of the "
+                                             f"{e['seeds_for_target']} it needs)" for e in unpowered) or "none"}
+    for entry in phase2["power"]:
         name = macro_name("phase two", entry["id"])
         macros[name + "PilotSd"] = format_number(entry["pilot_sd"])
         macros[name + "PilotEstimate"] = format_number(entry["pilot_estimate"])
         macros[name + "AtPilotHolds"] = format_number(entry["at_pilot_estimate"]["holds"])
-    macros["PilotOptimum"] = format_number(phase2.get("pilot_optimum"))
-    share_test = phase2.get("phase1_share_test")
-    if share_test:
-        macros["PhaseOneShareTestVerdict"] = share_test["verdict"]
-        macros["PhaseOneShareTest"] = format_number(share_test["measured"])
-        macros["PhaseOneShareTestLow"], macros["PhaseOneShareTestHigh"] = (format_number(v) for v in share_test["ci95"])
-    moved = [t for t in tests if phase1_verdicts(data).get(t["id"], t["verdict"]) != t["verdict"]]
-    macros["PhaseOneMovedCount"] = format_number(len(moved))
-    macros["PhaseOneCompared"] = format_number(sum(t["id"] in phase1_verdicts(data) for t in tests))
     return macros
 
 
