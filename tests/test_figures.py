@@ -221,7 +221,8 @@ def replication_rows() -> list[dict]:
     from pendulum_dqn.analysis.replication import PROTOCOLS
 
     share = {"share": 0.6, "ci95": [0.5, 0.7]}
-    return [{"size": size, "protocol": "/".join(protocol), "claim": claim, "pairs_agree": share}
+    return [{"size": size, "protocol": "/".join(protocol), "claim": claim, "pairs_agree": share,
+             "pairs_both_decided": share}
             for claim in figures.REPLICATION_TITLES for protocol in PROTOCOLS for size in (5, 10)]
 
 

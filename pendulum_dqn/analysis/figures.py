@@ -654,11 +654,6 @@ def extension_plot(continued: list[dict], long_runs: dict[str, dict], *, labels:
     return save_figure(figure, out)
 
 
-REPLICATION_STYLES = {"t": "-", "iqm": "--"}
-REPLICATION_COLOURS = {("final", "holm"): "#1b6ca8", ("final", "none"): "#7fb3d5",
-                       ("checkpoint", "holm"): "#e07b00", ("checkpoint", "none"): "#f5b041"}
-
-
 REPLICATION_TITLES = {"StandardThirteen": "standard: roughly 13", "NoReplayEleven": "no-replay: roughly 11",
                       "NoTargetTen": "no-target: roughly 10", "NoTargetSimilar": "no-target similar",
                       "NoTargetSimilarMaximum": "no-target: similar maximum",
@@ -667,29 +662,35 @@ REPLICATION_TITLES = {"StandardThirteen": "standard: roughly 13", "NoReplayEleve
 """Each course claim's panel title, in words (the plan names tests by id)."""
 
 
-def replication_plot(rows: list[dict], *, out=None) -> Figure:
-    """How often two disjoint draws of the same study give a claim the same verdict, against the
-    seeds per draw: one panel per course claim, one line per protocol (the estimator by its dash,
-    the score and the multiplicity by its colour), each point with its 95% Wilson interval over the
-    draws. ``rows``: ``analysis.replication``'s."""
+REPLICATION_SHOWN = ("t/final/holm", "iqm/final/holm")
+"""The protocols the figure draws: the plan's, and the IQM's on the same score under the same Holm
+family (the report's table gives every protocol's verdicts)."""
+REPLICATION_SHARES = {"pairs_agree": ("two draws agree", "-"), "pairs_both_decided": ("both decided", ":")}
+
+
+def replication_plot(rows: list[dict], *, protocols=REPLICATION_SHOWN, out=None) -> Figure:
+    """How often two disjoint draws of the same study give a claim the same verdict, and how often both
+    decide, against the seeds per draw: one panel per course claim, one colour per protocol, each point
+    with its 95% Wilson interval over the draws. ``rows``: ``analysis.replication``'s."""
     claims = list(dict.fromkeys(row["claim"] for row in rows))
     columns = 4
     figure = StudyFigure(figsize=(7.0, 1.7 * math.ceil(len(claims) / columns) + 0.5), layout="constrained")
     axes = figure.subplots(math.ceil(len(claims) / columns), columns, sharex=True, sharey=True, squeeze=False)
+    colours = dict(zip(protocols, ("#1b6ca8", "#e07b00", "#2a9d4b", "#c0392b")))
     for axis, claim in zip(axes.ravel(), claims):
-        for protocol in dict.fromkeys(row["protocol"] for row in rows):
-            estimator, score, multiplicity = protocol.split("/")
+        for protocol in protocols:
             chosen = [row for row in rows if row["claim"] == claim and row["protocol"] == protocol]
             if not chosen:
                 continue
+            estimator = protocol.split("/")[0]
             sizes = np.array([row["size"] for row in chosen])
-            agree = np.array([row["pairs_agree"]["share"] for row in chosen])
-            low, high = np.array([row["pairs_agree"]["ci95"] for row in chosen]).T
-            axis.errorbar(sizes, agree, yerr=[agree - low, high - agree], linestyle=REPLICATION_STYLES[estimator],
-                          color=REPLICATION_COLOURS[(score, multiplicity)], linewidth=0.9, capsize=1.5,
-                          marker="o" if estimator == "t" else "^", markersize=2.5,
-                          label=f"{'mean, t' if estimator == 't' else 'IQM, bootstrap'}, {score}, "
-                                f"{'Holm' if multiplicity == 'holm' else 'unadjusted'}")
+            for key, (label, style) in REPLICATION_SHARES.items():
+                share = np.array([row[key]["share"] for row in chosen])
+                low, high = np.array([row[key]["ci95"] for row in chosen]).T
+                axis.errorbar(sizes, share, yerr=[share - low, high - share], linestyle=style,
+                              color=colours[protocol], linewidth=0.9, capsize=1.5,
+                              marker="o" if key == "pairs_agree" else "^", markersize=2.5,
+                              label=f"{label}: {'mean, t' if estimator == 't' else 'IQM, bootstrap'}")
         axis.set_title(REPLICATION_TITLES.get(claim, claim), fontsize=TEXT_PT)
         axis.set_ylim(0, 1.02)
         axis.grid(alpha=0.3, linewidth=0.5)
@@ -699,7 +700,7 @@ def replication_plot(rows: list[dict], *, out=None) -> Figure:
     for axis in axes[-1]:
         axis.set_xlabel("seeds per draw")
     for axis in axes[:, 0]:
-        axis.set_ylabel("pairs that agree")
+        axis.set_ylabel("share of pairs")
     handles, labels = axes.ravel()[0].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=SMALL_PT, frameon=False)
+    figure.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=SMALL_PT, frameon=False)
     return save_figure(figure, out)

@@ -65,6 +65,7 @@ LATEX_REPLACEMENTS = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"
 
 def latex_escape(text: str) -> str:
     """``text`` for pdflatex: specials escaped, the Greek and symbols of the docstrings in math mode."""
+    text = re.sub(r":\w+:`([^`]+)`", r"\1", text)  # a docstring's Sphinx role (:func:`name`) reads as the name
     text = re.sub(r"``([^`]+)``", r"\1", text)  # reST literals read as plain words here
     text = re.sub(r'"([^"]*)"', r"``\1''", text)  # straight double quotes as TeX's opening and closing ones
     pattern = "|".join(re.escape(key) for key in sorted(LATEX_REPLACEMENTS, key=len, reverse=True))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import statistics
 
 from ..analysis.figures import REPLICATION_TITLES
-from ..analysis.phase2_plan import POWERED
+from ..analysis.phase2_plan import COURSE_READOUT_WINDOWS, POWERED
 from ..analysis.plan import PREVIOUS_RELEASE
 from .latex import format_number, format_p, latex_escape, macro_name
 from .tables import booktabs
@@ -97,6 +97,9 @@ def phase2_macros(data: dict) -> dict[str, str]:
     macros["PhaseTwoGapClosedLow"], macros["PhaseTwoGapClosedHigh"] = (format_number(100 * v, 0) for v in gap["ci95"])
     if data.get("optimum"):
         macros["PhaseTwoMarginShare"] = format_number(100 * phase2["margin"] / data["optimum"]["optimum"], 0)
+    finals = phase2.get("per_seed", {}).get("scores", {})
+    if "no-replay" in finals:  # the heavy tail the mean's interval carries
+        macros["PhaseTwoNoReplayLowest"] = format_number(min(finals["no-replay"]["final"]))
     before = phase1_verdicts(data)
     macros["PhaseOneMovedCount"] = format_number(sum(t["verdict"] != before.get(t["id"], t["verdict"])
                                                      for t in phase2["tests"]))
@@ -206,6 +209,8 @@ def optimum_macros(optimum: dict | None, tests: list[dict]) -> dict[str, str]:
               "OptimumGrids": ", ".join(grids[:-1]) + " and " + grids[-1],
               "OptimumGridMeans": ", ".join(means[:-1]) + " and " + means[-1],
               "OptimumStates": format_number(optimum["states"]),
+              "OptimumStatesSe": format_number(statistics.stdev(optimum["per_state"])
+                                               / len(optimum["per_state"]) ** 0.5),
               "OptimumPlanned": format_number(optimum["plan_optimum"], 4),
               "OptimumComputed": format_number(optimum["optimum"], 4)}
     for test in tests:
@@ -222,12 +227,18 @@ def readout_macros(readout: dict) -> dict[str, str]:
     """Per arm and window, the median best smoothed training return and how many runs reach the threshold."""
     macros = {"ReadoutThreshold": f"{readout['threshold']:g}"}
     for arm, windows in readout["arms"].items():
-        for window, entry in windows.items():
+        for window in map(str, COURSE_READOUT_WINDOWS):  # a run shorter than a window has none: n/a
+            entry = windows.get(window, {})
             name = macro_name("readout", arm, window)
-            macros[name] = format_number(entry["median"])
-            macros[name + "Reaching"] = format_number(entry["reaching"])
-            macros[name + "Runs"] = format_number(entry["runs"])
+            macros[name] = format_number(entry.get("median"))
+            macros[name + "Reaching"] = format_number(entry.get("reaching"))
+            macros[name + "Runs"] = format_number(entry.get("runs"))
     return macros
+
+
+def mid_size(sizes: list[int]) -> int:
+    """The replication size the text quotes beside the largest: the one nearest 10 seeds a study."""
+    return min(sizes, key=lambda size: (abs(size - 10), size))
 
 
 def replication_macros(replication: dict | None) -> dict[str, str]:
@@ -240,15 +251,18 @@ def replication_macros(replication: dict | None) -> dict[str, str]:
     macros = {"ReplicationPoolSeeds": format_number(replication["pool_seeds"]),
               "ReplicationDraws": format_number(replication["draws"]),
               "ReplicationSizes": ", ".join(map(str, replication["sizes"][:-1])) + f" and {replication['sizes'][-1]}"}
-    for size in replication["sizes"]:
+    sizes = {"mid": mid_size(replication["sizes"]), "max": max(replication["sizes"])}
+    macros["ReplicationMidSize"], macros["ReplicationMaxSize"] = (format_number(size) for size in sizes.values())
+    macros["ReplicationMaxUsed"] = format_number(2 * sizes["max"])
+    for label, size in sizes.items():
         rows = [row for row in replication["rows"] if row["size"] == size and row["protocol"] == PROTOCOL]
         for key, what in (("pairs_agree", "agree"), ("pairs_both_decided", "both decided"),
                           ("single_agrees_with_pool", "single agrees")):
             shares = [row[key]["share"] for row in rows]
-            name = macro_name("replication", what, str(size))
+            name = macro_name("replication", what, label)
             macros[name] = format_number(100 * statistics.median(shares), 0)
-            macros[name + "Low"], macros[name + "High"] = (format_number(100 * min(shares), 0),
-                                                           format_number(100 * max(shares), 0))
+            macros[name + "Low"], macros[name + "High"] = (format_number(100 * min(shares), 1),
+                                                           format_number(100 * max(shares), 1))
     opposite = max(replication["rows"], key=lambda row: row["single_opposite_to_pool"]["share"])
     macros["ReplicationOppositeMax"] = format_number(100 * opposite["single_opposite_to_pool"]["share"], 1)
     macros["ReplicationPairsOppositeMax"] = format_number(
