@@ -56,6 +56,8 @@ extension = load_extension(extension_dir, study)  # None unless `reproduce --ext
 summary = study_summary(study, tabular, optimal, gap, extension)
 summary["phase2"] = json.loads((results_dir / "phase2.json").read_text())  # written by 08_phase2
 summary["replication"] = json.loads((results_dir / "replication.json").read_text())  # and this
+# the third draw of the same tests: the verdicts phase 1's earlier training published, where its plan had the same rule
+summary["replication"]["earlier_training"] = phase2_latex.earlier_verdicts()
 # the 100-step optimum of phase 2's test states, beside the number its plan fixed from the same computation
 summary["optimum"] = {**finite_horizon_summary(load_finite_horizon(Path(baselines_dir) / "finite-horizon.npz")),
                       "plan_optimum": phase2_plan.OPTIMUM, "plan_error_bound": phase2_plan.OPTIMUM_BOUND}

@@ -702,5 +702,5 @@ def replication_plot(rows: list[dict], *, protocols=REPLICATION_SHOWN, out=None)
     for axis in axes[:, 0]:
         axis.set_ylabel("share of pairs")
     handles, labels = axes.ravel()[0].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=SMALL_PT, frameon=False)
+    figure.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=SMALL_PT, frameon=False)
     return save_figure(figure, out)

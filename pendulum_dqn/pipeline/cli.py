@@ -82,8 +82,16 @@ def positive_int(text: str) -> int:
 
 
 def build_parser() -> OneLineParser:
+    """The command line: one subcommand each, added by its own function below."""
     parser = OneLineParser(prog="python -m pendulum_dqn", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    for add in (add_train, add_baselines, add_design, add_sweep, add_reproduce):
+        add(commands)
+    return parser
+
+
+def add_train(commands) -> None:
+    """``train``: DQN runs of any variants and seeds as one batch."""
     train = commands.add_parser("train", help="train DQN runs of any variants and seeds as one batch",
                                 description="Train every (variant, seed) pair, shared out over worker "
                                             "processes; write one file per run and DIR/manifest.json.")
@@ -105,6 +113,9 @@ def build_parser() -> OneLineParser:
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(train)
 
+
+def add_baselines(commands) -> None:
+    """``baselines``: tabular Q-learning and the optimal controller."""
     baselines = commands.add_parser("baselines", help="tabular Q-learning and the optimal controller",
                                     description="Train tabular Q-learning over seeds and solve the known model by "
                                                 "value iteration; write the study folder DIR/q-learning/ (a run file "
@@ -120,6 +131,9 @@ def build_parser() -> OneLineParser:
     baselines.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(baselines)
 
+
+def add_design(commands) -> None:
+    """``design``: phase 2's design power from a build's phase-1 runs."""
     design = commands.add_parser("design", help="phase 2's design power, from phase 1's runs in a build",
                                  description="Print the power of every test of phase 2's plan "
                                              "(analysis/phase2_plan.py) at the plan's seeds, and the seeds each "
@@ -129,6 +143,9 @@ def build_parser() -> OneLineParser:
     design.add_argument("--build", type=Path, default=Path("build"), metavar="BUILD",
                         help="a build folder holding runs/, gap/ and confirmation/. Default: build.")
 
+
+def add_sweep(commands) -> None:
+    """``sweep``: a grid of config values × variants × seeds."""
     sweep = commands.add_parser("sweep", help="a grid of config values x variants x seeds",
                                 description="Train every variant and seed at every cell of the grid that the --set "
                                             "lists span; cached and resumable; DIR/manifest.json lists each run with "
@@ -147,6 +164,9 @@ def build_parser() -> OneLineParser:
     add_executor_flags(sweep)
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
 
+
+def add_reproduce(commands) -> None:
+    """``reproduce``: the whole study."""
     reproduce = commands.add_parser("reproduce", help="the whole study: runs, baselines, notebooks, PDF",
                                     description="Train what is missing (runs are cached by a hash of config, seed "
                                                 "and code), run the baselines, execute every notebook with papermill "
@@ -159,8 +179,6 @@ def build_parser() -> OneLineParser:
                                 "twice the episodes), which the report then includes")
     add_executor_flags(reproduce)
     reproduce.add_argument("--quiet", action="store_true", help="no progress bar")
-    return parser
-
 
 def add_executor_flags(command: argparse.ArgumentParser) -> None:
     command.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",

@@ -71,7 +71,7 @@ def confirmatory_table_latex(data: dict) -> str:
                     rf"\textbf{{{SHORT[test['verdict']]}}} & {design_power_text(power[test['id']])} & "
                     rf"{pilot_chances_text(power[test['id']])} & "
                     rf"{SHORT.get(before.get(test['id']), '--')} & {SHORT.get(earlier.get(test['id']), '--')}")
-    return booktabs(r"@{}p{0.25\textwidth}rlp{0.15\textwidth}rlllll@{}",
+    return booktabs(r"@{}p{0.24\textwidth}rlp{0.15\textwidth}rlllll@{}",
                     [r"claim & $n$ & estimate [95\% CI] & decided by the CI & $p_\mathrm{Holm}$ & "
                      r"\textbf{verdict} & power & at pilot & phase 1 & earlier"], rows)
 

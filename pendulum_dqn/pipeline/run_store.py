@@ -217,8 +217,6 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     threads); ``retrain`` ignores what the folders hold and trains every run anew. ``passes``, if
     given, gets a :class:`TrainingPass` when anything was trained.
     """
-    from ..training.executor import run_specs, scheduler_address
-
     pendulum, code = PendulumConfig(), code_version(TRAINING_SOURCES)
     # the engine of each run, as the trainer will choose it for that run's config; why a run
     # leaves the kernel is said once per reason
@@ -242,58 +240,86 @@ def ensure_studies(studies: list[StudyRuns], *, workers: int, log, quiet: bool =
     wall_time_s, found = float("nan"), sum(len(results) for _, results, _ in cached)
     if missing and found:
         log(f"resuming: {found} of {sum(map(len, paths))} runs already saved, training {len(missing)}")
-    confirmatory = [spec for spec in missing if is_phase2(spec)]
-    if confirmatory:  # before anything is trained: a changed or uncommitted plan, or another engine, refuses here
-        engine_of = {spec: name for study, names in zip(studies, engines) for spec, name in zip(study.specs, names)}
-        elsewhere = sorted({engine_of[spec] for spec in confirmatory} - {"native"})
-        if elsewhere:
-            raise PipelineError(f"refusing to train phase-2 runs on the {', '.join(elsewhere)} engine: the plan trains "
-                                "every one on the CPU kernel, whose bits are the same on every CPU")
-        provenance = plan_provenance()
-        for index, study in enumerate(studies):
-            paths_here = [path for spec in confirmatory for i, path in homes[spec] if i == index]
-            if paths_here:
-                record_provenance(study.folder, paths_here, provenance)
-        log(f"training {len(confirmatory)} phase-2 runs under the plan {provenance['plan_digest'][:12]} "
-            f"(committed at {provenance['plan_commit'][:9]}), at commit {provenance['trained_at_commit'][:9]}")
+    guard_phase2(studies, engines, homes, [spec for spec in missing if is_phase2(spec)], log)
     if missing:
-        started = time.perf_counter()
-        for study in studies:
-            study.folder.mkdir(parents=True, exist_ok=True)
-
-        def save(result, where):
-            for index, path in homes[result.spec]:
-                save_run(studies[index].folder / path, result)
-                cached[index][1][path], cached[index][2][path] = result, where
-
-        with progress_bar(total=len(missing), desc=f"training {len(missing)} runs", unit="run", disable=quiet) as bar:
-            def progress(report):  # after each batch, and every few seconds from inside the batches
-                bar.set_postfix(batches_at_episode=", ".join(map(str, report["in_flight"])) or "-",
-                                run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
-                bar.update(report["done"] - bar.n)  # with 0 runs more, a log still gets its line every LOG_INTERVAL_S
-
-            run_specs(missing, workers=workers, scheduler=scheduler, threads=threads, engine=engine, on_result=save,
-                      progress=progress, log=log)
-        wall_time_s = time.perf_counter() - started
-        if passes is not None:
-            passes.append(TrainingPass(tuple(missing), wall_time_s, workers if scheduler_address(scheduler) is None
-                                       else None))
+        wall_time_s = train_missing(studies, homes, cached, missing, workers=workers, log=log, quiet=quiet,
+                                    scheduler=scheduler, engine=engine, threads=threads, passes=passes)
     trained_for = {index for places in homes.values() for index, _ in places}
     for index, (study, study_paths, study_engines, (previous, results, ran_on)) in enumerate(
             zip(studies, paths, engines, cached)):
-        recorded = recorded_provenance(study.folder)
-        details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), "engine": engine_name,
-                    **({"phase2": recorded[path]} if is_phase2(spec) else {}), **study.entries.get(i, {})}
-                   for i, (spec, path, engine_name) in enumerate(zip(study.specs, study_paths, study_engines))]
         timing = ({"wall_time_s": wall_time_s, "trained_runs": len(missing)} if index in trained_for else
                   {key: previous[key] for key in ("wall_time_s", "trained_runs") if key in previous})
-        write_manifest(study.folder, [results[path] for path in study_paths], paths=study_paths, entries=details,
-                       extra={"standard_config": variant_config("standard", study.specs[0].config).to_dict(),
-                              "engine": ", ".join(sorted(set(study_engines))), "threads": threads,
-                              "workers": workers, "scheduler": scheduler_address(scheduler) or "local",
-                              "code_version": code, "wall_time_s": float("nan"), **timing, **study.extra})
+        write_study_manifest(study, study_paths, study_engines, results, ran_on, timing, code=code, threads=threads,
+                             workers=workers, scheduler=scheduler)
         remove_run_files(study.folder, superseded(previous, study, study_paths, replaced=retrain))
     return len(missing)
+
+
+def guard_phase2(studies: list[StudyRuns], engines: list[list[str]], homes: dict, confirmatory: list[RunSpec],
+                 log) -> None:
+    """Before anything is trained: refuse phase-2 runs on any engine but the kernel, or under a changed
+    or uncommitted plan (``plan_provenance`` raises), and record the plan's provenance for each."""
+    if not confirmatory:
+        return
+    engine_of = {spec: name for study, names in zip(studies, engines) for spec, name in zip(study.specs, names)}
+    elsewhere = sorted({engine_of[spec] for spec in confirmatory} - {"native"})
+    if elsewhere:
+        raise PipelineError(f"refusing to train phase-2 runs on the {', '.join(elsewhere)} engine: the plan trains "
+                            "every one on the CPU kernel, whose bits are the same on every CPU")
+    provenance = plan_provenance()
+    for index, study in enumerate(studies):
+        paths_here = [path for spec in confirmatory for i, path in homes[spec] if i == index]
+        if paths_here:
+            record_provenance(study.folder, paths_here, provenance)
+    log(f"training {len(confirmatory)} phase-2 runs under the plan {provenance['plan_digest'][:12]} "
+        f"(committed at {provenance['plan_commit'][:9]}), at commit {provenance['trained_at_commit'][:9]}")
+
+
+def train_missing(studies: list[StudyRuns], homes: dict, cached: list, missing: list[RunSpec], *, workers: int, log,
+                  quiet: bool, scheduler: str | None, engine: str | None, threads: int, passes: list | None) -> float:
+    """Train ``missing`` in one pass of the executor, saving each run into every study that asked for it
+    as it arrives (``cached`` gets its result and where it ran); returns the pass's wall time."""
+    from ..training.executor import run_specs, scheduler_address
+
+    started = time.perf_counter()
+    for study in studies:
+        study.folder.mkdir(parents=True, exist_ok=True)
+
+    def save(result, where):
+        for index, path in homes[result.spec]:
+            save_run(studies[index].folder / path, result)
+            cached[index][1][path], cached[index][2][path] = result, where
+
+    with progress_bar(total=len(missing), desc=f"training {len(missing)} runs", unit="run", disable=quiet) as bar:
+        def progress(report):  # after each batch, and every few seconds from inside the batches
+            bar.set_postfix(batches_at_episode=", ".join(map(str, report["in_flight"])) or "-",
+                            run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
+            bar.update(report["done"] - bar.n)  # with 0 runs more, a log still gets its line every LOG_INTERVAL_S
+
+        run_specs(missing, workers=workers, scheduler=scheduler, threads=threads, engine=engine, on_result=save,
+                  progress=progress, log=log)
+    wall_time_s = time.perf_counter() - started
+    if passes is not None:
+        passes.append(TrainingPass(tuple(missing), wall_time_s, workers if scheduler_address(scheduler) is None
+                                   else None))
+    return wall_time_s
+
+
+def write_study_manifest(study: StudyRuns, paths: list[str], engines: list[str], results: dict, ran_on: dict,
+                         timing: dict, *, code: str, threads: int, workers: int, scheduler: str | None) -> None:
+    """A study's manifest: every run's entry (where it ran, its engine, a phase-2 run's provenance, the
+    study's own fields), the pass's settings and timing."""
+    from ..training.executor import scheduler_address
+
+    recorded = recorded_provenance(study.folder)
+    details = [{**({"ran_on": ran_on[path]} if path in ran_on else {}), "engine": engine_name,
+                **({"phase2": recorded[path]} if is_phase2(spec) else {}), **study.entries.get(i, {})}
+               for i, (spec, path, engine_name) in enumerate(zip(study.specs, paths, engines))]
+    write_manifest(study.folder, [results[path] for path in paths], paths=paths, entries=details,
+                   extra={"standard_config": variant_config("standard", study.specs[0].config).to_dict(),
+                          "engine": ", ".join(sorted(set(engines))), "threads": threads,
+                          "workers": workers, "scheduler": scheduler_address(scheduler) or "local",
+                          "code_version": code, "wall_time_s": float("nan"), **timing, **study.extra})
 
 
 def superseded(previous: dict, study: StudyRuns, paths: list[str], *, replaced: bool) -> list[str]:

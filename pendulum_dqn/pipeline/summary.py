@@ -63,76 +63,24 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
     under ``gap`` with its cells' and confirmation's collapse rates added to ``collapse``.
     ``extension``: the extension's runs (:func:`load_extension`), or None: ``extension`` is then None.
     """
-    keys = {label: f"{score}_{'discounted' if discounted else 'undiscounted'}" for score, discounted, label in ROWS}
-    scored = [study] + ([q_learning] if q_learning is not None else [])
-    columns = {name: column for source in scored for name, column in ablation_summaries(source).items()}
-    if optimal is not None:
-        columns["optimal"] = optimal_columns(optimal)
-    agents = {}
-    for name, column in columns.items():
-        entry = {keys[label]: s.to_dict() for label, s in column.items()}
-        entry["seeds"] = len(next(iter(column.values())).values)
-        agents[name] = entry
-    for source in scored:  # the evaluation noise of one run's score, averaged over seeds
-        for group in source.groups:
-            for score, discounted, label in ROWS:
-                agents[group][keys[label]]["evaluation_se"] = float(
-                    source.evaluation_se(group, score, discounted=discounted).mean())
     config = study.runs[study.groups[0]][0].spec.config
-    result = {"agents": agents, "variants": study.groups,
+    result = {"agents": agent_scores(study, q_learning, optimal), "variants": study.groups,
               "evaluation": {"validation_states": config.n_eval_states, "validation_seed": config.eval_seed,
                              "test_states": config.n_test_states, "test_seed": config.test_seed,
-                             "tail_fraction": TAIL_FRACTION, "scores": {keys[label]: label for *_, label in ROWS}},
+                             "tail_fraction": TAIL_FRACTION,
+                             "scores": {SCORE_KEYS[label]: label for *_, label in ROWS}},
               "thresholds": {"margin": MARGIN, "confidence": CONFIDENCE, "collapse_margin": COLLAPSE_MARGIN},
               "plan": plan_summary(), "plan_history": history(), "deviations": deviations()}
     if q_learning is not None:
         result["q_learning"] = q_learning.runs[q_learning.groups[0]][0].spec.tabular.to_dict()
-    ceiling = None
     if optimal is not None:
-        ceiling = float(optimal.test_discounted_return.mean())
-        for entry in agents.values():
-            share = summarize(np.asarray(entry["final_discounted"]["values"]) / ceiling)
-            entry["fraction_of_optimum"] = {"mean": share.mean, "ci95": [share.ci_low, share.ci_high]}
-        extrapolated = optimal.extrapolated()
-        result["optimal"] = {
-            "expected_start_value": extrapolated.limit if extrapolated else optimal.expected_start_value[-1],
-            "expected_start_value_grid_error": extrapolated.error if extrapolated else float("nan"),
-            "expected_start_value_order": extrapolated.order if extrapolated else float("nan"),
-            "expected_start_value_by_grid": optimal.expected_start_value,
-            "quadrature_error": max(optimal.quadrature_error),
-            "truncation_bound": truncation_bound(optimal.gamma, PendulumConfig().horizon),
-            "test_discounted": ceiling,
-            "test_discounted_se": optimal_standard_errors(optimal)[ROWS[0][2]],  # ROWS[0]: final, discounted
-            "test_undiscounted": float(optimal.test_return.mean()),
-            "test_lookahead_discounted_by_grid": optimal.test_lookahead_discounted,
-            "validation_discounted": float(optimal.eval_discounted_return.mean()),
-            "resolutions": optimal.resolutions, "refinement_changes": optimal.refinement_changes()}
-    result["calibration"] = calibration(config, ceiling if optimal is not None else None)
+        result["optimal"] = optimal_record(optimal)
+    result["calibration"] = calibration(config, result["optimal"]["test_discounted"] if optimal is not None else None)
     # the extension (exploratory; None without it): the continued runs, and the two cells' long runs
     result["continuation"] = continuation(study, extension) if extension is not None else None
     result["extension"] = {"long_runs": long_runs(extension)} if extension is not None else None
-    result["claims"] = decide_claims(study)
-    result["claims_worded"] = decide_worded_claims(study)
-    result["claims_iqm"] = decide_claims_iqm(study)  # a robustness check (plan: deviations)
-    result["verdict_robustness"] = verdict_robustness(study)
-    if {"standard", "no-target"} <= set(study.groups):  # exploratory: the course's own comparison
-        result["erratic_with_replay"] = erratic_with_replay(study)
-    if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(study.groups):
-        result["ablation"] = {"effects": ablation_effects(study), "decomposition": effect_decomposition(study)}
-    result["collapse"] = {variant: group_collapse(study, variant) for variant in study.groups}
-    result["collapse_robustness"] = {f"{margin:g}": {variant: group_collapse(study, variant, margin)
-                                                      for variant in study.groups}
-                                      for margin in COLLAPSE_ROBUSTNESS_MARGINS}
-    # exploratory (plan: deviations): what each run estimated at each evaluation, and how it moved at collapse
-    result["collapse_diagnostics"] = {variant: group_diagnostics(study, variant, horizon=PendulumConfig().horizon)
-                                      for variant in study.groups}
-    result["collapse_changes"] = collapse_changes(result["collapse_diagnostics"])
-    result["swing_up"] = {}
-    for variant in study.groups:  # descriptive: from rest, does each seed's final policy reach upright?
-        steps = swing_ups(study, variant)
-        reached = [step for step in steps if step is not None]
-        result["swing_up"][variant] = {"count": len(reached), "n": len(steps), "steps": steps,
-                                       "median_step": float(np.median(reached)) if reached else None}
+    result.update(claim_records(study))
+    result.update(collapse_records(study))
     if gap is not None:
         result["gap"] = gap
         result["collapse"].update({cell["group"]: cell["collapse"] for cell in gap["cells"]})
@@ -142,14 +90,99 @@ def summary(study: Study, q_learning: Study | None, optimal: OptimalResult | Non
         f"{a} > {b}": {"value": probability_of_improvement(finals[a], finals[b]),
                        "ci95": list(bootstrap_ci(probabilities_of_improvement, finals[a], finals[b]))}
         for a in study.groups for b in study.groups if a != b}
-    manifest = study.manifest
-    # no wall times here: summary.json holds only what the inputs decide (see timing())
-    result["study"] = {"seeds": {v: len(study.runs[v]) for v in study.groups},
-                       "commit": manifest.get("commit"), "versions": manifest.get("versions"),
-                       "machine": manifest.get("machine"), "engine": manifest.get("engine"),
-                       "threads": manifest.get("threads"), "config": manifest.get("standard_config"),
-                       "hardware": hardware(manifest)}
+    result["study"] = study_record(study)
     return finite(result)
+
+
+SCORE_KEYS = {label: f"{score}_{'discounted' if discounted else 'undiscounted'}" for score, discounted, label in ROWS}
+"""Each row of the ablation table (analysis.tables.ROWS) by its key in summary.json's ``agents``."""
+
+
+def agent_scores(study: Study, q_learning: Study | None, optimal: OptimalResult | None) -> dict:
+    """summary.json's ``agents``: per group (and the optimal controller), every score's summary, its
+    seeds, each score's evaluation noise over the start states, and the final score's share of the
+    optimal controller's test return."""
+    scored = [study] + ([q_learning] if q_learning is not None else [])
+    columns = {name: column for source in scored for name, column in ablation_summaries(source).items()}
+    if optimal is not None:
+        columns["optimal"] = optimal_columns(optimal)
+    agents = {}
+    for name, column in columns.items():
+        entry = {SCORE_KEYS[label]: s.to_dict() for label, s in column.items()}
+        entry["seeds"] = len(next(iter(column.values())).values)
+        agents[name] = entry
+    for source in scored:  # the evaluation noise of one run's score, averaged over seeds
+        for group in source.groups:
+            for score, discounted, label in ROWS:
+                agents[group][SCORE_KEYS[label]]["evaluation_se"] = float(
+                    source.evaluation_se(group, score, discounted=discounted).mean())
+    if optimal is not None:
+        ceiling = float(optimal.test_discounted_return.mean())
+        for entry in agents.values():
+            share = summarize(np.asarray(entry["final_discounted"]["values"]) / ceiling)
+            entry["fraction_of_optimum"] = {"mean": share.mean, "ci95": [share.ci_low, share.ci_high]}
+    return agents
+
+
+def optimal_record(optimal: OptimalResult) -> dict:
+    """summary.json's ``optimal``: the infinite-horizon check E[V*(s0)] by grid, and the optimal
+    controller's returns on the test and validation states."""
+    extrapolated = optimal.extrapolated()
+    return {"expected_start_value": extrapolated.limit if extrapolated else optimal.expected_start_value[-1],
+            "expected_start_value_grid_error": extrapolated.error if extrapolated else float("nan"),
+            "expected_start_value_order": extrapolated.order if extrapolated else float("nan"),
+            "expected_start_value_by_grid": optimal.expected_start_value,
+            "quadrature_error": max(optimal.quadrature_error),
+            "truncation_bound": truncation_bound(optimal.gamma, PendulumConfig().horizon),
+            "test_discounted": float(optimal.test_discounted_return.mean()),
+            "test_discounted_se": optimal_standard_errors(optimal)[ROWS[0][2]],  # ROWS[0]: final, discounted
+            "test_undiscounted": float(optimal.test_return.mean()),
+            "test_lookahead_discounted_by_grid": optimal.test_lookahead_discounted,
+            "validation_discounted": float(optimal.eval_discounted_return.mean()),
+            "resolutions": optimal.resolutions, "refinement_changes": optimal.refinement_changes()}
+
+
+def claim_records(study: Study) -> dict:
+    """Phase 1's tests of the course's claims, the course-worded family, the IQM and margin robustness,
+    and the 2 × 2 effects."""
+    result = {"claims": decide_claims(study), "claims_worded": decide_worded_claims(study),
+              "claims_iqm": decide_claims_iqm(study),  # a robustness check (plan: deviations)
+              "verdict_robustness": verdict_robustness(study)}
+    if {"standard", "no-target"} <= set(study.groups):  # exploratory: the course's own comparison
+        result["erratic_with_replay"] = erratic_with_replay(study)
+    if {"standard", "no-target", "no-replay", "no-replay-no-target"} <= set(study.groups):
+        result["ablation"] = {"effects": ablation_effects(study), "decomposition": effect_decomposition(study)}
+    return result
+
+
+def collapse_records(study: Study) -> dict:
+    """Phase 1's collapse per variant and at other margins, what each run estimated around its collapse
+    (exploratory), and whether each seed's final policy swings up from rest (descriptive)."""
+    diagnostics = {variant: group_diagnostics(study, variant, horizon=PendulumConfig().horizon)
+                   for variant in study.groups}
+    swing_up = {}
+    for variant in study.groups:
+        steps = swing_ups(study, variant)
+        reached = [step for step in steps if step is not None]
+        swing_up[variant] = {"count": len(reached), "n": len(steps), "steps": steps,
+                             "median_step": float(np.median(reached)) if reached else None}
+    return {"collapse": {variant: group_collapse(study, variant) for variant in study.groups},
+            "collapse_robustness": {f"{margin:g}": {variant: group_collapse(study, variant, margin)
+                                                     for variant in study.groups}
+                                    for margin in COLLAPSE_ROBUSTNESS_MARGINS},
+            "collapse_diagnostics": diagnostics, "collapse_changes": collapse_changes(diagnostics),
+            "swing_up": swing_up}
+
+
+def study_record(study: Study) -> dict:
+    """summary.json's ``study``: the seeds, commit, versions, machine, engine and hardware the runs
+    record. No wall times: summary.json holds only what the inputs decide (see :func:`timing`)."""
+    manifest = study.manifest
+    return {"seeds": {v: len(study.runs[v]) for v in study.groups},
+            "commit": manifest.get("commit"), "versions": manifest.get("versions"),
+            "machine": manifest.get("machine"), "engine": manifest.get("engine"),
+            "threads": manifest.get("threads"), "config": manifest.get("standard_config"),
+            "hardware": hardware(manifest)}
 
 
 CALIBRATION_SEED = 7
