@@ -40,7 +40,7 @@ from IPython.display import Image, Markdown, display
 import pendulum_dqn
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import constant_policy, random_policy, rollouts
-from pendulum_dqn.env.reference_env import integrator_errors
+from pendulum_dqn.env.solve_ivp_env import integrator_errors
 
 figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)

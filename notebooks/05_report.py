@@ -39,7 +39,7 @@ from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_late
 from pendulum_dqn.baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
-from pendulum_dqn.pipeline import findings, macros, phase2_latex, tables
+from pendulum_dqn.pipeline import findings, latex_tables, macros, phase2_latex
 from pendulum_dqn.pipeline.summary import load_extension, timing, write_summary
 from pendulum_dqn.pipeline.summary import summary as study_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
@@ -235,17 +235,17 @@ optimal_se = {"optimal": optimal_standard_errors(optimal)}  # one controller: it
 write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(
     columns, standard_errors=optimal_se, ceiling=phase2_plan.PILOT_OPTIMUM))  # the one optimum, of these states
 write_text_atomically(results_dir / "claims-table.tex",
-                      tables.claims_table_latex(summary["claims"], summary["claims_worded"]))
+                      latex_tables.claims_table_latex(summary["claims"], summary["claims_worded"]))
 write_text_atomically(results_dir / "confirmatory-table.tex", phase2_latex.confirmatory_table_latex(summary))
 write_text_atomically(results_dir / "protocol-table.tex", phase2_latex.protocol_table_latex(summary))
 write_text_atomically(results_dir / "phase2-quotes-table.tex", phase2_latex.quotes_table_latex(summary))
-write_text_atomically(results_dir / "quotes-table.tex", tables.quotes_table_latex(summary["claims"]))
-write_text_atomically(results_dir / "robustness-table.tex", tables.robustness_table_latex(
+write_text_atomically(results_dir / "quotes-table.tex", latex_tables.quotes_table_latex(summary["claims"]))
+write_text_atomically(results_dir / "robustness-table.tex", latex_tables.robustness_table_latex(
     summary["verdict_robustness"], {c["id"]: c["name"] for c in summary["claims"]},
     {c["id"]: c["verdict"] for c in summary["claims_iqm"]}, {c["id"] for c in summary["claims"] if "margin" in c}))
-write_text_atomically(results_dir / "plan-table.tex", tables.plan_table_latex(summary["plan"]))
-write_text_atomically(results_dir / "deviations.tex", tables.deviations_latex(summary["deviations"]))
-write_text_atomically(results_dir / "plan-history-table.tex", tables.plan_history_latex(summary["plan_history"]))
+write_text_atomically(results_dir / "plan-table.tex", latex_tables.plan_table_latex(summary["plan"]))
+write_text_atomically(results_dir / "deviations.tex", latex_tables.deviations_latex(summary["deviations"]))
+write_text_atomically(results_dir / "plan-history-table.tex", latex_tables.plan_history_latex(summary["plan_history"]))
 write_text_atomically(results_dir / "hyperparameters.tex",
-                      tables.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])))
+                      latex_tables.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])))
 sorted(path.name for path in results_dir.iterdir())

@@ -18,7 +18,7 @@ from pendulum_dqn.env.dynamics import (
     torque_of_action,
     wrap_angle,
 )
-from pendulum_dqn.env.reference_env import exact_step, solve_ivp_step
+from pendulum_dqn.env.solve_ivp_env import exact_step, solve_ivp_step
 
 CONFIG = PendulumConfig()
 

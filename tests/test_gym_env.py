@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import pendulum_dqn
 from pendulum_dqn.env.batched_env import BatchedPendulum
 from pendulum_dqn.env.dynamics import make_rng
-from pendulum_dqn.env.reference_env import exact_step
+from pendulum_dqn.env.solve_ivp_env import exact_step
 
 
 def make_env(**kwargs):

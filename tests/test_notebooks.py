@@ -150,7 +150,7 @@ def test_a_finished_notebook_s_kernel_is_shut_down_without_an_interrupt(monkeypa
 
     from jupyter_client.manager import KernelManager
 
-    from pendulum_dqn.pipeline.kernel_manager import FinishedNotebookKernelManager
+    from pendulum_dqn.pipeline.jupyter_kernel import FinishedNotebookKernelManager
 
     interrupted = []
 

@@ -68,7 +68,7 @@ def visitation_sentence(density: np.ndarray, grid, name: str) -> str:
 
 
 def integrator_sentence(errors: dict, tolerance: float = 1e-5) -> str:
-    """What ``env.reference_env.integrator_errors`` found, against the study's tolerance."""
+    """What ``env.solve_ivp_env.integrator_errors`` found, against the study's tolerance."""
     rk4, course = errors["rk4_max_error"], errors["solve_ivp_rk45_max_error"]
     side = "below" if rk4 < tolerance else "above"
     closer = "closer to" if rk4 < course else "farther from"

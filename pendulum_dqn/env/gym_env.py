@@ -16,7 +16,7 @@ from .dynamics import (
     torque_of_action,
     wrap_angle,
 )
-from .reference_env import solve_ivp_step
+from .solve_ivp_env import solve_ivp_step
 
 ENV_ID = "pendulum_dqn/DiscreteActionPendulum-v0"
 INTEGRATORS = ("rk4", "solve_ivp")

@@ -8,10 +8,10 @@
 - ``baseline_store``: the baselines, cached
 - ``sweep``: a grid of config values × variants × seeds
 - ``notebooks``: which notebook runs with which parameters, by papermill
-- ``kernel_manager``: the notebooks' kernel manager, which shuts a finished kernel down without an interrupt
+- ``jupyter_kernel``: the notebooks' kernel manager, which shuts a finished kernel down without an interrupt
 - ``summary``: summary.json, everything the report states, computed from the saved runs
 - ``macros``: the report's LaTeX numbers from summary.json
-- ``tables``: the report's LaTeX tables from summary.json
+- ``latex_tables``: the report's LaTeX tables from summary.json
 - ``phase2_latex``: the report's confirmatory macros and table, from phase 2, the optimum and the replication study
 - ``results_page``: docs/results.md and the README's findings, generated from a full build
 - ``machines``: the full builds of phase 1 compared across CPUs, as recorded

@@ -67,8 +67,8 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
         notebook.unlink(missing_ok=True)
 
 
-KERNEL_MANAGER = "pendulum_dqn.pipeline.kernel_manager.FinishedNotebookKernelManager"
-"""Shuts a finished notebook's kernel down without interrupting it first (kernel_manager.py)."""
+KERNEL_MANAGER = "pendulum_dqn.pipeline.jupyter_kernel.FinishedNotebookKernelManager"
+"""Shuts a finished notebook's kernel down without interrupting it first (jupyter_kernel.py)."""
 
 
 @contextlib.contextmanager
@@ -87,7 +87,7 @@ def kernel_sockets() -> Iterator:
     """
     from traitlets.config import Config
 
-    quiet = {"NotebookClient": {"kernel_manager_class": KERNEL_MANAGER}}
+    quiet = {"NotebookClient": {"jupyter_kernel_class": KERNEL_MANAGER}}
     if sys.platform == "win32":
         yield Config(quiet)
         return

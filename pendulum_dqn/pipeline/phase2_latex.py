@@ -10,7 +10,7 @@ from ..analysis.figures import REPLICATION_TITLES
 from ..analysis.phase2_plan import COURSE_READOUT_WINDOWS, POWERED
 from ..analysis.plan import PREVIOUS_RELEASE
 from .latex import format_number, format_p, latex_escape, macro_name
-from .tables import booktabs
+from .latex_tables import booktabs
 
 PROTOCOL = "t/final/holm"
 """The plan's own protocol among the replication study's: the mean's t-interval, the final score, Holm."""
