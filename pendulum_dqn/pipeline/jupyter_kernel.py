@@ -12,7 +12,7 @@ from jupyter_client.manager import AsyncKernelManager
 
 
 class FinishedNotebookKernelManager(AsyncKernelManager):
-    """nbclient's kernel manager (``NotebookClient.jupyter_kernel_class``), asked only to shut down
+    """nbclient's kernel manager (``NotebookClient.kernel_manager_class``), asked only to shut down
     kernels whose notebook has finished: it interrupts a kernel unless it is shutting down."""
 
     async def _async_interrupt_kernel(self) -> None:

@@ -87,7 +87,7 @@ def kernel_sockets() -> Iterator:
     """
     from traitlets.config import Config
 
-    quiet = {"NotebookClient": {"jupyter_kernel_class": KERNEL_MANAGER}}
+    quiet = {"NotebookClient": {"kernel_manager_class": KERNEL_MANAGER}}
     if sys.platform == "win32":
         yield Config(quiet)
         return
