@@ -42,3 +42,17 @@ def test_a_readme_without_the_markers_is_refused():
 
 def test_the_readme_is_short():
     assert len((ROOT / "README.md").read_text().splitlines()) <= 250
+
+
+def test_every_number_the_readme_types_is_in_the_page_it_comes_from():
+    """Outside the generated block the README quotes figures of speed only, each copied from
+    docs/performance.md, which gives its machine and command."""
+    import re
+
+    readme = (ROOT / "README.md").read_text()
+    start, end = readme.index(results_page.README_START), readme.index(results_page.README_END)
+    speed = readme[readme.index("## Speed"):].split("\n## ")[0]
+    performance = (ROOT / "docs" / "performance.md").read_text()
+    quoted = re.findall(r"\b\d+(?:\.\d+)?%", speed)
+    assert quoted and all(share in performance for share in quoted), quoted
+    assert start < end
