@@ -16,7 +16,9 @@
 #
 # A rigid pendulum of mass $m = 1$ kg and length $l = 1$ m, with viscous friction
 # $b = 0.1$, driven by a torque $u$ at its pivot. The angle $\theta$ is measured from the
-# **upright** position and wrapped to $[-\pi, \pi)$:
+# **upright** position and wrapped to $[-\pi, \pi)$, so $\theta = \pm\pi$ is hanging straight down: a
+# pendulum swinging through the bottom crosses from $+\pi$ to $-\pi$, and the angle plots below jump
+# there (they break the line rather than draw the jump):
 #
 # $$\ddot\theta = \frac{u - b\,\dot\theta + m g l \sin\theta}{m l^2}, \qquad g = 9.8.$$
 #

@@ -85,7 +85,9 @@ parameters = initial_parameters(np.random.default_rng(0), hidden_size=config.hid
 #
 # A ring: with capacity 4, the fifth and sixth transitions overwrite the first two.
 # "No replay" is this buffer with capacity equal to the batch size, so each update
-# sees exactly the latest 128 transitions.
+# sees exactly the latest 128 transitions. "No target" is the other ablation: the target network
+# is copied after every step (`target_period = 1`), so the TD target below is computed by the
+# network being trained.
 
 # %%
 buffer = BatchedReplay([4], device=torch.device("cpu"))

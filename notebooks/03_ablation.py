@@ -14,7 +14,8 @@
 # %% [markdown]
 # # 3 · One variant of the ablation
 #
-# This notebook is run once per variant (papermill sets `variant`). It reads the saved
+# This notebook is run once per variant (papermill sets `variant`). It first says what the
+# variant removes from DQN, why that should matter and what to expect; then it reads the saved
 # runs of the study and shows what that variant learned, over all seeds and for one
 # representative seed: the one whose final discounted return on the held-out test states is
 # the median. The table's "final" and "checkpoint" rows are scored on the test states (the
@@ -44,6 +45,15 @@ figures_dir = Path(figures_dir)
 figures_dir.mkdir(parents=True, exist_ok=True)
 HANGING_DOWN_STATE = np.array([HANGING_DOWN])
 study = Study.load(study_dir)
+display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.variant_why(variant)))
+
+# %% [markdown]
+# ## Its scores
+#
+# Mean ± σ over seeds with the 95% t-interval of the mean; then whether the expectation above held
+# is for the curves and maps below, and for the ablation's tests in 05 and 08.
+
+# %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
 
 # %% [markdown]

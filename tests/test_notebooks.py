@@ -164,3 +164,16 @@ def test_a_finished_notebook_s_kernel_is_shut_down_without_an_interrupt(monkeypa
     asyncio.run(manager._async_interrupt_kernel())  # what shutdown_kernel calls
     assert interrupted == [False]
     assert notebooks.KERNEL_MANAGER == f"{FinishedNotebookKernelManager.__module__}.FinishedNotebookKernelManager"
+
+
+def test_every_ablation_variant_says_what_it_removes_and_what_to_expect():
+    """03_ablation prints its variant's why before its results (the executed notebooks are read by
+    tests/test_pipeline.py); every variant has one."""
+    from pendulum_dqn.agent.config import VARIANTS
+    from pendulum_dqn.analysis.narration import VARIANT_WHY, variant_why
+
+    assert set(VARIANT_WHY) == set(VARIANTS)
+    assert all(len(parts) == 3 and all(parts) for parts in VARIANT_WHY.values())
+    source = (notebooks.NOTEBOOKS / "03_ablation.py").read_text()
+    assert source.index("narration.variant_why(variant)") < source.index("ablation_summaries(study)[variant]")
+    assert "What to expect" in variant_why("no-replay")

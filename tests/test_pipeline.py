@@ -11,6 +11,7 @@ from pendulum_dqn.agent.config import VARIANTS, variant_config
 from pendulum_dqn.agent.factors import cell_config
 from pendulum_dqn.analysis import phase2_plan
 from pendulum_dqn.analysis.diagnostics import SERIES
+from pendulum_dqn.analysis.narration import VARIANT_WHY
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.pipeline import baseline_store, cli, errors, notebooks, pdf, reproduce, run_store, study_definition
 from pendulum_dqn.pipeline.latex import latex_escape
@@ -64,6 +65,10 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
         assert outputs, name
         if name.startswith(("03", "04")):  # the figures show as pictures, not as "<Figure size ...>"
             assert sum("image/png" in o.get("data", {}) for o in outputs) >= 3, name
+        if name.startswith("03_ablation-"):  # its own variant's why, stated before its results
+            variant = name.removeprefix("03_ablation-")
+            shown = "".join("".join(o.get("data", {}).get("text/markdown", "")) for o in outputs)
+            assert VARIANT_WHY[variant][0] in shown, name
     summary = json.loads((build / "results" / "summary.json").read_text())
     assert set(summary["agents"]) == {*VARIANTS, "q-learning", "optimal"}
     for variant in VARIANTS:

@@ -171,3 +171,47 @@ def interaction_sentence(interactions: list[dict]) -> str:
     return (f"Exploratory: the largest chain is {' = '.join(top['names'])}, {top['estimate']:+.2f} "
             f"[{top['ci95'][0]:+.2f}, {top['ci95'][1]:+.2f}]; {clear} of {len(interactions)} chains' unadjusted "
             f"intervals exclude 0.")
+
+
+VARIANT_WHY = {
+    "standard": (
+        "Nothing: this is the course's DQN, the reference the other three are read against. Each update "
+        "draws a minibatch of 128 transitions from a ring buffer of the last 10,000, and the TD target comes "
+        "from a copy of the network refreshed every 100 steps.",
+        "Replay breaks the correlation between successive transitions (one minibatch mixes many episodes) and "
+        "reuses each transition many times. The target network holds the regression target still between "
+        "copies, so the network does not chase its own moving estimates.",
+        "If both mechanisms help here, this variant should learn the most reliably of the four: a rising "
+        "validation curve with a narrow band across seeds, and few runs that end far below their best."),
+    "no-target": (
+        "The target network: the copy is refreshed after every step (`target_period = 1`), so the TD target "
+        "moves with every update of the network it trains.",
+        "Bootstrapping from the network being updated can feed its errors back into its own targets; the "
+        "target network's delay damps that feedback. Replay is still on, and it already averages the targets "
+        "over many states.",
+        "If the delay matters on this task, the curves should fluctuate more than standard's and the final "
+        "score should fall; the course claims it performs similarly to standard, erratically at first."),
+    "no-replay": (
+        "The replay buffer's memory: it holds one minibatch, the last 128 transitions, so every update "
+        "trains on the most recent, strongly correlated steps, each reused about 128 times.",
+        "Correlated minibatches make each gradient follow the current trajectory, and old experience is "
+        "forgotten within about one episode, so the network can unlearn the states it no longer visits.",
+        "If replay's decorrelation and memory matter here, the seeds should spread more than standard's, "
+        "more runs should end far below their best, and the final score should fall; the course calls "
+        "replay critical."),
+    "no-replay-no-target": (
+        "Both: the buffer holds one minibatch and the target is refreshed after every step.",
+        "Each mechanism guards against a different failure (correlated data, a moving target); without "
+        "either, nothing damps the feedback of a correlated, self-referential regression.",
+        "If the two protect against different failures, removing both should hurt most of the four, and "
+        "the collapse of a run should be most common here."),
+}
+"""Per variant: what it removes, the mechanism that should matter, and what to expect, written
+before any result (03_ablation states them ahead of its outputs, which may contradict them)."""
+
+
+def variant_why(variant: str) -> str:
+    """A variant's Markdown paragraph: what is removed, why it should matter, and what to expect."""
+    removed, mechanism, expectation = VARIANT_WHY[variant]
+    return (f"**What this variant removes.** {removed}\n\n**Why it should matter.** {mechanism}\n\n"
+            f"**What to expect** (a prediction, before the results). {expectation}")
