@@ -256,3 +256,21 @@ def test_no_text_of_any_figure_is_clipped(study):
 def test_angle_traces_break_at_the_wrap():
     x, theta = figures.broken_at_wrap(np.arange(4.0), np.array([3.0, 3.1, -3.1, -3.0]))
     assert np.isnan(theta[2]) and np.isnan(x[2]) and theta[[0, 1, 3, 4]].tolist() == [3.0, 3.1, -3.1, -3.0]
+
+
+def test_no_legend_overlaps_a_title_or_an_axes(study):
+    """In every figure no legend's box meets a title's, and a figure's legend meets no axes (the
+    trajectory's legend once sat on its title)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    for name, figure in report_figures(study).items():
+        canvas = FigureCanvasAgg(figure)
+        canvas.draw()
+        renderer = canvas.get_renderer()
+        titles = [axis.title.get_window_extent(renderer) for axis in figure.axes if axis.get_title()]
+        panels = [axis.get_window_extent(renderer) for axis in figure.axes if axis.get_visible()]
+        for legend in [*figure.legends, *(axis.get_legend() for axis in figure.axes if axis.get_legend())]:
+            box = legend.get_window_extent(renderer)
+            assert not any(box.overlaps(title) for title in titles), f"{name}: a legend overlaps a title"
+            if legend in figure.legends:
+                assert not any(box.overlaps(panel) for panel in panels), f"{name}: a legend overlaps an axes"

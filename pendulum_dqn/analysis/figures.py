@@ -202,8 +202,6 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
                     label="upright zone (+1 reward)")
     axes[0].set_ylabel("θ (rad)")
     axes[0].set_ylim(-math.pi * 1.05, math.pi * 1.05)
-    axes[0].legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=SMALL_PT, borderaxespad=0.2,
-                   frameon=False)  # above the θ trace, not on it
     axes[1].plot(time, rollout.states[index, :, 1], color="#1b6ca8")
     axes[1].axhline(pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
     axes[1].axhline(-pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
@@ -217,6 +215,8 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
         axis.grid(alpha=0.3)
     print_style(*axes)
     axes[0].set_title(title, fontsize=TEXT_PT)
+    figure.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", fontsize=SMALL_PT,
+                  frameon=False)  # below the axes: neither on the traces nor on the title
     return save_figure(figure, out)
 
 
