@@ -88,8 +88,9 @@ display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name)))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
-# greedy policy. Where it disagrees with the torque map's structure, the network's values and
-# its actions were learned from different parts of the buffer.
+# greedy policy. Both maps come from the same $Q(s, \cdot)$: the torque map is its argmax, this
+# one its max. Where several actions have nearly the same value, the argmax can flip between
+# neighbouring states while the max barely moves, so the torque map can look noisier than this one.
 
 # %%
 outputs["value"]
@@ -97,6 +98,7 @@ outputs["value"]
 # %%
 at_rest = float(agent.value(HANGING_DOWN_STATE)[0])
 display(Markdown(narration.value_sentence(agent.value_map(grid), at_rest, agent.name)))
+display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[variant][0].spec.config.gamma)))
 
 # %% [markdown]
 # Where the greedy policy goes from 1,000 random resets (log scale): a policy that balances

@@ -177,3 +177,12 @@ def test_every_ablation_variant_says_what_it_removes_and_what_to_expect():
     source = (notebooks.NOTEBOOKS / "03_ablation.py").read_text()
     assert source.index("narration.variant_why(variant)") < source.index("ablation_summaries(study)[variant]")
     assert "What to expect" in variant_why("no-replay")
+
+
+def test_the_value_bound_sentence_names_overestimation_only_above_the_bound():
+    import numpy as np
+
+    from pendulum_dqn.analysis.narration import bound_sentence
+
+    assert "overestimates there" in bound_sentence(np.array([[1.0, 20.79]]), 0.95)
+    assert "stays below 20" in bound_sentence(np.array([[1.0, 12.0]]), 0.95)

@@ -113,6 +113,19 @@ def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
             f"it expects {at_rest:.2f}.")
 
 
+def bound_sentence(values: np.ndarray, gamma: float) -> str:
+    """Whether a value map (n_thetadot, n_theta) stays below 1/(1 − γ), the most any discounted return
+    can be when a step earns at most +1: a value above it is overestimation."""
+    bound, top = 1 / (1 - gamma), float(values.max())
+    remedy = ("the max over noisy estimates in the TD target biases them upward, and double DQN (a factor of the "
+              "gap study, 07) is designed to remove that bias")
+    if top > bound:
+        return (f"Its largest value, {top:.2f}, exceeds {bound:.0f} = 1/(1 − γ), the most any discounted return can be "
+                f"(a step earns at most +1): the network overestimates there. A likely cause: {remedy}.")
+    return (f"Its largest value, {top:.2f}, stays below {bound:.0f} = 1/(1 − γ), the most any discounted return can be "
+            f"(a step earns at most +1); a value above it would be overestimation: {remedy}.")
+
+
 def epsilon_sentence(config) -> str:
     """Where the ε schedule starts and ends, and over what share of training it anneals."""
     from ..agent.schedules import epsilon_at
