@@ -35,7 +35,9 @@ def findings(data: dict) -> list[str]:
     replay, target = _test(data, "ReplayCritical"), _test(data, "TargetNoImpact")
     over, share = _test(data, "ConfirmedOverCourse"), _test(data, "ConfirmedReachesTarget")
     closed = data["phase2"]["gap_closed"]
-    readout = data["phase2"]["course_readout"]["arms"]["standard"]["10"]
+    arms = data["phase2"]["course_readout"]["arms"]
+    readout = arms["standard"]["10"]
+    others = [arms[arm]["10"]["median"] for arm in ("no-target", "no-replay", "no-replay-no-target") if arm in arms]
     rows = [row for row in data["replication"]["rows"] if row["size"] == 10 and row["protocol"] == PROTOCOL]
     agree = [row["pairs_agree"]["share"] for row in rows]
     both = statistics.median(row["pairs_both_decided"]["share"] for row in rows)
@@ -53,7 +55,9 @@ def findings(data: dict) -> list[str]:
         f"{format_plain(100 * share['measured'] / optimum, 1)}% of the optimum, so \"≥ 95%\" {share['verdict']}.",
         f"Where \"13\" may have come from (a description): the best 10-episode moving average of a standard run's "
         f"training returns has a median of {format_plain(readout['median'])}, and {readout['reaching']} of "
-        f"{readout['runs']} runs reach 12.5.",
+        f"{readout['runs']} runs reach 12.5; the other variants' medians lie from {format_plain(min(others))} to "
+        f"{format_plain(max(others))}, so the same readout "
+        f"{'would not give' if min(others) > 11.5 else 'might give'} the course's 11 and 10.",
         f"Two disjoint 10-seed draws of the study agree on a course claim's verdict in a median "
         f"{format_plain(100 * statistics.median(agree), 0)}% of pairs ({format_plain(100 * min(agree), 0)}% to "
         f"{format_plain(100 * max(agree), 0)}% across claims; both decided in a median "
