@@ -91,6 +91,9 @@ display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name)))
 # greedy policy. Both maps come from the same $Q(s, \cdot)$: the torque map is its argmax, this
 # one its max. Where several actions have nearly the same value, the argmax can flip between
 # neighbouring states while the max barely moves, so the torque map can look noisier than this one.
+# Every value map, in each variant's notebook and in 04's for Q-learning and V*, shares one colour
+# scale, from −10 to 20 = 1/(1 − γ), so they can be compared; a value beyond either end takes that
+# end's colour (the colour bar's arrow).
 
 # %%
 outputs["value"]

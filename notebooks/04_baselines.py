@@ -75,7 +75,8 @@ if limit is not None:
 # The finest grid's lookahead policy, drawn as the DQN agents are: its greedy torque, its value
 # V*(s), and one episode from hanging down at rest. It is the reference every DQN map is read
 # against: where a learned policy's torque map differs from this one, the learned policy is
-# not optimal there.
+# not optimal there. Its value map shares the DQN maps' colour scale, from −10 to 20 = 1/(1 − γ):
+# the states that are about to spin, far below −10, take its bottom colour.
 
 # %%
 optimal_agent_ = optimal_view(optimal)

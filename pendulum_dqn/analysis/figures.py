@@ -148,7 +148,7 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, ou
 
 
 def _state_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, colour_label: str, cmap: str,
-                   norm=None, vmin=None, vmax=None, out=None) -> Figure:
+                   norm=None, vmin=None, vmax=None, extend: str = "neither", out=None) -> Figure:
     figure = StudyFigure(figsize=(3.5, 2.6), layout="constrained")
     axis = figure.subplots()
     dtheta, dspeed = grid.theta[1] - grid.theta[0], grid.thetadot[1] - grid.thetadot[0]
@@ -156,7 +156,7 @@ def _state_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, colour_la
               grid.thetadot[0] - dspeed / 2, grid.thetadot[-1] + dspeed / 2)
     image = axis.imshow(values, origin="lower", extent=extent, aspect="auto", cmap=cmap, norm=norm,
                         vmin=vmin, vmax=vmax, interpolation="nearest")
-    colourbar = figure.colorbar(image, ax=axis)
+    colourbar = figure.colorbar(image, ax=axis, extend=extend)
     colourbar.set_label(colour_label, fontsize=TEXT_PT)
     colourbar.ax.tick_params(labelsize=SMALL_PT)
     axis.axvline(0.0, color="white", linewidth=0.8, linestyle="--")
@@ -177,9 +177,21 @@ def policy_heatmap(torques: np.ndarray, grid: StateGrid, *, title: str, max_torq
                           vmin=-max_torque, vmax=max_torque, out=out)
 
 
-def value_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, out=None) -> Figure:
-    """V(s) = max_a Q(s, a) over the state grid; values (n_thetadot, n_theta)."""
-    return _state_heatmap(values, grid, title=title, colour_label="V(s) = max_a Q(s, a)", cmap="viridis", out=out)
+VALUE_SCALE = (-10.0, 20.0)
+"""Every value map's colour scale, the same for every variant, Q-learning and V*, so that maps
+compare: up to 1/(1 − γ) = 20 at the course's γ, the most a discounted return can be, and down to
+−10, below which a state is about to spin; values beyond either end take its colour (the colour
+bar's arrows), so an overestimate above 20 shows at the top."""
+
+
+def value_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, scale: tuple[float, float] = VALUE_SCALE,
+                  out=None) -> Figure:
+    """V(s) = max_a Q(s, a) over the state grid on the shared ``scale``; values (n_thetadot, n_theta)."""
+    low, high = scale
+    extend = {(False, False): "neither", (True, False): "min", (False, True): "max", (True, True): "both"}[
+        (bool(values.min() < low), bool(values.max() > high))]
+    return _state_heatmap(values, grid, title=title, colour_label="V(s) = max_a Q(s, a)", cmap="viridis",
+                          vmin=low, vmax=high, extend=extend, out=out)
 
 
 def visitation_heatmap(density: np.ndarray, grid: StateGrid, *, title: str, out=None) -> Figure:
