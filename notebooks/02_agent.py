@@ -25,6 +25,7 @@ seeds = 2
 figures_dir = "../build/figures"
 
 # %%
+import dataclasses
 import inspect
 from pathlib import Path
 
@@ -139,3 +140,25 @@ figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-
 # %%
 display(Markdown(narration.curves_sentence(short_study, "standard")
                  + f" ({episodes} episodes only: a check that training runs, not a result)."))
+
+# %% [markdown]
+# ## Try it
+#
+# Change one field of `trial` below and run the cell again: `target_period=1` removes the target
+# network, `replay_capacity=128` removes replay's memory, `loss="huber"` swaps the squared error for
+# the Huber loss (the gap study's first factor). The cell trains the changed configuration beside
+# the course's on the same seeds, so the difference is the change's and not the seed's. At tens of
+# episodes the difference is mostly noise: the greedy returns still climb, and a few seeds cannot
+# separate two variants (that is what 05's tests and 08's design are for). Expect the changed runs'
+# final returns to lie among the course's, unless the change breaks learning outright.
+
+# %%
+trial = dict(target_period=1)  # try: dict(replay_capacity=128), dict(loss="huber"), dict(learning_rate=1e-3)
+base = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
+changed = dataclasses.replace(base, **trial)
+tried = Study.from_results(train([RunSpec(name, s, config) for name, config in (("course", base), ("changed", changed))
+                                  for s in range(seeds)]))
+display(Markdown("\n".join(
+    ["| seed | the course's final return | the changed one's |", "|---|---|---|"]
+    + [f"| {s} | {a:.2f} | {b:.2f} |" for s, a, b in zip(range(seeds), tried.scores("course", "final"),
+                                                            tried.scores("changed", "final"))])))
