@@ -37,7 +37,8 @@ from IPython.display import Image, Markdown, display
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
-from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_view
+from pendulum_dqn.analysis.views import HANGING_DOWN, NAMED_STATES, action_values, representative_run, run_view
+from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
 
@@ -102,6 +103,21 @@ outputs["value"]
 at_rest = float(agent.value(HANGING_DOWN_STATE)[0])
 display(Markdown(narration.value_sentence(agent.value_map(grid), at_rest, agent.name)))
 display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[variant][0].spec.config.gamma)))
+
+# %% [markdown]
+# ## Q over the actions at three states
+#
+# The representative run's value of each of the 31 torques at three named states, its greedy
+# action starred. Near-flat curves are why the torque map can be noisy where the value map is
+# smooth; a curve above the dashed line 1/(1 − γ) is an overestimate.
+
+# %%
+run = representative_run(study, variant)
+gamma = run.spec.config.gamma
+named = dict(zip(NAMED_STATES, action_values(run, np.array(list(NAMED_STATES.values())))))
+figures.action_values_plot(named, torque_of_action(np.arange(len(next(iter(named.values())))), PendulumConfig()),
+                           bound=1 / (1 - gamma), title=f"{agent.name}: Q(s, a) at three states",
+                           out=figures_dir / f"{variant}-action-values")
 
 # %% [markdown]
 # Where the greedy policy goes from 1,000 random resets (log scale): a policy that balances

@@ -210,6 +210,9 @@ def report_figures(study) -> dict:
                                           claimed={"standard": 13.0, "no-replay": 11.0}, margin=1.0, optimum=12.7,
                                           target_share=0.95),
             "replication": figures.replication_plot(replication_rows()),
+            "action_values": figures.action_values_plot(
+                {"hanging down": np.linspace(0, 21, 31), "upright": np.ones(31)}, np.linspace(-5, 5, 31), bound=20.0,
+                title="standard (seed 0)"),
             "cells": figures.share_of_optimum_plot({f"{i} huber + double + adam + clip + lr + buffer":
                                                     np.array([0.9, 0.95, 0.97]) for i in range(17)},
                                                    target=0.95, row_height=0.17,

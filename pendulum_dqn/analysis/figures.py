@@ -202,6 +202,27 @@ def visitation_heatmap(density: np.ndarray, grid: StateGrid, *, title: str, out=
                           colour_label="fraction of visited states", cmap="magma", norm=norm, out=out)
 
 
+def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bound: float, title: str,
+                       out=None) -> Figure:
+    """Q(s, a) against the action's torque at a few named states: ``values`` maps a state's name to its
+    action values (A,); ``torques`` (A,) in N·m; a dashed line at ``bound`` = 1/(1 − γ), above which a
+    value can only be an overestimate."""
+    figure = StudyFigure(figsize=(3.5, 2.4), layout="constrained")
+    axis = figure.subplots()
+    for (name, q), colour in zip(values.items(), ("#1b6ca8", "#e07b00", "#c0392b", "#2a9d4b")):
+        axis.plot(torques, q, marker="o", markersize=2.5, linewidth=1.0, color=colour, label=name)
+        best = int(np.argmax(q))
+        axis.plot(torques[best], q[best], marker="*", markersize=7, color=colour)  # the greedy action
+    axis.axhline(bound, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8, label="1/(1 − γ)")
+    axis.set_xlabel("torque of the action u (N·m)")
+    axis.set_ylabel("Q(s, a)")
+    axis.set_title(title, fontsize=TEXT_PT)
+    axis.grid(alpha=0.3)
+    print_style(axis)
+    figure.legend(fontsize=SMALL_PT, loc="outside lower center", ncols=2, frameon=False)
+    return save_figure(figure, out)
+
+
 def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
                     pendulum: PendulumConfig = PendulumConfig(), out=None) -> Figure:
     """θ, θ̇, torque and reward against time for episode ``index`` of ``rollout``."""

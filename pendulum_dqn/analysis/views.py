@@ -27,6 +27,10 @@ from .evaluation import Policy, Rollouts, StateGrid, rollouts, visitation_densit
 
 HANGING_DOWN = (-math.pi, 0.0)
 """The example trajectory starts at rest, hanging straight down: a full swing-up."""
+NAMED_STATES = {"hanging down at rest": HANGING_DOWN, "upright at rest": (0.0, 0.0),
+                "upright, spinning at 10 rad/s": (0.0, 10.0)}
+"""The states whose action values 03_ablation draws: the swing-up's start, the goal, and a fast spin
+that the −100 for |θ̇| > 15 is near."""
 VISITATION_EPISODES = 1000
 VISITATION_SEED = 1000
 
@@ -77,3 +81,9 @@ def run_view(run: RunResult) -> PolicyView:
                 return single_q_values(run.parameters, torch.from_numpy(np.asarray(states))).amax(-1).numpy()
 
     return PolicyView(name=f"{run.spec.group} (seed {run.spec.seed})", policy=run_policy(run), value=value)
+
+
+def action_values(run: RunResult, states: np.ndarray) -> np.ndarray:
+    """A DQN run's final Q(s, ·) at ``states`` (N, 2): (N, A)."""
+    with torch.no_grad():
+        return single_q_values(run.parameters, torch.from_numpy(np.asarray(states, dtype=np.float64))).numpy()

@@ -159,7 +159,8 @@ NOTEBOOK_RUNS = (
     NotebookRun("02_agent.py", "02_agent", FIGURES, reads=(), writes=_figures("agent-epsilon", "agent-short-run"),
                 budget=("agent_notebook",)),
     *(NotebookRun("03_ablation.py", f"03_ablation-{variant}", {"study_dir": "runs", **FIGURES}, reads=("runs/",),
-                  writes=_figures(f"{variant}-curves") + _policy_figures(variant), fixed={"variant": variant},
+                  writes=_figures(f"{variant}-curves", f"{variant}-action-values") + _policy_figures(variant),
+                  fixed={"variant": variant},
                   budget=MAPS)
       for variant in VARIANTS),
     NotebookRun("04_baselines.py", "04_baselines", {"baselines_dir": "baselines", **FIGURES},
