@@ -148,9 +148,10 @@ display(Markdown(narration.curves_sentence(short_study, "standard")
 # network, `replay_capacity=128` removes replay's memory, `loss="huber"` swaps the squared error for
 # the Huber loss (the gap study's first factor). The cell trains the changed configuration beside
 # the course's on the same seeds, so the difference is the change's and not the seed's. At tens of
-# episodes the difference is mostly noise: the greedy returns still climb, and a few seeds cannot
-# separate two variants (that is what 05's tests and 08's design are for). Expect the changed runs'
-# final returns to lie among the course's, unless the change breaks learning outright.
+# episodes the difference is mostly noise: learning has barely started (the short run above may not
+# have climbed yet), and a few seeds cannot separate two variants (that is what 05's tests and 08's
+# design are for). Expect the changed runs' final returns to lie among the course's, unless the
+# change breaks learning outright.
 
 # %%
 trial = dict(target_period=1)  # try: dict(replay_capacity=128), dict(loss="huber"), dict(learning_rate=1e-3)

@@ -51,8 +51,9 @@ display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.varia
 # %% [markdown]
 # ## Its scores
 #
-# Mean ± σ over seeds with the 95% t-interval of the mean; then whether the expectation above held
-# is for the curves and maps below, and for the ablation's tests in 05 and 08.
+# Mean ± σ over seeds with the 95% t-interval of the mean. Read the expectation above against these
+# numbers, the curves and the maps below; the tests that decide it, across variants, are 05's
+# (phase 1, exploratory) and 08's (phase 2, confirmatory).
 
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))

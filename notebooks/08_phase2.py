@@ -143,10 +143,11 @@ display(Markdown("\n".join(rows)))
 
 # %%
 replicated = replication(phase1, phase2, sizes=tuple(replication_sizes), draws=replication_draws)
-figures.replication_plot(replicated["rows"], out=figures_dir / "replication")
+replication_figure = figures.replication_plot(replicated["rows"], out=figures_dir / "replication")
 display(Markdown(f"{replicated['pool_seeds']} pool seeds; sizes {replicated['sizes']}"
                  + (f" (skipped, too few seeds for two disjoint draws: {replicated['skipped_sizes']})"
                     if replicated["skipped_sizes"] else "") + f"; {replicated['draws']} pairs of draws each."))
+replication_figure
 
 # %%
 write_summary(results_dir / "phase2.json", finite(summary))

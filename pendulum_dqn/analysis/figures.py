@@ -247,7 +247,7 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
     for axis in axes:
         axis.grid(alpha=0.3)
     print_style(*axes)
-    axes[0].set_title(title, fontsize=TEXT_PT)
+    axes[0].set_title(title if len(title) <= 48 else title.replace(": ", ":\n", 1), fontsize=TEXT_PT)  # fits 3.5 in
     figure.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", fontsize=SMALL_PT,
                   frameon=False)  # below the axes: neither on the traces nor on the title
     return save_figure(figure, out)
