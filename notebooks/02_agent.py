@@ -149,7 +149,7 @@ display(Markdown(narration.curves_sentence(short_study, "standard")
 # the Huber loss (the gap study's first factor). The cell trains the changed configuration beside
 # the course's on the same seeds, so the difference is the change's and not the seed's. At tens of
 # episodes the difference is mostly noise: learning has barely started (the short run above may not
-# have climbed yet), and a few seeds cannot separate two variants (that is what 05's tests and 08's
+# have climbed yet), and a few seeds cannot separate two variants (that is what 07's tests and 06's
 # design are for). Expect the changed runs' final returns to lie among the course's, unless the
 # change breaks learning outright.
 

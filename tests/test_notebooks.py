@@ -167,14 +167,14 @@ def test_a_finished_notebook_s_kernel_is_shut_down_without_an_interrupt(monkeypa
 
 
 def test_every_ablation_variant_says_what_it_removes_and_what_to_expect():
-    """03_ablation prints its variant's why before its results (the executed notebooks are read by
+    """04_ablation prints its variant's why before its results (the executed notebooks are read by
     tests/test_pipeline.py); every variant has one."""
     from pendulum_dqn.agent.config import VARIANTS
     from pendulum_dqn.analysis.narration import VARIANT_WHY, variant_why
 
     assert set(VARIANT_WHY) == set(VARIANTS)
     assert all(len(parts) == 3 and all(parts) for parts in VARIANT_WHY.values())
-    source = (notebooks.NOTEBOOKS / "03_ablation.py").read_text()
+    source = (notebooks.NOTEBOOKS / "04_ablation.py").read_text()
     assert source.index("narration.variant_why(variant)") < source.index("ablation_summaries(study)[variant]")
     assert "What to expect" in variant_why("no-replay")
 
@@ -186,3 +186,14 @@ def test_the_value_bound_sentence_names_overestimation_only_above_the_bound():
 
     assert "overestimates there" in bound_sentence(np.array([[1.0, 20.79]]), 0.95)
     assert "stays below 20" in bound_sentence(np.array([[1.0, 12.0]]), 0.95)
+
+
+def test_no_notebook_reads_what_a_later_numbered_one_writes():
+    """The numbering is the learning path and the order of the data: a notebook reads only the
+    training, the baselines and what an earlier-numbered notebook writes."""
+    number = {run.name: int(run.name[:2]) for run in notebooks.NOTEBOOK_RUNS}
+    assert list(number.values()) == sorted(number.values())
+    for reader in notebooks.NOTEBOOK_RUNS:
+        for writer in notebooks.NOTEBOOK_RUNS:
+            if number[writer.name] > number[reader.name]:
+                assert not set(reader.reads) & set(writer.writes), f"{reader.name} reads {writer.name}'s files"

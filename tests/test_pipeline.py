@@ -65,8 +65,8 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
         assert outputs, name
         if name.startswith(("03", "04")):  # the figures show as pictures, not as "<Figure size ...>"
             assert sum("image/png" in o.get("data", {}) for o in outputs) >= 3, name
-        if name.startswith("03_ablation-"):  # its own variant's why, stated before its results
-            variant = name.removeprefix("03_ablation-")
+        if name.startswith("04_ablation-"):  # its own variant's why, stated before its results
+            variant = name.removeprefix("04_ablation-")
             shown = "".join("".join(o.get("data", {}).get("text/markdown", "")) for o in outputs)
             assert VARIANT_WHY[variant][0] in shown, name
     summary = json.loads((build / "results" / "summary.json").read_text())

@@ -17,9 +17,9 @@ def declared_jobs(build) -> dict:
 def test_the_declared_files_give_the_order_of_today(tmp_path):
     needs = reproduce.job_needs(declared_jobs(tmp_path.resolve()))
     both = ["baselines q-learning", "baselines optimum"]
-    waits = {"notebook 04_baselines": both, "notebook 07_gap_study": ["baselines optimum"],
-             "notebook 05_report": [*both, "baselines finite-horizon", "notebook 07_gap_study",
-                                    "notebook 08_phase2"]}  # 05 reads gap.json and phase2.json
+    waits = {"notebook 03_baselines": both, "notebook 05_gap_study": ["baselines optimum"],
+             "notebook 07_report": [*both, "baselines finite-horizon", "notebook 05_gap_study",
+                                    "notebook 06_phase2"]}  # 07 reads gap.json and phase2.json
     assert needs == {job: waits.get(job, []) for job in declared_jobs(tmp_path.resolve())}
     order = list(needs)
     assert order[:3] == [*both, "baselines finite-horizon"]  # the longest and most waited for: Dask starts them first

@@ -113,7 +113,7 @@ def test_the_sweep_notebook_runs_on_a_tiny_sweep(tmp_path):
                  "standard,no-target", "--seeds", "2", *TINY, "--out", str(out), "--report"]) == 0
     assert {p.name for p in (out / "figures").glob("*.pdf")} == {"sensitivity-learning_rate.pdf",
                                                                  "sensitivity-target_period.pdf"}
-    executed = json.loads((out / "notebook" / "06_sweep.ipynb").read_text())
+    executed = json.loads((out / "notebook" / "08_sweep.ipynb").read_text())
     outputs = [o for cell in executed["cells"] if cell["cell_type"] == "code" for o in cell.get("outputs", [])]
     assert sum("image/png" in o.get("data", {}) for o in outputs) >= 2
     assert not [o for o in outputs if o["output_type"] == "error"]

@@ -118,7 +118,7 @@ def bound_sentence(values: np.ndarray, gamma: float) -> str:
     can be when a step earns at most +1: a value above it is overestimation."""
     bound, top = 1 / (1 - gamma), float(values.max())
     remedy = ("the max over noisy estimates in the TD target biases them upward, and double DQN (a factor of the "
-              "gap study, 07) is designed to remove that bias")
+              "gap study, 05) is designed to remove that bias")
     if top > bound:
         return (f"Its largest value, {top:.2f}, exceeds {bound:.0f} = 1/(1 − γ), the most any discounted return can be "
                 f"(a step earns at most +1): the network overestimates there. A likely cause: {remedy}.")
@@ -220,7 +220,7 @@ VARIANT_WHY = {
         "the collapse of a run should be most common here."),
 }
 """Per variant: what it removes, the mechanism that should matter, and what to expect, written
-before any result (03_ablation states them ahead of its outputs, which may contradict them)."""
+before any result (04_ablation states them ahead of its outputs, which may contradict them)."""
 
 
 def variant_why(variant: str) -> str:

@@ -29,7 +29,7 @@ HANGING_DOWN = (-math.pi, 0.0)
 """The example trajectory starts at rest, hanging straight down: a full swing-up."""
 NAMED_STATES = {"hanging down at rest": HANGING_DOWN, "upright at rest": (0.0, 0.0),
                 "upright, spinning at 10 rad/s": (0.0, 10.0)}
-"""The states whose action values 03_ablation draws: the swing-up's start, the goal, and a fast spin
+"""The states whose action values 04_ablation draws: the swing-up's start, the goal, and a fast spin
 that the −100 for |θ̇| > 15 is near."""
 VISITATION_EPISODES = 1000
 VISITATION_SEED = 1000

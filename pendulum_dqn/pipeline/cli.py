@@ -160,7 +160,7 @@ def add_sweep(commands) -> None:
                        help=f"episodes of every run. Default: {DQNConfig.episodes}.")
     sweep.add_argument("--out", type=Path, required=True, metavar="DIR", help="the sweep's folder")
     sweep.add_argument("--report", action="store_true",
-                       help="then run notebooks/06_sweep.py on it into DIR/notebook and DIR/figures")
+                       help="then run notebooks/08_sweep.py on it into DIR/notebook and DIR/figures")
     add_executor_flags(sweep)
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -337,9 +337,9 @@ def run_sweep(args: argparse.Namespace) -> int:
             print(f"{args.out}: {len(runs)} runs in the grid, {trained} trained now", flush=True)
             if args.report:
                 folder = args.out.resolve()
-                execute_notebook(NOTEBOOKS / "06_sweep.py", folder / "notebook" / "06_sweep.ipynb",
+                execute_notebook(NOTEBOOKS / "08_sweep.py", folder / "notebook" / "08_sweep.ipynb",
                                  {"sweep_dir": str(folder), "figures_dir": str(folder / "figures")})
-                print(f"wrote {args.out / 'notebook' / '06_sweep.ipynb'} and {args.out / 'figures'}")
+                print(f"wrote {args.out / 'notebook' / '08_sweep.ipynb'} and {args.out / 'figures'}")
     except LockedError as error:
         raise CommandLineError(f"argument --out: {error}") from None
     except ExecutorError as error:

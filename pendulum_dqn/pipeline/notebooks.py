@@ -158,26 +158,26 @@ NOTEBOOK_RUNS = (
                 budget=("environment_notebook",)),
     NotebookRun("02_agent.py", "02_agent", FIGURES, reads=(), writes=_figures("agent-epsilon", "agent-short-run"),
                 budget=("agent_notebook",)),
-    *(NotebookRun("03_ablation.py", f"03_ablation-{variant}", {"study_dir": "runs", **FIGURES}, reads=("runs/",),
+    NotebookRun("03_baselines.py", "03_baselines", {"baselines_dir": "baselines", **FIGURES},
+                reads=("baselines/q-learning/", "baselines/optimal.npz"),
+                writes=_policy_figures("optimal") + _policy_figures("q-learning"), budget=MAPS),
+    *(NotebookRun("04_ablation.py", f"04_ablation-{variant}", {"study_dir": "runs", **FIGURES}, reads=("runs/",),
                   writes=_figures(f"{variant}-curves", f"{variant}-action-values") + _policy_figures(variant),
                   fixed={"variant": variant},
                   budget=MAPS)
       for variant in VARIANTS),
-    NotebookRun("04_baselines.py", "04_baselines", {"baselines_dir": "baselines", **FIGURES},
-                reads=("baselines/q-learning/", "baselines/optimal.npz"),
-                writes=_policy_figures("optimal") + _policy_figures("q-learning"), budget=MAPS),
-    NotebookRun("07_gap_study.py", "07_gap_study", {"study_dir": "runs", "gap_dir": "gap",
+    NotebookRun("05_gap_study.py", "05_gap_study", {"study_dir": "runs", "gap_dir": "gap",
                                                     "confirmation_dir": "confirmation", "baselines_dir": "baselines",
                                                     **FIGURES, **RESULTS},
                 reads=("gap/", "confirmation/", "runs/", "baselines/optimal.npz"),
                 writes=_figures("gap-effects", "gap-cells")
                 + _results("gap.json", "gap-macros.tex", "gap-effects-table.tex")),
-    NotebookRun("08_phase2.py", "08_phase2", {"phase2_dir": "phase2", "study_dir": "runs", "gap_dir": "gap",
+    NotebookRun("06_phase2.py", "06_phase2", {"phase2_dir": "phase2", "study_dir": "runs", "gap_dir": "gap",
                                               "confirmation_dir": "confirmation", **FIGURES, **RESULTS},
                 reads=("phase2/", "runs/", "gap/", "confirmation/"),
                 writes=_results("phase2.json", "replication.json") + _figures("replication", "phase2-levels"),
                 budget=("phase2_seeds", "replication_sizes", "replication_draws")),
-    NotebookRun("05_report.py", "05_report", {"study_dir": "runs", "baselines_dir": "baselines",
+    NotebookRun("07_report.py", "07_report", {"study_dir": "runs", "baselines_dir": "baselines",
                                               "extension_dir": "extension", **FIGURES, **RESULTS},
                 reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "baselines/finite-horizon.npz",
                        "results/gap.json", "results/phase2.json", "results/replication.json", "extension/"),
@@ -187,8 +187,11 @@ NOTEBOOK_RUNS = (
                            "quotes-table.tex", "robustness-table.tex",
                            "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),
 )
-"""Every notebook execution of ``reproduce``, in the order a reader meets them; reproduce.analyse
-derives from the reads and writes which waits for which (05_report after 07_gap_study, which writes gap.json)."""
+"""Every notebook execution of ``reproduce``, in the order a reader meets them, which is their numbering:
+the environment, the agent, the baselines (the optimum every later map is read against), the ablation,
+the gap study, phase 2, the report; the sweep runs apart. No notebook reads what a later-numbered one
+writes (tests/test_notebooks.py). reproduce.analyse derives from the reads and writes which waits for
+which (07_report after 05_gap_study and 06_phase2)."""
 
 
 def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:

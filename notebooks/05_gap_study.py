@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 7 · Beyond the course: what closes the gap to the optimum
+# # 5 · Beyond the course: what closes the gap to the optimum
 #
 # The course's DQN (squared TD loss, AdamW, no gradient clipping) ends some way below the
 # optimal controller. Six choices might close the gap: the three where Stable-Baselines3's

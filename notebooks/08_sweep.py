@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 6 · A sweep: how the score depends on each hyperparameter
+# # 8 · A sweep: how the score depends on each hyperparameter
 #
 # papermill runs this on a sweep folder (`python -m pendulum_dqn sweep --out DIR --report`,
 # or `nox -s sweep -- --set FIELD=V1,V2,...`). For each swept field: the score (the final

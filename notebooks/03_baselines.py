@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 4 · Baselines: tabular Q-learning and the optimal controller
+# # 3 · Baselines: tabular Q-learning and the optimal controller
 #
 # **Q-learning** on a 31 × 31 grid over θ × θ̇ (the course's tabular homework), with the
 # same γ, ε schedule, number of steps and random streams as DQN.

@@ -12,9 +12,9 @@
 # ---
 
 # %% [markdown]
-# # 8 · Phase 2: the confirmatory study
+# # 6 · Phase 2: the confirmatory study
 #
-# Phase 1 (notebooks 3 to 7) was exploratory: its measurements were worked out after its data.
+# Phase 1 (notebooks 4, 5 and 7) was exploratory: its measurements were worked out after its data.
 # Phase 2 fixes them first. The plan (`pendulum_dqn/analysis/phase2_plan.py`) holds every test:
 # its score, margin or direction, α and family, and the code that decides it
 # (`analysis/phase2_analysis.py`). Its SHA-256 was recorded in a commit of its own

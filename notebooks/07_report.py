@@ -12,10 +12,10 @@
 # ---
 
 # %% [markdown]
-# # 5 · The report: the ablation, the baselines, the course report's claims
+# # 7 · The report: the ablation, the baselines, the course report's claims
 #
 # Everything the LaTeX report quotes is computed here from the saved runs, the baselines
-# and the gap study's `gap.json` (written by `07_gap_study`), and written to `results_dir`:
+# and the gap study's `gap.json` (written by `05_gap_study`), and written to `results_dir`:
 # `summary.json`, the macros every number of the report comes from, and the generated
 # tables. The analysis plan (`pendulum_dqn/analysis/plan.py`) fixes every test.
 
@@ -54,7 +54,7 @@ optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 gap = json.loads((results_dir / "gap.json").read_text())
 extension = load_extension(extension_dir, study)  # None unless `reproduce --extend` trained it with this code
 summary = study_summary(study, tabular, optimal, gap, extension)
-summary["phase2"] = json.loads((results_dir / "phase2.json").read_text())  # written by 08_phase2
+summary["phase2"] = json.loads((results_dir / "phase2.json").read_text())  # written by 06_phase2
 summary["replication"] = json.loads((results_dir / "replication.json").read_text())  # and this
 # the third draw of the same tests: the verdicts phase 1's earlier training published, where its plan had the same rule
 summary["replication"]["earlier_training"] = phase2_latex.earlier_verdicts()

@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 3 · One variant of the ablation
+# # 4 · One variant of the ablation
 #
 # This notebook is run once per variant (papermill sets `variant`). It first says what the
 # variant removes from DQN, why that should matter and what to expect; then it reads the saved
@@ -52,8 +52,8 @@ display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.varia
 # ## Its scores
 #
 # Mean ± σ over seeds with the 95% t-interval of the mean. Read the expectation above against these
-# numbers, the curves and the maps below; the tests that decide it, across variants, are 05's
-# (phase 1, exploratory) and 08's (phase 2, confirmatory).
+# numbers, the curves and the maps below; the tests that decide it, across variants, are 07's
+# (phase 1, exploratory) and 06's (phase 2, confirmatory).
 
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
@@ -93,7 +93,7 @@ display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name)))
 # greedy policy. Both maps come from the same $Q(s, \cdot)$: the torque map is its argmax, this
 # one its max. Where several actions have nearly the same value, the argmax can flip between
 # neighbouring states while the max barely moves, so the torque map can look noisier than this one.
-# Every value map, in each variant's notebook and in 04's for Q-learning and V*, shares one colour
+# Every value map, in each variant's notebook and in 03's for Q-learning and V*, shares one colour
 # scale, from −10 to 20 = 1/(1 − γ), so they can be compared; a value beyond either end takes that
 # end's colour (the colour bar's arrow).
 
