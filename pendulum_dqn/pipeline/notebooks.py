@@ -7,6 +7,7 @@ from __future__ import annotations
 import ast
 import contextlib
 import dataclasses
+import os
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -111,7 +112,7 @@ class NotebookRun:
     """One execution of a notebook, and the build files it reads and writes.
 
     Every path is relative to the build folder; one ending in ``/`` is a folder and all it holds.
-    ``folders`` are its path parameters (each the absolute path of a build folder when it runs),
+    ``folders`` are its path parameters (each a build folder, given relative to notebooks/ where it runs),
     ``fixed`` its other parameters for this run, ``budget`` the :class:`Budget` fields passed as
     parameters (a dict-valued one passes its items).
     """
@@ -203,7 +204,9 @@ def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:
             value = getattr(budget, field)
             value = list(value) if isinstance(value, tuple) else value  # papermill passes lists, not tuples
             settings.update(value if isinstance(value, dict) else {field: value})
-        folders = {name: str(build / folder) for name, folder in run.folders.items()}
+        # relative to the notebooks' folder, where they run: the parameters cell then shows "../build/runs",
+        # not the build machine's absolute path
+        folders = {name: os.path.relpath(build / folder, NOTEBOOKS) for name, folder in run.folders.items()}
         runs.append((run.source, run.name, {**run.fixed, **settings, **folders}))
     return runs
 
@@ -214,9 +217,12 @@ def declared_files(name: str, parameters: dict, build: Path) -> tuple[tuple[str,
     run = next((run for run in NOTEBOOK_RUNS if run.name == name), None)
     reads, writes = (run.reads, run.writes) if run is not None else ((), ())
     for parameter, value in parameters.items():
-        if not isinstance(value, str) or not Path(value).is_relative_to(build):
+        if not isinstance(value, str):
             continue
-        folder = Path(value).relative_to(build).as_posix().rstrip("/") + "/"
+        path = Path(os.path.normpath(NOTEBOOKS / value))  # a relative path is the notebooks' folder's
+        if not path.is_relative_to(build):
+            continue
+        folder = path.relative_to(build).as_posix().rstrip("/") + "/"
         if not any(path == folder or path.startswith(folder) for path in reads + writes):
             raise PipelineError(f"notebook {name}: parameter {parameter!r} is {value}, but pipeline/notebooks.py "
                                 f"declares no file of {folder} that it reads or writes")

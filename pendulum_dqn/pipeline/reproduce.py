@@ -157,7 +157,7 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
     the extension's runs too (``extension/``: exploratory, twice the episodes; Budget.extension_specs),
     which the report includes when they are there and were trained by this code."""
     budget = SMOKE if smoke else FULL
-    build = build.resolve()  # notebooks run in notebooks/, so every path they get is absolute
+    build = build.resolve()  # notebooks run in notebooks/, and get their folders relative to it
     build.mkdir(parents=True, exist_ok=True)
     with exclusive_lock(build / ".lock", f"the build folder {build}"):
         def stage(name, work):
