@@ -236,6 +236,11 @@ def readout_macros(readout: dict) -> dict[str, str]:
     return macros
 
 
+def plan_rows(replication: dict, size: int) -> list[dict]:
+    """The replication study's rows at ``size`` seeds a draw under the plan's protocol, one per claim."""
+    return [row for row in replication["rows"] if row["size"] == size and row["protocol"] == PROTOCOL]
+
+
 def mid_size(sizes: list[int]) -> int:
     """The replication size the text quotes beside the largest: the one nearest 10 seeds a study."""
     return min(sizes, key=lambda size: (abs(size - 10), size))
@@ -255,7 +260,7 @@ def replication_macros(replication: dict | None) -> dict[str, str]:
     macros["ReplicationMidSize"], macros["ReplicationMaxSize"] = (format_number(size) for size in sizes.values())
     macros["ReplicationMaxUsed"] = format_number(2 * sizes["max"])
     for label, size in sizes.items():
-        rows = [row for row in replication["rows"] if row["size"] == size and row["protocol"] == PROTOCOL]
+        rows = plan_rows(replication, size)
         for key, what in (("pairs_agree", "agree"), ("pairs_both_decided", "both decided"),
                           ("single_agrees_with_pool", "single agrees")):
             shares = [row[key]["share"] for row in rows]
