@@ -133,6 +133,14 @@ class Cluster:
         return self.start("distributed.cli.dask_worker", self.address, "--nthreads", "1", "--host", "127.0.0.1",
                           "--no-dashboard", "--no-nanny", *extra, env=env)
 
+    def wait_for_workers(self, n: int, timeout: float = 120.0) -> None:
+        """Until the scheduler holds ``n`` workers: a worker whose preload imports the package can
+        register seconds after its process starts, after a study's preflight has already run."""
+        from distributed import Client
+
+        with Client(self.address, timeout=timeout) as client:
+            client.wait_for_workers(n, timeout=timeout)
+
     def accepts(self) -> bool:
         with socket.socket() as probe:
             return probe.connect_ex(("127.0.0.1", self.port)) == 0
@@ -171,6 +179,7 @@ def test_a_cluster_with_a_worker_killed_midway_gives_the_local_files(cluster, tm
     expected = in_process_files(tmp_path / "one-process")
     doomed = cluster.worker()
     cluster.worker()
+    cluster.wait_for_workers(2)
     out = tmp_path / "cluster"
     command = subprocess.Popen([sys.executable, "-m", "pendulum_dqn", "train", *STUDY, "--scheduler", cluster.address,
                                 "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -204,6 +213,7 @@ def test_a_worker_killed_during_the_preflight_is_dropped_and_the_study_gives_the
     preload.write_text(SLOW_PREFLIGHT)
     cluster.worker()
     doomed = cluster.worker(env={"PREFLIGHT_STARTED": str(started)}, preload=str(preload))
+    cluster.wait_for_workers(2)  # else the preflight may run before the doomed worker has joined
     out = tmp_path / "cluster"
     command = subprocess.Popen([sys.executable, "-m", "pendulum_dqn", "train", *STUDY, "--scheduler", cluster.address,
                                 "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
