@@ -25,7 +25,7 @@ from pendulum_dqn.agent.schedules import learning_starts
 from pendulum_dqn.agent.streams import RunStreams, evaluation_states
 from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.training.native import kernel as native
-from pendulum_dqn.training.native.golden import GOLDEN_KERNEL
+from pendulum_dqn.training.native.golden import GOLDEN_DIAGNOSTICS, GOLDEN_KERNEL, GOLDEN_RUNS
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.torch_engine.optimizer import BETAS, EPS
 from pendulum_dqn.training.trainer import train
@@ -38,16 +38,6 @@ GAP_CELL = dataclasses.replace(SHORT, loss="huber", double_q=True, optimizer="ad
 CASES = {**{variant: variant_config(variant, SHORT)
             for variant in ("standard", "no-target", "no-replay", "no-replay-no-target")},
          "gap-cell": GAP_CELL}
-
-GOLDEN_RUNS = {
-    "standard": "c9f71db77db1e5951281c2c92eaee930a8522d39b00617be247d2f06f5e1c05b",
-    "no-target": "e97b2b787737148456ad7755175ead862b894e6ee61d12406d79ad5500ef809e",
-    "no-replay": "d43352a7d8da65b9032c8dd989d659033a448c463af323aa3840fd9b1ce745fa",
-    "no-replay-no-target": "2e2c3eed69254406e980eb2a0df3ede5ad5cd27b9ef8e8e0c19ad60c2cf4e406",
-    "gap-cell": "1ea96159302a19eaf9b0f0640212d56ec6853c4a75ae2542651ba0daef89ce02",
-}
-"""SHA-256 of each case's trained run (every array of its RunResult, seed 3), recorded once as GOLDEN_KERNEL."""
-
 
 def case_inputs(config: DQNConfig, seed: int = 7) -> dict:
     """What NativeEngine hands the kernel for one run of ``config``: weights, per-episode draws
@@ -177,15 +167,6 @@ def test_every_target_gives_the_golden_bits(cases, tmp_path, compiler, target):
 
 DIAGNOSTIC_FIELDS = ("eval_greedy_value", "eval_parameter_norm")
 """RunResult's fields added after GOLDEN_RUNS was recorded: their digest is GOLDEN_DIAGNOSTICS."""
-
-GOLDEN_DIAGNOSTICS = {
-    "standard": "b3e4235bec459bef221e7dbef9b73f3ce861bf7363901703dafca4686f23ff98",
-    "no-target": "74bbdd7345392ec1ca0cea457fc10cc77f74dab153959aa2ccc42d57494c18a7",
-    "no-replay": "8042bf0b8bc3c0fac036e16ae8a452fce69266b59296fe4f182c32abc0ae2326",
-    "no-replay-no-target": "d9250321de929dc1ac52184cce7a3c117b8f19f8815c65dc63506c26d2cd88e5",
-    "gap-cell": "c10f3c3bf7dd845181eccfc5614f1eeb1228a7f55288cbb3e2b1710d12cd394c",
-}
-"""SHA-256 of each case's DIAGNOSTIC_FIELDS, recorded once when they were added."""
 
 
 def run_digest(result, fields: Sequence[str]) -> str:

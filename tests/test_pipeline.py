@@ -244,7 +244,8 @@ def test_failing_notebook_stops_reproduce_and_leaves_no_stale_report(smoke_build
 
 
 def test_cache_key_hashes_every_module_the_trainer_runs():
-    """The modules a fresh interpreter loads for the trainer and the run files are all hashed.
+    """The modules a fresh interpreter loads for the trainer and the run files are all hashed, the
+    kernel package's (training/native/) by its golden digests.
 
     The package's own ``__init__`` (the public face, which also loads the Gymnasium form) is
     kept out by a bare stand-in for the top-level package; the subpackages' ``__init__`` files
@@ -264,12 +265,16 @@ def test_cache_key_hashes_every_module_the_trainer_runs():
     for name in inits:
         body = ast.parse((run_store.PACKAGE / name).read_text()).body
         assert len(body) == 1 and isinstance(body[0], ast.Expr), f"{name} holds code the cache key does not hash"
-    assert loaded - inits <= set(run_store.TRAINING_SOURCES), loaded - inits - set(run_store.TRAINING_SOURCES)
+    kernel_package = {name for name in loaded - inits if name.startswith(run_store.KERNEL_PACKAGE)}
+    assert "training/native/kernel.py" in kernel_package
+    assert loaded - inits - kernel_package <= set(run_store.TRAINING_SOURCES), \
+        loaded - inits - kernel_package - set(run_store.TRAINING_SOURCES)
     assert {"training/update.py", "agent/losses.py", "training/torch_engine/optimizer.py", "training/trainer.py",
-            "agent/replay.py", "training/engines.py", "training/native/kernel.py",
-            run_store.KERNEL_BITS} <= set(run_store.TRAINING_SOURCES)
-    # the C kernel is keyed by its golden bits (tests/test_cpu_targets.py holds every build to them)
-    assert not {name for name in run_store.TRAINING_SOURCES if name.endswith((".c", ".h"))}
+            "agent/replay.py", "training/engines.py", run_store.KERNEL_BITS} <= set(run_store.TRAINING_SOURCES)
+    # the kernel package is keyed by its golden bits (tests/test_cpu_targets.py holds every build, and the
+    # trainer through it, to them), not by its source
+    assert [name for name in run_store.TRAINING_SOURCES if name.startswith(run_store.KERNEL_PACKAGE)] == \
+        [run_store.KERNEL_BITS]
 
 
 def assert_summary_contract(summary: dict, budget) -> None:

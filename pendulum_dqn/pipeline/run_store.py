@@ -62,12 +62,15 @@ def package_imports(*roots: str) -> tuple[str, ...]:
 
 
 KERNEL_BITS = "training/native/golden.py"
-TRAINING_SOURCES = package_imports("training/trainer.py", "storage/store.py") + (KERNEL_BITS,)
+KERNEL_PACKAGE = "training/native/"
+TRAINING_SOURCES = tuple(name for name in package_imports("training/trainer.py", "storage/store.py")
+                         if not name.startswith(KERNEL_PACKAGE)) + (KERNEL_BITS,)
 """The files whose content decides a run's numbers (and its file format): the cache key hashes them.
 Every module the trainer and the run files load, ``agent/tabular.py`` (a tabular spec's type) too:
-an edit there retrains the DQN runs, the price of a key that misses nothing. The C kernel enters by
-its golden digests (``KERNEL_BITS``), which every build is tested to give, not by its source: a
-faster kernel with the same bits keeps the cache."""
+an edit there retrains the DQN runs, the price of a key that misses nothing. The kernel package
+(``training/native/``: the C kernel and its Python bindings and build) enters by its golden digests
+(``KERNEL_BITS``), which every build and the trainer through it are tested to give, not by its
+source: a faster or reorganized kernel with the same bits keeps the cache."""
 
 
 def code_version(sources) -> str:
