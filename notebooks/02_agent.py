@@ -38,6 +38,7 @@ from pendulum_dqn.agent.network import initial_parameters
 from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.agent.replay import BatchedReplay
 from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis.numbers import format_plain
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
@@ -161,5 +162,5 @@ tried = Study.from_results(train([RunSpec(name, s, config) for name, config in (
                                   for s in range(seeds)]))
 display(Markdown("\n".join(
     ["| seed | the course's final return | the changed one's |", "|---|---|---|"]
-    + [f"| {s} | {a:.2f} | {b:.2f} |" for s, a, b in zip(range(seeds), tried.scores("course", "final"),
-                                                            tried.scores("changed", "final"))])))
+    + [f"| {s} | {format_plain(a)} | {format_plain(b)} |"
+       for s, a, b in zip(range(seeds), tried.scores("course", "final"), tried.scores("changed", "final"))])))

@@ -35,6 +35,7 @@ from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.analysis import narration
 from pendulum_dqn.analysis.evaluation import StateGrid
+from pendulum_dqn.analysis.numbers import format_plain
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_view
 from pendulum_dqn.baselines.q_learning import GROUP
@@ -58,16 +59,17 @@ display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optima
 # return is measured on the held-out test states.
 
 # %%
-changes = [""] + [f"{c:.3f}" for c in optimal.refinement_changes()]
+changes = [""] + [format_plain(c, 3) for c in optimal.refinement_changes()]
 display(Markdown("\n".join(
     ["| grid | E[V*(s0)] | change | lookahead return on the test states (discounted) |", "|---|---|---|---|"]
-    + [f"| {n}×{n} | {v:.3f} | {c} | {r:.3f} |"
+    + [f"| {n}×{n} | {format_plain(v, 3)} | {c} | {format_plain(r, 3)} |"
        for n, v, c, r in zip(optimal.resolutions, optimal.expected_start_value, changes,
                              optimal.test_lookahead_discounted)])))
 limit = optimal.extrapolated()
 if limit is not None:
-    display(Markdown(f"Richardson: E[V*(s0)] → **{limit.limit:.3f}** (observed order {limit.order:.2f}; the finest "
-                     f"grid lies {limit.error:.3f} from the limit)."))
+    display(Markdown(f"Richardson: E[V*(s0)] → **{format_plain(limit.limit, 3)}** (observed order "
+                     f"{format_plain(limit.order)}; the finest grid lies {format_plain(limit.error, 3)} from the "
+                     "limit)."))
 
 # %% [markdown]
 # ## The optimal controller
@@ -136,5 +138,5 @@ tabular_outputs["trajectory"]
 # %%
 display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), "Tabular Q-learning")
                  + " Its final discounted return on the test states is "
-                 f"{tabular.scores(GROUP, 'final').mean():.2f} (mean over seeds) against the optimal controller's "
-                 f"{optimal.test_discounted_return.mean():.2f}."))
+                 f"{format_plain(tabular.scores(GROUP, 'final').mean())} (mean over seeds) against the optimal "
+                 f"controller's {format_plain(optimal.test_discounted_return.mean())}."))

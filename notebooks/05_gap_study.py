@@ -44,8 +44,18 @@ from IPython.display import Markdown, display
 from pendulum_dqn.agent.factors import CONFIRMATION_GROUP, cell_label
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.gap_study import gap_summary
+from pendulum_dqn.analysis.numbers import (
+    format_p,
+    format_percent,
+    format_plain,
+    format_setting,
+    format_signed,
+    plain_effect,
+    plain_percent_interval,
+)
 from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline import gap_study_report
+from pendulum_dqn.pipeline.study_definition import confirmation_cell
 from pendulum_dqn.pipeline.summary import finite, write_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
@@ -58,13 +68,14 @@ confirmation = Study.load(confirmation_dir)
 pilot = Study.load(study_dir, groups=("standard",))  # the design power's spread: the base config, other seeds
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 ceiling = float(optimal.test_discounted_return.mean())
-summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, optimal.test_discounted_return))  # no inf in JSON
+confirmed = confirmation_cell(Path(gap_dir))  # the cell reproduce chose once the factorial was trained
+summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, confirmed, optimal.test_discounted_return))
 design = summary["design"]
 display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({design['seeds_per_cell']} per cell), "
                  f"seeds {min(min(c['seeds']) for c in design['cells'])} to "
                  f"{max(max(c['seeds']) for c in design['cells'])}; defining relation "
                  f"{' = '.join(['I', *design['defining_relation']])} (resolution {design['resolution']}); "
-                 f"optimum on the test states {ceiling:.2f}."))
+                 f"optimum on the test states {format_plain(ceiling)}."))
 
 # %% [markdown]
 # ## The design
@@ -92,9 +103,10 @@ display(Markdown("\n".join(
 rows = ["| response | factor | effect [95% CI] | p | p_Holm | verdict | design power | MDE |",
         "|---|---|---|---|---|---|---|---|"]
 for e in summary["effects"]:
-    rows.append(f"| {e['score']} | {e['label']} | {e['estimate']:+.2f} [{e['ci95'][0]:+.2f}, {e['ci95'][1]:+.2f}] "
-                f"| {e['p']:.4f} | {e['p_holm']:.4f} | **{e['verdict']}** | {e['design_power']:.2f} "
-                f"| {e['mde'] if e['mde'] is None else round(e['mde'], 2)} |")
+    rows.append(f"| {e['score']} | {e['label']} | {plain_effect(e['estimate'], e['ci95'])} "
+                f"| {format_p(e['p'])} | {format_p(e['p_holm'])} | **{e['verdict']}** "
+                f"| {format_plain(e['design_power'])} "
+                f"| {format_plain(e['mde'])} |")
 display(Markdown("\n".join(rows)))
 
 # %%
@@ -102,14 +114,16 @@ figures.effects_plot(summary["effects"], titles={"final": "final test score", "b
                                                  "collapse": "collapse rate"}, out=figures_dir / "gap-effects")
 
 # %%
+power = summary["power"]["final"]
 decided = {r: [e for e in summary["effects"] if e["score"] == r and e["verdict"] != "inconclusive"]
            for r in ("final", "best", "collapse")}
 display(Markdown(" ".join(
     f"On the {response} {'score' if response != 'collapse' else 'rate'}, "
-    + (", ".join(f"{e['label']} {e['verdict']} ({e['estimate']:+.2f})" for e in found) or "no factor is decided")
+    + (", ".join(f"{e['label']} {e['verdict']} ({format_signed(e['estimate'])})" for e in found)
+       or "no factor is decided")
     + "." for response, found in decided.items())
-    + f" Design power at an effect of {summary['power']['final']['effect']:g} on the final score: "
-      f"{summary['power']['final']['design_power']:.2f} (MDE {summary['power']['final']['mde']:.2f})."))
+    + f" Design power at an effect of {format_setting(power['effect'])} on the final score: "
+      f"{format_plain(power['design_power'])} (MDE {format_plain(power['mde'])})."))
 
 # %% [markdown]
 # ## Interactions (exploratory)
@@ -119,7 +133,7 @@ display(Markdown(" ".join(
 
 # %%
 display(Markdown("\n".join(["| alias chain | effect [95% CI] |", "|---|---|"] + [
-    f"| {' = '.join(i['names'])} | {i['estimate']:+.2f} [{i['ci95'][0]:+.2f}, {i['ci95'][1]:+.2f}] |"
+    f"| {' = '.join(i['names'])} | {plain_effect(i['estimate'], i['ci95'])} |"
     for i in summary["interactions"]])))
 display(Markdown(narration.interaction_sentence(summary["interactions"])))
 
@@ -153,10 +167,10 @@ display(Markdown(f"{sum(c['collapse']['count'] for c in summary['cells'])} of {d
 # %%
 c = summary["confirmation"]
 display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–{c['seeds'][-1]} its final score "
-                 f"is {c['final']:.2f}, **{100 * c['share']:.1f}%** [{100 * c['ci95'][0]:.1f}, "
-                 f"{100 * c['ci95'][1]:.1f}] of the optimum: \"reaches 95%\" **{c['verdict']}** (p = {c['p']:.4f}; "
-                 f"design power {c['design_power']:.2f} at a true share of "
-                 f"{100 * (summary['target_share'] + c['minimal_effect']):.0f}%). "
+                 f"is {format_plain(c['final'])}, **{format_percent(c['share'], 1)}%** "
+                 f"{plain_percent_interval(c['ci95'], 1)} of the optimum: \"reaches 95%\" **{c['verdict']}** "
+                 f"(p = {format_p(c['p'])}; design power {format_plain(c['design_power'])} at a true share of "
+                 f"{format_percent(summary['target_share'] + c['minimal_effect'])}%). "
                  f"{c['collapse']['count']} of {c['collapse']['n']} confirmation runs collapse."))
 
 # %% [markdown]

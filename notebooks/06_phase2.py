@@ -47,6 +47,7 @@ from pathlib import Path
 from IPython.display import Markdown, display
 
 from pendulum_dqn.analysis import figures, phase2_plan
+from pendulum_dqn.analysis.numbers import format_p, format_percent, format_plain, plain_interval
 from pendulum_dqn.analysis.replication import replication
 from pendulum_dqn.pipeline.phase2_report import phase2_summary
 from pendulum_dqn.pipeline.summary import finite, write_summary
@@ -70,7 +71,7 @@ display(Markdown(
 
 # %%
 display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
-    f"{entry['id']} {entry['pilot_estimate']:.2f}" for entry in summary["power"]) + "."))
+    f"{entry['id']} {format_plain(entry['pilot_estimate'])}" for entry in summary["power"]) + "."))
 
 # %% [markdown]
 # ## The verdicts
@@ -82,9 +83,8 @@ display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
 # %%
 rows = ["| family | claim | measure | estimate | 95% interval | p (Holm) | verdict |", "|---|---|---|---|---|---|---|"]
 for test in summary["tests"]:
-    low, high = test["ci95"]
-    rows.append(f"| {test['family']} | {test['claim']} | {test['measure']} | {test['measured']:.2f} "
-                f"| [{low:.2f}, {high:.2f}] | {test['p_holm']:.3f} | {test['verdict']} |")
+    rows.append(f"| {test['family']} | {test['claim']} | {test['measure']} | {format_plain(test['measured'])} "
+                f"| {plain_interval(test['ci95'])} | {format_p(test['p_holm'])} | {test['verdict']} |")
 display(Markdown("\n".join(rows)))
 
 # %% [markdown]
@@ -107,8 +107,9 @@ figures.levels_plot({arm: phase2.scores(arm, "final") for arm in phase2.groups},
 
 # %%
 closed = summary["gap_closed"]
-display(Markdown(f"The confirmed cell closes {closed['estimate']:.0%} of the course cell's gap "
-                 f"(95% interval {closed['ci95'][0]:.0%} to {closed['ci95'][1]:.0%}, {closed['seeds']} seeds)."))
+display(Markdown(f"The confirmed cell closes {format_percent(closed['estimate'])}% of the course cell's gap "
+                 f"(95% interval {format_percent(closed['ci95'][0])}% to {format_percent(closed['ci95'][1])}%, "
+                 f"{closed['seeds']} seeds)."))
 
 # %% [markdown]
 # ## Where "roughly 13" may have come from
@@ -124,7 +125,8 @@ readout = summary["course_readout"]
 rows = ["| arm | window | median best | runs reaching 12.5 |", "|---|---|---|---|"]
 for arm, windows in readout["arms"].items():
     for window, entry in windows.items():
-        rows.append(f"| {arm} | {window} episodes | {entry['median']:.2f} | {entry['reaching']} of {entry['runs']} |")
+        rows.append(f"| {arm} | {window} episodes | {format_plain(entry['median'])} "
+                    f"| {entry['reaching']} of {entry['runs']} |")
 display(Markdown("\n".join(rows)))
 
 # %% [markdown]

@@ -35,7 +35,15 @@ from IPython.display import Markdown, display
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration, phase2_plan
 from pendulum_dqn.analysis.extension import LONG_CELLS
-from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
+from pendulum_dqn.analysis.numbers import (
+    format_p,
+    format_percent,
+    format_plain,
+    plain_effect,
+    plain_interval,
+    plain_percent_interval,
+)
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
@@ -102,8 +110,8 @@ display(Markdown(narration.ablation_sentence(summary)))
 # %%
 display(Markdown("\n".join(["| family | claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | detectable |",
                             "|---|---|---|---|---|---|---|---|"] + [
-    f"| {c['family']} | {c['name']} | {c['measured']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}] | {c['p']:.4f} "
-    f"| {c['p_holm']:.4f} | {c['verdict_unadjusted']} | **{c['verdict']}** | "
+    f"| {c['family']} | {c['name']} | {format_plain(c['measured'])} {plain_interval(c['ci95'])} | {format_p(c['p'])} "
+    f"| {format_p(c['p_holm'])} | {c['verdict_unadjusted']} | **{c['verdict']}** | "
     f"{findings.detectable(c)} |"
     for c in summary["claims"] + summary["claims_worded"]])))
 changed = [c["name"] for c in summary["claims"] if c["verdict"] != c["verdict_unadjusted"]]
@@ -120,7 +128,7 @@ display(Markdown(f"{sum(c['verdict'] != 'inconclusive' for c in summary['claims'
 # %%
 effects = summary["ablation"]["effects"]
 display(Markdown("\n".join(["| effect | estimate [95% CI] |", "|---|---|"] + [
-    f"| {name} | {e['estimate']:+.2f} [{e['ci95'][0]:+.2f}, {e['ci95'][1]:+.2f}] |" for name, e in effects.items()])))
+    f"| {name} | {plain_effect(e['estimate'], e['ci95'])} |" for name, e in effects.items()])))
 display(Markdown(findings.effects_sentence(effects)))
 
 # %% [markdown]
@@ -142,8 +150,8 @@ figures.collapse_plot(panels, optimum=optimal.eval_discounted_return.mean(), out
 rows = ["| variant | collapsed | rate [95% Wilson CI] | collapse episodes |", "|---|---|---|---|"]
 for v in study.groups:
     c = summary["collapse"][v]
-    rows.append(f"| {v} | {c['count']}/{c['n']} | {100 * c['rate']:.0f}% [{100 * c['ci95'][0]:.0f}, "
-                f"{100 * c['ci95'][1]:.0f}] | {', '.join(str(e) for e in c['episodes'] if e is not None) or '–'} |")
+    rows.append(f"| {v} | {c['count']}/{c['n']} | {format_percent(c['rate'])}% {plain_percent_interval(c['ci95'])} "
+                f"| {', '.join(str(e) for e in c['episodes'] if e is not None) or '–'} |")
 display(Markdown("\n".join(rows)))
 display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups)))
 
@@ -215,8 +223,8 @@ else:
     rows = summary["continuation"]
     display(Markdown("\n".join(["| variant | seed | collapsed at 1,000 | checkpoint before | final before "
                                 "| final after | within Δ of its checkpoint |", "|---|---|---|---|---|---|---|"] + [
-        f"| {r['variant']} | {r['seed']} | {r['collapsed']} | {r['best_before']:.2f} | {r['final_before']:.2f} "
-        f"| {r['final_after']:.2f} | {r['recovered']} |" for r in rows])))
+        f"| {r['variant']} | {r['seed']} | {r['collapsed']} | {format_plain(r['best_before'])} "
+        f"| {format_plain(r['final_before'])} | {format_plain(r['final_after'])} | {r['recovered']} |" for r in rows])))
     continued = [{"title": variant, "episodes": extension.eval_episodes(variant),
                   "curves": extension.eval_curve(variant, discounted=True),
                   "collapsed": [next(r["collapsed"] for r in rows if r["variant"] == variant and r["seed"] == seed)
@@ -232,7 +240,7 @@ else:
 write_summary(results_dir / "summary.json", summary)
 write_text_atomically(results_dir / "macros.tex", macros.latex_macros(summary, timing(study)))
 optimal_se = {"optimal": optimal_standard_errors(optimal)}  # one controller: its error is over the start states
-write_text_atomically(results_dir / "ablation-table.tex", ablation_table_latex(
+write_text_atomically(results_dir / "ablation-table.tex", latex_tables.ablation_table_latex(
     columns, standard_errors=optimal_se, ceiling=phase2_plan.PILOT_OPTIMUM))  # the one optimum, of these states
 write_text_atomically(results_dir / "claims-table.tex",
                       latex_tables.claims_table_latex(summary["claims"], summary["claims_worded"]))

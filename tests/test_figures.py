@@ -5,8 +5,9 @@ import pytest
 
 from pendulum_dqn.analysis import figures, views
 from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_latex, ablation_table_markdown
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.pipeline.cli import main
+from pendulum_dqn.pipeline.latex_tables import ablation_table_latex
 from pendulum_dqn.storage.study import Study
 
 

@@ -38,7 +38,7 @@ def studies():
     best = predicted_best(factorial_runs(factorial))
     confirmation = Study.from_results(train(confirmation_specs(best, TINY, 3)))
     pilot = Study.from_results(train([RunSpec("standard", seed, TINY) for seed in range(3)]))
-    return factorial, confirmation, pilot
+    return factorial, confirmation, pilot, best
 
 
 def test_cells_set_the_factors_fields():
@@ -71,8 +71,8 @@ def test_factorial_runs_on_fresh_seeds_that_the_plan_fixes():
 
 
 def test_effects_agree_with_direct_computation(studies):
-    factorial, confirmation, pilot = studies
-    summary = gap_summary(factorial, confirmation, pilot, 12.5)
+    factorial, confirmation, pilot, best = studies
+    summary = gap_summary(factorial, confirmation, pilot, 12.5, best)
     runs = factorial_runs(factorial)
     by_response = {response: [e for e in summary["effects"] if e["score"] == response]
                    for response in plan.GAP_RESPONSES}
@@ -100,17 +100,16 @@ def test_effects_agree_with_direct_computation(studies):
 
 
 def test_confirmation_of_another_configuration_is_refused(studies):
-    factorial, _, pilot = studies
-    best = predicted_best(factorial_runs(factorial))
+    factorial, _, pilot, best = studies
     other = Study.from_results(train(confirmation_specs(-best, TINY, 2)))
     with pytest.raises(ValueError, match="not of the configuration the factorial predicts best"):
-        gap_summary(factorial, other, pilot, 12.5)
+        gap_summary(factorial, other, pilot, 12.5, best)
     with pytest.raises(ValueError, match="must be > 0"):
-        gap_summary(factorial, other, pilot, 0.0)
+        gap_summary(factorial, other, pilot, 0.0, best)
 
 
 def test_unbalanced_factorial_is_refused(studies):
-    factorial, _, _ = studies
+    factorial = studies[0]
     fewer = Study.from_results([run for runs in factorial.runs.values() for run in runs
                                 if not (run.spec.group == "gap" and run.spec.seed == 100)])
     with pytest.raises(ValueError, match="same number of runs"):
@@ -124,7 +123,9 @@ def test_newcombe_interval_by_hand():
 
 
 def test_latex_outputs_define_what_the_report_quotes(studies):
-    summary = gap_summary(*studies, 12.5, np.full(len(studies[1].runs["gap-confirmation"][0].test_return[0]), 12.5))
+    factorial, confirmation, pilot, best = studies
+    per_state = np.full(len(confirmation.runs["gap-confirmation"][0].test_return[0]), 12.5)
+    summary = gap_summary(factorial, confirmation, pilot, 12.5, best, per_state)
     macros = gap_study_report.gap_macros(summary)
     defined = set(re.findall(r"\\newcommand\{\\(\w+)\}", macros))
     quoted = set(re.findall(r"\\(Gap\w+)", (pdf.REPORT / "main.tex").read_text()))

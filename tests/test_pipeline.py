@@ -37,10 +37,12 @@ def smoke_build(tmp_path_factory):
                run_store.StudyRuns(build / "phase2", phase2_specs)]
     assert run_store.ensure_studies(studies, workers=1, log=print, quiet=True) == len(
         specs) + len(gap_specs) + len(phase2_specs)
-    confirmation = study_definition.SMOKE.confirmation_specs(Study.load(build / "gap"))
+    confirmed = study_definition.choose_confirmation_cell(Study.load(build / "gap"), build / "gap")
+    assert study_definition.confirmation_cell(build / "gap") == confirmed
+    confirmation = study_definition.SMOKE.confirmation_specs(confirmed)
     assert run_store.ensure_runs(build / "confirmation", confirmation, workers=1, log=print, quiet=True) == 2
     # the extension (reproduce --extend), so that the report's notebook and PDF include it
-    extension = study_definition.SMOKE.extension_specs(Study.load(build / "runs"), Study.load(build / "gap"))
+    extension = study_definition.SMOKE.extension_specs(Study.load(build / "runs"), confirmed)
     assert all(spec.config.episodes == 2 * study_definition.SMOKE.episodes for spec in extension)
     assert run_store.ensure_runs(build / "extension", extension, workers=1, log=print, quiet=True) == len(extension)
     assert baseline_store.ensure_baselines(build / "baselines", study_definition.SMOKE, log=print)

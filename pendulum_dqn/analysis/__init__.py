@@ -21,7 +21,8 @@
 - ``replication``: how often a verdict replicates between two draws of the same study, per protocol
 - ``sensitivity``: a sweep's cells and their scores
 - ``views``: the policy views a figure shows, a network's, a table's or the optimum's
+- ``numbers``: the one formatter: every number a reader sees, in prose or in pdflatex
 - ``narration``: the sentences the notebooks print after their figures
 - ``figures``: one function per figure
-- ``tables``: the ablation table
+- ``tables``: the ablation table's values and its Markdown form
 """

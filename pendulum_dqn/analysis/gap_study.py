@@ -294,7 +294,7 @@ def confirmation_prediction(runs: FactorialRuns, levels: np.ndarray, confirmatio
     return result
 
 
-def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: float,
+def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: float, best,
                 ceiling_per_state: np.ndarray | None = None) -> dict:
     """Everything the report says of the gap study, as plain JSON-able numbers.
 
@@ -303,6 +303,9 @@ def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: fl
         confirmation: the confirmation runs (``agent.factors.CONFIRMATION_GROUP``).
         pilot: the ablation's standard runs, the spread the design power is computed with.
         ceiling: the optimal controller's mean discounted return on the same test states.
+        best: (K,) ±1, the cell :func:`predicted_best` chose once the factorial was trained, as
+            ``reproduce`` recorded it (pipeline.study_definition.confirmation_cell), whose runs
+            ``confirmation`` must hold.
         ceiling_per_state: (T,) its return from each of those states, for the share's interval that
             resamples them.
     """
@@ -313,7 +316,7 @@ def gap_summary(factorial: Study, confirmation: Study, pilot: Study, ceiling: fl
     power = design_power(runs, pilot)
     effects = [{**entry, **{k: power[response][k] for k in ("design_power", "mde")}}
                for response in GAP_RESPONSES for entry in main_effects(runs, response)]
-    best = predicted_best(runs)
+    best = np.asarray(best, dtype=np.int8)
     confirmed = confirmation_entry(confirmation, runs, best, ceiling)
     return {"design": design_entry(design, runs), "effects": effects, "power": power,
             "least_squares": least_squares_effects(runs),

@@ -12,6 +12,14 @@ import numpy as np
 from ..storage.study import Study
 from .ablation import group_collapse
 from .evaluation import Rollouts
+from .numbers import (
+    format_percent,
+    format_plain,
+    format_plain_scientific,
+    format_setting,
+    format_signed,
+    plain_interval,
+)
 from .plan import COLLAPSE_MARGIN
 from .views import run_view
 
@@ -44,10 +52,11 @@ def curves_sentence(study: Study, variant: str) -> str:
     tail = study.scores(variant, "tail")
     final, best = study.scores(variant, "final"), study.scores(variant, "best")
     collapse = group_collapse(study, variant)
-    return (f"Over the last 10% of training the greedy validation return averages {tail.mean():.2f} "
-            f"(seeds from {tail.min():.2f} to {tail.max():.2f}). On the test states the final weights score "
-            f"{final.mean():.2f} and the checkpoints {best.mean():.2f}; {collapse['count']} of {collapse['n']} "
-            f"seeds collapse (final more than Δ = {COLLAPSE_MARGIN:g} below checkpoint).")
+    low, mean, high = (format_plain(value) for value in (tail.min(), tail.mean(), tail.max()))
+    return (f"Over the last 10% of training the greedy validation return averages {mean} (seeds from {low} to "
+            f"{high}). On the test states the final weights score {format_plain(final.mean())} and the checkpoints "
+            f"{format_plain(best.mean())}; {collapse['count']} of {collapse['n']} seeds collapse (final more than "
+            f"Δ = {format_setting(COLLAPSE_MARGIN)} below checkpoint).")
 
 
 def trajectory_sentence(rollout: Rollouts, name: str) -> str:
@@ -64,7 +73,7 @@ def visitation_sentence(density: np.ndarray, grid, name: str) -> str:
     """The share of visited states near upright (|θ| < 0.1π), from a visitation density (n_thetadot, n_theta)."""
     theta = np.broadcast_to(grid.theta[None, :], density.shape)
     near = float(density[np.abs(theta) < 0.1 * np.pi].sum())
-    return f"{100 * near:.0f}% of the states {name}'s greedy policy visits from random resets lie near upright."
+    return f"{format_percent(near)}% of the states {name}'s greedy policy visits from random resets lie near upright."
 
 
 def integrator_sentence(errors: dict, tolerance: float = 1e-5) -> str:
@@ -72,9 +81,9 @@ def integrator_sentence(errors: dict, tolerance: float = 1e-5) -> str:
     rk4, course = errors["rk4_max_error"], errors["solve_ivp_rk45_max_error"]
     side = "below" if rk4 < tolerance else "above"
     closer = "closer to" if rk4 < course else "farther from"
-    return (f"Over {errors['states']} random states, RK4's largest one-step error is {rk4:.1e}, {side} the "
-            f"{tolerance:.0e} the study asks for, and {closer} the exact solution than the course's RK45 "
-            f"({course:.1e}).")
+    return (f"Over {errors['states']} random states, RK4's largest one-step error is "
+            f"{format_plain_scientific(rk4)}, {side} the {format_plain_scientific(tolerance, 0)} the study asks for, "
+            f"and {closer} the exact solution than the course's RK45 ({format_plain_scientific(course)}).")
 
 
 def motion_sentence(rollout: Rollouts, name: str, max_speed: float = 15.0) -> str:
@@ -82,8 +91,9 @@ def motion_sentence(rollout: Rollouts, name: str, max_speed: float = 15.0) -> st
     speeds = np.abs(rollout.states[0, :, 1])
     upright = int((rollout.rewards[0] > 0).sum())
     penalties = int((rollout.rewards[0] < 0).sum())
-    return (f"{name}: the largest speed is {speeds.max():.1f} rad/s (the penalty starts above {max_speed:g}), "
-            f"{upright} of {rollout.rewards.shape[-1]} steps are upright and {penalties} are penalised.")
+    return (f"{name}: the largest speed is {format_plain(speeds.max(), 1)} rad/s (the penalty starts above "
+            f"{format_setting(max_speed)}), {upright} of {rollout.rewards.shape[-1]} steps are upright and "
+            f"{penalties} are penalised.")
 
 
 def sweep_sentence(cells) -> str:
@@ -92,10 +102,10 @@ def sweep_sentence(cells) -> str:
     for variant in dict.fromkeys(cell.variant for cell in cells):
         best = max((cell for cell in cells if cell.variant == variant), key=lambda cell: cell.summary.mean)
         s = best.summary
-        values = ", ".join(f"{name} = {value:g}" if isinstance(value, float) else f"{name} = {value}"
+        values = ", ".join(f"{name} = {format_setting(value) if isinstance(value, float) else value}"
                            for name, value in best.overrides)
-        lines.append(f"{variant}: best at {values or 'the defaults'}, {s.mean:.2f} [{s.ci_low:.2f}, {s.ci_high:.2f}] "
-                     f"over {len(best.seeds)} seeds")
+        lines.append(f"{variant}: best at {values or 'the defaults'}, {format_plain(s.mean)} "
+                     f"{plain_interval((s.ci_low, s.ci_high))} over {len(best.seeds)} seeds")
     return "; ".join(lines) + ". A sweep screens: its best cell is chosen on the same runs it is scored on."
 
 
@@ -103,14 +113,15 @@ def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> 
     """How much of a torque map (n_thetadot, n_theta) in N·m lies at either limit (where a
     bang-bang policy mostly is) and at zero."""
     at_limit = float(np.mean(np.isclose(np.abs(torques), max_torque)))
-    return (f"{name} applies the largest torque (±{max_torque:g} N·m) in {100 * at_limit:.0f}% of the map's states "
-            f"and zero torque in {100 * float(np.mean(np.isclose(torques, 0.0))):.0f}%.")
+    at_zero = float(np.mean(np.isclose(torques, 0.0)))
+    return (f"{name} applies the largest torque (±{format_setting(max_torque)} N·m) in {format_percent(at_limit)}% "
+            f"of the map's states and zero torque in {format_percent(at_zero)}%.")
 
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
     """The range of a value map (n_thetadot, n_theta) and the value of hanging down at rest."""
-    return (f"{name}'s values span {values.min():.2f} to {values.max():.2f} over the map; hanging down at rest "
-            f"it expects {at_rest:.2f}.")
+    return (f"{name}'s values span {format_plain(values.min())} to {format_plain(values.max())} over the map; "
+            f"hanging down at rest it expects {format_plain(at_rest)}.")
 
 
 def bound_sentence(values: np.ndarray, gamma: float) -> str:
@@ -119,11 +130,12 @@ def bound_sentence(values: np.ndarray, gamma: float) -> str:
     bound, top = 1 / (1 - gamma), float(values.max())
     remedy = ("the max over noisy estimates in the TD target biases them upward, and double DQN (a factor of the "
               "gap study, 05) is designed to remove that bias")
+    limit = f"{format_plain(bound, 0)} = 1/(1 − γ), the most any discounted return can be (a step earns at most +1)"
     if top > bound:
-        return (f"Its largest value, {top:.2f}, exceeds {bound:.0f} = 1/(1 − γ), the most any discounted return can be "
-                f"(a step earns at most +1): the network overestimates there. A likely cause: {remedy}.")
-    return (f"Its largest value, {top:.2f}, stays below {bound:.0f} = 1/(1 − γ), the most any discounted return can be "
-            f"(a step earns at most +1); a value above it would be overestimation: {remedy}.")
+        return (f"Its largest value, {format_plain(top)}, exceeds {limit}: the network overestimates there. "
+                f"A likely cause: {remedy}.")
+    return (f"Its largest value, {format_plain(top)}, stays below {limit}; a value above it would be "
+            f"overestimation: {remedy}.")
 
 
 def epsilon_sentence(config) -> str:
@@ -134,10 +146,11 @@ def epsilon_sentence(config) -> str:
     settled = next((step for step in range(0, steps + 1, 100)
                     if epsilon_at(step, config) <= config.epsilon_end + 1e-9), None)
     if settled is None:
-        where = f"has not reached {config.epsilon_end:g} by the end of training"
+        where = f"has not reached {format_setting(config.epsilon_end)} by the end of training"
     else:
-        where = f"reaches {config.epsilon_end:g} at step {settled:,} ({100 * settled / steps:.0f}% of training)"
-    return f"ε starts at {epsilon_at(0, config):.2f} and {where}."
+        where = (f"reaches {format_setting(config.epsilon_end)} at step {format_plain(settled)} "
+                 f"({format_percent(settled / steps)}% of training)")
+    return f"ε starts at {format_plain(epsilon_at(0, config))} and {where}."
 
 
 def ablation_sentence(data: dict) -> str:
@@ -146,16 +159,16 @@ def ablation_sentence(data: dict) -> str:
     for variant in data["variants"]:
         entry = data["agents"][variant]
         final, share = entry["final_discounted"], entry.get("fraction_of_optimum")
-        text = f"{variant} {final['mean']:.2f} [{final['ci95'][0]:.2f}, {final['ci95'][1]:.2f}]"
-        parts.append(text + (f" ({100 * share['mean']:.0f}% of the optimum)" if share else ""))
+        text = f"{variant} {format_plain(final['mean'])} {plain_interval(final['ci95'])}"
+        parts.append(text + (f" ({format_percent(share['mean'])}% of the optimum)" if share else ""))
     return "Final discounted return on the test states: " + "; ".join(parts) + "."
 
 
 def profile_sentence(scores: dict[str, np.ndarray], optimum: float, share: float = 0.9) -> str:
     """Per variant, how many runs end above ``share`` of the optimum (a reading of the performance profile)."""
     parts = [f"{name} {int(np.sum(values > share * optimum))} of {len(values)}" for name, values in scores.items()]
-    return f"Runs whose final score exceeds {100 * share:.0f}% of the optimum ({share * optimum:.2f}): " + \
-        ", ".join(parts) + "."
+    return (f"Runs whose final score exceeds {format_percent(share)}% of the optimum "
+            f"({format_plain(share * optimum)}): " + ", ".join(parts) + ".")
 
 
 def collapse_sentence(collapse: dict, variants) -> str:
@@ -181,9 +194,9 @@ def interaction_sentence(interactions: list[dict]) -> str:
     """The largest two-factor alias chain and how many chains' intervals clear 0 (exploratory)."""
     top = max(interactions, key=lambda entry: abs(entry["estimate"]))
     clear = sum(1 for entry in interactions if entry["ci95"][0] > 0 or entry["ci95"][1] < 0)
-    return (f"Exploratory: the largest chain is {' = '.join(top['names'])}, {top['estimate']:+.2f} "
-            f"[{top['ci95'][0]:+.2f}, {top['ci95'][1]:+.2f}]; {clear} of {len(interactions)} chains' unadjusted "
-            f"intervals exclude 0.")
+    low, high = (format_signed(bound) for bound in top["ci95"])
+    return (f"Exploratory: the largest chain is {' = '.join(top['names'])}, {format_signed(top['estimate'])} "
+            f"[{low}, {high}]; {clear} of {len(interactions)} chains' unadjusted intervals exclude 0.")
 
 
 VARIANT_WHY = {

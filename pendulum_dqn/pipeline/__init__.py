@@ -11,11 +11,11 @@
 - ``jupyter_kernel``: the notebooks' kernel manager, which shuts a finished kernel down without an interrupt
 - ``summary``: summary.json, everything the report states, computed from the saved runs
 - ``macros``: the report's LaTeX numbers from summary.json
-- ``latex_tables``: the report's LaTeX tables from summary.json
+- ``latex_tables``: the report's LaTeX tables from summary.json, and the ablation table's
 - ``phase2_latex``: the report's confirmatory macros and table, from phase 2, the optimum and the replication study
 - ``results_page``: docs/results.md and the README's findings, generated from a full build
 - ``machines``: the full builds of phase 1 compared across CPUs, as recorded
-- ``latex``: macro names, p-values, signed numbers and escaped text for pdflatex
+- ``latex``: macro names and escaped text for pdflatex (numbers: ``analysis.numbers``)
 - ``findings``: the findings' generated prose
 - ``policy_figures``: a policy view's maps, trajectory and animation
 - ``gap_study_report``: the gap study's part of them

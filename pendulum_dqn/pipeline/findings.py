@@ -3,10 +3,16 @@
 
 from __future__ import annotations
 
+from ..analysis.numbers import format_percent, format_plain, format_signed, plain_interval, plain_percent_interval
+
 
 def _ci(entry: dict, key: str = "ci95", digits: int = 2) -> str:
-    low, high = entry[key]
-    return f"[{low:.{digits}f}, {high:.{digits}f}]"
+    return plain_interval(entry[key], digits)
+
+
+def _effect(entry: dict) -> str:
+    """An estimated effect, signed, and its interval: '+1.20 [0.40, 2.00]'."""
+    return f"{format_signed(entry['estimate'])} {_ci(entry)}"
 
 
 def effects_sentence(effects: dict) -> str:
@@ -17,9 +23,8 @@ def effects_sentence(effects: dict) -> str:
         return "above 0" if low > 0 else "below 0" if high < 0 else "containing 0"
 
     replay, target, interaction = effects["replay"], effects["target"], effects["interaction"]
-    return (f"Replay's main effect is {replay['estimate']:+.2f} {_ci(replay)} (interval {side(replay)}); the target "
-            f"network's is {target['estimate']:+.2f} {_ci(target)} ({side(target)}); their interaction is "
-            f"{interaction['estimate']:+.2f} {_ci(interaction)} ({side(interaction)}).")
+    return (f"Replay's main effect is {_effect(replay)} (interval {side(replay)}); the target network's is "
+            f"{_effect(target)} ({side(target)}); their interaction is {_effect(interaction)} ({side(interaction)}).")
 
 
 def findings(data: dict) -> list[str]:
@@ -28,8 +33,9 @@ def findings(data: dict) -> list[str]:
     agents, claims = data["agents"], {c["id"]: c for c in data["claims"]}
     standard = agents["standard"]["final_discounted"]
     share = agents["standard"].get("fraction_of_optimum")
-    lines = [f"Standard DQN ends at {standard['mean']:.2f} {_ci(standard)}"
-             + (f", {100 * share['mean']:.0f}% of the optimal controller on the same test states" if share else "")
+    lines = [f"Standard DQN ends at {format_plain(standard['mean'])} {_ci(standard)}"
+             + (f", {format_percent(share['mean'])}% of the optimal controller on the same test states"
+                if share else "")
              + f"; \"roughly 13\" {claims['StandardThirteen']['verdict']}."]
     decided = [f"{c['id']} {c['verdict']}" for c in data["claims"] if c["verdict"] != "inconclusive"]
     open_claims = [c["id"] for c in data["claims"] if c["verdict"] == "inconclusive"]
@@ -37,9 +43,8 @@ def findings(data: dict) -> list[str]:
                  f"({', '.join(decided) or 'none'}); inconclusive: {', '.join(open_claims) or 'none'}.")
     if "ablation" in data:
         effects = data["ablation"]["effects"]
-        lines.append(f"Replay's main effect {effects['replay']['estimate']:+.2f} {_ci(effects['replay'])} against the "
-                     f"target network's {effects['target']['estimate']:+.2f} {_ci(effects['target'])}: \"replay "
-                     f"matters more\" {claims['ReplayOverTarget']['verdict']}.")
+        lines.append(f"Replay's main effect {_effect(effects['replay'])} against the target network's "
+                     f"{_effect(effects['target'])}: \"replay matters more\" {claims['ReplayOverTarget']['verdict']}.")
     collapse = data["collapse"]
     lines.append("Runs that collapse (final more than Δ below checkpoint): " + ", ".join(
         f"{v} {collapse[v]['count']}/{collapse[v]['n']}" for v in data["variants"]) + ".")
@@ -49,8 +54,8 @@ def findings(data: dict) -> list[str]:
                   if e["score"] == "final" and e["verdict"] != "inconclusive"]
         confirmation = gap["confirmation"]
         lines.append(f"Gap study: on the final score {', '.join(helped) or 'no factor is decided'}; the predicted best "
-                     f"({confirmation['label']}) reaches {100 * confirmation['share']:.1f}% "
-                     f"{_ci({'ci95': [100 * v for v in confirmation['ci95']]}, digits=1)} of the optimum on "
+                     f"({confirmation['label']}) reaches {format_percent(confirmation['share'], 1)}% "
+                     f"{plain_percent_interval(confirmation['ci95'], 1)} of the optimum on "
                      f"{len(confirmation['seeds'])} fresh seeds: \"≥ 95%\" {confirmation['verdict']}.")
     return lines
 
@@ -59,8 +64,8 @@ def detectable(claim: dict) -> str:
     """What a claim's design could detect, in words: the smallest margin an equivalence interval lies
     inside, or a one-sided claim's MDE; a bootstrap test (|R| − |T|) has neither."""
     if claim.get("smallest_margin") is not None:
-        return f"δ ≥ {claim['smallest_margin']:.2f}"
-    return f"MDE {claim['mde']:.2f}" if claim.get("mde") is not None else "n/a (bootstrap)"
+        return f"δ ≥ {format_plain(claim['smallest_margin'])}"
+    return f"MDE {format_plain(claim['mde'])}" if claim.get("mde") is not None else "n/a (bootstrap)"
 
 
 MECHANISM_WORDS = {"greedy_value": "the greedy value", "td_loss": "the TD loss", "parameter_norm": "the weights' norm",

@@ -6,7 +6,8 @@ course" section states nothing that is not computed from the saved runs.
 
 from __future__ import annotations
 
-from .latex import MINUS, format_number, format_p, latex_escape, macro_name
+from ..analysis.numbers import MINUS, format_number, format_p, format_percent, format_setting
+from .latex import latex_escape, macro_name
 
 RESPONSE_NAMES = {"final": "final score", "best": "checkpoint score", "collapse": "collapse rate"}
 
@@ -48,7 +49,7 @@ def gap_macros(summary: dict) -> str:
               "GapChains": "; ".join(" = ".join(chain) for chain in design["aliases"]["two_factor_chains"]),
               "GapFirstSeed": format_number(min(min(c["seeds"]) for c in design["cells"])),
               "GapLastSeed": format_number(max(max(c["seeds"]) for c in design["cells"])),
-              "GapTargetPercent": f"{100 * summary['target_share']:.0f}",
+              "GapTargetPercent": format_percent(summary["target_share"], tex=True),
               "GapCeiling": format_number(summary["ceiling"]),
               "GapPredictedBest": latex_escape(summary["predicted_best"]["label"])}
     macros.update(effect_macros(summary))
@@ -73,7 +74,7 @@ def effect_macros(summary: dict) -> dict[str, str]:
         name = macro_name("gap power", response)
         macros[name] = format_number(power["design_power"])
         macros[name + "Mde"] = format_number(power["mde"])
-        macros[name + "Effect"] = f"{power['effect']:g}"
+        macros[name + "Effect"] = format_setting(power["effect"], tex=True)
         macros[name + "PilotSpread"] = format_number(power["pilot"].get("sd", power["pilot"].get("rate")))
     for response in RESPONSE_NAMES:
         decided = [latex_escape(e["label"]) + f" ({e['verdict']})" for e in summary["effects"]

@@ -1,9 +1,7 @@
-"""Numbers and text for the report and the results page: macro names, p-values, signed numbers and
-escaped docstrings for pdflatex, and the same numbers for Markdown (``format_plain``), rounded alike."""
+"""Text for pdflatex: macro names and escaped docstrings. Numbers are written by analysis/numbers.py."""
 
 from __future__ import annotations
 
-import math
 import re
 
 
@@ -14,44 +12,6 @@ def macro_name(*parts: str) -> str:
                "7": "Seven", "8": "Eight", "9": "Nine"}
     name = "".join(w[:1].upper() + w[1:] for w in words if w)
     return "".join(numbers.get(c, c) for c in name)
-
-
-MINUS = r"\providecommand{\minus}{\ensuremath{-}}"
-"""What format_number writes for a negative sign: a minus in text as in math, not a hyphen."""
-
-
-def format_p(value) -> str:
-    """A p-value for the text: three decimals, or '< 0.001'."""
-    if value is None:
-        return "n/a"
-    return "<0.001" if value < 0.001 else f"{value:.3f}"
-
-
-def format_number(value, digits: int = 2) -> str:
-    if isinstance(value, bool):
-        raise TypeError("a verdict is a string (analysis.verdicts.VERDICTS), not a bool")
-    if isinstance(value, int):
-        return f"{value:,}".replace(",", "{,}")
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "n/a"
-    text = f"{value:.{digits}f}"
-    return r"\minus " + text[1:] if text.startswith("-") else text  # a minus sign in text and math alike
-
-
-def format_plain(value, digits: int = 2) -> str:
-    """``format_number``'s rounding for Markdown: a Unicode minus, thousands with a comma."""
-    if isinstance(value, int) and not isinstance(value, bool):
-        return f"{value:,}"
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "n/a"
-    text = f"{value:.{digits}f}"
-    return "−" + text[1:] if text.startswith("-") else text
-
-
-def plain_interval(values, digits: int = 2) -> str:
-    """[low, high] for Markdown."""
-    low, high = values
-    return f"[{format_plain(low, digits)}, {format_plain(high, digits)}]"
 
 
 LATEX_REPLACEMENTS = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#", "$": r"\$",

@@ -4,9 +4,15 @@ deviations and the hyperparameters."""
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
+
+import numpy as np
 
 from ..agent.config import DQNConfig
-from .latex import format_number, format_p, latex_escape
+from ..analysis.numbers import format_number, format_p, format_percent, format_setting
+from ..analysis.statistics import Summary, summarize
+from ..analysis.tables import ROWS
+from .latex import latex_escape
 
 
 def booktabs(columns: str, header: list[str], rows: list[str]) -> str:
@@ -109,9 +115,71 @@ def hyperparameter_table_latex(config: DQNConfig) -> str:
         if field.name in HIDDEN_FIELDS:
             continue
         value = getattr(config, field.name)
-        text = f"{value:g}" if isinstance(value, float) else str(value)
+        text = format_setting(value, tex=True) if isinstance(value, float) else str(value)
         cells.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & \texttt{{{text}}}")
     half = (len(cells) + 1) // 2
     rows = [left + " & " + (cells[half + k] if half + k < len(cells) else " & ")
             for k, left in enumerate(cells[:half])]
     return booktabs("@{}lr@{\\quad}lr@{}", ["field & value & field & value"], rows)
+
+
+SHORT_LABELS = {"final weights, test states, discounted": "final",
+                "checkpoint chosen on validation, test states, discounted": "checkpoint",
+                "last 10% of validation evaluations, discounted": "last 10\\%",
+                "final weights, test states, undiscounted": "final, undiscounted"}
+"""The LaTeX table's row names; its caption says what each score is."""
+
+
+def ablation_table_latex(columns: Mapping[str, Mapping[str, Summary]], digits: int = 2, *,
+                         standard_errors: Mapping[str, Mapping[str, float]] | None = None,
+                         ceiling: float | None = None) -> str:
+    """A ``tabular`` (booktabs) for the report; ± and intervals in math mode.
+
+    ``standard_errors``: column → row label → a standard error to print instead of a spread over
+    seeds (the optimum: one deterministic controller, whose error is over the test states).
+    ``ceiling``: the optimum's final score; adds rows for the IQM of the final score (with its
+    bootstrap interval) and the mean share of the optimum (with its t-interval)."""
+    names, standard_errors = list(columns), standard_errors or {}
+    lines = [r"\begin{tabular}{l" + "c" * len(names) + "}", r"\toprule",
+             "score & " + " & ".join(rf"\textsf{{{name}}}" for name in names) + r" \\", r"\midrule"]
+
+    def row(label: str, cell) -> None:
+        tops, bottoms = zip(*(cell(name) for name in names))
+        lines.append(f"{label} & " + " & ".join(tops) + r" \\")
+        lines.append(" & " + " & ".join(bottoms) + r" \\[2pt]")
+
+    def score_cell(label: str):
+        def cell(name: str) -> tuple[str, str]:
+            if label not in columns[name]:
+                return "--", ""
+            summary = columns[name][label]
+            mean, spread, low, high = (format_number(value, digits) for value in
+                                       (summary.mean, summary.std, summary.ci_low, summary.ci_high))
+            if name in standard_errors:
+                return f"${mean}$", rf"\scriptsize s.e.\ {format_number(standard_errors[name][label], digits)}"
+            return rf"${mean} \pm {spread}$", rf"\scriptsize $[{low}, {high}]$"
+        return cell
+
+    for _, _, label in ROWS:
+        row(SHORT_LABELS[label], score_cell(label))
+    final = ROWS[0][2]
+    if ceiling is not None:
+        def iqm_cell(name: str) -> tuple[str, str]:
+            summary = columns[name][final]
+            if name in standard_errors:
+                return "--", ""
+            interval = f"[{format_number(summary.iqm_low, digits)}, {format_number(summary.iqm_high, digits)}]"
+            return f"${format_number(summary.iqm, digits)}$", rf"\scriptsize ${interval}$"
+
+        def share_cell(name: str) -> tuple[str, str]:
+            if name in standard_errors:
+                return "100", ""
+            share = summarize(np.asarray(columns[name][final].values) / ceiling)
+            low, high = (format_percent(v, 1, tex=True) for v in (share.ci_low, share.ci_high))
+            return f"${format_percent(share.mean, 1, tex=True)}$", rf"\scriptsize $[{low}, {high}]$"
+        row("IQM, final", iqm_cell)
+        row("\\% of optimum, final", share_cell)
+    seeds = [str(len(next(iter(columns[name].values())).values)) if name not in standard_errors else "--"
+             for name in names]
+    lines += [r"\midrule", "seeds & " + " & ".join(seeds) + r" \\", r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"

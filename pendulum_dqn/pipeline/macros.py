@@ -3,10 +3,11 @@ verdicts that moved since the previous release."""
 
 from __future__ import annotations
 
+from ..analysis.numbers import MINUS, format_number, format_p, format_percent, format_scientific, format_setting
 from ..analysis.plan import PREVIOUS_RELEASE
 from ..env.dynamics import PendulumConfig
 from .findings import collapse_mechanism_sentence
-from .latex import MINUS, format_number, format_p, latex_escape, macro_name
+from .latex import latex_escape, macro_name
 from .machines import CROSS_MACHINE_BUILDS
 from .phase2_latex import phase2_macros
 
@@ -59,9 +60,9 @@ def agent_macros(data: dict) -> dict[str, str]:
     for agent, entry in data["agents"].items():
         for score, value in entry.items():
             if score == "fraction_of_optimum":
-                macros[macro_name(agent, "percent of optimum")] = f"{100 * value['mean']:.0f}"
-                macros[macro_name(agent, "percent of optimum low")] = f"{100 * value['ci95'][0]:.0f}"
-                macros[macro_name(agent, "percent of optimum high")] = f"{100 * value['ci95'][1]:.0f}"
+                macros[macro_name(agent, "percent of optimum")] = format_percent(value["mean"], tex=True)
+                macros[macro_name(agent, "percent of optimum low")] = format_percent(value["ci95"][0], tex=True)
+                macros[macro_name(agent, "percent of optimum high")] = format_percent(value["ci95"][1], tex=True)
             elif isinstance(value, dict):
                 for part, number in (("mean", value["mean"]), ("std", value["std"]), ("low", value["ci95"][0]),
                                      ("high", value["ci95"][1]), ("iqm", value["iqm"]),
@@ -80,16 +81,16 @@ def setting_macros(data: dict) -> dict[str, str]:
     evaluation = data["evaluation"]
     macros["EvalStates"] = format_number(evaluation["validation_states"])
     macros["TestStates"] = format_number(evaluation["test_states"])
-    macros["TailPercent"] = f"{100 * evaluation['tail_fraction']:.0f}"
-    macros["Margin"] = f"{data['thresholds']['margin']:g}"
-    macros["CollapseMargin"] = f"{data['thresholds']['collapse_margin']:g}"
+    macros["TailPercent"] = format_percent(evaluation["tail_fraction"], tex=True)
+    macros["Margin"] = format_setting(data["thresholds"]["margin"], tex=True)
+    macros["CollapseMargin"] = format_setting(data["thresholds"]["collapse_margin"], tex=True)
     plan = data["plan"]
     macros["PlanCommit"] = (plan["commit"] or "uncommitted")[:12]
-    macros["PlanAlpha"] = f"{plan['alpha']:g}"
-    macros["TargetPower"] = f"{plan['target_power']:g}"
+    macros["PlanAlpha"] = format_setting(plan["alpha"], tex=True)
+    macros["TargetPower"] = format_setting(plan["target_power"], tex=True)
     macros["DeviationCount"] = format_number(len(data["deviations"]))
     if "q_learning" in data:
-        macros["QLearningStepSize"] = f"{data['q_learning']['step_size']:g}"
+        macros["QLearningStepSize"] = format_setting(data["q_learning"]["step_size"], tex=True)
     return macros
 
 
@@ -103,8 +104,7 @@ def optimal_macros(data: dict) -> dict[str, str]:
         macros["OptimalExpectedValue"] = format_number(optimal["expected_start_value"], 2)
         macros["OptimalGridError"] = format_number(optimal["expected_start_value_grid_error"], 2)
         macros["OptimalOrder"] = format_number(optimal["expected_start_value_order"], 1)
-        mantissa, exponent = f"{optimal['quadrature_error']:.1e}".split("e")
-        macros["OptimalQuadratureError"] = rf"{mantissa}\times10^{{{int(exponent)}}}"
+        macros["OptimalQuadratureError"] = format_scientific(optimal["quadrature_error"])
         macros["OptimalTruncationBound"] = format_number(optimal["truncation_bound"], 3)
         macros["OptimalTestDiscounted"] = format_number(optimal["test_discounted"])
         macros["OptimalTestSe"] = format_number(optimal["test_discounted_se"])
@@ -205,8 +205,8 @@ def ablation_macros(data: dict) -> dict[str, str]:
             name = macro_name(group, "collapse")
             macros[name + "Count"] = format_number(entry["count"])
             macros[name + "N"] = format_number(entry["n"])
-            macros[name + "Percent"] = f"{100 * entry['rate']:.0f}"
-            macros[name + "Low"], macros[name + "High"] = (f"{100 * v:.0f}" for v in entry["ci95"])
+            macros[name + "Percent"] = format_percent(entry["rate"], tex=True)
+            macros[name + "Low"], macros[name + "High"] = (format_percent(v, tex=True) for v in entry["ci95"])
     for series, groups in data.get("collapse_changes", {}).items():  # exploratory (analysis.diagnostics)
         for group, entry in groups.items():
             name = macro_name("collapse change", series.replace("_", " "), group)

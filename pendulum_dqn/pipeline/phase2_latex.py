@@ -7,9 +7,10 @@ from __future__ import annotations
 import statistics
 
 from ..analysis.figures import REPLICATION_TITLES
+from ..analysis.numbers import format_number, format_p, format_setting
 from ..analysis.phase2_plan import COURSE_READOUT_WINDOWS, POWERED
 from ..analysis.plan import PREVIOUS_RELEASE
-from .latex import format_number, format_p, latex_escape, macro_name
+from .latex import latex_escape, macro_name
 from .latex_tables import booktabs
 
 PROTOCOL = "t/final/holm"
@@ -122,8 +123,9 @@ def provenance_macros(phase2: dict) -> dict[str, str]:
               "PhaseTwoTestSeed": str(phase2["test_seed"]),
               "PhaseTwoHardware": latex_escape("; ".join(phase2.get("hardware") or ["unrecorded"])),
               "PhaseTwoWallTimeMinutes": format_number(wall / 60 if wall is not None else None, 1),
-              "PhaseTwoMargin": f"{phase2['margin']:g}", "PhaseTwoAlpha": f"{phase2['alpha']:g}",
-              "PhaseTwoCollapseNoise": f"{phase2['collapse_noise']:g}",
+              "PhaseTwoMargin": format_setting(phase2["margin"], tex=True),
+              "PhaseTwoAlpha": format_setting(phase2["alpha"], tex=True),
+              "PhaseTwoCollapseNoise": format_setting(phase2["collapse_noise"], tex=True),
               "PhaseTwoDeviationCount": format_number(len(phase2["deviations"]))}
     for arm, seeds in phase2["seeds"].items():
         macros[macro_name("phase two seeds", arm)] = format_number(seeds)
@@ -225,7 +227,7 @@ def optimum_macros(optimum: dict | None, tests: list[dict]) -> dict[str, str]:
 
 def readout_macros(readout: dict) -> dict[str, str]:
     """Per arm and window, the median best smoothed training return and how many runs reach the threshold."""
-    macros = {"ReadoutThreshold": f"{readout['threshold']:g}"}
+    macros = {"ReadoutThreshold": format_setting(readout["threshold"], tex=True)}
     for arm, windows in readout["arms"].items():
         for window in map(str, COURSE_READOUT_WINDOWS):  # a run shorter than a window has none: n/a
             entry = windows.get(window, {})

@@ -23,7 +23,7 @@ from .notebooks import BASELINES, NOTEBOOKS, TRAINED, declared_files, execute_no
 from .pdf import build_pdf
 from .results_page import write_results_page
 from .run_store import StudyRuns, TrainingPass, ensure_studies
-from .study_definition import FULL, SMOKE, Budget
+from .study_definition import FULL, SMOKE, Budget, choose_confirmation_cell
 
 CHECKOUT = Path(__file__).resolve().parents[2]
 """The repository the package runs from (installed editable, as nox does): a full build writes its
@@ -180,12 +180,14 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
             return f"trained {trained} of {total} runs" if trained else f"all {total} runs cached, nothing trained"
 
         stage("train", lambda: train_stage(studies))  # the ablation, the factorial and phase 2 in one pass
-        # the confirmation's configuration is the one the factorial's runs predict best
-        confirmation = StudyRuns(build / "confirmation", budget.confirmation_specs(Study.load(build / "gap")))
+        # the confirmation's cell is the one the factorial's runs predict best, chosen once and written
+        # beside them (gap/confirmation-cell.json), where the gap study's notebook reads it
+        confirmed = choose_confirmation_cell(Study.load(build / "gap"), build / "gap")
+        confirmation = StudyRuns(build / "confirmation", budget.confirmation_specs(confirmed))
         stage("confirm", lambda: train_stage([confirmation]))
         if extend:
             extension = StudyRuns(build / "extension",
-                                  budget.extension_specs(Study.load(build / "runs"), Study.load(build / "gap")))
+                                  budget.extension_specs(Study.load(build / "runs"), confirmed))
             stage("extend", lambda: train_stage([extension]))
         if passes:
             log(f"[train] {training_efficiency(passes)}")

@@ -9,9 +9,11 @@ ablation's, the factorial's and its confirmation's (:func:`factorial_specs`,
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 from ..agent.config import VARIANTS, DQNConfig, variant_config
-from ..agent.factors import CONFIRMATION_GROUP, FACTORS, cell_config, cell_group
+from ..agent.factors import CONFIRMATION_GROUP, FACTORS, cell_config, cell_group, cell_label
 from ..analysis import phase2_plan
 from ..analysis.ablation import group_collapse
 from ..analysis.gap_study import factorial_runs, gap_design, predicted_best
@@ -27,8 +29,10 @@ from ..analysis.plan import (
     LONG_RUN_SEEDS,
 )
 from ..baselines.results import DEFAULT_RESOLUTIONS
+from ..storage.atomic import write_text_atomically
 from ..storage.study import Study
 from ..training.protocol import RunSpec
+from .errors import PipelineError
 
 SMOKE_PHASE2_FIRST_SEED = 3000
 """A smoke phase 2's first seed: no phase-1 study uses it, and it lies below phase 2's (4000)."""
@@ -47,6 +51,35 @@ def confirmation_specs(levels, standard: DQNConfig, seeds: int) -> list[RunSpec]
     """The confirmation runs of the cell ``levels`` (K,), on seeds CONFIRMATION_FIRST_SEED onwards."""
     config = cell_config(levels, standard)
     return [RunSpec(CONFIRMATION_GROUP, CONFIRMATION_FIRST_SEED + s, config) for s in range(seeds)]
+
+
+CONFIRMATION_CELL = "confirmation-cell.json"
+"""The file, in the factorial's folder, that holds the cell the confirmation trains."""
+
+
+def choose_confirmation_cell(factorial: Study, folder: Path) -> tuple[int, ...]:
+    """The cell the trained ``factorial`` predicts best (``analysis.gap_study.predicted_best``), chosen
+    here once and written to ``folder``/confirmation-cell.json, which the confirmation's training,
+    the extension and the gap study's notebook read; returns its levels (K,) ±1."""
+    levels = tuple(int(v) for v in predicted_best(factorial_runs(factorial)))
+    record = {"levels": list(levels), "label": cell_label(levels),
+              "chosen_from": f"the main effects of {sum(len(factorial.seeds(g)) for g in factorial.groups)} "
+                             "factorial runs on the final score"}
+    write_text_atomically(Path(folder) / CONFIRMATION_CELL, json.dumps(record, indent=2) + "\n")
+    return levels
+
+
+def confirmation_cell(folder: Path) -> tuple[int, ...]:
+    """The levels (K,) ±1 of the cell :func:`choose_confirmation_cell` wrote to ``folder``."""
+    path = Path(folder) / CONFIRMATION_CELL
+    try:
+        levels = tuple(json.loads(path.read_text())["levels"])
+    except (OSError, ValueError, KeyError) as error:
+        raise PipelineError(f"no confirmation cell at {path} ({type(error).__name__}): `reproduce` chooses it once "
+                            "the factorial is trained") from None
+    if len(levels) != len(FACTORS) or set(levels) - {-1, 1}:
+        raise PipelineError(f"{path} holds {levels}, not {len(FACTORS)} levels of ±1")
+    return levels
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,12 +127,12 @@ class Budget:
                              f"{self.factorial_replicates}")
         return factorial_specs(self.config(), self.factorial_replicates)
 
-    def extension_specs(self, ablation: Study, factorial: Study) -> list[RunSpec]:
+    def extension_specs(self, ablation: Study, confirmed: tuple[int, ...]) -> list[RunSpec]:
         """The extension's runs (``analysis.plan``: exploratory), each at EXTENSION_FACTOR × the
         episodes: the continued seeds of each variant of CONTINUED_COLLAPSED (its collapsed seeds
         and as many that were not, the lowest first), then the course's cell and the cell the
-        factorial predicts best on seeds LONG_RUN_FIRST_SEED onwards (variants 'long-course' and
-        'long-confirmed')."""
+        factorial predicts best (``confirmed``, :func:`confirmation_cell`) on seeds LONG_RUN_FIRST_SEED
+        onwards (variants 'long-course' and 'long-confirmed')."""
         longer = dataclasses.replace(self.config(), episodes=EXTENSION_FACTOR * self.episodes)
         specs = []
         for variant, limit in CONTINUED_COLLAPSED.items():
@@ -107,7 +140,7 @@ class Budget:
             fell = [seed for seed, flag in zip(seeds, flags) if flag][:limit]
             kept = [seed for seed, flag in zip(seeds, flags) if not flag][:len(fell)]
             specs += [RunSpec(variant, seed, variant_config(variant, longer)) for seed in sorted(fell + kept)]
-        cells = {"long-course": [-1] * len(FACTORS), "long-confirmed": predicted_best(factorial_runs(factorial))}
+        cells = {"long-course": [-1] * len(FACTORS), "long-confirmed": list(confirmed)}
         specs += [RunSpec(name, LONG_RUN_FIRST_SEED + s, cell_config(levels, longer))
                   for name, levels in cells.items() for s in range(LONG_RUN_SEEDS)]
         return specs
@@ -133,9 +166,10 @@ class Budget:
             return phase2_plan.TEST_SEED, phase2_plan.N_TEST_STATES
         return self.config().test_seed, self.n_test_states
 
-    def confirmation_specs(self, factorial: Study) -> list[RunSpec]:
-        """The confirmation runs of the cell that the trained ``factorial`` predicts best."""
-        return confirmation_specs(predicted_best(factorial_runs(factorial)), self.config(), self.confirmation_seeds)
+    def confirmation_specs(self, confirmed: tuple[int, ...]) -> list[RunSpec]:
+        """The confirmation runs of the cell the factorial predicts best (``confirmed``,
+        :func:`choose_confirmation_cell`)."""
+        return confirmation_specs(confirmed, self.config(), self.confirmation_seeds)
 
 
 FULL = Budget()

@@ -1,0 +1,104 @@
+"""The one place a number becomes text: the report's macros and tables, docs/results.md, the
+README's findings and the notebooks' sentences and Markdown tables all round and write numbers here.
+
+Each function rounds once, the same way, and writes the result in one of two scripts: ``plain``
+(Markdown and prose: a Unicode minus, thousands with a comma) or ``tex`` (pdflatex: a ``\\minus``
+macro, thousands with ``{,}``). The caller chooses the digits; the rule for them is the reader's,
+not the data's: scores to 2 decimals, shares of the optimum as whole percents, p-values to 3.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+MINUS = r"\providecommand{\minus}{\ensuremath{-}}"
+"""What :func:`format_number` writes for a negative sign: a minus in text as in math, not a hyphen."""
+
+
+def _rounded(value, digits: int) -> str | None:
+    """``value`` rounded to ``digits`` decimals with an ASCII sign, thousands marked by ``,``; None for a
+    missing or non-finite value."""
+    if isinstance(value, bool):
+        raise TypeError("a verdict is a string (analysis.verdicts.VERDICTS), not a bool")
+    if value is None or (isinstance(value, numbers.Real) and not math.isfinite(value)):
+        return None
+    if isinstance(value, numbers.Integral):
+        return f"{int(value):,}"
+    return f"{float(value):.{digits}f}"
+
+
+def format_plain(value, digits: int = 2) -> str:
+    """``value`` for Markdown and prose: 'n/a' when missing, '−0.25' with a Unicode minus, '1,000'."""
+    text = _rounded(value, digits)
+    if text is None:
+        return "n/a"
+    return "−" + text[1:] if text.startswith("-") else text
+
+
+def format_signed(value, digits: int = 2) -> str:
+    """An effect for Markdown and prose, its sign always written: '+0.25', '−0.25'."""
+    text = format_plain(value, digits)
+    return text if text.startswith(("−", "n/a")) else "+" + text
+
+
+def format_setting(value, *, tex: bool = False) -> str:
+    r"""A setting as it is written in a config, in its shortest form: 0.5, 15, 1e-05 (for pdflatex a
+    negative sign is ``\minus`` and a power of ten is written out, in math mode)."""
+    text = f"{value:g}"
+    if tex and "e" in text:
+        return f"${format_scientific(value, 0)}$"
+    if text.startswith("-"):
+        return (r"\minus " if tex else "−") + text[1:]
+    return text
+
+
+def format_plain_scientific(value: float, digits: int = 1) -> str:
+    """A small number for prose: 3.2e-07."""
+    return f"{value:.{digits}e}"
+
+
+def format_number(value, digits: int = 2) -> str:
+    """``value`` for pdflatex, rounded as :func:`format_plain`: '\\minus 0.25', '1{,}000'."""
+    text = _rounded(value, digits)
+    if text is None:
+        return "n/a"
+    text = text.replace(",", "{,}")
+    return r"\minus " + text[1:] if text.startswith("-") else text  # a minus sign in text and math alike
+
+
+def format_scientific(value: float, digits: int = 1) -> str:
+    """A small positive number for pdflatex's math mode: 3.2e-07 → '3.2\times10^{-7}'."""
+    mantissa, exponent = f"{value:.{digits}e}".split("e")
+    return rf"{mantissa}\times10^{{{int(exponent)}}}"
+
+
+def format_p(value) -> str:
+    """A p-value: three decimals, or '<0.001' (the same in both scripts)."""
+    if value is None:
+        return "n/a"
+    return "<0.001" if value < 0.001 else f"{value:.3f}"
+
+
+def format_percent(share, digits: int = 0, *, tex: bool = False) -> str:
+    """A share (0.42) as a percent without its sign ('42'), in either script."""
+    value = None if share is None else 100 * share
+    return format_number(value, digits) if tex else format_plain(value, digits)
+
+
+def plain_interval(values, digits: int = 2) -> str:
+    """[low, high] for Markdown and prose."""
+    low, high = values
+    return f"[{format_plain(low, digits)}, {format_plain(high, digits)}]"
+
+
+def plain_effect(estimate, interval, digits: int = 2) -> str:
+    """An effect and its interval, every sign written: '+0.12 [−0.30, +0.50]'."""
+    low, high = interval
+    return f"{format_signed(estimate, digits)} [{format_signed(low, digits)}, {format_signed(high, digits)}]"
+
+
+def plain_percent_interval(values, digits: int = 0) -> str:
+    """[low, high] of two shares, as percents without their sign."""
+    low, high = values
+    return f"[{format_percent(low, digits)}, {format_percent(high, digits)}]"

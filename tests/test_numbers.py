@@ -1,0 +1,82 @@
+"""One module writes numbers for readers (analysis/numbers.py): its rounding and scripts, and no
+format spec of a number left in the modules and notebooks that write the report, the results page
+and the notebooks' sentences and tables."""
+
+from __future__ import annotations
+
+import ast
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pendulum_dqn.analysis.numbers import (
+    format_number,
+    format_p,
+    format_percent,
+    format_plain,
+    format_scientific,
+    format_setting,
+    format_signed,
+    plain_effect,
+    plain_interval,
+    plain_percent_interval,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+READER_TEXT = [*(ROOT / "pendulum_dqn" / "pipeline" / name for name in (
+    "macros.py", "latex_tables.py", "phase2_latex.py", "gap_study_report.py", "findings.py", "results_page.py")),
+    *(ROOT / "pendulum_dqn" / "analysis" / name for name in ("narration.py", "tables.py", "sensitivity.py")),
+    *sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))]
+"""Every module that writes numbers into the report, docs/results.md, the README or a notebook's
+Markdown. Not here: figures' tick labels (matplotlib's), progress lines, and the plan's own modules
+(analysis/phase2_plan.py, verdicts.py), whose text the plan's digest fixes."""
+
+
+def format_specs(path: Path) -> list[str]:
+    """Each f-string field of ``path`` with a format spec ({x:.2f}), as 'line: source'."""
+    tree = ast.parse(path.read_text())
+    return [f"{node.lineno}: {ast.unparse(node)}" for node in ast.walk(tree)
+            if isinstance(node, ast.FormattedValue) and node.format_spec is not None]
+
+
+@pytest.mark.parametrize("path", READER_TEXT, ids=lambda path: path.name)
+def test_numbers_for_readers_go_through_the_one_formatter(path):
+    assert format_specs(path) == [], f"{path.name} formats numbers itself; use analysis/numbers.py"
+
+
+def test_both_scripts_round_alike():
+    for value, digits in ((-0.255, 2), (12.3456, 3), (0.0, 1), (-3.0, 0), (1234.5, 1)):
+        plain, tex = format_plain(value, digits), format_number(value, digits)
+        assert plain.replace("−", "-") == tex.replace(r"\minus ", "-") == f"{value:.{digits}f}"
+    assert (format_plain(12345), format_number(12345)) == ("12,345", "12{,}345")
+    assert format_plain(np.int64(7)) == "7" and format_plain(np.float32(0.5)) == "0.50"
+
+
+def test_missing_and_non_finite_values_read_n_a():
+    for value in (None, math.nan, math.inf, np.float64("nan")):
+        assert format_plain(value) == format_number(value) == "n/a"
+    assert format_p(None) == "n/a"
+    with pytest.raises(TypeError, match="verdict"):
+        format_plain(True)
+
+
+def test_signs_percents_intervals_and_settings():
+    assert (format_signed(0.1), format_signed(-0.256), format_signed(None)) == ("+0.10", "−0.26", "n/a")
+    assert plain_effect(0.12, (-0.3, 0.5)) == "+0.12 [−0.30, +0.50]"
+    assert plain_interval((-1.0, 2.0)) == "[−1.00, 2.00]"
+    assert (format_percent(0.4567), format_percent(0.4567, 1, tex=True)) == ("46", "45.7")
+    assert plain_percent_interval((0.1, 0.25)) == "[10, 25]"
+    assert (format_p(0.0004), format_p(0.0123)) == ("<0.001", "0.012")
+    assert (format_setting(0.5), format_setting(1e-5), format_setting(1e-5, tex=True)) == \
+        ("0.5", "1e-05", r"$1\times10^{-5}$")
+    assert format_scientific(3.24e-7) == r"3.2\times10^{-7}"
+
+
+def test_analysis_returns_values_not_latex():
+    """LaTeX is written in pipeline/; analysis/numbers.py only renders a number in pdflatex's script."""
+    marks = (r"\begin{", r"\textbf", r"\scriptsize", r"\emph", r"\midrule", r"\newcommand")
+    for path in sorted((ROOT / "pendulum_dqn" / "analysis").glob("*.py")):
+        found = [mark for mark in marks if mark in path.read_text()]
+        assert not found, f"{path.name} writes LaTeX ({found}); move it to pipeline/"
