@@ -33,7 +33,7 @@ from ...agent.network import PARAMETER_NAMES
 from ...env.dynamics import PendulumConfig
 
 SOURCE_DIR = Path(__file__).resolve().parent
-SOURCES = ("pendulum.h", "pendulum.c", "dqn.c")
+SOURCES = ("pendulum.h", "pendulum.c", "simd.h", "dqn.c")
 FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-std=gnu11", "-Wall", "-Werror")
 """Every target's flags. ``-ffp-contract=off``: no a·b + c is fused unless the source says so,
 so the bits do not depend on what the compiler chooses for a target."""
