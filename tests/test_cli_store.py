@@ -246,11 +246,11 @@ def test_a_config_the_kernel_cannot_run_falls_back_with_one_line(tmp_path, capsy
 
 def test_without_a_compiler_the_study_trains_on_torch_with_one_line(tmp_path, capsys, monkeypatch):
     """CC=/nonexistent: engine='auto' says why once and trains on the torch engine; --engine native refuses."""
-    from pendulum_dqn.training.native import kernel as native
+    from pendulum_dqn.training.native import bindings
 
     monkeypatch.setenv("CC", "/nonexistent")
     monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path / "cache"))
-    native._kernel.cache_clear()
+    bindings._kernel.cache_clear()
     try:
         out = tmp_path / "study"
         assert main(["train", "--variants", "standard", "--seeds", "1", "--out", str(out), "--workers", "1",
@@ -264,7 +264,7 @@ def test_without_a_compiler_the_study_trains_on_torch_with_one_line(tmp_path, ca
                      "--out", str(tmp_path / "other"), *TINY]) == 2
         assert "argument --engine: the CPU kernel needs a C compiler" in capsys.readouterr().err
     finally:
-        native._kernel.cache_clear()
+        bindings._kernel.cache_clear()
 
 
 def test_a_manifest_of_an_older_version_is_named_so_not_damaged(tmp_path):

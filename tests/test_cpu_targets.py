@@ -24,7 +24,7 @@ from pendulum_dqn.agent.network import initial_parameters
 from pendulum_dqn.agent.schedules import learning_starts
 from pendulum_dqn.agent.streams import RunStreams, evaluation_states
 from pendulum_dqn.env.dynamics import PendulumConfig
-from pendulum_dqn.training.native import kernel as native
+from pendulum_dqn.training.native import bindings, build
 from pendulum_dqn.training.native.golden import GOLDEN_DIAGNOSTICS, GOLDEN_KERNEL, GOLDEN_RUNS
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.torch_engine.optimizer import BETAS, EPS
@@ -50,11 +50,12 @@ def case_inputs(config: DQNConfig, seed: int = 7) -> dict:
 
 
 def write_inputs(path: Path, cases: list[dict], parameter_count: int) -> None:
-    kernel = native.kernel(64, PENDULUM.n_actions, SHORT.batch_size)
+    kernel = bindings.kernel(64, PENDULUM.n_actions, SHORT.batch_size)
     parts = [np.int64(len(cases)).tobytes()]
     for case in cases:
         config = case["config"]
-        parts += [bytes(native.PendulumConstants.of(PENDULUM)), bytes(native.Hyperparameters.of(config, BETAS, EPS)),
+        parts += [bytes(bindings.PendulumConstants.of(PENDULUM)),
+                  bytes(bindings.Hyperparameters.of(config, BETAS, EPS)),
                   np.array([1, PENDULUM.horizon, config.episodes, learning_starts(config), config.replay_capacity,
                             int(config.target_period > 1), config.n_test_states, config.batch_size,
                             parameter_count], dtype=np.int64).tobytes(),
@@ -86,14 +87,14 @@ def build_driver(folder: Path, compiler: str, flags: list[str]) -> Path:
     """tests/native/driver.c linked with the kernel's sources, built as the kernel is (its flags)."""
     executable = folder / "driver"
     defines = [f"-DHIDDEN={SHORT.hidden_size}", f"-DN_ACTIONS={PENDULUM.n_actions}", f"-DBATCH={SHORT.batch_size}"]
-    subprocess.run([compiler, *native.FLAGS, *flags, *defines, f"-I{native.SOURCE_DIR}", str(DRIVER),
-                    str(native.SOURCE_DIR / "dqn.c"), str(native.SOURCE_DIR / "pendulum.c"), "-o", str(executable),
+    subprocess.run([compiler, *build.FLAGS, *flags, *defines, f"-I{build.SOURCE_DIR}", str(DRIVER),
+                    str(build.SOURCE_DIR / "dqn.c"), str(build.SOURCE_DIR / "pendulum.c"), "-o", str(executable),
                     "-lm"], check=True, capture_output=True, text=True)
     return executable
 
 
 def run_driver(command: list[str], folder: Path, cases: list[dict]) -> list[str]:
-    parameter_count = native.kernel(64, PENDULUM.n_actions, SHORT.batch_size).parameter_count
+    parameter_count = bindings.kernel(64, PENDULUM.n_actions, SHORT.batch_size).parameter_count
     write_inputs(folder / "input.bin", cases, parameter_count)
     subprocess.run([*command, str(folder / "input.bin"), str(folder / "output.bin")], check=True, timeout=600)
     return case_digests((folder / "output.bin").read_bytes(), cases, parameter_count)
@@ -102,10 +103,10 @@ def run_driver(command: list[str], folder: Path, cases: list[dict]) -> list[str]
 def runnable_targets() -> list[str]:
     """The named targets this machine can run, and 'native'."""
     names = ["native"]
-    for name in native.TARGETS:
+    for name in build.TARGETS:
         try:
-            native.target_flags(name)
-        except native.NativeBuildError:
+            build.target_flags(name)
+        except build.NativeBuildError:
             continue
         names.append(name)
     return names
@@ -131,7 +132,7 @@ def test_driver_plays_what_the_engine_plays(cases, tmp_path):
     parts.append(engine.kernel.greedy_rewards(engine.online, case["states"], PENDULUM).tobytes())
     parts += [array.tobytes() for array in (engine.online, engine.target, engine.exp_avg, engine.exp_avg_sq)]
     expected = hashlib.sha256(b"".join(parts)).hexdigest()
-    driver = build_driver(tmp_path, native._compiler(), list(native.target_flags("native")))
+    driver = build_driver(tmp_path, build._compiler(), list(build.target_flags("native")))
     assert run_driver([str(driver)], tmp_path, [case]) == [expected]
 
 
@@ -150,8 +151,8 @@ def builds() -> list[tuple[str, str]]:
 
 def target_build_flags(target: str) -> list[str]:
     if target in EMULATED:
-        return [*native.target_flags("native"), *EMULATED[target]]
-    return list(native.target_flags(target))
+        return [*build.target_flags("native"), *EMULATED[target]]
+    return list(build.target_flags(target))
 
 
 @pytest.mark.parametrize("compiler, target", builds())
@@ -195,10 +196,10 @@ def test_trained_runs_give_the_golden_bits():
 def test_trained_runs_on_the_emulated_widths_give_the_golden_bits(width, monkeypatch):
     """The 16-float (AVX-512) and 8-float logic, emulated, through the whole trainer: the driver above
     plays episodes only, this covers the evaluations' greedy values too."""
-    monkeypatch.setitem(native.TARGETS, width, native.Target(native.host_machine(),
-                                                             (*native.target_flags("native"), *EMULATED[width])))
-    monkeypatch.setenv(native.TARGET_VARIABLE, width)
-    built = native.kernel(SHORT.hidden_size, PENDULUM.n_actions, SHORT.batch_size)
+    monkeypatch.setitem(build.TARGETS, width, build.Target(build.host_machine(),
+                                                             (*build.target_flags("native"), *EMULATED[width])))
+    monkeypatch.setenv(build.TARGET_VARIABLE, width)
+    built = bindings.kernel(SHORT.hidden_size, PENDULUM.n_actions, SHORT.batch_size)
     assert built.vector_width == int(width.split("-")[1])
     test_trained_runs_give_the_golden_bits()
 
@@ -208,6 +209,6 @@ def test_aarch64_under_qemu_gives_the_golden_bits(cases, tmp_path):
     compiler, emulator = shutil.which("aarch64-linux-gnu-gcc"), shutil.which("qemu-aarch64")
     if compiler is None or emulator is None:
         pytest.skip("needs Debian's gcc-aarch64-linux-gnu and qemu-user (.ci/run installs them)")
-    driver = build_driver(tmp_path, compiler, [*native.TARGETS["armv8-a"].flags, "-static"])
+    driver = build_driver(tmp_path, compiler, [*build.TARGETS["armv8-a"].flags, "-static"])
     digests = dict(zip(CASES, run_driver([emulator, str(driver)], tmp_path, list(cases.values()))))
     assert digests == GOLDEN_KERNEL

@@ -21,7 +21,7 @@ from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.storage.store import run_filename, save_run
 from pendulum_dqn.training.executor import ExecutorError, batch_cost, batches, dask_client, run_specs
-from pendulum_dqn.training.native.kernel import cpu_features
+from pendulum_dqn.training.native.build import cpu_features
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
 

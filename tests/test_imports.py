@@ -11,7 +11,7 @@ PARTS = ("env", "agent", "training", "storage", "analysis", "baselines", "pipeli
 
 
 def part_of(module: str) -> str | None:
-    """The part of a dotted module name inside the package (``training.native.kernel`` → ``training``)."""
+    """The part of a dotted module name inside the package (``training.native.bindings`` → ``training``)."""
     head = module.split(".")[0]
     return head if head in PARTS else None
 

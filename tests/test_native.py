@@ -1,5 +1,6 @@
 """The compiled CPU kernel (native/*.c) against its slow twins, piece by piece and whole."""
 
+import ctypes
 import dataclasses
 import math
 
@@ -9,8 +10,9 @@ import torch
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.agent.network import initial_parameters, q_values, stack_parameters
+from pendulum_dqn.baselines import q_learning
 from pendulum_dqn.env.dynamics import PendulumConfig, step_states
-from pendulum_dqn.training.native import kernel as native
+from pendulum_dqn.training.native import bindings, build, contract
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.torch_engine.optimizer import StackedAdamW
 from pendulum_dqn.training.trainer import train
@@ -21,7 +23,7 @@ PENDULUM = PendulumConfig()
 
 @pytest.fixture(scope="module")
 def kernel():
-    return native.kernel(64, PENDULUM.n_actions, 128)
+    return bindings.kernel(64, PENDULUM.n_actions, 128)
 
 
 def networks(seed, count=1):
@@ -59,14 +61,14 @@ def test_pendulum_stepper_is_step_states_and_falls_back_without_a_compiler(monke
     before = states.copy()
     expected_states, expected_rewards = step_states(states, actions, PENDULUM)
     for _ in range(2):
-        stepped, rewards = native.pendulum_stepper(PENDULUM)(states, actions)
+        stepped, rewards = q_learning.pendulum_stepper(PENDULUM)(states, actions)
         assert np.array_equal(stepped, expected_states) and np.array_equal(rewards, expected_rewards)
         assert np.array_equal(states, before)  # the input is left alone
 
         def no_compiler(*_):
-            raise native.NativeBuildError("no C compiler")
+            raise build.NativeBuildError("no C compiler")
 
-        monkeypatch.setattr(native, "kernel", no_compiler)  # the second pass: NumPy's step
+        monkeypatch.setattr(q_learning, "kernel", no_compiler)  # the second pass: NumPy's step
 
 
 def test_pendulum_step_follows_the_config(kernel):
@@ -103,7 +105,7 @@ def test_loss_and_gradient_match_autograd(kernel, loss, double_q, max_grad_norm)
     """The hand-written C gradient against autograd on the readable td_loss (then clip_grad_norm_)."""
     online_np, target_np = networks(2, 2)
     rows = minibatch(3)
-    hyperparameters = native.Hyperparameters(gamma=0.95, max_grad_norm=max_grad_norm, huber=int(loss == "huber"),
+    hyperparameters = bindings.Hyperparameters(gamma=0.95, max_grad_norm=max_grad_norm, huber=int(loss == "huber"),
                                              double_q=int(double_q))
     loss_value, gradient = kernel.loss_and_gradient(kernel.flatten([online_np])[0], kernel.flatten([target_np])[0],
                                                     rows, hyperparameters)
@@ -132,7 +134,7 @@ def test_adamw_matches_torch(kernel):
     exp_avg, exp_avg_sq = np.zeros_like(parameters), np.zeros_like(parameters)
     expected = torch.from_numpy(parameters.copy())
     optimizer = StackedAdamW([expected], lr=1e-3, weight_decay=0.01)
-    hyperparameters = native.Hyperparameters.of(DQNConfig(learning_rate=1e-3, weight_decay=0.01), (0.9, 0.999), 1e-8)
+    hyperparameters = bindings.Hyperparameters.of(DQNConfig(learning_rate=1e-3, weight_decay=0.01), (0.9, 0.999), 1e-8)
     for step, gradient in enumerate(gradients, start=1):
         kernel.adamw(parameters, exp_avg, exp_avg_sq, gradient, hyperparameters, step)
         optimizer.step([torch.from_numpy(gradient)])
@@ -228,8 +230,8 @@ def test_memoized_targets_are_the_same_bits(variant, double_q):
 
 
 def test_hidden_size_not_a_multiple_of_16_is_refused_clearly():
-    with pytest.raises(native.NativeBuildError, match="multiple of 16.*engine='torch'"):
-        native.build(60, 31, 128)
+    with pytest.raises(build.NativeBuildError, match="multiple of 16.*engine='torch'"):
+        build.build(60, 31, 128)
     result = train([RunSpec("standard", 0, DQNConfig(hidden_size=12, episodes=2, eval_every_episodes=2,
                                                       n_eval_states=2))], engine="torch")[0]
     assert result.parameters["w2"].shape == (12, 12)
@@ -237,42 +239,42 @@ def test_hidden_size_not_a_multiple_of_16_is_refused_clearly():
 
 def test_missing_compiler_is_named(monkeypatch):
     monkeypatch.setenv("CC", "no-such-compiler-here")
-    with pytest.raises(native.NativeBuildError, match="no-such-compiler-here.*not found"):
-        native.build(64, 31, 64)
+    with pytest.raises(build.NativeBuildError, match="no-such-compiler-here.*not found"):
+        build.build(64, 31, 64)
 
 
 def test_unwritable_cache_is_named(monkeypatch, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(blocker / "native"))
-    with pytest.raises(native.NativeBuildError, match="PENDULUM_DQN_NATIVE_CACHE"):
-        native.build(64, 31, 16)
+    with pytest.raises(build.NativeBuildError, match="PENDULUM_DQN_NATIVE_CACHE"):
+        build.build(64, 31, 16)
 
 
 def test_failed_build_leaves_nothing_and_a_build_is_reused(monkeypatch, tmp_path):
     monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path))
     monkeypatch.setenv("CC", "false")  # runs, prints nothing, fails every compile
-    with pytest.raises(native.NativeBuildError, match="building the CPU kernel failed"):
-        native.build(64, 31, 32)
+    with pytest.raises(build.NativeBuildError, match="building the CPU kernel failed"):
+        build.build(64, 31, 32)
     assert list(tmp_path.iterdir()) == []
     monkeypatch.delenv("CC")
-    first = native.build(64, 31, 32)
+    first = build.build(64, 31, 32)
     assert first.parent == tmp_path and first.stat().st_size > 0
-    assert native.build(64, 31, 32) == first
+    assert build.build(64, 31, 32) == first
     assert [p.name for p in tmp_path.iterdir()] == [first.name]
 
 
 def test_every_config_field_is_declared_for_the_kernel():
-    """A new DQNConfig field must say whether the kernel implements it (native.kernel.KERNEL_FIELDS)."""
+    """A new DQNConfig field must say whether the kernel implements it (native.contract.KERNEL_FIELDS)."""
     fields = {field.name for field in dataclasses.fields(DQNConfig)}
-    assert set(native.KERNEL_FIELDS) == fields, (f"declare {sorted(fields - set(native.KERNEL_FIELDS))} in "
-                                                 "native.kernel.KERNEL_FIELDS")
+    assert set(contract.KERNEL_FIELDS) == fields, (f"declare {sorted(fields - set(contract.KERNEL_FIELDS))} in "
+                                                 "native.contract.KERNEL_FIELDS")
 
 
 def test_an_undeclared_field_runs_on_the_kernel_only_at_its_default(monkeypatch):
     from pendulum_dqn.training.engines import choose_engine
 
-    monkeypatch.delitem(native.KERNEL_FIELDS, "epsilon_end")
+    monkeypatch.delitem(contract.KERNEL_FIELDS, "epsilon_end")
     assert choose_engine(SHORT) == "native"
     notices = []
     assert choose_engine(dataclasses.replace(SHORT, epsilon_end=0.1), notify=notices.append) == "torch"
@@ -287,17 +289,17 @@ def test_a_kernel_that_cannot_be_built_falls_back_to_torch_with_one_line(monkeyp
 
     monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path))
     monkeypatch.setenv("CC", compiler)
-    native._kernel.cache_clear()
+    bindings._kernel.cache_clear()
     try:
         notices = []
         assert choose_engine(SHORT, notify=notices.append) == "torch"
         assert len(notices) == 1 and reason in notices[0] and "\n" not in notices[0]
-        with pytest.raises(native.NativeBuildError, match=f"{reason}.*; use engine='auto' or 'torch'"):
+        with pytest.raises(build.NativeBuildError, match=f"{reason}.*; use engine='auto' or 'torch'"):
             choose_engine(SHORT, "native")
         result = train([RunSpec("standard", 1, SHORT)])[0]  # engine='auto': the torch engine
         assert np.isfinite(result.loss[-1])
     finally:
-        native._kernel.cache_clear()
+        bindings._kernel.cache_clear()
 
 
 def test_a_compile_error_is_its_first_error_line(monkeypatch, tmp_path):
@@ -307,31 +309,31 @@ def test_a_compile_error_is_its_first_error_line(monkeypatch, tmp_path):
     script.chmod(0o755)
     monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path / "cache"))
     monkeypatch.setenv("CC", str(script))
-    with pytest.raises(native.NativeBuildError) as raised:
-        native.build(64, 31, 48)
+    with pytest.raises(build.NativeBuildError) as raised:
+        build.build(64, 31, 48)
     assert str(raised.value) == "building the CPU kernel failed: dqn.c:61:1: error: something"
     assert "note: context" in raised.value.details
 
 
-OTHER_MACHINE = ("x86-64-v3", "is for x86_64") if native.host_machine() == "aarch64" else ("armv8-a", "is for aarch64")
+OTHER_MACHINE = ("x86-64-v3", "is for x86_64") if build.host_machine() == "aarch64" else ("armv8-a", "is for aarch64")
 
 
 @pytest.mark.parametrize("target, reason", [("pentium", "is not a target"), OTHER_MACHINE])
 def test_a_target_this_machine_cannot_run_is_named(monkeypatch, target, reason):
     monkeypatch.setenv("PENDULUM_DQN_CPU", target)
-    with pytest.raises(native.NativeBuildError, match=f"PENDULUM_DQN_CPU.*{reason}"):
-        native.build(64, 31, 128)
+    with pytest.raises(build.NativeBuildError, match=f"PENDULUM_DQN_CPU.*{reason}"):
+        build.build(64, 31, 128)
 
 
-@pytest.mark.skipif("avx2" not in native.cpu_features().split(), reason="needs an x86-64 CPU with AVX2")
+@pytest.mark.skipif("avx2" not in build.cpu_features().split(), reason="needs an x86-64 CPU with AVX2")
 def test_named_targets_build_apart_and_report_their_width(monkeypatch, tmp_path):
     monkeypatch.setenv("PENDULUM_DQN_NATIVE_CACHE", str(tmp_path))
-    v3, v2 = native.Kernel(64, 31, 128, "x86-64-v3"), native.Kernel(64, 31, 128, "x86-64-v2")
+    v3, v2 = bindings.Kernel(64, 31, 128, "x86-64-v3"), bindings.Kernel(64, 31, 128, "x86-64-v2")
     assert (v3.vector_width, v3.hardware_fma, v2.vector_width, v2.hardware_fma) == (8, True, 4, False)
     assert len(list(tmp_path.glob("dqn-x86-64-v*.so"))) == 2
 
 
-@pytest.mark.skipif("avx2" not in native.cpu_features().split(), reason="needs an x86-64 CPU with AVX2")
+@pytest.mark.skipif("avx2" not in build.cpu_features().split(), reason="needs an x86-64 CPU with AVX2")
 def test_a_kernel_without_hardware_fma_says_it_is_slow(monkeypatch, tmp_path):
     from pendulum_dqn.training.engines import choose_engine
 
@@ -342,3 +344,19 @@ def test_a_kernel_without_hardware_fma_says_it_is_slow(monkeypatch, tmp_path):
     monkeypatch.setenv("PENDULUM_DQN_CPU", "x86-64-v2")
     assert choose_engine(SHORT, notify=notices.append) == "native"
     assert len(notices) == 1 and "without hardware FMA" in notices[0] and "--engine torch" in notices[0]
+
+
+def test_the_bindings_structs_are_checked_against_the_c_code(kernel, monkeypatch):
+    """A field added to one side only is refused when the library loads, not passed as garbage."""
+    bindings.check_layout(kernel.library)  # as built: the same layout
+
+    class Shorter(ctypes.Structure):
+        _fields_ = bindings.Hyperparameters._fields_[:-1]  # double_q forgotten
+
+    monkeypatch.setattr(bindings, "Hyperparameters", Shorter)
+    with pytest.raises(build.NativeBuildError, match="does not match the C struct"):
+        bindings.check_layout(kernel.library)
+    monkeypatch.undo()
+    monkeypatch.setattr(bindings, "ROW", 7)
+    with pytest.raises(build.NativeBuildError, match="replay transition is 6 floats"):
+        bindings.check_layout(kernel.library)

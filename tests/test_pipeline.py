@@ -268,7 +268,7 @@ def test_cache_key_hashes_every_module_the_trainer_runs():
         body = ast.parse((run_store.PACKAGE / name).read_text()).body
         assert len(body) == 1 and isinstance(body[0], ast.Expr), f"{name} holds code the cache key does not hash"
     kernel_package = {name for name in loaded - inits if name.startswith(run_store.KERNEL_PACKAGE)}
-    assert "training/native/kernel.py" in kernel_package
+    assert {"training/native/bindings.py", "training/native/build.py"} <= kernel_package
     assert loaded - inits - kernel_package <= set(run_store.TRAINING_SOURCES), \
         loaded - inits - kernel_package - set(run_store.TRAINING_SOURCES)
     assert {"training/update.py", "agent/losses.py", "training/torch_engine/optimizer.py", "training/trainer.py",

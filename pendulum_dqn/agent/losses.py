@@ -48,4 +48,4 @@ def huber(errors: torch.Tensor) -> torch.Tensor:
 
 
 NATIVE_LOSSES = ("mse", "huber")
-"""The losses the compiled CPU kernel has in C (``training.native.kernel.KERNEL_FIELDS``)."""
+"""The losses the compiled CPU kernel has in C (``training.native.contract.KERNEL_FIELDS``)."""

@@ -240,7 +240,7 @@ def run_train(args: argparse.Namespace) -> int:
     from ..storage.locking import LockedError, exclusive_lock
     from ..training.engines import choose_engine
     from ..training.executor import ExecutorError, scheduler_address
-    from ..training.native.kernel import NativeBuildError
+    from ..training.native.build import NativeBuildError
     from ..training.protocol import RunSpec
     from .errors import PipelineError
     from .run_store import ensure_runs

@@ -137,7 +137,7 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
 def training_efficiency(passes: list[TrainingPass]) -> str:
     """The training's multiply-adds, the bound of this machine's cores (measured now), its wall time
     and its share of the bound; or why there is no share."""
-    from ..training.native.kernel import NativeBuildError
+    from ..training.native.build import NativeBuildError
     from ..training.native.throughput import efficiency_line, fma_bound, run_multiply_adds
 
     if any(one.local_workers is None for one in passes):

@@ -21,7 +21,9 @@ from ..agent.network import q_values, stack_parameters
 from ..agent.replay import ROW, BatchedReplay
 from ..agent.schedules import learning_starts, target_copy_due
 from ..env.dynamics import PendulumConfig, discounted_sum, step_states
-from .native.kernel import Hyperparameters, NativeBuildError, build_failure, kernel, unsupported
+from .native.bindings import Hyperparameters, build_failure, kernel
+from .native.build import NativeBuildError
+from .native.contract import unsupported
 from .torch_engine.optimizer import BETAS, EPS, StackedAdamW
 from .update import dqn_update
 
@@ -218,7 +220,7 @@ AUTO = "auto"
 def choose_engine(config: DQNConfig, engine: str | None = None, *, notify=None,
                   pendulum: PendulumConfig = PendulumConfig()) -> str:
     """The engine that runs ``config``: ``engine`` if given ('native' or 'torch'), else ('auto' or
-    None) the compiled kernel on the CPU where it supports the config (native.kernel.KERNEL_FIELDS)
+    None) the compiled kernel on the CPU where it supports the config (native.contract.KERNEL_FIELDS)
     and can be built here, and the torch engine otherwise, with one line to ``notify`` naming the
     unsupported field or the build's first error. 'native' with a config the kernel cannot run
     is a ValueError that names the field, and where the kernel cannot be built a

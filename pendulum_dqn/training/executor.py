@@ -96,7 +96,7 @@ def where_it_ran(kernel=None) -> dict:
     bits (tests/test_cpu_targets.py); these say where the time was spent."""
     import hashlib
 
-    from .native.kernel import NativeBuildError, compiler_version, cpu_features
+    from .native.build import NativeBuildError, compiler_version, cpu_features
 
     flags = cpu_features()
     try:
@@ -118,7 +118,7 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
     ``interval_s``, so that a batch minutes long shows progress before it ends."""
     import torch
 
-    from .native.kernel import kernel
+    from .native.bindings import kernel
 
     torch.set_num_threads(threads)
     config = specs[0].config
@@ -145,7 +145,7 @@ def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str) -
     try:
         importlib.import_module("pendulum_dqn.training.trainer")
         if engine == "native":
-            importlib.import_module("pendulum_dqn.training.native.kernel").kernel(hidden_size, n_actions, batch_size)
+            importlib.import_module("pendulum_dqn.training.native.bindings").kernel(hidden_size, n_actions, batch_size)
     except Exception as error:
         return f"{type(error).__name__}: {error}"
     return None

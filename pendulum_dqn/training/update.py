@@ -5,7 +5,7 @@ registered function of the TD error, ``agent.losses``), its gradient by autograd
 per-run clip to a global norm, and the optimizer's step. The runs never mix: each run's
 loss depends on its own weights only, so the gradient of their sum is each run's own.
 The compiled CPU kernel (``native/dqn.c``) implements the same update in C for the losses
-and options it declares (``native.kernel.KERNEL_FIELDS``); the tests hold both, and the
+and options it declares (``native.contract.KERNEL_FIELDS``); the tests hold both, and the
 reference implementation ``agent.reference`` (one run, the course's Algorithm 1), to each other.
 """
 

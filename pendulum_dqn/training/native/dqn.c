@@ -28,6 +28,7 @@
  */
 #include <float.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 #include <time.h>
@@ -499,6 +500,27 @@ static inline void load_transition(int i, const float *row) {
 }
 
 int64_t dqn_parameter_count(void) { return N_PARAMETERS; }
+
+/* Floats per replay transition (ROW): agent/replay.py's ROW, which bindings.py checks it against. */
+int64_t dqn_transition_width(void) { return ROW; }
+
+/* The layout of the two structs bindings.py mirrors, which it checks when the library loads: each
+ * one's size, then every field's offset in declaration order; hyperparameters (1 + 9) and
+ * pendulum (1 + 9) out. */
+void dqn_struct_layouts(int64_t hyperparameters[10], int64_t pendulum[10]) {
+    const int64_t hp[10] = {sizeof(Hyperparameters), offsetof(Hyperparameters, gamma),
+                            offsetof(Hyperparameters, learning_rate), offsetof(Hyperparameters, weight_decay),
+                            offsetof(Hyperparameters, beta1), offsetof(Hyperparameters, beta2),
+                            offsetof(Hyperparameters, eps), offsetof(Hyperparameters, max_grad_norm),
+                            offsetof(Hyperparameters, huber), offsetof(Hyperparameters, double_q)};
+    const int64_t pc[10] = {sizeof(PendulumConstants), offsetof(PendulumConstants, max_torque),
+                            offsetof(PendulumConstants, torque_step), offsetof(PendulumConstants, friction),
+                            offsetof(PendulumConstants, gravity_torque), offsetof(PendulumConstants, inertia),
+                            offsetof(PendulumConstants, substep), offsetof(PendulumConstants, upright_angle),
+                            offsetof(PendulumConstants, max_speed), offsetof(PendulumConstants, substeps)};
+    memcpy(hyperparameters, hp, sizeof hp);
+    memcpy(pendulum, pc, sizeof pc);
+}
 
 /* What this build is: floats per vector, and whether its fused multiply-adds are the CPU's (1)
  * or libm's fmaf (0, the same bits, slower). */

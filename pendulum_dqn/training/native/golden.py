@@ -7,7 +7,7 @@ through tests/native/driver.c. They were recorded once; the same bytes come from
 aarch64 under QEMU), and the tests hold every build to them.
 
 :data:`GOLDEN_RUNS` and :data:`GOLDEN_DIAGNOSTICS` hold the SHA-256 of the same five cases trained
-through the whole trainer (draws, protocol, checkpoints, the ctypes bindings of native/kernel.py):
+through the whole trainer (draws, protocol, checkpoints, the ctypes bindings of native/bindings.py):
 tests/test_cpu_targets.py's ``test_trained_runs_give_the_golden_bits``.
 
 The run cache (pipeline/run_store.py) keys the kernel package (its C and its Python, native/*) by

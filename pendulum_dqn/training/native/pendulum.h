@@ -1,4 +1,4 @@
-/* The pendulum's constants as kernel.py passes them (doubles, then the substep count). */
+/* The pendulum's constants as bindings.py passes them (doubles, then the substep count). */
 #ifndef PENDULUM_DQN_PENDULUM_H
 #define PENDULUM_DQN_PENDULUM_H
 #include <stdint.h>

@@ -19,7 +19,7 @@ from ...agent.config import DQNConfig
 from ...agent.schedules import learning_starts
 from ...env.dynamics import PendulumConfig
 from ..protocol import RunSpec
-from .kernel import Kernel, kernel
+from .bindings import Kernel, kernel
 
 MEASURE_S = 0.2
 """Seconds of each measurement of the rate."""

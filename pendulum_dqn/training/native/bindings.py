@@ -1,79 +1,23 @@
-"""The compiled CPU kernel (``native/*.c``): built once per machine and network shape, called with ctypes.
-
-The C sources are compiled on first use with the system's C compiler (``$CC``, else
-``cc``) for a *target* (``$PENDULUM_DQN_CPU``, else ``native``: this CPU's own
-instructions; :data:`TARGETS` lists the named ones, so that the AVX2 path can be built and
-tested on an AVX-512 machine). Every target gives the same bits (dqn.c says how;
-tests/test_cpu_targets.py holds it). The library goes to a cache folder
-(``$PENDULUM_DQN_NATIVE_CACHE``, else ``~/.cache/pendulum-dqn/native``) under a name that
-hashes the sources, the flags, the target, the compiler's version and, for ``native``, the
-CPU's features, so a change to any of them builds afresh and a shared home folder never
-hands one machine another's instructions. A build is written to a temporary name and
-renamed into place: an interrupted one leaves nothing behind.
+"""The kernel's ctypes bindings: the compiled functions of native/dqn.c and pendulum.c for one network
+shape, the C structs mirrored (and checked against the C header's layout when the library loads),
+and the parameter layout the C code keeps.
 """
 
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 import functools
-import hashlib
-import os
-import platform
-import shutil
-import subprocess
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
 from ...agent.config import DQNConfig
-from ...agent.losses import NATIVE_LOSSES
 from ...agent.network import PARAMETER_NAMES
+from ...agent.replay import ROW
 from ...env.dynamics import PendulumConfig
-
-SOURCE_DIR = Path(__file__).resolve().parent
-SOURCES = ("pendulum.h", "pendulum.c", "simd.h", "dqn.c")
-FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-std=gnu11", "-Wall", "-Werror")
-"""Every target's flags. ``-ffp-contract=off``: no a·b + c is fused unless the source says so,
-so the bits do not depend on what the compiler chooses for a target."""
-TARGET_VARIABLE = "PENDULUM_DQN_CPU"
-
-
-@dataclasses.dataclass(frozen=True)
-class Target:
-    """What to build the kernel for: the machine it runs on (``platform.machine()``), the
-    compiler flags, and the CPU features (``/proc/cpuinfo`` flags) it needs."""
-
-    machine: str
-    flags: tuple[str, ...]
-    needs: tuple[str, ...] = ()
-
-
-TARGETS = {
-    "x86-64-v4": Target("x86_64", ("-march=x86-64-v4",), ("avx512f", "avx512bw", "avx512dq", "avx512vl", "fma")),
-    "x86-64-v3": Target("x86_64", ("-march=x86-64-v3",), ("avx2", "fma", "bmi2")),
-    "x86-64-v2": Target("x86_64", ("-march=x86-64-v2",), ("sse4_2", "popcnt")),
-    "armv8-a": Target("aarch64", ("-march=armv8-a",)),
-}
-"""The named targets: 16-float vectors (AVX-512), 8 (AVX2 + FMA), 4 without FMA (its fused
-multiply-adds are libm's fmaf: the same bits, many times slower), and 4 on ARM's NEON."""
-NATIVE_FLAGS = {"x86_64": ("-march=native",), "aarch64": ("-mcpu=native",)}
-"""``native`` on each machine the kernel knows."""
-MACHINES = {"x86_64": "x86_64", "amd64": "x86_64", "aarch64": "aarch64", "arm64": "aarch64"}
-
+from .build import NativeBuildError, build, target_name
 
 TRANSPOSED = ("w3",)
 """Weights the kernel stores as (out, in)."""
-
-
-class NativeBuildError(RuntimeError):
-    """The kernel could not be compiled or loaded; the message is one line that says why, and
-    ``details`` holds the compiler's whole output where there is one."""
-
-    def __init__(self, message: str, details: str = ""):
-        super().__init__(message)
-        self.details = details
 
 
 class PendulumConstants(ctypes.Structure):
@@ -107,121 +51,24 @@ class Hyperparameters(ctypes.Structure):
                    double_q=int(config.double_q))
 
 
-def cache_dir() -> Path:
-    if "PENDULUM_DQN_NATIVE_CACHE" in os.environ:
-        return Path(os.environ["PENDULUM_DQN_NATIVE_CACHE"])
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "pendulum-dqn" / "native"
+def struct_layout(struct: type[ctypes.Structure]) -> list[int]:
+    """A ctypes struct's size, then each field's offset in declaration order (as dqn_struct_layouts)."""
+    return [ctypes.sizeof(struct), *(getattr(struct, name).offset for name, _ in struct._fields_)]
 
 
-def _compiler() -> str:
-    name = os.environ.get("CC", "cc")
-    if shutil.which(name) is None:
-        raise NativeBuildError(f"the CPU kernel needs a C compiler and {name!r} was not found: install gcc or set CC "
-                               "(or train with engine='torch')")
-    return name
-
-
-def compiler_version() -> str:
-    """What the C compiler says of itself (``cc --version``): part of the kernel's cache key,
-    and of where a run ran."""
-    return subprocess.run([_compiler(), "--version"], capture_output=True, text=True).stdout
-
-
-def cpu_features() -> str:
-    """The CPU flags line (Linux; ``Features`` on ARM), or the processor's name elsewhere."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith(("flags", "Features")):
-                return line
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def host_machine() -> str:
-    """This machine's architecture as :data:`TARGETS` names it ('x86_64', 'aarch64'), or what
-    ``platform.machine()`` says where the kernel has no target for it."""
-    return MACHINES.get(platform.machine().lower(), platform.machine())
-
-
-def target_name() -> str:
-    """The target asked for: ``$PENDULUM_DQN_CPU``, else 'native'."""
-    return os.environ.get(TARGET_VARIABLE, "").strip() or "native"
-
-
-def target_flags(name: str) -> tuple[str, ...]:
-    """The compiler flags of target ``name`` on this machine; a NativeBuildError for a target
-    this machine cannot run (another architecture, a CPU feature it lacks) or does not know."""
-    machine = host_machine()
-    if name == "native":
-        if machine not in NATIVE_FLAGS:
-            raise NativeBuildError(f"the CPU kernel has no target for a {machine!r} machine (it knows "
-                                   f"{', '.join(NATIVE_FLAGS)}); train with engine='torch'")
-        return NATIVE_FLAGS[machine]
-    if name not in TARGETS:
-        raise NativeBuildError(f"{TARGET_VARIABLE}={name!r} is not a target: choose 'native' or one of "
-                               f"{', '.join(TARGETS)}")
-    target = TARGETS[name]
-    if target.machine != machine:
-        raise NativeBuildError(f"{TARGET_VARIABLE}={name} is for {target.machine}, and this machine is {machine}")
-    features = set(cpu_features().split())
-    missing = [need for need in target.needs if need not in features]
-    if missing:
-        raise NativeBuildError(f"{TARGET_VARIABLE}={name} needs CPU features this CPU lacks: {', '.join(missing)}")
-    return target.flags
-
-
-def first_error(output: str) -> str:
-    """The compiler's first error line (or its first line) of ``output``."""
-    lines = [line.strip() for line in output.splitlines() if line.strip()]
-    for line in lines:
-        if "error" in line.lower():
-            return line
-    return lines[0] if lines else "no output"
-
-
-def _run(command: list[str]) -> None:
-    try:
-        completed = subprocess.run(command, capture_output=True, text=True)
-    except OSError as error:
-        raise NativeBuildError(f"building the CPU kernel failed: {command[0]}: {error.strerror}") from None
-    if completed.returncode != 0:
-        output = completed.stderr + completed.stdout
-        raise NativeBuildError(f"building the CPU kernel failed: {first_error(output)}",
-                               details=f"{' '.join(command)}\n{output}")
-
-
-def build(hidden_size: int, n_actions: int, batch_size: int, target: str | None = None) -> Path:
-    """The shared library for this network shape and minibatch size, built for ``target``
-    (default :func:`target_name`), compiled if missing."""
-    if hidden_size % HIDDEN_MULTIPLE:
-        raise NativeBuildError(f"the CPU kernel needs hidden_size to be a multiple of {HIDDEN_MULTIPLE}, got "
-                               f"{hidden_size} (train with engine='torch' for other sizes)")
-    target = target or target_name()
-    flags = [*FLAGS, *target_flags(target)]
-    compiler = _compiler()
-    defines = [f"-DHIDDEN={hidden_size}", f"-DN_ACTIONS={n_actions}", f"-DBATCH={batch_size}"]
-    digest = hashlib.sha256()
-    sources = [(SOURCE_DIR / name).read_text() for name in SOURCES]
-    for part in [*sources, *flags, *defines, target, compiler_version(), cpu_features() if target == "native" else ""]:
-        digest.update(part.encode() + b"\0")
-    library = cache_dir() / f"dqn-{target}-{digest.hexdigest()[:20]}.so"
-    if library.exists():
-        return library
-    try:
-        library.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise NativeBuildError(f"cannot create the kernel cache {library.parent} ({error.strerror}); "
-                               "set PENDULUM_DQN_NATIVE_CACHE to a writable folder") from None
-    with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
-        objects = []
-        for source, extra in (("pendulum.c", []), ("dqn.c", defines)):
-            objects.append(str(Path(scratch) / f"{source}.o"))
-            _run([compiler, *flags, *extra, "-c", str(SOURCE_DIR / source), "-o", objects[-1]])
-        built = Path(scratch) / "dqn.so"
-        _run([compiler, "-shared", *objects, "-o", str(built), "-lm"])
-        os.replace(built, library)
-    return library
+def check_layout(library: ctypes.CDLL) -> None:
+    """A NativeBuildError unless the C code's structs and replay row are laid out as these bindings
+    mirror them: a field added on one side only would otherwise pass garbage without a word."""
+    library.dqn_transition_width.restype = ctypes.c_int64
+    width = int(library.dqn_transition_width())
+    if width != ROW:
+        raise NativeBuildError(f"the kernel's replay transition is {width} floats, agent/replay.py's ROW is {ROW}")
+    hyperparameters, pendulum = np.zeros(10, dtype=np.int64), np.zeros(10, dtype=np.int64)
+    library.dqn_struct_layouts(_pointer(hyperparameters, np.int64), _pointer(pendulum, np.int64))
+    for struct, layout in ((Hyperparameters, hyperparameters), (PendulumConstants, pendulum)):
+        if layout.tolist() != struct_layout(struct):
+            raise NativeBuildError(f"bindings.{struct.__name__} (size, offsets {struct_layout(struct)}) does not "
+                                   f"match the C struct ({layout.tolist()}): mirror the C declaration field by field")
 
 
 def _pointer(array: np.ndarray, dtype) -> ctypes.c_void_p:
@@ -248,6 +95,7 @@ class Kernel:
         """Floats per vector: 16 (AVX-512), 8 (AVX2), 4 (NEON, SSE)."""
         self.hardware_fma = bool(self.library.dqn_hardware_fma())
         """Whether the fused multiply-adds are the CPU's, or libm's fmaf (the same bits, slower)."""
+        check_layout(self.library)
         self.library.dqn_episode.restype = ctypes.c_int64
         self.library.dqn_loss_and_gradient.restype = ctypes.c_float
         self.parameter_count = self.library.dqn_parameter_count()
@@ -286,10 +134,10 @@ class Kernel:
 
     def loss_and_gradient(self, online: np.ndarray, target: np.ndarray, rows: np.ndarray,
                           hyperparameters: Hyperparameters) -> tuple[float, np.ndarray]:
-        """The TD loss of one minibatch of replay rows (B, 6) and the gradient (P,) the optimizer
+        """The TD loss of one minibatch of replay rows (B, ROW) and the gradient (P,) the optimizer
         steps with (clipped if ``max_grad_norm`` asks); weights (P,) float32."""
-        if rows.shape != (self.batch_size, 6):
-            raise ValueError(f"rows must be {(self.batch_size, 6)}, got {rows.shape}")
+        if rows.shape != (self.batch_size, ROW):
+            raise ValueError(f"rows must be {(self.batch_size, ROW)}, got {rows.shape}")
         gradient = np.zeros(self.parameter_count, dtype=np.float32)
         loss = self.library.dqn_loss_and_gradient(_pointer(online, np.float32), _pointer(target, np.float32),
                                                   _pointer(rows, np.float32), ctypes.byref(hyperparameters),
@@ -352,7 +200,7 @@ class Kernel:
         """One training episode of every run (native/dqn.c ``dqn_episode``), updating the arrays in place.
 
         Shapes, R runs, H steps, B = batch_size, P = parameter_count: states (R, 2) float64;
-        online, target, exp_avg, exp_avg_sq (R, P) float32; replay (R, C, 6) float32 with
+        online, target, exp_avg, exp_avg_sq (R, P) float32; replay (R, C, ROW) float32 with
         C ≥ capacities (R,) int64; target_periods (R,) int64; explore (R, H) bool;
         random_actions (R, H) int64; replay_uniforms (R, H, B) float64. ``target_cache``
         (R, C) float32 and ``target_stamps`` (R, C) int64, kept from episode to episode
@@ -368,8 +216,8 @@ class Kernel:
         for name, array in (("online", online), ("target", target), ("exp_avg", exp_avg), ("exp_avg_sq", exp_avg_sq)):
             if array.shape != (n_runs, self.parameter_count):
                 raise ValueError(f"{name} must be {(n_runs, self.parameter_count)}, got {array.shape}")
-        if replay.shape[0] != n_runs or replay.shape[1] < capacities.max() or replay.shape[2] != 6:
-            raise ValueError(f"replay must be (R, ≥{capacities.max()}, 6), got {replay.shape}")
+        if replay.shape[0] != n_runs or replay.shape[1] < capacities.max() or replay.shape[2] != ROW:
+            raise ValueError(f"replay must be (R, ≥{capacities.max()}, {ROW}), got {replay.shape}")
         memoized = target_cache is not None
         if memoized and (target_cache.shape != replay.shape[:2] or target_stamps.shape != replay.shape[:2]):
             raise ValueError(f"target_cache and target_stamps must be {replay.shape[:2]}")
@@ -387,73 +235,6 @@ class Kernel:
             _pointer(random_actions, np.int64), _pointer(replay_uniforms, np.float64),
             _pointer(rewards, np.float64), _pointer(loss_sums, np.float32))
         return rewards, loss_sums, int(made)
-
-
-def pendulum_stepper(pendulum: PendulumConfig, *, native: bool = True):
-    """``step(states (..., 2), actions (...)) → (next states, rewards)`` like ``dynamics.step_states``,
-    through the kernel's C step: the same bits (tests/test_native.py), without NumPy's ~300
-    array operations a call, which dominate on a few dozen states. NumPy's own step if not
-    ``native`` or where the kernel cannot be built (no C compiler)."""
-    from ...env.dynamics import step_states
-
-    def numpy_step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return step_states(states, actions, pendulum)
-
-    if not native:
-        return numpy_step
-    try:
-        compiled = kernel(DQNConfig.hidden_size, pendulum.n_actions, DQNConfig.batch_size)
-    except NativeBuildError:
-        return numpy_step
-
-    def step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        stepped = np.array(states, dtype=np.float64).reshape(-1, 2)  # a copy, stepped in place
-        rewards = compiled.pendulum_steps(stepped, np.ascontiguousarray(actions, dtype=np.int64).reshape(-1),
-                                          pendulum)
-        return stepped.reshape(np.shape(states)), rewards.reshape(np.shape(actions))
-
-    return step
-
-
-EVERY_VALUE = "every value"
-KERNEL_FIELDS: dict[str, tuple | str] = {
-    "hidden_size": EVERY_VALUE,  # a multiple of HIDDEN_MULTIPLE, checked by unsupported()
-    "gamma": EVERY_VALUE, "learning_rate": EVERY_VALUE, "weight_decay": EVERY_VALUE,
-    "optimizer": ("adamw", "adam"), "loss": NATIVE_LOSSES, "double_q": (False, True),
-    "max_grad_norm": EVERY_VALUE,  # the clip is in C
-    "target_period": EVERY_VALUE, "batch_size": EVERY_VALUE, "replay_capacity": EVERY_VALUE,
-    # exploration is drawn in Python (agent/streams.py) and handed to the kernel
-    "epsilon_start": EVERY_VALUE, "epsilon_end": EVERY_VALUE, "epsilon_schedule": EVERY_VALUE,
-    "epsilon_anneal_steps": EVERY_VALUE, "epsilon_decay_steps": EVERY_VALUE,
-    # the evaluation protocol is Python's (training/protocol.py); the kernel plays the states it is given
-    "episodes": EVERY_VALUE, "eval_every_episodes": EVERY_VALUE, "n_eval_states": EVERY_VALUE,
-    "eval_seed": EVERY_VALUE, "n_test_states": EVERY_VALUE, "test_seed": EVERY_VALUE,
-    "device": ("cpu",),
-}
-"""The kernel's contract with :class:`DQNConfig`, field by field: the values native/dqn.c (or the
-Python around it) implements, or every value. A field missing here runs on the kernel only at its
-default (any other value trains on the torch engine under ``engine='auto'``), and
-tests/test_native.py fails until it is declared: a new field is never silently ignored. A new
-loss or optimizer is C code before the kernel can run it."""
-HIDDEN_MULTIPLE = 16
-"""The kernel's layers are whole logical vectors of 16 floats (native/dqn.c's LANES)."""
-
-
-def unsupported(config: DQNConfig) -> str | None:
-    """The first field of ``config`` the kernel cannot run, as "loss='cauchy' (the kernel has
-    'mse', 'huber')"; None when it runs the config."""
-    for field in dataclasses.fields(config):
-        value = getattr(config, field.name)
-        values = KERNEL_FIELDS.get(field.name)
-        if values is None:
-            if value != field.default:
-                return (f"{field.name}={value!r} (a field the kernel does not declare in KERNEL_FIELDS: it runs "
-                        f"only the default, {field.default!r})")
-        elif values != EVERY_VALUE and value not in values:
-            return f"{field.name}={value!r} (the kernel has {', '.join(repr(v) for v in values)})"
-    if config.hidden_size % HIDDEN_MULTIPLE:
-        return f"hidden_size={config.hidden_size} (the kernel needs a multiple of {HIDDEN_MULTIPLE})"
-    return None
 
 
 @functools.cache
