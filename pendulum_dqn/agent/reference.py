@@ -40,7 +40,7 @@ from ..env.dynamics import PendulumConfig
 from ..env.gym_env import DiscreteActionPendulumEnv
 from .config import DQNConfig
 from .network import initial_parameters
-from .schedules import epsilon_at
+from .schedules import epsilon_at, learning_starts
 from .streams import RunStreams
 
 
@@ -110,7 +110,7 @@ def reference_dqn(seed: int, config: DQNConfig, pendulum: PendulumConfig = Pendu
             observation = next_observation
 
             size = min(stored, config.replay_capacity)
-            if size < config.batch_size:
+            if stored < learning_starts(config):
                 continue  # learning starts once D holds one minibatch
             # Sample a minibatch of transitions (s_i, a_i, r_i, s'_i) from D, uniformly
             batch = [replay[min(int(u * size), size - 1)] for u in draws.replay_uniforms[t]]

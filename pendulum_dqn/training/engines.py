@@ -107,19 +107,25 @@ class TorchEngine:
         losses = torch.zeros(n_runs, device=device)
         made = 0
         for t in range(horizon):
+            # Choose action a using an ε-greedy policy based on Q(s, a; θ) (the draws are the streams')
             observations = simulator.tensor(states)
             greedy = q_values(self.online, observations[:, None])[:, 0].argmax(-1)  # (R,)
             actions = torch.where(explore[:, t], random_actions[:, t], greedy)
+            # Execute action a and observe reward r and next state s'
             next_states, step_rewards = step_states(states, simulator.actions(actions), self.pendulum)
+            # Store transition (s, a, r, s') in D
             self.replay.add(observations, actions, simulator.tensor(step_rewards), simulator.tensor(next_states))
             rewards[:, t] = simulator.to_host(step_rewards)
             states = next_states
             if self.replay.stored < learning_starts(config):
-                continue
+                continue  # learning starts once D holds one minibatch
+            # Sample a minibatch of transitions (s_i, a_i, r_i, s'_i) from D, uniformly
             batch = self.replay.sample(replay_uniforms[:, t])
+            # Set y_i = r_i + γ max_a' Q(s'_i, a'; θ⁻); update θ by minimizing (1/|B|) Σ_i (y_i − Q(s_i, a_i; θ))²
             losses += dqn_update(self.online, self.target, batch, config, self.optimizer.step)  # (R,)
             made += 1
             self.updates += 1
+            # Every C steps, update θ⁻ ← θ (C gradient steps, each run its own C)
             due = np.flatnonzero(target_copy_due(self.updates, self.target_periods))
             for name, tensor in self.online.items():
                 if len(due) == n_runs:
@@ -183,6 +189,7 @@ class NativeEngine:
             rewards (R, H) float64, the runs' summed TD losses (R,) and the gradient
             steps each run made.
         """
+        # the whole episode of every run, pseudocode line by line, is native/dqn.c's dqn_episode
         rewards, loss_sums, made = self.kernel.episode(
             pendulum=self.pendulum, hyperparameters=self.hyperparameters,
             learning_starts=learning_starts(self.config), stored=self.stored, updates=self.updates,
