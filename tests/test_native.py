@@ -31,7 +31,7 @@ def networks(seed, count=1):
     return [initial_parameters(rng, hidden_size=64, n_actions=PENDULUM.n_actions) for _ in range(count)]
 
 
-def test_layout_round_trips(kernel):
+def test_parameter_rows_round_trip(kernel):
     parameters = networks(0, 3)
     flat = kernel.flatten(parameters)
     assert flat.shape == (3, kernel.parameter_count)
@@ -348,15 +348,15 @@ def test_a_kernel_without_hardware_fma_says_it_is_slow(monkeypatch, tmp_path):
 
 def test_the_bindings_structs_are_checked_against_the_c_code(kernel, monkeypatch):
     """A field added to one side only is refused when the library loads, not passed as garbage."""
-    bindings.check_layout(kernel.library)  # as built: the same layout
+    bindings.check_struct_offsets(kernel.library)  # as built: the same offsets
 
     class Shorter(ctypes.Structure):
         _fields_ = bindings.Hyperparameters._fields_[:-1]  # double_q forgotten
 
     monkeypatch.setattr(bindings, "Hyperparameters", Shorter)
     with pytest.raises(build.NativeBuildError, match="does not match the C struct"):
-        bindings.check_layout(kernel.library)
+        bindings.check_struct_offsets(kernel.library)
     monkeypatch.undo()
     monkeypatch.setattr(bindings, "ROW", 7)
     with pytest.raises(build.NativeBuildError, match="replay transition is 6 floats"):
-        bindings.check_layout(kernel.library)
+        bindings.check_struct_offsets(kernel.library)

@@ -25,7 +25,7 @@ from ..training.protocol import RunResult, RunSpec
 from .atomic import write_atomically, write_npz, write_text_atomically
 
 RUN_FORMAT = 3
-"""Bumped whenever the layout of a run file changes (2: the test-set scores and the
+"""Bumped whenever the format of a run file changes (2: the test-set scores and the
 best-on-validation checkpoint; 3: the greedy values and parameter norm at each evaluation, and the
 run's ``group`` where it said ``variant``)."""
 

@@ -1,6 +1,6 @@
 """The kernel's ctypes bindings: the compiled functions of native/dqn.c and pendulum.c for one network
-shape, the C structs mirrored (and checked against the C header's layout when the library loads),
-and the parameter layout the C code keeps.
+shape, the C structs mirrored (and checked against the C code's field offsets when the library
+loads), and where each weight lies in the C code's parameter row.
 """
 
 from __future__ import annotations
@@ -51,12 +51,12 @@ class Hyperparameters(ctypes.Structure):
                    double_q=int(config.double_q))
 
 
-def struct_layout(struct: type[ctypes.Structure]) -> list[int]:
-    """A ctypes struct's size, then each field's offset in declaration order (as dqn_struct_layouts)."""
+def struct_offsets(struct: type[ctypes.Structure]) -> list[int]:
+    """A ctypes struct's size, then each field's offset in declaration order (as dqn_struct_offsets)."""
     return [ctypes.sizeof(struct), *(getattr(struct, name).offset for name, _ in struct._fields_)]
 
 
-def check_layout(library: ctypes.CDLL) -> None:
+def check_struct_offsets(library: ctypes.CDLL) -> None:
     """A NativeBuildError unless the C code's structs and replay row are laid out as these bindings
     mirror them: a field added on one side only would otherwise pass garbage without a word."""
     library.dqn_transition_width.restype = ctypes.c_int64
@@ -64,11 +64,11 @@ def check_layout(library: ctypes.CDLL) -> None:
     if width != ROW:
         raise NativeBuildError(f"the kernel's replay transition is {width} floats, agent/replay.py's ROW is {ROW}")
     hyperparameters, pendulum = np.zeros(10, dtype=np.int64), np.zeros(10, dtype=np.int64)
-    library.dqn_struct_layouts(_pointer(hyperparameters, np.int64), _pointer(pendulum, np.int64))
-    for struct, layout in ((Hyperparameters, hyperparameters), (PendulumConstants, pendulum)):
-        if layout.tolist() != struct_layout(struct):
-            raise NativeBuildError(f"bindings.{struct.__name__} (size, offsets {struct_layout(struct)}) does not "
-                                   f"match the C struct ({layout.tolist()}): mirror the C declaration field by field")
+    library.dqn_struct_offsets(_pointer(hyperparameters, np.int64), _pointer(pendulum, np.int64))
+    for struct, offsets in ((Hyperparameters, hyperparameters), (PendulumConstants, pendulum)):
+        if offsets.tolist() != struct_offsets(struct):
+            raise NativeBuildError(f"bindings.{struct.__name__} (size, offsets {struct_offsets(struct)}) does not "
+                                   f"match the C struct ({offsets.tolist()}): mirror the C declaration field by field")
 
 
 def _pointer(array: np.ndarray, dtype) -> ctypes.c_void_p:
@@ -95,7 +95,7 @@ class Kernel:
         """Floats per vector: 16 (AVX-512), 8 (AVX2), 4 (NEON, SSE)."""
         self.hardware_fma = bool(self.library.dqn_hardware_fma())
         """Whether the fused multiply-adds are the CPU's, or libm's fmaf (the same bits, slower)."""
-        check_layout(self.library)
+        check_struct_offsets(self.library)
         self.library.dqn_episode.restype = ctypes.c_int64
         self.library.dqn_loss_and_gradient.restype = ctypes.c_float
         self.parameter_count = self.library.dqn_parameter_count()
@@ -103,13 +103,14 @@ class Kernel:
         self.library.dqn_parameter_offsets(_pointer(offsets, np.int64))
         shapes = [(2, hidden_size), (1, hidden_size), (hidden_size, hidden_size), (1, hidden_size),
                   (hidden_size, n_actions), (1, n_actions)]
-        self.layout = {name: (int(offset), shape) for name, offset, shape in zip(PARAMETER_NAMES, offsets, shapes)}
+        self.parameter_blocks = {name: (int(offset), shape)
+                                 for name, offset, shape in zip(PARAMETER_NAMES, offsets, shapes)}
 
     def flatten(self, parameters: list[dict[str, np.ndarray]]) -> np.ndarray:
         """R networks' weights, w (in, out) and b (1, out) each, as rows (R, parameter_count) float32."""
         flat = np.zeros((len(parameters), self.parameter_count), dtype=np.float32)
         for row, network in zip(flat, parameters):
-            for name, (offset, shape) in self.layout.items():
+            for name, (offset, shape) in self.parameter_blocks.items():
                 value = np.asarray(network[name], dtype=np.float32).reshape(shape)
                 # the kernel keeps the output weights as (out, in) rows (native/dqn.c)
                 row[offset:offset + value.size] = (value.T if name in TRANSPOSED else value).ravel()
@@ -118,7 +119,7 @@ class Kernel:
     def unflatten(self, flat: np.ndarray) -> dict[str, np.ndarray]:
         """Rows (R, parameter_count) back to stacked copies w (R, in, out), b (R, 1, out)."""
         stacked = {}
-        for name, (offset, (rows, columns)) in self.layout.items():
+        for name, (offset, (rows, columns)) in self.parameter_blocks.items():
             block = flat[:, offset:offset + rows * columns]
             stacked[name] = (block.reshape(len(flat), columns, rows).transpose(0, 2, 1) if name in TRANSPOSED
                              else block.reshape(len(flat), rows, columns)).copy()

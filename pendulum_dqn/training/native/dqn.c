@@ -62,10 +62,10 @@
 #endif
 
 /* One run's parameters as one row of floats; each block starts on a whole logical vector, so
- * the layout is the same on every target. Blocks: w1 (2, H), b1 (H), w2 (H, H), b2 (H),
+ * the offsets are the same on every target. Blocks: w1 (2, H), b1 (H), w2 (H, H), b2 (H),
  * w3ᵀ (A, H), b3 (A). The output weights are stored transposed, as nn.Linear does, so that
  * Q at one action and its gradient are rows; bindings.py turns them back to the package's
- * (in, out) layout. */
+ * (in, out) shapes. */
 #define WHOLE(n) ((((n) + LANES - 1) / LANES) * LANES)
 #define OFF_W1 0
 #define OFF_B1 (OFF_W1 + WHOLE(2 * HIDDEN))
@@ -75,7 +75,7 @@
 #define OFF_B3 (OFF_W3 + WHOLE(HIDDEN * N_ACTIONS))
 #define N_PARAMETERS (OFF_B3 + WHOLE(N_ACTIONS))
 
-/* bindings.py's Hyperparameters (checked against this layout by dqn_struct_layouts): the
+/* bindings.py's Hyperparameters (checked against these offsets by dqn_struct_offsets): the
  * optimizer's terms (weight_decay 0 for Adam), the global-norm clip (0: none), and the two
  * switches of the loss and the targets. */
 typedef struct {
@@ -662,17 +662,17 @@ static inline float sum_lanes(const vf parts[PARTS]) {
     return s;
 }
 
-/* ---- what this build is: sizes, layouts, work per update, the core's FMA rate ---- */
+/* ---- what this build is: sizes, offsets, work per update, the core's FMA rate ---- */
 
 int64_t dqn_parameter_count(void) { return N_PARAMETERS; }
 
 /* Floats per replay transition (ROW): agent/replay.py's ROW, which bindings.py checks it against. */
 int64_t dqn_transition_width(void) { return TRANSITION; }
 
-/* The layout of the two structs bindings.py mirrors, which it checks when the library loads: each
+/* The field offsets of the two structs bindings.py mirrors, which it checks when the library loads: each
  * one's size, then every field's offset in declaration order; hyperparameters (1 + 9) and
  * pendulum (1 + 9) out. */
-void dqn_struct_layouts(int64_t hyperparameters[10], int64_t pendulum[10]) {
+void dqn_struct_offsets(int64_t hyperparameters[10], int64_t pendulum[10]) {
     const int64_t hp[10] = {sizeof(Hyperparameters), offsetof(Hyperparameters, gamma),
                             offsetof(Hyperparameters, learning_rate), offsetof(Hyperparameters, weight_decay),
                             offsetof(Hyperparameters, beta1), offsetof(Hyperparameters, beta2),
