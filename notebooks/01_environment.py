@@ -33,7 +33,6 @@ n_check_states = 200
 figures_dir = "../build/figures"
 
 # %%
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -43,9 +42,9 @@ import pendulum_dqn
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import constant_policy, random_policy, rollouts
 from pendulum_dqn.env.solve_ivp_env import integrator_errors
+from pendulum_dqn.pipeline.notebooks import output_folder
 
-figures_dir = Path(figures_dir)
-figures_dir.mkdir(parents=True, exist_ok=True)
+figures_dir = output_folder(figures_dir)
 
 # %% [markdown]
 # ## The integrator

@@ -27,7 +27,6 @@ figures_dir = "../build/figures"
 # %%
 import dataclasses
 import inspect
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -37,15 +36,14 @@ from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.agent.network import initial_parameters
 from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.agent.replay import BatchedReplay
-from pendulum_dqn.analysis import figures, narration
-from pendulum_dqn.analysis.numbers import format_plain
+from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
 from pendulum_dqn.training.update import td_loss
 
-figures_dir = Path(figures_dir)
-figures_dir.mkdir(parents=True, exist_ok=True)
+figures_dir = output_folder(figures_dir)
 config = DQNConfig()
 config
 
@@ -162,5 +160,5 @@ tried = Study.from_results(train([RunSpec(name, s, config) for name, config in (
                                   for s in range(seeds)]))
 display(Markdown("\n".join(
     ["| seed | the course's final return | the changed one's |", "|---|---|---|"]
-    + [f"| {s} | {format_plain(a)} | {format_plain(b)} |"
+    + [f"| {s} | {numbers.plain(a)} | {numbers.plain(b)} |"
        for s, a, b in zip(range(seeds), tried.scores("course", "final"), tried.scores("changed", "final"))])))

@@ -30,21 +30,19 @@ visitation_episodes = 1000
 # %%
 from pathlib import Path
 
-import numpy as np
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import narration
+from pendulum_dqn.analysis import narration, numbers
 from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.numbers import format_plain
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
-from pendulum_dqn.analysis.views import HANGING_DOWN, representative_run, run_view
+from pendulum_dqn.analysis.views import representative_run, run_view
 from pendulum_dqn.baselines.q_learning import GROUP
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_view
+from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
 
-figures_dir = Path(figures_dir)
-figures_dir.mkdir(parents=True, exist_ok=True)
+figures_dir = output_folder(figures_dir)
 tabular = Study.load(Path(baselines_dir) / GROUP)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optimal": optimal_columns(optimal)})))
@@ -59,16 +57,16 @@ display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optima
 # return is measured on the held-out test states.
 
 # %%
-changes = [""] + [format_plain(c, 3) for c in optimal.refinement_changes()]
+changes = [""] + [numbers.plain(c, 3) for c in optimal.refinement_changes()]
 display(Markdown("\n".join(
     ["| grid | E[V*(s0)] | change | lookahead return on the test states (discounted) |", "|---|---|---|---|"]
-    + [f"| {n}×{n} | {format_plain(v, 3)} | {c} | {format_plain(r, 3)} |"
+    + [f"| {n}×{n} | {numbers.plain(v, 3)} | {c} | {numbers.plain(r, 3)} |"
        for n, v, c, r in zip(optimal.resolutions, optimal.expected_start_value, changes,
                              optimal.test_lookahead_discounted)])))
 limit = optimal.extrapolated()
 if limit is not None:
-    display(Markdown(f"Richardson: E[V*(s0)] → **{format_plain(limit.limit, 3)}** (observed order "
-                     f"{format_plain(limit.order)}; the finest grid lies {format_plain(limit.error, 3)} from the "
+    display(Markdown(f"Richardson: E[V*(s0)] → **{numbers.plain(limit.limit, 3)}** (observed order "
+                     f"{numbers.plain(limit.order)}; the finest grid lies {numbers.plain(limit.error, 3)} from the "
                      "limit)."))
 
 # %% [markdown]
@@ -94,8 +92,7 @@ display(Markdown(narration.torque_sentence(optimal_agent_.torque_map(grid), "The
 optimal_outputs["value"]
 
 # %%
-display(Markdown(narration.value_sentence(optimal_agent_.value_map(grid),
-                                          float(optimal_agent_.value(np.array([HANGING_DOWN]))[0]),
+display(Markdown(narration.value_sentence(optimal_agent_.value_map(grid), optimal_agent_.value_at(),
                                           "The optimal controller")))
 
 # %%
@@ -128,9 +125,9 @@ display(Markdown(narration.torque_sentence(tabular_agent.torque_map(grid), "Tabu
 tabular_outputs["value"]
 
 # %%
-display(Markdown(narration.value_sentence(tabular_agent.value_map(grid),
-                                          float(tabular_agent.value(np.array([HANGING_DOWN]))[0]),
+display(Markdown(narration.value_sentence(tabular_agent.value_map(grid), tabular_agent.value_at(),
                                           "Tabular Q-learning")))
+display(Markdown(narration.bound_sentence(tabular_agent.value_map(grid), tabular.runs[GROUP][0].spec.config.gamma)))
 
 # %%
 tabular_outputs["trajectory"]
@@ -138,5 +135,5 @@ tabular_outputs["trajectory"]
 # %%
 display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), "Tabular Q-learning")
                  + " Its final discounted return on the test states is "
-                 f"{format_plain(tabular.scores(GROUP, 'final').mean())} (mean over seeds) against the optimal "
-                 f"controller's {format_plain(optimal.test_discounted_return.mean())}."))
+                 f"{numbers.plain(tabular.scores(GROUP, 'final').mean())} (mean over seeds) against the optimal "
+                 f"controller's {numbers.plain(optimal.test_discounted_return.mean())}."))

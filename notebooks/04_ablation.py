@@ -29,7 +29,6 @@ grid_resolution = 101
 visitation_episodes = 1000
 
 # %%
-from pathlib import Path
 
 import numpy as np
 from IPython.display import Image, Markdown, display
@@ -37,14 +36,13 @@ from IPython.display import Image, Markdown, display
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
-from pendulum_dqn.analysis.views import HANGING_DOWN, NAMED_STATES, action_values, representative_run, run_view
+from pendulum_dqn.analysis.views import NAMED_STATES, action_values, representative_run, run_view
 from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
+from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
 
-figures_dir = Path(figures_dir)
-figures_dir.mkdir(parents=True, exist_ok=True)
-HANGING_DOWN_STATE = np.array([HANGING_DOWN])
+figures_dir = output_folder(figures_dir)
 study = Study.load(study_dir)
 display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.variant_why(variant)))
 
@@ -101,8 +99,7 @@ display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name)))
 outputs["value"]
 
 # %%
-at_rest = float(agent.value(HANGING_DOWN_STATE)[0])
-display(Markdown(narration.value_sentence(agent.value_map(grid), at_rest, agent.name)))
+display(Markdown(narration.value_sentence(agent.value_map(grid), agent.value_at(), agent.name)))
 display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[variant][0].spec.config.gamma)))
 
 # %% [markdown]

@@ -42,27 +42,17 @@ import numpy as np
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.factors import CONFIRMATION_GROUP, cell_label
-from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.gap_study import gap_summary
-from pendulum_dqn.analysis.numbers import (
-    format_p,
-    format_percent,
-    format_plain,
-    format_setting,
-    format_signed,
-    plain_effect,
-    plain_percent_interval,
-)
 from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline import gap_study_report
+from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.study_definition import confirmation_cell
 from pendulum_dqn.pipeline.summary import finite, write_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
 
-figures_dir, results_dir = Path(figures_dir), Path(results_dir)
-figures_dir.mkdir(parents=True, exist_ok=True)
-results_dir.mkdir(parents=True, exist_ok=True)
+figures_dir, results_dir = output_folder(figures_dir), output_folder(results_dir)
 factorial = Study.load(gap_dir)
 confirmation = Study.load(confirmation_dir)
 pilot = Study.load(study_dir, groups=("standard",))  # the design power's spread: the base config, other seeds
@@ -75,7 +65,7 @@ display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({desig
                  f"seeds {min(min(c['seeds']) for c in design['cells'])} to "
                  f"{max(max(c['seeds']) for c in design['cells'])}; defining relation "
                  f"{' = '.join(['I', *design['defining_relation']])} (resolution {design['resolution']}); "
-                 f"optimum on the test states {format_plain(ceiling)}."))
+                 f"optimum on the test states {numbers.plain(ceiling)}."))
 
 # %% [markdown]
 # ## The design
@@ -103,10 +93,10 @@ display(Markdown("\n".join(
 rows = ["| response | factor | effect [95% CI] | p | p_Holm | verdict | design power | MDE |",
         "|---|---|---|---|---|---|---|---|"]
 for e in summary["effects"]:
-    rows.append(f"| {e['score']} | {e['label']} | {plain_effect(e['estimate'], e['ci95'])} "
-                f"| {format_p(e['p'])} | {format_p(e['p_holm'])} | **{e['verdict']}** "
-                f"| {format_plain(e['design_power'])} "
-                f"| {format_plain(e['mde'])} |")
+    rows.append(f"| {e['score']} | {e['label']} | {numbers.effect(e['estimate'], e['ci95'])} "
+                f"| {numbers.p_value(e['p'])} | {numbers.p_value(e['p_holm'])} | **{e['verdict']}** "
+                f"| {numbers.plain(e['design_power'])} "
+                f"| {numbers.plain(e['mde'])} |")
 display(Markdown("\n".join(rows)))
 
 # %%
@@ -119,11 +109,11 @@ decided = {r: [e for e in summary["effects"] if e["score"] == r and e["verdict"]
            for r in ("final", "best", "collapse")}
 display(Markdown(" ".join(
     f"On the {response} {'score' if response != 'collapse' else 'rate'}, "
-    + (", ".join(f"{e['label']} {e['verdict']} ({format_signed(e['estimate'])})" for e in found)
+    + (", ".join(f"{e['label']} {e['verdict']} ({numbers.signed(e['estimate'])})" for e in found)
        or "no factor is decided")
     + "." for response, found in decided.items())
-    + f" Design power at an effect of {format_setting(power['effect'])} on the final score: "
-      f"{format_plain(power['design_power'])} (MDE {format_plain(power['mde'])})."))
+    + f" Design power at an effect of {numbers.setting(power['effect'])} on the final score: "
+      f"{numbers.plain(power['design_power'])} (MDE {numbers.plain(power['mde'])})."))
 
 # %% [markdown]
 # ## Interactions (exploratory)
@@ -133,7 +123,7 @@ display(Markdown(" ".join(
 
 # %%
 display(Markdown("\n".join(["| alias chain | effect [95% CI] |", "|---|---|"] + [
-    f"| {' = '.join(i['names'])} | {plain_effect(i['estimate'], i['ci95'])} |"
+    f"| {' = '.join(i['names'])} | {numbers.effect(i['estimate'], i['ci95'])} |"
     for i in summary["interactions"]])))
 display(Markdown(narration.interaction_sentence(summary["interactions"])))
 
@@ -167,10 +157,10 @@ display(Markdown(f"{sum(c['collapse']['count'] for c in summary['cells'])} of {d
 # %%
 c = summary["confirmation"]
 display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–{c['seeds'][-1]} its final score "
-                 f"is {format_plain(c['final'])}, **{format_percent(c['share'], 1)}%** "
-                 f"{plain_percent_interval(c['ci95'], 1)} of the optimum: \"reaches 95%\" **{c['verdict']}** "
-                 f"(p = {format_p(c['p'])}; design power {format_plain(c['design_power'])} at a true share of "
-                 f"{format_percent(summary['target_share'] + c['minimal_effect'])}%). "
+                 f"is {numbers.plain(c['final'])}, **{numbers.percent(c['share'], 1)}%** "
+                 f"{numbers.percent_interval(c['ci95'], 1)} of the optimum: \"reaches 95%\" **{c['verdict']}** "
+                 f"(p = {numbers.p_value(c['p'])}; design power {numbers.plain(c['design_power'])} at a true share of "
+                 f"{numbers.percent(summary['target_share'] + c['minimal_effect'])}%). "
                  f"{c['collapse']['count']} of {c['collapse']['n']} confirmation runs collapse."))
 
 # %% [markdown]

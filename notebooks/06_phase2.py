@@ -42,20 +42,17 @@ replication_draws = 1000  # pairs of draws per size (phase2_plan.REPLICATION_DRA
 phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that many seeds of its own
 
 # %%
-from pathlib import Path
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn.analysis import figures, phase2_plan
-from pendulum_dqn.analysis.numbers import format_p, format_percent, format_plain, plain_interval
+from pendulum_dqn.analysis import figures, numbers, phase2_plan
 from pendulum_dqn.analysis.replication import replication
+from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.phase2_report import phase2_summary
 from pendulum_dqn.pipeline.summary import finite, write_summary
 from pendulum_dqn.storage.study import Study
 
-results_dir, figures_dir = Path(results_dir), Path(figures_dir)
-results_dir.mkdir(parents=True, exist_ok=True)
-figures_dir.mkdir(parents=True, exist_ok=True)
+results_dir, figures_dir = output_folder(results_dir), output_folder(figures_dir)
 phase2, phase1 = Study.load(phase2_dir), Study.load(study_dir)
 planned = phase2_seeds == 0
 summary = phase2_summary(phase2, planned=planned, ablation=phase1, factorial=Study.load(gap_dir),
@@ -71,7 +68,7 @@ display(Markdown(
 
 # %%
 display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
-    f"{entry['id']} {format_plain(entry['pilot_estimate'])}" for entry in summary["power"]) + "."))
+    f"{entry['id']} {numbers.plain(entry['pilot_estimate'])}" for entry in summary["power"]) + "."))
 
 # %% [markdown]
 # ## The verdicts
@@ -83,8 +80,8 @@ display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
 # %%
 rows = ["| family | claim | measure | estimate | 95% interval | p (Holm) | verdict |", "|---|---|---|---|---|---|---|"]
 for test in summary["tests"]:
-    rows.append(f"| {test['family']} | {test['claim']} | {test['measure']} | {format_plain(test['measured'])} "
-                f"| {plain_interval(test['ci95'])} | {format_p(test['p_holm'])} | {test['verdict']} |")
+    rows.append(f"| {test['family']} | {test['claim']} | {test['measure']} | {numbers.plain(test['measured'])} "
+                f"| {numbers.interval(test['ci95'])} | {numbers.p_value(test['p_holm'])} | {test['verdict']} |")
 display(Markdown("\n".join(rows)))
 
 # %% [markdown]
@@ -107,8 +104,8 @@ figures.levels_plot({arm: phase2.scores(arm, "final") for arm in phase2.groups},
 
 # %%
 closed = summary["gap_closed"]
-display(Markdown(f"The confirmed cell closes {format_percent(closed['estimate'])}% of the course cell's gap "
-                 f"(95% interval {format_percent(closed['ci95'][0])}% to {format_percent(closed['ci95'][1])}%, "
+display(Markdown(f"The confirmed cell closes {numbers.percent(closed['estimate'])}% of the course cell's gap "
+                 f"(95% interval {numbers.percent(closed['ci95'][0])}% to {numbers.percent(closed['ci95'][1])}%, "
                  f"{closed['seeds']} seeds)."))
 
 # %% [markdown]
@@ -125,7 +122,7 @@ readout = summary["course_readout"]
 rows = ["| arm | window | median best | runs reaching 12.5 |", "|---|---|---|---|"]
 for arm, windows in readout["arms"].items():
     for window, entry in windows.items():
-        rows.append(f"| {arm} | {window} episodes | {format_plain(entry['median'])} "
+        rows.append(f"| {arm} | {window} episodes | {numbers.plain(entry['median'])} "
                     f"| {entry['reaching']} of {entry['runs']} |")
 display(Markdown("\n".join(rows)))
 

@@ -33,29 +33,20 @@ from pathlib import Path
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig
-from pendulum_dqn.analysis import figures, narration, phase2_plan
+from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.extension import LONG_CELLS
-from pendulum_dqn.analysis.numbers import (
-    format_p,
-    format_percent,
-    format_plain,
-    plain_effect,
-    plain_interval,
-    plain_percent_interval,
-)
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
 from pendulum_dqn.pipeline import findings, latex_tables, macros, phase2_latex
+from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.summary import load_extension, timing, write_summary
 from pendulum_dqn.pipeline.summary import summary as study_summary
 from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
 
-figures_dir, results_dir = Path(figures_dir), Path(results_dir)
-figures_dir.mkdir(parents=True, exist_ok=True)
-results_dir.mkdir(parents=True, exist_ok=True)
+figures_dir, results_dir = output_folder(figures_dir), output_folder(results_dir)
 study = Study.load(study_dir)
 tabular = Study.load(Path(baselines_dir) / Q_LEARNING)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
@@ -110,8 +101,8 @@ display(Markdown(narration.ablation_sentence(summary)))
 # %%
 display(Markdown("\n".join(["| family | claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | detectable |",
                             "|---|---|---|---|---|---|---|---|"] + [
-    f"| {c['family']} | {c['name']} | {format_plain(c['measured'])} {plain_interval(c['ci95'])} | {format_p(c['p'])} "
-    f"| {format_p(c['p_holm'])} | {c['verdict_unadjusted']} | **{c['verdict']}** | "
+    f"| {c['family']} | {c['name']} | {numbers.plain(c['measured'])} {numbers.interval(c['ci95'])} "
+    f"| {numbers.p_value(c['p'])} | {numbers.p_value(c['p_holm'])} | {c['verdict_unadjusted']} | **{c['verdict']}** | "
     f"{findings.detectable(c)} |"
     for c in summary["claims"] + summary["claims_worded"]])))
 changed = [c["name"] for c in summary["claims"] if c["verdict"] != c["verdict_unadjusted"]]
@@ -128,7 +119,7 @@ display(Markdown(f"{sum(c['verdict'] != 'inconclusive' for c in summary['claims'
 # %%
 effects = summary["ablation"]["effects"]
 display(Markdown("\n".join(["| effect | estimate [95% CI] |", "|---|---|"] + [
-    f"| {name} | {plain_effect(e['estimate'], e['ci95'])} |" for name, e in effects.items()])))
+    f"| {name} | {numbers.effect(e['estimate'], e['ci95'])} |" for name, e in effects.items()])))
 display(Markdown(findings.effects_sentence(effects)))
 
 # %% [markdown]
@@ -150,7 +141,7 @@ figures.collapse_plot(panels, optimum=optimal.eval_discounted_return.mean(), out
 rows = ["| variant | collapsed | rate [95% Wilson CI] | collapse episodes |", "|---|---|---|---|"]
 for v in study.groups:
     c = summary["collapse"][v]
-    rows.append(f"| {v} | {c['count']}/{c['n']} | {format_percent(c['rate'])}% {plain_percent_interval(c['ci95'])} "
+    rows.append(f"| {v} | {c['count']}/{c['n']} | {numbers.percent(c['rate'])}% {numbers.percent_interval(c['ci95'])} "
                 f"| {', '.join(str(e) for e in c['episodes'] if e is not None) or '–'} |")
 display(Markdown("\n".join(rows)))
 display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups)))
@@ -223,8 +214,9 @@ else:
     rows = summary["continuation"]
     display(Markdown("\n".join(["| variant | seed | collapsed at 1,000 | checkpoint before | final before "
                                 "| final after | within Δ of its checkpoint |", "|---|---|---|---|---|---|---|"] + [
-        f"| {r['variant']} | {r['seed']} | {r['collapsed']} | {format_plain(r['best_before'])} "
-        f"| {format_plain(r['final_before'])} | {format_plain(r['final_after'])} | {r['recovered']} |" for r in rows])))
+        f"| {r['variant']} | {r['seed']} | {r['collapsed']} | {numbers.plain(r['best_before'])} "
+        f"| {numbers.plain(r['final_before'])} | {numbers.plain(r['final_after'])} | {r['recovered']} |"
+        for r in rows])))
     continued = [{"title": variant, "episodes": extension.eval_episodes(variant),
                   "curves": extension.eval_curve(variant, discounted=True),
                   "collapsed": [next(r["collapsed"] for r in rows if r["variant"] == variant and r["seed"] == seed)

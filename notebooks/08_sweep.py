@@ -27,15 +27,14 @@ sweep_dir = "../build/sweeps/learning_rate-target_period"
 figures_dir = "../build/sweeps/learning_rate-target_period/figures"
 
 # %%
-from pathlib import Path
 
 from IPython.display import Markdown, display
 
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.sensitivity import sensitivity_table_markdown, sweep_cells
+from pendulum_dqn.pipeline.notebooks import output_folder
 
-figures_dir = Path(figures_dir)
-figures_dir.mkdir(parents=True, exist_ok=True)
+figures_dir = output_folder(figures_dir)
 fields, cells = sweep_cells(sweep_dir)
 display(Markdown(f"{len(cells)} cells (variant × grid cell) over the fields {', '.join(fields)}."))
 

@@ -11,18 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pendulum_dqn.analysis.numbers import (
-    format_number,
-    format_p,
-    format_percent,
-    format_plain,
-    format_scientific,
-    format_setting,
-    format_signed,
-    plain_effect,
-    plain_interval,
-    plain_percent_interval,
-)
+from pendulum_dqn.analysis import numbers
 
 ROOT = Path(__file__).resolve().parents[1]
 READER_TEXT = [*(ROOT / "pendulum_dqn" / "pipeline" / name for name in (
@@ -48,30 +37,30 @@ def test_numbers_for_readers_go_through_the_one_formatter(path):
 
 def test_both_scripts_round_alike():
     for value, digits in ((-0.255, 2), (12.3456, 3), (0.0, 1), (-3.0, 0), (1234.5, 1)):
-        plain, tex = format_plain(value, digits), format_number(value, digits)
+        plain, tex = numbers.plain(value, digits), numbers.tex(value, digits)
         assert plain.replace("−", "-") == tex.replace(r"\minus ", "-") == f"{value:.{digits}f}"
-    assert (format_plain(12345), format_number(12345)) == ("12,345", "12{,}345")
-    assert format_plain(np.int64(7)) == "7" and format_plain(np.float32(0.5)) == "0.50"
+    assert (numbers.plain(12345), numbers.tex(12345)) == ("12,345", "12{,}345")
+    assert numbers.plain(np.int64(7)) == "7" and numbers.plain(np.float32(0.5)) == "0.50"
 
 
 def test_missing_and_non_finite_values_read_n_a():
     for value in (None, math.nan, math.inf, np.float64("nan")):
-        assert format_plain(value) == format_number(value) == "n/a"
-    assert format_p(None) == "n/a"
+        assert numbers.plain(value) == numbers.tex(value) == "n/a"
+    assert numbers.p_value(None) == "n/a"
     with pytest.raises(TypeError, match="verdict"):
-        format_plain(True)
+        numbers.plain(True)
 
 
 def test_signs_percents_intervals_and_settings():
-    assert (format_signed(0.1), format_signed(-0.256), format_signed(None)) == ("+0.10", "−0.26", "n/a")
-    assert plain_effect(0.12, (-0.3, 0.5)) == "+0.12 [−0.30, +0.50]"
-    assert plain_interval((-1.0, 2.0)) == "[−1.00, 2.00]"
-    assert (format_percent(0.4567), format_percent(0.4567, 1, tex=True)) == ("46", "45.7")
-    assert plain_percent_interval((0.1, 0.25)) == "[10, 25]"
-    assert (format_p(0.0004), format_p(0.0123)) == ("<0.001", "0.012")
-    assert (format_setting(0.5), format_setting(1e-5), format_setting(1e-5, tex=True)) == \
+    assert (numbers.signed(0.1), numbers.signed(-0.256), numbers.signed(None)) == ("+0.10", "−0.26", "n/a")
+    assert numbers.effect(0.12, (-0.3, 0.5)) == "+0.12 [−0.30, +0.50]"
+    assert numbers.interval((-1.0, 2.0)) == "[−1.00, 2.00]"
+    assert (numbers.percent(0.4567), numbers.percent(0.4567, 1, latex=True)) == ("46", "45.7")
+    assert numbers.percent_interval((0.1, 0.25)) == "[10, 25]"
+    assert (numbers.p_value(0.0004), numbers.p_value(0.0123)) == ("<0.001", "0.012")
+    assert (numbers.setting(0.5), numbers.setting(1e-5), numbers.setting(1e-5, latex=True)) == \
         ("0.5", "1e-05", r"$1\times10^{-5}$")
-    assert format_scientific(3.24e-7) == r"3.2\times10^{-7}"
+    assert numbers.scientific(3.24e-7) == r"3.2\times10^{-7}"
 
 
 def test_analysis_returns_values_not_latex():

@@ -10,16 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..storage.study import Study
+from . import numbers
 from .ablation import group_collapse
 from .evaluation import Rollouts
-from .numbers import (
-    format_percent,
-    format_plain,
-    format_plain_scientific,
-    format_setting,
-    format_signed,
-    plain_interval,
-)
 from .plan import COLLAPSE_MARGIN
 from .views import run_view
 
@@ -52,11 +45,11 @@ def curves_sentence(study: Study, variant: str) -> str:
     tail = study.scores(variant, "tail")
     final, best = study.scores(variant, "final"), study.scores(variant, "best")
     collapse = group_collapse(study, variant)
-    low, mean, high = (format_plain(value) for value in (tail.min(), tail.mean(), tail.max()))
+    low, mean, high = (numbers.plain(value) for value in (tail.min(), tail.mean(), tail.max()))
     return (f"Over the last 10% of training the greedy validation return averages {mean} (seeds from {low} to "
-            f"{high}). On the test states the final weights score {format_plain(final.mean())} and the checkpoints "
-            f"{format_plain(best.mean())}; {collapse['count']} of {collapse['n']} seeds collapse (final more than "
-            f"Δ = {format_setting(COLLAPSE_MARGIN)} below checkpoint).")
+            f"{high}). On the test states the final weights score {numbers.plain(final.mean())} and the checkpoints "
+            f"{numbers.plain(best.mean())}; {collapse['count']} of {collapse['n']} seeds collapse (final more than "
+            f"Δ = {numbers.setting(COLLAPSE_MARGIN)} below checkpoint).")
 
 
 def trajectory_sentence(rollout: Rollouts, name: str) -> str:
@@ -73,7 +66,7 @@ def visitation_sentence(density: np.ndarray, grid, name: str) -> str:
     """The share of visited states near upright (|θ| < 0.1π), from a visitation density (n_thetadot, n_theta)."""
     theta = np.broadcast_to(grid.theta[None, :], density.shape)
     near = float(density[np.abs(theta) < 0.1 * np.pi].sum())
-    return f"{format_percent(near)}% of the states {name}'s greedy policy visits from random resets lie near upright."
+    return f"{numbers.percent(near)}% of the states {name}'s greedy policy visits from random resets lie near upright."
 
 
 def integrator_sentence(errors: dict, tolerance: float = 1e-5) -> str:
@@ -82,8 +75,8 @@ def integrator_sentence(errors: dict, tolerance: float = 1e-5) -> str:
     side = "below" if rk4 < tolerance else "above"
     closer = "closer to" if rk4 < course else "farther from"
     return (f"Over {errors['states']} random states, RK4's largest one-step error is "
-            f"{format_plain_scientific(rk4)}, {side} the {format_plain_scientific(tolerance, 0)} the study asks for, "
-            f"and {closer} the exact solution than the course's RK45 ({format_plain_scientific(course)}).")
+            f"{numbers.plain_scientific(rk4)}, {side} the {numbers.plain_scientific(tolerance, 0)} the study asks for, "
+            f"and {closer} the exact solution than the course's RK45 ({numbers.plain_scientific(course)}).")
 
 
 def motion_sentence(rollout: Rollouts, name: str, max_speed: float = 15.0) -> str:
@@ -91,8 +84,8 @@ def motion_sentence(rollout: Rollouts, name: str, max_speed: float = 15.0) -> st
     speeds = np.abs(rollout.states[0, :, 1])
     upright = int((rollout.rewards[0] > 0).sum())
     penalties = int((rollout.rewards[0] < 0).sum())
-    return (f"{name}: the largest speed is {format_plain(speeds.max(), 1)} rad/s (the penalty starts above "
-            f"{format_setting(max_speed)}), {upright} of {rollout.rewards.shape[-1]} steps are upright and "
+    return (f"{name}: the largest speed is {numbers.plain(speeds.max(), 1)} rad/s (the penalty starts above "
+            f"{numbers.setting(max_speed)}), {upright} of {rollout.rewards.shape[-1]} steps are upright and "
             f"{penalties} are penalised.")
 
 
@@ -102,10 +95,10 @@ def sweep_sentence(cells) -> str:
     for variant in dict.fromkeys(cell.variant for cell in cells):
         best = max((cell for cell in cells if cell.variant == variant), key=lambda cell: cell.summary.mean)
         s = best.summary
-        values = ", ".join(f"{name} = {format_setting(value) if isinstance(value, float) else value}"
+        values = ", ".join(f"{name} = {numbers.setting(value) if isinstance(value, float) else value}"
                            for name, value in best.overrides)
-        lines.append(f"{variant}: best at {values or 'the defaults'}, {format_plain(s.mean)} "
-                     f"{plain_interval((s.ci_low, s.ci_high))} over {len(best.seeds)} seeds")
+        lines.append(f"{variant}: best at {values or 'the defaults'}, {numbers.plain(s.mean)} "
+                     f"{numbers.interval((s.ci_low, s.ci_high))} over {len(best.seeds)} seeds")
     return "; ".join(lines) + ". A sweep screens: its best cell is chosen on the same runs it is scored on."
 
 
@@ -114,14 +107,14 @@ def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> 
     bang-bang policy mostly is) and at zero."""
     at_limit = float(np.mean(np.isclose(np.abs(torques), max_torque)))
     at_zero = float(np.mean(np.isclose(torques, 0.0)))
-    return (f"{name} applies the largest torque (±{format_setting(max_torque)} N·m) in {format_percent(at_limit)}% "
-            f"of the map's states and zero torque in {format_percent(at_zero)}%.")
+    return (f"{name} applies the largest torque (±{numbers.setting(max_torque)} N·m) in {numbers.percent(at_limit)}% "
+            f"of the map's states and zero torque in {numbers.percent(at_zero)}%.")
 
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
     """The range of a value map (n_thetadot, n_theta) and the value of hanging down at rest."""
-    return (f"{name}'s values span {format_plain(values.min())} to {format_plain(values.max())} over the map; "
-            f"hanging down at rest it expects {format_plain(at_rest)}.")
+    return (f"{name}'s values span {numbers.plain(values.min())} to {numbers.plain(values.max())} over the map; "
+            f"hanging down at rest it expects {numbers.plain(at_rest)}.")
 
 
 def bound_sentence(values: np.ndarray, gamma: float) -> str:
@@ -130,11 +123,11 @@ def bound_sentence(values: np.ndarray, gamma: float) -> str:
     bound, top = 1 / (1 - gamma), float(values.max())
     remedy = ("the max over noisy estimates in the TD target biases them upward, and double DQN (a factor of the "
               "gap study, 05) is designed to remove that bias")
-    limit = f"{format_plain(bound, 0)} = 1/(1 − γ), the most any discounted return can be (a step earns at most +1)"
+    limit = f"{numbers.plain(bound, 0)} = 1/(1 − γ), the most any discounted return can be (a step earns at most +1)"
     if top > bound:
-        return (f"Its largest value, {format_plain(top)}, exceeds {limit}: the network overestimates there. "
+        return (f"Its largest value, {numbers.plain(top)}, exceeds {limit}: the network overestimates there. "
                 f"A likely cause: {remedy}.")
-    return (f"Its largest value, {format_plain(top)}, stays below {limit}; a value above it would be "
+    return (f"Its largest value, {numbers.plain(top)}, stays below {limit}; a value above it would be "
             f"overestimation: {remedy}.")
 
 
@@ -146,11 +139,11 @@ def epsilon_sentence(config) -> str:
     settled = next((step for step in range(0, steps + 1, 100)
                     if epsilon_at(step, config) <= config.epsilon_end + 1e-9), None)
     if settled is None:
-        where = f"has not reached {format_setting(config.epsilon_end)} by the end of training"
+        where = f"has not reached {numbers.setting(config.epsilon_end)} by the end of training"
     else:
-        where = (f"reaches {format_setting(config.epsilon_end)} at step {format_plain(settled)} "
-                 f"({format_percent(settled / steps)}% of training)")
-    return f"ε starts at {format_plain(epsilon_at(0, config))} and {where}."
+        where = (f"reaches {numbers.setting(config.epsilon_end)} at step {numbers.plain(settled)} "
+                 f"({numbers.percent(settled / steps)}% of training)")
+    return f"ε starts at {numbers.plain(epsilon_at(0, config))} and {where}."
 
 
 def ablation_sentence(data: dict) -> str:
@@ -159,16 +152,16 @@ def ablation_sentence(data: dict) -> str:
     for variant in data["variants"]:
         entry = data["agents"][variant]
         final, share = entry["final_discounted"], entry.get("fraction_of_optimum")
-        text = f"{variant} {format_plain(final['mean'])} {plain_interval(final['ci95'])}"
-        parts.append(text + (f" ({format_percent(share['mean'])}% of the optimum)" if share else ""))
+        text = f"{variant} {numbers.plain(final['mean'])} {numbers.interval(final['ci95'])}"
+        parts.append(text + (f" ({numbers.percent(share['mean'])}% of the optimum)" if share else ""))
     return "Final discounted return on the test states: " + "; ".join(parts) + "."
 
 
 def profile_sentence(scores: dict[str, np.ndarray], optimum: float, share: float = 0.9) -> str:
     """Per variant, how many runs end above ``share`` of the optimum (a reading of the performance profile)."""
     parts = [f"{name} {int(np.sum(values > share * optimum))} of {len(values)}" for name, values in scores.items()]
-    return (f"Runs whose final score exceeds {format_percent(share)}% of the optimum "
-            f"({format_plain(share * optimum)}): " + ", ".join(parts) + ".")
+    return (f"Runs whose final score exceeds {numbers.percent(share)}% of the optimum "
+            f"({numbers.plain(share * optimum)}): " + ", ".join(parts) + ".")
 
 
 def collapse_sentence(collapse: dict, variants) -> str:
@@ -194,8 +187,8 @@ def interaction_sentence(interactions: list[dict]) -> str:
     """The largest two-factor alias chain and how many chains' intervals clear 0 (exploratory)."""
     top = max(interactions, key=lambda entry: abs(entry["estimate"]))
     clear = sum(1 for entry in interactions if entry["ci95"][0] > 0 or entry["ci95"][1] < 0)
-    low, high = (format_signed(bound) for bound in top["ci95"])
-    return (f"Exploratory: the largest chain is {' = '.join(top['names'])}, {format_signed(top['estimate'])} "
+    low, high = (numbers.signed(bound) for bound in top["ci95"])
+    return (f"Exploratory: the largest chain is {' = '.join(top['names'])}, {numbers.signed(top['estimate'])} "
             f"[{low}, {high}]; {clear} of {len(interactions)} chains' unadjusted intervals exclude 0.")
 
 

@@ -13,7 +13,7 @@ import math
 import numbers
 
 MINUS = r"\providecommand{\minus}{\ensuremath{-}}"
-"""What :func:`format_number` writes for a negative sign: a minus in text as in math, not a hyphen."""
+"""What :func:`tex` writes for a negative sign: a minus in text as in math, not a hyphen."""
 
 
 def _rounded(value, digits: int) -> str | None:
@@ -28,7 +28,7 @@ def _rounded(value, digits: int) -> str | None:
     return f"{float(value):.{digits}f}"
 
 
-def format_plain(value, digits: int = 2) -> str:
+def plain(value, digits: int = 2) -> str:
     """``value`` for Markdown and prose: 'n/a' when missing, '−0.25' with a Unicode minus, '1,000'."""
     text = _rounded(value, digits)
     if text is None:
@@ -36,30 +36,30 @@ def format_plain(value, digits: int = 2) -> str:
     return "−" + text[1:] if text.startswith("-") else text
 
 
-def format_signed(value, digits: int = 2) -> str:
+def signed(value, digits: int = 2) -> str:
     """An effect for Markdown and prose, its sign always written: '+0.25', '−0.25'."""
-    text = format_plain(value, digits)
+    text = plain(value, digits)
     return text if text.startswith(("−", "n/a")) else "+" + text
 
 
-def format_setting(value, *, tex: bool = False) -> str:
+def setting(value, *, latex: bool = False) -> str:
     r"""A setting as it is written in a config, in its shortest form: 0.5, 15, 1e-05 (for pdflatex a
     negative sign is ``\minus`` and a power of ten is written out, in math mode)."""
     text = f"{value:g}"
-    if tex and "e" in text:
-        return f"${format_scientific(value, 0)}$"
+    if latex and "e" in text:
+        return f"${scientific(value, 0)}$"
     if text.startswith("-"):
-        return (r"\minus " if tex else "−") + text[1:]
+        return (r"\minus " if latex else "−") + text[1:]
     return text
 
 
-def format_plain_scientific(value: float, digits: int = 1) -> str:
+def plain_scientific(value: float, digits: int = 1) -> str:
     """A small number for prose: 3.2e-07."""
     return f"{value:.{digits}e}"
 
 
-def format_number(value, digits: int = 2) -> str:
-    """``value`` for pdflatex, rounded as :func:`format_plain`: '\\minus 0.25', '1{,}000'."""
+def tex(value, digits: int = 2) -> str:
+    """``value`` for pdflatex, rounded as :func:`plain`: '\\minus 0.25', '1{,}000'."""
     text = _rounded(value, digits)
     if text is None:
         return "n/a"
@@ -67,38 +67,38 @@ def format_number(value, digits: int = 2) -> str:
     return r"\minus " + text[1:] if text.startswith("-") else text  # a minus sign in text and math alike
 
 
-def format_scientific(value: float, digits: int = 1) -> str:
+def scientific(value: float, digits: int = 1) -> str:
     """A small positive number for pdflatex's math mode: 3.2e-07 → '3.2\times10^{-7}'."""
     mantissa, exponent = f"{value:.{digits}e}".split("e")
     return rf"{mantissa}\times10^{{{int(exponent)}}}"
 
 
-def format_p(value) -> str:
+def p_value(value) -> str:
     """A p-value: three decimals, or '<0.001' (the same in both scripts)."""
     if value is None:
         return "n/a"
     return "<0.001" if value < 0.001 else f"{value:.3f}"
 
 
-def format_percent(share, digits: int = 0, *, tex: bool = False) -> str:
+def percent(share, digits: int = 0, *, latex: bool = False) -> str:
     """A share (0.42) as a percent without its sign ('42'), in either script."""
     value = None if share is None else 100 * share
-    return format_number(value, digits) if tex else format_plain(value, digits)
+    return tex(value, digits) if latex else plain(value, digits)
 
 
-def plain_interval(values, digits: int = 2) -> str:
+def interval(values, digits: int = 2) -> str:
     """[low, high] for Markdown and prose."""
     low, high = values
-    return f"[{format_plain(low, digits)}, {format_plain(high, digits)}]"
+    return f"[{plain(low, digits)}, {plain(high, digits)}]"
 
 
-def plain_effect(estimate, interval, digits: int = 2) -> str:
+def effect(estimate, interval, digits: int = 2) -> str:
     """An effect and its interval, every sign written: '+0.12 [−0.30, +0.50]'."""
     low, high = interval
-    return f"{format_signed(estimate, digits)} [{format_signed(low, digits)}, {format_signed(high, digits)}]"
+    return f"{signed(estimate, digits)} [{signed(low, digits)}, {signed(high, digits)}]"
 
 
-def plain_percent_interval(values, digits: int = 0) -> str:
+def percent_interval(values, digits: int = 0) -> str:
     """[low, high] of two shares, as percents without their sign."""
     low, high = values
-    return f"[{format_percent(low, digits)}, {format_percent(high, digits)}]"
+    return f"[{percent(low, digits)}, {percent(high, digits)}]"

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..storage.store import load_manifest, verified_run
-from .numbers import format_plain, format_setting, plain_interval
+from . import numbers
 from .statistics import Summary, summarize
 
 
@@ -57,8 +57,8 @@ def sensitivity_table_markdown(fields: list[str], cells: list[Cell]) -> str:
     for cell in cells:
         values = dict(cell.overrides)
         s = cell.summary
-        lines.append("| " + " | ".join(format_setting(values[f]) if isinstance(values[f], float) else str(values[f])
+        lines.append("| " + " | ".join(numbers.setting(values[f]) if isinstance(values[f], float) else str(values[f])
                                        for f in fields)
-                     + f" | {cell.variant} | {len(cell.seeds)} | {format_plain(s.mean)} ± {format_plain(s.std)} "
-                       f"{plain_interval((s.ci_low, s.ci_high))} |")
+                     + f" | {cell.variant} | {len(cell.seeds)} | {numbers.plain(s.mean)} ± {numbers.plain(s.std)} "
+                       f"{numbers.interval((s.ci_low, s.ci_high))} |")
     return "\n".join(lines) + "\n"

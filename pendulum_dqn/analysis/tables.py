@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from ..storage.study import Study
-from .numbers import format_plain, plain_interval
+from . import numbers
 from .statistics import Summary, summarize
 
 ROWS = (("final", True, "final weights, test states, discounted"),
@@ -31,8 +31,8 @@ def ablation_summaries(study: Study) -> dict[str, dict[str, Summary]]:
 
 
 def _cell(summary: Summary, digits: int) -> tuple[str, str]:
-    return (f"{format_plain(summary.mean, digits)} ± {format_plain(summary.std, digits)}",
-            plain_interval((summary.ci_low, summary.ci_high), digits))
+    return (f"{numbers.plain(summary.mean, digits)} ± {numbers.plain(summary.std, digits)}",
+            numbers.interval((summary.ci_low, summary.ci_high), digits))
 
 
 def ablation_table_markdown(columns: Mapping[str, Mapping[str, Summary]], digits: int = 2) -> str:

@@ -52,6 +52,10 @@ class PolicyView:
         """(n_thetadot, n_theta) V(s)."""
         return np.asarray(self.value(grid.states())).reshape(grid.shape)
 
+    def value_at(self, state=HANGING_DOWN) -> float:
+        """V(s) at one state (θ, θ̇), hanging down at rest by default."""
+        return float(np.asarray(self.value(np.array([state], dtype=np.float64)))[0])
+
     def example_rollout(self, start=HANGING_DOWN, pendulum: PendulumConfig = PendulumConfig()) -> Rollouts:
         return rollouts(self.policy, np.array([start]), pendulum)
 

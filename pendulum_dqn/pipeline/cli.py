@@ -110,7 +110,6 @@ def add_train(commands) -> None:
                             "(their float32 rounding differs); 'auto' (the default): native on the CPU where "
                             "the kernel supports the config, else torch, saying why.")
     train.add_argument("--force", action="store_true", help="replace a study already in DIR")
-    train.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(train)
 
 
@@ -162,7 +161,6 @@ def add_sweep(commands) -> None:
     sweep.add_argument("--report", action="store_true",
                        help="then run notebooks/08_sweep.py on it into DIR/notebook and DIR/figures")
     add_executor_flags(sweep)
-    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def add_reproduce(commands) -> None:
@@ -178,9 +176,9 @@ def add_reproduce(commands) -> None:
                            help="also train the extension (exploratory: collapsed runs continued and two cells at "
                                 "twice the episodes), which the report then includes")
     add_executor_flags(reproduce)
-    reproduce.add_argument("--quiet", action="store_true", help="no progress bar")
 
 def add_executor_flags(command: argparse.ArgumentParser) -> None:
+    """Where the runs train (--workers, --scheduler) and whether their progress is shown (--quiet)."""
     command.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
                          help="worker processes of the embedded Dask cluster (one single-threaded worker each); "
                               "results do not depend on it. Default: one per core.")
@@ -188,6 +186,7 @@ def add_executor_flags(command: argparse.ArgumentParser) -> None:
                          help="train on the Dask cluster of this scheduler (tcp://host:8786, or tls:// with Dask's "
                               f"security settings) and start nothing here. Default: ${SCHEDULER_VARIABLE}, else an "
                               "embedded cluster on 127.0.0.1.")
+    command.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def config_from_args(args: argparse.Namespace) -> DQNConfig:

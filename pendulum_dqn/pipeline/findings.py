@@ -3,16 +3,16 @@
 
 from __future__ import annotations
 
-from ..analysis.numbers import format_percent, format_plain, format_signed, plain_interval, plain_percent_interval
+from ..analysis import numbers
 
 
 def _ci(entry: dict, key: str = "ci95", digits: int = 2) -> str:
-    return plain_interval(entry[key], digits)
+    return numbers.interval(entry[key], digits)
 
 
 def _effect(entry: dict) -> str:
     """An estimated effect, signed, and its interval: '+1.20 [0.40, 2.00]'."""
-    return f"{format_signed(entry['estimate'])} {_ci(entry)}"
+    return f"{numbers.signed(entry['estimate'])} {_ci(entry)}"
 
 
 def effects_sentence(effects: dict) -> str:
@@ -33,8 +33,8 @@ def findings(data: dict) -> list[str]:
     agents, claims = data["agents"], {c["id"]: c for c in data["claims"]}
     standard = agents["standard"]["final_discounted"]
     share = agents["standard"].get("fraction_of_optimum")
-    lines = [f"Standard DQN ends at {format_plain(standard['mean'])} {_ci(standard)}"
-             + (f", {format_percent(share['mean'])}% of the optimal controller on the same test states"
+    lines = [f"Standard DQN ends at {numbers.plain(standard['mean'])} {_ci(standard)}"
+             + (f", {numbers.percent(share['mean'])}% of the optimal controller on the same test states"
                 if share else "")
              + f"; \"roughly 13\" {claims['StandardThirteen']['verdict']}."]
     decided = [f"{c['id']} {c['verdict']}" for c in data["claims"] if c["verdict"] != "inconclusive"]
@@ -54,8 +54,8 @@ def findings(data: dict) -> list[str]:
                   if e["score"] == "final" and e["verdict"] != "inconclusive"]
         confirmation = gap["confirmation"]
         lines.append(f"Gap study: on the final score {', '.join(helped) or 'no factor is decided'}; the predicted best "
-                     f"({confirmation['label']}) reaches {format_percent(confirmation['share'], 1)}% "
-                     f"{plain_percent_interval(confirmation['ci95'], 1)} of the optimum on "
+                     f"({confirmation['label']}) reaches {numbers.percent(confirmation['share'], 1)}% "
+                     f"{numbers.percent_interval(confirmation['ci95'], 1)} of the optimum on "
                      f"{len(confirmation['seeds'])} fresh seeds: \"≥ 95%\" {confirmation['verdict']}.")
     return lines
 
@@ -64,8 +64,8 @@ def detectable(claim: dict) -> str:
     """What a claim's design could detect, in words: the smallest margin an equivalence interval lies
     inside, or a one-sided claim's MDE; a bootstrap test (|R| − |T|) has neither."""
     if claim.get("smallest_margin") is not None:
-        return f"δ ≥ {format_plain(claim['smallest_margin'])}"
-    return f"MDE {format_plain(claim['mde'])}" if claim.get("mde") is not None else "n/a (bootstrap)"
+        return f"δ ≥ {numbers.plain(claim['smallest_margin'])}"
+    return f"MDE {numbers.plain(claim['mde'])}" if claim.get("mde") is not None else "n/a (bootstrap)"
 
 
 MECHANISM_WORDS = {"greedy_value": "the greedy value", "td_loss": "the TD loss", "parameter_norm": "the weights' norm",

@@ -9,7 +9,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..agent.config import DQNConfig
-from ..analysis.numbers import format_number, format_p, format_percent, format_setting
+from ..analysis import numbers
 from ..analysis.statistics import Summary, summarize
 from ..analysis.tables import ROWS
 from .latex import latex_escape
@@ -29,13 +29,14 @@ def claims_table_latex(claims: list[dict], later: list[dict] = ()) -> str:
     the verdict before and after the adjustment, and what the design could detect (for equivalence
     the smallest margin its interval lies inside, otherwise the MDE)."""
     def row(claim: dict) -> str:
-        low, high = (format_number(v) for v in claim["ci95"])
-        detectable = (rf"$\delta \geq {format_number(claim['smallest_margin'])}$" if claim.get("smallest_margin")
-                      is not None else format_number(claim.get("mde")))
+        low, high = (numbers.tex(v) for v in claim["ci95"])
+        detectable = (rf"$\delta \geq {numbers.tex(claim['smallest_margin'])}$" if claim.get("smallest_margin")
+                      is not None else numbers.tex(claim.get("mde")))
         return (rf"\raggedright {latex_escape(claim['name'])} & \raggedright\scriptsize "
                 rf"{latex_escape(claim['measure'])} & "
-                rf"${format_number(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
-                rf"{format_p(claim['p'])} & {format_p(claim['p_holm'])} & {claim['verdict_unadjusted']} & "
+                rf"${numbers.tex(claim['measured'])}$ \scriptsize $[{low}, {high}]$ & "
+                rf"{numbers.p_value(claim['p'])} & {numbers.p_value(claim['p_holm'])} & "
+                rf"{claim['verdict_unadjusted']} & "
                 rf"\textbf{{{claim['verdict']}}} & {detectable}")
 
     rows = [row(claim) for claim in claims]
@@ -115,7 +116,7 @@ def hyperparameter_table_latex(config: DQNConfig) -> str:
         if field.name in HIDDEN_FIELDS:
             continue
         value = getattr(config, field.name)
-        text = format_setting(value, tex=True) if isinstance(value, float) else str(value)
+        text = numbers.setting(value, latex=True) if isinstance(value, float) else str(value)
         cells.append(rf"\texttt{{{field.name.replace('_', chr(92) + '_')}}} & \texttt{{{text}}}")
     half = (len(cells) + 1) // 2
     rows = [left + " & " + (cells[half + k] if half + k < len(cells) else " & ")
@@ -153,10 +154,10 @@ def ablation_table_latex(columns: Mapping[str, Mapping[str, Summary]], digits: i
             if label not in columns[name]:
                 return "--", ""
             summary = columns[name][label]
-            mean, spread, low, high = (format_number(value, digits) for value in
+            mean, spread, low, high = (numbers.tex(value, digits) for value in
                                        (summary.mean, summary.std, summary.ci_low, summary.ci_high))
             if name in standard_errors:
-                return f"${mean}$", rf"\scriptsize s.e.\ {format_number(standard_errors[name][label], digits)}"
+                return f"${mean}$", rf"\scriptsize s.e.\ {numbers.tex(standard_errors[name][label], digits)}"
             return rf"${mean} \pm {spread}$", rf"\scriptsize $[{low}, {high}]$"
         return cell
 
@@ -168,15 +169,15 @@ def ablation_table_latex(columns: Mapping[str, Mapping[str, Summary]], digits: i
             summary = columns[name][final]
             if name in standard_errors:
                 return "--", ""
-            interval = f"[{format_number(summary.iqm_low, digits)}, {format_number(summary.iqm_high, digits)}]"
-            return f"${format_number(summary.iqm, digits)}$", rf"\scriptsize ${interval}$"
+            interval = f"[{numbers.tex(summary.iqm_low, digits)}, {numbers.tex(summary.iqm_high, digits)}]"
+            return f"${numbers.tex(summary.iqm, digits)}$", rf"\scriptsize ${interval}$"
 
         def share_cell(name: str) -> tuple[str, str]:
             if name in standard_errors:
                 return "100", ""
             share = summarize(np.asarray(columns[name][final].values) / ceiling)
-            low, high = (format_percent(v, 1, tex=True) for v in (share.ci_low, share.ci_high))
-            return f"${format_percent(share.mean, 1, tex=True)}$", rf"\scriptsize $[{low}, {high}]$"
+            low, high = (numbers.percent(v, 1, latex=True) for v in (share.ci_low, share.ci_high))
+            return f"${numbers.percent(share.mean, 1, latex=True)}$", rf"\scriptsize $[{low}, {high}]$"
         row("IQM, final", iqm_cell)
         row("\\% of optimum, final", share_cell)
     seeds = [str(len(next(iter(columns[name].values())).values)) if name not in standard_errors else "--"

@@ -22,6 +22,14 @@ NOTEBOOKS = PACKAGE.parent / "notebooks"
 KERNEL_NAME = "pendulum-dqn"
 
 
+def output_folder(folder) -> Path:
+    """``folder`` (a notebook's parameter, relative to notebooks/) as a Path, created if missing: where
+    the notebook writes its figures or results."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
 def checked_parameters(notebook: Path, parameters: dict) -> None:
     """Refuse parameters the notebook does not declare, or of another type than its default.
 

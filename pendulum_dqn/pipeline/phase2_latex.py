@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import statistics
 
+from ..analysis import numbers
 from ..analysis.figures import REPLICATION_TITLES
-from ..analysis.numbers import format_number, format_p, format_setting
 from ..analysis.phase2_plan import COURSE_READOUT_WINDOWS, POWERED
 from ..analysis.plan import PREVIOUS_RELEASE
 from .latex import latex_escape, macro_name
@@ -43,14 +43,14 @@ def earlier_verdicts() -> dict[str, str]:
 def pilot_chances_text(entry: dict) -> str:
     """The chance of "holds" / "does not hold" at phase 1's own estimate, by the same simulation."""
     chances = entry["at_pilot_estimate"]
-    return f"{format_number(chances['holds'])}/{format_number(chances['does not hold'])}"
+    return f"{numbers.tex(chances['holds'])}/{numbers.tex(chances['does not hold'])}"
 
 
 def design_power_text(entry: dict) -> str:
     """A test's design power: the least over its named points, marked with a dagger when the plan did
     not size its seeds for it."""
     least = min(point["power"] for point in entry["powers"])
-    return format_number(least) + ("" if entry["id"] in POWERED else r"$^\dagger$")
+    return numbers.tex(least) + ("" if entry["id"] in POWERED else r"$^\dagger$")
 
 
 def confirmatory_table_latex(data: dict) -> str:
@@ -65,10 +65,11 @@ def confirmatory_table_latex(data: dict) -> str:
         if test["family"] != family:
             family = test["family"]
             rows.append(rf"\multicolumn{{10}}{{@{{}}l}}{{\emph{{family {family}}}}}")
-        low, high = (format_number(v) for v in test["ci95"])
+        low, high = (numbers.tex(v) for v in test["ci95"])
         rows.append(rf"\raggedright {latex_escape(test['claim'])} & {test['seeds']} & "
-                    rf"${format_number(test['measured'])}$ $[{low}, {high}]$ & "
-                    rf"\raggedright {latex_escape(test['test'].replace('95% CI ', ''))} & {format_p(test['p_holm'])} & "
+                    rf"${numbers.tex(test['measured'])}$ $[{low}, {high}]$ & "
+                    rf"\raggedright {latex_escape(test['test'].replace('95% CI ', ''))} & "
+                    rf"{numbers.p_value(test['p_holm'])} & "
                     rf"\textbf{{{SHORT[test['verdict']]}}} & {design_power_text(power[test['id']])} & "
                     rf"{pilot_chances_text(power[test['id']])} & "
                     rf"{SHORT.get(before.get(test['id']), '--')} & {SHORT.get(earlier.get(test['id']), '--')}")
@@ -79,8 +80,8 @@ def confirmatory_table_latex(data: dict) -> str:
 
 def names(tests: list[dict], verdict: str) -> str:
     """The claims with ``verdict``, each with its estimate and interval, for the text."""
-    chosen = [rf"``{latex_escape(t['claim'])}'' (${format_number(t['measured'])}$ "
-              rf"$[{format_number(t['ci95'][0])}, {format_number(t['ci95'][1])}]$)"
+    chosen = [rf"``{latex_escape(t['claim'])}'' (${numbers.tex(t['measured'])}$ "
+              rf"$[{numbers.tex(t['ci95'][0])}, {numbers.tex(t['ci95'][1])}]$)"
               for t in tests if t["verdict"] == verdict]
     return "; ".join(chosen) if chosen else "none"
 
@@ -94,17 +95,17 @@ def phase2_macros(data: dict) -> dict[str, str]:
               **optimum_macros(data.get("optimum"), phase2["tests"]), **readout_macros(phase2["course_readout"]),
               **replication_macros(data.get("replication")), **protocol_macros(data), **power_macros(phase2)}
     gap = phase2["gap_closed"]
-    macros["PhaseTwoGapClosed"] = format_number(100 * gap["estimate"], 0)
-    macros["PhaseTwoGapClosedLow"], macros["PhaseTwoGapClosedHigh"] = (format_number(100 * v, 0) for v in gap["ci95"])
+    macros["PhaseTwoGapClosed"] = numbers.tex(100 * gap["estimate"], 0)
+    macros["PhaseTwoGapClosedLow"], macros["PhaseTwoGapClosedHigh"] = (numbers.tex(100 * v, 0) for v in gap["ci95"])
     if data.get("optimum"):
-        macros["PhaseTwoMarginShare"] = format_number(100 * phase2["margin"] / data["optimum"]["optimum"], 0)
+        macros["PhaseTwoMarginShare"] = numbers.tex(100 * phase2["margin"] / data["optimum"]["optimum"], 0)
     finals = phase2.get("per_seed", {}).get("scores", {})
     if "no-replay" in finals:  # the heavy tail the mean's interval carries
-        macros["PhaseTwoNoReplayLowest"] = format_number(min(finals["no-replay"]["final"]))
+        macros["PhaseTwoNoReplayLowest"] = numbers.tex(min(finals["no-replay"]["final"]))
     before = phase1_verdicts(data)
-    macros["PhaseOneMovedCount"] = format_number(sum(t["verdict"] != before.get(t["id"], t["verdict"])
+    macros["PhaseOneMovedCount"] = numbers.tex(sum(t["verdict"] != before.get(t["id"], t["verdict"])
                                                      for t in phase2["tests"]))
-    macros["PhaseOneCompared"] = format_number(sum(t["id"] in before for t in phase2["tests"]))
+    macros["PhaseOneCompared"] = numbers.tex(sum(t["id"] in before for t in phase2["tests"]))
     return macros
 
 
@@ -116,42 +117,42 @@ def provenance_macros(phase2: dict) -> dict[str, str]:
     macros = {"PhaseTwoPlanCommit": ", ".join(c[:7] for c in provenance["plan_commits"]) or "none recorded",
               "PhaseTwoTrainingCommit": ", ".join(c[:7] for c in provenance["trained_at_commits"]) or "none recorded",
               "PhaseTwoDigest": phase2["plan_digest_recorded"][:12],
-              "PhaseTwoDigestRuns": format_number(provenance["plan_digests"].get(phase2["plan_digest_recorded"], 0)),
-              "PhaseTwoRuns": format_number(sum(phase2["seeds"].values())),
-              "PhaseTwoFirstSeed": format_number(phase2["first_seed"]),
-              "PhaseTwoLastSeed": format_number(phase2["first_seed"] + max(phase2["seeds"].values()) - 1),
+              "PhaseTwoDigestRuns": numbers.tex(provenance["plan_digests"].get(phase2["plan_digest_recorded"], 0)),
+              "PhaseTwoRuns": numbers.tex(sum(phase2["seeds"].values())),
+              "PhaseTwoFirstSeed": numbers.tex(phase2["first_seed"]),
+              "PhaseTwoLastSeed": numbers.tex(phase2["first_seed"] + max(phase2["seeds"].values()) - 1),
               "PhaseTwoTestSeed": str(phase2["test_seed"]),
               "PhaseTwoHardware": latex_escape("; ".join(phase2.get("hardware") or ["unrecorded"])),
-              "PhaseTwoWallTimeMinutes": format_number(wall / 60 if wall is not None else None, 1),
-              "PhaseTwoMargin": format_setting(phase2["margin"], tex=True),
-              "PhaseTwoAlpha": format_setting(phase2["alpha"], tex=True),
-              "PhaseTwoCollapseNoise": format_setting(phase2["collapse_noise"], tex=True),
-              "PhaseTwoDeviationCount": format_number(len(phase2["deviations"]))}
+              "PhaseTwoWallTimeMinutes": numbers.tex(wall / 60 if wall is not None else None, 1),
+              "PhaseTwoMargin": numbers.setting(phase2["margin"], latex=True),
+              "PhaseTwoAlpha": numbers.setting(phase2["alpha"], latex=True),
+              "PhaseTwoCollapseNoise": numbers.setting(phase2["collapse_noise"], latex=True),
+              "PhaseTwoDeviationCount": numbers.tex(len(phase2["deviations"]))}
     for arm, seeds in phase2["seeds"].items():
-        macros[macro_name("phase two seeds", arm)] = format_number(seeds)
+        macros[macro_name("phase two seeds", arm)] = numbers.tex(seeds)
     return macros
 
 
 def pilot_macros(data: dict) -> dict[str, str]:
     """What the plan's text cites of phase 1: a score's standard error over the test states, the
     collapses dated at its last two evaluations, and its confirmation under phase 2's share test."""
-    macros = {"PilotOptimum": format_number(data["phase2"].get("pilot_optimum"))}
+    macros = {"PilotOptimum": numbers.tex(data["phase2"].get("pilot_optimum"))}
     errors = [data["agents"][variant]["final_discounted"]["evaluation_se"] for variant in data.get("variants", [])
               if variant in data.get("agents", {})]
     if errors:
-        macros["PhaseOneStatesSeLow"], macros["PhaseOneStatesSeHigh"] = format_number(min(errors)), format_number(
+        macros["PhaseOneStatesSeLow"], macros["PhaseOneStatesSeHigh"] = numbers.tex(min(errors)), numbers.tex(
             max(errors))
     dated = [run["collapse_episode"] for entry in data.get("collapse_diagnostics", {}).values()
              for run in entry["runs"] if run["collapsed"] and run["collapse_episode"] is not None]
     last = (data.get("study") or {}).get("config", {}).get("episodes")
     if dated and last:
-        macros["PhaseOneDatedCollapses"] = format_number(len(dated))
-        macros["PhaseOneLateCollapses"] = format_number(sum(episode >= last - 10 for episode in dated))
+        macros["PhaseOneDatedCollapses"] = numbers.tex(len(dated))
+        macros["PhaseOneLateCollapses"] = numbers.tex(sum(episode >= last - 10 for episode in dated))
     share_test = data["phase2"].get("phase1_share_test")
     if share_test:
         macros["PhaseOneShareTestVerdict"] = share_test["verdict"]
-        macros["PhaseOneShareTest"] = format_number(share_test["measured"])
-        macros["PhaseOneShareTestLow"], macros["PhaseOneShareTestHigh"] = (format_number(v) for v in share_test["ci95"])
+        macros["PhaseOneShareTest"] = numbers.tex(share_test["measured"])
+        macros["PhaseOneShareTestLow"], macros["PhaseOneShareTestHigh"] = (numbers.tex(v) for v in share_test["ci95"])
     return macros
 
 
@@ -161,22 +162,23 @@ def verdict_macros(phase2: dict) -> dict[str, str]:
     tests, macros = phase2["tests"], {}
     for test in tests:
         name = macro_name("phase two", test["id"])
-        macros[name] = format_number(test["measured"])
-        macros[name + "Low"], macros[name + "High"] = (format_number(v) for v in test["ci95"])
+        macros[name] = numbers.tex(test["measured"])
+        macros[name + "Low"], macros[name + "High"] = (numbers.tex(v) for v in test["ci95"])
         macros[name + "Verdict"] = test["verdict"]
-        macros[name + "PHolm"] = format_p(test["p_holm"])
-        macros[name + "Sd"] = format_number(test["sd"])
+        macros[name + "PHolm"] = numbers.p_value(test["p_holm"])
+        macros[name + "Sd"] = numbers.tex(test["sd"])
     counts = {v: sum(t["verdict"] == v for t in tests) for v in ("holds", "does not hold", "inconclusive")}
-    macros.update(PhaseTwoTests=format_number(len(tests)), PhaseTwoHoldCount=format_number(counts["holds"]),
-                  PhaseTwoNotCount=format_number(counts["does not hold"]),
-                  PhaseTwoOpenCount=format_number(counts["inconclusive"]),
+    macros.update(PhaseTwoTests=numbers.tex(len(tests)), PhaseTwoHoldCount=numbers.tex(counts["holds"]),
+                  PhaseTwoNotCount=numbers.tex(counts["does not hold"]),
+                  PhaseTwoOpenCount=numbers.tex(counts["inconclusive"]),
                   PhaseTwoHoldList=names(tests, "holds"), PhaseTwoNotList=names(tests, "does not hold"),
                   PhaseTwoOpenNames="; ".join(f"``{latex_escape(t['claim'])}''" for t in tests
                                               if t["verdict"] == "inconclusive") or "none")
     changed = [t for t in tests if t["verdict"] != t["verdict_unadjusted"]]
     macros["PhaseTwoHolmSentence"] = ("Holm's adjustment leaves inconclusive what the raw interval decided for "
                                       + "; ".join(rf"``{latex_escape(t['claim'])}'' (raw: {t['verdict_unadjusted']}, "
-                                                  rf"$p_\mathrm{{Holm}} = {format_p(t['p_holm'])}$)" for t in changed)
+                                                  rf"$p_\mathrm{{Holm}} = {numbers.p_value(t['p_holm'])}$)"
+                                                  for t in changed)
                                       + "." if changed else "Holm's adjustment changes no verdict.")
     return macros
 
@@ -186,14 +188,14 @@ def power_macros(phase2: dict) -> dict[str, str]:
     "holds" at that estimate."""
     claims = {test["id"]: test["claim"] for test in phase2["tests"]}
     unpowered = [entry for entry in phase2["power"] if not entry["powered"]]
-    macros = {"PhaseTwoUnpoweredCount": format_number(len(unpowered)),
+    macros = {"PhaseTwoUnpoweredCount": numbers.tex(len(unpowered)),
               "PhaseTwoUnpowered": "; ".join(f"``{latex_escape(claims[e['id']])}'' ({e['seeds']} seeds of the "
                                              f"{e['seeds_for_target']} it needs)" for e in unpowered) or "none"}
     for entry in phase2["power"]:
         name = macro_name("phase two", entry["id"])
-        macros[name + "PilotSd"] = format_number(entry["pilot_sd"])
-        macros[name + "PilotEstimate"] = format_number(entry["pilot_estimate"])
-        macros[name + "AtPilotHolds"] = format_number(entry["at_pilot_estimate"]["holds"])
+        macros[name + "PilotSd"] = numbers.tex(entry["pilot_sd"])
+        macros[name + "PilotEstimate"] = numbers.tex(entry["pilot_estimate"])
+        macros[name + "AtPilotHolds"] = numbers.tex(entry["at_pilot_estimate"]["holds"])
     return macros
 
 
@@ -203,38 +205,38 @@ def optimum_macros(optimum: dict | None, tests: list[dict]) -> dict[str, str]:
     if not optimum:
         return {}
     grids = [f"{a}\\texttimes{{}}{b}" for a, b in optimum["grids"]]
-    means = [format_number(m, 3) for m in optimum["means"]]
-    macros = {"OptimumValue": format_number(optimum["optimum"], 2),
-              "OptimumBound": format_number(optimum["error_bound"], 3),
-              "OptimumOrder": format_number(optimum["order"], 2),
-              "OptimumFeasible": format_number(optimum["feasible_return"], 2),
+    means = [numbers.tex(m, 3) for m in optimum["means"]]
+    macros = {"OptimumValue": numbers.tex(optimum["optimum"], 2),
+              "OptimumBound": numbers.tex(optimum["error_bound"], 3),
+              "OptimumOrder": numbers.tex(optimum["order"], 2),
+              "OptimumFeasible": numbers.tex(optimum["feasible_return"], 2),
               "OptimumGrids": ", ".join(grids[:-1]) + " and " + grids[-1],
               "OptimumGridMeans": ", ".join(means[:-1]) + " and " + means[-1],
-              "OptimumStates": format_number(optimum["states"]),
-              "OptimumStatesSe": format_number(statistics.stdev(optimum["per_state"])
+              "OptimumStates": numbers.tex(optimum["states"]),
+              "OptimumStatesSe": numbers.tex(statistics.stdev(optimum["per_state"])
                                                / len(optimum["per_state"]) ** 0.5),
-              "OptimumPlanned": format_number(optimum["plan_optimum"], 4),
-              "OptimumComputed": format_number(optimum["optimum"], 4)}
+              "OptimumPlanned": numbers.tex(optimum["plan_optimum"], 4),
+              "OptimumComputed": numbers.tex(optimum["optimum"], 4)}
     for test in tests:
         if test["id"] == "ConfirmedReachesTarget":
-            macros["PhaseTwoConfirmedShare"] = format_number(100 * test["measured"] / optimum["optimum"], 1)
-            low, high = (format_number(100 * v / optimum["optimum"], 1) for v in test["ci95"])
+            macros["PhaseTwoConfirmedShare"] = numbers.tex(100 * test["measured"] / optimum["optimum"], 1)
+            low, high = (numbers.tex(100 * v / optimum["optimum"], 1) for v in test["ci95"])
             macros["PhaseTwoConfirmedShareLow"], macros["PhaseTwoConfirmedShareHigh"] = low, high
         if test["id"] == "StandardThirteen":
-            macros["PhaseTwoStandardShare"] = format_number(100 * test["measured"] / optimum["optimum"], 0)
+            macros["PhaseTwoStandardShare"] = numbers.tex(100 * test["measured"] / optimum["optimum"], 0)
     return macros
 
 
 def readout_macros(readout: dict) -> dict[str, str]:
     """Per arm and window, the median best smoothed training return and how many runs reach the threshold."""
-    macros = {"ReadoutThreshold": format_setting(readout["threshold"], tex=True)}
+    macros = {"ReadoutThreshold": numbers.setting(readout["threshold"], latex=True)}
     for arm, windows in readout["arms"].items():
         for window in map(str, COURSE_READOUT_WINDOWS):  # a run shorter than a window has none: n/a
             entry = windows.get(window, {})
             name = macro_name("readout", arm, window)
-            macros[name] = format_number(entry.get("median"))
-            macros[name + "Reaching"] = format_number(entry.get("reaching"))
-            macros[name + "Runs"] = format_number(entry.get("runs"))
+            macros[name] = numbers.tex(entry.get("median"))
+            macros[name + "Reaching"] = numbers.tex(entry.get("reaching"))
+            macros[name + "Runs"] = numbers.tex(entry.get("runs"))
     return macros
 
 
@@ -255,24 +257,24 @@ def replication_macros(replication: dict | None) -> dict[str, str]:
     pool's verdict, and of pairs that decided opposite ways."""
     if not replication or not replication.get("rows"):
         return {}
-    macros = {"ReplicationPoolSeeds": format_number(replication["pool_seeds"]),
-              "ReplicationDraws": format_number(replication["draws"]),
+    macros = {"ReplicationPoolSeeds": numbers.tex(replication["pool_seeds"]),
+              "ReplicationDraws": numbers.tex(replication["draws"]),
               "ReplicationSizes": ", ".join(map(str, replication["sizes"][:-1])) + f" and {replication['sizes'][-1]}"}
     sizes = {"mid": mid_size(replication["sizes"]), "max": max(replication["sizes"])}
-    macros["ReplicationMidSize"], macros["ReplicationMaxSize"] = (format_number(size) for size in sizes.values())
-    macros["ReplicationMaxUsed"] = format_number(2 * sizes["max"])
+    macros["ReplicationMidSize"], macros["ReplicationMaxSize"] = (numbers.tex(size) for size in sizes.values())
+    macros["ReplicationMaxUsed"] = numbers.tex(2 * sizes["max"])
     for label, size in sizes.items():
         rows = plan_rows(replication, size)
         for key, what in (("pairs_agree", "agree"), ("pairs_both_decided", "both decided"),
                           ("single_agrees_with_pool", "single agrees")):
             shares = [row[key]["share"] for row in rows]
             name = macro_name("replication", what, label)
-            macros[name] = format_number(100 * statistics.median(shares), 0)
-            macros[name + "Low"], macros[name + "High"] = (format_number(100 * min(shares), 1),
-                                                           format_number(100 * max(shares), 1))
+            macros[name] = numbers.tex(100 * statistics.median(shares), 0)
+            macros[name + "Low"], macros[name + "High"] = (numbers.tex(100 * min(shares), 1),
+                                                           numbers.tex(100 * max(shares), 1))
     opposite = max(replication["rows"], key=lambda row: row["single_opposite_to_pool"]["share"])
-    macros["ReplicationOppositeMax"] = format_number(100 * opposite["single_opposite_to_pool"]["share"], 1)
-    macros["ReplicationPairsOppositeMax"] = format_number(
+    macros["ReplicationOppositeMax"] = numbers.tex(100 * opposite["single_opposite_to_pool"]["share"], 1)
+    macros["ReplicationPairsOppositeMax"] = numbers.tex(
         100 * max(row["pairs_opposite"]["share"] for row in replication["rows"]), 1)
     return macros
 
@@ -316,8 +318,8 @@ def protocol_macros(data: dict) -> dict[str, str]:
         moved = [f"``{latex_escape(REPLICATION_TITLES.get(c, c))}'' ({plan_verdicts[c]} \\textrightarrow{{}} {v})"
                  for c, v in phases[protocol].items() if c in plan_verdicts and v != plan_verdicts[c]]
         macros[f"PhaseTwoMovedBy{name}"] = "; ".join(moved) or "none"
-        macros[f"PhaseTwoMovedBy{name}Count"] = format_number(len(moved))
-        macros[f"PhaseTwoDecidedBy{name}"] = format_number(sum(v != "inconclusive" for v in phases[protocol].values()))
-    macros["PhaseTwoDecidedByPlan"] = format_number(sum(v != "inconclusive" for v in plan_verdicts.values()))
-    macros["PhaseTwoProtocolClaims"] = format_number(len(plan_verdicts))
+        macros[f"PhaseTwoMovedBy{name}Count"] = numbers.tex(len(moved))
+        macros[f"PhaseTwoDecidedBy{name}"] = numbers.tex(sum(v != "inconclusive" for v in phases[protocol].values()))
+    macros["PhaseTwoDecidedByPlan"] = numbers.tex(sum(v != "inconclusive" for v in plan_verdicts.values()))
+    macros["PhaseTwoProtocolClaims"] = numbers.tex(len(plan_verdicts))
     return macros

@@ -12,7 +12,7 @@ import re
 import statistics
 from pathlib import Path
 
-from ..analysis.numbers import format_plain, format_setting, plain_interval
+from ..analysis import numbers
 from ..storage.atomic import write_text_atomically
 from .phase2_latex import earlier_verdicts, mid_size, phase1_verdicts, plan_rows
 
@@ -25,7 +25,7 @@ def _test(data: dict, test_id: str) -> dict:
 
 
 def _estimate(test: dict) -> str:
-    return f"{format_plain(test['measured'])} {plain_interval(test['ci95'])}"
+    return f"{numbers.plain(test['measured'])} {numbers.interval(test['ci95'])}"
 
 
 def findings(data: dict) -> list[str]:
@@ -44,26 +44,26 @@ def findings(data: dict) -> list[str]:
     both = statistics.median(row["pairs_both_decided"]["share"] for row in rows)
     opposite = max(row["pairs_opposite"]["share"] for row in data["replication"]["rows"])
     return [
-        f"Standard DQN ends at {_estimate(standard)}, {format_plain(100 * standard['measured'] / optimum, 0)}% of the "
-        f"optimum ({format_plain(optimum)}, the 100-step optimal return of the test states): the course's "
+        f"Standard DQN ends at {_estimate(standard)}, {numbers.plain(100 * standard['measured'] / optimum, 0)}% of the "
+        f"optimum ({numbers.plain(optimum)}, the 100-step optimal return of the test states): the course's "
         f"\"roughly 13\" {standard['verdict']}.",
         f"Replay's main effect is {_estimate(replay)}: \"replay is critical\" {replay['verdict']}. No-target against "
         f"standard differs by {_estimate(similar)}: \"similar\" {similar['verdict']}; the target network's main effect "
         f"is {_estimate(target)}: \"no significant impact\" {target['verdict']}.",
         f"The configuration phase 1 predicted best beats the course's by {_estimate(over)} on the same seeds "
-        f"({over['verdict']}), closing {format_plain(100 * closed['estimate'], 0)}% "
-        f"{plain_interval([100 * v for v in closed['ci95']], 0)} of its gap to the optimum; it reaches "
-        f"{format_plain(100 * share['measured'] / optimum, 1)}% of the optimum, so \"≥ 95%\" {share['verdict']}.",
+        f"({over['verdict']}), closing {numbers.plain(100 * closed['estimate'], 0)}% "
+        f"{numbers.interval([100 * v for v in closed['ci95']], 0)} of its gap to the optimum; it reaches "
+        f"{numbers.plain(100 * share['measured'] / optimum, 1)}% of the optimum, so \"≥ 95%\" {share['verdict']}.",
         f"Where \"13\" may have come from (a description): the best 10-episode moving average of a standard run's "
-        f"training returns has a median of {format_plain(readout['median'])}, and {readout['reaching']} of "
-        f"{readout['runs']} runs reach 12.5; the other variants' medians lie from {format_plain(min(others))} to "
-        f"{format_plain(max(others))}, so the same readout "
+        f"training returns has a median of {numbers.plain(readout['median'])}, and {readout['reaching']} of "
+        f"{readout['runs']} runs reach 12.5; the other variants' medians lie from {numbers.plain(min(others))} to "
+        f"{numbers.plain(max(others))}, so the same readout "
         f"{'would not give' if min(others) > 11.5 else 'might give'} the course's 11 and 10.",
         f"Two disjoint {size}-seed draws of the study agree on a course claim's verdict in a median "
-        f"{format_plain(100 * statistics.median(agree), 0)}% of pairs ({format_plain(100 * min(agree), 0)}% to "
-        f"{format_plain(100 * max(agree), 0)}% across claims; both decided in a median "
-        f"{format_plain(100 * both, 0)}%); at most "
-        f"{format_plain(100 * opposite, 1)}% of pairs, at any size and protocol, decided in opposite directions.",
+        f"{numbers.plain(100 * statistics.median(agree), 0)}% of pairs ({numbers.plain(100 * min(agree), 0)}% to "
+        f"{numbers.plain(100 * max(agree), 0)}% across claims; both decided in a median "
+        f"{numbers.plain(100 * both, 0)}%); at most "
+        f"{numbers.plain(100 * opposite, 1)}% of pairs, at any size and protocol, decided in opposite directions.",
     ]
 
 
@@ -73,7 +73,7 @@ def confirmatory_table(data: dict) -> list[str]:
     lines = ["| family | claim | n | estimate [95% CI] | decided by the CI | p (Holm) | verdict | phase 1 | earlier |",
              "|---|---|---|---|---|---|---|---|---|"]
     for test in data["phase2"]["tests"]:
-        p = "< 0.001" if test["p_holm"] < 0.001 else format_plain(test["p_holm"], 3)
+        p = "< 0.001" if test["p_holm"] < 0.001 else numbers.plain(test["p_holm"], 3)
         lines.append(f"| {test['family']} | {test['claim']} | {test['seeds']} | {_estimate(test)} | "
                      f"{test['test'].replace('95% CI ', '')} | {p} | **{test['verdict']}** | "
                      f"{before.get(test['id'], '–')} | {earlier.get(test['id'], '–')} |")
@@ -90,8 +90,8 @@ def replication_table(data: dict) -> list[str]:
         cells = []
         for key in ("pairs_agree", "pairs_both_decided"):
             shares = [100 * row[key]["share"] for row in rows]
-            cells.append(f"{format_plain(statistics.median(shares), 0)}% "
-                         f"[{format_plain(min(shares), 0)}, {format_plain(max(shares), 0)}]")
+            cells.append(f"{numbers.plain(statistics.median(shares), 0)}% "
+                         f"[{numbers.plain(min(shares), 0)}, {numbers.plain(max(shares), 0)}]")
         lines.append(f"| {size} | " + " | ".join(cells) + " |")
     return lines
 
@@ -101,7 +101,7 @@ def phase1_table(data: dict) -> list[str]:
     groups = [*data["variants"], "q-learning"]
     lines = ["| score | " + " | ".join(groups) + " |", "|---" * (len(groups) + 1) + "|"]
     for score, name in (("final_discounted", "final"), ("best_discounted", "checkpoint")):
-        cells = [f"{format_plain(e['mean'])} ± {format_plain(e['std'])} {plain_interval(e['ci95'])}"
+        cells = [f"{numbers.plain(e['mean'])} ± {numbers.plain(e['std'])} {numbers.interval(e['ci95'])}"
                  for e in (data["agents"][group][score] for group in groups)]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return lines
@@ -122,18 +122,18 @@ def results_markdown(data: dict) -> str:
              f"trained at {', '.join(c[:7] for c in provenance['trained_at_commits'])}, each recording the plan's "
              f"digest ({phase2['plan_digest_recorded'][:12]}…). Seeds per arm: "
              + ", ".join(f"{arm} {n}" for arm, n in phase2["seeds"].items())
-             + f". Holm's procedure within each family, α = {format_setting(phase2['alpha'])} per direction, "
-             f"δ = {format_setting(phase2['margin'])}. Phase 1: the same test on phase 1's runs; earlier: phase 1's "
+             + f". Holm's procedure within each family, α = {numbers.setting(phase2['alpha'])} per direction, "
+             f"δ = {numbers.setting(phase2['margin'])}. Phase 1: the same test on phase 1's runs; earlier: phase 1's "
              "earlier training, where its plan had the same rule.", "", *confirmatory_table(data), "",
              "## The optimum", "",
-             f"The mean over the {format_plain(optimum['states'])} test states of the 100-step optimal return, by "
+             f"The mean over the {numbers.plain(optimum['states'])} test states of the 100-step optimal return, by "
              f"backward induction on grids {grids} (means "
-             + ", ".join(format_plain(m, 3) for m in optimum["means"])
-             + f"): {format_plain(optimum['optimum'], 3)} by Richardson's extrapolation at order "
-             f"{format_plain(optimum['order'])}, error bound {format_plain(optimum['error_bound'], 3)}; the finest "
-             f"grid's policy returns {format_plain(optimum['feasible_return'], 3)}.", "",
+             + ", ".join(numbers.plain(m, 3) for m in optimum["means"])
+             + f"): {numbers.plain(optimum['optimum'], 3)} by Richardson's extrapolation at order "
+             f"{numbers.plain(optimum['order'])}, error bound {numbers.plain(optimum['error_bound'], 3)}; the finest "
+             f"grid's policy returns {numbers.plain(optimum['feasible_return'], 3)}.", "",
              "## How often a verdict replicates (the plan's protocol: t-interval, final score, Holm)", "",
-             f"{format_plain(data['replication']['draws'])} pairs of disjoint draws from "
+             f"{numbers.plain(data['replication']['draws'])} pairs of disjoint draws from "
              f"{data['replication']['pool_seeds']} pooled seeds per size.", "", *replication_table(data), "",
              "## Phase 1, exploratory: the ablation's scores on its own test states", "",
              *phase1_table(data), ""]
