@@ -134,3 +134,12 @@ def test_the_module_list_reader(tmp_path):
     assert package_contents(tmp_path) == {"a", "b.c", "sub/"}
     assert listed_modules("Intro: ``not``.\n\n- ``a``, ``b.c``: two\n- ``sub/``: one, with ``x``: no") == {
         "a", "b.c", "sub/"}
+
+
+@pytest.mark.parametrize("part", ["pipeline", "analysis"])
+def test_no_function_of_the_reporting_half_is_over_60_lines(part):
+    """The reporting half is read section by section: a function that grows past a screen is split."""
+    long = [f"{path.name}:{node.lineno} {node.name} ({node.end_lineno - node.lineno + 1} lines)"
+            for path in sorted((PACKAGE / part).glob("*.py")) for node in ast.walk(ast.parse(path.read_text()))
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.end_lineno - node.lineno >= 60]
+    assert not long, long
