@@ -27,13 +27,33 @@ sweep_dir = "../build/sweeps/learning_rate-target_period"
 figures_dir = "../build/sweeps/learning_rate-target_period/figures"
 
 # %%
+from pathlib import Path
 
 from IPython.display import Markdown, display
 
+from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.sensitivity import sensitivity_table_markdown, sweep_cells
 from pendulum_dqn.pipeline.notebooks import output_folder
+from pendulum_dqn.pipeline.sweep import grid, run_sweep
 
+# %% [markdown]
+# Opened without a sweep (in JupyterLab, before any `sweep` ran), the notebook trains a tiny one
+# itself, so that every cell below runs: the learning rate at three values, standard DQN, two seeds,
+# 30 episodes each (under a minute). Thirty episodes is before DQN learns to balance, so expect
+# scores near those of the first evaluations, and intervals too wide to rank the rates: the point
+# is how a sweep is read, not what this one finds.
+
+# %%
+if not (Path(sweep_dir) / "manifest.json").exists():
+    tiny = Path(sweep_dir).parent / "tiny-learning_rate"
+    display(Markdown(f"No sweep at `{sweep_dir}`: make one with `python -m pendulum_dqn sweep --set "
+                     f"learning_rate=3e-5,1e-4,3e-4 --seeds 5 --out {sweep_dir} --report`. Training a tiny one in "
+                     f"`{tiny}` instead."))
+    config = DQNConfig(episodes=30, eval_every_episodes=10, n_eval_states=20, n_test_states=100)
+    run_sweep(tiny, grid([("learning_rate", [3e-5, 1e-4, 3e-4])], ["standard"], 2, config), workers=1,
+              scheduler=None, log=lambda line: None, quiet=True, command=["notebooks/08_sweep.py (tiny)"])
+    sweep_dir, figures_dir = tiny, tiny / "figures"
 figures_dir = output_folder(figures_dir)
 fields, cells = sweep_cells(sweep_dir)
 display(Markdown(f"{len(cells)} cells (variant × grid cell) over the fields {', '.join(fields)}."))

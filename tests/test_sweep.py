@@ -117,3 +117,20 @@ def test_the_sweep_notebook_runs_on_a_tiny_sweep(tmp_path):
     outputs = [o for cell in executed["cells"] if cell["cell_type"] == "code" for o in cell.get("outputs", [])]
     assert sum("image/png" in o.get("data", {}) for o in outputs) >= 2
     assert not [o for o in outputs if o["output_type"] == "error"]
+
+
+@pytest.mark.integration
+def test_the_sweep_notebook_without_a_sweep_trains_a_tiny_one(tmp_path):
+    """Opened before any sweep ran (JupyterLab's default parameters), 08 says how to make one and
+    trains a tiny one beside where the sweep would be, so that every cell runs."""
+    from pendulum_dqn.pipeline import notebooks
+
+    missing = tmp_path / "sweeps" / "learning_rate-target_period"
+    notebooks.execute_notebook(notebooks.NOTEBOOKS / "08_sweep.py", tmp_path / "08.ipynb",
+                               {"sweep_dir": str(missing), "figures_dir": str(missing / "figures")})
+    executed = json.loads((tmp_path / "08.ipynb").read_text())
+    shown = "".join("".join(o.get("data", {}).get("text/markdown", "")) for cell in executed["cells"]
+                    for o in cell.get("outputs", []))
+    assert "No sweep at" in shown and "--set learning_rate=" in shown
+    assert (tmp_path / "sweeps" / "tiny-learning_rate" / "manifest.json").exists()
+    assert (tmp_path / "sweeps" / "tiny-learning_rate" / "figures" / "sensitivity-learning_rate.pdf").exists()
