@@ -19,6 +19,7 @@ from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.protocol import RunSpec
 
 from . import report_layout
+from .notebook_outputs import notebook_problems
 from .report_layout import layout_problems
 
 FULL_BUILD = Path(__file__).resolve().parents[1] / "build"
@@ -65,6 +66,7 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
         executed = json.loads((build / "notebooks" / f"{name}.ipynb").read_text())
         outputs = [o for cell in executed["cells"] if cell["cell_type"] == "code" for o in cell.get("outputs", [])]
         assert outputs, name
+        assert notebook_problems(build / "notebooks" / f"{name}.ipynb") == [], name
         if name.startswith(("03", "04")):  # the figures show as pictures, not as "<Figure size ...>"
             assert sum("image/png" in o.get("data", {}) for o in outputs) >= 3, name
         if name.startswith("04_ablation-"):  # its own variant's why, stated before its results
