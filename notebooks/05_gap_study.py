@@ -45,11 +45,10 @@ from pendulum_dqn.agent.factors import CONFIRMATION_GROUP, cell_label
 from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.gap_study import gap_summary
 from pendulum_dqn.baselines.results import load_optimal
-from pendulum_dqn.pipeline import gap_study_report
+from pendulum_dqn.pipeline import report_inputs
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.study_definition import confirmation_cell
-from pendulum_dqn.pipeline.summary import finite, write_summary
-from pendulum_dqn.storage.atomic import write_text_atomically
+from pendulum_dqn.pipeline.summary import finite
 from pendulum_dqn.storage.study import Study
 
 figures_dir, results_dir = output_folder(figures_dir), output_folder(results_dir)
@@ -165,9 +164,8 @@ display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–
 
 # %% [markdown]
 # ## Outputs for the report
+#
+# Plumbing, collapsed: gap.json and the gap study's LaTeX files, written by `pipeline/report_inputs.py`.
 
-# %%
-write_summary(results_dir / "gap.json", summary)
-write_text_atomically(results_dir / "gap-macros.tex", gap_study_report.gap_macros(summary))
-write_text_atomically(results_dir / "gap-effects-table.tex", gap_study_report.gap_effects_table_latex(summary))
-sorted(path.name for path in results_dir.glob("gap*"))
+# %% tags=["plumbing"] jupyter={"source_hidden": true}
+report_inputs.write_gap_inputs(results_dir, summary)

@@ -67,8 +67,9 @@ display(Markdown(
     + f"runs trained at {', '.join(f'{c[:9]} ({n} runs)' for c, n in record['trained_at_commits'].items()) or '—'}."))
 
 # %%
+claims = {test["id"]: test["claim"] for test in summary["tests"]}  # each planned test in words
 display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
-    f"{entry['id']} {numbers.plain(entry['pilot_estimate'])}" for entry in summary["power"]) + "."))
+    f"{claims[entry['id']]}: {numbers.plain(entry['pilot_estimate'])}" for entry in summary["power"]) + "."))
 
 # %% [markdown]
 # ## The verdicts
@@ -148,6 +149,9 @@ display(Markdown(f"{replicated['pool_seeds']} pool seeds; sizes {replicated['siz
                     if replicated["skipped_sizes"] else "") + f"; {replicated['draws']} pairs of draws each."))
 replication_figure
 
-# %%
+# %% [markdown]
+# Plumbing, collapsed: phase2.json and replication.json, which notebook 07 reads.
+
+# %% tags=["plumbing"] jupyter={"source_hidden": true}
 write_summary(results_dir / "phase2.json", finite(summary))
 write_summary(results_dir / "replication.json", finite(replicated))

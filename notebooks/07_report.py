@@ -32,18 +32,16 @@ from pathlib import Path
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.extension import LONG_CELLS
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
-from pendulum_dqn.pipeline import findings, latex_tables, macros, phase2_latex
+from pendulum_dqn.pipeline import findings, phase2_latex, report_inputs
 from pendulum_dqn.pipeline.notebooks import output_folder
-from pendulum_dqn.pipeline.summary import load_extension, timing, write_summary
+from pendulum_dqn.pipeline.summary import load_extension, timing
 from pendulum_dqn.pipeline.summary import summary as study_summary
-from pendulum_dqn.storage.atomic import write_text_atomically
 from pendulum_dqn.storage.study import Study
 
 figures_dir, results_dir = output_folder(figures_dir), output_folder(results_dir)
@@ -174,12 +172,13 @@ display(Markdown("\n".join(rows)))
 # (δ = 1). A finding that holds across the row does not hang on the plan's choices.
 
 # %%
+names = {claim["id"]: claim["name"] for claim in summary["claims"]}  # each claim in words
 display(Markdown("\n".join(["| claim | " + " | ".join(f"δ = {m}" for m in summary["verdict_robustness"][0]["margins"])
                             + " | " + " | ".join(summary["verdict_robustness"][0]["scores"]) + " |",
                             "|---" * 7 + "|"] + [
-    f"| {row['id']} | " + " | ".join(row["margins"].values()) + " | " + " | ".join(row["scores"].values()) + " |"
-    for row in summary["verdict_robustness"]])))
-display(Markdown(narration.robustness_sentence(summary["verdict_robustness"])))
+    f"| {names[row['id']]} | " + " | ".join(row["margins"].values()) + " | " + " | ".join(row["scores"].values())
+    + " |" for row in summary["verdict_robustness"]])))
+display(Markdown(narration.robustness_sentence(summary["verdict_robustness"], names)))
 
 # %% [markdown]
 # ## Robust aggregates: a performance profile
@@ -207,8 +206,7 @@ display(Markdown(narration.profile_sentence({variant: study.scores(variant, "fin
 
 # %%
 if summary["extension"] is None:
-    for suffix in ("pdf", "png"):  # a figure of an earlier extension must not outlive it
-        (figures_dir / f"extension.{suffix}").unlink(missing_ok=True)
+    figures.remove_figure(figures_dir / "extension")  # a figure of an earlier extension must not outlive it
     display(Markdown("The extension was not run for this build (or was trained by other code)."))
 else:
     rows = summary["continuation"]
@@ -227,25 +225,9 @@ else:
 
 # %% [markdown]
 # ## Outputs for the report
+#
+# Plumbing, collapsed: summary.json and the LaTeX files the report inputs, written by
+# `pipeline/report_inputs.py`.
 
-# %%
-write_summary(results_dir / "summary.json", summary)
-write_text_atomically(results_dir / "macros.tex", macros.latex_macros(summary, timing(study)))
-optimal_se = {"optimal": optimal_standard_errors(optimal)}  # one controller: its error is over the start states
-write_text_atomically(results_dir / "ablation-table.tex", latex_tables.ablation_table_latex(
-    columns, standard_errors=optimal_se, ceiling=phase2_plan.PILOT_OPTIMUM))  # the one optimum, of these states
-write_text_atomically(results_dir / "claims-table.tex",
-                      latex_tables.claims_table_latex(summary["claims"], summary["claims_worded"]))
-write_text_atomically(results_dir / "confirmatory-table.tex", phase2_latex.confirmatory_table_latex(summary))
-write_text_atomically(results_dir / "protocol-table.tex", phase2_latex.protocol_table_latex(summary))
-write_text_atomically(results_dir / "phase2-quotes-table.tex", phase2_latex.quotes_table_latex(summary))
-write_text_atomically(results_dir / "quotes-table.tex", latex_tables.quotes_table_latex(summary["claims"]))
-write_text_atomically(results_dir / "robustness-table.tex", latex_tables.robustness_table_latex(
-    summary["verdict_robustness"], {c["id"]: c["name"] for c in summary["claims"]},
-    {c["id"]: c["verdict"] for c in summary["claims_iqm"]}, {c["id"] for c in summary["claims"] if "margin" in c}))
-write_text_atomically(results_dir / "plan-table.tex", latex_tables.plan_table_latex(summary["plan"]))
-write_text_atomically(results_dir / "deviations.tex", latex_tables.deviations_latex(summary["deviations"]))
-write_text_atomically(results_dir / "plan-history-table.tex", latex_tables.plan_history_latex(summary["plan_history"]))
-write_text_atomically(results_dir / "hyperparameters.tex",
-                      latex_tables.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])))
-sorted(path.name for path in results_dir.iterdir())
+# %% tags=["plumbing"] jupyter={"source_hidden": true}
+report_inputs.write_report_inputs(results_dir, summary, columns, optimal_standard_errors(optimal), timing(study))

@@ -71,6 +71,12 @@ class StudyFigure(Figure):
         return buffer.getvalue()
 
 
+def remove_figure(out: str | Path) -> None:
+    """Remove out.pdf and out.png where they are: a figure whose data is gone must not outlive it."""
+    for fmt in FORMATS:
+        Path(f"{out}.{fmt}").unlink(missing_ok=True)
+
+
 def save_figure(figure: Figure, out: str | Path | None) -> Figure:
     """Write ``figure`` as out.pdf and out.png (atomically, without varying metadata)."""
     if out is None:

@@ -175,10 +175,11 @@ def collapse_sentence(collapse: dict, variants) -> str:
     return "Runs that collapse (descriptive, not a test): " + "; ".join(parts) + "."
 
 
-def robustness_sentence(rows: list[dict]) -> str:
-    """Which claims keep their verdict across every margin and score of the robustness table."""
-    steady = [row["id"] for row in rows if len({*row["margins"].values(), *row["scores"].values()}) == 1]
-    moving = [row["id"] for row in rows if row["id"] not in steady]
+def robustness_sentence(rows: list[dict], names: dict[str, str]) -> str:
+    """Which claims (``names``: id → the claim in words) keep their verdict across every margin and
+    score of the robustness table."""
+    steady = [names[row["id"]] for row in rows if len({*row["margins"].values(), *row["scores"].values()}) == 1]
+    moving = [names[row["id"]] for row in rows if names[row["id"]] not in steady]
     return (f"Verdicts the same in every column: {', '.join(steady) or 'none'}; that move with the margin or "
             f"the score: {', '.join(moving) or 'none'}.")
 

@@ -11,6 +11,7 @@
 - ``jupyter_kernel``: the notebooks' kernel manager, which shuts a finished kernel down without an interrupt
 - ``summary``: summary.json, everything the report states, computed from the saved runs
 - ``macros``: the report's LaTeX numbers from summary.json
+- ``report_inputs``: the files the report's LaTeX inputs, written from summary.json and gap.json
 - ``latex_tables``: the report's LaTeX tables from summary.json, and the ablation table's
 - ``phase2_latex``: the report's confirmatory macros and table, from phase 2, the optimum and the replication study
 - ``results_page``: docs/results.md and the README's findings, generated from a full build

@@ -37,8 +37,8 @@ def findings(data: dict) -> list[str]:
              + (f", {numbers.percent(share['mean'])}% of the optimal controller on the same test states"
                 if share else "")
              + f"; \"roughly 13\" {claims['StandardThirteen']['verdict']}."]
-    decided = [f"{c['id']} {c['verdict']}" for c in data["claims"] if c["verdict"] != "inconclusive"]
-    open_claims = [c["id"] for c in data["claims"] if c["verdict"] == "inconclusive"]
+    decided = [f"{c['name']} {c['verdict']}" for c in data["claims"] if c["verdict"] != "inconclusive"]
+    open_claims = [c["name"] for c in data["claims"] if c["verdict"] == "inconclusive"]
     lines.append(f"After Holm's adjustment {len(decided)} of {len(data['claims'])} course claims are decided "
                  f"({', '.join(decided) or 'none'}); inconclusive: {', '.join(open_claims) or 'none'}.")
     if "ablation" in data:

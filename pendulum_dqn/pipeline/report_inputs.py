@@ -1,0 +1,52 @@
+"""The files the report's LaTeX reads, written from summary.json (and from gap.json for the gap
+study): the macros and every table. Notebooks 05 and 07 call these in one collapsed plumbing cell,
+so that no cell of their story writes a file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..agent.config import DQNConfig
+from ..analysis import phase2_plan
+from ..storage.atomic import write_text_atomically
+from . import gap_study_report, latex_tables, macros, phase2_latex
+from .summary import write_summary
+
+
+def write_gap_inputs(results_dir: Path, summary: dict) -> list[str]:
+    """gap.json, gap-macros.tex and gap-effects-table.tex from the gap study's summary; their names."""
+    write_summary(results_dir / "gap.json", summary)
+    write_text_atomically(results_dir / "gap-macros.tex", gap_study_report.gap_macros(summary))
+    write_text_atomically(results_dir / "gap-effects-table.tex", gap_study_report.gap_effects_table_latex(summary))
+    return sorted(path.name for path in results_dir.glob("gap*"))
+
+
+def write_report_inputs(results_dir: Path, summary: dict, columns: dict, optimal_errors: dict, timing: dict
+                        ) -> list[str]:
+    """summary.json, macros.tex and every table the report inputs; the names of all of results_dir.
+
+    ``columns``: the ablation table's Summary per column and row; ``optimal_errors``: the optimum's
+    standard errors over the start states (one controller, no spread over seeds); ``timing``: the
+    study's training time (summary.timing)."""
+    claims = summary["claims"]
+    tables = {
+        "macros.tex": macros.latex_macros(summary, timing),
+        "ablation-table.tex": latex_tables.ablation_table_latex(  # the one optimum, of these states
+            columns, standard_errors={"optimal": optimal_errors}, ceiling=phase2_plan.PILOT_OPTIMUM),
+        "claims-table.tex": latex_tables.claims_table_latex(claims, summary["claims_worded"]),
+        "confirmatory-table.tex": phase2_latex.confirmatory_table_latex(summary),
+        "protocol-table.tex": phase2_latex.protocol_table_latex(summary),
+        "phase2-quotes-table.tex": phase2_latex.quotes_table_latex(summary),
+        "quotes-table.tex": latex_tables.quotes_table_latex(claims),
+        "robustness-table.tex": latex_tables.robustness_table_latex(
+            summary["verdict_robustness"], {c["id"]: c["name"] for c in claims},
+            {c["id"]: c["verdict"] for c in summary["claims_iqm"]}, {c["id"] for c in claims if "margin" in c}),
+        "plan-table.tex": latex_tables.plan_table_latex(summary["plan"]),
+        "deviations.tex": latex_tables.deviations_latex(summary["deviations"]),
+        "plan-history-table.tex": latex_tables.plan_history_latex(summary["plan_history"]),
+        "hyperparameters.tex": latex_tables.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])),
+    }
+    write_summary(results_dir / "summary.json", summary)
+    for name, text in tables.items():
+        write_text_atomically(results_dir / name, text)
+    return sorted(path.name for path in results_dir.iterdir())
