@@ -24,11 +24,13 @@
 # %% tags=["parameters"]
 variant = "standard"
 study_dir = "../build/runs"
+baselines_dir = "../build/baselines"
 figures_dir = "../build/figures"
 grid_resolution = 101
 visitation_episodes = 1000
 
 # %%
+from pathlib import Path
 
 import numpy as np
 from IPython.display import Image, Markdown, display
@@ -37,6 +39,7 @@ from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import NAMED_STATES, action_values, representative_run, run_view
+from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.policy_figures import policy_figures
@@ -106,16 +109,21 @@ display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[vari
 # ## Q over the actions at three states
 #
 # The representative run's value of each of the 31 torques at three named states, its greedy
-# action starred. Near-flat curves are why the torque map can be noisy where the value map is
-# smooth; a curve above the dashed line 1/(1 − γ) is an overestimate.
+# action starred, beside the optimum's Q*(s, a) (dotted: the reward of the step plus γ V* of where
+# it lands, from value iteration). Near-flat curves are why the torque map can be noisy where the
+# value map is smooth; a curve above Q* overestimates, and one above the dashed line 1/(1 − γ)
+# cannot be a return at all.
 
 # %%
 run = representative_run(study, variant)
 gamma = run.spec.config.gamma
-named = dict(zip(NAMED_STATES, action_values(run, np.array(list(NAMED_STATES.values())))))
-figures.action_values_plot(named, torque_of_action(np.arange(len(next(iter(named.values())))), PendulumConfig()),
-                           bound=1 / (1 - gamma), title=f"{agent.name}: Q(s, a) at three states",
-                           out=figures_dir / f"{variant}-action-values")
+states = np.array(list(NAMED_STATES.values()))
+named = dict(zip(NAMED_STATES, action_values(run, states)))
+optimum = dict(zip(NAMED_STATES, load_optimal(Path(baselines_dir) / "optimal.npz").controller().action_values(states)))
+torques = torque_of_action(np.arange(len(next(iter(named.values())))), PendulumConfig())
+figures.action_values_plot(named, torques, bound=1 / (1 - gamma), title=f"{agent.name}: Q(s, a) at three states",
+                           optimum=optimum, out=figures_dir / f"{variant}-action-values")
+display(Markdown(narration.action_values_sentence(named, optimum, torques, agent.name)))
 
 # %% [markdown]
 # Where the greedy policy goes from 1,000 random resets (log scale): a policy that balances

@@ -213,7 +213,7 @@ def report_figures(study) -> dict:
             "replication": figures.replication_plot(replication_rows()),
             "action_values": figures.action_values_plot(
                 {"hanging down": np.linspace(0, 21, 31), "upright": np.ones(31)}, np.linspace(-5, 5, 31), bound=20.0,
-                title="standard (seed 0)"),
+                title="standard (seed 0)", optimum={"hanging down": np.linspace(0, 19, 31), "upright": np.zeros(31)}),
             "cells": figures.share_of_optimum_plot({f"{i} huber + double + adam + clip + lr + buffer":
                                                     np.array([0.9, 0.95, 0.97]) for i in range(17)},
                                                    target=0.95, row_height=0.17,
@@ -278,3 +278,13 @@ def test_no_legend_overlaps_a_title_or_an_axes(study):
             assert not any(box.overlaps(title) for title in titles), f"{name}: a legend overlaps a title"
             if legend in figure.legends:
                 assert not any(box.overlaps(panel) for panel in panels), f"{name}: a legend overlaps an axes"
+
+
+def test_the_action_values_sentence_reads_the_greedy_action_against_the_optimum():
+    from pendulum_dqn.analysis import narration
+
+    torques = np.linspace(-5, 5, 3)
+    text = narration.action_values_sentence({"upright at rest": np.array([1.0, 3.0, 2.0])},
+                                            {"upright at rest": np.array([0.5, 2.5, 2.75])}, torques, "standard")
+    assert text == ("At upright at rest, standard takes 0 N·m (the optimum 5) and values it at 3.00 against Q* "
+                    "2.50, 0.50 over.")

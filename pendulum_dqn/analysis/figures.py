@@ -209,16 +209,21 @@ def visitation_heatmap(density: np.ndarray, grid: StateGrid, *, title: str, out=
 
 
 def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bound: float, title: str,
-                       out=None) -> Figure:
+                       optimum: dict[str, np.ndarray] | None = None, out=None) -> Figure:
     """Q(s, a) against the action's torque at a few named states: ``values`` maps a state's name to its
     action values (A,); ``torques`` (A,) in N·m; a dashed line at ``bound`` = 1/(1 − γ), above which a
-    value can only be an overestimate."""
-    figure = StudyFigure(figsize=(3.5, 2.4), layout="constrained")
+    value can only be an overestimate; ``optimum``, the same states' Q*(s, a) (A,), one thin dotted
+    line each in its state's colour."""
+    figure = StudyFigure(figsize=(3.5, 2.6), layout="constrained")
     axis = figure.subplots()
     for (name, q), colour in zip(values.items(), ("#1b6ca8", "#e07b00", "#c0392b", "#2a9d4b")):
         axis.plot(torques, q, marker="o", markersize=2.5, linewidth=1.0, color=colour, label=name)
         best = int(np.argmax(q))
         axis.plot(torques[best], q[best], marker="*", markersize=7, color=colour)  # the greedy action
+        if optimum is not None:
+            axis.plot(torques, optimum[name], linestyle=":", linewidth=1.0, color=colour)
+    if optimum is not None:
+        axis.plot([], [], linestyle=":", linewidth=1.0, color="#555555", label="the optimum's Q*(s, a)")
     axis.axhline(bound, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8, label="1/(1 − γ)")
     axis.set_xlabel("torque of the action u (N·m)")
     axis.set_ylabel("Q(s, a)")

@@ -111,6 +111,23 @@ def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> 
             f"of the map's states and zero torque in {numbers.percent(at_zero)}%.")
 
 
+def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.ndarray], torques: np.ndarray,
+                           name: str) -> str:
+    """Per named state, the network's greedy torque against the optimum's, and its greedy value
+    against Q* there: ``values`` and ``optimum`` map a state's name to (A,) action values, ``torques``
+    (A,) N·m."""
+    parts = []
+    for state, q in values.items():
+        best, optimal_best = int(np.argmax(q)), int(np.argmax(optimum[state]))
+        gap = float(q[best] - optimum[state][best])
+        side = "over" if gap > 0 else "under"
+        parts.append(f"{state}, {name} takes {numbers.setting(float(torques[best]))} N·m (the optimum "
+                     f"{numbers.setting(float(torques[optimal_best]))}) and values it at "
+                     f"{numbers.plain(float(q[best]))} against Q* {numbers.plain(float(optimum[state][best]))}, "
+                     f"{numbers.plain(abs(gap))} {side}")
+    return "At " + "; at ".join(parts) + "."
+
+
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
     """The range of a value map (n_thetadot, n_theta) and the value of hanging down at rest."""
     return (f"{name}'s values span {numbers.plain(values.min())} to {numbers.plain(values.max())} over the map; "

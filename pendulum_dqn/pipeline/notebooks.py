@@ -170,7 +170,8 @@ NOTEBOOK_RUNS = (
     NotebookRun("03_baselines.py", "03_baselines", {"baselines_dir": "baselines", **FIGURES},
                 reads=("baselines/q-learning/", "baselines/optimal.npz"),
                 writes=_policy_figures("optimal") + _policy_figures("q-learning"), budget=MAPS),
-    *(NotebookRun("04_ablation.py", f"04_ablation-{variant}", {"study_dir": "runs", **FIGURES}, reads=("runs/",),
+    *(NotebookRun("04_ablation.py", f"04_ablation-{variant}", {"study_dir": "runs", "baselines_dir": "baselines",
+                                                             **FIGURES}, reads=("runs/", "baselines/optimal.npz"),
                   writes=_figures(f"{variant}-curves", f"{variant}-action-values") + _policy_figures(variant),
                   fixed={"variant": variant},
                   budget=MAPS)
