@@ -30,11 +30,12 @@ results_dir = "../build/results"
 import json
 from pathlib import Path
 
-from IPython.display import Markdown, display
+from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.extension import LONG_CELLS
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
+from pendulum_dqn.analysis.views import representative_run, run_view
 from pendulum_dqn.baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
@@ -84,6 +85,16 @@ figures.ablation_plot(study, baselines=tabular,
 columns = {**ablation_summaries(study), **ablation_summaries(tabular), "optimal": optimal_columns(optimal)}
 display(Markdown(ablation_table_markdown(columns)))
 display(Markdown(narration.ablation_sentence(summary)))
+
+# %% [markdown]
+# The four variants side by side, each its median seed (by final test score), from the same start:
+# hanging down at rest. Watch how many swings each needs and whether it stays up.
+
+# %%
+views = [run_view(representative_run(study, variant)) for variant in study.groups]
+swings = {view.name: view.example_rollout() for view in views}
+display(Image(filename=figures.pendulum_animation(swings, figures_dir / "ablation-swing.gif")))
+display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name, rollout in swings.items())))
 
 # %% [markdown]
 # ## The course report's claims

@@ -31,6 +31,7 @@ def every_figure(study, out):
     figures.visitation_heatmap(agent.visitation(GRID, episodes=20), GRID, title="visits", out=out / "visits")
     figures.trajectory_plot(rollout, title="trajectory", out=out / "trajectory")
     figures.pendulum_animation(rollout, out / "swing.gif", title="swing")
+    figures.pendulum_animation({f"panel {i}": rollout for i in range(4)}, out / "four.gif")
     figures.ablation_plot(study, out=out / "ablation")
     figures.share_of_optimum_plot(shares(study), target=0.95, out=out / "share")
     collapse_figure(study, out=out / "collapse")
@@ -288,3 +289,15 @@ def test_the_action_values_sentence_reads_the_greedy_action_against_the_optimum(
                                             {"upright at rest": np.array([0.5, 2.5, 2.75])}, torques, "standard")
     assert text == ("At upright at rest, standard takes 0 N·m (the optimum 5) and values it at 3.00 against Q* "
                     "2.50, 0.50 over.")
+
+
+def test_the_animation_plays_four_panels_in_step(tmp_path):
+    """Four rollouts in a 2 × 2 GIF of one frame per state; the readout sits below the pendulum."""
+    from PIL import Image
+
+    from pendulum_dqn.analysis.evaluation import rollouts
+
+    episode = rollouts(lambda states: np.zeros(len(states), dtype=np.int64), np.array([[-np.pi, 0.0]]))
+    path = figures.pendulum_animation({f"panel {i}": episode for i in range(4)}, tmp_path / "four.gif")
+    with Image.open(path) as movie:
+        assert movie.n_frames == episode.states.shape[1] and movie.size == (480, 512)

@@ -22,6 +22,7 @@ from matplotlib.lines import Line2D
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_atomically
 from ..storage.study import Study
+from . import numbers
 from .evaluation import Rollouts, StateGrid
 from .statistics import bootstrap_mean_ci
 
@@ -264,33 +265,43 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
     return save_figure(figure, out)
 
 
-def pendulum_animation(rollout: Rollouts, path: str | Path, index: int = 0, *, title: str = "",
-                       pendulum: PendulumConfig = PendulumConfig()) -> Path:
-    """An animated GIF of episode ``index``: the rod drawn with θ = 0 pointing up, real-time speed."""
-    figure = Figure(figsize=(3.0, 3.0), dpi=80)
+def pendulum_animation(rollouts: Rollouts | dict[str, Rollouts], path: str | Path, index: int = 0, *,
+                       title: str = "", pendulum: PendulumConfig = PendulumConfig()) -> Path:
+    """An animated GIF of episode ``index``: the rod drawn with θ = 0 pointing up, real-time speed. One
+    panel, titled ``title``, for one Rollouts; for a dict of them (name → Rollouts, e.g. the four
+    variants from the same start state) one panel each, two to a row, played in step. Each panel's
+    time and torque are written below the pendulum, where the bob never reaches."""
+    panels = rollouts if isinstance(rollouts, dict) else {title: rollouts}
+    columns = 1 if len(panels) == 1 else 2
+    rows = math.ceil(len(panels) / columns)
+    figure = Figure(figsize=(3.0 * columns, 3.2 * rows), dpi=80)
     FigureCanvasAgg(figure)
-    axis = figure.subplots()
-    axis.set_xlim(-1.2, 1.2)
-    axis.set_ylim(-1.2, 1.2)
-    axis.set_aspect("equal")
-    axis.axis("off")
-    axis.plot([0.0], [0.0], "o", color="#222222")
-    (rod,) = axis.plot([], [], "-", color="#1b6ca8", linewidth=3)
-    (bob,) = axis.plot([], [], "o", color="#c0392b", markersize=10)
-    label = axis.text(-1.15, 1.05, "", fontsize=8)
-    axis.set_title(title, fontsize=8)
-    states, torques = rollout.states[index], rollout.torques(pendulum)[index]
+    axes = figure.subplots(rows, columns, squeeze=False).ravel()
+    drawn = []
+    for axis, (name, rollout) in zip(axes, panels.items()):
+        axis.set_xlim(-1.2, 1.2)
+        axis.set_ylim(-1.5, 1.2)
+        axis.set_aspect("equal")
+        axis.plot([0.0], [0.0], "o", color="#222222")
+        (rod,) = axis.plot([], [], "-", color="#1b6ca8", linewidth=3)
+        (bob,) = axis.plot([], [], "o", color="#c0392b", markersize=10)
+        label = axis.text(0.0, -1.4, "", fontsize=8, ha="center")
+        axis.set_title(name, fontsize=8)
+        drawn.append((rod, bob, label, rollout.states[index], rollout.torques(pendulum)[index]))
+    for axis in axes:
+        axis.axis("off")
 
     def draw(frame):
-        theta = states[frame, 0]
-        x, y = math.sin(theta), math.cos(theta)
-        rod.set_data([0.0, x], [0.0, y])
-        bob.set_data([x], [y])
-        torque = torques[min(frame, len(torques) - 1)]
-        label.set_text(f"t = {frame * pendulum.dt:4.1f} s   u = {torque:+.2f} N·m")
-        return rod, bob, label
+        for rod, bob, label, states, torques in drawn:
+            step = min(frame, len(states) - 1)
+            x, y = math.sin(states[step, 0]), math.cos(states[step, 0])
+            rod.set_data([0.0, x], [0.0, y])
+            bob.set_data([x], [y])
+            torque = numbers.signed(torques[min(step, len(torques) - 1)])
+            label.set_text(f"t = {numbers.plain(step * pendulum.dt, 1)} s   u = {torque} N·m")
+        return [artist for panel in drawn for artist in panel[:3]]
 
-    movie = animation.FuncAnimation(figure, draw, frames=len(states), blit=False)
+    movie = animation.FuncAnimation(figure, draw, frames=max(len(panel[3]) for panel in drawn), blit=False)
     path = Path(path)
     buffer_path = path.with_name(f".{path.name}.partial.gif")
     movie.save(buffer_path, writer=animation.PillowWriter(fps=round(1 / pendulum.dt)))

@@ -192,6 +192,7 @@ NOTEBOOK_RUNS = (
                 reads=("runs/", "baselines/q-learning/", "baselines/optimal.npz", "baselines/finite-horizon.npz",
                        "results/gap.json", "results/phase2.json", "results/replication.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
+                + ("figures/ablation-swing.gif",)
                 + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
                            "confirmatory-table.tex", "protocol-table.tex", "phase2-quotes-table.tex",
                            "quotes-table.tex", "robustness-table.tex",
