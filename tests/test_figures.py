@@ -301,3 +301,23 @@ def test_the_animation_plays_four_panels_in_step(tmp_path):
     path = figures.pendulum_animation({f"panel {i}": episode for i in range(4)}, tmp_path / "four.gif")
     with Image.open(path) as movie:
         assert movie.n_frames == episode.states.shape[1] and movie.size == (480, 512)
+
+
+def study_config():
+    from pendulum_dqn.agent.config import DQNConfig
+
+    return DQNConfig()
+
+
+def test_inline_figures_show_their_smallest_text_at_10_points_or_more():
+    """A notebook shows a figure's PNG pixel for pixel: at SCREEN_DPI the paper's 7-pt text is ≥ 10 pt
+    on a 96-dpi screen, and the paper's files keep their column size."""
+    import io
+
+    from PIL import Image
+
+    assert min(figures.TEXT_PT, figures.SMALL_PT) * figures.SCREEN_DPI / figures.SCREEN_POINTS_PER_INCH >= 10
+    figure = figures.epsilon_schedule_plot(study_config())
+    with Image.open(io.BytesIO(figure._repr_png_())) as shown:
+        assert shown.size[0] == round(figure.get_figwidth() * figures.SCREEN_DPI)
+    assert figure.get_figwidth() <= 7.0  # the paper's column or page width, not enlarged for the screen

@@ -28,6 +28,12 @@ from .statistics import bootstrap_mean_ci
 
 FORMATS = ("pdf", "png")
 PNG_DPI = 150
+SCREEN_DPI = 140
+"""The notebooks' inline figures: the paper's column-sized figure (3.5 in, text TEXT_PT) drawn 490 px
+wide, so that its smallest text is 7.05 × 140 / 96 = 10.3 pt on a 96-dpi screen, where JupyterLab
+shows an image pixel for pixel. The paper's files keep their size (save_figure)."""
+SCREEN_POINTS_PER_INCH = 96
+"""A screen's CSS pixels per inch, at which a browser draws 1 pt as 96/72 px."""
 VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "#2a9d4b",
                    "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222"}
 DECIDED_COLOURS = {"helps": "#2a9d4b", "hurts": "#c0392b", "inconclusive": "#777777"}
@@ -68,7 +74,7 @@ class StudyFigure(Figure):
     def _repr_png_(self) -> bytes:
         FigureCanvasAgg(self)
         buffer = io.BytesIO()
-        self.savefig(buffer, format="png", dpi=100)
+        self.savefig(buffer, format="png", dpi=SCREEN_DPI)
         return buffer.getvalue()
 
 
