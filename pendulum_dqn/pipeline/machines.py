@@ -1,4 +1,5 @@
-"""The full builds of phase 1 compared across CPUs, which the report quotes as such.
+"""Records of builds compared by hand, which the report quotes as such: phase 1's full builds across
+CPUs, and phase 2's trainings.
 
 Kept apart from the kernel's golden digests (``training/native/golden.py``), which key the run
 cache: a record of past comparisons must not change any run's key.
@@ -14,3 +15,12 @@ CROSS_MACHINE_BUILDS = (
 (the machine and commit, what it gave). A record of comparisons made by hand, which the report
 quotes as such; every build is tested against the kernel's golden digests
 (``training.native.golden``) on its own CPU."""
+
+PHASE2_TRAININGS = (
+    ("63fa032", "the first: all 159 phase-2 runs, after the plan had landed"),
+    ("125b689", "all 159 again, when the run cache's key changed (the kernel's Python split into build, "
+                "bindings and contract) and so every run missed it; every array of the 159 run files, and of "
+                "phase 1's 156, equal to 63fa032's bit for bit, on the same AMD EPYC Zen 5"),
+)
+"""Every commit that trained phase 2's runs, in order, and what it trained: the first is the one the
+plan's order rests on; a build's own manifests record only the commit of its last training."""

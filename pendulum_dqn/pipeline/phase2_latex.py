@@ -12,6 +12,7 @@ from ..analysis.phase2_plan import COURSE_READOUT_WINDOWS, POWERED
 from ..analysis.plan import PREVIOUS_RELEASE
 from .latex import latex_escape, macro_name
 from .latex_tables import booktabs
+from .machines import PHASE2_TRAININGS
 
 PROTOCOL = "t/final/holm"
 """The plan's own protocol among the replication study's: the mean's t-interval, the final score, Holm."""
@@ -116,6 +117,9 @@ def provenance_macros(phase2: dict) -> dict[str, str]:
     wall = phase2.get("training_wall_time_s")
     macros = {"PhaseTwoPlanCommit": ", ".join(c[:7] for c in provenance["plan_commits"]) or "none recorded",
               "PhaseTwoTrainingCommit": ", ".join(c[:7] for c in provenance["trained_at_commits"]) or "none recorded",
+              "PhaseTwoFirstTrainingCommit": PHASE2_TRAININGS[0][0],
+              "PhaseTwoTrainingsSentence": latex_escape("; ".join(f"{commit}, {what}"
+                                                                   for commit, what in PHASE2_TRAININGS)),
               "PhaseTwoDigest": phase2["plan_digest_recorded"][:12],
               "PhaseTwoDigestRuns": numbers.tex(provenance["plan_digests"].get(phase2["plan_digest_recorded"], 0)),
               "PhaseTwoRuns": numbers.tex(sum(phase2["seeds"].values())),
