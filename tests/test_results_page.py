@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pytest
@@ -14,10 +13,11 @@ SUMMARY = ROOT / "build" / "results" / "summary.json"
 
 
 def full_build_summary() -> dict | None:
-    """The full build's summary.json, or None where there is none (a smoke build is not phase 2's)."""
+    """The full build's summary.json with its training record, or None where there is none (a smoke
+    build is not phase 2's)."""
     if not SUMMARY.is_file():
         return None
-    data = json.loads(SUMMARY.read_text())
+    data = results_page.full_build_data(SUMMARY.parents[1])
     return data if (data.get("phase2") or {}).get("planned") else None
 
 
@@ -56,3 +56,14 @@ def test_every_number_the_readme_types_is_in_the_page_it_comes_from():
     quoted = re.findall(r"\b\d+(?:\.\d+)?%", speed)
     assert quoted and all(share in performance for share in quoted), quoted
     assert start < end
+
+
+def test_the_speed_sentence_reads_reproduces_record():
+    record = {"runs": 315, "multiply_adds": 80.33e12, "seconds": 824.4, "bound": 187.0e9, "cores": 2, "share": 0.521,
+              "commit": "125b68913", "machine": {"machine": "x86_64", "cpu_simd": ["avx2", "avx512f"],
+                                                 "kernel": {"vector_width": 16}}}
+    assert results_page.speed_sentence(record) == (
+        "Speed: the last training pass (315 runs, 80.33 T multiply-adds, at 125b689) took 824 s on 2 cores "
+        "(x86_64, avx2, avx512f, 16-float vectors): 52% of the FMA bound measured after it, 187.0 G multiply-adds/s. "
+        "The rest: [docs/performance.md](docs/performance.md).")
+    assert "not recorded" in results_page.speed_sentence(None)

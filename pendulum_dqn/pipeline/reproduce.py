@@ -15,13 +15,14 @@ import shutil
 import time
 from pathlib import Path
 
+from ..storage.atomic import write_text_atomically
 from ..storage.locking import exclusive_lock
 from ..storage.study import Study
+from . import results_page
 from .baseline_store import ensure_baseline
 from .errors import PipelineError
 from .notebooks import BASELINES, NOTEBOOKS, TRAINED, declared_files, execute_notebook, notebook_runs
 from .pdf import build_pdf
-from .results_page import write_results_page
 from .run_store import StudyRuns, TrainingPass, ensure_studies
 from .study_definition import FULL, SMOKE, Budget, choose_confirmation_cell
 
@@ -134,21 +135,38 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
             raise
 
 
-def training_efficiency(passes: list[TrainingPass]) -> str:
+def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
     """The training's multiply-adds, the bound of this machine's cores (measured now), its wall time
-    and its share of the bound; or why there is no share."""
+    and its share of the bound, as a line and a record; or why there is no share (and no record)."""
+    from ..training.executor import where_it_ran
     from ..training.native.build import NativeBuildError
     from ..training.native.throughput import efficiency_line, fma_bound, run_multiply_adds
 
     if any(one.local_workers is None for one in passes):
-        return "efficiency: not measured (the runs trained on a Dask scheduler's workers, not this machine's cores)"
+        return ("efficiency: not measured (the runs trained on a Dask scheduler's workers, not this machine's "
+                "cores)"), None
     cores = max(one.local_workers for one in passes)
+    seconds = sum(one.wall_time_s for one in passes)
     try:
         multiply_adds = run_multiply_adds(spec for one in passes for spec in one.specs)
         bound = fma_bound(cores)["all_cores"]
     except NativeBuildError as error:
-        return f"efficiency: not measured ({error})"
-    return "efficiency: " + efficiency_line(multiply_adds, sum(one.wall_time_s for one in passes), bound, cores)
+        return f"efficiency: not measured ({error})", None
+    record = {"runs": sum(len(one.specs) for one in passes), "multiply_adds": multiply_adds, "seconds": seconds,
+              "bound": bound, "cores": cores, "share": multiply_adds / bound / seconds,
+              "commit": git_commit(), "machine": where_it_ran()}
+    return "efficiency: " + efficiency_line(multiply_adds, seconds, bound, cores), record
+
+
+def git_commit() -> str | None:
+    """The checkout's HEAD, or None outside a git checkout."""
+    import subprocess
+
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=CHECKOUT, capture_output=True, text=True,
+                              check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
 
 
 def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False,
@@ -190,13 +208,17 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
                                   budget.extension_specs(Study.load(build / "runs"), confirmed))
             stage("extend", lambda: train_stage([extension]))
         if passes:
-            log(f"[train] {training_efficiency(passes)}")
+            line, record = training_efficiency(passes)
+            log(f"[train] {line}")
+            if record is not None:  # the last pass's; kept while a later build trains nothing
+                write_text_atomically(build / results_page.EFFICIENCY, json.dumps(record, indent=2) + "\n")
         # outputs of an earlier build must not survive a failed one
         shutil.rmtree(build / "results", ignore_errors=True)
         (build / "report" / "main.pdf").unlink(missing_ok=True)
         analyse(build, budget, workers=workers, log=log)
         pdf = stage("report", lambda: build_pdf(build))
         if not smoke and (CHECKOUT / "README.md").is_file():  # the committed results come from a full build
-            summary = json.loads((build / "results" / "summary.json").read_text())
-            stage("results page", lambda: write_results_page(summary, CHECKOUT) or "docs/results.md, README.md")
+            data = results_page.full_build_data(build)
+            stage("results page", lambda: results_page.write_results_page(data, CHECKOUT)
+                  or "docs/results.md, README.md")
         return pdf
