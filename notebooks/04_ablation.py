@@ -39,7 +39,7 @@ from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import NAMED_STATES, action_values, representative_run, run_view
-from pendulum_dqn.baselines.results import load_optimal
+from pendulum_dqn.baselines.results import load_optimal, optimal_view
 from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.policy_figures import policy_figures
@@ -75,19 +75,23 @@ display(Markdown(narration.curves_sentence(study, variant)))
 # %% [markdown]
 # ## What the representative run does
 #
-# The greedy torque over the state space (θ = 0 is upright), the learned state value
-# $V(s) = \max_a Q(s, a)$, where the greedy policy takes the pendulum from random resets,
-# and one episode from hanging down at rest.
+# The greedy torque over the state space (θ = 0 is upright; θ = ±π, the left and right edges, is
+# hanging down), beside the optimal controller's (value iteration on the known model, notebook 03),
+# then the learned state value $V(s) = \max_a Q(s, a)$ beside V*, where the greedy policy takes
+# the pendulum from random resets, and one episode from hanging down at rest.
 
 # %%
 agent = run_view(representative_run(study, variant))
 outputs = policy_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
-                               visitation_episodes=visitation_episodes)
-outputs["policy"]
+                         visitation_episodes=visitation_episodes)  # the paper's files
+optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
+optimal_agent = optimal_view(optimal)  # value iteration's controller, notebook 03's reference
+grid = StateGrid.regular(grid_resolution)
+figures.policy_heatmap({agent.name: agent.torque_map(grid), "the optimum": optimal_agent.torque_map(grid)}, grid)
 
 # %%
-grid = StateGrid.regular(grid_resolution)
-display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name)))
+display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name) + " "
+                 + narration.torque_sentence(optimal_agent.torque_map(grid), "The optimal controller")))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
@@ -99,10 +103,12 @@ display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name)))
 # end's colour (the colour bar's arrow).
 
 # %%
-outputs["value"]
+figures.value_heatmap({agent.name: agent.value_map(grid), "the optimum, V*": optimal_agent.value_map(grid)}, grid)
 
 # %%
-display(Markdown(narration.value_sentence(agent.value_map(grid), agent.value_at(), agent.name)))
+display(Markdown(narration.value_sentence(agent.value_map(grid), agent.value_at(), agent.name) + " "
+                 + narration.value_sentence(optimal_agent.value_map(grid), optimal_agent.value_at(),
+                                            "The optimal controller")))
 display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[variant][0].spec.config.gamma)))
 
 # %% [markdown]
@@ -119,7 +125,7 @@ run = representative_run(study, variant)
 gamma = run.spec.config.gamma
 states = np.array(list(NAMED_STATES.values()))
 named = dict(zip(NAMED_STATES, action_values(run, states)))
-optimum = dict(zip(NAMED_STATES, load_optimal(Path(baselines_dir) / "optimal.npz").controller().action_values(states)))
+optimum = dict(zip(NAMED_STATES, optimal.controller().action_values(states)))
 torques = torque_of_action(np.arange(len(next(iter(named.values())))), PendulumConfig())
 figures.action_values_plot(named, torques, bound=1 / (1 - gamma), title=f"{agent.name}: Q(s, a) at three states",
                            optimum=optimum, out=figures_dir / f"{variant}-action-values")

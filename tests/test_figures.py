@@ -28,6 +28,9 @@ def every_figure(study, out):
     figures.learning_curves(study, "standard", out=out / "curves")
     figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy", out=out / "policy")
     figures.value_heatmap(agent.value_map(GRID), GRID, title="value", out=out / "value")
+    values, torques = agent.value_map(GRID), agent.torque_map(GRID)
+    figures.value_heatmap({"one": values, "beside": values - 30}, GRID, out=out / "values")
+    figures.policy_heatmap({"one": torques, "beside": -torques}, GRID, out=out / "policies")
     figures.visitation_heatmap(agent.visitation(GRID, episodes=20), GRID, title="visits", out=out / "visits")
     figures.trajectory_plot(rollout, title="trajectory", out=out / "trajectory")
     figures.pendulum_animation(rollout, out / "swing.gif", title="swing")
@@ -111,7 +114,8 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
                             "visits.pdf", "visits.png", "trajectory.pdf", "trajectory.png", "swing.gif",
                             "ablation.pdf", "ablation.png", "share.pdf", "share.png", "collapse.pdf",
                             "collapse.png", "diagnostics.pdf", "diagnostics.png", "extension.pdf", "extension.png",
-                            "effects.pdf", "effects.png", "table.tex"])
+                            "effects.pdf", "effects.png", "table.tex", "four.gif", "values.pdf", "values.png",
+                            "policies.pdf", "policies.png"])
     for name in names:
         data = (first / name).read_bytes()
         assert len(data) > 500, name

@@ -160,32 +160,38 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, ou
     return save_figure(figure, out)
 
 
-def _state_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, colour_label: str, cmap: str,
-                   norm=None, vmin=None, vmax=None, extend: str = "neither", out=None) -> Figure:
-    figure = StudyFigure(figsize=(3.5, 2.6), layout="constrained")
-    axis = figure.subplots()
+def _state_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, *, title: str = "",
+                   colour_label: str, cmap: str, norm=None, vmin=None, vmax=None, extend: str = "neither",
+                   out=None) -> Figure:
+    """One map (n_thetadot, n_theta) titled ``title``, or a dict of them (title → map) side by side
+    on one colour scale and one colour bar."""
+    panels = values if isinstance(values, dict) else {title: values}
+    figure = StudyFigure(figsize=(3.5 if len(panels) == 1 else 3.0 * len(panels) + 0.6, 2.6), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(panels), sharey=True))
     dtheta, dspeed = grid.theta[1] - grid.theta[0], grid.thetadot[1] - grid.thetadot[0]
     extent = (grid.theta[0] - dtheta / 2, grid.theta[-1] + dtheta / 2,
               grid.thetadot[0] - dspeed / 2, grid.thetadot[-1] + dspeed / 2)
-    image = axis.imshow(values, origin="lower", extent=extent, aspect="auto", cmap=cmap, norm=norm,
-                        vmin=vmin, vmax=vmax, interpolation="nearest")
-    colourbar = figure.colorbar(image, ax=axis, extend=extend)
+    for axis, (name, panel) in zip(axes, panels.items()):
+        image = axis.imshow(panel, origin="lower", extent=extent, aspect="auto", cmap=cmap, norm=norm,
+                            vmin=vmin, vmax=vmax, interpolation="nearest")
+        axis.axvline(0.0, color="white", linewidth=0.8, linestyle="--")
+        axis.annotate("upright", xy=(0.0, grid.thetadot[-1]), xytext=(4, -10), textcoords="offset points",
+                      color="white", fontsize=SMALL_PT)
+        axis.set_xticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
+        axis.set_xlabel(f"angle θ (rad), {UPRIGHT_NOTE}")
+        axis.set_title(name, fontsize=TEXT_PT)
+        print_style(axis)
+    axes[0].set_ylabel("angular velocity θ̇ (rad/s)")
+    colourbar = figure.colorbar(image, ax=list(axes), extend=extend)
     colourbar.set_label(colour_label, fontsize=TEXT_PT)
     colourbar.ax.tick_params(labelsize=SMALL_PT)
-    axis.axvline(0.0, color="white", linewidth=0.8, linestyle="--")
-    axis.annotate("upright", xy=(0.0, grid.thetadot[-1]), xytext=(4, -10), textcoords="offset points",
-                  color="white", fontsize=SMALL_PT)
-    axis.set_xticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
-    axis.set_xlabel(f"angle θ (rad), {UPRIGHT_NOTE}")
-    axis.set_ylabel("angular velocity θ̇ (rad/s)")
-    axis.set_title(title, fontsize=TEXT_PT)
-    print_style(axis)
     return save_figure(figure, out)
 
 
-def policy_heatmap(torques: np.ndarray, grid: StateGrid, *, title: str, max_torque: float = 5.0,
-                   out=None) -> Figure:
-    """The greedy action's torque (N·m) over the state grid; torques (n_thetadot, n_theta)."""
+def policy_heatmap(torques: np.ndarray | dict[str, np.ndarray], grid: StateGrid, *, title: str = "",
+                   max_torque: float = 5.0, out=None) -> Figure:
+    """The greedy action's torque (N·m) over the state grid; torques (n_thetadot, n_theta), or several
+    policies' (title → torques) side by side."""
     return _state_heatmap(torques, grid, title=title, colour_label="torque u (N·m)", cmap="coolwarm",
                           vmin=-max_torque, vmax=max_torque, out=out)
 
@@ -197,12 +203,14 @@ compare: up to 1/(1 − γ) = 20 at the course's γ, the most a discounted retur
 bar's arrows), so an overestimate above 20 shows at the top."""
 
 
-def value_heatmap(values: np.ndarray, grid: StateGrid, *, title: str, scale: tuple[float, float] = VALUE_SCALE,
-                  out=None) -> Figure:
-    """V(s) = max_a Q(s, a) over the state grid on the shared ``scale``; values (n_thetadot, n_theta)."""
+def value_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, *, title: str = "",
+                  scale: tuple[float, float] = VALUE_SCALE, out=None) -> Figure:
+    """V(s) = max_a Q(s, a) over the state grid on the shared ``scale``; values (n_thetadot, n_theta), or
+    several value functions' (title → values) side by side."""
     low, high = scale
+    every = np.concatenate([np.ravel(v) for v in (values.values() if isinstance(values, dict) else [values])])
     extend = {(False, False): "neither", (True, False): "min", (False, True): "max", (True, True): "both"}[
-        (bool(values.min() < low), bool(values.max() > high))]
+        (bool(every.min() < low), bool(every.max() > high))]
     return _state_heatmap(values, grid, title=title, colour_label="V(s) = max_a Q(s, a)", cmap="viridis",
                           vmin=low, vmax=high, extend=extend, out=out)
 
