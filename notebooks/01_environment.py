@@ -39,7 +39,7 @@ import numpy as np
 from IPython.display import Image, Markdown, display
 
 import pendulum_dqn
-from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.evaluation import constant_policy, random_policy, rollouts
 from pendulum_dqn.env.solve_ivp_env import integrator_errors
 from pendulum_dqn.pipeline.notebooks import output_folder
@@ -68,7 +68,12 @@ errors
 env = gym.make(pendulum_dqn.ENV_ID)
 observation, _ = env.reset(seed=0, options={"state": (0.05, 0.0)})
 observation, reward, terminated, truncated, info = env.step(15)
-env.observation_space, env.action_space, observation, reward, terminated, truncated
+low, high = env.observation_space.low, env.observation_space.high
+display(Markdown(f"Observations: θ in [{numbers.significant(low[0])}, {numbers.significant(high[0])}] rad, θ̇ in "
+                 f"[{numbers.significant(low[1])}, {numbers.significant(high[1])}] rad/s; {env.action_space.n} "
+                 f"actions. One step of action 15 (zero torque) from θ = 0.05: "
+                 f"θ = {numbers.significant(observation[0])}, θ̇ = {numbers.significant(observation[1])}, "
+                 f"reward {numbers.plain(reward, 0)}, terminated {terminated}, truncated {truncated}."))
 
 # %% [markdown]
 # ## Two trajectories

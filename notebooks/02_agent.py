@@ -122,7 +122,8 @@ online = {"w1": torch.zeros(1, 2, hidden), "b1": torch.zeros(1, 1, hidden), "w2"
           "b2": torch.zeros(1, 1, hidden), "w3": torch.zeros(1, hidden, 3), "b3": torch.tensor([[[0.5, 1.0, 2.0]]])}
 target = dict(online, b3=torch.tensor([[[1.0, 3.0, -1.0]]]))
 states = torch.tensor([[[0.3, 1.0], [-2.0, 4.0]]])
-td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), states.flip(1)), gamma=0.9)
+loss = td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), states.flip(1)), gamma=0.9)
+display(Markdown(f"The TD loss of the two transitions: **{numbers.significant(float(loss[0]))}**"))
 
 # %% [markdown]
 # ## A short training run
@@ -160,5 +161,5 @@ tried = Study.from_results(train([RunSpec(name, s, config) for name, config in (
                                   for s in range(seeds)]))
 display(Markdown("\n".join(
     ["| seed | the course's final return | the changed one's |", "|---|---|---|"]
-    + [f"| {s} | {numbers.plain(a)} | {numbers.plain(b)} |"
+    + [f"| {s} | {numbers.significant(a)} | {numbers.significant(b)} |"
        for s, a, b in zip(range(seeds), tried.scores("course", "final"), tried.scores("changed", "final"))])))

@@ -57,17 +57,17 @@ display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optima
 # return is measured on the held-out test states.
 
 # %%
-changes = [""] + [numbers.plain(c, 3) for c in optimal.refinement_changes()]
+changes = [""] + [numbers.significant(c) for c in optimal.refinement_changes()]
 display(Markdown("\n".join(
     ["| grid | E[V*(s0)] | change | lookahead return on the test states (discounted) |", "|---|---|---|---|"]
-    + [f"| {n}×{n} | {numbers.plain(v, 3)} | {c} | {numbers.plain(r, 3)} |"
+    + [f"| {n}×{n} | {numbers.significant(v)} | {c} | {numbers.significant(r)} |"
        for n, v, c, r in zip(optimal.resolutions, optimal.expected_start_value, changes,
                              optimal.test_lookahead_discounted)])))
 limit = optimal.extrapolated()
 if limit is not None:
-    display(Markdown(f"Richardson: E[V*(s0)] → **{numbers.plain(limit.limit, 3)}** (observed order "
-                     f"{numbers.plain(limit.order)}; the finest grid lies {numbers.plain(limit.error, 3)} from the "
-                     "limit)."))
+    display(Markdown(f"Richardson: E[V*(s0)] → **{numbers.significant(limit.limit)}** (observed order "
+                     f"{numbers.significant(limit.order, 3)}; the finest grid lies "
+                     f"{numbers.significant(limit.error, 2)} from the limit)."))
 
 # %% [markdown]
 # ## The optimal controller

@@ -173,7 +173,9 @@ rows = ["| series | collapsed runs: median change (rose) | same windows, runs th
         "|---|---|---|"]
 for series, groups in summary["collapse_changes"].items():
     c, k = groups["collapsed"], groups["kept"]
-    rows.append(f"| {series} | {c['median']} ({c['rose']}/{c['n']}) | {k['median']} ({k['rose']}/{k['n']}) |")
+    words = {"validation": "the validation return", **findings.MECHANISM_WORDS}.get(series, series)
+    rows.append(f"| {words} | {numbers.signed(c['median'])} "
+                f"({c['rose']}/{c['n']}) | {numbers.signed(k['median'])} ({k['rose']}/{k['n']}) |")
 display(Markdown("\n".join(rows)))
 
 # %% [markdown]

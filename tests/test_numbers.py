@@ -69,3 +69,8 @@ def test_analysis_returns_values_not_latex():
     for path in sorted((ROOT / "pendulum_dqn" / "analysis").glob("*.py")):
         found = [mark for mark in marks if mark in path.read_text()]
         assert not found, f"{path.name} writes LaTeX ({found}); move it to pipeline/"
+
+
+def test_significant_digits_for_prose():
+    assert [numbers.significant(v) for v in (12.684, -151.38, 0.012345, 0.0, 5.365, None)] == \
+        ["12.68", "−151.4", "0.01235", "0.000", "5.365", "n/a"]

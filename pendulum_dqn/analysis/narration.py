@@ -121,8 +121,8 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
         best, optimal_best = int(np.argmax(q)), int(np.argmax(optimum[state]))
         gap = float(q[best] - optimum[state][best])
         side = "over" if gap > 0 else "under"
-        parts.append(f"{state}, {name} takes {numbers.setting(float(torques[best]))} N·m (the optimum "
-                     f"{numbers.setting(float(torques[optimal_best]))}) and values it at "
+        parts.append(f"{state}, {name} takes {numbers.plain(float(torques[best]))} N·m (the optimum "
+                     f"{numbers.plain(float(torques[optimal_best]))}) and values it at "
                      f"{numbers.plain(float(q[best]))} against Q* {numbers.plain(float(optimum[state][best]))}, "
                      f"{numbers.plain(abs(gap))} {side}")
     return "At " + "; at ".join(parts) + "."
@@ -130,8 +130,8 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
     """The range of a value map (n_thetadot, n_theta) and the value of hanging down at rest."""
-    return (f"{name}'s values span {numbers.plain(values.min())} to {numbers.plain(values.max())} over the map; "
-            f"hanging down at rest it expects {numbers.plain(at_rest)}.")
+    return (f"{name}'s values span {numbers.significant(values.min())} to {numbers.significant(values.max())} over "
+            f"the map; hanging down at rest it expects {numbers.significant(at_rest)}.")
 
 
 def bound_sentence(values: np.ndarray, gamma: float) -> str:

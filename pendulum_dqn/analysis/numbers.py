@@ -36,6 +36,15 @@ def plain(value, digits: int = 2) -> str:
     return "−" + text[1:] if text.startswith("-") else text
 
 
+def significant(value, figures: int = 4) -> str:
+    """``value`` for prose to ``figures`` significant digits, never in powers of ten: 12.684 → '12.68',
+    −151.38 → '−151.4', 0.012345 → '0.01235'."""
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    magnitude = math.floor(math.log10(abs(value))) if value else 0
+    return plain(float(value), max(0, figures - 1 - magnitude))
+
+
 def signed(value, digits: int = 2) -> str:
     """An effect for Markdown and prose, its sign always written: '+0.25', '−0.25'."""
     text = plain(value, digits)

@@ -118,6 +118,10 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
                                                     parameters))
         files[f"notebook {name}"] = declared_files(name, parameters, build)
     needs = job_needs(files)  # before any cluster starts: an undeclared read or a cycle fails at once
+    executed = {f"{name}.ipynb" for _, name, _ in notebook_runs(build, budget)}
+    for stale in (build / "notebooks").glob("*.ipynb"):  # an earlier build's, e.g. under an old numbering
+        if stale.name not in executed:
+            stale.unlink()
     with dask_client(None, max(1, workers)) as client:
         futures = {}
         for order, name in enumerate(needs):  # a job's needs come first
