@@ -44,18 +44,15 @@ def test_the_readme_is_short():
     assert len((ROOT / "README.md").read_text().splitlines()) <= 250
 
 
-def test_every_number_the_readme_types_is_in_the_page_it_comes_from():
-    """Outside the generated block the README quotes figures of speed only, each copied from
-    docs/performance.md, which gives its machine and command."""
+def test_the_readme_types_no_figure_of_speed_outside_its_generated_block():
+    """A share of the bound or a rate comes from reproduce's record (the generated block's last line)
+    or from docs/performance.md, which gives its machine and command; the README types none."""
     import re
 
     readme = (ROOT / "README.md").read_text()
     start, end = readme.index(results_page.README_START), readme.index(results_page.README_END)
-    speed = readme[readme.index("## Speed"):].split("\n## ")[0]
-    performance = (ROOT / "docs" / "performance.md").read_text()
-    quoted = re.findall(r"\b\d+(?:\.\d+)?%", speed)
-    assert quoted and all(share in performance for share in quoted), quoted
-    assert start < end
+    typed = readme[:start] + readme[end:]
+    assert not re.findall(r"\b\d+(?:\.\d+)?\s?(?:%|G/s|run-steps/s)", typed), "a figure of speed typed in README.md"
 
 
 def test_the_speed_sentence_reads_reproduces_record():
