@@ -9,7 +9,7 @@ from pathlib import Path
 import jupytext
 import pytest
 
-from pendulum_dqn.pipeline import errors, notebooks, study_definition
+from pendulum_dqn.pipeline import errors, notebooks, report_inputs, study_definition
 
 LOADERS = {"load": "/", "sweep_cells": "/", "load_optimal": "", "load_finite_horizon": "", "load_extension": "/"}
 """Calls whose first argument is a build path the notebook reads: Study.load, sweep_cells and
@@ -55,6 +55,10 @@ def _build_path(node: ast.AST, run: notebooks.NotebookRun, names: dict) -> str |
     return None
 
 
+WRITERS = {"write_report_inputs": report_inputs.REPORT_FILES, "write_gap_inputs": report_inputs.GAP_FILES}
+"""pipeline/report_inputs.py's writers: a call with a results folder writes the files each lists."""
+
+
 def scanned_files(run: notebooks.NotebookRun) -> tuple[set[str], set[str]]:
     """The build paths a notebook's source reads (by LOADERS and READERS) and writes (every other
     call's argument that names a file or a file stem under a path parameter's folder)."""
@@ -68,6 +72,8 @@ def scanned_files(run: notebooks.NotebookRun) -> tuple[set[str], set[str]]:
         elif name in READERS and isinstance(call.func, ast.Attribute) and \
                 (path := _build_path(call.func.value, run, names)) is not None:
             reads.add(path)
+        elif name in WRITERS and call.args and (folder := _build_path(call.args[0], run, names)) is not None:
+            writes.update(f"{folder}/{file}" for file in WRITERS[name])  # report_inputs' files, as it lists them
         elif name != "Path":
             for argument in [*call.args, *(keyword.value for keyword in call.keywords)]:
                 path = _build_path(argument, run, names)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from ..agent.config import VARIANTS
 from .errors import PipelineError
+from .report_inputs import GAP_FILES, REPORT_FILES
 from .run_store import PACKAGE
 from .study_definition import Budget
 
@@ -181,7 +182,7 @@ NOTEBOOK_RUNS = (
                                                     **FIGURES, **RESULTS},
                 reads=("gap/", "confirmation/", "runs/", "baselines/optimal.npz"),
                 writes=_figures("gap-effects", "gap-cells")
-                + _results("gap.json", "gap-macros.tex", "gap-effects-table.tex")),
+                + _results(*GAP_FILES)),
     NotebookRun("06_phase2.py", "06_phase2", {"phase2_dir": "phase2", "study_dir": "runs", "gap_dir": "gap",
                                               "confirmation_dir": "confirmation", **FIGURES, **RESULTS},
                 reads=("phase2/", "runs/", "gap/", "confirmation/"),
@@ -193,10 +194,7 @@ NOTEBOOK_RUNS = (
                        "results/gap.json", "results/phase2.json", "results/replication.json", "extension/"),
                 writes=_figures("ablation", "collapse", "diagnostics", "performance-profile", "extension")
                 + ("figures/ablation-swing.gif",)
-                + _results("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex",
-                           "confirmatory-table.tex", "protocol-table.tex", "phase2-quotes-table.tex",
-                           "quotes-table.tex", "robustness-table.tex",
-                           "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")),
+                + _results(*REPORT_FILES)),
 )
 """Every notebook execution of ``reproduce``, in the order a reader meets them, which is their numbering:
 the environment, the agent, the baselines (the optimum every later map is read against), the ablation,

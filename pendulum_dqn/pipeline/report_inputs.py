@@ -12,18 +12,25 @@ from ..storage.atomic import write_text_atomically
 from . import gap_study_report, latex_tables, macros, phase2_latex
 from .summary import write_summary
 
+GAP_FILES = ("gap.json", "gap-macros.tex", "gap-effects-table.tex")
+"""What :func:`write_gap_inputs` writes into the results folder (pipeline/notebooks.py declares them)."""
+REPORT_FILES = ("summary.json", "macros.tex", "ablation-table.tex", "claims-table.tex", "confirmatory-table.tex",
+                "protocol-table.tex", "phase2-quotes-table.tex", "quotes-table.tex", "robustness-table.tex",
+                "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")
+"""What :func:`write_report_inputs` writes into the results folder."""
+
 
 def write_gap_inputs(results_dir: Path, summary: dict) -> list[str]:
-    """gap.json, gap-macros.tex and gap-effects-table.tex from the gap study's summary; their names."""
+    """:data:`GAP_FILES` from the gap study's summary; their names."""
     write_summary(results_dir / "gap.json", summary)
     write_text_atomically(results_dir / "gap-macros.tex", gap_study_report.gap_macros(summary))
     write_text_atomically(results_dir / "gap-effects-table.tex", gap_study_report.gap_effects_table_latex(summary))
-    return sorted(path.name for path in results_dir.glob("gap*"))
+    return list(GAP_FILES)
 
 
 def write_report_inputs(results_dir: Path, summary: dict, columns: dict, optimal_errors: dict, timing: dict
                         ) -> list[str]:
-    """summary.json, macros.tex and every table the report inputs; the names of all of results_dir.
+    """:data:`REPORT_FILES`: summary.json, macros.tex and every table the report inputs; their names.
 
     ``columns``: the ablation table's Summary per column and row; ``optimal_errors``: the optimum's
     standard errors over the start states (one controller, no spread over seeds); ``timing``: the
@@ -47,6 +54,6 @@ def write_report_inputs(results_dir: Path, summary: dict, columns: dict, optimal
         "hyperparameters.tex": latex_tables.hyperparameter_table_latex(DQNConfig(**summary["study"]["config"])),
     }
     write_summary(results_dir / "summary.json", summary)
-    for name, text in tables.items():
-        write_text_atomically(results_dir / name, text)
-    return sorted(path.name for path in results_dir.iterdir())
+    for name in REPORT_FILES[1:]:  # a table listed there and not made here fails, before the report does
+        write_text_atomically(results_dir / name, tables[name])
+    return list(REPORT_FILES)
