@@ -52,17 +52,22 @@ figures_dir = output_folder(figures_dir)
 # The course's code integrates each step with `solve_ivp` (RK45, default tolerances).
 # The batched simulator uses classic RK4 with 6 fixed substeps in float64 instead. Against
 # a tight-tolerance solution (DOP853, $10^{-12}$), over random states with $|\dot\theta| \le 15$
-# and random actions, the largest one-step errors are:
+# and random actions, the largest one-step errors are below. The study asks for $10^{-5}$ rad:
+# far below the upright zone's half-width of $0.1\pi \approx 0.31$ rad and the speed limit of 15, so
+# a step's reward could differ between the integrators only for a state within that distance of
+# the zone's edge or of the limit.
 
 # %%
 errors = integrator_errors(n_check_states)
 display(Markdown(narration.integrator_sentence(errors)))
-errors
 
 # %% [markdown]
 # ## The Gymnasium environment
 #
-# `import pendulum_dqn` registers the environment; a reset can start from a given state.
+# `import pendulum_dqn` registers the environment; a reset can start from a given state. The
+# observation bounds θ̇ by (max torque + m g l)/b = (5 + 9.8)/0.1 = 148 rad/s, the speed no
+# trajectory can exceed (friction then outweighs every torque); the −100 penalty starts far
+# below it, at 15.
 
 # %%
 env = gym.make(pendulum_dqn.ENV_ID)

@@ -45,7 +45,9 @@ from pendulum_dqn.training.update import td_loss
 
 figures_dir = output_folder(figures_dir)
 config = DQNConfig()
-config
+display(Markdown(narration.config_table(config, ("hidden_size", "gamma", "learning_rate", "optimizer", "loss",
+                                                 "batch_size", "replay_capacity", "target_period", "epsilon_start",
+                                                 "epsilon_end", "epsilon_anneal_steps", "episodes"))))
 
 # %% [markdown]
 # ## The algorithm in one file
@@ -136,6 +138,13 @@ short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
 results = train([RunSpec(v, s, variant_config(v, short)) for v in ("standard", "no-replay") for s in range(seeds)])
 short_study = Study.from_results(results)
 figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-run")
+
+# %% [markdown]
+# Two words used from here on. A run's *checkpoint* is its weights at the evaluation where its
+# greedy validation return was highest; its *final* weights are those at the end. A run
+# *collapses* when its final weights score more than Δ = 1 below its checkpoint on the test
+# states: it had found a good policy and lost it. On a run of a few dozen episodes neither says
+# much.
 
 # %%
 display(Markdown(narration.curves_sentence(short_study, "standard")

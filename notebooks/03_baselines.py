@@ -19,7 +19,8 @@
 #
 # **The optimal controller**: value iteration on the known model over a fine grid, the
 # value interpolated bilinearly between nodes, and a one-step lookahead policy. It is
-# the ceiling every variant is measured against.
+# the reference every variant's maps and phase 1's scores are read against (how it relates to
+# the 100-step optimum that phase 2 divides by is below).
 
 # %% tags=["parameters"]
 baselines_dir = "../build/baselines"
@@ -32,12 +33,15 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import narration, numbers
+from pendulum_dqn.agent.config import DQNConfig
+from pendulum_dqn.analysis import narration, numbers, phase2_plan
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import representative_run, run_view
+from pendulum_dqn.baselines.ceiling import truncation_bound
 from pendulum_dqn.baselines.q_learning import GROUP
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_view
+from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
@@ -48,7 +52,7 @@ optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optimal": optimal_columns(optimal)})))
 
 # %% [markdown]
-# ## The ceiling, and its convergence under grid refinement
+# ## The optimal value, and its convergence under grid refinement
 #
 # $E[V^*(s_0)]$ over the reset distribution ($\theta \sim U[-\pi, \pi)$,
 # $\dot\theta \sim U[-5, 5]$) by quadrature of each grid's value function, not a mean over a
@@ -68,6 +72,29 @@ if limit is not None:
     display(Markdown(f"Richardson: E[V*(s0)] → **{numbers.significant(limit.limit)}** (observed order "
                      f"{numbers.significant(limit.order, 3)}; the finest grid lies "
                      f"{numbers.significant(limit.error, 2)} from the limit)."))
+
+# %% [markdown]
+# ## Three numbers for "the optimum", and which one each share divides by
+#
+# They answer three questions, so they differ: the infinite-horizon value averaged over the reset
+# distribution (above), this controller's 100-step return on the 1,000 held-out test states, and
+# the best return any policy can earn in 100 steps from those same states (backward induction,
+# computed once for phase 2's plan). Beyond step 100 a return can add at most γ¹⁰⁰/(1 − γ).
+
+# %%
+controller = float(optimal.test_discounted_return.mean())
+bound = truncation_bound(optimal.gamma, PendulumConfig().horizon)
+full = len(optimal.test_discounted_return) == DQNConfig().n_test_states  # the plan's optimum is of these states
+display(Markdown(
+    f"E[V*(s₀)] over resets: {numbers.significant(limit.limit if limit else optimal.expected_start_value[-1])}. "
+    f"The controller on the test states, 100 steps: **{numbers.significant(controller)}**, the denominator of "
+    f"phase 1's shares (05, 07). " + (
+        "(A smoke build: the 100-step optimum below is of the full study's test states, not of these.) "
+        if not full else "") + "The 100-step optimum of the full study's test states: "
+    f"**{numbers.significant(phase2_plan.PILOT_OPTIMUM)}**, the best any policy can do there (the controller "
+    f"reaches {numbers.percent(controller / phase2_plan.PILOT_OPTIMUM, 1)}% of it); phase 2 and the report divide by "
+    f"this optimum of their own test states. A 100-step return falls short of the infinite-horizon value by "
+    f"at most γ¹⁰⁰/(1 − γ) = {numbers.significant(bound, 2)}."))
 
 # %% [markdown]
 # ## The optimal controller
@@ -119,7 +146,8 @@ tabular_outputs = policy_figures(tabular_agent, figures_dir / "q-learning",
 tabular_outputs["policy"]
 
 # %%
-display(Markdown(narration.torque_sentence(tabular_agent.torque_map(grid), "Tabular Q-learning")))
+display(Markdown(narration.torque_sentence(tabular_agent.torque_map(grid), "Tabular Q-learning") + " "
+                 + narration.table_ties_sentence(representative_run(tabular, GROUP), grid, "Q-learning")))
 
 # %%
 tabular_outputs["value"]

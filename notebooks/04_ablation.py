@@ -28,14 +28,17 @@ baselines_dir = "../build/baselines"
 figures_dir = "../build/figures"
 grid_resolution = 101
 visitation_episodes = 1000
+try_episodes = 30  # the try-it cell's short runs
 
 # %%
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import NAMED_STATES, action_values, representative_run, run_view
@@ -44,9 +47,12 @@ from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
 
 figures_dir = output_folder(figures_dir)
 study = Study.load(study_dir)
+optimal = load_optimal(Path(baselines_dir) / "optimal.npz")  # value iteration's controller: notebook 03
 display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.variant_why(variant)))
 
 # %% [markdown]
@@ -58,6 +64,7 @@ display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.varia
 
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
+display(Markdown(narration.comparison_sentence(study, variant, float(optimal.test_discounted_return.mean()))))
 
 # %% [markdown]
 # ## Learning curves
@@ -84,7 +91,6 @@ display(Markdown(narration.curves_sentence(study, variant)))
 agent = run_view(representative_run(study, variant))
 outputs = policy_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
                          visitation_episodes=visitation_episodes)  # the paper's files
-optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 optimal_agent = optimal_view(optimal)  # value iteration's controller, notebook 03's reference
 grid = StateGrid.regular(grid_resolution)
 figures.policy_heatmap({agent.name: agent.torque_map(grid), "the optimum": optimal_agent.torque_map(grid)}, grid)
@@ -118,7 +124,8 @@ display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[vari
 # action starred, beside the optimum's Q*(s, a) (dotted: the reward of the step plus γ V* of where
 # it lands, from value iteration). Near-flat curves are why the torque map can be noisy where the
 # value map is smooth; a curve above Q* overestimates, and one above the dashed line 1/(1 − γ)
-# cannot be a return at all.
+# cannot be a return at all. Inside the upright zone every step earns +1 whatever the torque, so
+# there several torques are nearly equally good, and the optimum's choice need not be zero.
 
 # %%
 run = representative_run(study, variant)
@@ -142,8 +149,8 @@ outputs["visitation"]
 display(Markdown(narration.visitation_sentence(outputs["density"], grid, agent.name)))
 
 # %% [markdown]
-# One episode from hanging down at rest, the hardest start: the pendulum must pump energy in
-# several swings before it can balance.
+# One episode from hanging down at rest, the hardest start: to balance, a policy must first pump
+# energy in over several swings. The sentence below says whether this one does, and when.
 
 # %%
 outputs["trajectory"]
@@ -157,3 +164,23 @@ display(Markdown(narration.trajectory_sentence(agent.example_rollout(), agent.na
 
 # %%
 display(Image(filename=outputs["animation"]))
+
+# %% [markdown]
+# ## Try it
+#
+# Change `trial` and run the cell again: it trains this variant as the study does and once more
+# with the change, on the same two seeds and for a few dozen episodes only. Give the variant back
+# what it removes (no-target: `target_period=100`; no-replay: `replay_capacity=10_000`), or try
+# `learning_rate=3e-4` or `loss="huber"` (two of the gap study's factors). At this length learning
+# has barely begun, so expect the two to differ by about as much as two seeds differ; the study's
+# 1,000 episodes and its tests (06, 07) are what separate them.
+
+# %%
+trial = dict(learning_rate=3e-4)  # try: dict(target_period=100), dict(replay_capacity=10_000), dict(loss="huber")
+short = variant_config(variant, DQNConfig(episodes=try_episodes, eval_every_episodes=max(1, try_episodes // 3)))
+configs = {"as studied": short, "changed": dataclasses.replace(short, **trial)}
+tried = Study.from_results([result for name, config in configs.items()  # one batch per config
+                            for result in train([RunSpec(name, seed, config) for seed in range(2)])])
+display(Markdown("\n".join(["| seed | as studied | changed |", "|---|---|---|"] + [
+    f"| {seed} | {numbers.significant(a)} | {numbers.significant(b)} |"
+    for seed, a, b in zip(range(2), tried.scores("as studied", "final"), tried.scores("changed", "final"))])))

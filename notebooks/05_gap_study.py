@@ -64,13 +64,17 @@ display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({desig
                  f"seeds {min(min(c['seeds']) for c in design['cells'])} to "
                  f"{max(max(c['seeds']) for c in design['cells'])}; defining relation "
                  f"{' = '.join(['I', *design['defining_relation']])} (resolution {design['resolution']}); "
-                 f"optimum on the test states {numbers.plain(ceiling)}."))
+                 f"shares below are of the optimal controller's {numbers.plain(ceiling)} on the test states "
+                 "(phase 1's denominator; notebook 03 sets it beside the 100-step optimum)."))
 
 # %% [markdown]
 # ## The design
 #
-# Every main effect is aliased only with interactions of three or more factors; the
-# two-factor interactions come in alias chains, each estimated as one contrast.
+# Sixteen cells cannot hold every combination of six two-level factors (that takes 64), so the
+# design is a fraction: some effects cannot be told apart and are *aliased*. Its *resolution* says
+# how badly: at resolution IV every main effect is aliased only with interactions of three or
+# more factors (taken as negligible), while the two-factor interactions come in alias chains,
+# each estimated as one contrast.
 
 # %%
 names = {f["letter"]: f["name"] for f in design["factors"]}
@@ -84,15 +88,22 @@ display(Markdown("\n".join(
 # ## Main effects on the three responses
 #
 # Effect = mean at "+" − mean at "−". Scores: 95% percentile interval and one-sided p-values
-# from a residual bootstrap within cells; collapse: Newcombe's interval and Fisher's exact
-# test. *p_Holm* adjusts within each response's family of six; a factor *helps* or *hurts*
-# only when p_Holm < 0.025.
+# from a residual bootstrap within cells (the runs resampled within their own cell); collapse:
+# Newcombe's interval for a difference of two rates and Fisher's exact test. *p_Holm* adjusts
+# within each response's family of six tests, so that the chance of any false verdict among them
+# stays at 0.025; a factor *helps* or *hurts* only when p_Holm < 0.025, so an interval that
+# excludes 0 ("unadjusted" column) can still be inconclusive. *Design power* is the chance the
+# design would have decided an effect of the plan's size, computed before the runs from the
+# pilot's spread; the *MDE* (minimal detectable effect) is the smallest true effect it decides with
+# power 0.8. The figure draws the unadjusted intervals: read the verdict from the table.
 
 # %%
-rows = ["| response | factor | effect [95% CI] | p | p_Holm | verdict | design power | MDE |",
-        "|---|---|---|---|---|---|---|---|"]
+rows = ["| response | factor | effect [95% CI] | unadjusted | p | p_Holm | verdict | design power | MDE |",
+        "|---|---|---|---|---|---|---|---|---|"]
 for e in summary["effects"]:
-    rows.append(f"| {e['score']} | {e['label']} | {numbers.effect(e['estimate'], e['ci95'])} "
+    low, high = e["ci95"] if e["score"] != "collapse" else [-v for v in reversed(e["ci95"])]  # fewer collapses help
+    unadjusted = "helps" if low > 0 else "hurts" if high < 0 else "—"  # the interval alone
+    rows.append(f"| {e['score']} | {e['label']} | {numbers.effect(e['estimate'], e['ci95'])} | {unadjusted} "
                 f"| {numbers.p_value(e['p'])} | {numbers.p_value(e['p_holm'])} | **{e['verdict']}** "
                 f"| {numbers.plain(e['design_power'])} "
                 f"| {numbers.plain(e['mde'])} |")
@@ -150,11 +161,19 @@ display(Markdown(f"{sum(c['collapse']['count'] for c in summary['cells'])} of {d
 # ## Confirmation
 #
 # The main effects on the final score predict a best cell (each factor at the level its
-# effect favours). Its runs on fresh seeds are decided by the plan's test: the share of the
-# optimum reaches 95% when its 95% t-interval lies above 0.95.
+# effect favours, however small the effect: the plan's rule, which looks at the final score only).
+# Its runs on fresh seeds are decided by the plan's test: the share of the optimum reaches 95%
+# when its 95% t-interval lies above 0.95.
 
 # %%
 c = summary["confirmation"]
+RESPONSE_WORDS = {"best": "checkpoint score", "collapse": "collapse rate"}
+final_effects = {e["label"]: e for e in summary["effects"] if e["score"] == "final"}
+elsewhere = [f"{e['label']} {e['verdict']} the {RESPONSE_WORDS[e['score']]}" for e in summary["effects"]
+             if e["score"] != "final" and e["verdict"] != "inconclusive"]
+display(Markdown("The cell's factors, by their final-score effects: " + ", ".join(
+    f"{label} {numbers.signed(e['estimate'])} ({e['verdict']})" for label, e in final_effects.items())
+    + (". On the other responses: " + ", ".join(elsewhere) if elsewhere else "") + "."))
 display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–{c['seeds'][-1]} its final score "
                  f"is {numbers.plain(c['final'])}, **{numbers.percent(c['share'], 1)}%** "
                  f"{numbers.percent_interval(c['ci95'], 1)} of the optimum: \"reaches 95%\" **{c['verdict']}** "

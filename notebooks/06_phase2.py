@@ -27,6 +27,13 @@
 # for: power ≥ 0.8 at the effect each test names. This notebook decides the tests, nothing
 # else. Holm's procedure applies within each family; a verdict is the adjusted one.
 #
+# Two measures differ from phase 1's. A run *collapses* here when the mean of its last 10
+# evaluations (the last tenth of training) lies more than Δ = 1 below the best mean of 10
+# successive evaluations: a fall that lasts, where phase 1 compared the final weights with the
+# checkpoint, which counted a dip at the last evaluation. And every share divides by one
+# optimum, the 100-step optimal return of phase 2's own test states (notebook 03 sets it beside
+# the other two numbers called the optimum).
+#
 # What to expect: phase 1's estimate of each test's measure, printed below before the verdicts
 # (the pilot of the design's power). Phase 2 can overturn any of them.
 
@@ -45,7 +52,7 @@ phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn.analysis import figures, numbers, phase2_plan
+from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.replication import replication
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.phase2_report import phase2_summary
@@ -75,14 +82,20 @@ display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
 # ## The verdicts
 #
 # Each row is one planned test. The interval is the 95% t-interval of the per-seed values
-# (α = 0.025 on each side), and the verdict is Holm-adjusted within the family. "Inconclusive"
-# means the interval does not decide.
+# (α = 0.025 on each side), and the rule, fixed in the plan, says which intervals decide: a level
+# "roughly x" holds when the interval lies inside x ± δ and does not hold when it lies outside; a
+# difference holds when the interval lies above its threshold. "Unadjusted" is the rule's verdict
+# on the interval alone. The verdict is Holm's: within each family the tests' p-values are
+# adjusted for the number of tests, so that the chance of any false verdict in the family stays
+# at α; a test whose interval decides but whose adjusted p-value is above α is inconclusive.
 
 # %%
-rows = ["| family | claim | measure | estimate | 95% interval | p (Holm) | verdict |", "|---|---|---|---|---|---|---|"]
+rows = ["| family | claim | estimate | 95% interval | rule | unadjusted | p (Holm) | verdict |",
+        "|---|---|---|---|---|---|---|---|"]
 for test in summary["tests"]:
-    rows.append(f"| {test['family']} | {test['claim']} | {test['measure']} | {numbers.plain(test['measured'])} "
-                f"| {numbers.interval(test['ci95'])} | {numbers.p_value(test['p_holm'])} | {test['verdict']} |")
+    rows.append(f"| {test['family']} | {test['claim']} ({narration.readable(test['measure'])}) "
+                f"| {numbers.plain(test['measured'])} | {numbers.interval(test['ci95'])} | {test['test']} "
+                f"| {test['verdict_unadjusted']} | {numbers.p_value(test['p_holm'])} | **{test['verdict']}** |")
 display(Markdown("\n".join(rows)))
 
 # %% [markdown]

@@ -32,14 +32,13 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
+from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.extension import LONG_CELLS
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import representative_run, run_view
-from pendulum_dqn.baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
-from pendulum_dqn.pipeline import findings, phase2_latex, report_inputs
+from pendulum_dqn.pipeline import findings, report_inputs, results_page
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.summary import load_extension, timing
 from pendulum_dqn.pipeline.summary import summary as study_summary
@@ -51,17 +50,18 @@ tabular = Study.load(Path(baselines_dir) / Q_LEARNING)  # the tabular runs, in D
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 gap = json.loads((results_dir / "gap.json").read_text())
 extension = load_extension(extension_dir, study)  # None unless `reproduce --extend` trained it with this code
-summary = study_summary(study, tabular, optimal, gap, extension)
-summary["phase2"] = json.loads((results_dir / "phase2.json").read_text())  # written by 06_phase2
-summary["replication"] = json.loads((results_dir / "replication.json").read_text())  # and this
-# the third draw of the same tests: the verdicts phase 1's earlier training published, where its plan had the same rule
-summary["replication"]["earlier_training"] = phase2_latex.earlier_verdicts()
-# the 100-step optimum of phase 2's test states, beside the number its plan fixed from the same computation
-summary["optimum"] = {**finite_horizon_summary(load_finite_horizon(Path(baselines_dir) / "finite-horizon.npz")),
-                      "plan_optimum": phase2_plan.OPTIMUM, "plan_error_bound": phase2_plan.OPTIMUM_BOUND}
-display(Markdown("**The findings in five lines** (verdicts are the plan's Holm-adjusted tests; estimates and counts "
-                 "describe):\n\n" + "\n".join(
-    f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))
+summary = report_inputs.report_summary(study_summary(study, tabular, optimal, gap, extension), results_dir,
+                                       Path(baselines_dir) / "finite-horizon.npz")  # with 05's and 06's results
+if summary["phase2"]["planned"]:
+    display(Markdown("**What the study found, in five lines** (phase 2, confirmatory: the verdicts of the plan's "
+                     "Holm-adjusted tests on fresh seeds; a description is named as one):\n\n" + "\n".join(
+                         f"{i}. {line}" for i, line in enumerate(results_page.findings(summary), 1))))
+else:
+    display(Markdown("**A smoke build**: phase 2's runs are not the plan's, so it has no confirmatory findings."))
+display(Markdown("**Phase 1's findings** (exploratory: the tests phase 1 planned, decided on the runs that phase 2 "
+                 "was then planned from; where phase 2 tested the same claim, its verdict above is the one that "
+                 "stands):\n\n" + "\n".join(
+                     f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))
 
 # %% [markdown]
 # ## The ablation
@@ -106,6 +106,10 @@ display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name,
 # 0.025. *Detectable* is what the design could have decided, from its own spread: for an
 # equivalence claim the smallest margin δ its interval lies inside, for a one-sided claim the
 # MDE (the effect decided with power 0.8 at Bonferroni's level α/6), in the claim's own units.
+# The rows of the family *course-worded* test the same claims as the course words them (for
+# example "more erratic early in training" rather than "more erratic"), a second family added
+# after the data under its own Holm adjustment: where the two disagree, the wording decides, and
+# phase 2 (06) tested the plan's version on fresh seeds.
 
 # %%
 display(Markdown("\n".join(["| family | claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | detectable |",
@@ -154,6 +158,13 @@ for v in study.groups:
                 f"| {', '.join(str(e) for e in c['episodes'] if e is not None) or '–'} |")
 display(Markdown("\n".join(rows)))
 display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups)))
+episodes = [e for v in study.groups for e in summary["collapse"][v]["episodes"] if e is not None]
+last = study.runs["standard"][0].spec.config.episodes
+late = sum(e >= 0.95 * last for e in episodes)
+display(Markdown(f"{late} of the {len(episodes)} dated collapses fall in the last 5% of training (episode "
+                 f"{numbers.plain(round(0.95 * last))} or later), where one low evaluation is enough: this rule "
+                 "cannot tell a lasting collapse from a last dip. Phase 2's plan (06) counts a collapse "
+                 "only when it persists over a window of evaluations."))
 
 # %% [markdown]
 # ## Inside a collapse (exploratory)

@@ -7,6 +7,8 @@ only where a pre-declared test (``analysis.plan``) made it.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from ..storage.study import Study
@@ -15,6 +17,13 @@ from .ablation import group_collapse
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
 from .views import run_view
+
+
+def readable(text: str) -> str:
+    """A docstring's words for a notebook: Sphinx roles (:func:`name`) and reST literals (``x``) as plain
+    names."""
+    text = re.sub(r":\w+:`([^`]+)`", r"\1", text)
+    return re.sub(r"``([^`]+)``", r"\1", text)
 
 
 def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
@@ -37,6 +46,51 @@ def swing_up_sentence(study: Study, variant: str) -> str:
     if reached:
         text += f", after a median of {int(np.median(reached))} steps (range {min(reached)}–{max(reached)})"
     return text + "."
+
+
+def comparison_sentence(study: Study, variant: str, optimum: float) -> str:
+    """A variant's final test score against standard's on the seeds they share (the paired difference
+    with its 95% t-interval) and against the optimal controller's ``optimum`` on the same test states."""
+    from .statistics import t_interval
+
+    final = study.scores(variant, "final")
+    text = (f"{variant}'s final score, {numbers.plain(final.mean())} {numbers.interval(t_interval(final))}, is "
+            f"{numbers.percent(final.mean() / optimum)}% of the optimal controller's {numbers.plain(optimum)} on "
+            "the same test states")
+    if variant == "standard" or "standard" not in study.groups:
+        return text + "."
+    seeds = sorted(set(study.seeds(variant)) & set(study.seeds("standard")))
+    by_seed = {group: dict(zip(study.seeds(group), study.scores(group, "final"))) for group in (variant, "standard")}
+    difference = np.array([by_seed[variant][s] - by_seed["standard"][s] for s in seeds])
+    low, high = t_interval(difference)
+    side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
+    return (text + f"; against standard on the {len(seeds)} seeds they share it differs by "
+            f"{numbers.signed(difference.mean())} [{numbers.signed(low)}, {numbers.signed(high)}], an interval "
+            f"{side} 0 (a reading, not a test: 06 and 07 test it).")
+
+
+def config_table(config, fields) -> str:
+    """A Markdown table of ``config``'s ``fields`` and their values, each with the first paragraph of its
+    docstring in agent/config.py (what it is and where its value comes from)."""
+    import ast
+    import inspect
+
+    from ..agent import config as config_module
+
+    notes, tree = {}, ast.parse(inspect.getsource(config_module))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ClassDef) and node.name == type(config).__name__:
+            for first, second in zip(node.body, node.body[1:]):
+                if isinstance(first, ast.AnnAssign) and isinstance(second, ast.Expr) and \
+                        isinstance(second.value, ast.Constant) and isinstance(second.value.value, str):
+                    notes[first.target.id] = " ".join(second.value.value.strip().split("\n\n")[0].split())
+    rows = []
+    for name in fields:
+        value = getattr(config, name)
+        shown = numbers.setting(value) if isinstance(value, float) else f"{value:,}" if isinstance(value, int) \
+            and not isinstance(value, bool) else str(value)
+        rows.append(f"| `{name}` | {shown} | {readable(notes.get(name, ''))} |")
+    return "\n".join(["| field | value | what it is |", "|---|---|---|", *rows])
 
 
 def curves_sentence(study: Study, variant: str) -> str:
@@ -113,19 +167,35 @@ def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> 
 
 def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.ndarray], torques: np.ndarray,
                            name: str) -> str:
-    """Per named state, the network's greedy torque against the optimum's, and its greedy value
-    against Q* there: ``values`` and ``optimum`` map a state's name to (A,) action values, ``torques``
-    (A,) N·m."""
+    """Per named state, the network's greedy torque and greedy value max_a Q(s, a) against the
+    optimum's greedy torque and max_a Q*(s, a) = V*(s): ``values`` and ``optimum`` map a state's name to
+    (A,) action values, ``torques`` (A,) N·m."""
     parts = []
     for state, q in values.items():
         best, optimal_best = int(np.argmax(q)), int(np.argmax(optimum[state]))
-        gap = float(q[best] - optimum[state][best])
-        side = "over" if gap > 0 else "under"
-        parts.append(f"{state}, {name} takes {numbers.plain(float(torques[best]))} N·m (the optimum "
-                     f"{numbers.plain(float(torques[optimal_best]))}) and values it at "
-                     f"{numbers.plain(float(q[best]))} against Q* {numbers.plain(float(optimum[state][best]))}, "
-                     f"{numbers.plain(abs(gap))} {side}")
+        top, optimal_top = float(q[best]), float(optimum[state][optimal_best])
+        side = "above" if top > optimal_top else "below"
+        parts.append(f"{state}, {name} takes {numbers.plain(float(torques[best]))} N·m and values it at "
+                     f"{numbers.plain(top)}; the optimum takes {numbers.plain(float(torques[optimal_best]))} N·m, "
+                     f"worth V* = {numbers.plain(optimal_top)} there ({numbers.plain(abs(top - optimal_top))} {side})")
     return "At " + "; at ".join(parts) + "."
+
+
+def table_ties_sentence(run, grid, name: str) -> str:
+    """For a tabular run (RunSpec.tabular): the share of the map's states whose table cell holds the same
+    value for every action (never updated, or updated alike), where the greedy torque is the argmax's
+    first action by default, not a choice."""
+    from ..agent.tabular import TABLE
+    from ..env.dynamics import PendulumConfig, torque_of_action
+
+    table = run.parameters[TABLE]  # (cells, A)
+    first = float(torque_of_action(np.array([0]), PendulumConfig())[0])
+    cells = run.spec.tabular.grid.cell(grid.states())
+    tied = float(np.mean(np.all(table[cells] == table[cells][:, :1], axis=1)))
+    return (f"{numbers.percent(tied)}% of the map's states fall in cells of {name}'s table whose "
+            f"{table.shape[1]} values are all equal; there the argmax takes the first action, {numbers.plain(first)} "
+            "N·m, by "
+            "default: read the torque map there as the table's start, not as a choice.")
 
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:

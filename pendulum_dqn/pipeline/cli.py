@@ -81,6 +81,36 @@ def positive_int(text: str) -> int:
     return value
 
 
+COMMANDS = {
+    "train": ("train DQN runs of any variants and seeds as one batch",
+              "Train every (variant, seed) pair, shared out over worker processes; write one file per "
+              "run and DIR/manifest.json."),
+    "baselines": ("tabular Q-learning and the optimal controller",
+                  "Train tabular Q-learning over seeds and solve the known model by value iteration; "
+                  "write the study folder DIR/q-learning/ (a run file per seed, as train writes) and "
+                  "DIR/optimal.npz."),
+    "design": ("phase 2's design power, from phase 1's runs in a build",
+               "Print the power of every test of phase 2's plan (analysis/phase2_plan.py) at the "
+               "plan's seeds, and the seeds each would need for power 0.8, simulated from phase 1's "
+               "runs in BUILD (a full reproduce's), and what the plan costs in multiply-adds. Trains "
+               "nothing."),
+    "sweep": ("a grid of config values x variants x seeds",
+              "Train every variant and seed at every cell of the grid that the --set lists span; "
+              "cached and resumable; DIR/manifest.json lists each run with the overrides the grid "
+              "set."),
+    "reproduce": ("the whole study: runs, baselines, notebooks, PDF",
+                  "Train what is missing (runs are cached by a hash of config, seed and code), run "
+                  "the baselines, execute every notebook with papermill and build the PDF."),
+}
+"""Each subcommand's one-line help and its description, in the order ``--help`` lists them."""
+
+
+def subcommand(commands, name: str) -> OneLineParser:
+    """The parser of subcommand ``name``, with its help and description from :data:`COMMANDS`."""
+    help_text, description = COMMANDS[name]
+    return commands.add_parser(name, help=help_text, description=description)
+
+
 def build_parser() -> OneLineParser:
     """The command line: one subcommand each, added by its own function below."""
     parser = OneLineParser(prog="python -m pendulum_dqn", description=__doc__.splitlines()[0])
@@ -92,9 +122,7 @@ def build_parser() -> OneLineParser:
 
 def add_train(commands) -> None:
     """``train``: DQN runs of any variants and seeds as one batch."""
-    train = commands.add_parser("train", help="train DQN runs of any variants and seeds as one batch",
-                                description="Train every (variant, seed) pair, shared out over worker "
-                                            "processes; write one file per run and DIR/manifest.json.")
+    train = subcommand(commands, "train")
     train.add_argument("--variants", default="all",
                        help=f"'all' or a comma-separated list of: {', '.join(VARIANTS)}. Default: all.")
     train.add_argument("--seeds", type=positive_int, default=FULL.seeds, metavar="N",
@@ -115,10 +143,7 @@ def add_train(commands) -> None:
 
 def add_baselines(commands) -> None:
     """``baselines``: tabular Q-learning and the optimal controller."""
-    baselines = commands.add_parser("baselines", help="tabular Q-learning and the optimal controller",
-                                    description="Train tabular Q-learning over seeds and solve the known model by "
-                                                "value iteration; write the study folder DIR/q-learning/ (a run file "
-                                                "per seed, as train writes) and DIR/optimal.npz.")
+    baselines = subcommand(commands, "baselines")
     baselines.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the baseline files")
     baselines.add_argument("--seeds", type=positive_int, default=FULL.seeds, metavar="N",
                            help=f"Q-learning seeds 0..N-1, the DQN runs' seeds. Default: {FULL.seeds}.")
@@ -133,22 +158,14 @@ def add_baselines(commands) -> None:
 
 def add_design(commands) -> None:
     """``design``: phase 2's design power from a build's phase-1 runs."""
-    design = commands.add_parser("design", help="phase 2's design power, from phase 1's runs in a build",
-                                 description="Print the power of every test of phase 2's plan "
-                                             "(analysis/phase2_plan.py) at the plan's seeds, and the seeds each "
-                                             "would need for power 0.8, "
-                                             "simulated from phase 1's runs in BUILD (a full reproduce's), and what "
-                                             "the plan costs in multiply-adds. Trains nothing.")
+    design = subcommand(commands, "design")
     design.add_argument("--build", type=Path, default=Path("build"), metavar="BUILD",
                         help="a build folder holding runs/, gap/ and confirmation/. Default: build.")
 
 
 def add_sweep(commands) -> None:
     """``sweep``: a grid of config values × variants × seeds."""
-    sweep = commands.add_parser("sweep", help="a grid of config values x variants x seeds",
-                                description="Train every variant and seed at every cell of the grid that the --set "
-                                            "lists span; cached and resumable; DIR/manifest.json lists each run with "
-                                            "the overrides the grid set.")
+    sweep = subcommand(commands, "sweep")
     sweep.add_argument("--set", dest="settings", action="append", default=[], metavar="FIELD=V1,V2,...",
                        help="a config field and the values to sweep it over (repeatable; any field of train's "
                             "hyperparameters, e.g. learning_rate=3e-5,1e-4)")
@@ -165,10 +182,7 @@ def add_sweep(commands) -> None:
 
 def add_reproduce(commands) -> None:
     """``reproduce``: the whole study."""
-    reproduce = commands.add_parser("reproduce", help="the whole study: runs, baselines, notebooks, PDF",
-                                    description="Train what is missing (runs are cached by a hash of config, seed "
-                                                "and code), run the baselines, execute every notebook with papermill "
-                                                "and build the PDF.")
+    reproduce = subcommand(commands, "reproduce")
     reproduce.add_argument("--build", type=Path, default=Path("build"), metavar="DIR",
                            help="build folder. Default: build (build/smoke with --smoke).")
     reproduce.add_argument("--smoke", action="store_true", help="the same pipeline at a tiny budget, for CI")

@@ -4,6 +4,7 @@ so that no cell of their story writes a file."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from ..agent.config import DQNConfig
@@ -18,6 +19,24 @@ REPORT_FILES = ("summary.json", "macros.tex", "ablation-table.tex", "claims-tabl
                 "protocol-table.tex", "phase2-quotes-table.tex", "quotes-table.tex", "robustness-table.tex",
                 "plan-table.tex", "deviations.tex", "plan-history-table.tex", "hyperparameters.tex")
 """What :func:`write_report_inputs` writes into the results folder."""
+
+
+def report_summary(phase1: dict, results_dir: Path, finite_horizon: Path) -> dict:
+    """Phase 1's summary (pipeline.summary.summary) with what the earlier notebooks wrote and the
+    report reads beside it: phase 2's tests (06's phase2.json), the replication study (06's
+    replication.json) with the earlier training's verdicts, and the 100-step optimum of phase 2's
+    test states beside the number its plan fixed from the same computation."""
+    from ..baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
+
+    summary = dict(phase1)
+    summary["phase2"] = json.loads((results_dir / "phase2.json").read_text())
+    summary["replication"] = json.loads((results_dir / "replication.json").read_text())
+    # the third draw of the same tests: the verdicts phase 1's earlier training published, where its plan
+    # had the same rule
+    summary["replication"]["earlier_training"] = phase2_latex.earlier_verdicts()
+    summary["optimum"] = {**finite_horizon_summary(load_finite_horizon(finite_horizon)),
+                          "plan_optimum": phase2_plan.OPTIMUM, "plan_error_bound": phase2_plan.OPTIMUM_BOUND}
+    return summary
 
 
 def write_gap_inputs(results_dir: Path, summary: dict) -> list[str]:
