@@ -93,8 +93,9 @@ display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
 rows = ["| family | claim | estimate | 95% interval | rule | unadjusted | p (Holm) | verdict |",
         "|---|---|---|---|---|---|---|---|"]
 for test in summary["tests"]:
+    rule = narration.readable(test["test"])
     rows.append(f"| {test['family']} | {test['claim']} ({narration.readable(test['measure'])}) "
-                f"| {numbers.plain(test['measured'])} | {numbers.interval(test['ci95'])} | {test['test']} "
+                f"| {numbers.plain(test['measured'])} | {numbers.interval(test['ci95'])} | {rule} "
                 f"| {test['verdict_unadjusted']} | {numbers.p_value(test['p_holm'])} | **{test['verdict']}** |")
 display(Markdown("\n".join(rows)))
 

@@ -20,10 +20,14 @@ from .views import run_view
 
 
 def readable(text: str) -> str:
-    """A docstring's words for a notebook: Sphinx roles (:func:`name`) and reST literals (``x``) as plain
-    names."""
+    """A plan's or a docstring's words for a notebook: Sphinx roles (:func:`name`) and reST literals
+    (``x``) as plain names, and every decimal of more than four significant digits rounded to four
+    (the plan's 12.0584 reads 12.06)."""
     text = re.sub(r":\w+:`([^`]+)`", r"\1", text)
-    return re.sub(r"``([^`]+)``", r"\1", text)
+    text = re.sub(r"``([^`]+)``", r"\1", text)
+    return re.sub(r"(?<![\w.])\d+\.\d{2,}(?![\w.])",
+                  lambda match: numbers.significant(float(match.group(0)))
+                  if len(match.group(0).replace(".", "").lstrip("0")) > 4 else match.group(0), text)
 
 
 def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
