@@ -116,7 +116,11 @@ display(Markdown(narration.epsilon_sentence(config)))
 # $y = r + \gamma \max_a Q_{\text{target}}(s', a)$ on **every** transition, the last one of an
 # episode included. Below, a network that values every state at $(0.5, 1, 2)$ and a target
 # that values it at $(1, 3, -1)$: with $\gamma = 0.9$ the targets are $1 + 0.9 \cdot 3 = 3.7$ and,
-# for the truncated step, $0 + 0.9 \cdot 3 = 2.7$, so the loss is $(3.2^2 + 0.7^2)/2 = 5.365$.
+# for the truncated step, $0 + 0.9 \cdot 3 = 2.7$, so the loss is $(3.2^2 + 0.7^2)/2 = 5.365$. Had
+# the episode *ended* there, that step's target would be its reward alone, 0. The cell calls the
+# package's batched `td_loss` (training/update.py), which the engines use: its weights carry a
+# leading axis of runs (here one run), which is why each tensor below starts with a 1; the
+# reference loop above calls its own one-run form of the same loss.
 
 # %%
 hidden = 4

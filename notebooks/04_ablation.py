@@ -69,9 +69,10 @@ display(Markdown(narration.comparison_sentence(study, variant, float(optimal.tes
 # %% [markdown]
 # ## Learning curves
 #
-# Top: the ε-greedy training return of each episode. Bottom: the greedy policy's return,
-# evaluated every few episodes from the same fixed validation start states for every run. Light
-# bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean.
+# Left discounted, right undiscounted. Top: the ε-greedy training return, a 10-episode moving
+# mean. Bottom: the greedy policy's return, evaluated every few episodes from the same fixed
+# *validation* start states for every run (the scores above are on other, held-out *test* states).
+# Light bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean.
 
 # %%
 figures.learning_curves(study, variant, out=figures_dir / f"{variant}-curves")
@@ -134,8 +135,9 @@ states = np.array(list(NAMED_STATES.values()))
 named = dict(zip(NAMED_STATES, action_values(run, states)))
 optimum = dict(zip(NAMED_STATES, optimal.controller().action_values(states)))
 torques = torque_of_action(np.arange(len(next(iter(named.values())))), PendulumConfig())
-figures.action_values_plot(named, torques, bound=1 / (1 - gamma), title=f"{agent.name}: Q(s, a) at three states",
-                           optimum=optimum, out=figures_dir / f"{variant}-action-values")
+display(figures.action_values_plot(named, torques, bound=1 / (1 - gamma), optimum=optimum,
+                                   title=f"{agent.name}: Q(s, a) at three states",
+                                   out=figures_dir / f"{variant}-action-values"))
 display(Markdown(narration.action_values_sentence(named, optimum, torques, agent.name)))
 
 # %% [markdown]

@@ -60,10 +60,11 @@ ceiling = float(optimal.test_discounted_return.mean())
 confirmed = confirmation_cell(Path(gap_dir))  # the cell reproduce chose once the factorial was trained
 summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, confirmed, optimal.test_discounted_return))
 design = summary["design"]
+ROMAN = {3: "III", 4: "IV", 5: "V", 6: "VI"}  # a design's resolution, as it is written
 display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({design['seeds_per_cell']} per cell), "
                  f"seeds {min(min(c['seeds']) for c in design['cells'])} to "
                  f"{max(max(c['seeds']) for c in design['cells'])}; defining relation "
-                 f"{' = '.join(['I', *design['defining_relation']])} (resolution {design['resolution']}); "
+                 f"{' = '.join(['I', *design['defining_relation']])} (resolution {ROMAN[design['resolution']]}); "
                  f"shares below are of the optimal controller's {numbers.plain(ceiling)} on the test states "
                  "(phase 1's denominator; notebook 03 sets it beside the 100-step optimum)."))
 
@@ -123,7 +124,9 @@ display(Markdown(" ".join(
        or "no factor is decided")
     + "." for response, found in decided.items())
     + f" Design power at an effect of {numbers.setting(power['effect'])} on the final score: "
-      f"{numbers.plain(power['design_power'])} (MDE {numbers.plain(power['mde'])})."))
+      f"{numbers.plain(power['design_power'])} (MDE {numbers.plain(power['mde'])})"
+    + (": below 0.8, so an inconclusive verdict on the final score says mostly that this design could not "
+       "tell, not that the factor does nothing." if power["design_power"] < 0.8 else ".")))
 
 # %% [markdown]
 # ## Interactions (exploratory)
@@ -177,7 +180,7 @@ display(Markdown("The cell's factors, by their final-score effects: " + ", ".joi
 display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–{c['seeds'][-1]} its final score "
                  f"is {numbers.plain(c['final'])}, **{numbers.percent(c['share'], 1)}%** "
                  f"{numbers.percent_interval(c['ci95'], 1)} of the optimum: \"reaches 95%\" **{c['verdict']}** "
-                 f"(p = {numbers.p_value(c['p'])}; design power {numbers.plain(c['design_power'])} at a true share of "
+                 f"({numbers.p_clause(c['p'])}; design power {numbers.plain(c['design_power'])} at a true share of "
                  f"{numbers.percent(summary['target_share'] + c['minimal_effect'])}%). "
                  f"{c['collapse']['count']} of {c['collapse']['n']} confirmation runs collapse."))
 

@@ -54,6 +54,7 @@ from IPython.display import Markdown, display
 
 from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.replication import replication
+from pendulum_dqn.pipeline import results_page
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.phase2_report import phase2_summary
 from pendulum_dqn.pipeline.summary import finite, write_summary
@@ -74,9 +75,13 @@ display(Markdown(
     + f"runs trained at {', '.join(f'{c[:9]} ({n} runs)' for c, n in record['trained_at_commits'].items()) or '—'}."))
 
 # %%
-claims = {test["id"]: test["claim"] for test in summary["tests"]}  # each planned test in words
-display(Markdown("Phase 1's estimates (the pilot): " + "; ".join(
-    f"{claims[entry['id']]}: {numbers.plain(entry['pilot_estimate'])}" for entry in summary["power"]) + "."))
+tests = {test["id"]: test for test in summary["tests"]}  # each planned test: its claim, measure and rule
+rows = ["| claim | measure | phase 1's estimate (the pilot) | the plan's rule |", "|---|---|---|---|"]
+for entry in summary["power"]:
+    test = tests[entry["id"]]
+    rows.append(f"| {test['claim']} | {narration.readable(test['measure'])} | {numbers.plain(entry['pilot_estimate'])} "
+                f"| {narration.readable(test['test'])} |")
+display(Markdown("\n".join(rows)))
 
 # %% [markdown]
 # ## The verdicts
@@ -130,7 +135,10 @@ display(Markdown(f"The confirmed cell closes {numbers.percent(closed['estimate']
 # report's figure would most likely show one run's training curve, smoothed, at its best. So for
 # each run, this takes the highest moving average over training of its training episodes'
 # discounted returns, over 10 and over 100 episodes, and counts the runs that reach 12.5 (which
-# rounds to 13). This is a description, not a test.
+# rounds to 13). This is a description, not a test. Expect it to lie above the optimum: it is
+# the best of about a thousand overlapping windows of noisy ε-greedy episodes, each from its own
+# random start, while the optimum is a mean over fixed test states; a maximum of noisy values
+# exceeds their mean.
 
 # %%
 readout = summary["course_readout"]
@@ -162,6 +170,12 @@ display(Markdown(f"{replicated['pool_seeds']} pool seeds; sizes {replicated['siz
                  + (f" (skipped, too few seeds for two disjoint draws: {replicated['skipped_sizes']})"
                     if replicated["skipped_sizes"] else "") + f"; {replicated['draws']} pairs of draws each."))
 replication_figure
+
+# %%
+display(Markdown(results_page.replication_sentence(replicated) + " The figure draws two of the eight protocols, "
+                 "one colour each (the plan's, the mean's t-interval on the final score under Holm, and the IQM's on "
+                 "the same score); solid lines: the two draws agree, dotted: both decide. results/replication.json "
+                 "holds all eight, and the report's Table III phase 2's verdicts under each."))
 
 # %% [markdown]
 # Plumbing, collapsed: phase2.json and replication.json, which notebook 07 reads.

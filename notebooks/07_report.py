@@ -62,6 +62,8 @@ display(Markdown("**Phase 1's findings** (exploratory: the tests phase 1 planned
                  "was then planned from; where phase 2 tested the same claim, its verdict above is the one that "
                  "stands):\n\n" + "\n".join(
                      f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))
+if summary["phase2"]["planned"]:  # the same claim, two verdicts: say why they differ
+    display(Markdown(narration.two_shares_sentence(summary["gap"], summary["phase2"], summary["optimum"]["optimum"])))
 
 # %% [markdown]
 # ## The ablation
@@ -172,7 +174,9 @@ display(Markdown(f"{late} of the {len(episodes)} dated collapses fall in the las
 # At every evaluation each run recorded its greedy values max_a Q on the validation states and
 # its weights' norm; with the TD loss since the previous evaluation and the share of greedy
 # validation steps that spin (|θ̇| > 15), each collapsed run's series are drawn aligned on its
-# collapse. Declared after the data: it describes, it tests nothing.
+# collapse. Only a collapse with a date is drawn (the legend counts them): a run whose final
+# score fell but whose validation curve came back within Δ at the end has none. Declared after the
+# data: it describes, it tests nothing.
 
 # %%
 every = study.runs[study.groups[0]][0].spec.config.eval_every_episodes

@@ -4,6 +4,7 @@ runs on a kernel that does not warn about TCP without encryption."""
 
 import ast
 import importlib
+import json
 from pathlib import Path
 
 import jupytext
@@ -72,6 +73,10 @@ def scanned_files(run: notebooks.NotebookRun) -> tuple[set[str], set[str]]:
         elif name in READERS and isinstance(call.func, ast.Attribute) and \
                 (path := _build_path(call.func.value, run, names)) is not None:
             reads.add(path)
+        elif name == "report_summary" and len(call.args) == 3:  # report_inputs: two results and a baseline
+            folder = _build_path(call.args[1], run, names)
+            reads.update([*(f"{folder}/{file}" for file in report_inputs.SUMMARY_READS),
+                          _build_path(call.args[2], run, names)])
         elif name in WRITERS and call.args and (folder := _build_path(call.args[0], run, names)) is not None:
             writes.update(f"{folder}/{file}" for file in WRITERS[name])  # report_inputs' files, as it lists them
         elif name != "Path":
@@ -203,3 +208,16 @@ def test_no_notebook_reads_what_a_later_numbered_one_writes():
         for writer in notebooks.NOTEBOOK_RUNS:
             if number[writer.name] > number[reader.name]:
                 assert not set(reader.reads) & set(writer.writes), f"{reader.name} reads {writer.name}'s files"
+
+
+def test_the_injected_parameters_cell_is_collapsed(tmp_path):
+    """JupyterLab opens an executed notebook with the build's parameters folded away: a reader meets
+    the notebook's own relative defaults in its parameters cell."""
+    source = tmp_path / "tiny.py"
+    source.write_text(NOTEBOOK)
+    notebooks.execute_notebook(source, tmp_path / "tiny.ipynb", {"count": 4})
+    cells = json.loads((tmp_path / "tiny.ipynb").read_text())["cells"]
+    injected = [cell for cell in cells if "injected-parameters" in cell["metadata"].get("tags", [])]
+    assert len(injected) == 1 and injected[0]["metadata"]["jupyter"]["source_hidden"] is True
+    outputs, = [cell["outputs"] for cell in cells if "count * 2" in "".join(cell["source"])]
+    assert "".join(outputs[0]["data"]["text/plain"]) == "8"  # the rest of the notebook as papermill wrote it

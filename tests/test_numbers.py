@@ -36,7 +36,7 @@ def test_numbers_for_readers_go_through_the_one_formatter(path):
 
 
 def test_both_scripts_round_alike():
-    for value, digits in ((-0.255, 2), (12.3456, 3), (0.0, 1), (-3.0, 0), (1234.5, 1)):
+    for value, digits in ((-0.255, 2), (1.3456, 3), (0.0, 1), (-3.0, 0), (123.4, 1)):  # within 4 figures
         plain, tex = numbers.plain(value, digits), numbers.tex(value, digits)
         assert plain.replace("−", "-") == tex.replace(r"\minus ", "-") == f"{value:.{digits}f}"
     assert (numbers.plain(12345), numbers.tex(12345)) == ("12,345", "12{,}345")
@@ -71,6 +71,14 @@ def test_analysis_returns_values_not_latex():
         assert not found, f"{path.name} writes LaTeX ({found}); move it to pipeline/"
 
 
+def test_plain_numbers_keep_four_significant_digits():
+    assert [numbers.plain(v) for v in (11.234, -135.904, 0.123, 1234.5, 1234, None)] == \
+        ["11.23", "−135.9", "0.12", "1234", "1,234", "n/a"]
+    assert numbers.tex(-135.904) == r"\minus 135.90"  # the report's macros keep the decimals they ask for
+
+
 def test_significant_digits_for_prose():
     assert [numbers.significant(v) for v in (12.684, -151.38, 0.012345, 0.0, 5.365, None)] == \
-        ["12.68", "−151.4", "0.01235", "0.000", "5.365", "n/a"]
+        ["12.68", "−151.4", "0.012", "0.000", "5.365", "n/a"]
+    assert (numbers.significant(0.001044), numbers.p_clause(0.0004), numbers.p_clause(0.0123)) == \
+        ("0.001", "p < 0.001", "p = 0.012")

@@ -261,8 +261,10 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
                     label="upright zone (+1 reward)")
     axes[0].set_ylabel("θ (rad)")
     axes[0].set_ylim(-math.pi * 1.05, math.pi * 1.05)
+    axes[0].set_yticks([-math.pi, 0, math.pi], ["−π", "0", "π"])  # ±π: hanging down
     axes[1].plot(time, rollout.states[index, :, 1], color="#1b6ca8")
-    axes[1].axhline(pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
+    axes[1].axhline(pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--",
+                    label=f"|θ̇| > {numbers.setting(pendulum.max_speed)}: −100 reward")
     axes[1].axhline(-pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--")
     axes[1].set_ylabel("θ̇ (rad/s)")
     axes[2].step(time[:-1], rollout.torques(pendulum)[index], where="post", color="#e07b00")
@@ -274,7 +276,8 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
         axis.grid(alpha=0.3)
     print_style(*axes)
     axes[0].set_title(title if len(title) <= 48 else title.replace(": ", ":\n", 1), fontsize=TEXT_PT)  # fits 3.5 in
-    figure.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", fontsize=SMALL_PT,
+    handles, labels = (sum(parts, []) for parts in zip(*(axis.get_legend_handles_labels() for axis in axes[:2])))
+    figure.legend(handles, labels, loc="outside lower center", fontsize=SMALL_PT, ncols=2,
                   frameon=False)  # below the axes: neither on the traces nor on the title
     return save_figure(figure, out)
 
@@ -642,7 +645,7 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
                 axis.plot(offsets * every, np.where(enough, median, np.nan), color=colour, linewidth=1.2)
             if name == SERIES[0]:  # a thick swatch only where a median is drawn
                 handles.append(Line2D([], [], color=colour, linewidth=1.2 if len(values) >= 3 else 0.6,
-                                      label=f"{variant} ({len(values)})"))
+                                      label=f"{variant} ({len(values)} dated)"))
         if optimum is not None and name in ("validation", "greedy_value"):
             axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         if name == "td_loss":

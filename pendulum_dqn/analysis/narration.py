@@ -91,10 +91,27 @@ def config_table(config, fields) -> str:
     rows = []
     for name in fields:
         value = getattr(config, name)
-        shown = numbers.setting(value) if isinstance(value, float) else f"{value:,}" if isinstance(value, int) \
-            and not isinstance(value, bool) else str(value)
+        shown = numbers.setting(value) if isinstance(value, float) else numbers.plain(value) \
+            if isinstance(value, int) and not isinstance(value, bool) else str(value)
         rows.append(f"| `{name}` | {shown} | {readable(notes.get(name, ''))} |")
     return "\n".join(["| field | value | what it is |", "|---|---|---|", *rows])
+
+
+def two_shares_sentence(gap: dict, phase2: dict, optimum: float) -> str:
+    """Why phase 1's and phase 2's verdicts on "the confirmed cell reaches 95% of the optimum" can differ:
+    their denominators, seeds and test states. ``gap``: summary.json's gap study; ``phase2``: its phase 2;
+    ``optimum``: the 100-step optimum of phase 2's test states."""
+    first = gap["confirmation"]
+    second = next(test for test in phase2["tests"] if test["id"] == "ConfirmedReachesTarget")
+    low, high = (value / optimum for value in second["ci95"])
+    return (f"The two verdicts on \"≥ 95% of the optimum\" differ in what they divide by and in their runs. "
+            f"Phase 1's divides the confirmation's final scores by the optimal controller's return on phase 1's "
+            f"test states ({numbers.plain(gap['ceiling'])}) and decides on {len(first['seeds'])} seeds: "
+            f"{numbers.percent(first['share'], 1)}% {numbers.percent_interval(first['ci95'], 1)}, {first['verdict']}. "
+            f"Phase 2's divides by the 100-step optimum of its own test states ({numbers.plain(optimum)}), the best "
+            f"any policy can do there, on {second['seeds']} fresh seeds: "
+            f"{numbers.percent(second['measured'] / optimum, 1)}% {numbers.percent_interval((low, high), 1)}, "
+            f"{second['verdict']}. Phase 2's is the confirmatory verdict.")
 
 
 def curves_sentence(study: Study, variant: str) -> str:

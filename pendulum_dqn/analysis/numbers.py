@@ -28,21 +28,31 @@ def _rounded(value, digits: int) -> str | None:
     return f"{float(value):.{digits}f}"
 
 
+PLAIN_FIGURES = 4
+"""The most significant digits :func:`plain` writes: a reader's number (11.23, −135.9, 1234), never a
+float's full length. The report's macros (:func:`tex`) keep the decimals they ask for."""
+
+
 def plain(value, digits: int = 2) -> str:
-    """``value`` for Markdown and prose: 'n/a' when missing, '−0.25' with a Unicode minus, '1,000'."""
+    """``value`` for Markdown and prose to ``digits`` decimals, fewer where that would pass
+    :data:`PLAIN_FIGURES` significant digits: 'n/a' when missing, '−0.25' with a Unicode minus,
+    '−135.9', '1,000' for a count."""
+    if isinstance(value, numbers.Real) and not isinstance(value, (bool, numbers.Integral)) and math.isfinite(value) \
+            and value:
+        digits = max(0, min(digits, PLAIN_FIGURES - 1 - math.floor(math.log10(abs(value)))))
     text = _rounded(value, digits)
     if text is None:
         return "n/a"
     return "−" + text[1:] if text.startswith("-") else text
 
 
-def significant(value, figures: int = 4) -> str:
-    """``value`` for prose to ``figures`` significant digits, never in powers of ten: 12.684 → '12.68',
-    −151.38 → '−151.4', 0.012345 → '0.01235'."""
+def significant(value, figures: int = 4, most_decimals: int = 3) -> str:
+    """``value`` for prose to ``figures`` significant digits but at most ``most_decimals`` decimals, never
+    in powers of ten: 12.684 → '12.68', −151.38 → '−151.4', 0.012345 → '0.012', 0.001044 → '0.001'."""
     if value is None or not math.isfinite(value):
         return "n/a"
     magnitude = math.floor(math.log10(abs(value))) if value else 0
-    return plain(float(value), max(0, figures - 1 - magnitude))
+    return plain(float(value), min(most_decimals, max(0, figures - 1 - magnitude)))
 
 
 def signed(value, digits: int = 2) -> str:
@@ -80,6 +90,12 @@ def scientific(value: float, digits: int = 1) -> str:
     """A small positive number for pdflatex's math mode: 3.2e-07 → '3.2\times10^{-7}'."""
     mantissa, exponent = f"{value:.{digits}e}".split("e")
     return rf"{mantissa}\times10^{{{int(exponent)}}}"
+
+
+def p_clause(value) -> str:
+    """'p = 0.012' or 'p < 0.001', for prose."""
+    text = p_value(value)
+    return f"p {text[0]} {text[1:]}" if text.startswith("<") else f"p = {text}"
 
 
 def p_value(value) -> str:

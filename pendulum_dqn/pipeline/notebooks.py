@@ -69,12 +69,27 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
         with kernel_sockets() as config:
             papermill.execute_notebook(str(notebook), str(output), parameters=parameters, kernel_name=kernel_name,
                                        cwd=str(source.parent), progress_bar=False, config=config)
+        collapse_injected_parameters(output)
     except papermill.PapermillExecutionError as error:
         first_line = error.source.strip().splitlines()[0] if error.source.strip() else ""
         raise PipelineError(f"notebook {source.name} failed in code cell {source_cell_number(output, error.cell_index)}"
                             f" (starting {first_line!r}): {error.ename}: {error.evalue}; see {output}") from None
     finally:
         notebook.unlink(missing_ok=True)
+
+
+def collapse_injected_parameters(executed: Path) -> None:
+    """Collapse the cell papermill adds with the build's parameters (JupyterLab's ``source_hidden``): a
+    reader meets the notebook's own defaults in its parameters cell, not the build's folders."""
+    import nbformat
+
+    from ..storage.atomic import write_text_atomically
+
+    document = nbformat.read(executed, as_version=4)
+    for cell in document.cells:
+        if "injected-parameters" in cell.metadata.get("tags", []):
+            cell.metadata.setdefault("jupyter", {})["source_hidden"] = True
+    write_text_atomically(executed, nbformat.writes(document))
 
 
 KERNEL_MANAGER = "pendulum_dqn.pipeline.jupyter_kernel.FinishedNotebookKernelManager"

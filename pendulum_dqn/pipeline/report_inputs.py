@@ -21,6 +21,10 @@ REPORT_FILES = ("summary.json", "macros.tex", "ablation-table.tex", "claims-tabl
 """What :func:`write_report_inputs` writes into the results folder."""
 
 
+SUMMARY_READS = ("phase2.json", "replication.json")
+"""What :func:`report_summary` reads from the results folder, beside the finite-horizon file it is given."""
+
+
 def report_summary(phase1: dict, results_dir: Path, finite_horizon: Path) -> dict:
     """Phase 1's summary (pipeline.summary.summary) with what the earlier notebooks wrote and the
     report reads beside it: phase 2's tests (06's phase2.json), the replication study (06's
@@ -29,8 +33,8 @@ def report_summary(phase1: dict, results_dir: Path, finite_horizon: Path) -> dic
     from ..baselines.finite_horizon import finite_horizon_summary, load_finite_horizon
 
     summary = dict(phase1)
-    summary["phase2"] = json.loads((results_dir / "phase2.json").read_text())
-    summary["replication"] = json.loads((results_dir / "replication.json").read_text())
+    phase2, replication = (json.loads((results_dir / name).read_text()) for name in SUMMARY_READS)
+    summary["phase2"], summary["replication"] = phase2, replication
     # the third draw of the same tests: the verdicts phase 1's earlier training published, where its plan
     # had the same rule
     summary["replication"]["earlier_training"] = phase2_latex.earlier_verdicts()

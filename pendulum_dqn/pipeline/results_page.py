@@ -32,6 +32,21 @@ def _estimate(test: dict) -> str:
     return f"{numbers.plain(test['measured'])} {numbers.interval(test['ci95'])}"
 
 
+def replication_sentence(replication: dict) -> str:
+    """How often two disjoint draws of the study agree on a course claim's verdict under the plan's
+    protocol, at the middle size (the one the report quotes), and how rarely they contradict."""
+    size = mid_size(replication["sizes"])
+    rows = plan_rows(replication, size)
+    agree = [row["pairs_agree"]["share"] for row in rows]
+    both = statistics.median(row["pairs_both_decided"]["share"] for row in rows)
+    opposite = max(row["pairs_opposite"]["share"] for row in replication["rows"])
+    return (f"Two disjoint {size}-seed draws of the study agree on a course claim's verdict in a median "
+            f"{numbers.plain(100 * statistics.median(agree), 0)}% of pairs ({numbers.plain(100 * min(agree), 0)}% "
+            f"to {numbers.plain(100 * max(agree), 0)}% across claims; both decided in a median "
+            f"{numbers.plain(100 * both, 0)}%); at most {numbers.plain(100 * opposite, 1)}% of pairs, at any size "
+            "and protocol, decided in opposite directions.")
+
+
 def findings(data: dict) -> list[str]:
     """Five findings, each a confirmatory verdict with its estimate, or a description named as one."""
     optimum = data["optimum"]["optimum"]
@@ -42,11 +57,6 @@ def findings(data: dict) -> list[str]:
     arms = data["phase2"]["course_readout"]["arms"]
     readout = arms["standard"]["10"]
     others = [arms[arm]["10"]["median"] for arm in ("no-target", "no-replay", "no-replay-no-target") if arm in arms]
-    size = mid_size(data["replication"]["sizes"])  # the size the report quotes too
-    rows = plan_rows(data["replication"], size)
-    agree = [row["pairs_agree"]["share"] for row in rows]
-    both = statistics.median(row["pairs_both_decided"]["share"] for row in rows)
-    opposite = max(row["pairs_opposite"]["share"] for row in data["replication"]["rows"])
     return [
         f"Standard DQN ends at {_estimate(standard)}, {numbers.plain(100 * standard['measured'] / optimum, 0)}% of the "
         f"optimum ({numbers.plain(optimum)}, the 100-step optimal return of the test states): the course's "
@@ -63,11 +73,7 @@ def findings(data: dict) -> list[str]:
         f"{readout['runs']} runs reach 12.5; the other variants' medians lie from {numbers.plain(min(others))} to "
         f"{numbers.plain(max(others))}, so the same readout "
         f"{'would not give' if min(others) > 11.5 else 'might give'} the course's 11 and 10.",
-        f"Two disjoint {size}-seed draws of the study agree on a course claim's verdict in a median "
-        f"{numbers.plain(100 * statistics.median(agree), 0)}% of pairs ({numbers.plain(100 * min(agree), 0)}% to "
-        f"{numbers.plain(100 * max(agree), 0)}% across claims; both decided in a median "
-        f"{numbers.plain(100 * both, 0)}%); at most "
-        f"{numbers.plain(100 * opposite, 1)}% of pairs, at any size and protocol, decided in opposite directions.",
+        replication_sentence(data["replication"]),
     ]
 
 
