@@ -80,6 +80,9 @@ if limit is not None:
 # distribution (above), this controller's 100-step return on the 1,000 held-out test states, and
 # the best return any policy can earn in 100 steps from those same states (backward induction,
 # computed once for phase 2's plan). Beyond step 100 a return can add at most γ¹⁰⁰/(1 − γ).
+# The study has two phases: phase 1, exploratory (the ablation and the gap study, notebooks 04,
+# 05 and 07), and phase 2, confirmatory (06: fresh seeds and test states, tests fixed before
+# their runs).
 
 # %%
 controller = float(optimal.test_discounted_return.mean())

@@ -72,10 +72,13 @@ display(Markdown(narration.comparison_sentence(study, variant, float(optimal.tes
 # Left discounted, right undiscounted. Top: the ε-greedy training return, a 10-episode moving
 # mean. Bottom: the greedy policy's return, evaluated every few episodes from the same fixed
 # *validation* start states for every run (the scores above are on other, held-out *test* states).
-# Light bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean.
+# Light bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean; the dashed
+# line is the optimal controller's return on the same validation states.
 
 # %%
-figures.learning_curves(study, variant, out=figures_dir / f"{variant}-curves")
+figures.learning_curves(study, variant, optimum={"discounted": optimal.eval_discounted_return.mean(),
+                                                 "undiscounted": optimal.eval_return.mean()},
+                        out=figures_dir / f"{variant}-curves")
 
 # %%
 display(Markdown(narration.curves_sentence(study, variant)))
@@ -152,7 +155,9 @@ display(Markdown(narration.visitation_sentence(outputs["density"], grid, agent.n
 
 # %% [markdown]
 # One episode from hanging down at rest, the hardest start: to balance, a policy must first pump
-# energy in over several swings. The sentence below says whether this one does, and when.
+# energy in over several swings. The sentence below says whether this one does, and when, beside
+# the seeds' median: the run shown is the median seed by final score, and its swing-up need not be
+# the median one.
 
 # %%
 outputs["trajectory"]

@@ -156,7 +156,8 @@ display(Markdown("\n".join(rows)))
 # they all share in each phase (phase 1's and phase 2's, each on its own test states). For each
 # size, two disjoint sets of pool seeds are drawn many times. Each set is decided as a study of
 # its own, under each of eight protocols:
-# - the mean with its t-interval, or the IQM with its bootstrap;
+# - the mean with its t-interval, or the IQM (interquartile mean: the mean of the middle half of
+#   the seeds' scores, which a few collapsed runs move less) with its bootstrap interval;
 # - the final or the checkpoint score;
 # - Holm over the course's claims, or none.
 #

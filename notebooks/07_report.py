@@ -192,6 +192,7 @@ for series, groups in summary["collapse_changes"].items():
     rows.append(f"| {words} | {numbers.signed(c['median'])} "
                 f"({c['rose']}/{c['n']}) | {numbers.signed(k['median'])} ({k['rose']}/{k['n']}) |")
 display(Markdown("\n".join(rows)))
+display(Markdown(findings.collapse_mechanism_sentence(summary["collapse_changes"])))
 
 # %% [markdown]
 # ## Sensitivity of the verdicts

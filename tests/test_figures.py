@@ -25,7 +25,7 @@ GRID = StateGrid.regular(21)
 def every_figure(study, out):
     agent = views.run_view(views.representative_run(study, "standard"))
     rollout = agent.example_rollout()
-    figures.learning_curves(study, "standard", out=out / "curves")
+    figures.learning_curves(study, "standard", optimum={"discounted": 12.0, "undiscounted": 40.0}, out=out / "curves")
     figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy", out=out / "policy")
     figures.value_heatmap(agent.value_map(GRID), GRID, title="value", out=out / "value")
     values, torques = agent.value_map(GRID), agent.torque_map(GRID)
@@ -304,7 +304,7 @@ def test_the_animation_plays_four_panels_in_step(tmp_path):
     episode = rollouts(lambda states: np.zeros(len(states), dtype=np.int64), np.array([[-np.pi, 0.0]]))
     path = figures.pendulum_animation({f"panel {i}": episode for i in range(4)}, tmp_path / "four.gif")
     with Image.open(path) as movie:
-        assert movie.n_frames == episode.states.shape[1] and movie.size == (480, 512)
+        assert movie.n_frames == episode.states.shape[1] and movie.size == (480, 544)
 
 
 def study_config():

@@ -18,6 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Wedge
 
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_atomically
@@ -130,8 +131,11 @@ def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float
     axis.set_ylim(low - pad, high + pad)
 
 
-def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=None) -> Figure:
-    """Training and greedy-evaluation return against episode, discounted and undiscounted."""
+def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, optimum: dict | None = None,
+                    out=None) -> Figure:
+    """Training and greedy-evaluation return against episode, discounted and undiscounted; with
+    ``optimum`` ({"discounted": …, "undiscounted": …}, the optimal controller's mean return on the same
+    validation states) a dashed line at it on the greedy panels."""
     n = len(study.runs[variant])
     figure = StudyFigure(figsize=(3.5, 3.4), layout="constrained")
     axes = figure.subplots(2, 2, sharex=True)
@@ -146,6 +150,8 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, ou
         greedy = study.eval_curve(variant, discounted=discounted)
         _band(axes[1, column], episodes_evaluated, greedy, colour, variant)
         fit_learned_phase(axes[1, column], episodes_evaluated, greedy)
+        if optimum is not None:
+            axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         fit_learned_phase(axes[0, column], episodes, moving_average(train, smooth_episodes))
         axes[1, column].set_title(f"greedy, {kind}\n"
                                   f"{study.runs[variant][0].eval_return.shape[-1]} validation states",
@@ -286,36 +292,41 @@ def pendulum_animation(rollouts: Rollouts | dict[str, Rollouts], path: str | Pat
                        title: str = "", pendulum: PendulumConfig = PendulumConfig()) -> Path:
     """An animated GIF of episode ``index``: the rod drawn with θ = 0 pointing up, real-time speed. One
     panel, titled ``title``, for one Rollouts; for a dict of them (name → Rollouts, e.g. the four
-    variants from the same start state) one panel each, two to a row, played in step. Each panel's
-    time and torque are written below the pendulum, where the bob never reaches."""
+    variants from the same start state) one panel each, two to a row, played in step. The upright
+    zone is shaded; each panel's time, torque and reward so far are written below the pendulum, where
+    the bob never reaches."""
     panels = rollouts if isinstance(rollouts, dict) else {title: rollouts}
     columns = 1 if len(panels) == 1 else 2
     rows = math.ceil(len(panels) / columns)
-    figure = Figure(figsize=(3.0 * columns, 3.2 * rows), dpi=80)
+    figure = Figure(figsize=(3.0 * columns, 3.4 * rows), dpi=80)
     FigureCanvasAgg(figure)
     axes = figure.subplots(rows, columns, squeeze=False).ravel()
     drawn = []
     for axis, (name, rollout) in zip(axes, panels.items()):
         axis.set_xlim(-1.2, 1.2)
-        axis.set_ylim(-1.5, 1.2)
+        axis.set_ylim(-1.75, 1.2)
         axis.set_aspect("equal")
         axis.plot([0.0], [0.0], "o", color="#222222")
         (rod,) = axis.plot([], [], "-", color="#1b6ca8", linewidth=3)
         (bob,) = axis.plot([], [], "o", color="#c0392b", markersize=10)
-        label = axis.text(0.0, -1.4, "", fontsize=8, ha="center")
+        half = math.degrees(pendulum.upright_angle)  # the upright zone, where a step earns +1
+        axis.add_patch(Wedge((0.0, 0.0), 1.15, 90 - half, 90 + half, color="#2a9d4b", alpha=0.2, linewidth=0))
+        label = axis.text(0.0, -1.25, "", fontsize=8, ha="center", va="top")
         axis.set_title(name, fontsize=8)
-        drawn.append((rod, bob, label, rollout.states[index], rollout.torques(pendulum)[index]))
+        drawn.append((rod, bob, label, rollout.states[index], rollout.torques(pendulum)[index],
+                      np.concatenate([[0.0], np.cumsum(rollout.rewards[index])])))
     for axis in axes:
         axis.axis("off")
 
     def draw(frame):
-        for rod, bob, label, states, torques in drawn:
+        for rod, bob, label, states, torques, earned in drawn:
             step = min(frame, len(states) - 1)
             x, y = math.sin(states[step, 0]), math.cos(states[step, 0])
             rod.set_data([0.0, x], [0.0, y])
             bob.set_data([x], [y])
             torque = numbers.signed(torques[min(step, len(torques) - 1)])
-            label.set_text(f"t = {numbers.plain(step * pendulum.dt, 1)} s   u = {torque} N·m")
+            label.set_text(f"t = {numbers.plain(step * pendulum.dt, 1)} s   u = {torque} N·m\n"
+                           f"reward so far {numbers.plain(earned[step] + 0.0, 0)}")  # + 0.0: no −0
         return [artist for panel in drawn for artist in panel[:3]]
 
     movie = animation.FuncAnimation(figure, draw, frames=max(len(panel[3]) for panel in drawn), blit=False)
