@@ -176,7 +176,8 @@ replication_figure
 display(Markdown(results_page.replication_sentence(replicated) + " The figure draws two of the eight protocols, "
                  "one colour each (the plan's, the mean's t-interval on the final score under Holm, and the IQM's on "
                  "the same score); solid lines: the two draws agree, dotted: both decide. results/replication.json "
-                 "holds all eight, and the report's Table III phase 2's verdicts under each."))
+                 "holds all eight, and the report's Table III gives phase 2's verdicts under each. Where two draws "
+                 "agree, it is mostly on inconclusive: at these sizes most claims are decided in few pairs."))
 
 # %% [markdown]
 # Plumbing, collapsed: phase2.json and replication.json, which notebook 07 reads.

@@ -32,7 +32,7 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.extension import LONG_CELLS
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import representative_run, run_view
@@ -62,14 +62,23 @@ display(Markdown("**Phase 1's findings** (exploratory: the tests phase 1 planned
                  "was then planned from; where phase 2 tested the same claim, its verdict above is the one that "
                  "stands):\n\n" + "\n".join(
                      f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))
+course_levels = {test.arms[0]: test.rule.target for test in phase2_plan.TESTS
+                 if test.family == "course" and len(test.arms) == 1}  # the course's "roughly x"
+above = {arm: level for arm, level in course_levels.items() if level > summary["optimum"]["optimum"]}
+if above:
+    display(Markdown("The course's " + ", ".join(f"\"roughly {numbers.setting(level)}\" for {arm}"
+                                               for arm, level in above.items())
+                     + " lies above the 100-step optimum of the test states, "
+                     f"{numbers.plain(summary['optimum']['optimum'])}: no policy could average it there."))
 if summary["phase2"]["planned"]:  # the same claim, two verdicts: say why they differ
     display(Markdown(narration.two_shares_sentence(summary["gap"], summary["phase2"], summary["optimum"]["optimum"])))
 
 # %% [markdown]
 # ## The ablation
 #
-# Every variant's greedy return on the validation states on one set of axes, with tabular
-# Q-learning and the optimal controller (its return on the same validation states) for scale.
+# Every variant's greedy return on the validation states, one panel each with the others' medians
+# in grey behind it, beside tabular Q-learning and the optimal controller (its return on the same
+# validation states) for scale.
 
 # %%
 figures.ablation_plot(study, baselines=tabular,
@@ -78,10 +87,10 @@ figures.ablation_plot(study, baselines=tabular,
                       out=figures_dir / "ablation")
 
 # %% [markdown]
-# The table in the form of Mnih et al.'s Extended Data Table 3: mean ± σ over seeds, the
-# 95% t-interval of the mean beneath. "final" and "best" are scored on the held-out test
-# states, the best checkpoint chosen on the validation curve; "last 10%" is the mean of the
-# last tenth of the validation evaluations.
+# The table in the form of Mnih et al.'s Extended Data Table 3: mean ± σ over seeds, then the
+# 95% t-interval of the mean in brackets. The "final weights" and "checkpoint" rows are scored on
+# the held-out test states, the checkpoint chosen on the validation curve; "last 10% of validation
+# evaluations" is the mean of the last tenth of the validation curve (the *tail*).
 
 # %%
 columns = {**ablation_summaries(study), **ablation_summaries(tabular), "optimal": optimal_columns(optimal)}
@@ -110,8 +119,9 @@ display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name,
 # MDE (the effect decided with power 0.8 at Bonferroni's level α/6), in the claim's own units.
 # The rows of the family *course-worded* test the same claims as the course words them (for
 # example "more erratic early in training" rather than "more erratic"), a second family added
-# after the data under its own Holm adjustment: where the two disagree, the wording decides, and
-# phase 2 (06) tested the plan's version on fresh seeds.
+# after the data under its own Holm adjustment. The two families read the course two ways, and
+# neither overrides the other; phase 2 (06), on fresh seeds, decides the plan's version, and its
+# verdicts are the ones the study stands by.
 
 # %%
 display(Markdown("\n".join(["| family | claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | detectable |",

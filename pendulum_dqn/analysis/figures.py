@@ -275,6 +275,7 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
     axes[1].set_ylabel("θ̇ (rad/s)")
     axes[2].step(time[:-1], rollout.torques(pendulum)[index], where="post", color="#e07b00")
     axes[2].set_ylabel("torque u (N·m)")
+    axes[2].set_ylim(-1.1 * pendulum.max_torque, 1.1 * pendulum.max_torque)  # the whole range: a constant looks flat
     axes[3].step(time[1:], rollout.rewards[index], where="pre", color="#7d3c98")
     axes[3].set_ylabel("reward")
     axes[3].set_xlabel("time (s)")

@@ -68,9 +68,14 @@ def comparison_sentence(study: Study, variant: str, optimum: float) -> str:
     difference = np.array([by_seed[variant][s] - by_seed["standard"][s] for s in seeds])
     low, high = t_interval(difference)
     side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
+    spread, standard_spread = (float(np.std(study.scores(group, "final"), ddof=1)) for group in (variant, "standard"))
+    fell, standard_fell = (group_collapse(study, group) for group in (variant, "standard"))
     return (text + f"; against standard on the {len(seeds)} seeds they share it differs by "
             f"{numbers.signed(difference.mean())} [{numbers.signed(low)}, {numbers.signed(high)}], an interval "
-            f"{side} 0 (a reading, not a test: 06 and 07 test it).")
+            f"{side} 0. Its seeds spread by σ = {numbers.plain(spread)} (standard's {numbers.plain(standard_spread)}), "
+            f"and {fell['count']} of {fell['n']} collapse (standard's {standard_fell['count']} of "
+            f"{standard_fell['n']}): read the expectation above against these. A reading, not a test: 06 and 07 "
+            "test the claims.")
 
 
 def config_table(config, fields) -> str:

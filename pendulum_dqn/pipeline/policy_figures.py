@@ -27,7 +27,7 @@ def policy_figures(view: PolicyView, stem: str | Path, *, grid_resolution: int =
         "density": density,
         "visitation": figures.visitation_heatmap(
             density, grid,
-            title=f"{view.name}: states visited in {visitation_episodes} greedy episodes",
+            title=f"{view.name}:\nstates visited in {visitation_episodes} greedy episodes",
             out=f"{stem}-visitation"),
         "trajectory": figures.trajectory_plot(rollout, title=f"{view.name}: from hanging down at rest",
                                               out=f"{stem}-trajectory"),
