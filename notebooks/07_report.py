@@ -66,10 +66,10 @@ course_levels = {test.arms[0]: test.rule.target for test in phase2_plan.TESTS
                  if test.family == "course" and len(test.arms) == 1}  # the course's "roughly x"
 above = {arm: level for arm, level in course_levels.items() if level > summary["optimum"]["optimum"]}
 if above:
-    display(Markdown("The course's " + ", ".join(f"\"roughly {numbers.setting(level)}\" for {arm}"
-                                               for arm, level in above.items())
+    display(Markdown("The level the course gives " + ", ".join(
+        f"{arm} (\"roughly {numbers.setting(level)}\")" for arm, level in above.items())
                      + " lies above the 100-step optimum of the test states, "
-                     f"{numbers.plain(summary['optimum']['optimum'])}: no policy could average it there."))
+                     f"{numbers.plain(summary['optimum']['optimum'])}: no policy could average that level there."))
 if summary["phase2"]["planned"]:  # the same claim, two verdicts: say why they differ
     display(Markdown(narration.two_shares_sentence(summary["gap"], summary["phase2"], summary["optimum"]["optimum"])))
 
