@@ -55,6 +55,7 @@ def swing_up_sentence(study: Study, variant: str) -> str:
 def comparison_sentence(study: Study, variant: str, optimum: float) -> str:
     """A variant's final test score against standard's on the seeds they share (the paired difference
     with its 95% t-interval) and against the optimal controller's ``optimum`` on the same test states."""
+    from .claims import paired
     from .statistics import t_interval
 
     final = study.scores(variant, "final")
@@ -63,14 +64,13 @@ def comparison_sentence(study: Study, variant: str, optimum: float) -> str:
             "the same test states")
     if variant == "standard" or "standard" not in study.groups:
         return text + "."
-    seeds = sorted(set(study.seeds(variant)) & set(study.seeds("standard")))
-    by_seed = {group: dict(zip(study.seeds(group), study.scores(group, "final"))) for group in (variant, "standard")}
-    difference = np.array([by_seed[variant][s] - by_seed["standard"][s] for s in seeds])
+    scores, standard = paired(study, variant, "standard", score="final")  # the ablation's variants share seeds
+    difference = scores - standard
     low, high = t_interval(difference)
     side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
-    spread, standard_spread = (float(np.std(study.scores(group, "final"), ddof=1)) for group in (variant, "standard"))
+    spread, standard_spread = (float(np.std(values, ddof=1)) for values in (scores, standard))
     fell, standard_fell = (group_collapse(study, group) for group in (variant, "standard"))
-    return (text + f"; against standard on the {len(seeds)} seeds they share it differs by "
+    return (text + f"; against standard on the {len(difference)} seeds they share it differs by "
             f"{numbers.signed(difference.mean())} [{numbers.signed(low)}, {numbers.signed(high)}], an interval "
             f"{side} 0. Its seeds spread by σ = {numbers.plain(spread)} (standard's {numbers.plain(standard_spread)}), "
             f"and {fell['count']} of {fell['n']} collapse (standard's {standard_fell['count']} of "
@@ -79,21 +79,11 @@ def comparison_sentence(study: Study, variant: str, optimum: float) -> str:
 
 
 def config_table(config, fields) -> str:
-    """A Markdown table of ``config``'s ``fields`` and their values, each with the first paragraph of its
-    docstring in agent/config.py (what it is and where its value comes from)."""
-    import ast
-    import inspect
+    """A Markdown table of ``config``'s ``fields`` and their values, each with its docstring in
+    agent/config.py (what it is and where its value comes from)."""
+    from ..agent.config import field_docs
 
-    from ..agent import config as config_module
-
-    notes, tree = {}, ast.parse(inspect.getsource(config_module))
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ClassDef) and node.name == type(config).__name__:
-            for first, second in zip(node.body, node.body[1:]):
-                if isinstance(first, ast.AnnAssign) and isinstance(second, ast.Expr) and \
-                        isinstance(second.value, ast.Constant) and isinstance(second.value.value, str):
-                    notes[first.target.id] = " ".join(second.value.value.strip().split("\n\n")[0].split())
-    rows = []
+    notes, rows = field_docs(type(config)), []
     for name in fields:
         value = getattr(config, name)
         shown = numbers.setting(value) if isinstance(value, float) else numbers.plain(value) \

@@ -33,26 +33,23 @@ PLAIN_FIGURES = 4
 float's full length. The report's macros (:func:`tex`) keep the decimals they ask for."""
 
 
-def plain(value, digits: int = 2) -> str:
-    """``value`` for Markdown and prose to ``digits`` decimals, fewer where that would pass
-    :data:`PLAIN_FIGURES` significant digits: 'n/a' when missing, '−0.25' with a Unicode minus,
+def plain(value, digits: int = 2, figures: int = PLAIN_FIGURES) -> str:
+    """``value`` for Markdown and prose to ``digits`` decimals, fewer where that would pass ``figures``
+    significant digits: 'n/a' when missing, '−0.25' with a Unicode minus,
     '−135.9', '1,000' for a count."""
     if isinstance(value, numbers.Real) and not isinstance(value, (bool, numbers.Integral)) and math.isfinite(value) \
             and value:
-        digits = max(0, min(digits, PLAIN_FIGURES - 1 - math.floor(math.log10(abs(value)))))
+        digits = max(0, min(digits, figures - 1 - math.floor(math.log10(abs(value)))))
     text = _rounded(value, digits)
     if text is None:
         return "n/a"
     return "−" + text[1:] if text.startswith("-") else text
 
 
-def significant(value, figures: int = 4, most_decimals: int = 3) -> str:
-    """``value`` for prose to ``figures`` significant digits but at most ``most_decimals`` decimals, never
-    in powers of ten: 12.684 → '12.68', −151.38 → '−151.4', 0.012345 → '0.012', 0.001044 → '0.001'."""
-    if value is None or not math.isfinite(value):
-        return "n/a"
-    magnitude = math.floor(math.log10(abs(value))) if value else 0
-    return plain(float(value), min(most_decimals, max(0, figures - 1 - magnitude)))
+def significant(value, figures: int = PLAIN_FIGURES, most_decimals: int = 3) -> str:
+    """:func:`plain` at up to ``most_decimals`` decimals and ``figures`` significant digits, for prose
+    whose numbers vary in size: 12.684 → '12.68', −151.38 → '−151.4', 0.012345 → '0.012'."""
+    return plain(value, most_decimals, figures)
 
 
 def signed(value, digits: int = 2) -> str:

@@ -142,6 +142,7 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
 def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
     """The training's multiply-adds, the bound of this machine's cores (measured now), its wall time
     and its share of the bound, as a line and a record; or why there is no share (and no record)."""
+    from ..storage.store import current_commit
     from ..training.executor import where_it_ran
     from ..training.native.build import NativeBuildError
     from ..training.native.throughput import efficiency_line, fma_bound, run_multiply_adds
@@ -158,19 +159,8 @@ def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
         return f"efficiency: not measured ({error})", None
     record = {"runs": sum(len(one.specs) for one in passes), "multiply_adds": multiply_adds, "seconds": seconds,
               "bound": bound, "cores": cores, "share": multiply_adds / bound / seconds,
-              "commit": git_commit(), "machine": where_it_ran()}
+              "commit": current_commit(), "machine": where_it_ran()}
     return "efficiency: " + efficiency_line(multiply_adds, seconds, bound, cores), record
-
-
-def git_commit() -> str | None:
-    """The checkout's HEAD, or None outside a git checkout."""
-    import subprocess
-
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=CHECKOUT, capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
 
 
 def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False,
