@@ -41,9 +41,9 @@ def replication_sentence(replication: dict) -> str:
     both = statistics.median(row["pairs_both_decided"]["share"] for row in rows)
     opposite = max(row["pairs_opposite"]["share"] for row in replication["rows"])
     return (f"Two disjoint {size}-seed draws of the study agree on a course claim's verdict in a median "
-            f"{numbers.plain(100 * statistics.median(agree), 0)}% of pairs ({numbers.plain(100 * min(agree), 0)}% "
-            f"to {numbers.plain(100 * max(agree), 0)}% across claims; both decided in a median "
-            f"{numbers.plain(100 * both, 0)}%); at most {numbers.plain(100 * opposite, 1)}% of pairs, at any size "
+            f"{numbers.percent(statistics.median(agree), 0)}% of pairs ({numbers.percent(min(agree), 0)}% "
+            f"to {numbers.percent(max(agree), 0)}% across claims; both decided in a median "
+            f"{numbers.percent(both, 0)}%); at most {numbers.percent(opposite, 1)}% of pairs, at any size "
             "and protocol, decided in opposite directions.")
 
 
@@ -58,16 +58,16 @@ def findings(data: dict) -> list[str]:
     readout = arms["standard"]["10"]
     others = [arms[arm]["10"]["median"] for arm in ("no-target", "no-replay", "no-replay-no-target") if arm in arms]
     return [
-        f"Standard DQN ends at {_estimate(standard)}, {numbers.plain(100 * standard['measured'] / optimum, 0)}% of the "
+        f"Standard DQN ends at {_estimate(standard)}, {numbers.percent(standard['measured'] / optimum, 0)}% of the "
         f"optimum ({numbers.plain(optimum)}, the 100-step optimal return of the test states): the course's "
         f"\"roughly 13\" {standard['verdict']}.",
         f"Replay's main effect is {_estimate(replay)}: \"replay is critical\" {replay['verdict']}. No-target against "
         f"standard differs by {_estimate(similar)}: \"similar\" {similar['verdict']}; the target network's main effect "
         f"is {_estimate(target)}: \"no significant impact\" {target['verdict']}.",
         f"The configuration phase 1 predicted best beats the course's by {_estimate(over)} on the same seeds "
-        f"({over['verdict']}), closing {numbers.plain(100 * closed['estimate'], 0)}% "
-        f"{numbers.interval([100 * v for v in closed['ci95']], 0)} of its gap to the optimum; it reaches "
-        f"{numbers.plain(100 * share['measured'] / optimum, 1)}% of the optimum, so \"≥ 95%\" {share['verdict']}.",
+        f"({over['verdict']}), closing {numbers.percent(closed['estimate'], 0)}% "
+        f"{numbers.percent_interval(closed['ci95'], 0)} of its gap to the optimum; it reaches "
+        f"{numbers.percent(share['measured'] / optimum, 1)}% of the optimum, so \"≥ 95%\" {share['verdict']}.",
         f"Where \"13\" may have come from (a description): the best 10-episode moving average of a standard run's "
         f"training returns has a median of {numbers.plain(readout['median'])}, and {readout['reaching']} of "
         f"{readout['runs']} runs reach 12.5; the other variants' medians lie from {numbers.plain(min(others))} to "
