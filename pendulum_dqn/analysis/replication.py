@@ -119,12 +119,17 @@ def t_decisions(rule: Rule, sets: np.ndarray) -> list[dict]:
     return decisions(rule, mean - half, mean + half, p_holds, p_not)
 
 
+COUNT_BLOCK = 1 << 20
+"""Elements of (sets, seeds, resamples) that ``iqm_draws`` holds at once: a block stays in cache."""
+
+
 @functools.cache
 def resample_counts(n: int, resamples: int, seed: int) -> np.ndarray:
-    """How often each of n seeds appears in each of ``robust.iqm_interval``'s resamples (resamples, n)."""
-    counts = np.zeros((resamples, n))
+    """How often each of n seeds appears in each of ``robust.iqm_interval``'s resamples (n, resamples),
+    as small integers (they are at most n)."""
+    counts = np.zeros((resamples, n), dtype=np.int8 if n < 128 else np.int32)
     np.add.at(counts, (np.arange(resamples)[:, None], np.random.default_rng(seed).integers(0, n, (resamples, n))), 1)
-    return counts
+    return np.ascontiguousarray(counts.T)
 
 
 def iqm_draws(sets: np.ndarray, resamples: int, seed: int = BOOTSTRAP_SEED) -> np.ndarray:
@@ -133,18 +138,27 @@ def iqm_draws(sets: np.ndarray, resamples: int, seed: int = BOOTSTRAP_SEED) -> n
 
     A resample is the set's values with counts; sorted, it keeps the middle positions [lo, hi) that
     ``scipy.stats.trim_mean`` keeps, so each sorted value weighs the overlap of its run of
-    positions with them: no resample is sorted, and the result equals trim_mean's to rounding."""
+    positions with them: no resample is sorted, and the result equals trim_mean's to rounding.
+    The weights are integers, computed in blocks of sets (COUNT_BLOCK) in the counts' own type."""
     sets = np.asarray(sets, dtype=np.float64)
     n = sets.shape[1]
-    counts = resample_counts(n, resamples, seed)
+    counts = resample_counts(n, resamples, seed)  # (n, resamples)
     lo = int(0.25 * n)
     hi = n - lo
     order = np.argsort(sets, axis=1, kind="stable")  # (D, n)
     ordered = np.take_along_axis(sets, order, axis=1)
-    sorted_counts = counts[:, order].transpose(1, 0, 2)  # (D, resamples, n): counts in each set's sorted order
-    ends = np.cumsum(sorted_counts, axis=2)
-    weights = np.clip(np.minimum(ends, hi) - np.maximum(ends - sorted_counts, lo), 0, None)
-    return np.einsum("drn,dn->dr", weights, ordered) / (hi - lo)
+    result = np.empty((len(sets), resamples))
+    rows = max(1, COUNT_BLOCK // (n * resamples))
+    for start in range(0, len(sets), rows):
+        block = slice(start, start + rows)
+        sorted_counts = counts[order[block]]  # (d, n, resamples): counts in each set's sorted order
+        ends = sorted_counts.copy()  # their running sums over the sorted positions: a loop over n is
+        for position in range(1, n):  # many times faster than np.cumsum along a middle axis
+            np.add(ends[:, position], ends[:, position - 1], out=ends[:, position])
+        weights = np.minimum(ends, hi) - np.maximum(ends - sorted_counts, lo)
+        np.maximum(weights, 0, out=weights)
+        result[block] = np.einsum("drn,dn->dr", weights.transpose(0, 2, 1).astype(np.float64), ordered[block])
+    return result / (hi - lo)
 
 
 def _above(draws: np.ndarray, bound: float) -> np.ndarray:
