@@ -58,19 +58,16 @@ def q_learning_stepping(episodes: int, repeats: int) -> dict[str, float]:
 
 
 def value_iteration_sweep(repeats: int) -> dict[str, float]:
-    from pendulum_dqn.baselines.model import PeriodicGrid, model_step
-    from pendulum_dqn.baselines.value_iteration import SPEED_LIMIT, expectation_matrix
+    from pendulum_dqn.baselines.model import PeriodicGrid, grid_transitions
+    from pendulum_dqn.baselines.value_iteration import SPEED_LIMIT, backup, expectation_matrix
     from pendulum_dqn.env.dynamics import PendulumConfig
 
     grid = PeriodicGrid(201, 201, SPEED_LIMIT)
-    next_states, rewards = model_step(grid.nodes(), PendulumConfig())
-    successors, weights = grid.interpolation(next_states)
-    n_states, n_actions, _ = successors.shape
-    expectation = expectation_matrix(successors, weights)  # what bellman_iterate sweeps with
-    values = np.random.default_rng(0).normal(size=n_states)
-    return {"sparse_ms": fastest(lambda: (rewards + 0.95 * (expectation @ values).reshape(n_states, n_actions))
-                                 .max(-1), repeats) * 1e3,
-            "gather_ms": fastest(lambda: (rewards + 0.95 * (values[successors] * weights).sum(-1)).max(-1),
+    successors, weights, rewards = grid_transitions(grid, PendulumConfig())  # (A, N, 4), (A, N, 4), (A, N)
+    expectation = expectation_matrix(successors, weights)  # what value iteration sweeps with
+    values = np.random.default_rng(0).normal(size=rewards.shape[1])
+    return {"sparse_ms": fastest(lambda: backup(expectation, rewards, values, 0.95), repeats) * 1e3,
+            "gather_ms": fastest(lambda: (rewards + 0.95 * (values[successors] * weights).sum(-1)).max(0),
                                  repeats) * 1e3}
 
 

@@ -10,7 +10,7 @@ from pendulum_dqn.agent.streams import evaluation_states
 from pendulum_dqn.agent.tabular import TABLE, QLearningConfig, TabularGrid, tabular_policy
 from pendulum_dqn.analysis.evaluation import rollouts
 from pendulum_dqn.analysis.tables import ablation_summaries
-from pendulum_dqn.baselines.model import PeriodicGrid, model_step
+from pendulum_dqn.baselines.model import PeriodicGrid, grid_transitions, model_step
 from pendulum_dqn.baselines.q_learning import GROUP, q_learning
 from pendulum_dqn.baselines.results import (
     load_optimal,
@@ -58,6 +58,17 @@ def test_bellman_sparse_sweeps_equal_the_plain_gather_bit_for_bit():
         values = (rewards + 0.9 * (values[successors] * weights).sum(-1)).max(-1)
         fast, made, _ = bellman_iterate(rewards, successors, weights, gamma=0.9, tolerance=0.0, max_iterations=sweeps)
         assert made == sweeps and np.array_equal(fast, values)
+
+
+def test_grid_transitions_in_blocks_are_one_model_step_on_every_node():
+    """The blocked, action-major transitions against model_step and interpolation on all nodes at
+    once, bit for bit, with blocks that do not divide the nodes."""
+    grid, pendulum = PeriodicGrid(12, 7, 20.0), PendulumConfig()
+    next_states, rewards = model_step(grid.nodes(), pendulum)
+    indices, weights = grid.interpolation(next_states)
+    blocked = grid_transitions(grid, pendulum, block=5)
+    for fast, plain in zip(blocked, (indices.transpose(1, 0, 2), weights.transpose(1, 0, 2), rewards.T)):
+        assert np.array_equal(fast, plain)
 
 
 def test_interpolation_is_exact_for_linear_speed_and_periodic_angle():

@@ -26,8 +26,8 @@ import numpy as np
 from ..env.dynamics import PendulumConfig, discounted_sum, step_states
 from ..storage.atomic import write_atomically, write_npz
 from .ceiling import richardson
-from .model import PeriodicGrid, model_step
-from .value_iteration import SPEED_LIMIT, expectation_matrix
+from .model import PeriodicGrid, grid_transitions, model_step
+from .value_iteration import SPEED_LIMIT, backup, expectation_matrix
 
 
 def halving_grids(coarsest: int, count: int) -> tuple[tuple[int, int], ...]:
@@ -39,13 +39,12 @@ def halving_grids(coarsest: int, count: int) -> tuple[tuple[int, int], ...]:
 def backward_induction(grid: PeriodicGrid, gamma: float, steps: int, pendulum: PendulumConfig = PendulumConfig()
                        ) -> np.ndarray:
     """V_0, ..., V_steps at the grid's nodes; (steps + 1, n_nodes), V_0 = 0."""
-    next_states, rewards = model_step(grid.nodes(), pendulum)  # (N, A, 2), (N, A)
-    indices, weights = grid.interpolation(next_states)
-    expectation = expectation_matrix(indices, weights)
-    n_nodes, n_actions = rewards.shape
-    values = np.zeros((steps + 1, n_nodes))
+    successors, weights, rewards = grid_transitions(grid, pendulum)  # (A, N, 4), (A, N, 4), (A, N)
+    expectation = expectation_matrix(successors, weights)
+    del successors, weights
+    values = np.zeros((steps + 1, rewards.shape[1]))
     for k in range(1, steps + 1):
-        values[k] = (rewards + gamma * (expectation @ values[k - 1]).reshape(n_nodes, n_actions)).max(-1)
+        backup(expectation, rewards, values[k - 1], gamma, out=values[k])
     return values
 
 

@@ -13,6 +13,9 @@ import numpy as np
 
 from ..env.dynamics import PendulumConfig, reward_of_state, rk4_step, torque_of_action, wrap_angle
 
+NODE_BLOCK = 1 << 14
+"""Nodes whose transitions ``grid_transitions`` computes at once: RK4's temporaries for them stay in cache."""
+
 
 def model_step(states: np.ndarray, pendulum: PendulumConfig) -> tuple[np.ndarray, np.ndarray]:
     """Every action from every state: next states (N, A, 2) and rewards (N, A), both float64."""
@@ -65,3 +68,26 @@ class PeriodicGrid:
         """Bilinear interpolation of node values (n_nodes,) at states (..., 2)."""
         indices, weights = self.interpolation(states)
         return (values[indices] * weights).sum(-1)
+
+
+def grid_transitions(grid: PeriodicGrid, pendulum: PendulumConfig, block: int = NODE_BLOCK
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every action from every node of ``grid``, action-major: the four nodes around each next state
+    (A, N, 4), their bilinear weights (A, N, 4) and the rewards (A, N).
+
+    ``model_step`` and ``PeriodicGrid.interpolation`` run on a block of nodes at a time. They work
+    element by element, so the values are those of one call on all nodes, at a fraction of the
+    memory traffic. Action-major rows let a Bellman backup take its maximum over A contiguous
+    vectors (``value_iteration.backup``)."""
+    nodes = grid.nodes()
+    n_actions = pendulum.n_actions
+    successors = np.empty((n_actions, len(nodes), 4), dtype=np.int64)
+    weights = np.empty((n_actions, len(nodes), 4))
+    rewards = np.empty((n_actions, len(nodes)))
+    for start in range(0, len(nodes), block):
+        part = slice(start, start + block)
+        next_states, rewards_part = model_step(nodes[part], pendulum)  # (b, A, 2), (b, A)
+        indices, weights_part = grid.interpolation(next_states)  # (b, A, 4) each
+        successors[:, part], weights[:, part] = indices.transpose(1, 0, 2), weights_part.transpose(1, 0, 2)
+        rewards[:, part] = rewards_part.T
+    return successors, weights, rewards

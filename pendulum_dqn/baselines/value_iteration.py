@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 
 from ..env.dynamics import PendulumConfig
-from .model import PeriodicGrid, model_step
+from .model import PeriodicGrid, grid_transitions, model_step
 
 SPEED_LIMIT = 20.0
 """Grid range of θ̇: beyond the ±15 penalty bound, so the value of breaking it is resolved."""
@@ -44,7 +44,8 @@ class ValueIterationResult:
 
 
 def expectation_matrix(successors: np.ndarray, weights: np.ndarray):
-    """The sparse (N·A, N) matrix whose product with V (N,) is E[V(s')] of every (s, a), row s·A + a.
+    """The sparse (A·N, N) matrix whose product with V (N,) is E[V(s')] of every (s, a), row a·N + s,
+    from action-major successors and weights (A, N, K).
 
     One sparse product a sweep is a few times faster than gathering values[successors] and
     summing (benchmarks/bench_components.py times both); each row adds its K terms in the same
@@ -52,10 +53,34 @@ def expectation_matrix(successors: np.ndarray, weights: np.ndarray):
     """
     from scipy import sparse
 
-    n_states, n_actions, n_successors = successors.shape
+    n_actions, n_states, n_successors = successors.shape
     return sparse.csr_matrix(
         (weights.reshape(-1), successors.reshape(-1), np.arange(0, successors.size + 1, n_successors)),
-        shape=(n_states * n_actions, n_states))
+        shape=(n_actions * n_states, n_states))
+
+
+def backup(expectation, rewards: np.ndarray, values: np.ndarray, gamma: float, out: np.ndarray | None = None
+           ) -> np.ndarray:
+    """One Bellman optimality backup, max_a [r(s, a) + γ E[V(s')]], from the action-major
+    ``expectation`` (A·N, N) and rewards (A, N); (N,). In place on the product, which is the same
+    arithmetic as r + γ·(E V): IEEE addition commutes."""
+    action_values = expectation @ values
+    action_values *= gamma
+    action_values += rewards.reshape(-1)
+    return action_values.reshape(rewards.shape).max(axis=0, out=out)
+
+
+def iterate(expectation, rewards: np.ndarray, *, gamma: float, tolerance: float, max_iterations: int
+            ) -> tuple[np.ndarray, int, float]:
+    """Backups from V = 0 until the sup-norm change < tolerance: V (N,), the sweeps made, the last change."""
+    values = np.zeros(rewards.shape[1])
+    residual, iteration = np.inf, 0
+    while iteration < max_iterations and residual >= tolerance:
+        iteration += 1
+        updated = backup(expectation, rewards, values, gamma)
+        residual = float(np.abs(updated - values).max())
+        values = updated
+    return values, iteration, residual
 
 
 def bellman_iterate(rewards: np.ndarray, successors: np.ndarray, weights: np.ndarray, *, gamma: float,
@@ -69,16 +94,9 @@ def bellman_iterate(rewards: np.ndarray, successors: np.ndarray, weights: np.nda
     Returns:
         V (N,), the sweeps made, and the last sweep's sup-norm change.
     """
-    n_states, n_actions, _ = successors.shape
-    expectation = expectation_matrix(successors, weights)
-    values = np.zeros(n_states)
-    residual, iteration = np.inf, 0
-    while iteration < max_iterations and residual >= tolerance:
-        iteration += 1
-        updated = (rewards + gamma * (expectation @ values).reshape(n_states, n_actions)).max(-1)
-        residual = float(np.abs(updated - values).max())
-        values = updated
-    return values, iteration, residual
+    expectation = expectation_matrix(successors.transpose(1, 0, 2).copy(), weights.transpose(1, 0, 2).copy())
+    return iterate(expectation, np.ascontiguousarray(rewards.T), gamma=gamma, tolerance=tolerance,
+                   max_iterations=max_iterations)
 
 
 def value_iteration(*, n_theta: int, n_thetadot: int, gamma: float, pendulum: PendulumConfig = PendulumConfig(),
@@ -87,9 +105,8 @@ def value_iteration(*, n_theta: int, n_thetadot: int, gamma: float, pendulum: Pe
     if not 0 < gamma < 1:
         raise ValueError(f"value iteration needs 0 < gamma < 1, got {gamma}")
     grid = PeriodicGrid(n_theta, n_thetadot, SPEED_LIMIT)
-    next_states, rewards = model_step(grid.nodes(), pendulum)  # (N, A, 2), (N, A)
-    indices, weights = grid.interpolation(next_states)  # (N, A, 4) each
-    values, iterations, residual = bellman_iterate(rewards, indices, weights, gamma=gamma, tolerance=tolerance,
-                                                   max_iterations=max_iterations)
+    successors, weights, rewards = grid_transitions(grid, pendulum)  # (A, N, 4), (A, N, 4), (A, N)
+    values, iterations, residual = iterate(expectation_matrix(successors, weights), rewards, gamma=gamma,
+                                           tolerance=tolerance, max_iterations=max_iterations)
     return ValueIterationResult(grid=grid, values=values, iterations=iterations, residual=residual, gamma=gamma,
                                 pendulum=pendulum)
