@@ -307,6 +307,40 @@ def test_the_animation_plays_four_panels_in_step(tmp_path):
         assert movie.n_frames == episode.states.shape[1] and movie.size == (480, 544)
 
 
+def test_blitted_frames_are_full_draws_of_each_frame():
+    """The animation draws its background once and its moving artists per frame: each frame's pixels
+    equal a full draw of the figure at that frame."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(2.0, 2.0), dpi=50)
+    FigureCanvasAgg(figure)
+    axis = figure.subplots()
+    axis.set_xlim(-1, 1)
+    axis.set_ylim(-1, 1)
+    axis.fill_between([-1, 1], -0.2, 0.2, color="#2a9d4b", alpha=0.2)
+    (line,) = axis.plot([], [], linewidth=3)
+    label = axis.text(0.0, -0.8, "", ha="center")
+    axis.axis("off")  # as in the animation: no spine or tick to draw above the moving line
+
+    def draw(frame):
+        line.set_data([0.0, np.sin(frame)], [0.0, np.cos(frame)])
+        label.set_text(f"frame {frame}")
+        return [line, label]
+
+    blitted = figures._blitted_frames(figure, draw, 4)
+    for artist in (line, label):
+        artist.set_animated(False)
+    for frame, image in enumerate(blitted):
+        draw(frame)
+        buffer = io.BytesIO()
+        figure.savefig(buffer, format="rgba", dpi=figure.dpi)
+        full = np.frombuffer(buffer.getbuffer(), np.uint8).reshape(image.size[1], image.size[0], 4)[..., :3]
+        assert np.array_equal(np.asarray(image), full)
+
+
 def study_config():
     from pendulum_dqn.agent.config import DQNConfig
 

@@ -13,7 +13,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-from matplotlib import animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
@@ -330,14 +329,36 @@ def pendulum_animation(rollouts: Rollouts | dict[str, Rollouts], path: str | Pat
                            f"reward so far {numbers.plain(earned[step] + 0.0, 0)}")  # + 0.0: no −0
         return [artist for panel in drawn for artist in panel[:3]]
 
-    movie = animation.FuncAnimation(figure, draw, frames=max(len(panel[3]) for panel in drawn), blit=False)
+    frames = _blitted_frames(figure, draw, max(len(panel[3]) for panel in drawn))
+    gif = io.BytesIO()  # as matplotlib's PillowWriter saves its frames
+    frames[0].save(gif, format="GIF", save_all=True, append_images=frames[1:],
+                   duration=int(1000 / round(1 / pendulum.dt)), loop=0)
     path = Path(path)
-    buffer_path = path.with_name(f".{path.name}.partial.gif")
-    movie.save(buffer_path, writer=animation.PillowWriter(fps=round(1 / pendulum.dt)))
-    data = buffer_path.read_bytes()
-    buffer_path.unlink()
-    write_atomically(path, lambda handle: handle.write(data))
+    write_atomically(path, lambda handle: handle.write(gif.getvalue()))
     return path
+
+
+def _blitted_frames(figure: Figure, draw, count: int) -> list:
+    """Frames 0 … count − 1 as RGB images: the figure without the artists ``draw(frame)`` moves is
+    drawn once, then each frame restores it and draws only those artists (blitting), where a full
+    draw of every frame costs several times as much. The frames are those full draws wherever the
+    moving artists lie above every static artist they cross, as the pendulum's do."""
+    from PIL import Image
+
+    moving = draw(0)
+    for artist in moving:
+        artist.set_animated(True)  # left out of the full draw, so the background holds none of them
+    canvas = figure.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(figure.bbox)
+    frames = []
+    for frame in range(count):
+        canvas.restore_region(background)
+        for artist in draw(frame):
+            figure.draw_artist(artist)
+        frames.append(Image.frombuffer("RGBA", canvas.get_width_height(), bytes(canvas.buffer_rgba()), "raw", "RGBA",
+                                       0, 1).convert("RGB"))  # opaque: RGB quantises to the GIF's palette better
+    return frames
 
 
 def _quartile_band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> None:
