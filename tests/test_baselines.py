@@ -62,13 +62,14 @@ def test_bellman_sparse_sweeps_equal_the_plain_gather_bit_for_bit():
 
 def test_grid_transitions_in_blocks_are_one_model_step_on_every_node():
     """The blocked, action-major transitions against model_step and interpolation on all nodes at
-    once, bit for bit, with blocks that do not divide the nodes."""
+    once, bit for bit, with blocks that do not divide the nodes, stepped by the kernel and by NumPy."""
     grid, pendulum = PeriodicGrid(12, 7, 20.0), PendulumConfig()
     next_states, rewards = model_step(grid.nodes(), pendulum)
     indices, weights = grid.interpolation(next_states)
-    blocked = grid_transitions(grid, pendulum, block=5)
-    for fast, plain in zip(blocked, (indices.transpose(1, 0, 2), weights.transpose(1, 0, 2), rewards.T)):
-        assert np.array_equal(fast, plain)
+    for native in (True, False):
+        blocked = grid_transitions(grid, pendulum, block=5, native=native)
+        for fast, plain in zip(blocked, (indices.transpose(1, 0, 2), weights.transpose(1, 0, 2), rewards.T)):
+            assert np.array_equal(fast, plain)
 
 
 def test_interpolation_is_exact_for_linear_speed_and_periodic_angle():

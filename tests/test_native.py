@@ -10,7 +10,7 @@ import torch
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.agent.network import initial_parameters, q_values, stack_parameters
-from pendulum_dqn.baselines import q_learning
+from pendulum_dqn.baselines import model
 from pendulum_dqn.env.dynamics import PendulumConfig, step_states
 from pendulum_dqn.training.native import bindings, build, contract
 from pendulum_dqn.training.protocol import RunSpec
@@ -61,14 +61,14 @@ def test_pendulum_stepper_is_step_states_and_falls_back_without_a_compiler(monke
     before = states.copy()
     expected_states, expected_rewards = step_states(states, actions, PENDULUM)
     for _ in range(2):
-        stepped, rewards = q_learning.pendulum_stepper(PENDULUM)(states, actions)
+        stepped, rewards = model.pendulum_stepper(PENDULUM)(states, actions)
         assert np.array_equal(stepped, expected_states) and np.array_equal(rewards, expected_rewards)
         assert np.array_equal(states, before)  # the input is left alone
 
         def no_compiler(*_):
             raise build.NativeBuildError("no C compiler")
 
-        monkeypatch.setattr(q_learning, "kernel", no_compiler)  # the second pass: NumPy's step
+        monkeypatch.setattr(model, "kernel", no_compiler)  # the second pass: NumPy's step
 
 
 def test_pendulum_step_follows_the_config(kernel):

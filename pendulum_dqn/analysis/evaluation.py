@@ -70,7 +70,7 @@ def rollouts(policy: Policy, initial_states: np.ndarray, pendulum: PendulumConfi
              step=None) -> Rollouts:
     """Run ``policy`` for one episode from each initial state (..., 2) in the NumPy simulator, or
     with ``step(states, actions) → (next states, rewards)`` if given (e.g.
-    ``baselines.q_learning.pendulum_stepper``, the kernel's C step: the same bits)."""
+    ``baselines.model.pendulum_stepper``, the kernel's C step: the same bits)."""
     step = step or (lambda states, actions: step_states(states, actions, pendulum))
     initial_states = np.asarray(initial_states, dtype=np.float64)
     if initial_states.ndim < 2 or initial_states.shape[-1] != 2:

@@ -1,6 +1,7 @@
-"""The known pendulum model on a grid: transitions and bilinear interpolation.
+"""The known pendulum model on a grid: transitions, stepped by NumPy or the kernel's C step, and
+bilinear interpolation.
 
-Used by value iteration and its lookahead policy. θ is periodic; θ̇ is clamped to the
+Used by value iteration and its lookahead policy, backward induction and tabular Q-learning. θ is periodic; θ̇ is clamped to the
 grid's range, so values outside it are those of the edge.
 """
 
@@ -11,7 +12,10 @@ import math
 
 import numpy as np
 
-from ..env.dynamics import PendulumConfig, reward_of_state, rk4_step, torque_of_action, wrap_angle
+from ..agent.config import DQNConfig
+from ..env.dynamics import PendulumConfig, reward_of_state, rk4_step, step_states, torque_of_action, wrap_angle
+from ..training.native.bindings import kernel
+from ..training.native.build import NativeBuildError
 
 NODE_BLOCK = 1 << 14
 """Nodes whose transitions ``grid_transitions`` computes at once: RK4's temporaries for them stay in cache."""
@@ -23,6 +27,30 @@ def model_step(states: np.ndarray, pendulum: PendulumConfig) -> tuple[np.ndarray
     theta, thetadot = rk4_step(states[:, :1], states[:, 1:], torques, pendulum)
     theta = wrap_angle(theta)
     return np.stack([theta, thetadot], axis=-1), reward_of_state(theta, thetadot, pendulum)
+
+
+def pendulum_stepper(pendulum: PendulumConfig, *, native: bool = True):
+    """``step(states (..., 2), actions (...)) → (next states, rewards)`` like ``dynamics.step_states``,
+    through the kernel's C step: the same bits (tests/test_native.py), without NumPy's ~300
+    array operations a call, which dominate on a few dozen states. NumPy's own step if not
+    ``native`` or where the kernel cannot be built (no C compiler)."""
+    def numpy_step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return step_states(states, actions, pendulum)
+
+    if not native:
+        return numpy_step
+    try:
+        compiled = kernel(DQNConfig.hidden_size, pendulum.n_actions, DQNConfig.batch_size)
+    except NativeBuildError:
+        return numpy_step
+
+    def step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        stepped = np.array(states, dtype=np.float64).reshape(-1, 2)  # a copy, stepped in place
+        rewards = compiled.pendulum_steps(stepped, np.ascontiguousarray(actions, dtype=np.int64).reshape(-1),
+                                          pendulum)
+        return stepped.reshape(np.shape(states)), rewards.reshape(np.shape(actions))
+
+    return step
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,23 +98,26 @@ class PeriodicGrid:
         return (values[indices] * weights).sum(-1)
 
 
-def grid_transitions(grid: PeriodicGrid, pendulum: PendulumConfig, block: int = NODE_BLOCK
+def grid_transitions(grid: PeriodicGrid, pendulum: PendulumConfig, block: int = NODE_BLOCK, *, native: bool = True
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every action from every node of ``grid``, action-major: the four nodes around each next state
     (A, N, 4), their bilinear weights (A, N, 4) and the rewards (A, N).
 
-    ``model_step`` and ``PeriodicGrid.interpolation`` run on a block of nodes at a time. They work
-    element by element, so the values are those of one call on all nodes, at a fraction of the
-    memory traffic. Action-major rows let a Bellman backup take its maximum over A contiguous
-    vectors (``value_iteration.backup``)."""
+    ``model_step``'s transitions, stepped by ``pendulum_stepper`` (the kernel's C step where it
+    builds: the same bits, about twice as fast on many states), and interpolated a block of nodes
+    at a time, which keeps the temporaries in cache. Action-major rows let a Bellman backup take
+    its maximum over A contiguous vectors (``value_iteration.backup``)."""
     nodes = grid.nodes()
     n_actions = pendulum.n_actions
+    step = pendulum_stepper(pendulum, native=native)
     successors = np.empty((n_actions, len(nodes), 4), dtype=np.int64)
     weights = np.empty((n_actions, len(nodes), 4))
     rewards = np.empty((n_actions, len(nodes)))
     for start in range(0, len(nodes), block):
         part = slice(start, start + block)
-        next_states, rewards_part = model_step(nodes[part], pendulum)  # (b, A, 2), (b, A)
+        count = len(nodes[part])
+        states = np.broadcast_to(nodes[part, None, :], (count, n_actions, 2))  # (b, A, 2): each node A times
+        next_states, rewards_part = step(states, np.broadcast_to(np.arange(n_actions), (count, n_actions)))
         indices, weights_part = grid.interpolation(next_states)  # (b, A, 4) each
         successors[:, part], weights[:, part] = indices.transpose(1, 0, 2), weights_part.transpose(1, 0, 2)
         rewards[:, part] = rewards_part.T

@@ -18,37 +18,12 @@ from ..agent.schedules import epsilon_at
 from ..agent.streams import RunStreams
 from ..agent.tabular import TABLE, QLearningConfig, greedy_tables_policy
 from ..analysis.evaluation import rollouts
-from ..env.dynamics import PendulumConfig, step_states
-from ..training.native.bindings import kernel
-from ..training.native.build import NativeBuildError
+from ..env.dynamics import PendulumConfig
 from ..training.protocol import EvaluationProtocol, RunResult, RunSpec
+from .model import pendulum_stepper
 
 GROUP = "q-learning"
 """The group of the tabular runs (``RunSpec.group``), in their specs, files and the tables' columns."""
-
-
-def pendulum_stepper(pendulum: PendulumConfig, *, native: bool = True):
-    """``step(states (..., 2), actions (...)) → (next states, rewards)`` like ``dynamics.step_states``,
-    through the kernel's C step: the same bits (tests/test_native.py), without NumPy's ~300
-    array operations a call, which dominate on a few dozen states. NumPy's own step if not
-    ``native`` or where the kernel cannot be built (no C compiler)."""
-    def numpy_step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return step_states(states, actions, pendulum)
-
-    if not native:
-        return numpy_step
-    try:
-        compiled = kernel(DQNConfig.hidden_size, pendulum.n_actions, DQNConfig.batch_size)
-    except NativeBuildError:
-        return numpy_step
-
-    def step(states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        stepped = np.array(states, dtype=np.float64).reshape(-1, 2)  # a copy, stepped in place
-        rewards = compiled.pendulum_steps(stepped, np.ascontiguousarray(actions, dtype=np.int64).reshape(-1),
-                                          pendulum)
-        return stepped.reshape(np.shape(states)), rewards.reshape(np.shape(actions))
-
-    return step
 
 
 class TabularRuns:
