@@ -24,9 +24,22 @@ def test_the_declared_files_give_the_order_of_today(tmp_path):
                                     "notebook 06_phase2"]}  # 07 reads gap.json and phase2.json
     assert needs == {job: waits.get(job, []) for job in declared_jobs(tmp_path.resolve())}
     order = list(needs)
-    assert order[:3] == [*both, "baselines finite-horizon"]  # the longest and most waited for: Dask starts them first
     for job, before in needs.items():
         assert all(order.index(need) < order.index(job) for need in before), job
+
+
+def test_dask_prefers_the_critical_path_and_leaves_short_independent_notebooks_for_last(tmp_path):
+    preferred = reproduce.start_order(reproduce.job_needs(declared_jobs(tmp_path.resolve())))
+    assert preferred[0] == "baselines optimum"  # it heads the longest chain: optimum → 05 → 07
+    assert set(preferred[1:5]) == {"baselines q-learning", "baselines finite-horizon", "notebook 05_gap_study",
+                                   "notebook 06_phase2"}  # what the report's notebook waits for
+    assert preferred[5] == "notebook 07_report"  # before every notebook that nothing waits for
+    assert preferred[-2:] == ["notebook 01_environment", "notebook 02_agent"]  # they wait on nothing
+
+
+def test_the_start_order_follows_chains_then_needs_then_declaration():
+    needs = {"a": [], "b": [], "c": ["a"], "d": ["c"], "e": ["b"]}
+    assert reproduce.start_order(needs) == ["a", "c", "b", "d", "e"]
 
 
 def test_an_undeclared_read_is_refused():

@@ -10,6 +10,8 @@ its confirmation runs, ``phase2/`` phase 2's runs (analysis.phase2_plan), ``base
 
 from __future__ import annotations
 
+import functools
+
 import json
 import shutil
 import time
@@ -88,6 +90,23 @@ def job_needs(files: dict[str, tuple[tuple[str, ...], tuple[str, ...]]],
     return ordered
 
 
+def start_order(needs: dict[str, list[str]]) -> list[str]:
+    """The jobs in the order Dask should prefer them when several can start: first those that head
+    the longest chain of jobs waiting on them (the critical path, in jobs), then, of equal chains,
+    those behind the longest chain of needs (such as the report's notebook, which waits on most and
+    gates the end), then in ``needs``' order. So the last jobs to run are short ones that nothing
+    waits for, and no core idles behind one long job at the end."""
+    waiting = {job: [other for other, before in needs.items() if job in before] for job in needs}
+
+    @functools.cache
+    def chain(job: str, links: str) -> int:
+        return 1 + max((chain(other, links) for other in (waiting[job] if links == "after" else needs[job])),
+                       default=0)
+
+    position = {job: index for index, job in enumerate(needs)}
+    return sorted(needs, key=lambda job: (-chain(job, "after"), -chain(job, "before"), position[job]))
+
+
 def _timed(function, arguments: tuple, _needs: list) -> tuple[float, str]:
     """Run ``function(*arguments)`` once the jobs it needs are done (Dask passes their results
     as ``_needs``); its wall time and outcome."""
@@ -102,8 +121,8 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
 
     The baselines and the notebooks form a small graph, derived by :func:`job_needs` from the
     build files each declares it reads and writes (pipeline/notebooks.py): each task names the
-    tasks it waits for, and Dask starts it when they are done, the two baselines first (they are the
-    longest and the most waited for), side by side. Each job is single-threaded, so on two cores this halves the
+    tasks it waits for, and Dask starts it when they are done; of the jobs that can start, the one
+    first in :func:`start_order`. Each job is single-threaded, so on two cores this halves the
     stage's wall time. The first failure stops the stage: the rest is cancelled, and its error is raised.
     The cluster is always local: the notebooks read and write this machine's build folder.
     """
@@ -123,12 +142,12 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
         if stale.name not in executed:
             stale.unlink()
     with dask_client(None, max(1, workers)) as client:
-        futures = {}
-        for order, name in enumerate(needs):  # a job's needs come first
+        futures, preferred = {}, start_order(needs)
+        for name in needs:  # a job's needs come first
             function, arguments = jobs[name]
             futures[name] = client.submit(_timed, function, arguments, [futures[need] for need in needs[name]],
                                           key=f"{name.replace(' ', '-')}-{time.time_ns()}", pure=False,
-                                          priority=len(jobs) - order)  # Dask starts higher priorities first
+                                          priority=len(jobs) - preferred.index(name))  # higher ones start first
         names = {future.key: name for name, future in futures.items()}
         try:
             for future in as_completed(list(futures.values())):
