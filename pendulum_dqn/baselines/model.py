@@ -1,8 +1,8 @@
 """The known pendulum model on a grid: transitions, stepped by NumPy or the kernel's C step, and
 bilinear interpolation.
 
-Used by value iteration and its lookahead policy, backward induction and tabular Q-learning. θ is periodic; θ̇ is clamped to the
-grid's range, so values outside it are those of the edge.
+Used by value iteration and its lookahead policy, backward induction and tabular Q-learning. θ is
+periodic; θ̇ is clamped to the grid's range, so values outside it are those of the edge.
 """
 
 from __future__ import annotations

@@ -11,7 +11,6 @@ its confirmation runs, ``phase2/`` phase 2's runs (analysis.phase2_plan), ``base
 from __future__ import annotations
 
 import functools
-
 import json
 import shutil
 import time
@@ -107,9 +106,8 @@ def start_order(needs: dict[str, list[str]]) -> list[str]:
     return sorted(needs, key=lambda job: (-chain(job, "after"), -chain(job, "before"), position[job]))
 
 
-def _timed(function, arguments: tuple, _needs: list) -> tuple[float, str]:
-    """Run ``function(*arguments)`` once the jobs it needs are done (Dask passes their results
-    as ``_needs``); its wall time and outcome."""
+def _timed(function, arguments: tuple) -> tuple[float, str]:
+    """Run ``function(*arguments)``; its wall time and outcome."""
     started = time.perf_counter()
     outcome = function(*arguments)
     return time.perf_counter() - started, outcome
@@ -121,8 +119,9 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
 
     The baselines and the notebooks form a small graph, derived by :func:`job_needs` from the
     build files each declares it reads and writes (pipeline/notebooks.py): each task names the
-    tasks it waits for, and Dask starts it when they are done; of the jobs that can start, the one
-    first in :func:`start_order`. Each job is single-threaded, so on two cores this halves the
+    jobs it waits for. A job goes to the cluster when its needs are done and a worker is free: of
+    the jobs that can start, the first in :func:`start_order`, so the order does not rest on how
+    Dask spreads tasks it already holds. Each job is single-threaded, so on two cores this halves the
     stage's wall time. The first failure stops the stage: the rest is cancelled, and its error is raised.
     The cluster is always local: the notebooks read and write this machine's build folder.
     """
@@ -142,19 +141,28 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
         if stale.name not in executed:
             stale.unlink()
     with dask_client(None, max(1, workers)) as client:
-        futures, preferred = {}, start_order(needs)
-        for name in needs:  # a job's needs come first
-            function, arguments = jobs[name]
-            futures[name] = client.submit(_timed, function, arguments, [futures[need] for need in needs[name]],
-                                          key=f"{name.replace(' ', '-')}-{time.time_ns()}", pure=False,
-                                          priority=len(jobs) - preferred.index(name))  # higher ones start first
-        names = {future.key: name for name, future in futures.items()}
+        preferred, done, running, finished = start_order(needs), set(), {}, as_completed()
+
+        def start_ready() -> None:  # fill the free workers with the preferred jobs whose needs are done
+            for name in preferred:
+                if len(running) < max(1, workers) and name not in done and name not in running.values() \
+                        and all(need in done for need in needs[name]):
+                    function, arguments = jobs[name]
+                    future = client.submit(_timed, function, arguments, pure=False,
+                                           key=f"{name.replace(' ', '-')}-{time.time_ns()}")
+                    running[future] = name
+                    finished.add(future)
+
         try:
-            for future in as_completed(list(futures.values())):
+            start_ready()
+            for future in finished:
                 seconds, outcome = future.result()  # a job's PipelineError surfaces here
-                log(f"[{names[future.key]}] done in {seconds:.1f} s{f': {outcome}' if outcome else ''}")
+                name = running.pop(future)
+                done.add(name)
+                log(f"[{name}] done in {seconds:.1f} s{f': {outcome}' if outcome else ''}")
+                start_ready()
         except BaseException:
-            client.cancel(list(futures.values()))
+            client.cancel(list(running))
             raise
 
 
