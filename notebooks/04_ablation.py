@@ -40,6 +40,7 @@ from IPython.display import Image, Markdown, display
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.evaluation import StateGrid
+from pendulum_dqn.analysis.predictions import prediction_table
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import NAMED_STATES, action_values, representative_run, run_view
 from pendulum_dqn.baselines.results import load_optimal, optimal_view
@@ -65,6 +66,21 @@ display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.varia
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
 display(Markdown(narration.comparison_sentence(study, variant, float(optimal.test_discounted_return.mean()))))
+
+# %% [markdown]
+# ## The expectation, read against the runs
+#
+# Each part of the expectation above is a comparison with another variant on the seeds both
+# share: the final score, the seeds' spread σ, the share of seeds that collapse, or the
+# *fluctuation* of the validation curve (its mean distance from its own running median over the
+# first half of training, which a steady rise does not count). A part came out "as predicted"
+# when the 95% interval of the difference lies wholly on the predicted side of 0, "the opposite"
+# when it lies wholly on the other, and "undecided" when it spans 0. This rule is fixed in
+# `analysis/predictions.py`, beside the expectations; it is a reading of phase 1's runs, without
+# a multiplicity correction, and not a test.
+
+# %%
+display(Markdown(prediction_table(study, variant)))
 
 # %% [markdown]
 # ## Learning curves

@@ -16,7 +16,8 @@ from pendulum_dqn.analysis import numbers
 ROOT = Path(__file__).resolve().parents[1]
 READER_TEXT = [*(ROOT / "pendulum_dqn" / "pipeline" / name for name in (
     "macros.py", "latex_tables.py", "phase2_latex.py", "gap_study_report.py", "findings.py", "results_page.py")),
-    *(ROOT / "pendulum_dqn" / "analysis" / name for name in ("narration.py", "tables.py", "sensitivity.py")),
+    *(ROOT / "pendulum_dqn" / "analysis" / name for name in ("narration.py", "predictions.py", "tables.py",
+                                                                    "sensitivity.py")),
     *sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))]
 """Every module that writes numbers into the report, docs/results.md, the README or a notebook's
 Markdown. Not here: figures' tick labels (matplotlib's), progress lines, and the plan's own modules
@@ -33,6 +34,15 @@ def format_specs(path: Path) -> list[str]:
 @pytest.mark.parametrize("path", READER_TEXT, ids=lambda path: path.name)
 def test_numbers_for_readers_go_through_the_one_formatter(path):
     assert format_specs(path) == [], f"{path.name} formats numbers itself; use analysis/numbers.py"
+
+
+def test_a_plans_words_read_without_code_names_roles_or_long_decimals():
+    from pendulum_dqn.analysis.narration import readable
+
+    text = ("replay's main effect (main_effect), the runs that collapse (``collapses_without_replay``), "
+            "as :func:`paired` pairs them (see fluctuation_share), bound 12.0584")
+    assert readable(text) == ("replay's main effect, the runs that collapse, as paired pairs them "
+                              "(see fluctuation_share), bound 12.06")
 
 
 def test_both_scripts_round_alike():

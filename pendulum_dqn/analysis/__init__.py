@@ -23,6 +23,7 @@
 - ``views``: the policy views a figure shows, a network's, a table's or the optimum's
 - ``numbers``: the one formatter: every number a reader sees, in prose or in pdflatex
 - ``narration``: the sentences the notebooks print after their figures
+- ``predictions``: each variant's stated expectation, read against its runs by paired intervals
 - ``figures``: one function per figure
 - ``tables``: the ablation table's values and its Markdown form
 """

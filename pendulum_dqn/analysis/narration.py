@@ -21,9 +21,11 @@ from .views import run_view
 
 def readable(text: str) -> str:
     """A plan's or a docstring's words for a notebook: Sphinx roles (:func:`name`) and reST literals
-    (``x``) as plain names, and every decimal of more than four significant digits rounded to four
-    (the plan's 12.0584 reads 12.06)."""
+    (``x``) as plain names, a code name in brackets after the words it names dropped (the plan's
+    "replay's main effect (main_effect)"), and every decimal of more than four significant digits
+    rounded to four (the plan's 12.0584 reads 12.06)."""
     text = re.sub(r":\w+:`([^`]+)`", r"\1", text)
+    text = re.sub(r"\s*\((?:``)?[a-z]+(?:_[a-z]+)+(?:``)?\)", "", text)
     text = re.sub(r"``([^`]+)``", r"\1", text)
     return re.sub(r"(?<![\w.])\d+\.\d{2,}(?![\w.])",
                   lambda match: numbers.significant(float(match.group(0)))
