@@ -37,6 +37,7 @@ from pendulum_dqn.agent.network import initial_parameters
 from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.agent.replay import BatchedReplay
 from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.protocol import RunSpec
@@ -172,7 +173,5 @@ base = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
 changed = dataclasses.replace(base, **trial)
 tried = Study.from_results(train([RunSpec(name, s, config) for name, config in (("course", base), ("changed", changed))
                                   for s in range(seeds)]))
-display(Markdown("\n".join(
-    ["| seed | the course's final return | the changed one's |", "|---|---|---|"]
-    + [f"| {s} | {numbers.significant(a)} | {numbers.significant(b)} |"
-       for s, a, b in zip(range(seeds), tried.scores("course", "final"), tried.scores("changed", "final"))])))
+display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's final return",
+                                                     "changed": "the changed one's"})))

@@ -42,6 +42,7 @@ from pendulum_dqn.baselines.ceiling import truncation_bound
 from pendulum_dqn.baselines.q_learning import GROUP
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_view
 from pendulum_dqn.env.dynamics import PendulumConfig
+from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
@@ -61,12 +62,7 @@ display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optima
 # return is measured on the held-out test states.
 
 # %%
-changes = [""] + [numbers.significant(c) for c in optimal.refinement_changes()]
-display(Markdown("\n".join(
-    ["| grid | E[V*(s0)] | change | lookahead return on the test states (discounted) |", "|---|---|---|---|"]
-    + [f"| {n}×{n} | {numbers.significant(v)} | {c} | {numbers.significant(r)} |"
-       for n, v, c, r in zip(optimal.resolutions, optimal.expected_start_value, changes,
-                             optimal.test_lookahead_discounted)])))
+display(Markdown(notebook_tables.refinement_table(optimal)))
 limit = optimal.extrapolated()
 if limit is not None:
     display(Markdown(f"Richardson: E[V*(s0)] → **{numbers.significant(limit.limit)}** (observed order "

@@ -38,13 +38,14 @@ import numpy as np
 from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
-from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.predictions import prediction_table
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import NAMED_STATES, action_values, representative_run, run_view
 from pendulum_dqn.baselines.results import load_optimal, optimal_view
 from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
+from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
@@ -204,6 +205,4 @@ short = variant_config(variant, DQNConfig(episodes=try_episodes, eval_every_epis
 configs = {"as studied": short, "changed": dataclasses.replace(short, **trial)}
 tried = Study.from_results([result for name, config in configs.items()  # one batch per config
                             for result in train([RunSpec(name, seed, config) for seed in range(2)])])
-display(Markdown("\n".join(["| seed | as studied | changed |", "|---|---|---|"] + [
-    f"| {seed} | {numbers.significant(a)} | {numbers.significant(b)} |"
-    for seed, a, b in zip(range(2), tried.scores("as studied", "final"), tried.scores("changed", "final"))])))
+display(Markdown(notebook_tables.trial_table(tried, {"as studied": "as studied", "changed": "changed"})))

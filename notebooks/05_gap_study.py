@@ -45,7 +45,7 @@ from pendulum_dqn.agent.factors import CONFIRMATION_GROUP, cell_label
 from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.gap_study import gap_summary
 from pendulum_dqn.baselines.results import load_optimal
-from pendulum_dqn.pipeline import report_inputs
+from pendulum_dqn.pipeline import notebook_tables, report_inputs
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.study_definition import confirmation_cell
 from pendulum_dqn.pipeline.summary import finite
@@ -78,12 +78,7 @@ display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({desig
 # each estimated as one contrast.
 
 # %%
-names = {f["letter"]: f["name"] for f in design["factors"]}
-display(Markdown("\n".join(
-    ["| factor | field | − (course) | + |", "|---|---|---|---|"]
-    + [f"| {f['letter']} = {f['name']} | `{f['field']}` | {f['low']} | {f['high']} |" for f in design["factors"]]
-    + ["", "Two-factor alias chains: "
-       + "; ".join(" = ".join(chain) for chain in design["aliases"]["two_factor_chains"]) + "."])))
+display(Markdown(notebook_tables.factors_table(design)))
 
 # %% [markdown]
 # ## Main effects on the three responses
@@ -99,34 +94,14 @@ display(Markdown("\n".join(
 # power 0.8. The figure draws the unadjusted intervals: read the verdict from the table.
 
 # %%
-rows = ["| response | factor | effect [95% CI] | unadjusted | p | p_Holm | verdict | design power | MDE |",
-        "|---|---|---|---|---|---|---|---|---|"]
-for e in summary["effects"]:
-    low, high = e["ci95"] if e["score"] != "collapse" else [-v for v in reversed(e["ci95"])]  # fewer collapses help
-    unadjusted = "helps" if low > 0 else "hurts" if high < 0 else "—"  # the interval alone
-    rows.append(f"| {e['score']} | {e['label']} | {numbers.effect(e['estimate'], e['ci95'])} | {unadjusted} "
-                f"| {numbers.p_value(e['p'])} | {numbers.p_value(e['p_holm'])} | **{e['verdict']}** "
-                f"| {numbers.plain(e['design_power'])} "
-                f"| {numbers.plain(e['mde'])} |")
-display(Markdown("\n".join(rows)))
+display(Markdown(notebook_tables.effects_table(summary["effects"])))
 
 # %%
 figures.effects_plot(summary["effects"], titles={"final": "final test score", "best": "checkpoint test score",
                                                  "collapse": "collapse rate"}, out=figures_dir / "gap-effects")
 
 # %%
-power = summary["power"]["final"]
-decided = {r: [e for e in summary["effects"] if e["score"] == r and e["verdict"] != "inconclusive"]
-           for r in ("final", "best", "collapse")}
-display(Markdown(" ".join(
-    f"On the {response} {'score' if response != 'collapse' else 'rate'}, "
-    + (", ".join(f"{e['label']} {e['verdict']} ({numbers.signed(e['estimate'])})" for e in found)
-       or "no factor is decided")
-    + "." for response, found in decided.items())
-    + f" Design power at an effect of {numbers.setting(power['effect'])} on the final score: "
-      f"{numbers.plain(power['design_power'])} (MDE {numbers.plain(power['mde'])})"
-    + (": below 0.8, so an inconclusive verdict on the final score says mostly that this design could not "
-       "tell, not that the factor does nothing." if power["design_power"] < 0.8 else ".")))
+display(Markdown(narration.gap_decided_sentence(summary["effects"], summary["power"]["final"])))
 
 # %% [markdown]
 # ## Interactions (exploratory)
@@ -135,9 +110,7 @@ display(Markdown(" ".join(
 # not tested, and a chain's estimate is the sum of its aliased interactions.
 
 # %%
-display(Markdown("\n".join(["| alias chain | effect [95% CI] |", "|---|---|"] + [
-    f"| {' = '.join(i['names'])} | {numbers.effect(i['estimate'], i['ci95'])} |"
-    for i in summary["interactions"]])))
+display(Markdown(notebook_tables.interactions_table(summary["interactions"])))
 display(Markdown(narration.interaction_sentence(summary["interactions"])))
 
 # %% [markdown]

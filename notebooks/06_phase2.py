@@ -52,9 +52,9 @@ phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
+from pendulum_dqn.analysis import figures, numbers, phase2_plan
 from pendulum_dqn.analysis.replication import replication
-from pendulum_dqn.pipeline import results_page
+from pendulum_dqn.pipeline import notebook_tables, results_page
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.phase2_report import phase2_summary
 from pendulum_dqn.pipeline.summary import finite, write_summary
@@ -75,13 +75,7 @@ display(Markdown(
     + f"runs trained at {', '.join(f'{c[:9]} ({n} runs)' for c, n in record['trained_at_commits'].items()) or '—'}."))
 
 # %%
-tests = {test["id"]: test for test in summary["tests"]}  # each planned test: its claim, measure and rule
-rows = ["| claim | measure | phase 1's estimate (the pilot) | the plan's rule |", "|---|---|---|---|"]
-for entry in summary["power"]:
-    test = tests[entry["id"]]
-    rows.append(f"| {test['claim']} | {narration.readable(test['measure'])} | {numbers.plain(entry['pilot_estimate'])} "
-                f"| {narration.readable(test['test'])} |")
-display(Markdown("\n".join(rows)))
+display(Markdown(notebook_tables.pilot_table(summary["tests"], summary["power"])))
 
 # %% [markdown]
 # ## The verdicts
@@ -95,14 +89,7 @@ display(Markdown("\n".join(rows)))
 # at α; a test whose interval decides but whose adjusted p-value is above α is inconclusive.
 
 # %%
-rows = ["| family | claim | estimate | 95% interval | rule | unadjusted | p (Holm) | verdict |",
-        "|---|---|---|---|---|---|---|---|"]
-for test in summary["tests"]:
-    rule = narration.readable(test["test"])
-    rows.append(f"| {test['family']} | {test['claim']} ({narration.readable(test['measure'])}) "
-                f"| {numbers.plain(test['measured'])} | {numbers.interval(test['ci95'])} | {rule} "
-                f"| {test['verdict_unadjusted']} | {numbers.p_value(test['p_holm'])} | **{test['verdict']}** |")
-display(Markdown("\n".join(rows)))
+display(Markdown(notebook_tables.verdict_table(summary["tests"])))
 
 # %% [markdown]
 # Every arm's final scores: each dot a seed, the bar its mean with the 95% t-interval, the shaded
@@ -142,12 +129,7 @@ display(Markdown(f"The confirmed cell closes {numbers.percent(closed['estimate']
 
 # %%
 readout = summary["course_readout"]
-rows = ["| arm | window | median best | runs reaching 12.5 |", "|---|---|---|---|"]
-for arm, windows in readout["arms"].items():
-    for window, entry in windows.items():
-        rows.append(f"| {arm} | {window} episodes | {numbers.plain(entry['median'])} "
-                    f"| {entry['reaching']} of {entry['runs']} |")
-display(Markdown("\n".join(rows)))
+display(Markdown(notebook_tables.readout_table(readout)))
 
 # %% [markdown]
 # ## How often a verdict replicates

@@ -38,7 +38,7 @@ from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_mark
 from pendulum_dqn.analysis.views import representative_run, run_view
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
-from pendulum_dqn.pipeline import findings, report_inputs, results_page
+from pendulum_dqn.pipeline import findings, notebook_tables, report_inputs, results_page
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.summary import load_extension, timing
 from pendulum_dqn.pipeline.summary import summary as study_summary
@@ -124,16 +124,8 @@ display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name,
 # verdicts are the ones the study stands by.
 
 # %%
-display(Markdown("\n".join(["| family | claim | measured [95% CI] | p | p_Holm | unadjusted | verdict | detectable |",
-                            "|---|---|---|---|---|---|---|---|"] + [
-    f"| {c['family']} | {c['name']} | {numbers.plain(c['measured'])} {numbers.interval(c['ci95'])} "
-    f"| {numbers.p_value(c['p'])} | {numbers.p_value(c['p_holm'])} | {c['verdict_unadjusted']} | **{c['verdict']}** | "
-    f"{findings.detectable(c)} |"
-    for c in summary["claims"] + summary["claims_worded"]])))
-changed = [c["name"] for c in summary["claims"] if c["verdict"] != c["verdict_unadjusted"]]
-display(Markdown(f"{sum(c['verdict'] != 'inconclusive' for c in summary['claims'])} of {len(summary['claims'])} "
-                 f"claims are decided after Holm's adjustment; the adjustment leaves "
-                 f"{', '.join(changed) or 'no claim'} inconclusive that its raw interval decided."))
+display(Markdown(notebook_tables.claims_table(summary["claims"] + summary["claims_worded"])))
+display(Markdown(narration.holm_sentence(summary["claims"])))
 
 # %% [markdown]
 # ## The ablation as a 2 × 2
@@ -143,8 +135,7 @@ display(Markdown(f"{sum(c['verdict'] != 'inconclusive' for c in summary['claims'
 
 # %%
 effects = summary["ablation"]["effects"]
-display(Markdown("\n".join(["| effect | estimate [95% CI] |", "|---|---|"] + [
-    f"| {name} | {numbers.effect(e['estimate'], e['ci95'])} |" for name, e in effects.items()])))
+display(Markdown(notebook_tables.ablation_effects_table(effects)))
 display(Markdown(findings.effects_sentence(effects)))
 
 # %% [markdown]
@@ -163,20 +154,10 @@ panels = [{"title": variant, "episodes": study.eval_episodes(variant),
 figures.collapse_plot(panels, optimum=optimal.eval_discounted_return.mean(), out=figures_dir / "collapse")
 
 # %%
-rows = ["| variant | collapsed | rate [95% Wilson CI] | collapse episodes |", "|---|---|---|---|"]
-for v in study.groups:
-    c = summary["collapse"][v]
-    rows.append(f"| {v} | {c['count']}/{c['n']} | {numbers.percent(c['rate'])}% {numbers.percent_interval(c['ci95'])} "
-                f"| {', '.join(str(e) for e in c['episodes'] if e is not None) or '–'} |")
-display(Markdown("\n".join(rows)))
-display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups)))
-episodes = [e for v in study.groups for e in summary["collapse"][v]["episodes"] if e is not None]
-last = study.runs["standard"][0].spec.config.episodes
-late = sum(e >= 0.95 * last for e in episodes)
-display(Markdown(f"{late} of the {len(episodes)} dated collapses fall in the last 5% of training (episode "
-                 f"{numbers.plain(round(0.95 * last))} or later), where one low evaluation is enough: this rule "
-                 "cannot tell a lasting collapse from a last dip. Phase 2's plan (06) counts a collapse "
-                 "only when it persists over a window of evaluations."))
+display(Markdown(notebook_tables.collapse_table(summary["collapse"], study.groups)))
+training_episodes = study.runs["standard"][0].spec.config.episodes
+display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups) + " "
+                 + narration.late_collapse_sentence(summary["collapse"], training_episodes)))
 
 # %% [markdown]
 # ## Inside a collapse (exploratory)
@@ -194,14 +175,7 @@ figures.diagnostics_plot(summary["collapse_diagnostics"], every=every, optimum=o
                          out=figures_dir / "diagnostics")
 
 # %%
-rows = ["| series | collapsed runs: median change (rose) | same windows, runs that kept: median (rose) |",
-        "|---|---|---|"]
-for series, groups in summary["collapse_changes"].items():
-    c, k = groups["collapsed"], groups["kept"]
-    words = {"validation": "the validation return", **findings.MECHANISM_WORDS}.get(series, series)
-    rows.append(f"| {words} | {numbers.signed(c['median'])} "
-                f"({c['rose']}/{c['n']}) | {numbers.signed(k['median'])} ({k['rose']}/{k['n']}) |")
-display(Markdown("\n".join(rows)))
+display(Markdown(notebook_tables.collapse_changes_table(summary["collapse_changes"])))
 display(Markdown(findings.collapse_mechanism_sentence(summary["collapse_changes"])))
 
 # %% [markdown]
@@ -212,11 +186,7 @@ display(Markdown(findings.collapse_mechanism_sentence(summary["collapse_changes"
 
 # %%
 names = {claim["id"]: claim["name"] for claim in summary["claims"]}  # each claim in words
-display(Markdown("\n".join(["| claim | " + " | ".join(f"δ = {m}" for m in summary["verdict_robustness"][0]["margins"])
-                            + " | " + " | ".join(summary["verdict_robustness"][0]["scores"]) + " |",
-                            "|---" * 7 + "|"] + [
-    f"| {names[row['id']]} | " + " | ".join(row["margins"].values()) + " | " + " | ".join(row["scores"].values())
-    + " |" for row in summary["verdict_robustness"]])))
+display(Markdown(notebook_tables.robustness_table(summary["verdict_robustness"], names)))
 display(Markdown(narration.robustness_sentence(summary["verdict_robustness"], names)))
 
 # %% [markdown]
@@ -249,11 +219,7 @@ if summary["extension"] is None:
     display(Markdown("The extension was not run for this build (or was trained by other code)."))
 else:
     rows = summary["continuation"]
-    display(Markdown("\n".join(["| variant | seed | collapsed at 1,000 | checkpoint before | final before "
-                                "| final after | within Δ of its checkpoint |", "|---|---|---|---|---|---|---|"] + [
-        f"| {r['variant']} | {r['seed']} | {r['collapsed']} | {numbers.plain(r['best_before'])} "
-        f"| {numbers.plain(r['final_before'])} | {numbers.plain(r['final_after'])} | {r['recovered']} |"
-        for r in rows])))
+    display(Markdown(notebook_tables.continuation_table(rows)))
     continued = [{"title": variant, "episodes": extension.eval_episodes(variant),
                   "curves": extension.eval_curve(variant, discounted=True),
                   "collapsed": [next(r["collapsed"] for r in rows if r["variant"] == variant and r["seed"] == seed)

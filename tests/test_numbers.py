@@ -15,7 +15,8 @@ from pendulum_dqn.analysis import numbers
 
 ROOT = Path(__file__).resolve().parents[1]
 READER_TEXT = [*(ROOT / "pendulum_dqn" / "pipeline" / name for name in (
-    "macros.py", "latex_tables.py", "phase2_latex.py", "gap_study_report.py", "findings.py", "results_page.py")),
+    "macros.py", "latex_tables.py", "phase2_latex.py", "gap_study_report.py", "findings.py", "results_page.py",
+    "notebook_tables.py")),
     *(ROOT / "pendulum_dqn" / "analysis" / name for name in ("narration.py", "predictions.py", "tables.py",
                                                                     "sensitivity.py")),
     *sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))]

@@ -340,3 +340,39 @@ def variant_why(variant: str) -> str:
     removed, mechanism, expectation = VARIANT_WHY[variant]
     return (f"**What this variant removes.** {removed}\n\n**Why it should matter.** {mechanism}\n\n"
             f"**What to expect** (a prediction, before the results). {expectation}")
+
+
+def gap_decided_sentence(effects: list[dict], power: dict) -> str:
+    """Which factors the gap study decided on each response, and what its design power on the final
+    score says about the rest."""
+    parts = []
+    for response in ("final", "best", "collapse"):
+        found = [e for e in effects if e["score"] == response and e["verdict"] != "inconclusive"]
+        named = ", ".join(f"{e['label']} {e['verdict']} ({numbers.signed(e['estimate'])})" for e in found)
+        parts.append(f"On the {response} {'rate' if response == 'collapse' else 'score'}, "
+                     f"{named or 'no factor is decided'}.")
+    text = (" ".join(parts) + f" Design power at an effect of {numbers.setting(power['effect'])} on the final "
+            f"score: {numbers.plain(power['design_power'])} (MDE {numbers.plain(power['mde'])})")
+    if power["design_power"] < 0.8:
+        return text + (": below 0.8, so an inconclusive verdict on the final score says mostly that this design "
+                       "could not tell, not that the factor does nothing.")
+    return text + "."
+
+
+def holm_sentence(claims: list[dict]) -> str:
+    """How many claims Holm's adjustment leaves decided, and which it turns inconclusive."""
+    changed = [c["name"] for c in claims if c["verdict"] != c["verdict_unadjusted"]]
+    decided = sum(c["verdict"] != "inconclusive" for c in claims)
+    return (f"{decided} of {len(claims)} claims are decided after Holm's adjustment; the adjustment leaves "
+            f"{', '.join(changed) or 'no claim'} inconclusive that its raw interval decided.")
+
+
+def late_collapse_sentence(collapse: dict, episodes: int) -> str:
+    """How many dated collapses (``summary.json``'s ``collapse``, per variant) fall in the last 5% of
+    ``episodes``, where phase 1's rule counts one low evaluation."""
+    dated = [e for entry in collapse.values() for e in entry["episodes"] if e is not None]
+    late = sum(e >= 0.95 * episodes for e in dated)
+    return (f"{late} of the {len(dated)} dated collapses fall in the last 5% of training (episode "
+            f"{numbers.plain(round(0.95 * episodes))} or later), where one low evaluation is enough: this rule "
+            "cannot tell a lasting collapse from a last dip. Phase 2's plan (06) counts a collapse only when it "
+            "persists over a window of evaluations.")

@@ -18,6 +18,7 @@
 - ``machines``: the full builds of phase 1 compared across CPUs, as recorded
 - ``latex``: macro names and escaped text for pdflatex (numbers: ``analysis.numbers``)
 - ``findings``: the findings' generated prose
+- ``notebook_tables``: the notebooks' Markdown tables from summary.json's parts
 - ``policy_figures``: a policy view's maps, trajectory and animation
 - ``gap_study_report``: the gap study's part of them
 - ``phase2_report``: phase 2's part of summary.json: its provenance, its planned tests decided

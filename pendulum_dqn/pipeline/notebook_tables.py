@@ -1,0 +1,147 @@
+"""The notebooks' Markdown tables from ``summary.json``'s parts, one function a table, so that a
+notebook's cell says which table it shows and not how it is built."""
+
+from __future__ import annotations
+
+from ..analysis import numbers
+from ..analysis.narration import readable
+from .findings import MECHANISM_WORDS, detectable
+
+RESPONSES = {"final": "final score (return)", "best": "checkpoint score (return)",
+             "collapse": "collapse rate (below 0 is fewer)"}
+"""The gap study's responses with their units: scores in discounted return, collapse as a rate difference."""
+
+
+def markdown(header: list[str], rows: list[list[str]]) -> str:
+    """A Markdown table of ``header`` and ``rows`` (cells already written as text)."""
+    return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+                      *("| " + " | ".join(row) + " |" for row in rows)])
+
+
+def factors_table(design: dict) -> str:
+    """The gap study's six factors, their fields and levels, then its two-factor alias chains."""
+    rows = [[f"{f['letter']} = {f['name']}", f"`{f['field']}`", str(f["low"]), str(f["high"])]
+            for f in design["factors"]]
+    chains = "; ".join(" = ".join(chain) for chain in design["aliases"]["two_factor_chains"])
+    return markdown(["factor", "field", "− (course)", "+"], rows) + f"\n\nTwo-factor alias chains: {chains}."
+
+
+def interval_reading(effect: dict) -> str:
+    """What a factor's interval alone says: helps, hurts or — (a collapse effect helps below 0)."""
+    low, high = effect["ci95"] if effect["score"] != "collapse" else [-v for v in reversed(effect["ci95"])]
+    return "helps" if low > 0 else "hurts" if high < 0 else "—"
+
+
+def effects_table(effects: list[dict]) -> str:
+    """Each main effect on each response: estimate and interval, the interval's reading, p, Holm's
+    p, the verdict, and the design's power and MDE."""
+    rows = [[RESPONSES.get(e["score"], e["score"]), e["label"], numbers.effect(e["estimate"], e["ci95"]),
+             interval_reading(e), numbers.p_value(e["p"]), numbers.p_value(e["p_holm"]), f"**{e['verdict']}**",
+             numbers.plain(e["design_power"]), numbers.plain(e["mde"])] for e in effects]
+    return markdown(["response (unit)", "factor", "effect [95% CI]", "unadjusted", "p", "p_Holm", "verdict",
+                     "design power", "MDE"], rows)
+
+
+def interactions_table(interactions: list[dict]) -> str:
+    """Each two-factor alias chain's contrast on the final score, with its interval."""
+    return markdown(["alias chain", "effect [95% CI] (return)"],
+                    [[" = ".join(i["names"]), numbers.effect(i["estimate"], i["ci95"])] for i in interactions])
+
+
+def pilot_table(tests: list[dict], power: list[dict]) -> str:
+    """Phase 2's planned tests beside phase 1's estimate of each measure (the pilot) and the rule."""
+    by_id = {test["id"]: test for test in tests}
+    return markdown(["claim", "measure", "phase 1's estimate (the pilot)", "the plan's rule"],
+                    [[by_id[entry["id"]]["claim"], readable(by_id[entry["id"]]["measure"]),
+                      numbers.plain(entry["pilot_estimate"]), readable(by_id[entry["id"]]["test"])]
+                     for entry in power])
+
+
+def verdict_table(tests: list[dict]) -> str:
+    """Phase 2's verdicts: each test's estimate, interval, rule, unadjusted verdict, Holm's p and verdict."""
+    return markdown(["family", "claim", "estimate", "95% interval", "rule", "unadjusted", "p (Holm)", "verdict"],
+                    [[t["family"], f"{t['claim']} ({readable(t['measure'])})", numbers.plain(t["measured"]),
+                      numbers.interval(t["ci95"]), readable(t["test"]), t["verdict_unadjusted"],
+                      numbers.p_value(t["p_holm"]), f"**{t['verdict']}**"] for t in tests])
+
+
+def readout_table(readout: dict) -> str:
+    """The course's likely readout per arm and window: the median best smoothed training return, and
+    how many runs reach 12.5 (which rounds to 13)."""
+    return markdown(["arm", "window", "median best (return)", "runs reaching 12.5"],
+                    [[arm, f"{window} episodes", numbers.plain(entry["median"]),
+                      f"{entry['reaching']} of {entry['runs']}"]
+                     for arm, windows in readout["arms"].items() for window, entry in windows.items()])
+
+
+def claims_table(claims: list[dict]) -> str:
+    """Phase 1's claims: measured value and interval, p, Holm's p, both verdicts, what was detectable."""
+    return markdown(["family", "claim", "measured [95% CI]", "p", "p_Holm", "unadjusted", "verdict", "detectable"],
+                    [[c["family"], c["name"], f"{numbers.plain(c['measured'])} {numbers.interval(c['ci95'])}",
+                      numbers.p_value(c["p"]), numbers.p_value(c["p_holm"]), c["verdict_unadjusted"],
+                      f"**{c['verdict']}**", detectable(c)] for c in claims])
+
+
+def ablation_effects_table(effects: dict) -> str:
+    """The 2 × 2 ablation's main effects and interaction, in final-score return, with intervals."""
+    return markdown(["effect", "estimate [95% CI] (return)"],
+                    [[name, numbers.effect(e["estimate"], e["ci95"])] for name, e in effects.items()])
+
+
+def collapse_table(collapse: dict, groups: list[str]) -> str:
+    """Per variant: its collapsed runs, the rate with its Wilson interval, and the dated collapses' episodes."""
+    rows = []
+    for group in groups:
+        c = collapse[group]
+        dated = ", ".join(str(e) for e in c["episodes"] if e is not None) or "–"
+        rows.append([group, f"{c['count']}/{c['n']}",
+                     f"{numbers.percent(c['rate'])}% {numbers.percent_interval(c['ci95'])}", dated])
+    return markdown(["variant", "collapsed", "rate [95% Wilson CI]", "collapse episodes"], rows)
+
+
+def collapse_changes_table(changes: dict) -> str:
+    """Each diagnostic series' median change around the collapses, beside the same windows of the
+    runs that kept their policy, with how many rose."""
+    words = {"validation": "the validation return", **MECHANISM_WORDS}
+    return markdown(["series", "collapsed runs: median change (rose)", "same windows, runs that kept: median (rose)"],
+                    [[words.get(series, series), f"{numbers.signed(g['collapsed']['median'])} "
+                      f"({g['collapsed']['rose']}/{g['collapsed']['n']})",
+                      f"{numbers.signed(g['kept']['median'])} ({g['kept']['rose']}/{g['kept']['n']})"]
+                     for series, g in changes.items()])
+
+
+def robustness_table(robustness: list[dict], names: dict[str, str]) -> str:
+    """Each claim's verdict at each margin δ and under each score."""
+    first = robustness[0]
+    header = ["claim", *(f"δ = {margin}" for margin in first["margins"]), *first["scores"]]
+    return markdown(header, [[names[row["id"]], *row["margins"].values(), *row["scores"].values()]
+                             for row in robustness])
+
+
+def continuation_table(rows: list[dict]) -> str:
+    """The extension's continued runs: before and after, and whether each came back within Δ."""
+    return markdown(["variant", "seed", "collapsed at 1,000", "checkpoint before", "final before", "final after",
+                     "within Δ of its checkpoint"],
+                    [[r["variant"], str(r["seed"]), str(r["collapsed"]), numbers.plain(r["best_before"]),
+                      numbers.plain(r["final_before"]), numbers.plain(r["final_after"]), str(r["recovered"])]
+                     for r in rows])
+
+
+def trial_table(tried, groups: dict[str, str]) -> str:
+    """A try-it cell's runs: per seed, each group's final score; ``groups`` maps a group of ``tried``
+    (a Study) to its column's heading."""
+    seeds = tried.seeds(next(iter(groups)))
+    scores = [tried.scores(group, "final") for group in groups]
+    return markdown(["seed", *groups.values()],
+                    [[str(seed), *(numbers.significant(values[index]) for values in scores)]
+                     for index, seed in enumerate(seeds)])
+
+
+def refinement_table(optimal) -> str:
+    """Value iteration on each grid (a ``baselines.results`` optimum): E[V*(s0)], its change from
+    the coarser grid, and the lookahead policy's discounted return on the test states."""
+    changes = ["", *(numbers.significant(c) for c in optimal.refinement_changes())]
+    return markdown(["grid", "E[V*(s0)]", "change", "lookahead return on the test states (discounted)"],
+                    [[f"{n}×{n}", numbers.significant(value), change, numbers.significant(lookahead)]
+                     for n, value, change, lookahead in zip(optimal.resolutions, optimal.expected_start_value,
+                                                            changes, optimal.test_lookahead_discounted)])

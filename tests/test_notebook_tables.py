@@ -1,0 +1,34 @@
+"""The notebooks' Markdown tables: built by pipeline/notebook_tables.py, never in a notebook's cell."""
+
+import re
+from pathlib import Path
+
+from pendulum_dqn.pipeline import notebook_tables
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_no_notebook_builds_a_table_in_its_cells():
+    for source in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py")):
+        code = "\n".join(line for line in source.read_text().splitlines() if not line.startswith("#"))
+        assert not re.search(r"\|-{3}", code), f"{source.name} builds a Markdown table: use notebook_tables"
+
+
+def test_a_table_has_its_header_rule_and_rows():
+    table = notebook_tables.markdown(["a", "b"], [["1", "2"], ["3", "4"]])
+    assert table == "| a | b |\n|---|---|\n| 1 | 2 |\n| 3 | 4 |"
+
+
+def test_a_collapse_effect_helps_below_zero():
+    assert notebook_tables.interval_reading({"score": "final", "ci95": [0.2, 1.0]}) == "helps"
+    assert notebook_tables.interval_reading({"score": "collapse", "ci95": [-0.4, -0.1]}) == "helps"
+    assert notebook_tables.interval_reading({"score": "collapse", "ci95": [0.1, 0.4]}) == "hurts"
+    assert notebook_tables.interval_reading({"score": "best", "ci95": [-0.1, 0.4]}) == "—"
+
+
+def test_the_robustness_table_has_a_column_per_margin_and_score():
+    rows = [{"id": "a", "margins": {"0.5": "holds", "1": "holds"},
+             "scores": {"final": "holds", "best": "inconclusive"}}]
+    table = notebook_tables.robustness_table(rows, {"a": "claim A"})
+    assert table.splitlines()[0] == "| claim | δ = 0.5 | δ = 1 | final | best |"
+    assert table.splitlines()[2] == "| claim A | holds | holds | holds | inconclusive |"
