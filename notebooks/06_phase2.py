@@ -52,7 +52,7 @@ phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn.analysis import figures, numbers, phase2_plan
+from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.replication import replication
 from pendulum_dqn.pipeline import notebook_tables, results_page
 from pendulum_dqn.pipeline.notebooks import output_folder
@@ -90,6 +90,9 @@ display(Markdown(notebook_tables.pilot_table(summary["tests"], summary["power"])
 
 # %%
 display(Markdown(notebook_tables.verdict_table(summary["tests"])))
+erratic = next(test for test in summary["tests"] if test["id"] == "TargetErraticEarly")
+pilot = next(entry for entry in summary["power"] if entry["id"] == "TargetErraticEarly")
+display(Markdown(narration.erratic_measures_sentence(phase1, pilot["pilot_estimate"], erratic["measured"])))
 
 # %% [markdown]
 # Every arm's final scores: each dot a seed, the bar its mean with the 95% t-interval, the shaded

@@ -143,7 +143,7 @@ display(Markdown(findings.effects_sentence(effects)))
 #
 # A run collapses when its final test score lies more than Δ = 1 below its checkpoint's.
 # Every seed's validation curve of standard DQN and of no-replay-no-target, the collapsed ones
-# in colour with a cross where the validation score left its best for good (a run whose final
+# in red with a cross where the validation score left its best for good (a run whose final
 # test score fell but whose validation score came back within Δ at the end has no cross).
 
 # %%

@@ -179,10 +179,9 @@ def _state_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, 
     for axis, (name, panel) in zip(axes, panels.items()):
         image = axis.imshow(panel, origin="lower", extent=extent, aspect="auto", cmap=cmap, norm=norm,
                             vmin=vmin, vmax=vmax, interpolation="nearest")
-        axis.axvline(0.0, color="white", linewidth=0.8, linestyle="--")
-        axis.annotate("upright", xy=(0.0, grid.thetadot[-1]), xytext=(4, -10), textcoords="offset points",
-                      color="white", fontsize=SMALL_PT)
-        axis.set_xticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
+        axis.axvline(0.0, color="white", linewidth=0.8, linestyle="--")  # upright: named on the axis, not the data
+        axis.set_xticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi],
+                        ["−π\ndown", "−π/2", "0\nupright", "π/2", "π\ndown"])
         axis.set_xlabel(f"angle θ (rad), {UPRIGHT_NOTE}")
         axis.set_title(name, fontsize=TEXT_PT)
         print_style(axis)
@@ -601,21 +600,20 @@ def effects_plot(effects: list[dict], *, titles: dict[str, str], out=None) -> Fi
 
 def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None) -> Figure:
     """Every run's validation curve, one panel per group: runs that kept their policy in grey,
-    collapsed runs in colour with a cross where their validation score left their best for good.
+    collapsed runs in red with a cross where their validation score left their best for good.
 
     Each panel: {title, episodes (V,), curves (S, V) validation scores, collapsed (S,) bool,
     collapse_episodes: per collapsed run, in order, its collapse episode or None}.
     """
     figure = StudyFigure(figsize=(3.5, 1.2 + 1.5 * len(panels)), layout="constrained")
     axes = np.atleast_1d(figure.subplots(len(panels), 1, sharex=True))
-    colours = ["#c0392b", "#e07b00", "#7d3c98", "#1b6ca8", "#2a9d4b", "#8c6d31"]
+    colour = "#c0392b"  # one for every collapsed run: a dozen hues could not be told apart, nor need be
     for axis, panel in zip(axes, panels):
         episodes, curves, collapsed = panel["episodes"], panel["curves"], np.asarray(panel["collapsed"])
         for curve in curves[~collapsed]:
             axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=0.7)
-        for index, (curve, episode) in enumerate(zip(curves[collapsed], panel["collapse_episodes"])):
-            colour = colours[index % len(colours)]
-            axis.plot(episodes, curve, color=colour, linewidth=0.7)
+        for curve, episode in zip(curves[collapsed], panel["collapse_episodes"]):
+            axis.plot(episodes, curve, color=colour, linewidth=0.6, alpha=0.8)
             if episode is not None:
                 at = int(np.flatnonzero(episodes == episode)[0])
                 axis.plot(episode, curve[at], marker="x", color=colour, markersize=4, zorder=5)  # above every curve
@@ -631,7 +629,7 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
     axes[-1].set_xlabel("training episode (axes fit the last 90% of training)")
     print_style(*axes)
     handles = [Line2D([], [], color="#999999", linewidth=0.5, label="ends within Δ of its best"),
-               Line2D([], [], color=colours[0], marker="x", linewidth=0.7, label="ends > Δ below")]
+               Line2D([], [], color=colour, marker="x", linewidth=0.6, label="ends > Δ below")]
     if optimum is not None:
         handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--",
                                                linewidth=0.8, label="optimal controller"))

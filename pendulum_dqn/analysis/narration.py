@@ -376,3 +376,20 @@ def late_collapse_sentence(collapse: dict, episodes: int) -> str:
             f"{numbers.plain(round(0.95 * episodes))} or later), where one low evaluation is enough: this rule "
             "cannot tell a lasting collapse from a last dip. Phase 2's plan (06) counts a collapse only when it "
             "persists over a window of evaluations.")
+
+
+def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> str:
+    """Why "more erratic early" reads 3.4 in phase 1 and about 1 in phase 2: two measures. Phase 1's
+    worded claim, computed on ``phase1``'s runs, against phase 2's fluctuation on phase 1's runs
+    (``pilot``) and on its own (``measured``)."""
+    from .claims import worded_claims
+
+    early = next(claim for claim in worded_claims() if claim.id == "TargetErraticEarly")
+    phase1_value = float(np.mean(early.values(phase1)))
+    return (f"\"More erratic early\" is measured two ways. Phase 1 (07) took the mean |change| between successive "
+            f"evaluations over the first half of training, which counts every rise of a learning curve as "
+            f"instability: removing the target network raises it by {numbers.plain(phase1_value)} there (averaged "
+            f"over with and without replay). Phase 2's plan measures the fluctuation about each curve's running "
+            f"median, which a steady rise does not count: {numbers.plain(pilot)} on phase 1's runs, the pilot, and "
+            f"{numbers.plain(measured)} on phase 2's. Phase 1's {numbers.plain(phase1_value)} and the pilot's "
+            f"{numbers.plain(pilot)} come from the same runs: they differ because the measures do.")
