@@ -118,7 +118,8 @@ figures.policy_heatmap({agent.name: agent.torque_map(grid), "the optimum": optim
 
 # %%
 display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name) + " "
-                 + narration.torque_sentence(optimal_agent.torque_map(grid), "The optimal controller")))
+                 + narration.torque_sentence(optimal_agent.torque_map(grid), "The optimal controller") + " "
+                 + narration.policy_shape_sentence(agent.torque_map(grid), optimal_agent.torque_map(grid), agent.name)))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
@@ -136,7 +137,8 @@ figures.value_heatmap({agent.name: agent.value_map(grid), "the optimum, V*": opt
 display(Markdown(narration.value_sentence(agent.value_map(grid), agent.value_at(), agent.name) + " "
                  + narration.value_sentence(optimal_agent.value_map(grid), optimal_agent.value_at(),
                                             "The optimal controller")))
-display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[variant][0].spec.config.gamma)))
+display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[variant][0].spec.config.gamma) + " "
+                 + narration.unseen_states_sentence(agent.value_map(grid), optimal_agent.value_map(grid), agent.name)))
 
 # %% [markdown]
 # ## Q over the actions at three states

@@ -393,3 +393,29 @@ def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> s
             f"median, which a steady rise does not count: {numbers.plain(pilot)} on phase 1's runs, the pilot, and "
             f"{numbers.plain(measured)} on phase 2's. Phase 1's {numbers.plain(phase1_value)} and the pilot's "
             f"{numbers.plain(pilot)} come from the same runs: they differ because the measures do.")
+
+
+def policy_shape_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, max_torque: float = 5.0) -> str:
+    """What the two torque maps' shares at the torque limit (n_thetadot, n_theta each) say: the optimum
+    is bang-bang where it uses the limit in most states, and a learned map far below that is smoother."""
+    mine, best = (float(np.mean(np.isclose(np.abs(map_), max_torque))) for map_ in (learned, optimal))
+    if best < 0.5:
+        return ""
+    shape = (f"The optimal controller is close to bang-bang: it uses full torque in {numbers.percent(best)}% of the "
+             "states, as a swing-up with a torque limit does, pumping energy in as fast as the limit allows.")
+    if mine < best - 0.25:
+        return shape + (f" {name} uses it in only {numbers.percent(mine)}%: its policy is smoother, with intermediate "
+                        "torques where its Q curves (below) are nearly flat, several torques almost equally good.")
+    return shape + f" {name} uses it in {numbers.percent(mine)}%, close to that."
+
+
+def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, penalty: float = 100.0) -> str:
+    """Where the learned value map (n_thetadot, n_theta) lies far above V*'s minimum: the states from which
+    every policy breaks the speed bound, which a greedy policy that balances never visits."""
+    low, lowest = float(learned.min()), float(optimal.min())
+    if lowest > -penalty / 10 or low < lowest / 2:
+        return ""
+    return (f"V* falls to {numbers.significant(lowest)} at the map's fastest speeds, states from which every policy "
+            f"exceeds the speed bound and pays −{numbers.plain(penalty, 0)} a step; {name}'s lowest value is "
+            f"{numbers.significant(low)}. Its greedy policy avoids them (where it goes is mapped below), so its "
+            "replay data likely hold few transitions from them: a value network learns only the states its data cover.")
