@@ -76,7 +76,7 @@ def confirmatory_table_latex(data: dict) -> str:
                     rf"{SHORT.get(before.get(test['id']), '--')} & {SHORT.get(earlier.get(test['id']), '--')}")
     return booktabs(r"@{}p{0.24\textwidth}rlp{0.15\textwidth}rlllll@{}",
                     [r"claim & $n$ & estimate [95\% CI] & decided by the CI & $p_\mathrm{Holm}$ & "
-                     r"\textbf{verdict} & design power & P(h/n) at pilot & phase 1 & earlier"], rows)
+                     r"\textbf{verdict} & power & P(h/n) & phase 1 & earlier"], rows)
 
 
 def names(tests: list[dict], verdict: str) -> str:
