@@ -90,7 +90,7 @@ def job_needs(files: dict[str, tuple[tuple[str, ...], tuple[str, ...]]],
 
 
 def start_order(needs: dict[str, list[str]]) -> list[str]:
-    """The jobs in the order Dask should prefer them when several can start: first those that head
+    """The jobs in the order the analysis stage prefers them when several can start: first those that head
     the longest chain of jobs waiting on them (the critical path, in jobs), then, of equal chains,
     those behind the longest chain of needs (such as the report's notebook, which waits on most and
     gates the end), then in ``needs``' order. So the last jobs to run are short ones that nothing
