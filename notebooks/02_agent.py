@@ -46,9 +46,10 @@ from pendulum_dqn.training.update import td_loss
 
 figures_dir = output_folder(figures_dir)
 config = DQNConfig()
-display(Markdown(narration.config_table(config, ("hidden_size", "gamma", "learning_rate", "optimizer", "loss",
-                                                 "batch_size", "replay_capacity", "target_period", "epsilon_start",
-                                                 "epsilon_end", "epsilon_anneal_steps", "episodes"))))
+display(Markdown(notebook_tables.config_table(config, ("hidden_size", "gamma", "learning_rate", "optimizer", "loss",
+                                                       "batch_size", "replay_capacity", "target_period",
+                                                       "epsilon_start", "epsilon_end", "epsilon_anneal_steps",
+                                                       "episodes"))))
 
 # %% [markdown]
 # ## The algorithm in one file

@@ -3,6 +3,7 @@
 import re
 from pathlib import Path
 
+from pendulum_dqn.analysis.tables import markdown
 from pendulum_dqn.pipeline import notebook_tables
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -15,7 +16,7 @@ def test_no_notebook_builds_a_table_in_its_cells():
 
 
 def test_a_table_has_its_header_rule_and_rows():
-    table = notebook_tables.markdown(["a", "b"], [["1", "2"], ["3", "4"]])
+    table = markdown(["a", "b"], [["1", "2"], ["3", "4"]])
     assert table == "| a | b |\n|---|---|\n| 1 | 2 |\n| 3 | 4 |"
 
 

@@ -80,20 +80,6 @@ def comparison_sentence(study: Study, variant: str, optimum: float) -> str:
             "test the claims.")
 
 
-def config_table(config, fields) -> str:
-    """A Markdown table of ``config``'s ``fields`` and their values, each with its docstring in
-    agent/config.py (what it is and where its value comes from)."""
-    from ..agent.config import field_docs
-
-    notes, rows = field_docs(type(config)), []
-    for name in fields:
-        value = getattr(config, name)
-        shown = numbers.setting(value) if isinstance(value, float) else numbers.plain(value) \
-            if isinstance(value, int) and not isinstance(value, bool) else str(value)
-        rows.append(f"| `{name}` | {shown} | {readable(notes.get(name, ''))} |")
-    return "\n".join(["| field | value | what it is |", "|---|---|---|", *rows])
-
-
 def two_shares_sentence(gap: dict, phase2: dict, optimum: float) -> str:
     """Why phase 1's and phase 2's verdicts on "the confirmed cell reaches 95% of the optimum" can differ:
     their denominators, seeds and test states. ``gap``: summary.json's gap study; ``phase2``: its phase 2;

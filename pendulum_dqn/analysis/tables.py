@@ -1,5 +1,6 @@
 """The ablation table's values (a Summary per variant and score) and its Markdown form, in the form
 of Mnih et al. (2015), Extended Data Table 3; the report's LaTeX form is pipeline/latex_tables.py's.
+Every Markdown table of the notebooks is written by :func:`markdown` (pipeline/notebook_tables.py).
 
 One column per variant (and per baseline, where given); one row per score. Each cell
 is the mean over seeds ± the sample standard deviation, with the 95% t-interval of
@@ -30,6 +31,12 @@ def ablation_summaries(study: Study) -> dict[str, dict[str, Summary]]:
             for variant in study.groups}
 
 
+def markdown(header: list[str], rows: list[list[str]]) -> str:
+    """A Markdown table of ``header`` and ``rows`` (cells already written as text)."""
+    return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+                      *("| " + " | ".join(row) + " |" for row in rows)])
+
+
 def _cell(summary: Summary, digits: int) -> tuple[str, str]:
     return (f"{numbers.plain(summary.mean, digits)} ± {numbers.plain(summary.std, digits)}",
             numbers.interval((summary.ci_low, summary.ci_high), digits))
@@ -37,10 +44,7 @@ def _cell(summary: Summary, digits: int) -> tuple[str, str]:
 
 def ablation_table_markdown(columns: Mapping[str, Mapping[str, Summary]], digits: int = 2) -> str:
     names = list(columns)
-    lines = ["| score | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
-    for _, _, label in ROWS:
-        cells = [" ".join(_cell(columns[name][label], digits)) if label in columns[name] else "–" for name in names]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    seeds = [str(len(next(iter(columns[name].values())).values)) for name in names]
-    lines.append("| seeds | " + " | ".join(seeds) + " |")
-    return "\n".join(lines) + "\n"
+    rows = [[label, *(" ".join(_cell(columns[name][label], digits)) if label in columns[name] else "–"
+                      for name in names)] for _, _, label in ROWS]
+    rows.append(["seeds", *(str(len(next(iter(columns[name].values())).values)) for name in names)])
+    return markdown(["score", *names], rows) + "\n"

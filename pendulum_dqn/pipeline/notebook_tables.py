@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from ..analysis import numbers
 from ..analysis.narration import readable
+from ..analysis.tables import markdown
 from .findings import MECHANISM_WORDS, detectable
 
 RESPONSES = {"final": "final score (return)", "best": "checkpoint score (return)",
@@ -12,10 +13,20 @@ RESPONSES = {"final": "final score (return)", "best": "checkpoint score (return)
 """The gap study's responses with their units: scores in discounted return, collapse as a rate difference."""
 
 
-def markdown(header: list[str], rows: list[list[str]]) -> str:
-    """A Markdown table of ``header`` and ``rows`` (cells already written as text)."""
-    return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
-                      *("| " + " | ".join(row) + " |" for row in rows)])
+def config_table(config, fields) -> str:
+    """``config``'s ``fields`` and their values, each with its docstring in agent/config.py (what it is
+    and where its value comes from)."""
+    from ..agent.config import field_docs
+
+    notes = field_docs(type(config))
+
+    def shown(value) -> str:
+        if isinstance(value, float):
+            return numbers.setting(value)
+        return numbers.plain(value) if isinstance(value, int) and not isinstance(value, bool) else str(value)
+
+    return markdown(["field", "value", "what it is"],
+                    [[f"`{name}`", shown(getattr(config, name)), readable(notes.get(name, ""))] for name in fields])
 
 
 def factors_table(design: dict) -> str:
