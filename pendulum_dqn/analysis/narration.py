@@ -11,6 +11,7 @@ import re
 
 import numpy as np
 
+from ..env.dynamics import SPEED_PENALTY
 from ..storage.study import Study
 from . import numbers
 from .ablation import group_collapse
@@ -160,10 +161,15 @@ def sweep_sentence(cells) -> str:
     return "; ".join(lines) + ". A sweep screens: its best cell is chosen on the same runs it is scored on."
 
 
+def full_torque_share(torques: np.ndarray, max_torque: float = 5.0) -> float:
+    """The share of a torque map (n_thetadot, n_theta) in N·m at either limit, where a bang-bang policy mostly is."""
+    return float(np.mean(np.isclose(np.abs(torques), max_torque)))
+
+
 def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> str:
     """How much of a torque map (n_thetadot, n_theta) in N·m lies at either limit (where a
     bang-bang policy mostly is) and at zero."""
-    at_limit = float(np.mean(np.isclose(np.abs(torques), max_torque)))
+    at_limit = full_torque_share(torques, max_torque)
     at_zero = float(np.mean(np.isclose(torques, 0.0)))
     return (f"{name} applies the largest torque (±{numbers.setting(max_torque)} N·m) in {numbers.percent(at_limit)}% "
             f"of the map's states and zero torque in {numbers.percent(at_zero)}%.")
@@ -384,7 +390,7 @@ def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> s
 def policy_shape_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, max_torque: float = 5.0) -> str:
     """What the two torque maps' shares at the torque limit (n_thetadot, n_theta each) say: the optimum
     is bang-bang where it uses the limit in most states, and a learned map far below that is smoother."""
-    mine, best = (float(np.mean(np.isclose(np.abs(map_), max_torque))) for map_ in (learned, optimal))
+    mine, best = full_torque_share(learned, max_torque), full_torque_share(optimal, max_torque)
     if best < 0.5:
         return ""
     shape = (f"The optimal controller is close to bang-bang: it uses full torque in {numbers.percent(best)}% of the "
@@ -395,7 +401,7 @@ def policy_shape_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, m
     return shape + f" {name} uses it in {numbers.percent(mine)}%, close to that."
 
 
-def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, penalty: float = 100.0) -> str:
+def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, penalty: float = SPEED_PENALTY) -> str:
     """Where the learned value map (n_thetadot, n_theta) lies far above V*'s minimum: the states from which
     every policy breaks the speed bound, which a greedy policy that balances never visits."""
     low, lowest = float(learned.min()), float(optimal.min())

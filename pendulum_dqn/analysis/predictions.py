@@ -14,9 +14,8 @@ import numpy as np
 
 from ..storage.study import Study
 from . import numbers
-from .collapse import collapsed
+from .ablation import group_collapse
 from .phase2_plan import arm_fluctuation
-from .plan import COLLAPSE_MARGIN
 from .statistics import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, t_interval
 
 AS_PREDICTED, OPPOSITE, UNDECIDED = "as predicted", "the opposite", "undecided"
@@ -45,10 +44,9 @@ def per_seed(study: Study, measure: str, variant: str) -> np.ndarray:
     """The per-seed values (S,) a measure compares, in the study's seed order."""
     if measure == "fluctuation":
         return arm_fluctuation(study, variant)
-    final = study.scores(variant, "final")
     if measure == "collapse":
-        return collapsed(final, study.scores(variant, "best"), COLLAPSE_MARGIN).astype(np.float64)
-    return final
+        return np.asarray(group_collapse(study, variant)["collapsed"], dtype=np.float64)
+    return study.scores(variant, "final")
 
 
 def paired_values(study: Study, measure: str, variant: str, other: str) -> tuple[np.ndarray, np.ndarray]:
