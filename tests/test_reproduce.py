@@ -28,7 +28,7 @@ def test_the_declared_files_give_the_order_of_today(tmp_path):
         assert all(order.index(need) < order.index(job) for need in before), job
 
 
-def test_dask_prefers_the_critical_path_and_leaves_short_independent_notebooks_for_last(tmp_path):
+def test_the_stage_prefers_the_critical_path_and_leaves_short_independent_notebooks_for_last(tmp_path):
     preferred = reproduce.start_order(reproduce.job_needs(declared_jobs(tmp_path.resolve())))
     assert preferred[0] == "baselines optimum"  # it heads the longest chain: optimum → 05 → 07
     assert set(preferred[1:5]) == {"baselines q-learning", "baselines finite-horizon", "notebook 05_gap_study",

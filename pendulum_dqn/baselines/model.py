@@ -115,9 +115,8 @@ def grid_transitions(grid: PeriodicGrid, pendulum: PendulumConfig, block: int = 
     rewards = np.empty((n_actions, len(nodes)))
     for start in range(0, len(nodes), block):
         part = slice(start, start + block)
-        count = len(nodes[part])
-        states = np.broadcast_to(nodes[part, None, :], (count, n_actions, 2))  # (b, A, 2): each node A times
-        next_states, rewards_part = step(states, np.broadcast_to(np.arange(n_actions), (count, n_actions)))
+        states = np.repeat(nodes[part, None, :], n_actions, axis=1)  # (b, A, 2): each node once per action
+        next_states, rewards_part = step(states, np.broadcast_to(np.arange(n_actions), states.shape[:2]))
         indices, weights_part = grid.interpolation(next_states)  # (b, A, 4) each
         successors[:, part], weights[:, part] = indices.transpose(1, 0, 2), weights_part.transpose(1, 0, 2)
         rewards[:, part] = rewards_part.T

@@ -10,7 +10,6 @@ its confirmation runs, ``phase2/`` phase 2's runs (analysis.phase2_plan), ``base
 
 from __future__ import annotations
 
-import functools
 import json
 import shutil
 import time
@@ -96,14 +95,21 @@ def start_order(needs: dict[str, list[str]]) -> list[str]:
     gates the end), then in ``needs``' order. So the last jobs to run are short ones that nothing
     waits for, and no core idles behind one long job at the end."""
     waiting = {job: [other for other, before in needs.items() if job in before] for job in needs}
-
-    @functools.cache
-    def chain(job: str, links: str) -> int:
-        return 1 + max((chain(other, links) for other in (waiting[job] if links == "after" else needs[job])),
-                       default=0)
-
+    after, before = _chain_lengths(waiting), _chain_lengths(needs)
     position = {job: index for index, job in enumerate(needs)}
-    return sorted(needs, key=lambda job: (-chain(job, "after"), -chain(job, "before"), position[job]))
+    return sorted(needs, key=lambda job: (-after[job], -before[job], position[job]))
+
+
+def _chain_lengths(links: dict[str, list[str]]) -> dict[str, int]:
+    """Per job, the jobs in the longest chain that starts at it and follows ``links`` (job → next jobs)."""
+    lengths: dict[str, int] = {}
+
+    def length(job: str) -> int:
+        if job not in lengths:
+            lengths[job] = 1 + max((length(other) for other in links[job]), default=0)
+        return lengths[job]
+
+    return {job: length(job) for job in links}
 
 
 def _timed(function, arguments: tuple) -> tuple[float, str]:
