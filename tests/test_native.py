@@ -165,6 +165,41 @@ def test_greedy_values_match_torch_and_belong_to_the_greedy_action(kernel):
         np.testing.assert_allclose(got[r], q[r, np.arange(300), actions], rtol=0, atol=1e-5)
 
 
+def scan_argmax(q):
+    """The slow twin of the output layer's argmax: the scan that keeps the first strictly greater value."""
+    best = 0
+    for a in range(1, len(q)):
+        if q[a] > q[best]:
+            best = a
+    return best
+
+
+@pytest.mark.parametrize("case", ["all equal", "two maxima", "signed zeros", "last action", "all -inf",
+                                  "NaN first", "NaN inside", "random"])
+def test_output_argmax_is_the_scan_ties_zeros_and_nan_included(kernel, case):
+    """With the last hidden layer at 0, Q is the output bias exactly, so each case sets Q itself."""
+    n = PENDULUM.n_actions
+    q = np.random.default_rng(13).normal(size=n).astype(np.float32) - 5
+    if case == "all equal":
+        q[:] = 1.5
+    elif case == "two maxima":
+        q[[7, 20]] = 3.0
+    elif case == "signed zeros":
+        q[[3, 18]] = np.float32(-0.0), np.float32(0.0)
+    elif case == "last action":
+        q[n - 1] = 9.0
+    elif case == "all -inf":
+        q[:] = -np.inf
+    elif case == "NaN first":
+        q[0], q[12] = np.nan, 9.0
+    elif case == "NaN inside":
+        q[[4, 12]] = np.nan, 9.0
+    parameters = networks(12)[0]
+    parameters["b3"] = q[None].copy()
+    actions = kernel.output_argmax(kernel.flatten([parameters])[0], np.zeros((9, 64), np.float32))  # 8 + 1 rows
+    assert actions.tolist() == [scan_argmax(q)] * 9
+
+
 def test_greedy_rewards_match_torch(kernel):
     """Greedy episodes of two networks from 150 states (two blocks of 128), against the torch path."""
     from pendulum_dqn.training.engines import Simulator, greedy_returns

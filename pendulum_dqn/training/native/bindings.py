@@ -167,6 +167,17 @@ class Kernel:
                                         _pointer(states, np.float64), _pointer(actions, np.int64))
         return actions
 
+    def output_argmax(self, online: np.ndarray, hidden: np.ndarray) -> np.ndarray:
+        """The actions the output layer picks, as greedy evaluations and double Q's targets do, for one
+        network (P,) at (n, H) float32 rows of its last hidden layer; (n,) int64."""
+        hidden = np.ascontiguousarray(hidden, dtype=np.float32)
+        if hidden.ndim != 2 or hidden.shape[1] != self.hidden_size:
+            raise ValueError(f"hidden must be (n, {self.hidden_size}), got {hidden.shape}")
+        actions = np.empty(len(hidden), dtype=np.int64)
+        self.library.dqn_output_argmax(_pointer(online, np.float32), ctypes.c_int64(len(hidden)),
+                                       _pointer(hidden, np.float32), _pointer(actions, np.int64))
+        return actions
+
     def greedy_values(self, online: np.ndarray, states: np.ndarray) -> np.ndarray:
         """max_a Q(s, a) (R, S) float32 of R networks (R, P) at (R, S, 2) float64 states."""
         if online.shape != (len(states), self.parameter_count) or states.shape[2:] != (2,):

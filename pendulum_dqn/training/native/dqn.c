@@ -46,6 +46,7 @@
 #define PADDED_ACTIONS (((N_ACTIONS + LANES - 1) / LANES) * LANES) /* actions padded to whole logical vectors */
 #define ACTION_VECTORS (PADDED_ACTIONS / NV)                       /* vectors per padded row of Q values */
 #define TRANSITION 6                                               /* a replay transition: θ, θ̇, a, r, θ', θ̇' */
+#define PREFETCH_CAPACITY 32768 /* rings of this many transitions or more fetch each minibatch a step ahead */
 #define BLOCK_ROWS (ACCUMULATORS / COLUMN_BLOCK)                   /* rows of a hidden layer's register block */
 /* rows per block of the output layer: ACTION_VECTORS accumulators a row, beside a k's ACTION_VECTORS
  * weights and a broadcast */
@@ -111,6 +112,9 @@ typedef struct {
 static _Thread_local Workspace workspace;
 
 /* The file reads top-down, from the episode to the lanes: its static functions, declared here. */
+static inline int64_t replay_slot(double u, int64_t size);
+static void prefetch_minibatch(const float *ring, const float *cache, const int64_t *stamps, const double *u,
+                               int64_t size);
 static inline void load_transition(Workspace *ws, int i, const float *row);
 static float update_gradient(Workspace *ws, const float *online, const float *target, const Hyperparameters *hp,
                              float *cache, int64_t *stamps, int64_t version);
@@ -138,6 +142,7 @@ static void output_layer(const float *h2, const float *w3_padded, const float *b
 static inline __attribute__((always_inline)) void output_rows(const float *h2, const float *w3_padded,
                                                               const float *b3_padded, float *max_out,
                                                               int64_t *argmax_out, const int rows);
+static inline int64_t first_argmax(const vf q[ACTION_VECTORS]);
 static inline vf tanh_v(vf x);
 static inline float sum_lanes(const vf parts[PARTS]);
 
@@ -196,10 +201,11 @@ int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pe
             /* Sample a minibatch of transitions (s_i, a_i, r_i, s'_i) from D, uniformly */
             const double *u = replay_uniforms + (r * horizon + t) * BATCH;
             for (int i = 0; i < BATCH; i++) {
-                int64_t index = (int64_t)(u[i] * (double)size);  /* u < 1, but u·size can round up to size */
-                ws->slots[i] = index < size ? index : size - 1;
+                ws->slots[i] = replay_slot(u[i], size);
                 load_transition(ws, i, ring + ws->slots[i] * TRANSITION);
             }
+            if (capacity >= PREFETCH_CAPACITY && t + 1 < horizon)
+                prefetch_minibatch(ring, cache, stamps, u + BATCH, size < capacity ? size + 1 : capacity);
             /* Set y_i = r_i + γ max_a' Q(s'_i, a'; θ⁻) and update θ by minimizing
              * (1/|B|) Σ_i (y_i − Q(s_i, a_i; θ))²; the target in use was copied after update ⌊(u − 1)/period⌋·period, u this update's number */
             loss_sum += update_gradient(ws, p, pt, hp, cache, stamps, (updates + made) / period);
@@ -211,6 +217,30 @@ int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pe
         loss_sums[r] = loss_sum;
     }
     return made;
+}
+
+/* The replay slot a uniform draw u ∈ [0, 1) picks among `size` stored transitions: ⌊u·size⌋, which can
+ * round up to size. */
+static inline int64_t replay_slot(double u, int64_t size) {
+    const int64_t index = (int64_t)(u * (double)size);
+    return index < size ? index : size - 1;
+}
+
+/* Ask the caches for the next step's minibatch (its uniforms u (B), over `size` transitions) while this
+ * step's update runs: its replay rows and, with memoized targets, their cached values and stamps. A
+ * ring this large (2.4 MB at 100,000 transitions, 3.6 MB with the targets' memo) misses L2 on nearly
+ * every draw; a 10,000-transition ring stays in it, and is left to the hardware. */
+static void prefetch_minibatch(const float *ring, const float *cache, const int64_t *stamps, const double *u,
+                               int64_t size) {
+    for (int i = 0; i < BATCH; i++) {
+        const int64_t slot = replay_slot(u[i], size);
+        __builtin_prefetch(ring + slot * TRANSITION);
+        __builtin_prefetch(ring + slot * TRANSITION + TRANSITION - 1); /* a row can straddle two lines */
+        if (stamps) {
+            __builtin_prefetch(stamps + slot);
+            __builtin_prefetch(cache + slot);
+        }
+    }
 }
 
 /* ---- greedy evaluation: many states through one network, BATCH at a time ---- */
@@ -378,26 +408,35 @@ static float td_loss_and_gradient(Workspace *ws, const float *p, int huber) {
     /* second layer: grad_w2 = h1ᵀ · grad_z2, in register blocks of BLOCK_ROWS rows × COLUMN_BLOCK vectors */
     for (int k0 = 0; k0 + BLOCK_ROWS <= HIDDEN; k0 += BLOCK_ROWS) gradient_w2_rows(ws, grad, k0, BLOCK_ROWS);
     if (HIDDEN % BLOCK_ROWS) gradient_w2_rows(ws, grad, HIDDEN - HIDDEN % BLOCK_ROWS, HIDDEN % BLOCK_ROWS);
-    for (int v = 0; v < HIDDEN_VECTORS; v++) {
-        vf acc = splat(0.0f);
-        for (int i = 0; i < BATCH; i++) acc += LOAD(ws->grad_z2 + i * HIDDEN + v * NV);
-        STORE(grad + OFF_B2 + v * NV, acc);
+    /* grad_b2 = Σ_i grad_z2, a column block at a time: COLUMN_BLOCK sums side by side, each over i in order */
+    for (int c0 = 0; c0 < HIDDEN_VECTORS; c0 += COLUMN_BLOCK) {
+        vf acc[COLUMN_BLOCK];
+        for (int c = 0; c < COLUMN_BLOCK; c++) acc[c] = splat(0.0f);
+        for (int i = 0; i < BATCH; i++)
+            for (int c = 0; c < COLUMN_BLOCK; c++) acc[c] += LOAD(ws->grad_z2 + i * HIDDEN + (c0 + c) * NV);
+        for (int c = 0; c < COLUMN_BLOCK; c++) STORE(grad + OFF_B2 + (c0 + c) * NV, acc[c]);
     }
 
     /* first layer: grad_z1 = grad_z2 · w2ᵀ · (1 − h1²); grad_w1 = xᵀ · grad_z1 */
     transpose(p + OFF_W2, HIDDEN, ws->w2_transposed, HIDDEN, HIDDEN, HIDDEN);
     hidden_layer(ws->grad_z2, ws->w2_transposed, 0, ws->hidden1, 0, ws->grad_z1, BATCH);
-    for (int v = 0; v < HIDDEN_VECTORS; v++) {
-        vf w0 = splat(0.0f), w1 = splat(0.0f), b = splat(0.0f);
+    for (int c0 = 0; c0 < HIDDEN_VECTORS; c0 += COLUMN_BLOCK) {  /* 3 × COLUMN_BLOCK sums side by side */
+        vf w0[COLUMN_BLOCK], w1[COLUMN_BLOCK], b[COLUMN_BLOCK];
+        for (int c = 0; c < COLUMN_BLOCK; c++) w0[c] = w1[c] = b[c] = splat(0.0f);
         for (int i = 0; i < BATCH; i++) {
-            vf d = LOAD(ws->grad_z1 + i * HIDDEN + v * NV);
-            w0 = fma_v(d, splat(ws->observations[2 * i]), w0);
-            w1 = fma_v(d, splat(ws->observations[2 * i + 1]), w1);
-            b += d;
+            const vf x0 = splat(ws->observations[2 * i]), x1 = splat(ws->observations[2 * i + 1]);
+            for (int c = 0; c < COLUMN_BLOCK; c++) {
+                vf d = LOAD(ws->grad_z1 + i * HIDDEN + (c0 + c) * NV);
+                w0[c] = fma_v(d, x0, w0[c]);
+                w1[c] = fma_v(d, x1, w1[c]);
+                b[c] += d;
+            }
         }
-        STORE(grad + OFF_W1 + v * NV, w0);
-        STORE(grad + OFF_W1 + HIDDEN + v * NV, w1);
-        STORE(grad + OFF_B1 + v * NV, b);
+        for (int c = 0; c < COLUMN_BLOCK; c++) {
+            STORE(grad + OFF_W1 + (c0 + c) * NV, w0[c]);
+            STORE(grad + OFF_W1 + HIDDEN + (c0 + c) * NV, w1[c]);
+            STORE(grad + OFF_B1 + (c0 + c) * NV, b[c]);
+        }
     }
     return loss / BATCH;
 }
@@ -615,12 +654,7 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
     }
     for (int r = 0; r < rows; r++) {
         if (argmax_out) {
-            /* through memory: indexing acc by a variable would spill it */
-            float q[PADDED_ACTIONS] __attribute__((aligned(64)));
-            for (int v = 0; v < ACTION_VECTORS; v++) STORE(q + v * NV, acc[r][v]);
-            int64_t best = 0;
-            for (int a = 1; a < N_ACTIONS; a++) best = q[a] > q[best] ? a : best;
-            argmax_out[r] = best;  /* the first of equal maxima, as torch.argmax */
+            argmax_out[r] = first_argmax(acc[r]);
         } else {  /* a maximum is the same in any order (but for the sign of a zero, which no target feels) */
             vf best = acc[r][0];
             for (int v = 1; v < ACTION_VECTORS; v++) best = max_v(best, acc[r][v]);
@@ -629,6 +663,34 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
             max_out[r] = value;
         }
     }
+}
+
+/* The first action attaining the maximum of one row's Q values (ACTION_VECTORS vectors, the padding −∞):
+ * what the scan `best = q[a] > q[best] ? a : best` over a = 1 … A − 1 gives, as torch.argmax does. Without
+ * a NaN that is the first lane equal to the maximum, which max_v finds exactly in any order (−0 and +0
+ * compare equal, as in the scan); a row holding a NaN is scanned. The scan's chain of dependent loads
+ * and comparisons took ~270 cycles a row, and double Q's targets take 128 rows an update. */
+static inline int64_t first_argmax(const vf q[ACTION_VECTORS]) {
+    vf best = q[0];
+    vi unordered = q[0] != q[0];
+    for (int v = 1; v < ACTION_VECTORS; v++) {
+        best = max_v(best, q[v]);
+        unordered |= q[v] != q[v];
+    }
+    if (__builtin_expect(any_lane(unordered), 0)) {
+        /* through memory: indexing q by a variable would spill it */
+        float values[PADDED_ACTIONS] __attribute__((aligned(64)));
+        for (int v = 0; v < ACTION_VECTORS; v++) STORE(values + v * NV, q[v]);
+        int64_t scanned = 0;
+        for (int a = 1; a < N_ACTIONS; a++) scanned = values[a] > values[scanned] ? a : scanned;
+        return scanned;
+    }
+    const float maximum = max_lanes(best);
+    for (int v = 0; v < ACTION_VECTORS; v++) {
+        const int equal = equal_lanes(q[v], maximum);
+        if (equal) return v * NV + __builtin_ctz((unsigned)equal);
+    }
+    return 0; /* not reached: some lane holds the maximum */
 }
 
 /* ---- elementwise ---- */
@@ -748,6 +810,15 @@ float dqn_loss_and_gradient(const float *online, const float *target, const floa
     const float loss = update_gradient(ws, online, target, hp, 0, 0, -1);
     memcpy(gradient, ws->gradient, sizeof ws->gradient);
     return loss;
+}
+
+/* The greedy actions that the output layer picks (first_argmax) for one network (N_PARAMETERS) at n rows
+ * of its last hidden layer, h2 (n, H); actions (n) out. */
+void dqn_output_argmax(const float *online, int64_t n, const float *h2, int64_t *actions) {
+    Workspace *ws = &workspace;
+    pad_output_layer(online, ws->w3_padded, ws->b3_padded);
+    ws->padded_version = -1; /* the padding now holds an online network, not a target */
+    output_layer(h2, ws->w3_padded, ws->b3_padded, n, 0, actions);
 }
 
 /* One AdamW step (1-based `step`) of flat parameters from a gradient, all N_PARAMETERS long. */

@@ -1,9 +1,9 @@
-/* The CPU kernel's SIMD layer: the target's vectors and the six operations dqn.c builds on.
+/* The CPU kernel's SIMD layer: the target's vectors and the operations dqn.c builds on.
  *
  * One block per target picks the vector width and register blocking (an emulated width for the
  * tests, AVX-512, AVX2 + FMA, NEON, and SSE2 without FMA); then, per target, the operations:
- * fma_v (a·b + c rounded once), splat (a broadcast), select_v, min_v and max_v (lane by lane), and
- * transpose (NV × NV tiles in registers), with LOAD, STORE and IN_REGISTER. Every target computes
+ * fma_v (a·b + c rounded once), splat (a broadcast), select_v, min_v and max_v (lane by lane),
+ * max_lanes, equal_lanes and any_lane (across a vector's lanes), and transpose (NV × NV tiles in registers), with LOAD, STORE and IN_REGISTER. Every target computes
  * the same bits with them (dqn.c says how); this file holds everything that differs by target.
  */
 #ifndef DQN_SIMD_H
@@ -92,6 +92,9 @@ static inline vf select_v(vi mask, vf yes, vf no) {
 }
 static inline vf min_v(vf a, vf b) { return (vf)_mm512_min_ps((__m512)a, (__m512)b); }
 static inline vf max_v(vf a, vf b) { return (vf)_mm512_max_ps((__m512)a, (__m512)b); }
+static inline float max_lanes(vf v) { return _mm512_reduce_max_ps((__m512)v); }
+static inline int equal_lanes(vf v, float x) { return (int)_mm512_cmpeq_ps_mask((__m512)v, _mm512_set1_ps(x)); }
+static inline int any_lane(vi mask) { return _mm512_movepi32_mask((__m512i)mask) != 0; }
 #elif defined(AVX2_VECTORS)
 #define IN_REGISTER(v) __asm__("" : "+x"(v))
 static inline vf fma_v(vf a, vf b, vf c) { return (vf)_mm256_fmadd_ps((__m256)a, (__m256)b, (__m256)c); }
@@ -101,6 +104,15 @@ static inline vf select_v(vi mask, vf yes, vf no) {
 }
 static inline vf min_v(vf a, vf b) { return (vf)_mm256_min_ps((__m256)a, (__m256)b); }
 static inline vf max_v(vf a, vf b) { return (vf)_mm256_max_ps((__m256)a, (__m256)b); }
+static inline float max_lanes(vf v) {
+    __m128 m = _mm_max_ps(_mm256_castps256_ps128((__m256)v), _mm256_extractf128_ps((__m256)v, 1));
+    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
+}
+static inline int equal_lanes(vf v, float x) {
+    return _mm256_movemask_ps(_mm256_cmp_ps((__m256)v, _mm256_set1_ps(x), _CMP_EQ_OQ));
+}
+static inline int any_lane(vi mask) { return _mm256_movemask_ps((__m256)mask) != 0; }
 #elif defined(NEON_VECTORS)
 #define IN_REGISTER(v) __asm__("" : "+w"(v))
 static inline vf fma_v(vf a, vf b, vf c) { return (vf)vfmaq_f32((float32x4_t)c, (float32x4_t)a, (float32x4_t)b); }
@@ -123,6 +135,27 @@ static inline vf splat(float x) {
 static inline vf select_v(vi mask, vf yes, vf no) { return (vf)(((vi)yes & mask) | ((vi)no & ~mask)); }
 static inline vf min_v(vf a, vf b) { return select_v(a < b, a, b); }
 static inline vf max_v(vf a, vf b) { return select_v(a > b, a, b); }
+#endif
+
+/* Across one vector's lanes: max_lanes (the largest; every order gives the same value, NaN aside),
+ * equal_lanes (bit l set where lane l equals x) and any_lane (whether a mask has a lane set). x86
+ * has them in a few instructions (above); elsewhere, lane by lane. */
+#if !defined(AVX512_VECTORS) && !defined(AVX2_VECTORS)
+static inline float max_lanes(vf v) {
+    float m = v[0];
+    for (int l = 1; l < NV; l++) m = v[l] > m ? v[l] : m;
+    return m;
+}
+static inline int equal_lanes(vf v, float x) {
+    int bits = 0;
+    for (int l = 0; l < NV; l++) bits |= (v[l] == x) << l;
+    return bits;
+}
+static inline int any_lane(vi mask) {
+    int any = 0;
+    for (int l = 0; l < NV; l++) any |= mask[l] != 0;
+    return any;
+}
 #endif
 
 /* out (columns × rows, row stride out_stride) = inᵀ for in (rows × columns, row stride
