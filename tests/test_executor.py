@@ -20,6 +20,7 @@ import pytest
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.storage.store import run_filename, save_run
+from pendulum_dqn.training import executor
 from pendulum_dqn.training.executor import ExecutorError, batch_cost, batches, dask_client, run_specs
 from pendulum_dqn.training.native.build import cpu_features
 from pendulum_dqn.training.protocol import RunSpec
@@ -264,6 +265,16 @@ def test_progress_arrives_from_inside_a_batch_before_it_ends():
     assert inside and all(0 < report["in_flight"][0] <= 40 for report in inside)
     assert reports[-1]["done"] == reports[-1]["total"] == 2 and reports[-1]["in_flight"] == []
     assert all(report["run_steps_per_s"] > 0 for report in inside)
+
+
+@pytest.mark.integration
+def test_each_kernel_batch_reports_its_time_and_its_cores_rate_and_not_as_where_it_ran():
+    timings, wheres = [], []
+    specs = study_specs(TINY)
+    run_specs(specs, workers=1, on_batch=timings.append, on_result=lambda result, where: wheres.append(where))
+    assert len(timings) == len(batches(specs, executor.TASKS_PER_WORKER))
+    assert all(timing["seconds"] > 0 and timing["fma_rate"] > 0 for timing in timings)
+    assert all(executor.BATCH_TIMING not in where for where in wheres) and len(wheres) == len(specs)
 
 
 @pytest.mark.integration

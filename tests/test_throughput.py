@@ -33,3 +33,12 @@ def test_the_fma_rate_is_measured_on_one_core_and_on_all():
 def test_the_efficiency_line_is_the_floor_over_the_time():
     line = throughput.efficiency_line(40e12, 400.0, 200e9, 2)
     assert line == "40.00 T multiply-adds in 400 s; the bound is 200.0 G/s over 2 cores (200 s): 50% of it"
+
+
+def test_the_bound_beside_the_batches_weighs_each_cores_rate_by_its_batchs_time():
+    batches = [{"seconds": 10.0, "fma_rate": 100e9}, {"seconds": 30.0, "fma_rate": 60e9}]
+    assert throughput.beside_bound(batches, 2) == 2 * (10 * 100e9 + 30 * 60e9) / 40
+
+
+def test_a_cores_rate_is_measured_in_a_short_run():
+    assert throughput.core_rate(throughput.default_kernel(), seconds=0.01) > 0

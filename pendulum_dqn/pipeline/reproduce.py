@@ -174,11 +174,14 @@ def analyse(build: Path, budget: Budget, *, workers: int, log) -> None:
 
 def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
     """The training's multiply-adds, the bound of this machine's cores (measured now), its wall time
-    and its share of the bound, as a line and a record; or why there is no share (and no record)."""
+    and its share of the bound, as a line and a record; or why there is no share (and no record). Where
+    every pass trained on the kernel, also its share of the bound its batches' cores measured beside them
+    (``beside_bound``, ``beside_share``): a VM's rate can move within a training of a quarter of an hour,
+    and the bound measured at its end then misstates the whole."""
     from ..storage.store import current_commit
     from ..training.executor import where_it_ran
     from ..training.native.build import NativeBuildError
-    from ..training.native.throughput import efficiency_line, fma_bound, run_multiply_adds
+    from ..training.native.throughput import beside_bound, efficiency_line, fma_bound, run_multiply_adds
 
     if any(one.local_workers is None for one in passes):
         return ("efficiency: not measured (the runs trained on a Dask scheduler's workers, not this machine's "
@@ -193,7 +196,13 @@ def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
     record = {"runs": sum(len(one.specs) for one in passes), "multiply_adds": multiply_adds, "seconds": seconds,
               "bound": bound, "cores": cores, "share": multiply_adds / bound / seconds,
               "commit": current_commit(), "machine": where_it_ran()}
-    return "efficiency: " + efficiency_line(multiply_adds, seconds, bound, cores), record
+    line = "efficiency: " + efficiency_line(multiply_adds, seconds, bound, cores)
+    if all(one.batches for one in passes):
+        beside = beside_bound([batch for one in passes for batch in one.batches], cores)
+        record.update(beside_bound=beside, beside_share=multiply_adds / beside / seconds)
+        line += (f"; against the {beside / 1e9:.1f} G/s its batches' cores measured beside them, "
+                 f"{record['beside_share']:.0%}")
+    return line, record
 
 
 def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool = False,

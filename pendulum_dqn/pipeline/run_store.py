@@ -120,6 +120,9 @@ class TrainingPass:
     specs: tuple[RunSpec, ...]
     wall_time_s: float
     local_workers: int | None
+    batches: tuple[dict, ...] = ()
+    """Each kernel batch's seconds and the FMA rate its core measured beside it (executor.run_specs'
+    ``on_batch``)."""
 
 
 @dataclasses.dataclass
@@ -299,12 +302,13 @@ def train_missing(studies: list[StudyRuns], homes: dict, cached: list, missing: 
                             run_steps_per_s=f"{report['run_steps_per_s']:,.0f}")
             bar.update(report["done"] - bar.n)  # with 0 runs more, a log still gets its line every LOG_INTERVAL_S
 
+        batches: list[dict] = []
         run_specs(missing, workers=workers, scheduler=scheduler, threads=threads, engine=engine, on_result=save,
-                  progress=progress, log=log)
+                  progress=progress, log=log, on_batch=batches.append)
     wall_time_s = time.perf_counter() - started
     if passes is not None:
         passes.append(TrainingPass(tuple(missing), wall_time_s, workers if scheduler_address(scheduler) is None
-                                   else None))
+                                   else None, tuple(batches)))
     return wall_time_s
 
 

@@ -52,6 +52,9 @@ TASKS_PER_WORKER = 4
 """Batches per worker: enough to balance the load and to lose little to a killed worker."""
 WORKER_WAIT_S = 60.0
 CONNECT_TIMEOUT_S = 10
+BATCH_TIMING = "batch_timing"
+"""The key of a kernel batch's own timing in what its task returns: its seconds and its core's FMA rate
+measured just before and after it, handed to ``on_batch`` and kept out of where its runs ran."""
 PROGRESS_INTERVAL_S = 2.0
 """How often a training task reports the episodes it has played (a Dask event to the client)."""
 
@@ -119,6 +122,7 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
     import torch
 
     from .native.bindings import kernel
+    from .native.throughput import core_rate
 
     torch.set_num_threads(threads)
     config = specs[0].config
@@ -134,7 +138,14 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
             if time.monotonic() - last[0] >= interval_s:
                 last[0] = time.monotonic()
                 worker.log_event(topic, {"batch": batch, "episode": state["episode"]})
-    return train(specs, pendulum=pendulum, engine=engine, progress=report), where_it_ran(built)
+    before = core_rate(built) if native else None
+    started = time.perf_counter()
+    results = train(specs, pendulum=pendulum, engine=engine, progress=report)
+    seconds = time.perf_counter() - started
+    where = where_it_ran(built)
+    if native:  # the core's rate beside the batch, for the pass's bound (native/throughput.beside_bound)
+        where[BATCH_TIMING] = {"seconds": seconds, "fma_rate": (before + core_rate(built)) / 2}
+    return results, where
 
 
 def _preflight(hidden_size: int, n_actions: int, batch_size: int, engine: str) -> str | None:
@@ -212,8 +223,8 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
               pendulum: PendulumConfig = PendulumConfig(), engine: str | None = None,
               on_result: Callable[[RunResult, dict], None] | None = None,
               progress: Callable[[dict], None] | None = None,
-              progress_interval_s: float = PROGRESS_INTERVAL_S, log: Callable[[str], None] = print
-              ) -> list[RunResult]:
+              progress_interval_s: float = PROGRESS_INTERVAL_S, log: Callable[[str], None] = print,
+              on_batch: Callable[[dict], None] | None = None) -> list[RunResult]:
     """Train ``specs`` as Dask tasks; return their results in the order of ``specs``.
 
     ``on_result(result, where)`` is called as each run arrives (so a caller can save it at
@@ -222,7 +233,8 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
     second so far counting the episodes of unfinished batches, and the episode each unfinished
     batch that has reported is at (``done``, ``total``, ``run_steps_per_s``, ``in_flight``). It may be
     called from Dask's event thread, one call at a time. ``log`` gets a line for each worker lost
-    before training.
+    before training. ``on_batch`` gets each kernel batch's timing as it finishes: its seconds and the
+    FMA rate its core measured just before and after it (``{"seconds", "fma_rate"}``).
     """
     specs = list(specs)
     if not specs:
@@ -231,7 +243,7 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
     try:
         with dask_client(scheduler, workers) as client:
             _run(client, specs, results, pendulum=pendulum, engine=engine, threads=threads, on_result=on_result,
-                 progress=progress, interval_s=progress_interval_s, log=log)
+                 progress=progress, interval_s=progress_interval_s, log=log, on_batch=on_batch)
     except ExecutorError:
         raise
     except Exception as error:  # the scheduler or the connection went away mid-study
@@ -241,7 +253,7 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | No
 
 
 def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulum: PendulumConfig,
-         engine: str | None, threads: int, on_result, progress, interval_s: float, log) -> None:
+         engine: str | None, threads: int, on_result, progress, interval_s: float, log, on_batch=None) -> None:
     """:func:`run_specs` on a connected client: check the workers, submit the batches, collect
     the results into ``results`` (spec index → result) as they arrive."""
     from distributed import as_completed
@@ -292,6 +304,9 @@ def _run(client, specs: list[RunSpec], results: dict[int, RunResult], *, pendulu
             except Exception as error:
                 raise ExecutorError(f"a training task failed: {type(error).__name__}: {error}") from error
             index, chunk = futures[future]
+            timing = where.pop(BATCH_TIMING, None)
+            if timing is not None and on_batch is not None:
+                on_batch(timing)
             for spec, result in zip(chunk, batch_results):
                 for i in positions.pop(id(spec), []):
                     results[i] = result

@@ -94,6 +94,25 @@ def fma_bound(cores: int, built: Kernel | None = None, seconds: float = MEASURE_
     return {"per_core": per_core, "all_cores": all_cores, "cores": cores, "vector_width": built.vector_width}
 
 
+BESIDE_S = 0.05
+"""Seconds of each measurement beside a training batch: a tenth of a percent of a batch of a minute."""
+
+
+def core_rate(built: Kernel, seconds: float = BESIDE_S) -> float:
+    """This core's rate now, in one short measurement: taken beside a training batch, on a core whose
+    neighbours are training too, so that it is the rate that batch could have had."""
+    return _rate(_bind(built), seconds)
+
+
+def beside_bound(batches: Iterable[dict], cores: int) -> float:
+    """The bound of ``cores`` cores over a training pass from its batches' own measurements
+    (``{"seconds": …, "fma_rate": …}`` each, the rate the core measured just before and after it):
+    ``cores`` times the per-core rate averaged over the batches' time."""
+    batches = list(batches)
+    seconds = sum(batch["seconds"] for batch in batches)
+    return cores * sum(batch["seconds"] * batch["fma_rate"] for batch in batches) / seconds
+
+
 def efficiency_line(multiply_adds: float, seconds: float, bound: float, cores: int) -> str:
     """One line: the work, the bound on these cores, the time, and its share of the bound."""
     floor = multiply_adds / bound
