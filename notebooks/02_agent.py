@@ -36,6 +36,7 @@ from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.agent.network import initial_parameters
 from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.agent.replay import BatchedReplay
+from pendulum_dqn.agent.schedules import epsilon_at
 from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
@@ -176,3 +177,38 @@ tried = Study.from_results(train([RunSpec(name, s, config) for name, config in (
                                   for s in range(seeds)]))
 display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's final return",
                                                      "changed": "the changed one's"})))
+
+# %% [markdown]
+# ## Exercises
+#
+# Work each out by hand first; the collapsed cell below computes the answers with the package's own
+# functions (click its bar to open it).
+#
+# 1. **The ring.** A buffer of capacity 3 receives the transitions of steps 0 to 4, as above. Which
+#    steps does it hold, and in which slots?
+# 2. **The TD target by hand.** Recompute the loss of the two transitions above with γ = 0.99
+#    instead of 0.9.
+# 3. **The end of an episode.** Had the second transition *ended* the task, its target would be its
+#    reward alone. What would the loss of the two transitions be then (γ = 0.9)?
+# 4. **Exploration.** What is ε after 5,000 steps, and after 20,000? How many random actions, roughly,
+#    does a run take in its first 100 episodes?
+
+# %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+ring = BatchedReplay([3], device=torch.device("cpu"))
+for step in range(5):
+    ring.add(torch.tensor([[step, 0.0]]), torch.tensor([step]), torch.tensor([float(step)]),
+             torch.tensor([[step + 1.0, 0.0]]))
+held = [int(reward) for reward in ring.transitions(0)[2]]  # each transition's reward is its step
+batch = (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), states.flip(1))
+q_taken, ended_targets = np.array([0.5, 2.0]), np.array([1 + 0.9 * 3.0, 0.0])  # the second step's target: r = 0
+random_steps = sum(epsilon_at(step, config) for step in range(100 * 100))  # 100 episodes of 100 steps
+display(Markdown("\n".join([
+    f"1. Slots 0, 1 and 2 hold steps {', '.join(map(str, held))}: steps 3 and 4 overwrote the oldest two.",
+    f"2. {numbers.significant(float(td_loss(online, target, batch, gamma=0.99)[0]))}: the targets become "
+    f"1 + 0.99 · 3 = 3.97 and 0 + 0.99 · 3 = 2.97.",
+    f"3. {numbers.significant(float(np.mean((ended_targets - q_taken) ** 2)))}: the second target is 0, so its "
+    "error is 2 instead of 0.7.",
+    f"4. ε = {numbers.plain(epsilon_at(5_000, config))} after 5,000 steps and "
+    f"{numbers.plain(epsilon_at(20_000, config))} after 20,000 (the schedule ends at "
+    f"{config.epsilon_anneal_steps:,}). The first 100 episodes are 10,000 steps, so about "
+    f"{numbers.plain(round(random_steps))} of their actions are random: ε summed over the steps."])))

@@ -38,7 +38,7 @@ import numpy as np
 from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
-from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis import exercises, figures, narration
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.predictions import prediction_table
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
@@ -73,12 +73,22 @@ display(Markdown(narration.comparison_sentence(study, variant, float(optimal.tes
 #
 # Each part of the expectation above is a comparison with another variant on the seeds both
 # share: the final score, the seeds' spread σ, the share of seeds that collapse, or the
-# *fluctuation* of the validation curve (its mean distance from its own running median over the
-# first half of training, which a steady rise does not count). A part came out "as predicted"
+# *fluctuation* of the validation curve. A part came out "as predicted"
 # when the 95% interval of the difference lies wholly on the predicted side of 0, "the opposite"
 # when it lies wholly on the other, and "undecided" when it spans 0. This rule is fixed in
 # `analysis/predictions.py`, beside the expectations; it is a reading of phase 1's runs, without
 # a multiplicity correction, and not a test.
+#
+# **"Erratic", measured two ways.** The course says training without a target network is "more
+# erratic". The study measures that in two ways, and notebooks 06 and 07 use the same two names:
+#
+# - *instability* (phase 1's plan): the mean |change| of the validation score between successive
+#   evaluations. It counts every rise of a learning curve too, so a run that learns faster scores
+#   as more unstable. Phase 1 tested it over the second half of training, as its plan declared,
+#   and over the first half as the course words it ("initially");
+# - *fluctuation* (phase 2's plan, and the table below): the mean distance of the validation curve
+#   from its own running median over 5 evaluations, over the first half of training. A steady rise
+#   leaves it at 0; only ups and downs count.
 
 # %%
 display(Markdown(prediction_table(study, variant)))
@@ -99,6 +109,20 @@ figures.learning_curves(study, variant, optimum={"discounted": optimal.eval_disc
 
 # %%
 display(Markdown(narration.curves_sentence(study, variant)))
+
+# %% [markdown]
+# ## The TD loss
+#
+# The quantity gradient descent lowers: the mean squared TD error of each update, averaged over an
+# episode's 100 updates. It is not a score. Its target, r + γ max Q_target(s′, ·), moves whenever
+# the target network is copied (every step without a target network), and its inputs change as the
+# policy changes what the buffer holds; a loss that rises can belong to a run that is learning to
+# reach states of higher value, where the targets are larger. The grey lines are the other variants'
+# medians.
+
+# %%
+figures.loss_curves(study, variant, out=figures_dir / f"{variant}-loss")
+display(Markdown(narration.loss_sentence(study, variant)))
 
 # %% [markdown]
 # ## What the representative run does
@@ -208,3 +232,28 @@ configs = {"as studied": short, "changed": dataclasses.replace(short, **trial)}
 tried = Study.from_results([result for name, config in configs.items()  # one batch per config
                             for result in train([RunSpec(name, seed, config) for seed in range(2)])])
 display(Markdown(notebook_tables.trial_table(tried, {"as studied": "as studied", "changed": "changed"})))
+
+# %% [markdown]
+# ## Exercises
+#
+# Each can be answered from this notebook's own outputs; the answers, computed from the same runs,
+# are in the collapsed cell below (click its bar to open it).
+#
+# 1. **Overestimation.** In the plot of Q over the actions, at which of the three states does the
+#    learned greedy value lie farthest above V*? The TD target is r + γ max_a Q_target(s′, a): why
+#    does a max over noisy estimates tend to lie above the max of the true values, and what does
+#    double DQN change?
+# 2. **A loss is not a score.** The median TD loss rises over the first couple of hundred
+#    episodes. Does that mean the network is getting worse? (Hint: what are the targets made of,
+#    and how large are they once the policy starts to reach upright?)
+# 3. **Seeds.** The scores' table gives a 95% t-interval of the mean over the seeds. About how many
+#    seeds would halve its width?
+# 4. **Predict, then run.** Before running the try-it cell with `dict(target_period=1)`, write down
+#    whether you expect its final return to rise or fall. With two seeds and 30 episodes, which
+#    outcomes could the cell tell apart? (No answer below: this one is yours.)
+
+# %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+display(Markdown("\n".join([
+    "1. " + exercises.overestimation_answer(named, optimum, agent.name),
+    "2. " + exercises.loss_rise_answer(study, variant),
+    "3. " + exercises.seeds_answer(study.scores(variant, "final"))])))

@@ -60,13 +60,6 @@ ceiling = float(optimal.test_discounted_return.mean())
 confirmed = confirmation_cell(Path(gap_dir))  # the cell reproduce chose once the factorial was trained
 summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, confirmed, optimal.test_discounted_return))
 design = summary["design"]
-ROMAN = {3: "III", 4: "IV", 5: "V", 6: "VI"}  # a design's resolution, as it is written
-display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({design['seeds_per_cell']} per cell), "
-                 f"seeds {min(min(c['seeds']) for c in design['cells'])} to "
-                 f"{max(max(c['seeds']) for c in design['cells'])}; defining relation "
-                 f"{' = '.join(['I', *design['defining_relation']])} (resolution {ROMAN[design['resolution']]}); "
-                 f"shares below are of the optimal controller's {numbers.plain(ceiling)} on the test states "
-                 "(phase 1's denominator; notebook 03 sets it beside the 100-step optimum)."))
 
 # %% [markdown]
 # ## The design
@@ -78,6 +71,7 @@ display(Markdown(f"{design['runs']} runs in {len(design['cells'])} cells ({desig
 # each estimated as one contrast.
 
 # %%
+display(Markdown(narration.design_sentence(design, ceiling)))
 display(Markdown(notebook_tables.factors_table(design)))
 
 # %% [markdown]

@@ -14,7 +14,9 @@
 # %% [markdown]
 # # 6 · Phase 2: the confirmatory study
 #
-# Phase 1 (notebooks 4, 5 and 7) was exploratory: its measurements were worked out after its data.
+# Phase 1 (the ablation of notebook 04 and the gap study of 05; notebook 07 reports its tests of
+# the course's claims beside this one's) was exploratory: its measurements were worked out after
+# its data.
 # Phase 2 fixes them first. The plan (`pendulum_dqn/analysis/phase2_plan.py`) holds every test:
 # its score, margin or direction, α and family, and the code that decides it
 # (`analysis/phase2_analysis.py`). Its SHA-256 was recorded in a commit of its own

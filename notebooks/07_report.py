@@ -32,13 +32,13 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.extension import LONG_CELLS
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import representative_run, run_view
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
 from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
-from pendulum_dqn.pipeline import findings, notebook_tables, report_inputs, results_page
+from pendulum_dqn.pipeline import findings, notebook_tables, report_inputs
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.summary import load_extension, timing
 from pendulum_dqn.pipeline.summary import summary as study_summary
@@ -52,26 +52,15 @@ gap = json.loads((results_dir / "gap.json").read_text())
 extension = load_extension(extension_dir, study)  # None unless `reproduce --extend` trained it with this code
 summary = report_inputs.report_summary(study_summary(study, tabular, optimal, gap, extension), results_dir,
                                        Path(baselines_dir) / "finite-horizon.npz")  # with 05's and 06's results
-if summary["phase2"]["planned"]:
-    display(Markdown("**What the study found, in five lines** (phase 2, confirmatory: the verdicts of the plan's "
-                     "Holm-adjusted tests on fresh seeds; a description is named as one):\n\n" + "\n".join(
-                         f"{i}. {line}" for i, line in enumerate(results_page.findings(summary), 1))))
-else:
-    display(Markdown("**A smoke build**: phase 2's runs are not the plan's, so it has no confirmatory findings."))
-display(Markdown("**Phase 1's findings** (exploratory: the tests phase 1 planned, decided on the runs that phase 2 "
-                 "was then planned from; where phase 2 tested the same claim, its verdict above is the one that "
-                 "stands):\n\n" + "\n".join(
-                     f"{i}. {line}" for i, line in enumerate(findings.findings(summary), 1))))
-course_levels = {test.arms[0]: test.rule.target for test in phase2_plan.TESTS
-                 if test.family == "course" and len(test.arms) == 1}  # the course's "roughly x"
-above = {arm: level for arm, level in course_levels.items() if level > summary["optimum"]["optimum"]}
-if above:
-    display(Markdown("The level the course gives " + ", ".join(
-        f"{arm} (\"roughly {numbers.setting(level)}\")" for arm, level in above.items())
-                     + " lies above the 100-step optimum of the test states, "
-                     f"{numbers.plain(summary['optimum']['optimum'])}: no policy could average that level there."))
-if summary["phase2"]["planned"]:  # the same claim, two verdicts: say why they differ
-    display(Markdown(narration.two_shares_sentence(summary["gap"], summary["phase2"], summary["optimum"]["optimum"])))
+
+# %% [markdown]
+# ## What the study found
+#
+# Phase 2's confirmatory verdicts first, then phase 1's exploratory findings, each sentence generated
+# from `summary.json`.
+
+# %%
+display(Markdown(findings.overview(summary)))
 
 # %% [markdown]
 # ## The ablation

@@ -368,6 +368,34 @@ def _quartile_band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> No
     axis.plot(x, median, color=colour, linewidth=1.2, label=label)
 
 
+def loss_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=None) -> Figure:
+    """The mean TD loss of each episode's updates against episode, on a log scale: the median and
+    interquartile band over ``variant``'s seeds of a ``smooth_episodes`` moving mean, with every
+    other variant's median in grey behind it. Episodes before learning starts (NaN) are left out."""
+    figure = StudyFigure(figsize=(3.5, 2.3), layout="constrained")
+    axis = figure.subplots()
+    for group in study.groups:
+        loss = study.stacked(group, "loss")  # (S, E)
+        learned = ~np.isnan(loss).any(0)
+        episodes = np.arange(1, loss.shape[1] + 1)[learned]
+        smoothed = moving_average(loss[:, learned], smooth_episodes)
+        if group == variant:
+            _quartile_band(axis, episodes, smoothed, VARIANT_COLOURS.get(group, "#1b6ca8"), group)
+        else:
+            axis.plot(episodes, np.median(smoothed, 0), color="#aaaaaa", linewidth=0.8, zorder=0,
+                      label="the other variants" if not any(line.get_label() == "the other variants"
+                                                           for line in axis.get_lines()) else None)
+    axis.set_yscale("log")
+    axis.set_xlabel("training episode")
+    axis.set_ylabel("mean TD loss")
+    axis.set_title(f"{variant}: TD loss, {smooth_episodes}-episode mean\nmedian and interquartile band of "
+                   f"{len(study.runs[variant])} seeds", fontsize=TEXT_PT)
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=TEXT_PT, frameon=False, loc="upper right")
+    print_style(axis)
+    return save_figure(figure, out)
+
+
 def ablation_plot(study: Study, *, baselines: Study | None = None, optimum: dict | None = None,
                   title: str = "Ablation", labels: dict[str, str] | None = None, out=None) -> Figure:
     """Small multiples: one panel per variant of its discounted greedy validation return, median

@@ -98,6 +98,21 @@ def two_shares_sentence(gap: dict, phase2: dict, optimum: float) -> str:
             f"{second['verdict']}. Phase 2's is the confirmatory verdict.")
 
 
+ROMAN = {3: "III", 4: "IV", 5: "V", 6: "VI"}
+"""A design's resolution, as it is written."""
+
+
+def design_sentence(design: dict, ceiling: float) -> str:
+    """The gap study's design in one sentence: its runs, cells, seeds, defining relation and resolution
+    (``gap_summary``'s ``design``), and the optimum its shares divide by."""
+    seeds = [seed for cell in design["cells"] for seed in cell["seeds"]]
+    return (f"{design['runs']} runs in {len(design['cells'])} cells ({design['seeds_per_cell']} per cell), seeds "
+            f"{min(seeds)} to {max(seeds)}; defining relation {' = '.join(['I', *design['defining_relation']])} "
+            f"(resolution {ROMAN[design['resolution']]}). Shares below are of the optimal controller's "
+            f"{numbers.plain(ceiling)} on the test states (phase 1's denominator; notebook 03 sets it beside the "
+            "100-step optimum).")
+
+
 def curves_sentence(study: Study, variant: str) -> str:
     """Where the greedy validation curve ends, how far the final and checkpoint test scores lie
     apart, and how many seeds collapse."""
@@ -109,6 +124,38 @@ def curves_sentence(study: Study, variant: str) -> str:
             f"{high}). On the test states the final weights score {numbers.plain(final.mean())} and the checkpoints "
             f"{numbers.plain(best.mean())}; {collapse['count']} of {collapse['n']} seeds collapse (final more than "
             f"Δ = {numbers.setting(COLLAPSE_MARGIN)} below checkpoint).")
+
+
+def late_loss(study: Study, variant: str) -> np.ndarray:
+    """(S,) each seed's mean TD loss over the last tenth of its episodes."""
+    loss = study.stacked(variant, "loss")  # (S, E)
+    return loss[:, -max(1, loss.shape[1] // 10):].mean(1)
+
+
+def loss_sentence(study: Study, variant: str, reference: str = "standard") -> str:
+    """The variant's TD loss late in training beside ``reference``'s, and whether the seeds with the
+    lower loss score higher: the loss is a regression error against a moving target, not a score."""
+    loss, final = late_loss(study, variant), study.scores(variant, "final")
+    median, low, high = (numbers.significant(float(value)) for value in (np.median(loss), loss.min(), loss.max()))
+    text = f"Over the last tenth of training {variant}'s median TD loss is {median} (seeds from {low} to {high})"
+    if variant != reference and reference in study.groups:
+        theirs = late_loss(study, reference)
+        text += f", against {numbers.significant(float(np.median(theirs)))} for {reference}"
+    text += "."
+    if len(loss) >= 5:
+        ranks = np.argsort(np.argsort(loss)), np.argsort(np.argsort(final))
+        rho = float(np.corrcoef(*ranks)[0, 1])
+        text += (f" Across its {len(loss)} seeds the late loss and the final score have a rank correlation of "
+                 f"{numbers.plain(rho)}: ")
+        moving = ("The loss measures how well the network fits targets that it keeps moving itself, not how good "
+                  "its greedy policy is.")
+        if rho <= -0.5:
+            text += "seeds with a lower late loss tend to score higher. Even so, a loss is not a score. " + moving
+        elif rho <= -0.2:
+            text += "a lower loss goes only loosely with a higher score. " + moving
+        else:
+            text += "the loss says little about which seeds play well. " + moving
+    return text
 
 
 def trajectory_sentence(rollout: Rollouts, name: str) -> str:
@@ -378,13 +425,14 @@ def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> s
 
     early = next(claim for claim in worded_claims() if claim.id == "TargetErraticEarly")
     phase1_value = float(np.mean(early.values(phase1)))
-    return (f"\"More erratic early\" is measured two ways. Phase 1 (07) took the mean |change| between successive "
-            f"evaluations over the first half of training, which counts every rise of a learning curve as "
-            f"instability: removing the target network raises it by {numbers.plain(phase1_value)} there (averaged "
-            f"over with and without replay). Phase 2's plan measures the fluctuation about each curve's running "
-            f"median, which a steady rise does not count: {numbers.plain(pilot)} on phase 1's runs, the pilot, and "
-            f"{numbers.plain(measured)} on phase 2's. Phase 1's {numbers.plain(phase1_value)} and the pilot's "
-            f"{numbers.plain(pilot)} come from the same runs: they differ because the measures do.")
+    return (f"\"More erratic early\" is measured two ways (notebook 04 defines both). Phase 1's plan took the "
+            f"*instability*, the mean |change| between successive evaluations over the first half of training, which "
+            f"counts every rise of a learning curve: removing the target network raises it by "
+            f"{numbers.plain(phase1_value)} on phase 1's runs (averaged over with and without replay). Phase 2's plan "
+            f"takes the *fluctuation* about each curve's running median, which a steady rise does not count: "
+            f"{numbers.plain(pilot)} on the same runs, the pilot, and {numbers.plain(measured)} on phase 2's. "
+            f"Phase 1's {numbers.plain(phase1_value)} and the pilot's {numbers.plain(pilot)} come from the same runs: "
+            f"they differ because the measures do.")
 
 
 def policy_shape_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, max_torque: float = 5.0) -> str:

@@ -1,0 +1,63 @@
+"""The ablation notebook's TD-loss reading and its exercises' answers, on a tiny trained study and on
+values set by hand."""
+
+import re
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from pendulum_dqn.analysis import exercises, figures, narration
+from pendulum_dqn.pipeline.cli import main
+from pendulum_dqn.storage.study import Study
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("runs")
+    assert main(["train", "--variants", "standard,no-replay", "--seeds", "5", "--episodes", "4",
+                 "--eval-every-episodes", "1", "--n-eval-states", "5", "--out", str(folder), "--quiet",
+                 "--workers", "1"]) == 0
+    return Study.load(folder)
+
+
+def test_the_loss_reading_names_both_variants_and_a_rank_correlation(study):
+    text = narration.loss_sentence(study, "no-replay")
+    assert "no-replay's median TD loss" in text and "for standard" in text
+    rho = float(re.search(r"rank correlation of (−?[\d.]+)", text).group(1).replace("−", "-"))
+    loss, final = narration.late_loss(study, "no-replay"), study.scores("no-replay", "final")
+    assert rho == pytest.approx(stats.spearmanr(loss, final).statistic, abs=0.005)  # the slow twin
+
+
+def test_the_loss_figure_draws_the_variant_and_the_others(study):
+    figure = figures.loss_curves(study, "standard")
+    labels = [line.get_label() for line in figure.axes[0].get_lines()]
+    assert "standard" in labels and labels.count("the other variants") == 1
+    assert figure.axes[0].get_yscale() == "log"
+
+
+def test_the_loss_answer_reads_the_peak_of_the_median_loss(study):
+    loss = study.stacked("standard", "loss")
+    learning = ~np.isnan(loss).all(0)
+    peak = int(np.flatnonzero(learning)[np.argmax(np.nanmedian(loss[:, learning], 0))]) + 1
+    assert f"peaks at episode {peak}" in exercises.loss_rise_answer(study, "standard")
+
+
+def test_the_seeds_answer_is_the_fewest_seeds_that_halve_the_interval():
+    scores = np.random.default_rng(3).normal(10, 2, 25)
+    text = exercises.seeds_answer(scores)
+    needed = int(re.search(r"four times the seeds: (\d+) here", text).group(1))
+    sigma = scores.std(ddof=1)
+
+    def half(n):
+        return stats.t.ppf(0.975, n - 1) * sigma / np.sqrt(n)
+
+    assert half(needed) <= half(25) / 2 < half(needed - 1) and needed < 100
+
+
+def test_the_overestimation_answer_names_the_state_farthest_above_v_star():
+    optimum = {"down": np.zeros(31), "upright": np.full(31, 19.0)}
+    above = {"down": np.full(31, 2.0), "upright": np.full(31, 19.5)}
+    assert exercises.overestimation_answer(above, optimum, "net").startswith("down: net values it at 2.00 above")
+    below = {"down": np.full(31, -1.0), "upright": np.full(31, 18.0)}
+    assert "none of the three states" in exercises.overestimation_answer(below, optimum, "net")
