@@ -3,7 +3,8 @@
 
 from __future__ import annotations
 
-from ..analysis import numbers
+from ..analysis import narration, numbers, phase2_plan
+from . import results_page
 
 
 def _ci(entry: dict, key: str = "ci95", digits: int = 2) -> str:
@@ -113,18 +114,16 @@ def overview(summary: dict) -> str:
     """The report notebook's opening, in Markdown: phase 2's five confirmatory lines (or a smoke build's
     note), phase 1's findings under their exploratory label, and the two sentences that say why a level
     of the course cannot hold and why the two phases' shares of the optimum differ."""
-    from ..analysis import narration, phase2_plan
-    from . import results_page
-
     planned = summary["phase2"]["planned"]
     confirmed = ("**What the study found, in five lines** (phase 2, confirmatory: the verdicts of the plan's "
                  "Holm-adjusted tests on fresh seeds; a description is named as one):\n\n"
-                 + "\n".join(f"{i}. {line}" for i, line in enumerate(results_page.findings(summary), 1)))
-    smoke = "**A smoke build**: phase 2's runs are not the plan's, so it has no confirmatory findings."
+                 + "\n".join(f"{i}. {line}" for i, line in enumerate(results_page.findings(summary), 1))
+                 if planned else
+                 "**A smoke build**: phase 2's runs are not the plan's, so it has no confirmatory findings.")
     phase1 = ("**Phase 1's findings** (exploratory: the tests phase 1 planned, decided on the runs that phase 2 "
               "was then planned from; where phase 2 tested the same claim, its verdict above is the one that "
               "stands):\n\n" + "\n".join(f"{i}. {line}" for i, line in enumerate(findings(summary), 1)))
-    parts = [confirmed if planned else smoke, phase1]
+    parts = [confirmed, phase1]
     optimum = summary["optimum"]["optimum"]
     above = {test.arms[0]: test.rule.target for test in phase2_plan.TESTS  # the course's "roughly x"
              if test.family == "course" and len(test.arms) == 1 and test.rule.target > optimum}
