@@ -425,14 +425,14 @@ def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> s
 
     early = next(claim for claim in worded_claims() if claim.id == "TargetErraticEarly")
     phase1_value = float(np.mean(early.values(phase1)))
-    return (f"\"More erratic early\" is measured two ways (notebook 04 defines both). Phase 1's plan took the "
-            f"*instability*, the mean |change| between successive evaluations over the first half of training, which "
-            f"counts every rise of a learning curve: removing the target network raises it by "
-            f"{numbers.plain(phase1_value)} on phase 1's runs (averaged over with and without replay). Phase 2's plan "
-            f"takes the *fluctuation* about each curve's running median, which a steady rise does not count: "
-            f"{numbers.plain(pilot)} on the same runs, the pilot, and {numbers.plain(measured)} on phase 2's. "
-            f"Phase 1's {numbers.plain(phase1_value)} and the pilot's {numbers.plain(pilot)} come from the same runs: "
-            f"they differ because the measures do.")
+    phase1_text, pilot_text, measured_text = (numbers.plain(value) for value in (phase1_value, pilot, measured))
+    return (f"\"More erratic early\" is measured two ways (notebook 04 defines both). Phase 1's course-worded "
+            "test, added after its data, took the *instability*, the mean |change| between successive evaluations "
+            "over the first half of training, which counts every rise of a learning curve: removing the target "
+            f"network raises it by {phase1_text} on phase 1's runs (averaged over with and without replay). Phase "
+            "2's plan takes the *fluctuation* about each curve's running median, which a steady rise does not count: "
+            f"{pilot_text} on the same runs, the pilot, and {measured_text} on phase 2's. Phase 1's {phase1_text} and "
+            f"the pilot's {pilot_text} come from the same runs: they differ because the measures do.")
 
 
 def policy_shape_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, max_torque: float = 5.0) -> str:
