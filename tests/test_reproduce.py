@@ -91,3 +91,21 @@ def test_analyse_refuses_an_undeclared_path_before_any_cluster_starts(tmp_path, 
     monkeypatch.setattr(executor, "dask_client", no_cluster)
     with pytest.raises(errors.PipelineError, match="parameter 'secret_dir'"):
         reproduce.analyse(build, study_definition.SMOKE, workers=1, log=print)
+
+
+def test_the_training_share_is_taken_against_both_bounds_and_names_the_commit_that_trained():
+    import dataclasses
+
+    from pendulum_dqn.agent.config import DQNConfig
+    from pendulum_dqn.pipeline.run_store import TrainingPass
+    from pendulum_dqn.training.native.throughput import run_multiply_adds
+    from pendulum_dqn.training.protocol import RunSpec
+
+    specs = tuple(RunSpec("standard", seed, dataclasses.replace(DQNConfig(), episodes=3)) for seed in range(2))
+    batches = ({"seconds": 1.0, "fma_rate": 50e9}, {"seconds": 3.0, "fma_rate": 30e9})
+    line, record = reproduce.training_efficiency([TrainingPass(specs, 2.0, 2, batches, "abc1234")])
+    assert record["beside_bound"] == 2 * (50e9 + 3 * 30e9) / 4 and record["commit"] == "abc1234"
+    assert record["beside_share"] == pytest.approx(run_multiply_adds(specs) / record["beside_bound"] / 2.0)
+    assert "its batches' cores measured beside them" in line and record["machine"]["kernel"]["vector_width"] > 0
+    line, record = reproduce.training_efficiency([TrainingPass(specs, 2.0, 2)])
+    assert "beside" not in line and "beside_share" not in record

@@ -61,6 +61,11 @@ def test_the_speed_sentence_reads_reproduces_record():
                                                  "kernel": {"vector_width": 16}}}
     assert results_page.speed_sentence(record) == (
         "Speed: the last training pass (315 runs, 80.33 T multiply-adds, at 125b689) took 824 s on 2 cores "
-        "(x86_64, avx2, avx512f, 16-float vectors): 52% of the FMA bound measured after it, 187.0 G multiply-adds/s. "
-        "The rest: [docs/performance.md](docs/performance.md).")
+        "(x86_64 with AVX-512, the kernel in 16-float vectors): 52% of the FMA bound measured after it, 187.0 G "
+        "multiply-adds/s. The rest: [docs/performance.md](docs/performance.md).")
+    beside = dict(record, beside_bound=170.0e9, beside_share=0.573,
+                  machine=dict(record["machine"], cpu_model="AMD EPYC", cpu_simd=["avx2"]))
+    assert ("(AMD EPYC, x86_64 with AVX2, the kernel in 16-float vectors): 52% of the FMA bound measured after it, "
+            "187.0 G multiply-adds/s, and 57% of the 170.0 G/s its batches' cores measured beside them.") \
+        in results_page.speed_sentence(beside)
     assert "not recorded" in results_page.speed_sentence(None)

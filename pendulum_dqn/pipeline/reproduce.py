@@ -181,7 +181,7 @@ def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
     from ..storage.store import current_commit
     from ..training.executor import where_it_ran
     from ..training.native.build import NativeBuildError
-    from ..training.native.throughput import beside_bound, efficiency_line, fma_bound, run_multiply_adds
+    from ..training.native.throughput import beside_bound, default_kernel, efficiency_line, fma_bound, run_multiply_adds
 
     if any(one.local_workers is None for one in passes):
         return ("efficiency: not measured (the runs trained on a Dask scheduler's workers, not this machine's "
@@ -190,12 +190,13 @@ def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
     seconds = sum(one.wall_time_s for one in passes)
     try:
         multiply_adds = run_multiply_adds(spec for one in passes for spec in one.specs)
-        bound = fma_bound(cores)["all_cores"]
+        built = default_kernel()
+        bound = fma_bound(cores, built)["all_cores"]
     except NativeBuildError as error:
         return f"efficiency: not measured ({error})", None
     record = {"runs": sum(len(one.specs) for one in passes), "multiply_adds": multiply_adds, "seconds": seconds,
               "bound": bound, "cores": cores, "share": multiply_adds / bound / seconds,
-              "commit": current_commit(), "machine": where_it_ran()}
+              "commit": passes[0].commit or current_commit(), "machine": where_it_ran(built)}
     line = "efficiency: " + efficiency_line(multiply_adds, seconds, bound, cores)
     if all(one.batches for one in passes):
         beside = beside_bound([batch for one in passes for batch in one.batches], cores)

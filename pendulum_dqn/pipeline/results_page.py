@@ -152,20 +152,34 @@ def results_markdown(data: dict) -> str:
     return "\n".join(lines)
 
 
+def cpu_family(simd: list[str]) -> str:
+    """The vector extension a CPU's feature flags (``where_it_ran``'s ``cpu_simd``) say the kernel builds for."""
+    for flag, family in (("avx512f", "AVX-512"), ("avx2", "AVX2"), ("asimd", "NEON"), ("neon", "NEON")):
+        if flag in simd:
+            return family
+    return "neither AVX2 nor NEON"
+
+
 def speed_sentence(efficiency: dict | None) -> str:
-    """The last training pass's speed as a share of the machine's FMA bound, from reproduce's record."""
+    """The last training pass's speed as a share of the machine's FMA bound, from reproduce's record: against
+    the bound measured after it and, where recorded, the bound its batches' cores measured beside them."""
     if efficiency is None:
         return ("Speed: not recorded for this build (its runs were trained by a `reproduce` that kept no record); "
                 "[docs/performance.md](docs/performance.md) gives every measured pass with its machine and commit.")
     machine = efficiency["machine"]
     vectors = (machine.get("kernel") or {}).get("vector_width")
-    where = ", ".join([machine["machine"], *machine["cpu_simd"]] + ([f"{vectors}-float vectors"] if vectors else []))
+    where = ", ".join([*filter(None, [machine.get("cpu_model")]),
+                       f"{machine['machine']} with {cpu_family(machine['cpu_simd'])}",
+                       *([f"the kernel in {vectors}-float vectors"] if vectors else [])])
+    beside = ("" if "beside_share" not in efficiency else
+              f", and {numbers.percent(efficiency['beside_share'])}% of the "
+              f"{numbers.plain(efficiency['beside_bound'] / 1e9, 1)} G/s its batches' cores measured beside them")
     return (f"Speed: the last training pass ({numbers.plain(efficiency['runs'])} runs, "
             f"{numbers.plain(efficiency['multiply_adds'] / 1e12)} T multiply-adds, at "
             f"{(efficiency['commit'] or 'an uncommitted checkout')[:7]}) took "
-            f"{numbers.plain(efficiency['seconds'], 0)} s "
-            f"on {efficiency['cores']} cores ({where}): {numbers.percent(efficiency['share'])}% of the FMA bound "
-            f"measured after it, {numbers.plain(efficiency['bound'] / 1e9, 1)} G multiply-adds/s. The rest: "
+            f"{numbers.plain(efficiency['seconds'], 0)} s on {efficiency['cores']} cores ({where}): "
+            f"{numbers.percent(efficiency['share'])}% of the FMA bound measured after it, "
+            f"{numbers.plain(efficiency['bound'] / 1e9, 1)} G multiply-adds/s{beside}. The rest: "
             "[docs/performance.md](docs/performance.md).")
 
 

@@ -17,6 +17,7 @@ from ..analysis.phase2_plan import is_phase2
 from ..env.dynamics import PendulumConfig
 from ..storage.atomic import write_text_atomically
 from ..storage.store import (
+    current_commit,
     load_manifest,
     load_run,
     remove_run_files,
@@ -123,6 +124,8 @@ class TrainingPass:
     batches: tuple[dict, ...] = ()
     """Each kernel batch's seconds and the FMA rate its core measured beside it (executor.run_specs'
     ``on_batch``)."""
+    commit: str | None = None
+    """The checkout's commit when the pass started: the code that trained it."""
 
 
 @dataclasses.dataclass
@@ -287,7 +290,7 @@ def train_missing(studies: list[StudyRuns], homes: dict, cached: list, missing: 
     as it arrives (``cached`` gets its result and where it ran); returns the pass's wall time."""
     from ..training.executor import run_specs, scheduler_address
 
-    started = time.perf_counter()
+    started, commit = time.perf_counter(), current_commit()  # the code that trains, whatever is committed meanwhile
     for study in studies:
         study.folder.mkdir(parents=True, exist_ok=True)
 
@@ -308,7 +311,7 @@ def train_missing(studies: list[StudyRuns], homes: dict, cached: list, missing: 
     wall_time_s = time.perf_counter() - started
     if passes is not None:
         passes.append(TrainingPass(tuple(missing), wall_time_s, workers if scheduler_address(scheduler) is None
-                                   else None, tuple(batches)))
+                                   else None, tuple(batches), commit))
     return wall_time_s
 
 

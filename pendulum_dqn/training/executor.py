@@ -93,6 +93,18 @@ def batch_cost(chunk: Sequence[RunSpec]) -> int:
     return sum(spec.config.episodes * (2 if spec.config.double_q else 1) for spec in chunk)
 
 
+def cpu_model() -> str:
+    """The CPU's name as Linux gives it (``model name`` in /proc/cpuinfo), else the platform's, else ''."""
+    try:
+        with open("/proc/cpuinfo") as lines:
+            for line in lines:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
 def where_it_ran(kernel=None) -> dict:
     """The machine a run was trained on, and the build of the kernel that trained it (its target,
     vector width and whether its FMAs are the CPU's), if one did. Every build gives the same
@@ -109,7 +121,7 @@ def where_it_ran(kernel=None) -> dict:
     simd = sorted({f for f in flags.split() if f.startswith(("avx", "fma", "sse4", "asimd", "neon"))})
     build = {} if kernel is None else {"kernel": {"target": kernel.target, "vector_width": kernel.vector_width,
                                                   "hardware_fma": kernel.hardware_fma}}
-    return {"host": platform.node(), "machine": platform.machine(), "cpu_simd": simd,
+    return {"host": platform.node(), "machine": platform.machine(), "cpu_model": cpu_model(), "cpu_simd": simd,
             "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16], "compiler": version, **build}
 
 
