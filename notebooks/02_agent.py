@@ -146,16 +146,18 @@ results = train([RunSpec(v, s, variant_config(v, short)) for v in ("standard", "
 short_study = Study.from_results(results)
 figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-run")
 
-# %% [markdown]
-# Two words used from here on. A run's *checkpoint* is its weights at the evaluation where its
-# greedy validation return was highest; its *final* weights are those at the end. A run
-# *collapses* when its final weights score more than Δ = 1 below its checkpoint on the test
-# states: it had found a good policy and lost it. On a run of a few dozen episodes neither says
-# much.
-
 # %%
 display(Markdown(narration.curves_sentence(short_study, "standard")
                  + f" ({episodes} episodes only: a check that training runs, not a result)."))
+
+# %% [markdown]
+# ## Words used from here on
+#
+# The sentence above already uses two of them. Each is defined once, here, with the numbers the
+# study's two plans give it; the notebooks after this one use them in these senses only.
+
+# %%
+display(Markdown(notebook_tables.words_table()))
 
 # %% [markdown]
 # ## Try it

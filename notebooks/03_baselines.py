@@ -34,7 +34,7 @@ from pathlib import Path
 from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig
-from pendulum_dqn.analysis import narration, numbers, phase2_plan
+from pendulum_dqn.analysis import exercises, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import representative_run, run_view
@@ -164,3 +164,28 @@ display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), 
                  + " Its final discounted return on the test states is "
                  f"{numbers.plain(tabular.scores(GROUP, 'final').mean())} (mean over seeds) against the optimal "
                  f"controller's {numbers.plain(optimal.test_discounted_return.mean())}."))
+
+# %% [markdown]
+# ## Exercises
+#
+# Answer from the maps above; the collapsed cell below computes the answers (click its bar to
+# open it).
+#
+# 1. **Bang-bang.** In how many of the map's states does the optimal controller apply the largest
+#    torque, and why does a swing-up under a torque limit do that? Where on the map would you expect
+#    it not to?
+# 2. **An untrained table.** Tabular Q-learning's torque map shows large uniform patches. What share
+#    of the map's states fall in table cells whose 31 values are all equal, and which torque does
+#    the argmax pick there?
+# 3. **A yardstick.** Every share of "the optimum" in the later notebooks divides by one of the three
+#    numbers above. Which one would you divide by to judge a policy on the test states over 100
+#    steps, and why not E[V*(s₀)]?
+
+# %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+display(Markdown("\n".join([
+    "1. " + exercises.bang_bang_answer(optimal_agent_.torque_map(grid), grid, PendulumConfig().upright_angle),
+    "2. " + narration.table_ties_sentence(representative_run(tabular, GROUP), grid, "Q-learning"),
+    "3. The 100-step optimum of the test states: it is the best any policy can do over the same 100-step episodes "
+    "from the same states. E[V*(s₀)] averages over the reset distribution, not over these states, and counts "
+    "rewards beyond step 100 that no episode collects."])))
+

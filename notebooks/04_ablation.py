@@ -121,7 +121,7 @@ display(Markdown(narration.curves_sentence(study, variant)))
 # medians.
 
 # %%
-figures.loss_curves(study, variant, out=figures_dir / f"{variant}-loss")
+display(figures.loss_curves(study, variant, out=figures_dir / f"{variant}-loss"))
 display(Markdown(narration.loss_sentence(study, variant)))
 
 # %% [markdown]

@@ -61,3 +61,22 @@ def test_the_overestimation_answer_names_the_state_farthest_above_v_star():
     assert exercises.overestimation_answer(above, optimum, "net").startswith("down: net values it at 2.00 above")
     below = {"down": np.full(31, -1.0), "upright": np.full(31, 18.0)}
     assert "none of the three states" in exercises.overestimation_answer(below, optimum, "net")
+
+
+def test_the_bang_bang_answer_counts_the_limit_overall_and_where_it_balances():
+    from pendulum_dqn.analysis.evaluation import StateGrid
+
+    grid = StateGrid.regular(21)
+    torques = np.full((21, 21), 5.0)
+    near = (np.abs(grid.theta)[None, :] < 0.3) & (np.abs(grid.thetadot)[:, None] < 1.0)
+    torques[near] = 0.0
+    text = exercises.bang_bang_answer(torques, grid, 0.3)
+    assert f"in {round(100 * (1 - near.mean()))}% of the map's states" in text
+    assert "uses the limit in 0% of those states" in text
+
+
+def test_the_words_table_has_two_cells_a_row():
+    from pendulum_dqn.pipeline import notebook_tables
+
+    rows = notebook_tables.words_table().splitlines()
+    assert len(rows) > 10 and all(row.count("|") == 3 for row in rows)

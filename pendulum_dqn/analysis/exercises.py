@@ -1,7 +1,8 @@
-"""The answers to the ablation notebook's exercises, computed from the runs the notebook shows.
+"""The answers to the notebooks' exercises, computed from the runs and maps the notebooks show.
 
-Each function answers one question of notebooks/04_ablation.py's "Exercises" section in a sentence
-or two of Markdown, so that an answer cannot drift from the numbers it reads.
+Each function answers one question of an "Exercises" section (notebooks/03_baselines.py,
+notebooks/04_ablation.py) in a sentence or two of Markdown, so that an answer cannot drift from the
+numbers it reads.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ from scipy import stats
 
 from ..storage.study import Study
 from . import numbers
+from .evaluation import StateGrid
+from .narration import full_torque_share
 
 
 def overestimation_answer(values: dict[str, np.ndarray], optimum: dict[str, np.ndarray], name: str) -> str:
@@ -68,3 +71,15 @@ def seeds_answer(scores: np.ndarray) -> str:
             f"{numbers.plain(half_width(n))}. It shrinks as σ/√n, so halving it takes about four times the seeds: "
             f"{needed} here (a little under {4 * n}, since the t quantile also falls as n grows). Halving the "
             "interval costs four times the compute; this is why the study plans its seeds from a power analysis.")
+
+
+def bang_bang_answer(torques: np.ndarray, grid: StateGrid, upright_angle: float, max_torque: float = 5.0) -> str:
+    """Where the optimal torque map (n_thetadot, n_theta, N·m) sits at the limit: over the whole map and
+    inside the upright zone at low speed (|θ| < ``upright_angle``, |θ̇| < 1 rad/s), where it balances."""
+    near = (np.abs(grid.theta)[None, :] < upright_angle) & (np.abs(grid.thetadot)[:, None] < 1.0)
+    overall, balancing = full_torque_share(torques, max_torque), full_torque_share(torques[near], max_torque)
+    return (f"It applies ±{numbers.setting(max_torque)} N·m in {numbers.percent(overall)}% of the map's states. Away "
+            "from upright the task is to gain (or shed) energy as fast as the torque limit allows, and the fastest way "
+            "is the largest torque in the direction of motion: a bang-bang policy. Near upright and slow "
+            f"(|θ| < {numbers.plain(upright_angle)} rad, |θ̇| < 1 rad/s) it balances instead, and uses the limit in "
+            f"{numbers.percent(balancing)}% of those states.")

@@ -99,13 +99,19 @@ def save_figure(figure: Figure, out: str | Path | None) -> Figure:
     return figure
 
 
+MIN_SEEDS_FOR_INTERVAL = 3
+"""Fewer seeds than this get no interval band: a bootstrap of two values is no interval."""
+
+
 def _band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> None:
-    """Mean line, ±1σ band (light) and 95% bootstrap CI band (dark) of (S, T) scores."""
+    """Mean line, ±1σ band (light) and, from MIN_SEEDS_FOR_INTERVAL seeds, the 95% bootstrap CI band
+    (dark) of (S, T) scores."""
     mean = per_seed.mean(0)
     std = per_seed.std(0, ddof=1) if len(per_seed) > 1 else np.zeros_like(mean)
-    low, high = bootstrap_mean_ci(per_seed, axis=0)
     axis.fill_between(x, mean - std, mean + std, color=colour, alpha=0.15, linewidth=0)
-    axis.fill_between(x, low, high, color=colour, alpha=0.35, linewidth=0)
+    if len(per_seed) >= MIN_SEEDS_FOR_INTERVAL:
+        low, high = bootstrap_mean_ci(per_seed, axis=0)
+        axis.fill_between(x, low, high, color=colour, alpha=0.35, linewidth=0)
     axis.plot(x, mean, color=colour, linewidth=1.2, label=label)
 
 
@@ -160,8 +166,8 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)
     print_style(*axes.flat)
-    figure.suptitle(f"{variant}: mean of {n} seeds, ±1σ (light), 95% CI (dark);\n"
-                    "axes fit the last 90% of training", fontsize=TEXT_PT)
+    bands = "±1σ (light), 95% CI (dark)" if n >= MIN_SEEDS_FOR_INTERVAL else "±1σ (too few seeds for a CI)"
+    figure.suptitle(f"{variant}: mean of {n} seeds, {bands};\naxes fit the last 90% of training", fontsize=TEXT_PT)
     return save_figure(figure, out)
 
 

@@ -457,5 +457,6 @@ def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, 
         return ""
     return (f"V* falls to {numbers.significant(lowest)} at the map's fastest speeds, states from which every policy "
             f"exceeds the speed bound and pays −{numbers.plain(penalty, 0)} a step; {name}'s lowest value is "
-            f"{numbers.significant(low)}. Its greedy policy avoids them (where it goes is mapped below), so its "
-            "replay data likely hold few transitions from them: a value network learns only the states its data cover.")
+            f"{numbers.significant(low)}. Its greedy policy avoids them (where it goes is mapped below), so the "
+            "transitions it learns from rarely come from there: a value network learns only the states its data "
+            "cover.")

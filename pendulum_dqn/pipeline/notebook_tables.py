@@ -156,3 +156,37 @@ def refinement_table(optimal) -> str:
                     [[f"{n}×{n}", numbers.significant(value), change, numbers.significant(lookahead)]
                      for n, value, change, lookahead in zip(optimal.resolutions, optimal.expected_start_value,
                                                             changes, optimal.test_lookahead_discounted)])
+
+
+def words_table() -> str:
+    """The words the later notebooks use, each defined once, with the numbers that define them taken from the
+    two plans (analysis/plan.py for phase 1, analysis/phase2_plan.py for phase 2)."""
+    from ..analysis import phase2_plan, plan
+
+    rows = [
+        ["*checkpoint*", "a run's weights at the evaluation where its greedy validation return was highest"],
+        ["*final* weights", "a run's weights at the end of training"],
+        ["*collapse* (phase 1)", f"the final weights score more than Δ = {numbers.setting(plan.COLLAPSE_MARGIN)} "
+         "below the checkpoint on the test states: a good policy found and lost"],
+        ["*collapse* (phase 2)", f"the mean of the last {phase2_plan.COLLAPSE_LAST} evaluations lies more than "
+         f"{numbers.setting(phase2_plan.COLLAPSE_MARGIN)} below the best mean of {phase2_plan.COLLAPSE_LAST} "
+         "successive ones: a fall that lasts, not a dip at the last evaluation"],
+        ["*instability* (phase 1)", "the mean absolute change of the validation score between successive "
+         "evaluations; a rise from learning counts too"],
+        ["*fluctuation* (phase 2)", "the mean distance of the validation curve from its running median over "
+         f"{phase2_plan.FLUCTUATION_WINDOW} evaluations; a steady rise leaves it at 0"],
+        ["δ, the margin", "how close counts as \"roughly\" or \"similar\": ± " + (
+            f"{numbers.setting(plan.MARGIN)} in discounted return, in both plans" if plan.MARGIN == phase2_plan.MARGIN
+            else f"{numbers.setting(plan.MARGIN)} in phase 1 and {numbers.setting(phase2_plan.MARGIN)} in phase 2")],
+        ["*holds*, *does not hold*, *inconclusive*", "a claim's verdict: its 95% interval lies on the claim's side "
+         "of its rule, on the other side, or across it; a test whose Holm-adjusted p-value is above α is "
+         "inconclusive too"],
+        ["Holm's adjustment", f"p-values raised for the number of tests in a family, so that the chance of any "
+         f"false verdict in it stays at α = {numbers.setting(phase2_plan.ALPHA)}"],
+        ["power, MDE", f"the chance a test decides a true effect of a given size (the plans ask "
+         f"{numbers.setting(phase2_plan.TARGET_POWER)}); the MDE is the smallest effect decided with that power"],
+        ["the optimum", "the optimal controller's return on the same states; notebook 03 gives its three versions "
+         "and says which share divides by which"],
+    ]
+    return markdown(["word", "what it means here"], rows)
+
