@@ -42,7 +42,7 @@ import numpy as np
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.factors import CONFIRMATION_GROUP, cell_label
-from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.gap_study import gap_summary
 from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline import notebook_tables, report_inputs
@@ -136,20 +136,7 @@ display(Markdown(f"{sum(c['collapse']['count'] for c in summary['cells'])} of {d
 # when its 95% t-interval lies above 0.95.
 
 # %%
-c = summary["confirmation"]
-RESPONSE_WORDS = {"best": "checkpoint score", "collapse": "collapse rate"}
-final_effects = {e["label"]: e for e in summary["effects"] if e["score"] == "final"}
-elsewhere = [f"{e['label']} {e['verdict']} the {RESPONSE_WORDS[e['score']]}" for e in summary["effects"]
-             if e["score"] != "final" and e["verdict"] != "inconclusive"]
-display(Markdown("The cell's factors, by their final-score effects: " + ", ".join(
-    f"{label} {numbers.signed(e['estimate'])} ({e['verdict']})" for label, e in final_effects.items())
-    + (". On the other responses: " + ", ".join(elsewhere) if elsewhere else "") + "."))
-display(Markdown(f"Predicted best: **{c['label']}**. On seeds {c['seeds'][0]}–{c['seeds'][-1]} its final score "
-                 f"is {numbers.plain(c['final'])}, **{numbers.percent(c['share'], 1)}%** "
-                 f"{numbers.percent_interval(c['ci95'], 1)} of the optimum: \"reaches 95%\" **{c['verdict']}** "
-                 f"({numbers.p_clause(c['p'])}; design power {numbers.plain(c['design_power'])} at a true share of "
-                 f"{numbers.percent(summary['target_share'] + c['minimal_effect'])}%). "
-                 f"{c['collapse']['count']} of {c['collapse']['n']} confirmation runs collapse."))
+display(Markdown(narration.confirmation_sentences(summary)))
 
 # %% [markdown]
 # ## Outputs for the report

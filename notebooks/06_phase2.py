@@ -92,6 +92,7 @@ display(Markdown(notebook_tables.pilot_table(summary["tests"], summary["power"])
 
 # %%
 display(Markdown(notebook_tables.verdict_table(summary["tests"])))
+display(Markdown(narration.adjusted_verdicts_sentence(summary["tests"], phase2_plan.ALPHA)))
 erratic = next(test for test in summary["tests"] if test["id"] == "TargetErraticEarly")
 pilot = next(entry for entry in summary["power"] if entry["id"] == "TargetErraticEarly")
 display(Markdown(narration.erratic_measures_sentence(phase1, pilot["pilot_estimate"], erratic["measured"])))

@@ -80,3 +80,13 @@ def test_the_words_table_has_two_cells_a_row():
 
     rows = notebook_tables.words_table().splitlines()
     assert len(rows) > 10 and all(row.count("|") == 3 for row in rows)
+
+
+def test_holms_changes_are_named_with_their_family_and_none_is_said_so():
+    tests = [{"claim": "a", "family": "course", "verdict_unadjusted": "does not hold", "verdict": "inconclusive",
+              "p_holm": 0.041},
+             {"claim": "b", "family": "course", "verdict_unadjusted": "holds", "verdict": "holds", "p_holm": 0.001},
+             {"claim": "c", "family": "gap", "verdict_unadjusted": "holds", "verdict": "holds", "p_holm": 0.001}]
+    text = narration.adjusted_verdicts_sentence(tests, 0.025)
+    assert text.startswith("Holm's adjustment changed 1 of 3 verdicts") and "the course family holds 2 tests" in text
+    assert "changed none" in narration.adjusted_verdicts_sentence(tests[1:], 0.025)

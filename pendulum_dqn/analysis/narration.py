@@ -113,6 +113,37 @@ def design_sentence(design: dict, ceiling: float) -> str:
             "100-step optimum).")
 
 
+RESPONSE_WORDS = {"final": "final score", "best": "checkpoint score", "collapse": "collapse rate"}
+"""The gap study's responses, as the notebooks name them."""
+
+
+def confirmation_sentences(summary: dict) -> str:
+    """The gap study's confirmation (``gap_summary``'s): the factors' final-score effects that chose the cell,
+    why a factor that hurts another response is in it anyway, and what the cell's fresh seeds scored."""
+    c = summary["confirmation"]
+    final = [e for e in summary["effects"] if e["score"] == "final"]
+    elsewhere = [e for e in summary["effects"] if e["score"] != "final" and e["verdict"] != "inconclusive"]
+    text = "The cell's factors, by their final-score effects: " + ", ".join(
+        f"{e['label']} {numbers.signed(e['estimate'])} ({e['verdict']})" for e in final) + "."
+    if elsewhere:
+        text += " On the other responses: " + ", ".join(
+            f"{e['label']} {e['verdict']} the {RESPONSE_WORDS[e['score']]}" for e in elsewhere) + "."
+    included = {label.strip() for label in c["label"].split(",")}
+    against = [e for e in elsewhere if e["verdict"] == "hurts" and e["label"] in included]
+    if against:
+        by_label = {e["label"]: e for e in final}
+        text += (" The cell keeps " + ", ".join(
+            f"{e['label']} although it hurts the {RESPONSE_WORDS[e['score']]} (its final-score effect is "
+            f"{numbers.signed(by_label[e['label']]['estimate'])})" for e in against)
+            + ": the plan's rule sets each factor by its effect on the final score alone, however small.")
+    return (text + f"\n\nPredicted best: **{c['label']}**. On seeds {c['seeds'][0]}–{c['seeds'][-1]} its final "
+            f"score is {numbers.plain(c['final'])}, **{numbers.percent(c['share'], 1)}%** "
+            f"{numbers.percent_interval(c['ci95'], 1)} of the optimum: \"reaches 95%\" **{c['verdict']}** "
+            f"({numbers.p_clause(c['p'])}; design power {numbers.plain(c['design_power'])} at a true share of "
+            f"{numbers.percent(summary['target_share'] + c['minimal_effect'])}%). "
+            f"{c['collapse']['count']} of {c['collapse']['n']} confirmation runs collapse.")
+
+
 def curves_sentence(study: Study, variant: str) -> str:
     """Where the greedy validation curve ends, how far the final and checkpoint test scores lie
     apart, and how many seeds collapse."""
@@ -415,6 +446,22 @@ def late_collapse_sentence(collapse: dict, episodes: int) -> str:
             f"{numbers.plain(round(0.95 * episodes))} or later), where one low evaluation is enough: this rule "
             "cannot tell a lasting collapse from a last dip. Phase 2's plan (06) counts a collapse only when it "
             "persists over a window of evaluations.")
+
+
+def adjusted_verdicts_sentence(tests: list[dict], alpha: float) -> str:
+    """For each test whose interval decided but whose Holm-adjusted p-value did not (phase 2's ``tests``),
+    why its verdict is inconclusive: the same interval, read against a stricter level."""
+    moved = [t for t in tests if t["verdict_unadjusted"] != t["verdict"]]
+    if not moved:
+        return "Every verdict is the one its interval gives alone: Holm's adjustment changed none."
+    sizes = {family: sum(t["family"] == family for t in tests) for family in {t["family"] for t in moved}}
+    parts = [f"\"{t['claim']}\" ({t['verdict_unadjusted']} by its interval alone; adjusted p = "
+             f"{numbers.p_value(t['p_holm'])})" for t in moved]
+    families = ", ".join(f"the {family} family holds {count} tests" for family, count in sorted(sizes.items()))
+    return (f"Holm's adjustment changed {len(moved)} of {len(tests)} verdicts to inconclusive: " + "; ".join(parts)
+            + f". Each interval lies on one side of its rule, but a test that shares its family with others must pass "
+            f"a stricter level, so that the chance of any false verdict in the family stays at α = "
+            f"{numbers.setting(alpha)} ({families}); the adjusted p-value, not the interval alone, decides.")
 
 
 def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> str:

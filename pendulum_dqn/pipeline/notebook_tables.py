@@ -69,9 +69,10 @@ def pilot_table(tests: list[dict], power: list[dict]) -> str:
 
 
 def verdict_table(tests: list[dict]) -> str:
-    """Phase 2's verdicts: each test's estimate, interval, rule, unadjusted verdict, Holm's p and verdict."""
+    """Phase 2's verdicts: each test's estimate, interval, rule, unadjusted verdict, Holm's p and verdict (each
+    claim's measure is in the pilot's table above it)."""
     return markdown(["family", "claim", "estimate", "95% interval", "rule", "unadjusted", "p (Holm)", "verdict"],
-                    [[t["family"], f"{t['claim']} ({readable(t['measure'])})", numbers.plain(t["measured"]),
+                    [[t["family"], t["claim"], numbers.plain(t["measured"]),
                       numbers.interval(t["ci95"]), readable(t["test"]), t["verdict_unadjusted"],
                       numbers.p_value(t["p_holm"]), f"**{t['verdict']}**"] for t in tests])
 
