@@ -24,6 +24,7 @@
 - ``numbers``: the one formatter: every number a reader sees, in prose or in pdflatex
 - ``narration``: the sentences the notebooks print after their figures
 - ``predictions``: each variant's stated expectation, read against its runs by paired intervals
+- ``exercises``: the answers to the notebooks' exercises, computed from the runs they show
 - ``figures``: one function per figure
 - ``tables``: the ablation table's values and its Markdown form
 """

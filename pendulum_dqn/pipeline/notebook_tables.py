@@ -186,7 +186,8 @@ def words_table() -> str:
          f"false verdict in it stays at α = {numbers.setting(phase2_plan.ALPHA)}"],
         ["power, MDE", f"the chance a test decides a true effect of a given size (the plans ask "
          f"{numbers.setting(phase2_plan.TARGET_POWER)}); the MDE is the smallest effect decided with that power"],
-        ["the optimum", "the optimal controller's return on the same states; notebook 03 gives its three versions "
+        ["the optimum", "the mean over the test states of the 100-step optimal return (backward induction): the "
+         "best any policy can do there. Notebook 03 sets it beside the optimal controller's return and E[V*(s₀)], "
          "and says which share divides by which"],
     ]
     return markdown(["word", "what it means here"], rows)
