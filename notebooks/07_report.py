@@ -146,7 +146,7 @@ figures.collapse_plot(panels, optimum=optimal.eval_discounted_return.mean(), out
 display(Markdown(notebook_tables.collapse_table(summary["collapse"], study.groups)))
 training_episodes = study.runs["standard"][0].spec.config.episodes
 display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups) + " "
-                 + narration.late_collapse_sentence(summary["collapse"], training_episodes)))
+                 + narration.late_collapse_sentence(summary["collapse"], training_episodes, study.groups)))
 
 # %% [markdown]
 # ## Inside a collapse (exploratory)

@@ -45,3 +45,12 @@ def test_wilson_interval_by_hand():
     assert wilson_interval(0, 25)[0] == 0.0 and 0 < wilson_interval(0, 25)[1] < 0.15
     with pytest.raises(ValueError, match="at least one trial"):
         wilson_interval(0, 0)
+
+
+def test_the_late_collapses_are_counted_over_the_groups_shown_only():
+    from pendulum_dqn.analysis.narration import late_collapse_sentence
+
+    collapse = {"standard": {"episodes": [1000, 860]}, "no-target": {"episodes": [990, None]},
+                "gap": {"episodes": [990, 980]}}
+    text = late_collapse_sentence(collapse, 1000, ["standard", "no-target"])
+    assert text.startswith("2 of these 3 dated collapses fall in the last 5% of training (episode 950 or later)")

@@ -437,12 +437,12 @@ def holm_sentence(claims: list[dict]) -> str:
             f"{', '.join(changed) or 'no claim'} inconclusive that its raw interval decided.")
 
 
-def late_collapse_sentence(collapse: dict, episodes: int) -> str:
-    """How many dated collapses (``summary.json``'s ``collapse``, per variant) fall in the last 5% of
-    ``episodes``, where phase 1's rule counts one low evaluation."""
-    dated = [e for entry in collapse.values() for e in entry["episodes"] if e is not None]
+def late_collapse_sentence(collapse: dict, episodes: int, groups) -> str:
+    """How many dated collapses of ``groups`` (``summary.json``'s ``collapse``, per group) fall in the last
+    5% of ``episodes``, where phase 1's rule counts one low evaluation."""
+    dated = [e for group in groups for e in collapse[group]["episodes"] if e is not None]
     late = sum(e >= 0.95 * episodes for e in dated)
-    return (f"{late} of the {len(dated)} dated collapses fall in the last 5% of training (episode "
+    return (f"{late} of these {len(dated)} dated collapses fall in the last 5% of training (episode "
             f"{numbers.plain(round(0.95 * episodes))} or later), where one low evaluation is enough: this rule "
             "cannot tell a lasting collapse from a last dip. Phase 2's plan (06) counts a collapse only when it "
             "persists over a window of evaluations.")
