@@ -84,7 +84,8 @@ display(Markdown(f"Observations: θ in [{numbers.significant(low[0])}, {numbers.
 # ## Two trajectories
 #
 # With zero torque from just off upright, the pendulum falls and swings; friction slowly
-# takes its energy. With uniformly random torques it wanders.
+# takes its energy. With uniformly random torques its path depends on the draws: the second plot
+# is one such run, and nothing in it is steered.
 
 # %%
 falling = rollouts(constant_policy(15), np.array([[0.05, 0.0]]))

@@ -143,5 +143,5 @@ display(Markdown(narration.confirmation_sentences(summary)))
 #
 # Plumbing, collapsed: gap.json and the gap study's LaTeX files, written by `pipeline/report_inputs.py`.
 
-# %% tags=["plumbing"] jupyter={"source_hidden": true}
+# %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
 report_inputs.write_gap_inputs(results_dir, summary)

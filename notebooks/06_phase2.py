@@ -170,6 +170,6 @@ display(Markdown(results_page.replication_sentence(replicated) + " The figure dr
 # %% [markdown]
 # Plumbing, collapsed: phase2.json and replication.json, which notebook 07 reads.
 
-# %% tags=["plumbing"] jupyter={"source_hidden": true}
+# %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
 write_summary(results_dir / "phase2.json", finite(summary))
 write_summary(results_dir / "replication.json", finite(replicated))

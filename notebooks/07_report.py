@@ -223,5 +223,5 @@ else:
 # Plumbing, collapsed: summary.json and the LaTeX files the report inputs, written by
 # `pipeline/report_inputs.py`.
 
-# %% tags=["plumbing"] jupyter={"source_hidden": true}
+# %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
 report_inputs.write_report_inputs(results_dir, summary, columns, optimal_standard_errors(optimal), timing(study))

@@ -263,10 +263,11 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
         best, optimal_best = int(np.argmax(q)), int(np.argmax(optimum[state]))
         top, optimal_top = float(q[best]), float(optimum[state][optimal_best])
         side = "above" if top > optimal_top else "below"
-        parts.append(f"{state}, {name} takes {numbers.plain(float(torques[best]))} N·m and values it at "
-                     f"{numbers.plain(top)}; the optimum takes {numbers.plain(float(torques[optimal_best]))} N·m, "
-                     f"worth V* = {numbers.plain(optimal_top)} there ({numbers.plain(abs(top - optimal_top))} {side})")
-    return "At " + "; at ".join(parts) + "."
+        parts.append(f"- **{state}**: {name} takes {numbers.plain(float(torques[best]))} N·m and values it at "
+                     f"{numbers.plain(top)}. The optimum takes {numbers.plain(float(torques[optimal_best]))} N·m, "
+                     f"worth V* = {numbers.plain(optimal_top)} there: {name}'s value lies "
+                     f"{numbers.plain(abs(top - optimal_top))} {side} it.")
+    return "\n".join(parts)
 
 
 def table_ties_sentence(run, grid, name: str) -> str:
@@ -492,7 +493,8 @@ def policy_shape_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, m
              "states, as a swing-up with a torque limit does, pumping energy in as fast as the limit allows.")
     if mine < best - 0.25:
         return shape + (f" {name} uses it in only {numbers.percent(mine)}%: its policy is smoother, with intermediate "
-                        "torques where its Q curves (below) are nearly flat, several torques almost equally good.")
+                        "torques. A greedy policy picks such torques where it values several of them almost alike; "
+                        "the Q curves below show how flat its values are at three states.")
     return shape + f" {name} uses it in {numbers.percent(mine)}%, close to that."
 
 
