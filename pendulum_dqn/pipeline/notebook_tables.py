@@ -71,7 +71,8 @@ def pilot_table(tests: list[dict], power: list[dict]) -> str:
 def verdict_table(tests: list[dict]) -> str:
     """Phase 2's verdicts: each test's estimate, interval, rule, unadjusted verdict, Holm's p and verdict (each
     claim's measure is in the pilot's table above it)."""
-    return markdown(["family", "claim", "estimate", "95% interval", "rule", "unadjusted", "p (Holm)", "verdict"],
+    return markdown(["phase 2 family", "claim", "estimate", "95% interval", "rule", "unadjusted", "p (Holm)",
+                     "verdict"],
                     [[t["family"], t["claim"], numbers.plain(t["measured"]),
                       numbers.interval(t["ci95"]), readable(t["test"]), t["verdict_unadjusted"],
                       numbers.p_value(t["p_holm"]), f"**{t['verdict']}**"] for t in tests])
@@ -88,7 +89,8 @@ def readout_table(readout: dict) -> str:
 
 def claims_table(claims: list[dict]) -> str:
     """Phase 1's claims: measured value and interval, p, Holm's p, both verdicts, what was detectable."""
-    return markdown(["family", "claim", "measured [95% CI]", "p", "p_Holm", "unadjusted", "verdict", "detectable"],
+    return markdown(["phase 1 family", "claim", "measured [95% CI]", "p", "p_Holm", "unadjusted", "verdict",
+                     "detectable"],
                     [[c["family"], c["name"], f"{numbers.plain(c['measured'])} {numbers.interval(c['ci95'])}",
                       numbers.p_value(c["p"]), numbers.p_value(c["p_holm"]), c["verdict_unadjusted"],
                       f"**{c['verdict']}**", detectable(c)] for c in claims])
