@@ -95,13 +95,16 @@ def fma_bound(cores: int, built: Kernel | None = None, seconds: float = MEASURE_
 
 
 BESIDE_S = 0.05
-"""Seconds of each measurement beside a training batch: a tenth of a percent of a batch of a minute."""
+"""Seconds of each measurement beside a training batch: REPEATS of them before and after a batch of a
+minute take half a percent of it."""
 
 
 def core_rate(built: Kernel, seconds: float = BESIDE_S) -> float:
-    """This core's rate now, in one short measurement: taken beside a training batch, on a core whose
-    neighbours are training too, so that it is the rate that batch could have had."""
-    return _rate(_bind(built), seconds)
+    """This core's rate now, the fastest of :data:`REPEATS` short measurements (an interruption only lowers
+    one): taken beside a training batch, on a core whose neighbours are training too, so that it is the
+    rate that batch could have had."""
+    built = _bind(built)
+    return max(_rate(built, seconds) for _ in range(REPEATS))
 
 
 def beside_bound(batches: Iterable[dict], cores: int) -> float:
