@@ -212,5 +212,5 @@ display(Markdown("\n".join([
     "error is 2 instead of 0.7.",
     f"4. ε = {numbers.plain(epsilon_at(5_000, config))} after 5,000 steps and "
     f"{numbers.plain(epsilon_at(20_000, config))} after 20,000 (the schedule ends at "
-    f"{config.epsilon_anneal_steps:,}). The first 100 episodes are 10,000 steps, so about "
+    f"{numbers.plain(config.epsilon_anneal_steps)}). The first 100 episodes are 10,000 steps, so about "
     f"{numbers.plain(round(random_steps))} of their actions are random: ε summed over the steps."])))
