@@ -175,24 +175,20 @@ display(Markdown(results_page.replication_sentence(replicated) + " The figure dr
 #
 # 1. **Seeds and width.** The gap-closed interval above comes from the confirmed cell's seeds. About
 #    how much wider would it be with 5 seeds?
-# 2. **A readout above the optimum.** The course's likely readout for standard, the best short moving
-#    average of its training returns, lies above the optimum of the test states. Why is that not a
-#    policy beating the optimum?
+# 2. **A readout above the optimum.** The course's likely readout for standard is the best short
+#    moving average of its training returns. Why can it lie above the optimum of the test states
+#    without any policy beating the optimum?
 # 3. **Adjusted, not decided.** Pick a verdict that reads "does not hold" unadjusted and
 #    "inconclusive" after Holm. What would have had to be true of its p-value for the adjusted
 #    verdict to be "does not hold"?
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
-window, best_window = min(readout["arms"]["standard"].items(), key=lambda item: int(item[0]))  # the shortest
 moved = [test for test in summary["tests"] if test["verdict_unadjusted"] != test["verdict"]]
 display(Markdown("\n".join([
     f"1. About √({closed['seeds']}/5) ≈ {numbers.plain((closed['seeds'] / 5) ** 0.5, 1)} times as wide, since an "
     "interval's width shrinks as 1/√n (a little more, since the t quantile and the bootstrap's own noise grow at "
     "small n).",
-    f"2. Standard's median best {window}-episode average is {numbers.plain(best_window['median'])} against an "
-    f"optimum of {numbers.plain(phase2_plan.OPTIMUM)}. It is the best of many overlapping windows of {window} noisy "
-    "episodes, each from its own random start, some of them easy; the optimum is a mean over fixed test states. "
-    "The maximum of many noisy averages tends to lie above their mean, whatever the policy.",
+    "2. " + narration.readout_answer(readout["arms"].get("standard", {}), phase2_plan.OPTIMUM),
     "3. " + (f"Take \"{moved[0]['claim']}\": its adjusted p-value is {numbers.p_value(moved[0]['p_holm'])}. It "
              f"would have had to be at most α = {numbers.setting(phase2_plan.ALPHA)}: Holm multiplies the smallest "
              "p-value of a family by its number of tests, the next by one fewer, and so on."

@@ -449,6 +449,19 @@ def late_collapse_sentence(collapse: dict, episodes: int, groups) -> str:
             "persists over a window of evaluations.")
 
 
+def readout_answer(windows: dict, optimum: float) -> str:
+    """Why the course's likely readout (``windows``: window → {"median", …}, one arm's) can exceed the optimum:
+    the best of many noisy moving averages, read against a mean over fixed states."""
+    reason = ("It is the best of many overlapping windows of noisy ε-greedy episodes, each from its own random "
+              "start, some of them easy; the optimum is a mean over fixed test states. The maximum of many noisy "
+              "averages tends to lie above their mean, whatever the policy.")
+    if not windows:
+        return "This build's runs are too short for the readout's windows. " + reason
+    window, entry = min(windows.items(), key=lambda item: int(item[0]))
+    return (f"Its median best {window}-episode average is {numbers.plain(entry['median'])} against an optimum of "
+            f"{numbers.plain(optimum)}. " + reason)
+
+
 def adjusted_verdicts_sentence(tests: list[dict], alpha: float) -> str:
     """For each test whose interval decided but whose Holm-adjusted p-value did not (phase 2's ``tests``),
     why its verdict is inconclusive: the same interval, read against a stricter level."""
