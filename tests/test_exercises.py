@@ -90,3 +90,9 @@ def test_holms_changes_are_named_with_their_family_and_none_is_said_so():
     text = narration.adjusted_verdicts_sentence(tests, 0.025)
     assert text.startswith("Holm's adjustment changed 1 of 3 verdicts") and "the course family holds 2 tests" in text
     assert "changed none" in narration.adjusted_verdicts_sentence(tests[1:], 0.025)
+
+
+def test_the_readout_answer_reads_the_shortest_window_or_says_there_is_none():
+    text = narration.readout_answer({"100": {"median": 12.0}, "10": {"median": 14.31}}, 12.67)
+    assert text.startswith("Its median best 10-episode average is 14.31 against an optimum of 12.67.")
+    assert narration.readout_answer({}, 12.67).startswith("This build's runs are too short")
