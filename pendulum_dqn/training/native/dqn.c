@@ -129,6 +129,7 @@ static void adamw(float *restrict p, float *restrict m, float *restrict v, const
 static double power(double x, int64_t n);
 static int64_t greedy_action(const float *p, const double state[2]);
 static int64_t greedy_action_and_value(const float *p, const double state[2], float *value);
+static int64_t scan_argmax(const float *q);
 static inline float q_at(const float *p, const float *h2, int64_t a);
 static void pad_output_layer(const float *p, float *w3_padded, float *b3_padded);
 static void input_layer(const float *p, const float *x, int n, float *out);
@@ -522,9 +523,16 @@ static int64_t greedy_action_and_value(const float *p, const double state[2], fl
     input_layer(p, x, 1, h1);
     hidden_layer(h1, p + OFF_W2, p + OFF_B2, 0, 1, h2, 1);
     for (int a = 0; a < N_ACTIONS; a++) q[a] = q_at(p, h2, a);
-    int64_t best = 0;
-    for (int a = 1; a < N_ACTIONS; a++) best = q[a] > q[best] ? a : best;  /* the first of equal maxima */
+    const int64_t best = scan_argmax(q);
     if (value) *value = q[best];
+    return best;
+}
+
+/* The first of equal maxima among q[0 … A − 1], as torch.argmax picks it: the scan that keeps the first
+ * strictly greater value (a NaN is never greater, so it wins only at a = 0). */
+static int64_t scan_argmax(const float *q) {
+    int64_t best = 0;
+    for (int a = 1; a < N_ACTIONS; a++) best = q[a] > q[best] ? a : best;
     return best;
 }
 
@@ -666,10 +674,10 @@ static inline __attribute__((always_inline)) void output_rows(const float *h2, c
 }
 
 /* The first action attaining the maximum of one row's Q values (ACTION_VECTORS vectors, the padding −∞):
- * what the scan `best = q[a] > q[best] ? a : best` over a = 1 … A − 1 gives, as torch.argmax does. Without
+ * what scan_argmax gives, as torch.argmax does. Without
  * a NaN that is the first lane equal to the maximum, which max_v finds exactly in any order (−0 and +0
- * compare equal, as in the scan); a row holding a NaN is scanned. The scan's chain of dependent loads
- * and comparisons took ~270 cycles a row, and double Q's targets take 128 rows an update. */
+ * compare equal, as in the scan); a row holding a NaN is scanned. The scan is a chain of dependent loads
+ * and comparisons, and double Q's targets take 128 rows an update. */
 static inline int64_t first_argmax(const vf q[ACTION_VECTORS]) {
     vf best = q[0];
     vi unordered = q[0] != q[0];
@@ -681,9 +689,7 @@ static inline int64_t first_argmax(const vf q[ACTION_VECTORS]) {
         /* through memory: indexing q by a variable would spill it */
         float values[PADDED_ACTIONS] __attribute__((aligned(64)));
         for (int v = 0; v < ACTION_VECTORS; v++) STORE(values + v * NV, q[v]);
-        int64_t scanned = 0;
-        for (int a = 1; a < N_ACTIONS; a++) scanned = values[a] > values[scanned] ? a : scanned;
-        return scanned;
+        return scan_argmax(values);
     }
     const float maximum = max_lanes(best);
     for (int v = 0; v < ACTION_VECTORS; v++) {
