@@ -199,9 +199,9 @@ def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
               "commit": passes[0].commit or current_commit(), "machine": where_it_ran(built)}
     line = "efficiency: " + efficiency_line(multiply_adds, seconds, bound, cores)
     if all(one.batches for one in passes):
-        beside = beside_bound([batch for one in passes for batch in one.batches], cores)
-        record.update(beside_bound=beside, beside_share=multiply_adds / beside / seconds,
-                      batches=[batch for one in passes for batch in one.batches])
+        batches = [batch for one in passes for batch in one.batches]
+        beside = beside_bound(batches, cores)
+        record.update(beside_bound=beside, beside_share=multiply_adds / beside / seconds, batches=batches)
         line += (f"; against the {beside / 1e9:.1f} G/s its batches' cores measured beside them, "
                  f"{record['beside_share']:.0%}")
     return line, record

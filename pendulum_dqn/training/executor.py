@@ -93,25 +93,13 @@ def batch_cost(chunk: Sequence[RunSpec]) -> int:
     return sum(spec.config.episodes * (2 if spec.config.double_q else 1) for spec in chunk)
 
 
-def cpu_model() -> str:
-    """The CPU's name as Linux gives it (``model name`` in /proc/cpuinfo), else the platform's, else ''."""
-    try:
-        with open("/proc/cpuinfo") as lines:
-            for line in lines:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
-
-
 def where_it_ran(kernel=None) -> dict:
     """The machine a run was trained on, and the build of the kernel that trained it (its target,
     vector width and whether its FMAs are the CPU's), if one did. Every build gives the same
     bits (tests/test_cpu_targets.py); these say where the time was spent."""
     import hashlib
 
-    from .native.build import NativeBuildError, compiler_version, cpu_features
+    from .native.build import NativeBuildError, compiler_version, cpu_features, cpu_model
 
     flags = cpu_features()
     try:

@@ -83,15 +83,24 @@ def compiler_version() -> str:
     return subprocess.run([_compiler(), "--version"], capture_output=True, text=True).stdout
 
 
+def _cpuinfo_line(prefixes: tuple[str, ...]) -> str | None:
+    """The first line of /proc/cpuinfo that starts with one of ``prefixes``; None off Linux or without one."""
+    try:
+        return next((line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith(prefixes)),
+                    None)
+    except OSError:
+        return None
+
+
 def cpu_features() -> str:
     """The CPU flags line (Linux; ``Features`` on ARM), or the processor's name elsewhere."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith(("flags", "Features")):
-                return line
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+    return _cpuinfo_line(("flags", "Features")) or platform.processor() or platform.machine()
+
+
+def cpu_model() -> str:
+    """The CPU's name as Linux gives it (``model name``), else the platform's, else ''."""
+    line = _cpuinfo_line(("model name",))
+    return line.split(":", 1)[1].strip() if line else platform.processor()
 
 
 def host_machine() -> str:
