@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 
 import numpy as np
+from scipy import stats
 
 from ..env.dynamics import SPEED_PENALTY
 from ..storage.study import Study
@@ -174,8 +175,7 @@ def loss_sentence(study: Study, variant: str, reference: str = "standard") -> st
         text += f", against {numbers.significant(float(np.median(theirs)))} for {reference}"
     text += "."
     if len(loss) >= 5:
-        ranks = np.argsort(np.argsort(loss)), np.argsort(np.argsort(final))
-        rho = float(np.corrcoef(*ranks)[0, 1])
+        rho = float(stats.spearmanr(loss, final).statistic)
         text += (f" Across its {len(loss)} seeds the late loss and the final score have a rank correlation of "
                  f"{numbers.plain(rho)}: ")
         moving = ("The loss measures how well the network fits targets that it keeps moving itself, not how good "
