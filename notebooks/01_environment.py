@@ -39,8 +39,10 @@ import numpy as np
 from IPython.display import Image, Markdown, display
 
 import pendulum_dqn
+from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.evaluation import constant_policy, random_policy, rollouts
+from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.env.solve_ivp_env import integrator_errors
 from pendulum_dqn.pipeline.notebooks import output_folder
 
@@ -104,3 +106,43 @@ display(Markdown(narration.motion_sentence(wandering, "Random torques")))
 # %%
 display(Image(filename=figures.pendulum_animation(falling, figures_dir / "env-zero-torque.gif",
                                                   title="zero torque")))
+
+# %% [markdown]
+# ## Exercises
+#
+# Work each out from the equation of motion first; the collapsed cell below checks the answers
+# against the simulator (click its bar to open it).
+#
+# 1. **Why it must swing.** Held at rest at an angle θ from upright, gravity pulls with a torque
+#    m g l sin θ. Up to which angle can the largest torque, 5 N·m, hold the pendulum still? Can the
+#    full torque, held constant, lift it from hanging at rest to upright? (Compare the work the
+#    torque does over half a turn with the energy the bob needs to rise by 2l.)
+# 2. **The free fall.** Falling from upright at rest with zero torque, how fast is the pendulum at the
+#    bottom, by conservation of energy and without friction? Does a free fall ever earn the −100
+#    penalty?
+# 3. **The best return.** A policy that keeps the pendulum upright from the first step to the last
+#    earns +1 a step. What is its discounted return over the 100 steps with γ = 0.95, and what would
+#    it be if the episode went on forever?
+
+# %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+pendulum, gamma = PendulumConfig(), DQNConfig().gamma
+weight = pendulum.mass * pendulum.gravity * pendulum.length  # m g l, N·m
+held_angle = np.arcsin(pendulum.max_torque / weight)
+full_torque = rollouts(constant_policy(pendulum.n_actions - 1), np.array([[np.pi, 0.0]]))  # +5 N·m from hanging
+closest = np.abs(full_torque.states[0, :, 0]).min()  # the nearest it comes to upright
+bottom_speed = np.sqrt(4 * pendulum.gravity / pendulum.length)  # ½ m l² ω² = 2 m g l
+horizon_return = (1 - gamma ** pendulum.horizon) / (1 - gamma)
+display(Markdown("\n".join([
+    f"1. Up to θ = arcsin(5 / {numbers.plain(weight, 1)}) = {numbers.plain(held_angle)} rad "
+    f"({numbers.plain(np.degrees(held_angle), 1)}°) from upright. Over half a turn the full torque does "
+    f"5 · π = {numbers.plain(5 * np.pi, 1)} J of work, less than the {numbers.plain(2 * weight, 1)} J the bob needs "
+    f"to rise by 2l. Held at +5 N·m from hanging at rest, the simulated pendulum comes no nearer upright than "
+    f"{numbers.plain(closest)} rad" + (", outside the upright zone: a controller has to pump energy in over several "
+    "swings." if closest > pendulum.upright_angle else ", inside the upright zone."),
+    f"2. ω = √(4g/l) = {numbers.plain(bottom_speed)} rad/s at the bottom; the falling run above reaches "
+    f"{numbers.plain(np.abs(falling.states[0, :, 1]).max())} rad/s, friction having taken a little. Both are far "
+    f"below {numbers.setting(pendulum.max_speed)}: only a torque that keeps adding energy spins the pendulum fast "
+    "enough for the penalty.",
+    f"3. (1 − γ^{pendulum.horizon})/(1 − γ) = {numbers.plain(horizon_return)} over {pendulum.horizon} steps, and "
+    f"1/(1 − γ) = {numbers.plain(1 / (1 - gamma))} forever (γ = {numbers.setting(gamma)}). No discounted return can "
+    "pass the second, so a learned value above it overestimates (notebook 04 looks for that)."])))

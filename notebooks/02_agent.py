@@ -33,17 +33,19 @@ import torch
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.agent.losses import LOSSES
 from pendulum_dqn.agent.network import initial_parameters
 from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.agent.replay import BatchedReplay
 from pendulum_dqn.agent.schedules import epsilon_at
 from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.analysis.tables import markdown
 from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.storage.study import Study
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
-from pendulum_dqn.training.update import td_loss
+from pendulum_dqn.training.update import next_state_values, td_loss
 
 figures_dir = output_folder(figures_dir)
 config = DQNConfig()
@@ -133,6 +135,55 @@ target = dict(online, b3=torch.tensor([[[1.0, 3.0, -1.0]]]))
 states = torch.tensor([[[0.3, 1.0], [-2.0, 4.0]]])
 loss = td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), states.flip(1)), gamma=0.9)
 display(Markdown(f"The TD loss of the two transitions: **{numbers.significant(float(loss[0]))}**"))
+
+# %% [markdown]
+# ## Two changes the gap study tries: double Q and the Huber loss
+#
+# **Double Q.** The target's max picks the action the target network values most, and an action can
+# come out on top because its estimate happens to be too high: the max of noisy estimates is biased
+# upwards, so DQN tends to *overestimate* (van Hasselt et al. 2016). Double DQN lets the online
+# network choose the action and the target network value it,
+# $y = r + \gamma\, Q_{\text{target}}(s', \arg\max_a Q_{\text{online}}(s', a))$. The package's
+# bootstrap value at $s'$, both ways:
+
+# %%
+display(Markdown("```python\n" + inspect.getsource(next_state_values) + "```"))
+
+# %% [markdown]
+# In the toy networks above the online network prefers action 2 (its value 2), which the target
+# network values at −1, while the target network's own best is action 1 (value 3). So the plain
+# max bootstraps from 3 and double Q from −1: double Q can only lower the target, never raise it.
+# Notebook 04 shows how far each variant's learned values exceed what any policy can earn, and
+# notebook 05 tests whether double Q helps.
+
+# %%
+next_states = states.flip(1)
+bootstrap = {name: next_state_values(online, target, next_states, double_q=flag)[0]
+             for name, flag in (("The max", False), ("Double Q", True))}
+display(Markdown(" ".join(f"{name}: {', '.join(numbers.plain(float(v)) for v in values)} for the two transitions."
+                          for name, values in bootstrap.items())))
+
+# %% [markdown]
+# **The Huber loss.** The squared TD error's gradient grows with the error, $2\delta$, so one
+# transition with a large error (a −100 penalty, a target that just moved) can dominate an update.
+# Huber's loss is $\delta^2/2$ for $|\delta| \le 1$ and $|\delta| - 1/2$ beyond, so its gradient
+# never exceeds 1 in size (`pendulum_dqn/agent/losses.py`). Each loss and its gradient at a few TD
+# errors, by autograd:
+
+# %%
+errors = torch.tensor([0.5, -0.7, 3.2, 10.0], requires_grad=True)
+rows = []
+for name in ("mse", "huber"):
+    values = LOSSES[name](errors)
+    (gradient,) = torch.autograd.grad(values.sum(), errors)
+    rows.append([name, *(f"{numbers.plain(float(v))} (gradient {numbers.plain(float(g))})"
+                         for v, g in zip(values.detach(), gradient))])
+display(Markdown(markdown(["loss", *(f"δ = {numbers.plain(float(e))}" for e in errors.detach())], rows)))
+huber_loss = td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), next_states),
+                     gamma=0.9, loss="huber")
+display(Markdown(f"On the two transitions above (TD errors −3.2 and −0.7) the Huber loss is "
+                 f"**{numbers.significant(float(huber_loss[0]))}**, against the squared error's "
+                 f"{numbers.significant(float(loss[0]))}."))
 
 # %% [markdown]
 # ## A short training run

@@ -36,11 +36,13 @@ from pathlib import Path
 
 import numpy as np
 from IPython.display import Image, Markdown, display
+from scipy import stats
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
-from pendulum_dqn.analysis import exercises, figures, narration
+from pendulum_dqn.analysis import exercises, figures, narration, numbers
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.predictions import prediction_table
+from pendulum_dqn.analysis.statistics import t_interval
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.analysis.views import NAMED_STATES, action_values, representative_run, run_view
 from pendulum_dqn.baselines.results import load_optimal, optimal_view
@@ -67,6 +69,29 @@ display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.varia
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
 display(Markdown(narration.comparison_sentence(study, variant, float(optimal.test_discounted_return.mean()))))
+
+# %% [markdown]
+# ### Where the interval comes from
+#
+# The interval in brackets, by hand from the seeds' final scores: mean ± t · σ/√n, with t the
+# t distribution's 97.5% point at n − 1 degrees of freedom. It is about the *mean* over seeds: of
+# intervals built this way from fresh seeds, 95% would cover the mean that endless seeds would give.
+# How far one new seed may land from that mean is σ's to say, not the interval's. The bootstrap
+# (the curves' dark bands, and most tests of 05 to 07) assumes no t distribution: it draws n seeds
+# from the n with replacement, many times, and takes the middle 95% of the resampled means.
+
+# %%
+final = study.scores(variant, "final")  # (S,) one final test score per seed
+n, mean, sd = len(final), final.mean(), final.std(ddof=1)
+t_value = stats.t.ppf(0.975, n - 1)
+half_width = t_value * sd / np.sqrt(n)
+np.testing.assert_allclose((mean - half_width, mean + half_width), t_interval(final))  # the table's interval
+resampled_means = np.random.default_rng(0).choice(final, size=(10_000, n)).mean(1)  # (10000,)
+display(Markdown(
+    f"n = {n} seeds, mean {numbers.plain(mean)}, σ = {numbers.plain(sd)}, t = {numbers.plain(t_value)}: "
+    f"{numbers.plain(mean)} ± {numbers.plain(half_width)} = "
+    f"{numbers.interval((mean - half_width, mean + half_width))}, the table's final-weights interval. The bootstrap "
+    f"gives {numbers.interval(np.percentile(resampled_means, [2.5, 97.5]))}."))
 
 # %% [markdown]
 # ## The expectation, read against the runs

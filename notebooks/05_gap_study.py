@@ -42,8 +42,9 @@ import numpy as np
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.factors import CONFIRMATION_GROUP, cell_label
-from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.gap_study import gap_summary
+from pendulum_dqn.analysis.plan import ALPHA
 from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline import notebook_tables, report_inputs
 from pendulum_dqn.pipeline.notebooks import output_folder
@@ -137,6 +138,47 @@ display(Markdown(f"{sum(c['collapse']['count'] for c in summary['cells'])} of {d
 
 # %%
 display(Markdown(narration.confirmation_sentences(summary)))
+
+# %% [markdown]
+# ## Exercises
+#
+# Work each out from the tables above first; the collapsed cell below computes the answers from the
+# runs (click its bar to open it).
+#
+# 1. **An effect by hand.** A main effect is the mean final score of the 24 runs at a factor's "+"
+#    level minus that of the 24 at its "−" level. Compute the Huber loss's effect from the cells'
+#    final scores (`summary["cells"]`, each with its `levels` and `final_values`), and check it against
+#    the effects table.
+# 2. **Aliasing.** The design sets its fifth and sixth factors from the first four (E = ABC,
+#    F = BCD). Which three-factor interactions is the Huber loss's main effect (A) aliased with, and
+#    why can the design not tell the two-factor interactions AB and CE apart?
+# 3. **Why Holm can overrule an interval.** An effect whose unadjusted interval excludes 0 can still
+#    be inconclusive. With six tests in a family at α = 0.025, what is the smallest p-value Holm's
+#    procedure lets through, and which effects on the final score fall between that and α?
+
+# %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+letters = [factor["letter"] for factor in design["factors"]]
+huber_index = next(i for i, factor in enumerate(design["factors"]) if factor["field"] == "loss")
+by_level = {level: np.concatenate([cell["final_values"] for cell in summary["cells"]
+                                   if cell["levels"][huber_index] == level]) for level in (-1, 1)}
+by_hand = by_level[1].mean() - by_level[-1].mean()
+huber_effect = next(e for e in summary["effects"] if e["score"] == "final" and e["factor"] == "huber")
+final_effects = [e for e in summary["effects"] if e["score"] == "final"]
+first_threshold = ALPHA / len(final_effects)  # Holm's first step: the smallest p-value against α/m
+between = [e["label"] for e in final_effects if e["p"] < ALPHA and e["p_holm"] >= ALPHA]
+chain = next(chain for chain in design["aliases"]["two_factor_chains"] if "AB" in chain)
+display(Markdown("\n".join([
+    f"1. {numbers.plain(by_level[1].mean())} − {numbers.plain(by_level[-1].mean())} = "
+    f"{numbers.signed(by_hand)} over {len(by_level[1])} and {len(by_level[-1])} runs; the table's estimate is "
+    f"{numbers.signed(huber_effect['estimate'])}.",
+    f"2. A = {' = '.join(design['aliases']['main'][letters[huber_index]])}: the defining relation "
+    f"I = {' = '.join(design['defining_relation'])} multiplied by A. AB and CE form one chain "
+    f"({' = '.join(chain)}): in all {len(design['cells'])} cells the column of AB equals that of CE, so the runs "
+    "measure only their sum.",
+    f"3. α/{len(final_effects)} = {numbers.p_value(first_threshold)}. On the final score, "
+    + (f"{' and '.join(between)} {'has' if len(between) == 1 else 'have'} p below α = {numbers.setting(ALPHA)} but "
+       "above it once adjusted: decided by one test alone, inconclusive among six."
+       if between else "no effect lies between the two: the adjustment overrules none of them.")])))
 
 # %% [markdown]
 # ## Outputs for the report

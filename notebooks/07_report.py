@@ -30,14 +30,19 @@ results_dir = "../build/results"
 import json
 from pathlib import Path
 
+import numpy as np
 from IPython.display import Image, Markdown, display
+from scipy import stats
 
-from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.extension import LONG_CELLS
-from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
+from pendulum_dqn.analysis.narration import full_torque_share
+from pendulum_dqn.analysis.plan import ALPHA
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown, markdown
 from pendulum_dqn.analysis.views import representative_run, run_view
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
-from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
+from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors, optimal_view
 from pendulum_dqn.pipeline import findings, notebook_tables, report_inputs
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.summary import load_extension, timing
@@ -97,6 +102,29 @@ display(Image(filename=figures.pendulum_animation(swings, figures_dir / "ablatio
 display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name, rollout in swings.items())))
 
 # %% [markdown]
+# ## What each variant learned, beside the optimum
+#
+# The same median seeds' greedy torque and value $V(s) = \max_a Q(s, a)$ over the state space, on
+# notebook 04's shared colour scales, the optimal controller's last. The table reads each map against
+# the optimum's: the share of states at full torque (the optimum is close to bang-bang), the share
+# where the torque pushes the same way as the optimum's, the largest value (above 1/(1 − γ) = 20 is an
+# overestimate) and the median distance from V*.
+
+# %%
+grid = StateGrid.regular(101)
+optimal_agent = optimal_view(optimal)
+maps = {view.name: (view.torque_map(grid), view.value_map(grid)) for view in [*views, optimal_agent]}  # (101, 101)
+optimal_torques, optimal_values = maps[optimal_agent.name]
+display(figures.policy_heatmap({name: torques for name, (torques, _) in maps.items()}, grid))
+display(figures.value_heatmap({name: values for name, (_, values) in maps.items()}, grid))
+display(Markdown(markdown(
+    ["policy", "full torque", "same direction as the optimum", "largest V", "median |V − V*|"],
+    [[name, f"{numbers.percent(full_torque_share(torques))}%",
+      f"{numbers.percent(np.mean(np.sign(torques) == np.sign(optimal_torques)))}%",
+      numbers.plain(float(values.max())), numbers.plain(float(np.median(np.abs(values - optimal_values))))]
+     for name, (torques, values) in maps.items()])))
+
+# %% [markdown]
 # ## The course report's claims
 #
 # Each claim is a test of the plan: "about x" holds when the 95% t-interval of the mean lies
@@ -115,6 +143,24 @@ display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name,
 # %%
 display(Markdown(notebook_tables.claims_table(summary["claims"] + summary["claims_worded"])))
 display(Markdown(narration.holm_sentence(summary["claims"])))
+
+# %% [markdown]
+# ### Holm's procedure, step by step
+#
+# Sort the family's m p-values from the smallest. The k-th is decided when it is below
+# α/(m − k + 1) and every smaller one was decided; the first that fails stops the procedure, and it
+# and every larger one are inconclusive. The adjusted p-value restates the same rule as one number to
+# compare with α: the running maximum of (m − k + 1)·p. The cell recomputes the table's p_Holm.
+
+# %%
+family = sorted(summary["claims"], key=lambda claim: claim["p"])
+m, still_deciding, steps = len(family), True, []
+for k, claim in enumerate(family, start=1):
+    still_deciding = still_deciding and claim["p"] < ALPHA / (m - k + 1)
+    steps.append([claim["name"], numbers.p_value(claim["p"]), f"α/{m - k + 1} = {numbers.p_value(ALPHA / (m - k + 1))}",
+                  "decided" if still_deciding else "inconclusive", numbers.p_value(claim["p_holm"]), claim["verdict"]])
+    assert still_deciding == (claim["p_holm"] < ALPHA)  # the step-down rule and the adjusted p-value agree
+display(Markdown(markdown(["claim", "p", "compared with", "step", "p_Holm", "verdict"], steps)))
 
 # %% [markdown]
 # ## The ablation as a 2 × 2
@@ -216,6 +262,36 @@ else:
                  for variant in dict.fromkeys(r["variant"] for r in rows)]
     figures.extension_plot(continued, summary["extension"]["long_runs"], labels=LONG_CELLS,
                            optimum=optimal.eval_discounted_return.mean(), out=figures_dir / "extension")
+
+# %% [markdown]
+# ## Exercises
+#
+# Work each out first; the collapsed cell below computes the answers from `summary.json` and the runs
+# (click its bar to open it).
+#
+# 1. **Why adjust at all.** Six independent tests, each at α = 0.025 with no adjustment: what is the
+#    chance that at least one gives a false verdict when every null hypothesis is true?
+# 2. **How sure is a collapse rate?** Standard DQN collapses in some of its seeds (the collapse table).
+#    What is the 95% Clopper–Pearson interval on its collapse rate, and could a study of 10 seeds tell a
+#    rate like it from 0?
+# 3. **Reading the profile.** What share of each variant's seeds ends with a final test score above 10?
+#    Check your reading of the performance profile against it.
+
+# %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+any_false = 1 - (1 - ALPHA) ** m
+collapsed = summary["collapse"]["standard"]
+clopper_pearson = stats.binomtest(collapsed["count"], collapsed["n"]).proportion_ci(0.95, method="exact")
+ten_seeds_none = (1 - collapsed["rate"]) ** 10  # the chance that 10 seeds show no collapse at that rate
+above_ten = {variant: float(np.mean(study.scores(variant, "final") > 10)) for variant in study.groups}
+display(Markdown("\n".join([
+    f"1. 1 − (1 − {numbers.setting(ALPHA)})^{m} = {numbers.plain(any_false, 3)}, about {numbers.percent(any_false)}% "
+    f"against the {numbers.percent(ALPHA, 1)}% each test allows; Holm's procedure keeps the family's chance at "
+    f"most {numbers.percent(ALPHA, 1)}%.",
+    f"2. {collapsed['count']} of {collapsed['n']} seeds: {numbers.percent_interval(clopper_pearson)}%. At a rate of "
+    f"{numbers.percent(collapsed['rate'])}%, 10 seeds would show no collapse at all with probability "
+    f"{numbers.plain(ten_seeds_none)}, so 10 seeds could not reliably tell it from 0.",
+    "3. " + "; ".join(f"{variant} {numbers.percent(share)}%" for variant, share in above_ten.items())
+    + ": the profile's height at τ = 10."])))
 
 # %% [markdown]
 # ## Outputs for the report

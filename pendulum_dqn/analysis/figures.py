@@ -171,14 +171,23 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
     return save_figure(figure, out)
 
 
+MAPS_PER_ROW = 3
+"""The most state maps side by side: more would shrink each below a readable size on a notebook's width."""
+
+
 def _state_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, *, title: str = "",
                    colour_label: str, cmap: str, norm=None, vmin=None, vmax=None, extend: str = "neither",
                    out=None) -> Figure:
-    """One map (n_thetadot, n_theta) titled ``title``, or a dict of them (title → map) side by side
-    on one colour scale and one colour bar."""
+    """One map (n_thetadot, n_theta) titled ``title``, or a dict of them (title → map) side by side, in rows
+    of at most :data:`MAPS_PER_ROW`, on one colour scale and one colour bar."""
     panels = values if isinstance(values, dict) else {title: values}
-    figure = StudyFigure(figsize=(3.5 if len(panels) == 1 else 3.0 * len(panels) + 0.6, 2.6), layout="constrained")
-    axes = np.atleast_1d(figure.subplots(1, len(panels), sharey=True))
+    columns = min(len(panels), MAPS_PER_ROW)
+    rows = -(-len(panels) // columns)
+    figure = StudyFigure(figsize=(3.5 if len(panels) == 1 else 3.0 * columns + 0.6, 2.6 * rows), layout="constrained")
+    grid_axes = np.atleast_2d(figure.subplots(rows, columns, sharey=True, squeeze=False))
+    for unused in grid_axes.flat[len(panels):]:
+        unused.set_visible(False)
+    axes = grid_axes.flat[:len(panels)]
     dtheta, dspeed = grid.theta[1] - grid.theta[0], grid.thetadot[1] - grid.thetadot[0]
     extent = (grid.theta[0] - dtheta / 2, grid.theta[-1] + dtheta / 2,
               grid.thetadot[0] - dspeed / 2, grid.thetadot[-1] + dspeed / 2)
@@ -191,7 +200,8 @@ def _state_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, 
         axis.set_xlabel(f"angle θ (rad), {UPRIGHT_NOTE}")
         axis.set_title(name, fontsize=TEXT_PT)
         print_style(axis)
-    axes[0].set_ylabel("angular velocity θ̇ (rad/s)")
+    for axis in grid_axes[:, 0]:
+        axis.set_ylabel("angular velocity θ̇ (rad/s)")
     colourbar = figure.colorbar(image, ax=list(axes), extend=extend)
     colourbar.set_label(colour_label, fontsize=TEXT_PT)
     colourbar.ax.tick_params(labelsize=SMALL_PT)
