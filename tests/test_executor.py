@@ -23,6 +23,7 @@ from pendulum_dqn.storage.store import run_filename, save_run
 from pendulum_dqn.training import executor
 from pendulum_dqn.training.executor import ExecutorError, batch_cost, batches, dask_client, run_specs
 from pendulum_dqn.training.native.build import cpu_features
+from pendulum_dqn.training.native.throughput import run_multiply_adds
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
 
@@ -273,7 +274,10 @@ def test_each_kernel_batch_reports_its_time_and_its_cores_rate_and_not_as_where_
     specs = study_specs(TINY)
     run_specs(specs, workers=1, on_batch=timings.append, on_result=lambda result, where: wheres.append(where))
     assert len(timings) == len(batches(specs, executor.TASKS_PER_WORKER))
-    assert all(timing["seconds"] > 0 and timing["fma_rate"] > 0 for timing in timings)
+    assert all(timing["seconds"] > 0 and timing["fma_rate"] == (timing["before"] + timing["after"]) / 2 > 0
+               for timing in timings)
+    assert sum(timing["runs"] for timing in timings) == len(specs)
+    assert sum(timing["multiply_adds"] for timing in timings) == run_multiply_adds(specs)
     assert all(executor.BATCH_TIMING not in where for where in wheres) and len(wheres) == len(specs)
 
 

@@ -53,8 +53,9 @@ TASKS_PER_WORKER = 4
 WORKER_WAIT_S = 60.0
 CONNECT_TIMEOUT_S = 10
 BATCH_TIMING = "batch_timing"
-"""The key of a kernel batch's own timing in what its task returns: its seconds and its core's FMA rate
-measured just before and after it, handed to ``on_batch`` and kept out of where its runs ran."""
+"""The key of a kernel batch's own timing in what its task returns: its seconds, its runs and their multiply-adds,
+and its core's FMA rate measured just before and after it (and their mean, ``fma_rate``), handed to ``on_batch``
+and kept out of where its runs ran."""
 PROGRESS_INTERVAL_S = 2.0
 """How often a training task reports the episodes it has played (a Dask event to the client)."""
 
@@ -122,7 +123,7 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
     import torch
 
     from .native.bindings import kernel
-    from .native.throughput import core_rate
+    from .native.throughput import core_rate, run_multiply_adds
 
     torch.set_num_threads(threads)
     config = specs[0].config
@@ -144,7 +145,9 @@ def train_batch(specs: list[RunSpec], pendulum: PendulumConfig, engine: str | No
     seconds = time.perf_counter() - started
     where = where_it_ran(built)
     if native:  # the core's rate beside the batch, for the pass's bound (native/throughput.beside_bound)
-        where[BATCH_TIMING] = {"seconds": seconds, "fma_rate": (before + core_rate(built)) / 2}
+        after = core_rate(built)
+        where[BATCH_TIMING] = {"seconds": seconds, "fma_rate": (before + after) / 2, "before": before, "after": after,
+                               "runs": len(specs), "multiply_adds": run_multiply_adds(specs, pendulum, built)}
     return results, where
 
 
