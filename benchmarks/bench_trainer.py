@@ -164,6 +164,9 @@ def main() -> None:
     parser.add_argument("--no-full", action="store_true", help="skip the full-length cases")
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads per case. Default: 1.")
     parser.add_argument("--no-plain", action="store_true", help="skip the plain single-run loop")
+    parser.add_argument("--record", action="store_true",
+                        help="write the cases' figures as docs/bench/<cpu>-<family>-<target>.json and refresh the "
+                             "README's speed table from every record there")
     parser.add_argument("--case", nargs=3, metavar=("KIND", "RUNS", "ENGINE"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.case:
@@ -196,7 +199,7 @@ def main() -> None:
           "share: the case's multiply-adds/s over the higher of the two (one core; all cores for workers)")
     print(f"{'case':>40} {'run-steps/s':>12} {'ms/step':>8} {'RSS MiB':>8} {'FMA rate one core, all':>26} "
           f"{'G MA/s':>7} {'share':>6}")
-    results = {}
+    results, recorded = {}, []
     for kind, runs, case_engine in cases:
         before = bound() if bound else None
         completed = subprocess.run([sys.executable, __file__, "--case", kind, str(runs), case_engine,
@@ -220,14 +223,36 @@ def main() -> None:
             rates = (f"{before['per_core'] / 1e9:.0f}, {before['all_cores'] / 1e9:.0f} → "
                      f"{after['per_core'] / 1e9:.0f}, {after['all_cores'] / 1e9:.0f}")
             share = f"{result['multiply_adds_per_s'] / max(before[key], after[key]):.0%}"
+            recorded.append({"kind": kind, "name": name, "runs": runs, "engine": case_engine,
+                             "run_steps_per_s": result["run_steps_per_s"],
+                             "multiply_adds_per_s": result["multiply_adds_per_s"], "bound_before": before[key],
+                             "bound_after": after[key],
+                             "share": result["multiply_adds_per_s"] / max(before[key], after[key])})
         print(f"{name:>40} {result['run_steps_per_s']:>12,.0f} {result['seconds_per_step_ms']:>8.2f} {rss:>8,.0f} "
               f"{rates:>26} {result['multiply_adds_per_s'] / 1e9:>7.1f} {share:>6}")
+    if args.record and bound:
+        record_bench(recorded, built, cores, load, sys.argv[1:])
     for baseline in ("plain single-run loop", *(f"torch R={r}" for r in args.torch_runs)):
         if baseline in results:
             for name, result in results.items():
                 if (name != baseline and result["engine"] != "torch" and result["kind"] in ("batched", "workers")):
                     print(f"{name} / {baseline}: "
                           f"{result['run_steps_per_s'] / results[baseline]['run_steps_per_s']:.1f}x")
+
+
+def record_bench(cases: list[dict], built, cores: int, load: float, arguments: list[str]) -> None:
+    """The bench's record under docs/bench/, and the README's speed table refreshed from every record."""
+    from pendulum_dqn.pipeline.bench_records import write_record, write_speed_table
+    from pendulum_dqn.pipeline.results_page import cpu_family
+    from pendulum_dqn.storage.store import current_commit
+    from pendulum_dqn.training.native.build import cpu_features
+
+    record = {"machine": {"cpu_model": cpu_name(), "cpu_family": cpu_family(cpu_features().split()), "cores": cores,
+                          "target": built.target, "vector_width": built.vector_width},
+              "commit": current_commit(), "load_average": load,
+              "command": " ".join(["python", "benchmarks/bench_trainer.py", *arguments]), "cases": cases}
+    print(f"recorded: {write_record(record, ROOT).relative_to(ROOT)}")
+    write_speed_table(ROOT)
 
 
 def cpu_name() -> str:

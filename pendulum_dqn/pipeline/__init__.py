@@ -15,6 +15,7 @@
 - ``latex_tables``: the report's LaTeX tables from summary.json, and the ablation table's
 - ``phase2_latex``: the report's confirmatory macros and table, from phase 2, the optimum and the replication study
 - ``results_page``: docs/results.md and the README's findings, generated from a full build
+- ``bench_records``: the bench's records in docs/bench/ and the README's speed table drawn from them
 - ``machines``: the full builds of phase 1 compared across CPUs, as recorded
 - ``latex``: macro names and escaped text for pdflatex (numbers: ``analysis.numbers``)
 - ``findings``: the findings' generated prose
