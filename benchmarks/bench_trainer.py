@@ -87,10 +87,12 @@ def full_config(kind: str):
             "confirmed": cell_config((1, 1, 1, 1, 1, 1), standard)}[kind]
 
 
-def measure_full(kind: str, runs: int) -> tuple[float, int]:
-    """Seconds to train ``runs`` full-length runs of ``kind`` in this process, and their multiply-adds."""
+def measure_full(kind: str, runs: int, workers: int = 1) -> tuple[float, int]:
+    """Seconds to train ``runs`` full-length runs of ``kind`` in this process, or with ``workers`` > 1 over that many
+    Dask worker processes as ``train`` runs them (their start included), and their multiply-adds."""
     import dataclasses
 
+    from pendulum_dqn.training.executor import run_specs
     from pendulum_dqn.training.native.throughput import run_multiply_adds
     from pendulum_dqn.training.protocol import RunSpec
     from pendulum_dqn.training.trainer import train
@@ -99,7 +101,7 @@ def measure_full(kind: str, runs: int) -> tuple[float, int]:
     train([RunSpec(kind, 0, dataclasses.replace(config, episodes=2))])  # warm-up: the kernel's load, the allocator
     specs = [RunSpec(kind, seed, config) for seed in range(runs)]
     started = time.perf_counter()
-    train(specs)
+    train(specs) if workers == 1 else run_specs(specs, workers=workers)
     return time.perf_counter() - started, run_multiply_adds(specs)
 
 
@@ -109,9 +111,10 @@ def case(kind: str, runs: int, episodes: tuple[int, int], device: str, engine: s
 
     torch.set_num_threads(threads)
     usage = {}
-    if kind.startswith("full:"):
-        seconds, multiply_adds = measure_full(kind.split(":", 1)[1], runs)
-        result = {"kind": kind, "runs": runs, "workers": 1, "engine": engine,
+    if kind.startswith(("full:", "full-workers:")):
+        workers = os.cpu_count() if kind.startswith("full-workers:") else 1
+        seconds, multiply_adds = measure_full(kind.split(":", 1)[1], runs, workers)
+        result = {"kind": kind, "runs": runs, "workers": workers, "engine": engine,
                   "run_steps_per_s": runs * 1000 * 100 / seconds, "seconds_per_step_ms": 1e3 * seconds / (1000 * 100),
                   "multiply_adds_per_s": multiply_adds / seconds, "seconds": seconds}
     else:
@@ -161,6 +164,8 @@ def main() -> None:
     parser.add_argument("--full-runs", type=int, default=2, help="R of each full-length case. Default: 2.")
     parser.add_argument("--full", nargs="*", choices=FULL_KINDS, default=list(FULL_KINDS),
                         help=f"the full-length cases. Default: {' '.join(FULL_KINDS)}.")
+    parser.add_argument("--full-worker-runs", type=int, default=40,
+                        help="R of the full-length standard case over a Dask worker per core (0: none). Default: 40.")
     parser.add_argument("--no-full", action="store_true", help="skip the full-length cases")
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads per case. Default: 1.")
     parser.add_argument("--no-plain", action="store_true", help="skip the plain single-run loop")
@@ -194,7 +199,8 @@ def main() -> None:
              + ([("batched", r, "torch") for r in args.torch_runs] if engine != "torch" else [])
              + ([] if args.no_plain else [("plain", 1, "plain")])
              + ([] if args.no_full or engine != "native" else [(f"full:{kind}", args.full_runs, engine)
-                                                               for kind in args.full]))
+                                                               for kind in args.full]
+                + ([("full-workers:standard", args.full_worker_runs, engine)] if args.full_worker_runs else [])))
     print("FMA rate: G multiply-adds/s on one core and on all cores together, just before and after each case; "
           "share: the case's multiply-adds/s over the higher of the two (one core; all cores for workers)")
     print(f"{'case':>40} {'run-steps/s':>12} {'ms/step':>8} {'RSS MiB':>8} {'FMA rate one core, all':>26} "
@@ -208,8 +214,9 @@ def main() -> None:
                                    capture_output=True, text=True,
                                    env=dict(os.environ, OMP_NUM_THREADS=str(args.threads), OPENBLAS_NUM_THREADS="1"))
         after = bound() if bound else None
+        over = f" over {cores} workers" if kind.startswith("full-workers:") else ""
         name = {"batched": f"{case_engine} R={runs}", "workers": f"{case_engine} R={runs}, {cores} workers",
-                "plain": "plain single-run loop"}.get(kind, f"{kind[5:]}, R={runs}, 1,000 episodes")
+                "plain": "plain single-run loop"}.get(kind, f"{kind.split(':', 1)[1]}, R={runs}{over}, 1,000 episodes")
         if completed.returncode != 0:
             print(f"{name}: failed\n{completed.stderr[-2000:]}")
             continue
@@ -219,7 +226,7 @@ def main() -> None:
         rss = max(result["peak_rss_mib"], result["peak_rss_children_mib"])
         rates = share = ""
         if before:
-            key = "all_cores" if kind == "workers" else "per_core"
+            key = "all_cores" if kind in ("workers", "full-workers:standard") else "per_core"
             rates = (f"{before['per_core'] / 1e9:.0f}, {before['all_cores'] / 1e9:.0f} → "
                      f"{after['per_core'] / 1e9:.0f}, {after['all_cores'] / 1e9:.0f}")
             share = f"{result['multiply_adds_per_s'] / max(before[key], after[key]):.0%}"

@@ -21,7 +21,7 @@ from pendulum_dqn.pipeline.bench_records import (
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _record(commit: str | None = "0123456789abcdef", kinds=("full:standard", "workers")) -> dict:
+def _record(commit: str | None = "0123456789abcdef", kinds=("full:standard", "full-workers:standard")) -> dict:
     return {"machine": {"cpu_model": "AMD EPYC 9R14", "cpu_family": "AVX-512", "cores": 2, "target": "native",
                         "vector_width": 16},
             "commit": commit, "load_average": 0.12, "command": "python benchmarks/bench_trainer.py --record",
@@ -50,7 +50,7 @@ def test_a_record_is_named_by_its_machine_and_build_and_a_second_replaces_it(tmp
 def test_the_table_gives_each_shown_case_its_share_and_rate_and_says_what_was_not_run():
     table = speed_table([_record(commit="0123456789-dirty", kinds=("full:standard",))])
     row = [cell.strip() for cell in table.splitlines()[-1].strip("|").split("|")]
-    assert row[1] == "0123456-dirty" and row[3] == "75% (19,823/s)"
+    assert row[1] == "0123456-dirty" and row[3] == "75% (19,823/s, R = 2)"
     assert row.count("not run") == len(COLUMNS) - 1
     assert "No bench has been recorded" in speed_table([])
     assert "outside git" in speed_table([_record(commit=None)])
