@@ -214,9 +214,12 @@ def main() -> None:
                                    capture_output=True, text=True,
                                    env=dict(os.environ, OMP_NUM_THREADS=str(args.threads), OPENBLAS_NUM_THREADS="1"))
         after = bound() if bound else None
-        over = f" over {cores} workers" if kind.startswith("full-workers:") else ""
-        name = {"batched": f"{case_engine} R={runs}", "workers": f"{case_engine} R={runs}, {cores} workers",
-                "plain": "plain single-run loop"}.get(kind, f"{kind.split(':', 1)[1]}, R={runs}{over}, 1,000 episodes")
+        if ":" in kind:  # a full-length case
+            over = f" over {cores} workers" if kind.startswith("full-workers:") else ""
+            name = f"{kind.split(':', 1)[1]}, R={runs}{over}, 1,000 episodes"
+        else:
+            name = {"batched": f"{case_engine} R={runs}", "workers": f"{case_engine} R={runs}, {cores} workers",
+                    "plain": "plain single-run loop"}[kind]
         if completed.returncode != 0:
             print(f"{name}: failed\n{completed.stderr[-2000:]}")
             continue
