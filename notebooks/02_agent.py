@@ -186,6 +186,15 @@ display(Markdown(f"On the two transitions above (TD errors −3.2 and −0.7) th
                  f"{numbers.significant(float(loss[0]))}."))
 
 # %% [markdown]
+# ## Words used from here on
+#
+# The short run below already uses two of them. Each is defined once, here, with the numbers the
+# study's two plans give it; the notebooks after this one use them in these senses only.
+
+# %%
+display(Markdown(notebook_tables.words_table()))
+
+# %% [markdown]
 # ## A short training run
 #
 # Two variants and a few seeds, trained together in one call to `train` (on the CPU, the compiled
@@ -200,15 +209,6 @@ figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-
 # %%
 display(Markdown(narration.curves_sentence(short_study, "standard")
                  + f" ({episodes} episodes only: a check that training runs, not a result)."))
-
-# %% [markdown]
-# ## Words used from here on
-#
-# The sentence above already uses two of them. Each is defined once, here, with the numbers the
-# study's two plans give it; the notebooks after this one use them in these senses only.
-
-# %%
-display(Markdown(notebook_tables.words_table()))
 
 # %% [markdown]
 # ## Try it

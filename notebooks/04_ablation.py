@@ -31,28 +31,16 @@ visitation_episodes = 1000
 try_episodes = 30  # the try-it cell's short runs
 
 # %%
-import dataclasses
 from pathlib import Path
 
 import numpy as np
 from IPython.display import Image, Markdown, display
-from scipy import stats
 
-from pendulum_dqn.agent.config import DQNConfig, variant_config
-from pendulum_dqn.analysis import exercises, figures, narration, numbers
-from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.predictions import prediction_table
-from pendulum_dqn.analysis.statistics import t_interval
+from pendulum_dqn.analysis import figures, narration, numbers
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
-from pendulum_dqn.analysis.views import NAMED_STATES, action_values, representative_run, run_view
-from pendulum_dqn.baselines.results import load_optimal, optimal_view
-from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
-from pendulum_dqn.pipeline import notebook_tables
+from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline.notebooks import output_folder
-from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
-from pendulum_dqn.training.protocol import RunSpec
-from pendulum_dqn.training.trainer import train
 
 figures_dir = output_folder(figures_dir)
 study = Study.load(study_dir)
@@ -81,6 +69,10 @@ display(Markdown(narration.comparison_sentence(study, variant, float(optimal.tes
 # from the n with replacement, many times, and takes the middle 95% of the resampled means.
 
 # %%
+from scipy import stats
+
+from pendulum_dqn.analysis.statistics import t_interval
+
 final = study.scores(variant, "final")  # (S,) one final test score per seed
 n, mean, sd = len(final), final.mean(), final.std(ddof=1)
 t_value = stats.t.ppf(0.975, n - 1)
@@ -116,6 +108,8 @@ display(Markdown(
 #   leaves it at 0; only ups and downs count.
 
 # %%
+from pendulum_dqn.analysis.predictions import prediction_table
+
 display(Markdown(prediction_table(study, variant)))
 
 # %% [markdown]
@@ -158,6 +152,11 @@ display(Markdown(narration.loss_sentence(study, variant)))
 # the pendulum from random resets, and one episode from hanging down at rest.
 
 # %%
+from pendulum_dqn.analysis.evaluation import StateGrid
+from pendulum_dqn.analysis.views import representative_run, run_view
+from pendulum_dqn.baselines.results import optimal_view
+from pendulum_dqn.pipeline.policy_figures import policy_figures
+
 agent = run_view(representative_run(study, variant))
 outputs = policy_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
                          visitation_episodes=visitation_episodes)  # the paper's files
@@ -166,9 +165,16 @@ grid = StateGrid.regular(grid_resolution)
 figures.policy_heatmap({agent.name: agent.torque_map(grid), "the optimum": optimal_agent.torque_map(grid)}, grid)
 
 # %%
-display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name) + " "
-                 + narration.torque_sentence(optimal_agent.torque_map(grid), "The optimal controller") + " "
-                 + narration.policy_shape_sentence(agent.torque_map(grid), optimal_agent.torque_map(grid), agent.name)))
+from pendulum_dqn.analysis.narration import full_torque_share
+
+learned, best = (full_torque_share(view.torque_map(grid)) for view in (agent, optimal_agent))  # share at ±5 N·m
+display(Markdown(
+    f"{agent.name} applies full torque (±5 N·m) in {numbers.percent(learned)}% of the map's states, the optimal "
+    f"controller in {numbers.percent(best)}%. "
+    + ("The optimum is close to bang-bang, as a swing-up under a torque limit is: it pumps energy in as fast as the "
+       f"limit allows. {agent.name}'s policy is smoother, with intermediate torques where it values several alike "
+       "(the Q curves below show how flat its values are)." if best >= 0.5 and learned < best - 0.25 else
+       "The two use the limit about as often." if abs(learned - best) <= 0.25 else "")))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
@@ -183,11 +189,18 @@ display(Markdown(narration.torque_sentence(agent.torque_map(grid), agent.name) +
 figures.value_heatmap({agent.name: agent.value_map(grid), "the optimum, V*": optimal_agent.value_map(grid)}, grid)
 
 # %%
-display(Markdown(narration.value_sentence(agent.value_map(grid), agent.value_at(), agent.name) + " "
-                 + narration.value_sentence(optimal_agent.value_map(grid), optimal_agent.value_at(),
-                                            "The optimal controller")))
-display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[variant][0].spec.config.gamma) + " "
-                 + narration.unseen_states_sentence(agent.value_map(grid), optimal_agent.value_map(grid), agent.name)))
+values, optimal_values = agent.value_map(grid), optimal_agent.value_map(grid)  # (101, 101) each
+bound = 1 / (1 - study.runs[variant][0].spec.config.gamma)  # the most a discounted return can be: +1 every step
+display(Markdown(
+    f"{agent.name}'s values span {numbers.significant(values.min())} to {numbers.significant(values.max())}, V*'s "
+    f"{numbers.significant(optimal_values.min())} to {numbers.significant(optimal_values.max())}. Hanging down at "
+    f"rest, {agent.name} expects {numbers.significant(agent.value_at())}, against V* = "
+    f"{numbers.significant(optimal_agent.value_at())}. "
+    + (f"Its largest value exceeds 1/(1 − γ) = {numbers.plain(bound, 0)}, which no return can: the network "
+       "overestimates there. The max in the TD target favours whichever estimate errs upward, and double DQN (a "
+       "factor of the gap study, 05) is designed to remove that bias." if values.max() > bound else
+       f"Its largest value stays below 1/(1 − γ) = {numbers.plain(bound, 0)}, the most any return can be.")
+    + " " + narration.unseen_states_sentence(values, optimal_values, agent.name)))
 
 # %% [markdown]
 # ## Q over the actions at three states
@@ -200,6 +213,9 @@ display(Markdown(narration.bound_sentence(agent.value_map(grid), study.runs[vari
 # there several torques are nearly equally good, and the optimum's choice need not be zero.
 
 # %%
+from pendulum_dqn.analysis.views import NAMED_STATES, action_values
+from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
+
 run = representative_run(study, variant)
 gamma = run.spec.config.gamma
 states = np.array(list(NAMED_STATES.values()))
@@ -251,6 +267,13 @@ display(Image(filename=outputs["animation"]))
 # 1,000 episodes and its tests (06, 07) are what separate them.
 
 # %%
+import dataclasses
+
+from pendulum_dqn.agent.config import DQNConfig, variant_config
+from pendulum_dqn.pipeline import notebook_tables
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
+
 trial = dict(learning_rate=3e-4)  # try: dict(target_period=100), dict(replay_capacity=10_000), dict(loss="huber")
 short = variant_config(variant, DQNConfig(episodes=try_episodes, eval_every_episodes=max(1, try_episodes // 3)))
 configs = {"as studied": short, "changed": dataclasses.replace(short, **trial)}
@@ -278,6 +301,8 @@ display(Markdown(notebook_tables.trial_table(tried, {"as studied": "as studied",
 #    outcomes could the cell tell apart? (No answer below: this one is yours.)
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+from pendulum_dqn.analysis import exercises
+
 display(Markdown("\n".join([
     "1. " + exercises.overestimation_answer(named, optimum, agent.name),
     "2. " + exercises.loss_rise_answer(study, variant),

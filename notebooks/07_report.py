@@ -32,17 +32,11 @@ from pathlib import Path
 
 import numpy as np
 from IPython.display import Image, Markdown, display
-from scipy import stats
 
 from pendulum_dqn.analysis import figures, narration, numbers
-from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.extension import LONG_CELLS
-from pendulum_dqn.analysis.narration import full_torque_share
-from pendulum_dqn.analysis.plan import ALPHA
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown, markdown
-from pendulum_dqn.analysis.views import representative_run, run_view
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
-from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors, optimal_view
+from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
 from pendulum_dqn.pipeline import findings, notebook_tables, report_inputs
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.pipeline.summary import load_extension, timing
@@ -96,6 +90,8 @@ display(Markdown(narration.ablation_sentence(summary)))
 # hanging down at rest. Watch how many swings each needs and whether it stays up.
 
 # %%
+from pendulum_dqn.analysis.views import representative_run, run_view
+
 views = [run_view(representative_run(study, variant)) for variant in study.groups]
 swings = {view.name: view.example_rollout() for view in views}
 display(Image(filename=figures.pendulum_animation(swings, figures_dir / "ablation-swing.gif")))
@@ -111,6 +107,10 @@ display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name,
 # overestimate) and the median distance from V*.
 
 # %%
+from pendulum_dqn.analysis.evaluation import StateGrid
+from pendulum_dqn.analysis.narration import full_torque_share
+from pendulum_dqn.baselines.results import optimal_view
+
 grid = StateGrid.regular(101)
 optimal_agent = optimal_view(optimal)
 maps = {view.name: (view.torque_map(grid), view.value_map(grid)) for view in [*views, optimal_agent]}  # (101, 101)
@@ -153,6 +153,8 @@ display(Markdown(narration.holm_sentence(summary["claims"])))
 # compare with α: the running maximum of (m − k + 1)·p. The cell recomputes the table's p_Holm.
 
 # %%
+from pendulum_dqn.analysis.plan import ALPHA
+
 family = sorted(summary["claims"], key=lambda claim: claim["p"])
 m, still_deciding, steps = len(family), True, []
 for k, claim in enumerate(family, start=1):
@@ -249,6 +251,8 @@ display(Markdown(narration.profile_sentence({variant: study.scores(variant, "fin
 # this section says so, and the report names it as not run.
 
 # %%
+from pendulum_dqn.analysis.extension import LONG_CELLS
+
 if summary["extension"] is None:
     figures.remove_figure(figures_dir / "extension")  # a figure of an earlier extension must not outlive it
     display(Markdown("The extension was not run for this build (or was trained by other code)."))
@@ -278,6 +282,8 @@ else:
 #    Check your reading of the performance profile against it.
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+from scipy import stats
+
 any_false = 1 - (1 - ALPHA) ** m
 collapsed = summary["collapse"]["standard"]
 clopper_pearson = stats.binomtest(collapsed["count"], collapsed["n"]).proportion_ci(0.95, method="exact")

@@ -44,14 +44,18 @@ def test_the_readme_is_short():
     assert len((ROOT / "README.md").read_text().splitlines()) <= 250
 
 
-def test_the_readme_types_no_figure_of_speed_outside_its_generated_block():
-    """A share of the bound or a rate comes from reproduce's record (the generated block's last line)
-    or from docs/performance.md, which gives its machine and command; the README types none."""
+def test_the_readme_types_no_figure_of_speed_outside_its_generated_blocks():
+    """A share of the bound or a rate comes from reproduce's record (the generated block's last line), from the
+    bench's records (the generated speed table) or from docs/performance.md, which gives its machine and command;
+    the README types none."""
     import re
 
-    readme = (ROOT / "README.md").read_text()
-    start, end = readme.index(results_page.README_START), readme.index(results_page.README_END)
-    typed = readme[:start] + readme[end:]
+    from pendulum_dqn.pipeline import bench_records
+
+    typed = (ROOT / "README.md").read_text()
+    for start, end in ((results_page.README_START, results_page.README_END),
+                       (bench_records.SPEED_START, bench_records.SPEED_END)):
+        typed = typed[:typed.index(start)] + typed[typed.index(end):]
     assert not re.findall(r"\b\d+(?:\.\d+)?\s?(?:%|G/s|run-steps/s)", typed), "a figure of speed typed in README.md"
 
 

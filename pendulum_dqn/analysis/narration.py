@@ -496,21 +496,6 @@ def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> s
             f"the pilot's {pilot_text} come from the same runs: they differ because the measures do.")
 
 
-def policy_shape_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, max_torque: float = 5.0) -> str:
-    """What the two torque maps' shares at the torque limit (n_thetadot, n_theta each) say: the optimum
-    is bang-bang where it uses the limit in most states, and a learned map far below that is smoother."""
-    mine, best = full_torque_share(learned, max_torque), full_torque_share(optimal, max_torque)
-    if best < 0.5:
-        return ""
-    shape = (f"The optimal controller is close to bang-bang: it uses full torque in {numbers.percent(best)}% of the "
-             "states, as a swing-up with a torque limit does, pumping energy in as fast as the limit allows.")
-    if mine < best - 0.25:
-        return shape + (f" {name} uses it in only {numbers.percent(mine)}%: its policy is smoother, with intermediate "
-                        "torques. A greedy policy picks such torques where it values several of them almost alike; "
-                        "the Q curves below show how flat its values are at three states.")
-    return shape + f" {name} uses it in {numbers.percent(mine)}%, close to that."
-
-
 def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, penalty: float = SPEED_PENALTY) -> str:
     """Where the learned value map (n_thetadot, n_theta) lies far above V*'s minimum: the states from which
     every policy breaks the speed bound, which a greedy policy that balances never visits."""
