@@ -34,7 +34,7 @@ from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.agent.losses import LOSSES
-from pendulum_dqn.agent.network import initial_parameters
+from pendulum_dqn.agent.network import initial_parameters, q_values
 from pendulum_dqn.agent.reference import reference_dqn
 from pendulum_dqn.agent.replay import BatchedReplay
 from pendulum_dqn.agent.schedules import epsilon_at
@@ -245,6 +245,10 @@ display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's fin
 #    reward alone. What would the loss of the two transitions be then (γ = 0.9)?
 # 4. **Exploration.** What is ε after 5,000 steps, and after 20,000? How many random actions, roughly,
 #    does a run take in its first 100 episodes?
+# 5. **Double Q, by hand and in code.** With the toy networks above and γ = 0.9, what are the two
+#    transitions' double-Q targets, and their loss? Then write the target yourself in two lines with
+#    `q_values(parameters, states)` (`pendulum_dqn/agent/network.py`, Q over the actions, shape
+#    (R, B, 31)): the online network's argmax at s′, then the target network's value of that action.
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 ring = BatchedReplay([3], device=torch.device("cpu"))
@@ -255,6 +259,10 @@ held = [int(reward) for reward in ring.transitions(0)[2]]  # each transition's r
 batch = (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), states.flip(1))
 q_taken, ended_targets = np.array([0.5, 2.0]), np.array([1 + 0.9 * 3.0, 0.0])  # the second step's target: r = 0
 random_steps = sum(epsilon_at(step, config) for step in range(100 * 100))  # 100 episodes of 100 steps
+chosen = q_values(online, next_states).argmax(-1, keepdim=True)  # (1, 2, 1): the online network chooses
+double_targets = batch[2] + 0.9 * q_values(target, next_states).gather(-1, chosen)[..., 0]  # the target values it
+double_loss = float(td_loss(online, target, batch, gamma=0.9, double_q=True)[0])
+np.testing.assert_allclose(double_loss, float(np.mean((q_taken - double_targets[0].numpy()) ** 2)), rtol=1e-6)
 display(Markdown("\n".join([
     f"1. Slots 0, 1 and 2 hold steps {', '.join(map(str, held))}: steps 3 and 4 overwrote the oldest two.",
     f"2. {numbers.significant(float(td_loss(online, target, batch, gamma=0.99)[0]))}: the targets become "
@@ -264,4 +272,11 @@ display(Markdown("\n".join([
     f"4. ε = {numbers.plain(epsilon_at(5_000, config))} after 5,000 steps and "
     f"{numbers.plain(epsilon_at(20_000, config))} after 20,000 (the schedule ends at "
     f"{numbers.plain(config.epsilon_anneal_steps)}). The first 100 episodes are 10,000 steps, so about "
-    f"{numbers.plain(round(random_steps))} of their actions are random: ε summed over the steps."])))
+    f"{numbers.plain(round(random_steps))} of their actions are random: ε summed over the steps.",
+    f"5. The online network picks action {int(chosen[0, 0, 0])} at s′, which the target network values at "
+    f"{numbers.plain(float(q_values(target, next_states)[0, 0, chosen[0, 0, 0]]))}, so the targets are "
+    f"{', '.join(numbers.plain(float(y)) for y in double_targets[0])} and the loss {numbers.significant(double_loss)}, "
+    f"against {numbers.significant(float(loss[0]))} with the max. In code: "
+    "`chosen = q_values(online, next_states).argmax(-1, keepdim=True)`, then "
+    "`rewards + γ * q_values(target, next_states).gather(-1, chosen)[..., 0]`; the package's own is "
+    "`next_state_values` above."])))

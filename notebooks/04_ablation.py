@@ -171,10 +171,10 @@ learned, best = (full_torque_share(view.torque_map(grid)) for view in (agent, op
 display(Markdown(
     f"{agent.name} applies full torque (±5 N·m) in {numbers.percent(learned)}% of the map's states, the optimal "
     f"controller in {numbers.percent(best)}%. "
-    + ("The optimum is close to bang-bang, as a swing-up under a torque limit is: it pumps energy in as fast as the "
-       f"limit allows. {agent.name}'s policy is smoother, with intermediate torques where it values several alike "
-       "(the Q curves below show how flat its values are)." if best >= 0.5 and learned < best - 0.25 else
-       "The two use the limit about as often." if abs(learned - best) <= 0.25 else "")))
+    + (f"So {agent.name}'s policy is smoother than the optimum's, with intermediate torques where it values several "
+       "alike (the Q curves below show how flat its values are)." if learned < best - 0.25 else
+       "The two use the limit about as often." if abs(learned - best) <= 0.25 else
+       f"So {agent.name} uses the limit more often than the optimum does.")))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its

@@ -136,6 +136,11 @@ def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float
     axis.set_ylim(low - pad, high + pad)
 
 
+FIT_MIN_EPISODES = 100
+"""The shortest training whose learning curves fit their axes to the learned phase: a shorter run is all early
+phase, and fitting would cut its curves off."""
+
+
 def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, optimum: dict | None = None,
                     out=None) -> Figure:
     """Training and greedy-evaluation return against episode, discounted and undiscounted; with
@@ -146,6 +151,7 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
     axes = figure.subplots(2, 2, sharex=True)
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
     episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
+    fit = len(episodes) >= FIT_MIN_EPISODES
     for column, discounted in enumerate((True, False)):
         kind = "discounted" if discounted else "undiscounted"
         train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
@@ -154,10 +160,12 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         episodes_evaluated = study.eval_episodes(variant)
         greedy = study.eval_curve(variant, discounted=discounted)
         _band(axes[1, column], episodes_evaluated, greedy, colour, variant)
-        fit_learned_phase(axes[1, column], episodes_evaluated, greedy)
+        if fit:
+            fit_learned_phase(axes[1, column], episodes_evaluated, greedy)
         if optimum is not None:
             axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
-        fit_learned_phase(axes[0, column], episodes, moving_average(train, smooth_episodes))
+        if fit:
+            fit_learned_phase(axes[0, column], episodes, moving_average(train, smooth_episodes))
         axes[1, column].set_title(f"greedy, {kind}\n"
                                   f"{study.runs[variant][0].eval_return.shape[-1]} validation states",
                                   fontsize=TEXT_PT)
@@ -167,7 +175,8 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         axis.grid(alpha=0.3)
     print_style(*axes.flat)
     bands = "±1σ (light), 95% CI (dark)" if n >= MIN_SEEDS_FOR_INTERVAL else "±1σ (too few seeds for a CI)"
-    figure.suptitle(f"{variant}: mean of {n} seeds, {bands};\naxes fit the last 90% of training", fontsize=TEXT_PT)
+    fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
+    figure.suptitle(f"{variant}: mean of {n} seeds, {bands};\n{fitted}", fontsize=TEXT_PT)
     return save_figure(figure, out)
 
 
