@@ -249,6 +249,14 @@ outputs["trajectory"]
 # %%
 display(Markdown(narration.trajectory_sentence(agent.example_rollout(), agent.name) + " "
                  + narration.swing_up_sentence(study, variant)))
+reached_upright = bool((agent.example_rollout().rewards[0] > 0).any())  # any +1 step in the episode
+value_gap = agent.value_at() - optimal_agent.value_at()  # at hanging down, at rest
+if not reached_upright and abs(value_gap) < 1:
+    display(Markdown(
+        f"Yet its value of this very state, {numbers.significant(agent.value_at())}, lies within "
+        f"{numbers.plain(abs(value_gap))} of V* = {numbers.significant(optimal_agent.value_at())}. A value can be "
+        "nearly right where the policy it implies is wrong: the greedy action depends on the differences between "
+        "the actions' values, which are small, and not on their level."))
 
 # %% [markdown]
 # The same episode as an animation.
@@ -296,9 +304,9 @@ display(Markdown(notebook_tables.trial_table(tried, {"as studied": "as studied",
 #    and how large are they once the policy starts to reach upright?)
 # 3. **Seeds.** The scores' table gives a 95% t-interval of the mean over the seeds. About how many
 #    seeds would halve its width?
-# 4. **Predict, then run.** Before running the try-it cell with `dict(target_period=1)`, write down
-#    whether you expect its final return to rise or fall. With two seeds and 30 episodes, which
-#    outcomes could the cell tell apart? (No answer below: this one is yours.)
+# 4. **Predict, then run.** Pick one of the try-it cell's suggested changes, and before running it
+#    write down whether you expect the final return to rise or fall. With two seeds and 30 episodes,
+#    which outcomes could the cell tell apart? (No answer below: this one is yours.)
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 from pendulum_dqn.analysis import exercises

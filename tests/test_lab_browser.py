@@ -81,10 +81,15 @@ def lab(tmp_path):
 
 ALL_CELLS_RAN = """() => {
     const panel = [...document.querySelectorAll('.jp-NotebookPanel')].find(p => !p.classList.contains('lm-mod-hidden'));
-    const prompts = [...panel.querySelectorAll('.jp-CodeCell .jp-InputPrompt')].map(p => p.textContent.trim());
-    return prompts.length > 0 && prompts.every(p => /^\\[\\d+\\]:$/.test(p));
+    const cells = [...panel.querySelectorAll('.jp-CodeCell')];
+    const ran = cell => {
+        const prompt = cell.querySelector('.jp-InputPrompt').textContent.trim();
+        return /^\\[\\d+\\]:$/.test(prompt) || (prompt === '' && !cell.classList.contains('jp-mod-noOutputs'));
+    };
+    return cells.length > 0 && cells.every(ran);
 }"""
-"""In the notebook on show, every code cell has an execution count: none pending ([*]) or unrun ([ ])."""
+"""In the notebook on show, every code cell has an execution count: none pending ([*]) or unrun ([ ]). A cell whose
+input is collapsed (an exercise's answers) shows no prompt, so it counts as run once it has output."""
 
 
 def open_by_double_click(page, name: str):
