@@ -100,8 +100,9 @@ display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name,
 # %% [markdown]
 # ## What each variant learned, beside the optimum
 #
-# The same median seeds' greedy torque and value $V(s) = \max_a Q(s, a)$ over the state space, on
-# notebook 04's shared colour scales, the optimal controller's last. The table reads each map against
+# The same median seeds' greedy torque and value $V(s) = \max_a Q(s, a)$ over the state space, then
+# tabular Q-learning's median seed (notebook 03) and the optimal controller's, on notebook 04's shared
+# colour scales. The table reads each map against
 # the optimum's: the share of states at full torque (the optimum is close to bang-bang), the share
 # where the torque pushes the same way as the optimum's, the largest value (above 1/(1 − γ) = 20 is an
 # overestimate) and the median distance from V*.
@@ -113,7 +114,9 @@ from pendulum_dqn.baselines.results import optimal_view
 
 grid = StateGrid.regular(101)
 optimal_agent = optimal_view(optimal)
-maps = {view.name: (view.torque_map(grid), view.value_map(grid)) for view in [*views, optimal_agent]}  # (101, 101)
+tabular_view = run_view(representative_run(tabular, Q_LEARNING))
+maps = {view.name: (view.torque_map(grid), view.value_map(grid))  # (101, 101) each
+        for view in [*views, tabular_view, optimal_agent]}
 optimal_torques, optimal_values = maps[optimal_agent.name]
 display(figures.policy_heatmap({name: torques for name, (torques, _) in maps.items()}, grid))
 display(figures.value_heatmap({name: values for name, (_, values) in maps.items()}, grid))
