@@ -254,8 +254,8 @@ value_gap = agent.value_at() - optimal_agent.value_at()  # at hanging down, at r
 if not reached_upright and abs(value_gap) < 1:
     display(Markdown(
         f"Yet its value of this very state, {numbers.significant(agent.value_at())}, lies within "
-        f"{numbers.plain(abs(value_gap))} of V* = {numbers.significant(optimal_agent.value_at())}. A value can be "
-        "nearly right where the policy it implies is wrong: the greedy action depends on the differences between "
+        f"{numbers.significant(abs(value_gap))} of V* = {numbers.significant(optimal_agent.value_at())}. A value can "
+        "be nearly right where the policy it implies is wrong: the greedy action depends on the differences between "
         "the actions' values, which are small, and not on their level."))
 
 # %% [markdown]
