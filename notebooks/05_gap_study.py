@@ -91,6 +91,29 @@ display(Markdown(notebook_tables.factors_table(design)))
 # %%
 display(Markdown(notebook_tables.effects_table(summary["effects"])))
 
+# %% [markdown]
+# ### Holm's procedure, step by step, on the final score
+#
+# Sort the family's m p-values from the smallest. The k-th is decided when it is below
+# α/(m − k + 1) and every smaller one was decided; the first that fails stops the procedure, and it
+# and every larger one are inconclusive. The adjusted p-value restates the same rule as one number to
+# compare with α: the running maximum of (m − k + 1)·p. The cell recomputes the table's p_Holm for
+# the final score; notebooks 06 and 07 decide their families the same way.
+
+# %%
+from pendulum_dqn.analysis.tables import markdown
+
+family = sorted((effect for effect in summary["effects"] if effect["score"] == "final"), key=lambda e: e["p"])
+m, still_deciding, steps = len(family), True, []
+for k, effect in enumerate(family, start=1):
+    level = ALPHA / (m - k + 1)  # the k-th smallest p-value's threshold
+    still_deciding = still_deciding and effect["p"] < level
+    steps.append([effect["label"], numbers.p_value(effect["p"]), f"α/{m - k + 1} = {numbers.p_value(level)}",
+                  "decided" if still_deciding else "inconclusive", numbers.p_value(effect["p_holm"]),
+                  effect["verdict"]])
+    assert still_deciding == (effect["p_holm"] < ALPHA)  # the step-down rule and the adjusted p-value agree
+display(Markdown(markdown(["factor", "p", "compared with", "step", "p_Holm", "verdict"], steps)))
+
 # %%
 figures.effects_plot(summary["effects"], titles={"final": "final test score", "best": "checkpoint test score",
                                                  "collapse": "collapse rate"}, out=figures_dir / "gap-effects")

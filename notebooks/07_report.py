@@ -133,7 +133,8 @@ display(Markdown(markdown(
 # Each claim is a test of the plan: "about x" holds when the 95% t-interval of the mean lies
 # inside [x − δ, x + δ] and does not hold when it lies outside; "more" holds when the interval
 # of the paired difference lies above 0 and does not hold when it lies below. The six form one
-# family: *p_Holm* is Holm's adjusted p-value, and a claim is decided only when it is below
+# family: *p_Holm* is Holm's adjusted p-value (notebook 05 works the procedure step by step), and a
+# claim is decided only when it is below
 # 0.025. *Detectable* is what the design could have decided, from its own spread: for an
 # equivalence claim the smallest margin δ its interval lies inside, for a one-sided claim the
 # MDE (the effect decided with power 0.8 at Bonferroni's level α/6), in the claim's own units.
@@ -146,26 +147,6 @@ display(Markdown(markdown(
 # %%
 display(Markdown(notebook_tables.claims_table(summary["claims"] + summary["claims_worded"])))
 display(Markdown(narration.holm_sentence(summary["claims"])))
-
-# %% [markdown]
-# ### Holm's procedure, step by step
-#
-# Sort the family's m p-values from the smallest. The k-th is decided when it is below
-# α/(m − k + 1) and every smaller one was decided; the first that fails stops the procedure, and it
-# and every larger one are inconclusive. The adjusted p-value restates the same rule as one number to
-# compare with α: the running maximum of (m − k + 1)·p. The cell recomputes the table's p_Holm.
-
-# %%
-from pendulum_dqn.analysis.plan import ALPHA
-
-family = sorted(summary["claims"], key=lambda claim: claim["p"])
-m, still_deciding, steps = len(family), True, []
-for k, claim in enumerate(family, start=1):
-    still_deciding = still_deciding and claim["p"] < ALPHA / (m - k + 1)
-    steps.append([claim["name"], numbers.p_value(claim["p"]), f"α/{m - k + 1} = {numbers.p_value(ALPHA / (m - k + 1))}",
-                  "decided" if still_deciding else "inconclusive", numbers.p_value(claim["p_holm"]), claim["verdict"]])
-    assert still_deciding == (claim["p_holm"] < ALPHA)  # the step-down rule and the adjusted p-value agree
-display(Markdown(markdown(["claim", "p", "compared with", "step", "p_Holm", "verdict"], steps)))
 
 # %% [markdown]
 # ## The ablation as a 2 × 2
@@ -287,6 +268,9 @@ else:
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 from scipy import stats
 
+from pendulum_dqn.analysis.plan import ALPHA
+
+m = len(summary["claims"])  # the family's tests
 any_false = 1 - (1 - ALPHA) ** m
 collapsed = summary["collapse"]["standard"]
 clopper_pearson = stats.binomtest(collapsed["count"], collapsed["n"]).proportion_ci(0.95, method="exact")
