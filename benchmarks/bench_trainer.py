@@ -181,9 +181,11 @@ def main() -> None:
         return
     engine = args.engine or ("native" if args.device == "cpu" else "torch")
 
+    from pendulum_dqn.training.native.build import cpu_model
+
     load = os.getloadavg()[0]
     cores = os.cpu_count()
-    print(f"machine: {cpu_name()}, {cores} cores, load average {load:.2f}"
+    print(f"machine: {cpu_model() or platform.machine()}, {cores} cores, load average {load:.2f}"
           + ("  (not idle: figures will be low)" if load > 0.5 else ""))
     bound = None
     if args.device == "cpu":
@@ -229,15 +231,15 @@ def main() -> None:
         rss = max(result["peak_rss_mib"], result["peak_rss_children_mib"])
         rates = share = ""
         if before:
-            key = "all_cores" if kind in ("workers", "full-workers:standard") else "per_core"
+            key = "all_cores" if result["workers"] > 1 else "per_core"  # a case over workers has every core
+            fraction = result["multiply_adds_per_s"] / max(before[key], after[key])
             rates = (f"{before['per_core'] / 1e9:.0f}, {before['all_cores'] / 1e9:.0f} → "
                      f"{after['per_core'] / 1e9:.0f}, {after['all_cores'] / 1e9:.0f}")
-            share = f"{result['multiply_adds_per_s'] / max(before[key], after[key]):.0%}"
+            share = f"{fraction:.0%}"
             recorded.append({"kind": kind, "name": name, "runs": runs, "engine": case_engine,
                              "run_steps_per_s": result["run_steps_per_s"],
                              "multiply_adds_per_s": result["multiply_adds_per_s"], "bound_before": before[key],
-                             "bound_after": after[key],
-                             "share": result["multiply_adds_per_s"] / max(before[key], after[key])})
+                             "bound_after": after[key], "share": fraction})
         print(f"{name:>40} {result['run_steps_per_s']:>12,.0f} {result['seconds_per_step_ms']:>8.2f} {rss:>8,.0f} "
               f"{rates:>26} {result['multiply_adds_per_s'] / 1e9:>7.1f} {share:>6}")
     if args.record and bound:
@@ -255,25 +257,15 @@ def record_bench(cases: list[dict], built, cores: int, load: float, arguments: l
     from pendulum_dqn.pipeline.bench_records import write_record, write_speed_table
     from pendulum_dqn.pipeline.results_page import cpu_family
     from pendulum_dqn.storage.store import current_commit
-    from pendulum_dqn.training.native.build import cpu_features
+    from pendulum_dqn.training.native.build import cpu_features, cpu_model
 
-    record = {"machine": {"cpu_model": cpu_name(), "cpu_family": cpu_family(cpu_features().split()), "cores": cores,
-                          "target": built.target, "vector_width": built.vector_width},
+    machine = {"cpu_model": cpu_model() or platform.machine(), "cpu_family": cpu_family(cpu_features().split()),
+               "cores": cores, "target": built.target, "vector_width": built.vector_width}
+    record = {"machine": machine,
               "commit": current_commit(), "load_average": load,
               "command": " ".join(["python", "benchmarks/bench_trainer.py", *arguments]), "cases": cases}
     print(f"recorded: {write_record(record, ROOT).relative_to(ROOT)}")
     write_speed_table(ROOT)
-
-
-def cpu_name() -> str:
-    """The CPU's model name (Linux), else what platform says."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 if __name__ == "__main__":

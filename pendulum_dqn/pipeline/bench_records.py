@@ -49,7 +49,7 @@ def load_records(root: Path) -> list[dict]:
 
 
 def _cell(case: dict | None) -> str:
-    if case is None or case.get("share") is None:
+    if case is None:
         return "not run"
     return f"{numbers.percent(case['share'])}% ({numbers.plain(round(case['run_steps_per_s']))}/s, R = {case['runs']})"
 

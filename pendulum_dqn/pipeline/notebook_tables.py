@@ -193,4 +193,3 @@ def words_table() -> str:
          "and says which share divides by which"],
     ]
     return markdown(["word", "what it means here"], rows)
-

@@ -89,7 +89,7 @@ def fma_bound(cores: int, built: Kernel | None = None, seconds: float = MEASURE_
     each: ctypes releases the GIL), the fastest of :data:`REPEATS` measurements each:
     ``{"per_core": …, "all_cores": …, "cores": …, "vector_width": …}``, rates in multiply-adds/s."""
     built = _bind(built) if built is not None else default_kernel()
-    per_core = max(_rate(built, seconds) for _ in range(REPEATS))
+    per_core = core_rate(built, seconds)
     all_cores = max(_together(built, cores, seconds) for _ in range(REPEATS))
     return {"per_core": per_core, "all_cores": all_cores, "cores": cores, "vector_width": built.vector_width}
 
