@@ -157,17 +157,19 @@ from pendulum_dqn.analysis.views import representative_run, run_view
 from pendulum_dqn.baselines.results import optimal_view
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 
-agent = run_view(representative_run(study, variant))
+run = representative_run(study, variant)  # the median seed by final score
+agent = run_view(run)
 outputs = policy_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
                          visitation_episodes=visitation_episodes)  # the paper's files
 optimal_agent = optimal_view(optimal)  # value iteration's controller, notebook 03's reference
 grid = StateGrid.regular(grid_resolution)
-figures.policy_heatmap({agent.name: agent.torque_map(grid), "the optimum": optimal_agent.torque_map(grid)}, grid)
+torque_maps = {agent.name: agent.torque_map(grid), "the optimum": optimal_agent.torque_map(grid)}  # (101, 101) N·m
+figures.policy_heatmap(torque_maps, grid)
 
 # %%
 from pendulum_dqn.analysis.narration import full_torque_share
 
-learned, best = (full_torque_share(view.torque_map(grid)) for view in (agent, optimal_agent))  # share at ±5 N·m
+learned, best = (full_torque_share(torques) for torques in torque_maps.values())  # the shares at ±5 N·m
 display(Markdown(
     f"{agent.name} applies full torque (±5 N·m) in {numbers.percent(learned)}% of the map's states, the optimal "
     f"controller in {numbers.percent(best)}%. "
@@ -186,10 +188,10 @@ display(Markdown(
 # end's colour (the colour bar's arrow).
 
 # %%
-figures.value_heatmap({agent.name: agent.value_map(grid), "the optimum, V*": optimal_agent.value_map(grid)}, grid)
+values, optimal_values = agent.value_map(grid), optimal_agent.value_map(grid)  # (101, 101) each
+figures.value_heatmap({agent.name: values, "the optimum, V*": optimal_values}, grid)
 
 # %%
-values, optimal_values = agent.value_map(grid), optimal_agent.value_map(grid)  # (101, 101) each
 bound = 1 / (1 - study.runs[variant][0].spec.config.gamma)  # the most a discounted return can be: +1 every step
 display(Markdown(
     f"{agent.name}'s values span {numbers.significant(values.min())} to {numbers.significant(values.max())}, V*'s "
@@ -216,7 +218,6 @@ display(Markdown(
 from pendulum_dqn.analysis.views import NAMED_STATES, action_values
 from pendulum_dqn.env.dynamics import PendulumConfig, torque_of_action
 
-run = representative_run(study, variant)
 gamma = run.spec.config.gamma
 states = np.array(list(NAMED_STATES.values()))
 named = dict(zip(NAMED_STATES, action_values(run, states)))
@@ -247,9 +248,9 @@ display(Markdown(narration.visitation_sentence(outputs["density"], grid, agent.n
 outputs["trajectory"]
 
 # %%
-display(Markdown(narration.trajectory_sentence(agent.example_rollout(), agent.name) + " "
-                 + narration.swing_up_sentence(study, variant)))
-reached_upright = bool((agent.example_rollout().rewards[0] > 0).any())  # any +1 step in the episode
+swing = agent.example_rollout()  # from hanging down at rest, as the figure above
+display(Markdown(narration.trajectory_sentence(swing, agent.name) + " " + narration.swing_up_sentence(study, variant)))
+reached_upright = bool((swing.rewards[0] > 0).any())  # any +1 step in the episode
 value_gap = agent.value_at() - optimal_agent.value_at()  # at hanging down, at rest
 if not reached_upright and abs(value_gap) < 1:
     display(Markdown(
