@@ -19,7 +19,7 @@ Each case runs in its own process (so its peak RSS is its own) with one intra-op
 
 Run on an otherwise idle machine:
 
-    nox -s bench                       # the README's table
+    nox -s bench -- --record           # and the README's speed table from docs/bench/
     python benchmarks/bench_trainer.py --runs 1 4 40 --worker-runs 40 --no-full
     python benchmarks/bench_trainer.py --device cuda --runs 40 4000 --engine torch --no-full
 """
