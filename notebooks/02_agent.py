@@ -207,7 +207,10 @@ short_study = Study.from_results(results)
 figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-run")
 
 # %%
-display(Markdown(narration.curves_sentence(short_study, "standard")
+from pendulum_dqn.analysis.ablation import group_collapse
+
+tail, final, best = (short_study.scores("standard", score) for score in ("tail", "final", "best"))  # (S,) each
+display(Markdown(narration.curves_sentence(tail, final, best, group_collapse(short_study, "standard"))
                  + f" ({episodes} episodes only: a check that training runs, not a result)."))
 
 # %% [markdown]

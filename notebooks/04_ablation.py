@@ -37,6 +37,7 @@ import numpy as np
 from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.analysis.ablation import group_collapse
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline.notebooks import output_folder
@@ -56,7 +57,9 @@ display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.varia
 
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
-display(Markdown(narration.comparison_sentence(study, variant, float(optimal.test_discounted_return.mean()))))
+final = study.scores(variant, "final")  # (S,) each seed's final discounted return on the test states
+optimum = float(optimal.test_discounted_return.mean())  # the optimal controller's, on the same states
+display(Markdown(narration.share_sentence(variant, final, optimum)))
 
 # %% [markdown]
 # ### Where the interval comes from
@@ -73,7 +76,6 @@ from scipy import stats
 
 from pendulum_dqn.analysis.statistics import t_interval
 
-final = study.scores(variant, "final")  # (S,) one final test score per seed
 n, mean, sd = len(final), final.mean(), final.std(ddof=1)
 t_value = stats.t.ppf(0.975, n - 1)
 half_width = t_value * sd / np.sqrt(n)
@@ -84,6 +86,23 @@ display(Markdown(
     f"{numbers.plain(mean)} ± {numbers.plain(half_width)} = "
     f"{numbers.interval((mean - half_width, mean + half_width))}, the table's final-weights interval. The bootstrap "
     f"gives {numbers.interval(np.percentile(resampled_means, [2.5, 97.5]))}."))
+
+# %% [markdown]
+# The variants of the ablation train on the same seeds, so a variant is compared with standard seed
+# by seed: the difference of their scores on each seed, then the mean of those differences with its
+# t-interval, built as above. A seed that is hard for both then cancels out. A run *collapses* when
+# its final score lies more than Δ below its own best checkpoint's.
+
+# %%
+from pendulum_dqn.analysis.claims import paired
+
+collapsed = {name: group_collapse(study, name) for name in dict.fromkeys([variant, "standard"])}
+if variant == "standard":
+    display(Markdown(f"This is standard itself: {collapsed['standard']['count']} of {collapsed['standard']['n']} "
+                     "seeds collapse. The other variants' notebooks set their scores against these."))
+else:
+    scores, standard_scores = paired(study, variant, "standard", score="final")  # (S,) each, the same seeds
+    display(Markdown(narration.paired_sentence(variant, scores, standard_scores, collapsed)))
 
 # %% [markdown]
 # ## The expectation, read against the runs
@@ -127,7 +146,9 @@ figures.learning_curves(study, variant, optimum={"discounted": optimal.eval_disc
                         out=figures_dir / f"{variant}-curves")
 
 # %%
-display(Markdown(narration.curves_sentence(study, variant)))
+tail = study.scores(variant, "tail")  # (S,) each seed's mean validation return over the last 10% of training
+best = study.scores(variant, "best")  # (S,) the checkpoint's test score, the checkpoint chosen on validation
+display(Markdown(narration.curves_sentence(tail, final, best, collapsed[variant])))
 
 # %% [markdown]
 # ## The TD loss
@@ -141,7 +162,9 @@ display(Markdown(narration.curves_sentence(study, variant)))
 
 # %%
 display(figures.loss_curves(study, variant, out=figures_dir / f"{variant}-loss"))
-display(Markdown(narration.loss_sentence(study, variant)))
+late_loss = {name: narration.late_loss(study, name) for name in dict.fromkeys([variant, "standard"])}  # (S,) each
+rho = stats.spearmanr(late_loss[variant], final).statistic if len(final) >= 5 else None  # lower loss, higher score?
+display(Markdown(narration.loss_sentence(variant, late_loss, rho)))
 
 # %% [markdown]
 # ## What the representative run does
@@ -167,16 +190,8 @@ torque_maps = {agent.name: agent.torque_map(grid), "the optimum": optimal_agent.
 figures.policy_heatmap(torque_maps, grid)
 
 # %%
-from pendulum_dqn.analysis.narration import full_torque_share
-
-learned, best = (full_torque_share(torques) for torques in torque_maps.values())  # the shares at ±5 N·m
-display(Markdown(
-    f"{agent.name} applies full torque (±5 N·m) in {numbers.percent(learned)}% of the map's states, the optimal "
-    f"controller in {numbers.percent(best)}%. "
-    + (f"So {agent.name}'s policy is smoother than the optimum's, with intermediate torques where it values several "
-       "alike (the Q curves below show how flat its values are)." if learned < best - 0.25 else
-       "The two use the limit about as often." if abs(learned - best) <= 0.25 else
-       f"So {agent.name} uses the limit more often than the optimum does.")))
+learned, optimal_share = (narration.full_torque_share(torques) for torques in torque_maps.values())  # at ±5 N·m
+display(Markdown(narration.torque_shares_sentence(agent.name, learned, optimal_share)))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
@@ -192,17 +207,11 @@ values, optimal_values = agent.value_map(grid), optimal_agent.value_map(grid)  #
 figures.value_heatmap({agent.name: values, "the optimum, V*": optimal_values}, grid)
 
 # %%
-bound = 1 / (1 - study.runs[variant][0].spec.config.gamma)  # the most a discounted return can be: +1 every step
-display(Markdown(
-    f"{agent.name}'s values span {numbers.significant(values.min())} to {numbers.significant(values.max())}, V*'s "
-    f"{numbers.significant(optimal_values.min())} to {numbers.significant(optimal_values.max())}. Hanging down at "
-    f"rest, {agent.name} expects {numbers.significant(agent.value_at())}, against V* = "
-    f"{numbers.significant(optimal_agent.value_at())}. "
-    + (f"Its largest value exceeds 1/(1 − γ) = {numbers.plain(bound, 0)}, which no return can: the network "
-       "overestimates there. The max in the TD target favours whichever estimate errs upward, and double DQN (a "
-       "factor of the gap study, 05) is designed to remove that bias." if values.max() > bound else
-       f"Its largest value stays below 1/(1 − γ) = {numbers.plain(bound, 0)}, the most any return can be.")
-    + " " + narration.unseen_states_sentence(values, optimal_values, agent.name)))
+at_rest, optimal_at_rest = agent.value_at(), optimal_agent.value_at()  # hanging down, at rest
+display(Markdown(" ".join([
+    narration.values_against_optimum_sentence(agent.name, values, optimal_values, at_rest, optimal_at_rest),
+    narration.bound_sentence(values, run.spec.config.gamma),  # is any value above 1/(1 − γ)?
+    narration.unseen_states_sentence(values, optimal_values, agent.name)])))
 
 # %% [markdown]
 # ## Q over the actions at three states
@@ -249,15 +258,11 @@ outputs["trajectory"]
 
 # %%
 swing = agent.example_rollout()  # from hanging down at rest, as the figure above
-display(Markdown(narration.trajectory_sentence(swing, agent.name) + " " + narration.swing_up_sentence(study, variant)))
+swing_ups = narration.swing_ups(study, variant)  # per seed: the first upright step from rest, None if never
+display(Markdown(narration.trajectory_sentence(swing, agent.name) + " " + narration.swing_up_sentence(swing_ups)))
 reached_upright = bool((swing.rewards[0] > 0).any())  # any +1 step in the episode
-value_gap = agent.value_at() - optimal_agent.value_at()  # at hanging down, at rest
-if not reached_upright and abs(value_gap) < 1:
-    display(Markdown(
-        f"Yet its value of this very state, {numbers.significant(agent.value_at())}, lies within "
-        f"{numbers.significant(abs(value_gap))} of V* = {numbers.significant(optimal_agent.value_at())}. A value can "
-        "be nearly right where the policy it implies is wrong: the greedy action depends on the differences between "
-        "the actions' values, which are small, and not on their level."))
+if not reached_upright and abs(at_rest - optimal_at_rest) < 1:  # a value near V*, a policy that fails
+    display(Markdown(narration.value_not_policy_sentence(at_rest, optimal_at_rest)))
 
 # %% [markdown]
 # The same episode as an animation.

@@ -21,12 +21,19 @@ def study(tmp_path_factory):
     return Study.load(folder)
 
 
-def test_the_loss_reading_names_both_variants_and_a_rank_correlation(study):
-    text = narration.loss_sentence(study, "no-replay")
+def test_the_late_loss_is_the_mean_over_the_last_tenth_of_episodes(study):
+    loss = study.stacked("no-replay", "loss")  # (S, E)
+    expected = [np.mean(seed[len(seed) - max(1, len(seed) // 10):]) for seed in loss]  # the slow twin
+    np.testing.assert_allclose(narration.late_loss(study, "no-replay"), expected)
+
+
+def test_the_loss_reading_names_both_variants_and_the_rank_correlation_it_is_given(study):
+    late = {name: narration.late_loss(study, name) for name in ("no-replay", "standard")}
+    text = narration.loss_sentence("no-replay", late, -0.61)
     assert "no-replay's median TD loss" in text and "for standard" in text
-    rho = float(re.search(r"rank correlation of (−?[\d.]+)", text).group(1).replace("−", "-"))
-    loss, final = narration.late_loss(study, "no-replay"), study.scores("no-replay", "final")
-    assert rho == pytest.approx(stats.spearmanr(loss, final).statistic, abs=0.005)  # the slow twin
+    assert "rank correlation of −0.61" in text and "tend to score higher" in text
+    assert "loosely" in narration.loss_sentence("no-replay", late, -0.3)
+    assert "rank correlation" not in narration.loss_sentence("no-replay", late, None)  # too few seeds
 
 
 def test_the_loss_figure_draws_the_variant_and_the_others(study):

@@ -10,12 +10,10 @@ from __future__ import annotations
 import re
 
 import numpy as np
-from scipy import stats
 
 from ..env.dynamics import SPEED_PENALTY
 from ..storage.study import Study
 from . import numbers
-from .ablation import group_collapse
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
 from .views import run_view
@@ -45,9 +43,9 @@ def swing_ups(study: Study, variant: str) -> list[int | None]:
     return [first_upright_step(run_view(run).example_rollout()) for run in study.runs[variant]]
 
 
-def swing_up_sentence(study: Study, variant: str) -> str:
-    """How many seeds' final policies swing the pendulum up from rest, and how fast."""
-    steps = swing_ups(study, variant)
+def swing_up_sentence(steps: list[int | None]) -> str:
+    """How many seeds' final policies swing the pendulum up from rest, and how fast: ``steps`` holds each
+    seed's first upright step (:func:`swing_ups`), None where it never gets there."""
     reached = [step for step in steps if step is not None]
     text = (f"From hanging down at rest, {len(reached)} of {len(steps)} seeds' final greedy policies reach "
             f"upright (|θ| < 0.1π) within the 100-step episode")
@@ -56,30 +54,32 @@ def swing_up_sentence(study: Study, variant: str) -> str:
     return text + "."
 
 
-def comparison_sentence(study: Study, variant: str, optimum: float) -> str:
-    """A variant's final test score against standard's on the seeds they share (the paired difference
-    with its 95% t-interval) and against the optimal controller's ``optimum`` on the same test states."""
-    from .claims import paired
+def share_sentence(name: str, final: np.ndarray, optimum: float) -> str:
+    """Final scores (S,) as their mean with its 95% t-interval, and as a share of the optimal controller's
+    ``optimum`` on the same test states."""
     from .statistics import t_interval
 
-    final = study.scores(variant, "final")
-    text = (f"{variant}'s final score, {numbers.plain(final.mean())} {numbers.interval(t_interval(final))}, is "
+    return (f"{name}'s final score, {numbers.plain(final.mean())} {numbers.interval(t_interval(final))}, is "
             f"{numbers.percent(final.mean() / optimum)}% of the optimal controller's {numbers.plain(optimum)} on "
-            "the same test states")
-    if variant == "standard" or "standard" not in study.groups:
-        return text + "."
-    scores, standard = paired(study, variant, "standard", score="final")  # the ablation's variants share seeds
+            "the same test states.")
+
+
+def paired_sentence(name: str, scores: np.ndarray, standard: np.ndarray, collapsed: dict[str, dict]) -> str:
+    """A variant's final scores against standard's on the same seeds, (S,) each in the same order: their mean
+    difference with its 95% t-interval, their spreads, and ``collapsed`` (``group_collapse``'s count of
+    each, by name: ``name`` and "standard")."""
+    from .statistics import t_interval
+
     difference = scores - standard
     low, high = t_interval(difference)
     side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
-    spread, standard_spread = (float(np.std(values, ddof=1)) for values in (scores, standard))
-    fell, standard_fell = (group_collapse(study, group) for group in (variant, "standard"))
-    return (text + f"; against standard on the {len(difference)} seeds they share it differs by "
+    mine, theirs = collapsed[name], collapsed["standard"]
+    return (f"Against standard on the {len(difference)} seeds they share, {name} differs by "
             f"{numbers.signed(difference.mean())} [{numbers.signed(low)}, {numbers.signed(high)}], an interval "
-            f"{side} 0. Its seeds spread by σ = {numbers.plain(spread)} (standard's {numbers.plain(standard_spread)}), "
-            f"and {fell['count']} of {fell['n']} collapse (standard's {standard_fell['count']} of "
-            f"{standard_fell['n']}): read the expectation above against these. A reading, not a test: 06 and 07 "
-            "test the claims.")
+            f"{side} 0. Its seeds spread by σ = {numbers.plain(np.std(scores, ddof=1))} (standard's "
+            f"{numbers.plain(np.std(standard, ddof=1))}), and {mine['count']} of {mine['n']} collapse (standard's "
+            f"{theirs['count']} of {theirs['n']}): read the expectation above against these. A reading, not a "
+            "test: 06 and 07 test the claims.")
 
 
 def two_shares_sentence(gap: dict, phase2: dict, optimum: float) -> str:
@@ -145,16 +145,14 @@ def confirmation_sentences(summary: dict) -> str:
             f"{c['collapse']['count']} of {c['collapse']['n']} confirmation runs collapse.")
 
 
-def curves_sentence(study: Study, variant: str) -> str:
-    """Where the greedy validation curve ends, how far the final and checkpoint test scores lie
-    apart, and how many seeds collapse."""
-    tail = study.scores(variant, "tail")
-    final, best = study.scores(variant, "final"), study.scores(variant, "best")
-    collapse = group_collapse(study, variant)
+def curves_sentence(tail: np.ndarray, final: np.ndarray, best: np.ndarray, collapsed: dict) -> str:
+    """Where the greedy validation curve ends (``tail``, (S,) each seed's mean over the last 10% of
+    training), how far the final and checkpoint test scores (S,) lie apart, and how many seeds collapse
+    (``collapsed``: ``group_collapse``'s count)."""
     low, mean, high = (numbers.plain(value) for value in (tail.min(), tail.mean(), tail.max()))
     return (f"Over the last 10% of training the greedy validation return averages {mean} (seeds from {low} to "
             f"{high}). On the test states the final weights score {numbers.plain(final.mean())} and the checkpoints "
-            f"{numbers.plain(best.mean())}; {collapse['count']} of {collapse['n']} seeds collapse (final more than "
+            f"{numbers.plain(best.mean())}; {collapsed['count']} of {collapsed['n']} seeds collapse (final more than "
             f"Δ = {numbers.setting(COLLAPSE_MARGIN)} below checkpoint).")
 
 
@@ -164,29 +162,27 @@ def late_loss(study: Study, variant: str) -> np.ndarray:
     return loss[:, -max(1, loss.shape[1] // 10):].mean(1)
 
 
-def loss_sentence(study: Study, variant: str, reference: str = "standard") -> str:
-    """The variant's TD loss late in training beside ``reference``'s, and whether the seeds with the
-    lower loss score higher: the loss is a regression error against a moving target, not a score."""
-    loss, final = late_loss(study, variant), study.scores(variant, "final")
+def loss_sentence(name: str, late: dict[str, np.ndarray], rho: float | None) -> str:
+    """A variant's TD loss late in training beside the other variants' in ``late`` (by name, (S,) each
+    seed's :func:`late_loss`), and ``rho``, the rank correlation of its seeds' late loss with their final
+    score (None: too few seeds): the loss is a regression error against a moving target, not a score."""
+    loss = late[name]
     median, low, high = (numbers.significant(float(value)) for value in (np.median(loss), loss.min(), loss.max()))
-    text = f"Over the last tenth of training {variant}'s median TD loss is {median} (seeds from {low} to {high})"
-    if variant != reference and reference in study.groups:
-        theirs = late_loss(study, reference)
-        text += f", against {numbers.significant(float(np.median(theirs)))} for {reference}"
-    text += "."
-    if len(loss) >= 5:
-        rho = float(stats.spearmanr(loss, final).statistic)
-        text += (f" Across its {len(loss)} seeds the late loss and the final score have a rank correlation of "
-                 f"{numbers.plain(rho)}: ")
-        moving = ("The loss measures how well the network fits targets that it keeps moving itself, not how good "
-                  "its greedy policy is.")
-        if rho <= -0.5:
-            text += "seeds with a lower late loss tend to score higher. Even so, a loss is not a score. " + moving
-        elif rho <= -0.2:
-            text += "a lower loss goes only loosely with a higher score. " + moving
-        else:
-            text += "the loss says little about which seeds play well. " + moving
-    return text
+    text = f"Over the last tenth of training {name}'s median TD loss is {median} (seeds from {low} to {high})"
+    others = [f"{numbers.significant(float(np.median(values)))} for {other}" for other, values in late.items()
+              if other != name]
+    text += (", against " + ", ".join(others) if others else "") + "."
+    if rho is None:
+        return text
+    text += (f" Across its {len(loss)} seeds the late loss and the final score have a rank correlation of "
+             f"{numbers.plain(rho)}: ")
+    moving = ("The loss measures how well the network fits targets that it keeps moving itself, not how good "
+              "its greedy policy is.")
+    if rho <= -0.5:
+        return text + "seeds with a lower late loss tend to score higher. Even so, a loss is not a score. " + moving
+    if rho <= -0.2:
+        return text + "a lower loss goes only loosely with a higher score. " + moving
+    return text + "the loss says little about which seeds play well. " + moving
 
 
 def trajectory_sentence(rollout: Rollouts, name: str) -> str:
@@ -253,6 +249,39 @@ def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> 
             f"of the map's states and zero torque in {numbers.percent(at_zero)}%.")
 
 
+def torque_shares_sentence(name: str, learned: float, optimal: float, close: float = 0.25) -> str:
+    """A learned torque map's share of states at full torque beside the optimum's (each
+    :func:`full_torque_share`), and what the difference says: shares within ``close`` of each other
+    use the limit about as often."""
+    text = (f"{name} applies full torque (±5 N·m) in {numbers.percent(learned)}% of the map's states, the optimal "
+            f"controller in {numbers.percent(optimal)}%. ")
+    if learned < optimal - close:
+        return text + (f"So {name}'s policy is smoother than the optimum's, with intermediate torques where it "
+                       "values several alike (the Q curves below show how flat its values are).")
+    if learned > optimal + close:
+        return text + f"So {name} uses the limit more often than the optimum does."
+    return text + "The two use the limit about as often."
+
+
+def values_against_optimum_sentence(name: str, values: np.ndarray, optimal_values: np.ndarray, at_rest: float,
+                                    optimal_at_rest: float) -> str:
+    """The ranges of a learned value map and of V*'s (n_thetadot, n_theta) each, and their values hanging down
+    at rest."""
+    return (f"{name}'s values span {numbers.significant(values.min())} to {numbers.significant(values.max())}, "
+            f"V*'s {numbers.significant(optimal_values.min())} to {numbers.significant(optimal_values.max())}. Hanging "
+            f"down at rest, {name} expects {numbers.significant(at_rest)}, against V* = "
+            f"{numbers.significant(optimal_at_rest)}.")
+
+
+def value_not_policy_sentence(value: float, optimal_value: float) -> str:
+    """For a policy that never reaches upright from rest although its value of that state (``value``) lies
+    close to V*'s (``optimal_value``): why a value can be right where its policy is wrong."""
+    return (f"Yet its value of this very state, {numbers.significant(value)}, lies within "
+            f"{numbers.significant(abs(value - optimal_value))} of V* = {numbers.significant(optimal_value)}. A value "
+            "can be nearly right where the policy it implies is wrong: the greedy action depends on the differences "
+            "between the actions' values, which are small, and not on their level.")
+
+
 def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.ndarray], torques: np.ndarray,
                            name: str) -> str:
     """Per named state, the network's greedy torque and greedy value max_a Q(s, a) against the
@@ -263,10 +292,11 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
         best, optimal_best = int(np.argmax(q)), int(np.argmax(optimum[state]))
         top, optimal_top = float(q[best]), float(optimum[state][optimal_best])
         side = "above" if top > optimal_top else "below"
+        gap = abs(top - optimal_top)  # below the values' rounding, with its own significant digits
         parts.append(f"- **{state}**: {name} takes {numbers.plain(float(torques[best]))} N·m and values it at "
                      f"{numbers.plain(top)}. The optimum takes {numbers.plain(float(torques[optimal_best]))} N·m, "
                      f"worth V* = {numbers.plain(optimal_top)} there: {name}'s value lies "
-                     f"{numbers.plain(abs(top - optimal_top))} {side} it.")
+                     f"{numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)} {side} it.")
     return "\n".join(parts)
 
 
