@@ -192,8 +192,9 @@ display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups) 
 
 # %%
 every = study.runs[study.groups[0]][0].spec.config.eval_every_episodes
-figures.diagnostics_plot(summary["collapse_diagnostics"], every=every, optimum=optimal.eval_discounted_return.mean(),
-                         out=figures_dir / "diagnostics")
+diagnostics = dict(every=every, optimum=optimal.eval_discounted_return.mean())
+figures.diagnostics_plot(summary["collapse_diagnostics"], **diagnostics, out=figures_dir / "diagnostics")  # report
+figures.diagnostics_plot(summary["collapse_diagnostics"], **diagnostics, wide=True)  # the same, across the notebook
 
 # %%
 display(Markdown(notebook_tables.collapse_changes_table(summary["collapse_changes"])))

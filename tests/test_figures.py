@@ -64,7 +64,7 @@ def collapse_figure(study, out=None):
     return figures.collapse_plot([panel, {**panel, "title": "the same again"}], optimum=12.0, out=out)
 
 
-def diagnostics_figure(study, out=None):
+def diagnostics_figure(study, out=None, wide=False):
     """Every run of every variant marked collapsed at the second evaluation: thin lines and medians drawn."""
     from pendulum_dqn.analysis.diagnostics import group_diagnostics
 
@@ -74,7 +74,7 @@ def diagnostics_figure(study, out=None):
         for run in entry["runs"]:
             run.update(collapsed=True, collapse_episode=entry["episodes"][1])
         entries[variant] = {**entry, "runs": entry["runs"] * 2}  # 4 runs: a median too
-    return figures.diagnostics_plot(entries, every=1, optimum=12.0, span=2, out=out)
+    return figures.diagnostics_plot(entries, every=1, optimum=12.0, span=2, wide=wide, out=out)
 
 
 def extension_figure(study, out=None):
@@ -208,6 +208,7 @@ def report_figures(study) -> dict:
                                                         optimum=12.0),
             "collapse": collapse_figure(study),
             "diagnostics": diagnostics_figure(study),
+            "diagnostics, notebook": diagnostics_figure(study, wide=True),
             "extension": extension_figure(study),
             "effects": figures.effects_plot(EFFECTS, titles=EFFECT_TITLES),
             "epsilon": figures.epsilon_schedule_plot(study.runs["standard"][0].spec.config),
@@ -216,6 +217,7 @@ def report_figures(study) -> dict:
                                           claimed={"standard": 13.0, "no-replay": 11.0}, margin=1.0, optimum=12.7,
                                           target_share=0.95),
             "replication": figures.replication_plot(replication_rows()),
+            "replication, notebook": figures.replication_plot(replication_rows(), protocols=("t/final/holm",)),
             "action_values": figures.action_values_plot(
                 {"hanging down": np.linspace(0, 21, 31), "upright": np.ones(31)}, np.linspace(-5, 5, 31), bound=20.0,
                 title="standard (seed 0)", optimum={"hanging down": np.linspace(0, 19, 31), "upright": np.zeros(31)}),

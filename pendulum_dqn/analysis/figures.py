@@ -698,7 +698,7 @@ DIAGNOSTIC_LABELS = {"validation": "validation return", "greedy_value": "greedy 
 
 
 def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float | None = None, span: int = 20,
-                     out=None) -> Figure:
+                     wide: bool = False, out=None) -> Figure:
     """Each collapse diagnostic around each collapse: one panel per series, every collapsed run of
     each variant a thin line aligned on its collapse, the variant's median a thick one (3 runs or more).
 
@@ -708,11 +708,13 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
         optimum: the optimal controller's mean discounted return on the validation states,
             drawn on the return's and the greedy value's panels.
         span: evaluations shown on each side of the collapse.
+        wide: the six panels in two rows of three across a page or a notebook (7 in), rather than in
+            three rows of two down the report's column (3.5 in).
     """
     from .diagnostics import SERIES, aligned
 
-    figure = StudyFigure(figsize=(3.5, 4.2), layout="constrained")
-    grid = figure.subplots(3, 2, sharex=True).ravel()
+    figure = StudyFigure(figsize=(7.0, 3.2) if wide else (3.5, 4.2), layout="constrained")
+    grid = figure.subplots(*((2, 3) if wide else (3, 2)), sharex=True).ravel()
     handles = []
     for axis, name in zip(grid, SERIES):
         for variant, entry in diagnostics.items():
@@ -751,8 +753,9 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
     if optimum is not None:
         handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
                               label="optimal controller"))
-    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside upper center", ncols=2, columnspacing=0.8,
-                  handlelength=1.2, title="collapsed runs (how many); thick: median", title_fontsize=SMALL_PT)
+    figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside upper center", ncols=len(handles) if wide else 2,
+                  columnspacing=0.8, handlelength=1.2, title="collapsed runs (how many); thick: median",
+                  title_fontsize=SMALL_PT)
     return save_figure(figure, out)
 
 
