@@ -171,12 +171,12 @@ display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), 
 # Answer from the maps above; the collapsed cell below computes the answers (click its bar to
 # open it).
 #
-# 1. **Bang-bang.** In how many of the map's states does the optimal controller apply the largest
-#    torque, and why does a swing-up under a torque limit do that? Where on the map would you expect
-#    it not to?
-# 2. **An untrained table.** Tabular Q-learning's torque map shows large uniform patches. What share
-#    of the map's states fall in table cells whose 31 values are all equal, and which torque does
-#    the argmax pick there?
+# 1. **Bang-bang.** The sentence under the optimum's torque map gives the share of states where it
+#    applies the largest torque. Why does a swing-up under a torque limit do that so often? Where on
+#    the map would you expect it not to?
+# 2. **An untrained table.** The sentence under Q-learning's torque map gives the share of states in
+#    table cells whose 31 values are all equal. How can a cell of the table end training with all its
+#    values equal, and what does its greedy torque there tell you about the policy?
 # 3. **A yardstick.** Every share of "the optimum" in the later notebooks divides by one of the three
 #    numbers above. Which one would you divide by to judge a policy on the test states over 100
 #    steps, and why not E[V*(s₀)]?
@@ -184,7 +184,10 @@ display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown("\n".join([
     "1. " + exercises.bang_bang_answer(optimal_agent_.torque_map(grid), grid, PendulumConfig().upright_angle),
-    "2. " + narration.table_ties_sentence(representative_run(tabular, GROUP), grid, "Q-learning"),
+    "2. A cell's values change only when an update uses a transition from a state in it. A cell that the "
+    "ε-greedy runs never reach keeps the values it started with, all equal, and there the argmax takes the "
+    "first action by convention: " + narration.table_ties_sentence(representative_run(tabular, GROUP), grid,
+                                                                   "Q-learning"),
     "3. The 100-step optimum of the test states: it is the best any policy can do over the same 100-step episodes "
     "from the same states. E[V*(s₀)] averages over the reset distribution, not over these states, and counts "
     "rewards beyond step 100 that no episode collects."])))

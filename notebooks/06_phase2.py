@@ -151,6 +151,13 @@ display(Markdown(notebook_tables.readout_table(readout)))
 #
 # How often do the two sets agree? An interval covers only the draws' Monte-Carlo error: every
 # draw comes from the same pool.
+#
+# How to read a panel: at few seeds almost nothing is decided, so two draws "agree" mostly because
+# both say *inconclusive*, and the dotted line (both decided) stays near 0. As the seeds grow, one
+# draw starts to decide while the other does not, and agreement can *fall*; only when both decide
+# (the dotted line rises towards the solid one) does it climb again. A claim whose two lines meet
+# near 1 replicates; one whose solid line stays high while the dotted one stays at 0 is one that
+# draws of this size leave undecided.
 
 # %%
 replicated = replication(phase1, phase2, sizes=tuple(replication_sizes), draws=replication_draws)

@@ -196,7 +196,8 @@ def test_the_value_bound_sentence_names_overestimation_only_above_the_bound():
     from pendulum_dqn.analysis.narration import bound_sentence
 
     assert "overestimates there" in bound_sentence(np.array([[1.0, 20.79]]), 0.95)
-    assert "stays below 20" in bound_sentence(np.array([[1.0, 12.0]]), 0.95)
+    below = bound_sentence(np.array([[1.0, 12.0]]), 0.95)
+    assert "stays below 20" in below and "double DQN" not in below
 
 
 def test_no_notebook_reads_what_a_later_numbered_one_writes():

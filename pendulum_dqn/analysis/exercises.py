@@ -44,9 +44,9 @@ def loss_rise_answer(study: Study, variant: str) -> str:
     evaluated = study.eval_episodes(variant)  # (V,) the episode each evaluation followed
     values = np.stack([run.eval_greedy_value.mean(1) for run in study.runs[variant]])  # (S, V)
     at_peak = int(np.searchsorted(evaluated, peak + 1, side="right")) - 1
-    end = float(np.nanmedian(loss[:, -max(1, loss.shape[1] // 10):]))
-    ending = (f" Over the last tenth of training the median loss is {numbers.significant(end)}, against "
-              f"{numbers.significant(float(median[peak]))} at its peak.")
+    end = float(np.median(loss[:, -max(1, loss.shape[1] // 10):].mean(1)))  # the loss cell's: over seeds' means
+    ending = (f" Over the last tenth of training the seeds' median loss is {numbers.significant(end)} (the loss "
+              f"cell's figure), against {numbers.significant(float(median[peak]))} for the median curve at its peak.")
     if at_peak <= 0:
         return (f"Not necessarily. The median loss peaks at episode {peak + 1}, before the first evaluation, so "
                 "these runs do not show how the values had grown by then." + ending)

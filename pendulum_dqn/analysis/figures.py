@@ -299,7 +299,10 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
     axes[2].step(time[:-1], rollout.torques(pendulum)[index], where="post", color="#e07b00")
     axes[2].set_ylabel("torque u (N·m)")
     axes[2].set_ylim(-1.1 * pendulum.max_torque, 1.1 * pendulum.max_torque)  # the whole range: a constant looks flat
-    axes[3].step(time[1:], rollout.rewards[index], where="pre", color="#7d3c98")
+    rewards = rollout.rewards[index]
+    axes[3].step(time[1:], rewards, where="pre", color="#7d3c98")
+    low, high = min(0.0, float(rewards.min())), max(1.0, float(rewards.max()))  # 0 and +1 always in view
+    axes[3].set_ylim(low - 0.1 * (high - low), high + 0.1 * (high - low))  # an all-zero episode reads as 0, not ±0.05
     axes[3].set_ylabel("reward")
     axes[3].set_xlabel("time (s)")
     for axis in axes:
@@ -723,12 +726,17 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
                 continue
             values = 100 * values if name.endswith("spin_share") else values
             colour = VARIANT_COLOURS.get(variant, "#555555")
-            for row in values:
+            banded = wide and len(values) >= 3  # on the screen, a band in place of a dozen thin lines
+            for row in [] if banded else values:
                 axis.plot(offsets * every, row, color=colour, linewidth=0.4, alpha=0.35)
             if len(values) >= 3:
                 enough = np.isfinite(values).sum(0) >= 3  # offsets past most runs' ends have no median
                 median = np.nanmedian(np.where(enough, values, 0.0), axis=0)
                 axis.plot(offsets * every, np.where(enough, median, np.nan), color=colour, linewidth=1.2)
+                if banded:
+                    low, high = np.nanquantile(np.where(enough, values, 0.0), [0.25, 0.75], axis=0)
+                    axis.fill_between(offsets * every, np.where(enough, low, np.nan), np.where(enough, high, np.nan),
+                                      color=colour, alpha=0.2, linewidth=0)
             if name == SERIES[0]:  # a thick swatch only where a median is drawn
                 handles.append(Line2D([], [], color=colour, linewidth=1.2 if len(values) >= 3 else 0.6,
                                       label=f"{variant} ({len(values)} dated)"))
@@ -754,8 +762,9 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
         handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
                               label="optimal controller"))
     figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside upper center", ncols=len(handles) if wide else 2,
-                  columnspacing=0.8, handlelength=1.2, title="collapsed runs (how many); thick: median",
-                  title_fontsize=SMALL_PT)
+                  columnspacing=0.8, handlelength=1.2,
+                  title=("collapsed runs (how many): median and interquartile band, or each run where fewer than 3"
+                         if wide else "collapsed runs (how many); thick: median"), title_fontsize=SMALL_PT)
     return save_figure(figure, out)
 
 

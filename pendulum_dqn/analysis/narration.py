@@ -333,8 +333,8 @@ def bound_sentence(values: np.ndarray, gamma: float) -> str:
     if top > bound:
         return (f"Its largest value, {numbers.plain(top)}, exceeds {limit}: the network overestimates there. "
                 f"A likely cause: {remedy}.")
-    return (f"Its largest value, {numbers.plain(top)}, stays below {limit}; a value above it would be "
-            f"overestimation: {remedy}.")
+    return (f"Its largest value, {numbers.plain(top)}, stays below {limit}, so no value here is an overestimate "
+            "that the bound alone can show (one below it can still lie above the true value: compare with V*).")
 
 
 def epsilon_sentence(config) -> str:
