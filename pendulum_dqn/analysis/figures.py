@@ -700,6 +700,23 @@ DIAGNOSTIC_LABELS = {"validation": "validation return", "greedy_value": "greedy 
 """The y-axis label of each collapse diagnostic (analysis.diagnostics.SERIES)."""
 
 
+def _aligned_runs(axis, x: np.ndarray, values: np.ndarray, colour: str, *, banded: bool) -> None:
+    """One variant's collapsed runs of one diagnostic, (runs, offsets) aligned on their collapses at ``x``: each run
+    a thin line, or with ``banded`` (3 runs or more) their interquartile band, and from 3 runs their median, thick,
+    where 3 runs or more reach."""
+    for row in [] if banded else values:
+        axis.plot(x, row, color=colour, linewidth=0.4, alpha=0.35)
+    if len(values) < 3:
+        return
+    enough = np.isfinite(values).sum(0) >= 3  # offsets past most runs' ends have no median
+    median = np.nanmedian(np.where(enough, values, 0.0), axis=0)
+    axis.plot(x, np.where(enough, median, np.nan), color=colour, linewidth=1.2)
+    if banded:  # on the screen, a band in place of a dozen thin lines
+        low, high = np.nanquantile(np.where(enough, values, 0.0), [0.25, 0.75], axis=0)
+        axis.fill_between(x, np.where(enough, low, np.nan), np.where(enough, high, np.nan), color=colour, alpha=0.2,
+                          linewidth=0)
+
+
 def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float | None = None, span: int = 20,
                      wide: bool = False, out=None) -> Figure:
     """Each collapse diagnostic around each collapse: one panel per series, every collapsed run of
@@ -726,17 +743,7 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
                 continue
             values = 100 * values if name.endswith("spin_share") else values
             colour = VARIANT_COLOURS.get(variant, "#555555")
-            banded = wide and len(values) >= 3  # on the screen, a band in place of a dozen thin lines
-            for row in [] if banded else values:
-                axis.plot(offsets * every, row, color=colour, linewidth=0.4, alpha=0.35)
-            if len(values) >= 3:
-                enough = np.isfinite(values).sum(0) >= 3  # offsets past most runs' ends have no median
-                median = np.nanmedian(np.where(enough, values, 0.0), axis=0)
-                axis.plot(offsets * every, np.where(enough, median, np.nan), color=colour, linewidth=1.2)
-                if banded:
-                    low, high = np.nanquantile(np.where(enough, values, 0.0), [0.25, 0.75], axis=0)
-                    axis.fill_between(offsets * every, np.where(enough, low, np.nan), np.where(enough, high, np.nan),
-                                      color=colour, alpha=0.2, linewidth=0)
+            _aligned_runs(axis, offsets * every, values, colour, banded=wide and len(values) >= 3)
             if name == SERIES[0]:  # a thick swatch only where a median is drawn
                 handles.append(Line2D([], [], color=colour, linewidth=1.2 if len(values) >= 3 else 0.6,
                                       label=f"{variant} ({len(values)} dated)"))
