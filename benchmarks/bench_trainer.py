@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import subprocess
 import sys
@@ -185,7 +184,7 @@ def main() -> None:
 
     load = os.getloadavg()[0]
     cores = os.cpu_count()
-    print(f"machine: {cpu_model() or platform.machine()}, {cores} cores, load average {load:.2f}"
+    print(f"machine: {cpu_model()}, {cores} cores, load average {load:.2f}"
           + ("  (not idle: figures will be low)" if load > 0.5 else ""))
     bound = None
     if args.device == "cpu":
@@ -259,7 +258,7 @@ def record_bench(cases: list[dict], built, cores: int, load: float, arguments: l
     from pendulum_dqn.storage.store import current_commit
     from pendulum_dqn.training.native.build import cpu_features, cpu_model
 
-    machine = {"cpu_model": cpu_model() or platform.machine(), "cpu_family": cpu_family(cpu_features().split()),
+    machine = {"cpu_model": cpu_model(), "cpu_family": cpu_family(cpu_features().split()),
                "cores": cores, "target": built.target, "vector_width": built.vector_width}
     record = {"machine": machine,
               "commit": current_commit(), "load_average": load,

@@ -181,7 +181,7 @@ for name in ("mse", "huber"):
 display(Markdown(markdown(["loss", *(f"δ = {numbers.plain(float(e))}" for e in errors.detach())], rows)))
 huber_loss = td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), next_states),
                      gamma=0.9, loss="huber")
-display(Markdown(f"On the two transitions above (TD errors −3.2 and −0.7) the Huber loss is "
+display(Markdown(f"On the two transitions worked above the Huber loss is "
                  f"**{numbers.significant(float(huber_loss[0]))}**, against the squared error's "
                  f"{numbers.significant(float(loss[0]))}."))
 

@@ -184,10 +184,9 @@ display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown("\n".join([
     "1. " + exercises.bang_bang_answer(optimal_agent_.torque_map(grid), grid, PendulumConfig().upright_angle),
-    "2. A cell's values change only when an update uses a transition from a state in it. A cell that the "
-    "ε-greedy runs never reach keeps the values it started with, all equal, and there the argmax takes the "
-    "first action by convention: " + narration.table_ties_sentence(representative_run(tabular, GROUP), grid,
-                                                                   "Q-learning"),
+    "2. A cell's values change only when an update uses a transition from a state in it, so a cell that the "
+    "ε-greedy runs never reach keeps the values it started with, all equal. "
+    + narration.table_ties_sentence(representative_run(tabular, GROUP), grid, "Q-learning"),
     "3. The 100-step optimum of the test states: it is the best any policy can do over the same 100-step episodes "
     "from the same states. E[V*(s₀)] averages over the reset distribution, not over these states, and counts "
     "rewards beyond step 100 that no episode collects."])))

@@ -96,7 +96,8 @@ display(Markdown(
 # %%
 from pendulum_dqn.analysis.claims import paired
 
-collapsed = {name: group_collapse(study, name) for name in dict.fromkeys([variant, "standard"])}
+compared = list(dict.fromkeys([variant, "standard"]))  # this variant, and standard where it is another
+collapsed = {name: group_collapse(study, name) for name in compared}
 if variant == "standard":
     display(Markdown(f"This is standard itself: {collapsed['standard']['count']} of {collapsed['standard']['n']} "
                      "seeds collapse. The other variants' notebooks set their scores against these."))
@@ -162,7 +163,7 @@ display(Markdown(narration.curves_sentence(tail, final, best, collapsed[variant]
 
 # %%
 display(figures.loss_curves(study, variant, out=figures_dir / f"{variant}-loss"))
-late_loss = {name: narration.late_loss(study, name) for name in dict.fromkeys([variant, "standard"])}  # (S,) each
+late_loss = {name: narration.late_loss(study, name) for name in compared}  # (S,) each
 rho = stats.spearmanr(late_loss[variant], final).statistic if len(final) >= 5 else None  # lower loss, higher score?
 display(Markdown(narration.loss_sentence(variant, late_loss, rho)))
 

@@ -152,12 +152,11 @@ display(Markdown(notebook_tables.readout_table(readout)))
 # How often do the two sets agree? An interval covers only the draws' Monte-Carlo error: every
 # draw comes from the same pool.
 #
-# How to read a panel: at few seeds almost nothing is decided, so two draws "agree" mostly because
-# both say *inconclusive*, and the dotted line (both decided) stays near 0. As the seeds grow, one
-# draw starts to decide while the other does not, and agreement can *fall*; only when both decide
-# (the dotted line rises towards the solid one) does it climb again. A claim whose two lines meet
-# near 1 replicates; one whose solid line stays high while the dotted one stays at 0 is one that
-# draws of this size leave undecided.
+# How to read a panel. Where the dotted line (both decided) lies near 0, two draws "agree" mostly
+# because both say *inconclusive*. Where one draw decides and the other does not, they disagree, so
+# agreement can *fall* as the seeds grow and decisions begin, and climb again as the dotted line
+# rises towards the solid one. Where the two lines meet near 1, the claim replicates; where the
+# solid line stays high and the dotted one near 0, draws of that size leave the claim undecided.
 
 # %%
 replicated = replication(phase1, phase2, sizes=tuple(replication_sizes), draws=replication_draws)

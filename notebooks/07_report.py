@@ -285,7 +285,8 @@ display(Markdown("\n".join([
     f"most {numbers.percent(ALPHA, 1)}%.",
     f"2. {collapsed['count']} of {collapsed['n']} seeds: {numbers.percent_interval(clopper_pearson)}%. At a rate of "
     f"{numbers.percent(collapsed['rate'])}%, 10 seeds would show no collapse at all with probability "
-    f"{numbers.plain(ten_seeds_none)}, so 10 seeds could not reliably tell it from 0.",
+    f"{numbers.plain(ten_seeds_none)}, so 10 seeds "
+    + ("could not reliably tell it from 0." if ten_seeds_none > 0.05 else "would almost always show one."),
     "3. " + "; ".join(f"{variant} {numbers.percent(share)}%" for variant, share in above_ten.items())
     + ": the profile's height at τ = 10."])))
 

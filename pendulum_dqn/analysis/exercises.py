@@ -13,7 +13,7 @@ from scipy import stats
 from ..storage.study import Study
 from . import numbers
 from .evaluation import StateGrid
-from .narration import full_torque_share
+from .narration import full_torque_share, late_loss
 
 
 def overestimation_answer(values: dict[str, np.ndarray], optimum: dict[str, np.ndarray], name: str) -> str:
@@ -44,7 +44,7 @@ def loss_rise_answer(study: Study, variant: str) -> str:
     evaluated = study.eval_episodes(variant)  # (V,) the episode each evaluation followed
     values = np.stack([run.eval_greedy_value.mean(1) for run in study.runs[variant]])  # (S, V)
     at_peak = int(np.searchsorted(evaluated, peak + 1, side="right")) - 1
-    end = float(np.median(loss[:, -max(1, loss.shape[1] // 10):].mean(1)))  # the loss cell's: over seeds' means
+    end = float(np.median(late_loss(study, variant)))  # the loss cell's figure
     ending = (f" Over the last tenth of training the seeds' median loss is {numbers.significant(end)} (the loss "
               f"cell's figure), against {numbers.significant(float(median[peak]))} for the median curve at its peak.")
     if at_peak <= 0:

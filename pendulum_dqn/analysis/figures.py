@@ -704,8 +704,9 @@ def _aligned_runs(axis, x: np.ndarray, values: np.ndarray, colour: str, *, bande
     """One variant's collapsed runs of one diagnostic, (runs, offsets) aligned on their collapses at ``x``: each run
     a thin line, or with ``banded`` (3 runs or more) their interquartile band, and from 3 runs their median, thick,
     where 3 runs or more reach."""
-    for row in [] if banded else values:
-        axis.plot(x, row, color=colour, linewidth=0.4, alpha=0.35)
+    if not banded:
+        for row in values:
+            axis.plot(x, row, color=colour, linewidth=0.4, alpha=0.35)
     if len(values) < 3:
         return
     enough = np.isfinite(values).sum(0) >= 3  # offsets past most runs' ends have no median

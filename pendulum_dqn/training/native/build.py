@@ -98,9 +98,9 @@ def cpu_features() -> str:
 
 
 def cpu_model() -> str:
-    """The CPU's name as Linux gives it (``model name``), else the platform's, else ''."""
+    """The CPU's name as Linux gives it (``model name``), else the platform's processor, else its machine."""
     line = _cpuinfo_line(("model name",))
-    return line.split(":", 1)[1].strip() if line else platform.processor()
+    return line.split(":", 1)[1].strip() if line else platform.processor() or platform.machine()
 
 
 def host_machine() -> str:
