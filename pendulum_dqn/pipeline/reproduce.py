@@ -11,6 +11,7 @@ its confirmation runs, ``phase2/`` phase 2's runs (analysis.phase2_plan), ``base
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import time
 from pathlib import Path
@@ -213,7 +214,9 @@ def reproduce(build: Path, *, smoke: bool, workers: int, log=print, quiet: bool 
     the extension's runs too (``extension/``: exploratory, twice the episodes; Budget.extension_specs),
     which the report includes when they are there and were trained by this code."""
     budget = SMOKE if smoke else FULL
-    build = build.resolve()  # notebooks run in notebooks/, and get their folders relative to it
+    # absolute, but through any link: notebooks run in notebooks/ and get their folders relative to it, so a
+    # build/ that links elsewhere still shows as "../build/runs"
+    build = Path(os.path.abspath(build))
     build.mkdir(parents=True, exist_ok=True)
     with exclusive_lock(build / ".lock", f"the build folder {build}"):
         def stage(name, work):
