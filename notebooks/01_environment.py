@@ -125,27 +125,16 @@ display(Image(filename=figures.pendulum_animation(falling, figures_dir / "env-ze
 #    it be if the episode went on forever?
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+from pendulum_dqn.analysis import exercises
+
 pendulum, gamma = PendulumConfig(), DQNConfig().gamma
-weight = pendulum.mass * pendulum.gravity * pendulum.length  # m g l, N·m
-held_angle = np.arcsin(pendulum.max_torque / weight)
+held_angle = np.arcsin(pendulum.max_torque / (pendulum.mass * pendulum.gravity * pendulum.length))  # u = m g l sin θ
 full_torque = rollouts(constant_policy(pendulum.n_actions - 1), np.array([[np.pi, 0.0]]))  # +5 N·m from hanging
-closest = np.abs(full_torque.states[0, :, 0]).min()  # the nearest it comes to upright
+closest = np.abs(full_torque.states[0, :, 0]).min()  # the nearest it comes to upright, rad
 half_turn_work = pendulum.max_torque * np.pi  # J: the full torque held over half a turn
 bottom_speed = np.sqrt(4 * pendulum.gravity / pendulum.length)  # ½ m l² ω² = 2 m g l
-horizon_return = (1 - gamma ** pendulum.horizon) / (1 - gamma)
-display(Markdown("\n".join([
-    f"1. Up to θ = arcsin({numbers.setting(pendulum.max_torque)} / {numbers.plain(weight, 1)}) = "
-    f"{numbers.plain(held_angle)} rad ({numbers.plain(np.degrees(held_angle), 1)}°) from upright. Over half a turn "
-    f"the full torque does {numbers.setting(pendulum.max_torque)} · π = {numbers.plain(half_turn_work, 1)} J of work, "
-    f"{'less' if half_turn_work < 2 * weight else 'more'} than the {numbers.plain(2 * weight, 1)} J the bob needs "
-    f"to rise by 2l. Held at full torque from hanging at rest, the simulated pendulum comes no nearer upright than "
-    f"{numbers.plain(closest)} rad" + (", outside the upright zone: a controller has to pump energy in over several "
-    "swings." if closest > pendulum.upright_angle else ", inside the upright zone."),
-    f"2. ω = √(4g/l) = {numbers.plain(bottom_speed)} rad/s at the bottom; the falling run above reaches "
-    f"{numbers.plain(np.abs(falling.states[0, :, 1]).max())} rad/s, friction having taken a little. "
-    + (f"Both are below {numbers.setting(pendulum.max_speed)}: only a torque that keeps adding energy spins the "
-       "pendulum fast enough for the penalty." if bottom_speed < pendulum.max_speed else
-       f"That is above {numbers.setting(pendulum.max_speed)}: a free fall earns the penalty."),
-    f"3. (1 − γ^{pendulum.horizon})/(1 − γ) = {numbers.plain(horizon_return)} over {pendulum.horizon} steps, and "
-    f"1/(1 − γ) = {numbers.plain(1 / (1 - gamma))} forever (γ = {numbers.setting(gamma)}). No discounted return can "
-    "pass the second, so a learned value above it overestimates (notebook 04 looks for that)."])))
+horizon_return = (1 - gamma ** pendulum.horizon) / (1 - gamma)  # Σ_{t<H} γ^t
+display(Markdown(exercises.numbered([
+    exercises.holding_answer(pendulum, held_angle, half_turn_work, closest),
+    exercises.free_fall_answer(pendulum, bottom_speed, np.abs(falling.states[0, :, 1]).max()),
+    exercises.best_return_answer(pendulum.horizon, gamma, horizon_return)])))

@@ -254,32 +254,28 @@ display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's fin
 #    (R, B, 31)): the online network's argmax at s′, then the target network's value of that action.
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+from pendulum_dqn.analysis import exercises
+
 ring = BatchedReplay([3], device=torch.device("cpu"))
 for step in range(5):
     ring.add(torch.tensor([[step, 0.0]]), torch.tensor([step]), torch.tensor([float(step)]),
              torch.tensor([[step + 1.0, 0.0]]))
 held = [int(reward) for reward in ring.transitions(0)[2]]  # each transition's reward is its step
-batch = (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), states.flip(1))
-q_taken, ended_targets = np.array([0.5, 2.0]), np.array([1 + 0.9 * 3.0, 0.0])  # the second step's target: r = 0
-random_steps = sum(epsilon_at(step, config) for step in range(100 * 100))  # 100 episodes of 100 steps
+batch = (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), next_states)
+rewards, q_taken = batch[2][0].numpy(), np.array([0.5, 2.0])  # (2,) each: r, and Q(s, a) of the taken actions
+next_max = q_values(target, next_states).max(-1).values[0].numpy()  # (2,) max_a Q_target(s′, a)
+errors = rewards + 0.9 * next_max - q_taken  # (2,) the TD errors of the loss above
+ended_errors = rewards + 0.9 * next_max * np.array([1.0, 0.0]) - q_taken  # the second ends the task: target r
+random_actions = sum(epsilon_at(step, config) for step in range(100 * 100))  # 100 episodes of 100 steps
 chosen = q_values(online, next_states).argmax(-1, keepdim=True)  # (1, 2, 1): the online network chooses
 double_targets = batch[2] + 0.9 * q_values(target, next_states).gather(-1, chosen)[..., 0]  # the target values it
 double_loss = float(td_loss(online, target, batch, gamma=0.9, double_q=True)[0])
 np.testing.assert_allclose(double_loss, float(np.mean((q_taken - double_targets[0].numpy()) ** 2)), rtol=1e-6)
-display(Markdown("\n".join([
-    f"1. Slots 0, 1 and 2 hold steps {', '.join(map(str, held))}: steps 3 and 4 overwrote the oldest two.",
-    f"2. {numbers.significant(float(td_loss(online, target, batch, gamma=0.99)[0]))}: the targets become "
-    f"1 + 0.99 · 3 = 3.97 and 0 + 0.99 · 3 = 2.97.",
-    f"3. {numbers.significant(float(np.mean((ended_targets - q_taken) ** 2)))}: the second target is 0, so its "
-    "error is 2 instead of 0.7.",
-    f"4. ε = {numbers.plain(epsilon_at(5_000, config))} after 5,000 steps and "
-    f"{numbers.plain(epsilon_at(20_000, config))} after 20,000 (the schedule ends at "
-    f"{numbers.plain(config.epsilon_anneal_steps)}). The first 100 episodes are 10,000 steps, so about "
-    f"{numbers.plain(round(random_steps))} of their actions are random: ε summed over the steps.",
-    f"5. The online network picks action {int(chosen[0, 0, 0])} at s′, which the target network values at "
-    f"{numbers.plain(float(q_values(target, next_states)[0, 0, chosen[0, 0, 0]]))}, so the targets are "
-    f"{', '.join(numbers.plain(float(y)) for y in double_targets[0])} and the loss {numbers.significant(double_loss)}, "
-    f"against {numbers.significant(float(loss[0]))} with the max. In code: "
-    "`chosen = q_values(online, next_states).argmax(-1, keepdim=True)`, then "
-    "`rewards + γ * q_values(target, next_states).gather(-1, chosen)[..., 0]`; the package's own is "
-    "`next_state_values` above."])))
+display(Markdown(exercises.numbered([
+    exercises.ring_answer(held),
+    exercises.targets_answer(float(td_loss(online, target, batch, gamma=0.99)[0]), rewards, next_max, 0.99),
+    exercises.terminal_answer(float(np.mean(ended_errors ** 2)), ended_errors, errors),
+    exercises.exploration_answer({5_000: epsilon_at(5_000, config), 20_000: epsilon_at(20_000, config)},
+                                 config.epsilon_anneal_steps, 100, 100 * 100, random_actions),
+    exercises.double_q_answer(int(chosen[0, 0, 0]), float(q_values(target, next_states)[0, 0, chosen[0, 0, 0]]),
+                              double_targets[0].numpy(), double_loss, float(loss[0]))])))

@@ -166,6 +166,36 @@ display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), 
                  f"controller's {numbers.plain(optimal.test_discounted_return.mean())}."))
 
 # %% [markdown]
+# ## Many seeds, and where the table's interval comes from
+#
+# A learner's score depends on its seed (the network's first weights, the ε-greedy draws, the
+# resets), so every learner here, tabular or deep, is trained on many seeds and reported as a mean
+# with an interval. The table at the top gives Q-learning's as mean ± σ [95% t-interval]. By hand,
+# from the seeds' final scores: mean ± t · σ/√n, with t the t distribution's 97.5% point at n − 1
+# degrees of freedom. The interval is about the *mean* over seeds: of intervals built this way from
+# fresh seeds, 95% would cover the mean that endless seeds would give. How far one new seed may land
+# from that mean is σ's to say, not the interval's. The bootstrap, used by the learning curves' dark
+# bands and most tests of 05 to 07, assumes no t distribution: it draws n seeds from the n with
+# replacement, many times, and takes the middle 95% of the resampled means.
+
+# %%
+import numpy as np
+from scipy import stats
+
+from pendulum_dqn.analysis.statistics import t_interval
+
+final = tabular.scores(GROUP, "final")  # (S,) each seed's final discounted return on the test states
+n, mean, sd = len(final), final.mean(), final.std(ddof=1)
+t_value = stats.t.ppf(0.975, n - 1)
+half_width = t_value * sd / np.sqrt(n)
+np.testing.assert_allclose((mean - half_width, mean + half_width), t_interval(final))  # the table's interval
+resampled_means = np.random.default_rng(0).choice(final, size=(10_000, n)).mean(1)  # (10000,)
+display(Markdown(f"n = {n} seeds, mean {numbers.plain(mean)}, σ = {numbers.plain(sd)}, t = {numbers.plain(t_value)}: "
+                 f"{numbers.plain(mean)} ± {numbers.plain(half_width)} = "
+                 f"{numbers.interval((mean - half_width, mean + half_width))}, the table's interval. "
+                 f"The bootstrap gives {numbers.interval(np.percentile(resampled_means, [2.5, 97.5]))}."))
+
+# %% [markdown]
 # ## Exercises
 #
 # Answer from the maps above; the collapsed cell below computes the answers (click its bar to

@@ -14,12 +14,9 @@
 # %% [markdown]
 # # 4 · One variant of the ablation
 #
-# This notebook is run once per variant (papermill sets `variant`). It first says what the
-# variant removes from DQN, why that should matter and what to expect; then it reads the saved
-# runs of the study and shows what that variant learned, over all seeds and for one
-# representative seed: the one whose final discounted return on the held-out test states is
-# the median. The table's "final" and "checkpoint" rows are scored on the test states (the
-# checkpoint chosen on the validation curve), "last 10%" on the validation states.
+# This notebook is run once per variant (papermill sets `variant`). It says what the variant
+# removes from DQN, why that should matter and what to expect, before any result; then it reads
+# the variant's saved runs, over all seeds and for its median seed.
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -36,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures, narration, numbers
+from pendulum_dqn.analysis import figures, narration
 from pendulum_dqn.analysis.ablation import group_collapse
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.results import load_optimal
@@ -51,9 +48,10 @@ display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.varia
 # %% [markdown]
 # ## Its scores
 #
-# Mean ± σ over seeds with the 95% t-interval of the mean. Read the expectation above against these
-# numbers, the curves and the maps below; the tests that decide it, across variants, are 07's
-# (phase 1, exploratory) and 06's (phase 2, confirmatory).
+# Each seed's final weights are scored on held-out *test* start states; the "checkpoint" row
+# scores the weights that did best on the *validation* states during training, and "last 10%"
+# averages the validation curve's end. Mean ± σ over seeds, with the 95% t-interval of the mean
+# that notebook 03 builds by hand.
 
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
@@ -62,35 +60,9 @@ optimum = float(optimal.test_discounted_return.mean())  # the optimal controller
 display(Markdown(narration.share_sentence(variant, final, optimum)))
 
 # %% [markdown]
-# ### Where the interval comes from
-#
-# The interval in brackets, by hand from the seeds' final scores: mean ± t · σ/√n, with t the
-# t distribution's 97.5% point at n − 1 degrees of freedom. It is about the *mean* over seeds: of
-# intervals built this way from fresh seeds, 95% would cover the mean that endless seeds would give.
-# How far one new seed may land from that mean is σ's to say, not the interval's. The bootstrap
-# (the curves' dark bands, and most tests of 05 to 07) assumes no t distribution: it draws n seeds
-# from the n with replacement, many times, and takes the middle 95% of the resampled means.
-
-# %%
-from scipy import stats
-
-from pendulum_dqn.analysis.statistics import t_interval
-
-n, mean, sd = len(final), final.mean(), final.std(ddof=1)
-t_value = stats.t.ppf(0.975, n - 1)
-half_width = t_value * sd / np.sqrt(n)
-np.testing.assert_allclose((mean - half_width, mean + half_width), t_interval(final))  # the table's interval
-resampled_means = np.random.default_rng(0).choice(final, size=(10_000, n)).mean(1)  # (10000,)
-display(Markdown(
-    f"n = {n} seeds, mean {numbers.plain(mean)}, σ = {numbers.plain(sd)}, t = {numbers.plain(t_value)}: "
-    f"{numbers.plain(mean)} ± {numbers.plain(half_width)} = "
-    f"{numbers.interval((mean - half_width, mean + half_width))}, the table's final-weights interval. The bootstrap "
-    f"gives {numbers.interval(np.percentile(resampled_means, [2.5, 97.5]))}."))
-
-# %% [markdown]
 # The variants of the ablation train on the same seeds, so a variant is compared with standard seed
 # by seed: the difference of their scores on each seed, then the mean of those differences with its
-# t-interval, built as above. A seed that is hard for both then cancels out. A run *collapses* when
+# t-interval, built as 03 builds one. A seed that is hard for both then cancels out. A run *collapses* when
 # its final score lies more than Δ below its own best checkpoint's.
 
 # %%
@@ -108,24 +80,13 @@ else:
 # %% [markdown]
 # ## The expectation, read against the runs
 #
-# Each part of the expectation above is a comparison with another variant on the seeds both
-# share: the final score, the seeds' spread σ, the share of seeds that collapse, or the
-# *fluctuation* of the validation curve. A part came out "as predicted"
-# when the 95% interval of the difference lies wholly on the predicted side of 0, "the opposite"
-# when it lies wholly on the other, and "undecided" when it spans 0. This rule is fixed in
-# `analysis/predictions.py`, beside the expectations; it is a reading of phase 1's runs, without
-# a multiplicity correction, and not a test.
-#
-# **"Erratic", measured two ways.** The course says training without a target network is "more
-# erratic". The study measures that in two ways, and notebooks 06 and 07 use the same two names:
-#
-# - *instability* (phase 1's plan): the mean |change| of the validation score between successive
-#   evaluations. It counts every rise of a learning curve too, so a run that learns faster scores
-#   as more unstable. Phase 1 tested it over the second half of training, as its plan declared,
-#   and over the first half as the course words it ("initially");
-# - *fluctuation* (phase 2's plan, and the table below): the mean distance of the validation curve
-#   from its own running median over 5 evaluations, over the first half of training. A steady rise
-#   leaves it at 0; only ups and downs count.
+# Each part of the expectation above compares this variant with another on the seeds both share:
+# the final score, the seeds' spread σ, the share of seeds that collapse, or the *fluctuation* of
+# the validation curve (its mean distance from its own running median over 5 evaluations, in the
+# first half of training: a steady rise scores 0, only ups and downs count). A part came out "as
+# predicted" when the 95% interval of the difference lies wholly on the predicted side of 0, "the
+# opposite" when wholly on the other, and "undecided" when it spans 0: a reading of the runs, not
+# a test (those are 06's and 07's).
 
 # %%
 from pendulum_dqn.analysis.predictions import prediction_table
@@ -162,6 +123,8 @@ display(Markdown(narration.curves_sentence(tail, final, best, collapsed[variant]
 # medians.
 
 # %%
+from scipy import stats
+
 display(figures.loss_curves(study, variant, out=figures_dir / f"{variant}-loss"))
 late_loss = {name: narration.late_loss(study, name) for name in compared}  # (S,) each
 rho = stats.spearmanr(late_loss[variant], final).statistic if len(final) >= 5 else None  # lower loss, higher score?

@@ -180,28 +180,21 @@ display(Markdown(narration.confirmation_sentences(summary)))
 #    procedure lets through, and which effects on the final score fall between that and α?
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+from pendulum_dqn.analysis import exercises
+
 letters = [factor["letter"] for factor in design["factors"]]
-huber_index = next(i for i, factor in enumerate(design["factors"]) if factor["field"] == "loss")
-by_level = {level: np.concatenate([cell["final_values"] for cell in summary["cells"]
-                                   if cell["levels"][huber_index] == level]) for level in (-1, 1)}
-by_hand = by_level[1].mean() - by_level[-1].mean()
+huber = next(i for i, factor in enumerate(design["factors"]) if factor["field"] == "loss")  # its column
+at_level = {level: np.concatenate([cell["final_values"] for cell in summary["cells"]  # (24,) each
+                                   if cell["levels"][huber] == level]) for level in (-1, 1)}
 huber_effect = next(e for e in summary["effects"] if e["score"] == "final" and e["factor"] == "huber")
 final_effects = [e for e in summary["effects"] if e["score"] == "final"]
-first_threshold = ALPHA / len(final_effects)  # Holm's first step: the smallest p-value against α/m
-between = [e["label"] for e in final_effects if e["p"] < ALPHA and e["p_holm"] >= ALPHA]
+between = [e["label"] for e in final_effects if e["p"] < ALPHA and e["p_holm"] >= ALPHA]  # α alone, not Holm
 chain = next(chain for chain in design["aliases"]["two_factor_chains"] if "AB" in chain)
-display(Markdown("\n".join([
-    f"1. {numbers.plain(by_level[1].mean())} − {numbers.plain(by_level[-1].mean())} = "
-    f"{numbers.signed(by_hand)} over {len(by_level[1])} and {len(by_level[-1])} runs; the table's estimate is "
-    f"{numbers.signed(huber_effect['estimate'])}.",
-    f"2. A = {' = '.join(design['aliases']['main'][letters[huber_index]])}: the defining relation "
-    f"I = {' = '.join(design['defining_relation'])} multiplied by A. AB and CE form one chain "
-    f"({' = '.join(chain)}): in all {len(design['cells'])} cells the column of AB equals that of CE, so the runs "
-    "measure only their sum.",
-    f"3. α/{len(final_effects)} = {numbers.p_value(first_threshold)}. On the final score, "
-    + (f"{' and '.join(between)} {'has' if len(between) == 1 else 'have'} p below α = {numbers.setting(ALPHA)} but "
-       "above it once adjusted: decided by one test alone, inconclusive among six."
-       if between else "no effect lies between the two: the adjustment overrules none of them.")])))
+display(Markdown(exercises.numbered([
+    exercises.effect_by_hand_answer(at_level[1], at_level[-1], huber_effect["estimate"]),
+    exercises.aliases_answer(letters[huber], design["aliases"]["main"][letters[huber]], design["defining_relation"],
+                             ("AB", "CE"), chain, len(design["cells"])),
+    exercises.holm_answer(len(final_effects), ALPHA, between)])))
 
 # %% [markdown]
 # ## Outputs for the report

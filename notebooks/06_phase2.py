@@ -14,30 +14,28 @@
 # %% [markdown]
 # # 6 · Phase 2: the confirmatory study
 #
-# Phase 1 (the ablation of notebook 04 and the gap study of 05; notebook 07 reports its tests of
-# the course's claims beside this one's) was exploratory: its measurements were worked out after
-# its data.
-# Phase 2 fixes them first. The plan (`pendulum_dqn/analysis/phase2_plan.py`) holds every test:
-# its score, margin or direction, α and family, and the code that decides it
-# (`analysis/phase2_analysis.py`). Its SHA-256 was recorded in a commit of its own
-# (`analysis/phase2_plan.sha256`) before any phase-2 run existed. No phase-2 run trains unless
-# the plan is that recorded one, and each run's manifest entry names the plan's digest, its
-# commit and the commit it was trained at (`pipeline/phase2_guard.py`).
+# **Why a second phase.** Phase 1 (the ablation of notebook 04, the gap study of 05) chose what to
+# measure after seeing its runs. With that freedom a study can find effects that chance alone made,
+# so phase 1's findings are hypotheses, not results. Phase 2 tests them the way a pilot study is
+# followed up: every test is written down first, and then decided on fresh seeds (from 4000) and
+# fresh test states (seed 1957) that no choice was tuned on. Phase 1's spread sets how many seeds
+# each arm needs (power ≥ 0.8 at the effect each test names), so that a true effect of that size is
+# likely to be detected. This notebook decides the tests and nothing else; notebook 07 then reports
+# phase 1's own, exploratory tests beside these.
 #
-# Phase 2 trains the four variants and the confirmed cell on fresh seeds (from 4000) and scores
-# them on fresh test states (seed 1957), with as many seeds per arm as phase 1's spread asked
-# for: power ≥ 0.8 at the effect each test names. This notebook decides the tests, nothing
-# else. Holm's procedure applies within each family; a verdict is the adjusted one.
+# **How the plan is held fixed.** Each test's score, margin or direction, α and family, and the code
+# that decides it, are in `pendulum_dqn/analysis/phase2_plan.py` and `analysis/phase2_analysis.py`.
+# The plan's SHA-256 was committed on its own (`analysis/phase2_plan.sha256`) before any phase-2 run
+# existed, and no phase-2 run trains unless the plan is that one (`pipeline/phase2_guard.py`).
 #
-# Two measures differ from phase 1's. A run *collapses* here when the mean of its last 10
-# evaluations (the last tenth of training) lies more than Δ = 1 below the best mean of 10
-# successive evaluations: a fall that lasts, where phase 1 compared the final weights with the
-# checkpoint, which counted a dip at the last evaluation. And every share divides by one
-# optimum, the 100-step optimal return of phase 2's own test states (notebook 03 sets it beside
-# the other two numbers called the optimum).
+# **Two measures differ from phase 1's.** A run *collapses* here when the mean of its last 10
+# evaluations lies more than Δ = 1 below its best mean of 10 successive evaluations: a fall that
+# lasts (phase 1 compared the final weights with the checkpoint, which counted a dip at the last
+# evaluation). And every share divides by one optimum, the 100-step optimal return of phase 2's
+# own test states (notebook 03 sets it beside the other two numbers called the optimum).
 #
-# What to expect: phase 1's estimate of each test's measure, printed below before the verdicts
-# (the pilot of the design's power). Phase 2 can overturn any of them.
+# **What to expect**: the table below gives phase 1's estimate of each test's measure, the pilot
+# the design was powered on, before any verdict. Phase 2 can overturn any of them.
 
 # %% tags=["parameters"]
 phase2_dir = "../build/phase2"

@@ -271,24 +271,16 @@ else:
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 from scipy import stats
 
+from pendulum_dqn.analysis import exercises
 from pendulum_dqn.analysis.plan import ALPHA
 
-m = len(summary["claims"])  # the family's tests
-any_false = 1 - (1 - ALPHA) ** m
 collapsed = summary["collapse"]["standard"]
 clopper_pearson = stats.binomtest(collapsed["count"], collapsed["n"]).proportion_ci(0.95, method="exact")
-ten_seeds_none = (1 - collapsed["rate"]) ** 10  # the chance that 10 seeds show no collapse at that rate
 above_ten = {variant: float(np.mean(study.scores(variant, "final") > 10)) for variant in study.groups}
-display(Markdown("\n".join([
-    f"1. 1 − (1 − {numbers.setting(ALPHA)})^{m} = {numbers.plain(any_false, 3)}, about {numbers.percent(any_false)}% "
-    f"against the {numbers.percent(ALPHA, 1)}% each test allows; Holm's procedure keeps the family's chance at "
-    f"most {numbers.percent(ALPHA, 1)}%.",
-    f"2. {collapsed['count']} of {collapsed['n']} seeds: {numbers.percent_interval(clopper_pearson)}%. At a rate of "
-    f"{numbers.percent(collapsed['rate'])}%, 10 seeds would show no collapse at all with probability "
-    f"{numbers.plain(ten_seeds_none)}, so 10 seeds "
-    + ("could not reliably tell it from 0." if ten_seeds_none > 0.05 else "would almost always show one."),
-    "3. " + "; ".join(f"{variant} {numbers.percent(share)}%" for variant, share in above_ten.items())
-    + ": the profile's height at τ = 10."])))
+display(Markdown(exercises.numbered([
+    exercises.family_answer(ALPHA, len(summary["claims"])),  # the family's tests
+    exercises.collapse_rate_answer(collapsed["count"], collapsed["n"], clopper_pearson),
+    exercises.profile_answer(above_ten, 10)])))
 
 # %% [markdown]
 # ## Outputs for the report

@@ -240,7 +240,7 @@ def value_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, *
     every = np.concatenate([np.ravel(v) for v in (values.values() if isinstance(values, dict) else [values])])
     extend = {(False, False): "neither", (True, False): "min", (False, True): "max", (True, True): "both"}[
         (bool(every.min() < low), bool(every.max() > high))]
-    return _state_heatmap(values, grid, title=title, colour_label="V(s) = max_a Q(s, a)", cmap="viridis",
+    return _state_heatmap(values, grid, title=title, colour_label="V(s), discounted return", cmap="viridis",
                           vmin=low, vmax=high, extend=extend, out=out)
 
 

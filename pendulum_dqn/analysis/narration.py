@@ -517,13 +517,14 @@ def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> s
     early = next(claim for claim in worded_claims() if claim.id == "TargetErraticEarly")
     phase1_value = float(np.mean(early.values(phase1)))
     phase1_text, pilot_text, measured_text = (numbers.plain(value) for value in (phase1_value, pilot, measured))
-    return (f"\"More erratic early\" is measured two ways (notebook 04 defines both). Phase 1's course-worded "
+    return (f"\"More erratic early\" is measured two ways. Phase 1's course-worded "
             "test, added after its data, took the *instability*, the mean |change| between successive evaluations "
             "over the first half of training, which counts every rise of a learning curve: removing the target "
             f"network raises it by {phase1_text} on phase 1's runs (averaged over with and without replay). Phase "
-            "2's plan takes the *fluctuation* about each curve's running median, which a steady rise does not count: "
-            f"{pilot_text} on the same runs, the pilot, and {measured_text} on phase 2's. Phase 1's {phase1_text} and "
-            f"the pilot's {pilot_text} come from the same runs: they differ because the measures do.")
+            "2's plan takes the *fluctuation* about each curve's running median (notebook 04's), which a steady "
+            f"rise does not count: {pilot_text} on the same runs, the pilot, and {measured_text} on phase 2's. "
+            f"Phase 1's {phase1_text} and the pilot's {pilot_text} come from the same runs: they differ because the "
+            "measures do.")
 
 
 def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, penalty: float = SPEED_PENALTY) -> str:
