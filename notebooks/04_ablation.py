@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures, narration
+from pendulum_dqn.analysis import figures, narration, readouts
 from pendulum_dqn.analysis.ablation import group_collapse
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.results import load_optimal
@@ -100,12 +100,13 @@ display(Markdown(prediction_table(study, variant)))
 # mean. Bottom: the greedy policy's return, evaluated every few episodes from the same fixed
 # *validation* start states for every run (the scores above are on other, held-out *test* states).
 # Light bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean; the dashed
-# line is the optimal controller's return on the same validation states.
+# line is the optimal controller's return on the same validation states. The four variants'
+# notebooks draw these on the same axes, so their curves can be set side by side.
 
 # %%
 figures.learning_curves(study, variant, optimum={"discounted": optimal.eval_discounted_return.mean(),
                                                  "undiscounted": optimal.eval_return.mean()},
-                        out=figures_dir / f"{variant}-curves")
+                        fit_to=tuple(study.groups), out=figures_dir / f"{variant}-curves")  # one scale for all four
 
 # %%
 tail = study.scores(variant, "tail")  # (S,) each seed's mean validation return over the last 10% of training
@@ -126,7 +127,7 @@ display(Markdown(narration.curves_sentence(tail, final, best, collapsed[variant]
 from scipy import stats
 
 display(figures.loss_curves(study, variant, out=figures_dir / f"{variant}-loss"))
-late_loss = {name: narration.late_loss(study, name) for name in compared}  # (S,) each
+late_loss = {name: readouts.late_loss(study, name) for name in compared}  # (S,) each
 rho = stats.spearmanr(late_loss[variant], final).statistic if len(final) >= 5 else None  # lower loss, higher score?
 display(Markdown(narration.loss_sentence(variant, late_loss, rho)))
 
@@ -154,7 +155,7 @@ torque_maps = {agent.name: agent.torque_map(grid), "the optimum": optimal_agent.
 figures.policy_heatmap(torque_maps, grid)
 
 # %%
-learned, optimal_share = (narration.full_torque_share(torques) for torques in torque_maps.values())  # at ±5 N·m
+learned, optimal_share = (readouts.full_torque_share(torques) for torques in torque_maps.values())  # at ±5 N·m
 display(Markdown(narration.torque_shares_sentence(agent.name, learned, optimal_share)))
 
 # %% [markdown]
@@ -222,7 +223,7 @@ outputs["trajectory"]
 
 # %%
 swing = agent.example_rollout()  # from hanging down at rest, as the figure above
-swing_ups = narration.swing_ups(study, variant)  # per seed: the first upright step from rest, None if never
+swing_ups = readouts.swing_ups(study, variant)  # per seed: the first upright step from rest, None if never
 display(Markdown(narration.trajectory_sentence(swing, agent.name) + " " + narration.swing_up_sentence(swing_ups)))
 reached_upright = bool((swing.rewards[0] > 0).any())  # any +1 step in the episode
 if not reached_upright and abs(at_rest - optimal_at_rest) < 1:  # a value near V*, a policy that fails

@@ -109,7 +109,7 @@ display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name,
 
 # %%
 from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.narration import full_torque_share
+from pendulum_dqn.analysis.readouts import full_torque_share
 from pendulum_dqn.baselines.results import optimal_view
 
 grid = StateGrid.regular(101)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from pendulum_dqn.analysis import exercises, figures, narration
+from pendulum_dqn.analysis import exercises, figures, narration, readouts
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.storage.study import Study
 
@@ -24,11 +24,11 @@ def study(tmp_path_factory):
 def test_the_late_loss_is_the_mean_over_the_last_tenth_of_episodes(study):
     loss = study.stacked("no-replay", "loss")  # (S, E)
     expected = [np.mean(seed[len(seed) - max(1, len(seed) // 10):]) for seed in loss]  # the slow twin
-    np.testing.assert_allclose(narration.late_loss(study, "no-replay"), expected)
+    np.testing.assert_allclose(readouts.late_loss(study, "no-replay"), expected)
 
 
 def test_the_loss_reading_names_both_variants_and_the_rank_correlation_it_is_given(study):
-    late = {name: narration.late_loss(study, name) for name in ("no-replay", "standard")}
+    late = {name: readouts.late_loss(study, name) for name in ("no-replay", "standard")}
     text = narration.loss_sentence("no-replay", late, -0.61)
     assert "no-replay's median TD loss" in text and "for standard" in text
     assert "rank correlation of −0.61" in text and "tend to score higher" in text
@@ -103,3 +103,42 @@ def test_the_readout_answer_reads_the_shortest_window_or_says_there_is_none():
     text = narration.readout_answer({"100": {"median": 12.0}, "10": {"median": 14.31}}, 12.67)
     assert text.startswith("Its median best 10-episode average is 14.31 against an optimum of 12.67.")
     assert narration.readout_answer({}, 12.67).startswith("This build's runs are too short")
+
+
+def test_the_answers_are_numbered_as_the_exercises():
+    assert exercises.numbered(["a", "b"]) == "1. a\n2. b"
+
+
+def test_the_ring_answer_names_the_steps_that_overwrote_the_oldest():
+    text = exercises.ring_answer([3, 4, 2])
+    assert text.startswith("Slots 0, 1, 2 hold steps 3, 4, 2") and "steps 3 and 4 overwrote steps 0 and 1" in text
+
+
+def test_the_holding_answer_says_whether_full_torque_reaches_upright():
+    from pendulum_dqn.env.dynamics import PendulumConfig
+
+    pendulum = PendulumConfig()
+    held = np.arcsin(pendulum.max_torque / (pendulum.mass * pendulum.gravity * pendulum.length))
+    assert "pump energy in" in exercises.holding_answer(pendulum, held, 5 * np.pi, 2.0)
+    assert "inside the upright zone" in exercises.holding_answer(pendulum, held, 5 * np.pi, 0.1)
+    assert "less than the 19.6 J" in exercises.holding_answer(pendulum, held, 5 * np.pi, 2.0)
+
+
+def test_the_targets_answer_writes_each_target_out():
+    text = exercises.targets_answer(6.491, np.array([1.0, 0.0]), np.array([3.0, 3.0]), 0.99)
+    assert "1 + 0.99 · 3 = 3.97 and 0 + 0.99 · 3 = 2.97" in text
+
+
+def test_the_holm_answer_names_the_effects_that_pass_alpha_alone():
+    assert "overrules none" in exercises.holm_answer(6, 0.025, [])
+    text = exercises.holm_answer(6, 0.025, ["Huber loss"])
+    assert text.startswith("α/6 = 0.004") and "Huber loss has p below α = 0.025" in text
+
+
+def test_the_collapse_rate_answer_says_whether_ten_seeds_would_see_one():
+    assert "could not reliably tell it from 0" in exercises.collapse_rate_answer(2, 25, (0.01, 0.26))
+    assert "would almost always show one" in exercises.collapse_rate_answer(12, 25, (0.28, 0.69))
+
+
+def test_the_family_answer_is_the_chance_of_any_false_verdict():
+    assert exercises.family_answer(0.025, 6).startswith("1 − (1 − 0.025)^6 = 0.141")

@@ -22,9 +22,10 @@
 - ``sensitivity``: a sweep's cells and their scores
 - ``views``: the policy views a figure shows, a network's, a table's or the optimum's
 - ``numbers``: the one formatter: every number a reader sees, in prose or in pdflatex
-- ``narration``: the sentences the notebooks print after their figures
+- ``readouts``: what the notebooks read off runs and maps: late TD loss, swing-up step, torque at the limit
+- ``narration``: the sentences the notebooks print after their figures, wording numbers they are given
 - ``predictions``: each variant's stated expectation, read against its runs by paired intervals
-- ``exercises``: the answers to the notebooks' exercises, computed from the runs they show
+- ``exercises``: the answers to the notebooks' exercises, in words, from the numbers they compute
 - ``figures``: one function per figure
 - ``tables``: the ablation table's values and its Markdown form
 """

@@ -15,7 +15,7 @@ from ..env.dynamics import PendulumConfig
 from ..storage.study import Study
 from . import numbers
 from .evaluation import StateGrid
-from .narration import full_torque_share, late_loss
+from .readouts import full_torque_share, late_loss
 
 
 def numbered(answers: list[str]) -> str:
@@ -63,9 +63,10 @@ def best_return_answer(horizon: int, gamma: float, horizon_return: float) -> str
 
 def ring_answer(held_steps: list[int]) -> str:
     """Which steps a full ring buffer holds, slot by slot, after more steps than its capacity."""
-    overwritten = max(held_steps) + 1 - len(held_steps)
-    return (f"Slots {', '.join(map(str, range(len(held_steps))))} hold steps {', '.join(map(str, held_steps))}: "
-            f"the newest steps overwrote the oldest {overwritten}.")
+    capacity, last = len(held_steps), max(held_steps)
+    newest, oldest = range(capacity, last + 1), range(last + 1 - capacity)
+    return (f"Slots {', '.join(map(str, range(capacity)))} hold steps {', '.join(map(str, held_steps))}: steps "
+            f"{' and '.join(map(str, newest))} overwrote steps {' and '.join(map(str, oldest))}, the oldest.")
 
 
 def targets_answer(loss: float, rewards: np.ndarray, next_values: np.ndarray, gamma: float) -> str:
@@ -125,7 +126,7 @@ def holm_answer(tests: int, alpha: float, between: list[str]) -> str:
         return first + "no effect lies between the two: the adjustment overrules none of them."
     return (first + f"{' and '.join(between)} {'has' if len(between) == 1 else 'have'} p below α = "
             f"{numbers.setting(alpha)} but above it once adjusted: decided by one test alone, inconclusive among "
-            f"{tests}.")
+            f"the {tests}.")
 
 
 # notebook 07: the report

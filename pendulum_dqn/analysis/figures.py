@@ -123,17 +123,24 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (cumulative - shifted[..., : values.shape[-1]]) / counts
 
 
-def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1) -> None:
-    """Fit the y-axis to the ±1σ band of (S, T) curves after the first ``fraction`` of x: the early
-    dip of the first evaluations (to −3000 undiscounted) would flatten everything after it."""
+def learned_phase_limits(x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1) -> tuple[float, float] | None:
+    """y-limits that fit the ±1σ band of (S, T) curves after the first ``fraction`` of x: the early
+    dip of the first evaluations (to −3000 undiscounted) would flatten everything after it. None
+    where fewer than two points lie after it."""
     late = x >= fraction * x.max()
     if late.sum() < 2:
-        return
+        return None
     mean = per_seed[:, late].mean(0)
     spread = per_seed[:, late].std(0, ddof=1) if len(per_seed) > 1 else np.zeros_like(mean)
     low, high = float((mean - spread).min()), float((mean + spread).max())
     pad = 0.08 * (high - low) or 1.0
-    axis.set_ylim(low - pad, high + pad)
+    return low - pad, high + pad
+
+
+def _union(limits) -> tuple[float, float] | None:
+    """The smallest range holding every one of ``limits`` (None entries skipped)."""
+    given = [limit for limit in limits if limit is not None]
+    return (min(low for low, _ in given), max(high for _, high in given)) if given else None
 
 
 FIT_MIN_EPISODES = 100
@@ -141,31 +148,41 @@ FIT_MIN_EPISODES = 100
 phase, and fitting would cut its curves off."""
 
 
+def _curves(study: Study, variant: str, discounted: bool, smooth_episodes: int) -> tuple[tuple, tuple]:
+    """The training panel's (episodes (E,), smoothed ε-greedy returns (S, E)) and the greedy panel's
+    (evaluated episodes (V,), greedy returns (S, V)) of one variant."""
+    train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
+    episodes = np.arange(1, train.shape[1] + 1)
+    return ((episodes, moving_average(train, smooth_episodes)),
+            (study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted)))
+
+
 def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, optimum: dict | None = None,
-                    out=None) -> Figure:
+                    fit_to: tuple[str, ...] | None = None, out=None) -> Figure:
     """Training and greedy-evaluation return against episode, discounted and undiscounted; with
     ``optimum`` ({"discounted": …, "undiscounted": …}, the optimal controller's mean return on the same
-    validation states) a dashed line at it on the greedy panels."""
+    validation states) a dashed line at it on the greedy panels. The y-axes fit the learned phase of
+    the variants ``fit_to`` (this one alone by default; all of a study's variants put their figures on
+    one scale)."""
     n = len(study.runs[variant])
     figure = StudyFigure(figsize=(3.5, 3.4), layout="constrained")
     axes = figure.subplots(2, 2, sharex=True)
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
-    episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
-    fit = len(episodes) >= FIT_MIN_EPISODES
+    trained_episodes = study.runs[variant][0].train_return.shape[0]
+    fit = trained_episodes >= FIT_MIN_EPISODES
     for column, discounted in enumerate((True, False)):
         kind = "discounted" if discounted else "undiscounted"
-        train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
-        _band(axes[0, column], episodes, moving_average(train, smooth_episodes), colour, variant)
-        axes[0, column].set_title(f"training, {kind}\nε-greedy, {smooth_episodes}-ep. mean", fontsize=TEXT_PT)
-        episodes_evaluated = study.eval_episodes(variant)
-        greedy = study.eval_curve(variant, discounted=discounted)
-        _band(axes[1, column], episodes_evaluated, greedy, colour, variant)
-        if fit:
-            fit_learned_phase(axes[1, column], episodes_evaluated, greedy)
+        for row, curve in enumerate(_curves(study, variant, discounted, smooth_episodes)):
+            _band(axes[row, column], *curve, colour, variant)
         if optimum is not None:
             axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         if fit:
-            fit_learned_phase(axes[0, column], episodes, moving_average(train, smooth_episodes))
+            fitted_curves = [_curves(study, name, discounted, smooth_episodes) for name in fit_to or (variant,)]
+            for row in (0, 1):
+                limits = _union(learned_phase_limits(*curves[row]) for curves in fitted_curves)
+                if limits is not None:
+                    axes[row, column].set_ylim(*limits)
+        axes[0, column].set_title(f"training, {kind}\nε-greedy, {smooth_episodes}-ep. mean", fontsize=TEXT_PT)
         axes[1, column].set_title(f"greedy, {kind}\n"
                                   f"{study.runs[variant][0].eval_return.shape[-1]} validation states",
                                   fontsize=TEXT_PT)
@@ -175,7 +192,8 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         axis.grid(alpha=0.3)
     print_style(*axes.flat)
     bands = "±1σ (light), 95% CI (dark)" if n >= MIN_SEEDS_FOR_INTERVAL else "±1σ (too few seeds for a CI)"
-    fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
+    every = " of every variant" if fit_to and len(fit_to) > 1 else ""
+    fitted = f"axes fit the last 90% of training{every}" if fit else f"all {trained_episodes} episodes"
     figure.suptitle(f"{variant}: mean of {n} seeds, {bands};\n{fitted}", fontsize=TEXT_PT)
     return save_figure(figure, out)
 

@@ -1,8 +1,9 @@
 """The sentences a notebook prints after a figure: what it shows, in numbers from the data.
 
-Each function returns Markdown built from the runs, so a notebook's reading of its figure
-is recomputed with the figure and cannot drift from it. They describe; a verdict is stated
-only where a pre-declared test (``analysis.plan``) made it.
+Each function words numbers a notebook has computed in view (or, for a few, reads them off the
+runs it is given), so a notebook's reading of its figure is recomputed with the figure and cannot
+drift from it. The quantities themselves are ``analysis.readouts``'. They describe; a verdict is
+stated only where a pre-declared test (``analysis.plan``) made it.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from ..storage.study import Study
 from . import numbers
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
-from .views import run_view
+from .readouts import first_upright_step, full_torque_share
 
 
 def readable(text: str) -> str:
@@ -30,17 +31,6 @@ def readable(text: str) -> str:
     return re.sub(r"(?<![\w.])\d+\.\d{2,}(?![\w.])",
                   lambda match: numbers.significant(float(match.group(0)))
                   if len(match.group(0).replace(".", "").lstrip("0")) > 4 else match.group(0), text)
-
-
-def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
-    """The first step (1-based) whose reward is +1 (|θ| < 0.1π) in episode ``index``; None if none."""
-    upright = np.flatnonzero(rollout.rewards[index] > 0)
-    return int(upright[0]) + 1 if len(upright) else None
-
-
-def swing_ups(study: Study, variant: str) -> list[int | None]:
-    """Per seed, the first upright step of its final greedy policy from hanging down at rest."""
-    return [first_upright_step(run_view(run).example_rollout()) for run in study.runs[variant]]
 
 
 def swing_up_sentence(steps: list[int | None]) -> str:
@@ -156,12 +146,6 @@ def curves_sentence(tail: np.ndarray, final: np.ndarray, best: np.ndarray, colla
             f"Δ = {numbers.setting(COLLAPSE_MARGIN)} below checkpoint).")
 
 
-def late_loss(study: Study, variant: str) -> np.ndarray:
-    """(S,) each seed's mean TD loss over the last tenth of its episodes."""
-    loss = study.stacked(variant, "loss")  # (S, E)
-    return loss[:, -max(1, loss.shape[1] // 10):].mean(1)
-
-
 def loss_sentence(name: str, late: dict[str, np.ndarray], rho: float | None) -> str:
     """A variant's TD loss late in training beside the other variants' in ``late`` (by name, (S,) each
     seed's :func:`late_loss`), and ``rho``, the rank correlation of its seeds' late loss with their final
@@ -233,11 +217,6 @@ def sweep_sentence(cells) -> str:
         lines.append(f"{variant}: best at {values or 'the defaults'}, {numbers.plain(s.mean)} "
                      f"{numbers.interval((s.ci_low, s.ci_high))} over {len(best.seeds)} seeds")
     return "; ".join(lines) + ". A sweep screens: its best cell is chosen on the same runs it is scored on."
-
-
-def full_torque_share(torques: np.ndarray, max_torque: float = 5.0) -> float:
-    """The share of a torque map (n_thetadot, n_theta) in N·m at either limit, where a bang-bang policy mostly is."""
-    return float(np.mean(np.isclose(np.abs(torques), max_torque)))
 
 
 def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> str:

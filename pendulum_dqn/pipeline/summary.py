@@ -21,8 +21,8 @@ from ..analysis.claims import (
 from ..analysis.diagnostics import collapse_changes, group_diagnostics
 from ..analysis.evaluation import constant_policy, random_policy, rollouts
 from ..analysis.extension import continuation, long_runs
-from ..analysis.narration import swing_ups
 from ..analysis.plan import COLLAPSE_MARGIN, COLLAPSE_ROBUSTNESS_MARGINS, MARGIN, deviations, history, plan_summary
+from ..analysis.readouts import swing_ups
 from ..analysis.statistics import bootstrap_ci, probabilities_of_improvement, probability_of_improvement, summarize
 from ..analysis.tables import ROWS, ablation_summaries
 from ..analysis.verdicts import CONFIDENCE
