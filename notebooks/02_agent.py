@@ -91,10 +91,11 @@ parameters = initial_parameters(np.random.default_rng(0), hidden_size=config.hid
 # ## The replay buffer
 #
 # A ring: with capacity 4, the fifth and sixth transitions overwrite the first two.
-# "No replay" is this buffer with capacity equal to the batch size, so each update
-# sees exactly the latest 128 transitions. "No target" is the other ablation: the target network
-# is copied after every step (`target_period = 1`), so the TD target below is computed by the
-# network being trained.
+# "No replay" is this buffer with capacity equal to the batch size: each update draws its batch
+# uniformly, with replacement, from only the latest transitions, so consecutive, strongly
+# correlated steps fill it, and some of them twice (the count is computed below). "No target" is
+# the other ablation: the target network is copied after every step (`target_period = 1`), so the
+# TD target below is computed by the network being trained.
 
 # %%
 buffer = BatchedReplay([4], device=torch.device("cpu"))
@@ -102,6 +103,13 @@ for step in range(6):
     buffer.add(torch.tensor([[step, 0.0]]), torch.tensor([step]), torch.tensor([float(step)]),
                torch.tensor([[step + 1.0, 0.0]]))
 buffer.transitions(0)[2], buffer.sizes()
+
+# %%
+batch, capacity = config.batch_size, variant_config("no-replay", config).replay_capacity
+distinct = capacity * (1 - (1 - 1 / capacity) ** batch)  # expected distinct slots of a batch drawn with replacement
+display(Markdown(f"Without replay a batch of {batch} draws from the latest {capacity} transitions and holds about "
+                 f"{numbers.plain(distinct, 0)} distinct ones: each is missed with probability "
+                 f"(1 − 1/{capacity})^{batch}."))
 
 # %% [markdown]
 # ## Exploration

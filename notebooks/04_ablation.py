@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures, narration, readouts
+from pendulum_dqn.analysis import figures, narration, numbers, readouts
 from pendulum_dqn.analysis.ablation import group_collapse
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.results import load_optimal
@@ -43,7 +43,9 @@ from pendulum_dqn.storage.study import Study
 figures_dir = output_folder(figures_dir)
 study = Study.load(study_dir)
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")  # value iteration's controller: notebook 03
-display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.variant_why(variant)))
+display(Markdown(f"*This copy reads `variant = \"{variant}\"`, which papermill set in the collapsed cell above "
+                 "the imports; the parameters cell shows the notebook's default.*\n\n"
+                 f"## {variant}: what it removes, and why\n\n" + narration.variant_why(variant)))
 
 # %% [markdown]
 # ## Its scores
@@ -56,14 +58,18 @@ display(Markdown(f"## {variant}: what it removes, and why\n\n" + narration.varia
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
 final = study.scores(variant, "final")  # (S,) each seed's final discounted return on the test states
-optimum = float(optimal.test_discounted_return.mean())  # the optimal controller's, on the same states
-display(Markdown(narration.share_sentence(variant, final, optimum)))
+optimal_score = float(optimal.test_discounted_return.mean())  # the optimal controller's, on the same states
+share = final.mean() / optimal_score
+display(Markdown(f"{variant}'s mean final score, {numbers.plain(final.mean())}, is {numbers.percent(share)}% of the "
+                 f"optimal controller's {numbers.plain(optimal_score)} on the same test states."))
 
 # %% [markdown]
 # The variants of the ablation train on the same seeds, so a variant is compared with standard seed
 # by seed: the difference of their scores on each seed, then the mean of those differences with its
 # t-interval, built as 03 builds one. A seed that is hard for both then cancels out. A run *collapses* when
-# its final score lies more than Δ below its own best checkpoint's.
+# its final score lies more than Δ below its own best checkpoint's: phase 1's rule. It also counts a
+# dip at the last evaluation that training would have recovered from, which is why phase 2 (06)
+# asks instead for a fall that lasts, and 07 counts how many of these collapses fall at the very end.
 
 # %%
 from pendulum_dqn.analysis.claims import paired
@@ -100,13 +106,13 @@ display(Markdown(prediction_table(study, variant)))
 # mean. Bottom: the greedy policy's return, evaluated every few episodes from the same fixed
 # *validation* start states for every run (the scores above are on other, held-out *test* states).
 # Light bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean; the dashed
-# line is the optimal controller's return on the same validation states. The four variants'
-# notebooks draw these on the same axes, so their curves can be set side by side.
+# line is the optimal controller's return on the same validation states. Each variant's axes fit
+# its own curves; notebook 07's ablation figure sets all four on shared axes.
 
 # %%
 figures.learning_curves(study, variant, optimum={"discounted": optimal.eval_discounted_return.mean(),
                                                  "undiscounted": optimal.eval_return.mean()},
-                        fit_to=tuple(study.groups), out=figures_dir / f"{variant}-curves")  # one scale for all four
+                        out=figures_dir / f"{variant}-curves")
 
 # %%
 tail = study.scores(variant, "tail")  # (S,) each seed's mean validation return over the last 10% of training
@@ -156,7 +162,14 @@ figures.policy_heatmap(torque_maps, grid)
 
 # %%
 learned, optimal_share = (readouts.full_torque_share(torques) for torques in torque_maps.values())  # at ±5 N·m
-display(Markdown(narration.torque_shares_sentence(agent.name, learned, optimal_share)))
+if learned < optimal_share - 0.25:
+    reading = "smoother than the optimum's, with intermediate torques where it values several actions alike"
+elif learned > optimal_share + 0.25:
+    reading = "at the limit more often than the optimum's"
+else:
+    reading = "at the limit about as often as the optimum's"
+display(Markdown(f"The learned policy applies full torque in {numbers.percent(learned)}% of the map's states, the "
+                 f"optimal controller in {numbers.percent(optimal_share)}%: the learned policy is {reading}."))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
@@ -196,21 +209,25 @@ gamma = run.spec.config.gamma
 states = np.array(list(NAMED_STATES.values()))
 named = dict(zip(NAMED_STATES, action_values(run, states)))
 optimum = dict(zip(NAMED_STATES, optimal.controller().action_values(states)))
-torques = torque_of_action(np.arange(len(next(iter(named.values())))), PendulumConfig())
+pendulum = PendulumConfig()
+torques = torque_of_action(np.arange(pendulum.n_actions), pendulum)  # (31,) N·m, the plot's x-axis
 display(figures.action_values_plot(named, torques, bound=1 / (1 - gamma), optimum=optimum,
                                    title=f"{agent.name}: Q(s, a) at three states",
                                    out=figures_dir / f"{variant}-action-values"))
 display(Markdown(narration.action_values_sentence(named, optimum, torques, agent.name)))
 
 # %% [markdown]
-# Where the greedy policy goes from 1,000 random resets (log scale): a policy that balances
-# concentrates its visits near θ = 0.
+# Where the greedy policy goes from random resets (`visitation_episodes` of them; log scale): a
+# policy that balances concentrates its visits near θ = 0, the map's centre column.
 
 # %%
 outputs["visitation"]
 
 # %%
-display(Markdown(narration.visitation_sentence(outputs["density"], grid, agent.name)))
+density = outputs["density"]  # (101, 101) the share of visited states in each cell, summing to 1
+near_upright = density[:, np.abs(grid.theta) < pendulum.upright_angle].sum()  # the +1 zone, any speed
+display(Markdown(f"{numbers.percent(near_upright)}% of the states the greedy policy visits lie in the upright zone "
+                 "(|θ| < 0.1π), where each step earns +1."))
 
 # %% [markdown]
 # One episode from hanging down at rest, the hardest start: to balance, a policy must first pump

@@ -163,6 +163,26 @@ display(Markdown(f"{sum(c['collapse']['count'] for c in summary['cells'])} of {d
 display(Markdown(narration.confirmation_sentences(summary)))
 
 # %% [markdown]
+# That verdict is phase 1's: a share of the optimal controller's return, on phase 1's test states.
+# The best any policy can do over the same 100-step episodes is a little higher (notebook 03's
+# third number), and it is the denominator phase 2 uses. The same runs, against it:
+
+# %%
+from pendulum_dqn.analysis import phase2_plan
+from pendulum_dqn.analysis.statistics import t_interval
+
+shares = confirmation.scores(CONFIRMATION_GROUP, "final") / phase2_plan.PILOT_OPTIMUM  # (n,) the same runs
+low, high = t_interval(shares)
+reading = ("still lies above" if low > phase2_plan.TARGET_SHARE else
+           "lies below" if high < phase2_plan.TARGET_SHARE else "reaches across")
+display(Markdown(f"Against the 100-step optimum of these test states, {numbers.plain(phase2_plan.PILOT_OPTIMUM)}, the "
+                 f"confirmation runs reach {numbers.percent(shares.mean(), 1)}% "
+                 f"{numbers.percent_interval((low, high), 1)}, an interval that {reading} "
+                 f"{numbers.percent(phase2_plan.TARGET_SHARE)}%. Phase 2 (06) tests the claim again, as planned, on "
+                 "fresh seeds and fresh test states against their own 100-step optimum: its verdict is the "
+                 "confirmatory one."))
+
+# %% [markdown]
 # ## Exercises
 #
 # Work each out from the tables above first; the collapsed cell below computes the answers from the

@@ -159,18 +159,20 @@ display(Markdown(notebook_tables.readout_table(readout)))
 # %%
 replicated = replication(phase1, phase2, sizes=tuple(replication_sizes), draws=replication_draws)
 figures.replication_plot(replicated["rows"], out=figures_dir / "replication")  # the report's: two protocols
-replication_figure = figures.replication_plot(replicated["rows"], protocols=("t/final/holm",))  # the plan's alone
+skipped = replicated["skipped_sizes"]  # sizes too large for two disjoint draws from the pool
 display(Markdown(f"{replicated['pool_seeds']} pool seeds; sizes {replicated['sizes']}"
-                 + (f" (skipped, too few seeds for two disjoint draws: {replicated['skipped_sizes']})"
-                    if replicated["skipped_sizes"] else "") + f"; {replicated['draws']} pairs of draws each."))
-replication_figure
+                 + (f" (skipped, too few seeds for two disjoint draws: {skipped})" if skipped else "")
+                 + f"; {replicated['draws']} pairs of draws each."))
+figures.replication_plot(replicated["rows"], protocols=("t/final/holm",))  # the plan's protocol alone
+
+# %% [markdown]
+# The figure draws the plan's protocol (the mean's t-interval on the final score, under Holm):
+# solid, the two draws agree; dotted, both decide. The report's figure adds the IQM's on the same
+# score; `results/replication.json` holds all eight, and the report's Table III gives phase 2's
+# verdicts under each.
 
 # %%
-display(Markdown(results_page.replication_sentence(replicated) + " The figure draws the plan's protocol (the "
-                 "mean's t-interval on the final score, under Holm): solid, the two draws agree; dotted, both decide. "
-                 "The report's figure adds the IQM's on the same score; results/replication.json holds all eight, and "
-                 "the report's Table III gives phase 2's verdicts under each. Where two draws agree, it is mostly on "
-                 "inconclusive: at these sizes most claims are decided in few pairs."))
+display(Markdown(results_page.replication_sentence(replicated)))
 
 # %% [markdown]
 # ## Exercises

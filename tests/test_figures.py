@@ -362,16 +362,3 @@ def test_inline_figures_show_their_smallest_text_at_10_points_or_more():
         assert shown.size[0] == round(figure.get_figwidth() * figures.SCREEN_DPI)
     assert figure.get_figwidth() <= 7.0  # the paper's column or page width, not enlarged for the screen
 
-
-def test_learning_curves_fitted_to_every_variant_share_their_axes(study, monkeypatch):
-    monkeypatch.setattr(figures, "FIT_MIN_EPISODES", 2)  # the tiny study's 3 episodes count as a learned phase
-    every = tuple(study.groups)
-
-    def limits(variant, fit_to=None):
-        return [axis.get_ylim() for axis in figures.learning_curves(study, variant, fit_to=fit_to).axes]
-
-    shared = {variant: limits(variant, every) for variant in every}
-    assert all(value == shared[every[0]] for value in shared.values())
-    alone = [limits(variant) for variant in every]  # each fitted to itself: the shared range holds them all
-    for index, (low, high) in enumerate(shared[every[0]]):
-        assert low == min(own[index][0] for own in alone) and high == max(own[index][1] for own in alone)

@@ -123,24 +123,17 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (cumulative - shifted[..., : values.shape[-1]]) / counts
 
 
-def learned_phase_limits(x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1) -> tuple[float, float] | None:
-    """y-limits that fit the ±1σ band of (S, T) curves after the first ``fraction`` of x: the early
-    dip of the first evaluations (to −3000 undiscounted) would flatten everything after it. None
-    where fewer than two points lie after it."""
+def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1) -> None:
+    """Fit the y-axis to the ±1σ band of (S, T) curves after the first ``fraction`` of x: the early
+    dip of the first evaluations (to −3000 undiscounted) would flatten everything after it."""
     late = x >= fraction * x.max()
     if late.sum() < 2:
-        return None
+        return
     mean = per_seed[:, late].mean(0)
     spread = per_seed[:, late].std(0, ddof=1) if len(per_seed) > 1 else np.zeros_like(mean)
     low, high = float((mean - spread).min()), float((mean + spread).max())
     pad = 0.08 * (high - low) or 1.0
-    return low - pad, high + pad
-
-
-def _union(limits) -> tuple[float, float] | None:
-    """The smallest range holding every one of ``limits`` (None entries skipped)."""
-    given = [limit for limit in limits if limit is not None]
-    return (min(low for low, _ in given), max(high for _, high in given)) if given else None
+    axis.set_ylim(low - pad, high + pad)
 
 
 FIT_MIN_EPISODES = 100
@@ -148,41 +141,31 @@ FIT_MIN_EPISODES = 100
 phase, and fitting would cut its curves off."""
 
 
-def _curves(study: Study, variant: str, discounted: bool, smooth_episodes: int) -> tuple[tuple, tuple]:
-    """The training panel's (episodes (E,), smoothed ε-greedy returns (S, E)) and the greedy panel's
-    (evaluated episodes (V,), greedy returns (S, V)) of one variant."""
-    train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
-    episodes = np.arange(1, train.shape[1] + 1)
-    return ((episodes, moving_average(train, smooth_episodes)),
-            (study.eval_episodes(variant), study.eval_curve(variant, discounted=discounted)))
-
-
 def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, optimum: dict | None = None,
-                    fit_to: tuple[str, ...] | None = None, out=None) -> Figure:
+                    out=None) -> Figure:
     """Training and greedy-evaluation return against episode, discounted and undiscounted; with
     ``optimum`` ({"discounted": …, "undiscounted": …}, the optimal controller's mean return on the same
-    validation states) a dashed line at it on the greedy panels. The y-axes fit the learned phase of
-    the variants ``fit_to`` (this one alone by default; all of a study's variants put their figures on
-    one scale)."""
+    validation states) a dashed line at it on the greedy panels."""
     n = len(study.runs[variant])
     figure = StudyFigure(figsize=(3.5, 3.4), layout="constrained")
     axes = figure.subplots(2, 2, sharex=True)
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
-    trained_episodes = study.runs[variant][0].train_return.shape[0]
-    fit = trained_episodes >= FIT_MIN_EPISODES
+    episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
+    fit = len(episodes) >= FIT_MIN_EPISODES
     for column, discounted in enumerate((True, False)):
         kind = "discounted" if discounted else "undiscounted"
-        for row, curve in enumerate(_curves(study, variant, discounted, smooth_episodes)):
-            _band(axes[row, column], *curve, colour, variant)
+        train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
+        _band(axes[0, column], episodes, moving_average(train, smooth_episodes), colour, variant)
+        axes[0, column].set_title(f"training, {kind}\nε-greedy, {smooth_episodes}-ep. mean", fontsize=TEXT_PT)
+        episodes_evaluated = study.eval_episodes(variant)
+        greedy = study.eval_curve(variant, discounted=discounted)
+        _band(axes[1, column], episodes_evaluated, greedy, colour, variant)
+        if fit:
+            fit_learned_phase(axes[1, column], episodes_evaluated, greedy)
         if optimum is not None:
             axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         if fit:
-            fitted_curves = [_curves(study, name, discounted, smooth_episodes) for name in fit_to or (variant,)]
-            for row in (0, 1):
-                limits = _union(learned_phase_limits(*curves[row]) for curves in fitted_curves)
-                if limits is not None:
-                    axes[row, column].set_ylim(*limits)
-        axes[0, column].set_title(f"training, {kind}\nε-greedy, {smooth_episodes}-ep. mean", fontsize=TEXT_PT)
+            fit_learned_phase(axes[0, column], episodes, moving_average(train, smooth_episodes))
         axes[1, column].set_title(f"greedy, {kind}\n"
                                   f"{study.runs[variant][0].eval_return.shape[-1]} validation states",
                                   fontsize=TEXT_PT)
@@ -192,8 +175,7 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         axis.grid(alpha=0.3)
     print_style(*axes.flat)
     bands = "±1σ (light), 95% CI (dark)" if n >= MIN_SEEDS_FOR_INTERVAL else "±1σ (too few seeds for a CI)"
-    every = " of every variant" if fit_to and len(fit_to) > 1 else ""
-    fitted = f"axes fit the last 90% of training{every}" if fit else f"all {trained_episodes} episodes"
+    fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
     figure.suptitle(f"{variant}: mean of {n} seeds, {bands};\n{fitted}", fontsize=TEXT_PT)
     return save_figure(figure, out)
 
@@ -204,7 +186,7 @@ MAPS_PER_ROW = 3
 
 def _state_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, *, title: str = "",
                    colour_label: str, cmap: str, norm=None, vmin=None, vmax=None, extend: str = "neither",
-                   out=None) -> Figure:
+                   upright_colour: str = "white", out=None) -> Figure:
     """One map (n_thetadot, n_theta) titled ``title``, or a dict of them (title → map) side by side, in rows
     of at most :data:`MAPS_PER_ROW`, on one colour scale and one colour bar."""
     panels = values if isinstance(values, dict) else {title: values}
@@ -221,7 +203,7 @@ def _state_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, 
     for axis, (name, panel) in zip(axes, panels.items()):
         image = axis.imshow(panel, origin="lower", extent=extent, aspect="auto", cmap=cmap, norm=norm,
                             vmin=vmin, vmax=vmax, interpolation="nearest")
-        axis.axvline(0.0, color="white", linewidth=0.8, linestyle="--")  # upright: named on the axis, not the data
+        axis.axvline(0.0, color=upright_colour, linewidth=0.8, linestyle="--")  # upright: named on the axis too
         axis.set_xticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi],
                         ["−π\ndown", "−π/2", "0\nupright", "π/2", "π\ndown"])
         axis.set_xlabel(f"angle θ (rad), {UPRIGHT_NOTE}")
@@ -263,11 +245,14 @@ def value_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, *
 
 
 def visitation_heatmap(density: np.ndarray, grid: StateGrid, *, title: str, out=None) -> Figure:
-    """Fraction of visited states per cell, on a log scale; density (n_thetadot, n_theta)."""
+    """Fraction of visited states per cell, on a log scale; density (n_thetadot, n_theta). Unvisited
+    cells stay white, so the colour map ends in yellow rather than white, and the upright line is grey
+    where the most visited cells lie under it."""
     positive = density[density > 0]
     norm = LogNorm(vmin=positive.min(), vmax=positive.max()) if positive.size else None
     return _state_heatmap(np.where(density > 0, density, np.nan), grid, title=title,
-                          colour_label="fraction of visited states", cmap="magma", norm=norm, out=out)
+                          colour_label="fraction of visited states", cmap="plasma", norm=norm,
+                          upright_colour="#555555", out=out)
 
 
 def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bound: float, title: str,

@@ -44,16 +44,6 @@ def swing_up_sentence(steps: list[int | None]) -> str:
     return text + "."
 
 
-def share_sentence(name: str, final: np.ndarray, optimum: float) -> str:
-    """Final scores (S,) as their mean with its 95% t-interval, and as a share of the optimal controller's
-    ``optimum`` on the same test states."""
-    from .statistics import t_interval
-
-    return (f"{name}'s final score, {numbers.plain(final.mean())} {numbers.interval(t_interval(final))}, is "
-            f"{numbers.percent(final.mean() / optimum)}% of the optimal controller's {numbers.plain(optimum)} on "
-            "the same test states.")
-
-
 def paired_sentence(name: str, scores: np.ndarray, standard: np.ndarray, collapsed: dict[str, dict]) -> str:
     """A variant's final scores against standard's on the same seeds, (S,) each in the same order: their mean
     difference with its 95% t-interval, their spreads, and ``collapsed`` (``group_collapse``'s count of
@@ -179,13 +169,6 @@ def trajectory_sentence(rollout: Rollouts, name: str) -> str:
             f"{rollout.rewards.shape[-1]} steps.")
 
 
-def visitation_sentence(density: np.ndarray, grid, name: str) -> str:
-    """The share of visited states near upright (|θ| < 0.1π), from a visitation density (n_thetadot, n_theta)."""
-    theta = np.broadcast_to(grid.theta[None, :], density.shape)
-    near = float(density[np.abs(theta) < 0.1 * np.pi].sum())
-    return f"{numbers.percent(near)}% of the states {name}'s greedy policy visits from random resets lie near upright."
-
-
 def integrator_sentence(errors: dict, tolerance: float = 1e-5) -> str:
     """What ``env.solve_ivp_env.integrator_errors`` found, against the study's tolerance."""
     rk4, course = errors["rk4_max_error"], errors["solve_ivp_rk45_max_error"]
@@ -226,20 +209,6 @@ def torque_sentence(torques: np.ndarray, name: str, max_torque: float = 5.0) -> 
     at_zero = float(np.mean(np.isclose(torques, 0.0)))
     return (f"{name} applies the largest torque (±{numbers.setting(max_torque)} N·m) in {numbers.percent(at_limit)}% "
             f"of the map's states and zero torque in {numbers.percent(at_zero)}%.")
-
-
-def torque_shares_sentence(name: str, learned: float, optimal: float, close: float = 0.25) -> str:
-    """A learned torque map's share of states at full torque beside the optimum's (each
-    :func:`full_torque_share`), and what the difference says: shares within ``close`` of each other
-    use the limit about as often."""
-    text = (f"{name} applies full torque (±5 N·m) in {numbers.percent(learned)}% of the map's states, the optimal "
-            f"controller in {numbers.percent(optimal)}%. ")
-    if learned < optimal - close:
-        return text + (f"So {name}'s policy is smoother than the optimum's, with intermediate torques where it "
-                       "values several alike (the Q curves below show how flat its values are).")
-    if learned > optimal + close:
-        return text + f"So {name} uses the limit more often than the optimum does."
-    return text + "The two use the limit about as often."
 
 
 def values_against_optimum_sentence(name: str, values: np.ndarray, optimal_values: np.ndarray, at_rest: float,
