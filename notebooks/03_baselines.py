@@ -134,8 +134,10 @@ display(Image(filename=optimal_outputs["animation"]))
 # ## Tabular Q-learning (representative seed)
 #
 # The course's tabular homework with DQN's budget: a 31 × 31 table learns each cell's values
-# only from the visits to it; a plausible reading of its lower score (not tested here) is that
-# with the same number of steps much of the table is still near its initial values at the end.
+# only from the visits to it, where a network generalises from each update to nearby states. A
+# plausible reading of its lower score is that with the same number of steps much of the table is
+# still at its initial values at the end: the sentence under its torque map counts the states
+# where it is (a count that fits the reading, not a test of it).
 # The maps are of the seed with the median final score.
 
 # %%

@@ -184,10 +184,10 @@ def test_every_ablation_variant_says_what_it_removes_and_what_to_expect():
     from pendulum_dqn.analysis.narration import VARIANT_WHY, variant_why
 
     assert set(VARIANT_WHY) == set(VARIANTS)
-    assert all(len(parts) == 3 and all(parts) for parts in VARIANT_WHY.values())
+    assert all(len(parts) == 4 and all(parts) for parts in VARIANT_WHY.values())
     source = (notebooks.NOTEBOOKS / "04_ablation.py").read_text()
     assert source.index("narration.variant_why(variant)") < source.index("ablation_summaries(study)[variant]")
-    assert "What to expect" in variant_why("no-replay")
+    assert "What to expect" in variant_why("no-replay") and "Where to look" in variant_why("no-replay")
 
 
 def test_the_value_bound_sentence_names_overestimation_only_above_the_bound():

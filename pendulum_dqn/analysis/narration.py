@@ -356,7 +356,9 @@ VARIANT_WHY = {
         "reuses each transition many times. The target network holds the regression target still between "
         "copies, so the network does not chase its own moving estimates.",
         "If both mechanisms help here, this variant should learn the most reliably of the four: a rising "
-        "validation curve with a narrow band across seeds, and few runs that end far below their best."),
+        "validation curve with a narrow band across seeds, and few runs that end far below their best.",
+        "The width of the greedy curve's band (the spread over seeds), and the maps: they are the pattern "
+        "the other three variants' maps are set against."),
     "no-target": (
         "The target network: the copy is refreshed after every step (`target_period = 1`), so the TD target "
         "moves with every update of the network it trains.",
@@ -364,7 +366,9 @@ VARIANT_WHY = {
         "target network's delay damps that feedback. Replay is still on, and it already averages the targets "
         "over many states.",
         "If the delay matters on this task, the curves should fluctuate more than standard's and the final "
-        "score should fall; the course claims it performs similarly to standard, erratically at first."),
+        "score should fall; the course claims it performs similarly to standard, erratically at first.",
+        "The first half of the greedy curve, for ups and downs; the TD loss, whose target now moves every step; "
+        "and the Q curves, for values above 1/(1 − γ): with a moving target an overestimate can feed on itself."),
     "no-replay": (
         "The replay buffer's memory: it holds one minibatch, the last 128 transitions, so every update "
         "trains on the most recent, strongly correlated steps, each reused about 128 times.",
@@ -372,23 +376,29 @@ VARIANT_WHY = {
         "forgotten within about one episode, so the network can unlearn the states it no longer visits.",
         "If replay's decorrelation and memory matter here, the seeds should spread more than standard's, "
         "more runs should end far below their best, and the final score should fall; the course calls "
-        "replay critical."),
+        "replay critical.",
+        "The width of the band and the count of collapsed seeds; the visitation map, for a policy that "
+        "stops reaching upright; and the swing-up from rest, whose states a policy visits only early in an "
+        "episode, so a buffer of the last 128 steps soon holds none of them."),
     "no-replay-no-target": (
         "Both: the buffer holds one minibatch and the target is refreshed after every step.",
         "Each mechanism guards against a different failure (correlated data, a moving target); without "
         "either, nothing damps the feedback of a correlated, self-referential regression.",
         "If the two protect against different failures, removing both should hurt most of the four, and "
-        "the collapse of a run should be most common here."),
+        "the collapse of a run should be most common here.",
+        "The level of the greedy curve against the other three variants', the share of seeds that swing "
+        "up from rest, and the value map beside V*: where they differ most, the learned values mean least."),
 }
-"""Per variant: what it removes, the mechanism that should matter, and what to expect, written
-before any result (04_ablation states them ahead of its outputs, which may contradict them)."""
+"""Per variant: what it removes, the mechanism that should matter, what to expect and where to look,
+written before any result (04_ablation states them ahead of its outputs, which may contradict them)."""
 
 
 def variant_why(variant: str) -> str:
-    """A variant's Markdown paragraph: what is removed, why it should matter, and what to expect."""
-    removed, mechanism, expectation = VARIANT_WHY[variant]
+    """A variant's Markdown paragraph: what is removed, why it should matter, what to expect, and
+    where in the notebook to look."""
+    removed, mechanism, expectation, where = VARIANT_WHY[variant]
     return (f"**What this variant removes.** {removed}\n\n**Why it should matter.** {mechanism}\n\n"
-            f"**What to expect** (a prediction, before the results). {expectation}")
+            f"**What to expect** (a prediction, before the results). {expectation}\n\n**Where to look.** {where}")
 
 
 def gap_decided_sentence(effects: list[dict], power: dict) -> str:
