@@ -146,10 +146,11 @@ figures.share_of_optimum_plot(shares, target=summary["target_share"], row_height
 
 # %%
 collapsed_cells = [cell for cell in summary["cells"] if cell["collapse"]["count"]]
-display(Markdown(f"{sum(c['collapse']['count'] for c in summary['cells'])} of {design['runs']} factorial runs "
-                 f"collapse, in {len(collapsed_cells)} of {len(summary['cells'])} cells: "
-                 + (", ".join(f"{c['label']} ({c['collapse']['count']}/{c['collapse']['n']})"
-                              for c in collapsed_cells) or "none") + "."))
+total = sum(cell["collapse"]["count"] for cell in collapsed_cells)
+where = "; ".join(f"{cell['label']} ({cell['collapse']['count']} of {cell['collapse']['n']})"
+                  for cell in collapsed_cells)
+display(Markdown(f"{total} of {design['runs']} factorial runs collapse, in {len(collapsed_cells)} of "
+                 f"{len(summary['cells'])} cells" + (f": {where}." if where else ".")))
 
 # %% [markdown]
 # ## Confirmation
