@@ -16,9 +16,9 @@
 #
 # A rigid pendulum of mass $m = 1$ kg and length $l = 1$ m, with viscous friction
 # $b = 0.1$, driven by a torque $u$ at its pivot. The angle $\theta$ is measured from the
-# **upright** position and wrapped to $[-\pi, \pi)$, so $\theta = \pm\pi$ is hanging straight down: a
-# pendulum swinging through the bottom crosses from $+\pi$ to $-\pi$, and the angle plots below jump
-# there (they break the line rather than draw the jump):
+# **upright** position and wrapped to $[-\pi, \pi)$, so $\theta = \pm\pi$ is hanging straight
+# down: a pendulum swinging through the bottom crosses from $+\pi$ to $-\pi$, and the angle plots
+# below jump there (they break the line rather than draw the jump):
 #
 # $$\ddot\theta = \frac{u - b\,\dot\theta + m g l \sin\theta}{m l^2}, \qquad g = 9.8.$$
 #
@@ -75,12 +75,13 @@ display(Markdown(narration.integrator_sentence(errors)))
 env = gym.make(pendulum_dqn.ENV_ID)
 observation, _ = env.reset(seed=0, options={"state": (0.05, 0.0)})
 observation, reward, terminated, truncated, info = env.step(15)
-low, high = env.observation_space.low, env.observation_space.high
-display(Markdown(f"Observations: θ in [{numbers.significant(low[0])}, {numbers.significant(high[0])}] rad, θ̇ in "
-                 f"[{numbers.significant(low[1])}, {numbers.significant(high[1])}] rad/s; {env.action_space.n} "
-                 f"actions. One step of action 15 (zero torque) from θ = 0.05: "
-                 f"θ = {numbers.significant(observation[0])}, θ̇ = {numbers.significant(observation[1])}, "
-                 f"reward {numbers.plain(reward, 0)}, terminated {terminated}, truncated {truncated}."))
+low, high = env.observation_space.low, env.observation_space.high  # (2,) each: θ, θ̇
+bounds = [f"[{numbers.significant(low[i])}, {numbers.significant(high[i])}]" for i in (0, 1)]
+theta, speed = (numbers.significant(value) for value in observation)
+display(Markdown(f"Observations: θ in {bounds[0]} rad, θ̇ in {bounds[1]} rad/s; {env.action_space.n}"
+                 f" actions. One step of action 15 (zero torque) from θ = 0.05: θ = {theta}, "
+                 f"θ̇ = {speed}, reward {numbers.plain(reward, 0)}, terminated {terminated}, "
+                 f"truncated {truncated}."))
 
 # %% [markdown]
 # ## Two trajectories
@@ -91,7 +92,8 @@ display(Markdown(f"Observations: θ in [{numbers.significant(low[0])}, {numbers.
 
 # %%
 falling = rollouts(constant_policy(15), np.array([[0.05, 0.0]]))
-figures.trajectory_plot(falling, title="zero torque from θ = 0.05 rad", out=figures_dir / "env-zero-torque")
+figures.trajectory_plot(falling, title="zero torque from θ = 0.05 rad",
+                        out=figures_dir / "env-zero-torque")
 
 # %%
 display(Markdown(narration.motion_sentence(falling, "Zero torque")))
@@ -117,9 +119,9 @@ display(Image(filename=figures.pendulum_animation(falling, figures_dir / "env-ze
 #    m g l sin θ. Up to which angle can the largest torque, 5 N·m, hold the pendulum still? Can the
 #    full torque, held constant, lift it from hanging at rest to upright? (Compare the work the
 #    torque does over half a turn with the energy the bob needs to rise by 2l.)
-# 2. **The free fall.** Falling from upright at rest with zero torque, how fast is the pendulum at the
-#    bottom, by conservation of energy and without friction? Does a free fall ever earn the −100
-#    penalty?
+# 2. **The free fall.** Falling from upright at rest with zero torque, how fast is the pendulum at
+#    the bottom, by conservation of energy and without friction? Does a free fall ever earn the
+#    −100 penalty?
 # 3. **The best return.** A policy that keeps the pendulum upright from the first step to the last
 #    earns +1 a step. What is its discounted return over the 100 steps with γ = 0.95, and what would
 #    it be if the episode went on forever?
@@ -128,8 +130,10 @@ display(Image(filename=figures.pendulum_animation(falling, figures_dir / "env-ze
 from pendulum_dqn.analysis import exercises
 
 pendulum, gamma = PendulumConfig(), DQNConfig().gamma
-held_angle = np.arcsin(pendulum.max_torque / (pendulum.mass * pendulum.gravity * pendulum.length))  # u = m g l sin θ
-full_torque = rollouts(constant_policy(pendulum.n_actions - 1), np.array([[np.pi, 0.0]]))  # +5 N·m from hanging
+# u = m g l sin θ
+held_angle = np.arcsin(pendulum.max_torque / (pendulum.mass * pendulum.gravity * pendulum.length))
+# +5 N·m from hanging
+full_torque = rollouts(constant_policy(pendulum.n_actions - 1), np.array([[np.pi, 0.0]]))
 closest = np.abs(full_torque.states[0, :, 0]).min()  # the nearest it comes to upright, rad
 half_turn_work = pendulum.max_torque * np.pi  # J: the full torque held over half a turn
 bottom_speed = np.sqrt(4 * pendulum.gravity / pendulum.length)  # ½ m l² ω² = 2 m g l

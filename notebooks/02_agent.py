@@ -49,10 +49,10 @@ from pendulum_dqn.training.update import next_state_values, td_loss
 
 figures_dir = output_folder(figures_dir)
 config = DQNConfig()
-display(Markdown(notebook_tables.config_table(config, ("hidden_size", "gamma", "learning_rate", "optimizer", "loss",
-                                                       "batch_size", "replay_capacity", "target_period",
-                                                       "epsilon_start", "epsilon_end", "epsilon_anneal_steps",
-                                                       "episodes"))))
+shown = ("hidden_size", "gamma", "learning_rate", "optimizer", "loss", "batch_size",
+         "replay_capacity", "target_period", "epsilon_start", "epsilon_end",
+         "epsilon_anneal_steps", "episodes")
+display(Markdown(notebook_tables.config_table(config, shown)))
 
 # %% [markdown]
 # ## The algorithm in one file
@@ -64,7 +64,8 @@ display(Markdown(notebook_tables.config_table(config, ("hidden_size", "gamma", "
 
 # %%
 source = inspect.getsource(reference_dqn)
-display(Markdown("```python\n" + source[source.index("    for _ in range(config.episodes):"):] + "```"))
+loop = source[source.index("    for _ in range(config.episodes):"):]  # from the episodes' loop
+display(Markdown("```python\n" + loop + "```"))
 
 # %% [markdown]
 # Run for a few episodes, it agrees with the batched trainer on the same seed, return for return
@@ -84,7 +85,8 @@ reference_run["train_return"]
 # of a batch holds its weights in one stacked tensor with a leading run axis.
 
 # %%
-parameters = initial_parameters(np.random.default_rng(0), hidden_size=config.hidden_size, n_actions=31)
+parameters = initial_parameters(np.random.default_rng(0), hidden_size=config.hidden_size,
+                                n_actions=31)
 {name: value.shape for name, value in parameters.items()}
 
 # %% [markdown]
@@ -105,11 +107,11 @@ for step in range(6):
 buffer.transitions(0)[2], buffer.sizes()
 
 # %%
-batch, capacity = config.batch_size, variant_config("no-replay", config).replay_capacity
-distinct = capacity * (1 - (1 - 1 / capacity) ** batch)  # expected distinct slots of a batch drawn with replacement
-display(Markdown(f"Without replay a batch of {batch} draws from the latest {capacity} transitions and holds about "
-                 f"{numbers.plain(distinct, 0)} distinct ones: each is missed with probability "
-                 f"(1 − 1/{capacity})^{batch}."))
+batch_size, capacity = config.batch_size, variant_config("no-replay", config).replay_capacity
+distinct = capacity * (1 - (1 - 1 / capacity) ** batch_size)  # expected, drawing with replacement
+display(Markdown(f"Without replay a batch of {batch_size} draws from the latest {capacity} "
+                 f"transitions and holds about {numbers.plain(distinct, 0)} distinct ones: each is "
+                 f"missed with probability (1 − 1/{capacity})^{batch_size}."))
 
 # %% [markdown]
 # ## Exploration
@@ -137,11 +139,13 @@ display(Markdown(narration.epsilon_sentence(config)))
 
 # %%
 hidden = 4
-online = {"w1": torch.zeros(1, 2, hidden), "b1": torch.zeros(1, 1, hidden), "w2": torch.zeros(1, hidden, hidden),
-          "b2": torch.zeros(1, 1, hidden), "w3": torch.zeros(1, hidden, 3), "b3": torch.tensor([[[0.5, 1.0, 2.0]]])}
+online = {"w1": torch.zeros(1, 2, hidden), "b1": torch.zeros(1, 1, hidden),
+          "w2": torch.zeros(1, hidden, hidden), "b2": torch.zeros(1, 1, hidden),
+          "w3": torch.zeros(1, hidden, 3), "b3": torch.tensor([[[0.5, 1.0, 2.0]]])}
 target = dict(online, b3=torch.tensor([[[1.0, 3.0, -1.0]]]))
 states = torch.tensor([[[0.3, 1.0], [-2.0, 4.0]]])
-loss = td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), states.flip(1)), gamma=0.9)
+actions, rewards = torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]])
+loss = td_loss(online, target, (states, actions, rewards, states.flip(1)), gamma=0.9)
 display(Markdown(f"The TD loss of the two transitions: **{numbers.significant(float(loss[0]))}**"))
 
 # %% [markdown]
@@ -168,8 +172,9 @@ display(Markdown("```python\n" + inspect.getsource(next_state_values) + "```"))
 next_states = states.flip(1)
 bootstrap = {name: next_state_values(online, target, next_states, double_q=flag)[0]
              for name, flag in (("The max", False), ("Double Q", True))}
-display(Markdown(" ".join(f"{name}: {', '.join(numbers.plain(float(v)) for v in values)} for the two transitions."
-                          for name, values in bootstrap.items())))
+for name, values in bootstrap.items():
+    display(Markdown(f"{name}: {', '.join(numbers.plain(float(v)) for v in values)} for the two "
+                     "transitions."))
 
 # %% [markdown]
 # **The Huber loss.** The squared TD error's gradient grows with the error, $2\delta$, so one
@@ -186,9 +191,10 @@ for name in ("mse", "huber"):
     (gradient,) = torch.autograd.grad(values.sum(), errors)
     rows.append([name, *(f"{numbers.plain(float(v))} (gradient {numbers.plain(float(g))})"
                          for v, g in zip(values.detach(), gradient))])
-display(Markdown(markdown(["loss", *(f"δ = {numbers.plain(float(e))}" for e in errors.detach())], rows)))
-huber_loss = td_loss(online, target, (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), next_states),
-                     gamma=0.9, loss="huber")
+display(Markdown(markdown(["loss", *(f"δ = {numbers.plain(float(e))}" for e in errors.detach())],
+                          rows)))
+huber_loss = td_loss(online, target, (states, actions, rewards, next_states), gamma=0.9,
+                     loss="huber")
 display(Markdown(f"On the two transitions worked above the Huber loss is "
                  f"**{numbers.significant(float(huber_loss[0]))}**, against the squared error's "
                  f"{numbers.significant(float(loss[0]))}."))
@@ -210,15 +216,17 @@ display(Markdown(notebook_tables.words_table()))
 
 # %%
 short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
-results = train([RunSpec(v, s, variant_config(v, short)) for v in ("standard", "no-replay") for s in range(seeds)])
+results = train([RunSpec(variant, seed, variant_config(variant, short))
+                 for variant in ("standard", "no-replay") for seed in range(seeds)])
 short_study = Study.from_results(results)
 figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-run")
 
 # %%
 from pendulum_dqn.analysis.ablation import group_collapse
 
-tail, final, best = (short_study.scores("standard", score) for score in ("tail", "final", "best"))  # (S,) each
-display(Markdown(narration.curves_sentence(tail, final, best, group_collapse(short_study, "standard"))
+tail, final, best = (short_study.scores("standard", score) for score in ("tail", "final", "best"))
+collapsed = group_collapse(short_study, "standard")
+display(Markdown(narration.curves_sentence(tail, final, best, collapsed)
                  + f" ({episodes} episodes only: a check that training runs, not a result)."))
 
 # %% [markdown]
@@ -234,11 +242,13 @@ display(Markdown(narration.curves_sentence(tail, final, best, group_collapse(sho
 # change breaks learning outright.
 
 # %%
-trial = dict(target_period=1)  # try: dict(replay_capacity=128), dict(loss="huber"), dict(learning_rate=1e-3)
+# try: dict(replay_capacity=128), dict(loss="huber"), dict(learning_rate=1e-3)
+trial = dict(target_period=1)
 base = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
 changed = dataclasses.replace(base, **trial)
-tried = Study.from_results(train([RunSpec(name, s, config) for name, config in (("course", base), ("changed", changed))
-                                  for s in range(seeds)]))
+configs = {"course": base, "changed": changed}
+tried = Study.from_results(train([RunSpec(name, seed, config) for name, config in configs.items()
+                                  for seed in range(seeds)]))
 display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's final return",
                                                      "changed": "the changed one's"})))
 
@@ -254,8 +264,8 @@ display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's fin
 #    instead of 0.9.
 # 3. **The end of an episode.** Had the second transition *ended* the task, its target would be its
 #    reward alone. What would the loss of the two transitions be then (γ = 0.9)?
-# 4. **Exploration.** What is ε after 5,000 steps, and after 20,000? How many random actions, roughly,
-#    does a run take in its first 100 episodes?
+# 4. **Exploration.** What is ε after 5,000 steps, and after 20,000? How many random actions,
+#    roughly, does a run take in its first 100 episodes?
 # 5. **Double Q, by hand and in code.** With the toy networks above and γ = 0.9, what are the two
 #    transitions' double-Q targets, and their loss? Then write the target yourself in two lines with
 #    `q_values(parameters, states)` (`pendulum_dqn/agent/network.py`, Q over the actions, shape
@@ -270,20 +280,28 @@ for step in range(5):
              torch.tensor([[step + 1.0, 0.0]]))
 held = [int(reward) for reward in ring.transitions(0)[2]]  # each transition's reward is its step
 batch = (states, torch.tensor([[0, 2]]), torch.tensor([[1.0, 0.0]]), next_states)
-rewards, q_taken = batch[2][0].numpy(), np.array([0.5, 2.0])  # (2,) each: r, and Q(s, a) of the taken actions
+# (2,) each: r, and Q(s, a) of the taken actions
+rewards, q_taken = batch[2][0].numpy(), np.array([0.5, 2.0])
 next_max = q_values(target, next_states).max(-1).values[0].numpy()  # (2,) max_a Q_target(s′, a)
 errors = rewards + 0.9 * next_max - q_taken  # (2,) the TD errors of the loss above
-ended_errors = rewards + 0.9 * next_max * np.array([1.0, 0.0]) - q_taken  # the second ends the task: target r
-random_actions = sum(epsilon_at(step, config) for step in range(100 * 100))  # 100 episodes of 100 steps
-chosen = q_values(online, next_states).argmax(-1, keepdim=True)  # (1, 2, 1): the online network chooses
-double_targets = batch[2] + 0.9 * q_values(target, next_states).gather(-1, chosen)[..., 0]  # the target values it
+# had the second transition ended the task, its target would be r alone
+ended_errors = rewards + 0.9 * next_max * np.array([1.0, 0.0]) - q_taken
+# 100 episodes of 100 steps
+random_actions = sum(epsilon_at(step, config) for step in range(100 * 100))
+# the online network chooses the action at s′, (1, 2, 1), and the target network values it
+chosen = q_values(online, next_states).argmax(-1, keepdim=True)
+chosen_values = q_values(target, next_states).gather(-1, chosen)[..., 0]  # (1, 2)
+double_targets = batch[2] + 0.9 * chosen_values
 double_loss = float(td_loss(online, target, batch, gamma=0.9, double_q=True)[0])
-np.testing.assert_allclose(double_loss, float(np.mean((q_taken - double_targets[0].numpy()) ** 2)), rtol=1e-6)
+by_hand = float(np.mean((q_taken - double_targets[0].numpy()) ** 2))
+np.testing.assert_allclose(double_loss, by_hand, rtol=1e-6)
+loss_099 = float(td_loss(online, target, batch, gamma=0.99)[0])
+epsilons = {5_000: epsilon_at(5_000, config), 20_000: epsilon_at(20_000, config)}
 display(Markdown(exercises.numbered([
     exercises.ring_answer(held),
-    exercises.targets_answer(float(td_loss(online, target, batch, gamma=0.99)[0]), rewards, next_max, 0.99),
+    exercises.targets_answer(loss_099, rewards, next_max, 0.99),
     exercises.terminal_answer(float(np.mean(ended_errors ** 2)), ended_errors, errors),
-    exercises.exploration_answer({5_000: epsilon_at(5_000, config), 20_000: epsilon_at(20_000, config)},
-                                 config.epsilon_anneal_steps, 100, 100 * 100, random_actions),
-    exercises.double_q_answer(int(chosen[0, 0, 0]), float(q_values(target, next_states)[0, 0, chosen[0, 0, 0]]),
+    exercises.exploration_answer(epsilons, config.epsilon_anneal_steps, 100, 100 * 100,
+                                 random_actions),
+    exercises.double_q_answer(int(chosen[0, 0, 0]), float(chosen_values[0, 0]),
                               double_targets[0].numpy(), double_loss, float(loss[0]))])))

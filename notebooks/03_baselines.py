@@ -36,7 +36,7 @@ from IPython.display import Image, Markdown, display
 from pendulum_dqn.agent.config import DQNConfig
 from pendulum_dqn.analysis import exercises, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown, markdown
 from pendulum_dqn.analysis.views import representative_run, run_view
 from pendulum_dqn.baselines.ceiling import truncation_bound
 from pendulum_dqn.baselines.q_learning import GROUP
@@ -50,7 +50,8 @@ from pendulum_dqn.storage.study import Study
 figures_dir = output_folder(figures_dir)
 tabular = Study.load(Path(baselines_dir) / GROUP)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
-display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optimal": optimal_columns(optimal)})))
+columns = {**ablation_summaries(tabular), "optimal": optimal_columns(optimal)}
+display(Markdown(ablation_table_markdown(columns)))
 
 # %% [markdown]
 # ## The optimal value, and its convergence under grid refinement
@@ -65,15 +66,15 @@ display(Markdown(ablation_table_markdown({**ablation_summaries(tabular), "optima
 display(Markdown(notebook_tables.refinement_table(optimal)))
 limit = optimal.extrapolated()
 if limit is not None:
-    display(Markdown(f"Richardson: E[V*(s0)] → **{numbers.significant(limit.limit)}** (observed order "
-                     f"{numbers.significant(limit.order, 3)}; the finest grid lies "
+    display(Markdown(f"Richardson: E[V*(s0)] → **{numbers.significant(limit.limit)}** (observed "
+                     f"order {numbers.significant(limit.order, 3)}; the finest grid lies "
                      f"{numbers.significant(limit.error, 2)} from the limit)."))
 
 # %% [markdown]
 # ## Three numbers for "the optimum", and which one each share divides by
 #
 # They answer three questions, so they differ: the infinite-horizon value averaged over the reset
-# distribution (above), this controller's 100-step return on the 1,000 held-out test states, and
+# distribution (above), this controller's 100-step return on the held-out test states, and
 # the best return any policy can earn in 100 steps from those same states (backward induction,
 # computed once for phase 2's plan). Beyond step 100 a return can add at most γ¹⁰⁰/(1 − γ).
 # The study has two phases: phase 1, exploratory (the ablation and the gap study, notebooks 04,
@@ -81,19 +82,25 @@ if limit is not None:
 # their runs).
 
 # %%
-controller = float(optimal.test_discounted_return.mean())
-bound = truncation_bound(optimal.gamma, PendulumConfig().horizon)
-full = len(optimal.test_discounted_return) == DQNConfig().n_test_states  # the plan's optimum is of these states
-display(Markdown(
-    f"E[V*(s₀)] over resets: {numbers.significant(limit.limit if limit else optimal.expected_start_value[-1])}. "
-    f"The controller on the test states, 100 steps: **{numbers.significant(controller)}**, the denominator of "
-    f"phase 1's shares (05, 07). " + (
-        "(A smoke build: the 100-step optimum below is of the full study's test states, not of these.) "
-        if not full else "") + "The 100-step optimum of the full study's test states: "
-    f"**{numbers.significant(phase2_plan.PILOT_OPTIMUM)}**, the best any policy can do there (the controller "
-    f"reaches {numbers.percent(controller / phase2_plan.PILOT_OPTIMUM, 1)}% of it); phase 2 and the report divide by "
-    f"this optimum of their own test states. A 100-step return falls short of the infinite-horizon value by "
-    f"at most γ¹⁰⁰/(1 − γ) = {numbers.significant(bound, 2)}."))
+expected_value = limit.limit if limit else optimal.expected_start_value[-1]  # E[V*(s₀)]
+controller = float(optimal.test_discounted_return.mean())  # 100 steps from each test state
+best = phase2_plan.PILOT_OPTIMUM  # backward induction on the full study's test states
+display(Markdown(markdown(["the optimum", "what it is", "value", "its shares"], [
+    ["E[V*(s₀)]", "the infinite-horizon value, averaged over resets",
+     numbers.significant(expected_value), "none: a check"],
+    ["the optimal controller", "value iteration's policy, 100 steps from the test states",
+     numbers.significant(controller), "phase 1's (04, 05, 07)"],
+    ["the 100-step optimum", "the best any policy can do there in 100 steps",
+     numbers.significant(best), "phase 2's (06) and the report's"]])))
+
+# %%
+bound = truncation_bound(optimal.gamma, PendulumConfig().horizon)  # γ¹⁰⁰/(1 − γ)
+full = len(optimal.test_discounted_return) == DQNConfig().n_test_states  # the plan's test states?
+display(Markdown(f"The controller reaches {numbers.percent(controller / best, 1)}% of the 100-step "
+                 f"optimum. A 100-step return falls short of the infinite-horizon value by at most "
+                 f"γ¹⁰⁰/(1 − γ) = {numbers.significant(bound, 2)}."
+                 + ("" if full else " (A smoke build: the 100-step optimum is of the full study's "
+                    "test states, not of these.)")))
 
 # %% [markdown]
 # ## The optimal controller
@@ -107,25 +114,29 @@ display(Markdown(
 # %%
 optimal_agent_ = optimal_view(optimal)
 optimal_outputs = policy_figures(optimal_agent_, figures_dir / "optimal",
-                                       grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
+                                 grid_resolution=grid_resolution,
+                                 visitation_episodes=visitation_episodes)
 optimal_outputs["policy"]
 
 # %%
 grid = StateGrid.regular(grid_resolution)
-display(Markdown(narration.torque_sentence(optimal_agent_.torque_map(grid), "The optimal controller")))
+optimal_torques = optimal_agent_.torque_map(grid)  # (101, 101) N·m
+display(Markdown(narration.torque_sentence(optimal_torques, "The optimal controller")))
 
 # %%
 optimal_outputs["value"]
 
 # %%
-display(Markdown(narration.value_sentence(optimal_agent_.value_map(grid), optimal_agent_.value_at(),
+optimal_values = optimal_agent_.value_map(grid)  # (101, 101) V* at the map's states
+display(Markdown(narration.value_sentence(optimal_values, optimal_agent_.value_at(),
                                           "The optimal controller")))
 
 # %%
 optimal_outputs["trajectory"]
 
 # %%
-display(Markdown(narration.trajectory_sentence(optimal_agent_.example_rollout(), "The optimal controller")))
+swing = optimal_agent_.example_rollout()  # from hanging down at rest
+display(Markdown(narration.trajectory_sentence(swing, "The optimal controller")))
 
 # %%
 display(Image(filename=optimal_outputs["animation"]))
@@ -143,29 +154,35 @@ display(Image(filename=optimal_outputs["animation"]))
 # %%
 tabular_agent = run_view(representative_run(tabular, GROUP))
 tabular_outputs = policy_figures(tabular_agent, figures_dir / "q-learning",
-                                       grid_resolution=grid_resolution, visitation_episodes=visitation_episodes)
+                                 grid_resolution=grid_resolution,
+                                 visitation_episodes=visitation_episodes)
 tabular_outputs["policy"]
 
 # %%
-display(Markdown(narration.torque_sentence(tabular_agent.torque_map(grid), "Tabular Q-learning") + " "
-                 + narration.table_ties_sentence(representative_run(tabular, GROUP), grid, "Q-learning")))
+tabular_run = representative_run(tabular, GROUP)
+tabular_torques = tabular_agent.torque_map(grid)  # (101, 101) N·m
+display(Markdown(narration.torque_sentence(tabular_torques, "Tabular Q-learning") + " "
+                 + narration.table_ties_sentence(tabular_run, grid, "Q-learning")))
 
 # %%
 tabular_outputs["value"]
 
 # %%
-display(Markdown(narration.value_sentence(tabular_agent.value_map(grid), tabular_agent.value_at(),
+tabular_values = tabular_agent.value_map(grid)  # (101, 101)
+display(Markdown(narration.value_sentence(tabular_values, tabular_agent.value_at(),
                                           "Tabular Q-learning")))
-display(Markdown(narration.bound_sentence(tabular_agent.value_map(grid), tabular.runs[GROUP][0].spec.config.gamma)))
+display(Markdown(narration.bound_sentence(tabular_values, tabular_run.spec.config.gamma)))
 
 # %%
 tabular_outputs["trajectory"]
 
 # %%
-display(Markdown(narration.trajectory_sentence(tabular_agent.example_rollout(), "Tabular Q-learning")
-                 + " Its final discounted return on the test states is "
-                 f"{numbers.plain(tabular.scores(GROUP, 'final').mean())} (mean over seeds) against the optimal "
-                 f"controller's {numbers.plain(optimal.test_discounted_return.mean())}."))
+mean_final = tabular.scores(GROUP, "final").mean()  # over seeds, on the test states
+tabular_swing = tabular_agent.example_rollout()  # from hanging down at rest
+display(Markdown(narration.trajectory_sentence(tabular_swing, "Tabular Q-learning")
+                 + f" Its final discounted return on the test states is "
+                 f"{numbers.plain(mean_final)} (mean over seeds) against the optimal "
+                 f"controller's {numbers.plain(controller)}."))
 
 # %% [markdown]
 # ## Many seeds, and where the table's interval comes from
@@ -186,16 +203,20 @@ from scipy import stats
 
 from pendulum_dqn.analysis.statistics import t_interval
 
-final = tabular.scores(GROUP, "final")  # (S,) each seed's final discounted return on the test states
+# (S,) each seed's final discounted return on the test states
+final = tabular.scores(GROUP, "final")
 n, mean, sd = len(final), final.mean(), final.std(ddof=1)
 t_value = stats.t.ppf(0.975, n - 1)
 half_width = t_value * sd / np.sqrt(n)
-np.testing.assert_allclose((mean - half_width, mean + half_width), t_interval(final))  # the table's interval
+# the table's interval
+np.testing.assert_allclose((mean - half_width, mean + half_width), t_interval(final))
 resampled_means = np.random.default_rng(0).choice(final, size=(10_000, n)).mean(1)  # (10000,)
-display(Markdown(f"n = {n} seeds, mean {numbers.plain(mean)}, σ = {numbers.plain(sd)}, t = {numbers.plain(t_value)}: "
-                 f"{numbers.plain(mean)} ± {numbers.plain(half_width)} = "
-                 f"{numbers.interval((mean - half_width, mean + half_width))}, the table's interval. "
-                 f"The bootstrap gives {numbers.interval(np.percentile(resampled_means, [2.5, 97.5]))}."))
+mean_text, bootstrap = numbers.plain(mean), np.percentile(resampled_means, [2.5, 97.5])
+interval = numbers.interval((mean - half_width, mean + half_width))
+display(Markdown(f"n = {n} seeds, mean {mean_text}, σ = {numbers.plain(sd)}, "
+                 f"t = {numbers.plain(t_value)}: {mean_text} ± {numbers.plain(half_width)} = "
+                 f"{interval}, the table's interval. The bootstrap gives "
+                 f"{numbers.interval(bootstrap)}."))
 
 # %% [markdown]
 # ## Exercises
@@ -206,20 +227,20 @@ display(Markdown(f"n = {n} seeds, mean {numbers.plain(mean)}, σ = {numbers.plai
 # 1. **Bang-bang.** The sentence under the optimum's torque map gives the share of states where it
 #    applies the largest torque. Why does a swing-up under a torque limit do that so often? Where on
 #    the map would you expect it not to?
-# 2. **An untrained table.** The sentence under Q-learning's torque map gives the share of states in
-#    table cells whose 31 values are all equal. How can a cell of the table end training with all its
-#    values equal, and what does its greedy torque there tell you about the policy?
-# 3. **A yardstick.** Every share of "the optimum" in the later notebooks divides by one of the three
-#    numbers above. Which one would you divide by to judge a policy on the test states over 100
-#    steps, and why not E[V*(s₀)]?
+# 2. **An untrained table.** The sentence under Q-learning's torque map gives the share of states
+#    in table cells whose 31 values are all equal. How can a cell of the table end training with
+#    all its values equal, and what does its greedy torque there tell you about the policy?
+# 3. **A yardstick.** Every share of "the optimum" in the later notebooks divides by one of the
+#    three numbers above. Which one would you divide by to judge a policy on the test states over
+#    100 steps, and why not E[V*(s₀)]?
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
-display(Markdown("\n".join([
-    "1. " + exercises.bang_bang_answer(optimal_agent_.torque_map(grid), grid, PendulumConfig().upright_angle),
-    "2. A cell's values change only when an update uses a transition from a state in it, so a cell that the "
-    "ε-greedy runs never reach keeps the values it started with, all equal. "
-    + narration.table_ties_sentence(representative_run(tabular, GROUP), grid, "Q-learning"),
-    "3. The 100-step optimum of the test states: it is the best any policy can do over the same 100-step episodes "
-    "from the same states. E[V*(s₀)] averages over the reset distribution, not over these states, and counts "
-    "rewards beyond step 100 that no episode collects."])))
+display(Markdown(exercises.numbered([
+    exercises.bang_bang_answer(optimal_torques, grid, PendulumConfig().upright_angle),
+    "A cell's values change only when an update uses a transition from a state in it, so a "
+    "cell that the ε-greedy runs never reach keeps the values it started with, all equal. "
+    + narration.table_ties_sentence(tabular_run, grid, "Q-learning"),
+    "The 100-step optimum of the test states: it is the best any policy can do over the same "
+    "100-step episodes from the same states. E[V*(s₀)] averages over the reset distribution, not "
+    "over these states, and counts rewards beyond step 100 that no episode collects."])))
 

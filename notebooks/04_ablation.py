@@ -42,9 +42,11 @@ from pendulum_dqn.storage.study import Study
 
 figures_dir = output_folder(figures_dir)
 study = Study.load(study_dir)
-optimal = load_optimal(Path(baselines_dir) / "optimal.npz")  # value iteration's controller: notebook 03
-display(Markdown(f"*This copy reads `variant = \"{variant}\"`, which papermill set in the collapsed cell above "
-                 "the imports; the parameters cell shows the notebook's default.*\n\n"
+# value iteration's controller: notebook 03
+optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
+display(Markdown(f"*This copy reads `variant = \"{variant}\"`, which papermill set in the "
+                 "collapsed cell above the imports; the parameters cell shows the notebook's "
+                 "default.*\n\n"
                  f"## {variant}: what it removes, and why\n\n" + narration.variant_why(variant)))
 
 # %% [markdown]
@@ -57,30 +59,37 @@ display(Markdown(f"*This copy reads `variant = \"{variant}\"`, which papermill s
 
 # %%
 display(Markdown(ablation_table_markdown({variant: ablation_summaries(study)[variant]})))
-final = study.scores(variant, "final")  # (S,) each seed's final discounted return on the test states
-optimal_score = float(optimal.test_discounted_return.mean())  # the optimal controller's, on the same states
+# (S,) each seed's final discounted return on the test states
+final = study.scores(variant, "final")
+# the optimal controller's, on the same states
+optimal_score = float(optimal.test_discounted_return.mean())
 share = final.mean() / optimal_score
-display(Markdown(f"{variant}'s mean final score, {numbers.plain(final.mean())}, is {numbers.percent(share)}% of the "
-                 f"optimal controller's {numbers.plain(optimal_score)} on the same test states."))
+display(Markdown(f"{variant}'s mean final score, {numbers.plain(final.mean())}, is "
+                 f"{numbers.percent(share)}% of the optimal controller's "
+                 f"{numbers.plain(optimal_score)} on the same test states."))
 
 # %% [markdown]
 # The variants of the ablation train on the same seeds, so a variant is compared with standard seed
 # by seed: the difference of their scores on each seed, then the mean of those differences with its
-# t-interval, built as 03 builds one. A seed that is hard for both then cancels out. A run *collapses* when
-# its final score lies more than Δ below its own best checkpoint's: phase 1's rule. It also counts a
-# dip at the last evaluation that training would have recovered from, which is why phase 2 (06)
-# asks instead for a fall that lasts, and 07 counts how many of these collapses fall at the very end.
+# t-interval, built as 03 builds one. A seed that is hard for both then cancels out. A run
+# *collapses* when its final score lies more than Δ below its own best checkpoint's: phase 1's
+# rule. It also counts a dip at the last evaluation that training would have recovered from,
+# which is why phase 2 (06) asks instead for a fall that lasts, and 07 counts how many of these
+# collapses fall at the very end.
 
 # %%
 from pendulum_dqn.analysis.claims import paired
 
-compared = list(dict.fromkeys([variant, "standard"]))  # this variant, and standard where it is another
+# this variant, and standard where it is another
+compared = list(dict.fromkeys([variant, "standard"]))
 collapsed = {name: group_collapse(study, name) for name in compared}
 if variant == "standard":
-    display(Markdown(f"This is standard itself: {collapsed['standard']['count']} of {collapsed['standard']['n']} "
-                     "seeds collapse. The other variants' notebooks set their scores against these."))
+    count, seeds = collapsed["standard"]["count"], collapsed["standard"]["n"]
+    display(Markdown(f"This is standard itself: {count} of {seeds} seeds collapse. The other "
+                     "variants' notebooks set their scores against these."))
 else:
-    scores, standard_scores = paired(study, variant, "standard", score="final")  # (S,) each, the same seeds
+    # (S,) each, the same seeds
+    scores, standard_scores = paired(study, variant, "standard", score="final")
     display(Markdown(narration.paired_sentence(variant, scores, standard_scores, collapsed)))
 
 # %% [markdown]
@@ -110,13 +119,16 @@ display(Markdown(prediction_table(study, variant)))
 # its own curves; notebook 07's ablation figure sets all four on shared axes.
 
 # %%
-figures.learning_curves(study, variant, optimum={"discounted": optimal.eval_discounted_return.mean(),
-                                                 "undiscounted": optimal.eval_return.mean()},
+optimal_returns = {"discounted": optimal.eval_discounted_return.mean(),  # on the validation states
+                   "undiscounted": optimal.eval_return.mean()}
+figures.learning_curves(study, variant, optimum=optimal_returns,
                         out=figures_dir / f"{variant}-curves")
 
 # %%
-tail = study.scores(variant, "tail")  # (S,) each seed's mean validation return over the last 10% of training
-best = study.scores(variant, "best")  # (S,) the checkpoint's test score, the checkpoint chosen on validation
+# (S,) each seed's mean validation return over the last 10% of training
+tail = study.scores(variant, "tail")
+# (S,) the checkpoint's test score, the checkpoint chosen on validation
+best = study.scores(variant, "best")
 display(Markdown(narration.curves_sentence(tail, final, best, collapsed[variant])))
 
 # %% [markdown]
@@ -134,7 +146,8 @@ from scipy import stats
 
 display(figures.loss_curves(study, variant, out=figures_dir / f"{variant}-loss"))
 late_loss = {name: readouts.late_loss(study, name) for name in compared}  # (S,) each
-rho = stats.spearmanr(late_loss[variant], final).statistic if len(final) >= 5 else None  # lower loss, higher score?
+# lower loss, higher score?
+rho = stats.spearmanr(late_loss[variant], final).statistic if len(final) >= 5 else None
 display(Markdown(narration.loss_sentence(variant, late_loss, rho)))
 
 # %% [markdown]
@@ -157,19 +170,23 @@ outputs = policy_figures(agent, figures_dir / variant, grid_resolution=grid_reso
                          visitation_episodes=visitation_episodes)  # the paper's files
 optimal_agent = optimal_view(optimal)  # value iteration's controller, notebook 03's reference
 grid = StateGrid.regular(grid_resolution)
-torque_maps = {agent.name: agent.torque_map(grid), "the optimum": optimal_agent.torque_map(grid)}  # (101, 101) N·m
+# (101, 101) N·m
+torque_maps = {agent.name: agent.torque_map(grid), "the optimum": optimal_agent.torque_map(grid)}
 figures.policy_heatmap(torque_maps, grid)
 
 # %%
-learned, optimal_share = (readouts.full_torque_share(torques) for torques in torque_maps.values())  # at ±5 N·m
+# at ±5 N·m
+learned, optimal_share = (readouts.full_torque_share(torques) for torques in torque_maps.values())
 if learned < optimal_share - 0.25:
-    reading = "smoother than the optimum's, with intermediate torques where it values several actions alike"
+    reading = ("smoother than the optimum's, with intermediate torques where it values several "
+               "actions alike")
 elif learned > optimal_share + 0.25:
     reading = "at the limit more often than the optimum's"
 else:
     reading = "at the limit about as often as the optimum's"
-display(Markdown(f"The learned policy applies full torque in {numbers.percent(learned)}% of the map's states, the "
-                 f"optimal controller in {numbers.percent(optimal_share)}%: the learned policy is {reading}."))
+display(Markdown(f"The learned policy applies full torque in {numbers.percent(learned)}% of the "
+                 f"map's states, the optimal controller in {numbers.percent(optimal_share)}%: the "
+                 f"learned policy is {reading}."))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
@@ -187,7 +204,8 @@ figures.value_heatmap({agent.name: values, "the optimum, V*": optimal_values}, g
 # %%
 at_rest, optimal_at_rest = agent.value_at(), optimal_agent.value_at()  # hanging down, at rest
 display(Markdown(" ".join([
-    narration.values_against_optimum_sentence(agent.name, values, optimal_values, at_rest, optimal_at_rest),
+    narration.values_against_optimum_sentence(agent.name, values, optimal_values, at_rest,
+                                              optimal_at_rest),
     narration.bound_sentence(values, run.spec.config.gamma),  # is any value above 1/(1 − γ)?
     narration.unseen_states_sentence(values, optimal_values, agent.name)])))
 
@@ -225,9 +243,10 @@ outputs["visitation"]
 
 # %%
 density = outputs["density"]  # (101, 101) the share of visited states in each cell, summing to 1
-near_upright = density[:, np.abs(grid.theta) < pendulum.upright_angle].sum()  # the +1 zone, any speed
-display(Markdown(f"{numbers.percent(near_upright)}% of the states the greedy policy visits lie in the upright zone "
-                 "(|θ| < 0.1π), where each step earns +1."))
+# the +1 zone, any speed
+near_upright = density[:, np.abs(grid.theta) < pendulum.upright_angle].sum()
+display(Markdown(f"{numbers.percent(near_upright)}% of the states the greedy policy visits lie in "
+                 "the upright zone (|θ| < 0.1π), where each step earns +1."))
 
 # %% [markdown]
 # One episode from hanging down at rest, the hardest start: to balance, a policy must first pump
@@ -240,10 +259,13 @@ outputs["trajectory"]
 
 # %%
 swing = agent.example_rollout()  # from hanging down at rest, as the figure above
-swing_ups = readouts.swing_ups(study, variant)  # per seed: the first upright step from rest, None if never
-display(Markdown(narration.trajectory_sentence(swing, agent.name) + " " + narration.swing_up_sentence(swing_ups)))
+# per seed: the first upright step from rest, None if never
+swing_ups = readouts.swing_ups(study, variant)
+display(Markdown(narration.trajectory_sentence(swing, agent.name) + " "
+                 + narration.swing_up_sentence(swing_ups)))
 reached_upright = bool((swing.rewards[0] > 0).any())  # any +1 step in the episode
-if not reached_upright and abs(at_rest - optimal_at_rest) < 1:  # a value near V*, a policy that fails
+# a value near V*, a policy that fails
+if not reached_upright and abs(at_rest - optimal_at_rest) < 1:
     display(Markdown(narration.value_not_policy_sentence(at_rest, optimal_at_rest)))
 
 # %% [markdown]
@@ -270,12 +292,15 @@ from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
 
-trial = dict(learning_rate=3e-4)  # try: dict(target_period=100), dict(replay_capacity=10_000), dict(loss="huber")
-short = variant_config(variant, DQNConfig(episodes=try_episodes, eval_every_episodes=max(1, try_episodes // 3)))
+# try: dict(target_period=100), dict(replay_capacity=10_000), dict(loss="huber")
+trial = dict(learning_rate=3e-4)
+length = DQNConfig(episodes=try_episodes, eval_every_episodes=max(1, try_episodes // 3))
+short = variant_config(variant, length)
 configs = {"as studied": short, "changed": dataclasses.replace(short, **trial)}
-tried = Study.from_results([result for name, config in configs.items()  # one batch per config
-                            for result in train([RunSpec(name, seed, config) for seed in range(2)])])
-display(Markdown(notebook_tables.trial_table(tried, {"as studied": "as studied", "changed": "changed"})))
+results = [result for name, config in configs.items()  # one batch per config: two seeds each
+           for result in train([RunSpec(name, seed, config) for seed in range(2)])]
+tried = Study.from_results(results)
+display(Markdown(notebook_tables.trial_table(tried, {name: name for name in configs})))
 
 # %% [markdown]
 # ## Exercises

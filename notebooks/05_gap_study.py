@@ -55,11 +55,14 @@ from pendulum_dqn.storage.study import Study
 figures_dir, results_dir = output_folder(figures_dir), output_folder(results_dir)
 factorial = Study.load(gap_dir)
 confirmation = Study.load(confirmation_dir)
-pilot = Study.load(study_dir, groups=("standard",))  # the design power's spread: the base config, other seeds
+# the design power's spread: the base config, other seeds
+pilot = Study.load(study_dir, groups=("standard",))
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 ceiling = float(optimal.test_discounted_return.mean())
-confirmed = confirmation_cell(Path(gap_dir))  # the cell reproduce chose once the factorial was trained
-summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, confirmed, optimal.test_discounted_return))
+# the cell reproduce chose once the factorial was trained
+confirmed = confirmation_cell(Path(gap_dir))
+summary = finite(gap_summary(factorial, confirmation, pilot, ceiling, confirmed,
+                             optimal.test_discounted_return))
 design = summary["design"]
 
 # %% [markdown]
@@ -95,28 +98,31 @@ display(Markdown(notebook_tables.effects_table(summary["effects"])))
 # ### Holm's procedure, step by step, on the final score
 #
 # Sort the family's m p-values from the smallest. The k-th is decided when it is below
-# α/(m − k + 1) and every smaller one was decided; the first that fails stops the procedure, and it
-# and every larger one are inconclusive. The adjusted p-value restates the same rule as one number to
-# compare with α: the running maximum of (m − k + 1)·p. The cell recomputes the table's p_Holm for
-# the final score; notebooks 06 and 07 decide their families the same way.
+# α/(m − k + 1) and every smaller one was decided; the first that fails stops the procedure, and
+# it and every larger one are inconclusive. The adjusted p-value restates the same rule as one
+# number to compare with α: the running maximum of (m − k + 1)·p. The cell recomputes the table's
+# p_Holm for the final score; notebooks 06 and 07 decide their families the same way.
 
 # %%
 from pendulum_dqn.analysis.tables import markdown
 
-family = sorted((effect for effect in summary["effects"] if effect["score"] == "final"), key=lambda e: e["p"])
+final_effects = [effect for effect in summary["effects"] if effect["score"] == "final"]
+family = sorted(final_effects, key=lambda effect: effect["p"])  # smallest p first
 m, still_deciding, steps = len(family), True, []
 for k, effect in enumerate(family, start=1):
     level = ALPHA / (m - k + 1)  # the k-th smallest p-value's threshold
     still_deciding = still_deciding and effect["p"] < level
-    steps.append([effect["label"], numbers.p_value(effect["p"]), f"α/{m - k + 1} = {numbers.p_value(level)}",
-                  "decided" if still_deciding else "inconclusive", numbers.p_value(effect["p_holm"]),
-                  effect["verdict"]])
-    assert still_deciding == (effect["p_holm"] < ALPHA)  # the step-down rule and the adjusted p-value agree
+    steps.append([effect["label"], numbers.p_value(effect["p"]),
+                  f"α/{m - k + 1} = {numbers.p_value(level)}",
+                  "decided" if still_deciding else "inconclusive",
+                  numbers.p_value(effect["p_holm"]), effect["verdict"]])
+    # the step-down rule and the adjusted p-value agree
+    assert still_deciding == (effect["p_holm"] < ALPHA)
 display(Markdown(markdown(["factor", "p", "compared with", "step", "p_Holm", "verdict"], steps)))
 
 # %%
-figures.effects_plot(summary["effects"], titles={"final": "final test score", "best": "checkpoint test score",
-                                                 "collapse": "collapse rate"}, out=figures_dir / "gap-effects")
+titles = {"final": "final test score", "best": "checkpoint test score", "collapse": "collapse rate"}
+figures.effects_plot(summary["effects"], titles=titles, out=figures_dir / "gap-effects")
 
 # %%
 display(Markdown(narration.gap_decided_sentence(summary["effects"], summary["power"]["final"])))
@@ -149,8 +155,9 @@ collapsed_cells = [cell for cell in summary["cells"] if cell["collapse"]["count"
 total = sum(cell["collapse"]["count"] for cell in collapsed_cells)
 where = "; ".join(f"{cell['label']} ({cell['collapse']['count']} of {cell['collapse']['n']})"
                   for cell in collapsed_cells)
-display(Markdown(f"{total} of {design['runs']} factorial runs collapse, in {len(collapsed_cells)} of "
-                 f"{len(summary['cells'])} cells" + (f": {where}." if where else ".")))
+display(Markdown(f"{total} of {design['runs']} factorial runs collapse, in "
+                 f"{len(collapsed_cells)} of {len(summary['cells'])} cells"
+                 + (f": {where}." if where else ".")))
 
 # %% [markdown]
 # ## Confirmation
@@ -172,16 +179,18 @@ display(Markdown(narration.confirmation_sentences(summary)))
 from pendulum_dqn.analysis import phase2_plan
 from pendulum_dqn.analysis.statistics import t_interval
 
-shares = confirmation.scores(CONFIRMATION_GROUP, "final") / phase2_plan.PILOT_OPTIMUM  # (n,) the same runs
+# (n,) the same runs
+shares = confirmation.scores(CONFIRMATION_GROUP, "final") / phase2_plan.PILOT_OPTIMUM
 low, high = t_interval(shares)
 reading = ("still lies above" if low > phase2_plan.TARGET_SHARE else
            "lies below" if high < phase2_plan.TARGET_SHARE else "reaches across")
-display(Markdown(f"Against the 100-step optimum of these test states, {numbers.plain(phase2_plan.PILOT_OPTIMUM)}, the "
-                 f"confirmation runs reach {numbers.percent(shares.mean(), 1)}% "
-                 f"{numbers.percent_interval((low, high), 1)}, an interval that {reading} "
-                 f"{numbers.percent(phase2_plan.TARGET_SHARE)}%. Phase 2 (06) tests the claim again, as planned, on "
-                 "fresh seeds and fresh test states against their own 100-step optimum: its verdict is the "
-                 "confirmatory one."))
+share, interval = numbers.percent(shares.mean(), 1), numbers.percent_interval((low, high), 1)
+display(Markdown(f"Against the 100-step optimum of these test states, "
+                 f"{numbers.plain(phase2_plan.PILOT_OPTIMUM)}, the confirmation runs reach "
+                 f"{share}% {interval}, an interval that {reading} "
+                 f"{numbers.percent(phase2_plan.TARGET_SHARE)}%. Phase 2 (06) tests the claim "
+                 "again, as planned, on fresh seeds and fresh test states against their own "
+                 "100-step optimum: its verdict is the confirmatory one."))
 
 # %% [markdown]
 # ## Exercises
@@ -191,8 +200,8 @@ display(Markdown(f"Against the 100-step optimum of these test states, {numbers.p
 #
 # 1. **An effect by hand.** A main effect is the mean final score of the 24 runs at a factor's "+"
 #    level minus that of the 24 at its "−" level. Compute the Huber loss's effect from the cells'
-#    final scores (`summary["cells"]`, each with its `levels` and `final_values`), and check it against
-#    the effects table.
+#    final scores (`summary["cells"]`, each with its `levels` and `final_values`), and check it
+#    against the effects table.
 # 2. **Aliasing.** The design sets its fifth and sixth factors from the first four (E = ABC,
 #    F = BCD). Which three-factor interactions is the Huber loss's main effect (A) aliased with, and
 #    why can the design not tell the two-factor interactions AB and CE apart?
@@ -204,23 +213,27 @@ display(Markdown(f"Against the 100-step optimum of these test states, {numbers.p
 from pendulum_dqn.analysis import exercises
 
 letters = [factor["letter"] for factor in design["factors"]]
-huber = next(i for i, factor in enumerate(design["factors"]) if factor["field"] == "loss")  # its column
+# the loss factor's column in the design
+huber = next(i for i, factor in enumerate(design["factors"]) if factor["field"] == "loss")
 at_level = {level: np.concatenate([cell["final_values"] for cell in summary["cells"]  # (24,) each
                                    if cell["levels"][huber] == level]) for level in (-1, 1)}
-huber_effect = next(e for e in summary["effects"] if e["score"] == "final" and e["factor"] == "huber")
-final_effects = [e for e in summary["effects"] if e["score"] == "final"]
-between = [e["label"] for e in final_effects if e["p"] < ALPHA and e["p_holm"] >= ALPHA]  # α alone, not Holm
+final_effects = [effect for effect in summary["effects"] if effect["score"] == "final"]
+huber_effect = next(effect for effect in final_effects if effect["factor"] == "huber")
+# α alone, not Holm
+between = [e["label"] for e in final_effects if e["p"] < ALPHA and e["p_holm"] >= ALPHA]
 chain = next(chain for chain in design["aliases"]["two_factor_chains"] if "AB" in chain)
 display(Markdown(exercises.numbered([
     exercises.effect_by_hand_answer(at_level[1], at_level[-1], huber_effect["estimate"]),
-    exercises.aliases_answer(letters[huber], design["aliases"]["main"][letters[huber]], design["defining_relation"],
-                             ("AB", "CE"), chain, len(design["cells"])),
+    exercises.aliases_answer(letters[huber], design["aliases"]["main"][letters[huber]],
+                             design["defining_relation"], ("AB", "CE"), chain,
+                             len(design["cells"])),
     exercises.holm_answer(len(final_effects), ALPHA, between)])))
 
 # %% [markdown]
 # ## Outputs for the report
 #
-# Plumbing, collapsed: gap.json and the gap study's LaTeX files, written by `pipeline/report_inputs.py`.
+# Plumbing, collapsed: gap.json and the gap study's LaTeX files, written by
+# `pipeline/report_inputs.py`.
 
 # %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
 report_inputs.write_gap_inputs(results_dir, summary)

@@ -46,13 +46,14 @@ results_dir = "../build/results"
 figures_dir = "../build/figures"
 replication_sizes = [5, 10, 15, 25]  # seeds per draw (phase2_plan.REPLICATION_SIZES)
 replication_draws = 1000  # pairs of draws per size (phase2_plan.REPLICATION_DRAWS)
-phase2_seeds = 0  # 0: the plan's runs; more: the smoke build's stand-in on that many seeds of its own
+# 0: the plan's runs; more: the smoke build's stand-in on that many seeds of its own
+phase2_seeds = 0
 
 # %%
 
 from IPython.display import Markdown, display
 
-from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan
+from pendulum_dqn.analysis import exercises, figures, narration, numbers, phase2_plan
 from pendulum_dqn.analysis.replication import replication
 from pendulum_dqn.pipeline import notebook_tables, results_page
 from pendulum_dqn.pipeline.notebooks import output_folder
@@ -66,13 +67,22 @@ planned = phase2_seeds == 0
 summary = phase2_summary(phase2, planned=planned, ablation=phase1, factorial=Study.load(gap_dir),
                          confirmation=Study.load(confirmation_dir))
 record = summary["provenance"]
-display(Markdown(
-    ("These are phase 2's planned runs." if planned else
-     "**A smoke build**: the plan's arms on seeds that are not phase 2's, at a tiny size. Nothing here is a "
-     "verdict of the study.") + "\n\n"
-    + f"Seeds per arm: {', '.join(f'{arm} {n}' for arm, n in summary['seeds'].items())}. "
-    + f"Plan committed at {', '.join(c[:9] for c in record['plan_commits']) or 'no recorded commit'}; "
-    + f"runs trained at {', '.join(f'{c[:9]} ({n} runs)' for c, n in record['trained_at_commits'].items()) or '—'}."))
+which = ("These are phase 2's planned runs." if planned else
+         "**A smoke build**: the plan's arms on seeds that are not phase 2's, at a tiny size. "
+         "Nothing here is a verdict of the study.")
+seeds = ", ".join(f"{arm} {n}" for arm, n in summary["seeds"].items())
+plan_commits = ", ".join(commit[:9] for commit in record["plan_commits"]) or "no recorded commit"
+trained_at = ", ".join(f"{commit[:9]} ({n} runs)"
+                       for commit, n in record["trained_at_commits"].items())
+display(Markdown(f"{which}\n\nSeeds per arm: {seeds}. Plan committed at {plan_commits}; runs "
+                 f"trained at {trained_at or '—'}."))
+
+# %% [markdown]
+# A rule with two thresholds decides "holds" only when the interval lies above the first and "does
+# not hold" only when it lies below the second; between them it is inconclusive. For the share of
+# the optimum the two differ because the optimum is known only within a range: "holds" asks for
+# 95% of its upper end (the extrapolated optimum plus its error bound), "does not hold" for 95% of
+# its lower end (the return of a feasible policy, which no optimum can be below).
 
 # %%
 display(Markdown(notebook_tables.pilot_table(summary["tests"], summary["power"])))
@@ -93,7 +103,8 @@ display(Markdown(notebook_tables.verdict_table(summary["tests"])))
 display(Markdown(narration.adjusted_verdicts_sentence(summary["tests"], phase2_plan.ALPHA)))
 erratic = next(test for test in summary["tests"] if test["id"] == "TargetErraticEarly")
 pilot = next(entry for entry in summary["power"] if entry["id"] == "TargetErraticEarly")
-display(Markdown(narration.erratic_measures_sentence(phase1, pilot["pilot_estimate"], erratic["measured"])))
+display(Markdown(narration.erratic_measures_sentence(phase1, pilot["pilot_estimate"],
+                                                     erratic["measured"])))
 
 # %% [markdown]
 # Every arm's final scores: each dot a seed, the bar its mean with the 95% t-interval, the shaded
@@ -101,10 +112,11 @@ display(Markdown(narration.erratic_measures_sentence(phase1, pilot["pilot_estima
 # with 95% of it (dotted).
 
 # %%
-course_levels = {test.arms[0]: test.rule.target for test in phase2_plan.TESTS  # the course's "roughly x"
+course_levels = {test.arms[0]: test.rule.target for test in phase2_plan.TESTS  # "roughly x"
                  if test.family == "course" and len(test.arms) == 1}
-figures.levels_plot({arm: phase2.scores(arm, "final") for arm in phase2.groups}, claimed=course_levels,
-                    margin=summary["margin"], optimum=phase2_plan.OPTIMUM, target_share=phase2_plan.TARGET_SHARE,
+final_scores = {arm: phase2.scores(arm, "final") for arm in phase2.groups}  # (S,) each
+figures.levels_plot(final_scores, claimed=course_levels, margin=summary["margin"],
+                    optimum=phase2_plan.OPTIMUM, target_share=phase2_plan.TARGET_SHARE,
                     out=figures_dir / "phase2-levels")
 
 # %% [markdown]
@@ -115,8 +127,9 @@ figures.levels_plot({arm: phase2.scores(arm, "final") for arm in phase2.groups},
 
 # %%
 closed = summary["gap_closed"]
-display(Markdown(f"The confirmed cell closes {numbers.percent(closed['estimate'])}% of the course cell's gap "
-                 f"(95% interval {numbers.percent(closed['ci95'][0])}% to {numbers.percent(closed['ci95'][1])}%, "
+low, high = closed["ci95"]
+display(Markdown(f"The confirmed cell closes {numbers.percent(closed['estimate'])}% of the course "
+                 f"cell's gap (95% interval {numbers.percent(low)}% to {numbers.percent(high)}%, "
                  f"{closed['seeds']} seeds)."))
 
 # %% [markdown]
@@ -158,12 +171,14 @@ display(Markdown(notebook_tables.readout_table(readout)))
 
 # %%
 replicated = replication(phase1, phase2, sizes=tuple(replication_sizes), draws=replication_draws)
-figures.replication_plot(replicated["rows"], out=figures_dir / "replication")  # the report's: two protocols
+# the report's: two protocols
+figures.replication_plot(replicated["rows"], out=figures_dir / "replication")
 skipped = replicated["skipped_sizes"]  # sizes too large for two disjoint draws from the pool
 display(Markdown(f"{replicated['pool_seeds']} pool seeds; sizes {replicated['sizes']}"
-                 + (f" (skipped, too few seeds for two disjoint draws: {skipped})" if skipped else "")
-                 + f"; {replicated['draws']} pairs of draws each."))
-figures.replication_plot(replicated["rows"], protocols=("t/final/holm",))  # the plan's protocol alone
+                 + (f" (skipped, too few seeds for two disjoint draws: {skipped})"
+                    if skipped else "") + f"; {replicated['draws']} pairs of draws each."))
+# the plan's protocol alone
+figures.replication_plot(replicated["rows"], protocols=("t/final/holm",))
 
 # %% [markdown]
 # The figure draws the plan's protocol (the mean's t-interval on the final score, under Holm):
@@ -191,15 +206,13 @@ display(Markdown(results_page.replication_sentence(replicated)))
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 moved = [test for test in summary["tests"] if test["verdict_unadjusted"] != test["verdict"]]
-display(Markdown("\n".join([
-    f"1. About √({closed['seeds']}/5) ≈ {numbers.plain((closed['seeds'] / 5) ** 0.5, 1)} times as wide, since an "
-    "interval's width shrinks as 1/√n (a little more, since the t quantile and the bootstrap's own noise grow at "
-    "small n).",
-    "2. " + narration.readout_answer(readout["arms"].get("standard", {}), phase2_plan.OPTIMUM),
-    "3. " + (f"Take \"{moved[0]['claim']}\": its adjusted p-value is {numbers.p_value(moved[0]['p_holm'])}. It "
-             f"would have had to be at most α = {numbers.setting(phase2_plan.ALPHA)}: Holm multiplies the smallest "
-             "p-value of a family by its number of tests, the next by one fewer, and so on."
-             if moved else "No verdict here was moved by Holm's adjustment.")])))
+widening = (closed["seeds"] / 5) ** 0.5  # an interval's width goes as 1/√n
+display(Markdown(exercises.numbered([
+    f"About √({closed['seeds']}/5) ≈ {numbers.plain(widening, 1)} times as wide, since an "
+    "interval's width shrinks as 1/√n (a little more, since the t quantile and the bootstrap's "
+    "own noise grow at small n).",
+    narration.readout_answer(readout["arms"].get("standard", {}), phase2_plan.OPTIMUM),
+    exercises.holm_moved_answer(moved[0] if moved else None, phase2_plan.ALPHA)])))
 
 # %% [markdown]
 # Plumbing, collapsed: phase2.json and replication.json, which notebook 07 reads.

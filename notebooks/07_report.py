@@ -48,15 +48,18 @@ study = Study.load(study_dir)
 tabular = Study.load(Path(baselines_dir) / Q_LEARNING)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 gap = json.loads((results_dir / "gap.json").read_text())
-extension = load_extension(extension_dir, study)  # None unless `reproduce --extend` trained it with this code
-summary = report_inputs.report_summary(study_summary(study, tabular, optimal, gap, extension), results_dir,
-                                       Path(baselines_dir) / "finite-horizon.npz")  # with 05's and 06's results
+# None unless `reproduce --extend` trained it with this code
+extension = load_extension(extension_dir, study)
+phase1 = study_summary(study, tabular, optimal, gap, extension)
+# with 05's and 06's results, and the 100-step optimum (notebook 03)
+summary = report_inputs.report_summary(phase1, results_dir,
+                                       Path(baselines_dir) / "finite-horizon.npz")
 
 # %% [markdown]
 # ## What the study found
 #
-# Phase 2's confirmatory verdicts first, then phase 1's exploratory findings, each sentence generated
-# from `summary.json`.
+# Phase 2's confirmatory verdicts first, then phase 1's exploratory findings, each sentence
+# generated from `summary.json`.
 
 # %%
 display(Markdown(findings.overview(summary)))
@@ -69,9 +72,9 @@ display(Markdown(findings.overview(summary)))
 # validation states) for scale.
 
 # %%
-figures.ablation_plot(study, baselines=tabular,
-                      optimum={"discounted": optimal.eval_discounted_return.mean(),
-                               "undiscounted": optimal.eval_return.mean()},
+optimal_returns = {"discounted": optimal.eval_discounted_return.mean(),  # on the validation states
+                   "undiscounted": optimal.eval_return.mean()}
+figures.ablation_plot(study, baselines=tabular, optimum=optimal_returns,
                       out=figures_dir / "ablation")
 
 # %% [markdown]
@@ -81,7 +84,8 @@ figures.ablation_plot(study, baselines=tabular,
 # evaluations" is the mean of the last tenth of the validation curve (the *tail*).
 
 # %%
-columns = {**ablation_summaries(study), **ablation_summaries(tabular), "optimal": optimal_columns(optimal)}
+columns = {**ablation_summaries(study), **ablation_summaries(tabular),
+           "optimal": optimal_columns(optimal)}
 display(Markdown(ablation_table_markdown(columns)))
 display(Markdown(narration.ablation_sentence(summary)))
 
@@ -95,17 +99,18 @@ from pendulum_dqn.analysis.views import representative_run, run_view
 views = [run_view(representative_run(study, variant)) for variant in study.groups]
 swings = {view.name: view.example_rollout() for view in views}
 display(Image(filename=figures.pendulum_animation(swings, figures_dir / "ablation-swing.gif")))
-display(Markdown(" ".join(narration.trajectory_sentence(rollout, name) for name, rollout in swings.items())))
+for name, rollout in swings.items():
+    display(Markdown(narration.trajectory_sentence(rollout, name)))
 
 # %% [markdown]
 # ## What each variant learned, beside the optimum
 #
-# The same median seeds' greedy torque and value $V(s) = \max_a Q(s, a)$ over the state space, then
-# tabular Q-learning's median seed (notebook 03) and the optimal controller's, on notebook 04's shared
-# colour scales. The table reads each map against
-# the optimum's: the share of states at full torque (the optimum is close to bang-bang), the share
-# where the torque pushes the same way as the optimum's, the largest value (above 1/(1 − γ) = 20 is an
-# overestimate) and the median distance from V*.
+# The same median seeds' greedy torque and value $V(s) = \max_a Q(s, a)$ over the state space,
+# then tabular Q-learning's median seed (notebook 03) and the optimal controller's, on notebook
+# 04's shared colour scales. The table reads each map against the optimum's: the share of states
+# at full torque (the optimum is close to bang-bang), the share where the torque pushes the same
+# way as the optimum's, the largest value (above 1/(1 − γ) is an overestimate) and the median
+# distance from V*.
 
 # %%
 from pendulum_dqn.analysis.evaluation import StateGrid
@@ -120,12 +125,15 @@ maps = {view.name: (view.torque_map(grid), view.value_map(grid))  # (101, 101) e
 optimal_torques, optimal_values = maps[optimal_agent.name]
 display(figures.policy_heatmap({name: torques for name, (torques, _) in maps.items()}, grid))
 display(figures.value_heatmap({name: values for name, (_, values) in maps.items()}, grid))
-display(Markdown(markdown(
-    ["policy", "full torque", "same direction as the optimum", "largest V", "median |V − V*|"],
-    [[name, f"{numbers.percent(full_torque_share(torques))}%",
-      f"{numbers.percent(np.mean(np.sign(torques) == np.sign(optimal_torques)))}%",
-      numbers.plain(float(values.max())), numbers.plain(float(np.median(np.abs(values - optimal_values))))]
-     for name, (torques, values) in maps.items()])))
+rows = []
+for name, (torques, values) in maps.items():
+    same_direction = np.mean(np.sign(torques) == np.sign(optimal_torques))
+    distance = np.median(np.abs(values - optimal_values))  # from V*, over the map's states
+    rows.append([name, f"{numbers.percent(full_torque_share(torques))}%",
+                 f"{numbers.percent(same_direction)}%", numbers.plain(float(values.max())),
+                 numbers.plain(float(distance))])
+header = ["policy", "full torque", "same direction as the optimum", "largest V", "median |V − V*|"]
+display(Markdown(markdown(header, rows)))
 
 # %% [markdown]
 # ## The course report's claims
@@ -171,16 +179,18 @@ display(Markdown(findings.effects_sentence(effects)))
 
 # %%
 panels = [{"title": variant, "episodes": study.eval_episodes(variant),
-           "curves": study.eval_curve(variant, discounted=True), "collapsed": summary["collapse"][variant]["collapsed"],
+           "curves": study.eval_curve(variant, discounted=True),
+           "collapsed": summary["collapse"][variant]["collapsed"],
            "collapse_episodes": summary["collapse"][variant]["episodes"]}
           for variant in ("standard", "no-replay-no-target") if variant in study.groups]
-figures.collapse_plot(panels, optimum=optimal.eval_discounted_return.mean(), out=figures_dir / "collapse")
+figures.collapse_plot(panels, optimum=optimal_returns["discounted"], out=figures_dir / "collapse")
 
 # %%
 display(Markdown(notebook_tables.collapse_table(summary["collapse"], study.groups)))
 training_episodes = study.runs["standard"][0].spec.config.episodes
 display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups) + " "
-                 + narration.late_collapse_sentence(summary["collapse"], training_episodes, study.groups)))
+                 + narration.late_collapse_sentence(summary["collapse"], training_episodes,
+                                                    study.groups)))
 
 # %% [markdown]
 # ## Inside a collapse (exploratory)
@@ -194,9 +204,10 @@ display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups) 
 
 # %%
 every = study.runs[study.groups[0]][0].spec.config.eval_every_episodes
-diagnostics = dict(every=every, optimum=optimal.eval_discounted_return.mean())
-figures.diagnostics_plot(summary["collapse_diagnostics"], **diagnostics, out=figures_dir / "diagnostics")  # report
-figures.diagnostics_plot(summary["collapse_diagnostics"], **diagnostics, wide=True)  # the same, across the notebook
+diagnostics = dict(every=every, optimum=optimal_returns["discounted"])
+runs = summary["collapse_diagnostics"]
+figures.diagnostics_plot(runs, **diagnostics, out=figures_dir / "diagnostics")  # the report's
+figures.diagnostics_plot(runs, **diagnostics, wide=True)  # the same, across the notebook
 
 # %%
 display(Markdown(notebook_tables.collapse_changes_table(summary["collapse_changes"])))
@@ -220,13 +231,13 @@ display(Markdown(narration.robustness_sentence(summary["verdict_robustness"], na
 # (Agarwal et al. 2021); the dashed line is the optimal controller on the same test states.
 
 # %%
-figures.performance_profile_plot({variant: study.scores(variant, "final") for variant in study.groups},
-                                 optimum=summary["optimal"]["test_discounted"],
+final_scores = {variant: study.scores(variant, "final") for variant in study.groups}  # (S,) each
+optimal_score = summary["optimal"]["test_discounted"]  # the optimal controller, on the test states
+figures.performance_profile_plot(final_scores, optimum=optimal_score,
                                  out=figures_dir / "performance-profile")
 
 # %%
-display(Markdown(narration.profile_sentence({variant: study.scores(variant, "final") for variant in study.groups},
-                                            summary["optimal"]["test_discounted"])))
+display(Markdown(narration.profile_sentence(final_scores, optimal_score)))
 
 # %% [markdown]
 # ## The extension (exploratory)
@@ -241,31 +252,34 @@ display(Markdown(narration.profile_sentence({variant: study.scores(variant, "fin
 from pendulum_dqn.analysis.extension import LONG_CELLS
 
 if summary["extension"] is None:
-    figures.remove_figure(figures_dir / "extension")  # a figure of an earlier extension must not outlive it
+    # a figure of an earlier extension must not outlive it
+    figures.remove_figure(figures_dir / "extension")
     display(Markdown("The extension was not run for this build (or was trained by other code)."))
 else:
     rows = summary["continuation"]
     display(Markdown(notebook_tables.continuation_table(rows)))
+    collapsed = {(row["variant"], row["seed"]): row["collapsed"] for row in rows}
     continued = [{"title": variant, "episodes": extension.eval_episodes(variant),
                   "curves": extension.eval_curve(variant, discounted=True),
-                  "collapsed": [next(r["collapsed"] for r in rows if r["variant"] == variant and r["seed"] == seed)
-                                for seed in extension.seeds(variant)]}
-                 for variant in dict.fromkeys(r["variant"] for r in rows)]
+                  "collapsed": [collapsed[variant, seed] for seed in extension.seeds(variant)]}
+                 for variant in dict.fromkeys(row["variant"] for row in rows)]
     figures.extension_plot(continued, summary["extension"]["long_runs"], labels=LONG_CELLS,
-                           optimum=optimal.eval_discounted_return.mean(), out=figures_dir / "extension")
+                           optimum=optimal_returns["discounted"], out=figures_dir / "extension")
 
 # %% [markdown]
 # ## Exercises
 #
-# Work each out first; the collapsed cell below computes the answers from `summary.json` and the runs
+# Work each out first; the collapsed cell below computes the answers from `summary.json` and the
+# runs
 # (click its bar to open it).
 #
 # 1. **Why adjust at all.** Six independent tests, each at α = 0.025 with no adjustment: what is the
 #    chance that at least one gives a false verdict when every null hypothesis is true?
-# 2. **How sure is a collapse rate?** Standard DQN collapses in some of its seeds (the collapse table).
-#    What is the 95% Clopper–Pearson interval on its collapse rate, and could a study of 10 seeds tell a
-#    rate like it from 0?
-# 3. **Reading the profile.** What share of each variant's seeds ends with a final test score above 10?
+# 2. **How sure is a collapse rate?** Standard DQN collapses in some of its seeds (the collapse
+#    table). What is the 95% Clopper–Pearson interval on its collapse rate, and could a study of 10
+#    seeds tell a rate like it from 0?
+# 3. **Reading the profile.** What share of each variant's seeds ends with a final test score above
+#    10?
 #    Check your reading of the performance profile against it.
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
@@ -275,8 +289,9 @@ from pendulum_dqn.analysis import exercises
 from pendulum_dqn.analysis.plan import ALPHA
 
 collapsed = summary["collapse"]["standard"]
-clopper_pearson = stats.binomtest(collapsed["count"], collapsed["n"]).proportion_ci(0.95, method="exact")
-above_ten = {variant: float(np.mean(study.scores(variant, "final") > 10)) for variant in study.groups}
+test = stats.binomtest(collapsed["count"], collapsed["n"])
+clopper_pearson = test.proportion_ci(0.95, method="exact")
+above_ten = {variant: float(np.mean(scores > 10)) for variant, scores in final_scores.items()}
 display(Markdown(exercises.numbered([
     exercises.family_answer(ALPHA, len(summary["claims"])),  # the family's tests
     exercises.collapse_rate_answer(collapsed["count"], collapsed["n"], clopper_pearson),
@@ -289,4 +304,5 @@ display(Markdown(exercises.numbered([
 # `pipeline/report_inputs.py`.
 
 # %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
-report_inputs.write_report_inputs(results_dir, summary, columns, optimal_standard_errors(optimal), timing(study))
+report_inputs.write_report_inputs(results_dir, summary, columns, optimal_standard_errors(optimal),
+                                  timing(study))

@@ -47,12 +47,13 @@ from pendulum_dqn.pipeline.sweep import grid, run_sweep
 # %%
 if not (Path(sweep_dir) / "manifest.json").exists():
     tiny = Path(sweep_dir).parent / "tiny-learning_rate"
-    display(Markdown(f"No sweep at `{sweep_dir}`: make one with `python -m pendulum_dqn sweep --set "
-                     f"learning_rate=3e-5,1e-4,3e-4 --seeds 5 --out {sweep_dir} --report`. Training a tiny one in "
-                     f"`{tiny}` instead."))
+    display(Markdown(f"No sweep at `{sweep_dir}`: make one with `python -m pendulum_dqn sweep "
+                     f"--set learning_rate=3e-5,1e-4,3e-4 --seeds 5 --out {sweep_dir} --report`. "
+                     f"Training a tiny one in `{tiny}` instead."))
     config = DQNConfig(episodes=30, eval_every_episodes=10, n_eval_states=20, n_test_states=100)
-    run_sweep(tiny, grid([("learning_rate", [3e-5, 1e-4, 3e-4])], ["standard"], 2, config), workers=1,
-              scheduler=None, log=lambda line: None, quiet=True, command=["notebooks/08_sweep.py (tiny)"])
+    cells_to_train = grid([("learning_rate", [3e-5, 1e-4, 3e-4])], ["standard"], 2, config)
+    run_sweep(tiny, cells_to_train, workers=1, scheduler=None, log=lambda line: None, quiet=True,
+              command=["notebooks/08_sweep.py (tiny)"])
     sweep_dir, figures_dir = tiny, tiny / "figures"
 figures_dir = output_folder(figures_dir)
 fields, cells = sweep_cells(sweep_dir)
@@ -65,7 +66,8 @@ display(Markdown(f"{len(cells)} cells (variant × grid cell) over the fields {',
 # fields, with the 95% t-interval over seeds (Patterson et al. 2023).
 
 # %%
-shown = [figures.sensitivity_plot(fields, cells, field, out=figures_dir / f"sensitivity-{field}") for field in fields]
+shown = [figures.sensitivity_plot(fields, cells, field, out=figures_dir / f"sensitivity-{field}")
+         for field in fields]
 shown[0]
 
 # %%

@@ -129,6 +129,18 @@ def holm_answer(tests: int, alpha: float, between: list[str]) -> str:
             f"the {tests}.")
 
 
+# notebook 06: phase 2
+
+def holm_moved_answer(test: dict | None, alpha: float) -> str:
+    """What a verdict that Holm's adjustment turned inconclusive would have needed of its adjusted
+    p-value; ``test`` one such test of phase 2's summary, None where there is none."""
+    if test is None:
+        return "No verdict here was moved by Holm's adjustment."
+    return (f"Take \"{test['claim']}\": its adjusted p-value is {numbers.p_value(test['p_holm'])}. It would "
+            f"have had to be at most α = {numbers.setting(alpha)}: Holm multiplies the smallest p-value of a "
+            "family by its number of tests, the next by one fewer, and so on.")
+
+
 # notebook 07: the report
 
 def family_answer(alpha: float, tests: int) -> str:
