@@ -27,6 +27,18 @@
 # ends with $|\dot\theta| > 15$, and $0$ otherwise. Episodes start at
 # $\theta \sim U[-\pi, \pi]$, $\dot\theta \sim U[-5, 5]$ and are truncated after 100 steps;
 # the task is discounted with $\gamma = 0.95$ as if it went on forever.
+#
+# **The notebooks, in order.** Each reads only what the ones before it made.
+#
+# 1. *The environment* (this one): the pendulum, its rewards and its simulator.
+# 2. *The agent*: DQN's loop, its replay buffer, target network and TD target, worked by hand.
+# 3. *The baselines*: tabular Q-learning, and the optimum every later result is read against.
+# 4. *The ablation*, one copy per variant: what removing replay or the target network does.
+# 5. *The gap study*: which of six changes to DQN move its score, in one factorial design.
+# 6. *Phase 2*: the course's claims and the gap study's pick, tested on fresh seeds by a plan
+#    written before those seeds were trained.
+# 7. *The report*: the findings together, phase 1's own exploratory tests beside phase 2's.
+# 8. *A sweep*: one hyperparameter's sensitivity, run on demand.
 
 # %% tags=["parameters"]
 n_check_states = 200

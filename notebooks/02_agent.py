@@ -25,27 +25,14 @@ seeds = 2
 figures_dir = "../build/figures"
 
 # %%
-import dataclasses
-import inspect
-
 import numpy as np
 import torch
 from IPython.display import Markdown, display
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
-from pendulum_dqn.agent.losses import LOSSES
-from pendulum_dqn.agent.network import initial_parameters, q_values
-from pendulum_dqn.agent.reference import reference_dqn
-from pendulum_dqn.agent.replay import BatchedReplay
-from pendulum_dqn.agent.schedules import epsilon_at
 from pendulum_dqn.analysis import figures, narration, numbers
-from pendulum_dqn.analysis.tables import markdown
 from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
-from pendulum_dqn.storage.study import Study
-from pendulum_dqn.training.protocol import RunSpec
-from pendulum_dqn.training.trainer import train
-from pendulum_dqn.training.update import next_state_values, td_loss
 
 figures_dir = output_folder(figures_dir)
 config = DQNConfig()
@@ -63,6 +50,10 @@ display(Markdown(notebook_tables.config_table(config, shown)))
 # seed. Its episode loop:
 
 # %%
+import inspect
+
+from pendulum_dqn.agent.reference import reference_dqn
+
 source = inspect.getsource(reference_dqn)
 loop = source[source.index("    for _ in range(config.episodes):"):]  # from the episodes' loop
 display(Markdown("```python\n" + loop + "```"))
@@ -72,6 +63,9 @@ display(Markdown("```python\n" + loop + "```"))
 # (the trainer's compiled kernel and this loop draw the same random numbers in the same order):
 
 # %%
+from pendulum_dqn.training.protocol import RunSpec
+from pendulum_dqn.training.trainer import train
+
 check = DQNConfig(episodes=3, eval_every_episodes=3)
 reference_run = reference_dqn(0, check)
 batched_run = train([RunSpec("standard", 0, check)])[0]
@@ -85,6 +79,8 @@ reference_run["train_return"]
 # of a batch holds its weights in one stacked tensor with a leading run axis.
 
 # %%
+from pendulum_dqn.agent.network import initial_parameters, q_values
+
 parameters = initial_parameters(np.random.default_rng(0), hidden_size=config.hidden_size,
                                 n_actions=31)
 {name: value.shape for name, value in parameters.items()}
@@ -100,6 +96,8 @@ parameters = initial_parameters(np.random.default_rng(0), hidden_size=config.hid
 # TD target below is computed by the network being trained.
 
 # %%
+from pendulum_dqn.agent.replay import BatchedReplay
+
 buffer = BatchedReplay([4], device=torch.device("cpu"))
 for step in range(6):
     buffer.add(torch.tensor([[step, 0.0]]), torch.tensor([step]), torch.tensor([float(step)]),
@@ -138,6 +136,8 @@ display(Markdown(narration.epsilon_sentence(config)))
 # reference loop above calls its own one-run form of the same loss.
 
 # %%
+from pendulum_dqn.training.update import next_state_values, td_loss
+
 hidden = 4
 online = {"w1": torch.zeros(1, 2, hidden), "b1": torch.zeros(1, 1, hidden),
           "w2": torch.zeros(1, hidden, hidden), "b2": torch.zeros(1, 1, hidden),
@@ -184,6 +184,9 @@ for name, values in bootstrap.items():
 # errors, by autograd:
 
 # %%
+from pendulum_dqn.agent.losses import LOSSES
+from pendulum_dqn.analysis.tables import markdown
+
 errors = torch.tensor([0.5, -0.7, 3.2, 10.0], requires_grad=True)
 rows = []
 for name in ("mse", "huber"):
@@ -215,6 +218,8 @@ display(Markdown(notebook_tables.words_table()))
 # kernel of `pendulum_dqn/training/native/`; see the README's Speed section).
 
 # %%
+from pendulum_dqn.storage.study import Study
+
 short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
 results = train([RunSpec(variant, seed, variant_config(variant, short))
                  for variant in ("standard", "no-replay") for seed in range(seeds)])
@@ -242,6 +247,8 @@ display(Markdown(narration.curves_sentence(tail, final, best, collapsed)
 # change breaks learning outright.
 
 # %%
+import dataclasses
+
 # try: dict(replay_capacity=128), dict(loss="huber"), dict(learning_rate=1e-3)
 trial = dict(target_period=1)
 base = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
@@ -255,8 +262,8 @@ display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's fin
 # %% [markdown]
 # ## Exercises
 #
-# Work each out by hand first; the collapsed cell below computes the answers with the package's own
-# functions (click its bar to open it).
+# Work each out by hand first; the collapsed cells below compute the answers with the package's
+# own functions (click a cell's bar to open it).
 #
 # 1. **The ring.** A buffer of capacity 3 receives the transitions of steps 0 to 4, as above. Which
 #    steps does it hold, and in which slots?
@@ -286,8 +293,22 @@ next_max = q_values(target, next_states).max(-1).values[0].numpy()  # (2,) max_a
 errors = rewards + 0.9 * next_max - q_taken  # (2,) the TD errors of the loss above
 # had the second transition ended the task, its target would be r alone
 ended_errors = rewards + 0.9 * next_max * np.array([1.0, 0.0]) - q_taken
-# 100 episodes of 100 steps
-random_actions = sum(epsilon_at(step, config) for step in range(100 * 100))
+loss_099 = float(td_loss(online, target, batch, gamma=0.99)[0])
+display(Markdown(exercises.numbered([
+    exercises.ring_answer(held),
+    exercises.targets_answer(loss_099, rewards, next_max, 0.99),
+    exercises.terminal_answer(float(np.mean(ended_errors ** 2)), ended_errors, errors)])))
+
+# %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+from pendulum_dqn.agent.schedules import epsilon_at
+
+epsilons = {5_000: epsilon_at(5_000, config), 20_000: epsilon_at(20_000, config)}
+random_actions = sum(epsilon_at(step, config) for step in range(100 * 100))  # 100 episodes
+display(Markdown(exercises.numbered([
+    exercises.exploration_answer(epsilons, config.epsilon_anneal_steps, 100, 100 * 100,
+                                 random_actions)], start=4)))
+
+# %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 # the online network chooses the action at s′, (1, 2, 1), and the target network values it
 chosen = q_values(online, next_states).argmax(-1, keepdim=True)
 chosen_values = q_values(target, next_states).gather(-1, chosen)[..., 0]  # (1, 2)
@@ -295,13 +316,6 @@ double_targets = batch[2] + 0.9 * chosen_values
 double_loss = float(td_loss(online, target, batch, gamma=0.9, double_q=True)[0])
 by_hand = float(np.mean((q_taken - double_targets[0].numpy()) ** 2))
 np.testing.assert_allclose(double_loss, by_hand, rtol=1e-6)
-loss_099 = float(td_loss(online, target, batch, gamma=0.99)[0])
-epsilons = {5_000: epsilon_at(5_000, config), 20_000: epsilon_at(20_000, config)}
 display(Markdown(exercises.numbered([
-    exercises.ring_answer(held),
-    exercises.targets_answer(loss_099, rewards, next_max, 0.99),
-    exercises.terminal_answer(float(np.mean(ended_errors ** 2)), ended_errors, errors),
-    exercises.exploration_answer(epsilons, config.epsilon_anneal_steps, 100, 100 * 100,
-                                 random_actions),
     exercises.double_q_answer(int(chosen[0, 0, 0]), float(chosen_values[0, 0]),
-                              double_targets[0].numpy(), double_loss, float(loss[0]))])))
+                              double_targets[0].numpy(), double_loss, float(loss[0]))], start=5)))

@@ -33,18 +33,12 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.agent.config import DQNConfig
-from pendulum_dqn.analysis import exercises, narration, numbers, phase2_plan
-from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown, markdown
-from pendulum_dqn.analysis.views import representative_run, run_view
-from pendulum_dqn.baselines.ceiling import truncation_bound
+from pendulum_dqn.analysis import narration, numbers
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.q_learning import GROUP
-from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_view
-from pendulum_dqn.env.dynamics import PendulumConfig
+from pendulum_dqn.baselines.results import load_optimal, optimal_columns
 from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
-from pendulum_dqn.pipeline.policy_figures import policy_figures
 from pendulum_dqn.storage.study import Study
 
 figures_dir = output_folder(figures_dir)
@@ -82,6 +76,9 @@ if limit is not None:
 # their runs).
 
 # %%
+from pendulum_dqn.analysis import phase2_plan
+from pendulum_dqn.analysis.tables import markdown
+
 expected_value = limit.limit if limit else optimal.expected_start_value[-1]  # E[V*(s₀)]
 controller = float(optimal.test_discounted_return.mean())  # 100 steps from each test state
 best = phase2_plan.PILOT_OPTIMUM  # backward induction on the full study's test states
@@ -94,6 +91,10 @@ display(Markdown(markdown(["the optimum", "what it is", "value", "its shares"], 
      numbers.significant(best), "phase 2's (06) and the report's"]])))
 
 # %%
+from pendulum_dqn.agent.config import DQNConfig
+from pendulum_dqn.baselines.ceiling import truncation_bound
+from pendulum_dqn.env.dynamics import PendulumConfig
+
 bound = truncation_bound(optimal.gamma, PendulumConfig().horizon)  # γ¹⁰⁰/(1 − γ)
 full = len(optimal.test_discounted_return) == DQNConfig().n_test_states  # the plan's test states?
 display(Markdown(f"The controller reaches {numbers.percent(controller / best, 1)}% of the 100-step "
@@ -112,6 +113,9 @@ display(Markdown(f"The controller reaches {numbers.percent(controller / best, 1)
 # the states that are about to spin, far below −10, take its bottom colour.
 
 # %%
+from pendulum_dqn.baselines.results import optimal_view
+from pendulum_dqn.pipeline.policy_figures import policy_figures
+
 optimal_agent_ = optimal_view(optimal)
 optimal_outputs = policy_figures(optimal_agent_, figures_dir / "optimal",
                                  grid_resolution=grid_resolution,
@@ -119,6 +123,8 @@ optimal_outputs = policy_figures(optimal_agent_, figures_dir / "optimal",
 optimal_outputs["policy"]
 
 # %%
+from pendulum_dqn.analysis.evaluation import StateGrid
+
 grid = StateGrid.regular(grid_resolution)
 optimal_torques = optimal_agent_.torque_map(grid)  # (101, 101) N·m
 display(Markdown(narration.torque_sentence(optimal_torques, "The optimal controller")))
@@ -152,6 +158,8 @@ display(Image(filename=optimal_outputs["animation"]))
 # The maps are of the seed with the median final score.
 
 # %%
+from pendulum_dqn.analysis.views import representative_run, run_view
+
 tabular_agent = run_view(representative_run(tabular, GROUP))
 tabular_outputs = policy_figures(tabular_agent, figures_dir / "q-learning",
                                  grid_resolution=grid_resolution,
@@ -235,6 +243,8 @@ display(Markdown(f"n = {n} seeds, mean {mean_text}, σ = {numbers.plain(sd)}, "
 #    100 steps, and why not E[V*(s₀)]?
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
+from pendulum_dqn.analysis import exercises
+
 display(Markdown(exercises.numbered([
     exercises.bang_bang_answer(optimal_torques, grid, PendulumConfig().upright_angle),
     "A cell's values change only when an update uses a transition from a state in it, so a "

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from pendulum_dqn.analysis import figures, narration, numbers, readouts
+from pendulum_dqn.analysis import figures, narration, numbers, phase2_plan, readouts
 from pendulum_dqn.analysis.ablation import group_collapse
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.results import load_optimal
@@ -44,9 +44,8 @@ figures_dir = output_folder(figures_dir)
 study = Study.load(study_dir)
 # value iteration's controller: notebook 03
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
-display(Markdown(f"*This copy reads `variant = \"{variant}\"`, which papermill set in the "
-                 "collapsed cell above the imports; the parameters cell shows the notebook's "
-                 "default.*\n\n"
+display(Markdown(f"**This copy: {variant}.** (The collapsed cell above the imports sets "
+                 "`variant`; the parameters cell keeps the notebook's default.)\n\n"
                  f"## {variant}: what it removes, and why\n\n" + narration.variant_why(variant)))
 
 # %% [markdown]
@@ -67,6 +66,12 @@ share = final.mean() / optimal_score
 display(Markdown(f"{variant}'s mean final score, {numbers.plain(final.mean())}, is "
                  f"{numbers.percent(share)}% of the optimal controller's "
                  f"{numbers.plain(optimal_score)} on the same test states."))
+# the course's claims of this variant, as phase 2's plan words them
+claims = [f"“{test.claim}”" for test in phase2_plan.TESTS
+          if test.family == "course" and variant in test.arms]
+display(Markdown(f"The course's report claims of this variant: {'; '.join(claims)}. Phase 2 "
+                 "(notebook 06) tests each on fresh seeds." if claims else
+                 "The course's report makes no claim about this variant."))
 
 # %% [markdown]
 # The variants of the ablation train on the same seeds, so a variant is compared with standard seed

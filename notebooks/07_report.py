@@ -34,12 +34,11 @@ import numpy as np
 from IPython.display import Image, Markdown, display
 
 from pendulum_dqn.analysis import figures, narration, numbers
-from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown, markdown
 from pendulum_dqn.baselines.q_learning import GROUP as Q_LEARNING
-from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
+from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline import findings, notebook_tables, report_inputs
 from pendulum_dqn.pipeline.notebooks import output_folder
-from pendulum_dqn.pipeline.summary import load_extension, timing
+from pendulum_dqn.pipeline.summary import load_extension
 from pendulum_dqn.pipeline.summary import summary as study_summary
 from pendulum_dqn.storage.study import Study
 
@@ -84,6 +83,9 @@ figures.ablation_plot(study, baselines=tabular, optimum=optimal_returns,
 # evaluations" is the mean of the last tenth of the validation curve (the *tail*).
 
 # %%
+from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
+from pendulum_dqn.baselines.results import optimal_columns, optimal_standard_errors
+
 columns = {**ablation_summaries(study), **ablation_summaries(tabular),
            "optimal": optimal_columns(optimal)}
 display(Markdown(ablation_table_markdown(columns)))
@@ -115,6 +117,7 @@ for name, rollout in swings.items():
 # %%
 from pendulum_dqn.analysis.evaluation import StateGrid
 from pendulum_dqn.analysis.readouts import full_torque_share
+from pendulum_dqn.analysis.tables import markdown
 from pendulum_dqn.baselines.results import optimal_view
 
 grid = StateGrid.regular(101)
@@ -304,5 +307,7 @@ display(Markdown(exercises.numbered([
 # `pipeline/report_inputs.py`.
 
 # %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
+from pendulum_dqn.pipeline.summary import timing
+
 report_inputs.write_report_inputs(results_dir, summary, columns, optimal_standard_errors(optimal),
                                   timing(study))

@@ -107,6 +107,7 @@ def test_the_readout_answer_reads_the_shortest_window_or_says_there_is_none():
 
 def test_the_answers_are_numbered_as_the_exercises():
     assert exercises.numbered(["a", "b"]) == "1. a\n2. b"
+    assert exercises.numbered(["e"], start=5) == "5. e"
 
 
 def test_the_ring_answer_names_the_steps_that_overwrote_the_oldest():

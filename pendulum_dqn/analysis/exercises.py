@@ -18,9 +18,9 @@ from .evaluation import StateGrid
 from .readouts import full_torque_share, late_loss
 
 
-def numbered(answers: list[str]) -> str:
-    """The answers as a Markdown list numbered as the exercises are."""
-    return "\n".join(f"{number}. {answer}" for number, answer in enumerate(answers, start=1))
+def numbered(answers: list[str], start: int = 1) -> str:
+    """The answers as a Markdown list numbered as the exercises are, the first ``start``."""
+    return "\n".join(f"{number}. {answer}" for number, answer in enumerate(answers, start=start))
 
 
 # notebook 01: the environment
