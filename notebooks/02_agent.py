@@ -203,13 +203,14 @@ display(Markdown(f"On the two transitions worked above the Huber loss is "
                  f"{numbers.significant(float(loss[0]))}."))
 
 # %% [markdown]
-# ## Words used from here on
+# ## Words a run is read with
 #
 # The short run below already uses two of them. Each is defined once, here, with the numbers the
-# study's two plans give it; the notebooks after this one use them in these senses only.
+# study's plan gives it; the notebooks after this one use them in these senses only (05 adds the
+# words of a test, 06 phase 2's measures).
 
 # %%
-display(Markdown(notebook_tables.words_table()))
+display(Markdown(notebook_tables.words_table("training")))
 
 # %% [markdown]
 # ## A short training run

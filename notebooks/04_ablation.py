@@ -84,18 +84,28 @@ display(Markdown(f"The course's report claims of this variant: {'; '.join(claims
 
 # %%
 from pendulum_dqn.analysis.claims import paired
+from pendulum_dqn.analysis.statistics import t_interval
 
 # this variant, and standard where it is another
 compared = list(dict.fromkeys([variant, "standard"]))
-collapsed = {name: group_collapse(study, name) for name in compared}
+collapsed = {name: group_collapse(study, name) for name in compared}  # count of n seeds, each
 if variant == "standard":
-    count, seeds = collapsed["standard"]["count"], collapsed["standard"]["n"]
-    display(Markdown(f"This is standard itself: {count} of {seeds} seeds collapse. The other "
-                     "variants' notebooks set their scores against these."))
+    display(Markdown(f"This is standard itself: {collapsed[variant]['count']} of "
+                     f"{collapsed[variant]['n']} seeds collapse. The other variants' notebooks set "
+                     "their scores against these."))
 else:
-    # (S,) each, the same seeds
-    scores, standard_scores = paired(study, variant, "standard", score="final")
-    display(Markdown(narration.paired_sentence(variant, scores, standard_scores, collapsed)))
+    scores, standard_scores = paired(study, variant, "standard", score="final")  # (S,) same seeds
+    difference = scores - standard_scores  # (S,) seed by seed
+    low, high = t_interval(difference)
+    side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
+    spreads = [numbers.plain(np.std(values, ddof=1)) for values in (scores, standard_scores)]
+    counts = [f"{collapsed[name]['count']} of {collapsed[name]['n']}" for name in compared]
+    display(Markdown(f"Against standard on the {len(difference)} seeds they share, {variant} "
+                     f"differs by {numbers.signed(difference.mean())} [{numbers.signed(low)}, "
+                     f"{numbers.signed(high)}], an interval {side} 0. Its seeds spread by "
+                     f"σ = {spreads[0]} (standard's {spreads[1]}), and {counts[0]} collapse "
+                     f"(standard's {counts[1]}). A reading, not a test: 06 and 07 test the "
+                     "claims."))
 
 # %% [markdown]
 # ## The expectation, read against the runs

@@ -79,6 +79,15 @@ display(Markdown(narration.design_sentence(design, ceiling)))
 display(Markdown(notebook_tables.factors_table(design)))
 
 # %% [markdown]
+# ## The words of a test
+#
+# From here on the notebooks decide claims. These words, with the numbers the plans give them,
+# are used in these senses only.
+
+# %%
+display(Markdown(notebook_tables.words_table("testing")))
+
+# %% [markdown]
 # ## Main effects on the three responses
 #
 # Effect = mean at "+" − mean at "−". Scores: 95% percentile interval and one-sided p-values

@@ -78,6 +78,12 @@ display(Markdown(f"{which}\n\nSeeds per arm: {seeds}. Plan committed at {plan_co
                  f"trained at {trained_at or '—'}."))
 
 # %% [markdown]
+# Phase 2's measures beside phase 1's, each defined once:
+
+# %%
+display(Markdown(notebook_tables.words_table("phase 2")))
+
+# %% [markdown]
 # A rule with two thresholds decides "holds" only when the interval lies above the first and "does
 # not hold" only when it lies below the second; between them it is inconclusive. For the share of
 # the optimum the two differ because the optimum is known only within a range: "holds" asks for

@@ -82,11 +82,14 @@ def test_the_bang_bang_answer_counts_the_limit_overall_and_where_it_balances():
     assert "uses the limit in 0% of those states" in text
 
 
-def test_the_words_table_has_two_cells_a_row():
+def test_the_words_table_has_two_cells_a_row_in_every_group_and_refuses_another():
     from pendulum_dqn.pipeline import notebook_tables
 
-    rows = notebook_tables.words_table().splitlines()
-    assert len(rows) > 10 and all(row.count("|") == 3 for row in rows)
+    for group in notebook_tables.WORD_GROUPS:
+        rows = notebook_tables.words_table(group).splitlines()
+        assert len(rows) >= 5 and all(row.count("|") == 3 for row in rows), group
+    with pytest.raises(ValueError, match="unknown group"):
+        notebook_tables.words_table("everything")
 
 
 def test_holms_changes_are_named_with_their_family_and_none_is_said_so():

@@ -44,24 +44,6 @@ def swing_up_sentence(steps: list[int | None]) -> str:
     return text + "."
 
 
-def paired_sentence(name: str, scores: np.ndarray, standard: np.ndarray, collapsed: dict[str, dict]) -> str:
-    """A variant's final scores against standard's on the same seeds, (S,) each in the same order: their mean
-    difference with its 95% t-interval, their spreads, and ``collapsed`` (``group_collapse``'s count of
-    each, by name: ``name`` and "standard")."""
-    from .statistics import t_interval
-
-    difference = scores - standard
-    low, high = t_interval(difference)
-    side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
-    mine, theirs = collapsed[name], collapsed["standard"]
-    return (f"Against standard on the {len(difference)} seeds they share, {name} differs by "
-            f"{numbers.signed(difference.mean())} [{numbers.signed(low)}, {numbers.signed(high)}], an interval "
-            f"{side} 0. Its seeds spread by σ = {numbers.plain(np.std(scores, ddof=1))} (standard's "
-            f"{numbers.plain(np.std(standard, ddof=1))}), and {mine['count']} of {mine['n']} collapse (standard's "
-            f"{theirs['count']} of {theirs['n']}): read the expectation above against these. A reading, not a "
-            "test: 06 and 07 test the claims.")
-
-
 def two_shares_sentence(gap: dict, phase2: dict, optimum: float) -> str:
     """Why phase 1's and phase 2's verdicts on "the confirmed cell reaches 95% of the optimum" can differ:
     their denominators, seeds and test states. ``gap``: summary.json's gap study; ``phase2``: its phase 2;

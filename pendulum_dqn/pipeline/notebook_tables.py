@@ -161,35 +161,46 @@ def refinement_table(optimal) -> str:
                                                             changes, optimal.test_lookahead_discounted)])
 
 
-def words_table() -> str:
-    """The words the later notebooks use, each defined once, with the numbers that define them taken from the
+WORD_GROUPS = ("training", "testing", "phase 2")
+"""The groups of ``words_table``, each shown where a reader first needs it: 02 (training), 05 (testing) and
+06 (phase 2's measures)."""
+
+
+def words_table(group: str) -> str:
+    """The words of one of WORD_GROUPS, each defined once, with the numbers that define them taken from the
     two plans (analysis/plan.py for phase 1, analysis/phase2_plan.py for phase 2)."""
     from ..analysis import phase2_plan, plan
 
-    rows = [
-        ["*checkpoint*", "a run's weights at the evaluation where its greedy validation return was highest"],
-        ["*final* weights", "a run's weights at the end of training"],
-        ["*collapse* (phase 1)", f"the final weights score more than Δ = {numbers.setting(plan.COLLAPSE_MARGIN)} "
-         "below the checkpoint on the test states: a good policy found and lost"],
-        ["*collapse* (phase 2)", f"the mean of the last {phase2_plan.COLLAPSE_LAST} evaluations lies more than "
-         f"{numbers.setting(phase2_plan.COLLAPSE_MARGIN)} below the best mean of {phase2_plan.COLLAPSE_LAST} "
-         "successive ones: a fall that lasts, not a dip at the last evaluation"],
-        ["*instability* (phase 1)", "the mean absolute change of the validation score between successive "
-         "evaluations; a rise from learning counts too"],
-        ["*fluctuation* (phase 2)", "the mean distance of the validation curve from its running median over "
-         f"{phase2_plan.FLUCTUATION_WINDOW} evaluations; a steady rise leaves it at 0"],
-        ["δ, the margin", "how close counts as \"roughly\" or \"similar\": ± " + (
-            f"{numbers.setting(plan.MARGIN)} in discounted return, in both plans" if plan.MARGIN == phase2_plan.MARGIN
-            else f"{numbers.setting(plan.MARGIN)} in phase 1 and {numbers.setting(phase2_plan.MARGIN)} in phase 2")],
-        ["*holds*, *does not hold*, *inconclusive*", "a claim's verdict: its 95% interval lies on the claim's side "
-         "of its rule, on the other side, or across it; a test whose Holm-adjusted p-value is above α is "
-         "inconclusive too"],
-        ["Holm's adjustment", f"p-values raised for the number of tests in a family, so that the chance of any "
-         f"false verdict in it stays at α = {numbers.setting(phase2_plan.ALPHA)}"],
-        ["power, MDE", f"the chance a test decides a true effect of a given size (the plans ask "
-         f"{numbers.setting(phase2_plan.TARGET_POWER)}); the MDE is the smallest effect decided with that power"],
-        ["the optimum", "the mean over the test states of the 100-step optimal return (backward induction): the "
-         "best any policy can do there. Notebook 03 sets it beside the optimal controller's return and E[V*(s₀)], "
-         "and says which share divides by which"],
-    ]
+    if group not in WORD_GROUPS:
+        raise ValueError(f"unknown group of words {group!r}; choose from {', '.join(WORD_GROUPS)}")
+    margin = (f"{numbers.setting(plan.MARGIN)} in discounted return, in both plans" if plan.MARGIN == phase2_plan.MARGIN
+              else f"{numbers.setting(plan.MARGIN)} in phase 1 and {numbers.setting(phase2_plan.MARGIN)} in phase 2")
+    rows = {
+        "training": [
+            ["*checkpoint*", "a run's weights at the evaluation where its greedy validation return was highest"],
+            ["*final* weights", "a run's weights at the end of training"],
+            ["*collapse*", f"the final weights score more than Δ = {numbers.setting(plan.COLLAPSE_MARGIN)} below "
+             "the checkpoint on the test states: a good policy found and lost (phase 1's rule; phase 2 asks for "
+             "a fall that lasts)"],
+            ["the optimum", "the best any policy can do from the test states; notebook 03 gives the three numbers "
+             "called so, and which share divides by which"]],
+        "testing": [
+            ["δ, the margin", f"how close counts as \"roughly\" or \"similar\": ± {margin}"],
+            ["*holds*, *does not hold*, *inconclusive*", "a claim's verdict: its 95% interval lies on the claim's "
+             "side of its rule, on the other side, or across it; a test whose Holm-adjusted p-value is above α "
+             "is inconclusive too"],
+            ["Holm's adjustment", "p-values raised for the number of tests in a family, so that the chance of any "
+             f"false verdict in it stays at α = {numbers.setting(phase2_plan.ALPHA)}"],
+            ["power, MDE", "the chance a test decides a true effect of a given size (the plans ask "
+             f"{numbers.setting(phase2_plan.TARGET_POWER)}); the MDE is the smallest effect decided with that "
+             "power"]],
+        "phase 2": [
+            ["*collapse* (phase 2)", f"the mean of the last {phase2_plan.COLLAPSE_LAST} evaluations lies more than "
+             f"{numbers.setting(phase2_plan.COLLAPSE_MARGIN)} below the best mean of {phase2_plan.COLLAPSE_LAST} "
+             "successive ones: a fall that lasts, not a dip at the last evaluation"],
+            ["*instability* (phase 1)", "the mean absolute change of the validation score between successive "
+             "evaluations; a rise from learning counts too"],
+            ["*fluctuation* (phase 2)", "the mean distance of the validation curve from its running median over "
+             f"{phase2_plan.FLUCTUATION_WINDOW} evaluations; a steady rise leaves it at 0"]],
+    }[group]
     return markdown(["word", "what it means here"], rows)
