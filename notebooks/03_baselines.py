@@ -41,6 +41,8 @@ from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.storage.study import Study
 
+# %%
+# the tabular runs and the optimal controller, saved by the baselines' stage
 figures_dir = output_folder(figures_dir)
 tabular = Study.load(Path(baselines_dir) / GROUP)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")

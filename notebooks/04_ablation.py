@@ -40,9 +40,10 @@ from pendulum_dqn.baselines.results import load_optimal
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.storage.study import Study
 
+# %%
+# the study's runs and the optimal controller (notebook 03)
 figures_dir = output_folder(figures_dir)
 study = Study.load(study_dir)
-# value iteration's controller: notebook 03
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 display(Markdown(f"**This copy: {variant}.** (The collapsed cell above the imports sets "
                  "`variant`; the parameters cell keeps the notebook's default.)\n\n"

@@ -52,6 +52,8 @@ from pendulum_dqn.pipeline.study_definition import confirmation_cell
 from pendulum_dqn.pipeline.summary import finite
 from pendulum_dqn.storage.study import Study
 
+# %%
+# the factorial's runs, the confirmation's, and what the gap study makes of them
 figures_dir, results_dir = output_folder(figures_dir), output_folder(results_dir)
 factorial = Study.load(gap_dir)
 confirmation = Study.load(confirmation_dir)

@@ -61,6 +61,8 @@ from pendulum_dqn.pipeline.phase2_report import phase2_summary
 from pendulum_dqn.pipeline.summary import finite, write_summary
 from pendulum_dqn.storage.study import Study
 
+# %%
+# phase 2's runs, decided by its plan, beside phase 1's
 results_dir, figures_dir = output_folder(results_dir), output_folder(figures_dir)
 phase2, phase1 = Study.load(phase2_dir), Study.load(study_dir)
 planned = phase2_seeds == 0

@@ -42,6 +42,8 @@ from pendulum_dqn.pipeline.summary import load_extension
 from pendulum_dqn.pipeline.summary import summary as study_summary
 from pendulum_dqn.storage.study import Study
 
+# %%
+# phase 1's runs, the baselines, and 05's and 06's results
 figures_dir, results_dir = output_folder(figures_dir), output_folder(results_dir)
 study = Study.load(study_dir)
 tabular = Study.load(Path(baselines_dir) / Q_LEARNING)  # the tabular runs, in DQN's run format
@@ -153,7 +155,9 @@ display(Markdown(markdown(header, rows)))
 # example "more erratic early in training" rather than "more erratic"), a second family added
 # after the data under its own Holm adjustment. The two families read the course two ways, and
 # neither overrides the other; phase 2 (06), on fresh seeds, decides the plan's version, and its
-# verdicts are the ones the study stands by.
+# verdicts are the ones the study stands by. "More erratic" is measured here by phase 1's
+# *instability* (defined in 06's table of measures): over the second half of training in the
+# plan's family, as its plan declared, and over the first half in the course-worded one.
 
 # %%
 display(Markdown(notebook_tables.claims_table(summary["claims"] + summary["claims_worded"])))
