@@ -45,9 +45,8 @@ from pendulum_dqn.storage.study import Study
 figures_dir = output_folder(figures_dir)
 study = Study.load(study_dir)
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
-display(Markdown(f"**This copy: {variant}.** (The collapsed cell above the imports sets "
-                 "`variant`; the parameters cell keeps the notebook's default.)\n\n"
-                 f"## {variant}: what it removes, and why\n\n" + narration.variant_why(variant)))
+display(Markdown(f"**This copy: {variant}.**\n\n## {variant}: what it removes, and why\n\n"
+                 + narration.variant_why(variant)))
 
 # %% [markdown]
 # ## Its scores
@@ -203,6 +202,11 @@ else:
 display(Markdown(f"The learned policy applies full torque in {numbers.percent(learned)}% of the "
                  f"map's states, the optimal controller in {numbers.percent(optimal_share)}%: the "
                  f"learned policy is {reading}."))
+if learned < optimal_share - 0.25 and share >= 0.85:  # far from bang-bang, yet near the optimum
+    display(Markdown(f"Yet its seeds' final scores reach {numbers.percent(share)}% of the "
+                     "optimal controller's: policies that push very differently can earn nearly "
+                     "the same return, since the return counts where the pendulum goes, not how "
+                     "hard it is pushed there."))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
@@ -294,11 +298,12 @@ display(Image(filename=outputs["animation"]))
 # ## Try it
 #
 # Change `trial` and run the cell again: it trains this variant as the study does and once more
-# with the change, on the same two seeds and for a few dozen episodes only. Give the variant back
-# what it removes (no-target: `target_period=100`; no-replay: `replay_capacity=10_000`), or try
-# `learning_rate=3e-4` or `loss="huber"` (two of the gap study's factors). At this length learning
-# has barely begun, so expect the two to differ by about as much as two seeds differ; the study's
-# 1,000 episodes and its tests (06, 07) are what separate them.
+# with the change, on the same two seeds and for a few dozen episodes only. Give an ablated variant
+# back what it removes (no-target: `target_period=100`; no-replay: `replay_capacity=10_000`), take
+# it away from standard (`target_period=1`, `replay_capacity=128`), or try `learning_rate=3e-4` or
+# `loss="huber"` (two of the gap study's factors). At this length learning has barely begun, so
+# expect the two to differ by about as much as two seeds differ; the study's full-length runs and
+# its tests (06, 07) are what separate them.
 
 # %%
 import dataclasses
