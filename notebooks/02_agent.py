@@ -236,6 +236,16 @@ display(Markdown(narration.curves_sentence(tail, final, best, collapsed)
                  + f" ({episodes} episodes only: a check that training runs, not a result)."))
 
 # %% [markdown]
+# **How a sentence is made.** A sentence these notebooks print about a result comes from the cell
+# itself or from a short function of `pendulum_dqn/analysis/narration.py`, given the numbers the
+# cell computes in view (a few are given an episode or a run to read). Each comparison it makes is
+# an `if` on those numbers, so the sentence changes with them and cannot contradict them. The one
+# just used:
+
+# %%
+display(Markdown("```python\n" + inspect.getsource(narration.curves_sentence) + "```"))
+
+# %% [markdown]
 # ## Try it
 #
 # Change one field of `trial` below and run the cell again: `target_period=1` removes the target
