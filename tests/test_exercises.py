@@ -146,3 +146,46 @@ def test_the_collapse_rate_answer_says_whether_ten_seeds_would_see_one():
 
 def test_the_family_answer_is_the_chance_of_any_false_verdict():
     assert exercises.family_answer(0.025, 6).startswith("1 − (1 − 0.025)^6 = 0.141")
+
+
+def test_the_free_fall_answer_says_whether_the_fall_earns_the_penalty():
+    from pendulum_dqn.env.dynamics import PendulumConfig
+
+    pendulum = PendulumConfig()
+    slow = exercises.free_fall_answer(pendulum, 6.26, 6.03)
+    assert "friction having taken a little" in slow and "Both are below 15" in slow
+    assert "a free fall earns the penalty" in exercises.free_fall_answer(pendulum, 16.0, 15.5)
+
+
+def test_the_best_return_answer_gives_both_sums():
+    text = exercises.best_return_answer(100, 0.95, (1 - 0.95 ** 100) / 0.05)
+    assert "= 19.88 over 100 steps" in text and "1/(1 − γ) = 20.00 forever" in text
+
+
+def test_the_terminal_and_exploration_answers_word_their_numbers():
+    text = exercises.terminal_answer(7.12, np.array([0.5, -2.0]), np.array([0.5, 0.7]))
+    assert text.startswith("7.120") and "error is 2.00 instead of 0.70" in text
+    text = exercises.exploration_answer({5_000: 0.47, 20_000: 0.05}, 10_000, 100, 10_000, 4_750.4)
+    assert "0.47 after 5,000 steps and 0.05 after 20,000 steps" in text and "about 4,750" in text
+
+
+def test_the_double_q_answer_names_the_chosen_action_and_both_losses():
+    text = exercises.double_q_answer(2, -1.0, np.array([0.1, -0.9]), 4.285, 5.365)
+    assert "picks action 2" in text and "targets are 0.10, −0.90" in text
+    assert "4.285, against 5.365 with the max" in text
+
+
+def test_the_effect_and_alias_answers_compute_what_they_state():
+    text = exercises.effect_by_hand_answer(np.array([12.0, 11.5]), np.array([11.0, 11.5]), 0.5)
+    assert text.startswith("11.75 − 11.25 = +0.50 over 2 and 2 runs")
+    text = exercises.aliases_answer("A", ["BCE", "DEF"], ["ABCE", "ADEF", "BCDF"], ("AB", "CE"), ["AB", "CE"], 16)
+    assert text.startswith("A = BCE = DEF: the defining relation I = ABCE = ADEF = BCDF") and \
+        "(AB = CE): in all 16 cells" in text
+
+
+def test_the_moved_verdict_and_profile_answers():
+    assert "No verdict here was moved" in exercises.holm_moved_answer(None, 0.025)
+    text = exercises.holm_moved_answer({"claim": "roughly 11", "p_holm": 0.127}, 0.025)
+    assert "\"roughly 11\"" in text and "at most α = 0.025" in text
+    assert exercises.profile_answer({"standard": 0.92, "no-replay": 0.4}, 10) == \
+        "standard 92%; no-replay 40%: the profile's height at τ = 10."
