@@ -2,8 +2,9 @@
 
 Each function words numbers a notebook has computed in view (or, for a few, reads them off the
 runs it is given), so a notebook's reading of its figure is recomputed with the figure and cannot
-drift from it. The quantities themselves are ``analysis.readouts``'. They describe; a verdict is
-stated only where a pre-declared test (``analysis.plan``) made it.
+drift from it. The quantities they word come from the notebooks' cells or from
+``analysis.readouts``. They describe; a verdict is stated only where a pre-declared test
+(``analysis.plan``) made it.
 """
 
 from __future__ import annotations
