@@ -215,15 +215,14 @@ display(Markdown(notebook_tables.words_table("training")))
 # %% [markdown]
 # ## A short training run
 #
-# Two variants and a few seeds, trained together in one call to `train` (on the CPU, the compiled
+# A few seeds of standard DQN, trained together in one call to `train` (on the CPU, the compiled
 # kernel of `pendulum_dqn/training/native/`; see the README's Speed section).
 
 # %%
 from pendulum_dqn.storage.study import Study
 
 short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
-results = train([RunSpec(variant, seed, variant_config(variant, short))
-                 for variant in ("standard", "no-replay") for seed in range(seeds)])
+results = train([RunSpec("standard", seed, short) for seed in range(seeds)])  # one batch
 short_study = Study.from_results(results)
 figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-run")
 

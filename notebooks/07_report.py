@@ -180,9 +180,10 @@ display(Markdown(findings.effects_sentence(effects)))
 # A run collapses when its final test score lies more than Δ = 1 below its checkpoint's.
 # Every seed's validation curve of standard DQN and of no-replay-no-target, the collapsed ones
 # in red with a cross where the validation score left its best for good (a run whose final
-# test score fell but whose validation score came back within Δ at the end has no cross). The red
-# lines need not be told apart: read how many there are, where their crosses fall in training,
-# and how far below the optimum's dashed line they end.
+# test score fell but whose validation score came back within Δ at the end has no cross). The
+# thin lines need not be told apart: the bold ones are each group's median, collapsed and kept.
+# Read how many crosses there are, where they fall in training, and how far the red median ends
+# below the grey one and the optimum's dashed line.
 
 # %%
 panels = [{"title": variant, "episodes": study.eval_episodes(variant),

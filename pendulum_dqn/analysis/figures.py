@@ -657,9 +657,15 @@ def effects_plot(effects: list[dict], *, titles: dict[str, str], out=None) -> Fi
     return save_figure(figure, out)
 
 
+MEDIAN_MIN_RUNS = 3
+"""The fewest runs of a group whose median ``collapse_plot`` draws: of two, a median is their mean."""
+
+
 def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None) -> Figure:
     """Every run's validation curve, one panel per group: runs that kept their policy in grey,
-    collapsed runs in red with a cross where their validation score left their best for good.
+    collapsed runs in red with a cross where their validation score left their best for good. Where a
+    group holds MEDIAN_MIN_RUNS runs or more, its median is drawn bold over its thin lines, so a panel
+    of many red lines still reads as two curves.
 
     Each panel: {title, episodes (V,), curves (S, V) validation scores, collapsed (S,) bool,
     collapse_episodes: per collapsed run, in order, its collapse episode or None}.
@@ -670,12 +676,15 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
     for axis, panel in zip(axes, panels):
         episodes, curves, collapsed = panel["episodes"], panel["curves"], np.asarray(panel["collapsed"])
         for curve in curves[~collapsed]:
-            axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=0.7)
+            axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=0.6)
         for curve, episode in zip(curves[collapsed], panel["collapse_episodes"]):
-            axis.plot(episodes, curve, color=colour, linewidth=0.6, alpha=0.8)
+            axis.plot(episodes, curve, color=colour, linewidth=0.5, alpha=0.5)
             if episode is not None:
                 at = int(np.flatnonzero(episodes == episode)[0])
                 axis.plot(episode, curve[at], marker="x", color=colour, markersize=4, zorder=5)  # above every curve
+        for runs, shade in ((curves[~collapsed], "#555555"), (curves[collapsed], colour)):
+            if len(runs) >= MEDIAN_MIN_RUNS:
+                axis.plot(episodes, np.median(runs, 0), color=shade, linewidth=1.6, zorder=4)
         if optimum is not None:
             axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         late = curves[:, episodes >= 0.1 * episodes.max()]
@@ -688,7 +697,8 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
     axes[-1].set_xlabel("training episode (axes fit the last 90% of training)")
     print_style(*axes)
     handles = [Line2D([], [], color="#999999", linewidth=0.5, label="ends within Δ of its best"),
-               Line2D([], [], color=colour, marker="x", linewidth=0.6, label="ends > Δ below")]
+               Line2D([], [], color=colour, marker="x", linewidth=0.6, label="ends > Δ below"),
+               Line2D([], [], color="#555555", linewidth=1.6, label="each group's median")]
     if optimum is not None:
         handles.append(Line2D([], [], color=VARIANT_COLOURS["optimal"], linestyle="--",
                                                linewidth=0.8, label="optimal controller"))
