@@ -333,8 +333,8 @@ display(Markdown(notebook_tables.trial_table(tried, {name: name for name in conf
 #    learned greedy value lie farthest above V*? The TD target is r + γ max_a Q_target(s′, a): why
 #    does a max over noisy estimates tend to lie above the max of the true values, and what does
 #    double DQN change?
-# 2. **A loss is not a score.** In the loss plot, the median TD loss rises early in training
-#    before it falls. Does a rising loss mean the network is getting worse? (Hint: what are the
+# 2. **A loss is not a score.** In the loss plot, where does the median TD loss peak? Where it
+#    rises for a while first, does that mean the network is getting worse? (Hint: what are the
 #    targets made of, and how large are they once the policy starts to reach upright?)
 # 3. **Seeds.** The scores' table gives a 95% t-interval of the mean over the seeds. About how many
 #    seeds would halve its width?
