@@ -46,7 +46,7 @@ def free_fall_answer(pendulum: PendulumConfig, bottom_speed: float, simulated_pe
     and whether either earns the speed penalty."""
     verdict = (f"Both are below {numbers.setting(pendulum.max_speed)}: only a torque that keeps adding energy spins "
                "the pendulum fast enough for the penalty." if max(bottom_speed, simulated_peak) < pendulum.max_speed
-               else f"That is above {numbers.setting(pendulum.max_speed)}: a free fall earns the penalty.")
+               else f"At least one is above {numbers.setting(pendulum.max_speed)}: a free fall earns the penalty.")
     friction = ", friction having taken a little. " if simulated_peak < bottom_speed else ". "
     return (f"ω = √(4g/l) = {numbers.plain(bottom_speed)} rad/s at the bottom; the falling run above reaches "
             f"{numbers.plain(simulated_peak)} rad/s" + friction + verdict)

@@ -136,6 +136,11 @@ def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float
     axis.set_ylim(low - pad, high + pad)
 
 
+MEDIAN_MIN_RUNS = 3
+"""The fewest runs whose median a figure draws (``collapse_plot``, ``diagnostics_plot``): of two, a median is
+their mean."""
+
+
 FIT_MIN_EPISODES = 100
 """The shortest training whose learning curves fit their axes to the learned phase: a shorter run is all early
 phase, and fitting would cut its curves off."""
@@ -657,10 +662,6 @@ def effects_plot(effects: list[dict], *, titles: dict[str, str], out=None) -> Fi
     return save_figure(figure, out)
 
 
-MEDIAN_MIN_RUNS = 3
-"""The fewest runs of a group whose median ``collapse_plot`` draws: of two, a median is their mean."""
-
-
 def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None) -> Figure:
     """Every run's validation curve, one panel per group: runs that kept their policy in grey,
     collapsed runs in red with a cross where their validation score left their best for good. Where a
@@ -715,14 +716,14 @@ DIAGNOSTIC_LABELS = {"validation": "validation return", "greedy_value": "greedy 
 
 def _aligned_runs(axis, x: np.ndarray, values: np.ndarray, colour: str, *, banded: bool) -> None:
     """One variant's collapsed runs of one diagnostic, (runs, offsets) aligned on their collapses at ``x``: each run
-    a thin line, or with ``banded`` (3 runs or more) their interquartile band, and from 3 runs their median, thick,
-    where 3 runs or more reach."""
+    a thin line, or with ``banded`` their interquartile band, and from MEDIAN_MIN_RUNS runs their median, thick,
+    where that many runs reach."""
     if not banded:
         for row in values:
             axis.plot(x, row, color=colour, linewidth=0.4, alpha=0.35)
-    if len(values) < 3:
+    if len(values) < MEDIAN_MIN_RUNS:
         return
-    enough = np.isfinite(values).sum(0) >= 3  # offsets past most runs' ends have no median
+    enough = np.isfinite(values).sum(0) >= MEDIAN_MIN_RUNS  # offsets past most runs' ends have no median
     median = np.nanmedian(np.where(enough, values, 0.0), axis=0)
     axis.plot(x, np.where(enough, median, np.nan), color=colour, linewidth=1.2)
     if banded:  # on the screen, a band in place of a dozen thin lines
@@ -757,9 +758,9 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
                 continue
             values = 100 * values if name.endswith("spin_share") else values
             colour = VARIANT_COLOURS.get(variant, "#555555")
-            _aligned_runs(axis, offsets * every, values, colour, banded=wide and len(values) >= 3)
+            _aligned_runs(axis, offsets * every, values, colour, banded=wide and len(values) >= MEDIAN_MIN_RUNS)
             if name == SERIES[0]:  # a thick swatch only where a median is drawn
-                handles.append(Line2D([], [], color=colour, linewidth=1.2 if len(values) >= 3 else 0.6,
+                handles.append(Line2D([], [], color=colour, linewidth=1.2 if len(values) >= MEDIAN_MIN_RUNS else 0.6,
                                       label=f"{variant} ({len(values)} dated)"))
         if optimum is not None and name in ("validation", "greedy_value"):
             axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
@@ -784,8 +785,9 @@ def diagnostics_plot(diagnostics: dict[str, dict], *, every: int, optimum: float
                               label="optimal controller"))
     figure.legend(handles=handles, fontsize=SMALL_PT, loc="outside upper center", ncols=len(handles) if wide else 2,
                   columnspacing=0.8, handlelength=1.2,
-                  title=("collapsed runs (how many): median and interquartile band, or each run where fewer than 3"
-                         if wide else "collapsed runs (how many); thick: median"), title_fontsize=SMALL_PT)
+                  title=("collapsed runs (how many): median and interquartile band, or each run where fewer "
+                         f"than {MEDIAN_MIN_RUNS}" if wide else "collapsed runs (how many); thick: median"),
+                  title_fontsize=SMALL_PT)
     return save_figure(figure, out)
 
 

@@ -36,7 +36,7 @@ def readable(text: str) -> str:
 
 def swing_up_sentence(steps: list[int | None]) -> str:
     """How many seeds' final policies swing the pendulum up from rest, and how fast: ``steps`` holds each
-    seed's first upright step (:func:`swing_ups`), None where it never gets there."""
+    seed's first upright step (``readouts.swing_ups``), None where it never gets there."""
     reached = [step for step in steps if step is not None]
     text = (f"From hanging down at rest, {len(reached)} of {len(steps)} seeds' final greedy policies reach "
             f"upright (|θ| < 0.1π) within the 100-step episode")
@@ -121,7 +121,7 @@ def curves_sentence(tail: np.ndarray, final: np.ndarray, best: np.ndarray, colla
 
 def loss_sentence(name: str, late: dict[str, np.ndarray], rho: float | None) -> str:
     """A variant's TD loss late in training beside the other variants' in ``late`` (by name, (S,) each
-    seed's :func:`late_loss`), and ``rho``, the rank correlation of its seeds' late loss with their final
+    seed's ``readouts.late_loss``), and ``rho``, the rank correlation of its seeds' late loss with their final
     score (None: too few seeds): the loss is a regression error against a moving target, not a score."""
     loss = late[name]
     median, low, high = (numbers.significant(float(value)) for value in (np.median(loss), loss.min(), loss.max()))
