@@ -111,6 +111,15 @@ typedef struct {
  * below hands it down, so every function that reads or writes it says so in its arguments. */
 static _Thread_local Workspace workspace;
 
+/* This thread's workspace. The empty asm hides where the pointer comes from: without it the compiler
+ * specializes the callees on the thread-local's address, and in a shared library each use of that
+ * address is a call to __tls_get_addr, which it made inside their loops (13 calls in dqn_episode alone). */
+static inline Workspace *this_threads_workspace(void) {
+    Workspace *ws = &workspace;
+    __asm__("" : "+r"(ws));
+    return ws;
+}
+
 /* The file reads top-down, from the episode to the lanes: its static functions, declared here. */
 static inline int64_t replay_slot(double u, int64_t size);
 static void prefetch_minibatch(const float *ring, const float *cache, const int64_t *stamps, const double *u,
@@ -167,7 +176,7 @@ int64_t dqn_episode(int64_t n_runs, int64_t horizon, const PendulumConstants *pe
                     float *target_cache, int64_t *target_stamps, const uint8_t *explore, const int64_t *random_actions,
                     const double *replay_uniforms,
                     double *rewards, float *loss_sums) {
-    Workspace *ws = &workspace;
+    Workspace *ws = this_threads_workspace();
     int64_t made = 0;
     for (int64_t r = 0; r < n_runs; r++) {
         float *p = online + r * N_PARAMETERS, *pt = target + r * N_PARAMETERS;
@@ -251,7 +260,7 @@ static void prefetch_minibatch(const float *ring, const float *cache, const int6
  * states go through the network B at a time, as a minibatch does. */
 void dqn_greedy_rewards(int64_t n_runs, int64_t n_states, int64_t horizon, const PendulumConstants *pendulum,
                         const float *online, double *states, double *rewards) {
-    Workspace *ws = &workspace;
+    Workspace *ws = this_threads_workspace();
     for (int64_t r = 0; r < n_runs; r++) {
         const float *p = online + r * N_PARAMETERS;
         pad_output_layer(p, ws->w3_padded, ws->b3_padded);
@@ -810,7 +819,7 @@ void dqn_parameter_offsets(int64_t offsets[6]) {
  * (N_PARAMETERS) out. */
 float dqn_loss_and_gradient(const float *online, const float *target, const float *rows, const Hyperparameters *hp,
                             float *gradient) {
-    Workspace *ws = &workspace;
+    Workspace *ws = this_threads_workspace();
     for (int i = 0; i < BATCH; i++) load_transition(ws, i, rows + i * TRANSITION);
     ws->padded_version = -1;
     const float loss = update_gradient(ws, online, target, hp, 0, 0, -1);
@@ -821,7 +830,7 @@ float dqn_loss_and_gradient(const float *online, const float *target, const floa
 /* The greedy actions that the output layer picks (first_argmax) for one network (N_PARAMETERS) at n rows
  * of its last hidden layer, h2 (n, H); actions (n) out. */
 void dqn_output_argmax(const float *online, int64_t n, const float *h2, int64_t *actions) {
-    Workspace *ws = &workspace;
+    Workspace *ws = this_threads_workspace();
     pad_output_layer(online, ws->w3_padded, ws->b3_padded);
     ws->padded_version = -1; /* the padding now holds an online network, not a target */
     output_layer(h2, ws->w3_padded, ws->b3_padded, n, 0, actions);
