@@ -85,6 +85,16 @@ def test_the_local_cluster_listens_on_loopback_only():
     assert {address.ip for address in listening} <= {"127.0.0.1", "::1"}, listening
 
 
+def test_local_workers_run_without_the_profiler_and_with_slower_monitors():
+    import dask
+
+    from pendulum_dqn.training.executor import QUIET_WORKERS
+
+    with dask_client(None, 1) as client:
+        seen = client.run(lambda: {key: dask.config.get(key) for key in QUIET_WORKERS})
+    assert list(seen.values()) == [QUIET_WORKERS]
+
+
 @pytest.mark.integration
 def test_two_local_clusters_at_once_warn_of_no_port(recwarn):
     """A second command while one runs: its scheduler's HTTP server takes a free port, not 8787,

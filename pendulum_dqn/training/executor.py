@@ -48,6 +48,13 @@ UNSET_ENVIRONMENT = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_
 fixes glibc's mmap threshold at 128 KiB, so every larger NumPy array is a fresh mmap whose pages
 fault in: value iteration took 27.9 s in a worker against 11.6 s alone (13.9 s in a worker without
 it), and the notebooks' kernels inherit it."""
+QUIET_WORKERS = {"distributed.worker.profile.enabled": False,
+                 "distributed.worker.memory.monitor-interval": "1s",
+                 "distributed.admin.system-monitor.interval": "5s"}
+"""What local workers do without: Dask's sampling profiler (a stack walk under the GIL every 10 ms) and its
+memory and system monitors (psutil every 100 and 500 ms) feed a dashboard that is off here, and take the
+single core each worker trains on. Eight standard runs of 600 episodes on two workers took 0.66 to 0.95
+(median 0.90) of the time with them, in four interleaved pairs (docs/performance.md)."""
 TASKS_PER_WORKER = 4
 """Batches per worker: enough to balance the load and to lose little to a killed worker."""
 WORKER_WAIT_S = 60.0
@@ -214,7 +221,7 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
     # dashboard_address=None turns the dashboard off, but the scheduler's HTTP server (its health
     # and metrics routes) still binds port 8787, and warns "Port 8787 is already in use" when
     # another command's cluster holds it: it gets a free loopback port instead, which nothing prints
-    with dask.config.set(UNSET_ENVIRONMENT), \
+    with dask.config.set({**UNSET_ENVIRONMENT, **QUIET_WORKERS}), \
             LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                          dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                          env=WORKER_ENVIRONMENT, silence_logs=logging.ERROR) as cluster, \
