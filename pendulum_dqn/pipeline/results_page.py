@@ -162,7 +162,8 @@ def cpu_family(simd: list[str]) -> str:
 
 def speed_sentence(efficiency: dict | None) -> str:
     """The last training pass's speed as a share of the machine's FMA bound, from reproduce's record: against
-    the bound measured after it and, where recorded, the bound its batches' cores measured beside them."""
+    the bound measured after it and, where recorded, the bound its batches' cores measured beside them, the
+    lower share (against the higher bound) first."""
     if efficiency is None:
         return ("Speed: not recorded for this build (its runs were trained by a `reproduce` that kept no record); "
                 "[docs/performance.md](docs/performance.md) gives every measured pass with its machine and commit.")
@@ -171,15 +172,18 @@ def speed_sentence(efficiency: dict | None) -> str:
     where = ", ".join([*filter(None, [machine.get("cpu_model")]),
                        f"{machine['machine']} with {cpu_family(machine['cpu_simd'])}",
                        *([f"the kernel in {vectors}-float vectors"] if vectors else [])])
+    after = (f"{numbers.percent(efficiency['share'])}% of the FMA bound measured after it, "
+             f"{numbers.plain(efficiency['bound'] / 1e9, 1)} G multiply-adds/s")
     beside = ("" if "beside_share" not in efficiency else
-              f", and {numbers.percent(efficiency['beside_share'])}% of the "
+              f"{numbers.percent(efficiency['beside_share'])}% of the "
               f"{numbers.plain(efficiency['beside_bound'] / 1e9, 1)} G/s its batches' cores measured beside them")
+    shares = after if not beside else " and ".join(
+        (after, beside) if efficiency["share"] <= efficiency["beside_share"] else (beside, after))
     return (f"Speed: the last training pass ({numbers.plain(efficiency['runs'])} runs, "
             f"{numbers.plain(efficiency['multiply_adds'] / 1e12)} T multiply-adds, at "
             f"{(efficiency['commit'] or 'an uncommitted checkout')[:7]}) took "
-            f"{numbers.plain(efficiency['seconds'], 0)} s on {efficiency['cores']} cores ({where}): "
-            f"{numbers.percent(efficiency['share'])}% of the FMA bound measured after it, "
-            f"{numbers.plain(efficiency['bound'] / 1e9, 1)} G multiply-adds/s{beside}. The rest: "
+            f"{numbers.plain(efficiency['seconds'], 0)} s on {efficiency['cores']} cores ({where}): {shares}"
+            f"{'' if not beside else ', the lower share against the higher bound first'}. The rest: "
             "[docs/performance.md](docs/performance.md).")
 
 
