@@ -36,7 +36,7 @@ from IPython.display import Image, Markdown, display
 from pendulum_dqn.analysis import narration, numbers
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.baselines.q_learning import GROUP
-from pendulum_dqn.baselines.results import load_optimal, optimal_columns
+from pendulum_dqn.baselines.results import load_optimal, optimal_columns, optimal_standard_errors
 from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.storage.study import Study
@@ -47,7 +47,8 @@ figures_dir = output_folder(figures_dir)
 tabular = Study.load(Path(baselines_dir) / GROUP)  # the tabular runs, in DQN's run format
 optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 columns = {**ablation_summaries(tabular), "optimal": optimal_columns(optimal)}
-display(Markdown(ablation_table_markdown(columns)))
+errors = {"optimal": optimal_standard_errors(optimal)}
+display(Markdown(ablation_table_markdown(columns, standard_errors=errors)))
 
 # %% [markdown]
 # ## The optimal value, and its convergence under grid refinement

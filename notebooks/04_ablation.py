@@ -129,7 +129,8 @@ display(Markdown(prediction_table(study, variant)))
 # Left discounted, right undiscounted. Top: the ε-greedy training return, a 10-episode moving
 # mean. Bottom: the greedy policy's return, evaluated every few episodes from the same fixed
 # *validation* start states for every run (the scores above are on other, held-out *test* states).
-# Light bands are ±1σ over seeds, dark bands the 95% bootstrap interval of the mean; the dashed
+# Light bands hold the middle half of the seeds (from the 25th to the 75th percentile), dark bands
+# the 95% bootstrap interval of the mean; the dashed
 # line is the optimal controller's return on the same validation states. Each variant's axes fit
 # its own curves; notebook 07's ablation figure sets all four on shared axes.
 

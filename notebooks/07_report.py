@@ -82,7 +82,9 @@ figures.ablation_plot(study, baselines=tabular, optimum=optimal_returns,
 # The table in the form of Mnih et al.'s Extended Data Table 3: mean ± σ over seeds, then the
 # 95% t-interval of the mean in brackets. The "final weights" and "checkpoint" rows are scored on
 # the held-out test states, the checkpoint chosen on the validation curve; "last 10% of validation
-# evaluations" is the mean of the last tenth of the validation curve (the *tail*).
+# evaluations" is the mean of the last tenth of the validation curve (the *tail*). The optimal
+# controller is one deterministic policy, with no seeds: its cell gives the standard error of its
+# mean over the start states instead.
 
 # %%
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
@@ -90,7 +92,8 @@ from pendulum_dqn.baselines.results import optimal_columns, optimal_standard_err
 
 columns = {**ablation_summaries(study), **ablation_summaries(tabular),
            "optimal": optimal_columns(optimal)}
-display(Markdown(ablation_table_markdown(columns)))
+errors = {"optimal": optimal_standard_errors(optimal)}
+display(Markdown(ablation_table_markdown(columns, standard_errors=errors)))
 display(Markdown(narration.ablation_sentence(summary)))
 
 # %% [markdown]

@@ -162,6 +162,18 @@ def test_ablation_table_has_a_column_per_variant(study):
     assert latex.count(r"\pm") == 4 * 4 and r"\begin{tabular}{lcccc}" in latex
 
 
+def test_a_column_of_one_run_shows_its_value_without_a_spread_or_interval():
+    from pendulum_dqn.analysis.statistics import summarize
+    from pendulum_dqn.analysis.tables import ROWS
+
+    one = {label: summarize([12.6]) for _, _, label in ROWS}
+    row = ablation_table_markdown({"optimal": one}).splitlines()[2]
+    assert row == "| final weights, test states, discounted | 12.60 (one run: no spread, no interval) |"
+    errors = {"optimal": {label: 0.1 for _, _, label in ROWS}}
+    row = ablation_table_markdown({"optimal": one}, standard_errors=errors).splitlines()[2]
+    assert row == "| final weights, test states, discounted | 12.60 (s.e. 0.10 over its start states) |"
+
+
 COLUMN_IN, TEXT_IN = 252 / 72.27, 516 / 72.27
 """IEEEtran conference: \\columnwidth = 252 pt and \\textwidth = 516 pt (TeX points)."""
 

@@ -104,11 +104,12 @@ MIN_SEEDS_FOR_INTERVAL = 3
 
 
 def _band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> None:
-    """Mean line, ±1σ band (light) and, from MIN_SEEDS_FOR_INTERVAL seeds, the 95% bootstrap CI band
-    (dark) of (S, T) scores."""
+    """Mean line, the seeds' interquartile band (light) and, from MIN_SEEDS_FOR_INTERVAL seeds, the 95%
+    bootstrap CI band of the mean (dark) of (S, T) scores. Neither band can leave the range of the scores
+    (a ±1σ band can: above the largest return an episode can have)."""
     mean = per_seed.mean(0)
-    std = per_seed.std(0, ddof=1) if len(per_seed) > 1 else np.zeros_like(mean)
-    axis.fill_between(x, mean - std, mean + std, color=colour, alpha=0.15, linewidth=0)
+    low, high = np.quantile(per_seed, [0.25, 0.75], axis=0)
+    axis.fill_between(x, low, high, color=colour, alpha=0.15, linewidth=0)
     if len(per_seed) >= MIN_SEEDS_FOR_INTERVAL:
         low, high = bootstrap_mean_ci(per_seed, axis=0)
         axis.fill_between(x, low, high, color=colour, alpha=0.35, linewidth=0)
@@ -124,14 +125,14 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1) -> None:
-    """Fit the y-axis to the ±1σ band of (S, T) curves after the first ``fraction`` of x: the early
-    dip of the first evaluations (to −3000 undiscounted) would flatten everything after it."""
+    """Fit the y-axis to the mean and the interquartile band of (S, T) curves after the first ``fraction``
+    of x: the early dip of the first evaluations (to −3000 undiscounted) would flatten everything after it."""
     late = x >= fraction * x.max()
     if late.sum() < 2:
         return
+    quartiles = np.quantile(per_seed[:, late], [0.25, 0.75], axis=0)
     mean = per_seed[:, late].mean(0)
-    spread = per_seed[:, late].std(0, ddof=1) if len(per_seed) > 1 else np.zeros_like(mean)
-    low, high = float((mean - spread).min()), float((mean + spread).max())
+    low, high = float(min(quartiles.min(), mean.min())), float(max(quartiles.max(), mean.max()))
     pad = 0.08 * (high - low) or 1.0
     axis.set_ylim(low - pad, high + pad)
 
@@ -179,7 +180,8 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)
     print_style(*axes.flat)
-    bands = "±1σ (light), 95% CI (dark)" if n >= MIN_SEEDS_FOR_INTERVAL else "±1σ (too few seeds for a CI)"
+    bands = "middle half of seeds (light), 95% CI (dark)" if n >= MIN_SEEDS_FOR_INTERVAL else \
+        "middle half of seeds (too few for a CI)"
     fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
     figure.suptitle(f"{variant}: mean of {n} seeds, {bands};\n{fitted}", fontsize=TEXT_PT)
     return save_figure(figure, out)

@@ -13,6 +13,7 @@ import re
 
 import numpy as np
 
+from ..agent.config import DQNConfig, no_replay, no_target
 from ..env.dynamics import SPEED_PENALTY
 from ..storage.study import Study
 from . import numbers
@@ -330,11 +331,15 @@ def interaction_sentence(interactions: list[dict]) -> str:
             f"[{low}, {high}]; {clear} of {len(interactions)} chains' unadjusted intervals exclude 0.")
 
 
+_STANDARD = DQNConfig()
+_NO_REPLAY = no_replay(_STANDARD)
+
 VARIANT_WHY = {
     "standard": (
         "Nothing: this is the course's DQN, the reference the other three are read against. Each update "
-        "draws a minibatch of 128 transitions from a ring buffer of the last 10,000, and the TD target comes "
-        "from a copy of the network refreshed every 100 steps.",
+        f"draws a minibatch of {_STANDARD.batch_size} transitions from a ring buffer of the last "
+        f"{_STANDARD.replay_capacity:,}, and the TD target comes from a copy of the network refreshed every "
+        f"{_STANDARD.target_period} steps.",
         "Replay breaks the correlation between successive transitions (one minibatch mixes many episodes) and "
         "reuses each transition many times. The target network holds the regression target still between "
         "copies, so the network does not chase its own moving estimates.",
@@ -343,7 +348,8 @@ VARIANT_WHY = {
         "The width of the greedy curve's band (the spread over seeds), and the maps: they are the pattern "
         "the other three variants' maps are set against."),
     "no-target": (
-        "The target network: the copy is refreshed after every step (`target_period = 1`), so the TD target "
+        f"The target network: the copy is refreshed after every step (`target_period = "
+        f"{no_target(_STANDARD).target_period}`), so the TD target "
         "moves with every update of the network it trains.",
         "Bootstrapping from the network being updated can feed its errors back into its own targets; the "
         "target network's delay damps that feedback. Replay is still on, and it already averages the targets "
@@ -353,8 +359,11 @@ VARIANT_WHY = {
         "The first half of the greedy curve, for ups and downs; the TD loss, whose target now moves every step; "
         "and the Q curves, for values above 1/(1 − γ): with a moving target an overestimate can feed on itself."),
     "no-replay": (
-        "The replay buffer's memory: it holds one minibatch, the last 128 transitions, so every update "
-        "trains on the most recent, strongly correlated steps, each reused about 128 times.",
+        f"The replay buffer's memory: it holds one minibatch, the last {_NO_REPLAY.replay_capacity} transitions, "
+        "so every update trains on the most recent, strongly correlated steps. Each transition is drawn about "
+        # a full buffer of any size: batch_size draws a step among `capacity` slots, over `capacity` steps
+        f"{_STANDARD.batch_size} times, as in standard, but within the {_NO_REPLAY.replay_capacity} updates it "
+        f"stays in the buffer rather than over {_STANDARD.replay_capacity:,}.",
         "Correlated minibatches make each gradient follow the current trajectory, and old experience is "
         "forgotten within about one episode, so the network can unlearn the states it no longer visits.",
         "If replay's decorrelation and memory matter here, the seeds should spread more than standard's, "
@@ -362,7 +371,7 @@ VARIANT_WHY = {
         "replay critical.",
         "The width of the band and the count of collapsed seeds; the visitation map, for a policy that "
         "stops reaching upright; and the swing-up from rest, whose states a policy visits only early in an "
-        "episode, so a buffer of the last 128 steps soon holds none of them."),
+        f"episode, so a buffer of the last {_NO_REPLAY.replay_capacity} steps soon holds none of them."),
     "no-replay-no-target": (
         "Both: the buffer holds one minibatch and the target is refreshed after every step.",
         "Each mechanism guards against a different failure (correlated data, a moving target); without "

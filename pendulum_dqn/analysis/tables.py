@@ -4,7 +4,8 @@ Every Markdown table of the notebooks is written by :func:`markdown` (pipeline/n
 
 One column per variant (and per baseline, where given); one row per score. Each cell
 is the mean over seeds ± the sample standard deviation, with the 95% t-interval of
-the mean beneath it.
+the mean beneath it. The optimal controller, one deterministic policy, gives its value and the standard
+error over its start states.
 """
 
 from __future__ import annotations
@@ -38,13 +39,27 @@ def markdown(header: list[str], rows: list[list[str]]) -> str:
 
 
 def _cell(summary: Summary, digits: int) -> tuple[str, str]:
+    if len(summary.values) == 1:  # the optimal controller: "± 0.00 [x, x]" would read as a measured spread
+        return numbers.plain(summary.mean, digits), "(one run: no spread, no interval)"
     return (f"{numbers.plain(summary.mean, digits)} ± {numbers.plain(summary.std, digits)}",
             numbers.interval((summary.ci_low, summary.ci_high), digits))
 
 
-def ablation_table_markdown(columns: Mapping[str, Mapping[str, Summary]], digits: int = 2) -> str:
-    names = list(columns)
-    rows = [[label, *(" ".join(_cell(columns[name][label], digits)) if label in columns[name] else "–"
-                      for name in names)] for _, _, label in ROWS]
+def ablation_table_markdown(columns: Mapping[str, Mapping[str, Summary]], digits: int = 2, *,
+                            standard_errors: Mapping[str, Mapping[str, float]] | None = None) -> str:
+    """``standard_errors``: column → row label → a standard error to print instead of a spread over seeds
+    (the optimum: one deterministic controller, whose error is over its start states), as the report's
+    table does."""
+    names, standard_errors = list(columns), standard_errors or {}
+
+    def cell(name: str, label: str) -> str:
+        if label not in columns[name]:
+            return "–"
+        if name in standard_errors:
+            error = numbers.plain(standard_errors[name][label], digits)
+            return f"{numbers.plain(columns[name][label].mean, digits)} (s.e. {error} over its start states)"
+        return " ".join(_cell(columns[name][label], digits))
+
+    rows = [[label, *(cell(name, label) for name in names)] for _, _, label in ROWS]
     rows.append(["seeds", *(str(len(next(iter(columns[name].values())).values)) for name in names)])
     return markdown(["score", *names], rows) + "\n"
