@@ -69,10 +69,10 @@ def test_the_speed_sentence_reads_reproduces_record():
         "multiply-adds/s. The rest: [docs/performance.md](docs/performance.md).")
     beside = dict(record, beside_bound=170.0e9, beside_share=0.573,
                   machine=dict(record["machine"], cpu_model="AMD EPYC", cpu_simd=["avx2"]))
-    assert ("(AMD EPYC, x86_64 with AVX2, the kernel in 16-float vectors): 52% of the FMA bound measured after it, "
-            "187.0 G multiply-adds/s and 57% of the 170.0 G/s its batches' cores measured beside them, the lower "
-            "share against the higher bound first.") in results_page.speed_sentence(beside)
+    assert ("(AMD EPYC, x86_64 with AVX2, the kernel in 16-float vectors): 52% of the FMA bound, 187.0 G "
+            "multiply-adds/s, the rate measured after it (the rate its batches' cores measured beside them, "
+            "170.0 G/s, was lower).") in results_page.speed_sentence(beside)
     slow_after = dict(beside, bound=114.8e9, share=0.93)
-    assert ("57% of the 170.0 G/s its batches' cores measured beside them and 93% of the FMA bound measured after "
-            "it, 114.8 G multiply-adds/s, the lower share") in results_page.speed_sentence(slow_after)
+    assert ("57% of the FMA bound, 170.0 G multiply-adds/s, the rate its batches' cores measured beside them "
+            "(the rate measured after it, 114.8 G/s, was lower).") in results_page.speed_sentence(slow_after)
     assert "not recorded" in results_page.speed_sentence(None)

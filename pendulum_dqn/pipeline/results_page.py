@@ -162,8 +162,8 @@ def cpu_family(simd: list[str]) -> str:
 
 def speed_sentence(efficiency: dict | None) -> str:
     """The last training pass's speed as a share of the machine's FMA bound, from reproduce's record: against
-    the bound measured after it and, where recorded, the bound its batches' cores measured beside them, the
-    lower share (against the higher bound) first."""
+    the bound measured after it or, where its batches' cores also measured one beside them, the higher of the
+    two: a rate measured in a slow minute would overstate the share."""
     if efficiency is None:
         return ("Speed: not recorded for this build (its runs were trained by a `reproduce` that kept no record); "
                 "[docs/performance.md](docs/performance.md) gives every measured pass with its machine and commit.")
@@ -172,18 +172,21 @@ def speed_sentence(efficiency: dict | None) -> str:
     where = ", ".join([*filter(None, [machine.get("cpu_model")]),
                        f"{machine['machine']} with {cpu_family(machine['cpu_simd'])}",
                        *([f"the kernel in {vectors}-float vectors"] if vectors else [])])
-    after = (f"{numbers.percent(efficiency['share'])}% of the FMA bound measured after it, "
-             f"{numbers.plain(efficiency['bound'] / 1e9, 1)} G multiply-adds/s")
-    beside = ("" if "beside_share" not in efficiency else
-              f"{numbers.percent(efficiency['beside_share'])}% of the "
-              f"{numbers.plain(efficiency['beside_bound'] / 1e9, 1)} G/s its batches' cores measured beside them")
-    shares = after if not beside else " and ".join(
-        (after, beside) if efficiency["share"] <= efficiency["beside_share"] else (beside, after))
+    if "beside_share" not in efficiency:
+        shares = (f"{numbers.percent(efficiency['share'])}% of the FMA bound measured after it, "
+                  f"{numbers.plain(efficiency['bound'] / 1e9, 1)} G multiply-adds/s")
+    else:
+        rates = sorted([(efficiency["bound"], "measured after it"),
+                        (efficiency["beside_bound"], "its batches' cores measured beside them")], reverse=True)
+        (higher, higher_is), (lower, lower_is) = rates
+        shares = (f"{numbers.percent(min(efficiency['share'], efficiency['beside_share']))}% of the FMA bound, "
+                  f"{numbers.plain(higher / 1e9, 1)} G multiply-adds/s, the rate {higher_is} (the rate {lower_is}, "
+                  f"{numbers.plain(lower / 1e9, 1)} G/s, was lower)")
     return (f"Speed: the last training pass ({numbers.plain(efficiency['runs'])} runs, "
             f"{numbers.plain(efficiency['multiply_adds'] / 1e12)} T multiply-adds, at "
             f"{(efficiency['commit'] or 'an uncommitted checkout')[:7]}) took "
-            f"{numbers.plain(efficiency['seconds'], 0)} s on {efficiency['cores']} cores ({where}): {shares}"
-            f"{'' if not beside else ', the lower share against the higher bound first'}. The rest: "
+            f"{numbers.plain(efficiency['seconds'], 0)} s on {efficiency['cores']} cores ({where}): {shares}. "
+            "The rest: "
             "[docs/performance.md](docs/performance.md).")
 
 
