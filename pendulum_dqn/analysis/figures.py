@@ -180,10 +180,11 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         axis.set_ylabel("return")
         axis.grid(alpha=0.3)
     print_style(*axes.flat)
-    bands = "middle half of seeds (light), 95% CI (dark)" if n >= MIN_SEEDS_FOR_INTERVAL else \
-        "middle half of seeds (too few for a CI)"
+    # three short lines: one line cut the longest variant's name off at the figure's edge
+    bands = "light: middle half of seeds; dark: 95% CI" if n >= MIN_SEEDS_FOR_INTERVAL else \
+        "light: middle half of seeds (too few for a CI)"
     fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
-    figure.suptitle(f"{variant}: mean of {n} seeds, {bands};\n{fitted}", fontsize=TEXT_PT)
+    figure.suptitle(f"{variant}: mean of {n} seeds\n{bands}\n{fitted}", fontsize=TEXT_PT)
     return save_figure(figure, out)
 
 
