@@ -107,6 +107,6 @@ def test_the_training_share_is_taken_against_both_bounds_and_names_the_commit_th
     assert record["beside_bound"] == 2 * (50e9 + 3 * 30e9) / 4 and record["commit"] == "abc1234"
     assert record["beside_share"] == pytest.approx(run_multiply_adds(specs) / record["beside_bound"] / 2.0)
     assert "its batches' cores measured beside them" in line and record["machine"]["kernel"]["vector_width"] > 0
-    assert record["quoted_share"] == min(record["share"], record["beside_share"]) and "the share to quote" in line
+    assert line.endswith(f"The lower, {min(record['share'], record['beside_share']):.0%}, is the share to quote")
     line, record = reproduce.training_efficiency([TrainingPass(specs, 2.0, 2)])
-    assert "beside" not in line and "beside_share" not in record and record["quoted_share"] == record["share"]
+    assert "beside" not in line and "beside_share" not in record and "to quote" not in line

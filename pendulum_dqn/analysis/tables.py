@@ -39,7 +39,7 @@ def markdown(header: list[str], rows: list[list[str]]) -> str:
 
 
 def _cell(summary: Summary, digits: int) -> tuple[str, str]:
-    if len(summary.values) == 1:  # the optimal controller: "± 0.00 [x, x]" would read as a measured spread
+    if len(summary.values) == 1:  # "± 0.00 [x, x]" would read as a measured spread
         return numbers.plain(summary.mean, digits), "(one run: no spread, no interval)"
     return (f"{numbers.plain(summary.mean, digits)} ± {numbers.plain(summary.std, digits)}",
             numbers.interval((summary.ci_low, summary.ci_high), digits))

@@ -178,8 +178,8 @@ def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
     and its share of the bound, as a line and a record; or why there is no share (and no record). Where
     every pass trained on the kernel, also its share of the bound its batches' cores measured beside them
     (``beside_bound``, ``beside_share``): a VM's rate can move within a training of a quarter of an hour,
-    and the bound measured at its end then misstates the whole. ``quoted_share`` is the lower of the two, the
-    share against the higher bound: a rate measured in a slow minute would overstate it."""
+    and the bound measured at its end then misstates the whole. The line ends on the lower of the two shares,
+    the one against the higher bound: a rate measured in a slow minute would overstate a share."""
     from ..storage.store import current_commit
     from ..training.executor import where_it_ran
     from ..training.native.build import NativeBuildError
@@ -206,10 +206,8 @@ def training_efficiency(passes: list[TrainingPass]) -> tuple[str, dict | None]:
         record.update(beside_bound=beside, beside_share=multiply_adds / beside / seconds, batches=batches)
         line += (f"; against the {beside / 1e9:.1f} G/s its batches' cores measured beside them, "
                  f"{record['beside_share']:.0%}")
-    record["quoted_share"] = min(record["share"], record.get("beside_share", record["share"]))
-    if "beside_share" in record:
-        # a rate measured in a slow minute (the VM's rate halved once just after a pass) inflates a share
-        line += f". The lower, {record['quoted_share']:.0%}, against the higher bound, is the share to quote"
+        # the VM's rate once halved in the minute after a pass, which then read 93%
+        line += f". The lower, {min(record['share'], record['beside_share']):.0%}, is the share to quote"
     return line, record
 
 
