@@ -28,10 +28,12 @@ from .statistics import bootstrap_mean_ci
 
 FORMATS = ("pdf", "png")
 PNG_DPI = 150
-SCREEN_DPI = 140
-"""The notebooks' inline figures: the paper's column-sized figure (3.5 in, text TEXT_PT) drawn 490 px
-wide, so that its smallest text is 7.05 × 140 / 96 = 10.3 pt on a 96-dpi screen, where JupyterLab
-shows an image pixel for pixel. The paper's files keep their size (save_figure)."""
+SCREEN_DPI = 170
+"""The notebooks' inline figures: the paper's column-sized figure (3.5 in, text TEXT_PT) drawn 595 px
+wide, so that its smallest text is 7.05 × 170 / 96 = 12.5 pt on a 96-dpi screen, where JupyterLab
+shows an image pixel for pixel (a full-page figure, 1,190 px, it narrows to the notebook's width). At
+140 dpi, 490 px, readers of the notebooks found the figures small. The paper's files keep their size
+(save_figure)."""
 SCREEN_POINTS_PER_INCH = 96
 """A screen's CSS pixels per inch, at which a browser draws 1 pt as 96/72 px."""
 VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "#2a9d4b",
