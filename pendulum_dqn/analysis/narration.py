@@ -338,7 +338,7 @@ VARIANT_WHY = {
     "standard": (
         "Nothing: this is the course's DQN, the reference the other three are read against. Each update "
         f"draws a minibatch of {_STANDARD.batch_size} transitions from a ring buffer of the last "
-        f"{_STANDARD.replay_capacity:,}, and the TD target comes from a copy of the network refreshed every "
+        f"{numbers.plain(_STANDARD.replay_capacity)}, and the TD target comes from a copy of the network refreshed every "
         f"{_STANDARD.target_period} steps.",
         "Replay breaks the correlation between successive transitions (one minibatch mixes many episodes) and "
         "reuses each transition many times. The target network holds the regression target still between "
@@ -363,7 +363,7 @@ VARIANT_WHY = {
         "so every update trains on the most recent, strongly correlated steps. Each transition is drawn about "
         # a full buffer of any size: batch_size draws a step among `capacity` slots, over `capacity` steps
         f"{_STANDARD.batch_size} times, as in standard, but within the {_NO_REPLAY.replay_capacity} updates it "
-        f"stays in the buffer rather than over {_STANDARD.replay_capacity:,}.",
+        f"stays in the buffer rather than over {numbers.plain(_STANDARD.replay_capacity)}.",
         "Correlated minibatches make each gradient follow the current trajectory, and old experience is "
         "forgotten within about one episode, so the network can unlearn the states it no longer visits.",
         "If replay's decorrelation and memory matter here, the seeds should spread more than standard's, "
