@@ -256,6 +256,42 @@ display(figures.action_values_plot(named, torques, bound=1 / (1 - gamma), optimu
 display(Markdown(narration.action_values_sentence(named, optimum, torques, agent.name)))
 
 # %% [markdown]
+# ## Does the network believe its own policy?
+#
+# At every evaluation, two numbers for the same validation states: what the network *expects*,
+# max_a Q(s₀, a), and the discounted return its greedy policy then *earns* from them. If the values
+# were right for the policy they choose, the two would agree (up to the little that stopping each
+# episode at 100 steps takes off an endless return). The TD target takes a maximum over 31 noisy
+# estimates, and the largest of several noisy estimates tends to be too large, so the error can only
+# push one way: up (Thrun and Schwartz 1993; van Hasselt et al. 2016). Double Q, one of the gap
+# study's factors (05), aims at this gap.
+
+# %%
+# (S, V): each seed at each evaluation, a mean over the validation states
+expected = study.stacked(variant, "eval_greedy_value").mean(-1)
+earned = study.eval_curve(variant, discounted=True)
+display(figures.value_estimates_plot(study, variant, bound=1 / (1 - gamma),
+                                     optimum=float(optimal.eval_discounted_return.mean()),
+                                     out=figures_dir / f"{variant}-value-estimates"))
+gap = expected[:, -1] - earned[:, -1]  # (S,) at the last evaluation
+low, high = t_interval(gap)
+# the most a return stopped after `horizon` steps can miss of an endless one: rewards of at most 1
+truncation = gamma ** pendulum.horizon / (1 - gamma)
+if low > truncation:
+    reading = (f"it overestimates its own policy by {numbers.plain(gap.mean())} "
+               f"[{numbers.plain(low)}, {numbers.plain(high)}] on average over the seeds, more "
+               f"than the {numbers.plain(truncation)} that stopping episodes can explain")
+elif high < 0:
+    reading = (f"it underestimates its own policy by {numbers.plain(-gap.mean())} "
+               f"[{numbers.plain(-high)}, {numbers.plain(-low)}] on average over the seeds")
+else:
+    reading = (f"the two agree within the interval of their mean difference, "
+               f"{numbers.signed(gap.mean())} [{numbers.signed(low)}, {numbers.signed(high)}]")
+display(Markdown(f"At the last evaluation {variant}'s network expects "
+                 f"{numbers.plain(np.median(expected[:, -1]))} and its greedy policy earns "
+                 f"{numbers.plain(np.median(earned[:, -1]))} (medians over seeds): {reading}."))
+
+# %% [markdown]
 # Where the greedy policy goes from random resets (`visitation_episodes` of them; log scale): a
 # policy that balances concentrates its visits near θ = 0, the map's centre column.
 

@@ -26,6 +26,7 @@ def every_figure(study, out):
     agent = views.run_view(views.representative_run(study, "standard"))
     rollout = agent.example_rollout()
     figures.learning_curves(study, "standard", optimum={"discounted": 12.0, "undiscounted": 40.0}, out=out / "curves")
+    figures.value_estimates_plot(study, "standard", bound=20.0, optimum=12.0, out=out / "value-estimates")
     figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy", out=out / "policy")
     figures.value_heatmap(agent.value_map(GRID), GRID, title="value", out=out / "value")
     values, torques = agent.value_map(GRID), agent.torque_map(GRID)
@@ -115,7 +116,7 @@ def test_every_figure_written_and_byte_identical(study, tmp_path):
                             "ablation.pdf", "ablation.png", "share.pdf", "share.png", "collapse.pdf",
                             "collapse.png", "diagnostics.pdf", "diagnostics.png", "extension.pdf", "extension.png",
                             "effects.pdf", "effects.png", "table.tex", "four.gif", "values.pdf", "values.png",
-                            "policies.pdf", "policies.png"])
+                            "policies.pdf", "policies.png", "value-estimates.pdf", "value-estimates.png"])
     for name in names:
         data = (first / name).read_bytes()
         assert len(data) > 500, name

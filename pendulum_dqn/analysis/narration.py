@@ -338,8 +338,8 @@ VARIANT_WHY = {
     "standard": (
         "Nothing: this is the course's DQN, the reference the other three are read against. Each update "
         f"draws a minibatch of {_STANDARD.batch_size} transitions from a ring buffer of the last "
-        f"{numbers.plain(_STANDARD.replay_capacity)}, and the TD target comes from a copy of the network refreshed every "
-        f"{_STANDARD.target_period} steps.",
+        f"{numbers.plain(_STANDARD.replay_capacity)}, and the TD target comes from a copy of the network refreshed "
+        f"every {_STANDARD.target_period} steps.",
         "Replay breaks the correlation between successive transitions (one minibatch mixes many episodes) and "
         "reuses each transition many times. The target network holds the regression target still between "
         "copies, so the network does not chase its own moving estimates.",

@@ -188,7 +188,8 @@ NOTEBOOK_RUNS = (
                 writes=_policy_figures("optimal") + _policy_figures("q-learning"), budget=MAPS),
     *(NotebookRun("04_ablation.py", f"04_ablation-{variant}", {"study_dir": "runs", "baselines_dir": "baselines",
                                                              **FIGURES}, reads=("runs/", "baselines/optimal.npz"),
-                  writes=_figures(f"{variant}-curves", f"{variant}-loss", f"{variant}-action-values")
+                  writes=_figures(f"{variant}-curves", f"{variant}-loss", f"{variant}-action-values",
+                                  f"{variant}-value-estimates")
                   + _policy_figures(variant),
                   fixed={"variant": variant},
                   budget=MAPS)
