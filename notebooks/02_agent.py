@@ -217,6 +217,12 @@ display(Markdown(notebook_tables.words_table("training")))
 #
 # A few seeds of standard DQN, trained together in one call to `train` (on the CPU, the compiled
 # kernel of `pendulum_dqn/training/native/`; see the README's Speed section).
+#
+# It is a check that training runs, not a result: 04's runs train for 1,000 episodes, and this one
+# for a few tens. Expect its evaluations to be poor and to jump about: ε has not finished falling
+# (the line below says where it ended), the buffer holds only the first few thousand steps, and
+# the greedy policy of a network that has seen little can spin the pendulum past the speed limit
+# (−100 a step), which pulls an undiscounted return far below zero.
 
 # %%
 from pendulum_dqn.storage.study import Study
@@ -231,8 +237,12 @@ from pendulum_dqn.analysis.ablation import group_collapse
 
 tail, final, best = (short_study.scores("standard", score) for score in ("tail", "final", "best"))
 collapsed = group_collapse(short_study, "standard")
+# ε at the start of the last episode
+last_epsilon = short_study.stacked("standard", "epsilon")[0, -1]
 display(Markdown(narration.curves_sentence(tail, final, best, collapsed)
-                 + f" ({episodes} episodes only: a check that training runs, not a result)."))
+                 + f" ({episodes} episodes only: a check that training runs, not a result. ε ended "
+                 f"at {numbers.plain(last_epsilon)}, on its way from "
+                 f"{numbers.plain(short.epsilon_start)} to {numbers.plain(short.epsilon_end)}.)"))
 
 # %% [markdown]
 # **How a sentence is made.** A sentence these notebooks print about a result comes from the cell
