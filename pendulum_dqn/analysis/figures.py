@@ -715,11 +715,13 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
         episodes, curves, collapsed = panel["episodes"], panel["curves"], np.asarray(panel["collapsed"])
         for curve in curves[~collapsed]:
             axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=0.6)
+        marked = []  # the crosses' returns, which the axis keeps in view
         for curve, episode in zip(curves[collapsed], panel["collapse_episodes"]):
             axis.plot(episodes, curve, color=colour, linewidth=0.5, alpha=0.5)
             if episode is not None:
                 at = int(np.flatnonzero(episodes == episode)[0])
                 axis.plot(episode, curve[at], marker="x", color=colour, markersize=4, zorder=5)  # above every curve
+                marked.append(float(curve[at]))
         for runs, shade in ((curves[~collapsed], "#555555"), (curves[collapsed], colour)):
             if len(runs) >= MEDIAN_MIN_RUNS:
                 axis.plot(episodes, np.median(runs, 0), color=shade, linewidth=1.6, zorder=4)
@@ -727,12 +729,13 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
             axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         late = curves[:, episodes >= 0.1 * episodes.max()]
         top = max(float(late.max()), optimum if optimum is not None else -np.inf)
-        bottom = float(np.quantile(late, 0.005))
+        # the lowest 5% of the late points (single deep dips) may leave the axes; no cross does
+        bottom = min([float(np.quantile(late, 0.05)), *marked])
         axis.set_ylim(bottom - 0.05 * (top - bottom), top + 0.08 * (top - bottom))
         axis.set_title(f"{panel['title']}: {int(collapsed.sum())} of {len(collapsed)} collapsed", fontsize=TEXT_PT)
         axis.set_ylabel("validation return")
         axis.grid(alpha=0.3)
-    axes[-1].set_xlabel("training episode (axes fit the last 90% of training)")
+    axes[-1].set_xlabel("training episode (the deepest 5% of the later dips run off the axes)")
     print_style(*axes)
     handles = [Line2D([], [], color="#999999", linewidth=0.5, label="ends within Δ of its best"),
                Line2D([], [], color=colour, marker="x", linewidth=0.6, label="ends > Δ below"),
