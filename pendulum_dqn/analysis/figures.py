@@ -735,7 +735,7 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
         axis.set_title(f"{panel['title']}: {int(collapsed.sum())} of {len(collapsed)} collapsed", fontsize=TEXT_PT)
         axis.set_ylabel("validation return")
         axis.grid(alpha=0.3)
-    axes[-1].set_xlabel("training episode (the deepest 5% of the later dips run off the axes)")
+    axes[-1].set_xlabel("training episode (deepest 5% of late dips cut off)")
     print_style(*axes)
     handles = [Line2D([], [], color="#999999", linewidth=0.5, label="ends within Δ of its best"),
                Line2D([], [], color=colour, marker="x", linewidth=0.6, label="ends > Δ below"),
