@@ -225,11 +225,22 @@ display(Markdown(notebook_tables.words_table("training")))
 # (−100 a step), which pulls an undiscounted return far below zero.
 
 # %%
+import time
+
+from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.storage.study import Study
 
 short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
+started = time.perf_counter()
 results = train([RunSpec("standard", seed, short) for seed in range(seeds)])  # one batch
+seconds = time.perf_counter() - started
 short_study = Study.from_results(results)
+horizon = PendulumConfig().horizon
+run_steps = seeds * episodes * horizon
+display(Markdown(f"{seeds} runs × {episodes} episodes × {horizon} steps = "
+                 f"{numbers.plain(run_steps)} run-steps in {numbers.plain(seconds, 1)} s on one "
+                 f"core of this machine, {numbers.plain(run_steps / seconds, 0)} a second, its "
+                 "evaluations included."))
 figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-run")
 
 # %%

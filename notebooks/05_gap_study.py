@@ -182,6 +182,31 @@ display(Markdown(f"{total} of {design['runs']} factorial runs collapse, in "
 display(Markdown(narration.confirmation_sentences(summary)))
 
 # %% [markdown]
+# The confirmed cell's validation curve beside standard's (the same validation states): the verdict
+# above reads the final weights only, and the curves show how soon each gets there.
+
+# %%
+import dataclasses
+
+pair = dataclasses.replace(pilot, runs={"standard": pilot.runs["standard"],
+                                        "confirmed cell": confirmation.runs[CONFIRMATION_GROUP]})
+validation_optimum = float(optimal.eval_discounted_return.mean())
+display(figures.ablation_plot(pair, optimum={"discounted": validation_optimum},
+                              title="The confirmed cell against standard",
+                              out=figures_dir / "confirmation-curves"))
+# the first evaluation at which each group's median validation return reaches 80% of the optimum's
+threshold = 0.8 * validation_optimum
+reached = {}
+for group in pair.groups:
+    median = np.median(pair.eval_curve(group, discounted=True), 0)  # (V,)
+    above = np.flatnonzero(median >= threshold)
+    reached[group] = (f"episode {pair.eval_episodes(group)[above[0]]}" if len(above)
+                      else "no evaluation")
+display(Markdown(f"The median validation return first reaches 80% of the optimum's "
+                 f"({numbers.plain(threshold)}) at {reached['confirmed cell']} for the confirmed "
+                 f"cell and at {reached['standard']} for standard."))
+
+# %% [markdown]
 # That verdict is phase 1's: a share of the optimal controller's return, on phase 1's test states.
 # The best any policy can do over the same 100-step episodes is a little higher (notebook 03's
 # third number), and it is the denominator phase 2 uses. The same runs, against it:

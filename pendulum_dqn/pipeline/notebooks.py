@@ -198,7 +198,7 @@ NOTEBOOK_RUNS = (
                                                     "confirmation_dir": "confirmation", "baselines_dir": "baselines",
                                                     **FIGURES, **RESULTS},
                 reads=("gap/", "confirmation/", "runs/", "baselines/optimal.npz"),
-                writes=_figures("gap-effects", "gap-cells")
+                writes=_figures("gap-effects", "gap-cells", "confirmation-curves")
                 + _results(*GAP_FILES)),
     NotebookRun("06_phase2.py", "06_phase2", {"phase2_dir": "phase2", "study_dir": "runs", "gap_dir": "gap",
                                               "confirmation_dir": "confirmation", **FIGURES, **RESULTS},
