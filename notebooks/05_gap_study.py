@@ -202,8 +202,8 @@ for group in pair.groups:
     above = np.flatnonzero(median >= threshold)
     reached[group] = (f"episode {pair.eval_episodes(group)[above[0]]}" if len(above)
                       else "no evaluation")
-display(Markdown(f"The median validation return first reaches 80% of the optimum's "
-                 f"({numbers.plain(threshold)}) at {reached['confirmed cell']} for the confirmed "
+display(Markdown(f"The median validation return first reaches 80% of the optimum's return, "
+                 f"{numbers.plain(threshold)}, at {reached['confirmed cell']} for the confirmed "
                  f"cell and at {reached['standard']} for standard."))
 
 # %% [markdown]
