@@ -262,9 +262,10 @@ display(Markdown(narration.action_values_sentence(named, optimum, torques, agent
 # max_a Q(s₀, a), and the discounted return its greedy policy then *earns* from them. If the values
 # were right for the policy they choose, the two would agree (up to the little that stopping each
 # episode at 100 steps takes off an endless return). The TD target takes a maximum over 31 noisy
-# estimates, and the largest of several noisy estimates tends to be too large, so the error can only
-# push one way: up (Thrun and Schwartz 1993; van Hasselt et al. 2016). Double Q, one of the gap
-# study's factors (05), aims at this gap.
+# estimates, and the largest of several noisy estimates is too large on average, so that part of the
+# error pushes the values up (Thrun and Schwartz 1993; van Hasselt et al. 2016). Other errors can
+# push a value either way, so a curve may also sit below what its policy earns. Double Q, one of
+# the gap study's factors (05), aims at the upward part.
 
 # %%
 # (S, V): each seed at each evaluation, a mean over the validation states

@@ -37,7 +37,8 @@ shows an image pixel for pixel (a full-page figure, 1,190 px, it narrows to the 
 SCREEN_POINTS_PER_INCH = 96
 """A screen's CSS pixels per inch, at which a browser draws 1 pt as 96/72 px."""
 VARIANT_COLOURS = {"standard": "#1b6ca8", "no-target": "#e07b00", "no-replay": "#2a9d4b",
-                   "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222"}
+                   "no-replay-no-target": "#c0392b", "q-learning": "#7d3c98", "optimal": "#222222",
+                   "confirmed cell": "#b8860b"}
 DECIDED_COLOURS = {"helps": "#2a9d4b", "hurts": "#c0392b", "inconclusive": "#777777"}
 """The gap study's effect verdicts (analysis.gap_study)."""
 UPRIGHT_NOTE = "θ = 0 is upright"
@@ -281,7 +282,8 @@ def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bo
             axis.plot(torques, optimum[name], linestyle=":", linewidth=1.0, color=colour)
     if optimum is not None:
         axis.plot([], [], linestyle=":", linewidth=1.0, color="#555555", label="the optimum's Q*(s, a)")
-    axis.axhline(bound, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8, label="1/(1 − γ)")
+    # behind the curves: the upright state's Q* lies on it
+    axis.axhline(bound, color="#999999", linestyle="--", linewidth=0.8, label="1/(1 − γ)", zorder=0)
     axis.set_xlabel("torque of the action u (N·m)")
     axis.set_ylabel("Q(s, a)")
     axis.set_title(title, fontsize=TEXT_PT)
