@@ -178,9 +178,9 @@ display(Markdown(f"{total} of {design['runs']} factorial runs collapse, in "
 # Its runs on fresh seeds are decided by the plan's test: the share of the optimum reaches 95%
 # when its 95% t-interval lies above 0.95.
 #
-# This is still phase 1, and exploratory: the cell was chosen from this factorial's own runs. Phase 2
-# (06) tests the same claim on fresh seeds and fresh test states, against their own optimum, and its
-# verdict may differ from the one below. The confirmatory verdict is 06's.
+# This is still phase 1, and exploratory: the cell was chosen from this factorial's own runs.
+# Phase 2 (06) tests the same claim on fresh seeds and fresh test states, against their own
+# optimum, and its verdict may differ from the one below. The confirmatory verdict is 06's.
 
 # %%
 display(Markdown(narration.confirmation_sentences(summary)))
