@@ -239,7 +239,7 @@ horizon = PendulumConfig().horizon
 run_steps = seeds * episodes * horizon
 display(Markdown(f"{seeds} runs × {episodes} episodes × {horizon} steps = "
                  f"{numbers.plain(run_steps)} run-steps in {numbers.plain(seconds, 1)} s on one "
-                 f"core of this machine, {numbers.plain(run_steps / seconds, 0)} a second, its "
+                 f"core of this machine, {numbers.plain(round(run_steps / seconds))} a second, its "
                  "evaluations included."))
 figures.learning_curves(short_study, "standard", out=figures_dir / "agent-short-run")
 

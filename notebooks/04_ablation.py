@@ -130,9 +130,9 @@ display(Markdown(prediction_table(study, variant)))
 # mean. Bottom: the greedy policy's return, evaluated every few episodes from the same fixed
 # *validation* start states for every run (the scores above are on other, held-out *test* states).
 # Light bands hold the middle half of the seeds (from the 25th to the 75th percentile), dark bands
-# the 95% bootstrap interval of the mean; the dashed
-# line is the optimal controller's return on the same validation states. Each variant's axes fit
-# its own curves; notebook 07's ablation figure sets all four on shared axes.
+# the 95% bootstrap interval of the mean; the dashed line is the optimal controller's return on the
+# same validation states. Each variant's axes fit its own curves; notebook 07's ablation figure sets
+# all four on shared axes.
 
 # %%
 optimal_returns = {"discounted": optimal.eval_discounted_return.mean(),  # on the validation states
@@ -271,7 +271,8 @@ display(Markdown(narration.action_values_sentence(named, optimum, torques, agent
 # (S, V): each seed at each evaluation, a mean over the validation states
 expected = study.stacked(variant, "eval_greedy_value").mean(-1)
 earned = study.eval_curve(variant, discounted=True)
-display(figures.value_estimates_plot(study, variant, bound=1 / (1 - gamma),
+display(figures.value_estimates_plot(study.eval_episodes(variant), expected, earned,
+                                     variant=variant, bound=1 / (1 - gamma),
                                      optimum=float(optimal.eval_discounted_return.mean()),
                                      out=figures_dir / f"{variant}-value-estimates"))
 gap = expected[:, -1] - earned[:, -1]  # (S,) at the last evaluation

@@ -26,7 +26,10 @@ def every_figure(study, out):
     agent = views.run_view(views.representative_run(study, "standard"))
     rollout = agent.example_rollout()
     figures.learning_curves(study, "standard", optimum={"discounted": 12.0, "undiscounted": 40.0}, out=out / "curves")
-    figures.value_estimates_plot(study, "standard", bound=20.0, optimum=12.0, out=out / "value-estimates")
+    expected = study.stacked("standard", "eval_greedy_value").mean(-1)
+    earned = study.eval_curve("standard", discounted=True)
+    figures.value_estimates_plot(study.eval_episodes("standard"), expected, earned, variant="standard", bound=20.0,
+                                 optimum=12.0, out=out / "value-estimates")
     figures.policy_heatmap(agent.torque_map(GRID), GRID, title="policy", out=out / "policy")
     figures.value_heatmap(agent.value_map(GRID), GRID, title="value", out=out / "value")
     values, torques = agent.value_map(GRID), agent.torque_map(GRID)

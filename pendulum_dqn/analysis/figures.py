@@ -293,19 +293,17 @@ def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bo
     return save_figure(figure, out)
 
 
-def value_estimates_plot(study: Study, variant: str, *, bound: float, optimum: float | None = None,
-                         out=None) -> Figure:
+def value_estimates_plot(episodes: np.ndarray, expected: np.ndarray, earned: np.ndarray, *, variant: str,
+                         bound: float, optimum: float | None = None, out=None) -> Figure:
     """What the network expects against what its greedy policy gets, over training (van Hasselt et al. 2016,
-    Fig. 3): at each evaluation, the mean over the validation states of max_a Q(s₀, a) and of the discounted
-    return the greedy policy then earned from them; the median and interquartile band over seeds of each.
-    A dashed line at ``bound`` = 1/(1 − γ), which no value can exceed, and a dotted one at ``optimum``, the
-    optimal controller's mean discounted return on the same states."""
+    Fig. 3): at each of the evaluations after ``episodes`` (V,), ``expected`` (S, V), each seed's mean over the
+    validation states of max_a Q(s₀, a), and ``earned`` (S, V), the discounted return its greedy policy then
+    earned from them; the median and interquartile band over seeds of each. A dashed line at ``bound`` =
+    1/(1 − γ), which no value can exceed, and a dotted one at ``optimum``, the optimal controller's mean
+    discounted return on the same states."""
     figure = StudyFigure(figsize=(3.5, 2.5), layout="constrained")
     axis = figure.subplots()
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
-    episodes = study.eval_episodes(variant)
-    expected = study.stacked(variant, "eval_greedy_value").mean(-1)  # (S, V)
-    earned = study.eval_curve(variant, discounted=True)  # (S, V)
     _quartile_band(axis, episodes, expected, colour, "expected: max Q(s₀, a)")
     _quartile_band(axis, episodes, earned, "#777777", "earned: discounted return")
     axis.axhline(bound, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8, label="1/(1 − γ)")
