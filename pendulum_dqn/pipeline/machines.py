@@ -10,8 +10,10 @@ CROSS_MACHINE_BUILDS = (
     ("an AMD EPYC Zen 4 with AVX-512 (16-float vectors, gcc 12.2) at f8f2b5e", "the same summary.json numbers"),
     ("an AMD EPYC Zen 5 with AVX-512 (16-float vectors, gcc 12.2) at 0acbd20 and at 4d15c42",
      "every array of f8f2b5e's 156 phase-1 run files (3,744) bit for bit"),
+    ("an AMD EPYC Zen 3 (family 25, model 1) with AVX2 only (8-float vectors, gcc 12.2), both phases trained "
+     "afresh at 939a48e", "every number of the results page (docs/results.md) as the Zen 5 build gave it"),
 )
-"""Full builds of phase 1 on different CPUs, as each was compared with the others at the time:
+"""Full builds on different CPUs, as each was compared with the others at the time:
 (the machine and commit, what it gave). A record of comparisons made by hand, which the report
 quotes as such; every build is tested against the kernel's golden digests
 (``training.native.golden``) on its own CPU."""

@@ -236,6 +236,7 @@ def build_macros(data: dict, timings: dict | None) -> dict[str, str]:
     macros["StudyHardware"] = latex_escape("; ".join(study.get("hardware") or ["unrecorded"]))
     macros["CrossMachineSentence"] = latex_escape("; ".join(
         f"{machine}: {what}" for machine, what in CROSS_MACHINE_BUILDS))
+    macros["CrossMachineCount"] = numbers.tex(len(CROSS_MACHINE_BUILDS))
     macros["StudyCpus"] = numbers.tex((study.get("machine") or {}).get("cpu_count") or 0)
     for name, version in (study.get("versions") or {}).items():
         macros[macro_name("version", name)] = str(version).replace("+", "{+}")
