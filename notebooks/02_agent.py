@@ -289,6 +289,7 @@ tried = Study.from_results(train([RunSpec(name, seed, config) for name, config i
                                   for seed in range(seeds)]))
 display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's final return",
                                                      "changed": "the changed one's"})))
+display(Markdown(narration.trial_sentence(tried, "course", "changed")))
 
 # %% [markdown]
 # ## Exercises

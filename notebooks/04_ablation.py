@@ -17,6 +17,9 @@
 # This notebook is run once per variant (papermill sets `variant`). It says what the variant
 # removes from DQN, why that should matter and what to expect, before any result; then it reads
 # the variant's saved runs, over all seeds and for its median seed.
+#
+# The four copies share their code and fixed text; only the variant and the generated sentences
+# differ. Read `standard` first, then one ablation, and open the other two for their own numbers.
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -155,7 +158,7 @@ display(Markdown(narration.curves_sentence(tail, final, best, collapsed[variant]
 # the target network is copied (every step without a target network), and its inputs change as the
 # policy changes what the buffer holds; a loss that rises can belong to a run that is learning to
 # reach states of higher value, where the targets are larger. The grey lines are the other variants'
-# medians.
+# medians, each named in the legend by its dash.
 
 # %%
 from scipy import stats
@@ -191,23 +194,9 @@ torque_maps = {agent.name: agent.torque_map(grid), "the optimum": optimal_agent.
 figures.policy_heatmap(torque_maps, grid)
 
 # %%
-# at ±5 N·m
+# the share of the map's states at ±5 N·m, the learned policy's and the optimum's
 learned, optimal_share = (readouts.full_torque_share(torques) for torques in torque_maps.values())
-if learned < optimal_share - 0.25:
-    reading = ("smoother than the optimum's, with intermediate torques where it values several "
-               "actions alike")
-elif learned > optimal_share + 0.25:
-    reading = "at the limit more often than the optimum's"
-else:
-    reading = "at the limit about as often as the optimum's"
-display(Markdown(f"The learned policy applies full torque in {numbers.percent(learned)}% of the "
-                 f"map's states, the optimal controller in {numbers.percent(optimal_share)}%: the "
-                 f"learned policy is {reading}."))
-if learned < optimal_share - 0.25 and share >= 0.85:  # far from bang-bang, yet near the optimum
-    display(Markdown(f"Yet its seeds' final scores reach {numbers.percent(share)}% of the "
-                     "optimal controller's: policies that push very differently can earn nearly "
-                     "the same return, since the return counts where the pendulum goes, not how "
-                     "hard it is pushed there."))
+display(Markdown(narration.full_torque_sentence(learned, optimal_share, share)))
 
 # %% [markdown]
 # The learned value: how much discounted return the network expects from each state under its
@@ -224,7 +213,7 @@ figures.value_heatmap({agent.name: values, "the optimum, V*": optimal_values}, g
 
 # %%
 at_rest, optimal_at_rest = agent.value_at(), optimal_agent.value_at()  # hanging down, at rest
-display(Markdown(" ".join([
+display(Markdown("\n\n".join([  # a paragraph each
     narration.values_against_optimum_sentence(agent.name, values, optimal_values, at_rest,
                                               optimal_at_rest),
     narration.bound_sentence(values, run.spec.config.gamma),  # is any value above 1/(1 − γ)?
@@ -276,22 +265,10 @@ display(figures.value_estimates_plot(study.eval_episodes(variant), expected, ear
                                      optimum=float(optimal.eval_discounted_return.mean()),
                                      out=figures_dir / f"{variant}-value-estimates"))
 gap = expected[:, -1] - earned[:, -1]  # (S,) at the last evaluation
-low, high = t_interval(gap)
 # the most a return stopped after `horizon` steps can miss of an endless one: rewards of at most 1
 truncation = gamma ** pendulum.horizon / (1 - gamma)
-if low > truncation:
-    reading = (f"it overestimates its own policy by {numbers.plain(gap.mean())} "
-               f"[{numbers.plain(low)}, {numbers.plain(high)}] on average over the seeds, more "
-               f"than the {numbers.plain(truncation)} that stopping episodes can explain")
-elif high < 0:
-    reading = (f"it underestimates its own policy by {numbers.plain(-gap.mean())} "
-               f"[{numbers.plain(-high)}, {numbers.plain(-low)}] on average over the seeds")
-else:
-    reading = (f"the two agree within the interval of their mean difference, "
-               f"{numbers.signed(gap.mean())} [{numbers.signed(low)}, {numbers.signed(high)}]")
-display(Markdown(f"At the last evaluation {variant}'s network expects "
-                 f"{numbers.plain(np.median(expected[:, -1]))} and its greedy policy earns "
-                 f"{numbers.plain(np.median(earned[:, -1]))} (medians over seeds): {reading}."))
+display(Markdown(narration.overestimate_sentence(variant, expected[:, -1], earned[:, -1],
+                                                 t_interval(gap), truncation)))
 
 # %% [markdown]
 # Where the greedy policy goes from random resets (`visitation_episodes` of them; log scale): a
@@ -361,6 +338,7 @@ results = [result for name, config in configs.items()  # one batch per config: t
            for result in train([RunSpec(name, seed, config) for seed in range(2)])]
 tried = Study.from_results(results)
 display(Markdown(notebook_tables.trial_table(tried, {name: name for name in configs})))
+display(Markdown(narration.trial_sentence(tried, "as studied", "changed")))
 
 # %% [markdown]
 # ## Exercises

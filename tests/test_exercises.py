@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from pendulum_dqn.analysis import exercises, figures, narration, readouts
+from pendulum_dqn.analysis import exercises, figures, narration, numbers, readouts
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.storage.study import Study
 
@@ -36,10 +36,12 @@ def test_the_loss_reading_names_both_variants_and_the_rank_correlation_it_is_giv
     assert "rank correlation" not in narration.loss_sentence("no-replay", late, None)  # too few seeds
 
 
-def test_the_loss_figure_draws_the_variant_and_the_others(study):
+def test_the_loss_figure_draws_the_variant_and_names_each_other_one_by_its_dash(study):
     figure = figures.loss_curves(study, "standard")
-    labels = [line.get_label() for line in figure.axes[0].get_lines()]
-    assert "standard" in labels and labels.count("the other variants") == 1
+    lines = {line.get_label(): line for line in figure.axes[0].get_lines()}
+    others = [f"{group}, median" for group in study.groups if group != "standard"]
+    assert "standard" in lines and all(name in lines for name in others)
+    assert len({str(lines[name].get_linestyle()) for name in others}) == len(others)
     assert figure.axes[0].get_yscale() == "log"
 
 
@@ -189,3 +191,43 @@ def test_the_moved_verdict_and_profile_answers():
     assert "\"roughly 11\"" in text and "at most α = 0.025" in text
     assert exercises.profile_answer({"standard": 0.92, "no-replay": 0.4}, 10) == \
         "standard 92%; no-replay 40%: the profile's height at τ = 10."
+
+
+class ScoresSetByHand:
+    """A stand-in for a Study that only gives final scores, set by hand."""
+
+    def __init__(self, **scores):
+        self.final = {group.replace("_", "-"): np.array(values) for group, values in scores.items()}
+
+    def scores(self, group, kind):
+        return self.final[group]
+
+
+def test_the_trial_reading_sets_the_shift_of_the_mean_against_the_seeds_spread(study):
+    before, after = study.scores("standard", "final"), study.scores("no-replay", "final")
+    shift, spread = after.mean() - before.mean(), max(np.ptp(before), np.ptp(after))  # the slow twin
+    text = narration.trial_sentence(study, "standard", "no-replay")
+    assert f"by {numbers.signed(shift)}" in text and f"up to {numbers.plain(spread)} apart" in text
+    assert ("cannot be told from the seed" in text) == (abs(shift) <= spread)
+    far = ScoresSetByHand(standard=[1.0, 1.2], no_replay=[5.0, 5.1])
+    assert "beyond that spread" in narration.trial_sentence(far, "standard", "no-replay")
+    near = ScoresSetByHand(standard=[1.0, 1.2], no_replay=[1.1, 1.3])
+    assert "cannot be told from the seed" in narration.trial_sentence(near, "standard", "no-replay")
+
+
+def test_the_torque_reading_names_a_smoother_policy_and_its_near_optimal_score():
+    smoother = narration.full_torque_sentence(0.10, 0.73, 0.9)
+    assert "in 10% of the map's states, the optimal controller in 73%" in smoother
+    assert "smoother than the optimum's" in smoother and "reach 90%" in smoother
+    assert "Yet" not in narration.full_torque_sentence(0.10, 0.73, 0.5)
+    assert "about as often" in narration.full_torque_sentence(0.70, 0.73, 0.9)
+    assert "more often" in narration.full_torque_sentence(0.99, 0.6, 0.9)
+
+
+def test_the_overestimate_is_named_only_where_its_interval_clears_the_truncation():
+    expected, earned = np.array([12.0, 12.5, 13.0]), np.array([11.0, 11.2, 11.3])
+    over = narration.overestimate_sentence("standard", expected, earned, (0.9, 1.8), truncation=0.12)
+    assert "expects 12.50 and its greedy policy earns 11.20" in over
+    assert "overestimates its own policy by 1.33 [0.90, 1.80]" in over and "0.12" in over
+    assert "agree" in narration.overestimate_sentence("standard", expected, earned, (0.05, 1.8), 0.12)
+    assert "underestimates" in narration.overestimate_sentence("standard", earned, expected, (-1.8, -0.9), 0.12)

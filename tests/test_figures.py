@@ -378,3 +378,18 @@ def test_inline_figures_show_their_smallest_text_at_10_points_or_more():
         assert shown.size[0] == round(figure.get_figwidth() * figures.SCREEN_DPI)
     assert figure.get_figwidth() <= 7.0  # the paper's column or page width, not enlarged for the screen
 
+
+
+def test_a_fitted_axis_keeps_the_reference_line_in_view():
+    """The learning curves fit their y-axis to the learned phase; the optimum's dashed line, which every
+    table reads a score against, must not fall outside it (it did in the discounted panels)."""
+    from matplotlib.figure import Figure
+
+    axis = Figure().subplots()
+    episodes = np.arange(1, 201)
+    curves = np.tile(np.linspace(0.0, 5.0, 200), (4, 1))  # (S, T), far below the optimum
+    figures.fit_learned_phase(axis, episodes, curves)
+    assert axis.get_ylim()[1] < 12.0
+    figures.fit_learned_phase(axis, episodes, curves, keep=(12.0,))
+    low, high = axis.get_ylim()
+    assert low < 0.5 and high > 12.0

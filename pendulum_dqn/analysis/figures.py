@@ -127,15 +127,18 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (cumulative - shifted[..., : values.shape[-1]]) / counts
 
 
-def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1) -> None:
+def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1,
+                      keep: tuple[float, ...] = ()) -> None:
     """Fit the y-axis to the mean and the interquartile band of (S, T) curves after the first ``fraction``
-    of x: the early dip of the first evaluations (to −3000 undiscounted) would flatten everything after it."""
+    of x: the early dip of the first evaluations (to −3000 undiscounted) would flatten everything after it.
+    Each value of ``keep`` (a reference line's level, such as the optimum's) stays in view too."""
     late = x >= fraction * x.max()
     if late.sum() < 2:
         return
     quartiles = np.quantile(per_seed[:, late], [0.25, 0.75], axis=0)
     mean = per_seed[:, late].mean(0)
-    low, high = float(min(quartiles.min(), mean.min())), float(max(quartiles.max(), mean.max()))
+    low = float(min(quartiles.min(), mean.min(), *keep))
+    high = float(max(quartiles.max(), mean.max(), *keep))
     pad = 0.08 * (high - low) or 1.0
     axis.set_ylim(low - pad, high + pad)
 
@@ -169,8 +172,9 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         episodes_evaluated = study.eval_episodes(variant)
         greedy = study.eval_curve(variant, discounted=discounted)
         _band(axes[1, column], episodes_evaluated, greedy, colour, variant)
-        if fit:
-            fit_learned_phase(axes[1, column], episodes_evaluated, greedy)
+        if fit:  # the optimum's line in view: every table reads a score against it
+            fit_learned_phase(axes[1, column], episodes_evaluated, greedy,
+                              keep=() if optimum is None else (optimum[kind],))
         if optimum is not None:
             axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
         if fit:
@@ -444,9 +448,11 @@ def _quartile_band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> No
 def loss_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=None) -> Figure:
     """The mean TD loss of each episode's updates against episode, on a log scale: the median and
     interquartile band over ``variant``'s seeds of a ``smooth_episodes`` moving mean, with every
-    other variant's median in grey behind it. Episodes before learning starts (NaN) are left out."""
-    figure = StudyFigure(figsize=(3.5, 2.3), layout="constrained")
+    other variant's median in grey behind it, each in a dash of its own named in the legend. Episodes before
+    learning starts (NaN) are left out."""
+    figure = StudyFigure(figsize=(3.5, 2.7), layout="constrained")
     axis = figure.subplots()
+    dashes = iter(["--", ":", "-.", (0, (5, 1, 1, 1, 1, 1))])
     for group in study.groups:
         loss = study.stacked(group, "loss")  # (S, E)
         learned = ~np.isnan(loss).any(0)
@@ -455,17 +461,16 @@ def loss_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=No
         if group == variant:
             _quartile_band(axis, episodes, smoothed, VARIANT_COLOURS.get(group, "#1b6ca8"), group)
         else:
-            axis.plot(episodes, np.median(smoothed, 0), color="#aaaaaa", linewidth=0.8, zorder=0,
-                      label="the other variants" if not any(line.get_label() == "the other variants"
-                                                           for line in axis.get_lines()) else None)
+            axis.plot(episodes, np.median(smoothed, 0), color="#999999", linewidth=0.8, zorder=0,
+                      linestyle=next(dashes, "-"), label=f"{group}, median")
     axis.set_yscale("log")
     axis.set_xlabel("training episode")
     axis.set_ylabel("mean TD loss")
     axis.set_title(f"{variant}: TD loss, {smooth_episodes}-episode mean\nmedian and interquartile band of "
                    f"{len(study.runs[variant])} seeds", fontsize=TEXT_PT)
     axis.grid(alpha=0.3, which="both")
-    axis.legend(fontsize=TEXT_PT, frameon=False, loc="upper right")
     print_style(axis)
+    figure.legend(fontsize=SMALL_PT, loc="outside lower center", ncols=2, frameon=False)
     return save_figure(figure, out)
 
 

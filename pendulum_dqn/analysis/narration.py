@@ -488,3 +488,65 @@ def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, 
             f"{numbers.significant(low)}. Its greedy policy avoids them (where it goes is mapped below), so the "
             "transitions it learns from rarely come from there: a value network learns only the states its data "
             "cover.")
+
+
+def trial_sentence(tried: Study, studied: str, changed: str) -> str:
+    """A try-it cell's reading: how far the change moved the mean final score of ``tried``'s group
+    ``changed`` from ``studied``'s, set against how far the seeds of one configuration lie apart. With a
+    few seeds and no interval, a shift within that spread cannot be told from the seed."""
+    before, after = tried.scores(studied, "final"), tried.scores(changed, "final")  # (S,) each
+    shift = float(after.mean() - before.mean())
+    spread = float(max(np.ptp(before), np.ptp(after)))
+    if abs(shift) <= spread:
+        verdict = "within that spread, so at this length it cannot be told from the seed"
+    else:
+        verdict = ("beyond that spread: a hint worth a longer run, though " + numbers.plain(len(before))
+                   + " seeds give no interval")
+    return (f"The change moved the mean final score by {numbers.signed(shift)} (from {numbers.plain(before.mean())}"
+            f" to {numbers.plain(after.mean())}); the seeds of one configuration lie up to {numbers.plain(spread)}"
+            f" apart. The shift is {verdict}.")
+
+
+FULL_TORQUE_MARGIN = 0.25
+"""How far apart two policies' shares of states at full torque must lie for one to read as smoother or
+harder-pushing than the other."""
+
+
+def full_torque_sentence(learned: float, optimal: float, score_share: float) -> str:
+    """A torque map read against the optimum's: ``learned`` and ``optimal``, the shares of the map's states
+    at ±5 N·m; ``score_share``, the seeds' mean final score as a share of the optimum's. A policy far from
+    bang-bang that scores near the optimum gets a second sentence: pushing differently can earn the same."""
+    if learned < optimal - FULL_TORQUE_MARGIN:
+        reading = "smoother than the optimum's, with intermediate torques where it values several actions alike"
+    elif learned > optimal + FULL_TORQUE_MARGIN:
+        reading = "at the limit more often than the optimum's"
+    else:
+        reading = "at the limit about as often as the optimum's"
+    text = (f"The learned policy applies full torque in {numbers.percent(learned)}% of the map's states, the "
+            f"optimal controller in {numbers.percent(optimal)}%: the learned policy is {reading}.")
+    if learned < optimal - FULL_TORQUE_MARGIN and score_share >= 0.85:
+        text += (f" Yet its seeds' final scores reach {numbers.percent(score_share)}% of the optimal "
+                 "controller's: policies that push very differently can earn nearly the same return, since the "
+                 "return counts where the pendulum goes, not how hard it is pushed there.")
+    return text
+
+
+def overestimate_sentence(name: str, expected: np.ndarray, earned: np.ndarray, interval: tuple[float, float],
+                          truncation: float) -> str:
+    """The last evaluation's expected value against the earned return: ``expected`` and ``earned`` (S,), each
+    seed's mean over the validation states of max_a Q(s₀, a) and of its greedy discounted return;
+    ``interval``, the 95% interval of their mean difference; ``truncation``, the most that stopping an episode
+    can take off an endless return. An overestimate is named only where the interval lies above it."""
+    gap, (low, high) = float(np.mean(expected - earned)), interval
+    if low > truncation:
+        reading = (f"it overestimates its own policy by {numbers.plain(gap)} [{numbers.plain(low)}, "
+                   f"{numbers.plain(high)}] on average over the seeds, more than the {numbers.plain(truncation)} "
+                   "that stopping episodes can explain")
+    elif high < 0:
+        reading = (f"it underestimates its own policy by {numbers.plain(-gap)} [{numbers.plain(-high)}, "
+                   f"{numbers.plain(-low)}] on average over the seeds")
+    else:
+        reading = (f"the two agree within the interval of their mean difference, {numbers.signed(gap)} "
+                   f"[{numbers.signed(low)}, {numbers.signed(high)}]")
+    return (f"At the last evaluation {name}'s network expects {numbers.plain(np.median(expected))} and its greedy "
+            f"policy earns {numbers.plain(np.median(earned))} (medians over seeds): {reading}.")
