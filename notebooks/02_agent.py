@@ -266,6 +266,24 @@ display(Markdown(narration.curves_sentence(tail, final, best, collapsed)
 display(Markdown("```python\n" + inspect.getsource(narration.curves_sentence) + "```"))
 
 # %% [markdown]
+# ## Why replay and a target network: the deadly triad
+#
+# DQN learns a value by *bootstrapping* (its target holds its own estimate of the next state),
+# with a *function approximator* (one network for every state), from *off-policy* data (an older,
+# ε-greedy policy gathered it). Sutton and Barto (2018, §11.3) call these three together the
+# deadly triad: an update moves the values of states it never sampled, the targets move with
+# them, and nothing guarantees that the errors shrink. DQN's two additions each weaken one link,
+# and the ablation (04) takes them away one at a time:
+#
+# - **Replay** mixes many episodes into each minibatch, so successive gradients do not all follow
+#   the trajectory the agent is on, and states it has left stay in the data.
+# - **The target network** freezes the target between copies, so the regression does not chase
+#   the estimate it has just moved.
+#
+# A third bias remains with both: the max in the target picks the largest of 31 noisy estimates
+# and so leans upward. Double Q (above) is its correction, and 04 measures the lean.
+
+# %% [markdown]
 # ## Try it
 #
 # Change one field of `trial` below and run the cell again: `target_period=1` removes the target

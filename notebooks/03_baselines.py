@@ -119,8 +119,8 @@ display(Markdown(f"The controller reaches {numbers.percent(controller / best, 1)
 from pendulum_dqn.baselines.results import optimal_view
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 
-optimal_agent_ = optimal_view(optimal)
-optimal_outputs = policy_figures(optimal_agent_, figures_dir / "optimal",
+controller_view = optimal_view(optimal)  # the controller, drawn as the DQN agents are
+optimal_outputs = policy_figures(controller_view, figures_dir / "optimal",
                                  grid_resolution=grid_resolution,
                                  visitation_episodes=visitation_episodes)
 optimal_outputs["policy"]
@@ -129,22 +129,22 @@ optimal_outputs["policy"]
 from pendulum_dqn.analysis.evaluation import StateGrid
 
 grid = StateGrid.regular(grid_resolution)
-optimal_torques = optimal_agent_.torque_map(grid)  # (101, 101) N·m
+optimal_torques = controller_view.torque_map(grid)  # (101, 101) N·m
 display(Markdown(narration.torque_sentence(optimal_torques, "The optimal controller")))
 
 # %%
 optimal_outputs["value"]
 
 # %%
-optimal_values = optimal_agent_.value_map(grid)  # (101, 101) V* at the map's states
-display(Markdown(narration.value_sentence(optimal_values, optimal_agent_.value_at(),
+optimal_values = controller_view.value_map(grid)  # (101, 101) V* at the map's states
+display(Markdown(narration.value_sentence(optimal_values, controller_view.value_at(),
                                           "The optimal controller")))
 
 # %%
 optimal_outputs["trajectory"]
 
 # %%
-swing = optimal_agent_.example_rollout()  # from hanging down at rest
+swing = controller_view.example_rollout()  # from hanging down at rest
 display(Markdown(narration.trajectory_sentence(swing, "The optimal controller")))
 
 # %%
@@ -174,6 +174,19 @@ tabular_run = representative_run(tabular, GROUP)
 tabular_torques = tabular_agent.torque_map(grid)  # (101, 101) N·m
 display(Markdown(narration.torque_sentence(tabular_torques, "Tabular Q-learning") + " "
                  + narration.table_ties_sentence(tabular_run, grid, "Q-learning")))
+
+# %% [markdown]
+# The same map with those states grey, beside the optimal controller's: what is left in colour is
+# what the table chose.
+
+# %%
+import numpy as np
+
+from pendulum_dqn.analysis import figures, readouts
+
+no_choice = readouts.tied_table_states(tabular_run, grid)  # (101, 101) all 31 values equal
+figures.policy_heatmap({"Q-learning, no choice grey": np.where(no_choice, np.nan, tabular_torques),
+                        "the optimum": optimal_torques}, grid)
 
 # %%
 tabular_outputs["value"]
@@ -209,7 +222,6 @@ display(Markdown(narration.trajectory_sentence(tabular_swing, "Tabular Q-learnin
 # replacement, many times, and takes the middle 95% of the resampled means.
 
 # %%
-import numpy as np
 from scipy import stats
 
 from pendulum_dqn.analysis.statistics import t_interval

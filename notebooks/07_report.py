@@ -278,6 +278,17 @@ else:
                            optimum=optimal_returns["discounted"], out=figures_dir / "extension")
 
 # %% [markdown]
+# ## What it teaches about DQN
+#
+# Notebook 02 set replay and the target network against the *deadly triad* (bootstrapping, a
+# function approximator and off-policy data, Sutton and Barto 2018, §11.3), and 04 read each copy
+# of the ablation against its own prediction. Which of them mattered *on this pendulum* is not for
+# the mechanism to say: the 2 × 2 above estimates replay's and the target network's effects,
+# phase 2's tests at the top decide them, and the collapse table counts the runs that learned and
+# then lost it. The max in the target leans upward (04's "Does the network believe its own
+# policy?"); double Q, a factor of the gap study (05), is its correction.
+
+# %% [markdown]
 # ## Exercises
 #
 # Work each out first; the collapsed cell below computes the answers from `summary.json` and the

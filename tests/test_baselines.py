@@ -168,3 +168,21 @@ def test_lookahead_policy_beats_every_dqn_variant_at_a_reduced_budget():
     controller = value_iteration(n_theta=41, n_thetadot=41, gamma=config.gamma)
     optimum = rollouts(controller.policy, evaluation_states(50, config.eval_seed)).returns(config.gamma).mean()
     assert optimum > best_dqn
+
+
+def test_the_tied_states_are_those_whose_table_cell_holds_one_value_for_every_action():
+    from pendulum_dqn.analysis.evaluation import StateGrid
+    from pendulum_dqn.analysis.figures import policy_heatmap
+    from pendulum_dqn.analysis.readouts import tied_table_states
+
+    config = DQNConfig(episodes=4, eval_every_episodes=2, n_eval_states=5)
+    run = q_learning([0], config=config)[0]
+    grid = StateGrid.regular(21)
+    tied = tied_table_states(run, grid)
+    table, cells = run.parameters[TABLE], run.spec.tabular.grid.cell(grid.states())
+    slow = [[len(set(table[cells[row * 21 + column]].tolist())) == 1 for column in range(21)] for row in range(21)]
+    assert tied.shape == grid.shape and tied.tolist() == slow  # the slow twin, state by state
+    assert 0 < tied.mean() < 1  # 400 steps leave some cells untouched and update others
+    torques = np.where(tied, np.nan, 1.0)
+    image = policy_heatmap(torques, grid).axes[0].images[0]
+    assert tuple(image.cmap.get_bad()) != tuple(image.cmap(0.5))  # a NaN state has a colour of its own

@@ -12,6 +12,7 @@ import io
 import math
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
@@ -232,12 +233,19 @@ def _state_heatmap(values: np.ndarray | dict[str, np.ndarray], grid: StateGrid, 
     return save_figure(figure, out)
 
 
+NO_CHOICE_COLOUR = "#b0b0b0"
+"""A torque map's colour for a state without a choice: a grey that neither end of the torque scale has."""
+
+
 def policy_heatmap(torques: np.ndarray | dict[str, np.ndarray], grid: StateGrid, *, title: str = "",
                    max_torque: float = 5.0, out=None) -> Figure:
     """The greedy action's torque (N·m) over the state grid; torques (n_thetadot, n_theta), or several
-    policies' (title → torques) side by side."""
-    return _state_heatmap(torques, grid, title=title, colour_label="torque u (N·m)", cmap="coolwarm",
+    policies' (title → torques) side by side. A NaN, a state where the policy makes no choice (a tabular
+    cell whose values are all equal), is drawn grey."""
+    cmap = matplotlib.colormaps["coolwarm"].with_extremes(bad=NO_CHOICE_COLOUR)
+    return _state_heatmap(torques, grid, title=title, colour_label="torque u (N·m)", cmap=cmap,
                           vmin=-max_torque, vmax=max_torque, out=out)
+
 
 
 VALUE_SCALE = (-10.0, 20.0)

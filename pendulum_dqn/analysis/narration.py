@@ -19,7 +19,7 @@ from ..storage.study import Study
 from . import numbers
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
-from .readouts import first_upright_step, full_torque_share
+from .readouts import first_upright_step, full_torque_share, tied_table_states
 
 
 def readable(text: str) -> str:
@@ -236,15 +236,13 @@ def table_ties_sentence(run, grid, name: str) -> str:
     """For a tabular run (RunSpec.tabular): the share of the map's states whose table cell holds the same
     value for every action (never updated, or updated alike), where the greedy torque is the argmax's
     first action by default, not a choice."""
-    from ..agent.tabular import TABLE
     from ..env.dynamics import PendulumConfig, torque_of_action
 
-    table = run.parameters[TABLE]  # (cells, A)
+    actions = PendulumConfig().n_actions
     first = float(torque_of_action(np.array([0]), PendulumConfig())[0])
-    cells = run.spec.tabular.grid.cell(grid.states())
-    tied = float(np.mean(np.all(table[cells] == table[cells][:, :1], axis=1)))
+    tied = float(np.mean(tied_table_states(run, grid)))
     return (f"{numbers.percent(tied)}% of the map's states fall in cells of {name}'s table whose "
-            f"{table.shape[1]} values are all equal; there the argmax takes the first action, {numbers.plain(first)} "
+            f"{actions} values are all equal; there the argmax takes the first action, {numbers.plain(first)} "
             "N·m, by "
             "default: read the torque map there as the table's start, not as a choice.")
 

@@ -1,6 +1,6 @@
 """The quantities the notebooks read off runs and maps, apart from the sentences that word them
 (``analysis.narration``): a seed's late TD loss, the step its greedy policy first reaches upright
-from rest, and a torque map's share at the limit.
+from rest, a torque map's share at the limit, and the states where a tabular policy has no choice.
 """
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..storage.study import Study
-from .evaluation import Rollouts
+from .evaluation import Rollouts, StateGrid
 from .views import run_view
 
 
@@ -21,6 +21,17 @@ def first_upright_step(rollout: Rollouts, index: int = 0) -> int | None:
 def swing_ups(study: Study, variant: str) -> list[int | None]:
     """Per seed, the first upright step of its final greedy policy from hanging down at rest."""
     return [first_upright_step(run_view(run).example_rollout()) for run in study.runs[variant]]
+
+
+def tied_table_states(run, grid: StateGrid) -> np.ndarray:
+    """For a tabular run (RunSpec.tabular): (n_thetadot, n_theta), True where the grid state's table cell holds
+    the same value for every action (never updated, or updated alike), so that its greedy action is the
+    argmax's first by default rather than a choice."""
+    from ..agent.tabular import TABLE
+
+    table = run.parameters[TABLE]  # (cells, A)
+    values = table[run.spec.tabular.grid.cell(grid.states())]  # (n_thetadot · n_theta, A), θ fastest
+    return np.all(values == values[:, :1], axis=1).reshape(grid.shape)
 
 
 def late_loss(study: Study, variant: str) -> np.ndarray:
