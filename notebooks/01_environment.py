@@ -39,6 +39,14 @@
 #    written before those seeds were trained.
 # 7. *The report*: the findings together, phase 1's own exploratory tests beside phase 2's.
 # 8. *A sweep*: one hyperparameter's sensitivity, run on demand.
+#
+# **How the code reads.** A cell computes the numbers it is about in view, with array shapes
+# in comments, and leaves to the package what is not the lesson: the figures
+# (`analysis/figures.py`), the tables (`pipeline/notebook_tables.py`) and the sentence under each
+# result (`analysis/narration.py`). A sentence function words only the numbers it is passed, and
+# its docstring states its rule: `narration.overestimate_sentence`, for one, names an overestimate
+# only where the interval lies above what stopping episodes explains. In JupyterLab, `name??`
+# shows any of them, and notebook 02 prints one in full.
 
 # %% tags=["parameters"]
 n_check_states = 200
