@@ -185,8 +185,10 @@ import numpy as np
 from pendulum_dqn.analysis import figures, readouts
 
 no_choice = readouts.tied_table_states(tabular_run, grid)  # (101, 101) all 31 values equal
-figures.policy_heatmap({"Q-learning, no choice grey": np.where(no_choice, np.nan, tabular_torques),
-                        "the optimum": optimal_torques}, grid)
+chosen = np.where(no_choice, np.nan, tabular_torques)  # NaN, drawn grey, where nothing was chosen
+maps = {"Q-learning, no choice grey": chosen, "the optimum": optimal_torques}  # (101, 101) N·m each
+display(figures.policy_heatmap(maps, grid))
+display(Markdown(narration.no_choice_sides_sentence(no_choice, grid)))
 
 # %%
 tabular_outputs["value"]

@@ -19,7 +19,8 @@
 # the variant's saved runs, over all seeds and for its median seed.
 #
 # The four copies share their code and fixed text; only the variant and the generated sentences
-# differ. Read `standard` first, then one ablation, and open the other two for their own numbers.
+# differ. Read `standard` first (`04_ablation-standard`, last in the folder's alphabetical order),
+# then one ablation, and open the other two for their own numbers.
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -92,23 +93,10 @@ from pendulum_dqn.analysis.statistics import t_interval
 # this variant, and standard where it is another
 compared = list(dict.fromkeys([variant, "standard"]))
 collapsed = {name: group_collapse(study, name) for name in compared}  # count of n seeds, each
-if variant == "standard":
-    display(Markdown(f"This is standard itself: {collapsed[variant]['count']} of "
-                     f"{collapsed[variant]['n']} seeds collapse. The other variants' notebooks set "
-                     "their scores against these."))
-else:
-    scores, standard_scores = paired(study, variant, "standard", score="final")  # (S,) same seeds
-    difference = scores - standard_scores  # (S,) seed by seed
-    low, high = t_interval(difference)
-    side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
-    spreads = [numbers.plain(np.std(values, ddof=1)) for values in (scores, standard_scores)]
-    counts = [f"{collapsed[name]['count']} of {collapsed[name]['n']}" for name in compared]
-    display(Markdown(f"Against standard on the {len(difference)} seeds they share, {variant} "
-                     f"differs by {numbers.signed(difference.mean())} [{numbers.signed(low)}, "
-                     f"{numbers.signed(high)}], an interval {side} 0. Its seeds spread by "
-                     f"σ = {spreads[0]} (standard's {spreads[1]}), and {counts[0]} collapse "
-                     f"(standard's {counts[1]}). A reading, not a test: 06 and 07 test the "
-                     "claims."))
+scores, standard_scores = paired(study, variant, "standard", score="final")  # (S,) the same seeds
+difference = scores - standard_scores  # (S,) seed by seed: zeros for standard itself
+display(Markdown(narration.against_standard_sentence(variant, scores, standard_scores,
+                                                     t_interval(difference), collapsed)))
 
 # %% [markdown]
 # ## The expectation, read against the runs

@@ -231,3 +231,30 @@ def test_the_overestimate_is_named_only_where_its_interval_clears_the_truncation
     assert "overestimates its own policy by 1.33 [0.90, 1.80]" in over and "0.12" in over
     assert "agree" in narration.overestimate_sentence("standard", expected, earned, (0.05, 1.8), 0.12)
     assert "underestimates" in narration.overestimate_sentence("standard", earned, expected, (-1.8, -0.9), 0.12)
+
+
+def test_the_reading_against_standard_names_the_side_of_zero_and_both_collapse_counts():
+    collapsed = {"no-replay": {"count": 3, "n": 5}, "standard": {"count": 1, "n": 5}}
+    scores, standard = np.array([8.0, 9.0, 7.5, 9.5, 8.0]), np.array([11.0, 11.5, 10.5, 11.0, 11.2])
+    text = narration.against_standard_sentence("no-replay", scores, standard, (-3.6, -2.2), collapsed)
+    assert f"differs by {numbers.signed(np.mean(scores - standard))} [−3.60, −2.20], an interval below 0" in text
+    assert f"σ = {numbers.plain(np.std(scores, ddof=1))}" in text
+    assert "3 of 5 collapse (standard's 1 of 5)" in text
+    assert "on both sides of 0" in narration.against_standard_sentence("no-replay", scores, standard, (-1, 1),
+                                                                       collapsed)
+    assert narration.against_standard_sentence("standard", standard, standard, (0, 0), collapsed).startswith(
+        "This is standard itself: 1 of 5 seeds collapse")
+
+
+def test_the_no_choice_reading_measures_the_lean_to_positive_speeds():
+    from pendulum_dqn.analysis.evaluation import StateGrid
+
+    grid = StateGrid.regular(11)
+    upper = np.zeros(grid.shape, dtype=bool)
+    upper[grid.thetadot > 6] = True  # the fast positive swings only
+    text = narration.no_choice_sides_sentence(upper, grid)
+    assert "100% lie at positive speeds" in text and "likely the default's" in text and "−5.00 N·m" in text
+    assert "against the default's push" in narration.no_choice_sides_sentence(upper[::-1], grid)
+    both = upper | upper[::-1]
+    assert "50% lie at positive speeds" in narration.no_choice_sides_sentence(both, grid)
+    assert narration.no_choice_sides_sentence(np.zeros(grid.shape, dtype=bool), grid).startswith("Every state")

@@ -247,7 +247,6 @@ def policy_heatmap(torques: np.ndarray | dict[str, np.ndarray], grid: StateGrid,
                           vmin=-max_torque, vmax=max_torque, out=out)
 
 
-
 VALUE_SCALE = (-10.0, 20.0)
 """Every value map's colour scale, the same for every variant, Q-learning and V*, so that maps
 compare: up to 1/(1 − γ) = 20 at the course's γ, the most a discounted return can be, and down to
@@ -712,6 +711,12 @@ def effects_plot(effects: list[dict], *, titles: dict[str, str], out=None) -> Fi
     return save_figure(figure, out)
 
 
+def _thin_alpha(lines: int, most: float) -> float:
+    """The opacity of one of ``lines`` thin curves drawn together: ``most`` for a few, fainter for many, so
+    that a dozen overlapping curves do not fill the panel with one colour and the medians over them read."""
+    return float(min(most, max(0.15, 3.0 / max(int(lines), 1))))
+
+
 def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None) -> Figure:
     """Every run's validation curve, one panel per group: runs that kept their policy in grey,
     collapsed runs in red with a cross where their validation score left their best for good. Where a
@@ -727,10 +732,10 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
     for axis, panel in zip(axes, panels):
         episodes, curves, collapsed = panel["episodes"], panel["curves"], np.asarray(panel["collapsed"])
         for curve in curves[~collapsed]:
-            axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=0.6)
+            axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=_thin_alpha((~collapsed).sum(), 0.6))
         marked = []  # the crosses' returns, which the axis keeps in view
         for curve, episode in zip(curves[collapsed], panel["collapse_episodes"]):
-            axis.plot(episodes, curve, color=colour, linewidth=0.5, alpha=0.5)
+            axis.plot(episodes, curve, color=colour, linewidth=0.5, alpha=_thin_alpha(collapsed.sum(), 0.5))
             if episode is not None:
                 at = int(np.flatnonzero(episodes == episode)[0])
                 axis.plot(episode, curve[at], marker="x", color=colour, markersize=4, zorder=5)  # above every curve
@@ -748,7 +753,7 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
         axis.set_title(f"{panel['title']}: {int(collapsed.sum())} of {len(collapsed)} collapsed", fontsize=TEXT_PT)
         axis.set_ylabel("validation return")
         axis.grid(alpha=0.3)
-    axes[-1].set_xlabel("training episode (deepest 5% of late dips cut off)")
+    axes[-1].set_xlabel("training episode (the lowest 5% of later points below the axis)")
     print_style(*axes)
     handles = [Line2D([], [], color="#999999", linewidth=0.5, label="ends within Δ of its best"),
                Line2D([], [], color=colour, marker="x", linewidth=0.6, label="ends > Δ below"),

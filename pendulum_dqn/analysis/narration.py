@@ -238,13 +238,12 @@ def table_ties_sentence(run, grid, name: str) -> str:
     first action by default, not a choice."""
     from ..env.dynamics import PendulumConfig, torque_of_action
 
-    actions = PendulumConfig().n_actions
-    first = float(torque_of_action(np.array([0]), PendulumConfig())[0])
+    pendulum = PendulumConfig()
+    first = float(torque_of_action(np.array([0]), pendulum)[0])
     tied = float(np.mean(tied_table_states(run, grid)))
     return (f"{numbers.percent(tied)}% of the map's states fall in cells of {name}'s table whose "
-            f"{actions} values are all equal; there the argmax takes the first action, {numbers.plain(first)} "
-            "N·m, by "
-            "default: read the torque map there as the table's start, not as a choice.")
+            f"{pendulum.n_actions} values are all equal; there the argmax takes the first action, "
+            f"{numbers.plain(first)} N·m, by default: read the torque map there as the table's start, not as a choice.")
 
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
@@ -548,3 +547,47 @@ def overestimate_sentence(name: str, expected: np.ndarray, earned: np.ndarray, i
                    f"[{numbers.signed(low)}, {numbers.signed(high)}]")
     return (f"At the last evaluation {name}'s network expects {numbers.plain(np.median(expected))} and its greedy "
             f"policy earns {numbers.plain(np.median(earned))} (medians over seeds): {reading}.")
+
+
+def against_standard_sentence(name: str, scores: np.ndarray, standard_scores: np.ndarray,
+                              interval: tuple[float, float], collapsed: dict[str, dict]) -> str:
+    """A variant's final scores read against standard's on the same seeds: ``scores`` and ``standard_scores``
+    (S,), seed-aligned; ``interval``, the 95% interval of their mean difference; ``collapsed``, each group's
+    collapse count of n seeds (``ablation.group_collapse``). Which side of 0 the interval lies on is a reading,
+    not a test. Standard itself gets its own collapse count."""
+    def count(group: str) -> str:
+        return f"{collapsed[group]['count']} of {collapsed[group]['n']}"
+
+    if name == "standard":
+        return (f"This is standard itself: {count(name)} seeds collapse. The other variants' notebooks set their "
+                "scores against these.")
+    (low, high), difference = interval, float(np.mean(scores - standard_scores))
+    side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
+    spread, standard_spread = (numbers.plain(np.std(values, ddof=1)) for values in (scores, standard_scores))
+    return (f"Against standard on the {len(scores)} seeds they share, {name} differs by {numbers.signed(difference)} "
+            f"[{numbers.signed(low)}, {numbers.signed(high)}], an interval {side} 0. Its seeds spread by "
+            f"σ = {spread} (standard's {standard_spread}), "
+            f"and {count(name)} collapse (standard's {count('standard')}). A reading, not a test: 06 and 07 test the "
+            "claims.")
+
+
+def no_choice_sides_sentence(no_choice: np.ndarray, grid) -> str:
+    """Where a tabular policy's states without a choice lie: ``no_choice`` (n_thetadot, n_theta) on ``grid``
+    (``readouts.tied_table_states``), and the share of them at positive speeds. The task is symmetric under
+    (θ, θ̇) → (−θ, −θ̇), so a strong lean to one half is read, as a likely cause and not a test, as the tie's
+    default action: the first, the most negative torque."""
+    from ..env.dynamics import PendulumConfig, torque_of_action
+
+    if not no_choice.any():
+        return "Every state of the map has a choice."
+    first = numbers.plain(float(torque_of_action(np.array([0]), PendulumConfig())[0]))
+    share = float(no_choice[grid.thetadot > 0].sum() / no_choice.sum())
+    text = f"Of the states without a choice, {numbers.percent(share)}% lie at positive speeds (θ̇ > 0, the upper half)."
+    if share >= 2 / 3:
+        return text + (
+            " The task is the same mirrored, θ and θ̇ to −θ and −θ̇, so the lean is likely the default's: with no "
+            f"choice the table pushes at {first} N·m, which slows a positive swing and leaves those states, but "
+            "speeds a negative one on into states that then get updated. Breaking ties at random would test it.")
+    if share <= 1 / 3:
+        return text + " The lean runs against the default's push; this notebook does not read its cause."
+    return text + " They lie on both sides, with no lean for the default to explain."
