@@ -293,8 +293,7 @@ def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bo
             axis.plot(torques, optimum[name], linestyle=":", linewidth=1.0, color=colour)
     if optimum is not None:
         axis.plot([], [], linestyle=":", linewidth=1.0, color="#555555", label="the optimum's Q*(s, a)")
-    # behind the curves: the upright state's Q* lies on it
-    axis.axhline(bound, color="#999999", linestyle="--", linewidth=0.8, label="1/(1 − γ)", zorder=0)
+    _bound_line(axis, bound)
     axis.set_xlabel("torque of the action u (N·m)")
     axis.set_ylabel("Q(s, a)")
     axis.set_title(title, fontsize=TEXT_PT)
@@ -302,6 +301,12 @@ def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bo
     print_style(axis)
     figure.legend(fontsize=SMALL_PT, loc="outside lower center", ncols=2, frameon=False)
     return save_figure(figure, out)
+
+
+def _bound_line(axis, bound: float) -> None:
+    """The dashed line at ``bound`` = 1/(1 − γ), the most a discounted return can be, drawn grey behind the curves
+    (the upright state's Q* lies on it)."""
+    axis.axhline(bound, color="#999999", linestyle="--", linewidth=0.8, label="1/(1 − γ)", zorder=0)
 
 
 def value_estimates_plot(episodes: np.ndarray, expected: np.ndarray, earned: np.ndarray, *, variant: str,
@@ -317,13 +322,12 @@ def value_estimates_plot(episodes: np.ndarray, expected: np.ndarray, earned: np.
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
     _quartile_band(axis, episodes, expected, colour, "expected: max Q(s₀, a)")
     _quartile_band(axis, episodes, earned, "#777777", "earned: discounted return")
-    axis.axhline(bound, color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8, label="1/(1 − γ)")
+    _bound_line(axis, bound)
     if optimum is not None:
         axis.axhline(optimum, color=VARIANT_COLOURS["optimal"], linestyle=":", linewidth=1.0,
                      label="the optimum's return")
-    fit_learned_phase(axis, episodes, np.concatenate([expected, earned]))
-    low, high = axis.get_ylim()
-    axis.set_ylim(low, max(high, bound + 0.05 * (high - low)))  # the bound always in view
+    fit_learned_phase(axis, episodes, np.concatenate([expected, earned]),
+                      keep=(bound,) if optimum is None else (bound, optimum))
     axis.set_xlabel("training episode")
     axis.set_ylabel("value of the validation states")
     axis.set_title(f"{variant}: median and middle half of {len(expected)} seeds;\naxes fit the last 90% of "
@@ -731,11 +735,12 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
     colour = "#c0392b"  # one for every collapsed run: a dozen hues could not be told apart, nor need be
     for axis, panel in zip(axes, panels):
         episodes, curves, collapsed = panel["episodes"], panel["curves"], np.asarray(panel["collapsed"])
+        kept_alpha, collapsed_alpha = _thin_alpha((~collapsed).sum(), 0.6), _thin_alpha(collapsed.sum(), 0.5)
         for curve in curves[~collapsed]:
-            axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=_thin_alpha((~collapsed).sum(), 0.6))
+            axis.plot(episodes, curve, color="#999999", linewidth=0.5, alpha=kept_alpha)
         marked = []  # the crosses' returns, which the axis keeps in view
         for curve, episode in zip(curves[collapsed], panel["collapse_episodes"]):
-            axis.plot(episodes, curve, color=colour, linewidth=0.5, alpha=_thin_alpha(collapsed.sum(), 0.5))
+            axis.plot(episodes, curve, color=colour, linewidth=0.5, alpha=collapsed_alpha)
             if episode is not None:
                 at = int(np.flatnonzero(episodes == episode)[0])
                 axis.plot(episode, curve[at], marker="x", color=colour, markersize=4, zorder=5)  # above every curve

@@ -14,7 +14,7 @@ import re
 import numpy as np
 
 from ..agent.config import DQNConfig, no_replay, no_target
-from ..env.dynamics import SPEED_PENALTY
+from ..env.dynamics import SPEED_PENALTY, PendulumConfig, torque_of_action
 from ..storage.study import Study
 from . import numbers
 from .evaluation import Rollouts
@@ -232,18 +232,20 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
     return "\n".join(parts)
 
 
+def _first_torque() -> float:
+    """The torque of action 0, the one an argmax over equal values takes (N·m)."""
+    return float(torque_of_action(np.array([0]), PendulumConfig())[0])
+
+
 def table_ties_sentence(run, grid, name: str) -> str:
     """For a tabular run (RunSpec.tabular): the share of the map's states whose table cell holds the same
     value for every action (never updated, or updated alike), where the greedy torque is the argmax's
     first action by default, not a choice."""
-    from ..env.dynamics import PendulumConfig, torque_of_action
-
-    pendulum = PendulumConfig()
-    first = float(torque_of_action(np.array([0]), pendulum)[0])
     tied = float(np.mean(tied_table_states(run, grid)))
     return (f"{numbers.percent(tied)}% of the map's states fall in cells of {name}'s table whose "
-            f"{pendulum.n_actions} values are all equal; there the argmax takes the first action, "
-            f"{numbers.plain(first)} N·m, by default: read the torque map there as the table's start, not as a choice.")
+            f"{PendulumConfig().n_actions} values are all equal; there the argmax takes the first action, "
+            f"{numbers.plain(_first_torque())} N·m, by default: read the torque map there as the table's start, not as "
+            "a choice.")
 
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
@@ -576,11 +578,9 @@ def no_choice_sides_sentence(no_choice: np.ndarray, grid) -> str:
     (``readouts.tied_table_states``), and the share of them at positive speeds. The task is symmetric under
     (θ, θ̇) → (−θ, −θ̇), so a strong lean to one half is read, as a likely cause and not a test, as the tie's
     default action: the first, the most negative torque."""
-    from ..env.dynamics import PendulumConfig, torque_of_action
-
     if not no_choice.any():
         return "Every state of the map has a choice."
-    first = numbers.plain(float(torque_of_action(np.array([0]), PendulumConfig())[0]))
+    first = numbers.plain(_first_torque())
     share = float(no_choice[grid.thetadot > 0].sum() / no_choice.sum())
     text = f"Of the states without a choice, {numbers.percent(share)}% lie at positive speeds (θ̇ > 0, the upper half)."
     if share >= 2 / 3:

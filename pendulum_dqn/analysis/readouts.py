@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..agent.tabular import TABLE
 from ..storage.study import Study
 from .evaluation import Rollouts, StateGrid
 from .views import run_view
@@ -27,8 +28,6 @@ def tied_table_states(run, grid: StateGrid) -> np.ndarray:
     """For a tabular run (RunSpec.tabular): (n_thetadot, n_theta), True where the grid state's table cell holds
     the same value for every action (never updated, or updated alike), so that its greedy action is the
     argmax's first by default rather than a choice."""
-    from ..agent.tabular import TABLE
-
     table = run.parameters[TABLE]  # (cells, A)
     values = table[run.spec.tabular.grid.cell(grid.states())]  # (n_thetadot · n_theta, A), θ fastest
     return np.all(values == values[:, :1], axis=1).reshape(grid.shape)
