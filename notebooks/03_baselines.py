@@ -19,8 +19,7 @@
 #
 # **The optimal controller**: value iteration on the known model over a fine grid, the
 # value interpolated bilinearly between nodes, and a one-step lookahead policy. It is
-# the reference every variant's maps and phase 1's scores are read against (how it relates to
-# the 100-step optimum that phase 2 divides by is below).
+# the reference every variant's maps and phase 1's scores are read against.
 
 # %% tags=["parameters"]
 baselines_dir = "../build/baselines"
@@ -68,43 +67,37 @@ if limit is not None:
                      f"{numbers.significant(limit.error, 2)} from the limit)."))
 
 # %% [markdown]
-# ## Three numbers for "the optimum", and which one each share divides by
+# ## Two numbers for "the optimum", and which one a share divides by
 #
-# They answer three questions, so they differ: the infinite-horizon value averaged over the reset
-# distribution (above), this controller's 100-step return on the held-out test states, and
-# the best return any policy can earn in 100 steps from those same states (backward induction,
-# computed once for phase 2's plan). Beyond step 100 a return can add at most γ¹⁰⁰/(1 − γ).
-# The study has two phases: phase 1, exploratory (the ablation and the gap study, notebooks 04,
-# 05 and 07), and phase 2, confirmatory (06: fresh seeds and test states, tests fixed before
-# their runs).
+# They answer two questions, so they differ: the infinite-horizon value averaged over the reset
+# distribution (above), and this controller's 100-step return on the held-out test states, which
+# the DQN agents are scored on. Every share of the optimum in notebooks 04, 05 and 07 (phase 1,
+# exploratory: chosen after seeing its runs) divides by the second. Phase 2 (notebook 06,
+# confirmatory: fresh seeds and test states, its tests fixed before their runs) divides by a third,
+# introduced there: the best any policy can earn in 100 steps.
 
 # %%
-from pendulum_dqn.analysis import phase2_plan
 from pendulum_dqn.analysis.tables import markdown
+from pendulum_dqn.baselines.ceiling import truncation_bound
+from pendulum_dqn.env.dynamics import PendulumConfig
 
 expected_value = limit.limit if limit else optimal.expected_start_value[-1]  # E[V*(s₀)]
 controller = float(optimal.test_discounted_return.mean())  # 100 steps from each test state
-best = phase2_plan.PILOT_OPTIMUM  # backward induction on the full study's test states
 display(Markdown(markdown(["the optimum", "what it is", "value", "its shares"], [
     ["E[V*(s₀)]", "the infinite-horizon value, averaged over resets",
      numbers.significant(expected_value), "none: a check"],
     ["the optimal controller", "value iteration's policy, 100 steps from the test states",
-     numbers.significant(controller), "phase 1's (04, 05, 07)"],
-    ["the 100-step optimum", "the best any policy can do there in 100 steps",
-     numbers.significant(best), "phase 2's (06) and the report's"]])))
-
-# %%
-from pendulum_dqn.agent.config import DQNConfig
-from pendulum_dqn.baselines.ceiling import truncation_bound
-from pendulum_dqn.env.dynamics import PendulumConfig
-
+     numbers.significant(controller), "phase 1's (04, 05, 07)"]])))
 bound = truncation_bound(optimal.gamma, PendulumConfig().horizon)  # γ¹⁰⁰/(1 − γ)
-full = len(optimal.test_discounted_return) == DQNConfig().n_test_states  # the plan's test states?
-display(Markdown(f"The controller reaches {numbers.percent(controller / best, 1)}% of the 100-step "
-                 f"optimum. A 100-step return falls short of the infinite-horizon value by at most "
-                 f"γ¹⁰⁰/(1 − γ) = {numbers.significant(bound, 2)}."
-                 + ("" if full else " (A smoke build: the 100-step optimum is of the full study's "
-                    "test states, not of these.)")))
+shortfall = expected_value - controller
+side = "below" if shortfall >= 0 else "above"
+display(Markdown(f"A 100-step return falls short of the infinite-horizon value by at most "
+                 f"γ¹⁰⁰/(1 − γ) = {numbers.significant(bound, 2)}, the rewards after the 100th "
+                 f"step, each at most 1. Here the controller's return lies "
+                 f"{numbers.significant(abs(shortfall), 2)} {side} E[V*(s₀)]"
+                 + (", more than that: the two also average over different starts (the reset "
+                    "distribution, and a sample of test states)." if abs(shortfall) > bound
+                    else ", within it.")))
 
 # %% [markdown]
 # ## The optimal controller
@@ -255,9 +248,8 @@ display(Markdown(f"n = {n} seeds, mean {mean_text}, σ = {numbers.plain(sd)}, "
 # 2. **An untrained table.** The sentence under Q-learning's torque map gives the share of states
 #    in table cells whose 31 values are all equal. How can a cell of the table end training with
 #    all its values equal, and what does its greedy torque there tell you about the policy?
-# 3. **A yardstick.** Every share of "the optimum" in the later notebooks divides by one of the
-#    three numbers above. Which one would you divide by to judge a policy on the test states over
-#    100 steps, and why not E[V*(s₀)]?
+# 3. **A yardstick.** Notebooks 04, 05 and 07 divide a DQN agent's score on the test states by the
+#    optimal controller's return on them. Why that, and not E[V*(s₀)]?
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 from pendulum_dqn.analysis import exercises
@@ -267,7 +259,8 @@ display(Markdown(exercises.numbered([
     "A cell's values change only when an update uses a transition from a state in it, so a "
     "cell that the ε-greedy runs never reach keeps the values it started with, all equal. "
     + narration.table_ties_sentence(tabular_run, grid, "Q-learning"),
-    "The 100-step optimum of the test states: it is the best any policy can do over the same "
-    "100-step episodes from the same states. E[V*(s₀)] averages over the reset distribution, not "
-    "over these states, and counts rewards beyond step 100 that no episode collects."])))
+    "The controller's return is measured as the agents' scores are: over the same 100-step "
+    "episodes from the same test states. E[V*(s₀)] averages over the reset distribution, not over "
+    "these states, and counts rewards beyond step 100 that no episode collects. (Phase 2 goes one "
+    "step further, to the best any policy can do in those 100 steps: notebook 06.)"])))
 

@@ -32,7 +32,7 @@
 # evaluations lies more than Δ = 1 below its best mean of 10 successive evaluations: a fall that
 # lasts (phase 1 compared the final weights with the checkpoint, which counted a dip at the last
 # evaluation). And every share divides by one optimum, the 100-step optimal return of phase 2's
-# own test states (notebook 03 sets it beside the other two numbers called the optimum).
+# own test states, which the next section computes.
 #
 # **What to expect**: the table below gives phase 1's estimate of each test's measure, the pilot
 # the design was powered on, before any verdict. Phase 2 can overturn any of them.
@@ -42,6 +42,7 @@ phase2_dir = "../build/phase2"
 study_dir = "../build/runs"
 gap_dir = "../build/gap"
 confirmation_dir = "../build/confirmation"
+baselines_dir = "../build/baselines"
 results_dir = "../build/results"
 figures_dir = "../build/figures"
 replication_sizes = [5, 10, 15, 25]  # seeds per draw (phase2_plan.REPLICATION_SIZES)
@@ -50,6 +51,7 @@ replication_draws = 1000  # pairs of draws per size (phase2_plan.REPLICATION_DRA
 phase2_seeds = 0
 
 # %%
+from pathlib import Path
 
 from IPython.display import Markdown, display
 
@@ -78,6 +80,30 @@ trained_at = ", ".join(f"{commit[:9]} ({n} runs)"
                        for commit, n in record["trained_at_commits"].items())
 display(Markdown(f"{which}\n\nSeeds per arm: {seeds}. Plan committed at {plan_commits}; runs "
                  f"trained at {trained_at or '—'}."))
+
+# %% [markdown]
+# ## The yardstick: the 100-step optimum
+#
+# Phase 1 divided its scores by the optimal controller's return (notebook 03): value iteration's
+# policy for an endless episode, played for 100 steps. That is a good policy, not the best one for
+# an episode that stops at step 100. Phase 2 divides by the best: $V^*_{100}(s)$, the most any
+# policy can earn in 100 steps from each test state, found by backward induction over the steps on
+# the known model. It is computed on four grids, each halving the last's spacings, and extrapolated
+# (Richardson) to the limit of endless refinement. The plan holds the number it computed before any
+# phase-2 run; the build computes it again below. Expect the controller to fall a little short of
+# it: the two differ only in what happens near the end of an episode.
+
+# %%
+from pendulum_dqn.analysis.tables import markdown
+from pendulum_dqn.baselines.finite_horizon import load_finite_horizon
+from pendulum_dqn.baselines.results import load_optimal
+
+horizon = load_finite_horizon(Path(baselines_dir) / "finite-horizon.npz")  # phase 2's test states
+display(Markdown(markdown(["grid (θ × θ̇)", "mean of V*₁₀₀ over the test states"],
+                          [[f"{n_theta}×{n_speed}", numbers.significant(mean)]
+                           for (n_theta, n_speed), mean in zip(horizon.grids, horizon.means)])))
+controller = float(load_optimal(Path(baselines_dir) / "optimal.npz").test_discounted_return.mean())
+display(Markdown(narration.optimum_sentence(horizon, controller, planned=planned)))
 
 # %% [markdown]
 # Phase 2's measures beside phase 1's, each defined once:

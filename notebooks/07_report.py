@@ -52,7 +52,7 @@ gap = json.loads((results_dir / "gap.json").read_text())
 # None unless `reproduce --extend` trained it with this code
 extension = load_extension(extension_dir, study)
 phase1 = study_summary(study, tabular, optimal, gap, extension)
-# with 05's and 06's results, and the 100-step optimum (notebook 03)
+# with 05's and 06's results, and the 100-step optimum (notebook 06)
 summary = report_inputs.report_summary(phase1, results_dir,
                                        Path(baselines_dir) / "finite-horizon.npz")
 

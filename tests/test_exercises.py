@@ -258,3 +258,25 @@ def test_the_no_choice_reading_measures_the_lean_to_positive_speeds():
     both = upper | upper[::-1]
     assert "50% lie at positive speeds" in narration.no_choice_sides_sentence(both, grid)
     assert narration.no_choice_sides_sentence(np.zeros(grid.shape, dtype=bool), grid).startswith("Every state")
+
+
+def _horizon(optimum, greedy_return):
+    """A stand-in for baselines.finite_horizon's FiniteHorizonOptimum: the fields the sentence reads."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(optimum=optimum, order=1.41, error_bound=0.0197, greedy_return=greedy_return)
+
+
+def test_the_optimum_sentence_sets_the_build_against_the_plan_only_on_a_full_build():
+    from pendulum_dqn.analysis import phase2_plan
+
+    matching = narration.optimum_sentence(_horizon(phase2_plan.OPTIMUM, 12.66), 12.60, planned=True)
+    assert "matches it" in matching and "reads a little lower" in matching
+    assert f"{numbers.percent(12.60 / phase2_plan.PILOT_OPTIMUM, 1)}%" in matching
+    drifted = narration.optimum_sentence(_horizon(phase2_plan.OPTIMUM + 0.01, 12.66), 12.60, planned=True)
+    assert "differs from it by 0.010" in drifted
+    above = narration.optimum_sentence(_horizon(phase2_plan.OPTIMUM, 12.66), phase2_plan.PILOT_OPTIMUM + 0.001,
+                                       planned=True)
+    assert "reads a little lower" not in above  # only a controller below the optimum makes shares lower
+    smoke = narration.optimum_sentence(_horizon(11.0, 10.9), 10.0, planned=False)
+    assert "A smoke build" in smoke and "The plan fixed" not in smoke

@@ -211,14 +211,24 @@ def test_no_notebook_reads_what_a_later_numbered_one_writes():
                 assert not set(reader.reads) & set(writer.writes), f"{reader.name} reads {writer.name}'s files"
 
 
-def test_the_injected_parameters_cell_is_collapsed(tmp_path):
-    """JupyterLab opens an executed notebook with the build's parameters folded away: a reader meets
-    the notebook's own relative defaults in its parameters cell."""
+def test_the_build_s_values_replace_the_defaults_in_the_one_parameters_cell(tmp_path):
+    """An executed notebook has one parameters cell, with the values its build ran and the source's
+    comments: no second, injected cell a reader must know overrides the first."""
     source = tmp_path / "tiny.py"
-    source.write_text(NOTEBOOK)
+    source.write_text(NOTEBOOK.replace("count = 3", "count = 3  # how many (θ, θ̇) pairs"))
     notebooks.execute_notebook(source, tmp_path / "tiny.ipynb", {"count": 4})
     cells = json.loads((tmp_path / "tiny.ipynb").read_text())["cells"]
-    injected = [cell for cell in cells if "injected-parameters" in cell["metadata"].get("tags", [])]
-    assert len(injected) == 1 and injected[0]["metadata"]["jupyter"]["source_hidden"] is True
+    assert not [cell for cell in cells if "injected-parameters" in cell["metadata"].get("tags", [])]
+    parameters, = [cell for cell in cells if "parameters" in cell["metadata"].get("tags", [])]
+    assert "".join(parameters["source"]) == "count = 4  # how many (θ, θ̇) pairs"
     outputs, = [cell["outputs"] for cell in cells if "count * 2" in "".join(cell["source"])]
     assert "".join(outputs[0]["data"]["text/plain"]) == "8"  # the rest of the notebook as papermill wrote it
+
+
+def test_a_parameters_cell_takes_each_value_in_place_with_its_layout_and_comments():
+    defaults = ('variant = "standard"\nsizes = [5,\n         10]  # seeds per draw\n\n# rest\nflag = True  # θ\n'
+                'kept = 1')
+    injected = '# Parameters\nvariant = "no-replay"\nsizes = [5, 10, 15]\nflag = False\nextra = "x"\n'
+    assert notebooks.with_values(defaults, injected) == (
+        'variant = "no-replay"\nsizes = [5, 10, 15]  # seeds per draw\n\n# rest\nflag = False  # θ\nkept = 1'
+        '\nextra = "x"')

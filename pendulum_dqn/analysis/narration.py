@@ -16,7 +16,7 @@ import numpy as np
 from ..agent.config import DQNConfig, no_replay, no_target
 from ..env.dynamics import SPEED_PENALTY, PendulumConfig, torque_of_action
 from ..storage.study import Study
-from . import numbers
+from . import numbers, phase2_plan
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
 from .readouts import first_upright_step, full_torque_share, tied_table_states
@@ -74,8 +74,8 @@ def design_sentence(design: dict, ceiling: float) -> str:
     return (f"{design['runs']} runs in {len(design['cells'])} cells ({design['seeds_per_cell']} per cell), seeds "
             f"{min(seeds)} to {max(seeds)}; defining relation {' = '.join(['I', *design['defining_relation']])} "
             f"(resolution {ROMAN[design['resolution']]}). Shares below are of the optimal controller's "
-            f"{numbers.plain(ceiling)} on the test states (phase 1's denominator; notebook 03 sets it beside the "
-            "100-step optimum).")
+            f"{numbers.plain(ceiling)} on the test states (phase 1's denominator, from notebook 03; phase 2's "
+            "is the 100-step optimum, notebook 06).")
 
 
 RESPONSE_WORDS = {"final": "final score", "best": "checkpoint score", "collapse": "collapse rate"}
@@ -591,3 +591,28 @@ def no_choice_sides_sentence(no_choice: np.ndarray, grid) -> str:
     if share <= 1 / 3:
         return text + " The lean runs against the default's push; this notebook does not read its cause."
     return text + " They lie on both sides, with no lean for the default to explain."
+
+
+def optimum_sentence(horizon, controller: float, *, planned: bool) -> str:
+    """The build's 100-step optimum of phase 2's test states (a ``baselines.finite_horizon``
+    FiniteHorizonOptimum) read against the plan's, and against the optimal controller's return
+    ``controller`` on phase 1's test states (notebook 03). ``planned`` is a full build's: the plan's
+    states and grids, so its numbers can be set against the plan's."""
+    found = (f"Richardson's limit: {numbers.significant(horizon.optimum)} (observed order "
+             f"{numbers.significant(horizon.order, 3)}; the finest grid lies "
+             f"{numbers.significant(horizon.error_bound, 2)} from it). The finest grid's greedy policy, played on the "
+             f"simulator, earns {numbers.significant(horizon.greedy_return)}: a policy's return, so the true optimum "
+             "is at least that.")
+    if not planned:
+        return found + (" (A smoke build: coarser grids than the plan's, on phase 1's test states, so these are "
+                        "not the plan's numbers.)")
+    difference = abs(horizon.optimum - phase2_plan.OPTIMUM)
+    agreement = ("matches it (they differ by less than 0.0005)" if difference < 5e-4
+                 else f"differs from it by {numbers.significant(difference, 2)}")
+    pilot = phase2_plan.PILOT_OPTIMUM
+    return found + (f" The plan fixed {numbers.significant(phase2_plan.OPTIMUM)} before any phase-2 run, and this "
+                    f"build's {agreement}. On phase 1's test states the same computation gave "
+                    f"{numbers.significant(pilot)}; the optimal controller earns {numbers.significant(controller)} "
+                    f"there, {numbers.percent(controller / pilot, 1)}% of the best a 100-step episode allows"
+                    + (", so the same policy's share reads a little lower against phase 2's optimum than against "
+                       "phase 1's controller." if controller < pilot else "."))

@@ -182,8 +182,9 @@ def words_table(group: str) -> str:
             ["*collapse*", f"the final weights score more than Δ = {numbers.setting(plan.COLLAPSE_MARGIN)} below "
              "the checkpoint on the test states: a good policy found and lost (phase 1's rule; phase 2 asks for "
              "a fall that lasts)"],
-            ["the optimum", "the best any policy can do from the test states; notebook 03 gives the three numbers "
-             "called so, and which share divides by which"]],
+            ["the optimum", "what a share of the optimum divides by: in phase 1 (04, 05, 07) the optimal "
+             "controller's return on the test states (notebook 03), in phase 2 (06) the best any policy can earn "
+             "in 100 steps from its own test states (notebook 06)"]],
         "testing": [
             ["δ, the margin", f"how close counts as \"roughly\" or \"similar\": ± {margin}"],
             ["*holds*, *does not hold*, *inconclusive*", "a claim's verdict: its 95% interval lies on the claim's "

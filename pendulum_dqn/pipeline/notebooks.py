@@ -69,7 +69,7 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
         with kernel_sockets() as config:
             papermill.execute_notebook(str(notebook), str(output), parameters=parameters, kernel_name=kernel_name,
                                        cwd=str(source.parent), progress_bar=False, config=config)
-        collapse_injected_parameters(output)
+        merge_injected_parameters(output)
     except papermill.PapermillExecutionError as error:
         first_line = error.source.strip().splitlines()[0] if error.source.strip() else ""
         raise PipelineError(f"notebook {source.name} failed in code cell {source_cell_number(output, error.cell_index)}"
@@ -78,18 +78,46 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
         notebook.unlink(missing_ok=True)
 
 
-def collapse_injected_parameters(executed: Path) -> None:
-    """Collapse the cell papermill adds with the build's parameters (JupyterLab's ``source_hidden``): a
-    reader meets the notebook's own defaults in its parameters cell, not the build's folders."""
+def merge_injected_parameters(executed: Path) -> None:
+    """Write the values papermill injected into the notebook's own parameters cell, in place of its
+    defaults, and drop papermill's cell: a reader meets one parameters cell, with the values this
+    build ran and the source's comments (04_ablation-no-replay's says ``variant = "no-replay"``, not
+    the source's default beside a second cell that overrides it). A notebook without a cell tagged
+    ``parameters`` keeps papermill's cell, where papermill put it."""
     import nbformat
 
     from ..storage.atomic import write_text_atomically
 
     document = nbformat.read(executed, as_version=4)
-    for cell in document.cells:
-        if "injected-parameters" in cell.metadata.get("tags", []):
-            cell.metadata.setdefault("jupyter", {})["source_hidden"] = True
+    tagged = {tag: [cell for cell in document.cells if tag in cell.metadata.get("tags", [])]
+              for tag in ("parameters", "injected-parameters")}
+    if not tagged["parameters"] or not tagged["injected-parameters"]:
+        return
+    defaults, injected = tagged["parameters"][0], tagged["injected-parameters"][0]
+    defaults.source = with_values(defaults.source, injected.source)
+    document.cells = [cell for cell in document.cells if cell is not injected]
     write_text_atomically(executed, nbformat.writes(document))
+
+
+def with_values(source: str, assignments: str) -> str:
+    """``source`` (a parameters cell) with the value of each ``name = value`` it assigns replaced by
+    the value ``assignments`` (papermill's injected cell) gives that name; its comments and layout
+    kept. A name only ``assignments`` sets is added at the end."""
+    values = {node.targets[0].id: ast.get_source_segment(assignments, node.value)
+              for node in ast.parse(assignments).body if _assigns_one_name(node)}
+    lines = source.encode().splitlines(keepends=True)  # ast's columns count UTF-8 bytes
+    for node in reversed(ast.parse(source).body):  # from the end, so earlier positions stay put
+        name = node.targets[0].id if _assigns_one_name(node) else None
+        if name in values:
+            value = node.value
+            head, tail = lines[value.lineno - 1][:value.col_offset], lines[value.end_lineno - 1][value.end_col_offset:]
+            lines[value.lineno - 1:value.end_lineno] = [head + values.pop(name).encode() + tail]
+    merged = b"".join(lines).decode()
+    return merged + "".join(f"\n{name} = {value}" for name, value in values.items())
+
+
+def _assigns_one_name(node: ast.stmt) -> bool:
+    return isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name)
 
 
 KERNEL_MANAGER = "pendulum_dqn.pipeline.jupyter_kernel.FinishedNotebookKernelManager"
@@ -201,8 +229,10 @@ NOTEBOOK_RUNS = (
                 writes=_figures("gap-effects", "gap-cells", "confirmation-curves")
                 + _results(*GAP_FILES)),
     NotebookRun("06_phase2.py", "06_phase2", {"phase2_dir": "phase2", "study_dir": "runs", "gap_dir": "gap",
-                                              "confirmation_dir": "confirmation", **FIGURES, **RESULTS},
-                reads=("phase2/", "runs/", "gap/", "confirmation/"),
+                                              "confirmation_dir": "confirmation", "baselines_dir": "baselines",
+                                              **FIGURES, **RESULTS},
+                reads=("phase2/", "runs/", "gap/", "confirmation/", "baselines/optimal.npz",
+                       "baselines/finite-horizon.npz"),
                 writes=_results("phase2.json", "replication.json") + _figures("replication", "phase2-levels"),
                 budget=("phase2_seeds", "replication_sizes", "replication_draws")),
     NotebookRun("07_report.py", "07_report", {"study_dir": "runs", "baselines_dir": "baselines",
