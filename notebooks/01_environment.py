@@ -38,15 +38,12 @@
 # 6. *Phase 2*: the course's claims and the gap study's pick, tested on fresh seeds by a plan
 #    written before those seeds were trained.
 # 7. *The report*: the findings together, phase 1's own exploratory tests beside phase 2's.
-# 8. *A sweep*: one hyperparameter's sensitivity, run on demand.
+# 8. *A sweep*: how the score depends on a hyperparameter. It is not part of the study's build,
+#    since it trains a grid of its own: `nox -s sweep -- --set learning_rate=3e-5,1e-4` runs it.
 #
-# **How the code reads.** A cell computes the numbers it is about in view, with array shapes
-# in comments, and leaves to the package what is not the lesson: the figures
-# (`analysis/figures.py`), the tables (`pipeline/notebook_tables.py`) and the sentence under each
-# result (`analysis/narration.py`). A sentence function words only the numbers it is passed, and
-# its docstring states its rule: `narration.overestimate_sentence`, for one, names an overestimate
-# only where the interval lies above what stopping episodes explains. In JupyterLab, `name??`
-# shows any of them, and notebook 02 prints one in full.
+# **How the code reads.** Each cell computes the numbers it is about in view; the figures, the
+# tables and the sentence under each result come from the package, and a sentence words only the
+# numbers the cell passes it. In JupyterLab, `name??` shows the source of any of them.
 
 # %% tags=["parameters"]
 n_check_states = 200

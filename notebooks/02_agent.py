@@ -254,6 +254,9 @@ display(Markdown(narration.curves_sentence(tail, final, best, collapsed)
                  + f" ({episodes} episodes only: a check that training runs, not a result. ε ended "
                  f"at {numbers.plain(last_epsilon)}, on its way from "
                  f"{numbers.plain(short.epsilon_start)} to {numbers.plain(short.epsilon_end)}.)"))
+# (S, E) each seed's discounted return of each ε-greedy training episode
+train_returns = short_study.stacked("standard", "train_discounted_return")
+display(Markdown(narration.training_trend_sentence(train_returns, window=min(5, episodes))))
 
 # %% [markdown]
 # **How a sentence is made.** A sentence these notebooks print about a result comes from the cell

@@ -40,6 +40,13 @@ from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.pipeline.notebooks import output_folder
 from pendulum_dqn.storage.study import Study
 
+# %% [markdown]
+# Their scores, on the same test states as every DQN run. A learner's entry reads mean ± σ over its
+# seeds, then [the 95% t-interval of the mean], which the last section builds by hand: σ says how
+# far one seed lands from another, the interval how well the seeds pin down the mean. The controller
+# has no seeds (it is computed, not trained), so its entry gives the standard error of its mean over
+# the start states instead.
+
 # %%
 # the tabular runs and the optimal controller, saved by the baselines' stage
 figures_dir = output_folder(figures_dir)

@@ -19,8 +19,8 @@
 # the variant's saved runs, over all seeds and for its median seed.
 #
 # The four copies share their code and fixed text; only the variant and the generated sentences
-# differ. Read `standard` first (`04_ablation-standard`, last in the folder's alphabetical order),
-# then one ablation, and open the other two for their own numbers.
+# differ. Read `04_ablation-standard` first (JupyterLab lists it last), then one ablation, and
+# open the other two for their own numbers.
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -212,10 +212,13 @@ display(Markdown("\n\n".join([  # a paragraph each
 #
 # The representative run's value of each of the 31 torques at three named states, its greedy
 # action starred, beside the optimum's Q*(s, a) (dotted: the reward of the step plus γ V* of where
-# it lands, from value iteration). Near-flat curves are why the torque map can be noisy where the
-# value map is smooth; a curve above Q* overestimates, and one above the dashed line 1/(1 − γ)
-# cannot be a return at all. Inside the upright zone every step earns +1 whatever the torque, so
-# there several torques are nearly equally good, and the optimum's choice need not be zero.
+# it lands, from value iteration). Each panel has its own y-axis: the states' levels differ by more
+# than their actions do, and it is the differences between actions that choose the action. Read
+# two things in each panel: the level (a curve above Q* overestimates, and one above the dashed line
+# 1/(1 − γ), where it is drawn, cannot be a return at all) and the shape (a star far from Q*'s
+# peak is a wrong choice, and a nearly flat curve is why the torque map can be noisy where the
+# value map is smooth). Inside the upright zone every step earns +1 whatever the torque, so there
+# several torques are nearly equally good, and the optimum's choice need not be zero.
 
 # %%
 from pendulum_dqn.analysis.views import NAMED_STATES, action_values

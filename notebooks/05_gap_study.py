@@ -212,8 +212,10 @@ display(Markdown(f"The median validation return first reaches 80% of the optimum
 
 # %% [markdown]
 # That verdict is phase 1's: a share of the optimal controller's return, on phase 1's test states.
-# The best any policy can do over the same 100-step episodes is a little higher (notebook 03's
-# third number), and it is the denominator phase 2 uses. The same runs, against it:
+# The best any policy can do over the same 100-step episodes is a little higher: the controller
+# plays a policy for an endless episode, while backward induction over the 100 steps on the known
+# model finds the best policy for one that stops (notebook 06 computes it, on its grids). It is the
+# denominator phase 2 uses. The same runs, against it:
 
 # %%
 from pendulum_dqn.analysis import phase2_plan

@@ -146,21 +146,23 @@ display(Markdown(markdown(header, rows)))
 # %% [markdown]
 # ## The course report's claims
 #
-# Each claim is a test of the plan: "about x" holds when the 95% t-interval of the mean lies
-# inside [x − δ, x + δ] and does not hold when it lies outside; "more" holds when the interval
-# of the paired difference lies above 0 and does not hold when it lies below. The six form one
-# family: *p_Holm* is Holm's adjusted p-value (notebook 05 works the procedure step by step), and a
-# claim is decided only when it is below
-# 0.025. *Detectable* is what the design could have decided, from its own spread: for an
-# equivalence claim the smallest margin δ its interval lies inside, for a one-sided claim the
-# MDE (the effect decided with power 0.8 at Bonferroni's level α/6), in the claim's own units.
-# The rows of the family *course-worded* test the same claims as the course words them (for
-# example "more erratic early in training" rather than "more erratic"), a second family added
-# after the data under its own Holm adjustment. The two families read the course two ways, and
-# neither overrides the other; phase 2 (06), on fresh seeds, decides the plan's version, and its
-# verdicts are the ones the study stands by. "More erratic" is measured here by phase 1's
-# *instability* (defined in 06's table of measures): over the second half of training in the
-# plan's family, as its plan declared, and over the first half in the course-worded one.
+# **The rule.** Each claim is a test of the plan. "About x" holds when the 95% t-interval of the
+# mean lies inside [x − δ, x + δ], and does not hold when it lies outside. "More" holds when the
+# interval of the paired difference lies above 0, and does not hold when it lies below.
+#
+# **The family.** The six claims form one family. *p_Holm* is Holm's adjusted p-value (notebook 05
+# works the procedure step by step), and a claim is decided only when it is below 0.025.
+# *Detectable* is what the design could have decided, from its own spread: for an equivalence
+# claim, the smallest margin δ that its interval lies inside; for a one-sided claim, the MDE (the
+# effect decided with power 0.8 at Bonferroni's level α/6), in the claim's own units.
+#
+# **Two readings of the course.** The rows of the family *course-worded* test the same claims as
+# the course words them ("more erratic early in training" rather than "more erratic"). That family
+# was added after the data, under its own Holm adjustment. "More erratic" is measured by phase 1's
+# *instability* (defined in 06's table of measures): over the second half of training in the plan's
+# family, as its plan declared, and over the first half in the course-worded one. Neither family
+# overrides the other. Phase 2 (06) decides the plan's version on fresh seeds, and its verdicts are
+# the ones the study stands by.
 
 # %%
 display(Markdown(notebook_tables.claims_table(summary["claims"] + summary["claims_worded"])))
@@ -186,7 +188,8 @@ display(Markdown(findings.effects_sentence(effects)))
 # test score fell but whose validation score came back within Δ at the end has no cross). The
 # thin lines need not be told apart: the bold ones are each group's median, collapsed and kept.
 # Read how many crosses there are, where they fall in training, and how far the red median ends
-# below the grey one and the optimum's dashed line.
+# below the grey one and the optimum's dashed line. Each panel's y-axis leaves out the lowest 5%
+# of the points after the first tenth of training (single deep dips), never a cross.
 
 # %%
 panels = [{"title": variant, "episodes": study.eval_episodes(variant),
@@ -281,12 +284,17 @@ else:
 # ## What it teaches about DQN
 #
 # Notebook 02 set replay and the target network against the *deadly triad* (bootstrapping, a
-# function approximator and off-policy data, Sutton and Barto 2018, §11.3), and 04 read each copy
-# of the ablation against its own prediction. Which of them mattered *on this pendulum* is not for
-# the mechanism to say: the 2 × 2 above estimates replay's and the target network's effects,
-# phase 2's tests at the top decide them, and the collapse table counts the runs that learned and
-# then lost it. The max in the target leans upward (04's "Does the network believe its own
-# policy?"); double Q, a factor of the gap study (05), is its correction.
+# function approximator and off-policy data, Sutton and Barto 2018, §11.3): each weakens one link,
+# so removing either should make learning less stable. The mechanism does not say which matters
+# more on a given task, nor whether a component helps a run *find* a good policy or *keep* it. The
+# 2 × 2 answers both for this pendulum, since a run's final score is its checkpoint's score plus
+# what it kept of it (final − checkpoint), and each effect splits the same way. The max in the
+# target leans upward (04's "Does the network believe its own policy?"); double Q, a factor of the
+# gap study (05), is its correction.
+
+# %%
+if "ablation" in summary:  # the 2 × 2 needs all four variants
+    display(Markdown(findings.lessons(summary)))
 
 # %% [markdown]
 # ## Exercises

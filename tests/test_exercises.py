@@ -280,3 +280,20 @@ def test_the_optimum_sentence_sets_the_build_against_the_plan_only_on_a_full_bui
     assert "reads a little lower" not in above  # only a controller below the optimum makes shares lower
     smoke = narration.optimum_sentence(_horizon(11.0, 10.9), 10.0, planned=False)
     assert "A smoke build" in smoke and "The plan fixed" not in smoke
+
+
+def test_the_robustness_sentence_sorts_claims_by_whether_any_column_moves_their_verdict():
+    rows = [{"id": "a", "margins": {"0.5": "holds", "1": "holds"}, "scores": {"final": "holds"}},
+            {"id": "b", "margins": {"0.5": "holds", "1": "inconclusive"}, "scores": {"final": "holds"}}]
+    sentence = narration.robustness_sentence(rows, {"a": "claim A", "b": "claim B"})
+    assert sentence == ("The same verdict in every column: claim A. A verdict that changes with the margin or the "
+                        "score: claim B.")
+    assert "every column: no claim." in narration.robustness_sentence(rows[1:], {"b": "claim B"})
+
+
+def test_the_training_trend_compares_the_first_and_last_episodes_and_reads_only_a_fall():
+    rising = np.array([[0.0, 1.0, 2.0, 3.0], [2.0, 1.0, 4.0, 5.0]])  # (S, E)
+    sentence = narration.training_trend_sentence(rising, window=2)
+    assert sentence.startswith("The ε-greedy training return averages 1.00 over the first 2 episodes and 3.50 over the "
+                               "last 2") and "It fell" not in sentence
+    assert "It fell. A possible reading" in narration.training_trend_sentence(rising[:, ::-1], window=2)

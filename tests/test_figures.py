@@ -310,7 +310,7 @@ def test_the_action_values_sentence_reads_the_greedy_action_against_the_optimum(
     text = narration.action_values_sentence({"upright at rest": np.array([1.0, 3.0, 2.0])},
                                             {"upright at rest": np.array([0.5, 2.5, 2.75])}, torques, "standard")
     assert text == ("- **upright at rest**: standard takes 0.00 N·m and values it at 3.00. The optimum takes 5.00 N·m, "
-                    "worth V* = 2.75 there: standard's value lies 0.25 above it.")
+                    "worth V* = 2.75 there, so the value of standard lies 0.25 above it.")
 
 
 def test_the_animation_plays_four_panels_in_step(tmp_path):

@@ -20,6 +20,7 @@ def test_the_declared_files_give_the_order_of_today(tmp_path):
     both = ["baselines q-learning", "baselines optimum"]
     waits = {"notebook 03_baselines": both, "notebook 05_gap_study": ["baselines optimum"],
              **{f"notebook 04_ablation-{variant}": ["baselines optimum"] for variant in VARIANTS},  # Q* beside Q
+             "notebook 06_phase2": ["baselines optimum", "baselines finite-horizon"],  # the optimum it divides by
              "notebook 07_report": [*both, "baselines finite-horizon", "notebook 05_gap_study",
                                     "notebook 06_phase2"]}  # 07 reads gap.json and phase2.json
     assert needs == {job: waits.get(job, []) for job in declared_jobs(tmp_path.resolve())}

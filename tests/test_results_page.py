@@ -76,3 +76,24 @@ def test_the_speed_sentence_reads_reproduces_record():
     assert ("57% of the FMA bound, 170.0 G multiply-adds/s, the rate its batches' cores measured beside them "
             "(the rate measured after it, 114.8 G/s, was lower).") in results_page.speed_sentence(slow_after)
     assert "not recorded" in results_page.speed_sentence(None)
+
+
+def _entry(estimate: float, low: float, high: float) -> dict:
+    return {"estimate": estimate, "ci95": [low, high]}
+
+
+def test_the_lessons_read_each_effect_and_its_split_by_the_side_of_0_its_interval_lies_on():
+    from pendulum_dqn.pipeline import findings
+
+    effects = {"replay": _entry(2.4, 1.8, 3.1), "target": _entry(0.7, 0.1, 1.3), "interaction": _entry(-0.6, -1.2, 0.1)}
+    split = {"checkpoint": _entry(1.0, 0.9, 1.2), "kept": _entry(1.4, -0.2, 2.0)}
+    collapse = {"standard": {"count": 2, "n": 25}, "no-target": {"count": 2, "n": 25},
+                "no-replay": {"count": 10, "n": 25}, "no-replay-no-target": {"count": 16, "n": 25}}
+    data = {"ablation": {"effects": effects, "decomposition": dict.fromkeys(effects, split)}, "collapse": collapse}
+    text = findings.lessons(data)
+    assert "**Replay** changes the final score by +2.40 [1.80, 3.10], an interval above 0" in text
+    assert "Without replay 26 of 50 runs collapse; with it, 4 of 50." in text
+    assert "+1.40 [−0.20, 2.00] (holding 0) in how much of it the run kept" in text
+    assert "this study cannot say whether either's effect depends on the other" in text
+    data["ablation"]["effects"]["interaction"] = _entry(-0.6, -1.2, -0.1)
+    assert "in part they do the same job" in findings.lessons(data)

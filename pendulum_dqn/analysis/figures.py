@@ -104,19 +104,23 @@ def save_figure(figure: Figure, out: str | Path | None) -> Figure:
 
 
 MIN_SEEDS_FOR_INTERVAL = 3
-"""Fewer seeds than this get no interval band: a bootstrap of two values is no interval."""
+"""Fewer seeds than this get no band, and each seed is drawn instead: a bootstrap of two values is no interval."""
 
 
 def _band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> None:
-    """Mean line, the seeds' interquartile band (light) and, from MIN_SEEDS_FOR_INTERVAL seeds, the 95%
-    bootstrap CI band of the mean (dark) of (S, T) scores. Neither band can leave the range of the scores
-    (a ±1σ band can: above the largest return an episode can have)."""
+    """Mean line of (S, T) scores with, from MIN_SEEDS_FOR_INTERVAL seeds, the seeds' interquartile band
+    (light) and the 95% bootstrap CI band of the mean (dark); below that, each seed's own thin line, since a
+    band over one or two seeds would only be their range drawn as if it were a spread. Neither band can leave
+    the range of the scores (a ±1σ band can: above the largest return an episode can have)."""
     mean = per_seed.mean(0)
-    low, high = np.quantile(per_seed, [0.25, 0.75], axis=0)
-    axis.fill_between(x, low, high, color=colour, alpha=0.15, linewidth=0)
     if len(per_seed) >= MIN_SEEDS_FOR_INTERVAL:
+        low, high = np.quantile(per_seed, [0.25, 0.75], axis=0)
+        axis.fill_between(x, low, high, color=colour, alpha=0.15, linewidth=0)
         low, high = bootstrap_mean_ci(per_seed, axis=0)
         axis.fill_between(x, low, high, color=colour, alpha=0.35, linewidth=0)
+    else:
+        for seed in per_seed:
+            axis.plot(x, seed, color=colour, linewidth=0.6, alpha=0.45)
     axis.plot(x, mean, color=colour, linewidth=1.2, label=label)
 
 
@@ -190,7 +194,7 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
     print_style(*axes.flat)
     # three short lines: one line cut the longest variant's name off at the figure's edge
     bands = "light: middle half of seeds; dark: 95% CI" if n >= MIN_SEEDS_FOR_INTERVAL else \
-        "light: middle half of seeds (too few for a CI)"
+        "thin: each seed (too few for a band or a CI)"
     fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
     figure.suptitle(f"{variant}: mean of {n} seeds\n{bands}\n{fitted}", fontsize=TEXT_PT)
     return save_figure(figure, out)
@@ -279,27 +283,34 @@ def visitation_heatmap(density: np.ndarray, grid: StateGrid, *, title: str, out=
 
 def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bound: float, title: str,
                        optimum: dict[str, np.ndarray] | None = None, out=None) -> Figure:
-    """Q(s, a) against the action's torque at a few named states: ``values`` maps a state's name to its
-    action values (A,); ``torques`` (A,) in N·m; a dashed line at ``bound`` = 1/(1 − γ), above which a
-    value can only be an overestimate; ``optimum``, the same states' Q*(s, a) (A,), one thin dotted
-    line each in its state's colour."""
-    figure = StudyFigure(figsize=(3.5, 2.6), layout="constrained")
-    axis = figure.subplots()
-    for (name, q), colour in zip(values.items(), ("#1b6ca8", "#e07b00", "#c0392b", "#2a9d4b")):
-        axis.plot(torques, q, marker="o", markersize=2.5, linewidth=1.0, color=colour, label=name)
+    """Q(s, a) against the action's torque at a few named states, one panel each: ``values`` maps a state's name
+    to its action values (A,); ``torques`` (A,) in N·m; ``optimum``, the same states' Q*(s, a) (A,), dotted. Each
+    panel's y-axis fits its own state's values, so the differences between actions, which choose the action,
+    stay visible where the states' levels differ by more than those differences. The dashed line at ``bound`` =
+    1/(1 − γ), above which a value can only be an overestimate, is drawn where it lies near the panel's values."""
+    figure = StudyFigure(figsize=(2.3 * len(values) + 0.4, 2.6), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(values)))
+    colour = "#1b6ca8"
+    for axis, (name, q) in zip(axes, values.items()):
+        axis.plot(torques, q, marker="o", markersize=2.5, linewidth=1.0, color=colour, label="learned Q(s, a)")
         best = int(np.argmax(q))
-        axis.plot(torques[best], q[best], marker="*", markersize=7, color=colour)  # the greedy action
+        axis.plot(torques[best], q[best], marker="*", markersize=7, color=colour, linestyle="none",
+                  label="its greedy action")
+        shown = [q] if optimum is None else [q, optimum[name]]
         if optimum is not None:
-            axis.plot(torques, optimum[name], linestyle=":", linewidth=1.0, color=colour)
-    if optimum is not None:
-        axis.plot([], [], linestyle=":", linewidth=1.0, color="#555555", label="the optimum's Q*(s, a)")
-    _bound_line(axis, bound)
-    axis.set_xlabel("torque of the action u (N·m)")
-    axis.set_ylabel("Q(s, a)")
-    axis.set_title(title, fontsize=TEXT_PT)
-    axis.grid(alpha=0.3)
-    print_style(axis)
-    figure.legend(fontsize=SMALL_PT, loc="outside lower center", ncols=2, frameon=False)
+            axis.plot(torques, optimum[name], linestyle=":", linewidth=1.2, color="#333333", label="the optimum's Q*")
+        low, high = float(np.min(shown)), float(np.max(shown))
+        if bound <= high + 0.5 * max(high - low, 1.0):  # near enough to be read against, not squashing the rest
+            _bound_line(axis, bound)
+        axis.set_title(name, fontsize=TEXT_PT)
+        axis.set_xlabel("torque u (N·m)")
+        axis.grid(alpha=0.3)
+    axes[0].set_ylabel("Q(s, a)")
+    print_style(*axes)
+    figure.suptitle(title, fontsize=TEXT_PT)
+    handles = {text: handle for axis in axes for handle, text in zip(*axis.get_legend_handles_labels())}
+    figure.legend(handles.values(), handles.keys(), fontsize=SMALL_PT, loc="outside lower center",
+                  ncols=len(handles), frameon=False)
     return save_figure(figure, out)
 
 
@@ -758,7 +769,7 @@ def collapse_plot(panels: list[dict], *, optimum: float | None = None, out=None)
         axis.set_title(f"{panel['title']}: {int(collapsed.sum())} of {len(collapsed)} collapsed", fontsize=TEXT_PT)
         axis.set_ylabel("validation return")
         axis.grid(alpha=0.3)
-    axes[-1].set_xlabel("training episode (the lowest 5% of later points below the axis)")
+    axes[-1].set_xlabel("training episode")
     print_style(*axes)
     handles = [Line2D([], [], color="#999999", linewidth=0.5, label="ends within Δ of its best"),
                Line2D([], [], color=colour, marker="x", linewidth=0.6, label="ends > Δ below"),

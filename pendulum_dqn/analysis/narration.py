@@ -120,6 +120,20 @@ def curves_sentence(tail: np.ndarray, final: np.ndarray, best: np.ndarray, colla
             f"Δ = {numbers.setting(COLLAPSE_MARGIN)} below checkpoint).")
 
 
+def training_trend_sentence(train: np.ndarray, window: int) -> str:
+    """How the ε-greedy training return (S, E: each seed's discounted return of each episode) moved from the
+    first ``window`` episodes to the last, averaged over seeds, and the reading a fall calls for: an ε-greedy
+    return mixes random steps with the greedy policy's, so it can fall while the network learns."""
+    first, last = float(train[:, :window].mean()), float(train[:, -window:].mean())
+    text = (f"The ε-greedy training return averages {numbers.plain(first)} over the first {window} episodes and "
+            f"{numbers.plain(last)} over the last {window} (discounted, mean over seeds).")
+    if last >= first:
+        return text
+    return text + (" It fell. A possible reading, not tested here: as ε falls, more steps follow the greedy action "
+                   "of a network that has made few updates, and that policy need not beat random torques yet; the "
+                   "greedy evaluations above show what it can do.")
+
+
 def loss_sentence(name: str, late: dict[str, np.ndarray], rho: float | None) -> str:
     """A variant's TD loss late in training beside the other variants' in ``late`` (by name, (S,) each
     seed's ``readouts.late_loss``), and ``rho``, the rank correlation of its seeds' late loss with their final
@@ -199,7 +213,7 @@ def values_against_optimum_sentence(name: str, values: np.ndarray, optimal_value
                                     optimal_at_rest: float) -> str:
     """The ranges of a learned value map and of V*'s (n_thetadot, n_theta) each, and their values hanging down
     at rest."""
-    return (f"{name}'s values span {numbers.significant(values.min())} to {numbers.significant(values.max())}, "
+    return (f"The values of {name} span {numbers.significant(values.min())} to {numbers.significant(values.max())}, "
             f"V*'s {numbers.significant(optimal_values.min())} to {numbers.significant(optimal_values.max())}. Hanging "
             f"down at rest, {name} expects {numbers.significant(at_rest)}, against V* = "
             f"{numbers.significant(optimal_at_rest)}.")
@@ -227,7 +241,7 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
         gap = abs(top - optimal_top)  # below the values' rounding, with its own significant digits
         parts.append(f"- **{state}**: {name} takes {numbers.plain(float(torques[best]))} N·m and values it at "
                      f"{numbers.plain(top)}. The optimum takes {numbers.plain(float(torques[optimal_best]))} N·m, "
-                     f"worth V* = {numbers.plain(optimal_top)} there: {name}'s value lies "
+                     f"worth V* = {numbers.plain(optimal_top)} there, so the value of {name} lies "
                      f"{numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)} {side} it.")
     return "\n".join(parts)
 
@@ -250,8 +264,8 @@ def table_ties_sentence(run, grid, name: str) -> str:
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
     """The range of a value map (n_thetadot, n_theta) and the value of hanging down at rest."""
-    return (f"{name}'s values span {numbers.significant(values.min())} to {numbers.significant(values.max())} over "
-            f"the map; hanging down at rest it expects {numbers.significant(at_rest)}.")
+    return (f"The values of {name} span {numbers.significant(values.min())} to {numbers.significant(values.max())} "
+            f"over the map; hanging down at rest it expects {numbers.significant(at_rest)}.")
 
 
 def bound_sentence(values: np.ndarray, gamma: float) -> str:
@@ -317,8 +331,8 @@ def robustness_sentence(rows: list[dict], names: dict[str, str]) -> str:
     score of the robustness table."""
     steady = [names[row["id"]] for row in rows if len({*row["margins"].values(), *row["scores"].values()}) == 1]
     moving = [names[row["id"]] for row in rows if names[row["id"]] not in steady]
-    return (f"Verdicts the same in every column: {', '.join(steady) or 'none'}; that move with the margin or "
-            f"the score: {', '.join(moving) or 'none'}.")
+    return (f"The same verdict in every column: {'; '.join(steady) or 'no claim'}. A verdict that changes with the "
+            f"margin or the score: {'; '.join(moving) or 'no claim'}.")
 
 
 def interaction_sentence(interactions: list[dict]) -> str:
@@ -483,10 +497,10 @@ def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, 
     if lowest > -penalty / 10 or low < lowest / 2:
         return ""
     return (f"V* falls to {numbers.significant(lowest)} at the map's fastest speeds, states from which every policy "
-            f"exceeds the speed bound and pays −{numbers.plain(penalty, 0)} a step; {name}'s lowest value is "
-            f"{numbers.significant(low)}. Its greedy policy avoids them (where it goes is mapped below), so the "
-            "transitions it learns from rarely come from there: a value network learns only the states its data "
-            "cover.")
+            f"exceeds the speed bound and pays −{numbers.plain(penalty, 0)} a step; the lowest value of {name} is "
+            f"{numbers.significant(low)}, far above it. A policy reaches those speeds only by spinning the pendulum "
+            "up (the visitation map below shows where this one goes), so few of the transitions it learned from can "
+            "come from there, and a value network learns only the states its data cover.")
 
 
 def trial_sentence(tried: Study, studied: str, changed: str) -> str:

@@ -61,5 +61,6 @@ def ablation_table_markdown(columns: Mapping[str, Mapping[str, Summary]], digits
         return " ".join(_cell(columns[name][label], digits))
 
     rows = [[label, *(cell(name, label) for name in names)] for _, _, label in ROWS]
-    rows.append(["seeds", *(str(len(next(iter(columns[name].values())).values)) for name in names)])
+    rows.append(["seeds", *("– (not trained)" if name in standard_errors else
+                            str(len(next(iter(columns[name].values())).values)) for name in names)])
     return markdown(["score", *names], rows) + "\n"

@@ -136,3 +136,39 @@ def overview(summary: dict) -> str:
         parts.append(narration.two_shares_sentence(summary["gap"], summary["phase2"], optimum))
     return "\n\n".join(parts)
 
+
+
+def _side(entry: dict) -> int:
+    """+1 where an interval lies above 0, −1 below, 0 where it holds 0."""
+    low, high = entry["ci95"]
+    return 1 if low > 0 else -1 if high < 0 else 0
+
+
+def lessons(data: dict) -> str:
+    """What the ablation says about DQN on this pendulum, in Markdown, from ``summary.json``'s 2 × 2 effects,
+    their split into finding a policy (the checkpoint) and keeping it (final − checkpoint), and the collapse
+    counts: phase 1's estimates, each read by its interval's side of 0 and no further."""
+    effects, parts, collapse = data["ablation"]["effects"], data["ablation"]["decomposition"], data["collapse"]
+    words = {1: "above 0", -1: "below 0", 0: "holding 0"}
+
+    def split(name: str) -> str:
+        found, kept = parts[name]["checkpoint"], parts[name]["kept"]
+        return (f"Of that, {_effect(found)} ({words[_side(found)]}) is in the best policy a run found (its "
+                f"checkpoint), and {_effect(kept)} ({words[_side(kept)]}) in how much of it the run kept to the end.")
+
+    def count(variants: tuple[str, ...]) -> str:
+        return f"{sum(collapse[v]['count'] for v in variants)} of {sum(collapse[v]['n'] for v in variants)}"
+
+    replay, target, interaction = effects["replay"], effects["target"], effects["interaction"]
+    together = {1: "each helps more when the other is there",
+                0: "this study cannot say whether either's effect depends on the other",
+                -1: "each helps less when the other is there, so in part they do the same job"}
+    return "\n".join([
+        f"- **Replay** changes the final score by {_effect(replay)}, an interval {words[_side(replay)]}, averaged "
+        f"over both settings of the target network. {split('replay')} Without replay "
+        f"{count(('no-replay', 'no-replay-no-target'))} runs collapse; with it, {count(('standard', 'no-target'))}.",
+        f"- **The target network** changes it by {_effect(target)}, an interval {words[_side(target)]}. "
+        f"{split('target')}",
+        f"- **Together**: their interaction is {_effect(interaction)}, an interval {words[_side(interaction)]}: "
+        f"{together[_side(interaction)]}.",
+        "", "These are phase 1's estimates, read by their intervals: phase 2's verdicts at the top are the tests."])

@@ -103,11 +103,14 @@ def ablation_effects_table(effects: dict) -> str:
 
 
 def collapse_table(collapse: dict, groups: list[str]) -> str:
-    """Per variant: its collapsed runs, the rate with its Wilson interval, and the dated collapses' episodes."""
+    """Per variant: its collapsed runs, the rate with its Wilson interval, and the dated collapses' episodes, with
+    how many have no date."""
     rows = []
     for group in groups:
         c = collapse[group]
         dated = ", ".join(str(e) for e in c["episodes"] if e is not None) or "–"
+        undated = sum(e is None for e in c["episodes"])  # the validation curve came back within Δ at the end
+        dated += f" ({undated} without a date: the validation score came back)" if undated else ""
         rows.append([group, f"{c['count']}/{c['n']}",
                      f"{numbers.percent(c['rate'])}% {numbers.percent_interval(c['ci95'])}", dated])
     return markdown(["variant", "collapsed", "rate [95% Wilson CI]", "collapse episodes"], rows)
@@ -182,9 +185,8 @@ def words_table(group: str) -> str:
             ["*collapse*", f"the final weights score more than Δ = {numbers.setting(plan.COLLAPSE_MARGIN)} below "
              "the checkpoint on the test states: a good policy found and lost (phase 1's rule; phase 2 asks for "
              "a fall that lasts)"],
-            ["the optimum", "what a share of the optimum divides by: in phase 1 (04, 05, 07) the optimal "
-             "controller's return on the test states (notebook 03), in phase 2 (06) the best any policy can earn "
-             "in 100 steps from its own test states (notebook 06)"]],
+            ["the optimum", "the return of the best policy from the test states, what a score's share of the "
+             "optimum divides by: notebook 03 computes the one 04, 05 and 07 use, and 06 a stricter one"]],
         "testing": [
             ["δ, the margin", f"how close counts as \"roughly\" or \"similar\": ± {margin}"],
             ["*holds*, *does not hold*, *inconclusive*", "a claim's verdict: its 95% interval lies on the claim's "
