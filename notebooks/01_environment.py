@@ -41,9 +41,10 @@
 # 8. *A sweep*: how the score depends on a hyperparameter. It is not part of the study's build,
 #    since it trains a grid of its own: `nox -s sweep -- --set learning_rate=3e-5,1e-4` runs it.
 #
-# **How the code reads.** Each cell computes the numbers it is about in view; the figures, the
-# tables and the sentence under each result come from the package, and a sentence words only the
-# numbers the cell passes it. In JupyterLab, `name??` shows the source of any of them.
+# **How the code reads.** Each cell computes the numbers it is about in view. The figures, the
+# tables and the sentence under each result come from functions of the package, and each sentence
+# is built only from the numbers the cell hands it, so it changes when they do. In JupyterLab,
+# `name??` shows the source of any of these functions.
 
 # %% tags=["parameters"]
 n_check_states = 200

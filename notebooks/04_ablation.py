@@ -88,11 +88,15 @@ display(Markdown(f"The course's report claims of this variant: {'; '.join(claims
 
 # %%
 from pendulum_dqn.analysis.claims import paired
+from pendulum_dqn.analysis.plan import COLLAPSE_MARGIN
 from pendulum_dqn.analysis.statistics import t_interval
 
 # this variant, and standard where it is another
 compared = list(dict.fromkeys([variant, "standard"]))
 collapsed = {name: group_collapse(study, name) for name in compared}  # count of n seeds, each
+# the rule by hand: (S,) the final weights score more than Δ below the checkpoint
+by_hand = study.scores(variant, "final") < study.scores(variant, "best") - COLLAPSE_MARGIN
+assert by_hand.sum() == collapsed[variant]["count"]
 scores, standard_scores = paired(study, variant, "standard", score="final")  # (S,) the same seeds
 difference = scores - standard_scores  # (S,) seed by seed: zeros for standard itself
 display(Markdown(narration.against_standard_sentence(variant, scores, standard_scores,
@@ -113,6 +117,22 @@ display(Markdown(narration.against_standard_sentence(variant, scores, standard_s
 from pendulum_dqn.analysis.predictions import prediction_table
 
 display(Markdown(prediction_table(study, variant)))
+
+# %% [markdown]
+# The fluctuation of one seed's curve, by hand: each evaluation's distance from the median of the
+# five centred on it (the curve's ends repeated to fill the window), averaged over the first half
+# of the evaluations.
+
+# %%
+from pendulum_dqn.analysis.phase2_plan import arm_fluctuation
+
+curve = study.eval_curve(variant, discounted=True)[0]  # (V,) the first seed's validation returns
+padded = np.concatenate([[curve[0]] * 2, curve, [curve[-1]] * 2])  # (V + 4,)
+distances = [abs(curve[i] - np.median(padded[i:i + 5])) for i in range(len(curve) // 2)]
+np.testing.assert_allclose(np.mean(distances), arm_fluctuation(study, variant)[0])
+display(Markdown(f"The first seed's fluctuation: {numbers.plain(np.mean(distances))}, the mean of "
+                 f"{len(distances)} distances, on a curve whose values span "
+                 f"{numbers.plain(np.ptp(curve))} in all."))
 
 # %% [markdown]
 # ## Learning curves

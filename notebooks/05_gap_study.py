@@ -103,7 +103,9 @@ display(Markdown(notebook_tables.words_table("testing")))
 # power 0.8. The figure draws the unadjusted intervals: read the verdict from the table.
 
 # %%
-display(Markdown(notebook_tables.effects_table(summary["effects"])))
+for response, words in notebook_tables.RESPONSES.items():  # one family of six tests each
+    family = [effect for effect in summary["effects"] if effect["score"] == response]
+    display(Markdown(f"**{words}**\n\n" + notebook_tables.effects_table(family)))
 
 # %% [markdown]
 # ### Holm's procedure, step by step, on the final score

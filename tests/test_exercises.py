@@ -215,10 +215,10 @@ def test_the_trial_reading_sets_the_shift_of_the_mean_against_the_seeds_spread(s
     assert "cannot be told from the seed" in narration.trial_sentence(near, "standard", "no-replay")
 
 
-def test_the_torque_reading_names_a_smoother_policy_and_its_near_optimal_score():
-    smoother = narration.full_torque_sentence(0.10, 0.73, 0.9)
-    assert "in 10% of the map's states, the optimal controller in 73%" in smoother
-    assert "smoother than the optimum's" in smoother and "reach 90%" in smoother
+def test_the_torque_reading_names_a_policy_at_the_limit_less_often_and_its_near_optimal_score():
+    gentler = narration.full_torque_sentence(0.10, 0.73, 0.9)
+    assert "in 10% of the map's states, the optimal controller in 73%" in gentler
+    assert "at the limit less often: it uses intermediate torques" in gentler and "reach 90%" in gentler
     assert "Yet" not in narration.full_torque_sentence(0.10, 0.73, 0.5)
     assert "about as often" in narration.full_torque_sentence(0.70, 0.73, 0.9)
     assert "more often" in narration.full_torque_sentence(0.99, 0.6, 0.9)

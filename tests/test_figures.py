@@ -310,7 +310,13 @@ def test_the_action_values_sentence_reads_the_greedy_action_against_the_optimum(
     text = narration.action_values_sentence({"upright at rest": np.array([1.0, 3.0, 2.0])},
                                             {"upright at rest": np.array([0.5, 2.5, 2.75])}, torques, "standard")
     assert text == ("- **upright at rest**: standard takes 0.00 N·m and values it at 3.00. The optimum takes 5.00 N·m, "
-                    "worth V* = 2.75 there, so the value of standard lies 0.25 above it.")
+                    "worth V* = 2.75 there, so the value of standard lies 0.25 above it. Its values spread over 2.0 "
+                    "across the actions, Q*'s over 2.2.")
+    other_way = narration.action_values_sentence({"hanging down": np.array([3.0, 1.0, 0.0])},
+                                                 {"hanging down": np.array([2.4, 2.5, 2.6])}, torques, "standard")
+    assert "takes 5.00 N·m (the other way)" in other_way  # −5 N·m learned against +5 N·m
+    assert other_way.endswith("Q*'s over 0.20: the learned differences between actions are mostly error, so its "
+                              "choice here says little.")
 
 
 def test_the_animation_plays_four_panels_in_step(tmp_path):

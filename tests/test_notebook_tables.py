@@ -33,3 +33,15 @@ def test_the_robustness_table_has_a_column_per_margin_and_score():
     table = notebook_tables.robustness_table(rows, {"a": "claim A"})
     assert table.splitlines()[0] == "| claim | δ = 0.5 | δ = 1 | final | best |"
     assert table.splitlines()[2] == "| claim A | holds | holds | holds | inconclusive |"
+
+
+def test_an_effects_table_holds_one_response_s_family():
+    import pytest
+
+    effect = {"score": "final", "label": "Huber loss", "estimate": 0.26, "ci95": [0.04, 0.49], "p": 0.007,
+              "p_holm": 0.037, "verdict": "inconclusive", "design_power": 0.39, "mde": 0.98}
+    table = notebook_tables.effects_table([effect])
+    assert table.splitlines()[2] == ("| Huber loss | +0.26 [+0.04, +0.49] | helps | 0.007 | 0.037 | **inconclusive** | "
+                                     "0.39 | 0.98 |")
+    with pytest.raises(ValueError, match="one response's family"):
+        notebook_tables.effects_table([effect, {**effect, "score": "collapse"}])

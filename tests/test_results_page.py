@@ -95,5 +95,8 @@ def test_the_lessons_read_each_effect_and_its_split_by_the_side_of_0_its_interva
     assert "Without replay 26 of 50 runs collapse; with it, 4 of 50." in text
     assert "+1.40 [−0.20, 2.00] (holding 0) in how much of it the run kept" in text
     assert "this study cannot say whether either's effect depends on the other" in text
+    assert "Why the target network matters less here is not tested." in text  # replay's interval wholly above
+    data["ablation"]["effects"]["target"] = _entry(0.7, 0.1, 2.0)
+    assert "Why the target network" not in findings.lessons(data)
     data["ablation"]["effects"]["interaction"] = _entry(-0.6, -1.2, -0.1)
     assert "in part they do the same job" in findings.lessons(data)

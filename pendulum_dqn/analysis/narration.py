@@ -213,10 +213,10 @@ def values_against_optimum_sentence(name: str, values: np.ndarray, optimal_value
                                     optimal_at_rest: float) -> str:
     """The ranges of a learned value map and of V*'s (n_thetadot, n_theta) each, and their values hanging down
     at rest."""
-    return (f"The values of {name} span {numbers.significant(values.min())} to {numbers.significant(values.max())}, "
-            f"V*'s {numbers.significant(optimal_values.min())} to {numbers.significant(optimal_values.max())}. Hanging "
-            f"down at rest, {name} expects {numbers.significant(at_rest)}, against V* = "
-            f"{numbers.significant(optimal_at_rest)}.")
+    return (f"{name} values the map's states from {numbers.significant(values.min())} to "
+            f"{numbers.significant(values.max())}, V* from {numbers.significant(optimal_values.min())} to "
+            f"{numbers.significant(optimal_values.max())}. Hanging down at rest, {name} expects "
+            f"{numbers.significant(at_rest)}, against V* = {numbers.significant(optimal_at_rest)}.")
 
 
 def value_not_policy_sentence(value: float, optimal_value: float) -> str:
@@ -228,21 +228,35 @@ def value_not_policy_sentence(value: float, optimal_value: float) -> str:
             "between the actions' values, which are small, and not on their level.")
 
 
+ACTION_GAP_RATIO = 2.0
+"""A learned Q's spread over the actions this many times the optimum's is read as error, not preference."""
+
+
 def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.ndarray], torques: np.ndarray,
                            name: str) -> str:
-    """Per named state, the network's greedy torque and greedy value max_a Q(s, a) against the
-    optimum's greedy torque and max_a Q*(s, a) = V*(s): ``values`` and ``optimum`` map a state's name to
-    (A,) action values, ``torques`` (A,) N·m."""
+    """Per named state, the network's greedy torque and greedy value max_a Q(s, a) against the optimum's
+    greedy torque and max_a Q*(s, a) = V*(s), and the spread of each over the actions: where the learned
+    values spread over ACTION_GAP_RATIO times as far as Q*'s, their differences are mostly error, and the
+    argmax says little. ``values`` and ``optimum`` map a state's name to (A,) action values, ``torques`` (A,)
+    N·m."""
     parts = []
     for state, q in values.items():
         best, optimal_best = int(np.argmax(q)), int(np.argmax(optimum[state]))
         top, optimal_top = float(q[best]), float(optimum[state][optimal_best])
         side = "above" if top > optimal_top else "below"
         gap = abs(top - optimal_top)  # below the values' rounding, with its own significant digits
-        parts.append(f"- **{state}**: {name} takes {numbers.plain(float(torques[best]))} N·m and values it at "
-                     f"{numbers.plain(top)}. The optimum takes {numbers.plain(float(torques[optimal_best]))} N·m, "
-                     f"worth V* = {numbers.plain(optimal_top)} there, so the value of {name} lies "
-                     f"{numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)} {side} it.")
+        push, optimal_push = float(torques[best]), float(torques[optimal_best])
+        opposite = " (the other way)" if push * optimal_push < 0 else ""
+        text = (f"- **{state}**: {name} takes {numbers.plain(push)} N·m and values it at {numbers.plain(top)}. The "
+                f"optimum takes {numbers.plain(optimal_push)} N·m{opposite}, worth V* = {numbers.plain(optimal_top)} "
+                f"there, so the value of {name} lies {numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)}"
+                f" {side} it.")
+        spread, optimal_spread = float(np.ptp(q)), float(np.ptp(optimum[state]))
+        text += f" Its values spread over {numbers.significant(spread, 2)} across the actions, Q*'s over " \
+                f"{numbers.significant(optimal_spread, 2)}"
+        text += (": the learned differences between actions are mostly error, so its choice here says little."
+                 if spread > ACTION_GAP_RATIO * optimal_spread else ".")
+        parts.append(text)
     return "\n".join(parts)
 
 
@@ -264,8 +278,8 @@ def table_ties_sentence(run, grid, name: str) -> str:
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
     """The range of a value map (n_thetadot, n_theta) and the value of hanging down at rest."""
-    return (f"The values of {name} span {numbers.significant(values.min())} to {numbers.significant(values.max())} "
-            f"over the map; hanging down at rest it expects {numbers.significant(at_rest)}.")
+    return (f"{name} values the map's states from {numbers.significant(values.min())} to "
+            f"{numbers.significant(values.max())}; hanging down at rest it expects {numbers.significant(at_rest)}.")
 
 
 def bound_sentence(values: np.ndarray, gamma: float) -> str:
@@ -530,7 +544,8 @@ def full_torque_sentence(learned: float, optimal: float, score_share: float) -> 
     at ±5 N·m; ``score_share``, the seeds' mean final score as a share of the optimum's. A policy far from
     bang-bang that scores near the optimum gets a second sentence: pushing differently can earn the same."""
     if learned < optimal - FULL_TORQUE_MARGIN:
-        reading = "smoother than the optimum's, with intermediate torques where it values several actions alike"
+        reading = ("at the limit less often: it uses intermediate torques in many states where the optimum pushes "
+                   "with all it has")
     elif learned > optimal + FULL_TORQUE_MARGIN:
         reading = "at the limit more often than the optimum's"
     else:

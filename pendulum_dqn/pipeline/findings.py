@@ -171,4 +171,17 @@ def lessons(data: dict) -> str:
         f"{split('target')}",
         f"- **Together**: their interaction is {_effect(interaction)}, an interval {words[_side(interaction)]}: "
         f"{together[_side(interaction)]}.",
-        "", "These are phase 1's estimates, read by their intervals: phase 2's verdicts at the top are the tests."])
+        "", "These are phase 1's estimates, read by their intervals: phase 2's verdicts at the top are the tests."
+        + (_why_target_matters_less() if replay["ci95"][0] > target["ci95"][1] else "")])
+
+
+def _why_target_matters_less() -> str:
+    """A candidate reading of a target network that matters less than replay, with the sweep that would test it."""
+    from ..agent.config import DQNConfig
+
+    config = DQNConfig()
+    return (f" Replay's interval lies wholly above the target network's. Why the target network matters less here is "
+            f"not tested. One candidate: at a learning rate of {numbers.setting(config.learning_rate)}, the online "
+            f"network may move little in the {config.target_period} steps between copies, so a target copied every "
+            "step differs little from one copied every "
+            f"{config.target_period}. A sweep of `target_period` at larger learning rates (notebook 08) would test it.")

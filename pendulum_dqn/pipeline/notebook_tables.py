@@ -44,13 +44,15 @@ def interval_reading(effect: dict) -> str:
 
 
 def effects_table(effects: list[dict]) -> str:
-    """Each main effect on each response: estimate and interval, the interval's reading, p, Holm's
-    p, the verdict, and the design's power and MDE."""
-    rows = [[RESPONSES.get(e["score"], e["score"]), e["label"], numbers.effect(e["estimate"], e["ci95"]),
-             interval_reading(e), numbers.p_value(e["p"]), numbers.p_value(e["p_holm"]), f"**{e['verdict']}**",
-             numbers.plain(e["design_power"]), numbers.plain(e["mde"])] for e in effects]
-    return markdown(["response (unit)", "factor", "effect [95% CI]", "unadjusted", "p", "p_Holm", "verdict",
-                     "design power", "MDE"], rows)
+    """The main effects on one response (``effects``: the gap summary's entries that share its ``score``):
+    estimate and interval, the interval's reading, p, Holm's p, the verdict, and the design's power and MDE."""
+    responses = {e["score"] for e in effects}
+    if len(responses) != 1:
+        raise ValueError(f"one table is one response's family; these effects have {sorted(responses)}")
+    rows = [[e["label"], numbers.effect(e["estimate"], e["ci95"]), interval_reading(e), numbers.p_value(e["p"]),
+             numbers.p_value(e["p_holm"]), f"**{e['verdict']}**", numbers.plain(e["design_power"]),
+             numbers.plain(e["mde"])] for e in effects]
+    return markdown(["factor", "effect [95% CI]", "unadjusted", "p", "p_Holm", "verdict", "design power", "MDE"], rows)
 
 
 def interactions_table(interactions: list[dict]) -> str:
