@@ -317,6 +317,9 @@ def test_the_action_values_sentence_reads_the_greedy_action_against_the_optimum(
     assert "takes 5.00 N·m (the other way)" in other_way  # −5 N·m learned against +5 N·m
     assert other_way.endswith("Q*'s over 0.20: the learned differences between actions are mostly error, so its "
                               "choice here says little.")
+    flat = narration.action_values_sentence({"upright": np.array([20.1, 20.3, 20.0])},
+                                            {"upright": np.full(3, 20.0)}, torques, "standard")
+    assert "Q*'s by under 0.001: the learned differences" in flat
 
 
 def test_the_animation_plays_four_panels_in_step(tmp_path):

@@ -252,8 +252,9 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
                 f"there, so the value of {name} lies {numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)}"
                 f" {side} it.")
         spread, optimal_spread = float(np.ptp(q)), float(np.ptp(optimum[state]))
-        text += f" Its values spread over {numbers.significant(spread, 2)} across the actions, Q*'s over " \
-                f"{numbers.significant(optimal_spread, 2)}"
+        optimal_text = f"over {numbers.significant(optimal_spread, 2)}" if optimal_spread >= 5e-4 else \
+            "by under 0.001"
+        text += f" Its values spread over {numbers.significant(spread, 2)} across the actions, Q*'s {optimal_text}"
         text += (": the learned differences between actions are mostly error, so its choice here says little."
                  if spread > ACTION_GAP_RATIO * optimal_spread else ".")
         parts.append(text)
