@@ -112,6 +112,26 @@ display(Markdown(f"Without replay a batch of {batch_size} draws from the latest 
                  f"missed with probability (1 − 1/{capacity})^{batch_size}."))
 
 # %% [markdown]
+# What that does to a minibatch, drawn. Uniformly random torques from 100 random resets fill a
+# buffer of 10,000 transitions, as the study's buffer is filled by its first 100 episodes. A batch
+# drawn from all of it (replay) spreads over the state space; one drawn from the latest
+# transitions (no replay) lies along the one or two episodes that made them, so its targets and
+# its gradient all follow one stretch of one trajectory. Each colour is one episode.
+
+# %%
+from pendulum_dqn.analysis.evaluation import random_policy, rollouts
+from pendulum_dqn.env.dynamics import PendulumConfig, sample_initial_states
+
+rng, pendulum = np.random.default_rng(0), PendulumConfig()
+filled = rollouts(random_policy(seed=0), sample_initial_states(rng, 100, pendulum))
+visited = filled.states[:, 1:].reshape(-1, 2)  # (10000, 2) the states, in the order they came
+episode = np.repeat(np.arange(100), pendulum.horizon)  # (10000,) the episode of each
+draws = {"replay": rng.integers(0, len(visited), batch_size),  # (128,) indices into the buffer
+         "no replay": rng.integers(len(visited) - capacity, len(visited), batch_size)}
+figures.batch_states_plot({f"{name}: one batch": (visited[index], episode[index])
+                           for name, index in draws.items()})
+
+# %% [markdown]
 # ## Exploration
 #
 # ε falls linearly from 0.9 to 0.05 over the first 10,000 steps, then stays.
@@ -227,7 +247,6 @@ display(Markdown(notebook_tables.words_table("training")))
 # %%
 import time
 
-from pendulum_dqn.env.dynamics import PendulumConfig
 from pendulum_dqn.storage.study import Study
 
 short = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))

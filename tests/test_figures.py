@@ -228,6 +228,8 @@ def report_figures(study) -> dict:
             "extension": extension_figure(study),
             "effects": figures.effects_plot(EFFECTS, titles=EFFECT_TITLES),
             "epsilon": figures.epsilon_schedule_plot(study.runs["standard"][0].spec.config),
+            "batches": figures.batch_states_plot({"replay: one batch": (np.zeros((4, 2)), np.arange(4)),
+                                                  "no replay: one batch": (np.ones((4, 2)), np.zeros(4, int))}),
             "sensitivity": sweep_figure(),
             "levels": figures.levels_plot({v: study.scores(v, "final") for v in study.groups},
                                           claimed={"standard": 13.0, "no-replay": 11.0}, margin=1.0, optimum=12.7,
@@ -311,15 +313,24 @@ def test_the_action_values_sentence_reads_the_greedy_action_against_the_optimum(
                                             {"upright at rest": np.array([0.5, 2.5, 2.75])}, torques, "standard")
     assert text == ("- **upright at rest**: standard takes 0.00 N·m and values it at 3.00. The optimum takes 5.00 N·m, "
                     "worth V* = 2.75 there, so the value of standard lies 0.25 above it. Its values spread over 2.0 "
-                    "across the actions, Q*'s over 2.2.")
-    other_way = narration.action_values_sentence({"hanging down": np.array([3.0, 1.0, 0.0])},
-                                                 {"hanging down": np.array([2.4, 2.5, 2.6])}, torques, "standard")
-    assert "takes 5.00 N·m (the other way)" in other_way  # −5 N·m learned against +5 N·m
-    assert other_way.endswith("Q*'s over 0.20: the learned differences between actions are mostly error, so its "
-                              "choice here says little.")
-    flat = narration.action_values_sentence({"upright": np.array([20.1, 20.3, 20.0])},
-                                            {"upright": np.full(3, 20.0)}, torques, "standard")
-    assert "Q*'s by under 0.001: the learned differences" in flat
+                    "across the actions, Q*'s over 2.2.")  # no reading: the learned spread is not twice Q*'s
+
+
+def test_the_action_values_sentence_reads_flat_and_noisy_states_once_each():
+    from pendulum_dqn.analysis import narration
+
+    torques = np.linspace(-5, 5, 3)
+    learned = {"hanging down": np.array([3.0, 1.0, 0.0]), "upright": np.array([20.1, 20.3, 20.0]),
+               "spinning": np.array([9.0, 9.5, 10.0])}
+    optimal = {"hanging down": np.array([2.4, 2.5, 2.6]), "upright": np.full(3, 20.0),
+               "spinning": np.array([10.0, 10.0, 10.01])}
+    text = narration.action_values_sentence(learned, optimal, torques, "standard")
+    assert "takes 5.00 N·m (the other way)" in text  # −5 N·m learned against +5 N·m at hanging down
+    assert "Q*'s by under 0.001." in text  # the upright state's flat Q*
+    assert text.endswith("At **upright** and **spinning** every torque is about as good (Q* spreads by under 0.05), "
+                         "so no choice there is a mistake. At **hanging down** the learned values spread over more "
+                         "than 2 times as far as Q*'s, so their differences between actions are mostly error, and "
+                         "which action comes out on top says little.")
 
 
 def test_the_animation_plays_four_panels_in_step(tmp_path):
@@ -402,3 +413,13 @@ def test_a_fitted_axis_keeps_the_reference_line_in_view():
     figures.fit_learned_phase(axis, episodes, curves, keep=(12.0,))
     low, high = axis.get_ylim()
     assert low < 0.5 and high > 12.0
+
+
+def test_the_batch_plot_draws_every_state_of_each_batch_and_counts_its_episodes():
+    states = np.array([[0.1, 1.0], [0.2, 2.0], [-3.0, -4.0]])
+    figure = figures.batch_states_plot({"replay": (states, np.array([0, 5, 9])),
+                                        "no replay": (states[:2], np.array([7, 7]))})
+    replay, no_replay = figure.axes[:2]
+    np.testing.assert_array_equal(replay.collections[0].get_offsets(), states)
+    assert replay.get_title() == "replay\n3 episodes in 3 draws"
+    assert no_replay.get_title() == "no replay\n1 episode in 2 draws"

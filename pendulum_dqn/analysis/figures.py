@@ -696,6 +696,23 @@ def epsilon_schedule_plot(config, *, steps: int | None = None, out=None) -> Figu
     return save_figure(figure, out)
 
 
+def batch_states_plot(batches: dict[str, tuple[np.ndarray, np.ndarray]], *, out=None) -> Figure:
+    """Where one minibatch's states lie, a panel per batch on shared axes: ``batches`` maps a name to the
+    batch's states (B, 2), (θ, θ̇), and the episode each came from (B,); each point is coloured by its
+    episode, and the panel's title counts the episodes."""
+    figure = StudyFigure(figsize=(3.0 * len(batches) + 0.4, 3.0), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(batches), sharex=True, sharey=True))
+    for axis, (name, (states, episodes)) in zip(axes, batches.items()):
+        axis.scatter(states[:, 0], states[:, 1], c=episodes % 10, cmap="tab10", vmin=0, vmax=9, s=9, linewidths=0)
+        count = len(np.unique(episodes))
+        axis.set_title(f"{name}\n{count} episode{'s' * (count != 1)} in {len(states)} draws", fontsize=10)
+        axis.set_xlabel("θ (rad; 0 upright, ±π down)")
+        axis.set_xlim(-np.pi, np.pi)
+        axis.grid(alpha=0.3)
+    axes[0].set_ylabel("θ̇ (rad/s)")
+    return save_figure(figure, out)
+
+
 def effects_plot(effects: list[dict], *, titles: dict[str, str], out=None) -> Figure:
     """Small multiples, one panel per response: each factor's main effect (dot) with its 95%
     interval (bar), coloured by its Holm-adjusted verdict, and a line at 0.

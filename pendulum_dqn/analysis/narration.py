@@ -230,16 +230,18 @@ def value_not_policy_sentence(value: float, optimal_value: float) -> str:
 
 ACTION_GAP_RATIO = 2.0
 """A learned Q's spread over the actions this many times the optimum's is read as error, not preference."""
+FLAT_SPREAD = 0.05
+"""Where Q* spreads over the actions by less than this (in discounted return), every torque is about as good."""
 
 
 def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.ndarray], torques: np.ndarray,
                            name: str) -> str:
     """Per named state, the network's greedy torque and greedy value max_a Q(s, a) against the optimum's
-    greedy torque and max_a Q*(s, a) = V*(s), and the spread of each over the actions: where the learned
-    values spread over ACTION_GAP_RATIO times as far as Q*'s, their differences are mostly error, and the
-    argmax says little. ``values`` and ``optimum`` map a state's name to (A,) action values, ``torques`` (A,)
-    N·m."""
-    parts = []
+    greedy torque and max_a Q*(s, a) = V*(s), and the spread of each over the actions; then, once, the states
+    where every torque is about as good (Q* spreads by under FLAT_SPREAD) and those where the learned values
+    spread over ACTION_GAP_RATIO times as far as Q*'s, so that their differences are mostly error and the argmax
+    says little. ``values`` and ``optimum`` map a state's name to (A,) action values, ``torques`` (A,) N·m."""
+    parts, flat, noisy = [], [], []
     for state, q in values.items():
         best, optimal_best = int(np.argmax(q)), int(np.argmax(optimum[state]))
         top, optimal_top = float(q[best]), float(optimum[state][optimal_best])
@@ -247,18 +249,33 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
         gap = abs(top - optimal_top)  # below the values' rounding, with its own significant digits
         push, optimal_push = float(torques[best]), float(torques[optimal_best])
         opposite = " (the other way)" if push * optimal_push < 0 else ""
-        text = (f"- **{state}**: {name} takes {numbers.plain(push)} N·m and values it at {numbers.plain(top)}. The "
-                f"optimum takes {numbers.plain(optimal_push)} N·m{opposite}, worth V* = {numbers.plain(optimal_top)} "
-                f"there, so the value of {name} lies {numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)}"
-                f" {side} it.")
         spread, optimal_spread = float(np.ptp(q)), float(np.ptp(optimum[state]))
         optimal_text = f"over {numbers.significant(optimal_spread, 2)}" if optimal_spread >= 5e-4 else \
             "by under 0.001"
-        text += f" Its values spread over {numbers.significant(spread, 2)} across the actions, Q*'s {optimal_text}"
-        text += (": the learned differences between actions are mostly error, so its choice here says little."
-                 if spread > ACTION_GAP_RATIO * optimal_spread else ".")
-        parts.append(text)
-    return "\n".join(parts)
+        parts.append(f"- **{state}**: {name} takes {numbers.plain(push)} N·m and values it at {numbers.plain(top)}. "
+                     f"The optimum takes {numbers.plain(optimal_push)} N·m{opposite}, worth V* = "
+                     f"{numbers.plain(optimal_top)} there, so the value of {name} lies "
+                     f"{numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)} {side} it. Its values "
+                     f"spread over {numbers.significant(spread, 2)} across the actions, Q*'s {optimal_text}.")
+        if optimal_spread < FLAT_SPREAD:
+            flat.append(state)
+        elif spread > ACTION_GAP_RATIO * optimal_spread:
+            noisy.append(state)
+    readings = []
+    if flat:
+        readings.append(f"At {_listed(flat)} every torque is about as good (Q* spreads by under "
+                        f"{numbers.setting(FLAT_SPREAD)}), so no choice there is a mistake.")
+    if noisy:
+        readings.append(f"At {_listed(noisy)} the learned values spread over more than "
+                        f"{numbers.setting(ACTION_GAP_RATIO)} times as far as Q*'s, so their differences between "
+                        "actions are mostly error, and which action comes out on top says little.")
+    return "\n".join(parts) + ("\n\n" + " ".join(readings) if readings else "")
+
+
+def _listed(states: list[str]) -> str:
+    """Named states in bold, as the bullets name them: '**a**', '**a** and **b**', '**a**, **b** and **c**'."""
+    bold = [f"**{state}**" for state in states]
+    return bold[0] if len(bold) == 1 else ", ".join(bold[:-1]) + " and " + bold[-1]
 
 
 def _first_torque() -> float:
@@ -577,8 +594,9 @@ def overestimate_sentence(name: str, expected: np.ndarray, earned: np.ndarray, i
     else:
         reading = (f"the two agree within the interval of their mean difference, {numbers.signed(gap)} "
                    f"[{numbers.signed(low)}, {numbers.signed(high)}]")
-    return (f"At the last evaluation {name}'s network expects {numbers.plain(np.median(expected))} and its greedy "
-            f"policy earns {numbers.plain(np.median(earned))} (medians over seeds): {reading}.")
+    # means, not medians: the difference of the two means is the mean difference the interval is about
+    return (f"At the last evaluation the network of {name} expects {numbers.plain(np.mean(expected))} and its greedy "
+            f"policy earns {numbers.plain(np.mean(earned))} (means over seeds): {reading}.")
 
 
 def against_standard_sentence(name: str, scores: np.ndarray, standard_scores: np.ndarray,
