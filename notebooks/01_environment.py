@@ -160,3 +160,12 @@ display(Markdown(exercises.numbered([
     exercises.holding_answer(pendulum, held_angle, half_turn_work, closest),
     exercises.free_fall_answer(pendulum, bottom_speed, np.abs(falling.states[0, :, 1]).max()),
     exercises.best_return_answer(pendulum.horizon, gamma, horizon_return)])))
+
+# %% [markdown]
+# ## What to take away
+#
+# - The state is (θ, θ̇), with θ = 0 upright and θ = ±π hanging down; the angle wraps there.
+# - The torque limit is too weak to lift the pendulum straight up (exercise 1): a policy that
+#   balances must first pump energy in over several swings.
+# - A step earns +1 near upright and −100 beyond the speed bound, so with γ = 0.95 no discounted
+#   return can exceed 1/(1 − γ) = 20: a learned value above it is an overestimate.

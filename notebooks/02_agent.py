@@ -391,3 +391,13 @@ np.testing.assert_allclose(double_loss, by_hand, rtol=1e-6)
 display(Markdown(exercises.numbered([
     exercises.double_q_answer(int(chosen[0, 0, 0]), float(chosen_values[0, 0]),
                               double_targets[0].numpy(), double_loss, float(loss[0]))], start=5)))
+
+# %% [markdown]
+# ## What to take away
+#
+# - DQN regresses Q(s, a) on the target r + γ max_a Q_target(s′, a), on every step: the time
+#   limit truncates an episode, it does not end the task.
+# - Replay draws each minibatch from many episodes; without it a batch follows one stretch of one
+#   trajectory. The target network holds the regression target still between copies.
+# - The max in the target leans upward. Double Q lets the online network choose the action and the
+#   target network value it.

@@ -84,27 +84,14 @@ if limit is not None:
 # introduced there: the best any policy can earn in 100 steps.
 
 # %%
-from pendulum_dqn.analysis.tables import markdown
 from pendulum_dqn.baselines.ceiling import truncation_bound
 from pendulum_dqn.env.dynamics import PendulumConfig
 
 expected_value = limit.limit if limit else optimal.expected_start_value[-1]  # E[V*(s₀)]
 controller = float(optimal.test_discounted_return.mean())  # 100 steps from each test state
-display(Markdown(markdown(["the optimum", "what it is", "value", "its shares"], [
-    ["E[V*(s₀)]", "the infinite-horizon value, averaged over resets",
-     numbers.significant(expected_value), "none: a check"],
-    ["the optimal controller", "value iteration's policy, 100 steps from the test states",
-     numbers.significant(controller), "phase 1's (04, 05, 07)"]])))
+display(Markdown(notebook_tables.optimum_table(expected_value, controller)))
 bound = truncation_bound(optimal.gamma, PendulumConfig().horizon)  # γ¹⁰⁰/(1 − γ)
-shortfall = expected_value - controller
-side = "below" if shortfall >= 0 else "above"
-display(Markdown(f"A 100-step return falls short of the infinite-horizon value by at most "
-                 f"γ¹⁰⁰/(1 − γ) = {numbers.significant(bound, 2)}, the rewards after the 100th "
-                 f"step, each at most 1. Here the controller's return lies "
-                 f"{numbers.significant(abs(shortfall), 2)} {side} E[V*(s₀)]"
-                 + (", more than that: the two also average over different starts (the reset "
-                    "distribution, and a sample of test states)." if abs(shortfall) > bound
-                    else ", within it.")))
+display(Markdown(narration.truncation_sentence(expected_value, controller, bound)))
 
 # %% [markdown]
 # ## The optimal controller
@@ -271,3 +258,12 @@ display(Markdown(exercises.numbered([
     "these states, and counts rewards beyond step 100 that no episode collects. (Phase 2 goes one "
     "step further, to the best any policy can do in those 100 steps: notebook 06.)"])))
 
+# %% [markdown]
+# ## What to take away
+#
+# - A table learns a cell only from visits to it; a network generalises from each update to
+#   nearby states.
+# - The optimal controller is the yardstick: every later share of "the optimum" in 04, 05 and 07
+#   divides by its return on the test states.
+# - σ says how far one seed lands from another; the interval says how well the seeds pin down the
+#   mean.

@@ -377,3 +377,13 @@ display(Markdown("\n".join([
     "1. " + exercises.overestimation_answer(named, optimum, agent.name),
     "2. " + exercises.loss_rise_answer(study, variant),
     "3. " + exercises.seeds_answer(study.scores(variant, "final"))])))
+
+# %% [markdown]
+# ## What to take away
+#
+# - Compare a variant with standard seed by seed: a seed that is hard for both cancels out.
+# - A TD loss is not a score: its targets move as the network and the policy change.
+# - The greedy action is chosen by the differences between the actions' values, which can be far
+#   smaller than the errors in the values: a value can be close to V* where the policy is wrong.
+# - The values a network expects can exceed what its policy earns: the max in the target leans
+#   upward.

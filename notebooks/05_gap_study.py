@@ -225,16 +225,7 @@ from pendulum_dqn.analysis.statistics import t_interval
 
 # (n,) the same runs
 shares = confirmation.scores(CONFIRMATION_GROUP, "final") / phase2_plan.PILOT_OPTIMUM
-low, high = t_interval(shares)
-reading = ("still lies above" if low > phase2_plan.TARGET_SHARE else
-           "lies below" if high < phase2_plan.TARGET_SHARE else "reaches across")
-share, interval = numbers.percent(shares.mean(), 1), numbers.percent_interval((low, high), 1)
-display(Markdown(f"Against the 100-step optimum of these test states, "
-                 f"{numbers.plain(phase2_plan.PILOT_OPTIMUM)}, the confirmation runs reach "
-                 f"{share}% {interval}, an interval that {reading} "
-                 f"{numbers.percent(phase2_plan.TARGET_SHARE)}%. Phase 2 (06) tests the claim "
-                 "again, as planned, on fresh seeds and fresh test states against their own "
-                 "100-step optimum: its verdict is the confirmatory one."))
+display(Markdown(narration.stricter_share_sentence(shares, t_interval(shares))))
 
 # %% [markdown]
 # ## Exercises
@@ -281,3 +272,13 @@ display(Markdown(exercises.numbered([
 
 # %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
 report_inputs.write_gap_inputs(results_dir, summary)
+
+# %% [markdown]
+# ## What to take away
+#
+# - A fractional factorial estimates every main effect from all of its runs, at the price of
+#   aliasing interactions with each other.
+# - Holm's procedure keeps the chance of any false verdict in a family at α, so a test decided
+#   alone can be inconclusive among six.
+# - At low design power an inconclusive verdict says that the design could not tell, not that the
+#   factor does nothing. A finding chosen after seeing the runs needs fresh seeds (06).

@@ -249,6 +249,16 @@ display(Markdown(exercises.numbered([
     exercises.holm_moved_answer(moved[0] if moved else None, phase2_plan.ALPHA)])))
 
 # %% [markdown]
+# ## What to take away
+#
+# - A test written down before its data, and decided on fresh seeds and states, is confirmatory;
+#   phase 1's findings were hypotheses for it.
+# - A verdict is only as definite as its measure: the same course claim reads differently as
+#   instability and as fluctuation.
+# - The best of many noisy moving averages lies above their mean, which is one way a report can
+#   quote a level that no policy reaches on average.
+
+# %% [markdown]
 # Plumbing, collapsed: phase2.json and replication.json, which notebook 07 reads.
 
 # %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}

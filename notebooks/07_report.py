@@ -169,6 +169,17 @@ display(Markdown(notebook_tables.claims_table(summary["claims"] + summary["claim
 display(Markdown(narration.holm_sentence(summary["claims"])))
 
 # %% [markdown]
+# **One claim, three tests.** The course's "more erratic without the target" is decided three
+# times in this study, and they need not agree, because they measure different things. Phase 1's
+# *instability* (the mean |change| between successive evaluations) counts a learning curve's rise,
+# so over the first half of training, where the curves climb, it counts how far a run climbs as
+# well as how it wobbles. Phase 2's *fluctuation* (the mean distance from the curve's
+# running median) leaves a steady rise out. 06 measures the same runs both ways.
+
+# %%
+display(Markdown(notebook_tables.erratic_table(summary)))
+
+# %% [markdown]
 # ## The ablation as a 2 × 2
 #
 # Replay's and the target network's main effects and their interaction, per seed on common

@@ -297,3 +297,21 @@ def test_the_training_trend_compares_the_first_and_last_episodes_and_reads_only_
     assert sentence.startswith("The ε-greedy training return averages 1.00 over the first 2 episodes and 3.50 over the "
                                "last 2") and "It fell" not in sentence
     assert "It fell. A possible reading" in narration.training_trend_sentence(rising[:, ::-1], window=2)
+
+
+def test_the_truncation_sentence_names_a_second_cause_only_beyond_the_bound():
+    beyond = narration.truncation_sentence(12.76, 12.60, 0.12)
+    assert "lies 0.16 below E[V*(s₀)], more than that: the two also average over different starts" in beyond
+    assert narration.truncation_sentence(12.66, 12.60, 0.12).endswith("lies 0.060 below E[V*(s₀)], within it.")
+    assert "above E[V*(s₀)]" in narration.truncation_sentence(12.5, 12.6, 0.12)
+
+
+def test_the_stricter_share_sentence_reads_the_interval_against_the_target_share():
+    from pendulum_dqn.analysis import phase2_plan
+
+    target = phase2_plan.TARGET_SHARE
+    shares = np.array([0.96, 0.955, 0.95])
+    assert "an interval that still lies above" in narration.stricter_share_sentence(shares, (target + 0.001, 0.97))
+    assert "an interval that lies below" in narration.stricter_share_sentence(shares, (0.90, target - 0.001))
+    across = narration.stricter_share_sentence(shares, (target - 0.01, target + 0.01))
+    assert "reaches across" in across and f"reach {numbers.percent(shares.mean(), 1)}%" in across

@@ -45,3 +45,23 @@ def test_an_effects_table_holds_one_response_s_family():
                                      "0.39 | 0.98 |")
     with pytest.raises(ValueError, match="one response's family"):
         notebook_tables.effects_table([effect, {**effect, "score": "collapse"}])
+
+
+def test_the_erratic_table_sets_the_claim_s_three_tests_side_by_side_and_skips_a_missing_one():
+    def test(test_id, measured):
+        return {"id": test_id, "measured": measured, "ci95": [measured - 1, measured + 1], "verdict": "holds",
+                "seeds": 25}
+
+    summary = {"claims": [test("TargetErratic", 0.09)], "claims_worded": [test("TargetErraticEarly", 3.4)],
+               "phase2": {"tests": [test("TargetErraticEarly", 0.44)]}}
+    lines = notebook_tables.erratic_table(summary).splitlines()
+    assert [line.split(" | ")[1] for line in lines[2:]] == ["instability", "instability", "fluctuation"]
+    assert "3.40 [2.40, 4.40]" in lines[3] and "| first |" in lines[3] and "| second |" in lines[2]
+    del summary["phase2"]
+    assert len(notebook_tables.erratic_table(summary).splitlines()) == 4
+
+
+def test_the_optimum_table_holds_phase_1_s_two_numbers():
+    lines = notebook_tables.optimum_table(12.7572, 12.6037).splitlines()
+    assert lines[2].startswith("| E[V*(s₀)] |") and "| 12.76 | none: a check |" in lines[2]
+    assert "| 12.60 | phase 1's (04, 05, 07) |" in lines[3]

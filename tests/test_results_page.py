@@ -96,6 +96,13 @@ def test_the_lessons_read_each_effect_and_its_split_by_the_side_of_0_its_interva
     assert "+1.40 [−0.20, 2.00] (holding 0) in how much of it the run kept" in text
     assert "this study cannot say whether either's effect depends on the other" in text
     assert "Why the target network matters less here is not tested." in text  # replay's interval wholly above
+    assert "Phase 2:" not in text  # a build without phase 2's tests
+    data["phase2"] = {"tests": [{"id": "TargetNoImpact", "claim": "no impact", "verdict": "inconclusive",
+                                 "measured": -0.17, "ci95": [-1.47, 1.14]},
+                                {"id": "NoTargetSimilar", "claim": "similar", "verdict": "holds", "measured": 0.06,
+                                 "ci95": [-0.38, 0.49]}]}
+    assert ("Phase 2: “no impact” **inconclusive**, −0.17 [−1.47, 1.14]; “similar” **holds**, 0.06 [−0.38, 0.49]."
+            in findings.lessons(data))
     data["ablation"]["effects"]["target"] = _entry(0.7, 0.1, 2.0)
     assert "Why the target network" not in findings.lessons(data)
     data["ablation"]["effects"]["interaction"] = _entry(-0.6, -1.2, -0.1)

@@ -664,3 +664,30 @@ def optimum_sentence(horizon, controller: float, *, planned: bool) -> str:
                     f"there, {numbers.percent(controller / pilot, 1)}% of the best a 100-step episode allows"
                     + (", so the same policy's share reads a little lower against phase 2's optimum than against "
                        "phase 1's controller." if controller < pilot else "."))
+
+
+def truncation_sentence(expected_value: float, controller: float, bound: float) -> str:
+    """The optimal controller's 100-step return ``controller`` read against E[V*(s₀)] (``expected_value``) and
+    ``bound`` = γ^H/(1 − γ), the most that stopping after H steps can take off an endless return: a gap
+    beyond it needs a second cause, the two numbers' different starts."""
+    shortfall = expected_value - controller
+    side = "below" if shortfall >= 0 else "above"
+    reading = (", more than that: the two also average over different starts (the reset distribution, and a "
+               "sample of test states)." if abs(shortfall) > bound else ", within it.")
+    return (f"A 100-step return falls short of the infinite-horizon value by at most γ¹⁰⁰/(1 − γ) = "
+            f"{numbers.significant(bound, 2)}, the rewards after the 100th step, each at most 1. Here the "
+            f"controller's return lies {numbers.significant(abs(shortfall), 2)} {side} E[V*(s₀)]" + reading)
+
+
+def stricter_share_sentence(shares: np.ndarray, interval: tuple[float, float]) -> str:
+    """The confirmation runs' final scores as shares (n,) of phase 1's test states' 100-step optimum
+    (``phase2_plan.PILOT_OPTIMUM``), with the 95% ``interval`` of their mean, read against the plan's target
+    share: above, below, or across it. Phase 2's verdict, not this one, is the confirmatory one."""
+    low, high = interval
+    target = phase2_plan.TARGET_SHARE
+    reading = "still lies above" if low > target else "lies below" if high < target else "reaches across"
+    return (f"Against the 100-step optimum of these test states, {numbers.plain(phase2_plan.PILOT_OPTIMUM)}, the "
+            f"confirmation runs reach {numbers.percent(float(np.mean(shares)), 1)}% "
+            f"{numbers.percent_interval(interval, 1)}, an interval that {reading} {numbers.percent(target)}%. Phase 2 "
+            "(06) tests the claim again, as planned, on fresh seeds and fresh test states against their own 100-step "
+            "optimum: its verdict is the confirmatory one.")

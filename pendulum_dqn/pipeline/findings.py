@@ -144,17 +144,28 @@ def _side(entry: dict) -> int:
     return 1 if low > 0 else -1 if high < 0 else 0
 
 
+PHASE2_OF_EFFECT = {"replay": ("ReplayCritical",), "target": ("TargetNoImpact", "NoTargetSimilar")}
+"""Phase 2's planned tests of each 2 × 2 effect's component (phase2_plan.TESTS' ids)."""
+
+
 def lessons(data: dict) -> str:
-    """What the ablation says about DQN on this pendulum, in Markdown, from ``summary.json``'s 2 × 2 effects,
-    their split into finding a policy (the checkpoint) and keeping it (final − checkpoint), and the collapse
-    counts: phase 1's estimates, each read by its interval's side of 0 and no further."""
+    """What the ablation says about DQN on this pendulum, in Markdown, from ``summary.json``: per component,
+    phase 1's 2 × 2 effect, its split into finding a policy (the checkpoint) and keeping it (final −
+    checkpoint), each read by its interval's side of 0, and the collapse counts; then phase 2's planned tests
+    of the same component on fresh seeds, where the build has them."""
     effects, parts, collapse = data["ablation"]["effects"], data["ablation"]["decomposition"], data["collapse"]
+    tests = {test["id"]: test for test in data.get("phase2", {}).get("tests", [])}
     words = {1: "above 0", -1: "below 0", 0: "holding 0"}
 
     def split(name: str) -> str:
         found, kept = parts[name]["checkpoint"], parts[name]["kept"]
         return (f"Of that, {_effect(found)} ({words[_side(found)]}) is in the best policy a run found (its "
                 f"checkpoint), and {_effect(kept)} ({words[_side(kept)]}) in how much of it the run kept to the end.")
+
+    def confirmed(name: str) -> str:
+        found = [tests[test_id] for test_id in PHASE2_OF_EFFECT[name] if test_id in tests]
+        return (" Phase 2: " + "; ".join(f"“{test['claim']}” **{test['verdict']}**, {numbers.plain(test['measured'])} "
+                                          f"{_ci(test)}" for test in found) + ".") if found else ""
 
     def count(variants: tuple[str, ...]) -> str:
         return f"{sum(collapse[v]['count'] for v in variants)} of {sum(collapse[v]['n'] for v in variants)}"
@@ -164,15 +175,17 @@ def lessons(data: dict) -> str:
                 0: "this study cannot say whether either's effect depends on the other",
                 -1: "each helps less when the other is there, so in part they do the same job"}
     return "\n".join([
+        "Phase 1's estimates, each read by its interval, then phase 2's planned tests of the same component on "
+        "fresh seeds, whose verdicts are the study's:", "",
         f"- **Replay** changes the final score by {_effect(replay)}, an interval {words[_side(replay)]}, averaged "
         f"over both settings of the target network. {split('replay')} Without replay "
-        f"{count(('no-replay', 'no-replay-no-target'))} runs collapse; with it, {count(('standard', 'no-target'))}.",
+        f"{count(('no-replay', 'no-replay-no-target'))} runs collapse; with it, {count(('standard', 'no-target'))}."
+        + confirmed("replay"),
         f"- **The target network** changes it by {_effect(target)}, an interval {words[_side(target)]}. "
-        f"{split('target')}",
+        f"{split('target')}" + confirmed("target"),
         f"- **Together**: their interaction is {_effect(interaction)}, an interval {words[_side(interaction)]}: "
         f"{together[_side(interaction)]}.",
-        "", "These are phase 1's estimates, read by their intervals: phase 2's verdicts at the top are the tests."
-        + (_why_target_matters_less() if replay["ci95"][0] > target["ci95"][1] else "")])
+        "" if replay["ci95"][0] <= target["ci95"][1] else "\n" + _why_target_matters_less()])
 
 
 def _why_target_matters_less() -> str:
@@ -180,7 +193,8 @@ def _why_target_matters_less() -> str:
     from ..agent.config import DQNConfig
 
     config = DQNConfig()
-    return (f" Replay's interval lies wholly above the target network's. Why the target network matters less here is "
+    return (f"In phase 1 replay's interval lies wholly above the target network's. Why the target network matters less "
+            "here is "
             f"not tested. One candidate: at a learning rate of {numbers.setting(config.learning_rate)}, the online "
             f"network may move little in the {config.target_period} steps between copies, so a target copied every "
             "step differs little from one copied every "

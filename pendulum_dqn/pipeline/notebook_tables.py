@@ -98,6 +98,34 @@ def claims_table(claims: list[dict]) -> str:
                       f"**{c['verdict']}**", detectable(c)] for c in claims])
 
 
+ERRATIC_READINGS = (
+    ("claims", "TargetErratic", "phase 1, the plan's family", "instability", "second",
+     "removing the target, averaged over with and without replay"),
+    ("claims_worded", "TargetErraticEarly", "phase 1, course-worded (added after the data)", "instability", "first",
+     "removing the target, averaged over with and without replay"),
+    ("phase2", "TargetErraticEarly", "phase 2, the plan (fresh seeds)", "fluctuation", "first", "no-target − standard"),
+)
+"""Where the course's "more erratic without the target" is decided: (summary key, test id, where, measure, the
+half of training it covers, what is compared)."""
+
+
+def erratic_table(summary: dict) -> str:
+    """The course's one claim, "more erratic without the target", as each of its three tests measures it: the
+    measure, the half of training, the comparison, the estimate with its interval, the verdict and the seeds.
+    *Instability* is the mean |change| between successive evaluations, which counts a curve's rise; the
+    *fluctuation* is the mean distance from the curve's running median, which does not."""
+    sources = {"claims": summary.get("claims", []), "claims_worded": summary.get("claims_worded", []),
+               "phase2": summary.get("phase2", {}).get("tests", [])}
+    rows = []
+    for key, test_id, where, measure, half, compared in ERRATIC_READINGS:
+        test = next((entry for entry in sources[key] if entry["id"] == test_id), None)
+        if test is None:  # a build without that test (a study of fewer variants)
+            continue
+        estimate = f"{numbers.plain(test['measured'])} {numbers.interval(test['ci95'])}"
+        rows.append([where, measure, half, compared, estimate, f"**{test['verdict']}**", str(test["seeds"])])
+    return markdown(["test", "measure", "half of training", "compared", "estimate [95% CI]", "verdict", "seeds"], rows)
+
+
 def ablation_effects_table(effects: dict) -> str:
     """The 2 × 2 ablation's main effects and interaction, in final-score return, with intervals."""
     return markdown(["effect", "estimate [95% CI] (return)"],
@@ -164,6 +192,16 @@ def refinement_table(optimal) -> str:
                     [[f"{n}×{n}", numbers.significant(value), change, numbers.significant(lookahead)]
                      for n, value, change, lookahead in zip(optimal.resolutions, optimal.expected_start_value,
                                                             changes, optimal.test_lookahead_discounted)])
+
+
+def optimum_table(expected_value: float, controller: float) -> str:
+    """The two numbers phase 1 calls the optimum: E[V*(s₀)] over the resets, and the optimal controller's
+    100-step return on the test states, with what each is and which shares divide by it."""
+    return markdown(["the optimum", "what it is", "value", "its shares"], [
+        ["E[V*(s₀)]", "the infinite-horizon value, averaged over resets", numbers.significant(expected_value),
+         "none: a check"],
+        ["the optimal controller", "value iteration's policy, 100 steps from the test states",
+         numbers.significant(controller), "phase 1's (04, 05, 07)"]])
 
 
 WORD_GROUPS = ("training", "testing", "phase 2")
