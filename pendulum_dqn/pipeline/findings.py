@@ -16,16 +16,27 @@ def _effect(entry: dict) -> str:
     return f"{numbers.signed(entry['estimate'])} {_ci(entry)}"
 
 
+def _side(entry: dict) -> int:
+    """+1 where an interval lies above 0, −1 below, 0 where it contains 0."""
+    low, high = entry["ci95"]
+    return 1 if low > 0 else -1 if high < 0 else 0
+
+
+SIDE_WORDS = {1: "above 0", -1: "below 0", 0: "containing 0"}
+"""An interval's side of 0 (``_side``), in words."""
+
+
+def _sided(entry: dict) -> str:
+    return SIDE_WORDS[_side(entry)]
+
+
 def effects_sentence(effects: dict) -> str:
     """What the 2 × 2's effects say, in one generated sentence each (intervals, not verdicts:
     the effects themselves are estimated, and only "replay matters more" is a test)."""
-    def side(entry):
-        low, high = entry["ci95"]
-        return "above 0" if low > 0 else "below 0" if high < 0 else "containing 0"
-
     replay, target, interaction = effects["replay"], effects["target"], effects["interaction"]
-    return (f"Replay's main effect is {_effect(replay)} (interval {side(replay)}); the target network's is "
-            f"{_effect(target)} ({side(target)}); their interaction is {_effect(interaction)} ({side(interaction)}).")
+    return (f"Replay's main effect is {_effect(replay)} (interval {_sided(replay)}); the target network's is "
+            f"{_effect(target)} ({_sided(target)}); their interaction is {_effect(interaction)} "
+            f"({_sided(interaction)}).")
 
 
 def findings(data: dict) -> list[str]:
@@ -138,12 +149,6 @@ def overview(summary: dict) -> str:
 
 
 
-def _side(entry: dict) -> int:
-    """+1 where an interval lies above 0, −1 below, 0 where it holds 0."""
-    low, high = entry["ci95"]
-    return 1 if low > 0 else -1 if high < 0 else 0
-
-
 PHASE2_OF_EFFECT = {"replay": ("ReplayCritical",), "target": ("TargetNoImpact", "NoTargetSimilar")}
 """Phase 2's planned tests of each 2 × 2 effect's component (phase2_plan.TESTS' ids)."""
 
@@ -155,12 +160,11 @@ def lessons(data: dict) -> str:
     of the same component on fresh seeds, where the build has them."""
     effects, parts, collapse = data["ablation"]["effects"], data["ablation"]["decomposition"], data["collapse"]
     tests = {test["id"]: test for test in data.get("phase2", {}).get("tests", [])}
-    words = {1: "above 0", -1: "below 0", 0: "holding 0"}
 
     def split(name: str) -> str:
         found, kept = parts[name]["checkpoint"], parts[name]["kept"]
-        return (f"Of that, {_effect(found)} ({words[_side(found)]}) is in the best policy a run found (its "
-                f"checkpoint), and {_effect(kept)} ({words[_side(kept)]}) in how much of it the run kept to the end.")
+        return (f"Of that, {_effect(found)} ({_sided(found)}) is in the best policy a run found (its "
+                f"checkpoint), and {_effect(kept)} ({_sided(kept)}) in how much of it the run kept to the end.")
 
     def confirmed(name: str) -> str:
         found = [tests[test_id] for test_id in PHASE2_OF_EFFECT[name] if test_id in tests]
@@ -177,13 +181,13 @@ def lessons(data: dict) -> str:
     return "\n".join([
         "Phase 1's estimates, each read by its interval, then phase 2's planned tests of the same component on "
         "fresh seeds, whose verdicts are the study's:", "",
-        f"- **Replay** changes the final score by {_effect(replay)}, an interval {words[_side(replay)]}, averaged "
+        f"- **Replay** changes the final score by {_effect(replay)}, an interval {_sided(replay)}, averaged "
         f"over both settings of the target network. {split('replay')} Without replay "
         f"{count(('no-replay', 'no-replay-no-target'))} runs collapse; with it, {count(('standard', 'no-target'))}."
         + confirmed("replay"),
-        f"- **The target network** changes it by {_effect(target)}, an interval {words[_side(target)]}. "
+        f"- **The target network** changes it by {_effect(target)}, an interval {_sided(target)}. "
         f"{split('target')}" + confirmed("target"),
-        f"- **Together**: their interaction is {_effect(interaction)}, an interval {words[_side(interaction)]}: "
+        f"- **Together**: their interaction is {_effect(interaction)}, an interval {_sided(interaction)}: "
         f"{together[_side(interaction)]}.",
         "" if replay["ci95"][0] <= target["ci95"][1] else "\n" + _why_target_matters_less()])
 
