@@ -151,6 +151,28 @@ display(Markdown(notebook_tables.interactions_table(summary["interactions"])))
 display(Markdown(narration.interaction_sentence(summary["interactions"])))
 
 # %% [markdown]
+# ## Does double Q lower the overestimate? (exploratory)
+#
+# Notebook 04 found the networks' values above what their greedy policies earn, and double Q is
+# meant to remove the upward part of that error. The factorial can look: for each run, the gap
+# between the two at its last evaluation (each a mean over the validation states), split by double
+# Q's level. Each level holds 24 runs in a balanced mix of the other factors. The interval is a
+# bootstrap over the runs within each level. This is a reading of the runs, not one of the plan's
+# tests, and double Q's effect on the *score* (above) is a different question.
+
+# %%
+from pendulum_dqn.analysis.statistics import bootstrap_ci
+
+gaps = {True: [], False: []}  # by double Q's level: expected − earned, one per run
+for group in factorial.groups:
+    expected = factorial.stacked(group, "eval_greedy_value").mean(-1)[:, -1]  # (3,) last evaluation
+    earned = factorial.eval_curve(group, discounted=True)[:, -1]  # (3,)
+    gaps[factorial.runs[group][0].spec.config.double_q].extend(expected - earned)
+with_double, without = np.array(gaps[True]), np.array(gaps[False])  # (24,) each
+difference = bootstrap_ci(lambda a, b: a.mean(-1) - b.mean(-1), with_double, without)
+display(Markdown(narration.double_q_gap_sentence(with_double, without, difference)))
+
+# %% [markdown]
 # ## Every cell
 #
 # Each run's final share of the optimum (dots) and the cell's mean with its 95% t-interval;

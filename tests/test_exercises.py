@@ -218,7 +218,7 @@ def test_the_trial_reading_sets_the_shift_of_the_mean_against_the_seeds_spread(s
 def test_the_torque_reading_names_a_policy_at_the_limit_less_often_and_its_near_optimal_score():
     gentler = narration.full_torque_sentence(0.10, 0.73, 0.9)
     assert "in 10% of the map's states, the optimal controller in 73%" in gentler
-    assert "at the limit less often: it uses intermediate torques" in gentler and "reach 90%" in gentler
+    assert "the learned policy uses an intermediate torque" in gentler and "reach 90%" in gentler
     assert "Yet" not in narration.full_torque_sentence(0.10, 0.73, 0.5)
     assert "about as often" in narration.full_torque_sentence(0.70, 0.73, 0.9)
     assert "more often" in narration.full_torque_sentence(0.99, 0.6, 0.9)
@@ -315,3 +315,12 @@ def test_the_stricter_share_sentence_reads_the_interval_against_the_target_share
     assert "an interval that lies below" in narration.stricter_share_sentence(shares, (0.90, target - 0.001))
     across = narration.stricter_share_sentence(shares, (target - 0.01, target + 0.01))
     assert "reaches across" in across and f"reach {numbers.percent(shares.mean(), 1)}%" in across
+
+
+def test_the_double_q_gap_is_read_as_lowered_only_where_its_interval_lies_below_zero():
+    with_double, without = np.array([1.0, 1.2]), np.array([1.4, 1.5])
+    lowered = narration.double_q_gap_sentence(with_double, without, (-0.6, -0.1))
+    assert "by 1.10 on average over 2 runs, without it by 1.45 over 2" in lowered
+    assert "The difference, −0.35 [−0.60, −0.10], lies below 0: in these runs double Q lowered" in lowered
+    assert "cannot tell" in narration.double_q_gap_sentence(with_double, without, (-0.9, 0.2))
+    assert "larger with double Q" in narration.double_q_gap_sentence(without, with_double, (0.1, 0.6))

@@ -323,9 +323,10 @@ def test_the_action_values_sentence_reads_flat_and_noisy_states_once_each():
     learned = {"hanging down": np.array([3.0, 1.0, 0.0]), "upright": np.array([20.1, 20.3, 20.0]),
                "spinning": np.array([9.0, 9.5, 10.0])}
     optimal = {"hanging down": np.array([2.4, 2.5, 2.6]), "upright": np.full(3, 20.0),
-               "spinning": np.array([10.0, 10.0, 10.01])}
+               "spinning": np.array([10.01, 10.0, 10.0])}  # Q* flat, its argmax the other way
     text = narration.action_values_sentence(learned, optimal, torques, "standard")
     assert "takes 5.00 N·m (the other way)" in text  # −5 N·m learned against +5 N·m at hanging down
+    assert text.count("the other way") == 1  # at the spinning state Q* is flat: no way is the wrong one
     assert "Q*'s by under 0.001." in text  # the upright state's flat Q*
     assert text.endswith("At **upright** and **spinning** every torque is about as good (Q* spreads by under 0.05), "
                          "so no choice there is a mistake. At **hanging down** the learned values spread over more "

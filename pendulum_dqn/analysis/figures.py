@@ -539,7 +539,7 @@ def ablation_plot(study: Study, *, baselines: Study | None = None, optimum: dict
     print_style(*axes)
     handles, names = axes[0].get_legend_handles_labels()
     handles.append(Line2D([], [], color="#bbbbbb", linewidth=0.6))
-    names.append("the other variants' medians")
+    names.append("the other panel's median" if len(variants) == 2 else "the other panels' medians")
     figure.legend(handles, names, fontsize=SMALL_PT, loc="outside lower center", ncols=len(handles))
     return save_figure(figure, out)
 

@@ -248,8 +248,9 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
         side = "above" if top > optimal_top else "below"
         gap = abs(top - optimal_top)  # below the values' rounding, with its own significant digits
         push, optimal_push = float(torques[best]), float(torques[optimal_best])
-        opposite = " (the other way)" if push * optimal_push < 0 else ""
         spread, optimal_spread = float(np.ptp(q)), float(np.ptp(optimum[state]))
+        # the other way matters only where Q* prefers one torque: where it is flat, any way is as good
+        opposite = " (the other way)" if push * optimal_push < 0 and optimal_spread >= FLAT_SPREAD else ""
         optimal_text = f"over {numbers.significant(optimal_spread, 2)}" if optimal_spread >= 5e-4 else \
             "by under 0.001"
         parts.append(f"- **{state}**: {name} takes {numbers.plain(push)} N·m and values it at {numbers.plain(top)}. "
@@ -562,14 +563,14 @@ def full_torque_sentence(learned: float, optimal: float, score_share: float) -> 
     at ±5 N·m; ``score_share``, the seeds' mean final score as a share of the optimum's. A policy far from
     bang-bang that scores near the optimum gets a second sentence: pushing differently can earn the same."""
     if learned < optimal - FULL_TORQUE_MARGIN:
-        reading = ("at the limit less often: it uses intermediate torques in many states where the optimum pushes "
-                   "with all it has")
+        reading = ("in many states where the optimum pushes with all it has, the learned policy uses an "
+                   "intermediate torque")
     elif learned > optimal + FULL_TORQUE_MARGIN:
-        reading = "at the limit more often than the optimum's"
+        reading = "the learned policy is at the limit more often than the optimum"
     else:
-        reading = "at the limit about as often as the optimum's"
+        reading = "the learned policy is at the limit about as often as the optimum"
     text = (f"The learned policy applies full torque in {numbers.percent(learned)}% of the map's states, the "
-            f"optimal controller in {numbers.percent(optimal)}%: the learned policy is {reading}.")
+            f"optimal controller in {numbers.percent(optimal)}%: {reading}.")
     if learned < optimal - FULL_TORQUE_MARGIN and score_share >= 0.85:
         text += (f" Yet its seeds' final scores reach {numbers.percent(score_share)}% of the optimal "
                  "controller's: policies that push very differently can earn nearly the same return, since the "
@@ -691,3 +692,18 @@ def stricter_share_sentence(shares: np.ndarray, interval: tuple[float, float]) -
             f"{numbers.percent_interval(interval, 1)}, an interval that {reading} {numbers.percent(target)}%. Phase 2 "
             "(06) tests the claim again, as planned, on fresh seeds and fresh test states against their own 100-step "
             "optimum: its verdict is the confirmatory one.")
+
+
+def double_q_gap_sentence(with_double: np.ndarray, without: np.ndarray, interval: tuple[float, float]) -> str:
+    """How far the factorial's runs' values exceed what their greedy policies earn (each run's last evaluation,
+    a mean over the validation states), with double Q (n,) and without (m,), and the 95% ``interval`` of the
+    difference of the two means: double Q lowered the gap only where the interval lies below 0. Exploratory."""
+    low, high = interval
+    difference = float(np.mean(with_double) - np.mean(without))
+    reading = ("lies below 0: in these runs double Q lowered the overestimate" if high < 0 else
+               "lies above 0: in these runs the gap was larger with double Q" if low > 0 else
+               "contains 0: these runs cannot tell whether double Q lowers it")
+    return (f"With double Q the values exceed what the greedy policy earns by {numbers.plain(np.mean(with_double))} "
+            f"on average over {len(with_double)} runs, without it by {numbers.plain(np.mean(without))} over "
+            f"{len(without)}. The difference, {numbers.effect(difference, interval)}, {reading}. Exploratory: not "
+            "one of the plan's tests.")

@@ -202,4 +202,5 @@ def _why_target_matters_less() -> str:
             f"not tested. One candidate: at a learning rate of {numbers.setting(config.learning_rate)}, the online "
             f"network may move little in the {config.target_period} steps between copies, so a target copied every "
             "step differs little from one copied every "
-            f"{config.target_period}. A sweep of `target_period` at larger learning rates (notebook 08) would test it.")
+            f"{config.target_period}. A sweep of `target_period` at larger learning rates would test it (notebook 08; "
+            "`nox -s sweep -- --set target_period=1,100 --set learning_rate=1e-4,1e-3` trains one).")
