@@ -166,6 +166,6 @@ display(Markdown(exercises.numbered([
 #
 # - The state is (θ, θ̇), with θ = 0 upright and θ = ±π hanging down; the angle wraps there.
 # - The torque limit is too weak to lift the pendulum straight up (exercise 1): a policy that
-#   balances must first pump energy in over several swings.
+#   balances must first swing it back and forth to pump energy in, reversing its push at least once.
 # - A step earns +1 near upright and −100 beyond the speed bound, so with γ = 0.95 no discounted
 #   return can exceed 1/(1 − γ) = 20: a learned value above it is an overestimate.

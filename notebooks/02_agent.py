@@ -70,7 +70,9 @@ check = DQNConfig(episodes=3, eval_every_episodes=3)
 reference_run = reference_dqn(0, check)
 batched_run = train([RunSpec("standard", 0, check)])[0]
 np.testing.assert_array_equal(reference_run["train_return"], batched_run.train_return)
-reference_run["train_return"]
+# (3,) one return an episode
+returns = ", ".join(numbers.plain(float(r), 0) for r in reference_run["train_return"])
+display(Markdown(f"The three episodes' training returns, equal in both: {returns}."))
 
 # %% [markdown]
 # ## The network
@@ -102,7 +104,9 @@ buffer = BatchedReplay([4], device=torch.device("cpu"))
 for step in range(6):
     buffer.add(torch.tensor([[step, 0.0]]), torch.tensor([step]), torch.tensor([float(step)]),
                torch.tensor([[step + 1.0, 0.0]]))
-buffer.transitions(0)[2], buffer.sizes()
+held = [int(reward) for reward in buffer.transitions(0)[2]]  # each transition's reward is its step
+display(Markdown(f"Slots 0 to 3 hold the transitions of steps {', '.join(map(str, held))}: steps 4 "
+                 f"and 5 overwrote 0 and 1. It holds {int(buffer.sizes()[0])} transitions."))
 
 # %%
 batch_size, capacity = config.batch_size, variant_config("no-replay", config).replay_capacity

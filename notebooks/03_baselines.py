@@ -55,6 +55,11 @@ optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 columns = {**ablation_summaries(tabular), "optimal": optimal_columns(optimal)}
 errors = {"optimal": optimal_standard_errors(optimal)}
 display(Markdown(ablation_table_markdown(columns, standard_errors=errors)))
+n_test = len(optimal.test_discounted_return)  # the held-out test states
+n_validation = tabular.runs[GROUP][0].spec.config.n_eval_states  # the learning curves' states
+display(Markdown(f"Each test score is a mean over {n_test} held-out test states, the same for "
+                 f"every learner; the validation curves use {n_validation} others, on which the "
+                 "checkpoints are chosen."))
 
 # %% [markdown]
 # ## The optimal value, and its convergence under grid refinement
@@ -147,9 +152,27 @@ display(Image(filename=optimal_outputs["animation"]))
 # where it is (a count that fits the reading, not a test of it).
 # The maps are of the seed with the median final score.
 
-# %%
-from pendulum_dqn.analysis.views import representative_run, run_view
+# %% [markdown]
+# Its update, as the package codes it (`pendulum_dqn/baselines/q_learning.py`), all seeds' tables
+# at once: at each step the taken action's value in the current cell moves a step α towards the TD
+# target, which is bootstrapped on every step, the truncated last one included, as DQN's is.
 
+# %%
+import inspect
+import textwrap
+
+from pendulum_dqn.analysis.views import representative_run, run_view
+from pendulum_dqn.baselines.q_learning import q_learning
+
+source = inspect.getsource(q_learning)
+start = source.index("        for t in range(horizon):")
+step_loop = source[start:source.index("        protocol.after")]  # one episode's steps
+settings = representative_run(tabular, GROUP).spec.tabular  # the runs' step size and grid
+display(Markdown(f"α = {numbers.setting(settings.step_size)}, on a {settings.grid.n_theta} × "
+                 f"{settings.grid.n_thetadot} grid of cells:\n\n```python\n"
+                 + textwrap.dedent(step_loop) + "```"))
+
+# %%
 tabular_agent = run_view(representative_run(tabular, GROUP))
 tabular_outputs = policy_figures(tabular_agent, figures_dir / "q-learning",
                                  grid_resolution=grid_resolution,

@@ -297,9 +297,9 @@ display(Markdown(f"{numbers.percent(near_upright)}% of the states the greedy pol
 
 # %% [markdown]
 # One episode from hanging down at rest, the hardest start: to balance, a policy must first pump
-# energy in over several swings. The sentence below says whether this one does, and when, beside
-# the seeds' median: the run shown is the median seed by final score, and its swing-up need not be
-# the median one.
+# energy in, swinging it back and forth. The sentence below says whether this one does, and when,
+# beside the seeds' median: the run shown is the median seed by final score, and its swing-up need
+# not be the median one.
 
 # %%
 outputs["trajectory"]

@@ -31,7 +31,7 @@ def holding_answer(pendulum: PendulumConfig, held_angle: float, half_turn_work: 
     simulated pendulum comes held at full torque from hanging at rest."""
     weight = pendulum.mass * pendulum.gravity * pendulum.length  # m g l, N·m
     compared = "less" if half_turn_work < 2 * weight else "more"
-    reached = (", outside the upright zone: a controller has to pump energy in over several swings."
+    reached = (", outside the upright zone: a controller has to swing it back and forth to pump energy in."
                if closest > pendulum.upright_angle else ", inside the upright zone.")
     return (f"Up to θ = arcsin({numbers.setting(pendulum.max_torque)} / {numbers.plain(weight, 1)}) = "
             f"{numbers.plain(held_angle)} rad ({numbers.plain(np.degrees(held_angle), 1)}°) from upright. Over half a "

@@ -298,7 +298,8 @@ def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bo
                   label="its greedy action")
         shown = [q] if optimum is None else [q, optimum[name]]
         if optimum is not None:
-            axis.plot(torques, optimum[name], linestyle=":", linewidth=1.2, color="#333333", label="the optimum's Q*")
+            axis.plot(torques, optimum[name], linestyle=":", linewidth=1.6, color=VARIANT_COLOURS["optimal"],
+                      label="the optimum's Q*", zorder=3)  # above the bound's line, which the upright Q* lies on
         low, high = float(np.min(shown)), float(np.max(shown))
         if bound <= high + 0.5 * max(high - low, 1.0):  # near enough to be read against, not squashing the rest
             _bound_line(axis, bound)

@@ -673,8 +673,9 @@ def truncation_sentence(expected_value: float, controller: float, bound: float) 
     beyond it needs a second cause, the two numbers' different starts."""
     shortfall = expected_value - controller
     side = "below" if shortfall >= 0 else "above"
-    reading = (", more than that: the two also average over different starts (the reset distribution, and a "
-               "sample of test states)." if abs(shortfall) > bound else ", within it.")
+    reading = (", more than truncation alone can explain: the two also average over different start states (the "
+               "reset distribution, and a sample of test states), and the controller is optimal only up to its grid."
+               if abs(shortfall) > bound else ", within what truncation explains.")
     return (f"A 100-step return falls short of the infinite-horizon value by at most γ¹⁰⁰/(1 − γ) = "
             f"{numbers.significant(bound, 2)}, the rewards after the 100th step, each at most 1. Here the "
             f"controller's return lies {numbers.significant(abs(shortfall), 2)} {side} E[V*(s₀)]" + reading)
