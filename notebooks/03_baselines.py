@@ -55,7 +55,7 @@ optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 columns = {**ablation_summaries(tabular), "optimal": optimal_columns(optimal)}
 errors = {"optimal": optimal_standard_errors(optimal)}
 display(Markdown(ablation_table_markdown(columns, standard_errors=errors)))
-n_test = len(optimal.test_discounted_return)  # the held-out test states
+n_test = numbers.plain(len(optimal.test_discounted_return))  # the held-out test states
 n_validation = tabular.runs[GROUP][0].spec.config.n_eval_states  # the learning curves' states
 display(Markdown(f"Each test score is a mean over {n_test} held-out test states, the same for "
                  f"every learner; the validation curves use {n_validation} others, on which the "
