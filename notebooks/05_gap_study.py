@@ -156,9 +156,9 @@ display(Markdown(narration.interaction_sentence(summary["interactions"])))
 # Notebook 04 found the networks' values above what their greedy policies earn, and double Q is
 # meant to remove the upward part of that error. The factorial can look: for each run, the gap
 # between the two at its last evaluation (each a mean over the validation states), split by double
-# Q's level. Each level holds 24 runs in a balanced mix of the other factors. The interval is a
-# bootstrap over the runs within each level. This is a reading of the runs, not one of the plan's
-# tests, and double Q's effect on the *score* (above) is a different question.
+# Q's level. Each level holds half the runs, in a balanced mix of the other factors. The interval
+# is a bootstrap over the runs within each level. This is a reading of the runs, not one of the
+# plan's tests, and double Q's effect on the *score* (above) is a different question.
 
 # %%
 from pendulum_dqn.analysis.statistics import bootstrap_ci

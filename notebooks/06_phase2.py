@@ -88,20 +88,18 @@ display(Markdown(f"{which}\n\nSeeds per arm: {seeds}. Plan committed at {plan_co
 # policy for an endless episode, played for 100 steps. That is a good policy, not the best one for
 # an episode that stops at step 100. Phase 2 divides by the best: $V^*_{100}(s)$, the most any
 # policy can earn in 100 steps from each test state, found by backward induction over the steps on
-# the known model. It is computed on four grids, each halving the last's spacings, and extrapolated
-# (Richardson) to the limit of endless refinement. The plan holds the number it computed before any
-# phase-2 run; the build computes it again below. Expect the controller to fall a little short of
-# it: the two differ only in what happens near the end of an episode.
+# the known model. It is computed on a series of grids, each halving the last's spacings (the table
+# lists them), and extrapolated (Richardson) to the limit of endless refinement. The plan holds the
+# number it computed before any phase-2 run; the build computes it again below. Expect the
+# controller to fall a little short of it: it plays for an endless episode, and is optimal only up
+# to its grid.
 
 # %%
-from pendulum_dqn.analysis.tables import markdown
 from pendulum_dqn.baselines.finite_horizon import load_finite_horizon
 from pendulum_dqn.baselines.results import load_optimal
 
 horizon = load_finite_horizon(Path(baselines_dir) / "finite-horizon.npz")  # phase 2's test states
-display(Markdown(markdown(["grid (θ × θ̇)", "mean of V*₁₀₀ over the test states"],
-                          [[f"{n_theta}×{n_speed}", numbers.significant(mean)]
-                           for (n_theta, n_speed), mean in zip(horizon.grids, horizon.means)])))
+display(Markdown(notebook_tables.finite_horizon_table(horizon)))
 controller = float(load_optimal(Path(baselines_dir) / "optimal.npz").test_discounted_return.mean())
 display(Markdown(narration.optimum_sentence(horizon, controller, planned=planned)))
 

@@ -65,3 +65,11 @@ def test_the_optimum_table_holds_phase_1_s_two_numbers():
     lines = notebook_tables.optimum_table(12.7572, 12.6037).splitlines()
     assert lines[2].startswith("| E[V*(s₀)] |") and "| 12.76 | none: a check |" in lines[2]
     assert "| 12.60 | phase 1's (04, 05, 07) |" in lines[3]
+
+
+def test_the_finite_horizon_table_lists_every_grid_coarse_to_fine():
+    from types import SimpleNamespace
+
+    horizon = SimpleNamespace(grids=((100, 101), (200, 201)), means=(12.314031, 12.534257))
+    assert notebook_tables.finite_horizon_table(horizon).splitlines()[2:] == ["| 100×101 | 12.31 |",
+                                                                              "| 200×201 | 12.53 |"]

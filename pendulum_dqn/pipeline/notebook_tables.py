@@ -204,6 +204,14 @@ def optimum_table(expected_value: float, controller: float) -> str:
          numbers.significant(controller), "phase 1's (04, 05, 07)"]])
 
 
+def finite_horizon_table(horizon) -> str:
+    """Each grid's mean of V*₁₀₀ over the test states (a ``baselines.finite_horizon`` FiniteHorizonOptimum),
+    coarse to fine."""
+    return markdown(["grid (θ × θ̇)", "mean of V*₁₀₀ over the test states"],
+                    [[f"{n_theta}×{n_speed}", numbers.significant(mean)]
+                     for (n_theta, n_speed), mean in zip(horizon.grids, horizon.means)])
+
+
 WORD_GROUPS = ("training", "testing", "phase 2")
 """The groups of ``words_table``, each shown where a reader first needs it: 02 (training), 05 (testing) and
 06 (phase 2's measures)."""
