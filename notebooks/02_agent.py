@@ -120,7 +120,8 @@ display(Markdown(f"Without replay a batch of {batch_size} draws from the latest 
 # buffer of 10,000 transitions, as the study's buffer is filled by its first 100 episodes. A batch
 # drawn from all of it (replay) spreads over the state space; one drawn from the latest
 # transitions (no replay) lies along the one or two episodes that made them, so its targets and
-# its gradient all follow one stretch of one trajectory. Each colour is one episode.
+# its gradient all follow one stretch of one trajectory. Points of one colour come from one episode
+# (ten colours, repeated across the episodes).
 
 # %%
 from pendulum_dqn.analysis.evaluation import random_policy, rollouts

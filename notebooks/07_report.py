@@ -121,27 +121,36 @@ for name, rollout in swings.items():
 
 # %%
 from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.readouts import full_torque_share
+from pendulum_dqn.analysis.readouts import full_torque_share, tied_table_states
 from pendulum_dqn.analysis.tables import markdown
 from pendulum_dqn.baselines.results import optimal_view
 
 grid = StateGrid.regular(101)
 optimal_agent = optimal_view(optimal)
-tabular_view = run_view(representative_run(tabular, Q_LEARNING))
+tabular_run = representative_run(tabular, Q_LEARNING)
+tabular_view = run_view(tabular_run)
 maps = {view.name: (view.torque_map(grid), view.value_map(grid))  # (101, 101) each
         for view in [*views, tabular_view, optimal_agent]}
 optimal_torques, optimal_values = maps[optimal_agent.name]
+# the table's states of no choice (03) drawn grey, NaN, and left out of its torque columns
+no_choice = tied_table_states(tabular_run, grid)  # (101, 101)
+tabular_torques, tabular_values = maps[tabular_view.name]
+maps[tabular_view.name] = (np.where(no_choice, np.nan, tabular_torques), tabular_values)
 display(figures.policy_heatmap({name: torques for name, (torques, _) in maps.items()}, grid))
 display(figures.value_heatmap({name: values for name, (_, values) in maps.items()}, grid))
 rows = []
 for name, (torques, values) in maps.items():
-    same_direction = np.mean(np.sign(torques) == np.sign(optimal_torques))
+    chosen = ~np.isnan(torques)  # (101, 101) every state but a table's states of no choice
+    same_direction = np.mean((np.sign(torques) == np.sign(optimal_torques))[chosen])
     distance = np.median(np.abs(values - optimal_values))  # from V*, over the map's states
-    rows.append([name, f"{numbers.percent(full_torque_share(torques))}%",
+    rows.append([name, f"{numbers.percent(full_torque_share(torques[chosen]))}%",
                  f"{numbers.percent(same_direction)}%", numbers.plain(float(values.max())),
                  numbers.plain(float(distance))])
 header = ["policy", "full torque", "same direction as the optimum", "largest V", "median |V − V*|"]
 display(Markdown(markdown(header, rows)))
+display(Markdown(f"The torque columns of {tabular_view.name} count only the "
+                 f"{numbers.percent(1 - no_choice.mean())}% of the map's states where its table "
+                 "chose an action; the rest are grey on its map (notebook 03)."))
 
 # %% [markdown]
 # ## The course report's claims

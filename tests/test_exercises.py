@@ -227,7 +227,7 @@ def test_the_torque_reading_names_a_policy_at_the_limit_less_often_and_its_near_
 def test_the_overestimate_is_named_only_where_its_interval_clears_the_truncation():
     expected, earned = np.array([12.0, 12.5, 13.0]), np.array([11.0, 11.2, 11.3])
     over = narration.overestimate_sentence("standard", expected, earned, (0.9, 1.8), truncation=0.12)
-    assert "expects 12.50 and its greedy policy earns 11.17 (means over seeds)" in over  # 12.50 − 11.17 = 1.33
+    assert "expects 12.50 and its greedy policy earns 11.17 (means over seeds;" in over  # 12.50 − 11.17 = 1.33
     assert "overestimates its own policy by 1.33 [0.90, 1.80]" in over and "0.12" in over
     assert "agree" in narration.overestimate_sentence("standard", expected, earned, (0.05, 1.8), 0.12)
     assert "underestimates" in narration.overestimate_sentence("standard", earned, expected, (-1.8, -0.9), 0.12)

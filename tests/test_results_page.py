@@ -92,7 +92,7 @@ def test_the_lessons_read_each_effect_and_its_split_by_the_side_of_0_its_interva
     data = {"ablation": {"effects": effects, "decomposition": dict.fromkeys(effects, split)}, "collapse": collapse}
     text = findings.lessons(data)
     assert "**Replay** changes the final score by +2.40 [1.80, 3.10], an interval above 0" in text
-    assert "Without replay 26 of 50 runs collapse; with it, 4 of 50." in text
+    assert "which also counts a last dip), 26 of 50 runs collapse without replay and 4 of 50 with it." in text
     assert "+1.40 [−0.20, 2.00] (containing 0) in how much of it the run kept" in text
     assert "this study cannot say whether either's effect depends on the other" in text
     assert "Why the target network matters less here is not tested." in text  # replay's interval wholly above

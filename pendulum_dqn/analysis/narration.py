@@ -597,7 +597,7 @@ def overestimate_sentence(name: str, expected: np.ndarray, earned: np.ndarray, i
                    f"[{numbers.signed(low)}, {numbers.signed(high)}]")
     # means, not medians: the difference of the two means is the mean difference the interval is about
     return (f"At the last evaluation the network of {name} expects {numbers.plain(np.mean(expected))} and its greedy "
-            f"policy earns {numbers.plain(np.mean(earned))} (means over seeds): {reading}.")
+            f"policy earns {numbers.plain(np.mean(earned))} (means over seeds; the plot draws medians): {reading}.")
 
 
 def against_standard_sentence(name: str, scores: np.ndarray, standard_scores: np.ndarray,

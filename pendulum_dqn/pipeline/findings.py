@@ -149,7 +149,8 @@ def overview(summary: dict) -> str:
 
 
 
-PHASE2_OF_EFFECT = {"replay": ("ReplayCritical",), "target": ("TargetNoImpact", "NoTargetSimilar")}
+PHASE2_OF_EFFECT = {"replay": ("ReplayCritical", "ReplayPreventsCollapse"),
+                    "target": ("TargetNoImpact", "NoTargetSimilar")}
 """Phase 2's planned tests of each 2 × 2 effect's component (phase2_plan.TESTS' ids)."""
 
 
@@ -182,8 +183,9 @@ def lessons(data: dict) -> str:
         "Phase 1's estimates, each read by its interval, then phase 2's planned tests of the same component on "
         "fresh seeds, whose verdicts are the study's:", "",
         f"- **Replay** changes the final score by {_effect(replay)}, an interval {_sided(replay)}, averaged "
-        f"over both settings of the target network. {split('replay')} Without replay "
-        f"{count(('no-replay', 'no-replay-no-target'))} runs collapse; with it, {count(('standard', 'no-target'))}."
+        f"over both settings of the target network. {split('replay')} By phase 1's rule (final more than Δ below "
+        f"the checkpoint, which also counts a last dip), {count(('no-replay', 'no-replay-no-target'))} runs collapse "
+        f"without replay and {count(('standard', 'no-target'))} with it."
         + confirmed("replay"),
         f"- **The target network** changes it by {_effect(target)}, an interval {_sided(target)}. "
         f"{split('target')}" + confirmed("target"),
