@@ -167,23 +167,26 @@ from pendulum_dqn.baselines.q_learning import q_learning
 source = inspect.getsource(q_learning)
 start = source.index("        for t in range(horizon):")
 step_loop = source[start:source.index("        protocol.after")]  # one episode's steps
-settings = representative_run(tabular, GROUP).spec.tabular  # the runs' step size and grid
+tabular_run = representative_run(tabular, GROUP)  # the seed with the median final score
+settings = tabular_run.spec.tabular  # the runs' step size and grid
 display(Markdown(f"α = {numbers.setting(settings.step_size)}, on a {settings.grid.n_theta} × "
                  f"{settings.grid.n_thetadot} grid of cells:\n\n```python\n"
                  + textwrap.dedent(step_loop) + "```"))
 
 # %%
-tabular_agent = run_view(representative_run(tabular, GROUP))
+tabular_agent = run_view(tabular_run)
 tabular_outputs = policy_figures(tabular_agent, figures_dir / "q-learning",
                                  grid_resolution=grid_resolution,
                                  visitation_episodes=visitation_episodes)
 tabular_outputs["policy"]
 
 # %%
-tabular_run = representative_run(tabular, GROUP)
+from pendulum_dqn.analysis import readouts
+
 tabular_torques = tabular_agent.torque_map(grid)  # (101, 101) N·m
+no_choice = readouts.tied_table_states(tabular_run, grid)  # (101, 101) all 31 values equal
 display(Markdown(narration.torque_sentence(tabular_torques, "Tabular Q-learning") + " "
-                 + narration.table_ties_sentence(tabular_run, grid, "Q-learning")))
+                 + narration.table_ties_sentence(no_choice, "Q-learning")))
 
 # %% [markdown]
 # The same map with those states grey, beside the optimal controller's: what is left in colour is
@@ -192,9 +195,8 @@ display(Markdown(narration.torque_sentence(tabular_torques, "Tabular Q-learning"
 # %%
 import numpy as np
 
-from pendulum_dqn.analysis import figures, readouts
+from pendulum_dqn.analysis import figures
 
-no_choice = readouts.tied_table_states(tabular_run, grid)  # (101, 101) all 31 values equal
 chosen = np.where(no_choice, np.nan, tabular_torques)  # NaN, drawn grey, where nothing was chosen
 maps = {"Q-learning, no choice grey": chosen, "the optimum": optimal_torques}  # (101, 101) N·m each
 display(figures.policy_heatmap(maps, grid))
@@ -275,7 +277,7 @@ display(Markdown(exercises.numbered([
     exercises.bang_bang_answer(optimal_torques, grid, PendulumConfig().upright_angle),
     "A cell's values change only when an update uses a transition from a state in it, so a "
     "cell that the ε-greedy runs never reach keeps the values it started with, all equal. "
-    + narration.table_ties_sentence(tabular_run, grid, "Q-learning"),
+    + narration.table_ties_sentence(no_choice, "Q-learning"),
     "The controller's return is measured as the agents' scores are: over the same 100-step "
     "episodes from the same test states. E[V*(s₀)] averages over the reset distribution, not over "
     "these states, and counts rewards beyond step 100 that no episode collects. (Phase 2 goes one "

@@ -95,7 +95,7 @@ from pendulum_dqn.analysis.statistics import t_interval
 compared = list(dict.fromkeys([variant, "standard"]))
 collapsed = {name: group_collapse(study, name) for name in compared}  # count of n seeds, each
 # the rule by hand: (S,) the final weights score more than Δ below the checkpoint
-by_hand = study.scores(variant, "final") < study.scores(variant, "best") - COLLAPSE_MARGIN
+by_hand = final < study.scores(variant, "best") - COLLAPSE_MARGIN
 assert by_hand.sum() == collapsed[variant]["count"]
 scores, standard_scores = paired(study, variant, "standard", score="final")  # (S,) the same seeds
 difference = scores - standard_scores  # (S,) seed by seed: zeros for standard itself
@@ -124,11 +124,13 @@ display(Markdown(prediction_table(study, variant)))
 # of the evaluations.
 
 # %%
-from pendulum_dqn.analysis.phase2_plan import arm_fluctuation
+from pendulum_dqn.analysis.phase2_plan import FLUCTUATION_SHARE, FLUCTUATION_WINDOW, arm_fluctuation
 
 curve = study.eval_curve(variant, discounted=True)[0]  # (V,) the first seed's validation returns
-padded = np.concatenate([[curve[0]] * 2, curve, [curve[-1]] * 2])  # (V + 4,)
-distances = [abs(curve[i] - np.median(padded[i:i + 5])) for i in range(len(curve) // 2)]
+half = FLUCTUATION_WINDOW // 2  # the window's evaluations either side of its centre
+padded = np.concatenate([[curve[0]] * half, curve, [curve[-1]] * half])  # (V + 2·half,)
+counted = max(1, int(len(curve) * FLUCTUATION_SHARE))  # the first half of the evaluations
+distances = [abs(curve[i] - np.median(padded[i:i + FLUCTUATION_WINDOW])) for i in range(counted)]
 np.testing.assert_allclose(np.mean(distances), arm_fluctuation(study, variant)[0])
 display(Markdown(f"The first seed's fluctuation: {numbers.plain(np.mean(distances))}, the mean of "
                  f"{len(distances)} distances, on a curve whose values span "

@@ -325,3 +325,17 @@ def test_the_double_q_gap_is_read_as_lowered_only_where_its_interval_lies_below_
     assert "The difference, −0.35 [−0.60, −0.10], lies below 0: in these runs double Q lowered" in lowered
     assert "cannot tell" in narration.double_q_gap_sentence(with_double, without, (-0.9, 0.2))
     assert "larger with double Q" in narration.double_q_gap_sentence(without, with_double, (0.1, 0.6))
+
+
+def test_the_table_ties_sentence_counts_the_states_of_the_mask_it_is_given():
+    no_choice = np.array([[True, False], [False, False]])  # (n_thetadot, n_theta)
+    sentence = narration.table_ties_sentence(no_choice, "Q-learning")
+    assert sentence.startswith("25% of the map's states fall in cells of Q-learning's table whose 31 values are "
+                               "all equal")
+    assert "the first action, −5.00 N·m, by default" in sentence
+
+
+def test_lists_and_sides_of_zero_are_worded_once_for_every_sentence():
+    assert [narration.listed(items) for items in (["a"], ["a", "b"], ["a", "b", "c"])] == ["a", "a and b",
+                                                                                             "a, b and c"]
+    assert [narration.side_of_zero(interval) for interval in ((0.1, 2), (-2, -0.1), (-1, 1))] == [1, -1, 0]

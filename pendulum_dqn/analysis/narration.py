@@ -19,7 +19,18 @@ from ..storage.study import Study
 from . import numbers, phase2_plan
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
-from .readouts import first_upright_step, full_torque_share, tied_table_states
+from .readouts import first_upright_step, full_torque_share
+
+
+def listed(items: list[str]) -> str:
+    """Items in prose: 'a', 'a and b', 'a, b and c'."""
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def side_of_zero(interval: tuple[float, float]) -> int:
+    """+1 where an interval lies wholly above 0, −1 wholly below, 0 where it contains 0."""
+    low, high = interval
+    return 1 if low > 0 else -1 if high < 0 else 0
 
 
 def readable(text: str) -> str:
@@ -262,21 +273,15 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
             flat.append(state)
         elif spread > ACTION_GAP_RATIO * optimal_spread:
             noisy.append(state)
-    readings = []
+    readings, flat, noisy = [], [f"**{state}**" for state in flat], [f"**{state}**" for state in noisy]  # as bulleted
     if flat:
-        readings.append(f"At {_listed(flat)} every torque is about as good (Q* spreads by under "
+        readings.append(f"At {listed(flat)} every torque is about as good (Q* spreads by under "
                         f"{numbers.setting(FLAT_SPREAD)}), so no choice there is a mistake.")
     if noisy:
-        readings.append(f"At {_listed(noisy)} the learned values spread over more than "
+        readings.append(f"At {listed(noisy)} the learned values spread over more than "
                         f"{numbers.setting(ACTION_GAP_RATIO)} times as far as Q*'s, so their differences between "
                         "actions are mostly error, and which action comes out on top says little.")
     return "\n".join(parts) + ("\n\n" + " ".join(readings) if readings else "")
-
-
-def _listed(states: list[str]) -> str:
-    """Named states in bold, as the bullets name them: '**a**', '**a** and **b**', '**a**, **b** and **c**'."""
-    bold = [f"**{state}**" for state in states]
-    return bold[0] if len(bold) == 1 else ", ".join(bold[:-1]) + " and " + bold[-1]
 
 
 def _first_torque() -> float:
@@ -284,11 +289,11 @@ def _first_torque() -> float:
     return float(torque_of_action(np.array([0]), PendulumConfig())[0])
 
 
-def table_ties_sentence(run, grid, name: str) -> str:
-    """For a tabular run (RunSpec.tabular): the share of the map's states whose table cell holds the same
-    value for every action (never updated, or updated alike), where the greedy torque is the argmax's
-    first action by default, not a choice."""
-    tied = float(np.mean(tied_table_states(run, grid)))
+def table_ties_sentence(no_choice: np.ndarray, name: str) -> str:
+    """For a tabular run: the share of the map's states whose table cell holds the same value for every action
+    (never updated, or updated alike; ``no_choice`` (n_thetadot, n_theta), ``readouts.tied_table_states``),
+    where the greedy torque is the argmax's first action by default, not a choice."""
+    tied = float(np.mean(no_choice))
     return (f"{numbers.percent(tied)}% of the map's states fall in cells of {name}'s table whose "
             f"{PendulumConfig().n_actions} values are all equal; there the argmax takes the first action, "
             f"{numbers.plain(_first_torque())} N·m, by default: read the torque map there as the table's start, not as "
@@ -554,8 +559,8 @@ def trial_sentence(tried: Study, studied: str, changed: str) -> str:
 
 
 FULL_TORQUE_MARGIN = 0.25
-"""How far apart two policies' shares of states at full torque must lie for one to read as smoother or
-harder-pushing than the other."""
+"""How far apart two policies' shares of states at full torque must lie for one to read as pushing at the
+limit less or more often than the other."""
 
 
 def full_torque_sentence(learned: float, optimal: float, score_share: float) -> str:
@@ -613,7 +618,7 @@ def against_standard_sentence(name: str, scores: np.ndarray, standard_scores: np
         return (f"This is standard itself: {count(name)} seeds collapse. The other variants' notebooks set their "
                 "scores against these.")
     (low, high), difference = interval, float(np.mean(scores - standard_scores))
-    side = "below" if high < 0 else "above" if low > 0 else "on both sides of"
+    side = {-1: "below", 1: "above", 0: "on both sides of"}[side_of_zero(interval)]
     spread, standard_spread = (numbers.plain(np.std(values, ddof=1)) for values in (scores, standard_scores))
     return (f"Against standard on the {len(scores)} seeds they share, {name} differs by {numbers.signed(difference)} "
             f"[{numbers.signed(low)}, {numbers.signed(high)}], an interval {side} 0. Its seeds spread by "
@@ -670,7 +675,7 @@ def optimum_sentence(horizon, controller: float, *, planned: bool) -> str:
 def truncation_sentence(expected_value: float, controller: float, bound: float) -> str:
     """The optimal controller's 100-step return ``controller`` read against E[V*(s₀)] (``expected_value``) and
     ``bound`` = γ^H/(1 − γ), the most that stopping after H steps can take off an endless return: a gap
-    beyond it needs a second cause, the two numbers' different starts."""
+    beyond it needs other causes, the two numbers' different starts and the controller's grid."""
     shortfall = expected_value - controller
     side = "below" if shortfall >= 0 else "above"
     reading = (", more than truncation alone can explain: the two also average over different start states (the "
@@ -699,11 +704,10 @@ def double_q_gap_sentence(with_double: np.ndarray, without: np.ndarray, interval
     """How far the factorial's runs' values exceed what their greedy policies earn (each run's last evaluation,
     a mean over the validation states), with double Q (n,) and without (m,), and the 95% ``interval`` of the
     difference of the two means: double Q lowered the gap only where the interval lies below 0. Exploratory."""
-    low, high = interval
     difference = float(np.mean(with_double) - np.mean(without))
-    reading = ("lies below 0: in these runs double Q lowered the overestimate" if high < 0 else
-               "lies above 0: in these runs the gap was larger with double Q" if low > 0 else
-               "contains 0: these runs cannot tell whether double Q lowers it")
+    reading = {-1: "lies below 0: in these runs double Q lowered the overestimate",
+               1: "lies above 0: in these runs the gap was larger with double Q",
+               0: "contains 0: these runs cannot tell whether double Q lowers it"}[side_of_zero(interval)]
     return (f"With double Q the values exceed what the greedy policy earns by {numbers.plain(np.mean(with_double))} "
             f"on average over {len(with_double)} runs, without it by {numbers.plain(np.mean(without))} over "
             f"{len(without)}. The difference, {numbers.effect(difference, interval)}, {reading}. Exploratory: not "

@@ -16,18 +16,12 @@ def _effect(entry: dict) -> str:
     return f"{numbers.signed(entry['estimate'])} {_ci(entry)}"
 
 
-def _side(entry: dict) -> int:
-    """+1 where an interval lies above 0, −1 below, 0 where it contains 0."""
-    low, high = entry["ci95"]
-    return 1 if low > 0 else -1 if high < 0 else 0
-
-
 SIDE_WORDS = {1: "above 0", -1: "below 0", 0: "containing 0"}
-"""An interval's side of 0 (``_side``), in words."""
+"""An interval's side of 0 (``narration.side_of_zero``), in words."""
 
 
 def _sided(entry: dict) -> str:
-    return SIDE_WORDS[_side(entry)]
+    return SIDE_WORDS[narration.side_of_zero(entry["ci95"])]
 
 
 def effects_sentence(effects: dict) -> str:
@@ -109,16 +103,13 @@ def collapse_mechanism_sentence(changes: dict) -> str:
             alike.append(f"{words} {direction} in {kept['rose'] if direction == 'rose' else kept['n'] - kept['rose']}"
                          f" of the {kept['n']} windows of runs that kept their policy too")
 
-    def listed(items):
-        return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
-
-    parts = [f"{listed(items)} {direction} with the collapse" for direction, items in moved.items() if items]
+    parts = [f"{narration.listed(items)} {direction} with the collapse" for direction, items in moved.items() if items]
     rule = ("By a rule written before these numbers were read (the same direction in at least two thirds of the "
             "collapses, and a median change further that way than the runs that kept their policy moved), ")
     if not parts:
-        return rule + f"no diagnostic moved with the collapse ({listed(still)} did not)."
-    caveat = f" But {listed(alike)}." if alike else ""
-    return rule + "; ".join(parts) + (f"; {listed(still)} did not." if still else ".") + caveat
+        return rule + f"no diagnostic moved with the collapse ({narration.listed(still)} did not)."
+    caveat = f" But {narration.listed(alike)}." if alike else ""
+    return rule + "; ".join(parts) + (f"; {narration.listed(still)} did not." if still else ".") + caveat
 
 
 def overview(summary: dict) -> str:
@@ -190,7 +181,7 @@ def lessons(data: dict) -> str:
         f"- **The target network** changes it by {_effect(target)}, an interval {_sided(target)}. "
         f"{split('target')}" + confirmed("target"),
         f"- **Together**: their interaction is {_effect(interaction)}, an interval {_sided(interaction)}: "
-        f"{together[_side(interaction)]}.",
+        f"{together[narration.side_of_zero(interaction['ci95'])]}.",
         "" if replay["ci95"][0] <= target["ci95"][1] else "\n" + _why_target_matters_less()])
 
 
@@ -199,10 +190,9 @@ def _why_target_matters_less() -> str:
     from ..agent.config import DQNConfig
 
     config = DQNConfig()
-    return (f"In phase 1 replay's interval lies wholly above the target network's. Why the target network matters less "
-            "here is "
-            f"not tested. One candidate: at a learning rate of {numbers.setting(config.learning_rate)}, the online "
-            f"network may move little in the {config.target_period} steps between copies, so a target copied every "
-            "step differs little from one copied every "
-            f"{config.target_period}. A sweep of `target_period` at larger learning rates would test it (notebook 08; "
-            "`nox -s sweep -- --set target_period=1,100 --set learning_rate=1e-4,1e-3` trains one).")
+    return ("In phase 1 replay's interval lies wholly above the target network's. Why the target network matters "
+            f"less here is not tested. One candidate: at a learning rate of {numbers.setting(config.learning_rate)}, "
+            f"the online network may move little in the {config.target_period} steps between copies, so a target "
+            f"copied every step differs little from one copied every {config.target_period}. A sweep of "
+            "`target_period` at larger learning rates would test it (notebook 08; `nox -s sweep -- --set "
+            "target_period=1,100 --set learning_rate=1e-4,1e-3` trains one).")
