@@ -143,6 +143,10 @@ display(Image(filename=figures.pendulum_animation(falling, figures_dir / "env-ze
 # 3. **The best return.** A policy that keeps the pendulum upright from the first step to the last
 #    earns +1 a step. What is its discounted return over the 100 steps with γ = 0.95, and what would
 #    it be if the episode went on forever?
+# 4. **Write a step yourself.** In two lines of NumPy, advance the pendulum by one control period
+#    with explicit Euler (θ ← θ + dt·θ̇ and θ̇ ← θ̇ + dt·θ̈, with θ̈ from the equation of motion) from
+#    θ = π/2, θ̇ = 0 at full torque. How far does your state land from `rk4_step`'s (in
+#    `pendulum_dqn/env/dynamics.py`), and is that small beside RK4's own error above?
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 from pendulum_dqn.analysis import exercises
@@ -156,10 +160,25 @@ closest = np.abs(full_torque.states[0, :, 0]).min()  # the nearest it comes to u
 half_turn_work = pendulum.max_torque * np.pi  # J: the full torque held over half a turn
 bottom_speed = np.sqrt(4 * pendulum.gravity / pendulum.length)  # ½ m l² ω² = 2 m g l
 horizon_return = (1 - gamma ** pendulum.horizon) / (1 - gamma)  # Σ_{t<H} γ^t
+from pendulum_dqn.env.dynamics import angular_acceleration, rk4_step
+
+theta, speed, torque = np.pi / 2, 0.0, pendulum.max_torque  # exercise 4's start
+euler = (theta + pendulum.dt * speed,
+         speed + pendulum.dt * angular_acceleration(theta, speed, torque, pendulum))
+rk4 = rk4_step(theta, speed, torque, pendulum)
+euler_error = max(abs(euler[0] - rk4[0]), abs(euler[1] - rk4[1]))  # rad or rad/s
 display(Markdown(exercises.numbered([
     exercises.holding_answer(pendulum, held_angle, half_turn_work, closest),
     exercises.free_fall_answer(pendulum, bottom_speed, np.abs(falling.states[0, :, 1]).max()),
-    exercises.best_return_answer(pendulum.horizon, gamma, horizon_return)])))
+    exercises.best_return_answer(pendulum.horizon, gamma, horizon_return),
+    f"Euler lands at θ = {numbers.plain(euler[0], 3)} rad, θ̇ = {numbers.plain(euler[1], 3)} rad/s; "
+    f"RK4 at θ = {numbers.plain(rk4[0], 3)}, θ̇ = {numbers.plain(rk4[1], 3)}. Euler holds θ̇ at its "
+    "start value for the whole step, so θ has not moved, and θ̇ misses the change in θ̈ over the "
+    f"step. Its errors, {numbers.plain(abs(euler[0] - rk4[0]), 3)} rad in θ and "
+    f"{numbers.plain(abs(euler[1] - rk4[1]), 3)} rad/s in θ̇, are up to "
+    f"{numbers.plain_scientific(euler_error / errors['rk4_max_error'])} times RK4's largest above "
+    f"({numbers.plain_scientific(errors['rk4_max_error'])}), and an episode compounds it over "
+    f"{pendulum.horizon} steps."])))
 
 # %% [markdown]
 # ## What to take away
@@ -169,3 +188,14 @@ display(Markdown(exercises.numbered([
 #   balances must first swing it back and forth to pump energy in, reversing its push at least once.
 # - A step earns +1 near upright and −100 beyond the speed bound, so with γ = 0.95 no discounted
 #   return can exceed 1/(1 − γ) = 20: a learned value above it is an overestimate.
+
+# %% [markdown]
+# ## How this notebook's sentences are made
+#
+# Each generated sentence above comes from a short function of the package, given the numbers its
+# cell computed. The collapsed output below prints those functions (click its bar to open it), so
+# that every `if` that chooses a word can be checked here.
+
+# %% tags=["rules"] jupyter={"outputs_hidden": true}
+display(Markdown(narration.sentence_rules(
+    narration.integrator_sentence, narration.motion_sentence)))

@@ -20,8 +20,9 @@
 # environment step once the buffer holds a minibatch.
 
 # %% tags=["parameters"]
-episodes = 30
+episodes = 30  # the short run's
 seeds = 2
+try_episodes = 300  # the try-it cell's runs
 figures_dir = "../build/figures"
 
 # %%
@@ -287,10 +288,10 @@ display(Markdown(narration.training_trend_sentence(train_returns, window=min(5, 
 # itself or from a short function of `pendulum_dqn/analysis/narration.py`, given the numbers the
 # cell computes in view (a few are given an episode or a run to read). Each comparison it makes is
 # an `if` on those numbers, so the sentence changes with them and cannot contradict them. The one
-# just used:
+# just used is below; every notebook ends with a collapsed cell that prints all of its own.
 
 # %%
-display(Markdown("```python\n" + inspect.getsource(narration.curves_sentence) + "```"))
+display(Markdown(narration.sentence_rules(narration.curves_sentence)))
 
 # %% [markdown]
 # ## Why replay and a target network: the deadly triad
@@ -316,22 +317,27 @@ display(Markdown("```python\n" + inspect.getsource(narration.curves_sentence) + 
 # Change one field of `trial` below and run the cell again: `target_period=1` removes the target
 # network, `replay_capacity=128` removes replay's memory, `loss="huber"` swaps the squared error for
 # the Huber loss (the gap study's first factor). The cell trains the changed configuration beside
-# the course's on the same seeds, so the difference is the change's and not the seed's. At tens of
-# episodes the difference is mostly noise: learning has barely started (the short run above may not
-# have climbed yet), and a few seeds cannot separate two variants (that is what 07's tests and 06's
-# design are for). Expect the changed runs' final returns to lie among the course's, unless the
-# change breaks learning outright.
+# the course's on the same seeds, for `try_episodes` episodes (300 in a full build: ε has finished
+# falling by episode 100, though the study's runs train for longer, as the line above the table
+# says). Read the table seed by seed: the two runs of one seed share their start states and
+# their first random draws, so where they part, the change made them part. Two seeds still cannot
+# separate two configurations (that is what 06's design and 07's tests are for), so expect the
+# sentence below to say so unless the change breaks learning outright.
 
 # %%
 import dataclasses
 
 # try: dict(replay_capacity=128), dict(loss="huber"), dict(learning_rate=1e-3)
 trial = dict(target_period=1)
-base = DQNConfig(episodes=episodes, eval_every_episodes=max(1, episodes // 10))
+base = DQNConfig(episodes=try_episodes, eval_every_episodes=max(1, try_episodes // 10))
 changed = dataclasses.replace(base, **trial)
 configs = {"course": base, "changed": changed}
+started = time.perf_counter()
 tried = Study.from_results(train([RunSpec(name, seed, config) for name, config in configs.items()
                                   for seed in range(seeds)]))
+display(Markdown(f"{seeds} seeds × {try_episodes} episodes for each of the two configurations, "
+                 f"{numbers.plain(time.perf_counter() - started, 1)} s for both on this machine; "
+                 f"the study's runs train for {DQNConfig().episodes:,}."))
 display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's final return",
                                                      "changed": "the changed one's"})))
 display(Markdown(narration.trial_sentence(tried, "course", "changed")))
@@ -406,3 +412,15 @@ display(Markdown(exercises.numbered([
 #   trajectory. The target network holds the regression target still between copies.
 # - The max in the target leans upward. Double Q lets the online network choose the action and the
 #   target network value it.
+
+# %% [markdown]
+# ## How this notebook's sentences are made
+#
+# Each generated sentence above comes from a short function of the package, given the numbers its
+# cell computed. The collapsed output below prints those functions (click its bar to open it), so
+# that every `if` that chooses a word can be checked here.
+
+# %% tags=["rules"] jupyter={"outputs_hidden": true}
+display(Markdown(narration.sentence_rules(
+    narration.curves_sentence, narration.epsilon_sentence, narration.training_trend_sentence,
+    narration.trial_sentence)))

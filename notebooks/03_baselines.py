@@ -124,6 +124,16 @@ grid = StateGrid.regular(grid_resolution)
 optimal_torques = controller_view.torque_map(grid)  # (101, 101) N·m
 display(Markdown(narration.torque_sentence(optimal_torques, "The optimal controller")))
 
+# %% [markdown]
+# How to read the map. It is mostly at the two limits, ±5 N·m (the sentence above gives the
+# share; the exercises ask why). The two large regions, red above the middle row (θ̇ > 0) and blue
+# below it, push with the motion: torque and speed of one sign, which adds energy, the swing-up.
+# At higher speeds the map breaks
+# into thin diagonal bands whose sign alternates, so there the optimum also pushes against the
+# motion and brakes: a pendulum that spins too fast passes the speed limit (−100 a step). This
+# notebook does not explain the bands' exact shape, and a learned policy need not reproduce them
+# to score near the optimum.
+
 # %%
 optimal_outputs["value"]
 
@@ -292,3 +302,16 @@ display(Markdown(exercises.numbered([
 #   divides by its return on the test states.
 # - σ says how far one seed lands from another; the interval says how well the seeds pin down the
 #   mean.
+
+# %% [markdown]
+# ## How this notebook's sentences are made
+#
+# Each generated sentence above comes from a short function of the package, given the numbers its
+# cell computed. The collapsed output below prints those functions (click its bar to open it), so
+# that every `if` that chooses a word can be checked here.
+
+# %% tags=["rules"] jupyter={"outputs_hidden": true}
+display(Markdown(narration.sentence_rules(
+    narration.bound_sentence, narration.no_choice_sides_sentence, narration.table_ties_sentence,
+    narration.torque_sentence, narration.trajectory_sentence, narration.truncation_sentence,
+    narration.value_sentence)))

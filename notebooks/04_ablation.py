@@ -19,8 +19,9 @@
 # the variant's saved runs, over all seeds and for its median seed.
 #
 # The four copies share their code and fixed text; only the variant and the generated sentences
-# differ. Read `04_ablation-standard` first (JupyterLab lists it last), then one ablation, and
-# open the other two for their own numbers.
+# differ. Read `04a_ablation-standard` first: it explains each measure once, and every other
+# copy compares its variant with standard's runs. Then read one ablation (04b no-target,
+# 04c no-replay, 04d both removed) and open the other two for their own numbers.
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -29,7 +30,7 @@ baselines_dir = "../build/baselines"
 figures_dir = "../build/figures"
 grid_resolution = 101
 visitation_episodes = 1000
-try_episodes = 30  # the try-it cell's short runs
+try_episodes = 300  # the try-it cell's runs
 
 # %%
 from pathlib import Path
@@ -83,8 +84,9 @@ display(Markdown(f"The course's report claims of this variant: {'; '.join(claims
 # t-interval, built as 03 builds one. A seed that is hard for both then cancels out. A run
 # *collapses* when its final score lies more than Δ below its own best checkpoint's: phase 1's
 # rule. It also counts a dip at the last evaluation that training would have recovered from,
-# which is why phase 2 (06) asks instead for a fall that lasts, and 07 counts how many of these
-# collapses fall at the very end.
+# which is why phase 2 (06) asks instead for a fall that lasts: the mean of the last 10
+# evaluations more than Δ below the best mean of any 10 successive ones. The cell counts both on
+# the same runs, and 07 counts how many of phase 1's collapses fall at the very end.
 
 # %%
 from pendulum_dqn.analysis.claims import paired
@@ -101,6 +103,16 @@ scores, standard_scores = paired(study, variant, "standard", score="final")  # (
 difference = scores - standard_scores  # (S,) seed by seed: zeros for standard itself
 display(Markdown(narration.against_standard_sentence(variant, scores, standard_scores,
                                                      t_interval(difference), collapsed)))
+
+# %%
+from pendulum_dqn.analysis.phase2_measures import persistent_collapse
+
+# phase 2's rule on the same runs: the mean of the last 10 validation evaluations more than 1 below
+# the best mean of 10 successive ones, a fall that lasts
+lasting = persistent_collapse(study.eval_curve(variant, discounted=True),  # (S,) bool
+                              phase2_plan.COLLAPSE_LAST, phase2_plan.COLLAPSE_MARGIN)
+display(Markdown(f"By phase 2's rule, a fall that lasts, {lasting.sum()} of {len(lasting)} of "
+                 f"{variant}'s seeds collapse; by phase 1's, {collapsed[variant]['count']}."))
 
 # %% [markdown]
 # ## The expectation, read against the runs
@@ -144,8 +156,11 @@ display(Markdown(f"The first seed's fluctuation: {numbers.plain(np.mean(distance
 # *validation* start states for every run (the scores above are on other, held-out *test* states).
 # Light bands hold the middle half of the seeds (from the 25th to the 75th percentile), dark bands
 # the 95% bootstrap interval of the mean; the dashed line is the optimal controller's return on the
-# same validation states. Each variant's axes fit its own curves; notebook 07's ablation figure sets
-# all four on shared axes.
+# same validation states. The line is the mean, so one seed's deep dip at one evaluation shows as a
+# sharp spike in it and in the dark band, while the light band, the middle half of the seeds, hardly
+# moves: read a spike as one seed, not as all of them. Each variant's axes fit its own curves;
+# notebook 07's ablation figure sets all four on shared axes, and draws medians, which one seed
+# moves less.
 
 # %%
 optimal_returns = {"discounted": optimal.eval_discounted_return.mean(),  # on the validation states
@@ -327,15 +342,18 @@ display(Image(filename=outputs["animation"]))
 # ## Try it
 #
 # Change `trial` and run the cell again: it trains this variant as the study does and once more
-# with the change, on the same two seeds and for a few dozen episodes only. Give an ablated variant
+# with the change, on the same two seeds, for `try_episodes` episodes (300 in a full build; the
+# line above the table gives the time it took and the study's length). Give an ablated variant
 # back what it removes (no-target: `target_period=100`; no-replay: `replay_capacity=10_000`), take
 # it away from standard (`target_period=1`, `replay_capacity=128`), or try `learning_rate=3e-4` or
-# `loss="huber"` (two of the gap study's factors). At this length learning has barely begun, so
-# expect the two to differ by about as much as two seeds differ; the study's full-length runs and
-# its tests (06, 07) are what separate them.
+# `loss="huber"` (two of the gap study's factors). By then ε has finished falling, but a seed that
+# has not yet climbed can differ from one that has by more than most changes do, so read the table
+# seed by seed and expect two seeds not to settle it; the study's full-length runs and its tests
+# (06, 07) are what separate configurations.
 
 # %%
 import dataclasses
+import time
 
 from pendulum_dqn.agent.config import DQNConfig, variant_config
 from pendulum_dqn.pipeline import notebook_tables
@@ -347,9 +365,13 @@ trial = dict(learning_rate=3e-4)
 length = DQNConfig(episodes=try_episodes, eval_every_episodes=max(1, try_episodes // 3))
 short = variant_config(variant, length)
 configs = {"as studied": short, "changed": dataclasses.replace(short, **trial)}
+started = time.perf_counter()
 results = [result for name, config in configs.items()  # one batch per config: two seeds each
            for result in train([RunSpec(name, seed, config) for seed in range(2)])]
 tried = Study.from_results(results)
+display(Markdown(f"2 seeds × {try_episodes} episodes for each of the two configurations, "
+                 f"{numbers.plain(time.perf_counter() - started, 1)} s for both on this machine; "
+                 f"the study's runs train for {DQNConfig().episodes:,}."))
 display(Markdown(notebook_tables.trial_table(tried, {name: name for name in configs})))
 display(Markdown(narration.trial_sentence(tried, "as studied", "changed")))
 
@@ -369,8 +391,8 @@ display(Markdown(narration.trial_sentence(tried, "as studied", "changed")))
 # 3. **Seeds.** The scores' table gives a 95% t-interval of the mean over the seeds. About how many
 #    seeds would halve its width?
 # 4. **Predict, then run.** Pick one of the try-it cell's suggested changes, and before running it
-#    write down whether you expect the final return to rise or fall. With two seeds and 30 episodes,
-#    which outcomes could the cell tell apart? (No answer below: this one is yours.)
+#    write down whether you expect the final return to rise or fall. With two seeds and 300
+#    episodes, which outcomes could the cell tell apart? (No answer below: this one is yours.)
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 from pendulum_dqn.analysis import exercises
@@ -389,3 +411,19 @@ display(Markdown("\n".join([
 #   smaller than the errors in the values: a value can be close to V* where the policy is wrong.
 # - The values a network expects can exceed what its policy earns: the max in the target leans
 #   upward.
+
+# %% [markdown]
+# ## How this notebook's sentences are made
+#
+# Each generated sentence above comes from a short function of the package, given the numbers its
+# cell computed. The collapsed output below prints those functions (click its bar to open it), so
+# that every `if` that chooses a word can be checked here.
+
+# %% tags=["rules"] jupyter={"outputs_hidden": true}
+display(Markdown(narration.sentence_rules(
+    narration.action_values_sentence, narration.against_standard_sentence,
+    narration.bound_sentence, narration.curves_sentence, narration.full_torque_sentence,
+    narration.loss_sentence, narration.overestimate_sentence, narration.swing_up_sentence,
+    narration.trajectory_sentence, narration.trial_sentence, narration.unseen_states_sentence,
+    narration.value_not_policy_sentence, narration.values_against_optimum_sentence,
+    narration.variant_why)))

@@ -90,6 +90,94 @@ display(Markdown(notebook_tables.factors_table(design)))
 display(Markdown(notebook_tables.words_table("testing")))
 
 # %% [markdown]
+# ## One effect's interval, p-value and power, by hand
+#
+# Every test below rests on three tools. Here they are in plain NumPy on one effect, the learning
+# rate's (3e-4 against the course's 1e-4) on the final score, before the package applies them to
+# all eighteen.
+#
+# - **The effect**: the mean final score of the 24 runs at "+" minus that of the 24 at "−".
+# - **Its bootstrap interval**: how far the effect could have moved had the same cells been
+#   trained on other seeds. Within each cell, take the three runs' distances from their cell's mean
+#   (the *residuals*, widened by √(3/2) because three runs understate their own spread), draw three
+#   of them with replacement, add them back to the cell's mean, and recompute the effect. Ten
+#   thousand such resamples give a spread of effects; the middle 95% of them is the interval.
+# - **Its p-value**: the share of resamples on the other side of 0 from the effect. A one-sided
+#   p-value below 0.025 is the same statement as an interval that excludes 0 on that side.
+
+# %%
+factor = next(i for i, entry in enumerate(design["factors"]) if entry["field"] == "learning_rate")
+final_scores = np.array([cell["final_values"] for cell in summary["cells"]])  # (16, 3): the runs
+at_plus = np.array([cell["levels"][factor] > 0 for cell in summary["cells"]])  # (16,) the "+" cells
+
+
+def lr_effect(scores):
+    """(..., 16, 3) scores of every cell's runs -> (...,) mean at "+" - mean at "-"."""
+    return scores[..., at_plus, :].mean((-2, -1)) - scores[..., ~at_plus, :].mean((-2, -1))
+
+
+estimate = lr_effect(final_scores)  # the effect the runs themselves give
+
+# %%
+n_cells, per_cell = final_scores.shape  # 16 and 3 in the study's design
+cell_means = final_scores.mean(1, keepdims=True)  # (16, 1)
+residuals = (final_scores - cell_means) * np.sqrt(per_cell / (per_cell - 1))  # (16, 3)
+rng = np.random.default_rng(0)
+picks = rng.integers(0, per_cell, size=(10_000, n_cells, per_cell))  # the residual each run draws
+resampled = cell_means + residuals[np.arange(n_cells)[:, None], picks]  # (10000, 16, 3)
+draws = lr_effect(resampled)  # (10000,)
+interval = np.quantile(draws, [0.025, 0.975])
+p = (1 + min((draws <= 0).sum(), (draws >= 0).sum())) / (len(draws) + 1)
+figures.bootstrap_plot(draws, estimate, interval,
+                       xlabel="the learning rate's effect on the final score")
+
+# %%
+from pendulum_dqn.analysis.tables import markdown
+
+planned = next(effect for effect in summary["effects"]
+               if effect["score"] == "final" and effect["factor"] == "lr")
+assert np.isclose(estimate, planned["estimate"])  # the same runs, the same arithmetic
+rows = [["by hand, above", numbers.plain(estimate), numbers.interval(interval), numbers.p_value(p)],
+        ["the package (the table below)", numbers.plain(planned["estimate"]),
+         numbers.interval(planned["ci95"]), numbers.p_value(planned["p"])]]
+display(Markdown(markdown(["", "effect", "95% interval", "p (one-sided)"], rows)))
+
+# %% [markdown]
+# The two rows share their effect exactly and differ in their interval and p-value only by which
+# random resamples each drew. That p-value is the test of this one effect alone: Holm's procedure,
+# below, asks more of it, because it is one of six in its family.
+#
+# **Power** is decided before the runs. Suppose a true effect of the plan's size: how often would
+# this design decide it? An effect is a difference of two means of 24 runs, so if the runs spread
+# normally with the pilot's σ (standard's final scores, on other seeds), its standard error is
+# se = σ·√(1/24 + 1/24). A test at level α/6 (Holm's first step) then decides a true effect e with
+# power P(Z > z₁₋α/₆ − e/se), and with power 0.8 when e exceeds (z₁₋α/₆ + z₀.₈)·se: the *minimal
+# detectable effect*, MDE. The plan does not assume a normal spread: it simulates studies whose runs
+# are drawn from the pilot's own, and analyses each as the real one is. Where the two rows differ,
+# the pilot's scores are not spread normally (a few low ones make much of σ, and a simulated study
+# that draws none of them has a far smaller spread).
+
+# %%
+from scipy.stats import norm
+
+planned_power = summary["power"]["final"]  # the plan's simulation, from the pilot's runs
+sigma, effect_size, level = (planned_power["pilot"]["sd"], planned_power["effect"],
+                             planned_power["level"])
+half = design["runs"] // 2  # 24 runs at each level
+se = sigma * np.sqrt(1 / half + 1 / half)
+mde = (norm.ppf(1 - level) + norm.ppf(0.8)) * se
+power = norm.sf(norm.ppf(1 - level) - effect_size / se)
+rows = [["normal spread, by hand", numbers.plain(mde), numbers.plain(power)],
+        ["the plan's simulation", numbers.plain(planned_power["mde"]),
+         numbers.plain(planned_power["design_power"])]]
+pilot_scores = np.sort(pilot.scores("standard", "final"))  # (25,) lowest first
+display(Markdown(f"The pilot's {len(pilot_scores)} final scores, lowest first: "
+                 f"{', '.join(numbers.plain(score) for score in pilot_scores)}; σ = "
+                 f"{numbers.plain(sigma)}, so se = {numbers.plain(se)}. α/6 = "
+                 f"{numbers.p_value(level)}; the plan's effect is {numbers.plain(effect_size)}.\n\n"
+                 + markdown(["", "MDE", f"power at {numbers.plain(effect_size)}"], rows)))
+
+# %% [markdown]
 # ## Main effects on the three responses
 #
 # Effect = mean at "+" − mean at "−". Scores: 95% percentile interval and one-sided p-values
@@ -117,8 +205,6 @@ for response, words in notebook_tables.RESPONSES.items():  # one family of six t
 # p_Holm for the final score; notebooks 06 and 07 decide their families the same way.
 
 # %%
-from pendulum_dqn.analysis.tables import markdown
-
 final_effects = [effect for effect in summary["effects"] if effect["score"] == "final"]
 family = sorted(final_effects, key=lambda effect: effect["p"])  # smallest p first
 m, still_deciding, steps = len(family), True, []
@@ -176,13 +262,16 @@ display(Markdown(narration.double_q_gap_sentence(with_double, without, differenc
 # ## Every cell
 #
 # Each run's final share of the optimum (dots) and the cell's mean with its 95% t-interval;
-# three runs per cell are a description, not a test. The confirmation runs are the last row.
+# three runs per cell are a description, not a test. The course's cell is the first row, the others
+# follow from the best mean to the worst, and the confirmation runs are the last row.
 
 # %%
 shares = {cell_label(cell["levels"], short=True): np.asarray(cell["final_values"]) / ceiling
-          for cell in summary["cells"]}
+          for cell in summary["cells"]}  # the course's cell first, as the design lists it
+course, *others = shares.items()
+shares = dict([course, *sorted(others, key=lambda item: -item[1].mean())])  # best mean first
 shares["confirmation"] = confirmation.scores(CONFIRMATION_GROUP, "final") / ceiling
-figures.share_of_optimum_plot(shares, target=summary["target_share"], row_height=0.17,
+figures.share_of_optimum_plot(shares, target=summary["target_share"], row_height=0.17, width=5.5,
                               xlabel=figures.CELLS_XLABEL, out=figures_dir / "gap-cells")
 
 # %%
@@ -304,3 +393,16 @@ report_inputs.write_gap_inputs(results_dir, summary)
 #   alone can be inconclusive among six.
 # - At low design power an inconclusive verdict says that the design could not tell, not that the
 #   factor does nothing. A finding chosen after seeing the runs needs fresh seeds (06).
+
+# %% [markdown]
+# ## How this notebook's sentences are made
+#
+# Each generated sentence above comes from a short function of the package, given the numbers its
+# cell computed. The collapsed output below prints those functions (click its bar to open it), so
+# that every `if` that chooses a word can be checked here.
+
+# %% tags=["rules"] jupyter={"outputs_hidden": true}
+display(Markdown(narration.sentence_rules(
+    narration.confirmation_sentences, narration.design_sentence, narration.double_q_gap_sentence,
+    narration.gap_decided_sentence, narration.interaction_sentence,
+    narration.stricter_share_sentence)))

@@ -262,3 +262,15 @@ display(Markdown(exercises.numbered([
 # %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
 write_summary(results_dir / "phase2.json", finite(summary))
 write_summary(results_dir / "replication.json", finite(replicated))
+
+# %% [markdown]
+# ## How this notebook's sentences are made
+#
+# Each generated sentence above comes from a short function of the package, given the numbers its
+# cell computed. The collapsed output below prints those functions (click its bar to open it), so
+# that every `if` that chooses a word can be checked here.
+
+# %% tags=["rules"] jupyter={"outputs_hidden": true}
+display(Markdown(narration.sentence_rules(
+    narration.adjusted_verdicts_sentence, narration.erratic_measures_sentence,
+    narration.optimum_sentence, narration.readout_answer, results_page.replication_sentence)))

@@ -66,6 +66,22 @@ summary = report_inputs.report_summary(phase1, results_dir,
 display(Markdown(findings.overview(summary)))
 
 # %% [markdown]
+# ## What it teaches about DQN
+#
+# Notebook 02 set replay and the target network against the *deadly triad* (bootstrapping, a
+# function approximator and off-policy data, Sutton and Barto 2018, §11.3): each weakens one link,
+# so removing either should make learning less stable. The mechanism does not say which matters
+# more on a given task, nor whether a component helps a run *find* a good policy or *keep* it. The
+# ablation's 2 × 2 (below) answers both for this pendulum, since a run's final score is its
+# checkpoint's score plus what it kept of it (final − checkpoint), and each effect splits the same
+# way. The max in the target leans upward (04's "Does the network believe its own policy?");
+# double Q, a factor of the gap study (05), is its correction.
+
+# %%
+if "ablation" in summary:  # the 2 × 2 needs all four variants
+    display(Markdown(findings.lessons(summary)))
+
+# %% [markdown]
 # ## The ablation
 #
 # Every variant's greedy return on the validation states, one panel each with the others' medians
@@ -138,6 +154,11 @@ tabular_torques, tabular_values = maps[tabular_view.name]
 maps[tabular_view.name] = (np.where(no_choice, np.nan, tabular_torques), tabular_values)
 display(figures.policy_heatmap({name: torques for name, (torques, _) in maps.items()}, grid))
 display(figures.value_heatmap({name: values for name, (_, values) in maps.items()}, grid))
+
+# %% [markdown]
+# Each map read against the optimum's, over the map's states:
+
+# %%
 rows = []
 for name, (torques, values) in maps.items():
     chosen = ~np.isnan(torques)  # (101, 101) every state but a table's states of no choice
@@ -301,27 +322,10 @@ else:
                            optimum=optimal_returns["discounted"], out=figures_dir / "extension")
 
 # %% [markdown]
-# ## What it teaches about DQN
-#
-# Notebook 02 set replay and the target network against the *deadly triad* (bootstrapping, a
-# function approximator and off-policy data, Sutton and Barto 2018, §11.3): each weakens one link,
-# so removing either should make learning less stable. The mechanism does not say which matters
-# more on a given task, nor whether a component helps a run *find* a good policy or *keep* it. The
-# 2 × 2 answers both for this pendulum, since a run's final score is its checkpoint's score plus
-# what it kept of it (final − checkpoint), and each effect splits the same way. The max in the
-# target leans upward (04's "Does the network believe its own policy?"); double Q, a factor of the
-# gap study (05), is its correction.
-
-# %%
-if "ablation" in summary:  # the 2 × 2 needs all four variants
-    display(Markdown(findings.lessons(summary)))
-
-# %% [markdown]
 # ## Exercises
 #
 # Work each out first; the collapsed cell below computes the answers from `summary.json` and the
-# runs
-# (click its bar to open it).
+# runs (click its bar to open it).
 #
 # 1. **Why adjust at all.** Six independent tests, each at α = 0.025 with no adjustment: what is the
 #    chance that at least one gives a false verdict when every null hypothesis is true?
@@ -329,8 +333,7 @@ if "ablation" in summary:  # the 2 × 2 needs all four variants
 #    table). What is the 95% Clopper–Pearson interval on its collapse rate, and could a study of 10
 #    seeds tell a rate like it from 0?
 # 3. **Reading the profile.** What share of each variant's seeds ends with a final test score above
-#    10?
-#    Check your reading of the performance profile against it.
+#    10? Check your reading of the performance profile against it.
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 from scipy import stats
@@ -358,3 +361,17 @@ from pendulum_dqn.pipeline.summary import timing
 
 report_inputs.write_report_inputs(results_dir, summary, columns, optimal_standard_errors(optimal),
                                   timing(study))
+
+# %% [markdown]
+# ## How this notebook's sentences are made
+#
+# Each generated sentence above comes from a short function of the package, given the numbers its
+# cell computed. The collapsed output below prints those functions (click its bar to open it), so
+# that every `if` that chooses a word can be checked here.
+
+# %% tags=["rules"] jupyter={"outputs_hidden": true}
+display(Markdown(narration.sentence_rules(
+    findings.collapse_mechanism_sentence, findings.effects_sentence, findings.lessons,
+    findings.overview, narration.ablation_sentence, narration.collapse_sentence,
+    narration.holm_sentence, narration.late_collapse_sentence, narration.profile_sentence,
+    narration.robustness_sentence, narration.trajectory_sentence)))

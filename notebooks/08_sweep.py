@@ -81,3 +81,14 @@ display(Markdown(narration.sweep_sentence(cells)))
 
 # %%
 display(Markdown(sensitivity_table_markdown(fields, cells)))
+
+# %% [markdown]
+# ## How this notebook's sentences are made
+#
+# Each generated sentence above comes from a short function of the package, given the numbers its
+# cell computed. The collapsed output below prints those functions (click its bar to open it), so
+# that every `if` that chooses a word can be checked here.
+
+# %% tags=["rules"] jupyter={"outputs_hidden": true}
+display(Markdown(narration.sentence_rules(
+    narration.sweep_sentence)))

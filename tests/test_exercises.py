@@ -208,6 +208,7 @@ def test_the_trial_reading_sets_the_shift_of_the_mean_against_the_seeds_spread(s
     shift, spread = after.mean() - before.mean(), max(np.ptp(before), np.ptp(after))  # the slow twin
     text = narration.trial_sentence(study, "standard", "no-replay")
     assert f"by {numbers.signed(shift)}" in text and f"up to {numbers.plain(spread)} apart" in text
+    assert "seed by seed, " + narration.listed([numbers.signed(d) for d in after - before]) in text
     assert ("cannot be told from the seed" in text) == (abs(shift) <= spread)
     far = ScoresSetByHand(standard=[1.0, 1.2], no_replay=[5.0, 5.1])
     assert "beyond that spread" in narration.trial_sentence(far, "standard", "no-replay")

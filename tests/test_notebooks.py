@@ -5,6 +5,7 @@ runs on a kernel that does not warn about TCP without encryption."""
 import ast
 import importlib
 import json
+import re
 from pathlib import Path
 
 import jupytext
@@ -198,6 +199,25 @@ def test_the_value_bound_sentence_names_overestimation_only_above_the_bound():
     assert "overestimates there" in bound_sentence(np.array([[1.0, 20.79]]), 0.95)
     below = bound_sentence(np.array([[1.0, 12.0]]), 0.95)
     assert "stays below 20" in below and "double DQN" not in below
+
+
+def test_each_notebook_prints_the_rules_of_every_sentence_function_it_calls():
+    """One cell tagged "rules" prints the source of each sentence function the notebook's other cells call,
+    so that a reader can check in the notebook how a generated sentence chooses its words."""
+    from pendulum_dqn.analysis import narration
+
+    for source in sorted(notebooks.NOTEBOOKS.glob("0*.py")):
+        cells = [cell for cell in jupytext.read(source).cells if cell.cell_type == "code"]
+        rules = [cell.source for cell in cells if "rules" in cell.metadata.get("tags", [])]
+        story = "\n".join(cell.source for cell in cells if "rules" not in cell.metadata.get("tags", []))
+        called = set(re.findall(r"\b((?:narration|findings|results_page)\.\w+)\(", story))
+        called -= {"narration.sentence_rules"}
+        assert called, source.name
+        assert len(rules) == 1, source.name
+        assert sorted(called) == sorted(re.findall(r"\b(?:narration|findings|results_page)\.\w+", rules[0])[1:]), \
+            source.name
+    shown = narration.sentence_rules(narration.torque_sentence)
+    assert shown.startswith("`narration.torque_sentence`") and "def torque_sentence(" in shown
 
 
 def test_no_notebook_reads_what_a_later_numbered_one_writes():

@@ -69,8 +69,9 @@ def test_every_notebook_runs_with_smoke_parameters(executed_build):
         assert notebook_problems(build / "notebooks" / f"{name}.ipynb") == [], name
         if name.startswith(("03", "04")):  # the figures show as pictures, not as "<Figure size ...>"
             assert sum("image/png" in o.get("data", {}) for o in outputs) >= 3, name
-        if name.startswith("04_ablation-"):  # its own variant's why, stated before its results
-            variant = name.removeprefix("04_ablation-")
+        if name.startswith("04"):  # its own variant's why, stated before its results
+            variant = name.split("_ablation-")[1]
+            assert name == notebooks.ablation_notebook(variant)
             shown = "".join("".join(o.get("data", {}).get("text/markdown", "")) for o in outputs)
             assert VARIANT_WHY[variant][0] in shown, name
     summary = json.loads((build / "results" / "summary.json").read_text())

@@ -19,7 +19,8 @@ def test_the_declared_files_give_the_order_of_today(tmp_path):
     needs = reproduce.job_needs(declared_jobs(tmp_path.resolve()))
     both = ["baselines q-learning", "baselines optimum"]
     waits = {"notebook 03_baselines": both, "notebook 05_gap_study": ["baselines optimum"],
-             **{f"notebook 04_ablation-{variant}": ["baselines optimum"] for variant in VARIANTS},  # Q* beside Q
+             **{f"notebook {notebooks.ablation_notebook(variant)}": ["baselines optimum"]  # Q* beside Q
+                for variant in VARIANTS},
              "notebook 06_phase2": ["baselines optimum", "baselines finite-horizon"],  # the optimum it divides by
              "notebook 07_report": [*both, "baselines finite-horizon", "notebook 05_gap_study",
                                     "notebook 06_phase2"]}  # 07 reads gap.json and phase2.json

@@ -164,7 +164,7 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
     ``optimum`` ({"discounted": …, "undiscounted": …}, the optimal controller's mean return on the same
     validation states) a dashed line at it on the greedy panels."""
     n = len(study.runs[variant])
-    figure = StudyFigure(figsize=(3.5, 3.4), layout="constrained")
+    figure = StudyFigure(figsize=(7.0, 4.6), layout="constrained")  # a notebook's width; no paper figure
     axes = figure.subplots(2, 2, sharex=True)
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
     episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
@@ -172,31 +172,33 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
     for column, discounted in enumerate((True, False)):
         kind = "discounted" if discounted else "undiscounted"
         train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
-        _band(axes[0, column], episodes, moving_average(train, smooth_episodes), colour, variant)
-        axes[0, column].set_title(f"training, {kind}\nε-greedy, {smooth_episodes}-ep. mean", fontsize=TEXT_PT)
+        _band(axes[0, column], episodes, moving_average(train, smooth_episodes), colour, f"{variant}, mean of seeds")
+        axes[0, column].set_title(f"ε-greedy training, {kind}", fontsize=10)
         episodes_evaluated = study.eval_episodes(variant)
         greedy = study.eval_curve(variant, discounted=discounted)
-        _band(axes[1, column], episodes_evaluated, greedy, colour, variant)
+        _band(axes[1, column], episodes_evaluated, greedy, colour, f"{variant}, mean of seeds")
         if fit:  # the optimum's line in view: every table reads a score against it
             fit_learned_phase(axes[1, column], episodes_evaluated, greedy,
                               keep=() if optimum is None else (optimum[kind],))
         if optimum is not None:
-            axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8)
+            axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
+                                    label="optimal controller, same states" if column == 0 else None)
         if fit:
             fit_learned_phase(axes[0, column], episodes, moving_average(train, smooth_episodes))
-        axes[1, column].set_title(f"greedy, {kind}\n"
-                                  f"{study.runs[variant][0].eval_return.shape[-1]} validation states",
-                                  fontsize=TEXT_PT)
-        axes[1, column].set_xlabel("training episode")
+        axes[1, column].set_title(f"greedy evaluation, {kind}", fontsize=10)
+        axes[1, column].set_xlabel("training episode", fontsize=10)
     for axis in axes.flat:
-        axis.set_ylabel("return")
+        axis.set_ylabel("return", fontsize=10)
+        axis.tick_params(labelsize=9)
         axis.grid(alpha=0.3)
-    print_style(*axes.flat)
-    # three short lines: one line cut the longest variant's name off at the figure's edge
-    bands = "light: middle half of seeds; dark: 95% CI" if n >= MIN_SEEDS_FOR_INTERVAL else \
+    bands = "light: middle half of seeds; dark: 95% CI of the mean" if n >= MIN_SEEDS_FOR_INTERVAL else \
         "thin: each seed (too few for a band or a CI)"
     fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
-    figure.suptitle(f"{variant}: mean of {n} seeds\n{bands}\n{fitted}", fontsize=TEXT_PT)
+    states = study.runs[variant][0].eval_return.shape[-1]
+    figure.suptitle(f"{variant}: mean of {n} seeds; top, a {smooth_episodes}-episode moving mean; bottom, on {states} "
+                    f"validation states\n{bands}; {fitted}", fontsize=10)
+    figure.legend(*axes[1, 0].get_legend_handles_labels(), fontsize=9, loc="outside lower center",
+                  ncols=2, frameon=False)
     return save_figure(figure, out)
 
 
@@ -547,13 +549,14 @@ def ablation_plot(study: Study, *, baselines: Study | None = None, optimum: dict
 
 def share_of_optimum_plot(shares: dict[str, np.ndarray], *, target: float, labels: dict[str, str] | None = None,
                           colours: dict[str, str] | None = None, xlabel: str = "share of the optimum",
-                          row_height: float = 0.3, out=None) -> Figure:
+                          row_height: float = 0.3, width: float = 3.5, out=None) -> Figure:
     """Per row, each seed's share of the optimum (dots) and their mean with its 95% t-interval (bar);
-    ``shares`` maps a name to per-seed shares (S,), drawn top to bottom; a dashed line at ``target``."""
+    ``shares`` maps a name to per-seed shares (S,), drawn top to bottom; a dashed line at ``target``.
+    ``width`` in inches: a column's by default, more where long row labels would squeeze the axes."""
     from .statistics import t_interval
 
     labels, colours = labels or {}, colours or {}
-    figure = StudyFigure(figsize=(3.5, row_height * len(shares) + 0.8), layout="constrained")
+    figure = StudyFigure(figsize=(width, row_height * len(shares) + 0.8), layout="constrained")
     axis = figure.subplots()
     for row, (name, values) in enumerate(shares.items()):
         values = np.asarray(values, dtype=np.float64)
@@ -711,6 +714,25 @@ def batch_states_plot(batches: dict[str, tuple[np.ndarray, np.ndarray]], *, out=
         axis.set_xlim(-np.pi, np.pi)
         axis.grid(alpha=0.3)
     axes[0].set_ylabel("θ̇ (rad/s)")
+    return save_figure(figure, out)
+
+
+def bootstrap_plot(draws: np.ndarray, estimate: float, interval: tuple[float, float], *, xlabel: str,
+                   out=None) -> Figure:
+    """The bootstrap's resampled estimates (B,) as a histogram, with the estimate from the runs themselves
+    (solid), the 95% percentile interval (the band between its 2.5th and 97.5th percentiles) and 0 (dashed):
+    the p-value is the share of draws on the far side of 0."""
+    figure = StudyFigure(figsize=(6.5, 2.6), layout="constrained")
+    axis = figure.subplots()
+    axis.axvspan(*interval, color=DECIDED_COLOURS["helps"], alpha=0.15, label="95% interval")
+    axis.hist(draws, bins=60, color=VARIANT_COLOURS["standard"], alpha=0.8, label=f"{len(draws):,} resamples")
+    axis.axvline(estimate, color=VARIANT_COLOURS["optimal"], linewidth=1.2, label="estimate from the runs")
+    axis.axvline(0.0, color=DECIDED_COLOURS["hurts"], linewidth=1.2, linestyle="--", label="no effect")
+    axis.set_xlabel(xlabel, fontsize=10)
+    axis.set_ylabel("resamples", fontsize=10)
+    axis.tick_params(labelsize=9)
+    axis.grid(alpha=0.3)
+    figure.legend(fontsize=9, loc="outside right upper", frameon=False)
     return save_figure(figure, out)
 
 

@@ -9,6 +9,7 @@ drift from it. The quantities they word come from the notebooks' cells or from
 
 from __future__ import annotations
 
+import inspect
 import re
 
 import numpy as np
@@ -25,6 +26,13 @@ from .readouts import first_upright_step, full_torque_share
 def listed(items: list[str]) -> str:
     """Items in prose: 'a', 'a and b', 'a, b and c'."""
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def sentence_rules(*functions) -> str:
+    """The source of each sentence function given, a Markdown code block each under its name: the rules by
+    which a notebook's generated sentences choose their words, for a reader to check in the notebook."""
+    return "\n\n".join(f"`{function.__module__.split('.')[-1]}.{function.__name__}`\n\n```python\n"
+                         f"{inspect.getsource(function)}```" for function in functions)
 
 
 def side_of_zero(interval: tuple[float, float]) -> int:
@@ -543,8 +551,9 @@ def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, 
 
 def trial_sentence(tried: Study, studied: str, changed: str) -> str:
     """A try-it cell's reading: how far the change moved the mean final score of ``tried``'s group
-    ``changed`` from ``studied``'s, set against how far the seeds of one configuration lie apart. With a
-    few seeds and no interval, a shift within that spread cannot be told from the seed."""
+    ``changed`` from ``studied``'s, and each seed's (the groups' seeds in the same order), set against how far
+    the seeds of one configuration lie apart. With a few seeds and no interval, a shift within that spread
+    cannot be told from the seed."""
     before, after = tried.scores(studied, "final"), tried.scores(changed, "final")  # (S,) each
     shift = float(after.mean() - before.mean())
     spread = float(max(np.ptp(before), np.ptp(after)))
@@ -553,9 +562,10 @@ def trial_sentence(tried: Study, studied: str, changed: str) -> str:
     else:
         verdict = ("beyond that spread: a hint worth a longer run, though " + numbers.plain(len(before))
                    + " seeds give no interval")
+    by_seed = listed([numbers.signed(change) for change in after - before])  # the same seeds, in order
     return (f"The change moved the mean final score by {numbers.signed(shift)} (from {numbers.plain(before.mean())}"
-            f" to {numbers.plain(after.mean())}); the seeds of one configuration lie up to {numbers.plain(spread)}"
-            f" apart. The shift is {verdict}.")
+            f" to {numbers.plain(after.mean())}); seed by seed, {by_seed}. The seeds of one configuration lie up to "
+            f"{numbers.plain(spread)} apart. The shift is {verdict}.")
 
 
 FULL_TORQUE_MARGIN = 0.25

@@ -81,7 +81,7 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
 def merge_injected_parameters(executed: Path) -> None:
     """Write the values papermill injected into the notebook's own parameters cell, in place of its
     defaults, and drop papermill's cell: a reader meets one parameters cell, with the values this
-    build ran and the source's comments (04_ablation-no-replay's says ``variant = "no-replay"``, not
+    build ran and the source's comments (04c_ablation-no-replay's says ``variant = "no-replay"``, not
     the source's default beside a second cell that overrides it). A notebook without a cell tagged
     ``parameters`` keeps papermill's cell, where papermill put it."""
     import nbformat
@@ -205,22 +205,28 @@ MAPS = ("grid_resolution", "visitation_episodes")
 FIGURES = {"figures_dir": "figures"}
 RESULTS = {"results_dir": "results"}
 
+def ablation_notebook(variant: str) -> str:
+    """The executed copy of 04_ablation for ``variant``: 04a_ablation-standard, 04b_ablation-no-target, and so on
+    in the order of VARIANTS, so that a file browser lists standard first, the copy the others are read against."""
+    return f"04{'abcd'[list(VARIANTS).index(variant)]}_ablation-{variant}"
+
+
 NOTEBOOK_RUNS = (
     NotebookRun("01_environment.py", "01_environment", FIGURES, reads=(),
                 writes=_figures("env-zero-torque", "env-random") + ("figures/env-zero-torque.gif",),
                 budget=("environment_notebook",)),
     NotebookRun("02_agent.py", "02_agent", FIGURES, reads=(), writes=_figures("agent-epsilon", "agent-short-run"),
-                budget=("agent_notebook",)),
+                budget=("agent_notebook", "try_episodes")),
     NotebookRun("03_baselines.py", "03_baselines", {"baselines_dir": "baselines", **FIGURES},
                 reads=("baselines/q-learning/", "baselines/optimal.npz"),
                 writes=_policy_figures("optimal") + _policy_figures("q-learning"), budget=MAPS),
-    *(NotebookRun("04_ablation.py", f"04_ablation-{variant}", {"study_dir": "runs", "baselines_dir": "baselines",
+    *(NotebookRun("04_ablation.py", ablation_notebook(variant), {"study_dir": "runs", "baselines_dir": "baselines",
                                                              **FIGURES}, reads=("runs/", "baselines/optimal.npz"),
                   writes=_figures(f"{variant}-curves", f"{variant}-loss", f"{variant}-action-values",
                                   f"{variant}-value-estimates")
                   + _policy_figures(variant),
                   fixed={"variant": variant},
-                  budget=MAPS)
+                  budget=(*MAPS, "try_episodes"))
       for variant in VARIANTS),
     NotebookRun("05_gap_study.py", "05_gap_study", {"study_dir": "runs", "gap_dir": "gap",
                                                     "confirmation_dir": "confirmation", "baselines_dir": "baselines",

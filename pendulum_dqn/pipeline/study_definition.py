@@ -109,6 +109,9 @@ class Budget:
     """The replication study's seeds per draw and pairs of draws (analysis.replication)."""
     optimum_grids: tuple[tuple[int, int], ...] = phase2_plan.OPTIMUM_GRIDS
     """The grids of the 100-step optimum (baselines.finite_horizon), each halving the last's spacings."""
+    try_episodes: int = 300
+    """The length of the try-it cells' runs (02, 04): past the end of ε's fall (episode 100), and short
+    enough to run again by hand."""
     agent_notebook: dict = dataclasses.field(default_factory=lambda: {"episodes": 30, "seeds": 2})
     environment_notebook: dict = dataclasses.field(default_factory=lambda: {"n_check_states": 200})
 
@@ -177,4 +180,4 @@ SMOKE = Budget(seeds=3, factorial_replicates=2, confirmation_seeds=2, episodes=6
                n_eval_states=10, n_test_states=20, resolutions=(11, 21, 41), grid_resolution=21, visitation_episodes=20,
                phase2_seeds=3, replication_sizes=(2, 3), replication_draws=20,
                optimum_grids=((10, 11), (20, 21), (40, 41)),
-               agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
+               try_episodes=3, agent_notebook={"episodes": 3, "seeds": 1}, environment_notebook={"n_check_states": 10})
