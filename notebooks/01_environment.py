@@ -150,6 +150,7 @@ display(Image(filename=figures.pendulum_animation(falling, figures_dir / "env-ze
 
 # %% tags=["answers"] jupyter={"source_hidden": true, "outputs_hidden": true}
 from pendulum_dqn.analysis import exercises
+from pendulum_dqn.env.dynamics import angular_acceleration, rk4_step
 
 pendulum, gamma = PendulumConfig(), DQNConfig().gamma
 # u = m g l sin θ
@@ -160,25 +161,15 @@ closest = np.abs(full_torque.states[0, :, 0]).min()  # the nearest it comes to u
 half_turn_work = pendulum.max_torque * np.pi  # J: the full torque held over half a turn
 bottom_speed = np.sqrt(4 * pendulum.gravity / pendulum.length)  # ½ m l² ω² = 2 m g l
 horizon_return = (1 - gamma ** pendulum.horizon) / (1 - gamma)  # Σ_{t<H} γ^t
-from pendulum_dqn.env.dynamics import angular_acceleration, rk4_step
-
 theta, speed, torque = np.pi / 2, 0.0, pendulum.max_torque  # exercise 4's start
 euler = (theta + pendulum.dt * speed,
          speed + pendulum.dt * angular_acceleration(theta, speed, torque, pendulum))
 rk4 = rk4_step(theta, speed, torque, pendulum)
-euler_error = max(abs(euler[0] - rk4[0]), abs(euler[1] - rk4[1]))  # rad or rad/s
 display(Markdown(exercises.numbered([
     exercises.holding_answer(pendulum, held_angle, half_turn_work, closest),
     exercises.free_fall_answer(pendulum, bottom_speed, np.abs(falling.states[0, :, 1]).max()),
     exercises.best_return_answer(pendulum.horizon, gamma, horizon_return),
-    f"Euler lands at θ = {numbers.plain(euler[0], 3)} rad, θ̇ = {numbers.plain(euler[1], 3)} rad/s; "
-    f"RK4 at θ = {numbers.plain(rk4[0], 3)}, θ̇ = {numbers.plain(rk4[1], 3)}. Euler holds θ̇ at its "
-    "start value for the whole step, so θ has not moved, and θ̇ misses the change in θ̈ over the "
-    f"step. Its errors, {numbers.plain(abs(euler[0] - rk4[0]), 3)} rad in θ and "
-    f"{numbers.plain(abs(euler[1] - rk4[1]), 3)} rad/s in θ̇, are up to "
-    f"{numbers.plain_scientific(euler_error / errors['rk4_max_error'])} times RK4's largest above "
-    f"({numbers.plain_scientific(errors['rk4_max_error'])}), and an episode compounds it over "
-    f"{pendulum.horizon} steps."])))
+    exercises.euler_answer(euler, rk4, errors["rk4_max_error"], pendulum.horizon)])))
 
 # %% [markdown]
 # ## What to take away

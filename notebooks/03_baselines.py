@@ -99,6 +99,26 @@ bound = truncation_bound(optimal.gamma, PendulumConfig().horizon)  # γ¹⁰⁰/
 display(Markdown(narration.truncation_sentence(expected_value, controller, bound)))
 
 # %% [markdown]
+# And the floor, for scale: two policies that learn nothing, played from the same test states.
+
+# %%
+from pendulum_dqn.agent.config import DQNConfig
+from pendulum_dqn.agent.streams import evaluation_states
+from pendulum_dqn.analysis.evaluation import constant_policy, random_policy, rollouts
+
+pendulum = PendulumConfig()
+# (N, 2): the test states the controller was scored on
+test_states = evaluation_states(len(optimal.test_discounted_return), DQNConfig().test_seed)
+floors = {"uniformly random torques": random_policy(seed=0),
+          "no torque at all": constant_policy(pendulum.n_actions // 2)}  # the middle action: 0 N·m
+returns = {name: rollouts(policy, test_states).returns(optimal.gamma).mean()
+           for name, policy in floors.items()}
+display(Markdown("On the same test states, a policy of "
+                 + " and one of ".join(f"{name} earns {numbers.plain(value)}"
+                                       for name, value in returns.items())
+                 + f", against the controller's {numbers.plain(controller)}."))
+
+# %% [markdown]
 # ## The optimal controller
 #
 # The finest grid's lookahead policy, drawn as the DQN agents are: its greedy torque, its value

@@ -19,9 +19,10 @@
 # the variant's saved runs, over all seeds and for its median seed.
 #
 # The four copies share their code and fixed text; only the variant and the generated sentences
-# differ. Read `04a_ablation-standard` first: it explains each measure once, and every other
-# copy compares its variant with standard's runs. Then read one ablation (04b no-target,
-# 04c no-replay, 04d both removed) and open the other two for their own numbers.
+# differ, so the fixed text explaining each measure is the same in all four. Read
+# `04a_ablation-standard` first, since every other copy compares its variant with standard's
+# runs; then read one ablation (04b no-target, 04c no-replay, 04d both removed) for its generated
+# sentences, and open the other two for their own numbers.
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -111,8 +112,9 @@ from pendulum_dqn.analysis.phase2_measures import persistent_collapse
 # the best mean of 10 successive ones, a fall that lasts
 lasting = persistent_collapse(study.eval_curve(variant, discounted=True),  # (S,) bool
                               phase2_plan.COLLAPSE_LAST, phase2_plan.COLLAPSE_MARGIN)
-display(Markdown(f"By phase 2's rule, a fall that lasts, {lasting.sum()} of {len(lasting)} of "
-                 f"{variant}'s seeds collapse; by phase 1's, {collapsed[variant]['count']}."))
+display(Markdown(f"Of {variant}'s {len(lasting)} seeds, {collapsed[variant]['count']} collapse by "
+                 f"phase 1's rule and {lasting.sum()} by phase 2's, which asks that the fall "
+                 "last."))
 
 # %% [markdown]
 # ## The expectation, read against the runs
@@ -251,9 +253,9 @@ display(Markdown("\n\n".join([  # a paragraph each
 # action starred, beside the optimum's Q*(s, a) (dotted: the reward of the step plus γ V* of where
 # it lands, from value iteration). Each panel has its own y-axis: the states' levels differ by more
 # than their actions do, and it is the differences between actions that choose the action. Read
-# two things in each panel: the level (a curve above Q* overestimates, and one above the dashed line
-# 1/(1 − γ), where it is drawn, cannot be a return at all) and the shape (a star far from Q*'s
-# peak is a wrong choice, and a nearly flat curve is why the torque map can be noisy where the
+# two things in each panel: the level (a curve above Q* overestimates, and one above the wide pale
+# line at 1/(1 − γ), where it is drawn, cannot be a return at all) and the shape (a star far from
+# Q*'s peak is a wrong choice, and a nearly flat curve is why the torque map can be noisy where the
 # value map is smooth). Inside the upright zone every step earns +1 whatever the torque, so there
 # several torques are nearly equally good, and the optimum's choice need not be zero.
 

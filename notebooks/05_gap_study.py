@@ -262,8 +262,10 @@ display(Markdown(narration.double_q_gap_sentence(with_double, without, differenc
 # ## Every cell
 #
 # Each run's final share of the optimum (dots) and the cell's mean with its 95% t-interval;
-# three runs per cell are a description, not a test. The course's cell is the first row, the others
-# follow from the best mean to the worst, and the confirmation runs are the last row.
+# three runs per cell are a description, not a test. A t-interval of three runs is wide, and it can
+# reach past 100%, a share no policy can score: it shows how little three runs pin the mean down,
+# not a range of scores. The course's cell is the first row, the others follow from the best mean
+# to the worst, and the confirmation runs are the last row.
 
 # %%
 shares = {cell_label(cell["levels"], short=True): np.asarray(cell["final_values"]) / ceiling

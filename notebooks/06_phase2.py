@@ -118,6 +118,12 @@ display(Markdown(notebook_tables.words_table("phase 2")))
 
 # %%
 display(Markdown(notebook_tables.pilot_table(summary["tests"], summary["power"])))
+# the gap study's two estimates pool runs that 05 reads apart, so they differ a little from 05's
+pilots = [f"- *{test.claim}*: {narration.readable(test.pilot)}." for test in phase2_plan.TESTS
+          if test.family == "gap"]
+display(Markdown("The runs behind the gap study's two estimates, as the plan names them (notebook "
+                 "05 reads the confirmation's runs alone, so its numbers differ a little):\n\n"
+                 + "\n".join(pilots)))
 
 # %% [markdown]
 # ## The verdicts
@@ -137,6 +143,27 @@ erratic = next(test for test in summary["tests"] if test["id"] == "TargetErratic
 pilot = next(entry for entry in summary["power"] if entry["id"] == "TargetErraticEarly")
 display(Markdown(narration.erratic_measures_sentence(phase1, pilot["pilot_estimate"],
                                                      erratic["measured"])))
+
+# %% [markdown]
+# One row by hand: the first, "standard's final score is roughly 13". Its per-seed values, their
+# mean and 95% t-interval (mean ± t₀.₉₇₅ · s/√n), and the plan's rule read on that interval. This is
+# the unadjusted verdict; Holm's adjustment then asks the same of a smaller α.
+
+# %%
+import numpy as np
+from scipy import stats
+
+test = phase2_plan.TESTS[0]  # the table's first row
+decided = next(row for row in summary["tests"] if row["id"] == test.id)
+values = test.values(phase2)  # (S,) each seed's final score on phase 2's test states
+half_width = stats.t.ppf(0.975, len(values) - 1) * values.std(ddof=1) / np.sqrt(len(values))
+low, high = values.mean() - half_width, values.mean() + half_width
+by_hand = test.rule.verdict(low, high)
+assert np.isclose(values.mean(), decided["measured"]) and by_hand == decided["verdict_unadjusted"]
+rule = narration.readable(decided["test"])  # the plan's words
+display(Markdown(f"{len(values)} seeds: mean {numbers.plain(values.mean())}, 95% t-interval "
+                 f"{numbers.interval((low, high))}. The rule, {rule}, reads it as **{by_hand}**, "
+                 "the table's unadjusted verdict."))
 
 # %% [markdown]
 # Every arm's final scores: each dot a seed, the bar its mean with the 95% t-interval, the shaded

@@ -192,7 +192,9 @@ display(Markdown(f"The torque columns of {tabular_view.name} count only the "
 # *instability* (defined in 06's table of measures): over the second half of training in the plan's
 # family, as its plan declared, and over the first half in the course-worded one. Neither family
 # overrides the other. Phase 2 (06) decides the plan's version on fresh seeds, and its verdicts are
-# the ones the study stands by.
+# the ones the study stands by. Where the two families test a claim on the same runs, the estimate
+# is the same and the interval can differ: a row whose *Detectable* reads "n/a (bootstrap)" is
+# decided on a bootstrap interval over seeds, the others on the t-interval.
 
 # %%
 display(Markdown(notebook_tables.claims_table(summary["claims"] + summary["claims_worded"])))
@@ -221,6 +223,22 @@ display(Markdown(notebook_tables.ablation_effects_table(effects)))
 display(Markdown(findings.effects_sentence(effects)))
 
 # %% [markdown]
+# Replay's main effect by hand. Each seed trained all four variants, so each seed gives one value:
+# the mean of the two variants with replay minus the mean of the two without.
+
+# %%
+from pendulum_dqn.analysis.claims import paired
+
+# (S,) each: the final scores of the seeds all four share
+standard, no_target, no_replay, neither = paired(study, "standard", "no-target", "no-replay",
+                                                 "no-replay-no-target")
+replay_by_hand = (standard + no_target) / 2 - (no_replay + neither) / 2  # (S,)
+assert np.isclose(replay_by_hand.mean(), effects["replay"]["estimate"])
+display(Markdown(f"Over {len(replay_by_hand)} seeds, replay's effect averages "
+                 f"{numbers.plain(replay_by_hand.mean())}, as in the table; it is above 0 on "
+                 f"{(replay_by_hand > 0).sum()} of them."))
+
+# %% [markdown]
 # ## Late collapse
 #
 # A run collapses when its final test score lies more than Δ = 1 below its checkpoint's.
@@ -228,8 +246,8 @@ display(Markdown(findings.effects_sentence(effects)))
 # in red with a cross where the validation score left its best for good (a run whose final
 # test score fell but whose validation score came back within Δ at the end has no cross). The
 # thin lines need not be told apart: the bold ones are each group's median, collapsed and kept.
-# Read how many crosses there are, where they fall in training, and how far the red median ends
-# below the grey one and the optimum's dashed line. Each panel's y-axis leaves out the lowest 5%
+# Read how many crosses there are, where they fall in training, and where the red median ends
+# against the grey one and the optimum's dashed line. Each panel's y-axis leaves out the lowest 5%
 # of the points after the first tenth of training (single deep dips), never a cross.
 
 # %%

@@ -164,6 +164,12 @@ def test_the_best_return_answer_gives_both_sums():
     assert "= 19.88 over 100 steps" in text and "1/(1 − γ) = 20.00 forever" in text
 
 
+def test_the_euler_answer_sets_the_larger_error_against_rk4_s():
+    text = exercises.euler_answer((1.571, 1.48), (1.645, 1.472), 1.5e-6, 100)
+    assert "0.074 rad in θ and 0.008 rad/s in θ̇" in text
+    assert f"up to {0.074 / 1.5e-6:.1e} times RK4's largest one-step error (1.5e-06)" in text
+
+
 def test_the_terminal_and_exploration_answers_word_their_numbers():
     text = exercises.terminal_answer(7.12, np.array([0.5, -2.0]), np.array([0.5, 0.7]))
     assert text.startswith("7.120") and "error is 2.00 instead of 0.70" in text

@@ -311,8 +311,8 @@ def test_the_action_values_sentence_reads_the_greedy_action_against_the_optimum(
     torques = np.linspace(-5, 5, 3)
     text = narration.action_values_sentence({"upright at rest": np.array([1.0, 3.0, 2.0])},
                                             {"upright at rest": np.array([0.5, 2.5, 2.75])}, torques, "standard")
-    assert text == ("- **upright at rest**: standard takes 0.00 N·m and values it at 3.00. The optimum takes 5.00 N·m, "
-                    "worth V* = 2.75 there, so the value of standard lies 0.25 above it. Its values spread over 2.0 "
+    assert text == ("- **upright at rest**: standard takes 0.00 N·m and values it at 3.00, 0.25 above V* = 2.75. "
+                    "Under Q* that torque is worth 0.25 less than the best, 5.00 N·m. Its values spread over 2.0 "
                     "across the actions, Q*'s over 2.2.")  # no reading: the learned spread is not twice Q*'s
 
 
@@ -323,13 +323,19 @@ def test_the_action_values_sentence_reads_flat_and_noisy_states_once_each():
     learned = {"hanging down": np.array([3.0, 1.0, 0.0]), "upright": np.array([20.1, 20.3, 20.0]),
                "spinning": np.array([9.0, 9.5, 10.0])}
     optimal = {"hanging down": np.array([2.4, 2.5, 2.6]), "upright": np.full(3, 20.0),
-               "spinning": np.array([10.01, 10.0, 10.0])}  # Q* flat, its argmax the other way
+               "spinning": np.array([10.01, 10.0, 10.0])}  # Q* flat
     text = narration.action_values_sentence(learned, optimal, torques, "standard")
-    assert "takes 5.00 N·m (the other way)" in text  # −5 N·m learned against +5 N·m at hanging down
-    assert text.count("the other way") == 1  # at the spinning state Q* is flat: no way is the wrong one
+    # the cost of each choice under Q*, by hand: V* − Q*(s, the learned argmax)
+    costs = {state: optimal[state].max() - optimal[state][np.argmax(q)] for state, q in learned.items()}
+    assert costs["hanging down"] == pytest.approx(0.2)  # −5 N·m learned, +5 N·m best
+    assert "Under Q* that torque is worth 0.20 less than the best, 5.00 N·m." in text
+    assert "Under Q* that torque is worth 0.01 less than the best, −5.00 N·m." in text  # spinning: flat Q*
+    assert "Under Q* that torque is worth as much as the best." in text  # upright: Q* tied, no cost
     assert "Q*'s by under 0.001." in text  # the upright state's flat Q*
-    assert text.endswith("At **upright** and **spinning** every torque is about as good (Q* spreads by under 0.05), "
-                         "so no choice there is a mistake. At **hanging down** the learned values spread over more "
+    assert text.endswith("At **upright** and **spinning** Q* spreads by under 0.05: for the optimum every torque "
+                         "there is about as good, so the network's choice costs little at that step, and how far its "
+                         "values lie from V* is an error of their level, not of the choice. "
+                         "At **hanging down** the learned values spread over more "
                          "than 2 times as far as Q*'s, so their differences between actions are mostly error, and "
                          "which action comes out on top says little.")
 
@@ -343,7 +349,8 @@ def test_the_animation_plays_four_panels_in_step(tmp_path):
     episode = rollouts(lambda states: np.zeros(len(states), dtype=np.int64), np.array([[-np.pi, 0.0]]))
     path = figures.pendulum_animation({f"panel {i}": episode for i in range(4)}, tmp_path / "four.gif")
     with Image.open(path) as movie:
-        assert movie.n_frames == episode.states.shape[1] and movie.size == (480, 544)
+        assert movie.n_frames == episode.states.shape[1] and movie.size == (round(6.0 * figures.ANIMATION_DPI),
+                                                                             round(6.8 * figures.ANIMATION_DPI))
 
 
 def test_blitted_frames_are_full_draws_of_each_frame():

@@ -211,7 +211,7 @@ def test_each_notebook_prints_the_rules_of_every_sentence_function_it_calls():
         rules = [cell.source for cell in cells if "rules" in cell.metadata.get("tags", [])]
         story = "\n".join(cell.source for cell in cells if "rules" not in cell.metadata.get("tags", []))
         called = set(re.findall(r"\b((?:narration|findings|results_page)\.\w+)\(", story))
-        called -= {"narration.sentence_rules"}
+        called -= {"narration.sentence_rules", "narration.readable", "narration.listed"}  # words, not readings
         assert called, source.name
         assert len(rules) == 1, source.name
         assert sorted(called) == sorted(re.findall(r"\b(?:narration|findings|results_page)\.\w+", rules[0])[1:]), \

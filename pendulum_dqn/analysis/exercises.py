@@ -52,6 +52,18 @@ def free_fall_answer(pendulum: PendulumConfig, bottom_speed: float, simulated_pe
             f"{numbers.plain(simulated_peak)} rad/s" + friction + verdict)
 
 
+def euler_answer(euler: tuple[float, float], rk4: tuple[float, float], rk4_error: float, horizon: int) -> str:
+    """One explicit-Euler step (θ, θ̇) against RK4's from the same state and torque, and Euler's larger error
+    as a multiple of ``rk4_error``, RK4's largest one-step error against the exact solution."""
+    errors = abs(euler[0] - rk4[0]), abs(euler[1] - rk4[1])  # rad, rad/s
+    return (f"Euler lands at θ = {numbers.plain(euler[0], 3)} rad, θ̇ = {numbers.plain(euler[1], 3)} rad/s; RK4 at "
+            f"θ = {numbers.plain(rk4[0], 3)}, θ̇ = {numbers.plain(rk4[1], 3)}. Euler takes the speed and the "
+            "acceleration at the start of the step as if they held for all of it (so a start at rest leaves θ where "
+            f"it was). Its errors, {numbers.plain(errors[0], 3)} rad in θ and {numbers.plain(errors[1], 3)} rad/s in "
+            f"θ̇, are up to {numbers.plain_scientific(max(errors) / rk4_error)} times RK4's largest one-step error "
+            f"({numbers.plain_scientific(rk4_error)}), and an episode compounds them over {horizon} steps.")
+
+
 def best_return_answer(horizon: int, gamma: float, horizon_return: float) -> str:
     """The discounted return of +1 a step over ``horizon`` steps, and forever."""
     return (f"(1 − γ^{horizon})/(1 − γ) = {numbers.plain(horizon_return)} over {horizon} steps, and 1/(1 − γ) = "

@@ -195,7 +195,8 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
         "thin: each seed (too few for a band or a CI)"
     fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
     states = study.runs[variant][0].eval_return.shape[-1]
-    figure.suptitle(f"{variant}: mean of {n} seeds; top, a {smooth_episodes}-episode moving mean; bottom, on {states} "
+    # three short lines: on one, the longest variant's name ran off the figure
+    figure.suptitle(f"{variant}: mean of {n} seeds\ntop: a {smooth_episodes}-episode moving mean; bottom: on {states} "
                     f"validation states\n{bands}; {fitted}", fontsize=10)
     figure.legend(*axes[1, 0].get_legend_handles_labels(), fontsize=9, loc="outside lower center",
                   ncols=2, frameon=False)
@@ -288,7 +289,7 @@ def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bo
     """Q(s, a) against the action's torque at a few named states, one panel each: ``values`` maps a state's name
     to its action values (A,); ``torques`` (A,) in N·m; ``optimum``, the same states' Q*(s, a) (A,), dotted. Each
     panel's y-axis fits its own state's values, so the differences between actions, which choose the action,
-    stay visible where the states' levels differ by more than those differences. The dashed line at ``bound`` =
+    stay visible where the states' levels differ by more than those differences. The pale line at ``bound`` =
     1/(1 − γ), above which a value can only be an overestimate, is drawn where it lies near the panel's values."""
     figure = StudyFigure(figsize=(2.3 * len(values) + 0.4, 2.6), layout="constrained")
     axes = np.atleast_1d(figure.subplots(1, len(values)))
@@ -318,9 +319,9 @@ def action_values_plot(values: dict[str, np.ndarray], torques: np.ndarray, *, bo
 
 
 def _bound_line(axis, bound: float) -> None:
-    """The dashed line at ``bound`` = 1/(1 − γ), the most a discounted return can be, drawn grey behind the curves
-    (the upright state's Q* lies on it)."""
-    axis.axhline(bound, color="#999999", linestyle="--", linewidth=0.8, label="1/(1 − γ)", zorder=0)
+    """A wide pale line at ``bound`` = 1/(1 − γ), the most a discounted return can be, behind the curves: the
+    upright state's Q* lies on it, and a thin line under a dotted one would vanish."""
+    axis.axhline(bound, color="#cccccc", linewidth=4.0, label="1/(1 − γ)", zorder=0)
 
 
 def value_estimates_plot(episodes: np.ndarray, expected: np.ndarray, earned: np.ndarray, *, variant: str,
@@ -328,7 +329,7 @@ def value_estimates_plot(episodes: np.ndarray, expected: np.ndarray, earned: np.
     """What the network expects against what its greedy policy gets, over training (van Hasselt et al. 2016,
     Fig. 3): at each of the evaluations after ``episodes`` (V,), ``expected`` (S, V), each seed's mean over the
     validation states of max_a Q(s₀, a), and ``earned`` (S, V), the discounted return its greedy policy then
-    earned from them; the median and interquartile band over seeds of each. A dashed line at ``bound`` =
+    earned from them; the median and interquartile band over seeds of each. A pale line at ``bound`` =
     1/(1 − γ), which no value can exceed, and a dotted one at ``optimum``, the optimal controller's mean
     discounted return on the same states."""
     figure = StudyFigure(figsize=(3.5, 2.5), layout="constrained")
@@ -389,6 +390,10 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
     return save_figure(figure, out)
 
 
+ANIMATION_DPI = 110
+"""A panel of 330 × 374 px: at 80 dpi (240 × 272) readers of the notebooks found the animations small."""
+
+
 def pendulum_animation(rollouts: Rollouts | dict[str, Rollouts], path: str | Path, index: int = 0, *,
                        title: str = "", pendulum: PendulumConfig = PendulumConfig()) -> Path:
     """An animated GIF of episode ``index``: the rod drawn with θ = 0 pointing up, real-time speed. One
@@ -399,7 +404,7 @@ def pendulum_animation(rollouts: Rollouts | dict[str, Rollouts], path: str | Pat
     panels = rollouts if isinstance(rollouts, dict) else {title: rollouts}
     columns = 1 if len(panels) == 1 else 2
     rows = math.ceil(len(panels) / columns)
-    figure = Figure(figsize=(3.0 * columns, 3.4 * rows), dpi=80)
+    figure = Figure(figsize=(3.0 * columns, 3.4 * rows), dpi=ANIMATION_DPI)
     FigureCanvasAgg(figure)
     axes = figure.subplots(rows, columns, squeeze=False).ravel()
     drawn = []

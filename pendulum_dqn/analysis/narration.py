@@ -244,7 +244,8 @@ def value_not_policy_sentence(value: float, optimal_value: float) -> str:
     return (f"Yet its value of this very state, {numbers.significant(value)}, lies within "
             f"{numbers.significant(abs(value - optimal_value))} of V* = {numbers.significant(optimal_value)}. A value "
             "can be nearly right where the policy it implies is wrong: the greedy action depends on the differences "
-            "between the actions' values, which are small, and not on their level.")
+            "between the actions' values, not on their level, and a network can get the level right and the "
+            "differences wrong.")
 
 
 ACTION_GAP_RATIO = 2.0
@@ -255,27 +256,28 @@ FLAT_SPREAD = 0.05
 
 def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.ndarray], torques: np.ndarray,
                            name: str) -> str:
-    """Per named state, the network's greedy torque and greedy value max_a Q(s, a) against the optimum's
-    greedy torque and max_a Q*(s, a) = V*(s), and the spread of each over the actions; then, once, the states
-    where every torque is about as good (Q* spreads by under FLAT_SPREAD) and those where the learned values
-    spread over ACTION_GAP_RATIO times as far as Q*'s, so that their differences are mostly error and the argmax
-    says little. ``values`` and ``optimum`` map a state's name to (A,) action values, ``torques`` (A,) N·m."""
+    """Per named state, the network's greedy torque and greedy value max_a Q(s, a) against V*(s) = max_a Q*(s, a),
+    what its torque is worth under Q* (the cost of the choice, read on the optimum's values, so that a tie in Q*
+    costs nothing), and the spread of each over the actions; then, once, the states where every torque is about as
+    good (Q* spreads by under FLAT_SPREAD) and those where the learned values spread over ACTION_GAP_RATIO times as
+    far as Q*'s, so that their differences are mostly error and the argmax says little. ``values`` and ``optimum``
+    map a state's name to (A,) action values, ``torques`` (A,) N·m."""
     parts, flat, noisy = [], [], []
     for state, q in values.items():
         best, optimal_best = int(np.argmax(q)), int(np.argmax(optimum[state]))
         top, optimal_top = float(q[best]), float(optimum[state][optimal_best])
         side = "above" if top > optimal_top else "below"
         gap = abs(top - optimal_top)  # below the values' rounding, with its own significant digits
-        push, optimal_push = float(torques[best]), float(torques[optimal_best])
+        cost = optimal_top - float(optimum[state][best])  # ≥ 0: what the learned torque gives up under Q*
         spread, optimal_spread = float(np.ptp(q)), float(np.ptp(optimum[state]))
-        # the other way matters only where Q* prefers one torque: where it is flat, any way is as good
-        opposite = " (the other way)" if push * optimal_push < 0 and optimal_spread >= FLAT_SPREAD else ""
+        worth = ("as much as the best" if cost < 5e-4 else
+                 f"{numbers.plain(cost) if cost >= 0.005 else numbers.significant(cost)} less than the best, "
+                 f"{numbers.plain(float(torques[optimal_best]))} N·m")
         optimal_text = f"over {numbers.significant(optimal_spread, 2)}" if optimal_spread >= 5e-4 else \
             "by under 0.001"
-        parts.append(f"- **{state}**: {name} takes {numbers.plain(push)} N·m and values it at {numbers.plain(top)}. "
-                     f"The optimum takes {numbers.plain(optimal_push)} N·m{opposite}, worth V* = "
-                     f"{numbers.plain(optimal_top)} there, so the value of {name} lies "
-                     f"{numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)} {side} it. Its values "
+        parts.append(f"- **{state}**: {name} takes {numbers.plain(float(torques[best]))} N·m and values it at "
+                     f"{numbers.plain(top)}, {numbers.plain(gap) if gap >= 0.005 else numbers.significant(gap)} "
+                     f"{side} V* = {numbers.plain(optimal_top)}. Under Q* that torque is worth {worth}. Its values "
                      f"spread over {numbers.significant(spread, 2)} across the actions, Q*'s {optimal_text}.")
         if optimal_spread < FLAT_SPREAD:
             flat.append(state)
@@ -283,8 +285,9 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
             noisy.append(state)
     readings, flat, noisy = [], [f"**{state}**" for state in flat], [f"**{state}**" for state in noisy]  # as bulleted
     if flat:
-        readings.append(f"At {listed(flat)} every torque is about as good (Q* spreads by under "
-                        f"{numbers.setting(FLAT_SPREAD)}), so no choice there is a mistake.")
+        readings.append(f"At {listed(flat)} Q* spreads by under {numbers.setting(FLAT_SPREAD)}: for the optimum every "
+                        "torque there is about as good, so the network's choice costs little at that step, and how "
+                        "far its values lie from V* is an error of their level, not of the choice.")
     if noisy:
         readings.append(f"At {listed(noisy)} the learned values spread over more than "
                         f"{numbers.setting(ACTION_GAP_RATIO)} times as far as Q*'s, so their differences between "
