@@ -337,7 +337,7 @@ tried = Study.from_results(train([RunSpec(name, seed, config) for name, config i
                                   for seed in range(seeds)]))
 display(Markdown(f"{seeds} seeds × {try_episodes} episodes for each of the two configurations, "
                  f"{numbers.plain(time.perf_counter() - started, 1)} s for both on this machine; "
-                 f"the study's runs train for {DQNConfig().episodes:,}."))
+                 f"the study's runs train for {numbers.plain(DQNConfig().episodes)}."))
 display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's final return",
                                                      "changed": "the changed one's"})))
 display(Markdown(narration.trial_sentence(tried, "course", "changed")))

@@ -373,7 +373,7 @@ results = [result for name, config in configs.items()  # one batch per config: t
 tried = Study.from_results(results)
 display(Markdown(f"2 seeds × {try_episodes} episodes for each of the two configurations, "
                  f"{numbers.plain(time.perf_counter() - started, 1)} s for both on this machine; "
-                 f"the study's runs train for {DQNConfig().episodes:,}."))
+                 f"the study's runs train for {numbers.plain(DQNConfig().episodes)}."))
 display(Markdown(notebook_tables.trial_table(tried, {name: name for name in configs})))
 display(Markdown(narration.trial_sentence(tried, "as studied", "changed")))
 

@@ -75,7 +75,8 @@ display(Markdown(findings.overview(summary)))
 # ablation's 2 × 2 (below) answers both for this pendulum, since a run's final score is its
 # checkpoint's score plus what it kept of it (final − checkpoint), and each effect splits the same
 # way. The max in the target leans upward (04's "Does the network believe its own policy?");
-# double Q, a factor of the gap study (05), is its correction.
+# double Q, a factor of the gap study (05), is meant to correct that, and 05 reads whether its runs
+# show it.
 
 # %%
 if "ablation" in summary:  # the 2 × 2 needs all four variants
@@ -133,7 +134,9 @@ for name, rollout in swings.items():
 # 04's shared colour scales. The table reads each map against the optimum's: the share of states
 # at full torque (the optimum is close to bang-bang), the share where the torque pushes the same
 # way as the optimum's, the largest value (above 1/(1 − γ) is an overestimate) and the median
-# distance from V*.
+# distance from V*. Each share counts the map's states alike, not the states a policy visits: a
+# policy can push the optimum's way over most of the map and still fail the swing-up, which
+# passes through a narrow band of it.
 
 # %%
 from pendulum_dqn.analysis.evaluation import StateGrid
@@ -290,7 +293,8 @@ display(Markdown(findings.collapse_mechanism_sentence(summary["collapse_changes"
 # ## Sensitivity of the verdicts
 #
 # Each claim's Holm-adjusted verdict at δ = 0.5, 1 and 1.5 (final score) and for each score
-# (δ = 1). A finding that holds across the row does not hang on the plan's choices.
+# (δ = 1). A decided verdict that holds across the row does not hang on the plan's choices; one
+# that is inconclusive across the row is undecided under every choice, which is not the same.
 
 # %%
 names = {claim["id"]: claim["name"] for claim in summary["claims"]}  # each claim in words

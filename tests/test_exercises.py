@@ -293,9 +293,13 @@ def test_the_robustness_sentence_sorts_claims_by_whether_any_column_moves_their_
     rows = [{"id": "a", "margins": {"0.5": "holds", "1": "holds"}, "scores": {"final": "holds"}},
             {"id": "b", "margins": {"0.5": "holds", "1": "inconclusive"}, "scores": {"final": "holds"}}]
     sentence = narration.robustness_sentence(rows, {"a": "claim A", "b": "claim B"})
-    assert sentence == ("The same verdict in every column: claim A. A verdict that changes with the margin or the "
-                        "score: claim B.")
+    assert sentence == ("The same decided verdict in every column: claim A. A verdict that changes with the margin "
+                        "or the score: claim B.")
     assert "every column: no claim." in narration.robustness_sentence(rows[1:], {"b": "claim B"})
+    undecided = [{"id": "c", "margins": {"0.5": "inconclusive"}, "scores": {"final": "inconclusive"}}]
+    sentence = narration.robustness_sentence(rows + undecided, {"a": "claim A", "b": "claim B", "c": "claim C"})
+    assert "decided verdict in every column: claim A." in sentence  # not claim C, undecided everywhere
+    assert "Inconclusive in every column, so undecided whatever the choice: claim C." in sentence
 
 
 def test_the_training_trend_compares_the_first_and_last_episodes_and_reads_only_a_fall():

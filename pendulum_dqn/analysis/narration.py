@@ -21,6 +21,7 @@ from . import numbers, phase2_plan
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
 from .readouts import first_upright_step, full_torque_share
+from .verdicts import INCONCLUSIVE
 
 
 def listed(items: list[str]) -> str:
@@ -376,12 +377,17 @@ def collapse_sentence(collapse: dict, variants) -> str:
 
 
 def robustness_sentence(rows: list[dict], names: dict[str, str]) -> str:
-    """Which claims (``names``: id → the claim in words) keep their verdict across every margin and
-    score of the robustness table."""
-    steady = [names[row["id"]] for row in rows if len({*row["margins"].values(), *row["scores"].values()}) == 1]
-    moving = [names[row["id"]] for row in rows if names[row["id"]] not in steady]
-    return (f"The same verdict in every column: {'; '.join(steady) or 'no claim'}. A verdict that changes with the "
-            f"margin or the score: {'; '.join(moving) or 'no claim'}.")
+    """Which claims (``names``: id → the claim in words) keep one decided verdict across every margin and score of
+    the robustness table, which stay inconclusive in every column (undecided under every choice, not robust), and
+    which change."""
+    verdicts = {names[row["id"]]: {*row["margins"].values(), *row["scores"].values()} for row in rows}
+    steady = [name for name, seen in verdicts.items() if len(seen) == 1 and seen != {INCONCLUSIVE}]
+    undecided = [name for name, seen in verdicts.items() if seen == {INCONCLUSIVE}]
+    moving = [name for name, seen in verdicts.items() if len(seen) > 1]
+    text = f"The same decided verdict in every column: {'; '.join(steady) or 'no claim'}."
+    if undecided:
+        text += f" Inconclusive in every column, so undecided whatever the choice: {'; '.join(undecided)}."
+    return text + f" A verdict that changes with the margin or the score: {'; '.join(moving) or 'no claim'}."
 
 
 def interaction_sentence(interactions: list[dict]) -> str:
