@@ -181,12 +181,12 @@ display(Markdown(exercises.numbered([
 #   return can exceed 1/(1 − γ) = 20: a learned value above it is an overestimate.
 
 # %% [markdown]
-# ## How this notebook's sentences are made
+# ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The collapsed output below prints those functions (click its bar to open it), so
-# that every `if` that chooses a word can be checked here.
+# cell computed. The list names each one with its file and line: open it there to read every `if`
+# that chooses a word (02 prints one in full).
 
-# %% tags=["rules"] jupyter={"outputs_hidden": true}
-display(Markdown(narration.sentence_rules(
+# %% tags=["rules"]
+display(Markdown(narration.sentence_index(
     narration.integrator_sentence, narration.motion_sentence)))

@@ -288,10 +288,10 @@ display(Markdown(narration.training_trend_sentence(train_returns, window=min(5, 
 # itself or from a short function of `pendulum_dqn/analysis/narration.py`, given the numbers the
 # cell computes in view (a few are given an episode or a run to read). Each comparison it makes is
 # an `if` on those numbers, so the sentence changes with them and cannot contradict them. The one
-# just used is below; every notebook ends with a collapsed cell that prints all of its own.
+# just used is below; every notebook ends with a list of its own, each with its file and line.
 
 # %%
-display(Markdown(narration.sentence_rules(narration.curves_sentence)))
+display(Markdown(narration.sentence_source(narration.curves_sentence)))
 
 # %% [markdown]
 # ## Why replay and a target network: the deadly triad
@@ -414,13 +414,13 @@ display(Markdown(exercises.numbered([
 #   target network value it.
 
 # %% [markdown]
-# ## How this notebook's sentences are made
+# ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The collapsed output below prints those functions (click its bar to open it), so
-# that every `if` that chooses a word can be checked here.
+# cell computed. The list names each one with its file and line: open it there to read every `if`
+# that chooses a word (02 prints one in full).
 
-# %% tags=["rules"] jupyter={"outputs_hidden": true}
-display(Markdown(narration.sentence_rules(
+# %% tags=["rules"]
+display(Markdown(narration.sentence_index(
     narration.curves_sentence, narration.epsilon_sentence, narration.training_trend_sentence,
     narration.trial_sentence)))

@@ -306,8 +306,9 @@ from pendulum_dqn.analysis import exercises
 display(Markdown(exercises.numbered([
     exercises.bang_bang_answer(optimal_torques, grid, PendulumConfig().upright_angle),
     "A cell's values change only when an update uses a transition from a state in it, so a "
-    "cell that the ε-greedy runs never reach keeps the values it started with, all equal. "
-    + narration.table_ties_sentence(no_choice, "Q-learning"),
+    "cell that the ε-greedy runs never reach keeps the values it started with, all equal. The "
+    "argmax of equal values is the first action, so its greedy torque there is the table's "
+    f"start, not a choice: {numbers.percent(no_choice.mean())}% of the map's states, grey above.",
     "The controller's return is measured as the agents' scores are: over the same 100-step "
     "episodes from the same test states. E[V*(s₀)] averages over the reset distribution, not over "
     "these states, and counts rewards beyond step 100 that no episode collects. (Phase 2 goes one "
@@ -324,14 +325,14 @@ display(Markdown(exercises.numbered([
 #   mean.
 
 # %% [markdown]
-# ## How this notebook's sentences are made
+# ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The collapsed output below prints those functions (click its bar to open it), so
-# that every `if` that chooses a word can be checked here.
+# cell computed. The list names each one with its file and line: open it there to read every `if`
+# that chooses a word (02 prints one in full).
 
-# %% tags=["rules"] jupyter={"outputs_hidden": true}
-display(Markdown(narration.sentence_rules(
+# %% tags=["rules"]
+display(Markdown(narration.sentence_index(
     narration.bound_sentence, narration.no_choice_sides_sentence, narration.table_ties_sentence,
     narration.torque_sentence, narration.trajectory_sentence, narration.truncation_sentence,
     narration.value_sentence)))

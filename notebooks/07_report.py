@@ -385,14 +385,14 @@ report_inputs.write_report_inputs(results_dir, summary, columns, optimal_standar
                                   timing(study))
 
 # %% [markdown]
-# ## How this notebook's sentences are made
+# ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The collapsed output below prints those functions (click its bar to open it), so
-# that every `if` that chooses a word can be checked here.
+# cell computed. The list names each one with its file and line: open it there to read every `if`
+# that chooses a word (02 prints one in full).
 
-# %% tags=["rules"] jupyter={"outputs_hidden": true}
-display(Markdown(narration.sentence_rules(
+# %% tags=["rules"]
+display(Markdown(narration.sentence_index(
     findings.collapse_mechanism_sentence, findings.effects_sentence, findings.lessons,
     findings.overview, narration.ablation_sentence, narration.collapse_sentence,
     narration.holm_sentence, narration.late_collapse_sentence, narration.profile_sentence,

@@ -4,6 +4,7 @@ runs on a kernel that does not warn about TCP without encryption."""
 
 import ast
 import importlib
+import inspect
 import json
 import re
 from pathlib import Path
@@ -201,9 +202,9 @@ def test_the_value_bound_sentence_names_overestimation_only_above_the_bound():
     assert "stays below 20" in below and "double DQN" not in below
 
 
-def test_each_notebook_prints_the_rules_of_every_sentence_function_it_calls():
-    """One cell tagged "rules" prints the source of each sentence function the notebook's other cells call,
-    so that a reader can check in the notebook how a generated sentence chooses its words."""
+def test_each_notebook_lists_where_every_sentence_function_it_calls_is_defined():
+    """One cell tagged "rules" lists, with its file and line, each sentence function the notebook's other cells
+    call, so that a reader can find how a generated sentence chooses its words."""
     from pendulum_dqn.analysis import narration
 
     for source in sorted(notebooks.NOTEBOOKS.glob("0*.py")):
@@ -211,13 +212,17 @@ def test_each_notebook_prints_the_rules_of_every_sentence_function_it_calls():
         rules = [cell.source for cell in cells if "rules" in cell.metadata.get("tags", [])]
         story = "\n".join(cell.source for cell in cells if "rules" not in cell.metadata.get("tags", []))
         called = set(re.findall(r"\b((?:narration|findings|results_page)\.\w+)\(", story))
-        called -= {"narration.sentence_rules", "narration.readable", "narration.listed"}  # words, not readings
+        called -= {"narration.sentence_index", "narration.sentence_source", "narration.readable",
+                   "narration.listed"}  # words, not readings
         assert called, source.name
         assert len(rules) == 1, source.name
         assert sorted(called) == sorted(re.findall(r"\b(?:narration|findings|results_page)\.\w+", rules[0])[1:]), \
             source.name
-    shown = narration.sentence_rules(narration.torque_sentence)
-    assert shown.startswith("`narration.torque_sentence`") and "def torque_sentence(" in shown
+    line = inspect.getsourcelines(narration.torque_sentence)[1]
+    assert narration.sentence_index(narration.torque_sentence) == (
+        f"- `narration.torque_sentence` (pendulum_dqn/analysis/narration.py, line {line}): How much of a torque map "
+        "(n_thetadot, n_theta) in N·m lies at either limit (where a bang-bang policy mostly is) and at zero.")
+    assert "def torque_sentence(" in narration.sentence_source(narration.torque_sentence)
 
 
 def test_no_notebook_reads_what_a_later_numbered_one_writes():

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import inspect
 import re
+from pathlib import Path
 
 import numpy as np
 
@@ -29,11 +30,23 @@ def listed(items: list[str]) -> str:
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
-def sentence_rules(*functions) -> str:
-    """The source of each sentence function given, a Markdown code block each under its name: the rules by
-    which a notebook's generated sentences choose their words, for a reader to check in the notebook."""
-    return "\n\n".join(f"`{function.__module__.split('.')[-1]}.{function.__name__}`\n\n```python\n"
-                         f"{inspect.getsource(function)}```" for function in functions)
+def sentence_source(function) -> str:
+    """The source of one sentence function as a Markdown code block: how its words follow from its numbers."""
+    return f"```python\n{inspect.getsource(function)}```"
+
+
+def sentence_index(*functions) -> str:
+    """Where each sentence function given is defined, a Markdown list of its name, its file relative to the
+    project's root and its line, with its docstring's first sentence: a reader opens the file there to check
+    every ``if`` that chooses a word."""
+    root = Path(__file__).resolve().parents[2]
+    lines = []
+    for function in functions:
+        path = Path(inspect.getsourcefile(function)).resolve().relative_to(root)
+        summary = readable(" ".join((function.__doc__ or "").split()).split(". ")[0].rstrip("."))
+        lines.append(f"- `{function.__module__.split('.')[-1]}.{function.__name__}` ({path}, line "
+                     f"{inspect.getsourcelines(function)[1]}): {summary}.")
+    return "\n".join(lines)
 
 
 def side_of_zero(interval: tuple[float, float]) -> int:
