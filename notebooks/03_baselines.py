@@ -145,14 +145,13 @@ optimal_torques = controller_view.torque_map(grid)  # (101, 101) N·m
 display(Markdown(narration.torque_sentence(optimal_torques, "The optimal controller")))
 
 # %% [markdown]
-# How to read the map. It is mostly at the two limits, ±5 N·m (the sentence above gives the
-# share; the exercises ask why). The two large regions, red above the middle row (θ̇ > 0) and blue
-# below it, push with the motion: torque and speed of one sign, which adds energy, the swing-up.
-# At higher speeds the map breaks
-# into thin diagonal bands whose sign alternates, so there the optimum also pushes against the
-# motion and brakes: a pendulum that spins too fast passes the speed limit (−100 a step). This
-# notebook does not explain the bands' exact shape, and a learned policy need not reproduce them
-# to score near the optimum.
+# How to read the map (a full build's, on value iteration's finest grid). It is mostly at the two
+# limits, ±5 N·m (the sentence above gives the share; the exercises ask why). The two large regions,
+# red above the middle row (θ̇ > 0) and blue below it, push with the motion: torque and speed of one
+# sign, which adds energy, the swing-up. At higher speeds the map breaks into thin diagonal bands
+# whose sign alternates, so there the optimum also pushes against the motion and brakes: a pendulum
+# that spins too fast passes the speed limit (−100 a step). This notebook does not explain the
+# bands' exact shape, and a learned policy need not reproduce them to score near the optimum.
 
 # %%
 optimal_outputs["value"]

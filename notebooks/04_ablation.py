@@ -106,14 +106,11 @@ display(Markdown(narration.against_standard_sentence(variant, scores, standard_s
                                                      t_interval(difference), collapsed)))
 
 # %%
-from pendulum_dqn.analysis.phase2_measures import persistent_collapse
-
-# phase 2's rule on the same runs: the mean of the last 10 validation evaluations more than 1 below
-# the best mean of 10 successive ones, a fall that lasts
-lasting = persistent_collapse(study.eval_curve(variant, discounted=True),  # (S,) bool
-                              phase2_plan.COLLAPSE_LAST, phase2_plan.COLLAPSE_MARGIN)
+# phase 2's rule on the same runs, as its plan measures it: the mean of the last 10 validation
+# evaluations more than 1 below the best mean of 10 successive ones, a fall that lasts
+lasting = phase2_plan.arm_collapsed(study, variant)  # (S,) 1 where the run collapsed
 display(Markdown(f"Of {variant}'s {len(lasting)} seeds, {collapsed[variant]['count']} collapse by "
-                 f"phase 1's rule and {lasting.sum()} by phase 2's, which asks that the fall "
+                 f"phase 1's rule and {int(lasting.sum())} by phase 2's, which asks that the fall "
                  "last."))
 
 # %% [markdown]
@@ -371,8 +368,9 @@ started = time.perf_counter()
 results = [result for name, config in configs.items()  # one batch per config: two seeds each
            for result in train([RunSpec(name, seed, config) for seed in range(2)])]
 tried = Study.from_results(results)
-display(Markdown(f"2 seeds × {try_episodes} episodes for each of the two configurations, "
-                 f"{numbers.plain(time.perf_counter() - started, 1)} s for both on this machine; "
+seconds = time.perf_counter() - started  # both configurations
+display(Markdown(f"{len(tried.seeds('as studied'))} seeds × {try_episodes} episodes for each of "
+                 f"the two configurations, {numbers.plain(seconds, 1)} s for both on this machine; "
                  f"the study's runs train for {numbers.plain(DQNConfig().episodes)}."))
 display(Markdown(notebook_tables.trial_table(tried, {name: name for name in configs})))
 display(Markdown(narration.trial_sentence(tried, "as studied", "changed")))

@@ -109,14 +109,8 @@ display(Markdown(notebook_tables.words_table("testing")))
 factor = next(i for i, entry in enumerate(design["factors"]) if entry["field"] == "learning_rate")
 final_scores = np.array([cell["final_values"] for cell in summary["cells"]])  # (16, 3): the runs
 at_plus = np.array([cell["levels"][factor] > 0 for cell in summary["cells"]])  # (16,) the "+" cells
-
-
-def lr_effect(scores):
-    """(..., 16, 3) scores of every cell's runs -> (...,) mean at "+" - mean at "-"."""
-    return scores[..., at_plus, :].mean((-2, -1)) - scores[..., ~at_plus, :].mean((-2, -1))
-
-
-estimate = lr_effect(final_scores)  # the effect the runs themselves give
+# the effect the runs themselves give: mean of the 24 runs at "+" minus that of the 24 at "−"
+estimate = final_scores[at_plus].mean() - final_scores[~at_plus].mean()
 
 # %%
 n_cells, per_cell = final_scores.shape  # 16 and 3 in the study's design
@@ -125,7 +119,7 @@ residuals = (final_scores - cell_means) * np.sqrt(per_cell / (per_cell - 1))  # 
 rng = np.random.default_rng(0)
 picks = rng.integers(0, per_cell, size=(10_000, n_cells, per_cell))  # the residual each run draws
 resampled = cell_means + residuals[np.arange(n_cells)[:, None], picks]  # (10000, 16, 3)
-draws = lr_effect(resampled)  # (10000,)
+draws = resampled[:, at_plus].mean((1, 2)) - resampled[:, ~at_plus].mean((1, 2))  # (10000,) effects
 interval = np.quantile(draws, [0.025, 0.975])
 p = (1 + min((draws <= 0).sum(), (draws >= 0).sum())) / (len(draws) + 1)
 figures.bootstrap_plot(draws, estimate, interval,
@@ -154,8 +148,8 @@ display(Markdown(markdown(["", "effect", "95% interval", "p (one-sided)"], rows)
 # power P(Z > z₁₋α/₆ − e/se), and with power 0.8 when e exceeds (z₁₋α/₆ + z₀.₈)·se: the *minimal
 # detectable effect*, MDE. The plan does not assume a normal spread: it simulates studies whose runs
 # are drawn from the pilot's own, and analyses each as the real one is. Where the two rows differ,
-# the pilot's scores are not spread normally (a few low ones make much of σ, and a simulated study
-# that draws none of them has a far smaller spread).
+# the pilot's scores are not spread normally: when a few low scores make much of σ, for example, a
+# simulated study that draws none of them has a far smaller spread. The scores are printed below.
 
 # %%
 from scipy.stats import norm

@@ -225,6 +225,15 @@ def test_each_notebook_lists_where_every_sentence_function_it_calls_is_defined()
     assert "def torque_sentence(" in narration.sentence_source(narration.torque_sentence)
 
 
+def test_no_notebook_defines_a_function_or_a_class():
+    """A notebook narrates and computes in view; what it would define belongs in the package, tested."""
+    for source in sorted(notebooks.NOTEBOOKS.glob("0*.py")):
+        tree = ast.parse(source.read_text())
+        defined = [node.name for node in ast.walk(tree)
+                   if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))]
+        assert defined == [], f"{source.name} defines {defined}"
+
+
 def test_no_notebook_reads_what_a_later_numbered_one_writes():
     """The numbering is the learning path and the order of the data: a notebook reads only the
     training, the baselines and what an earlier-numbered notebook writes."""

@@ -208,7 +208,7 @@ RESULTS = {"results_dir": "results"}
 def ablation_notebook(variant: str) -> str:
     """The executed copy of 04_ablation for ``variant``: 04a_ablation-standard, 04b_ablation-no-target, and so on
     in the order of VARIANTS, so that a file browser lists standard first, the copy the others are read against."""
-    return f"04{'abcd'[list(VARIANTS).index(variant)]}_ablation-{variant}"
+    return f"04{chr(ord('a') + list(VARIANTS).index(variant))}_ablation-{variant}"
 
 
 NOTEBOOK_RUNS = (
