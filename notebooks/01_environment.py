@@ -17,8 +17,10 @@
 # A rigid pendulum of mass $m = 1$ kg and length $l = 1$ m, with viscous friction
 # $b = 0.1$, driven by a torque $u$ at its pivot. The angle $\theta$ is measured from the
 # **upright** position and wrapped to $[-\pi, \pi)$, so $\theta = \pm\pi$ is hanging straight
-# down: a pendulum swinging through the bottom crosses from $+\pi$ to $-\pi$, and the angle plots
-# below jump there (they break the line rather than draw the jump):
+# down: a pendulum swinging through the bottom crosses from $+\pi$ to $-\pi$. The trajectory plots
+# draw it without that jump: a swing through the bottom carries on past $\pi$, so on their angle
+# axis every odd multiple of $\pi$ is hanging down and every even one (0, $\pm 2\pi$) upright. It
+# moves by
 #
 # $$\ddot\theta = \frac{u - b\,\dot\theta + m g l \sin\theta}{m l^2}, \qquad g = 9.8.$$
 #
@@ -184,9 +186,9 @@ display(Markdown(exercises.numbered([
 # ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The list names each one with its file and line: open it there to read every `if`
-# that chooses a word (02 prints one in full).
+# cell computed. The collapsed cell below lists each one with its file and line (click its bar to
+# open it): open the file there to read every `if` that chooses a word (02 prints one in full).
 
-# %% tags=["rules"]
+# %% tags=["rules"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown(narration.sentence_index(
     narration.integrator_sentence, narration.motion_sentence)))

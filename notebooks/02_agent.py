@@ -229,6 +229,60 @@ display(Markdown(f"On the two transitions worked above the Huber loss is "
                  f"{numbers.significant(float(loss[0]))}."))
 
 # %% [markdown]
+# ## One whole update, written out
+#
+# Everything above, in the one gradient step that DQN takes at every environment step once its
+# buffer holds a minibatch. The network is the one initialised above; the minibatch is 128 of the
+# random transitions drawn above; the target network is a copy of the network, as it is right
+# after a copy. Then: the TD target, with no gradient through it; Q(s, a) of the actions taken;
+# the squared TD error's mean; its gradient by autograd; and one AdamW step, as the course's
+# Algorithm 1 does. The second cell runs the package's `dqn_update` (training/update.py, the
+# torch engine's step for many runs at once) from the same start and checks that it lands on the
+# same weights.
+
+# %%
+# 128 random (episode, step) pairs of the buffer filled above; a leading run axis of 1 throughout
+episode_of = rng.integers(0, 100, batch_size)
+step_of = rng.integers(0, pendulum.horizon, batch_size)
+s = torch.tensor(filled.states[episode_of, step_of], dtype=torch.float32)[None]  # (1, 128, 2)
+a = torch.tensor(filled.actions[episode_of, step_of])[None]  # (1, 128) the actions taken
+r = torch.tensor(filled.rewards[episode_of, step_of], dtype=torch.float32)[None]  # (1, 128)
+s_next = torch.tensor(filled.states[episode_of, step_of + 1], dtype=torch.float32)[None]
+minibatch = (s, a, r, s_next)
+weights = {name: torch.tensor(value)[None].requires_grad_() for name, value in parameters.items()}
+frozen = {name: value.detach().clone() for name, value in weights.items()}  # the target network
+
+with torch.no_grad():  # the target is a fixed number: no gradient flows into the target network
+    y = r + config.gamma * q_values(frozen, s_next).amax(-1)  # (1, 128) r + γ max Q_target(s′, ·)
+predicted = q_values(weights, s).gather(-1, a[..., None])[..., 0]  # (1, 128) Q(s, a), a taken
+update_loss = ((predicted - y) ** 2).mean()  # the squared TD error, averaged over the minibatch
+optimizer = torch.optim.AdamW(weights.values(), lr=config.learning_rate,
+                              weight_decay=config.weight_decay)
+optimizer.zero_grad()
+update_loss.backward()  # the gradient of the loss with respect to every weight
+optimizer.step()
+
+# %%
+from pendulum_dqn.training.torch_engine.optimizer import StackedAdamW
+from pendulum_dqn.training.update import dqn_update
+
+package = {name: torch.tensor(value)[None].requires_grad_() for name, value in parameters.items()}
+stepper = StackedAdamW(list(package.values()), lr=config.learning_rate,
+                       weight_decay=config.weight_decay)  # the same AdamW, for R runs at once
+package_loss = dqn_update(package, frozen, minibatch, config, stepper.step)
+for name in weights:  # the same update, written out and in the package
+    torch.testing.assert_close(weights[name], package[name])
+with torch.no_grad():  # the same batch, the new weights
+    after = float(td_loss(weights, frozen, minibatch, config.gamma)[0])
+before = float(update_loss.detach())
+display(Markdown(f"The loss on this minibatch: {numbers.significant(before)} before the "
+                 f"step (the package's: {numbers.significant(float(package_loss[0]))}) and "
+                 f"{numbers.significant(after)} after it. One step at a learning rate of "
+                 f"{numbers.setting(config.learning_rate)} moves it little; a run takes one at "
+                 f"almost every one of its {numbers.plain(config.episodes * pendulum.horizon)} "
+                 "steps."))
+
+# %% [markdown]
 # ## Words a run is read with
 #
 # The short run below already uses two of them. Each is defined once, here, with the numbers the
@@ -314,12 +368,12 @@ display(Markdown(narration.sentence_source(narration.curves_sentence)))
 # %% [markdown]
 # ## Try it
 #
-# Change one field of `trial` below and run the cell again: `target_period=1` removes the target
-# network, `replay_capacity=128` removes replay's memory, `loss="huber"` swaps the squared error for
-# the Huber loss (the gap study's first factor). The cell trains the changed configuration beside
-# the course's on the same seeds, for `try_episodes` episodes (300 in a full build: ε has finished
-# falling by episode 100, though the study's runs train for longer, as the line above the table
-# says). Read the table seed by seed: the two runs of one seed share their start states and
+# Change one field of `trial` below and run the two cells again: `target_period=1` removes the
+# target network, `replay_capacity=128` removes replay's memory, `loss="huber"` swaps the squared
+# error for the Huber loss (the gap study's first factor). The cell trains the changed configuration
+# beside the course's on the same seeds, for `try_episodes` episodes (300 in a full build: ε has
+# finished falling by episode 100, though the study's runs train for longer, as the line under the
+# table says). Read the table seed by seed: the two runs of one seed share their start states and
 # their first random draws, so where they part, the change made them part. Two seeds still cannot
 # separate two configurations (that is what 06's design and 07's tests are for), so expect the
 # sentence below to say so unless the change breaks learning outright.
@@ -335,12 +389,14 @@ configs = {"course": base, "changed": changed}
 started = time.perf_counter()
 tried = Study.from_results(train([RunSpec(name, seed, config) for name, config in configs.items()
                                   for seed in range(seeds)]))
-display(Markdown(f"{seeds} seeds × {try_episodes} episodes for each of the two configurations, "
-                 f"{numbers.plain(time.perf_counter() - started, 1)} s for both on this machine; "
-                 f"the study's runs train for {numbers.plain(DQNConfig().episodes)}."))
+seconds = time.perf_counter() - started  # both configurations
+
+# %%
 display(Markdown(notebook_tables.trial_table(tried, {"course": "the course's final return",
                                                      "changed": "the changed one's"})))
 display(Markdown(narration.trial_sentence(tried, "course", "changed")))
+print(f"{try_episodes} episodes a run, {numbers.plain(seconds, 1)} s for the {2 * seeds} runs; "
+      f"the study's runs train for {numbers.plain(DQNConfig().episodes)}.")
 
 # %% [markdown]
 # ## Exercises
@@ -417,10 +473,10 @@ display(Markdown(exercises.numbered([
 # ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The list names each one with its file and line: open it there to read every `if`
-# that chooses a word (02 prints one in full).
+# cell computed. The collapsed cell below lists each one with its file and line (click its bar to
+# open it): open the file there to read every `if` that chooses a word (02 prints one in full).
 
-# %% tags=["rules"]
+# %% tags=["rules"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown(narration.sentence_index(
     narration.curves_sentence, narration.epsilon_sentence, narration.training_trend_sentence,
     narration.trial_sentence)))

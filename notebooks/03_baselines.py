@@ -327,10 +327,10 @@ display(Markdown(exercises.numbered([
 # ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The list names each one with its file and line: open it there to read every `if`
-# that chooses a word (02 prints one in full).
+# cell computed. The collapsed cell below lists each one with its file and line (click its bar to
+# open it): open the file there to read every `if` that chooses a word (02 prints one in full).
 
-# %% tags=["rules"]
+# %% tags=["rules"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown(narration.sentence_index(
     narration.bound_sentence, narration.no_choice_sides_sentence, narration.table_ties_sentence,
     narration.torque_sentence, narration.trajectory_sentence, narration.truncation_sentence,

@@ -73,10 +73,10 @@ display(Markdown(f"{variant}'s mean final score, {numbers.plain(final.mean())}, 
                  f"{numbers.percent(share)}% of the optimal controller's "
                  f"{numbers.plain(optimal_score)} on the same test states."))
 # the course's claims of this variant, as phase 2's plan words them
-claims = [f"“{test.claim}”" for test in phase2_plan.TESTS
+claims = [f"- “{test.claim}”" for test in phase2_plan.TESTS
           if test.family == "course" and variant in test.arms]
-display(Markdown(f"The course's report claims of this variant: {'; '.join(claims)}. Phase 2 "
-                 "(notebook 06) tests each on fresh seeds." if claims else
+display(Markdown("The course's report claims of this variant (phase 2, notebook 06, tests each on "
+                 "fresh seeds):\n\n" + "\n".join(claims) if claims else
                  "The course's report makes no claim about this variant."))
 
 # %% [markdown]
@@ -153,18 +153,20 @@ display(Markdown(f"The first seed's fluctuation: {numbers.plain(np.mean(distance
 # Left discounted, right undiscounted. Top: the ε-greedy training return, a 10-episode moving
 # mean. Bottom: the greedy policy's return, evaluated every few episodes from the same fixed
 # *validation* start states for every run (the scores above are on other, held-out *test* states).
-# Light bands hold the middle half of the seeds (from the 25th to the 75th percentile), dark bands
-# the 95% bootstrap interval of the mean; the dashed line is the optimal controller's return on the
-# same validation states. The line is the mean, so one seed's deep dip at one evaluation shows as a
-# sharp spike in it and in the dark band, while the light band, the middle half of the seeds, hardly
-# moves: read a spike as one seed, not as all of them. Each variant's axes fit its own curves;
-# notebook 07's ablation figure sets all four on shared axes, and draws medians, which one seed
-# moves less.
+# The thick line is the median of the seeds and the band holds their middle half (from the 25th to
+# the 75th percentile), so one seed's deep dip at one evaluation hardly moves either. The thin dark
+# line is one seed alone: the run this notebook reads below, the median seed by final score. Its
+# dips are what a single run's curve looks like, and what the median hides. The dashed line is the
+# optimal controller's return on the same validation states. Each variant's axes fit its own
+# curves; notebook 07's ablation figure sets all four on shared axes.
 
 # %%
+from pendulum_dqn.analysis.views import representative_run
+
+run = representative_run(study, variant)  # the median seed by final score, read below
 optimal_returns = {"discounted": optimal.eval_discounted_return.mean(),  # on the validation states
                    "undiscounted": optimal.eval_return.mean()}
-figures.learning_curves(study, variant, optimum=optimal_returns,
+figures.learning_curves(study, variant, optimum=optimal_returns, seed=run.spec.seed,
                         out=figures_dir / f"{variant}-curves")
 
 # %%
@@ -203,12 +205,11 @@ display(Markdown(narration.loss_sentence(variant, late_loss, rho)))
 
 # %%
 from pendulum_dqn.analysis.evaluation import StateGrid
-from pendulum_dqn.analysis.views import representative_run, run_view
+from pendulum_dqn.analysis.views import run_view
 from pendulum_dqn.baselines.results import optimal_view
 from pendulum_dqn.pipeline.policy_figures import policy_figures
 
-run = representative_run(study, variant)  # the median seed by final score
-agent = run_view(run)
+agent = run_view(run)  # the median seed by final score, drawn thin in the learning curves
 outputs = policy_figures(agent, figures_dir / variant, grid_resolution=grid_resolution,
                          visitation_episodes=visitation_episodes)  # the paper's files
 optimal_agent = optimal_view(optimal)  # value iteration's controller, notebook 03's reference
@@ -340,15 +341,15 @@ display(Image(filename=outputs["animation"]))
 # %% [markdown]
 # ## Try it
 #
-# Change `trial` and run the cell again: it trains this variant as the study does and once more
-# with the change, on the same two seeds, for `try_episodes` episodes (300 in a full build; the
-# line above the table gives the time it took and the study's length). Give an ablated variant
-# back what it removes (no-target: `target_period=100`; no-replay: `replay_capacity=10_000`), take
-# it away from standard (`target_period=1`, `replay_capacity=128`), or try `learning_rate=3e-4` or
-# `loss="huber"` (two of the gap study's factors). By then ε has finished falling, but a seed that
-# has not yet climbed can differ from one that has by more than most changes do, so read the table
-# seed by seed and expect two seeds not to settle it; the study's full-length runs and its tests
-# (06, 07) are what separate configurations.
+# Change `trial` and run the two cells again: the first trains this variant as the study does and
+# once more with the change, on the same two seeds, for `try_episodes` episodes (300 in a full
+# build); the second reads them, and its last line gives the time it took and the study's length.
+# Give an ablated variant back what it removes (no-target: `target_period=100`; no-replay:
+# `replay_capacity=10_000`), take it away from standard (`target_period=1`, `replay_capacity=128`),
+# or try `learning_rate=3e-4` or `loss="huber"` (two of the gap study's factors). By then ε has
+# finished falling, but a seed that has not yet climbed can differ from one that has by more than
+# most changes do, so read the table seed by seed and expect two seeds not to settle it; the study's
+# full-length runs and its tests (06, 07) are what separate configurations.
 
 # %%
 import dataclasses
@@ -369,11 +370,12 @@ results = [result for name, config in configs.items()  # one batch per config: t
            for result in train([RunSpec(name, seed, config) for seed in range(2)])]
 tried = Study.from_results(results)
 seconds = time.perf_counter() - started  # both configurations
-display(Markdown(f"{len(tried.seeds('as studied'))} seeds × {try_episodes} episodes for each of "
-                 f"the two configurations, {numbers.plain(seconds, 1)} s for both on this machine; "
-                 f"the study's runs train for {numbers.plain(DQNConfig().episodes)}."))
+
+# %%
 display(Markdown(notebook_tables.trial_table(tried, {name: name for name in configs})))
 display(Markdown(narration.trial_sentence(tried, "as studied", "changed")))
+print(f"{try_episodes} episodes a run, {numbers.plain(seconds, 1)} s for the four runs; the "
+      f"study's runs train for {numbers.plain(DQNConfig().episodes)}.")
 
 # %% [markdown]
 # ## Exercises
@@ -416,10 +418,10 @@ display(Markdown("\n".join([
 # ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The list names each one with its file and line: open it there to read every `if`
-# that chooses a word (02 prints one in full).
+# cell computed. The collapsed cell below lists each one with its file and line (click its bar to
+# open it): open the file there to read every `if` that chooses a word (02 prints one in full).
 
-# %% tags=["rules"]
+# %% tags=["rules"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown(narration.sentence_index(
     narration.action_values_sentence, narration.against_standard_sentence,
     narration.bound_sentence, narration.curves_sentence, narration.full_torque_sentence,

@@ -394,10 +394,10 @@ report_inputs.write_gap_inputs(results_dir, summary)
 # ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The list names each one with its file and line: open it there to read every `if`
-# that chooses a word (02 prints one in full).
+# cell computed. The collapsed cell below lists each one with its file and line (click its bar to
+# open it): open the file there to read every `if` that chooses a word (02 prints one in full).
 
-# %% tags=["rules"]
+# %% tags=["rules"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown(narration.sentence_index(
     narration.confirmation_sentences, narration.design_sentence, narration.double_q_gap_sentence,
     narration.gap_decided_sentence, narration.interaction_sentence,

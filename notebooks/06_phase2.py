@@ -230,14 +230,16 @@ display(Markdown(notebook_tables.readout_table(readout)))
 
 # %%
 replicated = replication(phase1, phase2, sizes=tuple(replication_sizes), draws=replication_draws)
-# the report's: two protocols
-figures.replication_plot(replicated["rows"], out=figures_dir / "replication")
 skipped = replicated["skipped_sizes"]  # sizes too large for two disjoint draws from the pool
 display(Markdown(f"{replicated['pool_seeds']} pool seeds; sizes {replicated['sizes']}"
                  + (f" (skipped, too few seeds for two disjoint draws: {skipped})"
                     if skipped else "") + f"; {replicated['draws']} pairs of draws each."))
 # the plan's protocol alone
 figures.replication_plot(replicated["rows"], protocols=("t/final/holm",))
+
+# %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
+# the report's figure, with two protocols: written for the PDF, not shown here
+report_figure = figures.replication_plot(replicated["rows"], out=figures_dir / "replication")
 
 # %% [markdown]
 # The figure draws the plan's protocol (the mean's t-interval on the final score, under Holm):
@@ -294,10 +296,10 @@ write_summary(results_dir / "replication.json", finite(replicated))
 # ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The list names each one with its file and line: open it there to read every `if`
-# that chooses a word (02 prints one in full).
+# cell computed. The collapsed cell below lists each one with its file and line (click its bar to
+# open it): open the file there to read every `if` that chooses a word (02 prints one in full).
 
-# %% tags=["rules"]
+# %% tags=["rules"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown(narration.sentence_index(
     narration.adjusted_verdicts_sentence, narration.erratic_measures_sentence,
     narration.optimum_sentence, narration.readout_answer, results_page.replication_sentence)))

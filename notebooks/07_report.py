@@ -66,6 +66,21 @@ summary = report_inputs.report_summary(phase1, results_dir,
 display(Markdown(findings.overview(summary)))
 
 # %% [markdown]
+# ## One word, several measures
+#
+# Three words in the lines above are measured more than one way in this study, and the notebooks
+# use each way somewhere. Each row is one way: what it measures, its value in this build, and
+# which numbers or verdicts it decides. Where two numbers for one word disagree (phase 1's share
+# of the optimum and phase 2's, say), check which row each came from before reading a contradiction.
+
+# %%
+from pendulum_dqn.analysis import phase2_plan
+
+lasting = phase2_plan.arm_collapsed(study, "standard")  # (S,) phase 2's rule on phase 1's runs
+display(Markdown(notebook_tables.several_measures_table(
+    summary, {"count": int(lasting.sum()), "n": len(lasting)})))
+
+# %% [markdown]
 # ## What it teaches about DQN
 #
 # Notebook 02 set replay and the target network against the *deadly triad* (bootstrapping, a
@@ -282,8 +297,11 @@ display(Markdown(narration.collapse_sentence(summary["collapse"], study.groups) 
 every = study.runs[study.groups[0]][0].spec.config.eval_every_episodes
 diagnostics = dict(every=every, optimum=optimal_returns["discounted"])
 runs = summary["collapse_diagnostics"]
-figures.diagnostics_plot(runs, **diagnostics, out=figures_dir / "diagnostics")  # the report's
-figures.diagnostics_plot(runs, **diagnostics, wide=True)  # the same, across the notebook
+figures.diagnostics_plot(runs, **diagnostics, wide=True)  # across the notebook's width
+
+# %% tags=["plumbing"] jupyter={"source_hidden": true, "outputs_hidden": true}
+# the report's figure, a column wide: written for the PDF, not shown here
+report_figure = figures.diagnostics_plot(runs, **diagnostics, out=figures_dir / "diagnostics")
 
 # %%
 display(Markdown(notebook_tables.collapse_changes_table(summary["collapse_changes"])))
@@ -388,10 +406,10 @@ report_inputs.write_report_inputs(results_dir, summary, columns, optimal_standar
 # ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The list names each one with its file and line: open it there to read every `if`
-# that chooses a word (02 prints one in full).
+# cell computed. The collapsed cell below lists each one with its file and line (click its bar to
+# open it): open the file there to read every `if` that chooses a word (02 prints one in full).
 
-# %% tags=["rules"]
+# %% tags=["rules"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown(narration.sentence_index(
     findings.collapse_mechanism_sentence, findings.effects_sentence, findings.lessons,
     findings.overview, narration.ablation_sentence, narration.collapse_sentence,

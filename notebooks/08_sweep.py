@@ -86,9 +86,9 @@ display(Markdown(sensitivity_table_markdown(fields, cells)))
 # ## Where this notebook's sentences are made
 #
 # Each generated sentence above comes from a short function of the package, given the numbers its
-# cell computed. The list names each one with its file and line: open it there to read every `if`
-# that chooses a word (02 prints one in full).
+# cell computed. The collapsed cell below lists each one with its file and line (click its bar to
+# open it): open the file there to read every `if` that chooses a word (02 prints one in full).
 
-# %% tags=["rules"]
+# %% tags=["rules"] jupyter={"source_hidden": true, "outputs_hidden": true}
 display(Markdown(narration.sentence_index(
     narration.sweep_sentence)))

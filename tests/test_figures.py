@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pendulum_dqn.analysis import figures, views
-from pendulum_dqn.analysis.evaluation import StateGrid
+from pendulum_dqn.analysis.evaluation import Rollouts, StateGrid
 from pendulum_dqn.analysis.tables import ablation_summaries, ablation_table_markdown
 from pendulum_dqn.pipeline.cli import main
 from pendulum_dqn.pipeline.latex_tables import ablation_table_latex
@@ -211,7 +211,8 @@ def smallest_printed_text(figure, printed_width_in: float) -> float:
 def report_figures(study) -> dict:
     """Every kind of figure the report or a notebook draws, from the tiny study."""
     agent = views.run_view(views.representative_run(study, "standard"))
-    return {"curves": figures.learning_curves(study, "standard"),
+    return {"curves": figures.learning_curves(study, "standard", optimum={"discounted": 12.0, "undiscounted": 90.0},
+                                              seed=views.representative_run(study, "standard").spec.seed),
             "policy": figures.policy_heatmap(agent.torque_map(GRID), GRID, title="standard: greedy torque"),
             "value": figures.value_heatmap(agent.value_map(GRID), GRID, title="standard: V(s)"),
             "visitation": figures.visitation_heatmap(agent.visitation(GRID, episodes=20), GRID,
@@ -282,9 +283,31 @@ def test_no_text_of_any_figure_is_clipped(study):
                 and drawn.y1 <= height + slack), f"{name}: drawn over {drawn}, the canvas is {width} × {height} in"
 
 
-def test_angle_traces_break_at_the_wrap():
-    x, theta = figures.broken_at_wrap(np.arange(4.0), np.array([3.0, 3.1, -3.1, -3.0]))
-    assert np.isnan(theta[2]) and np.isnan(x[2]) and theta[[0, 1, 3, 4]].tolist() == [3.0, 3.1, -3.1, -3.0]
+def test_angle_traces_cross_hanging_down_in_one_stroke():
+    """A swing through the bottom (+π to −π) continues past π instead of jumping; a full turn climbs 2π."""
+    theta = figures.unwrapped_angle(np.array([3.0, 3.1, -3.1, -3.0]))
+    np.testing.assert_allclose(theta, [3.0, 3.1, 2 * np.pi - 3.1, 2 * np.pi - 3.0])
+    turning = np.angle(np.exp(1j * np.linspace(0.0, 4 * np.pi, 50)))  # two full turns, wrapped
+    np.testing.assert_allclose(figures.unwrapped_angle(turning)[-1], 4 * np.pi, atol=1e-9)
+
+
+def test_angle_ticks_name_upright_and_down():
+    ticks, names = figures.angle_ticks(-np.pi, 2 * np.pi)
+    np.testing.assert_allclose(ticks, [-np.pi, 0.0, np.pi, 2 * np.pi])
+    assert names == ["−π down", "0 up", "π down", "2π up"]
+    many, _ = figures.angle_ticks(0.0, 40 * np.pi)  # a run that spins: at most seven ticks
+    assert len(many) <= 7
+
+
+def test_trajectory_draws_theta_as_one_stroke():
+    """The θ panel's line holds no gap and no step of π or more between successive points."""
+    states = np.zeros((1, 4, 2))
+    states[0, :, 0] = [3.0, 3.1, -3.1, -3.0]
+    rollout = Rollouts(states=states, actions=np.zeros((1, 3), dtype=np.int64), rewards=np.zeros((1, 3)))
+    figure = figures.trajectory_plot(rollout, title="through the bottom")
+    (line,) = figure.axes[0].get_lines()
+    drawn = line.get_ydata()
+    assert np.isfinite(drawn).all() and np.abs(np.diff(drawn)).max() < np.pi
 
 
 def test_no_legend_overlaps_a_title_or_an_axes(study):
@@ -332,9 +355,9 @@ def test_the_action_values_sentence_reads_flat_and_noisy_states_once_each():
     assert "Under Q* that torque is worth 0.01 less than the best, −5.00 N·m." in text  # spinning: flat Q*
     assert "Under Q* that torque is worth as much as the best." in text  # upright: Q* tied, no cost
     assert "Q*'s by under 0.001." in text  # the upright state's flat Q*
-    assert text.endswith("At **upright** and **spinning** Q* spreads by under 0.05: for the optimum every torque "
-                         "there is about as good, so the network's choice costs little at that step, and how far its "
-                         "values lie from V* is an error of their level, not of the choice. "
+    assert text.endswith("At **upright** and **spinning** Q* spreads by under 0.05. For the optimum every torque "
+                         "there is about as good, so the network's choice costs little at that step. How far its "
+                         "values lie from V* there is an error of their level, not of the choice. "
                          "At **hanging down** the learned values spread over more "
                          "than 2 times as far as Q*'s, so their differences between actions are mostly error, and "
                          "which action comes out on top says little.")
@@ -431,3 +454,20 @@ def test_the_batch_plot_draws_every_state_of_each_batch_and_counts_its_episodes(
     np.testing.assert_array_equal(replay.collections[0].get_offsets(), states)
     assert replay.get_title() == "replay\n3 episodes in 3 draws"
     assert no_replay.get_title() == "no replay\n1 episode in 2 draws"
+
+
+def test_learning_curves_draw_the_median_the_middle_half_and_one_seed_alone(study):
+    """From three seeds the greedy panels draw the seeds' median (thick), their middle half (a band) and the
+    chosen seed's own curve (thin), which the legend names; one seed's dip moves the median little."""
+    import dataclasses
+
+    runs = study.runs["standard"]
+    third = dataclasses.replace(runs[0], spec=dataclasses.replace(runs[0].spec, seed=7),
+                                eval_discounted_return=runs[0].eval_discounted_return - 50.0)  # a deep dip
+    three = dataclasses.replace(study, runs={"standard": [*runs, third]})
+    figure = figures.learning_curves(three, "standard", seed=7)
+    greedy = three.eval_curve("standard", discounted=True)  # (3, V)
+    drawn = [line.get_ydata() for line in figure.axes[2].get_lines()]
+    assert any(np.allclose(y, np.median(greedy, 0)) for y in drawn)
+    assert any(np.allclose(y, greedy[2]) for y in drawn)  # seed 7 alone
+    assert "seed 7 alone (greedy panels)" in [text.get_text() for text in figure.legends[0].get_texts()]

@@ -73,3 +73,16 @@ def test_the_finite_horizon_table_lists_every_grid_coarse_to_fine():
     horizon = SimpleNamespace(grids=((100, 101), (200, 201)), means=(12.314031, 12.534257))
     assert notebook_tables.finite_horizon_table(horizon).splitlines()[2:] == ["| 100×101 | 12.31 |",
                                                                               "| 200×201 | 12.53 |"]
+
+
+def test_the_several_measures_table_gives_each_way_of_a_word_its_value_and_use():
+    from pendulum_dqn.analysis import phase2_plan
+
+    summary = {"optimal": {"expected_start_value": 12.757, "test_discounted": 12.604},
+               "optimum": {"optimum": 12.673}, "collapse": {"standard": {"count": 2, "n": 25}}}
+    table = notebook_tables.several_measures_table(summary, {"count": 1, "n": 25})
+    rows = [line for line in table.splitlines()[2:]]
+    assert len(rows) == 7  # four optima, two collapse rules, one row for the three erratic measures
+    assert "| 12.76 |" in rows[0] and "| 12.60 |" in rows[1] and "| 12.67 |" in rows[3]
+    assert f"| {phase2_plan.PILOT_OPTIMUM:.2f} |" in rows[2]
+    assert "standard: 2 of 25" in rows[4] and "standard: 1 of 25 (the same runs)" in rows[5]

@@ -191,11 +191,11 @@ def overestimation_answer(values: dict[str, np.ndarray], optimum: dict[str, np.n
                 f"{numbers.plain(-excess[state])} below. A max over noisy estimates is biased upward on average, "
                 "but a network can also underestimate where its data are poor.")
     return (f"{state}: {name} values it at {numbers.plain(excess[state])} above V*. The target takes the max over "
-            "31 estimates of Q(s′, ·), each with its own error; the max favours whichever errs upward, so its "
-            "expectation is at least the max of the true values (the max is convex: Jensen's inequality), and the "
-            "bias feeds back through every later target. Double DQN picks the action with the online "
-            "network and values it with the target network, so one network's error no longer chooses and scores "
-            "the same action; notebook 05 tests it as one of the gap study's factors.")
+            "31 estimates of Q(s′, ·), each with its own error. The max favours whichever errs upward, so its "
+            "expectation is at least the max of the true values (the max is convex: Jensen's inequality). The "
+            "bias then feeds back through every later target. Double DQN picks the action with the online "
+            "network and values it with the target network, so one network's error no longer both chooses and "
+            "scores the same action. Notebook 05 tests it as one of the gap study's factors.")
 
 
 def loss_rise_answer(study: Study, variant: str) -> str:

@@ -25,7 +25,6 @@ from ..storage.atomic import write_atomically
 from ..storage.study import Study
 from . import numbers
 from .evaluation import Rollouts, StateGrid
-from .statistics import bootstrap_mean_ci
 
 FORMATS = ("pdf", "png")
 PNG_DPI = 150
@@ -62,13 +61,22 @@ def print_style(*axes) -> None:
         axis.yaxis.label.set_size(TEXT_PT)
 
 
-def broken_at_wrap(x: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """x (T,) and angles (T,) wrapped to [-π, π), with a NaN point inserted wherever the angle
-    jumps across the wrap, so that a line plot breaks there instead of drawing a vertical
-    stroke across the axes; each (T + jumps,)."""
-    jumps = np.flatnonzero(np.abs(np.diff(angles)) > math.pi) + 1
-    return (np.insert(np.asarray(x, dtype=np.float64), jumps, np.nan),
-            np.insert(np.asarray(angles, dtype=np.float64), jumps, np.nan))
+def unwrapped_angle(angles: np.ndarray) -> np.ndarray:
+    """Angles (T,) wrapped to [-π, π), made continuous: each crossing of hanging down (±π) adds or takes
+    off 2π instead of jumping, so a swing through the bottom stays one stroke and a full turn climbs by 2π.
+    Upright is then any even multiple of π, hanging down any odd one. (T,)."""
+    return np.unwrap(np.asarray(angles, dtype=np.float64))
+
+
+def angle_ticks(low: float, high: float, most: int = 7) -> tuple[list[float], list[str]]:
+    """Ticks at multiples of π between ``low`` and ``high`` (rad), each named upright or down (every second
+    multiple, a few more when the range spans many turns, so that at most ``most`` are drawn)."""
+    first, last = math.floor(low / math.pi), math.ceil(high / math.pi)
+    step = max(1, math.ceil((last - first + 1) / most))
+    ticks = [k for k in range(first, last + 1) if k % step == 0]
+    names = [("0" if k == 0 else f"{'−' if k < 0 else ''}{abs(k) if abs(k) > 1 else ''}π")
+             + (" up" if k % 2 == 0 else " down") for k in ticks]
+    return [k * math.pi for k in ticks], names
 
 
 class StudyFigure(Figure):
@@ -103,25 +111,25 @@ def save_figure(figure: Figure, out: str | Path | None) -> Figure:
     return figure
 
 
-MIN_SEEDS_FOR_INTERVAL = 3
-"""Fewer seeds than this get no band, and each seed is drawn instead: a bootstrap of two values is no interval."""
+MIN_SEEDS_FOR_BAND = 3
+"""Fewer seeds than this get no band, and each seed is drawn instead: a band over one or two seeds would only
+be their range drawn as if it were a spread."""
 
 
-def _band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> None:
-    """Mean line of (S, T) scores with, from MIN_SEEDS_FOR_INTERVAL seeds, the seeds' interquartile band
-    (light) and the 95% bootstrap CI band of the mean (dark); below that, each seed's own thin line, since a
-    band over one or two seeds would only be their range drawn as if it were a spread. Neither band can leave
-    the range of the scores (a ±1σ band can: above the largest return an episode can have)."""
-    mean = per_seed.mean(0)
-    if len(per_seed) >= MIN_SEEDS_FOR_INTERVAL:
-        low, high = np.quantile(per_seed, [0.25, 0.75], axis=0)
-        axis.fill_between(x, low, high, color=colour, alpha=0.15, linewidth=0)
-        low, high = bootstrap_mean_ci(per_seed, axis=0)
-        axis.fill_between(x, low, high, color=colour, alpha=0.35, linewidth=0)
-    else:
-        for seed in per_seed:
-            axis.plot(x, seed, color=colour, linewidth=0.6, alpha=0.45)
-    axis.plot(x, mean, color=colour, linewidth=1.2, label=label)
+def _seed_curves(axis, x, per_seed: np.ndarray, colour: str, *, highlight: int | None = None) -> None:
+    """(S, T) curves of S seeds: from MIN_SEEDS_FOR_BAND seeds, their median line and the band of their middle
+    half (25th to 75th percentile), which one seed's dip hardly moves, and the seed at index ``highlight`` as a
+    thin dark line of its own; below that, each seed's thin line and their mean."""
+    if len(per_seed) >= MIN_SEEDS_FOR_BAND:
+        low, median, high = np.quantile(per_seed, [0.25, 0.5, 0.75], axis=0)
+        axis.fill_between(x, low, high, color=colour, alpha=0.25, linewidth=0, label="middle half of seeds")
+        axis.plot(x, median, color=colour, linewidth=1.4, label="median of seeds")
+        if highlight is not None:
+            axis.plot(x, per_seed[highlight], color="#222222", linewidth=0.6, alpha=0.8)
+        return
+    for index, seed in enumerate(per_seed):
+        axis.plot(x, seed, color=colour, linewidth=0.6, alpha=0.45, label=None if index else "each seed")
+    axis.plot(x, per_seed.mean(0), color=colour, linewidth=1.2, label="mean of seeds")
 
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
@@ -134,16 +142,14 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
 
 def fit_learned_phase(axis, x: np.ndarray, per_seed: np.ndarray, fraction: float = 0.1,
                       keep: tuple[float, ...] = ()) -> None:
-    """Fit the y-axis to the mean and the interquartile band of (S, T) curves after the first ``fraction``
-    of x: the early dip of the first evaluations (to −3000 undiscounted) would flatten everything after it.
-    Each value of ``keep`` (a reference line's level, such as the optimum's) stays in view too."""
+    """Fit the y-axis to the interquartile band of (S, T) curves after the first ``fraction`` of x, which holds
+    their median: the early dip of the first evaluations (to −3000 undiscounted) would flatten everything after
+    it. Each value of ``keep`` (a reference line's level, such as the optimum's) stays in view too."""
     late = x >= fraction * x.max()
     if late.sum() < 2:
         return
     quartiles = np.quantile(per_seed[:, late], [0.25, 0.75], axis=0)
-    mean = per_seed[:, late].mean(0)
-    low = float(min(quartiles.min(), mean.min(), *keep))
-    high = float(max(quartiles.max(), mean.max(), *keep))
+    low, high = float(min([quartiles.min(), *keep])), float(max([quartiles.max(), *keep]))
     pad = 0.08 * (high - low) or 1.0
     axis.set_ylim(low - pad, high + pad)
 
@@ -159,47 +165,50 @@ phase, and fitting would cut its curves off."""
 
 
 def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, optimum: dict | None = None,
-                    out=None) -> Figure:
-    """Training and greedy-evaluation return against episode, discounted and undiscounted; with
-    ``optimum`` ({"discounted": …, "undiscounted": …}, the optimal controller's mean return on the same
-    validation states) a dashed line at it on the greedy panels."""
+                    seed: int | None = None, out=None) -> Figure:
+    """Training and greedy-evaluation return against episode, discounted and undiscounted, over ``variant``'s
+    seeds (``_seed_curves``); with ``seed`` that seed's own curves drawn thin, and with ``optimum``
+    ({"discounted": …, "undiscounted": …}, the optimal controller's mean return on the same validation
+    states) a dashed line at it on the greedy panels."""
     n = len(study.runs[variant])
     figure = StudyFigure(figsize=(7.0, 4.6), layout="constrained")  # a notebook's width; no paper figure
     axes = figure.subplots(2, 2, sharex=True)
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
     episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
+    highlight = None if seed is None else study.seeds(variant).index(seed)
     fit = len(episodes) >= FIT_MIN_EPISODES
     for column, discounted in enumerate((True, False)):
         kind = "discounted" if discounted else "undiscounted"
-        train = study.stacked(variant, "train_discounted_return" if discounted else "train_return")
-        _band(axes[0, column], episodes, moving_average(train, smooth_episodes), colour, f"{variant}, mean of seeds")
+        train = moving_average(study.stacked(variant, "train_discounted_return" if discounted else "train_return"),
+                               smooth_episodes)  # (S, E)
+        _seed_curves(axes[0, column], episodes, train, colour)  # one seed's training return is mostly noise
         axes[0, column].set_title(f"ε-greedy training, {kind}", fontsize=10)
         episodes_evaluated = study.eval_episodes(variant)
-        greedy = study.eval_curve(variant, discounted=discounted)
-        _band(axes[1, column], episodes_evaluated, greedy, colour, f"{variant}, mean of seeds")
+        greedy = study.eval_curve(variant, discounted=discounted)  # (S, V)
+        _seed_curves(axes[1, column], episodes_evaluated, greedy, colour, highlight=highlight)
+        if optimum is not None:
+            axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
+                                    label="optimal controller, same states")
         if fit:  # the optimum's line in view: every table reads a score against it
             fit_learned_phase(axes[1, column], episodes_evaluated, greedy,
                               keep=() if optimum is None else (optimum[kind],))
-        if optimum is not None:
-            axes[1, column].axhline(optimum[kind], color=VARIANT_COLOURS["optimal"], linestyle="--", linewidth=0.8,
-                                    label="optimal controller, same states" if column == 0 else None)
-        if fit:
-            fit_learned_phase(axes[0, column], episodes, moving_average(train, smooth_episodes))
+            fit_learned_phase(axes[0, column], episodes, train)
         axes[1, column].set_title(f"greedy evaluation, {kind}", fontsize=10)
         axes[1, column].set_xlabel("training episode", fontsize=10)
     for axis in axes.flat:
         axis.set_ylabel("return", fontsize=10)
         axis.tick_params(labelsize=9)
         axis.grid(alpha=0.3)
-    bands = "light: middle half of seeds; dark: 95% CI of the mean" if n >= MIN_SEEDS_FOR_INTERVAL else \
-        "thin: each seed (too few for a band or a CI)"
-    fitted = "axes fit the last 90% of training" if fit else f"all {len(episodes)} episodes"
     states = study.runs[variant][0].eval_return.shape[-1]
-    # three short lines: on one, the longest variant's name ran off the figure
-    figure.suptitle(f"{variant}: mean of {n} seeds\ntop: a {smooth_episodes}-episode moving mean; bottom: on {states} "
-                    f"validation states\n{bands}; {fitted}", fontsize=10)
-    figure.legend(*axes[1, 0].get_legend_handles_labels(), fontsize=9, loc="outside lower center",
-                  ncols=2, frameon=False)
+    fitted = "; axes fit the last 90% of training" if fit else ""
+    # two short lines: on one, the longest variant's name ran off the figure
+    figure.suptitle(f"{variant}, {n} seeds{fitted}\ntop: a {smooth_episodes}-episode moving mean; bottom: the "
+                    f"greedy policy on {states} validation states", fontsize=10)
+    handles, labels = axes[1, 0].get_legend_handles_labels()
+    if highlight is not None and n >= MIN_SEEDS_FOR_BAND:
+        handles.append(Line2D([], [], color="#222222", linewidth=0.6))
+        labels.append(f"seed {seed} alone (greedy panels)")
+    figure.legend(handles, labels, fontsize=9, loc="outside lower center", ncols=2, frameon=False)
     return save_figure(figure, out)
 
 
@@ -360,12 +369,16 @@ def trajectory_plot(rollout: Rollouts, index: int = 0, *, title: str,
     axes = figure.subplots(4, 1, sharex=True)
     steps = rollout.actions.shape[1]
     time = np.arange(steps + 1) * pendulum.dt
-    axes[0].plot(*broken_at_wrap(time, rollout.states[index, :, 0]), color="#1b6ca8")
-    axes[0].axhspan(-pendulum.upright_angle, pendulum.upright_angle, color="#2a9d4b", alpha=0.15,
-                    label="upright zone (+1 reward)")
+    theta = unwrapped_angle(rollout.states[index, :, 0])  # (steps + 1,) one stroke through the bottom
+    axes[0].plot(time, theta, color="#1b6ca8")
+    low, high = min(-math.pi, theta.min()) - 0.05 * math.pi, max(math.pi, theta.max()) + 0.05 * math.pi
+    uprights = range(math.ceil(low / (2 * math.pi)), math.floor(high / (2 * math.pi)) + 1)  # turns in view
+    for count, turn in enumerate(uprights):
+        axes[0].axhspan(2 * math.pi * turn - pendulum.upright_angle, 2 * math.pi * turn + pendulum.upright_angle,
+                        color="#2a9d4b", alpha=0.15, label=None if count else "upright zone (+1 reward)")
     axes[0].set_ylabel("θ (rad)")
-    axes[0].set_ylim(-math.pi * 1.05, math.pi * 1.05)
-    axes[0].set_yticks([-math.pi, 0, math.pi], ["−π", "0", "π"])  # ±π: hanging down
+    axes[0].set_ylim(low, high)
+    axes[0].set_yticks(*angle_ticks(low, high))
     axes[1].plot(time, rollout.states[index, :, 1], color="#1b6ca8")
     axes[1].axhline(pendulum.max_speed, color="#c0392b", linewidth=0.8, linestyle="--",
                     label=f"|θ̇| > {numbers.setting(pendulum.max_speed)}: −100 reward")

@@ -163,7 +163,7 @@ def training_trend_sentence(train: np.ndarray, window: int) -> str:
     if last >= first:
         return text
     return text + (" It fell. A possible reading, not tested here: as ε falls, more steps follow the greedy action "
-                   "of a network that has made few updates, and that policy need not beat random torques yet; the "
+                   "of a network that has made few updates. That policy need not beat random torques yet. The "
                    "greedy evaluations above show what it can do.")
 
 
@@ -299,9 +299,9 @@ def action_values_sentence(values: dict[str, np.ndarray], optimum: dict[str, np.
             noisy.append(state)
     readings, flat, noisy = [], [f"**{state}**" for state in flat], [f"**{state}**" for state in noisy]  # as bulleted
     if flat:
-        readings.append(f"At {listed(flat)} Q* spreads by under {numbers.setting(FLAT_SPREAD)}: for the optimum every "
-                        "torque there is about as good, so the network's choice costs little at that step, and how "
-                        "far its values lie from V* is an error of their level, not of the choice.")
+        readings.append(f"At {listed(flat)} Q* spreads by under {numbers.setting(FLAT_SPREAD)}. For the optimum every "
+                        "torque there is about as good, so the network's choice costs little at that step. How far "
+                        "its values lie from V* there is an error of their level, not of the choice.")
     if noisy:
         readings.append(f"At {listed(noisy)} the learned values spread over more than "
                         f"{numbers.setting(ACTION_GAP_RATIO)} times as far as Q*'s, so their differences between "
@@ -320,9 +320,9 @@ def table_ties_sentence(no_choice: np.ndarray, name: str) -> str:
     where the greedy torque is the argmax's first action by default, not a choice."""
     tied = float(np.mean(no_choice))
     return (f"{numbers.percent(tied)}% of the map's states fall in cells of {name}'s table whose "
-            f"{PendulumConfig().n_actions} values are all equal; there the argmax takes the first action, "
-            f"{numbers.plain(_first_torque())} N·m, by default: read the torque map there as the table's start, not as "
-            "a choice.")
+            f"{PendulumConfig().n_actions} values are all equal. There the argmax takes the first action, "
+            f"{numbers.plain(_first_torque())} N·m, by default. Read the torque map there as the table's start, not "
+            "as a choice.")
 
 
 def value_sentence(values: np.ndarray, at_rest: float, name: str) -> str:
@@ -341,8 +341,8 @@ def bound_sentence(values: np.ndarray, gamma: float) -> str:
     if top > bound:
         return (f"Its largest value, {numbers.plain(top)}, exceeds {limit}: the network overestimates there. "
                 f"A likely cause: {remedy}.")
-    return (f"Its largest value, {numbers.plain(top)}, stays below {limit}, so no value here is an overestimate "
-            "that the bound alone can show (one below it can still lie above the true value: compare with V*).")
+    return (f"Its largest value, {numbers.plain(top)}, stays below {limit}. So the bound alone shows no "
+            "overestimate here. A value below it can still lie above the true value: compare with V*.")
 
 
 def epsilon_sentence(config) -> str:
@@ -438,7 +438,7 @@ VARIANT_WHY = {
         "If the delay matters on this task, the curves should fluctuate more than standard's and the final "
         "score should fall; the course claims it performs similarly to standard, erratically at first.",
         "The first half of the greedy curve, for ups and downs; the TD loss, whose target now moves every step; "
-        "and the Q curves, for values above 1/(1 − γ): with a moving target an overestimate can feed on itself."),
+        "and the Q curves, for values above 1/(1 − γ). With a moving target an overestimate can feed on itself."),
     "no-replay": (
         f"The replay buffer's memory: it holds one minibatch, the last {_NO_REPLAY.replay_capacity} transitions, "
         "so every update trains on the most recent, strongly correlated steps. Each transition is drawn about "
@@ -451,8 +451,8 @@ VARIANT_WHY = {
         "more runs should end far below their best, and the final score should fall; the course calls "
         "replay critical.",
         "The width of the band and the count of collapsed seeds; the visitation map, for a policy that "
-        "stops reaching upright; and the swing-up from rest, whose states a policy visits only early in an "
-        f"episode, so a buffer of the last {_NO_REPLAY.replay_capacity} steps soon holds none of them."),
+        "stops reaching upright; and the swing-up from rest. A policy visits the swing-up's states only early in "
+        f"an episode, so a buffer of the last {_NO_REPLAY.replay_capacity} steps soon holds none of them."),
     "no-replay-no-target": (
         "Both: the buffer holds one minibatch and the target is refreshed after every step.",
         "Each mechanism guards against a different failure (correlated data, a moving target); without "
@@ -460,7 +460,7 @@ VARIANT_WHY = {
         "If the two protect against different failures, removing both should hurt most of the four, and "
         "the collapse of a run should be most common here.",
         "The level of the greedy curve against the other three variants', the share of seeds that swing "
-        "up from rest, and the value map beside V*: where they differ most, the learned values mean least."),
+        "up from rest, and the value map beside V*. Where the two maps differ most, the learned values mean least."),
 }
 """Per variant: what it removes, the mechanism that should matter, what to expect and where to look,
 written before any result (04_ablation states them ahead of its outputs, which may contradict them)."""
@@ -505,7 +505,7 @@ def late_collapse_sentence(collapse: dict, episodes: int, groups) -> str:
     dated = [e for group in groups for e in collapse[group]["episodes"] if e is not None]
     late = sum(e >= 0.95 * episodes for e in dated)
     return (f"{late} of these {len(dated)} dated collapses fall in the last 5% of training (episode "
-            f"{numbers.plain(round(0.95 * episodes))} or later), where one low evaluation is enough: this rule "
+            f"{numbers.plain(round(0.95 * episodes))} or later), where one low evaluation is enough. So this rule "
             "cannot tell a lasting collapse from a last dip. Phase 2's plan (06) counts a collapse only when it "
             "persists over a window of evaluations.")
 
@@ -534,9 +534,9 @@ def adjusted_verdicts_sentence(tests: list[dict], alpha: float) -> str:
              f"{numbers.p_value(t['p_holm'])})" for t in moved]
     families = ", ".join(f"the {family} family holds {count} tests" for family, count in sorted(sizes.items()))
     return (f"Holm's adjustment changed {len(moved)} of {len(tests)} verdicts to inconclusive: " + "; ".join(parts)
-            + f". Each interval lies on one side of its rule, but a test that shares its family with others must pass "
+            + f". Each interval lies on one side of its rule. But a test that shares its family with others must pass "
             f"a stricter level, so that the chance of any false verdict in the family stays at α = "
-            f"{numbers.setting(alpha)} ({families}); the adjusted p-value, not the interval alone, decides.")
+            f"{numbers.setting(alpha)} ({families}). The adjusted p-value decides, not the interval alone.")
 
 
 def erratic_measures_sentence(phase1: Study, pilot: float, measured: float) -> str:
@@ -567,7 +567,7 @@ def unseen_states_sentence(learned: np.ndarray, optimal: np.ndarray, name: str, 
     return (f"V* falls to {numbers.significant(lowest)} at the map's fastest speeds, states from which every policy "
             f"exceeds the speed bound and pays −{numbers.plain(penalty, 0)} a step; the lowest value of {name} is "
             f"{numbers.significant(low)}, far above it. A policy reaches those speeds only by spinning the pendulum "
-            "up (the visitation map below shows where this one goes), so few of the transitions it learned from can "
+            "up (the visitation map below shows where this one goes). So few of the transitions it learned from "
             "come from there, and a value network learns only the states its data cover.")
 
 
@@ -634,7 +634,7 @@ def overestimate_sentence(name: str, expected: np.ndarray, earned: np.ndarray, i
                    f"[{numbers.signed(low)}, {numbers.signed(high)}]")
     # means, not medians: the difference of the two means is the mean difference the interval is about
     return (f"At the last evaluation the network of {name} expects {numbers.plain(np.mean(expected))} and its greedy "
-            f"policy earns {numbers.plain(np.mean(earned))} (means over seeds; the plot draws medians): {reading}.")
+            f"policy earns {numbers.plain(np.mean(earned))} (means over seeds; the plot draws medians). So {reading}.")
 
 
 def against_standard_sentence(name: str, scores: np.ndarray, standard_scores: np.ndarray,
@@ -671,9 +671,9 @@ def no_choice_sides_sentence(no_choice: np.ndarray, grid) -> str:
     text = f"Of the states without a choice, {numbers.percent(share)}% lie at positive speeds (θ̇ > 0, the upper half)."
     if share >= 2 / 3:
         return text + (
-            " The task is the same mirrored, θ and θ̇ to −θ and −θ̇, so the lean is likely the default's: with no "
-            f"choice the table pushes at {first} N·m, which slows a positive swing and leaves those states, but "
-            "speeds a negative one on into states that then get updated. Breaking ties at random would test it.")
+            " The task is the same mirrored (θ and θ̇ to −θ and −θ̇), so the lean is likely the default's. With no "
+            f"choice the table pushes at {first} N·m. That slows a positive swing, which then stays in those states; "
+            "it speeds a negative one on into states that then get updated. Breaking ties at random would test it.")
     if share <= 1 / 3:
         return text + " The lean runs against the default's push; this notebook does not read its cause."
     return text + " They lie on both sides, with no lean for the default to explain."
@@ -699,9 +699,9 @@ def optimum_sentence(horizon, controller: float, *, planned: bool) -> str:
     return found + (f" The plan fixed {numbers.significant(phase2_plan.OPTIMUM)} before any phase-2 run, and this "
                     f"build's {agreement}. On phase 1's test states the same computation gave "
                     f"{numbers.significant(pilot)}; the optimal controller earns {numbers.significant(controller)} "
-                    f"there, {numbers.percent(controller / pilot, 1)}% of the best a 100-step episode allows"
-                    + (", so the same policy's share reads a little lower against phase 2's optimum than against "
-                       "phase 1's controller." if controller < pilot else "."))
+                    f"there, {numbers.percent(controller / pilot, 1)}% of the best a 100-step episode allows."
+                    + (" So the same policy's share reads a little lower against phase 2's optimum than against "
+                       "phase 1's controller." if controller < pilot else ""))
 
 
 def truncation_sentence(expected_value: float, controller: float, bound: float) -> str:
@@ -710,7 +710,7 @@ def truncation_sentence(expected_value: float, controller: float, bound: float) 
     beyond it needs other causes, the two numbers' different starts and the controller's grid."""
     shortfall = expected_value - controller
     side = "below" if shortfall >= 0 else "above"
-    reading = (", more than truncation alone can explain: the two also average over different start states (the "
+    reading = (", more than truncation alone can explain. The two also average over different start states (the "
                "reset distribution, and a sample of test states), and the controller is optimal only up to its grid."
                if abs(shortfall) > bound else ", within what truncation explains.")
     return (f"A 100-step return falls short of the infinite-horizon value by at most γ¹⁰⁰/(1 − γ) = "

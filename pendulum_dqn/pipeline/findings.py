@@ -104,8 +104,9 @@ def collapse_mechanism_sentence(changes: dict) -> str:
                          f" of the {kept['n']} windows of runs that kept their policy too")
 
     parts = [f"{narration.listed(items)} {direction} with the collapse" for direction, items in moved.items() if items]
-    rule = ("By a rule written before these numbers were read (the same direction in at least two thirds of the "
-            "collapses, and a median change further that way than the runs that kept their policy moved), ")
+    rule = ("The rule, written before these numbers were read: a diagnostic moves with the collapse when it moves "
+            "the same way in at least two thirds of the collapses, by a median change further that way than the runs "
+            "that kept their policy moved. By it, ")
     if not parts:
         return rule + f"no diagnostic moved with the collapse ({narration.listed(still)} did not)."
     caveat = f" But {narration.listed(alike)}." if alike else ""

@@ -255,3 +255,33 @@ def words_table(group: str) -> str:
              f"{phase2_plan.FLUCTUATION_WINDOW} evaluations; a steady rise leaves it at 0"]],
     }[group]
     return markdown(["word", "what it means here"], rows)
+
+
+def several_measures_table(summary: dict, lasting: dict[str, int]) -> str:
+    """The words this study measures more than one way, each way a row: the four optima with what each divides,
+    phase 1's and phase 2's collapse with standard's count under each (``lasting``: {"count", "n"} of phase 2's
+    rule on phase 1's runs), and the three measures of "more erratic", whose verdicts ``erratic_table`` gives."""
+    from ..analysis import phase2_plan, plan
+
+    optimal, standard = summary["optimal"], summary["collapse"]["standard"]
+    optimum = summary["optimum"]["optimum"]
+    rows = [
+        ["the optimum", "E[V*(s₀)], the infinite-horizon value averaged over resets (03)",
+         numbers.significant(optimal["expected_start_value"]), "nothing: a check of the controller"],
+        ["", "the optimal controller's 100-step return on phase 1's test states (03)",
+         numbers.significant(optimal["test_discounted"]), "phase 1's shares (04, 05, 07's phase 1 rows)"],
+        ["", "the best 100-step return on phase 1's test states (06)", numbers.significant(phase2_plan.PILOT_OPTIMUM),
+         "05's stricter share; phase 2's pilot estimates"],
+        ["", "the best 100-step return on phase 2's test states (06)", numbers.significant(optimum),
+         "phase 2's shares, the verdicts that stand"],
+        ["collapse", f"phase 1's: final more than Δ = {numbers.setting(plan.COLLAPSE_MARGIN)} below the checkpoint "
+         "(counts a dip at the last evaluation)", f"standard: {standard['count']} of {standard['n']}",
+         "phase 1's counts and tests (04, 07)"],
+        ["", f"phase 2's: the last {phase2_plan.COLLAPSE_LAST} evaluations' mean more than "
+         f"{numbers.setting(phase2_plan.COLLAPSE_MARGIN)} below the best {phase2_plan.COLLAPSE_LAST} successive",
+         f"standard: {lasting['count']} of {lasting['n']} (the same runs)", "phase 2's collapse tests (06)"],
+        ["more erratic", "phase 1's instability, second half; phase 1's instability, first half (the course's "
+         "wording); phase 2's fluctuation, first half", "under “The course report's claims”",
+         "one claim, three tests, its verdicts side by side there"],
+    ]
+    return markdown(["word", "measured as", "value", "what it decides"], rows)

@@ -43,7 +43,7 @@ def replication_sentence(replication: dict) -> str:
     return (f"Two disjoint {size}-seed draws of the study agree on a course claim's verdict in a median "
             f"{numbers.percent(statistics.median(agree), 0)}% of pairs ({numbers.percent(min(agree), 0)}% "
             f"to {numbers.percent(max(agree), 0)}% across claims; both decided in a median "
-            f"{numbers.percent(both, 0)}%); at most {numbers.percent(opposite, 1)}% of pairs, at any size "
+            f"{numbers.percent(both, 0)}%). At most {numbers.percent(opposite, 1)}% of pairs, at any size "
             "and protocol, decided in opposite directions.")
 
 
@@ -70,7 +70,7 @@ def findings(data: dict) -> list[str]:
         f"{numbers.percent(share['measured'] / optimum, 1)}% of the optimum, so \"≥ 95%\" {share['verdict']}.",
         f"Where \"13\" may have come from (a description): the best 10-episode moving average of a standard run's "
         f"training returns has a median of {numbers.plain(readout['median'])}, and {readout['reaching']} of "
-        f"{readout['runs']} runs reach 12.5; the other variants' medians lie from {numbers.plain(min(others))} to "
+        f"{readout['runs']} runs reach 12.5. The other variants' medians lie from {numbers.plain(min(others))} to "
         f"{numbers.plain(max(others))}, so the same readout "
         f"{'would not give' if min(others) > 11.5 else 'might give'} the course's 11 and 10.",
         replication_sentence(data["replication"]),
