@@ -312,7 +312,7 @@ def test_the_training_trend_compares_the_first_and_last_episodes_and_reads_only_
 
 def test_the_truncation_sentence_names_a_second_cause_only_beyond_the_bound():
     beyond = narration.truncation_sentence(12.76, 12.60, 0.12)
-    assert "lies 0.16 below E[V*(s₀)], more than truncation alone can explain: the two also average" in beyond
+    assert "lies 0.16 below E[V*(s₀)], more than truncation alone can explain. The two also average" in beyond
     assert narration.truncation_sentence(12.66, 12.60, 0.12).endswith("lies 0.060 below E[V*(s₀)], within what "
                                                                        "truncation explains.")
     assert "above E[V*(s₀)]" in narration.truncation_sentence(12.5, 12.6, 0.12)
