@@ -18,11 +18,11 @@
 # removes from DQN, why that should matter and what to expect, before any result; then it reads
 # the variant's saved runs, over all seeds and for its median seed.
 #
-# The four copies share their code and fixed text; only the variant and the generated sentences
-# differ, so the fixed text explaining each measure is the same in all four. Read
-# `04a_ablation-standard` first, since every other copy compares its variant with standard's
-# runs; then read one ablation (04b no-target, 04c no-replay, 04d both removed) for its generated
-# sentences, and open the other two for their own numbers.
+# The four copies share their code and their fixed text. `04a_ablation-standard` prints that text
+# in full; the other three keep each section's heading and point to 04a for its explanation, so
+# they hold the variant's own why, numbers, figures and generated readings. Read 04a first, since
+# every other copy compares its variant with standard's runs; then 04b (no target network), 04c
+# (no replay) and 04d (both removed).
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -54,7 +54,7 @@ optimal = load_optimal(Path(baselines_dir) / "optimal.npz")
 display(Markdown(f"**This copy: {variant}.**\n\n## {variant}: what it removes, and why\n\n"
                  + narration.variant_why(variant)))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # ## Its scores
 #
 # Each seed's final weights are scored on held-out *test* start states; the "checkpoint" row
@@ -79,7 +79,7 @@ display(Markdown("The course's report claims of this variant (phase 2, notebook 
                  "fresh seeds):\n\n" + "\n".join(claims) if claims else
                  "The course's report makes no claim about this variant."))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # The variants of the ablation train on the same seeds, so a variant is compared with standard seed
 # by seed: the difference of their scores on each seed, then the mean of those differences with its
 # t-interval, built as 03 builds one. A seed that is hard for both then cancels out. A run
@@ -113,7 +113,7 @@ display(Markdown(f"Of {variant}'s {len(lasting)} seeds, {collapsed[variant]['cou
                  f"phase 1's rule and {int(lasting.sum())} by phase 2's, which asks that the fall "
                  "last."))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # ## The expectation, read against the runs
 #
 # Each part of the expectation above compares this variant with another on the seeds both share:
@@ -129,7 +129,7 @@ from pendulum_dqn.analysis.predictions import prediction_table
 
 display(Markdown(prediction_table(study, variant)))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # The fluctuation of one seed's curve, by hand: each evaluation's distance from the median of the
 # five centred on it (the curve's ends repeated to fill the window), averaged over the first half
 # of the evaluations.
@@ -147,7 +147,7 @@ display(Markdown(f"The first seed's fluctuation: {numbers.plain(np.mean(distance
                  f"{len(distances)} distances, on a curve whose values span "
                  f"{numbers.plain(np.ptp(curve))} in all."))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # ## Learning curves
 #
 # Left discounted, right undiscounted. Top: the ε-greedy training return, a 10-episode moving
@@ -176,15 +176,15 @@ tail = study.scores(variant, "tail")
 best = study.scores(variant, "best")
 display(Markdown(narration.curves_sentence(tail, final, best, collapsed[variant])))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # ## The TD loss
 #
 # The quantity gradient descent lowers: the mean squared TD error of each update, averaged over an
 # episode's 100 updates. It is not a score. Its target, r + γ max Q_target(s′, ·), moves whenever
 # the target network is copied (every step without a target network), and its inputs change as the
 # policy changes what the buffer holds; a loss that rises can belong to a run that is learning to
-# reach states of higher value, where the targets are larger. The grey lines are the other variants'
-# medians, each named in the legend by its dash.
+# reach states of higher value, where the targets are larger. The pale dashed lines are the other
+# variants' medians, each in its variant's colour and named in the legend.
 
 # %%
 from scipy import stats
@@ -195,7 +195,7 @@ late_loss = {name: readouts.late_loss(study, name) for name in compared}  # (S,)
 rho = stats.spearmanr(late_loss[variant], final).statistic if len(final) >= 5 else None
 display(Markdown(narration.loss_sentence(variant, late_loss, rho)))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # ## What the representative run does
 #
 # The greedy torque over the state space (θ = 0 is upright; θ = ±π, the left and right edges, is
@@ -223,7 +223,7 @@ figures.policy_heatmap(torque_maps, grid)
 learned, optimal_share = (readouts.full_torque_share(torques) for torques in torque_maps.values())
 display(Markdown(narration.full_torque_sentence(learned, optimal_share, share)))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # The learned value: how much discounted return the network expects from each state under its
 # greedy policy. Both maps come from the same $Q(s, \cdot)$: the torque map is its argmax, this
 # one its max. Where several actions have nearly the same value, the argmax can flip between
@@ -244,7 +244,7 @@ display(Markdown("\n\n".join([  # a paragraph each
     narration.bound_sentence(values, run.spec.config.gamma),  # is any value above 1/(1 − γ)?
     narration.unseen_states_sentence(values, optimal_values, agent.name)])))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # ## Q over the actions at three states
 #
 # The representative run's value of each of the 31 torques at three named states, its greedy
@@ -272,7 +272,7 @@ display(figures.action_values_plot(named, torques, bound=1 / (1 - gamma), optimu
                                    out=figures_dir / f"{variant}-action-values"))
 display(Markdown(narration.action_values_sentence(named, optimum, torques, agent.name)))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # ## Does the network believe its own policy?
 #
 # At every evaluation, two numbers for the same validation states: what the network *expects*,
@@ -298,7 +298,7 @@ truncation = gamma ** pendulum.horizon / (1 - gamma)
 display(Markdown(narration.overestimate_sentence(variant, expected[:, -1], earned[:, -1],
                                                  t_interval(gap), truncation)))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # Where the greedy policy goes from random resets (`visitation_episodes` of them; log scale): a
 # policy that balances concentrates its visits near θ = 0, the map's centre column.
 
@@ -312,7 +312,7 @@ near_upright = density[:, np.abs(grid.theta) < pendulum.upright_angle].sum()
 display(Markdown(f"{numbers.percent(near_upright)}% of the states the greedy policy visits lie in "
                  "the upright zone (|θ| < 0.1π), where each step earns +1."))
 
-# %% [markdown]
+# %% [markdown] tags=["shared"]
 # One episode from hanging down at rest, the hardest start: to balance, a policy must first pump
 # energy in, swinging it back and forth. The sentence below says whether this one does, and when,
 # beside the seeds' median: the run shown is the median seed by final score, and its swing-up need
@@ -405,6 +405,22 @@ display(Markdown("\n".join([
     "3. " + exercises.seeds_answer(study.scores(variant, "final"))])))
 
 # %% [markdown]
+# ## What this copy found
+#
+# The variant's own results, read from the numbers above: its share of the optimum, how it stands
+# against standard on the seeds they share, its collapses by both rules, its swing-ups from rest,
+# and how its predictions fared.
+
+# %%
+from pendulum_dqn.analysis.predictions import prediction_rows
+
+against = None if variant == "standard" else (float(difference.mean()), t_interval(difference))
+readings = [row["reading"] for row in prediction_rows(study, variant)]
+lasting_count = {"count": int(lasting.sum()), "n": len(lasting)}
+display(Markdown(narration.variant_findings(variant, share, against, collapsed, lasting_count,
+                                            readings, swing_ups)))
+
+# %% [markdown]
 # ## What to take away
 #
 # - Compare a variant with standard seed by seed: a seed that is hard for both cancels out.
@@ -428,4 +444,4 @@ display(Markdown(narration.sentence_index(
     narration.loss_sentence, narration.overestimate_sentence, narration.swing_up_sentence,
     narration.trajectory_sentence, narration.trial_sentence, narration.unseen_states_sentence,
     narration.value_not_policy_sentence, narration.values_against_optimum_sentence,
-    narration.variant_why)))
+    narration.variant_findings, narration.variant_why)))

@@ -266,3 +266,32 @@ def test_a_parameters_cell_takes_each_value_in_place_with_its_layout_and_comment
     assert notebooks.with_values(defaults, injected) == (
         'variant = "no-replay"\nsizes = [5, 10, 15]  # seeds per draw\n\n# rest\nflag = False  # θ\nkept = 1'
         '\nextra = "x"')
+
+
+def test_the_later_ablation_copies_point_to_the_first_for_the_text_all_four_share():
+    copies = [notebooks.ablation_notebook(variant) for variant in notebooks.VARIANTS]
+    assert notebooks.shared_text_copy(copies[0]) is None and notebooks.shared_text_copy("05_gap_study") is None
+    assert {notebooks.shared_text_copy(name) for name in copies[1:]} == {copies[0]}
+
+
+def test_abridging_keeps_headings_and_code_and_points_to_the_copy_that_holds_the_text():
+    import nbformat
+
+    document = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_markdown_cell("## Learning curves\n\nA long explanation.", metadata={"tags": ["shared"]}),
+        nbformat.v4.new_markdown_cell("A paragraph with no heading.", metadata={"tags": ["shared"]}),
+        nbformat.v4.new_markdown_cell("## Try it\n\nKept: not shared."),
+        nbformat.v4.new_code_cell("x = 1", metadata={"tags": ["shared"]})])
+    notebooks.abridge_shared_text(document, "04a_ablation-standard")
+    first, second, kept, code = (cell.source for cell in document.cells)
+    assert first == ("## Learning curves\n\n*Explained in `04a_ablation-standard`, under the same heading: the "
+                     "copies share this text.*")
+    assert "A paragraph" not in second and "at this point" in second
+    assert kept == "## Try it\n\nKept: not shared." and code == "x = 1"
+
+
+def test_the_ablation_source_tags_its_shared_explanations_and_no_code():
+    cells = jupytext.read(notebooks.NOTEBOOKS / "04_ablation.py").cells
+    shared = [cell for cell in cells if notebooks.SHARED_TAG in cell.metadata.get("tags", [])]
+    assert shared and all(cell.cell_type == "markdown" for cell in shared)
+    assert not any("Try it" in cell.source or "Exercises" in cell.source for cell in shared)

@@ -491,8 +491,8 @@ def _quartile_band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> No
 def loss_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=None) -> Figure:
     """The mean TD loss of each episode's updates against episode, on a log scale: the median and
     interquartile band over ``variant``'s seeds of a ``smooth_episodes`` moving mean, with every
-    other variant's median in grey behind it, each in a dash of its own named in the legend. Episodes before
-    learning starts (NaN) are left out."""
+    other variant's median behind it, each in its variant's colour and a dash of its own named in the legend.
+    Episodes before learning starts (NaN) are left out."""
     figure = StudyFigure(figsize=(3.5, 2.7), layout="constrained")
     axis = figure.subplots()
     dashes = iter(["--", ":", "-.", (0, (5, 1, 1, 1, 1, 1))])
@@ -504,8 +504,9 @@ def loss_curves(study: Study, variant: str, *, smooth_episodes: int = 10, out=No
         if group == variant:
             _quartile_band(axis, episodes, smoothed, VARIANT_COLOURS.get(group, "#1b6ca8"), group)
         else:
-            axis.plot(episodes, np.median(smoothed, 0), color="#999999", linewidth=0.8, zorder=0,
-                      linestyle=next(dashes, "-"), label=f"{group}, median")
+            # each in its own variant's colour (as in 07's figures), pale and dashed behind this variant's band
+            axis.plot(episodes, np.median(smoothed, 0), color=VARIANT_COLOURS.get(group, "#999999"), alpha=0.7,
+                      linewidth=0.9, zorder=0, linestyle=next(dashes, "-"), label=f"{group}, median")
     axis.set_yscale("log")
     axis.set_xlabel("training episode")
     axis.set_ylabel("mean TD loss")

@@ -659,6 +659,33 @@ def against_standard_sentence(name: str, scores: np.ndarray, standard_scores: np
             "claims.")
 
 
+def variant_findings(name: str, share: float, against: tuple[float, tuple[float, float]] | None,
+                     collapsed: dict[str, dict], lasting: dict[str, int], readings: list[str],
+                     swing_ups: list[int | None]) -> str:
+    """What one copy of 04 found for variant ``name``, in a few sentences read from its own numbers: ``share``,
+    its mean final score over the optimal controller's; ``against``, its mean difference from standard on shared
+    seeds with that mean's 95% interval (None for standard); ``collapsed``, phase 1's counts (``group_collapse``) of
+    it and standard; ``lasting``, phase 2's ({"count", "n"}); ``readings``, its predictions' readings
+    (``predictions.prediction_rows``); ``swing_ups``, each seed's first upright step from rest or None."""
+    from .predictions import AS_PREDICTED, OPPOSITE, UNDECIDED
+
+    own, standard = collapsed[name], collapsed["standard"]
+    text = f"{name}'s final weights earn {numbers.percent(share)}% of the optimal controller's return on average."
+    if against is not None:
+        difference, interval = against
+        side = {-1: "an interval below 0", 1: "an interval above 0",
+                0: "an interval containing 0: not told apart from standard by these seeds"}[side_of_zero(interval)]
+        text += f" Seed by seed they differ from standard's by {numbers.effect(difference, interval)}, {side}."
+    text += (f" {own['count']} of {own['n']} seeds collapse by phase 1's rule and {lasting['count']} by phase 2's, "
+             "which asks that the fall last" + ("." if name == "standard" else
+                                                f" (standard: {standard['count']} by phase 1's)."))
+    reached = sum(step is not None for step in swing_ups)
+    text += f" {reached} of {len(swing_ups)} final policies swing the pendulum up from rest."
+    counts = [sum(reading == word for reading in readings) for word in (AS_PREDICTED, OPPOSITE, UNDECIDED)]
+    return text + (f" Of the {len(readings)} predictions made before the results, {counts[0]} came out as "
+                   f"predicted, {counts[1]} the opposite way and {counts[2]} undecided." if readings else "")
+
+
 def no_choice_sides_sentence(no_choice: np.ndarray, grid) -> str:
     """Where a tabular policy's states without a choice lie: ``no_choice`` (n_thetadot, n_theta) on ``grid``
     (``readouts.tied_table_states``), and the share of them at positive speeds. The task is symmetric under
@@ -672,8 +699,9 @@ def no_choice_sides_sentence(no_choice: np.ndarray, grid) -> str:
     if share >= 2 / 3:
         return text + (
             " The task is the same mirrored (θ and θ̇ to −θ and −θ̇), so the lean is likely the default's. With no "
-            f"choice the table pushes at {first} N·m. That slows a positive swing, which then stays in those states; "
-            "it speeds a negative one on into states that then get updated. Breaking ties at random would test it.")
+            f"choice the table pushes at {first} N·m. That slows a positive swing, which then moves out of those "
+            "states; it speeds a negative one on into states that then get updated. Breaking ties at random would "
+            "test it.")
     if share <= 1 / 3:
         return text + " The lean runs against the default's push; this notebook does not read its cause."
     return text + " They lie on both sides, with no lean for the default to explain."

@@ -195,5 +195,6 @@ def _why_target_matters_less() -> str:
             f"less here is not tested. One candidate: at a learning rate of {numbers.setting(config.learning_rate)}, "
             f"the online network may move little in the {config.target_period} steps between copies, so a target "
             f"copied every step differs little from one copied every {config.target_period}. A sweep of "
-            "`target_period` at larger learning rates would test it (notebook 08; `nox -s sweep -- --set "
-            "target_period=1,100 --set learning_rate=1e-4,1e-3` trains one).")
+            "`target_period` at larger learning rates would test it. `reproduce` does not train one: "
+            "`nox -s sweep -- --set target_period=1,100 --set learning_rate=1e-4,1e-3` does, and notebook 08 "
+            "reads it.")

@@ -54,14 +54,18 @@ def checked_parameters(notebook: Path, parameters: dict) -> None:
                                 f"default {default!r}, got {value!r}")
 
 
-def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_name: str = KERNEL_NAME) -> None:
-    """Run a py:percent notebook with papermill, in the notebook's folder, into ``output`` (.ipynb)."""
+def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_name: str = KERNEL_NAME,
+                     shared_text_in: str | None = None) -> None:
+    """Run a py:percent notebook with papermill, in the notebook's folder, into ``output`` (.ipynb); with
+    ``shared_text_in`` (another executed copy of the same source), its SHARED_TAG cells point there instead."""
     import jupytext
     import papermill
 
     output.parent.mkdir(parents=True, exist_ok=True)
     notebook = output.with_name(f".{output.stem}.input.ipynb")
     document = jupytext.read(source)
+    if shared_text_in:
+        abridge_shared_text(document, shared_text_in)
     document.metadata["kernelspec"] = {"name": kernel_name, "display_name": kernel_name, "language": "python"}
     jupytext.write(document, notebook)
     try:
@@ -76,6 +80,23 @@ def execute_notebook(source: Path, output: Path, parameters: dict, *, kernel_nam
                             f" (starting {first_line!r}): {error.ename}: {error.evalue}; see {output}") from None
     finally:
         notebook.unlink(missing_ok=True)
+
+
+SHARED_TAG = "shared"
+"""The tag of a markdown cell whose text every executed copy of its notebook would repeat word for word (04's
+explanations of each measure): the first copy shows it, the others its heading and a pointer to the first."""
+
+
+def abridge_shared_text(document, holder: str) -> None:
+    """Replace the text of each markdown cell tagged SHARED_TAG in ``document`` (an nbformat notebook) by a
+    pointer to the executed copy ``holder``, keeping the cell's heading lines: a reader of several copies
+    meets each explanation once, and the copies keep their own generated sentences and outputs."""
+    for cell in document.cells:
+        if cell.cell_type != "markdown" or SHARED_TAG not in cell.metadata.get("tags", []):
+            continue
+        headings = [line for line in cell.source.splitlines() if line.startswith("#")]
+        where = "under the same heading" if headings else "at this point"
+        cell.source = "\n\n".join([*headings, f"*Explained in `{holder}`, {where}: the copies share this text.*"])
 
 
 def merge_injected_parameters(executed: Path) -> None:
@@ -254,6 +275,14 @@ the environment, the agent, the baselines (the optimum every later map is read a
 the gap study, phase 2, the report; the sweep runs apart. No notebook reads what a later-numbered one
 writes (tests/test_notebooks.py). reproduce.analyse derives from the reads and writes which waits for
 which (07_report after 05_gap_study and 06_phase2)."""
+
+
+def shared_text_copy(name: str) -> str | None:
+    """The executed copy whose SHARED_TAG cells hold the text that copy ``name`` points to: the first ablation
+    copy (standard's, which every other is read against) for the other three; None for it and every other
+    notebook, which show their text in full."""
+    copies = [ablation_notebook(variant) for variant in VARIANTS]
+    return copies[0] if name in copies[1:] else None
 
 
 def notebook_runs(build: Path, budget: Budget) -> list[tuple[str, str, dict]]:

@@ -22,7 +22,7 @@ from ..storage.study import Study
 from . import results_page
 from .baseline_store import ensure_baseline
 from .errors import PipelineError
-from .notebooks import BASELINES, NOTEBOOKS, TRAINED, declared_files, execute_notebook, notebook_runs
+from .notebooks import BASELINES, NOTEBOOKS, TRAINED, declared_files, execute_notebook, notebook_runs, shared_text_copy
 from .pdf import build_pdf
 from .run_store import StudyRuns, TrainingPass, ensure_studies
 from .study_definition import FULL, SMOKE, Budget, choose_confirmation_cell
@@ -38,7 +38,7 @@ def _baseline_job(folder: Path, budget: Budget, part: str) -> str:
 
 
 def _notebook_job(source: Path, output: Path, parameters: dict) -> str:
-    execute_notebook(source, output, parameters)
+    execute_notebook(source, output, parameters, shared_text_in=shared_text_copy(output.stem))
     return ""
 
 
