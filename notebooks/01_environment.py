@@ -43,6 +43,9 @@
 # 8. *A sweep*: how the score depends on a hyperparameter. It is not part of the study's build,
 #    since it trains a grid of its own: `nox -s sweep -- --set learning_rate=3e-5,1e-4` runs it.
 #
+# 01 to 04 are about the pendulum and DQN. 05 to 07 are as much about how a study decides what its
+# runs show; each opens with the sections a reader who is here for DQN needs.
+#
 # **How the code reads.** Each cell computes the numbers it is about in view. The figures, the
 # tables and the sentence under each result come from functions of the package, and each sentence
 # is built only from the numbers the cell hands it, so it changes when they do. In JupyterLab,

@@ -26,6 +26,11 @@
 # 24 at each level. The analysis plan (`pendulum_dqn/analysis/plan.py`) fixes the tests before
 # the runs are analysed: each response's six effects form one family under Holm's procedure.
 # The configuration the main effects predict best is then trained on 8 further fresh seeds.
+#
+# **If you are here for DQN.** The sections about DQN itself are "Does double Q lower the
+# overestimate?", "Every cell" (how far each configuration gets) and "Confirmation". The others
+# (the design, the words of a test, the interval by hand, Holm's steps) are how the study decides
+# what its runs show, and can wait until a claim's verdict is in question.
 
 # %% tags=["parameters"]
 study_dir = "../build/runs"

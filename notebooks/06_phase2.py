@@ -36,6 +36,10 @@
 #
 # **What to expect**: the table below gives phase 1's estimate of each test's measure, the pilot
 # the design was powered on, before any verdict. Phase 2 can overturn any of them.
+#
+# **If you are here for DQN.** Read the claims and verdicts of "The verdicts", then "The gap
+# closed" and the section on where "roughly 13" may have come from. The yardstick and "How often a
+# verdict replicates" are about how the study measures and how far its verdicts can be trusted.
 
 # %% tags=["parameters"]
 phase2_dir = "../build/phase2"

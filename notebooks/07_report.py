@@ -18,6 +18,12 @@
 # and the gap study's `gap.json` (written by `05_gap_study`), and written to `results_dir`:
 # `summary.json`, the macros every number of the report comes from, and the generated
 # tables. The analysis plan (`pendulum_dqn/analysis/plan.py`) fixes every test.
+#
+# **If you are here for DQN.** Read "What the study found", "What it teaches about DQN", "The
+# ablation", "What each variant learned, beside the optimum" and "The ablation as a 2 × 2". The
+# other sections from "The course report's claims" on hold phase 1's own tests, decided on the runs
+# that 06's plan was drawn from (06's verdicts, on fresh seeds, are the ones that stand), and
+# descriptions of how runs collapse and how robust the verdicts are.
 
 # %% tags=["parameters"]
 study_dir = "../build/runs"
