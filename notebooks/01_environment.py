@@ -111,7 +111,9 @@ display(Markdown(f"Observations: θ in {bounds[0]} rad, θ̇ in {bounds[1]} rad/
 #
 # With zero torque from just off upright, the pendulum falls and swings; friction slowly
 # takes its energy. With uniformly random torques its path depends on the draws: the second plot
-# is one such run, and nothing in it is steered.
+# is one such run, and nothing in it is steered. On the angle axis each turn over the top adds or
+# takes off 2π: an angle near 4π, say, has gone round twice more one way than the other, and every
+# even multiple of π is upright again.
 
 # %%
 falling = rollouts(constant_policy(15), np.array([[0.05, 0.0]]))

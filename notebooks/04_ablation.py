@@ -341,11 +341,12 @@ display(Image(filename=outputs["animation"]))
 # %% [markdown]
 # ## Try it
 #
-# Change `trial` and run the two cells again: the first trains this variant as the study does and
-# once more with the change, on the same two seeds, for `try_episodes` episodes (300 in a full
-# build); the second reads them, and its last line gives the time it took and the study's length.
-# Give an ablated variant back what it removes (no-target: `target_period=100`; no-replay:
-# `replay_capacity=10_000`), take it away from standard (`target_period=1`, `replay_capacity=128`),
+# The first cell trains this variant as the study does and once more with the change `trial`, on
+# the same two seeds, for `try_episodes` episodes (300 in a full build); the second reads them, and
+# its last line gives the time it took and the study's length. Each copy first gives its variant
+# back what it removes (no-target: `target_period=100`; no-replay: `replay_capacity=10_000`; both,
+# for no-replay-no-target), and standard loses replay's memory (`replay_capacity=128`). Then change
+# `trial` and run the two cells again: take the target network from standard (`target_period=1`),
 # or try `learning_rate=3e-4` or `loss="huber"` (two of the gap study's factors). By then ε has
 # finished falling, but a seed that has not yet climbed can differ from one that has by more than
 # most changes do, so read the table seed by seed and expect two seeds not to settle it; the study's
@@ -360,8 +361,11 @@ from pendulum_dqn.pipeline import notebook_tables
 from pendulum_dqn.training.protocol import RunSpec
 from pendulum_dqn.training.trainer import train
 
-# try: dict(target_period=100), dict(replay_capacity=10_000), dict(loss="huber")
-trial = dict(learning_rate=3e-4)
+# each copy's first change: an ablated variant gets back what it removes; standard loses replay
+first_trials = {"standard": dict(replay_capacity=128), "no-target": dict(target_period=100),
+                "no-replay": dict(replay_capacity=10_000),
+                "no-replay-no-target": dict(replay_capacity=10_000, target_period=100)}
+trial = first_trials.get(variant, dict(learning_rate=3e-4))  # or dict(loss="huber"), ...
 length = DQNConfig(episodes=try_episodes, eval_every_episodes=max(1, try_episodes // 3))
 short = variant_config(variant, length)
 configs = {"as studied": short, "changed": dataclasses.replace(short, **trial)}
