@@ -18,11 +18,11 @@
 # removes from DQN, why that should matter and what to expect, before any result; then it reads
 # the variant's saved runs, over all seeds and for its median seed.
 #
-# The four copies share their code and their fixed text. `04a_ablation-standard` prints that text
-# in full; the other three keep each section's heading and point to 04a for its explanation, so
-# they hold the variant's own why, numbers, figures and generated readings. Read 04a first, since
-# every other copy compares its variant with standard's runs; then 04b (no target network), 04c
-# (no replay) and 04d (both removed).
+# The four copies share their code and their fixed text. Of the executed copies that `reproduce`
+# writes, `04a_ablation-standard` prints that text in full; the other three keep each section's
+# heading and point to 04a for its explanation, so they hold the variant's own why, numbers, figures
+# and generated readings. Read 04a first, since every other copy compares its variant with
+# standard's runs; then 04b (no target network), 04c (no replay) and 04d (both removed).
 
 # %% tags=["parameters"]
 variant = "standard"
@@ -102,8 +102,9 @@ by_hand = final < study.scores(variant, "best") - COLLAPSE_MARGIN
 assert by_hand.sum() == collapsed[variant]["count"]
 scores, standard_scores = paired(study, variant, "standard", score="final")  # (S,) the same seeds
 difference = scores - standard_scores  # (S,) seed by seed: zeros for standard itself
-display(Markdown(narration.against_standard_sentence(variant, scores, standard_scores,
-                                                     t_interval(difference), collapsed)))
+interval = t_interval(difference)  # of the mean difference
+display(Markdown(narration.against_standard_sentence(variant, scores, standard_scores, interval,
+                                                     collapsed)))
 
 # %%
 # phase 2's rule on the same runs, as its plan measures it: the mean of the last 10 validation
@@ -125,9 +126,10 @@ display(Markdown(f"Of {variant}'s {len(lasting)} seeds, {collapsed[variant]['cou
 # a test (those are 06's and 07's).
 
 # %%
-from pendulum_dqn.analysis.predictions import prediction_table
+from pendulum_dqn.analysis.predictions import prediction_markdown, prediction_rows
 
-display(Markdown(prediction_table(study, variant)))
+predicted = prediction_rows(study, variant)  # each comparison the expectation makes, read
+display(Markdown(prediction_markdown(predicted)))
 
 # %% [markdown] tags=["shared"]
 # The fluctuation of one seed's curve, by hand: each evaluation's distance from the median of the
@@ -416,13 +418,9 @@ display(Markdown("\n".join([
 # and how its predictions fared.
 
 # %%
-from pendulum_dqn.analysis.predictions import prediction_rows
-
-against = None if variant == "standard" else (float(difference.mean()), t_interval(difference))
-readings = [row["reading"] for row in prediction_rows(study, variant)]
-lasting_count = {"count": int(lasting.sum()), "n": len(lasting)}
-display(Markdown(narration.variant_findings(variant, share, against, collapsed, lasting_count,
-                                            readings, swing_ups)))
+against = None if variant == "standard" else (float(difference.mean()), interval)
+display(Markdown(narration.variant_findings(variant, share, against, collapsed, lasting, predicted,
+                                            swing_ups)))
 
 # %% [markdown]
 # ## What to take away

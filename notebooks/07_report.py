@@ -83,8 +83,7 @@ display(Markdown(findings.overview(summary)))
 from pendulum_dqn.analysis import phase2_plan
 
 lasting = phase2_plan.arm_collapsed(study, "standard")  # (S,) phase 2's rule on phase 1's runs
-display(Markdown(notebook_tables.several_measures_table(
-    summary, {"count": int(lasting.sum()), "n": len(lasting)})))
+display(Markdown(notebook_tables.several_measures_table(summary, lasting)))
 
 # %% [markdown]
 # ## What it teaches about DQN

@@ -356,15 +356,16 @@ def test_a_copy_s_findings_read_its_own_numbers():
     from pendulum_dqn.analysis import narration
 
     collapsed = {"standard": {"count": 2, "n": 25}, "no-replay": {"count": 10, "n": 25}}
-    text = narration.variant_findings("no-replay", 0.75, (-1.83, (-2.5, -1.1)), collapsed, {"count": 9, "n": 25},
-                                      ["as predicted", "undecided", "as predicted"], [30, None, 41])
+    lasting = np.array([1] * 9 + [0] * 16)  # (25,) phase 2's rule: 9 collapse
+    predicted = [{"reading": reading} for reading in ("as predicted", "undecided", "as predicted")]
+    text = narration.variant_findings("no-replay", 0.75, (-1.83, (-2.5, -1.1)), collapsed, lasting, predicted,
+                                      [30, None, 41])
     assert text.startswith("no-replay's final weights earn 75% of the optimal controller's return on average.")
     assert "differ from standard's by −1.83 [−2.50, −1.10], an interval below 0." in text
     assert "10 of 25 seeds collapse by phase 1's rule and 9 by phase 2's" in text and "(standard: 2" in text
     assert "2 of 3 final policies swing the pendulum up from rest." in text
     assert text.endswith("2 came out as predicted, 0 the opposite way and 1 undecided.")
-    alone = narration.variant_findings("standard", 0.89, None, collapsed, {"count": 2, "n": 25}, [], [10])
+    alone = narration.variant_findings("standard", 0.89, None, collapsed, lasting[:2], [], [10])
     assert "differ from standard" not in alone and "predictions" not in alone
-    unclear = narration.variant_findings("no-replay", 0.75, (-0.2, (-0.9, 0.5)), collapsed, {"count": 9, "n": 25},
-                                         [], [None])
+    unclear = narration.variant_findings("no-replay", 0.75, (-0.2, (-0.9, 0.5)), collapsed, lasting, [], [None])
     assert "an interval containing 0: not told apart from standard by these seeds" in unclear

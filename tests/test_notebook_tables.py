@@ -80,7 +80,7 @@ def test_the_several_measures_table_gives_each_way_of_a_word_its_value_and_use()
 
     summary = {"optimal": {"expected_start_value": 12.757, "test_discounted": 12.604},
                "optimum": {"optimum": 12.673}, "collapse": {"standard": {"count": 2, "n": 25}}}
-    table = notebook_tables.several_measures_table(summary, {"count": 1, "n": 25})
+    table = notebook_tables.several_measures_table(summary, [1] + [0] * 24)  # (25,): one lasting collapse
     rows = [line for line in table.splitlines()[2:]]
     assert len(rows) == 7  # four optima, two collapse rules, one row for the three erratic measures
     assert "| 12.76 |" in rows[0] and "| 12.60 |" in rows[1] and "| 12.67 |" in rows[3]

@@ -116,16 +116,15 @@ MIN_SEEDS_FOR_BAND = 3
 be their range drawn as if it were a spread."""
 
 
-def _seed_curves(axis, x, per_seed: np.ndarray, colour: str, *, highlight: int | None = None) -> None:
-    """(S, T) curves of S seeds: from MIN_SEEDS_FOR_BAND seeds, their median line and the band of their middle
-    half (25th to 75th percentile), which one seed's dip hardly moves, and the seed at index ``highlight`` as a
-    thin dark line of its own; below that, each seed's thin line and their mean."""
+def _seed_curves(axis, x, per_seed: np.ndarray, colour: str, *, highlight: tuple[int, str] | None = None) -> None:
+    """(S, T) curves of S seeds: from MIN_SEEDS_FOR_BAND seeds, their median and middle half (``_quartile_band``),
+    which one seed's dip hardly moves, and with ``highlight`` (an index into the seeds, its legend label) that
+    seed as a thin dark line of its own; below that, each seed's thin line and their mean."""
     if len(per_seed) >= MIN_SEEDS_FOR_BAND:
-        low, median, high = np.quantile(per_seed, [0.25, 0.5, 0.75], axis=0)
-        axis.fill_between(x, low, high, color=colour, alpha=0.25, linewidth=0, label="middle half of seeds")
-        axis.plot(x, median, color=colour, linewidth=1.4, label="median of seeds")
+        _quartile_band(axis, x, per_seed, colour, "median of seeds", band_label="middle half of seeds")
         if highlight is not None:
-            axis.plot(x, per_seed[highlight], color="#222222", linewidth=0.6, alpha=0.8)
+            index, label = highlight
+            axis.plot(x, per_seed[index], color="#222222", linewidth=0.6, alpha=0.8, label=label)
         return
     for index, seed in enumerate(per_seed):
         axis.plot(x, seed, color=colour, linewidth=0.6, alpha=0.45, label=None if index else "each seed")
@@ -175,7 +174,7 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
     axes = figure.subplots(2, 2, sharex=True)
     colour = VARIANT_COLOURS.get(variant, "#1b6ca8")
     episodes = np.arange(1, study.runs[variant][0].train_return.shape[0] + 1)
-    highlight = None if seed is None else study.seeds(variant).index(seed)
+    highlight = None if seed is None else (study.seeds(variant).index(seed), f"seed {seed} alone (greedy panels)")
     fit = len(episodes) >= FIT_MIN_EPISODES
     for column, discounted in enumerate((True, False)):
         kind = "discounted" if discounted else "undiscounted"
@@ -204,11 +203,8 @@ def learning_curves(study: Study, variant: str, *, smooth_episodes: int = 10, op
     # two short lines: on one, the longest variant's name ran off the figure
     figure.suptitle(f"{variant}, {n} seeds{fitted}\ntop: a {smooth_episodes}-episode moving mean; bottom: the "
                     f"greedy policy on {states} validation states", fontsize=10)
-    handles, labels = axes[1, 0].get_legend_handles_labels()
-    if highlight is not None and n >= MIN_SEEDS_FOR_BAND:
-        handles.append(Line2D([], [], color="#222222", linewidth=0.6))
-        labels.append(f"seed {seed} alone (greedy panels)")
-    figure.legend(handles, labels, fontsize=9, loc="outside lower center", ncols=2, frameon=False)
+    figure.legend(*axes[1, 0].get_legend_handles_labels(), fontsize=9, loc="outside lower center", ncols=2,
+                  frameon=False)
     return save_figure(figure, out)
 
 
@@ -480,11 +476,11 @@ def _blitted_frames(figure: Figure, draw, count: int) -> list:
     return frames
 
 
-def _quartile_band(axis, x, per_seed: np.ndarray, colour: str, label: str) -> None:
-    """Median line and interquartile band of (S, T) scores: a collapsed run moves neither much,
-    where it pulls a mean down and widens a ±1σ band on both sides."""
+def _quartile_band(axis, x, per_seed: np.ndarray, colour: str, label: str, *, band_label: str | None = None) -> None:
+    """Median line (``label``) and interquartile band (``band_label``, unnamed by default) of (S, T) scores: a
+    collapsed run moves neither much, where it pulls a mean down and widens a ±1σ band on both sides."""
     low, median, high = np.quantile(per_seed, [0.25, 0.5, 0.75], axis=0)
-    axis.fill_between(x, low, high, color=colour, alpha=0.25, linewidth=0)
+    axis.fill_between(x, low, high, color=colour, alpha=0.25, linewidth=0, label=band_label)
     axis.plot(x, median, color=colour, linewidth=1.2, label=label)
 
 

@@ -21,6 +21,7 @@ from ..storage.study import Study
 from . import numbers, phase2_plan
 from .evaluation import Rollouts
 from .plan import COLLAPSE_MARGIN
+from .predictions import AS_PREDICTED, OPPOSITE, UNDECIDED, reading_counts
 from .readouts import first_upright_step, full_torque_share
 from .verdicts import INCONCLUSIVE
 
@@ -660,15 +661,14 @@ def against_standard_sentence(name: str, scores: np.ndarray, standard_scores: np
 
 
 def variant_findings(name: str, share: float, against: tuple[float, tuple[float, float]] | None,
-                     collapsed: dict[str, dict], lasting: dict[str, int], readings: list[str],
+                     collapsed: dict[str, dict], lasting: np.ndarray, predicted: list[dict],
                      swing_ups: list[int | None]) -> str:
     """What one copy of 04 found for variant ``name``, in a few sentences read from its own numbers: ``share``,
     its mean final score over the optimal controller's; ``against``, its mean difference from standard on shared
     seeds with that mean's 95% interval (None for standard); ``collapsed``, phase 1's counts (``group_collapse``) of
-    it and standard; ``lasting``, phase 2's ({"count", "n"}); ``readings``, its predictions' readings
-    (``predictions.prediction_rows``); ``swing_ups``, each seed's first upright step from rest or None."""
-    from .predictions import AS_PREDICTED, OPPOSITE, UNDECIDED
-
+    it and standard; ``lasting`` (S,), 1 where a seed collapsed by phase 2's rule (``phase2_plan.arm_collapsed``);
+    ``predicted``, its predictions read against the runs (``predictions.prediction_rows``); ``swing_ups``, each
+    seed's first upright step from rest or None."""
     own, standard = collapsed[name], collapsed["standard"]
     text = f"{name}'s final weights earn {numbers.percent(share)}% of the optimal controller's return on average."
     if against is not None:
@@ -676,14 +676,15 @@ def variant_findings(name: str, share: float, against: tuple[float, tuple[float,
         side = {-1: "an interval below 0", 1: "an interval above 0",
                 0: "an interval containing 0: not told apart from standard by these seeds"}[side_of_zero(interval)]
         text += f" Seed by seed they differ from standard's by {numbers.effect(difference, interval)}, {side}."
-    text += (f" {own['count']} of {own['n']} seeds collapse by phase 1's rule and {lasting['count']} by phase 2's, "
+    text += (f" {own['count']} of {own['n']} seeds collapse by phase 1's rule and {int(lasting.sum())} by phase 2's, "
              "which asks that the fall last" + ("." if name == "standard" else
                                                 f" (standard: {standard['count']} by phase 1's)."))
     reached = sum(step is not None for step in swing_ups)
     text += f" {reached} of {len(swing_ups)} final policies swing the pendulum up from rest."
-    counts = [sum(reading == word for reading in readings) for word in (AS_PREDICTED, OPPOSITE, UNDECIDED)]
-    return text + (f" Of the {len(readings)} predictions made before the results, {counts[0]} came out as "
-                   f"predicted, {counts[1]} the opposite way and {counts[2]} undecided." if readings else "")
+    counts = reading_counts(predicted)
+    return text + (f" Of the {len(predicted)} predictions made before the results, {counts[AS_PREDICTED]} came out "
+                   f"as predicted, {counts[OPPOSITE]} the opposite way and {counts[UNDECIDED]} undecided."
+                   if predicted else "")
 
 
 def no_choice_sides_sentence(no_choice: np.ndarray, grid) -> str:

@@ -93,9 +93,18 @@ def prediction_rows(study: Study, variant: str) -> list[dict]:
     return rows
 
 
+def reading_counts(rows: list[dict]) -> dict[str, int]:
+    """How many of ``prediction_rows``' comparisons came out as predicted, the opposite way and undecided."""
+    return {word: sum(row["reading"] == word for row in rows) for word in (AS_PREDICTED, OPPOSITE, UNDECIDED)}
+
+
 def prediction_table(study: Study, variant: str) -> str:
     """The expectation read against the runs, as Markdown: one row a comparison, then a count."""
-    rows = prediction_rows(study, variant)
+    return prediction_markdown(prediction_rows(study, variant))
+
+
+def prediction_markdown(rows: list[dict]) -> str:
+    """``prediction_rows``' comparisons as a Markdown table, then their count by reading."""
     lines = ["| expected | difference (this − other), 95% interval | reading |", "|---|---|---|"]
     for row in rows:
         share = row["measure"] == "collapse"  # a share of seeds: in percentage points
@@ -104,7 +113,7 @@ def prediction_table(study: Study, variant: str) -> str:
                     else f"[{numbers.signed(row['low'])}, {numbers.signed(row['high'])}]")
         lines.append(f"| {MEASURES[row['measure']]} {row['side']} than {row['other']}'s | {value} {interval} | "
                      f"{row['reading']} |")
-    counts = {word: sum(row["reading"] == word for row in rows) for word in (AS_PREDICTED, OPPOSITE, UNDECIDED)}
+    counts = reading_counts(rows)
     summary = (f"Of the {len(rows)} comparisons the expectation makes, {counts[AS_PREDICTED]} came out as predicted, "
                f"{counts[OPPOSITE]} the opposite way and {counts[UNDECIDED]} undecided (the interval spans 0).")
     return "\n".join(lines) + "\n\n" + summary

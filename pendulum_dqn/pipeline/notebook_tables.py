@@ -257,10 +257,11 @@ def words_table(group: str) -> str:
     return markdown(["word", "what it means here"], rows)
 
 
-def several_measures_table(summary: dict, lasting: dict[str, int]) -> str:
+def several_measures_table(summary: dict, lasting) -> str:
     """The words this study measures more than one way, each way a row: the four optima with what each divides,
-    phase 1's and phase 2's collapse with standard's count under each (``lasting``: {"count", "n"} of phase 2's
-    rule on phase 1's runs), and the three measures of "more erratic", whose verdicts ``erratic_table`` gives."""
+    phase 1's and phase 2's collapse with standard's count under each (``lasting`` (S,), 1 where a standard run
+    of phase 1 collapsed by phase 2's rule, ``phase2_plan.arm_collapsed``), and the three measures of "more
+    erratic", whose verdicts ``erratic_table`` gives."""
     from ..analysis import phase2_plan, plan
 
     optimal, standard = summary["optimal"], summary["collapse"]["standard"]
@@ -279,7 +280,7 @@ def several_measures_table(summary: dict, lasting: dict[str, int]) -> str:
          "phase 1's counts and tests (04, 07)"],
         ["", f"phase 2's: the last {phase2_plan.COLLAPSE_LAST} evaluations' mean more than "
          f"{numbers.setting(phase2_plan.COLLAPSE_MARGIN)} below the best {phase2_plan.COLLAPSE_LAST} successive",
-         f"standard: {lasting['count']} of {lasting['n']} (the same runs)", "phase 2's collapse tests (06)"],
+         f"standard: {int(sum(lasting))} of {len(lasting)} (the same runs)", "phase 2's collapse tests (06)"],
         ["more erratic", "phase 1's instability, second half; phase 1's instability, first half (the course's "
          "wording); phase 2's fluctuation, first half", "under “The course report's claims”",
          "one claim, three tests, its verdicts side by side there"],
